@@ -1,0 +1,34 @@
+/* host_sim/anyrotor_main.c - the `anyrotor` command: dispatch to a subcommand. */
+#include <stdio.h>
+#include <string.h>
+#include "host_sim/commands.h"
+
+typedef struct {
+    const char *name;
+    int (*run)(int argc, char **argv);
+    const char *help;
+} command_t;
+
+static const command_t COMMANDS[] = {
+    {"open-loop", cmd_open_loop, "the plant alone under constant duties (seed Section 4)"},
+};
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: anyrotor COMMAND [options]   (anyrotor COMMAND --help for its options)\n\n");
+    for (size_t i = 0; i < sizeof COMMANDS / sizeof COMMANDS[0]; i++)
+        fprintf(f, "  %-10s %s\n", COMMANDS[i].name, COMMANDS[i].help);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2 || strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0) {
+        usage(argc < 2 ? stderr : stdout);
+        return argc < 2 ? 2 : 0;
+    }
+    for (size_t i = 0; i < sizeof COMMANDS / sizeof COMMANDS[0]; i++)
+        if (strcmp(argv[1], COMMANDS[i].name) == 0) return COMMANDS[i].run(argc - 2, argv + 2);
+    fprintf(stderr, "anyrotor: unknown command '%s'\n\n", argv[1]);
+    usage(stderr);
+    return 2;
+}

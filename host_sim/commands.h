@@ -1,0 +1,8 @@
+/* host_sim/commands.h - the anyrotor subcommands; each lives in its own cmd_*.c.
+ * Each takes the arguments after its name and returns the process exit code. */
+#ifndef HOST_SIM_COMMANDS_H
+#define HOST_SIM_COMMANDS_H
+
+int cmd_open_loop(int argc, char **argv);
+
+#endif

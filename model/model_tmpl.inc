@@ -1,0 +1,248 @@
+/* model/model_tmpl.inc - definitions of model_tmpl.h (template, see real_begin.h; included by model_d.c and model_f.c, never compiled alone).
+ *
+ * Implements the seed paper's end-to-end dynamics as DESIGN.md section 3
+ * corrects them. Equation numbers are the seed's. */
+
+int NAME(model_params_from_airframe)(NAME(model_params) *mp, const airframe_t *af)
+{
+    const double *in = af->inertia_kg_m2; /* Ixx Iyy Izz Ixy Ixz Iyz */
+    real_t inertia[3][3] = {
+        {(real_t)in[0], (real_t)-in[3], (real_t)-in[4]},   /* Eq. 5 */
+        {(real_t)-in[3], (real_t)in[1], (real_t)-in[5]},
+        {(real_t)-in[4], (real_t)-in[5], (real_t)in[2]},
+    };
+    real_t inv[3][3];
+    if (NAME(mat3_inverse)(inertia, inv) == 0) return -1;
+
+    memset(mp, 0, sizeof *mp);
+    mp->n_rotors = af->n_rotors;
+    mp->mass_kg = (real_t)af->mass_kg;
+    memcpy(mp->inertia_kg_m2, inertia, sizeof inertia);
+    memcpy(mp->inertia_inv, inv, sizeof inv);
+    mp->c_lift = (real_t)af->c_lift;
+    mp->kappa_m = (real_t)af->kappa_m;
+    mp->k_t = (real_t)af->k_t;
+    mp->r_motor_ohm = (real_t)af->r_motor_ohm;
+    mp->j_rotor_kg_m2 = (real_t)af->j_rotor_kg_m2;
+    mp->vcc_v = (real_t)af->vcc_v;
+    for (int i = 0; i < af->n_rotors; i++) {
+        for (int k = 0; k < 3; k++) {
+            mp->pos_m[i][k] = (real_t)af->rotor[i].pos_m[k];
+            mp->axis0[i][k] = (real_t)af->rotor[i].axis[k];
+            mp->tilt_axis[i][k] = (real_t)af->rotor[i].tilt_axis[k];
+        }
+        mp->spin[i] = (real_t)af->rotor[i].spin;
+    }
+    NAME(model_set_tilt)(mp, NULL);
+    return 0;
+}
+
+void NAME(model_set_tilt)(NAME(model_params) *mp, const real_t *tilt_rad)
+{
+    for (int i = 0; i < mp->n_rotors; i++) {
+        real_t theta = tilt_rad ? tilt_rad[i] : 0;
+        mp->tilt_rad[i] = theta;
+        if (theta != 0) /* k_i = Rot(theta_i n_i) k_i0, Eq. 10-11 */
+            NAME(vec3_rotate_axis_angle)(mp->axis0[i], mp->tilt_axis[i], theta, mp->k_f[i]);
+        else
+            memcpy(mp->k_f[i], mp->axis0[i], sizeof mp->k_f[i]);
+        for (int k = 0; k < 3; k++) mp->k_tau[i][k] = mp->spin[i] * mp->k_f[i][k]; /* Eq. 8 */
+        NAME(vec3_cross)(mp->pos_m[i], mp->k_f[i], mp->p_x_k[i]);
+    }
+}
+
+real_t NAME(rotor_thrust_n)(const NAME(model_params) *mp, real_t phi_rad_s)
+{
+    return mp->c_lift * phi_rad_s * phi_rad_s; /* Eq. 7 */
+}
+
+real_t NAME(rotor_drag_torque_nm)(const NAME(model_params) *mp, real_t phi_rad_s)
+{
+    return mp->kappa_m * mp->c_lift * phi_rad_s * phi_rad_s; /* Eq. 7 */
+}
+
+real_t NAME(rotor_motor_torque_nm)(const NAME(model_params) *mp, real_t phi_rad_s, real_t duty,
+                                   real_t vcc_v)
+{
+    return mp->k_t / mp->r_motor_ohm * (vcc_v * duty - mp->k_t * phi_rad_s); /* Eq. 12-13 */
+}
+
+real_t NAME(rotor_accel_rad_s2)(const NAME(model_params) *mp, real_t phi_rad_s, real_t duty,
+                                real_t vcc_v)
+{
+    /* Eq. 15 row 5: the motor with the propeller's drag as its load */
+    return (NAME(rotor_motor_torque_nm)(mp, phi_rad_s, duty, vcc_v) -
+            NAME(rotor_drag_torque_nm)(mp, phi_rad_s)) / mp->j_rotor_kg_m2;
+}
+
+real_t NAME(rotor_current_a)(const NAME(model_params) *mp, real_t phi_rad_s, real_t duty,
+                             real_t vcc_v)
+{
+    return (vcc_v * duty - mp->k_t * phi_rad_s) / mp->r_motor_ohm;
+}
+
+real_t NAME(rotor_speed_steady_rad_s)(const NAME(model_params) *mp, real_t duty, real_t vcc_v)
+{
+    /* a phi^2 + K_t phi - Vcc alpha = 0 with a = (R/K_t) kappa C_L; the root
+     * 2c / (b + sqrt(b^2 + 4ac)) has no cancellation (and handles a = 0). */
+    real_t a = mp->r_motor_ohm / mp->k_t * mp->kappa_m * mp->c_lift;
+    real_t c = vcc_v * duty;
+    if (!(c > 0)) return 0;
+    return 2 * c / (mp->k_t + R_SQRT(mp->k_t * mp->k_t + 4 * a * c));
+}
+
+real_t NAME(rotor_duty_for_speed)(const NAME(model_params) *mp, real_t phi_rad_s, real_t vcc_v)
+{
+    real_t a = mp->r_motor_ohm / mp->k_t * mp->kappa_m * mp->c_lift;
+    return (mp->k_t * phi_rad_s + a * phi_rad_s * phi_rad_s) / vcc_v;
+}
+
+real_t NAME(rotor_time_constant_s)(const NAME(model_params) *mp, real_t phi_rad_s)
+{
+    /* d(phi')/d(phi) = -(K_t^2/R + 2 kappa C_L phi) / J */
+    return mp->j_rotor_kg_m2 /
+           (mp->k_t * mp->k_t / mp->r_motor_ohm + 2 * mp->kappa_m * mp->c_lift * phi_rad_s);
+}
+
+void NAME(model_wrench)(const NAME(model_params) *mp, const real_t *phi_rad_s, const real_t *duty,
+                        real_t vcc_v, real_t f_b_n[3], real_t tau_b_nm[3])
+{
+    real_t f[3] = {0, 0, 0}, t[3] = {0, 0, 0};
+    real_t kt_r = mp->k_t / mp->r_motor_ohm;
+    for (int i = 0; i < mp->n_rotors; i++) {
+        real_t thrust = mp->c_lift * phi_rad_s[i] * phi_rad_s[i];
+        real_t react = kt_r * (vcc_v * duty[i] - mp->k_t * phi_rad_s[i]); /* Eq. 9 via Eq. 15 row 5 */
+        for (int k = 0; k < 3; k++) {
+            f[k] += mp->k_f[i][k] * thrust;
+            t[k] += mp->p_x_k[i][k] * thrust + mp->k_tau[i][k] * react;
+        }
+    }
+    memcpy(f_b_n, f, sizeof f);
+    memcpy(tau_b_nm, t, sizeof t);
+}
+
+/* The rigid-body rows shared by model_deriv and model_affine: given the body
+ * force and torque, fill p', v', q', omega' (seed Eq. 3). */
+static void NAME(body_deriv)(const NAME(model_params) *mp, const NAME(model_state) *x,
+                             const real_t f_b[3], const real_t tau_b[3], NAME(model_state) *xdot)
+{
+    real_t r[3][3];
+    NAME(quat_to_rotm)(x->q_bw, r);
+    NAME(mat3_mul_vec)(r, x->v_b_m_s, xdot->p_w_m);               /* p' = R v */
+    real_t wxv[3];
+    NAME(vec3_cross)(x->w_b_rad_s, x->v_b_m_s, wxv);
+    real_t inv_m = 1 / mp->mass_kg;
+    real_t g = RC(AR_GRAVITY_M_S2);
+    for (int k = 0; k < 3; k++)                                     /* v' = f/m - w x v + R^T g */
+        xdot->v_b_m_s[k] = f_b[k] * inv_m - wxv[k] - r[2][k] * g;
+    NAME(quat_deriv)(x->q_bw, x->w_b_rad_s, xdot->q_bw);            /* q' = 1/2 q (x) (0, w) */
+    real_t iw[3], wxiw[3], net[3];
+    NAME(mat3_mul_vec)(mp->inertia_kg_m2, x->w_b_rad_s, iw);
+    NAME(vec3_cross)(x->w_b_rad_s, iw, wxiw);
+    for (int k = 0; k < 3; k++) net[k] = tau_b[k] - wxiw[k];
+    NAME(mat3_mul_vec)(mp->inertia_inv, net, xdot->w_b_rad_s);     /* w' = I^-1 (tau - w x I w) */
+}
+
+void NAME(model_deriv)(const NAME(model_params) *mp, const NAME(model_state) *x,
+                       const NAME(model_input) *u, NAME(model_state) *xdot)
+{
+    real_t f[3], t[3];
+    real_t kt_r = mp->k_t / mp->r_motor_ohm;
+    real_t inv_j = 1 / mp->j_rotor_kg_m2;
+    for (int k = 0; k < 3; k++) {
+        f[k] = u->f_ext_b_n[k];
+        t[k] = u->tau_ext_b_nm[k];
+    }
+    for (int i = 0; i < mp->n_rotors; i++) {
+        real_t phi = x->phi_rad_s[i];
+        real_t thrust = mp->c_lift * phi * phi;                      /* Eq. 7 */
+        real_t react = kt_r * (u->vcc_v * u->duty[i] - mp->k_t * phi); /* motor torque, Eq. 13 */
+        for (int k = 0; k < 3; k++) {                                /* Eq. 9, DESIGN.md 3 */
+            f[k] += mp->k_f[i][k] * thrust;
+            t[k] += mp->p_x_k[i][k] * thrust + mp->k_tau[i][k] * react;
+        }
+        xdot->phi_rad_s[i] = (react - mp->kappa_m * thrust) * inv_j;  /* Eq. 15 row 5 */
+    }
+    NAME(body_deriv)(mp, x, f, t, xdot);
+}
+
+void NAME(model_affine)(const NAME(model_params) *mp, const NAME(model_state) *x,
+                        const NAME(model_input) *u_ext, NAME(model_state) *fx,
+                        real_t g[AR_STATE_MAX][AR_MAX_ROTORS])
+{
+    int n = mp->n_rotors;
+    real_t f[3], t[3];
+    real_t kt_r = mp->k_t / mp->r_motor_ohm;
+    real_t inv_j = 1 / mp->j_rotor_kg_m2;
+    for (int k = 0; k < 3; k++) {
+        f[k] = u_ext->f_ext_b_n[k];
+        t[k] = u_ext->tau_ext_b_nm[k];
+    }
+    /* f(x): everything at zero duty (Eq. 17 corrected: -K_t^2/R phi in the torque
+     * rows, and -kappa C_L phi^2 / J in the rotor rows) */
+    for (int i = 0; i < n; i++) {
+        real_t phi = x->phi_rad_s[i];
+        real_t thrust = mp->c_lift * phi * phi;
+        real_t back_emf_torque = -kt_r * mp->k_t * phi;
+        for (int k = 0; k < 3; k++) {
+            f[k] += mp->k_f[i][k] * thrust;
+            t[k] += mp->p_x_k[i][k] * thrust + mp->k_tau[i][k] * back_emf_torque;
+        }
+        fx->phi_rad_s[i] = (back_emf_torque - mp->kappa_m * thrust) * inv_j;
+    }
+    NAME(body_deriv)(mp, x, f, t, fx);
+
+    /* g(x): rows 0..9 zero, 10..12 (K_t Vcc / R) I^-1 K_tau, 13.. (K_t Vcc / (R J)) I_N */
+    for (int r = 0; r < AR_STATE_BASE + n; r++)
+        for (int c = 0; c < AR_MAX_ROTORS; c++) g[r][c] = 0;
+    real_t gain = kt_r * u_ext->vcc_v;
+    for (int i = 0; i < n; i++) {
+        real_t col[3];
+        NAME(mat3_mul_vec)(mp->inertia_inv, mp->k_tau[i], col);
+        for (int k = 0; k < 3; k++) g[10 + k][i] = gain * col[k];
+        g[AR_STATE_BASE + i][i] = gain * inv_j;
+    }
+}
+
+void NAME(rk4_step)(real_t *x, int n, real_t dt_s, NAME(deriv_fn) fn, void *ctx)
+{
+    real_t k[AR_STATE_MAX], acc[AR_STATE_MAX], tmp[AR_STATE_MAX];
+    real_t half = RC(0.5) * dt_s, sixth = dt_s / 6;
+    fn(ctx, x, k);                                               /* k1 */
+    for (int i = 0; i < n; i++) { acc[i] = k[i]; tmp[i] = x[i] + half * k[i]; }
+    fn(ctx, tmp, k);                                             /* k2 */
+    for (int i = 0; i < n; i++) { acc[i] += 2 * k[i]; tmp[i] = x[i] + half * k[i]; }
+    fn(ctx, tmp, k);                                             /* k3 */
+    for (int i = 0; i < n; i++) { acc[i] += 2 * k[i]; tmp[i] = x[i] + dt_s * k[i]; }
+    fn(ctx, tmp, k);                                             /* k4 */
+    for (int i = 0; i < n; i++) x[i] += sixth * (acc[i] + k[i]);
+}
+
+void NAME(model_state_rest)(NAME(model_state) *x)
+{
+    memset(x, 0, sizeof *x);
+    x->q_bw[0] = 1;
+}
+
+typedef struct {
+    const NAME(model_params) *mp;
+    const NAME(model_input) *u;
+} NAME(seed_ctx);
+
+static void NAME(seed_deriv_fn)(void *ctx, const real_t *x, real_t *xdot)
+{
+    const NAME(seed_ctx) *c = ctx;
+    NAME(model_deriv)(c->mp, (const NAME(model_state) *)(const void *)x, c->u,
+                      (NAME(model_state) *)(void *)xdot);
+}
+
+void NAME(model_step_rk4)(const NAME(model_params) *mp, NAME(model_state) *x,
+                          const NAME(model_input) *u, real_t dt_s)
+{
+    NAME(seed_ctx) c = {mp, u};
+    NAME(rk4_step)(NAME(model_state_as_array)(x), NAME(model_state_len)(mp), dt_s,
+                   NAME(seed_deriv_fn), &c);
+    NAME(quat_normalize)(x->q_bw);
+    for (int i = 0; i < mp->n_rotors; i++)
+        if (x->phi_rad_s[i] < 0) x->phi_rad_s[i] = 0;
+}
