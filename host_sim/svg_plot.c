@@ -12,7 +12,6 @@
 
 #include <errno.h>
 #include <math.h>
-#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,7 +23,7 @@ enum { PANEL_UNUSED = 0, PANEL_TIME, PANEL_XY };
 typedef struct {
     char *name;        /* NULL: not in the legend */
     int colour;        /* 1..SVG_N_COLOURS */
-    int dashed;
+    int dashed, markers;
     double *x, *y;     /* n points; a NaN y marks a break */
     size_t n;
 } series_t;
@@ -422,6 +421,7 @@ static void pt_free(ptbuf_t *b)
 typedef struct {
     const double *x, *y;
     size_t sx, sy;
+    int join_gaps;     /* skip unusable points instead of breaking */
 } src_t;
 
 static double src_x(const src_t *s, size_t i)
@@ -468,6 +468,7 @@ static void decimate_columns(ptbuf_t *out, const src_t *s, size_t n,
     for (size_t i = 0; i < n; i++) {
         double x = src_x(s, i), y = src_y(s, i);
         if (!usable(x) || !usable(y)) {
+            if (s->join_gaps) continue;
             if (open) emit_run(out, s, first, imin, imax, last);
             open = 0;
             pt_break(out);
@@ -500,6 +501,7 @@ static void decimate_distance(ptbuf_t *out, const src_t *s, size_t n,
     for (size_t i = 0; i < n; i++) {
         double x = src_x(s, i), y = src_y(s, i);
         if (!usable(x) || !usable(y)) {
+            if (s->join_gaps) continue;
             if (has_pending) pt_push(out, src_x(s, pending), src_y(s, pending));
             has_pending = have = 0;
             pt_break(out);
@@ -534,7 +536,7 @@ int svg_series(svg_panel_t *p, const char *name, const double *x,
         p->series = ns;
         p->cap_series = cap;
     }
-    src_t s = {x, y, stride_x, stride_y};
+    src_t s = {x, y, stride_x, stride_y, (style & SVG_JOIN_GAPS) != 0};
     ptbuf_t b = {0};
     size_t n_usable = 0;
     double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY;
@@ -560,7 +562,7 @@ int svg_series(svg_panel_t *p, const char *name, const double *x,
         for (size_t i = 0; i < n; i++) {
             double xi = src_x(&s, i), yi = src_y(&s, i);
             if (usable(xi) && usable(yi)) pt_push(&b, xi, yi);
-            else pt_break(&b);
+            else if (!s.join_gaps) pt_break(&b);
         }
     }
     int fail = b.fail;
@@ -583,6 +585,7 @@ int svg_series(svg_panel_t *p, const char *name, const double *x,
     se->name = nm;
     se->colour = colour;
     se->dashed = (style & SVG_DASHED) != 0;
+    se->markers = (style & SVG_MARKERS) != 0;
     se->x = b.x;
     se->y = b.y;
     se->n = b.n;
@@ -723,7 +726,7 @@ static void series_to_pixels(const svg_panel_t *p, const layout_t *L,
                              const series_t *se, ptbuf_t *out)
 {
     ptbuf_t dec = {0};
-    src_t s = {se->x, se->y, 1, 1};
+    src_t s = {se->x, se->y, 1, 1, 0};
     if (p->kind == PANEL_TIME) {
         double sc = L->bw / (L->ax.hi - L->ax.lo);
         columns_t c = {L->ax.lo, sc, -2, (long)L->bw + 2};
@@ -738,16 +741,21 @@ static void series_to_pixels(const svg_panel_t *p, const layout_t *L,
     double cy0 = L->ay.lo - my, cy1 = L->ay.hi + my;
     int open = 0;              /* an output polyline is open */
     double lpx = 0, lpy = 0;   /* last pixel point written */
+    double dot_x = -1e9, dot_y = -1e9;   /* last lone dot: no stacks of them */
     for (size_t i = 0; i < dec.n; i++) {
         if (isnan(dec.y[i])) { pt_break(out); open = 0; continue; }
         int first_of_run = (i == 0 || isnan(dec.y[i - 1]));
         int last_of_run = (i + 1 == dec.n || isnan(dec.y[i + 1]));
         if (first_of_run && last_of_run) {         /* isolated point: a dot */
             double x = dec.x[i], y = dec.y[i];
-            if (x >= cx0 && x <= cx1 && y >= cy0 && y <= cy1) {
+            double px = map_x(L, x), py = map_y(L, y);
+            if (x >= cx0 && x <= cx1 && y >= cy0 && y <= cy1 &&
+                (fabs(px - dot_x) >= 1.0 || fabs(py - dot_y) >= 1.0)) {
                 pt_break(out);
-                pt_push(out, map_x(L, x), map_y(L, y));
+                pt_push(out, px, py);
                 pt_break(out);
+                dot_x = px;
+                dot_y = py;
             }
             open = 0;
             continue;
@@ -941,21 +949,49 @@ static void put_polylines(FILE *f, const ptbuf_t *b, const series_t *se)
         if (isnan(b->y[i])) { i++; continue; }
         size_t j = i;
         while (j < b->n && !isnan(b->y[j])) j++;
+        if (j - i == 1) {   /* a lone point between gaps: a dot */
+            fputs("<circle class=\"series-dot\" cx=\"", f); put_px(f, b->x[i]);
+            fputs("\" cy=\"", f); put_px(f, b->y[i]);
+            fprintf(f, "\" r=\"2\" fill=\"%s\"/>\n", palette[se->colour]);
+            i = j;
+            continue;
+        }
         fprintf(f, "<polyline class=\"series\" fill=\"none\" stroke=\"%s\" "
                    "stroke-width=\"%.1f\"%s stroke-linejoin=\"round\" "
                    "stroke-linecap=\"round\" points=\"",
                 palette[se->colour], width, dash);
-        size_t count = j - i;
         for (size_t k = i; k < j; k++) {
             if (k > i) fputc((k - i) % 12 == 0 ? '\n' : ' ', f);
             put_px(f, b->x[k]); fputc(',', f); put_px(f, b->y[k]);
         }
-        if (count == 1) {   /* a lone point: zero-length line, round caps */
-            fputc(' ', f);
-            put_px(f, b->x[i]); fputc(',', f); put_px(f, b->y[i]);
-        }
         fputs("\"/>\n", f);
         i = j;
+    }
+}
+
+/* Start dot and end square of a series, where they are inside the box. */
+static void put_markers(FILE *f, const layout_t *L, const series_t *se)
+{
+    size_t first = se->n, last = se->n;
+    for (size_t i = 0; i < se->n; i++)
+        if (!isnan(se->y[i])) { if (first == se->n) first = i; last = i; }
+    if (first == se->n) return;
+    for (int k = 0; k < 2; k++) {
+        size_t i = k ? last : first;
+        double x = se->x[i], y = se->y[i];
+        if (x < L->ax.lo || x > L->ax.hi || y < L->ay.lo || y > L->ay.hi) continue;
+        double px = map_x(L, x), py = map_y(L, y);
+        if (k == 0) {
+            fputs("<circle class=\"marker-start\" cx=\"", f); put_px(f, px);
+            fputs("\" cy=\"", f); put_px(f, py);
+            fputs("\" r=\"3.5\"", f);
+        } else {
+            fputs("<rect class=\"marker-end\" x=\"", f); put_px(f, px - 3.5);
+            fputs("\" y=\"", f); put_px(f, py - 3.5);
+            fputs("\" width=\"7\" height=\"7\"", f);
+        }
+        fprintf(f, " fill=\"%s\" stroke=\"#ffffff\" stroke-width=\"1\"/>\n",
+                palette[se->colour]);
     }
 }
 
@@ -983,8 +1019,14 @@ static void write_panel(FILE *f, const svg_panel_t *p, const layout_t *L,
     }
     fputs("</g>\n", f);
 
-    for (size_t s = 0; s < p->n_series; s++)
-        put_polylines(f, &L->lines[s], &p->series[s]);
+    /* Dashed lines (setpoints, references) first, so the measured lines
+     * they coincide with stay visible on top. */
+    for (int pass = 0; pass < 2; pass++)
+        for (size_t s = 0; s < p->n_series; s++) {
+            if (p->series[s].dashed != (pass == 0)) continue;
+            put_polylines(f, &L->lines[s], &p->series[s]);
+            if (p->series[s].markers) put_markers(f, L, &p->series[s]);
+        }
 
     if (!L->has_data)
         put_text_el(f, "no-data", bx + bw / 2, by + bh / 2 + 4, "middle",

@@ -5,7 +5,10 @@
  * pixel column keeping each column's min and max, so peaks survive) or an XY
  * panel (e.g. the trajectory y over x, optionally with equal scales). Series
  * are lines: a name for the legend, a palette colour, solid or dashed
- * (setpoints). Ranges are automatic unless set; ticks are 1, 2 or 5 x 10^k.
+ * (setpoints; drawn beneath the solid lines). Ranges are automatic unless
+ * set; ticks are 1, 2 or 5 x 10^k. The legend goes in the box corner that
+ * covers the least line; if every corner covers some, the y range gets
+ * headroom for it.
  * Non-finite points (NaN, inf) and |values| > SVG_MAX_ABS break a line.
  *
  * Typical use, with a row-major log of ncol doubles per row:
@@ -27,8 +30,9 @@
 typedef struct svg_figure svg_figure_t;
 typedef struct svg_panel svg_panel_t;
 
-/* Series style: a colour, optionally | SVG_DASHED. SVG_AUTO takes the next
- * palette colour not yet used explicitly or automatically in the panel. */
+/* Series style: a colour, optionally | SVG_DASHED | SVG_MARKERS |
+ * SVG_JOIN_GAPS. SVG_AUTO takes the next palette colour not yet used
+ * explicitly or automatically in the panel. */
 enum svg_colour {
     SVG_AUTO = 0,
     SVG_BLUE, SVG_RED, SVG_GREEN, SVG_ORANGE, SVG_PURPLE,
@@ -36,6 +40,12 @@ enum svg_colour {
     SVG_N_COLOURS = SVG_CYAN /* number of palette colours */
 };
 #define SVG_DASHED 0x100
+/* Marks the first point with a dot and the last with a square (where a
+ * trajectory starts and ends). */
+#define SVG_MARKERS 0x200
+/* Joins the line across NaN/inf points instead of breaking it (a column
+ * logged at a lower rate, NaN between its samples). */
+#define SVG_JOIN_GAPS 0x400
 #define SVG_COLOUR_MASK 0xff
 
 /* Values beyond this magnitude are treated like NaN (keeps all tick and
@@ -93,12 +103,13 @@ void svg_figure_free(svg_figure_t *fig);
 /* Nice ticks for an axis over [*lo, *hi] (finite, *lo < *hi, |.| <= 1e300,
  * span >= 1e-290 and >= 1e-12 of the magnitude so ticks are representable):
  * a step s = {1, 2, 5} x 10^k and the multiples of s inside the range, at
- * least min_n and at most max_n of them (2 <= min_n <= max_n, max_n <=
- * min_n*2 is the tight case that always works), the count nearest the middle
- * preferred. When no step gives such a count (the 2 -> 5 gap), the range is
- * widened outward to the next multiple of the larger step on the side that
- * needs less. Writes up to cap ticks, ascending, and the step to *step;
- * returns the tick count, or -1 on bad input. */
+ * least min_n and at most max_n of them (2 <= min_n <= max_n), the count
+ * nearest (min_n + max_n) / 2 preferred, ties to the larger step. When no
+ * step gives such a count (e.g. step 2 gives 9 and step 5 gives 3), the
+ * range is widened outward, by less than one step, to further multiples of
+ * the larger step, the cheaper side first. So the ticks cover the range: no
+ * gap of a full step at either end. Writes up to cap ticks, ascending, and
+ * the step to *step; returns the tick count, or -1 on bad input. */
 int svg_nice_ticks(double *lo, double *hi, int min_n, int max_n,
                    double *ticks, int cap, double *step);
 

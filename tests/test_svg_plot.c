@@ -133,7 +133,8 @@ static int numeric_attr(const char *name)
 {
     static const char *names[] = {"x", "y", "x1", "y1", "x2", "y2", "width",
                                   "height", "points", "d", "transform",
-                                  "viewBox", "rx", "stroke-width", "font-size"};
+                                  "viewBox", "rx", "stroke-width", "font-size",
+                                  "cx", "cy", "r"};
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
         if (strcmp(name, names[i]) == 0) return 1;
     return 0;
@@ -645,7 +646,7 @@ TEST(sample_figure_is_well_formed)
     svg_series(p, "vcc", &log[0], &log[5], n, nc, nc, SVG_AUTO);
     svg_series(p, "all NaN", &log[0], &log[6], n, nc, nc, SVG_AUTO);
     p = svg_panel_xy(f, 4, "Path", "x, m", "y, m", 1);
-    svg_series(p, "path", &log[3], &log[7], n, nc, nc, SVG_BLUE);
+    svg_series(p, "path", &log[3], &log[7], n, nc, nc, SVG_BLUE | SVG_MARKERS);
     svg_series(p, "setpoint", &log[3], &log[4], n, nc, nc, SVG_BLUE | SVG_DASHED);
     svg_panel(f, 5, "No data", "time, s", "nothing, 1");
     const char *keep = getenv("SVG_PLOT_KEEP");   /* a path: keep the sample */
@@ -798,6 +799,54 @@ TEST(nan_and_inf_split_the_line)
     doc_free(&d);
 }
 
+/* Counts the polylines and lone dots of a one-series panel. */
+static int count_pieces(const double *x, const double *y, size_t n, int style,
+                        int *lines, int *dots, size_t *points)
+{
+    svg_figure_t *f = svg_figure_new(NULL, 1, 1);
+    svg_series(svg_panel(f, 0, "pieces", "time, s", "y, 1"), "y", x, y, n, 1, 1,
+               style);
+    const char *path = tmp_path("pieces");
+    int rc = svg_figure_write(f, path);
+    svg_figure_free(f);
+    doc_t d;
+    if (rc != 0 || load_doc(path, &d, NULL) != 0) {
+        remove(path);
+        doc_free(&d);
+        return -1;
+    }
+    remove(path);
+    *lines = *dots = 0;
+    *points = 0;
+    for (size_t i = 0; i < d.n; i++) {
+        if (is_class(&d.el[i], "series")) {
+            double px[1], py[1];
+            (*lines)++;
+            *points += parse_points(attr(&d.el[i], "points"), px, py, 0);
+        }
+        if (is_class(&d.el[i], "series-dot")) (*dots)++;
+    }
+    doc_free(&d);
+    return 0;
+}
+
+TEST(lone_points_and_joined_gaps)
+{
+    enum { N = 50 };
+    double x[N], y[N];
+    for (int i = 0; i < N; i++) { x[i] = i; y[i] = (i % 2) ? NAN : sin(0.3 * i); }
+    int lines, dots;
+    size_t pts;
+    /* Every other sample NaN: 25 lone points, drawn as dots (more than a
+     * pixel apart at ~10 px per sample). */
+    CHECK(count_pieces(x, y, N, SVG_AUTO, &lines, &dots, &pts) == 0, "figure");
+    CHECK(lines == 0 && dots == 25, "lines %d dots %d", lines, dots);
+    /* The same column joined across its gaps: one line through 25 points. */
+    CHECK(count_pieces(x, y, N, SVG_JOIN_GAPS, &lines, &dots, &pts) == 0, "figure");
+    CHECK(lines == 1 && dots == 0 && pts == 25, "lines %d dots %d points %zu",
+          lines, dots, pts);
+}
+
 TEST(long_series_is_decimated_without_losing_peaks)
 {
     size_t n = 500000;
@@ -901,7 +950,7 @@ TEST(fixed_limits_clip_lines_at_the_box)
 
 TEST(equal_aspect_keeps_circles_round)
 {
-    enum { N = 361 };
+    enum { N = 271 };   /* three quarters: 0 .. 270 degrees, full extents */
     double x[N], y[N];
     for (int i = 0; i < N; i++) {
         x[i] = 3.0 + cos(i * PI / 180.0);
@@ -909,7 +958,7 @@ TEST(equal_aspect_keeps_circles_round)
     }
     svg_figure_t *f = svg_figure_new("trajectory", 2, 1);
     svg_panel_t *p = svg_panel_xy(f, 1, "path", "x, m", "y, m", 1);
-    svg_series(p, "path", x, y, N, 1, 1, SVG_BLUE);
+    svg_series(p, "path", x, y, N, 1, 1, SVG_BLUE | SVG_MARKERS);
     const char *path = tmp_path("aspect");
     CHECK(svg_figure_write(f, path) == 0, "write");
     svg_figure_free(f);
@@ -924,18 +973,37 @@ TEST(equal_aspect_keeps_circles_round)
         return;
     }
     double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    double start[2] = {NAN, NAN}, end[2] = {NAN, NAN};
     size_t total = 0;
-    for (size_t i = pr.first; i < pr.last; i++)
-        if (is_class(&d.el[i], "series")) {
+    int n_start = 0, n_end = 0;
+    for (size_t i = pr.first; i < pr.last; i++) {
+        const element_t *e = &d.el[i];
+        if (is_class(e, "series")) {
             double px[N + 8], py[N + 8];
-            size_t np = parse_points(attr(&d.el[i], "points"), px, py, N + 8);
+            size_t np = parse_points(attr(e, "points"), px, py, N + 8);
             for (size_t k = 0; k < np && k < N + 8; k++) {
                 x0 = fmin(x0, px[k]); x1 = fmax(x1, px[k]);
                 y0 = fmin(y0, py[k]); y1 = fmax(y1, py[k]);
             }
+            if (np > 0 && np <= N + 8) {
+                if (total == 0) { start[0] = px[0]; start[1] = py[0]; }
+                end[0] = px[np - 1]; end[1] = py[np - 1];
+            }
             total += np;
         }
+        if (is_class(e, "marker-start")) {
+            n_start++;
+            CHECK_NEAR(attr_num(e, "cx"), start[0], 0.01);
+            CHECK_NEAR(attr_num(e, "cy"), start[1], 0.01);
+        }
+        if (is_class(e, "marker-end")) {
+            n_end++;
+            CHECK_NEAR(attr_num(e, "x") + 0.5 * attr_num(e, "width"), end[0], 0.01);
+            CHECK_NEAR(attr_num(e, "y") + 0.5 * attr_num(e, "height"), end[1], 0.01);
+        }
+    }
     CHECK(total > 20, "%zu points", total);
+    CHECK(n_start == 1 && n_end == 1, "markers %d %d", n_start, n_end);
     CHECK_REL(x1 - x0, (y1 - y0) / 0.999, 0.01);
     /* Grid spacing in pixels per metre is the same on both axes. */
     double gx[16], gy[16], vx[16], vy[16];
@@ -1156,6 +1224,7 @@ int main(void)
     RUN(sample_figure_is_well_formed);
     RUN(polyline_maps_data_linearly_into_the_box);
     RUN(nan_and_inf_split_the_line);
+    RUN(lone_points_and_joined_gaps);
     RUN(long_series_is_decimated_without_losing_peaks);
     RUN(fixed_limits_clip_lines_at_the_box);
     RUN(equal_aspect_keeps_circles_round);
