@@ -11,6 +11,8 @@ typedef struct {
 
 static const command_t COMMANDS[] = {
     {"open-loop", cmd_open_loop, "the plant alone under constant duties (seed Section 4)"},
+    {"bench", cmd_bench, "firmware bench mode in SITL: drive a motor through a profile, log it"},
+    {"benchfit", cmd_benchfit, "fit C_L, kappa, K_t, R, J from a motor bench log"},
 };
 
 static void usage(FILE *f)

@@ -490,8 +490,8 @@ void bf_fit_dynamics(const bf_data_t *d, const bf_fit_opts_t *o, bf_result_t *r)
     th->ci95 = theta * tq * sqrt(var_u);
     th->rms = sqrt(sse / (double)n);
     th->n = n;
-    snprintf(th->how, sizeof th->how, "motor ODE fitted to %zu speed samples after %zu duty steps, "
-             "RMS residual %.3g rad/s", n, c.n_win, th->rms);
+    snprintf(th->how, sizeof th->how, "motor ODE fitted to %zu speed samples after %zu duty steps%s", n,
+             c.n_win, d->n_motors > 1 ? " (all motors)" : "");
     if (o->fit_delay) {
         r->delay.ok = 1;
         r->delay.value = delay;

@@ -213,8 +213,9 @@ static void fit_through_origin(const double *x, const double *y, size_t n, bf_ta
     }
     double v = ls.x[0];
     *c = v;
-    got(est, fabs(v), ls.ci95[0], ls.rms, m, "%s, %zu steady points, RMS residual %.3g %s%s", what, m,
-        ls.rms, unit_rms, v < 0 ? " (logged with negative sign: magnitude used)" : "");
+    (void)unit_rms;
+    got(est, fabs(v), ls.ci95[0], ls.rms, m, "%s, %zu steady points%s", what, m,
+        v < 0 ? " (logged with negative sign: magnitude used)" : "");
     if (offset) {
         if (p == 2) got(offset, ls.x[1], ls.ci95[1], ls.rms, m, "fitted offset");
         else if (tare == BF_TARE_ZERO && n_zero) got(offset, y0, NAN, NAN, n_zero, "mean of %zu zero-speed rows", n_zero);
@@ -289,7 +290,8 @@ static void fit_torque(const bf_data_t *d, const bf_sample_t *pt, size_t np, con
     free(y);
 }
 
-static void fit_steady_motor(const bf_data_t *d, const bf_sample_t *pt, size_t np, bf_result_t *r)
+static void fit_steady_motor(const bf_data_t *d, const bf_sample_t *pt, size_t np, const bf_fit_opts_t *o,
+                             bf_result_t *r)
 {
     if (!d->has_duty) { missing(&r->k_t, "no duty column"); missing(&r->c2, "no duty column"); return; }
     if (!d->has_vcc) {
@@ -303,7 +305,7 @@ static void fit_steady_motor(const bf_data_t *d, const bf_sample_t *pt, size_t n
     size_t n = 0, n_stalled = 0;
     for (size_t k = 0; k < np; k++) {
         const bf_sample_t *s = &pt[k];
-        if (!isfinite(s->duty) || !isfinite(s->vcc_v) || !(s->duty > 0)) continue;
+        if (!isfinite(s->duty) || !isfinite(s->vcc_v) || !(s->duty > 0) || s->duty < o->duty_min) continue;
         for (int m = 0; m < d->n_motors; m++) {
             double phi = s->phi_rad_s[m];
             if (!isfinite(phi)) continue;
@@ -328,7 +330,7 @@ static void fit_steady_motor(const bf_data_t *d, const bf_sample_t *pt, size_t n
         return;
     }
     got(&r->k_t, ls.x[0], ls.ci95[0], ls.rms, n,
-        "loaded steady state Vcc alpha = K_t phi + c2 phi^2, %zu motor points, RMS residual %.3g V", n, ls.rms);
+        "loaded steady state Vcc alpha = K_t phi + c2 phi^2, %zu motor points", n);
     got(&r->c2, ls.x[1], ls.ci95[1], ls.rms, n, "same fit");
     for (int i = 0; i < 2; i++)
         for (int j = 0; j < 2; j++) r->kt_c2_cov[i][j] = ls.cov[i][j];
@@ -336,7 +338,8 @@ static void fit_steady_motor(const bf_data_t *d, const bf_sample_t *pt, size_t n
 }
 
 /* i = i0 + g sum_m alpha (Vcc alpha - K_t phi_m), g = 1/R, for a given K_t */
-static int current_fit(const bf_data_t *d, const bf_sample_t *pt, size_t np, double kt, bf_lsq_t *ls)
+static int current_fit(const bf_data_t *d, const bf_sample_t *pt, size_t np, double duty_min, double kt,
+                       bf_lsq_t *ls)
 {
     double *b = malloc((np + 1) * 2 * sizeof *b), *y = malloc((np + 1) * sizeof *y);
     if (!b || !y) { free(b); free(y); return -1; }
@@ -344,7 +347,8 @@ static int current_fit(const bf_data_t *d, const bf_sample_t *pt, size_t np, dou
     for (size_t k = 0; k < np; k++) {
         const bf_sample_t *s = &pt[k];
         double ss;
-        if (!isfinite(s->current_a) || !isfinite(s->duty) || !isfinite(s->vcc_v) || !speeds(d, s, &ss))
+        if (!isfinite(s->current_a) || !isfinite(s->duty) || !isfinite(s->vcc_v) || !speeds(d, s, &ss) ||
+            s->duty < duty_min)
             continue;
         double x = 0;
         for (int m = 0; m < d->n_motors; m++) x += s->duty * (s->vcc_v * s->duty - kt * s->phi_rad_s[m]);
@@ -359,7 +363,8 @@ static int current_fit(const bf_data_t *d, const bf_sample_t *pt, size_t np, dou
     return rc;
 }
 
-static void fit_current(const bf_data_t *d, const bf_sample_t *pt, size_t np, bf_result_t *r)
+static void fit_current(const bf_data_t *d, const bf_sample_t *pt, size_t np, const bf_fit_opts_t *o,
+                        bf_result_t *r)
 {
     missing(&r->r_current, "no current column");
     missing(&r->i0_a, "no current column");
@@ -370,7 +375,7 @@ static void fit_current(const bf_data_t *d, const bf_sample_t *pt, size_t np, bf
         return;
     }
     bf_lsq_t ls;
-    int rc = current_fit(d, pt, np, r->k_t.value, &ls);
+    int rc = current_fit(d, pt, np, o->duty_min, r->k_t.value, &ls);
     if (rc) {
         missing(&r->r_current, rc == -1 ? "too few steady points with current (need 3)"
                                         : "current points at one operating point");
@@ -383,12 +388,12 @@ static void fit_current(const bf_data_t *d, const bf_sample_t *pt, size_t np, bf
          * spread from K_t's own standard error to the conditional interval */
         double se_kt = r->k_t.ci95 / bf_t975((double)r->k_t.n - 2), dr = 0;
         bf_lsq_t lp, lm;
-        if (se_kt > 0 && current_fit(d, pt, np, r->k_t.value + se_kt, &lp) == 0 &&
-            current_fit(d, pt, np, r->k_t.value - se_kt, &lm) == 0 && lp.x[0] > 0 && lm.x[0] > 0)
+        if (se_kt > 0 && current_fit(d, pt, np, o->duty_min, r->k_t.value + se_kt, &lp) == 0 &&
+            current_fit(d, pt, np, o->duty_min, r->k_t.value - se_kt, &lm) == 0 && lp.x[0] > 0 && lm.x[0] > 0)
             dr = 0.5 * (1 / lp.x[0] - 1 / lm.x[0]);
         double se_r = sqrt(pow(ls.ci95[0] / t / (g * g), 2) + dr * dr);
         got(&r->r_current, 1 / g, t * se_r, ls.rms, ls.n,
-            "current i = i0 + sum alpha (Vcc alpha - K_t phi)/R, %zu points, RMS residual %.3g A", ls.n, ls.rms);
+            "current i = i0 + sum alpha (Vcc alpha - K_t phi)/R, %zu points", ls.n);
         got(&r->i0_a, ls.x[1], ls.ci95[1], ls.rms, ls.n, "same fit (current drawn at zero duty)");
     }
     /* K_t and R from the current alone: i = i0 + (1/R) sum alpha^2 Vcc - (K_t/R) sum alpha phi */
@@ -398,7 +403,8 @@ static void fit_current(const bf_data_t *d, const bf_sample_t *pt, size_t np, bf
     for (size_t k = 0; k < np; k++) {
         const bf_sample_t *s = &pt[k];
         double ss;
-        if (!isfinite(s->current_a) || !isfinite(s->duty) || !isfinite(s->vcc_v) || !speeds(d, s, &ss))
+        if (!isfinite(s->current_a) || !isfinite(s->duty) || !isfinite(s->vcc_v) || !speeds(d, s, &ss) ||
+            s->duty < o->duty_min)
             continue;
         double sum_phi = 0;
         for (int m = 0; m < d->n_motors; m++) sum_phi += s->phi_rad_s[m];
@@ -473,7 +479,7 @@ static void kt_table(const bf_data_t *d, const bf_sample_t *pt, size_t np, const
     for (size_t k = 0; k < np; k++) {
         const bf_sample_t *p = &pt[k];
         if (!isfinite(p->duty) || !isfinite(p->vcc_v) || !(p->duty > 0)) continue;
-        int b = (int)(p->duty / w);
+        int b = (int)(p->duty / w + 1e-6); /* a logged 0.79999 belongs with 0.8 */
         if (b >= nb) b = nb - 1;
         for (int m = 0; m < d->n_motors; m++) {
             double phi = p->phi_rad_s[m];
@@ -533,8 +539,8 @@ int bf_fit(const bf_data_t *d, const bf_fit_opts_t *o, bf_result_t *r)
     double thrust_sign;
     fit_thrust(d, pt, np, o, r, &thrust_sign);
     fit_torque(d, pt, np, o, r, thrust_sign);
-    fit_steady_motor(d, pt, np, r);
-    fit_current(d, pt, np, r);
+    fit_steady_motor(d, pt, np, o, r);
+    fit_current(d, pt, np, o, r);
     combine(r);
     kt_table(d, pt, np, o, r);
     free(pt);

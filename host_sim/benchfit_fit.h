@@ -31,6 +31,8 @@ typedef struct {
     double steady_tol;        /* duty change tolerated within a hold (0.002) */
     double step_min;          /* a duty step for the J fit: at least this change (0.02) */
     double bin_width;         /* duty bin of the K_t(alpha) table (0.05) */
+    double duty_min;          /* K_t, c2 and current fits use duties >= this (0; an ESC's
+                                 dead band or a brushed motor's stiction sits below) */
     bf_tare_t tare;           /* thrust/torque offset: none (through the origin), zero-speed mean, or fitted */
     double hover_thrust_n;    /* per rotor, for the hover time constant (0 = none) */
     double delay_s;           /* fixed input delay for the J fit (s) */

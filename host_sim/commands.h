@@ -4,5 +4,7 @@
 #define HOST_SIM_COMMANDS_H
 
 int cmd_open_loop(int argc, char **argv);
+int cmd_bench(int argc, char **argv);
+int cmd_benchfit(int argc, char **argv);
 
 #endif

@@ -1,0 +1,146 @@
+/* host_sim/cmd_bench.c - `anyrotor bench`: the firmware's bench mode
+ * (firmware/bench_mode.h) in SITL against the plant; writes the CSV bench log
+ * (host_sim/benchfit_sitl.h) that `anyrotor benchfit` reads, and optionally the
+ * raw binary link records. */
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "host_sim/airframe_file.h"
+#include "host_sim/benchfit_sitl.h"
+#include "host_sim/cli.h"
+#include "host_sim/commands.h"
+
+static void help(void)
+{
+    printf("usage: anyrotor bench --airframe F [options]\n"
+           "  --airframe F     airframe file (motor, propeller, battery, motor_poles)\n"
+           "  --motor N|all    ESC to drive, 1-based (default 1), or all\n"
+           "  --profile P      steps | identify (default) | a list of segments:\n"
+           "                   step:DUTY:HOLD, ramp:DUTY:TIME:HOLD, chirp:DUTY:AMP:F0:F1:TIME:HOLD\n"
+           "  --duty-max D     safety ceiling on the duty (default 1)\n"
+           "  --ramp-down R    end-of-profile ramp, duty per second (default 2)\n"
+           "  --current-max A  abort above this battery current (default: none)\n"
+           "  --vbat-min V     abort below this battery voltage (default: none)\n"
+           "  --rate HZ        loop and log rate (default 1000)\n"
+           "  --extras LIST    plant extras: battery (default), none, all, or battery,esc,gyro,drag\n"
+           "  --noise          realistic sensor noise: rpm 0.5 %%, thrust and torque 1 %%,\n"
+           "                   10 mV, 20 mA, loop jitter 0.1 loop, 1 %% empty cells\n"
+           "  --seed N         noise seed (default 1)\n"
+           "  --csv F          write the CSV bench log\n"
+           "  --bin F          write the binary link records\n"
+           "  --no-load-cell   leave thrust and torque out of the log (a plain ESC log)\n");
+}
+
+int cmd_bench(int argc, char **argv)
+{
+    cli_opt_t opt[] = {{"--airframe", 1, NULL},  {"--motor", 1, NULL},     {"--profile", 1, NULL},
+                       {"--duty-max", 1, NULL},  {"--ramp-down", 1, NULL}, {"--current-max", 1, NULL},
+                       {"--vbat-min", 1, NULL},  {"--rate", 1, NULL},      {"--extras", 1, NULL},
+                       {"--noise", 0, NULL},     {"--seed", 1, NULL},      {"--csv", 1, NULL},
+                       {"--bin", 1, NULL},       {"--no-load-cell", 0, NULL}, {"--help", 0, NULL}};
+    const size_t n_opt = sizeof opt / sizeof opt[0];
+    if (cli_parse("bench", argc, argv, opt, n_opt)) return 2;
+    if (cli_get(opt, n_opt, "--help")) { help(); return 0; }
+    const char *af_path = cli_get(opt, n_opt, "--airframe"), *s;
+    if (!af_path) {
+        fprintf(stderr, "anyrotor bench: --airframe is required\n");
+        return 2;
+    }
+    airframe_t af;
+    char err[256];
+    if (airframe_load(af_path, &af, err, sizeof err)) {
+        fprintf(stderr, "anyrotor bench: %s\n", err);
+        return 1;
+    }
+    bench_cfg_t cfg;
+    memset(&cfg, 0, sizeof cfg);
+    cfg.n_rotors = af.n_rotors;
+    cfg.motor_mask = 1;
+    cfg.duty_max = 1.0f;
+    cfg.ramp_down_per_s = 2.0f;
+    cfg.link_timeout_s = 0.5f;
+    if ((s = cli_get(opt, n_opt, "--motor"))) {
+        double m;
+        if (strcmp(s, "all") == 0) {
+            cfg.motor_mask = (af.n_rotors >= 32) ? 0xFFFFFFFFu : ((1u << af.n_rotors) - 1u);
+        } else if (cli_number(s, &m) == 0 && m == (int)m && m >= 1 && m <= af.n_rotors) {
+            cfg.motor_mask = 1u << ((int)m - 1);
+        } else {
+            fprintf(stderr, "anyrotor bench: --motor is 1..%d or all\n", af.n_rotors);
+            return 2;
+        }
+    }
+    char msg[256];
+    if (bf_profile_parse((s = cli_get(opt, n_opt, "--profile")) ? s : "identify", &cfg.profile, msg, sizeof msg)) {
+        fprintf(stderr, "anyrotor bench: %s\n", msg);
+        return 2;
+    }
+    struct { const char *name; float *dst; double lo, hi; } fl[] = {
+        {"--duty-max", &cfg.duty_max, 1e-3, 1}, {"--ramp-down", &cfg.ramp_down_per_s, 0.01, 1e3},
+        {"--current-max", &cfg.current_max_a, 1e-3, 1e4}, {"--vbat-min", &cfg.vbat_min_v, 1e-3, 1e3}};
+    for (size_t i = 0; i < sizeof fl / sizeof fl[0]; i++) {
+        double v;
+        if (!(s = cli_get(opt, n_opt, fl[i].name))) continue;
+        if (cli_number(s, &v) || !(v >= fl[i].lo && v <= fl[i].hi)) {
+            fprintf(stderr, "anyrotor bench: %s must be in [%g, %g]\n", fl[i].name, fl[i].lo, fl[i].hi);
+            return 2;
+        }
+        *fl[i].dst = (float)v;
+    }
+    bf_sitl_opts_t so;
+    bf_sitl_opts_default(&so);
+    so.load_cell = cli_get(opt, n_opt, "--no-load-cell") == NULL;
+    if ((s = cli_get(opt, n_opt, "--rate")) && (cli_number(s, &so.rate_hz) || !(so.rate_hz >= 10 && so.rate_hz <= 1e5))) {
+        fprintf(stderr, "anyrotor bench: --rate must be in [10, 1e5] Hz\n");
+        return 2;
+    }
+    if ((s = cli_get(opt, n_opt, "--seed"))) {
+        double v;
+        if (cli_number(s, &v) || v < 0 || v != (double)(unsigned long long)v) {
+            fprintf(stderr, "anyrotor bench: --seed must be a non-negative integer\n");
+            return 2;
+        }
+        so.seed = (unsigned long long)v;
+    }
+    if (cli_get(opt, n_opt, "--noise")) {
+        so.noise_rpm_rel = 0.005;
+        so.noise_thrust_rel = so.noise_torque_rel = 0.01;
+        so.noise_v_abs = 0.01;
+        so.noise_i_abs = 0.02;
+        so.jitter_s = 0.1 / so.rate_hz;
+        so.missing_frac = 0.01;
+    }
+    plant_extras_t ex;
+    if (plant_extras_parse((s = cli_get(opt, n_opt, "--extras")) ? s : "battery", &ex)) {
+        fprintf(stderr, "anyrotor bench: --extras: expected none, all or a list of battery,esc,gyro,drag\n");
+        return 2;
+    }
+    FILE *csv = NULL, *bin = NULL;
+    const char *csv_path = cli_get(opt, n_opt, "--csv"), *bin_path = cli_get(opt, n_opt, "--bin");
+    if (csv_path && !(csv = fopen(csv_path, "w"))) {
+        fprintf(stderr, "anyrotor bench: cannot write %s: %s\n", csv_path, strerror(errno));
+        return 1;
+    }
+    if (bin_path && !(bin = fopen(bin_path, "wb"))) {
+        fprintf(stderr, "anyrotor bench: cannot write %s: %s\n", bin_path, strerror(errno));
+        if (csv) fclose(csv);
+        return 1;
+    }
+    bf_sitl_summary_t sum;
+    int rc = bf_sitl_run(&af, &ex, &cfg, &so, csv, bin, &sum, msg, sizeof msg);
+    if (csv && fclose(csv) && rc == 0) { snprintf(msg, sizeof msg, "cannot write %s", csv_path); rc = -1; }
+    if (bin && fclose(bin) && rc == 0) { snprintf(msg, sizeof msg, "cannot write %s", bin_path); rc = -1; }
+    if (rc) {
+        fprintf(stderr, "anyrotor bench: %s\n", msg);
+        return 1;
+    }
+    printf("bench %s: %d segment%s, %.3f s, %ld records at %g Hz, max speed %.1f rad/s, %s%s%s\n", af.name,
+           cfg.profile.n_segments, cfg.profile.n_segments == 1 ? "" : "s", sum.duration_s, sum.rows, so.rate_hz,
+           sum.phi_max_rad_s, bench_state_name(sum.final_state),
+           sum.final_state == BENCH_ABORTED ? ": " : "",
+           sum.final_state == BENCH_ABORTED ? bench_abort_name(sum.abort_reason) : "");
+    if (csv_path) printf("  wrote %s\n", csv_path);
+    if (bin_path) printf("  wrote %s\n", bin_path);
+    return sum.final_state == BENCH_DONE ? 0 : 3;
+}
