@@ -605,7 +605,9 @@ int bf_read_csv(const char *buf, size_t len, const char *name, const bf_read_opt
     int poles = o->poles > 0 ? o->poles : poles_meta;
     if (o->poles > 0 && poles_meta > 0 && o->poles != poles_meta)
         note(d, "--poles %d overrides the log's poles %d", o->poles, poles_meta);
-    int n_motors = 0;
+    int n_motors = 0, erpm_ignored[BF_MAX_MOTORS];
+    size_t speed_count[BF_MAX_MOTORS] = {0};
+    for (int m = 0; m < BF_MAX_MOTORS; m++) erpm_ignored[m] = -1;
     for (int m = 0; m < BF_MAX_MOTORS; m++)
         if (pick[Q_RPM][m] >= 0 || pick[Q_ERPM][m] >= 0) n_motors = m + 1;
     if (n_motors == 0) {
@@ -627,6 +629,7 @@ int bf_read_csv(const char *buf, size_t len, const char *name, const bf_read_opt
             }
             if (poles <= 0) {
                 note(d, "'%s' ignored (electrical speed, no --poles)", cols[pick[Q_ERPM][m]].header);
+                erpm_ignored[m] = pick[Q_ERPM][m];
                 pick[Q_ERPM][m] = -1;
             } else if (poles % 2 != 0 || poles > 200) {
                 fail(&cx, 0, "poles must be an even number of magnet poles in 2..200, not %d", poles);
@@ -763,6 +766,7 @@ int bf_read_csv(const char *buf, size_t len, const char *name, const bf_read_opt
                 if (which) phi /= poles / 2;
                 if (phi < 0) { phi = -phi; neg_speed = 1; }
                 smp.phi_rad_s[m] = phi;
+                speed_count[m]++;
                 any = 1;
             }
         }
@@ -786,6 +790,16 @@ int bf_read_csv(const char *buf, size_t len, const char *name, const bf_read_opt
     free(row_store);
     if (d->n == 0) {
         fail(&cx, 0, "no data rows after the header (line %ld)", header_line);
+        goto out;
+    }
+    for (int m = 0; m < n_motors; m++) {
+        if (speed_count[m]) continue;
+        int c = pick[Q_RPM][m] >= 0 ? pick[Q_RPM][m] : pick[Q_ERPM][m];
+        if (erpm_ignored[m] >= 0)
+            fail(&cx, header_line, "column '%s' is empty and '%s' is an electrical speed: give --poles N "
+                                   "(magnet poles of the motor)", cols[c].header, cols[erpm_ignored[m]].header);
+        else
+            fail(&cx, header_line, "column '%s' (speed of motor %d) has no values", cols[c].header, m + 1);
         goto out;
     }
     if (neg_speed) note(d, "negative speeds read as magnitudes");

@@ -26,7 +26,25 @@ typedef struct {
     win_t *win;
     size_t n_win, n_res;
     double phi_max;
+    /* a sagging supply V = V0 - R_s I, I = i0 + n alpha (V alpha - K_t phi) / R,
+     * fitted to the logged voltage and current: the ODE then sees the voltage
+     * its own speed draws (used when R, V and I are known and R_s > 0) */
+    int supply;
+    double v0, r_s, i0;
+    int n_motors;
 } dyn_t;
+
+/* the supply voltage for duty a at speed phi (all n motors alike) */
+static double supply_v(const dyn_t *c, double phi, double a)
+{
+    double k = c->r_s / c->r_ohm, n = c->n_motors;
+    return (c->v0 - c->r_s * c->i0 + k * n * a * c->kt * phi) / (1 + k * n * a * a);
+}
+
+static double accel(const dyn_t *c, const model_params_d *mp, double phi, double a, double v_logged)
+{
+    return rotor_accel_rad_s2_d(mp, phi, a, c->supply ? supply_v(c, phi, a) : v_logged);
+}
 
 /* Speeds of one window at its samples for theta and delay; out[k - k0]. */
 static void simulate(const dyn_t *c, const win_t *w, double theta, double delay, double *out)
@@ -54,10 +72,10 @@ static void simulate(const dyn_t *c, const win_t *w, double theta, double delay,
                 double h = span / (double)ns;
                 double a = c->duty[p], v = c->vcc[p];
                 for (long s = 0; s < ns; s++) { /* RK4 of the scalar rotor ODE */
-                    double k1 = rotor_accel_rad_s2_d(&mp, phi, a, v);
-                    double k2 = rotor_accel_rad_s2_d(&mp, phi + 0.5 * h * k1, a, v);
-                    double k3 = rotor_accel_rad_s2_d(&mp, phi + 0.5 * h * k2, a, v);
-                    double k4 = rotor_accel_rad_s2_d(&mp, phi + h * k3, a, v);
+                    double k1 = accel(c, &mp, phi, a, v);
+                    double k2 = accel(c, &mp, phi + 0.5 * h * k1, a, v);
+                    double k3 = accel(c, &mp, phi + 0.5 * h * k2, a, v);
+                    double k4 = accel(c, &mp, phi + h * k3, a, v);
                     phi += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
                     if (phi < 0) phi = 0; /* the ESC does not reverse */
                 }
@@ -117,15 +135,41 @@ static int setup(dyn_t *c, const bf_data_t *d, const bf_fit_opts_t *o, bf_result
         snprintf(why, why_len, "out of memory");
         return -1;
     }
-    double duty = NAN, vcc = isfinite(r->vcc_mean) ? r->vcc_mean : NAN;
+    /* the duty of row k holds until row k+1; the supply voltage over that
+     * interval is the one logged at its end (row k+1, or the next row that has
+     * one): a sagging battery shows the new duty's load only there */
+    double vcc = isfinite(r->vcc_mean) ? r->vcc_mean : NAN;
+    for (size_t k = d->n; k-- > 0;) {
+        c->vcc[k] = vcc;
+        if (isfinite(d->s[k].vcc_v)) vcc = d->s[k].vcc_v;
+    }
+    double duty = NAN;
     for (size_t k = 0; k < d->n; k++) {
         if (isfinite(d->s[k].duty)) duty = d->s[k].duty;
-        if (isfinite(d->s[k].vcc_v)) vcc = d->s[k].vcc_v;
         c->duty[k] = duty;
-        c->vcc[k] = vcc;
         for (int m = 0; m < d->n_motors; m++)
             if (isfinite(d->s[k].phi_rad_s[m]) && d->s[k].phi_rad_s[m] > c->phi_max)
                 c->phi_max = d->s[k].phi_rad_s[m];
+    }
+    /* the supply's source resistance from the logged voltage and current */
+    c->n_motors = d->n_motors;
+    if (d->has_current && d->has_vcc && c->r_ohm > 0) {
+        double sn = 0, si = 0, sv = 0, sii = 0, siv = 0;
+        for (size_t k = 0; k < d->n; k++)
+            if (isfinite(d->s[k].current_a) && isfinite(d->s[k].vcc_v)) {
+                double i = d->s[k].current_a, v = d->s[k].vcc_v;
+                sn++; si += i; sv += v; sii += i * i; siv += i * v;
+            }
+        double det = sn * sii - si * si;
+        if (sn > 10 && det > 0) {
+            double slope = (sn * siv - si * sv) / det;
+            c->r_s = -slope;
+            c->v0 = (sv - slope * si) / sn;
+            c->i0 = r->i0_a.ok ? r->i0_a.value : 0;
+            /* worth modelling when the sag across the logged currents exceeds 0.1 % */
+            double i_span = sqrt(fmax(0, sii / sn - (si / sn) * (si / sn)));
+            c->supply = c->r_s > 0 && c->r_s * i_span > 1e-3 * (sv / sn);
+        }
     }
     /* median time step, for gaps */
     double dt_med = 0;

@@ -108,12 +108,34 @@ int bf_lsq_solve(const double *a, const double *y, size_t n, int p, bf_lsq_t *ou
             }
         }
         double t = bf_t975((double)(n - (size_t)p));
+        double ainv[BF_LSQ_MAX][BF_LSQ_MAX]; /* (A^T A)^-1 in the original units */
         for (int i = 0; i < p; i++)
             for (int j = 0; j < p; j++) {
                 double s = 0;
                 for (int k = 0; k < p; k++) s += ri[i][k] * ri[j][k];
-                out->cov[i][j] = out->sigma * out->sigma * s / (scale[i] * scale[j]);
+                ainv[i][j] = s / (scale[i] * scale[j]);
+                out->cov[i][j] = out->sigma * out->sigma * ainv[i][j];
             }
+        /* heteroscedasticity-consistent (HC1, White) covariance: bench noise grows
+         * with the signal, which sigma^2 (A^T A)^-1 alone understates */
+        double meat[BF_LSQ_MAX][BF_LSQ_MAX];
+        memset(meat, 0, sizeof meat);
+        for (size_t r_ = 0; r_ < n; r_++) {
+            double e = y[r_];
+            for (int j = 0; j < p; j++) e -= a[r_ * (size_t)p + j] * out->x[j];
+            for (int i = 0; i < p; i++)
+                for (int j = 0; j < p; j++) meat[i][j] += e * e * a[r_ * (size_t)p + i] * a[r_ * (size_t)p + j];
+        }
+        double infl[BF_LSQ_MAX];
+        for (int i = 0; i < p; i++) {
+            double hc = 0;
+            for (int k = 0; k < p; k++)
+                for (int l = 0; l < p; l++) hc += ainv[i][k] * meat[k][l] * ainv[l][i];
+            hc *= (double)n / (double)(n - (size_t)p);
+            infl[i] = (out->cov[i][i] > 0 && hc > out->cov[i][i]) ? sqrt(hc / out->cov[i][i]) : 1.0;
+        }
+        for (int i = 0; i < p; i++)
+            for (int j = 0; j < p; j++) out->cov[i][j] *= infl[i] * infl[j];
         for (int i = 0; i < p; i++) out->ci95[i] = t * sqrt(out->cov[i][i]);
     }
     free(q);

@@ -3,8 +3,10 @@
  *
  * min |A x - y|^2 by Householder QR on column-scaled A (no normal equations,
  * so phi and phi^2 columns of very different size stay accurate). The
- * covariance is sigma^2 (A^T A)^-1 with sigma^2 = SSR / (n - p), and the 95 %
- * half-width is t_{0.975, n-p} sqrt(cov_ii). */
+ * covariance is sigma^2 (A^T A)^-1 with sigma^2 = SSR / (n - p), its variances
+ * raised where the heteroscedasticity-consistent (HC1) estimate
+ * (A^T A)^-1 A^T diag(e^2) A (A^T A)^-1 n/(n-p) is larger (bench noise grows
+ * with the signal); the 95 % half-width is t_{0.975, n-p} sqrt(cov_ii). */
 #ifndef HOST_SIM_BENCHFIT_LSQ_H
 #define HOST_SIM_BENCHFIT_LSQ_H
 
@@ -16,7 +18,7 @@ typedef struct {
     int p;                              /* parameters */
     size_t n;                           /* points */
     double x[BF_LSQ_MAX];               /* estimate */
-    double cov[BF_LSQ_MAX][BF_LSQ_MAX]; /* sigma^2 (A^T A)^-1 */
+    double cov[BF_LSQ_MAX][BF_LSQ_MAX]; /* sigma^2 (A^T A)^-1, variances at least HC1 */
     double ci95[BF_LSQ_MAX];            /* half-width of the 95 % interval */
     double rms;                         /* sqrt(SSR / n): the fit residual */
     double sigma;                       /* sqrt(SSR / (n - p)) */

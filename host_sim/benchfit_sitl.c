@@ -203,12 +203,12 @@ int bf_profile_parse(const char *s, bench_profile_t *p, char *msg, size_t msg_le
     if (strcmp(s, "steps") == 0) return preset_steps(p) ? (snprintf(msg, msg_len, "preset too long"), -1) : 0;
     if (strcmp(s, "identify") == 0) {
         int rc = 0;
-        for (int i = 1; i <= 9; i += 2) rc |= add_seg(p, BENCH_SEG_STEP, 0.1 * i, 0, 0.8, 0, 0, 0);
-        for (int i = 8; i >= 2; i -= 2) rc |= add_seg(p, BENCH_SEG_STEP, 0.1 * i, 0, 0.8, 0, 0, 0);
+        for (int i = 1; i <= 9; i += 2) rc |= add_seg(p, BENCH_SEG_STEP, 0.1 * i, 0, 1.2, 0, 0, 0);
+        for (int i = 8; i >= 2; i -= 2) rc |= add_seg(p, BENCH_SEG_STEP, 0.1 * i, 0, 1.2, 0, 0, 0);
         rc |= add_seg(p, BENCH_SEG_RAMP, 0.8, 4.0, 0.5, 0, 0, 0);
-        rc |= add_seg(p, BENCH_SEG_STEP, 0.5, 0, 0.8, 0, 0, 0);
+        rc |= add_seg(p, BENCH_SEG_STEP, 0.5, 0, 1.2, 0, 0, 0);
         rc |= add_seg(p, BENCH_SEG_CHIRP, 0.5, 6.0, 0.5, 0.1, 0.5, 15.0);
-        rc |= add_seg(p, BENCH_SEG_STEP, 0.3, 0, 0.8, 0, 0, 0);
+        rc |= add_seg(p, BENCH_SEG_STEP, 0.3, 0, 1.2, 0, 0, 0);
         return rc ? (snprintf(msg, msg_len, "preset too long"), -1) : 0;
     }
     const char *q = s;

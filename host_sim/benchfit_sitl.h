@@ -56,7 +56,7 @@ int bf_sitl_run(const airframe_t *af, const plant_extras_t *ex, const bench_cfg_
 /* Parse a profile "step:D:HOLD,ramp:D:T:HOLD,chirp:D:AMP:F0:F1:T:HOLD,..."
  * (duties in [0,1], times s, frequencies Hz) or a preset name:
  *   "steps"    0.1, 0.2, .. 0.9, then 0.8, 0.6, 0.4, 0.2, each held 0.8 s
- *   "identify" steps 0.1, 0.3, .. 0.9, 0.8, .. 0.2 (0.8 s each), then a ramp 0.2 -> 0.8 over 4 s, a chirp 0.5 +- 0.1 from
+ *   "identify" steps 0.1, 0.3, .. 0.9, 0.8, .. 0.2 (1.2 s each), then a ramp 0.2 -> 0.8 over 4 s, a chirp 0.5 +- 0.1 from
  *              0.5 to 15 Hz over 6 s, and a hold
  * Returns 0, or -1 with msg. */
 int bf_profile_parse(const char *s, bench_profile_t *p, char *msg, size_t msg_len);
