@@ -54,6 +54,12 @@ static void simulate(const dyn_t *c, const win_t *w, double theta, double delay,
     bf_equivalent_params_of(c->kt, c->c2, c->r_ohm, c->c_lift, theta, c->vcc_mean, &mp);
     double tau_min = rotor_time_constant_s_d(&mp, c->phi_max);
     double h_max = fmin(1e-3, tau_min / 10);
+    if (!(h_max > 1e-7)) h_max = 1e-7; /* nonsense parameters must still end */
+    /* the 1-D motor contracts at least as fast as at phi = 0 (time constant
+     * theta/K_t, stretched by a sagging supply): after 40 of those the start
+     * no longer matters, so longer intervals integrate only their last part */
+    double settle = 40 * rotor_time_constant_s_d(&mp, 0) *
+                    (1 + (c->supply ? c->r_s / c->r_ohm * c->n_motors : 0));
     /* the duty applied at t is that of the last row i with t_i + delay <= t */
     size_t p = w->k0;
     double t = d->s[w->k0].t_s;
@@ -66,9 +72,10 @@ static void simulate(const dyn_t *c, const win_t *w, double theta, double delay,
             double next = (p + 1 < d->n) ? d->s[p + 1].t_s + delay : INFINITY;
             double end = next < target ? next : target;
             double span = end - t;
+            if (span > settle) span = settle;
             if (span > 0) {
-                long ns = (long)ceil(span / h_max);
-                if (ns < 1) ns = 1;
+                double nsd = ceil(span / h_max);
+                long ns = nsd < 1 ? 1 : nsd > 1e5 ? 100000 : (long)nsd; /* bounded work per row */
                 double h = span / (double)ns;
                 double a = c->duty[p], v = c->vcc[p];
                 for (long s = 0; s < ns; s++) { /* RK4 of the scalar rotor ODE */
@@ -78,11 +85,13 @@ static void simulate(const dyn_t *c, const win_t *w, double theta, double delay,
                     double k4 = accel(c, &mp, phi + h * k3, a, v);
                     phi += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
                     if (phi < 0) phi = 0; /* the ESC does not reverse */
+                    if (!(phi < 1e9)) break; /* diverged (NaN or runaway): no use going on */
                 }
             }
             t = end;
             if (end == next) p++;
         }
+        if (!(phi < 1e9)) phi = INFINITY;
         out[j - w->k0] = phi;
     }
 }
@@ -391,8 +400,9 @@ void bf_fit_dynamics(const bf_data_t *d, const bf_fit_opts_t *o, bf_result_t *r)
     memset(&r->delay, 0, sizeof r->delay);
     th->value = th->ci95 = r->j_rotor.value = r->j_rotor.ci95 = r->delay.value = r->delay.ci95 = NAN;
     r->n_steps = 0;
-    if (!r->k_t.ok || !r->c2.ok) {
-        snprintf(th->how, sizeof th->how, "needs K_t and c2 from the steady state");
+    if (!r->k_t.ok || !r->c2.ok || !(r->k_t.value > 0) || !(r->c2.value >= 0)) {
+        snprintf(th->how, sizeof th->how, r->k_t.ok && r->c2.ok ? "needs a physical steady state "
+                 "(K_t > 0, c2 >= 0)" : "needs K_t and c2 from the steady state");
         snprintf(r->j_rotor.how, sizeof r->j_rotor.how, "%s", th->how);
         return;
     }
