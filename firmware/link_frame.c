@@ -1,0 +1,567 @@
+/* firmware/link_frame.c - framing, CRC, streaming decoder and message layouts
+ * of the host <-> target link (format described in link_frame.h). */
+#include "firmware/link_frame.h"
+
+#include <string.h>
+
+/* ---- CRC-16/CCITT-FALSE, four bits at a time ----
+ * kCrcNibble[i] is the CRC register after shifting nibble i (placed in the top
+ * four bits) through poly 0x1021: 16 entries instead of 256 keep it in 32 bytes. */
+static const uint16_t kCrcNibble[16] = {
+    0x0000, 0x1021, 0x2042, 0x3063, 0x4084, 0x50A5, 0x60C6, 0x70E7,
+    0x8108, 0x9129, 0xA14A, 0xB16B, 0xC18C, 0xD1AD, 0xE1CE, 0xF1EF,
+};
+
+uint16_t link_crc16(uint16_t crc, const uint8_t *p, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        crc = (uint16_t)((crc << 4) ^ kCrcNibble[((crc >> 12) ^ (p[i] >> 4)) & 0x0Fu]);
+        crc = (uint16_t)((crc << 4) ^ kCrcNibble[((crc >> 12) ^ (p[i] & 0x0Fu)) & 0x0Fu]);
+    }
+    return crc;
+}
+
+/* ---- COBS ----
+ * Each block is a code byte c followed by c-1 non-zero data bytes; a block
+ * with c < 0xFF stands for its data and then a zero, except the last one. */
+size_t link_cobs_encode(const uint8_t *in, size_t n, uint8_t *out, size_t cap)
+{
+    if (cap < 1) return 0;
+    size_t code_pos = 0, o = 1;
+    uint8_t code = 1;
+    for (size_t i = 0; i < n; i++) {
+        if (in[i] == 0) {
+            out[code_pos] = code;
+            if (o >= cap) return 0;
+            code_pos = o++;
+            code = 1;
+        } else {
+            if (o >= cap) return 0;
+            out[o++] = in[i];
+            code++;
+            if (code == 0xFF && i + 1 < n) {  /* full block: no implied zero */
+                out[code_pos] = code;
+                if (o >= cap) return 0;
+                code_pos = o++;
+                code = 1;
+            }
+        }
+    }
+    out[code_pos] = code;
+    return o;
+}
+
+size_t link_frame_encode(uint8_t *out, size_t cap, uint8_t type, uint16_t seq,
+                         const uint8_t *payload, size_t len)
+{
+    if (!out || type == LINK_MSG_NONE || type >= LINK_MSG_TYPE_COUNT) return 0;
+    if (len > LINK_MAX_PAYLOAD || (len > 0 && !payload)) return 0;
+    uint8_t raw[LINK_MAX_RAW];
+    raw[0] = (uint8_t)len;
+    raw[1] = type;
+    raw[2] = (uint8_t)(seq & 0xFFu);
+    raw[3] = (uint8_t)(seq >> 8);
+    if (len) memcpy(raw + LINK_HEADER_BYTES, payload, len);
+    size_t n = LINK_HEADER_BYTES + len;
+    uint16_t crc = link_crc16(0xFFFFu, raw, n);
+    raw[n++] = (uint8_t)(crc & 0xFFu);
+    raw[n++] = (uint8_t)(crc >> 8);
+    if (cap < 3) return 0;
+    out[0] = 0x00;  /* flushes whatever garbage the receiver holds */
+    size_t k = link_cobs_encode(raw, n, out + 1, cap - 2);
+    if (k == 0) return 0;
+    out[1 + k] = 0x00;
+    return k + 2;
+}
+
+/* ---- streaming decoder ---- */
+
+static void dec_reset_frame(link_decoder_t *d)
+{
+    d->n = 0;
+    d->block_left = 0;
+    d->code = 0;
+    d->overflow = false;
+}
+
+void link_decoder_init(link_decoder_t *d)
+{
+    memset(d, 0, sizeof *d);
+}
+
+static void dec_emit(link_decoder_t *d, uint8_t b)
+{
+    if (d->n >= LINK_MAX_RAW) {
+        d->overflow = true;
+        return;
+    }
+    d->buf[d->n++] = b;
+}
+
+/* A delimiter arrived: judge the frame collected so far. */
+static bool dec_finish(link_decoder_t *d, link_frame_t *out)
+{
+    if (d->overflow || d->block_left != 0 || d->n < LINK_HEADER_BYTES + LINK_CRC_BYTES ||
+        d->n != LINK_HEADER_BYTES + (size_t)d->buf[0] + LINK_CRC_BYTES) {
+        d->stats.bad_length++;
+        return false;
+    }
+    size_t body = (size_t)d->n - LINK_CRC_BYTES;
+    uint16_t want = (uint16_t)(d->buf[body] | (d->buf[body + 1] << 8));
+    if (link_crc16(0xFFFFu, d->buf, body) != want) {
+        d->stats.bad_crc++;
+        return false;
+    }
+    uint8_t type = d->buf[1];
+    if (type == LINK_MSG_NONE || type >= LINK_MSG_TYPE_COUNT) {
+        d->stats.bad_type++;
+        return false;
+    }
+    uint16_t seq = (uint16_t)(d->buf[2] | (d->buf[3] << 8));
+    if (d->have_seq) {
+        uint16_t ahead = (uint16_t)(seq - d->next_seq);
+        if (ahead < 0x8000u) {
+            d->stats.seq_gaps += ahead;
+            d->next_seq = (uint16_t)(seq + 1u);
+        } else {
+            d->stats.seq_repeats++;  /* old or repeated: keep expecting next_seq */
+        }
+    } else {
+        d->have_seq = true;
+        d->next_seq = (uint16_t)(seq + 1u);
+    }
+    d->stats.frames_ok++;
+    out->type = type;
+    out->seq = seq;
+    out->len = d->buf[0];
+    out->payload = d->buf + LINK_HEADER_BYTES;
+    return true;
+}
+
+bool link_decoder_feed(link_decoder_t *d, uint8_t byte, link_frame_t *out)
+{
+    d->stats.bytes++;
+    if (byte == 0x00) {
+        bool ok = false;
+        if (d->n != 0 || d->code != 0 || d->overflow) ok = dec_finish(d, out);
+        dec_reset_frame(d);  /* an empty frame (two delimiters) is idle, not an error */
+        return ok;
+    }
+    if (d->overflow) return false;
+    if (d->block_left == 0) {  /* a code byte */
+        if (d->code != 0 && d->code != 0xFF) dec_emit(d, 0x00);
+        d->code = byte;
+        d->block_left = (uint8_t)(byte - 1u);
+    } else {
+        dec_emit(d, byte);
+        d->block_left--;
+    }
+    return false;
+}
+
+/* ---- cursors ---- */
+
+void link_wr_init(link_wr_t *w, uint8_t *p, size_t cap)
+{
+    w->p = p;
+    w->cap = p ? cap : 0;
+    w->n = 0;
+    w->err = false;
+}
+
+void link_put_bytes(link_wr_t *w, const void *src, size_t n)
+{
+    if (n == 0) return;
+    if (w->err || n > w->cap - w->n) {
+        w->err = true;
+        return;
+    }
+    memcpy(w->p + w->n, src, n);
+    w->n += n;
+}
+
+void link_put_u8(link_wr_t *w, uint8_t v) { link_put_bytes(w, &v, 1); }
+
+void link_put_u16(link_wr_t *w, uint16_t v)
+{
+    uint8_t b[2] = {(uint8_t)v, (uint8_t)(v >> 8)};
+    link_put_bytes(w, b, 2);
+}
+
+void link_put_u32(link_wr_t *w, uint32_t v)
+{
+    uint8_t b[4] = {(uint8_t)v, (uint8_t)(v >> 8), (uint8_t)(v >> 16), (uint8_t)(v >> 24)};
+    link_put_bytes(w, b, 4);
+}
+
+void link_put_u64(link_wr_t *w, uint64_t v)
+{
+    link_put_u32(w, (uint32_t)v);
+    link_put_u32(w, (uint32_t)(v >> 32));
+}
+
+void link_put_f32(link_wr_t *w, float v)
+{
+    uint32_t bits;
+    memcpy(&bits, &v, sizeof bits);
+    link_put_u32(w, bits);
+}
+
+void link_rd_init(link_rd_t *r, const uint8_t *p, size_t len)
+{
+    r->p = p;
+    r->len = p ? len : 0;
+    r->pos = 0;
+    r->err = false;
+}
+
+void link_get_bytes(link_rd_t *r, void *dst, size_t n)
+{
+    if (n == 0) return;
+    if (r->err || n > r->len - r->pos) {
+        r->err = true;
+        memset(dst, 0, n);
+        return;
+    }
+    memcpy(dst, r->p + r->pos, n);
+    r->pos += n;
+}
+
+uint8_t link_get_u8(link_rd_t *r)
+{
+    uint8_t v;
+    link_get_bytes(r, &v, 1);
+    return v;
+}
+
+uint16_t link_get_u16(link_rd_t *r)
+{
+    uint8_t b[2];
+    link_get_bytes(r, b, 2);
+    return (uint16_t)(b[0] | (b[1] << 8));
+}
+
+uint32_t link_get_u32(link_rd_t *r)
+{
+    uint8_t b[4];
+    link_get_bytes(r, b, 4);
+    return (uint32_t)b[0] | ((uint32_t)b[1] << 8) | ((uint32_t)b[2] << 16) | ((uint32_t)b[3] << 24);
+}
+
+uint64_t link_get_u64(link_rd_t *r)
+{
+    uint64_t lo = link_get_u32(r);
+    uint64_t hi = link_get_u32(r);
+    return lo | (hi << 32);
+}
+
+float link_get_f32(link_rd_t *r)
+{
+    uint32_t bits = link_get_u32(r);
+    float v;
+    memcpy(&v, &bits, sizeof v);
+    return v;
+}
+
+/* ---- message layouts ---- */
+
+static bool f32_finite(float v)
+{
+    uint32_t bits;
+    memcpy(&bits, &v, sizeof bits);
+    return (bits & 0x7F800000u) != 0x7F800000u;
+}
+
+static bool all_finite(const float *v, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (!f32_finite(v[i])) return false;
+    return true;
+}
+
+static void put_f32s(link_wr_t *w, const float *v, size_t n)
+{
+    for (size_t i = 0; i < n; i++) link_put_f32(w, v[i]);
+}
+
+static void get_f32s(link_rd_t *r, float *v, size_t n)
+{
+    for (size_t i = 0; i < n; i++) v[i] = link_get_f32(r);
+}
+
+static int wr_result(const link_wr_t *w)
+{
+    return w->err ? LINK_ERR_SPACE : (int)w->n;
+}
+
+/* Unpack epilogue: the reader must have used exactly the whole payload. */
+static int rd_result(const link_rd_t *r)
+{
+    return (r->err || r->pos != r->len) ? LINK_ERR_LENGTH : LINK_OK;
+}
+
+/* Sensors: u64 time, f32 gyro[3], f32 accel[3], f32 battery, u8 flags,
+ * u8 n_rotors, u8 n_cmd, u8 0, then [pos[3] vel[3]] [att_q[4]] rotor[n] cmd[n]. */
+#define SENS_FIXED_BYTES 40u
+
+int link_pack_sensors(const link_sensors_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    if (m->n_rotors > LINK_MAX_ROTORS || m->n_cmd > LINK_MAX_CMD ||
+        (m->flags & ~(LINK_SENS_POSVEL | LINK_SENS_ATTITUDE)))
+        return LINK_ERR_VALUE;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u64(&w, m->sim_time_us);
+    put_f32s(&w, m->gyro_rad_s, 3);
+    put_f32s(&w, m->accel_m_s2, 3);
+    link_put_f32(&w, m->battery_v);
+    link_put_u8(&w, m->flags);
+    link_put_u8(&w, m->n_rotors);
+    link_put_u8(&w, m->n_cmd);
+    link_put_u8(&w, 0);
+    if (m->flags & LINK_SENS_POSVEL) {
+        put_f32s(&w, m->pos_m, 3);
+        put_f32s(&w, m->vel_m_s, 3);
+    }
+    if (m->flags & LINK_SENS_ATTITUDE) put_f32s(&w, m->att_q, 4);
+    put_f32s(&w, m->rotor_rad_s, m->n_rotors);
+    put_f32s(&w, m->cmd, m->n_cmd);
+    return wr_result(&w);
+}
+
+int link_unpack_sensors(link_sensors_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_sensors_t s;
+    memset(&s, 0, sizeof s);
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    s.sim_time_us = link_get_u64(&r);
+    get_f32s(&r, s.gyro_rad_s, 3);
+    get_f32s(&r, s.accel_m_s2, 3);
+    s.battery_v = link_get_f32(&r);
+    s.flags = link_get_u8(&r);
+    s.n_rotors = link_get_u8(&r);
+    s.n_cmd = link_get_u8(&r);
+    uint8_t reserved = link_get_u8(&r);
+    if (r.err) return LINK_ERR_LENGTH;
+    if (s.n_rotors > LINK_MAX_ROTORS || s.n_cmd > LINK_MAX_CMD || reserved != 0 ||
+        (s.flags & ~(LINK_SENS_POSVEL | LINK_SENS_ATTITUDE)))
+        return LINK_ERR_VALUE;
+    if (s.flags & LINK_SENS_POSVEL) {
+        get_f32s(&r, s.pos_m, 3);
+        get_f32s(&r, s.vel_m_s, 3);
+    }
+    if (s.flags & LINK_SENS_ATTITUDE) get_f32s(&r, s.att_q, 4);
+    get_f32s(&r, s.rotor_rad_s, s.n_rotors);
+    get_f32s(&r, s.cmd, s.n_cmd);
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    if (!all_finite(s.gyro_rad_s, 3) || !all_finite(s.accel_m_s2, 3) || !f32_finite(s.battery_v) ||
+        !all_finite(s.pos_m, 3) || !all_finite(s.vel_m_s, 3) || !all_finite(s.att_q, 4) ||
+        !all_finite(s.rotor_rad_s, s.n_rotors) || !all_finite(s.cmd, s.n_cmd))
+        return LINK_ERR_VALUE;
+    *m = s;
+    return LINK_OK;
+}
+
+static void put_stats(link_wr_t *w, const link_stats_t *s)
+{
+    link_put_u32(w, s->bytes);
+    link_put_u32(w, s->frames_ok);
+    link_put_u32(w, s->bad_crc);
+    link_put_u32(w, s->bad_length);
+    link_put_u32(w, s->bad_type);
+    link_put_u32(w, s->seq_gaps);
+    link_put_u32(w, s->seq_repeats);
+}
+
+static void get_stats(link_rd_t *r, link_stats_t *s)
+{
+    s->bytes = link_get_u32(r);
+    s->frames_ok = link_get_u32(r);
+    s->bad_crc = link_get_u32(r);
+    s->bad_length = link_get_u32(r);
+    s->bad_type = link_get_u32(r);
+    s->seq_gaps = link_get_u32(r);
+    s->seq_repeats = link_get_u32(r);
+}
+
+/* Actuators: u64 time, u16 ack_seq, u8 n, u8 status, f32 duty[n],
+ * u16 esc_value[n], u32 loop_cycles, 7 x u32 rx stats, u8 n_tlm, f32 tlm[n_tlm]. */
+int link_pack_actuators(const link_actuators_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    if (m->n > LINK_MAX_ROTORS || m->n_tlm > LINK_MAX_TLM) return LINK_ERR_VALUE;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u64(&w, m->sim_time_us);
+    link_put_u16(&w, m->ack_seq);
+    link_put_u8(&w, m->n);
+    link_put_u8(&w, m->status);
+    put_f32s(&w, m->duty, m->n);
+    for (unsigned i = 0; i < m->n; i++) link_put_u16(&w, m->esc_value[i]);
+    link_put_u32(&w, m->loop_cycles);
+    put_stats(&w, &m->rx);
+    link_put_u8(&w, m->n_tlm);
+    put_f32s(&w, m->tlm, m->n_tlm);
+    return wr_result(&w);
+}
+
+int link_unpack_actuators(link_actuators_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_actuators_t a;
+    memset(&a, 0, sizeof a);
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    a.sim_time_us = link_get_u64(&r);
+    a.ack_seq = link_get_u16(&r);
+    a.n = link_get_u8(&r);
+    a.status = link_get_u8(&r);
+    if (r.err) return LINK_ERR_LENGTH;
+    if (a.n > LINK_MAX_ROTORS) return LINK_ERR_VALUE;
+    get_f32s(&r, a.duty, a.n);
+    for (unsigned i = 0; i < a.n; i++) a.esc_value[i] = link_get_u16(&r);
+    a.loop_cycles = link_get_u32(&r);
+    get_stats(&r, &a.rx);
+    a.n_tlm = link_get_u8(&r);
+    if (r.err) return LINK_ERR_LENGTH;
+    if (a.n_tlm > LINK_MAX_TLM) return LINK_ERR_VALUE;
+    get_f32s(&r, a.tlm, a.n_tlm);
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    if (!all_finite(a.duty, a.n) || !all_finite(a.tlm, a.n_tlm)) return LINK_ERR_VALUE;
+    *m = a;
+    return LINK_OK;
+}
+
+/* Hello: char board[16], char mcu[16], u32 cpu_hz, u8 version, u8 n_esc,
+ * u16 board_flags, u32 last_fault_pc. */
+int link_pack_hello(const link_hello_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_bytes(&w, m->board, LINK_MAX_NAME);
+    link_put_bytes(&w, m->mcu, LINK_MAX_NAME);
+    link_put_u32(&w, m->cpu_hz);
+    link_put_u8(&w, m->protocol_version);
+    link_put_u8(&w, m->n_esc);
+    link_put_u16(&w, m->board_flags);
+    link_put_u32(&w, m->last_fault_pc);
+    return wr_result(&w);
+}
+
+int link_unpack_hello(link_hello_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_hello_t h;
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    link_get_bytes(&r, h.board, LINK_MAX_NAME);
+    link_get_bytes(&r, h.mcu, LINK_MAX_NAME);
+    h.cpu_hz = link_get_u32(&r);
+    h.protocol_version = link_get_u8(&r);
+    h.n_esc = link_get_u8(&r);
+    h.board_flags = link_get_u16(&r);
+    h.last_fault_pc = link_get_u32(&r);
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    h.board[LINK_MAX_NAME - 1] = '\0';  /* always a C string for the reader */
+    h.mcu[LINK_MAX_NAME - 1] = '\0';
+    *m = h;
+    return LINK_OK;
+}
+
+/* Bench: u8 id, u32 arg, u32 cycles, u32 cpu_hz (request and result alike). */
+int link_pack_bench(const link_bench_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u8(&w, m->id);
+    link_put_u32(&w, m->arg);
+    link_put_u32(&w, m->cycles);
+    link_put_u32(&w, m->cpu_hz);
+    return wr_result(&w);
+}
+
+int link_unpack_bench(link_bench_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_bench_t b;
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    b.id = link_get_u8(&r);
+    b.arg = link_get_u32(&r);
+    b.cycles = link_get_u32(&r);
+    b.cpu_hz = link_get_u32(&r);
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    *m = b;
+    return LINK_OK;
+}
+
+/* Command: u8 id, u32 arg. */
+int link_pack_command(const link_command_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u8(&w, m->id);
+    link_put_u32(&w, m->arg);
+    return wr_result(&w);
+}
+
+int link_unpack_command(link_command_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_command_t c;
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    c.id = link_get_u8(&r);
+    c.arg = link_get_u32(&r);
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    *m = c;
+    return LINK_OK;
+}
+
+/* Fault: u32 pc, lr, cfsr, hfsr, u8 n, u32 esc_ccr[n]. */
+int link_pack_fault(const link_fault_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    if (m->n > LINK_MAX_ROTORS) return LINK_ERR_VALUE;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u32(&w, m->pc);
+    link_put_u32(&w, m->lr);
+    link_put_u32(&w, m->cfsr);
+    link_put_u32(&w, m->hfsr);
+    link_put_u8(&w, m->n);
+    for (unsigned i = 0; i < m->n; i++) link_put_u32(&w, m->esc_ccr[i]);
+    return wr_result(&w);
+}
+
+int link_unpack_fault(link_fault_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_fault_t f;
+    memset(&f, 0, sizeof f);
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    f.pc = link_get_u32(&r);
+    f.lr = link_get_u32(&r);
+    f.cfsr = link_get_u32(&r);
+    f.hfsr = link_get_u32(&r);
+    f.n = link_get_u8(&r);
+    if (r.err) return LINK_ERR_LENGTH;
+    if (f.n > LINK_MAX_ROTORS) return LINK_ERR_VALUE;
+    for (unsigned i = 0; i < f.n; i++) f.esc_ccr[i] = link_get_u32(&r);
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    *m = f;
+    return LINK_OK;
+}

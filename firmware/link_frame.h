@@ -1,0 +1,217 @@
+/* firmware/link_frame.h - the host <-> target link protocol (PIL, telemetry, bench).
+ *
+ * Pure C, no heap, no globals: shared by the firmware and host_sim. One frame:
+ *
+ *   raw   = len(u8) type(u8) seq(u16 LE) payload[len] crc(u16 LE)
+ *   wire  = 0x00  COBS(raw)  0x00
+ *
+ * COBS (Cheshire & Baker, "Consistent Overhead Byte Stuffing", IEEE/ACM ToN
+ * 1999) removes every 0x00 from the frame, so 0x00 only ever delimits frames
+ * and the decoder resynchronises at the next 0x00 after any garbage. The CRC
+ * is CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, not reflected, no final
+ * xor; check value 0x29B1 for "123456789") over len, type, seq and payload.
+ * The decoder is fed byte by byte, drops bad frames and counts CRC, length
+ * and type errors and sequence gaps separately. A link timeout is the
+ * caller's: keep the time of the last good frame.
+ *
+ * Payloads are generic (type + bytes); the pack/unpack helpers below write
+ * little-endian integers and floats as their IEEE-754 bits, so both ends
+ * agree whatever their own byte order. */
+#ifndef FIRMWARE_LINK_FRAME_H
+#define FIRMWARE_LINK_FRAME_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#define LINK_PROTOCOL_VERSION 1
+#define LINK_MAX_PAYLOAD 240
+#define LINK_HEADER_BYTES 4                 /* len, type, seq lo, seq hi */
+#define LINK_CRC_BYTES 2
+#define LINK_MAX_RAW (LINK_HEADER_BYTES + LINK_MAX_PAYLOAD + LINK_CRC_BYTES)
+/* COBS adds one byte per 254 (and one at the start), plus the two delimiters. */
+#define LINK_MAX_WIRE (LINK_MAX_RAW + LINK_MAX_RAW / 254 + 1 + 2)
+
+#define LINK_MAX_ROTORS 12                  /* = AR_MAX_ROTORS */
+#define LINK_MAX_CMD 16                     /* command channels in a sensor packet */
+#define LINK_MAX_TLM 16                     /* free telemetry floats in an actuator packet */
+#define LINK_MAX_NAME 16
+
+typedef enum {
+    LINK_MSG_NONE = 0,          /* never sent: a zeroed buffer is not a frame */
+    LINK_MSG_HELLO = 1,         /* target -> host at boot: who am I */
+    LINK_MSG_SENSORS = 2,       /* host -> target: plant sensors, commands, sim time */
+    LINK_MSG_ACTUATORS = 3,     /* target -> host: ESC duties/values, telemetry */
+    LINK_MSG_BENCH_REQ = 4,     /* host -> target: measure a code region */
+    LINK_MSG_BENCH_RESULT = 5,  /* target -> host: cycles it took */
+    LINK_MSG_COMMAND = 6,       /* host -> target: command id + argument */
+    LINK_MSG_FAULT = 7,         /* target -> host: HardFault report (sent from the handler) */
+    LINK_MSG_LOG = 8,           /* either way: text */
+    LINK_MSG_TYPE_COUNT
+} link_msg_type_t;
+
+typedef enum {
+    LINK_OK = 0,
+    LINK_ERR_ARG = -1,      /* NULL or a count out of range */
+    LINK_ERR_SPACE = -2,    /* output buffer too small */
+    LINK_ERR_LENGTH = -3,   /* payload length does not match the message layout */
+    LINK_ERR_VALUE = -4     /* a field out of range (NaN/Inf float, count too large) */
+} link_err_t;
+
+/* ---- CRC and COBS (exposed for tests and other framings) ---- */
+
+uint16_t link_crc16(uint16_t crc, const uint8_t *p, size_t n); /* CCITT-FALSE update; start with 0xFFFF */
+size_t link_cobs_encode(const uint8_t *in, size_t n, uint8_t *out, size_t cap); /* no delimiters; 0 if cap too small */
+
+/* ---- frame encoder ---- */
+
+/* Writes 0x00 COBS(raw) 0x00 into out; returns bytes written, 0 if type is
+ * not a message type, len > LINK_MAX_PAYLOAD or out too small. */
+size_t link_frame_encode(uint8_t *out, size_t cap, uint8_t type, uint16_t seq,
+                         const uint8_t *payload, size_t len);
+
+/* ---- streaming decoder ---- */
+
+typedef struct {
+    uint32_t bytes;         /* bytes fed */
+    uint32_t frames_ok;     /* frames accepted */
+    uint32_t bad_crc;       /* CRC mismatch */
+    uint32_t bad_length;    /* too short/long, header length != frame length, broken COBS block */
+    uint32_t bad_type;      /* CRC fine but not a known message type */
+    uint32_t seq_gaps;      /* frames missing between accepted frames (sum of gaps) */
+    uint32_t seq_repeats;   /* accepted frames whose seq went back or repeated */
+} link_stats_t;
+
+typedef struct {
+    uint8_t type;
+    uint16_t seq;
+    uint8_t len;
+    const uint8_t *payload; /* points into the decoder: valid until the next feed */
+} link_frame_t;
+
+typedef struct {
+    uint8_t buf[LINK_MAX_RAW];
+    uint16_t n;             /* decoded bytes of the frame so far */
+    uint8_t block_left;     /* data bytes left in the current COBS block */
+    uint8_t code;           /* current COBS code byte, 0 before the first */
+    bool overflow;          /* frame outgrew buf: drop it at the next delimiter */
+    bool have_seq;          /* a frame has been accepted: next_seq is meaningful */
+    uint16_t next_seq;      /* seq expected next */
+    link_stats_t stats;
+} link_decoder_t;
+
+void link_decoder_init(link_decoder_t *d);
+/* Feed one byte; returns true and fills *out when it completes a good frame. */
+bool link_decoder_feed(link_decoder_t *d, uint8_t byte, link_frame_t *out);
+
+/* ---- little-endian pack/unpack cursors ---- */
+
+typedef struct {
+    uint8_t *p;
+    size_t cap, n;
+    bool err;               /* set when a put did not fit; later puts do nothing */
+} link_wr_t;
+
+typedef struct {
+    const uint8_t *p;
+    size_t len, pos;
+    bool err;               /* set when a get ran past the end; later gets return 0 */
+} link_rd_t;
+
+void link_wr_init(link_wr_t *w, uint8_t *p, size_t cap);
+void link_put_u8(link_wr_t *w, uint8_t v);
+void link_put_u16(link_wr_t *w, uint16_t v);
+void link_put_u32(link_wr_t *w, uint32_t v);
+void link_put_u64(link_wr_t *w, uint64_t v);
+void link_put_f32(link_wr_t *w, float v);       /* IEEE-754 bits, little-endian */
+void link_put_bytes(link_wr_t *w, const void *src, size_t n);
+
+void link_rd_init(link_rd_t *r, const uint8_t *p, size_t len);
+uint8_t link_get_u8(link_rd_t *r);
+uint16_t link_get_u16(link_rd_t *r);
+uint32_t link_get_u32(link_rd_t *r);
+uint64_t link_get_u64(link_rd_t *r);
+float link_get_f32(link_rd_t *r);
+void link_get_bytes(link_rd_t *r, void *dst, size_t n);
+
+/* ---- message layouts ----
+ * Each pack returns the payload length (> 0) or a negative link_err_t; each
+ * unpack returns LINK_OK or a negative link_err_t, needs the exact length and
+ * refuses NaN/Inf floats and counts over their maxima. */
+
+#define LINK_SENS_POSVEL 0x01u      /* pos_m, vel_m_s present */
+#define LINK_SENS_ATTITUDE 0x02u    /* att_q present (true attitude, for tests) */
+
+typedef struct {                    /* LINK_MSG_SENSORS */
+    uint64_t sim_time_us;           /* plant time of this sample */
+    float gyro_rad_s[3];            /* body rate */
+    float accel_m_s2[3];            /* specific force, body frame */
+    float battery_v;
+    uint8_t flags;                  /* LINK_SENS_* */
+    uint8_t n_rotors;               /* <= LINK_MAX_ROTORS */
+    uint8_t n_cmd;                  /* <= LINK_MAX_CMD */
+    float pos_m[3];                 /* world frame, if LINK_SENS_POSVEL */
+    float vel_m_s[3];               /* world frame, if LINK_SENS_POSVEL */
+    float att_q[4];                 /* q_b^w [w,x,y,z], if LINK_SENS_ATTITUDE */
+    float rotor_rad_s[LINK_MAX_ROTORS];
+    float cmd[LINK_MAX_CMD];        /* pilot/scenario commands (sticks, modes) */
+} link_sensors_t;
+
+#define LINK_ACT_ARMED 0x01u
+#define LINK_ACT_FAILSAFE 0x02u
+
+typedef struct {                    /* LINK_MSG_ACTUATORS */
+    uint64_t sim_time_us;           /* sim time of the sensor packet this answers */
+    uint16_t ack_seq;               /* seq of that sensor frame */
+    uint8_t n;                      /* outputs, <= LINK_MAX_ROTORS */
+    uint8_t status;                 /* LINK_ACT_* */
+    float duty[LINK_MAX_ROTORS];    /* alpha_i in [0, 1] */
+    uint16_t esc_value[LINK_MAX_ROTORS]; /* protocol value sent (pulse us, DShot value) */
+    uint32_t loop_cycles;           /* core cycles the step took (hal_cycles) */
+    link_stats_t rx;                /* the target's decoder counters (bytes..seq_repeats) */
+    uint8_t n_tlm;                  /* <= LINK_MAX_TLM */
+    float tlm[LINK_MAX_TLM];        /* free telemetry */
+} link_actuators_t;
+
+typedef struct {                    /* LINK_MSG_HELLO */
+    char board[LINK_MAX_NAME];      /* NUL-padded */
+    char mcu[LINK_MAX_NAME];
+    uint32_t cpu_hz;
+    uint8_t protocol_version;       /* LINK_PROTOCOL_VERSION */
+    uint8_t n_esc;
+    uint16_t board_flags;           /* HAL_BOARD_* */
+    uint32_t last_fault_pc;         /* PC of the last HardFault before this boot, 0 if none */
+} link_hello_t;
+
+typedef struct {                    /* LINK_MSG_BENCH_REQ, LINK_MSG_BENCH_RESULT */
+    uint8_t id;                     /* which region */
+    uint32_t arg;                   /* e.g. iterations */
+    uint32_t cycles;                /* result only: core cycles measured */
+    uint32_t cpu_hz;                /* result only */
+} link_bench_t;
+
+typedef struct {                    /* LINK_MSG_COMMAND */
+    uint8_t id;
+    uint32_t arg;
+} link_command_t;
+
+typedef struct {                    /* LINK_MSG_FAULT */
+    uint32_t pc, lr, cfsr, hfsr;    /* stacked PC/LR, SCB CFSR/HFSR */
+    uint8_t n;                      /* ESC outputs reported, <= LINK_MAX_ROTORS */
+    uint32_t esc_ccr[LINK_MAX_ROTORS]; /* compare registers read back after the disarm */
+} link_fault_t;
+
+int link_pack_sensors(const link_sensors_t *m, uint8_t *buf, size_t cap);
+int link_unpack_sensors(link_sensors_t *m, const uint8_t *p, size_t len);
+int link_pack_actuators(const link_actuators_t *m, uint8_t *buf, size_t cap);
+int link_unpack_actuators(link_actuators_t *m, const uint8_t *p, size_t len);
+int link_pack_hello(const link_hello_t *m, uint8_t *buf, size_t cap);
+int link_unpack_hello(link_hello_t *m, const uint8_t *p, size_t len);
+int link_pack_bench(const link_bench_t *m, uint8_t *buf, size_t cap);
+int link_unpack_bench(link_bench_t *m, const uint8_t *p, size_t len);
+int link_pack_command(const link_command_t *m, uint8_t *buf, size_t cap);
+int link_unpack_command(link_command_t *m, const uint8_t *p, size_t len);
+int link_pack_fault(const link_fault_t *m, uint8_t *buf, size_t cap);
+int link_unpack_fault(link_fault_t *m, const uint8_t *p, size_t len);
+
+#endif

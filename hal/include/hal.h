@@ -1,0 +1,90 @@
+/* hal/include/hal.h - the one seam between the flight stack and a target.
+ *
+ * Everything the firmware's main loop needs from a board, and nothing else:
+ * a microsecond clock, ESC outputs, an IMU sample, the battery voltage, the
+ * link (UART) byte stream, a parameter store, the watchdog and a LED. The
+ * target is picked at link time: hal/stm32f4/ (Cortex-M boards, pin maps in
+ * hal/boards/) or hal/host/ (SITL and tests, time from a simulation clock).
+ * The HAL is a singleton per image (interrupt handlers take no argument), so
+ * these functions take no context. Functions that can fail return 0 or a
+ * negative hal_err_t ("verify" failures: expected, handled by the caller). */
+#ifndef HAL_INCLUDE_HAL_H
+#define HAL_INCLUDE_HAL_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#define HAL_ESC_MAX 12          /* ESC outputs a board may have (= AR_MAX_ROTORS) */
+#define HAL_PARAM_MAX_BYTES 2048 /* largest parameter blob hal_param_save() takes */
+
+typedef enum {
+    HAL_OK = 0,
+    HAL_ERR_ARG = -1,         /* bad argument (NULL, length, channel count) */
+    HAL_ERR_NODEV = -2,       /* device absent or not answering (e.g. wrong WHO_AM_I) */
+    HAL_ERR_TIMEOUT = -3,     /* a bounded wait ran out */
+    HAL_ERR_UNSUPPORTED = -4, /* not on this board / not implemented yet */
+    HAL_ERR_NODATA = -5,      /* nothing stored / no new sample */
+    HAL_ERR_IO = -6           /* write or verify failed (flash, bus) */
+} hal_err_t;
+
+/* ESC signal protocols (same order as model/airframe.h af_esc_protocol_t). */
+typedef enum {
+    HAL_ESC_PWM = 0,      /* 1000-2000 us pulses at 50-490 Hz */
+    HAL_ESC_ONESHOT125,   /* 125-250 us pulses */
+    HAL_ESC_ONESHOT42,    /* 41.67-83.33 us pulses */
+    HAL_ESC_MULTISHOT,    /* 5-25 us pulses */
+    HAL_ESC_DSHOT150,     /* digital frames, timer + DMA (not yet on stm32f4) */
+    HAL_ESC_DSHOT300,
+    HAL_ESC_DSHOT600,
+    HAL_ESC_PROTOCOL_COUNT
+} hal_esc_protocol_t;
+
+/* What the board is and where its sensors come from. */
+#define HAL_BOARD_SENSORS_FROM_LINK 0x1u /* IMU/battery/rotor data arrive as link frames (PIL) */
+#define HAL_BOARD_EMULATED          0x2u /* running in QEMU: no RCC, flash, IWDG */
+#define HAL_BOARD_HAS_FPU           0x4u /* float in hardware (Cortex-M4F) */
+
+typedef struct {
+    const char *name;     /* "omnibusf4", "netduinoplus2", "netduino2", "host" */
+    const char *mcu;      /* "STM32F405", "STM32F205", "host" */
+    uint32_t cpu_hz;      /* core clock actually running (or assumed, see clock.c) */
+    uint32_t flags;       /* HAL_BOARD_* */
+    uint8_t n_esc;        /* ESC outputs wired on this board */
+} hal_board_t;
+
+/* One IMU sample in the body frame (x forward, y left, z up), SI units. */
+typedef struct {
+    float gyro_rad_s[3];  /* angular rate omega^b */
+    float accel_m_s2[3];  /* specific force (reads +9.81 on z when level at rest) */
+    float temp_c;         /* die temperature */
+    uint32_t t_us;        /* hal_time_us() when the sample was read */
+} hal_imu_sample_t;
+
+int hal_init(void);                          /* clocks, time base, pins and drivers of the board */
+const hal_board_t *hal_board(void);          /* what this board is (valid after hal_init) */
+
+uint32_t hal_time_us(void);                  /* microseconds since hal_init, wraps after 2^32 */
+uint32_t hal_cycles(void);                   /* free-running core-clock cycle count (cost measurement) */
+void hal_delay_us(uint32_t us);              /* busy-wait at least us microseconds */
+
+int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n); /* set protocol/rate of outputs 0..n-1 */
+int hal_esc_write_pulse_ns(const uint32_t *pulse_ns, unsigned n);  /* PWM/OneShot/Multishot pulse widths, ns */
+int hal_esc_write_dshot(const uint16_t *frame, unsigned n);        /* DShot 16-bit frames (value, telemetry bit, CRC) */
+void hal_esc_disarm(void);                   /* every output to its protocol's disarmed value, now */
+
+int hal_imu_read(hal_imu_sample_t *s);       /* newest sample: 0, HAL_ERR_NODATA if none new, <0 on error */
+float hal_battery_v(void);                   /* latest battery voltage, V (starts the next conversion) */
+
+size_t hal_link_write(const uint8_t *buf, size_t n); /* queue bytes for the link; returns how many fitted */
+size_t hal_link_read(uint8_t *buf, size_t max);      /* take up to max received bytes; returns the count */
+
+int hal_param_load(void *buf, size_t len, size_t *len_out); /* newest valid blob (CRC-checked) into buf */
+int hal_param_save(const void *buf, size_t len);            /* store a blob; survives power loss at any point */
+
+void hal_watchdog_start(uint32_t timeout_ms); /* start the independent watchdog (cannot be stopped) */
+void hal_watchdog_kick(void);                 /* reload it */
+
+void hal_led_set(unsigned led, bool on);      /* board LED led (0 = status) on or off */
+
+#endif

@@ -1,0 +1,90 @@
+/* tests/fuzz/fuzz_link_frame.c - fuzz the link decoder and every message unpacker.
+ *
+ * The input is fed byte by byte to a link_decoder_t; every frame it accepts
+ * is run through all unpackers, and whatever unpacks must pack back to the
+ * same bytes. Invariants that abort when broken: no frame longer than the
+ * maximum or of an unknown type is ever accepted; every judged frame (good
+ * or bad) ends at a 0x00 in the input; the input used as a payload survives
+ * encode -> decode unchanged. */
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "firmware/link_frame.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+static void check_repack(const link_frame_t *f)
+{
+    uint8_t b[LINK_MAX_PAYLOAD];
+    int n = -1;
+    link_sensors_t s;
+    link_actuators_t a;
+    link_hello_t h;
+    link_bench_t q;
+    link_command_t c;
+    link_fault_t x;
+    if (link_unpack_sensors(&s, f->payload, f->len) == LINK_OK) {
+        n = link_pack_sensors(&s, b, sizeof b);
+        if (n != f->len || memcmp(b, f->payload, f->len) != 0) abort();
+    }
+    if (link_unpack_actuators(&a, f->payload, f->len) == LINK_OK) {
+        n = link_pack_actuators(&a, b, sizeof b);
+        if (n != f->len || memcmp(b, f->payload, f->len) != 0) abort();
+    }
+    if (link_unpack_hello(&h, f->payload, f->len) == LINK_OK) {
+        n = link_pack_hello(&h, b, sizeof b);
+        if (n != f->len) abort();
+    }
+    if (link_unpack_bench(&q, f->payload, f->len) == LINK_OK) {
+        n = link_pack_bench(&q, b, sizeof b);
+        if (n != f->len || memcmp(b, f->payload, f->len) != 0) abort();
+    }
+    if (link_unpack_command(&c, f->payload, f->len) == LINK_OK) {
+        n = link_pack_command(&c, b, sizeof b);
+        if (n != f->len || memcmp(b, f->payload, f->len) != 0) abort();
+    }
+    if (link_unpack_fault(&x, f->payload, f->len) == LINK_OK) {
+        n = link_pack_fault(&x, b, sizeof b);
+        if (n != f->len || memcmp(b, f->payload, f->len) != 0) abort();
+    }
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    link_decoder_t d;
+    link_decoder_init(&d);
+    uint32_t zeros = 0;
+    for (size_t i = 0; i < size; i++) {
+        link_frame_t f;
+        if (data[i] == 0) zeros++;
+        if (link_decoder_feed(&d, data[i], &f)) {
+            if (f.len > LINK_MAX_PAYLOAD || f.type == LINK_MSG_NONE || f.type >= LINK_MSG_TYPE_COUNT)
+                abort();
+            check_repack(&f);
+        }
+    }
+    const link_stats_t *s = &d.stats;
+    if (s->bytes != size) abort();
+    if (s->frames_ok + s->bad_crc + s->bad_length + s->bad_type > zeros) abort();
+
+    /* the input as a payload must survive the round trip */
+    size_t len = size > LINK_MAX_PAYLOAD ? LINK_MAX_PAYLOAD : size;
+    uint8_t type = (uint8_t)(1 + (size ? data[0] : 0) % (LINK_MSG_TYPE_COUNT - 1));
+    uint8_t wire[LINK_MAX_WIRE];
+    size_t n = link_frame_encode(wire, sizeof wire, type, (uint16_t)size, data, len);
+    if (n == 0 || n > LINK_MAX_WIRE) abort();
+    link_decoder_init(&d);
+    int got = 0;
+    for (size_t i = 0; i < n; i++) {
+        link_frame_t f;
+        if (link_decoder_feed(&d, wire[i], &f)) {
+            got++;
+            if (f.type != type || f.len != len || f.seq != (uint16_t)size ||
+                (len && memcmp(f.payload, data, len) != 0))
+                abort();
+        }
+    }
+    if (got != 1) abort();
+    return 0;
+}

@@ -1,0 +1,510 @@
+/* tests/test_link_frame.c - the host <-> target link protocol (firmware/link_frame.c).
+ *
+ * Truths used: the CRC-16/CCITT-FALSE catalogue check value (0x29B1 for
+ * "123456789") and a bit-by-bit CRC written here from the polynomial; the
+ * COBS examples of Cheshire & Baker / the Wikipedia COBS article; frames laid
+ * out by hand from the format in link_frame.h; IEEE-754 bit patterns of
+ * simple floats (1.0f = 0x3F800000, -2.0f = 0xC0000000). */
+#include <stdint.h>
+#include <stdlib.h>
+
+#include "firmware/link_frame.h"
+#include "tests/harness.h"
+
+/* The CRC by definition: shift each bit through poly 0x1021, MSB first. */
+static uint16_t crc_bitwise(const uint8_t *p, size_t n)
+{
+    uint16_t crc = 0xFFFF;
+    for (size_t i = 0; i < n; i++) {
+        crc ^= (uint16_t)(p[i] << 8);
+        for (int b = 0; b < 8; b++)
+            crc = (crc & 0x8000) ? (uint16_t)((crc << 1) ^ 0x1021) : (uint16_t)(crc << 1);
+    }
+    return crc;
+}
+
+static uint64_t rng = 0x1234567890ABCDEFull;
+static uint32_t rnd(void)
+{
+    rng ^= rng << 13;
+    rng ^= rng >> 7;
+    rng ^= rng << 17;
+    return (uint32_t)(rng >> 11);
+}
+
+/* Feed a byte string; return frames completed, copy the last into *last. */
+static int feed_all(link_decoder_t *d, const uint8_t *p, size_t n, link_frame_t *last,
+                    uint8_t *last_payload)
+{
+    int got = 0;
+    for (size_t i = 0; i < n; i++) {
+        link_frame_t f;
+        if (link_decoder_feed(d, p[i], &f)) {
+            got++;
+            if (last) *last = f;
+            if (last_payload) memcpy(last_payload, f.payload, f.len);
+        }
+    }
+    return got;
+}
+
+TEST(crc16_check_value)
+{
+    const uint8_t s[] = "123456789";
+    CHECK(link_crc16(0xFFFF, s, 9) == 0x29B1, "got 0x%04X", link_crc16(0xFFFF, s, 9));
+    CHECK(link_crc16(0xFFFF, s, 0) == 0xFFFF, "empty input leaves init");
+    /* incremental == one shot */
+    uint16_t c = link_crc16(0xFFFF, s, 4);
+    c = link_crc16(c, s + 4, 5);
+    CHECK(c == 0x29B1, "split update 0x%04X", c);
+}
+
+TEST(crc16_matches_bitwise_definition)
+{
+    uint8_t buf[300];
+    for (int trial = 0; trial < 200; trial++) {
+        size_t n = rnd() % sizeof buf;
+        for (size_t i = 0; i < n; i++) buf[i] = (uint8_t)rnd();
+        uint16_t a = link_crc16(0xFFFF, buf, n), b = crc_bitwise(buf, n);
+        CHECK(a == b, "n=%zu table 0x%04X bitwise 0x%04X", n, a, b);
+    }
+}
+
+static void check_cobs(const uint8_t *in, size_t n, const uint8_t *want, size_t want_n)
+{
+    uint8_t out[600];
+    size_t k = link_cobs_encode(in, n, out, sizeof out);
+    CHECK(k == want_n, "n=%zu: encoded length %zu want %zu", n, k, want_n);
+    if (k == want_n) CHECK(memcmp(out, want, k) == 0, "n=%zu: bytes differ", n);
+    for (size_t i = 0; i < k; i++) CHECK(out[i] != 0, "zero at %zu", i);
+}
+
+TEST(cobs_published_examples)
+{
+    { const uint8_t i[] = {0x00}, w[] = {0x01, 0x01}; check_cobs(i, 1, w, 2); }
+    { const uint8_t i[] = {0x00, 0x00}, w[] = {0x01, 0x01, 0x01}; check_cobs(i, 2, w, 3); }
+    { const uint8_t i[] = {0x00, 0x11, 0x00}, w[] = {0x01, 0x02, 0x11, 0x01}; check_cobs(i, 3, w, 4); }
+    { const uint8_t i[] = {0x11, 0x22, 0x00, 0x33}, w[] = {0x03, 0x11, 0x22, 0x02, 0x33}; check_cobs(i, 4, w, 5); }
+    { const uint8_t i[] = {0x11, 0x22, 0x33, 0x44}, w[] = {0x05, 0x11, 0x22, 0x33, 0x44}; check_cobs(i, 4, w, 5); }
+    { const uint8_t i[] = {0x11, 0x00, 0x00, 0x00}, w[] = {0x02, 0x11, 0x01, 0x01, 0x01}; check_cobs(i, 4, w, 5); }
+    uint8_t in[300], want[300];
+    /* 01..FE (254 bytes) -> FF 01..FE */
+    for (int i = 0; i < 254; i++) in[i] = (uint8_t)(i + 1);
+    want[0] = 0xFF;
+    for (int i = 0; i < 254; i++) want[1 + i] = (uint8_t)(i + 1);
+    check_cobs(in, 254, want, 255);
+    /* 00 01..FE (255 bytes) -> 01 FF 01..FE */
+    in[0] = 0;
+    for (int i = 0; i < 254; i++) in[1 + i] = (uint8_t)(i + 1);
+    want[0] = 0x01; want[1] = 0xFF;
+    for (int i = 0; i < 254; i++) want[2 + i] = (uint8_t)(i + 1);
+    check_cobs(in, 255, want, 256);
+    /* 01..FF (255 bytes) -> FF 01..FE 02 FF */
+    for (int i = 0; i < 255; i++) in[i] = (uint8_t)(i + 1);
+    want[0] = 0xFF;
+    for (int i = 0; i < 254; i++) want[1 + i] = (uint8_t)(i + 1);
+    want[255] = 0x02; want[256] = 0xFF;
+    check_cobs(in, 255, want, 257);
+    /* 02..FF 00 (255 bytes) -> FF 02..FF 01 01 */
+    for (int i = 0; i < 254; i++) in[i] = (uint8_t)(i + 2);
+    in[254] = 0;
+    want[0] = 0xFF;
+    for (int i = 0; i < 254; i++) want[1 + i] = (uint8_t)(i + 2);
+    want[255] = 0x01; want[256] = 0x01;
+    check_cobs(in, 255, want, 257);
+    /* 03..FF 00 01 (255 bytes) -> FE 03..FF 02 01 */
+    for (int i = 0; i < 253; i++) in[i] = (uint8_t)(i + 3);
+    in[253] = 0; in[254] = 1;
+    want[0] = 0xFE;
+    for (int i = 0; i < 253; i++) want[1 + i] = (uint8_t)(i + 3);
+    want[254] = 0x02; want[255] = 0x01;
+    check_cobs(in, 255, want, 256);
+    /* too small an output buffer is refused, not overrun */
+    uint8_t small[4];
+    CHECK(link_cobs_encode(in, 10, small, sizeof small) == 0, "cap 4 for 10 bytes");
+}
+
+TEST(frame_layout_by_hand)
+{
+    /* type 2, seq 0x0102, payload {00, AB}: raw = 02 02 02 01 00 AB crc_lo crc_hi */
+    const uint8_t payload[] = {0x00, 0xAB};
+    const uint8_t raw[] = {0x02, 0x02, 0x02, 0x01, 0x00, 0xAB};
+    uint16_t crc = crc_bitwise(raw, sizeof raw);
+    uint8_t lo = (uint8_t)crc, hi = (uint8_t)(crc >> 8);
+    CHECK(lo != 0 && hi != 0, "vector assumes non-zero CRC bytes (0x%04X)", crc);
+    /* COBS: block [02 02 02 01] ends at the zero, then [AB lo hi] */
+    const uint8_t want[] = {0x00, 0x05, 0x02, 0x02, 0x02, 0x01, 0x04, 0xAB, lo, hi, 0x00};
+    uint8_t out[LINK_MAX_WIRE];
+    size_t n = link_frame_encode(out, sizeof out, LINK_MSG_SENSORS, 0x0102, payload, 2);
+    CHECK(n == sizeof want, "wire length %zu", n);
+    if (n == sizeof want) CHECK(memcmp(out, want, n) == 0, "wire bytes differ");
+
+    link_decoder_t d;
+    link_decoder_init(&d);
+    link_frame_t f;
+    uint8_t got[LINK_MAX_PAYLOAD];
+    CHECK(feed_all(&d, want, sizeof want, &f, got) == 1, "one frame");
+    CHECK(f.type == LINK_MSG_SENSORS && f.seq == 0x0102 && f.len == 2, "header %u %u %u", f.type, f.seq, f.len);
+    CHECK(got[0] == 0x00 && got[1] == 0xAB, "payload");
+    CHECK(d.stats.frames_ok == 1 && d.stats.bad_crc == 0 && d.stats.bad_length == 0, "stats");
+}
+
+TEST(encode_refuses_bad_arguments)
+{
+    uint8_t out[LINK_MAX_WIRE], p[LINK_MAX_PAYLOAD + 1];
+    memset(p, 0x55, sizeof p);
+    CHECK(link_frame_encode(out, sizeof out, LINK_MSG_LOG, 0, p, LINK_MAX_PAYLOAD + 1) == 0, "len > max");
+    CHECK(link_frame_encode(out, sizeof out, LINK_MSG_NONE, 0, p, 4) == 0, "type 0");
+    CHECK(link_frame_encode(out, sizeof out, LINK_MSG_TYPE_COUNT, 0, p, 4) == 0, "type past the last");
+    CHECK(link_frame_encode(out, 8, LINK_MSG_LOG, 0, p, 20) == 0, "cap too small");
+    CHECK(link_frame_encode(out, sizeof out, LINK_MSG_LOG, 0, NULL, 3) == 0, "NULL payload");
+    CHECK(link_frame_encode(out, sizeof out, LINK_MSG_LOG, 7, NULL, 0) > 0, "empty payload is fine");
+}
+
+TEST(max_payloads_round_trip)
+{
+    uint8_t out[LINK_MAX_WIRE], p[LINK_MAX_PAYLOAD], got[LINK_MAX_PAYLOAD];
+    const uint8_t fills[] = {0x00, 0xFF, 0x01};
+    for (size_t k = 0; k < sizeof fills; k++) {
+        memset(p, fills[k], sizeof p);
+        size_t n = link_frame_encode(out, sizeof out, LINK_MSG_LOG, 9, p, sizeof p);
+        CHECK(n > 0 && n <= LINK_MAX_WIRE, "fill %02X: wire %zu (max %d)", fills[k], n, LINK_MAX_WIRE);
+        link_decoder_t d;
+        link_decoder_init(&d);
+        link_frame_t f;
+        CHECK(feed_all(&d, out, n, &f, got) == 1, "fill %02X decoded", fills[k]);
+        CHECK(f.len == LINK_MAX_PAYLOAD && memcmp(got, p, sizeof p) == 0, "fill %02X payload", fills[k]);
+    }
+}
+
+TEST(stream_with_garbage_resyncs)
+{
+    uint8_t stream[4096];
+    size_t n = 0;
+    const char *msgs[] = {"alpha", "bravo", "charlie"};
+    const uint8_t garbage[] = {0x13, 0x37, 0xA5, 0x5A, 0x99};  /* no zero: merges with nothing after 00 */
+    memcpy(stream + n, garbage, sizeof garbage);
+    n += sizeof garbage;
+    for (int i = 0; i < 3; i++) {
+        n += link_frame_encode(stream + n, sizeof stream - n, LINK_MSG_LOG, (uint16_t)i,
+                               (const uint8_t *)msgs[i], strlen(msgs[i]));
+        memcpy(stream + n, garbage, sizeof garbage);
+        n += sizeof garbage;
+    }
+    link_decoder_t d;
+    link_decoder_init(&d);
+    int got = 0;
+    for (size_t i = 0; i < n; i++) {
+        link_frame_t f;
+        if (link_decoder_feed(&d, stream[i], &f)) {
+            CHECK(got < 3 && f.len == strlen(msgs[got]) && memcmp(f.payload, msgs[got], f.len) == 0,
+                  "frame %d content", got);
+            got++;
+        }
+    }
+    CHECK(got == 3, "got %d frames", got);
+    /* the 3 leading garbage runs are flushed as bad frames by the next frame's 00;
+     * the last one is still pending (no delimiter yet) */
+    uint32_t bad = d.stats.bad_crc + d.stats.bad_length + d.stats.bad_type;
+    CHECK(bad == 3, "bad frames %u", bad);
+    CHECK(d.stats.bytes == n, "bytes %u", d.stats.bytes);
+}
+
+TEST(every_single_bit_flip_is_rejected)
+{
+    uint8_t p[32], wire[LINK_MAX_WIRE], bad[LINK_MAX_WIRE], good[LINK_MAX_WIRE];
+    for (int i = 0; i < 32; i++) p[i] = (uint8_t)(i * 37 + 1);
+    size_t n = link_frame_encode(wire, sizeof wire, LINK_MSG_SENSORS, 77, p, sizeof p);
+    size_t gn = link_frame_encode(good, sizeof good, LINK_MSG_LOG, 78, p, 4);
+    int accepted = 0, lost_next = 0;
+    for (size_t byte = 1; byte + 1 < n; byte++) {  /* not the delimiters */
+        for (int bit = 0; bit < 8; bit++) {
+            memcpy(bad, wire, n);
+            bad[byte] ^= (uint8_t)(1u << bit);
+            link_decoder_t d;
+            link_decoder_init(&d);
+            link_frame_t f;
+            accepted += feed_all(&d, bad, n, &f, NULL);
+            if (feed_all(&d, good, gn, &f, NULL) != 1) lost_next++;
+        }
+    }
+    CHECK(accepted == 0, "%d corrupted frames accepted", accepted);
+    CHECK(lost_next == 0, "%d times the next good frame was lost", lost_next);
+}
+
+/* Raw frame with a chosen header, CRC made right, COBS-framed. */
+static size_t craft(uint8_t *out, size_t cap, uint8_t len_field, uint8_t type, uint16_t seq,
+                    const uint8_t *payload, size_t n)
+{
+    uint8_t raw[LINK_MAX_RAW + 16];
+    raw[0] = len_field;
+    raw[1] = type;
+    raw[2] = (uint8_t)seq;
+    raw[3] = (uint8_t)(seq >> 8);
+    memcpy(raw + 4, payload, n);
+    uint16_t crc = crc_bitwise(raw, 4 + n);
+    raw[4 + n] = (uint8_t)crc;
+    raw[5 + n] = (uint8_t)(crc >> 8);
+    out[0] = 0;
+    size_t k = link_cobs_encode(raw, 6 + n, out + 1, cap - 2);
+    out[1 + k] = 0;
+    return k + 2;
+}
+
+TEST(length_and_type_errors_are_counted_apart)
+{
+    uint8_t w[600], p[8] = {1, 2, 3, 4, 5, 6, 7, 8};
+    link_decoder_t d;
+    link_decoder_init(&d);
+    size_t n = craft(w, sizeof w, 9, LINK_MSG_LOG, 0, p, 8);  /* says 9, carries 8 */
+    CHECK(feed_all(&d, w, n, NULL, NULL) == 0, "header length lie accepted");
+    CHECK(d.stats.bad_length == 1 && d.stats.bad_crc == 0, "len %u crc %u", d.stats.bad_length, d.stats.bad_crc);
+    n = craft(w, sizeof w, 8, 200, 0, p, 8);
+    CHECK(feed_all(&d, w, n, NULL, NULL) == 0, "unknown type accepted");
+    CHECK(d.stats.bad_type == 1, "type %u", d.stats.bad_type);
+    n = craft(w, sizeof w, 8, LINK_MSG_NONE, 0, p, 8);
+    CHECK(feed_all(&d, w, n, NULL, NULL) == 0 && d.stats.bad_type == 2, "type 0 accepted");
+    /* a short frame: fewer bytes than header + CRC */
+    const uint8_t tiny[] = {0x00, 0x03, 0x11, 0x22, 0x00};
+    CHECK(feed_all(&d, tiny, sizeof tiny, NULL, NULL) == 0 && d.stats.bad_length == 2, "tiny");
+    /* a run far longer than any frame, then a good frame */
+    uint8_t longrun[1000];
+    memset(longrun, 0x42, sizeof longrun);
+    CHECK(feed_all(&d, longrun, sizeof longrun, NULL, NULL) == 0, "long run");
+    n = link_frame_encode(w, sizeof w, LINK_MSG_LOG, 1, p, 8);
+    CHECK(feed_all(&d, w, n, NULL, NULL) == 1, "good frame after overflow");
+    CHECK(d.stats.bad_length == 3, "overflow counted once: %u", d.stats.bad_length);
+    /* a COBS block cut short by a delimiter */
+    const uint8_t cut[] = {0x00, 0x09, 0x11, 0x22, 0x00};
+    CHECK(feed_all(&d, cut, sizeof cut, NULL, NULL) == 0 && d.stats.bad_length == 4, "cut block");
+    CHECK(d.stats.frames_ok == 1, "ok %u", d.stats.frames_ok);
+}
+
+static void feed_seqs(link_decoder_t *d, const uint16_t *seqs, size_t n)
+{
+    uint8_t w[64];
+    link_decoder_init(d);
+    for (size_t i = 0; i < n; i++) {
+        size_t k = link_frame_encode(w, sizeof w, LINK_MSG_LOG, seqs[i], (const uint8_t *)"x", 1);
+        CHECK(feed_all(d, w, k, NULL, NULL) == 1, "frame %zu", i);
+    }
+}
+
+TEST(sequence_gaps_and_repeats)
+{
+    /* 12 -> 15: 2 missing; 16 again and then 14 are repeats; 17 is the expected one */
+    const uint16_t a[] = {10, 11, 12, 15, 16, 16, 14, 17, 18};
+    link_decoder_t d;
+    feed_seqs(&d, a, sizeof a / sizeof a[0]);
+    CHECK(d.stats.seq_gaps == 2, "gaps %u", d.stats.seq_gaps);
+    CHECK(d.stats.seq_repeats == 2, "repeats %u", d.stats.seq_repeats);
+    CHECK(d.stats.frames_ok == 9, "ok %u", d.stats.frames_ok);
+    /* across the 16-bit wrap: only 0x0001 is missing */
+    const uint16_t b[] = {0xFFFE, 0xFFFF, 0x0000, 0x0002, 0x0003};
+    feed_seqs(&d, b, sizeof b / sizeof b[0]);
+    CHECK(d.stats.seq_gaps == 1 && d.stats.seq_repeats == 0, "wrap: gaps %u repeats %u",
+          d.stats.seq_gaps, d.stats.seq_repeats);
+}
+
+TEST(random_frames_in_random_garbage)
+{
+    link_decoder_t d;
+    link_decoder_init(&d);
+    uint8_t p[LINK_MAX_PAYLOAD], w[LINK_MAX_WIRE], junk[64];
+    int sent = 0, got = 0, wrong = 0;
+    for (int i = 0; i < 2000; i++) {
+        size_t j = rnd() % sizeof junk;
+        for (size_t k = 0; k < j; k++) junk[k] = (uint8_t)(rnd() | 1);  /* junk without zeros */
+        feed_all(&d, junk, j, NULL, NULL);
+        size_t len = rnd() % (LINK_MAX_PAYLOAD + 1);
+        for (size_t k = 0; k < len; k++) p[k] = (uint8_t)((rnd() & 3) ? rnd() : 0);
+        size_t n = link_frame_encode(w, sizeof w, (uint8_t)(1 + rnd() % (LINK_MSG_TYPE_COUNT - 1)),
+                                     (uint16_t)i, p, len);
+        sent++;
+        for (size_t k = 0; k < n; k++) {
+            link_frame_t f;
+            if (link_decoder_feed(&d, w[k], &f)) {
+                got++;
+                if (f.len != len || memcmp(f.payload, p, len) != 0 || f.seq != (uint16_t)i) wrong++;
+            }
+        }
+    }
+    CHECK(got == sent && wrong == 0, "sent %d got %d wrong %d", sent, got, wrong);
+    CHECK(d.stats.seq_gaps == 0 && d.stats.seq_repeats == 0, "gaps %u", d.stats.seq_gaps);
+}
+
+static void fill_sensors(link_sensors_t *s)
+{
+    memset(s, 0, sizeof *s);
+    s->sim_time_us = 0x0102030405060708ull;
+    s->gyro_rad_s[0] = 1.0f;
+    s->gyro_rad_s[1] = -2.0f;
+    s->gyro_rad_s[2] = 0.125f;
+    s->accel_m_s2[2] = 9.80665f;
+    s->battery_v = 12.4f;
+    s->flags = LINK_SENS_POSVEL;
+    s->n_rotors = 4;
+    s->n_cmd = 2;
+    for (int i = 0; i < 3; i++) {
+        s->pos_m[i] = (float)i - 1.5f;
+        s->vel_m_s[i] = 0.5f * (float)i;
+    }
+    for (int i = 0; i < 4; i++) s->rotor_rad_s[i] = 400.0f + (float)i;
+    s->cmd[0] = 0.25f;
+    s->cmd[1] = -1.0f;
+}
+
+TEST(sensors_layout_and_round_trip)
+{
+    link_sensors_t s, u;
+    fill_sensors(&s);
+    uint8_t b[LINK_MAX_PAYLOAD];
+    int n = link_pack_sensors(&s, b, sizeof b);
+    /* 40 fixed + 24 pos/vel + 4*4 rotors + 2*4 cmd */
+    CHECK(n == 88, "length %d", n);
+    const uint8_t t_le[8] = {8, 7, 6, 5, 4, 3, 2, 1};
+    CHECK(memcmp(b, t_le, 8) == 0, "u64 little-endian");
+    const uint8_t one[4] = {0x00, 0x00, 0x80, 0x3F}, mtwo[4] = {0x00, 0x00, 0x00, 0xC0};
+    CHECK(memcmp(b + 8, one, 4) == 0, "gyro x = 1.0f bits");
+    CHECK(memcmp(b + 12, mtwo, 4) == 0, "gyro y = -2.0f bits");
+    CHECK(b[36] == LINK_SENS_POSVEL && b[37] == 4 && b[38] == 2 && b[39] == 0, "counts at 36..39");
+    const uint8_t quarter[4] = {0x00, 0x00, 0x80, 0x3E};  /* 0.25f = 0x3E800000 */
+    CHECK(memcmp(b + 80, quarter, 4) == 0, "cmd[0] after the rotors");
+    CHECK(link_unpack_sensors(&u, b, (size_t)n) == LINK_OK, "unpack");
+    CHECK(u.sim_time_us == s.sim_time_us && u.n_rotors == 4 && u.n_cmd == 2, "header fields");
+    CHECK(memcmp(u.gyro_rad_s, s.gyro_rad_s, sizeof s.gyro_rad_s) == 0, "gyro bits");
+    CHECK(memcmp(u.rotor_rad_s, s.rotor_rad_s, 4 * sizeof(float)) == 0, "rotors");
+    CHECK(memcmp(u.vel_m_s, s.vel_m_s, sizeof s.vel_m_s) == 0, "vel");
+    CHECK(u.cmd[1] == -1.0f && u.battery_v == 12.4f, "cmd, battery");
+    /* the attitude block, when flagged, sits between vel and rotors */
+    s.flags = LINK_SENS_ATTITUDE;
+    s.att_q[0] = 1.0f;
+    n = link_pack_sensors(&s, b, sizeof b);
+    CHECK(n == 40 + 16 + 16 + 8, "attitude-only length %d", n);
+    CHECK(memcmp(b + 40, one, 4) == 0, "q_w at 40");
+}
+
+TEST(sensors_unpack_refuses_bad_input)
+{
+    link_sensors_t s, u;
+    fill_sensors(&s);
+    uint8_t b[LINK_MAX_PAYLOAD];
+    int n = link_pack_sensors(&s, b, sizeof b);
+    memset(&u, 0x5A, sizeof u);
+    link_sensors_t before = u;
+    CHECK(link_unpack_sensors(&u, b, (size_t)n - 1) == LINK_ERR_LENGTH, "short");
+    CHECK(link_unpack_sensors(&u, b, (size_t)n + 1) == LINK_ERR_LENGTH, "long");
+    CHECK(link_unpack_sensors(&u, b, 10) == LINK_ERR_LENGTH, "truncated header");
+    uint8_t c[LINK_MAX_PAYLOAD];
+    memcpy(c, b, (size_t)n);
+    c[37] = LINK_MAX_ROTORS + 1;
+    CHECK(link_unpack_sensors(&u, c, (size_t)n) == LINK_ERR_VALUE, "too many rotors");
+    memcpy(c, b, (size_t)n);
+    c[36] |= 0x80;
+    CHECK(link_unpack_sensors(&u, c, (size_t)n) == LINK_ERR_VALUE, "unknown flag");
+    memcpy(c, b, (size_t)n);
+    c[8] = 0x00; c[9] = 0x00; c[10] = 0xC0; c[11] = 0x7F;  /* quiet NaN */
+    CHECK(link_unpack_sensors(&u, c, (size_t)n) == LINK_ERR_VALUE, "NaN gyro");
+    memcpy(c, b, (size_t)n);
+    c[32] = 0x00; c[33] = 0x00; c[34] = 0x80; c[35] = 0x7F;  /* +Inf battery */
+    CHECK(link_unpack_sensors(&u, c, (size_t)n) == LINK_ERR_VALUE, "Inf battery");
+    CHECK(memcmp(&u, &before, sizeof u) == 0, "refused input leaves the output untouched");
+    s.n_rotors = 13;
+    CHECK(link_pack_sensors(&s, b, sizeof b) == LINK_ERR_VALUE, "pack refuses 13 rotors");
+    s.n_rotors = 4;
+    CHECK(link_pack_sensors(&s, b, 20) == LINK_ERR_SPACE, "pack into a small buffer");
+}
+
+TEST(actuators_layout_and_round_trip)
+{
+    link_actuators_t a, u;
+    memset(&a, 0, sizeof a);
+    a.sim_time_us = 5000;
+    a.ack_seq = 0xBEEF;
+    a.n = 4;
+    a.status = LINK_ACT_ARMED;
+    for (int i = 0; i < 4; i++) {
+        a.duty[i] = 0.25f * (float)i;
+        a.esc_value[i] = (uint16_t)(1000 + 250 * i);
+    }
+    a.loop_cycles = 1234;
+    a.rx.frames_ok = 99;
+    a.rx.bad_crc = 3;
+    a.n_tlm = 2;
+    a.tlm[1] = -2.0f;
+    uint8_t b[LINK_MAX_PAYLOAD];
+    int n = link_pack_actuators(&a, b, sizeof b);
+    /* 12 header + 4*4 duty + 4*2 esc + 4 cycles + 28 stats + 1 + 2*4 tlm */
+    CHECK(n == 77, "length %d", n);
+    CHECK(b[8] == 0xEF && b[9] == 0xBE && b[10] == 4 && b[11] == LINK_ACT_ARMED, "header bytes");
+    CHECK(b[28] == 0xE8 && b[29] == 0x03, "esc_value[0] = 1000 LE at 28");
+    CHECK(b[68] == 2, "n_tlm at 68");
+    CHECK(b[73] == 0x00 && b[74] == 0x00 && b[75] == 0x00 && b[76] == 0xC0, "tlm[1] = -2.0f at 73");
+    CHECK(link_unpack_actuators(&u, b, (size_t)n) == LINK_OK, "unpack");
+    CHECK(u.ack_seq == 0xBEEF && u.n == 4 && u.esc_value[3] == 1750 && u.duty[2] == 0.5f, "fields");
+    CHECK(u.rx.frames_ok == 99 && u.rx.bad_crc == 3 && u.loop_cycles == 1234 && u.tlm[1] == -2.0f, "tlm");
+    CHECK(link_unpack_actuators(&u, b, (size_t)n - 1) == LINK_ERR_LENGTH, "short");
+    b[10] = 13;
+    CHECK(link_unpack_actuators(&u, b, (size_t)n) == LINK_ERR_VALUE, "n 13");
+}
+
+TEST(small_messages_round_trip)
+{
+    uint8_t b[LINK_MAX_PAYLOAD];
+    link_hello_t h, hu;
+    memset(&h, 0, sizeof h);
+    strcpy(h.board, "netduinoplus2");
+    strcpy(h.mcu, "STM32F405");
+    h.cpu_hz = 168000000u;
+    h.protocol_version = LINK_PROTOCOL_VERSION;
+    h.n_esc = 4;
+    h.board_flags = 3;
+    h.last_fault_pc = 0x08001234u;
+    int n = link_pack_hello(&h, b, sizeof b);
+    CHECK(n == 44, "hello length %d", n);
+    CHECK(link_unpack_hello(&hu, b, (size_t)n) == LINK_OK && strcmp(hu.board, "netduinoplus2") == 0 &&
+          hu.cpu_hz == 168000000u && hu.last_fault_pc == 0x08001234u, "hello");
+    memset(b, 'A', 32);  /* names without NUL still come back as C strings */
+    CHECK(link_unpack_hello(&hu, b, (size_t)n) == LINK_OK && strlen(hu.board) == LINK_MAX_NAME - 1, "NUL");
+
+    link_bench_t q = {3, 100000, 33600, 168000000u}, qu;
+    n = link_pack_bench(&q, b, sizeof b);
+    CHECK(n == 13 && link_unpack_bench(&qu, b, 13) == LINK_OK && qu.arg == 100000 && qu.cycles == 33600, "bench");
+    link_command_t c = {7, 0xDEADBEEF}, cu;
+    n = link_pack_command(&c, b, sizeof b);
+    CHECK(n == 5 && b[0] == 7 && b[1] == 0xEF && b[4] == 0xDE, "command bytes");
+    CHECK(link_unpack_command(&cu, b, 5) == LINK_OK && cu.arg == 0xDEADBEEF, "command");
+    CHECK(link_unpack_command(&cu, b, 4) == LINK_ERR_LENGTH, "command short");
+    link_fault_t f, fu;
+    memset(&f, 0, sizeof f);
+    f.pc = 0x0800ABCD;
+    f.cfsr = 0x00000100;
+    f.n = 3;
+    f.esc_ccr[2] = 999;
+    n = link_pack_fault(&f, b, sizeof b);
+    CHECK(n == 17 + 12, "fault length %d", n);
+    CHECK(link_unpack_fault(&fu, b, (size_t)n) == LINK_OK && fu.pc == 0x0800ABCD && fu.esc_ccr[2] == 999, "fault");
+    b[16] = 200;
+    CHECK(link_unpack_fault(&fu, b, (size_t)n) == LINK_ERR_VALUE, "fault n 200");
+    CHECK(link_unpack_bench(NULL, b, 13) == LINK_ERR_ARG, "NULL out");
+}
+
+int main(void)
+{
+    RUN(crc16_check_value);
+    RUN(crc16_matches_bitwise_definition);
+    RUN(cobs_published_examples);
+    RUN(frame_layout_by_hand);
+    RUN(encode_refuses_bad_arguments);
+    RUN(max_payloads_round_trip);
+    RUN(stream_with_garbage_resyncs);
+    RUN(every_single_bit_flip_is_rejected);
+    RUN(length_and_type_errors_are_counted_apart);
+    RUN(sequence_gaps_and_repeats);
+    RUN(random_frames_in_random_garbage);
+    RUN(sensors_layout_and_round_trip);
+    RUN(sensors_unpack_refuses_bad_input);
+    RUN(actuators_layout_and_round_trip);
+    RUN(small_messages_round_trip);
+    TEST_MAIN_END();
+}
