@@ -66,6 +66,7 @@ const hal_board_t *hal_board(void);          /* what this board is (valid after 
 
 uint32_t hal_time_us(void);                  /* microseconds since hal_init, wraps after 2^32 */
 uint32_t hal_cycles(void);                   /* free-running core-clock cycle count (cost measurement) */
+void hal_spin(uint32_t iterations);          /* exactly 2 instructions per iteration: known count to calibrate against */
 void hal_delay_us(uint32_t us);              /* busy-wait at least us microseconds */
 
 int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n); /* set protocol/rate of outputs 0..n-1 */
@@ -86,5 +87,19 @@ void hal_watchdog_start(uint32_t timeout_ms); /* start the independent watchdog 
 void hal_watchdog_kick(void);                 /* reload it */
 
 void hal_led_set(unsigned led, bool on);      /* board LED led (0 = status) on or off */
+void hal_idle(void);                          /* sleep until the next interrupt (WFI); returns at once on the host */
+
+/* What the HardFault handler saw, after it put every ESC output to its disarmed value. */
+typedef struct {
+    uint32_t pc, lr;      /* stacked at the fault */
+    uint32_t cfsr, hfsr;  /* SCB fault status registers */
+    uint8_t n_esc;
+    uint32_t esc_ccr[HAL_ESC_MAX]; /* compare registers read back after the disarm */
+} hal_fault_t;
+
+void hal_fault_hook(const hal_fault_t *f);   /* weak, firmware may define: runs in the fault handler (use *_polled only) */
+size_t hal_link_write_polled(const uint8_t *buf, size_t n); /* send now, bypassing the queue and interrupts */
+uint32_t hal_last_fault_pc(void);            /* PC of the HardFault before the last reset, 0 if none */
+int hal_fault_test(void);                     /* test hook: raise a HardFault now (target); HAL_ERR_UNSUPPORTED on the host */
 
 #endif

@@ -1,0 +1,39 @@
+/* hal/boards/netduinoplus2.h - Netduino Plus 2 as QEMU models it (-M netduinoplus2): PIL.
+ *
+ * STM32F405RG (Cortex-M4F). QEMU 7.2 models the USARTs, SysTick at 168 MHz,
+ * TIM2-5 and the ADC, but not RCC, flash interface, IWDG, GPIO or TIM1/8, so
+ * the sensors come in and the ESC commands go out as link frames on USART1
+ * (QEMU's first -serial / serial_hd(0)); the timers are still driven so
+ * the same code runs. LED on PA10 (blue LED of the real board), 25 MHz crystal. */
+#ifndef HAL_BOARDS_NETDUINOPLUS2_H
+#define HAL_BOARDS_NETDUINOPLUS2_H
+
+#include "hal/stm32f4/board_cfg.h"
+#include "hal/stm32f4/regs.h"
+
+static const board_cfg_t board_cfg = {
+    .name = "netduinoplus2",
+    .mcu = "STM32F405",
+    .flags = HAL_BOARD_HAS_FPU | HAL_BOARD_SENSORS_FROM_LINK | HAL_BOARD_EMULATED,
+    /* 25 MHz / 25 * 336 / 2 = 168 MHz, USB 48 MHz */
+    .clock = {.hse_hz = 25000000u, .pll_m = 25, .pll_n = 336, .pll_p = 2, .pll_q = 7,
+              .apb1_div = 4, .apb2_div = 2, .flash_ws = 5, .vos_scale1 = true,
+              .emulated_sysclk_hz = 168000000u},
+    .n_esc = 8,
+    .esc = {
+        {TIM3_BASE, 0, PIN('C', 6), 2}, {TIM3_BASE, 1, PIN('C', 7), 2},
+        {TIM3_BASE, 2, PIN('C', 8), 2}, {TIM3_BASE, 3, PIN('C', 9), 2},
+        {TIM2_BASE, 0, PIN('A', 0), 1}, {TIM2_BASE, 1, PIN('A', 1), 1},
+        {TIM2_BASE, 2, PIN('A', 2), 1}, {TIM2_BASE, 3, PIN('A', 3), 1},
+    },
+    .link_usart = USART1_BASE, .link_irq = USART1_IRQn,
+    .link_tx = PIN('B', 6), .link_rx = PIN('B', 7), .link_af = 7, .link_baud = 921600u,
+    .imu_spi = 0,
+    .imu_rot = {1, 0, 0, 0, 1, 0, 0, 0, 1},
+    .vbat_adc = ADC1_BASE, .vbat_channel = 12, .vbat_pin = PIN('C', 2), .vbat_scale_milli = 11000u,
+    .led = PIN('A', 10), .led_active_low = false,
+    .param_sector = {10, 11}, .param_addr = {0x080C0000u, 0x080E0000u},
+    .param_sector_bytes = 128u * 1024u,
+};
+
+#endif

@@ -1,0 +1,47 @@
+/* hal/boards/omnibusf4.h - Omnibus F4 (and pin-compatible F405 flight controllers).
+ *
+ * STM32F405RG, 8 MHz crystal, MPU-6000 on SPI1. Pin map as published in
+ * Betaflight's OMNIBUSF4 target (target.c/target.h): motor outputs S1..S6,
+ * MPU-6000 chip select PA4 (data ready PC4, unused: the loop polls), VBAT on
+ * PC2 (ADC123_IN12) behind an 11:1 divider, LED0 on PB5, USART1 PA9/PA10
+ * (usually the receiver), USART3 PB10/PB11, USART6 PC6/PC7. The link (MAVLink /
+ * telemetry / HIL) uses USART3 here. Included once, by hal_stm32f4.c. */
+#ifndef HAL_BOARDS_OMNIBUSF4_H
+#define HAL_BOARDS_OMNIBUSF4_H
+
+#include "hal/stm32f4/board_cfg.h"
+#include "hal/stm32f4/regs.h"
+
+static const board_cfg_t board_cfg = {
+    .name = "omnibusf4",
+    .mcu = "STM32F405",
+    .flags = HAL_BOARD_HAS_FPU,
+    /* 8 MHz / 8 * 336 / 2 = 168 MHz, USB 8 / 8 * 336 / 7 = 48 MHz; APB1 42, APB2 84 MHz;
+     * 5 wait states at 150-168 MHz, 2.7-3.6 V (RM0090 table 10) */
+    .clock = {.hse_hz = 8000000u, .pll_m = 8, .pll_n = 336, .pll_p = 2, .pll_q = 7,
+              .apb1_div = 4, .apb2_div = 2, .flash_ws = 5, .vos_scale1 = true,
+              .emulated_sysclk_hz = 0},
+    .n_esc = 6,
+    .esc = {
+        {TIM3_BASE, 2, PIN('B', 0), 2},   /* S1_OUT TIM3_CH3 */
+        {TIM3_BASE, 3, PIN('B', 1), 2},   /* S2_OUT TIM3_CH4 */
+        {TIM2_BASE, 3, PIN('A', 3), 1},   /* S3_OUT TIM2_CH4 */
+        {TIM2_BASE, 2, PIN('A', 2), 1},   /* S4_OUT TIM2_CH3 */
+        {TIM5_BASE, 1, PIN('A', 1), 2},   /* S5_OUT TIM5_CH2 */
+        {TIM1_BASE, 0, PIN('A', 8), 1},   /* S6_OUT TIM1_CH1 (advanced timer: MOE) */
+    },
+    .link_usart = USART3_BASE, .link_irq = USART3_IRQn,
+    .link_tx = PIN('B', 10), .link_rx = PIN('B', 11), .link_af = 7, .link_baud = 460800u,
+    .imu_spi = SPI1_BASE,
+    .imu_sck = PIN('A', 5), .imu_miso = PIN('A', 6), .imu_mosi = PIN('A', 7), .imu_cs = PIN('A', 4),
+    .imu_af = 5,
+    /* Betaflight alignment CW180_DEG: the chip is turned 180 deg about z */
+    .imu_rot = {-1, 0, 0, 0, -1, 0, 0, 0, 1},
+    .vbat_adc = ADC1_BASE, .vbat_channel = 12, .vbat_pin = PIN('C', 2), .vbat_scale_milli = 11000u,
+    .led = PIN('B', 5), .led_active_low = true,
+    /* the last two 128 KB sectors of the 1 MB flash */
+    .param_sector = {10, 11}, .param_addr = {0x080C0000u, 0x080E0000u},
+    .param_sector_bytes = 128u * 1024u,
+};
+
+#endif

@@ -1,0 +1,42 @@
+/* hal/stm32f4/adc.c - battery voltage, one regular channel, software start (RM0090 13.3). */
+#include "hal/stm32f4/adc.h"
+
+#include <string.h>
+
+void adc_vbat_init(adc_vbat_t *a, adc_regs_t *regs, adc_common_regs_t *common, uint8_t channel,
+                   uint32_t scale_milli)
+{
+    memset(a, 0, sizeof *a);
+    a->regs = regs;
+    a->scale_milli = scale_milli;
+    if (channel > 18) channel = 18;
+    /* ADCCLK = PCLK2 / 4: 21 MHz at 84 MHz (F4 limit 36), 15 MHz at 60 MHz (F2 limit 30) */
+    common->CCR = (common->CCR & ~(3u << ADC_CCR_ADCPRE_Pos)) | (1u << ADC_CCR_ADCPRE_Pos);
+    regs->CR1 = 0;   /* 12-bit, no scan, no interrupts */
+    regs->CR2 = ADC_CR2_ADON;
+    if (channel < 10)
+        regs->SMPR2 = (regs->SMPR2 & ~(7u << (3u * channel))) | (ADC_SMP_480 << (3u * channel));
+    else
+        regs->SMPR1 = (regs->SMPR1 & ~(7u << (3u * (channel - 10u)))) | (ADC_SMP_480 << (3u * (channel - 10u)));
+    regs->SQR1 = 0;  /* L = 0: one conversion */
+    regs->SQR3 = channel;
+    regs->CR2 = ADC_CR2_ADON | ADC_CR2_SWSTART;
+}
+
+uint32_t adc_vbat_mv(const adc_vbat_t *a, uint16_t raw)
+{
+    uint64_t pin_uv_x1000 = (uint64_t)(raw & 0xFFFu) * ADC_VREF_MV * a->scale_milli;
+    return (uint32_t)((pin_uv_x1000 + ADC_FULL_SCALE * 500u) / (ADC_FULL_SCALE * 1000u));
+}
+
+uint32_t adc_vbat_poll_mv(adc_vbat_t *a)
+{
+    adc_regs_t *r = a->regs;
+    if (r->SR & ADC_SR_EOC) {
+        a->last_raw = (uint16_t)(r->DR & 0xFFFu);  /* reading DR clears EOC */
+        a->conversions++;
+    }
+    if (r->SR & ADC_SR_OVR) r->SR = ~ADC_SR_OVR;   /* rc_w0 */
+    r->CR2 = ADC_CR2_ADON | ADC_CR2_SWSTART;
+    return adc_vbat_mv(a, a->last_raw);
+}

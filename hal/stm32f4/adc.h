@@ -1,0 +1,30 @@
+/* hal/stm32f4/adc.h - battery voltage on one regular ADC channel (RM0090 section 13).
+ *
+ * Non-blocking: each read takes the last finished conversion and starts the
+ * next, so the loop never waits on the converter. */
+#ifndef HAL_STM32F4_ADC_H
+#define HAL_STM32F4_ADC_H
+
+#include <stdint.h>
+
+#include "hal/stm32f4/regs.h"
+
+#define ADC_VREF_MV 3300u   /* VDDA = VREF+ on these boards */
+#define ADC_FULL_SCALE 4095u
+
+typedef struct {
+    adc_regs_t *regs;
+    uint32_t scale_milli;   /* battery V / pin V, x1000 */
+    uint16_t last_raw;
+    uint32_t conversions;   /* finished conversions seen */
+} adc_vbat_t;
+
+/* 12-bit, single conversion of channel (0..18), longest sample time (high-impedance divider). */
+void adc_vbat_init(adc_vbat_t *a, adc_regs_t *regs, adc_common_regs_t *common, uint8_t channel,
+                   uint32_t scale_milli);
+/* Battery voltage in mV from a raw 12-bit sample. */
+uint32_t adc_vbat_mv(const adc_vbat_t *a, uint16_t raw);
+/* Take the finished conversion if any, start the next; returns the newest battery mV. */
+uint32_t adc_vbat_poll_mv(adc_vbat_t *a);
+
+#endif

@@ -1,0 +1,130 @@
+# hal/stm32f4/firmware.mk - cross builds of the Cortex-M images, flashing, PIL.
+# Included by the top Makefile. Needs arm-none-eabi-gcc + newlib (Debian:
+# gcc-arm-none-eabi libnewlib-arm-none-eabi); PIL needs qemu-system-arm.
+#
+#   make firmware BOARD=omnibusf4|netduinoplus2|netduino2
+#       -> build/<board>/anyrotor.elf .bin .hex .map and a size report (size.txt)
+#   make firmware-all          all three boards
+#   make flash BOARD=b         st-flash, else dfu-util, else openocd (whichever exists)
+#   make pil                   the PIL echo test against QEMU netduinoplus2
+#   make qemu BOARD=b          boot the image in QEMU, link on a TCP port (interactive)
+
+BOARD      ?= omnibusf4
+FW_BOARDS  := omnibusf4 netduinoplus2 netduino2
+CROSS      ?= arm-none-eabi-
+FW_CC      := $(CROSS)gcc
+FW_OBJCOPY := $(CROSS)objcopy
+FW_SIZE    := $(CROSS)size
+FW_HAVE_CC := $(shell command -v $(FW_CC) 2>/dev/null)
+FW_HAVE_QEMU := $(shell command -v qemu-system-arm 2>/dev/null)
+
+FW_CPU_M4F := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
+FW_CPU_M3  := -mcpu=cortex-m3 -mthumb -mfloat-abi=soft
+
+# Same warnings and float rules as the host build; size-optimised; every
+# function and object in its own section so --gc-sections drops what is unused.
+FW_CFLAGS  := -std=c11 $(WARN) -ffp-contract=off -fno-math-errno -Os -g3 \
+              -ffunction-sections -fdata-sections -fno-common -fno-strict-aliasing \
+              -fstack-usage -I.
+# No crt0, newlib-nano for memcpy/memset only, no heap (nothing calls malloc;
+# the link fails if something pulls in _sbrk).
+FW_LDFLAGS := -nostartfiles --specs=nano.specs -Wl,--gc-sections -Llinker \
+              -Wl,--no-warn-rwx-segments -Wl,--print-memory-usage
+FW_LIBS    := -Wl,--start-group -lc -lgcc -Wl,--end-group
+
+FW_SRC := $(wildcard hal/stm32f4/*.c) $(wildcard firmware/*.c) $(wildcard model/*.c mixer/*.c)
+
+# board name -> linker script, CPU flags
+FW_LD_omnibusf4      := stm32f405
+FW_LD_netduinoplus2  := stm32f405
+FW_LD_netduino2      := stm32f205
+FW_CPU_omnibusf4     := $(FW_CPU_M4F)
+FW_CPU_netduinoplus2 := $(FW_CPU_M4F)
+FW_CPU_netduino2     := $(FW_CPU_M3)
+
+define FW_BOARD_RULES
+FW_OBJ_$(1) := $$(FW_SRC:%.c=$$(BUILD)/$(1)/obj/%.o)
+
+$$(BUILD)/$(1)/obj/%.o: %.c
+	@mkdir -p $$(dir $$@)
+	$$(FW_CC) $$(FW_CPU_$(1)) $$(FW_CFLAGS) -DBOARD_HEADER='"hal/boards/$(1).h"' -MMD -MP -c $$< -o $$@
+
+$$(BUILD)/$(1)/anyrotor.elf: $$(FW_OBJ_$(1)) linker/$$(FW_LD_$(1)).ld linker/stm32_sections.ld
+	$$(FW_CC) $$(FW_CPU_$(1)) $$(FW_LDFLAGS) -T linker/$$(FW_LD_$(1)).ld \
+	    -Wl,-Map=$$(BUILD)/$(1)/anyrotor.map $$(FW_OBJ_$(1)) $$(FW_LIBS) -o $$@ > $$(BUILD)/$(1)/memory.txt
+	@cat $$(BUILD)/$(1)/memory.txt
+
+$$(BUILD)/$(1)/anyrotor.bin: $$(BUILD)/$(1)/anyrotor.elf
+	$$(FW_OBJCOPY) -O binary $$< $$@
+
+$$(BUILD)/$(1)/anyrotor.hex: $$(BUILD)/$(1)/anyrotor.elf
+	$$(FW_OBJCOPY) -O ihex $$< $$@
+
+$$(BUILD)/$(1)/size.txt: $$(BUILD)/$(1)/anyrotor.elf
+	$$(FW_SIZE) -A -d $$< > $$@.tmp && $$(FW_SIZE) -B -d $$< >> $$@.tmp && mv $$@.tmp $$@
+
+fw-$(1): $$(BUILD)/$(1)/anyrotor.elf $$(BUILD)/$(1)/anyrotor.bin $$(BUILD)/$(1)/anyrotor.hex $$(BUILD)/$(1)/size.txt
+
+-include $$(FW_OBJ_$(1):.o=.d)
+endef
+
+ifneq ($(FW_HAVE_CC),)
+$(foreach b,$(FW_BOARDS),$(eval $(call FW_BOARD_RULES,$(b))))
+endif
+
+.PHONY: firmware firmware-all flash pil qemu fw-check-cc fw-images pil-host $(FW_BOARDS:%=fw-%)
+
+fw-check-cc:
+	@if [ -z "$(FW_HAVE_CC)" ]; then \
+	  echo "$(FW_CC) not found: install the cross toolchain (Debian: apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi)"; \
+	  exit 1; fi
+	@case " $(FW_BOARDS) " in *" $(BOARD) "*) ;; \
+	  *) echo "unknown BOARD=$(BOARD); boards: $(FW_BOARDS)"; exit 1;; esac
+
+firmware: fw-check-cc
+	@$(MAKE) --no-print-directory fw-$(BOARD)
+	@echo "== build/$(BOARD)/anyrotor.elf (Berkeley size: text = flash code+rodata, data = flash+RAM, bss = RAM)"
+	@$(FW_SIZE) -B -d $(BUILD)/$(BOARD)/anyrotor.elf
+
+firmware-all: fw-check-cc
+	@$(MAKE) --no-print-directory $(FW_BOARDS:%=fw-%)
+	@$(FW_SIZE) -B -d $(FW_BOARDS:%=$(BUILD)/%/anyrotor.elf)
+
+fw-images: $(if $(FW_HAVE_CC),$(FW_BOARDS:%=fw-%))
+
+# Flashing: st-flash (ST-LINK) writes the hex; dfu-util needs the board in its
+# ROM bootloader (BOOT0 high) and writes the bin at 0x08000000; openocd
+# programs the elf over ST-LINK. The parameter sectors are not in any of them.
+flash: firmware
+	@img=$(BUILD)/$(BOARD); \
+	if command -v st-flash >/dev/null 2>&1; then \
+	  st-flash --reset --format ihex write $$img/anyrotor.hex; \
+	elif command -v dfu-util >/dev/null 2>&1; then \
+	  dfu-util -a 0 -d 0483:df11 -s 0x08000000:leave -D $$img/anyrotor.bin; \
+	elif command -v openocd >/dev/null 2>&1; then \
+	  openocd -f interface/stlink.cfg -f target/$(if $(filter netduino2,$(BOARD)),stm32f2x,stm32f4x).cfg \
+	    -c "program $$img/anyrotor.elf verify reset exit"; \
+	else \
+	  echo "no flashing tool: install stlink-tools (st-flash), dfu-util or openocd"; exit 1; \
+	fi
+
+# The host side of the PIL tests: a small C program on the same link code.
+PIL_HOST := $(BUILD)/host/pil_host
+pil-host: $(PIL_HOST)
+$(PIL_HOST): tests/pil/pil_host.c firmware/link_frame.c firmware/link_frame.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_HOST) tests/pil/pil_host.c firmware/link_frame.c -o $@ $(LDLIBS)
+
+pil: fw-check-cc pil-host
+	@$(MAKE) --no-print-directory fw-netduinoplus2
+	@sh tests/pil/pil_echo.sh $(BUILD)
+
+# Interactive: QEMU with the link USART on TCP port 5760 (connect with e.g. nc).
+qemu: firmware
+	@case "$(BOARD)" in netduino*) ;; *) echo "QEMU models netduinoplus2 and netduino2 only"; exit 1;; esac
+	timeout 600 qemu-system-arm -M $(BOARD) -nographic -monitor none \
+	  -chardev socket,id=link,host=127.0.0.1,port=5760,server=on,wait=on -serial chardev:link \
+	  -kernel $(BUILD)/$(BOARD)/anyrotor.elf
+
+# make test: the host side always; the images where the cross compiler exists.
+TEST_EXTRA += pil-host fw-images

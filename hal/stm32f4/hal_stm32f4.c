@@ -1,0 +1,311 @@
+/* hal/stm32f4/hal_stm32f4.c - hal/include/hal.h on an STM32F4/F2 board.
+ *
+ * Glue: picks the board file (-DBOARD_HEADER), brings up clocks, SysTick,
+ * the link USART, the ESC timers, the IMU, the battery ADC and the
+ * parameter store, and routes the interrupt vectors to the drivers. The
+ * driver state lives in one struct, g_hal: interrupt handlers take no
+ * argument, so this is the one place the HAL keeps state at file scope. */
+#include "hal/include/hal.h"
+
+#include <string.h>
+
+#include "hal/stm32f4/adc.h"
+#include "hal/stm32f4/board_cfg.h"
+#include "hal/stm32f4/clock.h"
+#include "hal/stm32f4/cpu.h"
+#include "hal/stm32f4/esc_timer.h"
+#include "hal/stm32f4/gpio.h"
+#include "hal/stm32f4/hal_internal.h"
+#include "hal/stm32f4/iwdg.h"
+#include "hal/stm32f4/mpu6000.h"
+#include "hal/stm32f4/param_store.h"
+#include "hal/stm32f4/regs.h"
+#include "hal/stm32f4/spi.h"
+#include "hal/stm32f4/timebase.h"
+#include "hal/stm32f4/uart.h"
+
+#ifndef BOARD_HEADER
+#error "BOARD_HEADER not set: build with make firmware BOARD=<name>"
+#endif
+#include BOARD_HEADER
+
+#define IRQ_PRIO_LINK 0x40u     /* NVIC priority byte (upper 4 bits used) */
+#define IRQ_PRIO_SYSTICK 0x80u
+
+typedef struct {
+    hal_board_t info;
+    clock_result_t clock;
+    timebase_t time;
+    stm32_uart_t link;
+    stm32_spi_t imu_bus;
+    spi_dev_t imu_dev;
+    mpu6000_t imu;
+    adc_vbat_t vbat;
+    esc_timer_t esc;
+    pstore_t params;
+    uint32_t last_fault_pc;
+} hal_state_t;
+
+static hal_state_t g_hal;
+__attribute__((section(".noinit"))) static fault_record_t g_fault_record;
+
+const board_cfg_t *hal_stm32f4_cfg(void) { return &board_cfg; }
+const esc_timer_t *hal_stm32f4_esc(void) { return &g_hal.esc; }
+fault_record_t *hal_stm32f4_fault_record(void) { return &g_fault_record; }
+
+/* ---- clocks of the peripherals (RCC enable bits by base address) ---- */
+
+typedef struct {
+    uint32_t base;
+    uint8_t apb;     /* 1 or 2 */
+    uint32_t bit;
+} periph_clock_t;
+
+static const periph_clock_t kPeriphClocks[] = {
+    {TIM2_BASE, 1, RCC_APB1ENR_TIM2EN},     {TIM3_BASE, 1, RCC_APB1ENR_TIM3EN},
+    {TIM4_BASE, 1, RCC_APB1ENR_TIM4EN},     {TIM5_BASE, 1, RCC_APB1ENR_TIM5EN},
+    {SPI2_BASE, 1, RCC_APB1ENR_SPI2EN},     {SPI3_BASE, 1, RCC_APB1ENR_SPI3EN},
+    {USART2_BASE, 1, RCC_APB1ENR_USART2EN}, {USART3_BASE, 1, RCC_APB1ENR_USART3EN},
+    {UART4_BASE, 1, RCC_APB1ENR_UART4EN},   {UART5_BASE, 1, RCC_APB1ENR_UART5EN},
+    {TIM1_BASE, 2, RCC_APB2ENR_TIM1EN},     {TIM8_BASE, 2, RCC_APB2ENR_TIM8EN},
+    {USART1_BASE, 2, RCC_APB2ENR_USART1EN}, {USART6_BASE, 2, RCC_APB2ENR_USART6EN},
+    {ADC1_BASE, 2, RCC_APB2ENR_ADC1EN},     {SPI1_BASE, 2, RCC_APB2ENR_SPI1EN},
+};
+
+static uint8_t periph_clock_on(uint32_t base)
+{
+    for (size_t i = 0; i < sizeof kPeriphClocks / sizeof kPeriphClocks[0]; i++) {
+        if (kPeriphClocks[i].base != base) continue;
+        if (kPeriphClocks[i].apb == 1)
+            RCC_P->APB1ENR |= kPeriphClocks[i].bit;
+        else
+            RCC_P->APB2ENR |= kPeriphClocks[i].bit;
+        (void)RCC_P->APB2ENR;  /* RM0090 errata 2.1.13: wait a bus cycle after enabling */
+        return kPeriphClocks[i].apb;
+    }
+    return 0;
+}
+
+static uint32_t pclk_of(uint32_t base)
+{
+    return base >= 0x40010000u ? g_hal.clock.pclk2_hz : g_hal.clock.pclk1_hz;
+}
+
+static uint32_t timclk_of(uint32_t base)
+{
+    return base >= 0x40010000u ? g_hal.clock.tim_apb2_hz : g_hal.clock.tim_apb1_hz;
+}
+
+static gpio_regs_t *port_of(pin_t p)
+{
+    return (gpio_regs_t *)GPIO_BASE(p.port);
+}
+
+static void pin_af(pin_t p, uint8_t af)
+{
+    if (p.port != PORT_NONE) gpio_config(port_of(p), p.pin, GPIO_MODE_AF, af);
+}
+
+static void nvic_enable(uint8_t irq, uint8_t prio)
+{
+    NVIC_P->IPR[irq] = prio;
+    NVIC_P->ISER[irq >> 5] = 1u << (irq & 31u);
+}
+
+/* ---- hal.h ---- */
+
+int hal_init(void)
+{
+    const board_cfg_t *cfg = &board_cfg;
+    memset(&g_hal, 0, sizeof g_hal);
+
+    g_hal.clock = clock_init(RCC_P, FLASH_P, PWR_P, &cfg->clock);
+    RCC_P->AHB1ENR |= 0x1FFu;  /* GPIOA..GPIOI */
+    timebase_init(&g_hal.time, SYSTICK_P, SCB_P, g_hal.clock.sysclk_hz);
+    SCB_P->SHPR[11] = IRQ_PRIO_SYSTICK;  /* SysTick is exception 15 */
+
+    g_hal.info.name = cfg->name;
+    g_hal.info.mcu = cfg->mcu;
+    g_hal.info.cpu_hz = g_hal.clock.sysclk_hz;
+    g_hal.info.flags = cfg->flags;
+    g_hal.info.n_esc = cfg->n_esc;
+
+    if (g_fault_record.magic == FAULT_RECORD_MAGIC) g_hal.last_fault_pc = g_fault_record.pc;
+    g_fault_record.magic = 0;
+
+    if (cfg->led.port != PORT_NONE) {
+        gpio_config(port_of(cfg->led), cfg->led.pin, GPIO_MODE_OUT, 0);
+        hal_led_set(0, false);
+    }
+
+    periph_clock_on(cfg->link_usart);
+    pin_af(cfg->link_tx, cfg->link_af);
+    pin_af(cfg->link_rx, cfg->link_af);
+    uart_init(&g_hal.link, (usart_regs_t *)cfg->link_usart, pclk_of(cfg->link_usart), cfg->link_baud,
+              &NVIC_P->ISPR[cfg->link_irq >> 5], 1u << (cfg->link_irq & 31u));
+    nvic_enable(cfg->link_irq, IRQ_PRIO_LINK);
+
+    for (unsigned i = 0; i < cfg->n_esc; i++) {
+        periph_clock_on(cfg->esc[i].tim_base);
+        pin_af(cfg->esc[i].pin, cfg->esc[i].af);
+    }
+
+    int rc = HAL_OK;
+    if (cfg->imu_spi) {
+        periph_clock_on(cfg->imu_spi);
+        pin_af(cfg->imu_sck, cfg->imu_af);
+        pin_af(cfg->imu_miso, cfg->imu_af);
+        pin_af(cfg->imu_mosi, cfg->imu_af);
+        gpio_config(port_of(cfg->imu_cs), cfg->imu_cs.pin, GPIO_MODE_OUT, 0);
+        gpio_write(port_of(cfg->imu_cs), cfg->imu_cs.pin, true);
+        uint32_t pclk = pclk_of(cfg->imu_spi);
+        g_hal.imu_dev.bus = &g_hal.imu_bus;
+        g_hal.imu_dev.cs_port = port_of(cfg->imu_cs);
+        g_hal.imu_dev.cs_pin = cfg->imu_cs.pin;
+        g_hal.imu_dev.br_slow = spi_br_for(pclk, MPU_SPI_SLOW_HZ);
+        g_hal.imu_dev.br_fast = spi_br_for(pclk, MPU_SPI_FAST_HZ);
+        spi_init(&g_hal.imu_bus, (spi_regs_t *)cfg->imu_spi, g_hal.imu_dev.br_slow);
+        rc = mpu6000_init(&g_hal.imu, &g_hal.imu_dev, cfg->imu_rot);
+    }
+
+    if (cfg->vbat_adc) {
+        periph_clock_on(cfg->vbat_adc);
+        if (cfg->vbat_pin.port != PORT_NONE)
+            gpio_config(port_of(cfg->vbat_pin), cfg->vbat_pin.pin, GPIO_MODE_ANALOG, 0);
+        adc_vbat_init(&g_hal.vbat, (adc_regs_t *)cfg->vbat_adc, ADC_COMMON_P, cfg->vbat_channel,
+                      cfg->vbat_scale_milli);
+    }
+
+    pstore_cfg_t pc = {{cfg->param_addr[0], cfg->param_addr[1]},
+                       {cfg->param_sector[0], cfg->param_sector[1]},
+                       cfg->param_sector_bytes};
+    pstore_init(&g_hal.params, &pc);
+
+    cpu_irq_enable();
+    return rc;
+}
+
+const hal_board_t *hal_board(void) { return &g_hal.info; }
+
+uint32_t hal_time_us(void) { return timebase_us(&g_hal.time); }
+
+uint32_t hal_cycles(void) { return timebase_cycles(&g_hal.time); }
+
+void hal_spin(uint32_t iterations)
+{
+    if (iterations == 0) return;
+    __asm__ volatile("1: subs %0, %0, #1\n\t"
+                     "bne 1b\n\t"
+                     : "+r"(iterations)::"cc");
+}
+
+void hal_delay_us(uint32_t us)
+{
+    uint32_t t0 = hal_time_us();
+    /* also bounded by a loop count, in case SysTick is not running */
+    uint64_t budget = (uint64_t)us * (g_hal.time.cycles_per_us ? g_hal.time.cycles_per_us : 16u);
+    for (uint64_t i = 0; i < budget; i++)
+        if (hal_time_us() - t0 >= us) return;
+}
+
+int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n)
+{
+    const board_cfg_t *cfg = &board_cfg;
+    if (n > cfg->n_esc) return HAL_ERR_ARG;
+    esc_hw_t hw[HAL_ESC_MAX];
+    for (unsigned i = 0; i < n; i++) {
+        hw[i].tim = (tim_regs_t *)cfg->esc[i].tim_base;
+        hw[i].channel = cfg->esc[i].channel;
+        hw[i].advanced = cfg->esc[i].tim_base == TIM1_BASE || cfg->esc[i].tim_base == TIM8_BASE;
+        hw[i].tim_clk_hz = timclk_of(cfg->esc[i].tim_base);
+    }
+    return esc_config(&g_hal.esc, hw, n, proto, rate_hz);
+}
+
+int hal_esc_write_pulse_ns(const uint32_t *pulse_ns, unsigned n)
+{
+    return esc_write_ns(&g_hal.esc, pulse_ns, n);
+}
+
+int hal_esc_write_dshot(const uint16_t *frame, unsigned n)
+{
+    (void)frame;
+    (void)n;
+    return HAL_ERR_UNSUPPORTED;  /* TODO: DShot via timer + DMA burst */
+}
+
+void hal_esc_disarm(void) { esc_disarm(&g_hal.esc); }
+
+int hal_imu_read(hal_imu_sample_t *s)
+{
+    if (!s) return HAL_ERR_ARG;
+    if (!g_hal.imu.ok) return HAL_ERR_NODEV;
+    int rc = mpu6000_read(&g_hal.imu, s);
+    s->t_us = hal_time_us();
+    return rc;
+}
+
+float hal_battery_v(void)
+{
+    if (!board_cfg.vbat_adc) return 0.0f;
+    return (float)adc_vbat_poll_mv(&g_hal.vbat) * 0.001f;
+}
+
+size_t hal_link_write(const uint8_t *buf, size_t n) { return uart_write(&g_hal.link, buf, n); }
+
+size_t hal_link_read(uint8_t *buf, size_t max) { return uart_read(&g_hal.link, buf, max); }
+
+size_t hal_link_write_polled(const uint8_t *buf, size_t n)
+{
+    uint32_t primask = cpu_irq_save();
+    uart_write_polled((usart_regs_t *)board_cfg.link_usart, buf, n, 100000u);
+    cpu_irq_restore(primask);
+    return n;
+}
+
+int hal_param_load(void *buf, size_t len, size_t *len_out)
+{
+    return pstore_load(&g_hal.params, buf, len, len_out);
+}
+
+int hal_param_save(const void *buf, size_t len)
+{
+    if (len > HAL_PARAM_MAX_BYTES) return HAL_ERR_ARG;
+    return pstore_save(&g_hal.params, buf, len);
+}
+
+void hal_watchdog_start(uint32_t timeout_ms) { (void)iwdg_start(IWDG_P, timeout_ms); }
+
+void hal_watchdog_kick(void) { iwdg_kick(IWDG_P); }
+
+void hal_led_set(unsigned led, bool on)
+{
+    if (led != 0 || board_cfg.led.port == PORT_NONE) return;
+    gpio_write(port_of(board_cfg.led), board_cfg.led.pin, on != board_cfg.led_active_low);
+}
+
+void hal_idle(void) { cpu_wfi(); }
+
+uint32_t hal_last_fault_pc(void) { return g_hal.last_fault_pc; }
+
+int hal_fault_test(void)
+{
+    __asm__ volatile("udf #0");  /* UsageFault UNDEFINSTR, escalated to HardFault */
+    return HAL_OK;
+}
+
+/* ---- interrupt vectors ---- */
+
+void SysTick_Handler(void) { timebase_tick(&g_hal.time); }
+
+static void link_irq(uint32_t base)
+{
+    if (board_cfg.link_usart == base) uart_irq(&g_hal.link);
+}
+
+void USART1_IRQHandler(void) { link_irq(USART1_BASE); }
+void USART2_IRQHandler(void) { link_irq(USART2_BASE); }
+void USART3_IRQHandler(void) { link_irq(USART3_BASE); }
+void UART4_IRQHandler(void) { link_irq(UART4_BASE); }
+void UART5_IRQHandler(void) { link_irq(UART5_BASE); }
+void USART6_IRQHandler(void) { link_irq(USART6_BASE); }

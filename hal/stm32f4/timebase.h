@@ -1,0 +1,27 @@
+/* hal/stm32f4/timebase.h - microsecond clock and cycle counter from SysTick (PM0214 4.5).
+ *
+ * SysTick counts the core clock down from LOAD to 0 and interrupts once per
+ * millisecond; the handler counts milliseconds. DWT's cycle counter is not
+ * used: QEMU does not model it. With `qemu -icount shift=N` the core clock,
+ * and so this counter, advances a fixed amount per instruction. */
+#ifndef HAL_STM32F4_TIMEBASE_H
+#define HAL_STM32F4_TIMEBASE_H
+
+#include <stdint.h>
+
+#include "hal/stm32f4/regs.h"
+
+typedef struct {
+    systick_regs_t *systick;
+    scb_regs_t *scb;
+    volatile uint32_t ms;   /* milliseconds since init (the interrupt's count) */
+    uint32_t reload;        /* LOAD = cycles per ms - 1 */
+    uint32_t cycles_per_us;
+} timebase_t;
+
+void timebase_init(timebase_t *t, systick_regs_t *systick, scb_regs_t *scb, uint32_t cpu_hz);
+void timebase_tick(timebase_t *t);          /* SysTick_Handler body */
+uint32_t timebase_us(timebase_t *t);        /* microseconds, wraps at 2^32 */
+uint32_t timebase_cycles(timebase_t *t);    /* core cycles, wraps at 2^32 */
+
+#endif

@@ -1,0 +1,44 @@
+/* hal/stm32f4/uart.h - USART driver with interrupt-fed ring buffers (RM0090 section 30). */
+#ifndef HAL_STM32F4_UART_H
+#define HAL_STM32F4_UART_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "hal/stm32f4/regs.h"
+
+#define UART_RX_BYTES 1024u   /* power of two; 4 max-size link frames */
+#define UART_TX_BYTES 1024u
+_Static_assert((UART_RX_BYTES & (UART_RX_BYTES - 1u)) == 0, "ring size must be a power of two");
+_Static_assert((UART_TX_BYTES & (UART_TX_BYTES - 1u)) == 0, "ring size must be a power of two");
+
+/* Single producer, single consumer: the interrupt owns rx_head and tx_tail,
+ * the main loop rx_tail and tx_head. Indices run free; size divides 2^16. */
+typedef struct {
+    usart_regs_t *regs;
+    uint8_t rx[UART_RX_BYTES];
+    uint8_t tx[UART_TX_BYTES];
+    volatile uint16_t rx_head, rx_tail;
+    volatile uint16_t tx_head, tx_tail;
+    volatile uint32_t *irq_pend;   /* NVIC ISPR word of this USART's line, NULL = none */
+    uint32_t irq_pend_bit;
+    volatile uint32_t rx_dropped;  /* ring full or hardware overrun (ORE) */
+    volatile uint32_t rx_errors;   /* framing, noise or parity errors */
+} stm32_uart_t;
+
+/* BRR for 16x oversampling: USARTDIV * 16 = f_PCLK / baud, rounded (RM0090 30.3.4). */
+uint32_t uart_brr(uint32_t pclk_hz, uint32_t baud);
+/* 8N1, RX interrupt on; the caller enables the NVIC line and passes its ISPR
+ * word and bit (uart_write pends the interrupt to start sending, see uart.c). */
+void uart_init(stm32_uart_t *u, usart_regs_t *regs, uint32_t pclk_hz, uint32_t baud,
+               volatile uint32_t *irq_pend, uint32_t irq_pend_bit);
+/* The USARTx interrupt handler's body. */
+void uart_irq(stm32_uart_t *u);
+/* Queue up to n bytes; returns how many fitted. */
+size_t uart_write(stm32_uart_t *u, const uint8_t *p, size_t n);
+/* Take up to max received bytes; returns the count. */
+size_t uart_read(stm32_uart_t *u, uint8_t *p, size_t max);
+/* Polled transmit with interrupts off (fault handler): each byte waits at most loops. */
+void uart_write_polled(usart_regs_t *regs, const uint8_t *p, size_t n, uint32_t loops);
+
+#endif

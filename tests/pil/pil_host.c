@@ -1,0 +1,499 @@
+/* tests/pil/pil_host.c - host side of the PIL link tests: starts QEMU, talks link frames.
+ *
+ * Runs qemu-system-arm on a firmware image with the board's link USART
+ * (USART1 = QEMU's first -serial) on a Unix socket this program listens on,
+ * then checks, in lockstep:
+ *   - the HELLO frame (board, protocol version, core clock);
+ *   - N sensor frames, each answered by an actuator frame for the same seq and
+ *     sim time, whose duties equal the stand-in law of firmware/target_main.c
+ *     recomputed here in float32 (bit for bit: same IEEE arithmetic, no FMA);
+ *   - the target's decoder counters after injected garbage, CRC-corrupted
+ *     frames and skipped sequence numbers (each counted exactly);
+ *   - with --icount N: the cycles SysTick measured over hal_spin(n), which is
+ *     2n instructions, give 2n within 1% once converted at 2^N ns/instruction;
+ *   - the parameter-store round trip (QEMU drops flash writes: must fail cleanly);
+ *   - with --fault-test: a HardFault report whose ESC compare values are the
+ *     disarmed 1000 us pulse, then a reboot whose HELLO names the faulting PC.
+ * QEMU runs in its own process group under `timeout`, and the group is killed
+ * at the end whatever happens. Prints "N passed, M failed". */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "firmware/link_frame.h"
+
+typedef struct {
+    const char *machine, *elf, *log_path, *expect_board;
+    int frames, icount, fault_test, timeout_s;
+    uint32_t disarm_ccr;
+} opts_t;
+
+typedef struct {
+    int fd;
+    pid_t qemu_pgid;
+    char dir[64], sock[128];
+    link_decoder_t dec;
+    uint16_t tx_seq;
+    int passed, failed;
+    uint32_t logs;   /* LOG frames seen */
+} ctx_t;
+
+static void check(ctx_t *c, int ok, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    printf("  %s  ", ok ? "ok  " : "FAIL");
+    vprintf(fmt, ap);
+    printf("\n");
+    va_end(ap);
+    fflush(stdout);
+    if (ok) c->passed++;
+    else c->failed++;
+}
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static uint64_t rng = 0x2545F4914F6CDD1Dull;
+static uint32_t rnd(void)
+{
+    rng ^= rng << 13;
+    rng ^= rng >> 7;
+    rng ^= rng << 17;
+    return (uint32_t)(rng >> 16);
+}
+static float rndf(float lo, float hi) { return lo + (hi - lo) * (float)(rnd() & 0xFFFFFF) / 16777216.0f; }
+
+/* ---- QEMU ---- */
+
+static int start_qemu(ctx_t *c, const opts_t *o)
+{
+    strcpy(c->dir, "/tmp/anyrotor-pil-XXXXXX");
+    if (!mkdtemp(c->dir)) return -1;
+    snprintf(c->sock, sizeof c->sock, "%s/link.sock", c->dir);
+    int srv = socket(AF_UNIX, SOCK_STREAM, 0);
+    struct sockaddr_un a;
+    memset(&a, 0, sizeof a);
+    a.sun_family = AF_UNIX;
+    if (strlen(c->sock) >= sizeof a.sun_path) return -1;
+    memcpy(a.sun_path, c->sock, strlen(c->sock) + 1);
+    if (srv < 0 || bind(srv, (struct sockaddr *)&a, sizeof a) || listen(srv, 1)) {
+        perror("socket");
+        return -1;
+    }
+    char chardev[256], tmo[16], icount[64];
+    snprintf(chardev, sizeof chardev, "socket,id=link,path=%s", c->sock);
+    snprintf(tmo, sizeof tmo, "%d", o->timeout_s);
+    snprintf(icount, sizeof icount, "shift=%d", o->icount);
+    const char *argv[32];
+    int k = 0;
+    argv[k++] = "timeout";
+    argv[k++] = "-s";
+    argv[k++] = "KILL";
+    argv[k++] = tmo;
+    argv[k++] = "qemu-system-arm";
+    argv[k++] = "-M";
+    argv[k++] = o->machine;
+    argv[k++] = "-nographic";
+    argv[k++] = "-monitor";
+    argv[k++] = "none";
+    argv[k++] = "-chardev";
+    argv[k++] = chardev;
+    argv[k++] = "-serial";
+    argv[k++] = "chardev:link";
+    argv[k++] = "-kernel";
+    argv[k++] = o->elf;
+    if (o->icount >= 0) {
+        argv[k++] = "-icount";
+        argv[k++] = icount;
+    }
+    argv[k] = NULL;
+    printf("# %s", argv[4]);
+    for (int i = 5; i < k; i++) printf(" %s", argv[i]);
+    printf("\n");
+    pid_t pid = fork();
+    if (pid < 0) return -1;
+    if (pid == 0) {
+        setpgid(0, 0);
+        int lf = open(o->log_path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (lf >= 0) {
+            dup2(lf, 1);
+            dup2(lf, 2);
+        }
+        int nul = open("/dev/null", O_RDONLY);
+        if (nul >= 0) dup2(nul, 0);
+        close(srv);
+        execvp(argv[0], (char *const *)argv);
+        _exit(127);
+    }
+    setpgid(pid, pid);
+    c->qemu_pgid = pid;
+    struct pollfd p = {srv, POLLIN, 0};
+    if (poll(&p, 1, 10000) != 1) {
+        fprintf(stderr, "QEMU did not connect to %s (see %s)\n", c->sock, o->log_path);
+        close(srv);
+        return -1;
+    }
+    c->fd = accept(srv, NULL, NULL);
+    close(srv);
+    return c->fd < 0 ? -1 : 0;
+}
+
+static void stop_qemu(ctx_t *c)
+{
+    if (c->fd >= 0) close(c->fd);
+    if (c->qemu_pgid > 0) {
+        kill(-c->qemu_pgid, SIGTERM);
+        for (int i = 0; i < 40; i++) {
+            if (waitpid(c->qemu_pgid, NULL, WNOHANG) == c->qemu_pgid) {
+                c->qemu_pgid = 0;
+                break;
+            }
+            usleep(50000);
+        }
+        if (c->qemu_pgid > 0) {
+            kill(-c->qemu_pgid, SIGKILL);
+            waitpid(c->qemu_pgid, NULL, 0);
+        }
+    }
+    if (c->sock[0]) unlink(c->sock);
+    if (c->dir[0]) rmdir(c->dir);
+}
+
+/* ---- link I/O ---- */
+
+static int send_all(ctx_t *c, const uint8_t *p, size_t n)
+{
+    while (n) {
+        ssize_t w = write(c->fd, p, n);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) return -1;
+        p += w;
+        n -= (size_t)w;
+    }
+    return 0;
+}
+
+static uint16_t send_frame(ctx_t *c, uint8_t type, const uint8_t *payload, int len)
+{
+    uint8_t wire[LINK_MAX_WIRE];
+    uint16_t seq = c->tx_seq++;
+    size_t n = link_frame_encode(wire, sizeof wire, type, seq, payload, (size_t)len);
+    if (n == 0 || send_all(c, wire, n)) fprintf(stderr, "send failed\n");
+    return seq;
+}
+
+typedef struct {
+    uint8_t type;
+    uint16_t seq;
+    uint8_t len;
+    uint8_t payload[LINK_MAX_PAYLOAD];
+} frame_t;
+
+/* Next frame of the wanted type (0 = any) within timeout_ms; others are counted and dropped. */
+static int wait_frame(ctx_t *c, uint8_t want, int timeout_ms, frame_t *out)
+{
+    double deadline = now_s() + timeout_ms / 1000.0;
+    static uint8_t buf[4096];
+    static size_t have = 0, pos = 0;
+    for (;;) {
+        while (pos < have) {
+            link_frame_t f;
+            if (link_decoder_feed(&c->dec, buf[pos++], &f)) {
+                if (f.type == LINK_MSG_LOG) {
+                    c->logs++;
+                    printf("# target log: %.*s\n", f.len, (const char *)f.payload);
+                }
+                if (want == 0 || f.type == want) {
+                    out->type = f.type;
+                    out->seq = f.seq;
+                    out->len = f.len;
+                    memcpy(out->payload, f.payload, f.len);
+                    return 0;
+                }
+                if (f.type != LINK_MSG_LOG)
+                    printf("# unexpected frame type %u while waiting for %u\n", f.type, want);
+            }
+        }
+        int left = (int)((deadline - now_s()) * 1000.0);
+        if (left <= 0) return -1;
+        struct pollfd p = {c->fd, POLLIN, 0};
+        int r = poll(&p, 1, left);
+        if (r < 0 && errno == EINTR) continue;
+        if (r <= 0) return -1;
+        ssize_t n = read(c->fd, buf, sizeof buf);
+        if (n <= 0) return -1;
+        have = (size_t)n;
+        pos = 0;
+    }
+}
+
+/* ---- the checks ---- */
+
+static int expect_hello(ctx_t *c, link_hello_t *h, int timeout_ms)
+{
+    frame_t f;
+    if (wait_frame(c, LINK_MSG_HELLO, timeout_ms, &f)) return -1;
+    return link_unpack_hello(h, f.payload, f.len);
+}
+
+static float clamp01(float x) { return x < 0.0f ? 0.0f : (x > 1.0f ? 1.0f : x); }
+
+typedef struct {
+    uint32_t garbage, corrupt, skipped, sent;
+} inject_t;
+
+/* A frame with a wrong CRC, COBS-framed: the target must count exactly one bad_crc. */
+static void send_bad_crc(ctx_t *c)
+{
+    uint8_t raw[16] = {4, LINK_MSG_LOG, 0x34, 0x12, 'o', 'o', 'p', 's', 0, 0};
+    uint16_t crc = link_crc16(0xFFFF, raw, 8) ^ 0x0101u;
+    raw[8] = (uint8_t)crc;
+    raw[9] = (uint8_t)(crc >> 8);
+    uint8_t wire[32];
+    wire[0] = 0;
+    size_t k = link_cobs_encode(raw, 10, wire + 1, sizeof wire - 2);
+    wire[1 + k] = 0;
+    send_all(c, wire, k + 2);
+}
+
+static void run_lockstep(ctx_t *c, const opts_t *o, inject_t *inj)
+{
+    int bad_ack = 0, bad_duty = 0, bad_tlm = 0, lost = 0, bad_time = 0;
+    uint32_t max_cycles = 0, min_cycles = UINT32_MAX;
+    link_actuators_t last;
+    memset(&last, 0, sizeof last);
+    double t0 = now_s();
+    for (int k = 0; k < o->frames; k++) {
+        if (k % 97 == 50) {  /* garbage without zeros: flushed as one bad frame by the next 00 */
+            uint8_t junk[40];
+            size_t n = 5 + rnd() % 30;
+            for (size_t i = 0; i < n; i++) junk[i] = (uint8_t)(rnd() | 1u);
+            send_all(c, junk, n);
+            inj->garbage++;
+        }
+        if (k % 131 == 70) {
+            send_bad_crc(c);
+            inj->corrupt++;
+        }
+        if (k % 151 == 80) {
+            c->tx_seq++;  /* skip one sequence number */
+            inj->skipped++;
+        }
+        link_sensors_t s;
+        memset(&s, 0, sizeof s);
+        s.sim_time_us = 1000ull * (uint64_t)k + 7;
+        for (int i = 0; i < 3; i++) {
+            s.gyro_rad_s[i] = rndf(-5.0f, 5.0f);
+            s.accel_m_s2[i] = rndf(-3.0f, 3.0f);
+        }
+        s.accel_m_s2[2] += 9.80665f;
+        s.battery_v = rndf(10.0f, 12.6f);
+        s.flags = (uint8_t)(rnd() & 3u);
+        s.n_rotors = (uint8_t)(1 + rnd() % 8);
+        s.n_cmd = (uint8_t)(rnd() % 5);
+        for (int i = 0; i < 3; i++) {
+            s.pos_m[i] = rndf(-10, 10);
+            s.vel_m_s[i] = rndf(-2, 2);
+        }
+        s.att_q[0] = 1.0f;
+        for (int i = 0; i < s.n_rotors; i++) s.rotor_rad_s[i] = rndf(-100.0f, 1200.0f);
+        for (int i = 0; i < s.n_cmd; i++) s.cmd[i] = rndf(-1, 1);
+        uint8_t pl[LINK_MAX_PAYLOAD];
+        int len = link_pack_sensors(&s, pl, sizeof pl);
+        uint16_t seq = send_frame(c, LINK_MSG_SENSORS, pl, len);
+        inj->sent++;
+
+        frame_t f;
+        link_actuators_t a;
+        if (wait_frame(c, LINK_MSG_ACTUATORS, 3000, &f) || link_unpack_actuators(&a, f.payload, f.len)) {
+            lost++;
+            printf("# no actuator frame for sensor frame %d\n", k);
+            if (lost > 3) break;
+            continue;
+        }
+        if (a.ack_seq != seq) bad_ack++;
+        if (a.sim_time_us != s.sim_time_us) bad_time++;
+        float coupling = s.gyro_rad_s[0] * s.accel_m_s2[2] * 0.0001f;
+        int dut_ok = a.n == s.n_rotors;
+        for (int i = 0; i < s.n_rotors && dut_ok; i++) {
+            float d = clamp01(s.rotor_rad_s[i] * 0.001f + coupling);
+            uint16_t esc = (uint16_t)((1000000u + (uint32_t)(d * 1000000.0f)) / 1000u);
+            if (memcmp(&d, &a.duty[i], sizeof d) != 0 || a.esc_value[i] != esc) dut_ok = 0;
+        }
+        if (!dut_ok) bad_duty++;
+        float gsum = s.gyro_rad_s[0] + s.gyro_rad_s[1] + s.gyro_rad_s[2];
+        if (a.n_tlm != 3 || a.tlm[0] != (float)(k + 1) || memcmp(&gsum, &a.tlm[1], sizeof gsum) != 0 ||
+            a.tlm[2] != 0.0f)
+            bad_tlm++;
+        if (k > 0) {
+            if (a.loop_cycles > max_cycles) max_cycles = a.loop_cycles;
+            if (a.loop_cycles < min_cycles) min_cycles = a.loop_cycles;
+        }
+        last = a;
+    }
+    double dt = now_s() - t0;
+    int got = o->frames - lost;
+    check(c, lost == 0, "lockstep: %d/%d actuator frames (%.0f frames/s wall)", got, o->frames,
+          dt > 0 ? got / dt : 0.0);
+    check(c, bad_ack == 0 && bad_time == 0, "every reply names its sensor frame (seq %d bad, sim time %d bad)",
+          bad_ack, bad_time);
+    check(c, bad_duty == 0, "duties bit-identical to the host's float32 recomputation (%d frames differ)", bad_duty);
+    check(c, bad_tlm == 0, "telemetry: frame counter and gyro sum (%d frames differ)", bad_tlm);
+    /* every injection precedes a sensor frame, so the last reply's counters have seen them all */
+    const link_stats_t *r = &last.rx;
+    uint32_t bad_total = r->bad_crc + r->bad_length + r->bad_type;
+    check(c, r->bad_crc == inj->corrupt, "target counted %u CRC errors, %u injected", r->bad_crc, inj->corrupt);
+    check(c, bad_total == inj->corrupt + inj->garbage, "target counted %u bad frames, %u injected (%u garbage runs)",
+          bad_total, inj->corrupt + inj->garbage, inj->garbage);
+    check(c, r->seq_gaps == inj->skipped && r->seq_repeats == 0, "target counted %u sequence gaps, %u skipped",
+          r->seq_gaps, inj->skipped);
+    if (got > 1)
+        printf("# echo step cost (sensor unpack .. actuator frame queued): %u..%u cycles\n", min_cycles, max_cycles);
+}
+
+static void run_bench(ctx_t *c, const opts_t *o, uint32_t cpu_hz)
+{
+    const uint32_t iters[] = {1000, 100000};
+    for (size_t i = 0; i < 2; i++) {
+        link_bench_t b = {1, iters[i], 0, 0};
+        uint8_t pl[32];
+        send_frame(c, LINK_MSG_BENCH_REQ, pl, link_pack_bench(&b, pl, sizeof pl));
+        frame_t f;
+        link_bench_t r;
+        if (wait_frame(c, LINK_MSG_BENCH_RESULT, 3000, &f) || link_unpack_bench(&r, f.payload, f.len)) {
+            check(c, 0, "bench reply for hal_spin(%u)", iters[i]);
+            continue;
+        }
+        /* icount: one instruction = 2^shift ns of virtual time; SysTick runs at cpu_hz of it */
+        double insns = (double)r.cycles * 1e9 / ((double)cpu_hz * (double)(1u << o->icount));
+        double want = 2.0 * iters[i];
+        printf("# hal_spin(%u): %u SysTick cycles = %.0f instructions (expected %.0f + call overhead)\n",
+               iters[i], r.cycles, insns, want);
+        if (iters[i] >= 100000)
+            check(c, insns >= want && insns <= want * 1.01, "icount: SysTick measures hal_spin(%u) as %.0f instructions (2n = %.0f, within 1%%)",
+                  iters[i], insns, want);
+    }
+}
+
+static void run_param(ctx_t *c)
+{
+    link_command_t cmd = {2, 0xC0FFEE};
+    uint8_t pl[16];
+    send_frame(c, LINK_MSG_COMMAND, pl, link_pack_command(&cmd, pl, sizeof pl));
+    frame_t f;
+    link_command_t r;
+    int ok = !wait_frame(c, LINK_MSG_COMMAND, 3000, &f) && !link_unpack_command(&r, f.payload, f.len) && r.id == 0x82;
+    /* QEMU models flash as ROM and no flash interface: the save must be refused by the read-back check */
+    check(c, ok && (int32_t)r.arg == -6, "parameter save under QEMU fails cleanly with HAL_ERR_IO (got %d)",
+          ok ? (int)(int32_t)r.arg : 999);
+}
+
+static void run_fault(ctx_t *c, const opts_t *o)
+{
+    /* drive the outputs away from the disarmed value first: duties ~0.9 */
+    link_sensors_t s;
+    memset(&s, 0, sizeof s);
+    s.n_rotors = 8;
+    for (int i = 0; i < 8; i++) s.rotor_rad_s[i] = 900.0f;
+    uint8_t pl[LINK_MAX_PAYLOAD];
+    send_frame(c, LINK_MSG_SENSORS, pl, link_pack_sensors(&s, pl, sizeof pl));
+    frame_t f;
+    link_actuators_t a;
+    int ok = !wait_frame(c, LINK_MSG_ACTUATORS, 3000, &f) && !link_unpack_actuators(&a, f.payload, f.len);
+    check(c, ok && a.esc_value[0] == 1900, "outputs driven to 1900 us before the fault (%u)", ok ? a.esc_value[0] : 0);
+
+    link_command_t cmd = {1, 0};
+    send_frame(c, LINK_MSG_COMMAND, pl, link_pack_command(&cmd, pl, sizeof pl));
+    link_fault_t flt;
+    ok = !wait_frame(c, LINK_MSG_FAULT, 5000, &f) && !link_unpack_fault(&flt, f.payload, f.len);
+    check(c, ok, "HardFault report received");
+    if (!ok) return;
+    printf("# fault: pc 0x%08x lr 0x%08x cfsr 0x%08x hfsr 0x%08x\n", flt.pc, flt.lr, flt.cfsr, flt.hfsr);
+    /* CFSR.UFSR.UNDEFINSTR (bit 16), HFSR.FORCED (bit 30): PM0214 4.4.14, 4.4.16 */
+    check(c, (flt.cfsr & (1u << 16)) && (flt.hfsr & (1u << 30)), "fault is an escalated UNDEFINSTR UsageFault");
+    check(c, flt.pc >= 0x08000000u && flt.pc < 0x08100000u, "faulting PC is in flash");
+    int all = flt.n > 0;
+    for (unsigned i = 0; i < flt.n; i++)
+        if (flt.esc_ccr[i] != o->disarm_ccr) all = 0;
+    check(c, all, "all %u ESC compare registers at the disarmed 1000 us value (%u ticks; first %u)", flt.n,
+          o->disarm_ccr, flt.n ? flt.esc_ccr[0] : 0);
+    link_hello_t h;
+    /* after the reset the decoder sees the target's sequence restart */
+    ok = expect_hello(c, &h, 8000) == 0;
+    check(c, ok && h.last_fault_pc == flt.pc, "rebooted; HELLO reports the faulting PC 0x%08x", ok ? h.last_fault_pc : 0);
+}
+
+static void usage(void)
+{
+    fprintf(stderr, "usage: pil_host --machine M --elf F [--frames N] [--icount SHIFT] [--fault-test CCR]\n"
+                    "                [--board NAME] [--timeout S] [--log FILE]\n");
+    exit(2);
+}
+
+int main(int argc, char **argv)
+{
+    opts_t o = {NULL, NULL, "qemu.log", NULL, 1000, -1, 0, 120, 0};
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!v) usage();
+        if (!strcmp(a, "--machine")) o.machine = v;
+        else if (!strcmp(a, "--elf")) o.elf = v;
+        else if (!strcmp(a, "--frames")) o.frames = atoi(v);
+        else if (!strcmp(a, "--icount")) o.icount = atoi(v);
+        else if (!strcmp(a, "--fault-test")) { o.fault_test = 1; o.disarm_ccr = (uint32_t)strtoul(v, NULL, 0); }
+        else if (!strcmp(a, "--board")) o.expect_board = v;
+        else if (!strcmp(a, "--timeout")) o.timeout_s = atoi(v);
+        else if (!strcmp(a, "--log")) o.log_path = v;
+        else usage();
+        i++;
+    }
+    if (!o.machine || !o.elf) usage();
+    signal(SIGPIPE, SIG_IGN);
+
+    ctx_t c;
+    memset(&c, 0, sizeof c);
+    c.fd = -1;
+    link_decoder_init(&c.dec);
+    if (start_qemu(&c, &o)) {
+        check(&c, 0, "QEMU started and connected its link chardev");
+        stop_qemu(&c);
+        printf("%d passed, %d failed\n", c.passed, c.failed);
+        return 1;
+    }
+    link_hello_t h;
+    int ok = expect_hello(&c, &h, 10000) == 0;
+    check(&c, ok, "HELLO received");
+    if (ok) {
+        printf("# board %s, mcu %s, %u Hz, %u ESC outputs, flags 0x%x, protocol %u\n", h.board, h.mcu, h.cpu_hz,
+               h.n_esc, h.board_flags, h.protocol_version);
+        check(&c, h.protocol_version == LINK_PROTOCOL_VERSION, "protocol version %u", h.protocol_version);
+        if (o.expect_board) check(&c, strcmp(h.board, o.expect_board) == 0, "board is %s", o.expect_board);
+        check(&c, h.cpu_hz > 0, "core clock reported");
+        inject_t inj = {0, 0, 0, 0};
+        run_lockstep(&c, &o, &inj);
+        run_param(&c);
+        if (o.icount >= 0) run_bench(&c, &o, h.cpu_hz);
+        if (o.fault_test) run_fault(&c, &o);
+    }
+    stop_qemu(&c);
+    printf("%d passed, %d failed\n", c.passed, c.failed);
+    return c.failed ? 1 : 0;
+}
