@@ -274,7 +274,13 @@ static void send_bad_crc(ctx_t *c)
     send_all(c, wire, k + 2);
 }
 
-static void run_lockstep(ctx_t *c, const opts_t *o, inject_t *inj)
+/* icount: one instruction = 2^shift ns of virtual time; SysTick counts cpu_hz of it */
+static double insns_of(uint32_t cycles, uint32_t cpu_hz, int shift)
+{
+    return (double)cycles * 1e9 / ((double)cpu_hz * (double)(1u << shift));
+}
+
+static void run_lockstep(ctx_t *c, const opts_t *o, inject_t *inj, uint32_t cpu_hz)
 {
     int bad_ack = 0, bad_duty = 0, bad_tlm = 0, lost = 0, bad_time = 0;
     uint32_t max_cycles = 0, min_cycles = UINT32_MAX;
@@ -365,8 +371,13 @@ static void run_lockstep(ctx_t *c, const opts_t *o, inject_t *inj)
           bad_total, inj->corrupt + inj->garbage, inj->garbage);
     check(c, r->seq_gaps == inj->skipped && r->seq_repeats == 0, "target counted %u sequence gaps, %u skipped",
           r->seq_gaps, inj->skipped);
-    if (got > 1)
-        printf("# echo step cost (sensor unpack .. actuator frame queued): %u..%u cycles\n", min_cycles, max_cycles);
+    if (got > 1) {
+        printf("# echo step cost (sensor unpack .. actuator frame queued): %u..%u cycles", min_cycles, max_cycles);
+        if (o->icount >= 0)
+            printf(" = %.0f..%.0f instructions", insns_of(min_cycles, cpu_hz, o->icount),
+                   insns_of(max_cycles, cpu_hz, o->icount));
+        printf("\n");
+    }
 }
 
 static void run_bench(ctx_t *c, const opts_t *o, uint32_t cpu_hz)
@@ -382,8 +393,7 @@ static void run_bench(ctx_t *c, const opts_t *o, uint32_t cpu_hz)
             check(c, 0, "bench reply for hal_spin(%u)", iters[i]);
             continue;
         }
-        /* icount: one instruction = 2^shift ns of virtual time; SysTick runs at cpu_hz of it */
-        double insns = (double)r.cycles * 1e9 / ((double)cpu_hz * (double)(1u << o->icount));
+        double insns = insns_of(r.cycles, cpu_hz, o->icount);
         double want = 2.0 * iters[i];
         printf("# hal_spin(%u): %u SysTick cycles = %.0f instructions (expected %.0f + call overhead)\n",
                iters[i], r.cycles, insns, want);
@@ -488,7 +498,7 @@ int main(int argc, char **argv)
         if (o.expect_board) check(&c, strcmp(h.board, o.expect_board) == 0, "board is %s", o.expect_board);
         check(&c, h.cpu_hz > 0, "core clock reported");
         inject_t inj = {0, 0, 0, 0};
-        run_lockstep(&c, &o, &inj);
+        run_lockstep(&c, &o, &inj, h.cpu_hz);
         run_param(&c);
         if (o.icount >= 0) run_bench(&c, &o, h.cpu_hz);
         if (o.fault_test) run_fault(&c, &o);

@@ -1,0 +1,61 @@
+/* hal/host/hal_host.h - the host HAL's controls: the caller (SITL, tests) plays the world.
+ *
+ * hal/host/hal_host.c implements hal/include/hal.h on a PC. Time is a
+ * simulation clock the caller sets (or hal_delay_us advances); the IMU sample
+ * and battery voltage are what the caller last put; ESC writes, LED and
+ * watchdog kicks are recorded for the caller to read; the link is two byte
+ * queues; the parameter store is a RAM blob. One instance (the HAL is a
+ * singleton), reached through hal_host(). */
+#ifndef HAL_HOST_HAL_HOST_H
+#define HAL_HOST_HAL_HOST_H
+
+#include "hal/include/hal.h"
+
+#define HAL_HOST_LINK_BYTES 8192u   /* per direction */
+#define HAL_HOST_CPU_HZ 168000000u  /* hal_cycles() pretends to be a 168 MHz core */
+
+typedef struct {
+    uint8_t buf[HAL_HOST_LINK_BYTES];
+    size_t head, tail;              /* bytes in [tail, head) modulo the size; head - tail <= size */
+} hal_host_queue_t;
+
+typedef struct {
+    uint64_t time_us;               /* the simulation clock */
+    hal_board_t board;
+
+    hal_imu_sample_t imu;
+    bool imu_fresh;                 /* set by the caller, cleared by hal_imu_read */
+    int imu_error;                  /* returned by hal_imu_read when nonzero */
+    float battery_v;
+
+    hal_esc_protocol_t esc_proto;
+    uint32_t esc_rate_hz;
+    unsigned esc_n;                 /* configured outputs, 0 = not configured */
+    uint32_t esc_pulse_ns[HAL_ESC_MAX];
+    uint16_t esc_dshot[HAL_ESC_MAX];
+    uint32_t esc_writes;
+    bool esc_disarmed;              /* last action was hal_esc_disarm */
+
+    hal_host_queue_t link_rx;       /* to the firmware */
+    hal_host_queue_t link_tx;       /* from the firmware */
+
+    uint8_t param[HAL_PARAM_MAX_BYTES];
+    size_t param_len;
+    bool param_valid;
+
+    bool wdg_started;
+    uint32_t wdg_timeout_ms;
+    uint64_t wdg_last_kick_us;
+
+    bool led[4];
+} hal_host_t;
+
+hal_host_t *hal_host(void);                              /* the instance */
+void hal_host_reset(void);                               /* back to power-on: time 0, nothing configured */
+void hal_host_set_time_us(uint64_t t_us);                /* move the simulation clock */
+void hal_host_set_imu(const hal_imu_sample_t *s);        /* next hal_imu_read() returns this */
+size_t hal_host_link_inject(const uint8_t *p, size_t n); /* bytes the firmware will receive */
+size_t hal_host_link_take(uint8_t *p, size_t max);       /* bytes the firmware sent */
+bool hal_host_watchdog_expired(void);                    /* started and not kicked within its timeout */
+
+#endif

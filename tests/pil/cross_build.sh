@@ -1,0 +1,65 @@
+#!/bin/sh
+# tests/pil/cross_build.sh - the three Cortex-M images: built, laid out right, within budget.
+#
+# Checks each of build/<board>/anyrotor.elf: vector table at 0x08000000 whose
+# first word is the top of SRAM (0x20020000) and second a Thumb address
+# (bit 0 set) inside the image; .bin is the flash image byte for byte from
+# 0x08000000; no heap (no malloc/_sbrk linked); flash <= 64 KB and RAM <= 16 KB
+# (DESIGN.md section 8); the M4F images use the hard-float ABI and FPU
+# registers, the M3 image (netduino2) contains no floating-point instruction.
+. tests/pil/lib.inc
+need_tools "cross-build image checks" arm-none-eabi-gcc
+need_images || { bad "images build (make fw-images)"; finish; }
+
+for b in omnibusf4 netduinoplus2 netduino2; do
+    elf=$top/$b/anyrotor.elf
+    [ -f "$elf" ] || { bad "$b: $elf exists"; continue; }
+    ok "$b: anyrotor.elf built"
+    check "$b: .bin and .hex written" test -s "$top/$b/anyrotor.bin" -a -s "$top/$b/anyrotor.hex" -a -s "$top/$b/anyrotor.map"
+
+    # vector table: first two words of the .bin (little-endian)
+    words=$(od -An -tx4 -N8 "$top/$b/anyrotor.bin" | tr -s ' ')
+    sp=$(echo $words | cut -d' ' -f1)
+    pc=$(echo $words | cut -d' ' -f2)
+    check "$b: initial SP = 0x20020000 (top of 128 KB SRAM), got 0x$sp" [ "$sp" = "20020000" ]
+    pcd=$(printf '%d' "0x$pc")
+    binsize=$(wc -c < "$top/$b/anyrotor.bin")
+    inside=$(( (pcd & 1) == 1 && pcd >= 0x08000000 && pcd < 0x08000000 + binsize ))
+    check "$b: reset vector 0x$pc is Thumb and inside the image" [ "$inside" -eq 1 ]
+    rh=$(arm-none-eabi-nm "$elf" | awk '$3 == "Reset_Handler" {print $1}')
+    check "$b: reset vector is Reset_Handler" [ "$(printf '%d' "0x$rh")" -eq $((pcd & ~1)) ]
+
+    # sizes (Berkeley: text includes .data's flash copy here, data = 0, bss = RAM)
+    set -- $(arm-none-eabi-size -B -d "$elf" | tail -n 1)
+    text=$1; data=$2; bss=$3
+    flash=$((text + data)); ram=$((data + bss))
+    echo "# $b: flash $flash B, RAM $ram B (static; stack not included)"
+    check "$b: flash $flash B <= 65536" [ "$flash" -le 65536 ]
+    check "$b: static RAM $ram B <= 16384" [ "$ram" -le 16384 ]
+    check "$b: .bin size matches the flash image ($binsize B)" [ "$binsize" -eq "$flash" ]
+
+    heap=$(arm-none-eabi-nm "$elf" | grep -cE ' (malloc|_malloc_r|_sbrk|_sbrk_r|free)$')
+    check "$b: no heap linked" [ "$heap" -eq 0 ]
+
+    attrs=$(arm-none-eabi-readelf -A "$elf")
+    fpins=$(arm-none-eabi-objdump -d "$elf" | grep -cE '	v(ldr|str|mov|add|sub|mul|div|cmp|cvt|push|pop|mrs|msr|neg|abs|sqrt)')
+    if [ "$b" = netduino2 ]; then
+        check "$b: no FPU instruction in the M3 image ($fpins found)" [ "$fpins" -eq 0 ]
+        if echo "$attrs" | grep -q "Tag_CPU_arch: v7$" && ! echo "$attrs" | grep -q "Tag_FP_arch"; then
+            ok "$b: built for ARMv7-M (Cortex-M3), no FP architecture"
+        else
+            bad "$b: built for ARMv7-M (Cortex-M3), no FP architecture"
+        fi
+    else
+        check "$b: hard-float ABI (VFP registers for arguments)" sh -c "echo \"\$0\" | grep -q 'Tag_ABI_VFP_args: VFP registers'" "$attrs"
+        check "$b: FPU instructions present ($fpins)" [ "$fpins" -gt 0 ]
+    fi
+
+    # worst stack frame of any function (-fstack-usage): no dynamic frames
+    su=$(cat $(find "$top/$b/obj" -name '*.su') 2>/dev/null)
+    dyn=$(echo "$su" | grep -c dynamic)
+    worst=$(echo "$su" | awk -F'\t' '{print $2, $1}' | sort -n | tail -n 1)
+    echo "# $b: largest stack frame: $worst"
+    check "$b: no dynamically sized stack frame" [ "$dyn" -eq 0 ]
+done
+finish
