@@ -38,6 +38,31 @@ TEST(pllcfgr_by_hand)
     CHECK(((clock_pllcfgr(&p4) >> 16) & 3u) == 1u, "PLLP /4 = 01");
 }
 
+TEST(configuration_limits)
+{
+    CHECK(clock_cfg_valid(&kOmnibus) && clock_cfg_valid(&kNetduino2), "the shipped boards");
+    clock_cfg_t c = kOmnibus;
+    c.pll_n = 360;  /* 180 MHz: an F427, not an F405 */
+    CHECK(!clock_cfg_valid(&c), "SYSCLK over 168 MHz");
+    c = kOmnibus;
+    c.pll_m = 4;    /* 2 MHz in is fine, but then VCO 672 MHz */
+    CHECK(!clock_cfg_valid(&c), "VCO over 432 MHz");
+    c = kOmnibus;
+    c.apb1_div = 2; /* 84 MHz APB1 */
+    CHECK(!clock_cfg_valid(&c), "APB1 over 42 MHz");
+    c = kOmnibus;
+    c.pll_p = 3;
+    CHECK(!clock_cfg_valid(&c), "PLLP 3");
+    c = kOmnibus;
+    c.hse_hz = 25000000u;  /* wrong crystal for M = 8: 3.125 MHz VCO input */
+    CHECK(!clock_cfg_valid(&c), "VCO input over 2 MHz");
+    memset(&RCC, 0, sizeof RCC);
+    RCC.CR = RCC_CR_HSION | RCC_CR_HSIRDY | RCC_CR_HSERDY | RCC_CR_PLLRDY;
+    RCC.CFGR = RCC_CFGR_SWS_PLL;
+    clock_result_t r = clock_init(&RCC, &FL, &PWR, &c);
+    CHECK(r.source == CLOCK_SRC_HSI && RCC.PLLCFGR == 0 && !(RCC.CR & RCC_CR_HSEON), "a bad configuration is never applied");
+}
+
 TEST(silicon_that_comes_up)
 {
     memset(&RCC, 0, sizeof RCC);
@@ -105,6 +130,7 @@ int main(void)
     signal(SIGALRM, on_alarm);
     alarm(5);
     RUN(pllcfgr_by_hand);
+    RUN(configuration_limits);
     RUN(silicon_that_comes_up);
     RUN(crystal_that_never_starts_falls_back_to_hsi);
     RUN(pll_that_never_locks_falls_back_to_hsi);

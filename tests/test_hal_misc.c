@@ -1,14 +1,19 @@
-/* tests/test_hal_misc.c - battery ADC, independent watchdog and SysTick time base
- * (hal/stm32f4/adc.c, iwdg.c, timebase.c) against fake register blocks.
+/* tests/test_hal_misc.c - battery ADC, independent watchdog, SysTick time base, SPI and GPIO
+ * (hal/stm32f4/adc.c, iwdg.c, timebase.c, spi.c, gpio.c) against fake register blocks.
  *
  * Truths by hand: V = raw / 4095 * 3.3 V * divider (12-bit, VREF 3.3 V), so
  * raw 2048 behind 11:1 is 18.1544 V; SMPR1 holds channels 10-18 at 3 bits
  * each (channel 12 -> bits 8:6), SQR3 SQ1 = channel (RM0090 13.13); the IWDG
  * counts LSI / (4 << PR) with a 12-bit reload (RM0090 19.3): 100 ms at
  * 32 kHz / 4 = 800 ticks; SysTick counts LOAD..0 once per ms at the core
- * clock (PM0214 4.5): LOAD = 167999 at 168 MHz. */
+ * clock (PM0214 4.5): LOAD = 167999 at 168 MHz. SPI SCK = PCLK / 2^(BR+1)
+ * (RM0090 28.5.1): 84 MHz -> 656 kHz at BR 6 (<= 1 MHz), 10.5 MHz at BR 2
+ * (<= 20 MHz); a fake SPI block is a loopback (DR reads what was written).
+ * GPIO: 2 mode bits per pin in MODER, 4 AF bits per pin in AFRL/AFRH. */
 #include "hal/stm32f4/adc.c"
 #include "hal/stm32f4/iwdg.c"
+#include "hal/stm32f4/gpio.c"
+#include "hal/stm32f4/spi.c"
 #include "hal/stm32f4/timebase.c"
 #include "tests/harness.h"
 
@@ -106,6 +111,54 @@ TEST(systick_time_base)
     CHECK(ST.LOAD == 15999 && q.cycles_per_us == 16, "HSI fallback: 16 MHz");
 }
 
+static spi_regs_t SPI;
+static gpio_regs_t GA;
+
+TEST(spi_speed_setup_and_loopback)
+{
+    CHECK(spi_br_for(84000000u, 1000000u) == 6, "1 MHz at 84 MHz: BR %u", spi_br_for(84000000u, 1000000u));
+    CHECK(spi_br_for(84000000u, 20000000u) == 2, "20 MHz at 84 MHz: BR %u", spi_br_for(84000000u, 20000000u));
+    CHECK(spi_br_for(84000000u, 100u) == 7, "slowest");
+    memset(&SPI, 0, sizeof SPI);
+    stm32_spi_t s;
+    spi_init(&s, &SPI, 6);
+    CHECK(SPI.CR1 == (SPI_CR1_MSTR | SPI_CR1_CPOL | SPI_CR1_CPHA | SPI_CR1_SSM | SPI_CR1_SSI | (6u << 3) | SPI_CR1_SPE),
+          "CR1 0x%X: master, mode 3, software NSS, BR 6, on", SPI.CR1);
+    SPI.SR = SPI_SR_TXE | SPI_SR_RXNE;  /* loopback fake: ready, DR reads back */
+    uint8_t tx[3] = {0xA5, 0x5A, 0x3C}, rx[3] = {0};
+    CHECK(spi_xfer(&s, tx, rx, 3) == HAL_OK && memcmp(tx, rx, 3) == 0, "loopback");
+    SPI.SR = 0;  /* TXE never comes */
+    CHECK(spi_xfer(&s, tx, rx, 1) == HAL_ERR_TIMEOUT, "bounded wait");
+    SPI.SR = SPI_SR_TXE | SPI_SR_RXNE | SPI_SR_BSY;  /* never idles */
+    CHECK(spi_xfer(&s, tx, rx, 1) == HAL_ERR_TIMEOUT, "busy forever: bounded");
+    memset(&GA, 0xFF, sizeof GA);
+    GA.BSRR = 0;
+    spi_dev_t d = {&s, &GA, 4, 6, 2};
+    SPI.SR = SPI_SR_TXE | SPI_SR_RXNE;
+    CHECK(spi_dev_transfer(&d, tx, rx, 1) == HAL_OK && GA.BSRR == (1u << 4), "CS released high at the end");
+    spi_dev_set_fast(&d, true);
+    CHECK(((SPI.CR1 >> 3) & 7u) == 2u && (SPI.CR1 & SPI_CR1_SPE), "fast: BR 2, re-enabled");
+}
+
+TEST(gpio_modes_and_alternate_functions)
+{
+    memset(&GA, 0, sizeof GA);
+    gpio_config(&GA, 10, GPIO_MODE_AF, 7);   /* e.g. USART1_RX on PA10, AF7 */
+    CHECK(((GA.MODER >> 20) & 3u) == 2u && ((GA.AFR[1] >> 8) & 0xFu) == 7u, "PA10 AF7 in AFRH");
+    CHECK(((GA.OSPEEDR >> 20) & 3u) == 3u, "very high speed");
+    gpio_config(&GA, 4, GPIO_MODE_OUT, 0);
+    CHECK(((GA.MODER >> 8) & 3u) == 1u && ((GA.MODER >> 20) & 3u) == 2u, "PA4 out, PA10 untouched");
+    gpio_config(&GA, 2, GPIO_MODE_ANALOG, 0);
+    CHECK(((GA.MODER >> 4) & 3u) == 3u, "analog");
+    gpio_write(&GA, 4, false);
+    CHECK(GA.BSRR == (1u << 20), "reset through BSRR high half");
+    gpio_write(&GA, 4, true);
+    CHECK(GA.BSRR == (1u << 4), "set through BSRR low half");
+    uint32_t before = GA.MODER;
+    gpio_config(&GA, 16, GPIO_MODE_OUT, 0);
+    CHECK(GA.MODER == before, "pin 16 refused");
+}
+
 int main(void)
 {
     RUN(adc_setup_and_scaling);
@@ -113,5 +166,7 @@ int main(void)
     RUN(iwdg_dividers_by_hand);
     RUN(iwdg_start_is_bounded);
     RUN(systick_time_base);
+    RUN(spi_speed_setup_and_loopback);
+    RUN(gpio_modes_and_alternate_functions);
     TEST_MAIN_END();
 }

@@ -29,6 +29,24 @@ static uint32_t ppre_bits(uint8_t div)
     }
 }
 
+static bool apb_div_ok(uint8_t d)
+{
+    return d == 1 || d == 2 || d == 4 || d == 8 || d == 16;
+}
+
+bool clock_cfg_valid(const clock_cfg_t *cfg)
+{
+    if (cfg->pll_m < 2 || cfg->pll_m > 63 || cfg->pll_n < 50 || cfg->pll_n > 432) return false;
+    if (cfg->pll_p != 2 && cfg->pll_p != 4 && cfg->pll_p != 6 && cfg->pll_p != 8) return false;
+    if (cfg->pll_q < 2 || cfg->pll_q > 15 || cfg->flash_ws > 7) return false;
+    if (!apb_div_ok(cfg->apb1_div) || !apb_div_ok(cfg->apb2_div)) return false;
+    uint32_t vco_in = cfg->hse_hz / cfg->pll_m;
+    uint64_t vco = (uint64_t)vco_in * cfg->pll_n;
+    if (vco_in < 950000u || vco_in > 2100000u || vco < 100000000u || vco > 432000000u) return false;
+    uint32_t sys = (uint32_t)(vco / cfg->pll_p);
+    return sys <= 168000000u && sys / cfg->apb1_div <= 42000000u && sys / cfg->apb2_div <= 84000000u;
+}
+
 uint32_t clock_pllcfgr(const clock_cfg_t *cfg)
 {
     uint32_t pllp = (uint32_t)(cfg->pll_p / 2u - 1u) & 3u;  /* 2,4,6,8 -> 0..3 */
@@ -57,7 +75,7 @@ clock_result_t clock_init(rcc_regs_t *rcc, flash_regs_t *flash, pwr_regs_t *pwr,
     clock_result_t r;
     bool rcc_present = (rcc->CR & RCC_CR_HSIRDY) != 0;
 
-    if (rcc_present) {
+    if (rcc_present && clock_cfg_valid(cfg)) {
         rcc->APB1ENR |= RCC_APB1ENR_PWREN;
         if (cfg->vos_scale1) pwr->CR |= PWR_CR_VOS;
         rcc->CR |= RCC_CR_HSEON;
@@ -84,6 +102,8 @@ clock_result_t clock_init(rcc_regs_t *rcc, flash_regs_t *flash, pwr_regs_t *pwr,
             rcc->CR &= ~RCC_CR_PLLON;
         }
         rcc->CR &= ~RCC_CR_HSEON;
+    }
+    if (rcc_present) {  /* on silicon: HSE, PLL or the configuration failed */
         r.source = CLOCK_SRC_HSI;
         fill_buses(&r, 16000000u, 1, 1);
         return r;

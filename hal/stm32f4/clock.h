@@ -26,6 +26,10 @@ typedef struct {
     uint32_t tim_apb1_hz, tim_apb2_hz; /* timer kernels: x2 when the APB prescaler is not 1 */
 } clock_result_t;
 
+/* The configuration is within the RM0090 / datasheet limits: VCO input 1-2 MHz,
+ * VCO 100-432 MHz, P in {2,4,6,8}, Q 2..15, SYSCLK <= 168 MHz, APB1 <= 42 MHz,
+ * APB2 <= 84 MHz, wait states <= 7. clock_init() stays on the HSI otherwise. */
+bool clock_cfg_valid(const clock_cfg_t *cfg);
 /* PLLCFGR value for cfg (PLLSRC = HSE). */
 uint32_t clock_pllcfgr(const clock_cfg_t *cfg);
 /* SYSCLK the configuration gives, Hz. */
