@@ -1,0 +1,46 @@
+/* mixer/motor_inverse.h - motor inversion, float32: wanted rotor thrust -> ESC duty
+ * through the loaded motor model, battery- and lag-compensated.
+ *
+ *     phi_t = sqrt(f / C_L)                                      seed Eq. 7
+ *     Vcc alpha = K_t phi_t + (R/K_t) kappa C_L phi_t^2          loaded steady state
+ *               + (R/K_t) J phi'_wanted                          lag compensation
+ *     phi'_wanted = (phi_t - phi_est) / T,   T = max(lag_time_s, dt_s)
+ *
+ * The first two terms are the model's rotor_duty_for_speed_f (DESIGN.md
+ * section 3: the steady state of J phi' = (K_t/R)(Vcc alpha - K_t phi) -
+ * kappa C_L phi^2); dividing by the measured Vcc is the battery compensation.
+ * The third term adds the torque J phi'_wanted that accelerates the rotor: the
+ * speed error then decays with the time constant tau T / (tau + T) instead of
+ * the open-loop tau = J / (K_t^2/R + 2 kappa C_L phi) (20-70 ms). T is a
+ * documented parameter: MOTOR_LAG_TIME_DEFAULT_S, never shorter than one
+ * control period (a shorter T would overshoot in discrete time). The result is
+ * limited to [duty_min, duty_max]: saturation is the limit of the lag term.
+ * In steady state phi_est = phi_t, the lag term vanishes and the duty is
+ * exactly the one that holds the wanted thrust. */
+#ifndef MIXER_MOTOR_INVERSE_H
+#define MIXER_MOTOR_INVERSE_H
+
+#include "model/model.h"
+
+#define MOTOR_LAG_TIME_DEFAULT_S 0.002f /* T: 2 ms, about a tenth of a typical tau */
+
+enum { MOTOR_SAT_LOW = 1, MOTOR_SAT_HIGH = 2 }; /* which duty limit clipped the command */
+
+typedef struct {
+    float duty_min;     /* ESC duty range, airframe keys duty_min / duty_max */
+    float duty_max;
+    float lag_time_s;   /* T; <= 0 switches the lag compensation off */
+} motor_inverse_cfg_t;
+
+/* Speed whose thrust is f: sqrt(f / C_L); 0 for f <= 0 or NaN. */
+float motor_speed_for_thrust_f(const model_params_f *mp, float thrust_n);
+
+/* Duty for a wanted thrust (N) at the measured vcc_v (<= 0 or NaN: nominal).
+ * phi_est_rad_s is the rotor's present speed (NaN or < 0: unknown, no lag
+ * term); dt_s the control period. Writes the target speed to *phi_target_rad_s
+ * and MOTOR_SAT_* flags to *sat (either may be NULL). */
+float motor_inverse_duty_f(const model_params_f *mp, const motor_inverse_cfg_t *cfg, float thrust_n,
+                           float phi_est_rad_s, float vcc_v, float dt_s, float *phi_target_rad_s,
+                           int *sat);
+
+#endif
