@@ -1,14 +1,15 @@
-/* tests/mixer_test_airframes.h - airframes for the mixer tests, inline so the
- * tests do not depend on which files firmware/airframes/ ships yet. Motor
- * numbers are plausible for each class (see each comment); geometry is what
- * the tests need (X quad, X hexa, big X octo, nano quad, tilted hexa,
- * omnicopter). Parse with mta_parse(). */
+/* tests/mixer_test_airframes.h - airframes for the mixer tests: every shipped
+ * firmware/airframes/NAME.af (read from the repository root, where tests/run.sh
+ * runs) plus two inline extremes of the motor range that the shipped set
+ * lacks - a big 20 kg octo on 12S and a second nano quad - and quad_x inline
+ * for tests that need it without the file. */
 #ifndef TESTS_MIXER_TEST_AIRFRAMES_H
 #define TESTS_MIXER_TEST_AIRFRAMES_H
 
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "host_sim/airframe_file.h"
 #include "model/airframe.h"
 
 /* the shipped quad_x.af, copied (hover duty 0.4707 in its comments) */
@@ -18,14 +19,6 @@ static const char MTA_QUAD_X[] =
     "rotor 0.120208 0.120208 0.0 0 0 1 cw\nrotor 0.120208 -0.120208 0.0 0 0 1 ccw\n"
     "rotor -0.120208 -0.120208 0.0 0 0 1 cw\nrotor -0.120208 0.120208 0.0 0 0 1 ccw\n"
     "duty_min 0.05\nduty_max 1.0\nesc_protocol dshot600\nmotor_poles 14\n";
-
-/* 1.5 kg X hexa, quad_x's motors, arms 0.2 m at 30 + 60 k degrees, spins alternate */
-static const char MTA_HEXA_X[] =
-    "name hexa_x\nmass 1.5\ninertia 0.03 0.03 0.055 0 0 0\nc_lift 8.9e-6\nkappa 0.016\n"
-    "k_t 0.0104\nr_motor 0.10\nj_rotor 3.0e-5\nvcc 12.4\n"
-    "rotor 0.173205 0.1 0 0 0 1 cw\nrotor 0 0.2 0 0 0 1 ccw\nrotor -0.173205 0.1 0 0 0 1 cw\n"
-    "rotor -0.173205 -0.1 0 0 0 1 ccw\nrotor 0 -0.2 0 0 0 1 cw\nrotor 0.173205 -0.1 0 0 0 1 ccw\n"
-    "duty_min 0.05\nduty_max 1.0\nesc_protocol oneshot125\nmotor_poles 14\n";
 
 /* 20 kg X octo on 12S (44.4 V), 22-inch props (C_L 1e-4), 170 KV (K_t 0.056),
  * J 2e-3 (tau ~ 60 ms), arms 0.6 m; hover duty ~ 0.64 */
@@ -47,30 +40,6 @@ static const char MTA_NANO_QUAD[] =
     "rotor -0.0325 -0.0325 0 0 0 1 ccw\nrotor -0.0325 0.0325 0 0 0 1 cw\n"
     "duty_min 0.0\nduty_max 1.0\nesc_protocol pwm\n";
 
-/* hexa with each rotor tilted +-30 degrees about its arm (alternating), so its
- * six thrust lines span all six wrench directions */
-static const char MTA_TILTED_HEXA[] =
-    "name tilted_hexa\nmass 1.8\ninertia 0.03 0.03 0.055 0 0 0\nc_lift 8.9e-6\nkappa 0.016\n"
-    "k_t 0.0104\nr_motor 0.10\nj_rotor 3.0e-5\nvcc 12.4\n"
-    "rotor 0.2 0 0 0 -0.5 0.866025 cw\n"
-    "rotor 0.1 0.173205 0 -0.433013 0.25 0.866025 ccw\n"
-    "rotor -0.1 0.173205 0 0.433013 0.25 0.866025 cw\n"
-    "rotor -0.2 0 0 0 -0.5 0.866025 ccw\n"
-    "rotor -0.1 -0.173205 0 -0.433013 0.25 0.866025 cw\n"
-    "rotor 0.1 -0.173205 0 0.433013 0.25 0.866025 ccw\n"
-    "duty_min 0.05\nduty_max 1.0\n";
-
-/* omnicopter: 8 rotors at the corners of a cube, axes along the four body
- * diagonals' normals in pairs (any attitude, any wrench direction) */
-static const char MTA_OMNI[] =
-    "name omnicopter\nmass 1.5\ninertia 0.02 0.02 0.02 0 0 0\nc_lift 8.9e-6\nkappa 0.016\n"
-    "k_t 0.0104\nr_motor 0.10\nj_rotor 3.0e-5\nvcc 12.4\n"
-    "rotor 0.15 0.15 0.15 1 -1 0 cw\nrotor 0.15 -0.15 0.15 0 1 1 ccw\n"
-    "rotor -0.15 0.15 0.15 0 -1 1 ccw\nrotor -0.15 -0.15 0.15 -1 1 0 cw\n"
-    "rotor 0.15 0.15 -0.15 0 1 -1 ccw\nrotor 0.15 -0.15 -0.15 -1 -1 0 cw\n"
-    "rotor -0.15 0.15 -0.15 1 1 0 cw\nrotor -0.15 -0.15 -0.15 0 -1 -1 ccw\n"
-    "duty_min 0.05\nduty_max 1.0\n";
-
 static inline void mta_parse(const char *text, airframe_t *af)
 {
     af_error_t e;
@@ -78,6 +47,29 @@ static inline void mta_parse(const char *text, airframe_t *af)
         printf("test airframe refused: line %d: %s\n", e.line, e.msg);
         exit(2);
     }
+}
+
+static const char *const MTA_SHIPPED[] = {"quad_x", "quad_plus", "hexa_x", "octo_x", "y6",
+                                          "tilted_hexa", "omnicopter", "cf21_nano"};
+#define MTA_N_SHIPPED (int)(sizeof MTA_SHIPPED / sizeof MTA_SHIPPED[0])
+#define MTA_N_ALL (MTA_N_SHIPPED + 2)
+
+/* a shipped airframe by name; a missing file ends the test program (no result line) */
+static inline void mta_load(const char *name, airframe_t *af)
+{
+    char path[128], err[256];
+    snprintf(path, sizeof path, "firmware/airframes/%s.af", name);
+    if (airframe_load(path, af, err, sizeof err) != 0) {
+        printf("cannot load a shipped airframe (run from the repository root): %s\n", err);
+        exit(2);
+    }
+}
+
+/* airframe k of 0..MTA_N_ALL-1: the shipped ones, then the big octo and the nano quad */
+static inline void mta_get(int k, airframe_t *af)
+{
+    if (k < MTA_N_SHIPPED) mta_load(MTA_SHIPPED[k], af);
+    else mta_parse(k == MTA_N_SHIPPED ? MTA_OCTO_BIG : MTA_NANO_QUAD, af);
 }
 
 #endif

@@ -12,9 +12,6 @@
 #include "tests/harness.h"
 #include "tests/mixer_test_airframes.h"
 
-static const char *const AIRFRAMES[] = {MTA_QUAD_X, MTA_HEXA_X, MTA_OCTO_BIG,
-                                        MTA_NANO_QUAD, MTA_TILTED_HEXA, MTA_OMNI};
-#define N_AIRFRAMES (sizeof AIRFRAMES / sizeof AIRFRAMES[0])
 
 /* the loaded steady state in double from the airframe's own numbers */
 static double duty_of_thrust_d(const airframe_t *af, double f, double vcc)
@@ -23,14 +20,26 @@ static double duty_of_thrust_d(const airframe_t *af, double f, double vcc)
     return (af->k_t * phi + af->r_motor_ohm / af->k_t * af->kappa_m * af->c_lift * phi * phi) / vcc;
 }
 
-static void setup(const char *text, airframe_t *af, model_params_f *mp, motor_inverse_cfg_t *cfg,
-                  float lag_s)
+static void setup_af(airframe_t *af, model_params_f *mp, motor_inverse_cfg_t *cfg, float lag_s)
 {
-    mta_parse(text, af);
     CHECK(model_params_from_airframe_f(mp, af) == 0, "params");
     cfg->duty_min = (float)af->duty_min;
     cfg->duty_max = (float)af->duty_max;
     cfg->lag_time_s = lag_s;
+}
+
+static void setup(const char *text, airframe_t *af, model_params_f *mp, motor_inverse_cfg_t *cfg,
+                  float lag_s)
+{
+    mta_parse(text, af);
+    setup_af(af, mp, cfg, lag_s);
+}
+
+/* airframe k of mixer_test_airframes.h */
+static void setup_k(int k, airframe_t *af, model_params_f *mp, motor_inverse_cfg_t *cfg, float lag_s)
+{
+    mta_get(k, af);
+    setup_af(af, mp, cfg, lag_s);
 }
 
 TEST(hover_duty_quad_x_is_the_hand_worked_value)
@@ -55,11 +64,11 @@ TEST(hover_duty_quad_x_is_the_hand_worked_value)
 TEST(steady_duty_gives_the_wanted_thrust_in_the_plant_at_every_vcc)
 {
     /* the double plant's steady speed under the command is the truth */
-    for (size_t a = 0; a < N_AIRFRAMES; a++) {
+    for (int a = 0; a < MTA_N_ALL; a++) {
         airframe_t af;
         model_params_f mp;
         motor_inverse_cfg_t cfg;
-        setup(AIRFRAMES[a], &af, &mp, &cfg, 0.0f);
+        setup_k(a, &af, &mp, &cfg, 0.0f);
         model_params_d md;
         model_params_from_airframe_d(&md, &af);
         for (double vs = 0.7; vs <= 1.1001; vs += 0.1) {
@@ -100,11 +109,11 @@ TEST(bad_input_gives_a_safe_duty)
 
 TEST(steady_bounds_match_the_plant_steady_state)
 {
-    for (size_t a = 0; a < N_AIRFRAMES; a++) {
+    for (int a = 0; a < MTA_N_ALL; a++) {
         airframe_t af;
         model_params_f mp;
         motor_inverse_cfg_t cfg;
-        setup(AIRFRAMES[a], &af, &mp, &cfg, 0.0f);
+        setup_k(a, &af, &mp, &cfg, 0.0f);
         model_params_d md;
         model_params_from_airframe_d(&md, &af);
         for (double vs = 0.7; vs <= 1.1001; vs += 0.05) {
@@ -222,10 +231,11 @@ static step_result_t thrust_step(const airframe_t *af, double vcc, double f0, do
 
 TEST(lag_compensation_reaches_90_percent_faster_and_settles_on_the_wanted_thrust)
 {
-    const char *const frames[] = {MTA_QUAD_X, MTA_OCTO_BIG, MTA_NANO_QUAD};
-    for (size_t a = 0; a < 3; a++) {
+    /* quad_x, the big octo, cf21_nano, the inline nano quad */
+    const int frames[] = {0, MTA_N_SHIPPED, MTA_N_SHIPPED - 1, MTA_N_SHIPPED + 1};
+    for (size_t a = 0; a < sizeof frames / sizeof frames[0]; a++) {
         airframe_t af;
-        mta_parse(frames[a], &af);
+        mta_get(frames[a], &af);
         model_params_d md;
         model_params_from_airframe_d(&md, &af);
         double hover = af.mass_kg * AR_GRAVITY_M_S2 / af.n_rotors;
@@ -277,12 +287,12 @@ TEST(fixed_duty_matches_float_on_a_dense_grid)
     const float dt = 1e-3f;
     double worst = 0;
     long points = 0;
-    for (size_t a = 0; a < N_AIRFRAMES; a++) {
+    for (int a = 0; a < MTA_N_ALL; a++) {
         for (int lag = 0; lag < 2; lag++) {
             airframe_t af;
             model_params_f mp;
             motor_inverse_cfg_t cfg;
-            setup(AIRFRAMES[a], &af, &mp, &cfg, lag ? MOTOR_LAG_TIME_DEFAULT_S : 0.0f);
+            setup_k(a, &af, &mp, &cfg, lag ? MOTOR_LAG_TIME_DEFAULT_S : 0.0f);
             motor_inv_fx_t fx;
             CHECK(motor_inv_fx_init(&fx, &mp, cfg.duty_min, cfg.duty_max, cfg.lag_time_s, dt) == 0,
                   "%s: init", af.name);
@@ -322,11 +332,11 @@ TEST(fixed_duty_matches_float_on_a_dense_grid)
 TEST(fixed_thrust_bound_matches_the_steady_state)
 {
     double worst = 0;
-    for (size_t a = 0; a < N_AIRFRAMES; a++) {
+    for (int a = 0; a < MTA_N_ALL; a++) {
         airframe_t af;
         model_params_f mp;
         motor_inverse_cfg_t cfg;
-        setup(AIRFRAMES[a], &af, &mp, &cfg, 0.0f);
+        setup_k(a, &af, &mp, &cfg, 0.0f);
         model_params_d md;
         model_params_from_airframe_d(&md, &af);
         motor_inv_fx_t fx;
