@@ -6,12 +6,13 @@ BUILD   := build
 OUT     := out
 
 # -ffp-contract=off: the float firmware must round the same on x86 and on the
-# Cortex-M (DESIGN.md section 6); -fno-math-errno lets sqrt be one instruction.
+# Cortex-M (no FMA contraction; -O3 vectorises only element-wise work, which
+# rounds the same; DESIGN.md section 6); -fno-math-errno lets sqrt be one instruction.
 CSTD    := -std=c11 -D_POSIX_C_SOURCE=200809L
 WARN    := -Wall -Wextra -Werror -Wshadow -Wvla
 FPFLAGS := -ffp-contract=off -fno-math-errno
 INC     := -I.
-CFLAGS_HOST := $(CSTD) $(WARN) $(FPFLAGS) $(INC) -O2 -g
+CFLAGS_HOST := $(CSTD) $(WARN) $(FPFLAGS) $(INC) -O3 -g
 CFLAGS_SAN  := $(CSTD) $(WARN) $(FPFLAGS) $(INC) -O1 -g -fno-omit-frame-pointer \
                -fsanitize=address,undefined -fno-sanitize-recover=all
 LDLIBS  := -lm
@@ -23,10 +24,12 @@ LIB_SRC := $(wildcard model/*.c mixer/*.c) \
            $(wildcard hal/host/*.c) \
            $(filter-out host_sim/anyrotor_main.c,$(wildcard host_sim/*.c))
 TEST_SRC  := $(wildcard tests/test_*.c)
+TESTLIB_SRC := $(wildcard tests/lib/*.c)
 FUZZ_SRC  := $(wildcard tests/fuzz/fuzz_*.c)
 
 HOST_OBJ := $(LIB_SRC:%.c=$(BUILD)/host/obj/%.o)
 SAN_OBJ  := $(LIB_SRC:%.c=$(BUILD)/san/obj/%.o)
+TESTLIB_OBJ := $(TESTLIB_SRC:%.c=$(BUILD)/san/obj/%.o)
 
 ANYROTOR     := $(BUILD)/anyrotor
 ANYROTOR_SAN := $(BUILD)/san/anyrotor
@@ -35,6 +38,7 @@ FUZZERS      := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/san/tests/fuzz/%)
 BENCH        := $(BUILD)/host/bench
 
 .PHONY: all help sim test bench fuzz clean
+.SECONDARY:
 all: $(ANYROTOR)
 
 help:
@@ -70,7 +74,11 @@ $(ANYROTOR): $(BUILD)/host/obj/host_sim/anyrotor_main.o $(BUILD)/host/libanyroto
 $(ANYROTOR_SAN): $(BUILD)/san/obj/host_sim/anyrotor_main.o $(BUILD)/san/libanyrotor.a
 	$(CC) $(CFLAGS_SAN) $^ -o $@ $(LDLIBS)
 
-$(BUILD)/san/tests/%: $(BUILD)/san/obj/tests/%.o $(BUILD)/san/libanyrotor.a
+$(BUILD)/san/libtestlib.a: $(TESTLIB_OBJ)
+	@mkdir -p $(dir $@)
+	rm -f $@ && ar rcs $@ $^
+
+$(BUILD)/san/tests/%: $(BUILD)/san/obj/tests/%.o $(BUILD)/san/libtestlib.a $(BUILD)/san/libanyrotor.a
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_SAN) $^ -o $@ $(LDLIBS)
 

@@ -10,6 +10,7 @@
 #include "host_sim/cli.h"
 #include "host_sim/commands.h"
 #include "host_sim/flight_log.h"
+#include "host_sim/open_loop.h"
 #include "host_sim/open_loop_plot.h"
 #include "host_sim/plant.h"
 
@@ -49,7 +50,7 @@ int cmd_open_loop(int argc, char **argv)
         fprintf(stderr, "anyrotor open-loop: %s\n", err);
         return 1;
     }
-    double duty[AR_MAX_ROTORS], duration, rate = 100.0, dt = 1e-4;
+    double duty[AR_MAX_ROTORS], duration, rate = 100.0, dt = OPEN_LOOP_DEFAULT_DT_S;
     int n = cli_number_list(duty_s, duty, AR_MAX_ROTORS);
     if (n != af.n_rotors) {
         fprintf(stderr, "anyrotor open-loop: --duty needs %d comma-separated numbers (one per rotor)\n",
@@ -79,35 +80,19 @@ int cmd_open_loop(int argc, char **argv)
         fprintf(stderr, "anyrotor open-loop: --extras: expected none, all or a list of battery,esc,gyro,drag\n");
         return 2;
     }
-    /* whole steps per logged row, so rows land exactly on t = k / rate */
-    long steps_per_row = (long)ceil(1.0 / (rate * dt) - 1e-9);
-    if (steps_per_row < 1) steps_per_row = 1;
-    dt = 1.0 / (rate * (double)steps_per_row);
+    open_loop_cfg_t cfg = {.duration_s = duration, .rate_hz = rate, .dt_s = dt, .extras = ex};
+    for (int i = 0; i < n; i++) cfg.duty[i] = duty[i];
+    long steps_per_row;
+    dt = open_loop_step_s(&cfg, &steps_per_row);
     long rows = (long)floor(duration * rate + 1e-9);
     if ((double)rows * (double)steps_per_row > 5e9) {
         fprintf(stderr, "anyrotor open-loop: run too long (%.3g steps)\n", (double)rows * steps_per_row);
         return 2;
     }
-
     plant_t p;
-    if (plant_init(&p, &af, &ex)) {
-        fprintf(stderr, "anyrotor open-loop: %s: singular inertia\n", af_path);
-        return 1;
-    }
-    plant_set_duty(&p, duty);
     flight_log_t log;
     flight_log_init(&log);
-    flight_log_add_state_cols(&log, n);
-    int ok = 1;
-    for (long r = 0; r <= rows && ok; r++) {
-        if (r > 0)
-            for (long k = 0; k < steps_per_row; k++) plant_step(&p, dt);
-        p.t_s = (double)r / rate; /* no drift of the clock over long runs */
-        double *row = flight_log_new_row(&log);
-        if (!row) { ok = 0; break; }
-        flight_log_put_state(&log, row, &p);
-    }
-    if (!ok) {
+    if (open_loop_run(&af, &cfg, &p, &log)) {
         fprintf(stderr, "anyrotor open-loop: out of memory for the log\n");
         flight_log_free(&log);
         return 1;

@@ -7,7 +7,10 @@
 #include "model/fmath.h"
 
 static const float PIO2_HI = 1.57079637050628662109375f;   /* float nearest pi/2 */
-static const float PIO2_LO = -4.37113900018624283e-8f;     /* pi/2 - PIO2_HI */
+/* pi/2 in three parts with short mantissas, so that k * part is exact (Cody-Waite) */
+static const float PIO2_1 = 1.5703125f;
+static const float PIO2_2 = 4.837512969970703125e-4f;
+static const float PIO2_3 = 7.54978995489188216e-8f;
 static const float TWO_OVER_PI = 0.636619772367581343f;
 
 static float round_half_away(float x)
@@ -34,7 +37,7 @@ static float reduce(float x, int *q)
     if (!(fm_fabsf(x) < 1.0e5f)) { *q = 0; return x != x ? x : 0.0f; } /* NaN stays NaN */
     float k = round_half_away(x * TWO_OVER_PI);
     *q = (int)((int32_t)k & 3);
-    return (x - k * PIO2_HI) - k * PIO2_LO;
+    return ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
 }
 
 float fm_sinf(float x)

@@ -12,7 +12,7 @@
 static inline float fm_sqrtf(float x) { return __builtin_sqrtf(x); }
 static inline float fm_fabsf(float x) { return x < 0.0f ? -x : x; }
 
-float fm_sinf(float x);           /* |error| < 2e-7 on |x| < 1e4 */
+float fm_sinf(float x);           /* abs error < 1e-7 for abs(x) < 1e3 (the reduction is float) */
 float fm_cosf(float x);
 float fm_atan2f(float y, float x);/* |error| < 3e-7 rad */
 float fm_asinf(float x);          /* x clamped to [-1, 1] */

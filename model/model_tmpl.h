@@ -21,6 +21,12 @@ typedef struct {
     real_t tilt_axis[AR_MAX_ROTORS][3]; /* n_i (Eq. 10), zero for a fixed rotor */
     real_t spin[AR_MAX_ROTORS];      /* +1 cw (k* = k), -1 ccw (k* = -k) */
     real_t tilt_rad[AR_MAX_ROTORS];  /* theta_i (Eq. 11) */
+    /* derived once from the above (no divisions in the hot path): */
+    real_t inv_mass;                 /* 1/m */
+    real_t kt_over_r;                /* K_t/R */
+    real_t inv_r;                    /* 1/R */
+    real_t inv_j;                    /* 1/J */
+    real_t load_coef;                /* (R/K_t) kappa C_L, the load term of the steady state */
     /* derived by NAME(model_set_tilt): */
     real_t k_f[AR_MAX_ROTORS][3];    /* K_f columns k_i = Rot(theta_i n_i) k_i0 */
     real_t k_tau[AR_MAX_ROTORS][3];  /* K_tau columns k*_i = spin_i k_i */

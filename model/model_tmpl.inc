@@ -25,6 +25,11 @@ int NAME(model_params_from_airframe)(NAME(model_params) *mp, const airframe_t *a
     mp->r_motor_ohm = (real_t)af->r_motor_ohm;
     mp->j_rotor_kg_m2 = (real_t)af->j_rotor_kg_m2;
     mp->vcc_v = (real_t)af->vcc_v;
+    mp->inv_mass = 1 / mp->mass_kg;
+    mp->kt_over_r = mp->k_t / mp->r_motor_ohm;
+    mp->inv_j = 1 / mp->j_rotor_kg_m2;
+    mp->inv_r = 1 / mp->r_motor_ohm;
+    mp->load_coef = mp->r_motor_ohm / mp->k_t * mp->kappa_m * mp->c_lift;
     for (int i = 0; i < af->n_rotors; i++) {
         for (int k = 0; k < 3; k++) {
             mp->pos_m[i][k] = (real_t)af->rotor[i].pos_m[k];
@@ -64,7 +69,7 @@ real_t NAME(rotor_drag_torque_nm)(const NAME(model_params) *mp, real_t phi_rad_s
 real_t NAME(rotor_motor_torque_nm)(const NAME(model_params) *mp, real_t phi_rad_s, real_t duty,
                                    real_t vcc_v)
 {
-    return mp->k_t / mp->r_motor_ohm * (vcc_v * duty - mp->k_t * phi_rad_s); /* Eq. 12-13 */
+    return mp->kt_over_r * (vcc_v * duty - mp->k_t * phi_rad_s); /* Eq. 12-13 */
 }
 
 real_t NAME(rotor_accel_rad_s2)(const NAME(model_params) *mp, real_t phi_rad_s, real_t duty,
@@ -72,20 +77,20 @@ real_t NAME(rotor_accel_rad_s2)(const NAME(model_params) *mp, real_t phi_rad_s, 
 {
     /* Eq. 15 row 5: the motor with the propeller's drag as its load */
     return (NAME(rotor_motor_torque_nm)(mp, phi_rad_s, duty, vcc_v) -
-            NAME(rotor_drag_torque_nm)(mp, phi_rad_s)) / mp->j_rotor_kg_m2;
+            NAME(rotor_drag_torque_nm)(mp, phi_rad_s)) * mp->inv_j;
 }
 
 real_t NAME(rotor_current_a)(const NAME(model_params) *mp, real_t phi_rad_s, real_t duty,
                              real_t vcc_v)
 {
-    return (vcc_v * duty - mp->k_t * phi_rad_s) / mp->r_motor_ohm;
+    return (vcc_v * duty - mp->k_t * phi_rad_s) * mp->inv_r;
 }
 
 real_t NAME(rotor_speed_steady_rad_s)(const NAME(model_params) *mp, real_t duty, real_t vcc_v)
 {
     /* a phi^2 + K_t phi - Vcc alpha = 0 with a = (R/K_t) kappa C_L; the root
      * 2c / (b + sqrt(b^2 + 4ac)) has no cancellation (and handles a = 0). */
-    real_t a = mp->r_motor_ohm / mp->k_t * mp->kappa_m * mp->c_lift;
+    real_t a = mp->load_coef;
     real_t c = vcc_v * duty;
     if (!(c > 0)) return 0;
     return 2 * c / (mp->k_t + R_SQRT(mp->k_t * mp->k_t + 4 * a * c));
@@ -93,7 +98,7 @@ real_t NAME(rotor_speed_steady_rad_s)(const NAME(model_params) *mp, real_t duty,
 
 real_t NAME(rotor_duty_for_speed)(const NAME(model_params) *mp, real_t phi_rad_s, real_t vcc_v)
 {
-    real_t a = mp->r_motor_ohm / mp->k_t * mp->kappa_m * mp->c_lift;
+    real_t a = mp->load_coef;
     return (mp->k_t * phi_rad_s + a * phi_rad_s * phi_rad_s) / vcc_v;
 }
 
@@ -108,7 +113,7 @@ void NAME(model_wrench)(const NAME(model_params) *mp, const real_t *phi_rad_s, c
                         real_t vcc_v, real_t f_b_n[3], real_t tau_b_nm[3])
 {
     real_t f[3] = {0, 0, 0}, t[3] = {0, 0, 0};
-    real_t kt_r = mp->k_t / mp->r_motor_ohm;
+    real_t kt_r = mp->kt_over_r;
     for (int i = 0; i < mp->n_rotors; i++) {
         real_t thrust = mp->c_lift * phi_rad_s[i] * phi_rad_s[i];
         real_t react = kt_r * (vcc_v * duty[i] - mp->k_t * phi_rad_s[i]); /* Eq. 9 via Eq. 15 row 5 */
@@ -131,7 +136,7 @@ static void NAME(body_deriv)(const NAME(model_params) *mp, const NAME(model_stat
     NAME(mat3_mul_vec)(r, x->v_b_m_s, xdot->p_w_m);               /* p' = R v */
     real_t wxv[3];
     NAME(vec3_cross)(x->w_b_rad_s, x->v_b_m_s, wxv);
-    real_t inv_m = 1 / mp->mass_kg;
+    real_t inv_m = mp->inv_mass;
     real_t g = RC(AR_GRAVITY_M_S2);
     for (int k = 0; k < 3; k++)                                     /* v' = f/m - w x v + R^T g */
         xdot->v_b_m_s[k] = f_b[k] * inv_m - wxv[k] - r[2][k] * g;
@@ -146,23 +151,25 @@ static void NAME(body_deriv)(const NAME(model_params) *mp, const NAME(model_stat
 void NAME(model_deriv)(const NAME(model_params) *mp, const NAME(model_state) *x,
                        const NAME(model_input) *u, NAME(model_state) *xdot)
 {
-    real_t f[3], t[3];
-    real_t kt_r = mp->k_t / mp->r_motor_ohm;
-    real_t inv_j = 1 / mp->j_rotor_kg_m2;
-    for (int k = 0; k < 3; k++) {
-        f[k] = u->f_ext_b_n[k];
-        t[k] = u->tau_ext_b_nm[k];
-    }
+    /* the plant's hot path: written out per component (no inner loops) */
+    real_t fx = u->f_ext_b_n[0], fy = u->f_ext_b_n[1], fz = u->f_ext_b_n[2];
+    real_t tx = u->tau_ext_b_nm[0], ty = u->tau_ext_b_nm[1], tz = u->tau_ext_b_nm[2];
+    const real_t kt_r = mp->kt_over_r, inv_j = mp->inv_j, kt = mp->k_t, cl = mp->c_lift;
+    const real_t kappa = mp->kappa_m, vcc = u->vcc_v;
     for (int i = 0; i < mp->n_rotors; i++) {
         real_t phi = x->phi_rad_s[i];
-        real_t thrust = mp->c_lift * phi * phi;                      /* Eq. 7 */
-        real_t react = kt_r * (u->vcc_v * u->duty[i] - mp->k_t * phi); /* motor torque, Eq. 13 */
-        for (int k = 0; k < 3; k++) {                                /* Eq. 9, DESIGN.md 3 */
-            f[k] += mp->k_f[i][k] * thrust;
-            t[k] += mp->p_x_k[i][k] * thrust + mp->k_tau[i][k] * react;
-        }
-        xdot->phi_rad_s[i] = (react - mp->kappa_m * thrust) * inv_j;  /* Eq. 15 row 5 */
+        real_t thrust = cl * phi * phi;                              /* Eq. 7 */
+        real_t react = kt_r * (vcc * u->duty[i] - kt * phi);         /* motor torque, Eq. 13 */
+        const real_t *k = mp->k_f[i], *ks = mp->k_tau[i], *pk = mp->p_x_k[i];
+        fx += k[0] * thrust;                                         /* Eq. 9, DESIGN.md 3 */
+        fy += k[1] * thrust;
+        fz += k[2] * thrust;
+        tx += pk[0] * thrust + ks[0] * react;
+        ty += pk[1] * thrust + ks[1] * react;
+        tz += pk[2] * thrust + ks[2] * react;
+        xdot->phi_rad_s[i] = (react - kappa * thrust) * inv_j;      /* Eq. 15 row 5 */
     }
+    real_t f[3] = {fx, fy, fz}, t[3] = {tx, ty, tz};
     NAME(body_deriv)(mp, x, f, t, xdot);
 }
 
@@ -172,8 +179,8 @@ void NAME(model_affine)(const NAME(model_params) *mp, const NAME(model_state) *x
 {
     int n = mp->n_rotors;
     real_t f[3], t[3];
-    real_t kt_r = mp->k_t / mp->r_motor_ohm;
-    real_t inv_j = 1 / mp->j_rotor_kg_m2;
+    real_t kt_r = mp->kt_over_r;
+    real_t inv_j = mp->inv_j;
     for (int k = 0; k < 3; k++) {
         f[k] = u_ext->f_ext_b_n[k];
         t[k] = u_ext->tau_ext_b_nm[k];
