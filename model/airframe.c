@@ -41,6 +41,8 @@ static const key_spec_t KEYS[] = {
     {"esc_protocol", V_WORD, 1, 0, OFF(esc_protocol), 0, 0},
     {"pwm_min_us", V_NUM, 1, 0, OFF(pwm_min_us), 1, 1e5},
     {"pwm_max_us", V_NUM, 1, 0, OFF(pwm_max_us), 1, 1e5},
+    {"esc_frame_hz", V_NUM, 1, 0, OFF(esc_frame_hz), 0, 1e5},
+    {"esc_telemetry", V_WORD, 1, 0, OFF(esc_telemetry), 0, 0},
     {"motor_poles", V_INT, 1, 0, OFF(motor_poles), 2, 100},
     {"alloc_weights", V_NUM, 6, 0, OFF(alloc_weight), 1e-9, 1e12},
     {"battery_r", V_NUM, 1, 0, OFF(battery_r_ohm), 0, 100},
@@ -55,9 +57,16 @@ static const char *const ESC_NAMES[AF_ESC_PROTOCOL_COUNT] = {
     "pwm", "oneshot125", "oneshot42", "multishot", "dshot150", "dshot300", "dshot600",
 };
 
+static const char *const TELEM_NAMES[AF_ESC_TELEM_COUNT] = {"none", "bidir", "edt"};
+
 const char *airframe_esc_protocol_name(af_esc_protocol_t p)
 {
     return (p >= 0 && p < AF_ESC_PROTOCOL_COUNT) ? ESC_NAMES[p] : "?";
+}
+
+const char *airframe_esc_telemetry_name(af_esc_telemetry_t t)
+{
+    return (t >= 0 && t < AF_ESC_TELEM_COUNT) ? TELEM_NAMES[t] : "?";
 }
 
 void airframe_defaults(airframe_t *af)
@@ -261,6 +270,12 @@ static int parse_key(airframe_t *af, const key_spec_t *ks, char **tok, int ntok,
             }
             memcpy(af->name, w, len + 1);
             return 0;
+        }
+        if (strcmp(ks->key, "esc_telemetry") == 0) {
+            for (int t = 0; t < AF_ESC_TELEM_COUNT; t++)
+                if (strcmp(w, TELEM_NAMES[t]) == 0) { af->esc_telemetry = (af_esc_telemetry_t)t; return 0; }
+            set_err(err, line, "esc_telemetry: expected none, bidir or edt, got ", quoted(q, w), "");
+            return -1;
         }
         for (int p = 0; p < AF_ESC_PROTOCOL_COUNT; p++)
             if (strcmp(w, ESC_NAMES[p]) == 0) { af->esc_protocol = (af_esc_protocol_t)p; return 0; }

@@ -22,6 +22,13 @@ typedef enum {
     AF_ESC_PROTOCOL_COUNT
 } af_esc_protocol_t;
 
+typedef enum {
+    AF_ESC_TELEM_NONE = 0,  /* no speed feedback from the ESC */
+    AF_ESC_TELEM_BIDIR,     /* bidirectional DShot eRPM replies */
+    AF_ESC_TELEM_EDT,       /* bidirectional DShot with extended telemetry */
+    AF_ESC_TELEM_COUNT
+} af_esc_telemetry_t;
+
 typedef struct {
     double pos_m[3];        /* p_i, rotor hub relative to the centre of mass, body frame (Eq. 8) */
     double axis[3];         /* k_i0, unit thrust direction at zero tilt (normalised by the parser) */
@@ -47,6 +54,8 @@ typedef struct {
     double duty_max;                /* (duty_min, 1] */
     af_esc_protocol_t esc_protocol;
     double pwm_min_us, pwm_max_us;  /* pulse for duty 0 and 1 with AF_ESC_PWM */
+    double esc_frame_hz;            /* firmware's ESC output frame rate (0 = the protocol's default) */
+    af_esc_telemetry_t esc_telemetry;
     int motor_poles;                /* magnet poles, for eRPM -> mechanical speed */
     double alloc_weight[6];         /* mixer weights fx fy fz tx ty tz (0 = mixer default) */
     int has_alloc_weight;
@@ -71,5 +80,6 @@ int airframe_parse(const char *text, size_t len, airframe_t *out, af_error_t *er
 
 /* Name of a protocol as written in the file ("pwm", "dshot600", ...). */
 const char *airframe_esc_protocol_name(af_esc_protocol_t p);
+const char *airframe_esc_telemetry_name(af_esc_telemetry_t t);
 
 #endif

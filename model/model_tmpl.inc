@@ -213,7 +213,7 @@ void NAME(model_affine)(const NAME(model_params) *mp, const NAME(model_state) *x
 
 void NAME(rk4_step)(real_t *x, int n, real_t dt_s, NAME(deriv_fn) fn, void *ctx)
 {
-    real_t k[AR_STATE_MAX], acc[AR_STATE_MAX], tmp[AR_STATE_MAX];
+    real_t k[AR_STATE_MAX], acc[AR_STATE_MAX], tmp[AR_STATE_MAX] = {0}; /* zeroed: fn may view all of it */
     real_t half = RC(0.5) * dt_s, sixth = dt_s / 6;
     fn(ctx, x, k);                                               /* k1 */
     for (int i = 0; i < n; i++) { acc[i] = k[i]; tmp[i] = x[i] + half * k[i]; }
