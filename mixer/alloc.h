@@ -1,0 +1,148 @@
+/* mixer/alloc.h - bounded wrench allocation: wanted body wrench -> rotor thrusts.
+ *
+ * Problem (B = the 6 x N effectiveness matrix, column i = the wrench per newton
+ * of rotor i, seed Eq. 9 per unit thrust; W = diag(w) > 0):
+ *
+ *   primary    minimise  J1(f) = sum_k w_k (B f - v)_k^2   over  f_min <= f <= f_max
+ *   secondary  among the minimisers of J1, minimise  J2(f) = ||f - f_pref||^2
+ *
+ * solved exactly (lexicographically, no regularisation weight) by a primal
+ * active-set method in the coordinates of the SVD of W^1/2 B computed on
+ * configure. Float32 throughout, no heap, all state in alloc_t.
+ *
+ * Where the primary optimum is not unique (N > rank B, or bounds that leave a
+ * free rotor subset able to move without changing the wrench) the secondary
+ * picks the one nearest f_pref. f_pref defaults to 0: the least squared thrust
+ * (an electrical power proxy, the classic pseudo-inverse mixer). On symmetric
+ * airframes equal thrusts give pure fz, so any uniform f_pref gives the same
+ * answer as 0 while no bound is active.
+ *
+ * Demand clipping (on by default): before solving, each axis of v is clipped
+ * to the interval that axis alone could reach within the bounds. Weighted
+ * least squares trades axes in proportion to the weights and to the size of
+ * the misses, so an unbounded miss on a low-priority axis (a huge yaw demand)
+ * would eventually outweigh any weight ratio; with the clip each miss is at
+ * most the axis's own authority and the priority ratio bounds the leak.
+ *
+ * Default weights (alloc_config_t.weight[k] == 0): w_k = prio_k / a_k^2 with
+ * prio = (fx, fy, fz: 1; tx, ty: 1e6; tz: 1e3) and a_k the RMS over rotors of
+ * row k of B, pooled per group (forces; roll+pitch; yaw) so that an axis with
+ * (almost) no authority is not inflated. Dividing by a_k^2 makes the
+ * priorities unit-free: N and N m differ, and per newton of rotor thrust a
+ * rotor moves fz by ~1 N, roll by ~its arm (0.1-0.3 m) and yaw by ~kappa
+ * (0.01-0.02 m), so raw SI weights of (1, 1e4, 1e2) would in fact put yaw 40x
+ * *below* thrust on a 0.12 m quad. With normalisation a miss of a fraction x of
+ * an axis's authority costs prio_k x^2 whatever the size of the vehicle. The
+ * steps of 1e3 between groups make the leak into a higher-priority axis at
+ * most ~1e-3 of the lower axis's miss; bigger steps would lose float32
+ * accuracy in the traded axes (the spread of sqrt(w) reaches 1e3).
+ *
+ * Cost: one N x 6 matrix-vector product when the unbounded optimum fits the
+ * bounds (the fast path); otherwise a few active-set iterations, each an
+ * r x r pivoted Cholesky (r = rank B <= 6) and O(N r) products. */
+#ifndef MIXER_ALLOC_H
+#define MIXER_ALLOC_H
+
+#include <stdint.h>
+#include "model/config.h"
+
+#define ALLOC_AXES 6                   /* fx fy fz (N), tx ty tz (N m), body frame */
+enum { ALLOC_FX, ALLOC_FY, ALLOC_FZ, ALLOC_TX, ALLOC_TY, ALLOC_TZ };
+#define ALLOC_AXIS_BIT(k) (1u << (k))  /* bits of alloc_result_t.sat_axes */
+
+typedef enum {
+    ALLOC_OK = 0,            /* KKT optimum of the (clipped) problem */
+    ALLOC_CAPPED = 1,        /* iteration cap reached: feasible best-so-far, usable */
+    ALLOC_ERR_INPUT = -1,    /* wanted wrench not finite: safe output (see alloc_solve) */
+    ALLOC_ERR_BOUNDS = -2,   /* a bound not finite, < 0, or f_min > f_max: safe output */
+    ALLOC_ERR_CONFIG = -3    /* not configured, or bad configuration */
+} alloc_status_t;
+
+/* What alloc_configure needs; zero-initialise, then fill B and n_rotors. */
+typedef struct {
+    int n_rotors;                          /* 1..AR_MAX_ROTORS */
+    float B[ALLOC_AXES][AR_MAX_ROTORS];    /* wrench per newton: N/N and N m/N */
+    float weight[ALLOC_AXES];              /* w_k; 0 = default for that axis */
+    const float *f_pref_n;                 /* secondary target (N values), NULL = all 0 */
+    int max_iter;                          /* face solves per call; 0 = 2N + 4 */
+    int no_demand_clip;                    /* 1: solve the raw problem, no per-axis clip */
+} alloc_config_t;
+
+/* The allocator: configuration, precomputed factors, warm-start memory. */
+typedef struct {
+    int configured;
+    int n;                                 /* rotors */
+    int r;                                 /* rank of W^1/2 B */
+    int max_iter;
+    int clip;
+    float B[ALLOC_AXES][AR_MAX_ROTORS];
+    float w[ALLOC_AXES];                   /* weights in use */
+    float f_pref[AR_MAX_ROTORS];
+    /* SVD W^1/2 B = U S V^T, kept: the r right singular vectors (row i = V_i),
+     * s_j, and Pc = S^-1 U^T W^1/2 (r x 6), so the primary reads
+     * J1 = ||S (V^T x - c)||^2 + const with x = f - f_pref, c = Pc (v - B f_pref). */
+    float V[AR_MAX_ROTORS][ALLOC_AXES];
+    float s[ALLOC_AXES];
+    float s2[ALLOC_AXES];                  /* s_j^2 */
+    float Pc[ALLOC_AXES][ALLOC_AXES];
+    float c_pref[ALLOC_AXES];              /* Pc B f_pref */
+    float vnorm[AR_MAX_ROTORS];            /* ||V_i|| */
+    /* fast path: f = f0 + M v is the unbounded lexicographic optimum */
+    float M[AR_MAX_ROTORS][ALLOC_AXES];    /* V Pc: the weighted pseudo-inverse of B */
+    float f0[AR_MAX_ROTORS];               /* f_pref - M B f_pref */
+    /* per-axis reach for the demand clip, cached for the last bounds */
+    float reach_lo[ALLOC_AXES], reach_hi[ALLOC_AXES];
+    float reach_fmin[AR_MAX_ROTORS], reach_fmax[AR_MAX_ROTORS];
+    int reach_valid;
+    /* warm start */
+    uint16_t prev_at_min, prev_at_max;     /* active set of the last good solve */
+    float prev_f[AR_MAX_ROTORS];
+    int have_prev;
+} alloc_t;
+
+typedef struct {
+    float f_n[AR_MAX_ROTORS];              /* rotor thrusts, within the bounds, N */
+    float wrench[ALLOC_AXES];              /* B f achieved */
+    float unmet[ALLOC_AXES];               /* v - B f (against the unclipped v) */
+    uint8_t sat_axes;                      /* bit k: a bound is active and |unmet_k| is
+                                              above 1e-4 of axis k's reach (anti-windup) */
+    uint16_t at_min, at_max;               /* final active set: bit i = rotor i at a bound */
+    int iterations;                        /* face solves used (fast path = 1) */
+    alloc_status_t status;
+} alloc_result_t;
+
+/* Rank / controllable-directions report of a wrench map (unweighted). */
+typedef struct {
+    int rank;
+    float sigma[ALLOC_AXES];               /* singular values of B, descending */
+    /* rows 0..rank-1: orthonormal basis of the controllable wrench subspace
+     * range(B); rows rank..5: orthonormal basis of its complement. */
+    float basis[ALLOC_AXES][ALLOC_AXES];
+    uint8_t uncontrollable_axes;           /* bit k: e_k has more than half of its
+                                              length in the complement */
+} alloc_rank_t;
+
+/* Precompute the factors for B and the weights. Returns 0, or ALLOC_ERR_CONFIG
+ * (bad n, non-finite entry, weight < 0, B zero); *al is then unusable. Forgets
+ * the warm start. Cost: a Jacobi SVD, O(N 6^2) per sweep, a few sweeps. */
+int alloc_configure(alloc_t *al, const alloc_config_t *cfg);
+
+/* One allocation. v: wanted wrench (6); f_min, f_max: bounds (N values each),
+ * 0 <= f_min <= f_max. Warm-starts from the previous active set. Always fills
+ * *out with a feasible f; on an error status f is the previous output clamped
+ * to the new bounds (f_min when there is none; with bad bounds the previous f
+ * unclamped, or 0), unmet = 0, sat_axes = all six (so integrators freeze), the
+ * warm start is kept, and the status says what was wrong. Returns out->status. */
+alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                           const float *f_max, alloc_result_t *out);
+
+/* Forget the warm start (the next solve starts cold from the fast path). */
+void alloc_reset(alloc_t *al);
+
+/* Rank, singular values and subspace bases of B (6 x n). rel_tol: singular
+ * values <= rel_tol * sigma_max count as zero (0 = 1e-5). Returns the rank, or
+ * -1 for bad input. */
+int alloc_rank_report(const float B[ALLOC_AXES][AR_MAX_ROTORS], int n, float rel_tol,
+                      alloc_rank_t *out);
+
+#endif
