@@ -1,0 +1,147 @@
+/* mixer/mixer.c - the mixer chain: bounds -> allocation -> motor inversion ->
+ * ESC values -> observer (mixer.h). */
+#include <string.h>
+#include "mixer/dshot.h"
+#include "mixer/effectiveness.h"
+#include "mixer/mixer.h"
+#include "mixer/thrust_bounds.h"
+
+static int finite_pos(float x) { return x > 0.0f && fm_isfinitef(x); }
+
+static int configure_alloc(mixer_t *mx)
+{
+    memcpy(mx->al_cfg.B, mx->B, sizeof mx->B);
+    return alloc_configure(&mx->al, &mx->al_cfg) == 0 ? MIXER_OK : MIXER_ERR_ALLOC;
+}
+
+int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
+{
+    static const mixer_config_t defaults = {0.0f, 0.0f, 0, 0};
+    if (!cfg) cfg = &defaults;
+    memset(mx, 0, sizeof *mx);
+    if (af->n_rotors < 1 || af->n_rotors > AR_MAX_ROTORS) return MIXER_ERR_AIRFRAME;
+    if (model_params_from_airframe_f(&mx->mp, af) != 0) return MIXER_ERR_AIRFRAME;
+    mx->n_rotors = af->n_rotors;
+    effectiveness_from_params_f(&mx->mp, mx->B);
+
+    mx->al_cfg.n_rotors = mx->n_rotors;
+    for (int k = 0; k < ALLOC_AXES; k++) /* 0 asks the allocator for its default */
+        mx->al_cfg.weight[k] = cfg->weight ? cfg->weight[k]
+                               : af->has_alloc_weight ? (float)af->alloc_weight[k] : 0.0f;
+    int rc = configure_alloc(mx);
+    if (rc != MIXER_OK) return rc;
+
+    mx->inv.duty_min = (float)af->duty_min;
+    mx->inv.duty_max = (float)af->duty_max;
+    mx->inv.lag_time_s = cfg->lag_time_s > 0.0f ? cfg->lag_time_s
+                         : cfg->lag_time_s < 0.0f ? 0.0f : MOTOR_LAG_TIME_DEFAULT_S;
+    rotor_observer_init(&mx->obs, mx->n_rotors, cfg->observer_gain, NULL);
+    mx->rate_bounds = cfg->rate_bounds != 0;
+
+    mx->esc_protocol = af->esc_protocol;
+    const esc_protocol_info_t *info = esc_protocol_info(af->esc_protocol);
+    if (!info) return MIXER_ERR_ESC;
+    mx->esc_is_dshot = info->is_dshot;
+    if (!info->is_dshot) {
+        /* analog: the frame rate only matters for the range check here; the HAL
+         * keeps its own esc_pulse_t for its timer */
+        float rate = af->esc_frame_hz > 0 ? (float)af->esc_frame_hz
+                     : af->esc_protocol == AF_ESC_PWM ? 400.0f : 1000.0f;
+        float lo = 0.0f, hi = 0.0f;
+        if (af->esc_protocol == AF_ESC_PWM) { lo = (float)af->pwm_min_us; hi = (float)af->pwm_max_us; }
+        if (esc_pulse_init(&mx->pulse, af->esc_protocol, lo, hi, rate, MIXER_ESC_CLOCK_HZ) != ESC_OK)
+            return MIXER_ERR_ESC;
+    }
+    return MIXER_OK;
+}
+
+int mixer_set_tilt(mixer_t *mx, const float *tilt_rad)
+{
+    float prev[AR_MAX_ROTORS];
+    memcpy(prev, mx->mp.tilt_rad, sizeof prev);
+    if (tilt_rad)
+        for (int i = 0; i < mx->n_rotors; i++)
+            if (!fm_isfinitef(tilt_rad[i])) return MIXER_ERR_ALLOC;
+    model_set_tilt_f(&mx->mp, tilt_rad);
+    effectiveness_from_params_f(&mx->mp, mx->B);
+    int rc = configure_alloc(mx);
+    if (rc != MIXER_OK) { /* keep a working mixer: back to the previous angles */
+        model_set_tilt_f(&mx->mp, prev);
+        effectiveness_from_params_f(&mx->mp, mx->B);
+        configure_alloc(mx);
+    }
+    return rc;
+}
+
+static void esc_values(const mixer_t *mx, float duty, int run, mixer_output_t *out, int i)
+{
+    if (mx->esc_is_dshot) {
+        out->dshot_value[i] = dshot_value_of_duty(duty, run);
+        out->pulse_us[i] = 0.0f;
+    } else {
+        out->dshot_value[i] = 0;
+        out->pulse_us[i] = esc_pulse_us(&mx->pulse, run ? duty : 0.0f);
+    }
+}
+
+int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
+{
+    const int n = mx->n_rotors;
+    const model_params_f *mp = &mx->mp;
+    memset(out, 0, sizeof *out);
+    memcpy(out->wrench_wanted, in->wrench, sizeof out->wrench_wanted);
+    float vcc = finite_pos(in->vcc_v) ? in->vcc_v : mp->vcc_v;
+    float dt = (finite_pos(in->dt_s) && in->dt_s <= 1.0f) ? in->dt_s : MIXER_DT_DEFAULT_S;
+    const float *phi_est = in->phi_est_rad_s ? in->phi_est_rad_s : mx->obs.phi_rad_s;
+    uint32_t failed = in->failed_mask & ((1u << n) - 1u);
+
+    if (!in->armed) {
+        for (int i = 0; i < n; i++) esc_values(mx, 0.0f, 0, out, i);
+        memcpy(out->wrench_unmet, in->wrench, sizeof out->wrench_unmet);
+        rotor_observer_predict(&mx->obs, mp, out->duty, vcc, dt);
+        out->alloc_status = ALLOC_OK;
+        return ALLOC_OK;
+    }
+
+    thrust_bounds_all(mp, mx->inv.duty_min, mx->inv.duty_max, vcc, mx->rate_bounds ? phi_est : 0,
+                      dt, failed, out->thrust_min_n, out->thrust_max_n);
+    alloc_result_t res;
+    out->alloc_status = alloc_solve(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n, &res);
+
+    for (int i = 0; i < n; i++) {
+        int run = !(failed & (1u << i));
+        float f = run ? res.f_n[i] : 0.0f, phi_t = 0.0f, duty = 0.0f;
+        int sat = 0;
+        if (run) duty = motor_inverse_duty_f(mp, &mx->inv, f, phi_est[i], vcc, dt, &phi_t, &sat);
+        out->thrust_n[i] = f;
+        out->speed_rad_s[i] = phi_t;
+        out->duty[i] = duty;
+        if (sat) out->duty_sat_mask |= 1u << i;
+        esc_values(mx, duty, run, out, i);
+    }
+    memcpy(out->wrench_achieved, res.wrench, sizeof out->wrench_achieved);
+    memcpy(out->wrench_unmet, res.unmet, sizeof out->wrench_unmet);
+    out->at_min_mask = res.at_min;
+    out->at_max_mask = res.at_max;
+    out->sat_axes = res.sat_axes;
+    rotor_observer_predict(&mx->obs, mp, out->duty, vcc, dt);
+    return out->alloc_status;
+}
+
+void mixer_observe(mixer_t *mx, const float *phi_meas_rad_s, uint32_t valid_mask)
+{
+    rotor_observer_correct(&mx->obs, phi_meas_rad_s, valid_mask);
+}
+
+const float *mixer_residuals(const mixer_t *mx) { return mx->obs.residual_rad_s; }
+
+int mixer_rank(const mixer_t *mx, alloc_rank_t *rk)
+{
+    return alloc_rank_report(mx->B, mx->n_rotors, 0.0f, rk);
+}
+
+void mixer_reset(mixer_t *mx, const float *phi_rad_s)
+{
+    rotor_observer_init(&mx->obs, mx->n_rotors, mx->obs.gain, phi_rad_s);
+    alloc_reset(&mx->al);
+}

@@ -1,0 +1,113 @@
+/* mixer/mixer.h - the mixer: wanted body wrench -> rotor thrusts -> speeds ->
+ * ESC duties -> ESC values, for any airframe, float32, no heap, all state in
+ * mixer_t. This is what the firmware's fc_step calls once per control period.
+ *
+ * Chain (one mixer_step):
+ *   1. thrust bounds per rotor from the duty range at the measured Vcc
+ *      (thrust_bounds.h; optionally narrowed to what each rotor reaches in one
+ *      period), failed rotors [0, 0];
+ *   2. bounded weighted allocation f = argmin sum_k w_k (B f - v)_k^2 over the
+ *      bounds (alloc.h; B = effectiveness.h, seed Eq. 9 per unit thrust);
+ *   3. motor inversion f -> phi -> duty, battery- and lag-compensated
+ *      (motor_inverse.h), using the rotor-speed estimates;
+ *   4. ESC values: DShot throttle value or analog pulse width (esc_protocol.h,
+ *      dshot.h), as the airframe's esc_protocol says;
+ *   5. the rotor observer (rotor_observer.h) advances its estimates under the
+ *      duties just sent; mixer_observe corrects them with measured speeds.
+ *
+ * Weights: the airframe's alloc_weights when given, else the allocator's
+ * defaults (alloc.h: priorities roll/pitch > yaw > forces, normalised by each
+ * axis's authority). A failed rotor gets thrust 0, duty 0 and the DShot stop
+ * value. Disarmed, every output is zero thrust, duty 0, DShot stop (value 0),
+ * the minimum analog pulse. */
+#ifndef MIXER_MIXER_H
+#define MIXER_MIXER_H
+
+#include <stdint.h>
+#include "mixer/alloc.h"
+#include "mixer/esc_protocol.h"
+#include "mixer/motor_inverse.h"
+#include "mixer/rotor_observer.h"
+#include "model/airframe.h"
+#include "model/model.h"
+
+#define MIXER_DT_DEFAULT_S 0.001f        /* control period when mixer_input_t.dt_s is bad */
+#define MIXER_ESC_CLOCK_HZ 84000000u     /* timer clock assumed for the analog pulse config */
+
+typedef enum {
+    MIXER_OK = 0,
+    MIXER_ERR_AIRFRAME = -1,   /* model parameters refused (singular inertia, no rotors) */
+    MIXER_ERR_ALLOC = -2,      /* allocator refused B or the weights */
+    MIXER_ERR_ESC = -3         /* analog ESC protocol refused its pulse range / frame rate */
+} mixer_err_t;
+
+/* Options for mixer_init; zero-initialise for the defaults. */
+typedef struct {
+    float lag_time_s;          /* T of the lag compensation: 0 = MOTOR_LAG_TIME_DEFAULT_S, < 0 = off */
+    float observer_gain;       /* L of the rotor observer: 0 = ROTOR_OBS_GAIN_DEFAULT */
+    int rate_bounds;           /* 1: narrow thrust bounds to what each rotor reaches in one period */
+    const float *weight;       /* 6 allocation weights overriding the airframe's; NULL = airframe/defaults */
+} mixer_config_t;
+
+typedef struct {
+    int n_rotors;
+    model_params_f mp;                   /* the float model (B is rebuilt from it on tilt) */
+    float B[ALLOC_AXES][AR_MAX_ROTORS];  /* effectiveness, wrench per newton of thrust */
+    alloc_t al;                          /* bounded allocator (its w[] are the weights in use) */
+    alloc_config_t al_cfg;               /* kept to reconfigure after a tilt change */
+    motor_inverse_cfg_t inv;             /* duty range and lag time */
+    rotor_observer_t obs;                /* rotor-speed estimates */
+    int rate_bounds;
+    af_esc_protocol_t esc_protocol;
+    int esc_is_dshot;
+    esc_pulse_t pulse;                   /* analog protocols: pulse range (timer at MIXER_ESC_CLOCK_HZ) */
+} mixer_t;
+
+typedef struct {
+    float wrench[ALLOC_AXES];            /* wanted body wrench: fx fy fz (N), tx ty tz (N m) */
+    float vcc_v;                         /* measured rail voltage; <= 0 or NaN: nominal */
+    const float *phi_est_rad_s;          /* N speed estimates; NULL: the mixer's own observer */
+    float dt_s;                          /* control period, s; bad: MIXER_DT_DEFAULT_S */
+    uint32_t failed_mask;                /* bit i: rotor i failed, excluded (bounds [0, 0]) */
+    int armed;                           /* 0: everything stopped */
+} mixer_input_t;
+
+typedef struct {
+    float thrust_min_n[AR_MAX_ROTORS];   /* bounds given to the allocator */
+    float thrust_max_n[AR_MAX_ROTORS];
+    float thrust_n[AR_MAX_ROTORS];       /* allocated thrust */
+    float speed_rad_s[AR_MAX_ROTORS];    /* target speed sqrt(f / C_L) */
+    float duty[AR_MAX_ROTORS];           /* ESC duty in [0, 1] (duty_min..duty_max when armed) */
+    uint16_t dshot_value[AR_MAX_ROTORS]; /* DShot: 0 stop, 48..2047 throttle; 0 for analog */
+    float pulse_us[AR_MAX_ROTORS];       /* analog: pulse width, us; 0 for DShot */
+    float wrench_wanted[ALLOC_AXES];     /* the input, echoed */
+    float wrench_achieved[ALLOC_AXES];   /* B f */
+    float wrench_unmet[ALLOC_AXES];      /* wanted - achieved */
+    uint32_t at_min_mask, at_max_mask;   /* rotors whose thrust sits on a bound */
+    uint32_t duty_sat_mask;              /* rotors whose duty was clipped to the duty range */
+    uint8_t sat_axes;                    /* ALLOC_AXIS_BIT(k): axis k saturated (anti-windup) */
+    int alloc_status;                    /* alloc_status_t of the allocation */
+} mixer_output_t;
+
+/* Set up for an airframe (cfg NULL = defaults); rotors at rest. Returns MIXER_OK or a mixer_err_t. */
+int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg);
+
+/* Tilt angles theta_i (rad, NULL = 0) of tilting rotors: rebuilds B and the allocator. */
+int mixer_set_tilt(mixer_t *mx, const float *tilt_rad);
+
+/* One control period: in -> out (always filled; safe values on bad input). Returns out->alloc_status. */
+int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out);
+
+/* Measured rotor speeds (rad/s) for the rotors of valid_mask, of the instant the next step starts. */
+void mixer_observe(mixer_t *mx, const float *phi_meas_rad_s, uint32_t valid_mask);
+
+/* Observer residuals (measured - predicted, rad/s) of the last mixer_observe, N values. */
+const float *mixer_residuals(const mixer_t *mx);
+
+/* Rank and controllable wrench directions of the airframe (alloc_rank_report of B). */
+int mixer_rank(const mixer_t *mx, alloc_rank_t *rk);
+
+/* Forget the past: observer speeds set to phi_rad_s (NULL = rest), allocator warm start dropped. */
+void mixer_reset(mixer_t *mx, const float *phi_rad_s);
+
+#endif
