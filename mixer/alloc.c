@@ -36,13 +36,13 @@
 /* Tolerances (float32, relative). */
 #define SVD_RANK_TOL 1e-5f     /* singular value <= this * s_max counts as zero */
 #define GRAM_PIVOT_TOL 1e-5f   /* face Gram pivot (squared distance, V scale 1) */
-#define TIE_TOL 1e-5f          /* |g1_i| <= this * |S^2 rho| |V_i|: primary indifferent */
+#define TIE_TOL 1e-5f          /* |g1_i| <= this * |S V_i| |S rho|: primary indifferent */
 #define MULT_TOL 1e-6f         /* stage-2 multiplier noise, times the largest bound range */
 #define FEAS_TOL 1e-6f         /* bound slack accepted (and clamped), times the range */
 #define SAT_TOL 1e-4f          /* unmet part above this * axis reach: saturated */
 
 /* Normalised default priorities fx fy fz tx ty tz (see alloc.h). */
-static const float alloc_default_prio[ALLOC_AXES] = {1.0f, 1.0f, 1.0f, 1e6f, 1e6f, 1e3f};
+static const float alloc_default_prio[ALLOC_AXES] = {1.0f, 1.0f, 1.0f, 1e4f, 1e4f, 1e2f};
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
@@ -112,21 +112,27 @@ static void column_order(float Y[AR_MAX_ROTORS][R_MAX], int n, float s[R_MAX], i
     for (int p = 0; p < R_MAX; p++) s[p] = norm[order[p]];
 }
 
-/* Householder least squares: minimise ||A x - b|| for A m x k (k <= m <= 6),
- * full column rank. A and b are overwritten. Returns -1 on a zero pivot. */
-static int lsq_small(float A[R_MAX][R_MAX], int m, int k, float b[R_MAX], float x[R_MAX])
+/* Householder QR of A (m x k, k <= m <= 6) in place: R on and above the
+ * diagonal, the reflector tails below it, their heads in v0[] and scales in
+ * beta[] (H_j = I - beta_j u_j u_j^T, u_j = (v0_j, A[j+1..m-1][j])). */
+typedef struct {
+    int m, k;
+    float v0[R_MAX], beta[R_MAX];
+} hh_t;
+
+static int hh_qr(float A[R_MAX][R_MAX], int m, int k, hh_t *h)
 {
+    h->m = m;
+    h->k = k;
     for (int j = 0; j < k; j++) {
         float nrm2 = 0.0f;
         for (int i = j; i < m; i++) nrm2 += A[i][j] * A[i][j];
         float nrm = fm_sqrtf(nrm2);
         if (!(nrm > 0.0f)) return -1;
-        float alpha = A[j][j] > 0.0f ? -nrm : nrm;  /* no cancellation in v_j */
+        float alpha = A[j][j] > 0.0f ? -nrm : nrm;  /* no cancellation in v0 */
         float v0 = A[j][j] - alpha;
-        /* reflector H = I - 2 u u^T / (u^T u), u = (v0, A[j+1..m-1][j]) */
         float utu = v0 * v0 + (nrm2 - A[j][j] * A[j][j]);
-        if (!(utu > 0.0f)) { A[j][j] = alpha; continue; }
-        float beta = 2.0f / utu;
+        float beta = utu > 0.0f ? 2.0f / utu : 0.0f;
         for (int c = j + 1; c < k; c++) {
             float d = v0 * A[j][c];
             for (int i = j + 1; i < m; i++) d += A[i][j] * A[i][c];
@@ -134,20 +140,33 @@ static int lsq_small(float A[R_MAX][R_MAX], int m, int k, float b[R_MAX], float 
             A[j][c] -= d * v0;
             for (int i = j + 1; i < m; i++) A[i][c] -= d * A[i][j];
         }
-        float d = v0 * b[j];
-        for (int i = j + 1; i < m; i++) d += A[i][j] * b[i];
-        d *= beta;
-        b[j] -= d * v0;
-        for (int i = j + 1; i < m; i++) b[i] -= d * A[i][j];
         A[j][j] = alpha;
-    }
-    for (int j = k - 1; j >= 0; j--) {
-        float t = b[j];
-        for (int c = j + 1; c < k; c++) t -= A[j][c] * x[c];
-        if (!(fm_fabsf(A[j][j]) > 0.0f)) return -1;
-        x[j] = t / A[j][j];
+        h->v0[j] = v0;
+        h->beta[j] = beta;
     }
     return 0;
+}
+
+/* y <- Q^T y */
+static void hh_apply_qt(const float A[R_MAX][R_MAX], const hh_t *h, float y[R_MAX])
+{
+    for (int j = 0; j < h->k; j++) {
+        float d = h->v0[j] * y[j];
+        for (int i = j + 1; i < h->m; i++) d += A[i][j] * y[i];
+        d *= h->beta[j];
+        y[j] -= d * h->v0[j];
+        for (int i = j + 1; i < h->m; i++) y[i] -= d * A[i][j];
+    }
+}
+
+/* x = R^-1 (Q^T b)[0..k-1], given y = Q^T b */
+static void hh_solve_r(const float A[R_MAX][R_MAX], int k, const float y[R_MAX], float x[R_MAX])
+{
+    for (int j = k - 1; j >= 0; j--) {
+        float t = y[j];
+        for (int c = j + 1; c < k; c++) t -= A[j][c] * x[c];
+        x[j] = t / A[j][j];
+    }
 }
 
 static int config_finite(const alloc_config_t *cfg)
@@ -258,8 +277,8 @@ void alloc_reset(alloc_t *al)
 /* Result of one face solve. */
 typedef struct {
     int full_rank;          /* the face meets the (reduced) wrench: g1 == 0 */
-    float gscale;           /* |S^2 rho| */
     float g1[AR_MAX_ROTORS];/* primary gradient, rotors in W */
+    float gtol[AR_MAX_ROTORS];/* |g1| below this: primary indifferent (a tie) */
     float s2[AR_MAX_ROTORS];/* secondary multiplier, rotors in W */
 } face_mult_t;
 
@@ -319,7 +338,11 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
         }
     }
 
-    float w[R_MAX] = {0}, eta[R_MAX] = {0}, rho[R_MAX] = {0};
+    float w[R_MAX] = {0}, eta[R_MAX] = {0};
+    /* deficient faces: the QR of S G[:,P] and the trailing part d2[k..r-1] of
+     * Q^T S cF, which is minus the weighted residual in Q's coordinates */
+    float QA[R_MAX][R_MAX], d2[R_MAX];
+    hh_t hq;
     if (k == r) {
         /* G w = cF exactly: the face meets the wrench */
         float y[R_MAX];
@@ -337,20 +360,21 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
         for (int j = 0; j < r; j++) eta[j] = w[j];
         fm->full_rank = 1;
     } else {
-        /* min || S (G[:,P] wp - cF) ||, P = perm[0..k-1] */
-        float A[R_MAX][R_MAX], b[R_MAX], wp[R_MAX];
+        /* min || S (G[:,P] wp - cF) ||, P = perm[0..k-1], by Householder */
+        float wp[R_MAX];
         for (int j = 0; j < r; j++) {
-            for (int a = 0; a < k; a++) A[j][a] = al->s[j] * G[j][perm[a]];
-            b[j] = al->s[j] * cF[j];
+            for (int a = 0; a < k; a++) QA[j][a] = al->s[j] * G[j][perm[a]];
+            d2[j] = al->s[j] * cF[j];
         }
-        if (k > 0 && lsq_small(A, r, k, b, wp) != 0)
+        if (hh_qr(QA, r, k, &hq) == 0) {
+            hh_apply_qt(QA, &hq, d2);
+            hh_solve_r(QA, k, d2, wp);
+        } else {
             for (int a = 0; a < k; a++) wp[a] = 0.0f;
-        for (int a = 0; a < k; a++) w[perm[a]] = wp[a];
-        for (int j = 0; j < r; j++) {
-            float t = -cF[j];
-            for (int a = 0; a < k; a++) t += G[j][perm[a]] * wp[a];
-            rho[j] = t;
+            hq.k = 0;
+            hq.m = r;
         }
+        for (int a = 0; a < k; a++) w[perm[a]] = wp[a];
         /* eta = w + N t minimising |S^-1 eta|, N = null(V_F): for each dropped
          * index d, n_d = e_d - e_P z_d with G_PP z_d = G_P,d */
         float Z[R_MAX][R_MAX], Nb[R_MAX][R_MAX], b2[R_MAX], tt[R_MAX];
@@ -377,8 +401,13 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
             for (int e = 0; e < nd; e++) Nb[j][e] *= si;
             b2[j] = -w[j] * si;
         }
-        if (lsq_small(Nb, r, nd, b2, tt) != 0)
+        hh_t hn;
+        if (hh_qr(Nb, r, nd, &hn) == 0) {
+            hh_apply_qt(Nb, &hn, b2);
+            hh_solve_r(Nb, nd, b2, tt);
+        } else {
             for (int e = 0; e < nd; e++) tt[e] = 0.0f;
+        }
         for (int j = 0; j < r; j++) eta[j] = w[j];
         for (int e = 0; e < nd; e++) {
             eta[perm[k + e]] += tt[e];
@@ -387,23 +416,34 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
         fm->full_rank = 0;
     }
 
-    float srho[R_MAX], gs = 0.0f;
-    for (int j = 0; j < r; j++) {
-        srho[j] = al->s2[j] * rho[j];
-        gs += srho[j] * srho[j];
-    }
-    fm->gscale = fm_sqrtf(gs);
+    /* Multipliers. g1_i = (S V_i) . (S rho): S rho is orthogonal to range
+     * (S G[:,P]), so only the trailing Q-coordinates of S V_i count. Forming
+     * it as V_i . S^2 rho instead would multiply the float noise of the fitted,
+     * heavily weighted components of rho by s_max^2 and swamp the sign. */
+    float dn = 0.0f;
+    if (!fm->full_rank)
+        for (int t = hq.k; t < r; t++) dn += d2[t] * d2[t];
+    dn = fm_sqrtf(dn);
     for (int i = 0; i < n; i++) {
         const float *vi = al->V[i];
         if (wmask >> i & 1u) {
-            float g = 0.0f, e = 0.0f;
-            for (int j = 0; j < r; j++) {
-                g += vi[j] * srho[j];
-                e += vi[j] * eta[j];
-            }
-            fm->g1[i] = g;
+            float e = 0.0f;
+            for (int j = 0; j < r; j++) e += vi[j] * eta[j];
             fm->s2[i] = x[i] - e;
             xh[i] = x[i];
+            fm->g1[i] = 0.0f;
+            fm->gtol[i] = 0.0f;
+            if (!fm->full_rank) {
+                float y[R_MAX], sv = 0.0f, g = 0.0f;
+                for (int j = 0; j < r; j++) {
+                    y[j] = al->s[j] * vi[j];
+                    sv += y[j] * y[j];
+                }
+                hh_apply_qt(QA, &hq, y);
+                for (int t = hq.k; t < r; t++) g -= y[t] * d2[t];
+                fm->g1[i] = g;
+                fm->gtol[i] = TIE_TOL * fm_sqrtf(sv) * dn;
+            }
         } else {
             float t = 0.0f;
             for (int j = 0; j < r; j++) t += vi[j] * w[j];
@@ -498,7 +538,7 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
         ve[k] = al->clip ? clampf(v[k], al->reach_lo[k], al->reach_hi[k]) : v[k];
 
     float l[AR_MAX_ROTORS], u[AR_MAX_ROTORS], tolf[AR_MAX_ROTORS];
-    float x[AR_MAX_ROTORS], xh[AR_MAX_ROTORS], range_max = 0.0f;
+    float x[AR_MAX_ROTORS] = {0}, xh[AR_MAX_ROTORS], range_max = 0.0f;
     uint16_t fixed = 0;
     for (int i = 0; i < n; i++) {
         l[i] = f_min[i] - al->f_pref[i];
@@ -511,6 +551,11 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     const float mult_tol = MULT_TOL * range_max + 1e-12f;
 
     uint16_t at_min = 0, at_max = 0;
+    /* anti-cycling: a rotor released on a multiplier that the very next step
+     * contradicts (it blocks at once, alpha = 0) was released on float noise;
+     * it stays held for the rest of this call */
+    uint16_t banned = 0;
+    int last_rel = -1;
     int iter = 0, feasible = 1;
     alloc_status_t status = ALLOC_CAPPED;
     face_mult_t fm;
@@ -568,17 +613,16 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
             const uint16_t wm = at_min | at_max;
             for (int i = 0; i < n; i++) {
                 const uint16_t bit = (uint16_t)(1u << i);
-                if (!(wm & bit) || (fixed & bit)) continue;
+                if (!(wm & bit) || ((fixed | banned) & bit)) continue;
                 const float sgn = (at_min & bit) ? 1.0f : -1.0f;
                 int tie = 1;
                 if (!fm.full_rank) {
-                    const float ts = fm.gscale * al->vnorm[i];
                     const float lam = sgn * fm.g1[i];
-                    if (lam < -TIE_TOL * ts) {
+                    if (lam < -fm.gtol[i]) {
                         tie = 0;
-                        float score = lam / ts;
+                        float score = lam / (fm.gtol[i] + 1e-30f);
                         if (score < worst1) { worst1 = score; rel1 = i; }
-                    } else if (lam > TIE_TOL * ts) {
+                    } else if (lam > fm.gtol[i]) {
                         tie = 0;
                     }
                 }
@@ -589,6 +633,7 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
             }
             const int rel = rel1 >= 0 ? rel1 : rel2;
             if (rel < 0) { status = ALLOC_OK; break; }
+            last_rel = rel;
             at_min &= (uint16_t)~(1u << rel);
             at_max &= (uint16_t)~(1u << rel);
         }
@@ -610,11 +655,14 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
             }
         }
         if (block < 0) {
+            last_rel = -1;
             for (int i = 0; i < n; i++) x[i] = clampf(xh[i], l[i], u[i]);
             feasible = 1;
             continue;
         }
         if (alpha < 0.0f) alpha = 0.0f;
+        if (block == last_rel && alpha < 1e-6f) banned |= (uint16_t)(1u << block);
+        last_rel = -1;
         for (int i = 0; i < n; i++) {
             if ((at_min | at_max) >> i & 1u) continue;
             x[i] = clampf(x[i] + alpha * (xh[i] - x[i]), l[i], u[i]);

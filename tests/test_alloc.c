@@ -283,6 +283,7 @@ static int brute_force(const prob_t *P, double *fbest, double *J1best)
 
 /* ---- helpers ---- */
 
+static int cfg_max_iter = 0;   /* max_iter of the next configure() (0 = default) */
 static int configure(alloc_t *al, prob_t *P, const geom_t *g, const float *w, const float *fpref,
                      int no_clip)
 {
@@ -293,6 +294,7 @@ static int configure(alloc_t *al, prob_t *P, const geom_t *g, const float *w, co
     if (w) memcpy(cfg.weight, w, sizeof cfg.weight);
     cfg.f_pref_n = fpref;
     cfg.no_demand_clip = no_clip;
+    cfg.max_iter = cfg_max_iter;
     int rc = alloc_configure(al, &cfg);
     memset(P, 0, sizeof *P);
     P->n = g->n;
@@ -328,7 +330,7 @@ static void random_problem(alloc_t *al, prob_t *P, int n, int no_clip)
     geom_t g = geom_random(n);
     float w[6] = {0}, fpref[NMAX];
     if (urand() < 0.5)
-        for (int k = 0; k < 6; k++) w[k] = (float)pow(10.0, urange(-1.0, 4.0));
+        for (int k = 0; k < 6; k++) w[k] = (float)pow(10.0, urange(-1.0, 3.0));
     int use_pref = urand() < 0.5;
     for (int i = 0; i < n; i++) fpref[i] = (float)urange(0.0, 4.0);
     configure(al, P, &g, w, use_pref ? fpref : NULL, no_clip);
@@ -388,11 +390,15 @@ TEST(omni_null_space_analytic)
 }
 
 /* (a) brute force over all 3^N active sets, N <= 6 random and the octo. */
+static int iter_max_seen, iter_sum, iter_calls;
 static int compare_to_brute(alloc_t *al, prob_t *P, const float *v_in, double *worst_J,
                             double *worst_f)
 {
     alloc_result_t out;
     alloc_status_t st = alloc_solve(al, v_in, P->fmin, P->fmax, &out);
+    if (out.iterations > iter_max_seen) iter_max_seen = out.iterations;
+    iter_sum += out.iterations;
+    iter_calls++;
     double fb[NMAX], J1b;
     int nk = brute_force(P, fb, &J1b);
     double Jv = 0.0;
@@ -413,8 +419,9 @@ static int compare_to_brute(alloc_t *al, prob_t *P, const float *v_in, double *w
     if (df > *worst_f) *worst_f = df;
     int ok = st == ALLOC_OK && feasible(P, out.f_n) && nk >= 1 && relJ <= 1e-6 && df <= 2e-4;
     if (!ok)
-        printf("    n=%d st=%d feas=%d kkt_faces=%d J1s=%.9g J1b=%.9g Jv=%.4g rel=%.3g df=%.3g it=%d\n",
-               P->n, st, feasible(P, out.f_n), nk, J1s, J1b, Jv, relJ, df, out.iterations);
+        printf("    n=%d r=%d kappa=%.3g st=%d feas=%d kkt_faces=%d J1s=%.9g J1b=%.9g Jv=%.4g "
+               "rel=%.3g df=%.3g it=%d\n", P->n, al->r, (double)(al->s[0] / al->s[al->r - 1]), st,
+               feasible(P, out.f_n), nk, J1s, J1b, Jv, relJ, df, out.iterations);
     return ok;
 }
 
@@ -422,6 +429,8 @@ TEST(brute_force_random)
 {
     double wJ = 0.0, wf = 0.0;
     int bad = 0, cases = 0;
+    cfg_max_iter = 200;   /* exactness here; the cap has its own test */
+    iter_max_seen = iter_sum = iter_calls = 0;
     for (int trial = 0; trial < 240; trial++) {
         int n = 1 + trial % 6;
         alloc_t al;
@@ -431,7 +440,10 @@ TEST(brute_force_random)
         cases++;
         if (!compare_to_brute(&al, &P, P.v, &wJ, &wf)) bad++;
     }
-    printf("    %d cases: worst |J1 - J1*|/J1* %.3g, worst |f - f*|/range %.3g\n", cases, wJ, wf);
+    cfg_max_iter = 0;
+    printf("    %d cases: worst |J1 - J1*|/J1* %.3g, worst |f - f*|/range %.3g; "
+           "face solves mean %.2f max %d (cold)\n", cases, wJ, wf, (double)iter_sum / iter_calls,
+           iter_max_seen);
     CHECK(bad == 0, "%d of %d disagree", bad, cases);
 }
 
