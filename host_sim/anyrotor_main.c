@@ -11,6 +11,7 @@ typedef struct {
 
 static const command_t COMMANDS[] = {
     {"open-loop", cmd_open_loop, "the plant alone under constant duties (seed Section 4)"},
+    {"mix", cmd_mix, "one allocation: wrench -> thrusts, speeds, duties, ESC values"},
 };
 
 static void usage(FILE *f)
