@@ -69,6 +69,14 @@ int motor_inv_fx_init(motor_inv_fx_t *c, const model_params_f *mp, float duty_mi
     if (n.duty_max_q > Q_ONE(Q_DUTY_FRAC)) n.duty_max_q = Q_ONE(Q_DUTY_FRAC);
     if (n.duty_min_q > n.duty_max_q) n.duty_min_q = n.duty_max_q;
     if (n.vnom_q <= 0 || n.k1_q <= 0) return -1;
+    /* Q16.16 N -> Q28 of f_ref: scale 2^12 / f_ref as a 31-bit mantissa and a shift */
+    float scale = 4096.0f / n.f_ref_n;
+    int shift = 30;  /* factor = scale 2^(30 - shift), scale brought into [1, 2) */
+    while (scale >= 2.0f && shift > 1) { scale *= 0.5f; shift--; }
+    while (scale < 1.0f && shift < 62) { scale *= 2.0f; shift++; }
+    if (!(scale >= 1.0f && scale < 2.0f)) return -1;
+    n.n16_mult = (uint32_t)(scale * 1073741824.0f); /* 2^30: < 2^31 */
+    n.n16_shift = shift;
     *c = n;
     return 0;
 }
@@ -119,6 +127,13 @@ int32_t motor_inv_fx_thrust_of_duty(const motor_inv_fx_t *c, const motor_fx_vcc_
     int64_t phi = ((2 * u << Q_SPEED_FRAC) + den / 2) / den;       /* Q28 */
     int64_t f = rshr(phi * phi, Q_SPEED_FRAC);
     return (int32_t)clamp64(f, 0, INT32_MAX);
+}
+
+int32_t motor_fx_thrust_q_of_n_q16(const motor_inv_fx_t *c, int32_t f_n_q16)
+{
+    if (f_n_q16 <= 0) return 0;
+    uint64_t f = ((uint64_t)f_n_q16 * c->n16_mult + ((uint64_t)1 << (c->n16_shift - 1))) >> c->n16_shift;
+    return f > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)f;
 }
 
 int32_t motor_fx_thrust_q(const motor_inv_fx_t *c, float thrust_n)

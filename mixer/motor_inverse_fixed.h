@@ -46,6 +46,8 @@ typedef struct {
     int32_t k3_q;          /* (R/K_t) J phi_ref / (T Vnom), Q_K3_FRAC; 0 = no lag compensation */
     int32_t duty_min_q;    /* Q_DUTY_FRAC */
     int32_t duty_max_q;    /* Q_DUTY_FRAC */
+    uint32_t n16_mult;     /* Q16.16 newtons -> Q_THRUST_FRAC: (f * n16_mult) >> n16_shift */
+    int n16_shift;
 } motor_inv_fx_t;
 
 /* The measured rail voltage in the two forms the hot path needs; made once
@@ -81,6 +83,11 @@ int32_t motor_inv_fx_duty(const motor_inv_fx_t *c, const motor_fx_vcc_t *v, int3
 /* Steady thrust (Q_THRUST_FRAC) at a duty (Q_DUTY_FRAC): the fixed-point thrust
  * bound, root of (Vcc/Vnom) alpha = k1 phi_n + k2 phi_n^2, squared. */
 int32_t motor_inv_fx_thrust_of_duty(const motor_inv_fx_t *c, const motor_fx_vcc_t *v, int32_t duty_q);
+
+/* Thrust in newtons, Q16.16 (the allocator's fixed path, alloc_fixed.h) ->
+ * Q_THRUST_FRAC, one multiply and shift. Q16.16 steps of 1.5e-5 N are coarse
+ * for a nano quad near zero thrust (duty ~ sqrt(f)): see test_motor_inverse. */
+int32_t motor_fx_thrust_q_of_n_q16(const motor_inv_fx_t *c, int32_t f_n_q16);
 
 /* Float <-> Q conversions (init, tests, host tools; they use the FPU). */
 int32_t motor_fx_thrust_q(const motor_inv_fx_t *c, float thrust_n);

@@ -204,6 +204,43 @@ TEST(closed_chain_with_the_plant_settles_and_lag_compensation_is_faster)
     }
 }
 
+/* Reachable bounds: spinning up from rest, the allocator is only offered what
+ * the rotors reach in one period; the chain with the plant still gets there. */
+TEST(rate_bounds_spin_up_from_rest)
+{
+    airframe_t af;
+    mta_load("quad_x", &af);
+    mixer_config_t cfg = {0.0f, 0.3f, 1, NULL};
+    mixer_t mx;
+    mixer_init(&mx, &af, &cfg);
+    model_params_d md;
+    model_params_from_airframe_d(&md, &af);
+    plant_t p;
+    plant_init(&p, &af, NULL);
+    mixer_input_t in = {{0}, 12.4f, NULL, 1e-3f, 0, 1};
+    hover_wrench(&af, in.wrench);
+    mixer_output_t out;
+    double first_max = -1, first_unmet = 0;
+    for (int k = 0; k < 400; k++) {
+        float meas[4];
+        for (int i = 0; i < 4; i++) meas[i] = (float)p.x.phi_rad_s[i];
+        mixer_observe(&mx, meas, 0xF);
+        mixer_step(&mx, &in, &out);
+        if (k == 0) { first_max = out.thrust_max_n[0]; first_unmet = out.wrench_unmet[2]; }
+        double d[4];
+        for (int i = 0; i < 4; i++) d[i] = out.duty[i];
+        plant_set_duty(&p, d);
+        for (int s = 0; s < 10; s++) plant_step(&p, 1e-4);
+    }
+    /* from rest at full duty for 1 ms: phi ~ (K_t Vcc / (R J)) dt = 43 rad/s, f ~ 0.016 N */
+    CHECK(first_max > 0.005 && first_max < 0.05, "first bound %g", first_max);
+    CHECK(first_unmet > 9.0, "first unmet fz %g", first_unmet);
+    double f[3], t[3];
+    model_wrench_d(&md, p.x.phi_rad_s, p.duty_esc, p.vcc_v, f, t);
+    CHECK_REL(f[2], af.mass_kg * AR_GRAVITY_M_S2, 1e-4);
+    CHECK_NEAR(out.wrench_unmet[2], 0, 1e-3);
+}
+
 TEST(failed_rotor_is_left_out)
 {
     airframe_t af;
@@ -417,6 +454,7 @@ int main(void)
     RUN(steady_duties_produce_the_wanted_wrench_in_the_double_model);
     RUN(rank_and_controllable_directions_of_the_shipped_airframes);
     RUN(closed_chain_with_the_plant_settles_and_lag_compensation_is_faster);
+    RUN(rate_bounds_spin_up_from_rest);
     RUN(failed_rotor_is_left_out);
     RUN(too_much_wanted_saturates_within_bounds);
     RUN(battery_compensation_holds_the_thrust);

@@ -329,6 +329,46 @@ TEST(fixed_duty_matches_float_on_a_dense_grid)
     printf("    %ld points, worst %.2e (limit 1e-3)\n", points, worst);
 }
 
+/* The allocator's fixed path gives thrust in Q16.16 newtons (alloc_fixed.h):
+ * converted exactly enough, and what its 1.5e-5 N steps cost in duty. */
+TEST(allocator_q16_thrust_into_the_fixed_inversion)
+{
+    for (int a = 0; a < MTA_N_ALL; a++) {
+        airframe_t af;
+        model_params_f mp;
+        motor_inverse_cfg_t cfg;
+        setup_k(a, &af, &mp, &cfg, 0.0f);
+        motor_inv_fx_t fx;
+        CHECK(motor_inv_fx_init(&fx, &mp, cfg.duty_min, cfg.duty_max, 0.0f, 1e-3f) == 0, "init");
+        motor_fx_vcc_t v;
+        motor_fx_vcc(&fx, motor_fx_vcc_q((float)af.vcc_v), &v);
+        double worst_conv = 0, worst_low = 0, worst_rest = 0;
+        float lo, hi;
+        thrust_bounds_steady(&mp, 0.0f, 1.0f, (float)af.vcc_v, &lo, &hi);
+        int32_t top = (int32_t)(hi * 65536.0f);
+        for (int32_t f16 = 0; f16 <= top; f16 += (f16 < 256 ? 1 : 1 + top / 3000)) {
+            double f = f16 / 65536.0;
+            double conv = motor_inv_fx_speed(motor_fx_thrust_q_of_n_q16(&fx, f16)) / (double)Q_ONE(Q_SPEED_FRAC);
+            worst_conv = fmax(worst_conv, fabs(conv - sqrt(f / fx.f_ref_n)));
+            /* duty of the Q16.16 thrust vs the float path at the thrust wanted
+             * before quantisation (up to half a step away) */
+            for (int h = -1; h <= 1; h += 2) {
+                double want = f + h * 0.5 / 65536.0;
+                if (want < 0) continue;
+                float df = motor_inverse_duty_f(&mp, &cfg, (float)want, -1.0f, (float)af.vcc_v, 1e-3f, NULL, NULL);
+                int32_t dq = motor_inv_fx_duty(&fx, &v, motor_fx_thrust_q_of_n_q16(&fx, f16), -1, NULL, NULL);
+                double e = fabs(motor_fx_duty_f(dq) - df);
+                if (f16 < 8) worst_low = fmax(worst_low, e);
+                else worst_rest = fmax(worst_rest, e);
+            }
+        }
+        printf("    %-12s Q16.16 N -> Q4.28: speed error %.1e phi_ref; duty error below 8 LSB (1.2e-4 N) %.1e, "
+               "above %.1e\n", af.name, worst_conv, worst_low, worst_rest);
+        CHECK(worst_conv < 2e-6, "%s: conversion %g", af.name, worst_conv);
+        CHECK(worst_rest <= 1e-3, "%s: %g", af.name, worst_rest);
+    }
+}
+
 TEST(fixed_thrust_bound_matches_the_steady_state)
 {
     double worst = 0;
@@ -401,6 +441,7 @@ int main(void)
     RUN(lag_compensation_reaches_90_percent_faster_and_settles_on_the_wanted_thrust);
     RUN(isqrt64_rounds_to_nearest);
     RUN(fixed_duty_matches_float_on_a_dense_grid);
+    RUN(allocator_q16_thrust_into_the_fixed_inversion);
     RUN(fixed_thrust_bound_matches_the_steady_state);
     RUN(fixed_handles_bad_and_extreme_input);
     TEST_MAIN_END();
