@@ -24,11 +24,12 @@ int rotor_obs_fx_init(rotor_obs_fx_t *ob, const model_params_f *mp, const motor_
     if (!(dt_s > 0.0f) || !(g0 < lim) || !(g1 < lim) || !(g2 < lim) || !(phi_ref > 0.0f)) return -1;
     if (!(gain > 0.0f && gain <= 1.0f)) gain = ROTOR_OBS_GAIN_DEFAULT;
     if (motor_poles < 2 || (motor_poles & 1)) motor_poles = 14;
-    float one = (float)Q_ONE(Q_OBS_G_FRAC);
+    /* stored as G/6: RK4's weights 1/2, 1 and 1/6 then become x3, x6 and x1 */
+    float one6 = (float)Q_ONE(Q_OBS_G_FRAC) / 6.0f;
     ob->n_rotors = mp->n_rotors;
-    ob->g0_q = (int32_t)(g0 * one + 0.5f);
-    ob->g1_q = (int32_t)(g1 * one + 0.5f);
-    ob->g2_q = (int32_t)(g2 * one + 0.5f);
+    ob->g0_q = (int32_t)(g0 * one6 + 0.5f);
+    ob->g1_q = (int32_t)(g1 * one6 + 0.5f);
+    ob->g2_q = (int32_t)(g2 * one6 + 0.5f);
     ob->gain_q = (int32_t)(gain * (float)Q_ONE(Q_OBS_GAIN_FRAC) + 0.5f);
     /* phi = 2 pi / (T_e pole_pairs), T_e = period_us 1e-6 s */
     float k = 2.0f * FM_PI_F * 1e6f / ((float)(motor_poles / 2) * phi_ref) * (float)Q_ONE(Q_SPEED_FRAC);
@@ -40,7 +41,7 @@ int rotor_obs_fx_init(rotor_obs_fx_t *ob, const model_params_f *mp, const motor_
 
 #define PHI_LIM ((int64_t)1 << 30) /* |phi_n| < 4: with G < 2 no product leaves int64 */
 
-/* per-step increment G0 u - G1 p - G2 p^2 (u = v_n alpha), Q28 */
+/* a sixth of the per-step increment, (G0 u - G1 p - G2 p^2) / 6 (u = v_n alpha), Q28 */
 static int64_t step_incr(const rotor_obs_fx_t *ob, int64_t u, int64_t p)
 {
     p = p > PHI_LIM ? PHI_LIM : (p < -PHI_LIM ? -PHI_LIM : p);
@@ -55,12 +56,12 @@ void rotor_obs_fx_predict(rotor_obs_fx_t *ob, const motor_fx_vcc_t *v, const int
         d = d < 0 ? 0 : (d > Q_ONE(Q_DUTY_FRAC) ? Q_ONE(Q_DUTY_FRAC) : d);
         int64_t u = rshr((int64_t)v->v_n_q * d, Q_DUTY_FRAC);   /* Q28, <= 4 */
         int64_t p = ob->phi_q[i];
+        /* classical RK4 with k_i / 6 carried: no division */
         int64_t k1 = step_incr(ob, u, p);
-        int64_t k2 = step_incr(ob, u, p + k1 / 2);
-        int64_t k3 = step_incr(ob, u, p + k2 / 2);
-        int64_t k4 = step_incr(ob, u, p + k3);
-        int64_t sum = k1 + 2 * k2 + 2 * k3 + k4;
-        int64_t next = p + (sum >= 0 ? (sum + 3) / 6 : -((3 - sum) / 6)); /* rounded */
+        int64_t k2 = step_incr(ob, u, p + 3 * k1);
+        int64_t k3 = step_incr(ob, u, p + 3 * k2);
+        int64_t k4 = step_incr(ob, u, p + 6 * k3);
+        int64_t next = p + k1 + 2 * k2 + 2 * k3 + k4;
         if (next < 0) next = 0;                                  /* phi >= 0 */
         if (next > PHI_LIM) next = PHI_LIM;
         ob->phi_q[i] = (int32_t)next;

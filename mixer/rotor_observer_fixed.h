@@ -8,7 +8,8 @@
  *     d(phi_n) per step = G0 v_n alpha - G1 phi_n - G2 phi_n^2
  *     G0 = K_t Vnom dt / (R J phi_ref),  G1 = K_t^2 dt / (R J),  G2 = kappa C_L phi_ref dt / J
  *
- * integrated by one classical RK4 step per period like the float observer,
+ * integrated by one classical RK4 step per period like the float observer
+ * (with the coefficients stored divided by 6, so no division in the loop),
  * then corrected with a fixed gain L when a measured speed arrives:
  * phi = phi^- + L (phi_meas - phi^-). The residual phi_meas - phi^- is kept
  * for motor-failure detection. Speeds from bidirectional DShot come as the
@@ -22,12 +23,12 @@
 #include <stdint.h>
 #include "mixer/motor_inverse_fixed.h"
 
-#define Q_OBS_G_FRAC 28     /* G0, G1, G2: Q4.28 int32, each < 2 (dt below the motor's tau) */
+#define Q_OBS_G_FRAC 30     /* G0/6, G1/6, G2/6: Q2.30 int32 (each G < 2: dt below the motor's tau) */
 #define Q_OBS_GAIN_FRAC 15  /* L: Q1.15 int32, (0, 1] */
 
 typedef struct {
     int n_rotors;
-    int32_t g0_q, g1_q, g2_q;             /* per-step ODE coefficients, Q_OBS_G_FRAC */
+    int32_t g0_q, g1_q, g2_q;             /* per-step ODE coefficients / 6, Q_OBS_G_FRAC */
     int32_t gain_q;                       /* L, Q_OBS_GAIN_FRAC */
     uint64_t period_to_speed_q;           /* 2 pi 1e6 / (pole pairs phi_ref), Q_SPEED_FRAC */
     int32_t phi_q[AR_MAX_ROTORS];         /* estimate, Q_SPEED_FRAC, [0, 4) */
