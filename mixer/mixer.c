@@ -45,8 +45,8 @@ int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
     if (!info->is_dshot) {
         /* analog: the frame rate only matters for the range check here; the HAL
          * keeps its own esc_pulse_t for its timer */
-        float rate = af->esc_frame_hz > 0 ? (float)af->esc_frame_hz
-                     : af->esc_protocol == AF_ESC_PWM ? 400.0f : 1000.0f;
+        float rate = (float)af->esc_frame_hz; /* airframe_t is double: convert once, here */
+        if (!(rate > 0.0f)) rate = af->esc_protocol == AF_ESC_PWM ? 400.0f : 1000.0f;
         float lo = 0.0f, hi = 0.0f;
         if (af->esc_protocol == AF_ESC_PWM) { lo = (float)af->pwm_min_us; hi = (float)af->pwm_max_us; }
         if (esc_pulse_init(&mx->pulse, af->esc_protocol, lo, hi, rate, MIXER_ESC_CLOCK_HZ) != ESC_OK)
