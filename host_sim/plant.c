@@ -114,14 +114,6 @@ static void plant_deriv_fn(void *ctx, const double *xa, double *xdot)
     model_deriv_d(&c->p->mp, x, &c->u, (model_state_d *)(void *)xdot);
 }
 
-/* the seed model alone (no extras): the hot path of the plant benchmark */
-static void plant_deriv_plain_fn(void *ctx, const double *xa, double *xdot)
-{
-    plant_ctx_t *c = ctx;
-    model_deriv_d(&c->p->mp, (const model_state_d *)(const void *)xa, &c->u,
-                  (model_state_d *)(void *)xdot);
-}
-
 void plant_step(plant_t *p, double dt_s)
 {
     const model_params_d *mp = &p->mp;
@@ -150,8 +142,12 @@ void plant_step(plant_t *p, double dt_s)
     int plain = !p->ex.battery && !p->ex.gyro && !p->ex.drag && p->f_ext_w_n[0] == 0 &&
                 p->f_ext_w_n[1] == 0 && p->f_ext_w_n[2] == 0 && p->tau_ext_b_nm[0] == 0 &&
                 p->tau_ext_b_nm[1] == 0 && p->tau_ext_b_nm[2] == 0;
-    rk4_step_d(model_state_as_array_d(&p->x), model_state_len_d(mp), dt_s,
-               plain ? plant_deriv_plain_fn : plant_deriv_fn, &c);
+    if (plain) {
+        model_step_rk4_d(mp, &p->x, &c.u, dt_s); /* the seed model alone */
+        p->t_s += dt_s;
+        return;
+    }
+    rk4_step_d(model_state_as_array_d(&p->x), model_state_len_d(mp), dt_s, plant_deriv_fn, &c);
     quat_normalize_d(p->x.q_bw);
     for (int i = 0; i < n; i++)
         if (p->x.phi_rad_s[i] < 0) p->x.phi_rad_s[i] = 0;

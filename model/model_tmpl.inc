@@ -128,7 +128,7 @@ void NAME(model_wrench)(const NAME(model_params) *mp, const real_t *phi_rad_s, c
 
 /* The rigid-body rows shared by model_deriv and model_affine: given the body
  * force and torque, fill p', v', q', omega' (seed Eq. 3). */
-static void NAME(body_deriv)(const NAME(model_params) *mp, const NAME(model_state) *x,
+static inline void NAME(body_deriv)(const NAME(model_params) *mp, const NAME(model_state) *x,
                              const real_t f_b[3], const real_t tau_b[3], NAME(model_state) *xdot)
 {
     real_t r[3][3];
@@ -231,24 +231,24 @@ void NAME(model_state_rest)(NAME(model_state) *x)
     x->q_bw[0] = 1;
 }
 
-typedef struct {
-    const NAME(model_params) *mp;
-    const NAME(model_input) *u;
-} NAME(seed_ctx);
-
-static void NAME(seed_deriv_fn)(void *ctx, const real_t *x, real_t *xdot)
-{
-    const NAME(seed_ctx) *c = ctx;
-    NAME(model_deriv)(c->mp, (const NAME(model_state) *)(const void *)x, c->u,
-                      (NAME(model_state) *)(void *)xdot);
-}
-
 void NAME(model_step_rk4)(const NAME(model_params) *mp, NAME(model_state) *x,
                           const NAME(model_input) *u, real_t dt_s)
 {
-    NAME(seed_ctx) c = {mp, u};
-    NAME(rk4_step)(NAME(model_state_as_array)(x), NAME(model_state_len)(mp), dt_s,
-                   NAME(seed_deriv_fn), &c);
+    /* rk4_step with model_deriv called directly: the plant's hot path */
+    NAME(model_state) k, tmp = *x; /* (the copy also defines the unused tail) */
+    real_t acc[AR_STATE_MAX];
+    real_t *xa = NAME(model_state_as_array)(x), *ka = NAME(model_state_as_array)(&k);
+    real_t *ta = NAME(model_state_as_array)(&tmp);
+    int n = NAME(model_state_len)(mp);
+    real_t half = RC(0.5) * dt_s, sixth = dt_s / 6;
+    NAME(model_deriv)(mp, x, u, &k);
+    for (int i = 0; i < n; i++) { acc[i] = ka[i]; ta[i] = xa[i] + half * ka[i]; }
+    NAME(model_deriv)(mp, &tmp, u, &k);
+    for (int i = 0; i < n; i++) { acc[i] += 2 * ka[i]; ta[i] = xa[i] + half * ka[i]; }
+    NAME(model_deriv)(mp, &tmp, u, &k);
+    for (int i = 0; i < n; i++) { acc[i] += 2 * ka[i]; ta[i] = xa[i] + dt_s * ka[i]; }
+    NAME(model_deriv)(mp, &tmp, u, &k);
+    for (int i = 0; i < n; i++) xa[i] += sixth * (acc[i] + ka[i]);
     NAME(quat_normalize)(x->q_bw);
     for (int i = 0; i < mp->n_rotors; i++)
         if (x->phi_rad_s[i] < 0) x->phi_rad_s[i] = 0;
