@@ -83,7 +83,7 @@ int cmd_open_loop(int argc, char **argv)
     open_loop_cfg_t cfg = {.duration_s = duration, .rate_hz = rate, .dt_s = dt, .extras = ex};
     for (int i = 0; i < n; i++) cfg.duty[i] = duty[i];
     long steps_per_row;
-    dt = open_loop_step_s(&cfg, &steps_per_row);
+    dt = open_loop_step_s(&af, &cfg, &steps_per_row);
     long rows = (long)floor(duration * rate + 1e-9);
     if ((double)rows * (double)steps_per_row > 5e9) {
         fprintf(stderr, "anyrotor open-loop: run too long (%.3g steps)\n", (double)rows * steps_per_row);

@@ -2,10 +2,18 @@
 #include <math.h>
 #include "host_sim/open_loop.h"
 
-double open_loop_step_s(const open_loop_cfg_t *cfg, long *steps_per_row)
+double open_loop_step_s(const airframe_t *af, const open_loop_cfg_t *cfg, long *steps_per_row)
 {
+    /* RK4 needs steps well below the fastest motor time constant (at full
+     * speed): a stiff small motor would otherwise be integrated wrongly */
+    double dt = cfg->dt_s;
+    model_params_d mp;
+    if (model_params_from_airframe_d(&mp, af) == 0) {
+        double tau = rotor_time_constant_s_d(&mp, rotor_speed_steady_rad_s_d(&mp, 1.0, mp.vcc_v));
+        if (dt > tau / OPEN_LOOP_STEPS_PER_TAU) dt = tau / OPEN_LOOP_STEPS_PER_TAU;
+    }
     /* whole steps per logged row, so rows land exactly on t = k / rate */
-    long n = (long)ceil(1.0 / (cfg->rate_hz * cfg->dt_s) - 1e-9);
+    long n = (long)ceil(1.0 / (cfg->rate_hz * dt) - 1e-9);
     if (n < 1) n = 1;
     *steps_per_row = n;
     return 1.0 / (cfg->rate_hz * (double)n);
@@ -15,7 +23,7 @@ int open_loop_run(const airframe_t *af, const open_loop_cfg_t *cfg, plant_t *p, 
 {
     if (!(cfg->rate_hz > 0) || !(cfg->dt_s > 0) || !(cfg->duration_s > 0)) return -1;
     long steps_per_row;
-    double dt = open_loop_step_s(cfg, &steps_per_row);
+    double dt = open_loop_step_s(af, cfg, &steps_per_row);
     long rows = (long)floor(cfg->duration_s * cfg->rate_hz + 1e-9);
     if (plant_init(p, af, &cfg->extras)) return -1;
     plant_set_duty(p, cfg->duty);

@@ -126,10 +126,28 @@ TEST(random_airframes_3_to_12_rotors)
     }
 }
 
+/* A stiff small motor (time constant under 1 ms at full speed): the step is
+ * shortened to keep RK4 accurate instead of silently going wrong. */
+TEST(stiff_motor)
+{
+    airframe_t af;
+    random_airframe(&af, 4, 77u);
+    af.j_rotor_kg_m2 = 1e-6;
+    double pitch[AR_MAX_ROTORS], yaw[AR_MAX_ROTORS];
+    for (int i = 0; i < 4; i++) {
+        pitch[i] = af.rotor[i].pos_m[0] > 0 ? 0.48 : 0.46;
+        yaw[i] = af.rotor[i].spin > 0 ? 0.48 : 0.46;
+    }
+    double e1 = compare(&af, pitch, 3), e2 = compare(&af, yaw, 3);
+    printf("    J = 1e-6: pitch 3 s %.2e, yaw 3 s %.2e\n", e1, e2);
+    CHECK(e1 < 1e-6 && e2 < 1e-6, "%g %g", e1, e2);
+}
+
 int main(void)
 {
     RUN(quad_x_seed_experiments);
     RUN(random_airframes_3_to_12_rotors);
+    RUN(stiff_motor);
     printf("    worst relative position error %.3g (goal 1e-6)\n", worst_rel);
     TEST_MAIN_END();
 }
