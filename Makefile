@@ -87,7 +87,8 @@ $(BUILD)/san/tests/fuzz/%: $(BUILD)/san/obj/tests/fuzz/%.o $(BUILD)/san/obj/test
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_SAN) $^ -o $@ $(LDLIBS)
 
-$(BENCH): $(BUILD)/host/obj/tests/bench/bench.o $(BUILD)/host/libanyrotor.a
+BENCH_OBJ := $(patsubst %.c,$(BUILD)/host/obj/%.o,$(wildcard tests/bench/*.c))
+$(BENCH): $(BENCH_OBJ) $(BUILD)/host/libanyrotor.a
 	$(CC) $(CFLAGS_HOST) $^ -o $@ $(LDLIBS)
 
 # Cross builds and PIL (cross toolchain and QEMU are optional on a host).

@@ -4,6 +4,7 @@
 #include <time.h>
 #include "host_sim/airframe_file.h"
 #include "host_sim/plant.h"
+#include "tests/bench/bench_mixer.h"
 #include "tests/bench/bench_util.h"
 
 double bench_now_s(void)
@@ -49,5 +50,6 @@ int main(void)
     printf("|----------------------------------------------|----------------|--------------|------------------------|\n");
     bench_plant("firmware/airframes/quad_x.af", "quad_x");
     bench_plant("firmware/airframes/octo_x.af", "octo_x");
+    bench_mixer_report();
     return 0;
 }
