@@ -35,7 +35,9 @@
 
 /* Tolerances (float32, relative). */
 #define SVD_RANK_TOL 1e-5f     /* singular value <= this * s_max counts as zero */
-#define GRAM_PIVOT_TOL 1e-5f   /* face Gram pivot (squared distance, V scale 1) */
+#define GRAM_PIVOT_TOL 1e-6f   /* face Gram pivot (squared distance, V scale 1): below,
+                                  the direction counts as out of the face's reach */
+#define REFINE_PIVOT 0.1f      /* smallest pivot below this: one refinement step */
 #define TIE_TOL 1e-5f          /* |g1_i| <= this * |S V_i| |S rho|: primary indifferent */
 #define MULT_TOL 1e-6f         /* stage-2 multiplier noise, times the largest bound range */
 #define FEAS_TOL 1e-6f         /* bound slack accepted (and clamped), times the range */
@@ -274,6 +276,24 @@ void alloc_reset(alloc_t *al)
     al->prev_at_min = al->prev_at_max = 0;
 }
 
+/* Solve (L L^T) y = b(perm) and scatter: w[perm[a]] = y[a]. */
+static void chol_solve_perm(const float L[R_MAX][R_MAX], const int perm[R_MAX], int r,
+                            const float b[R_MAX], float w[R_MAX])
+{
+    float y[R_MAX];
+    for (int a = 0; a < r; a++) {
+        float t = b[perm[a]];
+        for (int c = 0; c < a; c++) t -= L[a][c] * y[c];
+        y[a] = t / L[a][a];
+    }
+    for (int a = r - 1; a >= 0; a--) {
+        float t = y[a];
+        for (int c = a + 1; c < r; c++) t -= L[c][a] * y[c];
+        y[a] = t / L[a][a];
+    }
+    for (int a = 0; a < r; a++) w[perm[a]] = y[a];
+}
+
 /* Result of one face solve. */
 typedef struct {
     int full_rank;          /* the face meets the (reduced) wrench: g1 == 0 */
@@ -316,10 +336,11 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
         for (int b = a + 1; b < r; b++) G[a][b] = G[b][a];
 
     /* pivoted Cholesky G(perm, perm) = L L^T, stopping at rank k */
-    int perm[R_MAX];
+    int perm[R_MAX] = {0, 1, 2, 3, 4, 5};
     float L[R_MAX][R_MAX], diag[R_MAX];
     for (int a = 0; a < r; a++) { perm[a] = a; diag[a] = G[a][a]; }
     int k = 0;
+    float dmin = 1.0f;
     for (; k < r; k++) {
         int p = k;
         for (int q = k + 1; q < r; q++)
@@ -328,6 +349,7 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
         int tp = perm[k]; perm[k] = perm[p]; perm[p] = tp;
         float td = diag[k]; diag[k] = diag[p]; diag[p] = td;
         for (int t = 0; t < k; t++) { float tl = L[k][t]; L[k][t] = L[p][t]; L[p][t] = tl; }
+        if (diag[k] < dmin) dmin = diag[k];
         float lkk = fm_sqrtf(diag[k]);
         L[k][k] = lkk;
         for (int q = k + 1; q < r; q++) {
@@ -345,18 +367,33 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
     hh_t hq;
     if (k == r) {
         /* G w = cF exactly: the face meets the wrench */
-        float y[R_MAX];
-        for (int a = 0; a < r; a++) {
-            float t = cF[perm[a]];
-            for (int b = 0; b < a; b++) t -= L[a][b] * y[b];
-            y[a] = t / L[a][a];
+        chol_solve_perm(L, perm, r, cF, w);
+        for (int i = 0; i < n; i++) {
+            if (wmask >> i & 1u) continue;
+            float t = 0.0f;
+            for (int j = 0; j < r; j++) t += al->V[i][j] * w[j];
+            xh[i] = t;
         }
-        for (int a = r - 1; a >= 0; a--) {
-            float t = y[a];
-            for (int b = a + 1; b < r; b++) t -= L[b][a] * y[b];
-            y[a] = t / L[a][a];
+        if (dmin < REFINE_PIVOT) {
+            /* A weak direction (pivot = squared distance d): w is large, and
+             * x = V_F w carries a cancellation error ~eps |w| ~ eps |x| / sqrt d.
+             * One refinement step on x itself, with the residual formed from V,
+             * brings the wrench residual back to ~eps |x|. */
+            float res[R_MAX], dw[R_MAX];
+            for (int j = 0; j < r; j++) res[j] = cF[j];
+            for (int i = 0; i < n; i++) {
+                if (wmask >> i & 1u) continue;
+                for (int j = 0; j < r; j++) res[j] -= al->V[i][j] * xh[i];
+            }
+            chol_solve_perm(L, perm, r, res, dw);
+            for (int i = 0; i < n; i++) {
+                if (wmask >> i & 1u) continue;
+                float t = 0.0f;
+                for (int j = 0; j < r; j++) t += al->V[i][j] * dw[j];
+                xh[i] += t;
+            }
+            for (int j = 0; j < r; j++) w[j] += dw[j];
         }
-        for (int a = 0; a < r; a++) w[perm[a]] = y[a];
         for (int j = 0; j < r; j++) eta[j] = w[j];
         fm->full_rank = 1;
     } else {
@@ -375,6 +412,12 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
             hq.m = r;
         }
         for (int a = 0; a < k; a++) w[perm[a]] = wp[a];
+        for (int i = 0; i < n; i++) {
+            if (wmask >> i & 1u) continue;
+            float t = 0.0f;
+            for (int j = 0; j < r; j++) t += al->V[i][j] * w[j];
+            xh[i] = t;
+        }
         /* eta = w + N t minimising |S^-1 eta|, N = null(V_F): for each dropped
          * index d, n_d = e_d - e_P z_d with G_PP z_d = G_P,d */
         float Z[R_MAX][R_MAX], Nb[R_MAX][R_MAX], b2[R_MAX], tt[R_MAX];
@@ -444,10 +487,6 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
                 fm->g1[i] = g;
                 fm->gtol[i] = TIE_TOL * fm_sqrtf(sv) * dn;
             }
-        } else {
-            float t = 0.0f;
-            for (int j = 0; j < r; j++) t += vi[j] * w[j];
-            xh[i] = t;
         }
     }
 }

@@ -11,6 +11,7 @@
 #include "mixer/alloc_fixed.h"
 #include "mixer/effectiveness.h"
 #include "model/airframe.h"
+#include "model/fmath.h"
 #include "model/model.h"
 
 #define NMAX AR_MAX_ROTORS
@@ -470,12 +471,467 @@ TEST(brute_force_octo_yaw_secondary)
     CHECK(bad == 0);
 }
 
+
+/* (b) KKT conditions, evaluated in double, on random problems with N up to 12:
+ * the primary gradient g_i = (B^T W (B f - v))_i is zero on free rotors, >= 0
+ * at a lower and <= 0 at an upper bound (normalised by |W^1/2 B_i| and the
+ * residual and demand sizes); and the secondary: moving the free rotors along
+ * null(W^1/2 B_F) keeps J1, so x_F = f_F - f_pref_F must have no component
+ * there. */
+static void kkt_measure(const alloc_t *al, const prob_t *P, const alloc_result_t *out,
+                        double *prim, double *sec)
+{
+    const int n = P->n;
+    double A[6][NMAX], rho[6], bn = 0.0, rn = 0.0;
+    for (int k = 0; k < 6; k++) {
+        double sw = sqrt((double)P->w[k]);
+        rho[k] = -sw * P->v[k];
+        bn += rho[k] * rho[k];
+        for (int i = 0; i < n; i++) {
+            A[k][i] = sw * P->B[k][i];
+            rho[k] += A[k][i] * out->f_n[i];
+        }
+        rn += rho[k] * rho[k];
+    }
+    bn = sqrt(bn);
+    rn = sqrt(rn);
+    *prim = 0.0;
+    int fidx[NMAX], m = 0;
+    for (int i = 0; i < n; i++) {
+        double g = 0.0, an = 0.0;
+        for (int k = 0; k < 6; k++) { g += A[k][i] * rho[k]; an += A[k][i] * A[k][i]; }
+        an = sqrt(an);
+        if (an == 0.0) continue;
+        g /= an * (rn + bn);
+        double viol;
+        if (out->at_min >> i & 1u) viol = -g;
+        else if (out->at_max >> i & 1u) viol = g;
+        else { viol = fabs(g); fidx[m++] = i; }
+        if (viol > *prim) *prim = viol;
+    }
+    (void)al;
+    /* null-space part of x_F: z = x - d, d the least-norm solution of A_F d = A_F x */
+    *sec = 0.0;
+    if (m == 0) return;
+    double H[NMAX][NMAX], rhs[NMAX], d[NMAX], x[NMAX], tr = 0.0;
+    for (int a = 0; a < m; a++) x[a] = out->f_n[fidx[a]] - P->fpref[fidx[a]];
+    for (int a = 0; a < m; a++)
+        for (int b = 0; b < m; b++) {
+            double t = 0.0;
+            for (int k = 0; k < 6; k++) t += A[k][fidx[a]] * A[k][fidx[b]];
+            H[a][b] = t;
+            if (a == b) tr += t;
+        }
+    for (int a = 0; a < m; a++) {
+        rhs[a] = 0.0;
+        for (int b = 0; b < m; b++) rhs[a] += H[a][b] * x[b];
+    }
+    for (int a = 0; a < m; a++) H[a][a] += 1e-13 * tr;
+    if (chol_solve(H, m, rhs, d) != 0) return;
+    double rmax = 0.0;
+    for (int i = 0; i < n; i++) rmax = fmax(rmax, P->fmax[i] - P->fmin[i]);
+    for (int a = 0; a < m; a++) *sec = fmax(*sec, fabs(x[a] - d[a]) / rmax);
+}
+
+TEST(kkt_random_up_to_12)
+{
+    double wp = 0.0, ws = 0.0;
+    int bad = 0, capped = 0, cases = 0;
+    for (int trial = 0; trial < 600; trial++) {
+        int n = 1 + trial % 12;
+        alloc_t al;
+        prob_t P;
+        random_problem(&al, &P, n, 1);
+        if (!al.configured) continue;
+        cases++;
+        alloc_result_t out;
+        alloc_status_t st = alloc_solve(&al, P.v, P.fmin, P.fmax, &out);
+        if (st == ALLOC_CAPPED) {  /* the default cap 2N+4; finish from the warm start */
+            capped++;
+            st = alloc_solve(&al, P.v, P.fmin, P.fmax, &out);
+        }
+        double pr, se;
+        kkt_measure(&al, &P, &out, &pr, &se);
+        wp = fmax(wp, pr);
+        ws = fmax(ws, se);
+        if (st != ALLOC_OK || !feasible(&P, out.f_n) || pr > 1e-4 || se > 1e-4) {
+            bad++;
+            printf("    n=%d st=%d primary %.3g secondary %.3g\n", n, st, pr, se);
+        }
+    }
+    printf("    %d cases (%d hit the default cap once): worst primary %.3g, secondary %.3g\n",
+           cases, capped, wp, ws);
+    CHECK(bad == 0, "%d bad", bad);
+}
+
+/* (c) an attainable wrench v = B f_true (f_true within the bounds, some rotors
+ * exactly at one) is met to 1e-6 of each axis's reach sum_i |B_ki| f_max_i. */
+TEST(attainable_reproduced)
+{
+    const geom_t gs[5] = {geom_quad(), geom_hexa(), geom_octo(), geom_tilted_hexa(), geom_omni()};
+    double worst = 0.0;
+    int bad = 0;
+    for (int t = 0; t < 400; t++) {
+        geom_t g = t < 250 ? gs[t % 5] : geom_random(1 + t % 12);
+        alloc_t al;
+        prob_t P;
+        configure(&al, &P, &g, NULL, NULL, 0);
+        set_bounds(&P, 0.2f, 6.0f);
+        double ft[NMAX], v[6];
+        for (int i = 0; i < g.n; i++) {
+            double u = urand();
+            ft[i] = u < 0.15 ? P.fmin[i] : (u < 0.3 ? P.fmax[i] : urange(P.fmin[i], P.fmax[i]));
+        }
+        for (int k = 0; k < 6; k++) {
+            v[k] = 0.0;
+            for (int i = 0; i < g.n; i++) v[k] += (double)P.B[k][i] * ft[i];
+            P.v[k] = (float)v[k];
+        }
+        alloc_result_t out;
+        alloc_status_t st = alloc_solve(&al, P.v, P.fmin, P.fmax, &out);
+        if (st == ALLOC_CAPPED) st = alloc_solve(&al, P.v, P.fmin, P.fmax, &out);
+        double e = 0.0;
+        for (int k = 0; k < 6; k++) {
+            double a = 0.0;
+            for (int i = 0; i < g.n; i++) a += (double)P.B[k][i] * out.f_n[i];
+            double reach = axis_reach(&P, k);
+            if (reach > 0.0) e = fmax(e, fabs(a - P.v[k]) / reach);
+        }
+        worst = fmax(worst, e);
+        if (st != ALLOC_OK || e > 1e-6 || !feasible(&P, out.f_n)) {
+            bad++;
+            printf("    t=%d n=%d r=%d kappa %.3g st=%d err %.3g it=%d min=%x max=%x\n", t, g.n, al.r, (double)(al.s[0] / al.s[al.r - 1]), st, e,
+                   out.iterations, out.at_min, out.at_max);
+        }
+    }
+    printf("    worst |B f - v|_k / reach_k = %.3g\n", worst);
+    CHECK(bad == 0, "%d bad", bad);
+}
+
+/* (d) a huge yaw demand with moderate roll/pitch on a quad and a hexa: yaw
+ * saturates and is flagged, roll and pitch are still met. With the default
+ * priorities (normalised 1e4 vs 1e2) and the per-axis demand clip, the leak
+ * into roll/pitch is bounded by 1e-2 of their reach in general; on these
+ * symmetric airframes the free rotors can make roll/pitch independently of the
+ * traded (yaw, thrust) pair and the leak is at float level: tolerance 1e-5 of
+ * the reach. Without the clip the same demand costs roll/pitch a lot. */
+TEST(priority_yaw_saturation)
+{
+    const geom_t gs[2] = {geom_quad(), geom_hexa()};
+    for (int gi = 0; gi < 2; gi++) {
+        for (int sgn = -1; sgn <= 1; sgn += 2) {
+            alloc_t al;
+            prob_t P;
+            configure(&al, &P, &gs[gi], NULL, NULL, 0);
+            set_bounds(&P, 0.3f, 7.0f);
+            const double rx = axis_reach(&P, ALLOC_TX), ry = axis_reach(&P, ALLOC_TY);
+            const float v[6] = {0, 0, 14.0f, (float)(0.15 * rx), (float)(-0.1 * ry), sgn * 100.0f};
+            alloc_result_t out;
+            alloc_status_t st = alloc_solve(&al, v, P.fmin, P.fmax, &out);
+            if (st == ALLOC_CAPPED) st = alloc_solve(&al, v, P.fmin, P.fmax, &out);
+            CHECK(st == ALLOC_OK);
+            CHECK(feasible(&P, out.f_n));
+            double ex = fabs(out.unmet[ALLOC_TX]) / rx, ey = fabs(out.unmet[ALLOC_TY]) / ry;
+            CHECK(ex <= 1e-5 && ey <= 1e-5, "geom %d: roll leak %.3g, pitch leak %.3g", gi, ex, ey);
+            CHECK(out.sat_axes & ALLOC_AXIS_BIT(ALLOC_TZ), "yaw not flagged: %x", out.sat_axes);
+            CHECK(!(out.sat_axes & (ALLOC_AXIS_BIT(ALLOC_TX) | ALLOC_AXIS_BIT(ALLOC_TY))));
+            CHECK(sgn * out.wrench[ALLOC_TZ] > 0.0f, "yaw goes the wanted way");
+            /* the raw problem (no clip): the miss of 100 N m outweighs roll */
+            alloc_t raw;
+            prob_t Pr;
+            configure(&raw, &Pr, &gs[gi], NULL, NULL, 1);
+            alloc_result_t o2;
+            alloc_solve(&raw, v, P.fmin, P.fmax, &o2);
+            if (o2.status == ALLOC_CAPPED) alloc_solve(&raw, v, P.fmin, P.fmax, &o2);
+            double rx2 = fabs(o2.unmet[ALLOC_TX]) / rx;
+            if (sgn > 0)
+                printf("    geom %d: roll leak %.2g with the clip, %.2g without; yaw %.3f of %.3f N m reach\n",
+                       gi, ex, rx2, (double)out.wrench[ALLOC_TZ], axis_reach(&P, ALLOC_TZ));
+        }
+    }
+}
+
+/* (e) with caps 1, 2, 3, ... the answer is always feasible, the cap is
+ * respected, J1 never grows with the cap, and a large cap reaches OK. */
+TEST(iteration_cap)
+{
+    int bad = 0;
+    for (int trial = 0; trial < 150; trial++) {
+        int n = 4 + trial % 9;
+        alloc_t al;
+        prob_t P;
+        random_problem(&al, &P, n, 1);
+        double prevJ = INFINITY;
+        for (int cap = 1; cap <= 40; cap++) {
+            alloc_config_t cfg;
+            memset(&cfg, 0, sizeof cfg);
+            cfg.n_rotors = n;
+            memcpy(cfg.B, P.B, sizeof cfg.B);
+            memcpy(cfg.weight, P.w, sizeof cfg.weight);
+            cfg.f_pref_n = P.fpref;
+            cfg.max_iter = cap;
+            cfg.no_demand_clip = 1;
+            alloc_t ac;
+            alloc_configure(&ac, &cfg);
+            alloc_result_t out;
+            alloc_status_t st = alloc_solve(&ac, P.v, P.fmin, P.fmax, &out);
+            double J = J1_of_f(&P, out.f_n);
+            if (!feasible(&P, out.f_n) || out.iterations > cap || (st != ALLOC_OK && st != ALLOC_CAPPED) ||
+                J > prevJ * (1.0 + 1e-6) + 1e-9) {
+                bad++;
+                printf("    n=%d cap=%d it=%d st=%d J=%.9g prev=%.9g\n", n, cap, out.iterations, st, J, prevJ);
+                break;
+            }
+            prevJ = J;
+            if (st == ALLOC_OK) break;
+            if (cap == 40) { bad++; printf("    n=%d not OK at cap 40\n", n); }
+        }
+    }
+    CHECK(bad == 0, "%d bad", bad);
+}
+
+/* (f) a slowly turning saturating demand: the warm-started allocator gives the
+ * same thrusts as a cold one (reset each call) in fewer face solves. */
+TEST(warm_start)
+{
+    const geom_t gs[3] = {geom_hexa(), geom_octo(), geom_tilted_hexa()};
+    for (int gi = 0; gi < 3; gi++) {
+        alloc_t warm, cold;
+        prob_t P;
+        configure(&warm, &P, &gs[gi], NULL, NULL, 0);
+        configure(&cold, &P, &gs[gi], NULL, NULL, 0);
+        set_bounds(&P, 0.3f, 6.0f);
+        long it_warm = 0, it_cold = 0;
+        double df = 0.0;
+        int bad = 0;
+        for (int step = 0; step < 300; step++) {
+            double ph = 0.02 * step;
+            float v[6] = {(float)(2.0 * cos(ph)), (float)(2.0 * sin(ph)), 20.0f,
+                          (float)(1.5 * sin(ph)), (float)(1.5 * cos(1.3 * ph)), (float)(0.8 * sin(0.7 * ph))};
+            alloc_result_t ow, oc;
+            alloc_reset(&cold);
+            if (alloc_solve(&warm, v, P.fmin, P.fmax, &ow) != ALLOC_OK) bad++;
+            alloc_status_t sc = alloc_solve(&cold, v, P.fmin, P.fmax, &oc);
+            if (sc == ALLOC_CAPPED) sc = alloc_solve(&cold, v, P.fmin, P.fmax, &oc);
+            it_warm += ow.iterations;
+            it_cold += oc.iterations;
+            for (int i = 0; i < P.n; i++) df = fmax(df, fabs(ow.f_n[i] - oc.f_n[i]));
+        }
+        printf("    geom %d: face solves warm %ld, cold %ld over 300 steps; max |f_warm - f_cold| %.3g N\n",
+               gi, it_warm, it_cold, df);
+        CHECK(bad == 0);
+        CHECK(df <= 1e-4, "%.3g", df);
+        CHECK(it_warm < it_cold);
+    }
+}
+
+/* (g) bad input: a NaN/inf wanted wrench gives the previous thrusts (clamped to
+ * the bounds) or f_min before any solve, all axes flagged and an error code;
+ * bad bounds and a bad configuration are refused. */
+TEST(bad_input_safe)
+{
+    alloc_t al;
+    prob_t P;
+    geom_t g = geom_hexa();
+    configure(&al, &P, &g, NULL, NULL, 0);
+    set_bounds(&P, 0.3f, 6.0f);
+    float v[6] = {0, 0, NAN, 0, 0, 0};
+    alloc_result_t out;
+    CHECK(alloc_solve(&al, v, P.fmin, P.fmax, &out) == ALLOC_ERR_INPUT);
+    for (int i = 0; i < 6; i++) CHECK(out.f_n[i] == P.fmin[i]);
+    CHECK(out.sat_axes == 0x3f);
+    const float vg[6] = {0.1f, 0, 15.0f, 0.2f, 0, 0.05f};
+    alloc_result_t good;
+    CHECK(alloc_solve(&al, vg, P.fmin, P.fmax, &good) == ALLOC_OK);
+    v[2] = 15.0f;
+    v[4] = INFINITY;
+    CHECK(alloc_solve(&al, v, P.fmin, P.fmax, &out) == ALLOC_ERR_INPUT);
+    for (int i = 0; i < 6; i++) CHECK(out.f_n[i] == good.f_n[i]);
+    float lo2[6], hi2[6];
+    for (int i = 0; i < 6; i++) { lo2[i] = 0.3f; hi2[i] = 2.0f; }
+    v[4] = -NAN;
+    alloc_solve(&al, v, lo2, hi2, &out);
+    CHECK(feasible(&(prob_t){.n = 6, .fmin = {0.3f, 0.3f, 0.3f, 0.3f, 0.3f, 0.3f},
+                               .fmax = {2, 2, 2, 2, 2, 2}}, out.f_n), "clamped to the new bounds");
+    hi2[3] = NAN;
+    CHECK(alloc_solve(&al, vg, lo2, hi2, &out) == ALLOC_ERR_BOUNDS);
+    for (int i = 0; i < 6; i++) CHECK(fm_isfinitef(out.f_n[i]) && out.f_n[i] >= 0.0f);
+    hi2[3] = 0.1f;  /* below f_min */
+    CHECK(alloc_solve(&al, vg, lo2, hi2, &out) == ALLOC_ERR_BOUNDS);
+    lo2[3] = -1.0f;
+    hi2[3] = 2.0f;
+    CHECK(alloc_solve(&al, vg, lo2, hi2, &out) == ALLOC_ERR_BOUNDS);
+    /* the warm start survives bad input: the good problem again is one face solve */
+    CHECK(alloc_solve(&al, vg, P.fmin, P.fmax, &out) == ALLOC_OK);
+    for (int i = 0; i < 6; i++) CHECK_NEAR(out.f_n[i], good.f_n[i], 1e-6);
+    /* configuration */
+    alloc_config_t cfg;
+    memset(&cfg, 0, sizeof cfg);
+    cfg.n_rotors = 0;
+    CHECK(alloc_configure(&al, &cfg) == ALLOC_ERR_CONFIG);
+    CHECK(alloc_solve(&al, vg, P.fmin, P.fmax, &out) == ALLOC_ERR_CONFIG);
+    cfg.n_rotors = 13;
+    CHECK(alloc_configure(&al, &cfg) == ALLOC_ERR_CONFIG);
+    cfg.n_rotors = 4;
+    CHECK(alloc_configure(&al, &cfg) == ALLOC_ERR_CONFIG, "B = 0");
+    geom_B(&g, cfg.B);
+    cfg.B[3][1] = NAN;
+    CHECK(alloc_configure(&al, &cfg) == ALLOC_ERR_CONFIG);
+    cfg.B[3][1] = 0.1f;
+    cfg.weight[2] = -1.0f;
+    CHECK(alloc_configure(&al, &cfg) == ALLOC_ERR_CONFIG);
+}
+
+/* (h) rank and controllable directions: a planar multirotor with parallel
+ * axes cannot push sideways, so quad/hexa/octo have rank 4 with the
+ * complement spanned by fx and fy; the canted hexa and the omnicopter have
+ * rank 6. Bases are orthonormal and the complement is orthogonal to every
+ * column of B. */
+TEST(rank_report)
+{
+    const geom_t gs[5] = {geom_quad(), geom_hexa(), geom_octo(), geom_tilted_hexa(), geom_omni()};
+    const int want[5] = {4, 4, 4, 6, 6};
+    for (int gi = 0; gi < 5; gi++) {
+        float B[6][NMAX];
+        geom_B(&gs[gi], B);
+        alloc_rank_t rr;
+        CHECK(alloc_rank_report(B, gs[gi].n, 0.0f, &rr) == want[gi], "geom %d rank %d", gi, rr.rank);
+        for (int a = 0; a < 6; a++)
+            for (int b = 0; b < 6; b++) {
+                double d = 0.0;
+                for (int k = 0; k < 6; k++) d += (double)rr.basis[a][k] * rr.basis[b][k];
+                CHECK_NEAR(d, a == b ? 1.0 : 0.0, 1e-5);
+            }
+        for (int j = rr.rank; j < 6; j++)
+            for (int i = 0; i < gs[gi].n; i++) {
+                double d = 0.0;
+                for (int k = 0; k < 6; k++) d += (double)rr.basis[j][k] * B[k][i];
+                CHECK_NEAR(d, 0.0, 1e-5);
+            }
+        if (want[gi] == 4) {
+            /* complement projector = diag(1, 1, 0, 0, 0, 0) */
+            for (int a = 0; a < 6; a++)
+                for (int b = 0; b < 6; b++) {
+                    double p = 0.0;
+                    for (int j = 4; j < 6; j++) p += (double)rr.basis[j][a] * rr.basis[j][b];
+                    CHECK_NEAR(p, (a == b && a < 2) ? 1.0 : 0.0, 1e-5);
+                }
+            CHECK(rr.uncontrollable_axes == (ALLOC_AXIS_BIT(ALLOC_FX) | ALLOC_AXIS_BIT(ALLOC_FY)),
+                  "%x", rr.uncontrollable_axes);
+        } else {
+            CHECK(rr.uncontrollable_axes == 0);
+        }
+    }
+    float B[6][NMAX];
+    memset(B, 0, sizeof B);
+    alloc_rank_t rr;
+    CHECK(alloc_rank_report(B, 0, 0.0f, &rr) == -1);
+    CHECK(alloc_rank_report(B, 3, 0.0f, &rr) == 0);
+}
+
+/* (i) the fixed-point fast path against the double value of the float
+ * expression clamp(f0 + M v), within the bound documented in alloc_fixed.h,
+ * and against the float solver wherever nothing is clamped. */
+TEST(fixed_point_fast_path)
+{
+    const geom_t gs[4] = {geom_quad(), geom_octo(), geom_tilted_hexa(), geom_omni()};
+    double worst_ratio = 0.0, worst_abs = 0.0, worst_float = 0.0;
+    int bad = 0, unclamped = 0;
+    for (int gi = 0; gi < 4; gi++) {
+        alloc_t al;
+        prob_t P;
+        float fpref[NMAX];
+        for (int i = 0; i < gs[gi].n; i++) fpref[i] = 2.0f;
+        configure(&al, &P, &gs[gi], NULL, gi % 2 ? fpref : NULL, 0);
+        alloc_fixed_t fx;
+        CHECK(alloc_fixed_from_float(&fx, &al) == 0);
+        for (int t = 0; t < 2000; t++) {
+            int32_t vq[6], lo[NMAX], hi[NMAX], fq[NMAX];
+            const double span[6] = {3, 3, 30, 1.5, 1.5, 0.5};
+            for (int k = 0; k < 6; k++) vq[k] = (int32_t)lround(urange(-1, 1) * span[k] * 65536.0);
+            if (gi != 2 && gi != 3) vq[0] = vq[1] = 0;
+            if (t % 2 == 0) vq[2] = (int32_t)lround(urange(5, 25) * 65536.0);
+            for (int i = 0; i < P.n; i++) { lo[i] = (int32_t)(0.2 * 65536); hi[i] = (int32_t)(7.0 * 65536); }
+            uint32_t mask = alloc_fixed_fast(&fx, vq, lo, hi, fq);
+            float vf[6], fl[NMAX], fh[NMAX];
+            double vs = 0.0;
+            for (int k = 0; k < 6; k++) { vf[k] = (float)(vq[k] / 65536.0); vs += fabs(vf[k]); }
+            double bound = ldexp(1.0, -(fx.m_frac + 1)) * vs + 2.0 * ldexp(1.0, -17);
+            for (int i = 0; i < P.n; i++) {
+                fl[i] = 0.2f;
+                fh[i] = 7.0f;
+                double ref = al.f0[i];
+                for (int k = 0; k < 6; k++) ref += (double)al.M[i][k] * vf[k];
+                ref = fmin(fmax(ref, lo[i] / 65536.0), hi[i] / 65536.0);
+                double e = fabs(fq[i] / 65536.0 - ref);
+                worst_abs = fmax(worst_abs, e);
+                worst_ratio = fmax(worst_ratio, e / bound);
+                if (e > bound * (1.0 + 1e-9)) bad++;
+            }
+            if (mask == 0) {
+                alloc_result_t out;
+                alloc_reset(&al);
+                alloc_solve(&al, vf, fl, fh, &out);
+                unclamped++;
+                for (int i = 0; i < P.n; i++)
+                    worst_float = fmax(worst_float, fabs(fq[i] / 65536.0 - out.f_n[i]));
+            }
+        }
+    }
+    printf("    fixed vs exact: worst %.3g N (%.2f of the bound); vs float solver (%d unclamped) %.3g N\n",
+           worst_abs, worst_ratio, unclamped, worst_float);
+    CHECK(bad == 0, "%d over the bound", bad);
+    CHECK(worst_float <= 1e-4, "%.3g", worst_float);
+    CHECK(unclamped > 100);
+}
+
+/* B from the model parameters (mixer/effectiveness.c) against the cross
+ * products written out here, for the shipped-style quad_x and tilted hexa. */
+TEST(effectiveness_from_model)
+{
+    static const char *text =
+        "name t\nmass 1.0\ninertia 0.011 0.011 0.021 0 0 0\nc_lift 8.9e-6\nkappa 0.016\n"
+        "k_t 0.0104\nr_motor 0.10\nj_rotor 3.0e-5\nvcc 12.4\n"
+        "rotor 0.238157 0.137500 0.0 0.25 -0.433013 0.866025 cw\n"
+        "rotor 0.238157 -0.137500 0.05 0.25 0.433013 0.866025 ccw\n"
+        "rotor 0.0 -0.275 0.0 -0.5 0.0 0.866025 cw\n"
+        "rotor -0.238157 -0.1375 -0.02 0.25 -0.433013 0.866025 ccw\n";
+    airframe_t af;
+    af_error_t err;
+    CHECK(airframe_parse(text, strlen(text), &af, &err) == 0, "%s", err.msg);
+    model_params_f mp;
+    CHECK(model_params_from_airframe_f(&mp, &af) == 0);
+    float B[6][NMAX];
+    effectiveness_from_params_f(&mp, B);
+    geom_t g;
+    memset(&g, 0, sizeof g);
+    g.n = af.n_rotors;
+    g.kappa = af.kappa_m;
+    for (int i = 0; i < g.n; i++) {
+        memcpy(g.p[i], af.rotor[i].pos_m, sizeof g.p[i]);
+        memcpy(g.k[i], af.rotor[i].axis, sizeof g.k[i]);
+        g.spin[i] = af.rotor[i].spin;
+    }
+    float Bt[6][NMAX];
+    geom_B(&g, Bt);
+    for (int k = 0; k < 6; k++)
+        for (int i = 0; i < NMAX; i++) CHECK_NEAR(B[k][i], i < g.n ? Bt[k][i] : 0.0f, 2e-7);
+}
+
 int main(void)
 {
-    (void)axis_reach; (void)geom_tilted_hexa;
     RUN(hover_quad_analytic);
     RUN(omni_null_space_analytic);
     RUN(brute_force_random);
     RUN(brute_force_octo_yaw_secondary);
+    RUN(kkt_random_up_to_12);
+    RUN(attainable_reproduced);
+    RUN(priority_yaw_saturation);
+    RUN(iteration_cap);
+    RUN(warm_start);
+    RUN(bad_input_safe);
+    RUN(rank_report);
+    RUN(fixed_point_fast_path);
+    RUN(effectiveness_from_model);
     TEST_MAIN_END();
 }
