@@ -41,6 +41,9 @@
 #define TIE_TOL 1e-5f          /* |g1_i| <= this * |S V_i| |S rho|: primary indifferent */
 #define MULT_TOL 1e-6f         /* stage-2 multiplier noise, times the largest bound range */
 #define FEAS_TOL 1e-6f         /* bound slack accepted (and clamped), times the range */
+#define ALLOC_SEEN_MAX 32      /* working sets remembered for cycle detection */
+#define DESAT_PASSES 2         /* re-solves with the lower-priority misses relaxed */
+#define DESAT_TOL 1e-6f        /* a miss above this * reach counts for the desaturation */
 #define SAT_TOL 1e-4f          /* unmet part above this * axis reach: saturated */
 
 /* Normalised default priorities fx fy fz tx ty tz (see alloc.h). */
@@ -185,7 +188,7 @@ static int config_finite(const alloc_config_t *cfg)
 }
 
 /* Default weights w_k = prio_k / a_k^2, a_k pooled RMS row norms (alloc.h). */
-static void default_weights(const alloc_config_t *cfg, float w[ALLOC_AXES])
+static void default_weights(const alloc_config_t *cfg, float w[ALLOC_AXES], float prio[ALLOC_AXES])
 {
     const int n = cfg->n_rotors;
     float rms[ALLOC_AXES];
@@ -203,9 +206,11 @@ static void default_weights(const alloc_config_t *cfg, float w[ALLOC_AXES])
     if (!(rp > 0.0f)) rp = yaw > 0.0f ? yaw : 1.0f;
     if (!(yaw > 0.0f)) yaw = rp;
     const float scale[ALLOC_AXES] = {force, force, force, rp, rp, yaw};
-    for (int k = 0; k < ALLOC_AXES; k++)
+    for (int k = 0; k < ALLOC_AXES; k++) {
         w[k] = cfg->weight[k] > 0.0f ? cfg->weight[k]
                                       : alloc_default_prio[k] / (scale[k] * scale[k]);
+        prio[k] = w[k] * scale[k] * scale[k];
+    }
 }
 
 int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
@@ -217,7 +222,7 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     al->n = n;
     memcpy(al->B, cfg->B, sizeof al->B);
     for (int i = 0; i < n; i++) al->f_pref[i] = cfg->f_pref_n ? cfg->f_pref_n[i] : 0.0f;
-    default_weights(cfg, al->w);
+    default_weights(cfg, al->w, al->prio);
     al->max_iter = cfg->max_iter > 0 ? cfg->max_iter : 2 * n + 4;
     al->clip = !cfg->no_demand_clip;
 
@@ -418,6 +423,27 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
             for (int j = 0; j < r; j++) t += al->V[i][j] * w[j];
             xh[i] = t;
         }
+        if (hq.k == k && k > 0) {
+            /* one refinement step on x, as for full faces: weighted residual
+             * of the least-squares problem formed from V, corrected with the
+             * same QR (the fitted part of the residual is what is reduced) */
+            float res[R_MAX], dwp[R_MAX];
+            for (int j = 0; j < r; j++) res[j] = cF[j];
+            for (int i = 0; i < n; i++) {
+                if (wmask >> i & 1u) continue;
+                for (int j = 0; j < r; j++) res[j] -= al->V[i][j] * xh[i];
+            }
+            for (int j = 0; j < r; j++) res[j] *= al->s[j];
+            hh_apply_qt(QA, &hq, res);
+            hh_solve_r(QA, k, res, dwp);
+            for (int i = 0; i < n; i++) {
+                if (wmask >> i & 1u) continue;
+                float t = 0.0f;
+                for (int a = 0; a < k; a++) t += al->V[i][perm[a]] * dwp[a];
+                xh[i] += t;
+            }
+            for (int a = 0; a < k; a++) w[perm[a]] += dwp[a];
+        }
         /* eta = w + N t minimising |S^-1 eta|, N = null(V_F): for each dropped
          * index d, n_d = e_d - e_P z_d with G_PP z_d = G_P,d */
         float Z[R_MAX][R_MAX], Nb[R_MAX][R_MAX], b2[R_MAX], tt[R_MAX];
@@ -555,27 +581,14 @@ static alloc_status_t fail_safe(const alloc_t *al, const float *f_min, const flo
     return st;
 }
 
-alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
-                           const float *f_max, alloc_result_t *out)
+/* One active-set run for the wanted wrench ve from the warm set (warm_min,
+ * warm_max; both 0 = cold, from the fast path). Fills f_n, at_min, at_max,
+ * iterations and status of *out. */
+static alloc_status_t solve_pass(const alloc_t *al, const float ve[ALLOC_AXES], const float *f_min,
+                                 const float *f_max, uint16_t warm_min, uint16_t warm_max,
+                                 int max_iter, alloc_result_t *out)
 {
-    if (!al->configured) {
-        memset(out, 0, sizeof *out);
-        out->status = ALLOC_ERR_CONFIG;
-        return ALLOC_ERR_CONFIG;
-    }
     const int n = al->n, r = al->r;
-    for (int i = 0; i < n; i++)
-        if (!fm_isfinitef(f_min[i]) || !fm_isfinitef(f_max[i]) || !(f_min[i] >= 0.0f) ||
-            !(f_min[i] <= f_max[i]))
-            return fail_safe(al, f_min, f_max, 0, ALLOC_ERR_BOUNDS, out);
-    for (int k = 0; k < ALLOC_AXES; k++)
-        if (!fm_isfinitef(v[k])) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
-
-    update_reach(al, f_min, f_max);
-    float ve[ALLOC_AXES];
-    for (int k = 0; k < ALLOC_AXES; k++)
-        ve[k] = al->clip ? clampf(v[k], al->reach_lo[k], al->reach_hi[k]) : v[k];
-
     float l[AR_MAX_ROTORS], u[AR_MAX_ROTORS], tolf[AR_MAX_ROTORS];
     float x[AR_MAX_ROTORS] = {0}, xh[AR_MAX_ROTORS], range_max = 0.0f;
     uint16_t fixed = 0;
@@ -589,22 +602,24 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     }
     const float mult_tol = MULT_TOL * range_max + 1e-12f;
 
-    uint16_t at_min = 0, at_max = 0;
+    uint16_t at_min, at_max;
     /* anti-cycling: a rotor released on a multiplier that the very next step
      * contradicts (it blocks at once, alpha = 0) was released on float noise;
      * it stays held for the rest of this call */
     uint16_t banned = 0;
     int last_rel = -1;
+    /* and a working set seen twice at a feasible point means noise-level
+     * secondary decisions are going round: from then on only primary
+     * violations release (the primary optimum is kept exact) */
+    uint32_t seen[ALLOC_SEEN_MAX];
+    int n_seen = 0, no_stage2 = 0;
     int iter = 0, feasible = 1;
     alloc_status_t status = ALLOC_CAPPED;
     face_mult_t fm;
     float c[R_MAX];
 
-    if (al->have_prev) {
-        at_min = al->prev_at_min & (uint16_t)~fixed;
-        at_max = al->prev_at_max & (uint16_t)~fixed;
-    }
-    at_min |= fixed;
+    at_min = (uint16_t)((warm_min & ~fixed) | fixed);
+    at_max = (uint16_t)(warm_max & ~fixed & ~warm_min);
     if (!(at_min | at_max)) {
         /* fast path: the unbounded optimum, one matrix-vector product */
         for (int i = 0; i < n; i++) {
@@ -647,6 +662,10 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     for (;;) {
         if (feasible) {
             /* x is the face optimum: check the multipliers of the held rotors */
+            const uint32_t key = (uint32_t)at_min | (uint32_t)at_max << 16;
+            for (int q = 0; q < n_seen; q++)
+                if (seen[q] == key) no_stage2 = 1;
+            if (n_seen < ALLOC_SEEN_MAX) seen[n_seen++] = key;
             int rel1 = -1, rel2 = -1;
             float worst1 = 0.0f, worst2 = -mult_tol;
             const uint16_t wm = at_min | at_max;
@@ -665,7 +684,7 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
                         tie = 0;
                     }
                 }
-                if (tie) {
+                if (tie && !no_stage2) {
                     const float lam2 = sgn * fm.s2[i];
                     if (lam2 < worst2) { worst2 = lam2; rel2 = i; }
                 }
@@ -676,7 +695,7 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
             at_min &= (uint16_t)~(1u << rel);
             at_max &= (uint16_t)~(1u << rel);
         }
-        if (iter >= al->max_iter) { status = ALLOC_CAPPED; break; }
+        if (iter >= max_iter) { status = ALLOC_CAPPED; break; }
         face_solve(al, c, at_min | at_max, x, xh, &fm);
         iter++;
         /* ratio test: step from x towards xh up to the first bound */
@@ -717,9 +736,72 @@ done:
     out->at_max = at_max;
     out->iterations = iter;
     out->status = status;
+    return status;
+}
+
+alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                           const float *f_max, alloc_result_t *out)
+{
+    if (!al->configured) {
+        memset(out, 0, sizeof *out);
+        out->status = ALLOC_ERR_CONFIG;
+        return ALLOC_ERR_CONFIG;
+    }
+    const int n = al->n;
+    for (int i = 0; i < n; i++)
+        if (!fm_isfinitef(f_min[i]) || !fm_isfinitef(f_max[i]) || !(f_min[i] >= 0.0f) ||
+            !(f_min[i] <= f_max[i]))
+            return fail_safe(al, f_min, f_max, 0, ALLOC_ERR_BOUNDS, out);
+    for (int k = 0; k < ALLOC_AXES; k++)
+        if (!fm_isfinitef(v[k])) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
+
+    update_reach(al, f_min, f_max);
+    float ve[ALLOC_AXES];
+    for (int k = 0; k < ALLOC_AXES; k++)
+        ve[k] = al->clip ? clampf(v[k], al->reach_lo[k], al->reach_hi[k]) : v[k];
+
+    const uint16_t wmin = al->have_prev ? al->prev_at_min : 0;
+    const uint16_t wmax = al->have_prev ? al->prev_at_max : 0;
+    alloc_status_t status = solve_pass(al, ve, f_min, f_max, wmin, wmax, al->max_iter, out);
+    for (int pass = 0; pass < DESAT_PASSES && al->clip && (out->at_min | out->at_max) &&
+                       out->iterations < al->max_iter; pass++) {
+        /* Desaturation pass: an axis left short keeps pulling on the others
+         * in proportion to its miss; asking for just what it got (the clip
+         * bounded the miss, this removes it) lets the higher-priority axes
+         * take back what the weights had traded away. Warm: usually one face
+         * solve. */
+        int changed = 0;
+        float got[ALLOC_AXES], top = 0.0f;
+        uint8_t missed = 0;
+        for (int k = 0; k < ALLOC_AXES; k++) {
+            float a = 0.0f;
+            for (int i = 0; i < n; i++) a += al->B[k][i] * out->f_n[i];
+            got[k] = a;
+            const float thr = DESAT_TOL * (al->reach_hi[k] - al->reach_lo[k]) + 1e-9f;
+            if (fm_fabsf(ve[k] - a) > thr) {
+                missed |= (uint8_t)(1u << k);
+                if (al->prio[k] > top) top = al->prio[k];
+            }
+        }
+        /* relax only the missed axes of lower priority than the top missed one */
+        for (int k = 0; k < ALLOC_AXES; k++)
+            if ((missed >> k & 1u) && al->prio[k] < top) { ve[k] = got[k]; changed = 1; }
+        if (changed) {
+            alloc_result_t o2;
+            const int used = out->iterations;
+            alloc_status_t st2 = solve_pass(al, ve, f_min, f_max, out->at_min, out->at_max,
+                                            al->max_iter - used, &o2);
+            *out = o2;
+            out->iterations += used;
+            if (status == ALLOC_OK) status = st2;
+            out->status = status;
+        } else {
+            break;
+        }
+    }
     finish(al, v, out);
-    al->prev_at_min = at_min & (uint16_t)~fixed;
-    al->prev_at_max = at_max;
+    al->prev_at_min = out->at_min;
+    al->prev_at_max = out->at_max;
     memcpy(al->prev_f, out->f_n, (size_t)n * sizeof(float));
     al->have_prev = 1;
     return status;

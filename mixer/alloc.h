@@ -77,6 +77,7 @@ typedef struct {
     int clip;
     float B[ALLOC_AXES][AR_MAX_ROTORS];
     float w[ALLOC_AXES];                   /* weights in use */
+    float prio[ALLOC_AXES];                /* w_k a_k^2: normalised priority (alloc.h) */
     float f_pref[AR_MAX_ROTORS];
     /* SVD W^1/2 B = U S V^T, kept: the r right singular vectors (row i = V_i),
      * s_j, and Pc = S^-1 U^T W^1/2 (r x 6), so the primary reads
