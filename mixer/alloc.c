@@ -164,6 +164,18 @@ static void hh_apply_qt(const float A[R_MAX][R_MAX], const hh_t *h, float y[R_MA
     }
 }
 
+/* y <- Q y */
+static void hh_apply_q(const float A[R_MAX][R_MAX], const hh_t *h, float y[R_MAX])
+{
+    for (int j = h->k - 1; j >= 0; j--) {
+        float d = h->v0[j] * y[j];
+        for (int i = j + 1; i < h->m; i++) d += A[i][j] * y[i];
+        d *= h->beta[j];
+        y[j] -= d * h->v0[j];
+        for (int i = j + 1; i < h->m; i++) y[i] -= d * A[i][j];
+    }
+}
+
 /* x = R^-1 (Q^T b)[0..k-1], given y = Q^T b */
 static void hh_solve_r(const float A[R_MAX][R_MAX], int k, const float y[R_MAX], float x[R_MAX])
 {
@@ -246,8 +258,8 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     }
     for (int i = 0; i < n; i++) {
         float a = 0.0f;
-        for (int j = 0; j < r; j++) a += al->V[i][j] * al->V[i][j];
-        al->vnorm[i] = fm_sqrtf(a);
+        for (int j = 0; j < r; j++) a += al->s2[j] * al->V[i][j] * al->V[i][j];
+        al->svnorm[i] = fm_sqrtf(a);
     }
     /* c_pref = Pc B f_pref; M = V Pc; f0 = f_pref - M B f_pref */
     float bfp[ALLOC_AXES];
@@ -384,7 +396,7 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
              * x = V_F w carries a cancellation error ~eps |w| ~ eps |x| / sqrt d.
              * One refinement step on x itself, with the residual formed from V,
              * brings the wrench residual back to ~eps |x|. */
-            float res[R_MAX], dw[R_MAX];
+            float res[R_MAX] = {0}, dw[R_MAX];
             for (int j = 0; j < r; j++) res[j] = cF[j];
             for (int i = 0; i < n; i++) {
                 if (wmask >> i & 1u) continue;
@@ -427,7 +439,7 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
             /* one refinement step on x, as for full faces: weighted residual
              * of the least-squares problem formed from V, corrected with the
              * same QR (the fitted part of the residual is what is reduced) */
-            float res[R_MAX], dwp[R_MAX];
+            float res[R_MAX] = {0}, dwp[R_MAX];
             for (int j = 0; j < r; j++) res[j] = cF[j];
             for (int i = 0; i < n; i++) {
                 if (wmask >> i & 1u) continue;
@@ -444,6 +456,36 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
             }
             for (int a = 0; a < k; a++) w[perm[a]] += dwp[a];
         }
+        fm->full_rank = 0;
+    }
+
+    /* Multipliers. g1_i = (S V_i) . (S rho), with S rho formed as Q [0; -d2]:
+     * its fitted components come out as exact zeros plus rounding of |d2|.
+     * Forming rho as G w - c instead would carry the rounding of the heavily
+     * weighted fitted components, ~eps s_max |c|, into g1 multiplied by s_max
+     * again and swamp the sign. */
+    int any_tie = fm->full_rank;
+    if (!fm->full_rank) {
+        float z[R_MAX], dn = 0.0f;
+        for (int j = 0; j < r; j++) z[j] = 0.0f;
+        for (int t = hq.k; t < r; t++) {
+            z[t] = -d2[t];
+            dn += d2[t] * d2[t];
+        }
+        dn = fm_sqrtf(dn);
+        hh_apply_q(QA, &hq, z);
+        for (int j = 0; j < r; j++) z[j] *= al->s[j];
+        for (int i = 0; i < n; i++) {
+            if (!(wmask >> i & 1u)) continue;
+            const float *vi = al->V[i];
+            float g = 0.0f;
+            for (int j = 0; j < r; j++) g += vi[j] * z[j];
+            fm->g1[i] = g;
+            fm->gtol[i] = TIE_TOL * al->svnorm[i] * dn;
+            if (fm_fabsf(g) <= fm->gtol[i]) any_tie = 1;
+        }
+    }
+    if (any_tie && !fm->full_rank) {
         /* eta = w + N t minimising |S^-1 eta|, N = null(V_F): for each dropped
          * index d, n_d = e_d - e_P z_d with G_PP z_d = G_P,d */
         float Z[R_MAX][R_MAX], Nb[R_MAX][R_MAX], b2[R_MAX], tt[R_MAX];
@@ -482,38 +524,19 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
             eta[perm[k + e]] += tt[e];
             for (int a = 0; a < k; a++) eta[perm[a]] -= Z[e][a] * tt[e];
         }
-        fm->full_rank = 0;
     }
-
-    /* Multipliers. g1_i = (S V_i) . (S rho): S rho is orthogonal to range
-     * (S G[:,P]), so only the trailing Q-coordinates of S V_i count. Forming
-     * it as V_i . S^2 rho instead would multiply the float noise of the fitted,
-     * heavily weighted components of rho by s_max^2 and swamp the sign. */
-    float dn = 0.0f;
-    if (!fm->full_rank)
-        for (int t = hq.k; t < r; t++) dn += d2[t] * d2[t];
-    dn = fm_sqrtf(dn);
     for (int i = 0; i < n; i++) {
+        if (!(wmask >> i & 1u)) continue;
         const float *vi = al->V[i];
-        if (wmask >> i & 1u) {
-            float e = 0.0f;
-            for (int j = 0; j < r; j++) e += vi[j] * eta[j];
-            fm->s2[i] = x[i] - e;
-            xh[i] = x[i];
+        xh[i] = x[i];
+        if (fm->full_rank) {
             fm->g1[i] = 0.0f;
             fm->gtol[i] = 0.0f;
-            if (!fm->full_rank) {
-                float y[R_MAX], sv = 0.0f, g = 0.0f;
-                for (int j = 0; j < r; j++) {
-                    y[j] = al->s[j] * vi[j];
-                    sv += y[j] * y[j];
-                }
-                hh_apply_qt(QA, &hq, y);
-                for (int t = hq.k; t < r; t++) g -= y[t] * d2[t];
-                fm->g1[i] = g;
-                fm->gtol[i] = TIE_TOL * fm_sqrtf(sv) * dn;
-            }
         }
+        float e = 0.0f;
+        if (any_tie)
+            for (int j = 0; j < r; j++) e += vi[j] * eta[j];
+        fm->s2[i] = x[i] - e;
     }
 }
 

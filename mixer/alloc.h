@@ -87,7 +87,7 @@ typedef struct {
     float s2[ALLOC_AXES];                  /* s_j^2 */
     float Pc[ALLOC_AXES][ALLOC_AXES];
     float c_pref[ALLOC_AXES];              /* Pc B f_pref */
-    float vnorm[AR_MAX_ROTORS];            /* ||V_i|| */
+    float svnorm[AR_MAX_ROTORS];           /* ||S V_i|| */
     /* fast path: f = f0 + M v is the unbounded lexicographic optimum */
     float M[AR_MAX_ROTORS][ALLOC_AXES];    /* V Pc: the weighted pseudo-inverse of B */
     float f0[AR_MAX_ROTORS];               /* f_pref - M B f_pref */
