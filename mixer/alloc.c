@@ -25,7 +25,13 @@
  * V_F eta = x_F (the limit of the multipliers of J1 + eps J2 as eps -> 0). A
  * rotor whose multiplier has the wrong sign is released; primary violations
  * first. Blocked steps add the first bound hit. The objective never increases
- * along the iterates, so the current iterate is always the best so far. */
+ * along the iterates, so the current iterate is always the best so far.
+ *
+ * Float32 guards: a rotor released on a multiplier that the next step
+ * contradicts at once is held for the rest of the call; a working set met
+ * twice stops secondary (tie) releases; faces with a weak direction get one
+ * step of iterative refinement on x. The desaturation passes (alloc.h) re-run
+ * the active set from the warm set with a relaxed demand. */
 #include "mixer/alloc.h"
 
 #include <string.h>
@@ -42,14 +48,23 @@
 #define MULT_TOL 1e-6f         /* stage-2 multiplier noise, times the largest bound range */
 #define FEAS_TOL 1e-6f         /* bound slack accepted (and clamped), times the range */
 #define ALLOC_SEEN_MAX 32      /* working sets remembered for cycle detection */
-#define DESAT_PASSES 2         /* re-solves with the lower-priority misses relaxed */
+#define DESAT_PASSES 2         /* default re-solves with the lower-priority misses relaxed */
 #define DESAT_TOL 1e-6f        /* a miss above this * reach counts for the desaturation */
+#define DESAT_TRIGGER 1e-5f    /* ... and a pass runs while the top missed axis misses more */
 #define SAT_TOL 1e-4f          /* unmet part above this * axis reach: saturated */
 
 /* Normalised default priorities fx fy fz tx ty tz (see alloc.h). */
 static const float alloc_default_prio[ALLOC_AXES] = {1.0f, 1.0f, 1.0f, 1e4f, 1e4f, 1e2f};
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+/* finite test as a bit test, inline (fm_isfinitef is out of line) */
+static inline int finite_f(float x)
+{
+    uint32_t b;
+    memcpy(&b, &x, sizeof b);
+    return (b & 0x7f800000u) != 0x7f800000u;
+}
 
 /* One-sided (Hestenes) Jacobi on the n x 6 matrix Y: on return its columns
  * are orthogonal, Y_out = Y_in J, and J (6 x 6, orthogonal) is returned.
@@ -237,6 +252,7 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     default_weights(cfg, al->w, al->prio);
     al->max_iter = cfg->max_iter > 0 ? cfg->max_iter : 2 * n + 4;
     al->clip = !cfg->no_demand_clip;
+    al->desat_passes = cfg->desat_passes == 0 ? DESAT_PASSES : (cfg->desat_passes < 0 ? 0 : cfg->desat_passes);
 
     /* SVD of A = W^1/2 B via Jacobi on A^T */
     float Y[AR_MAX_ROTORS][R_MAX], J[R_MAX][R_MAX], sw[ALLOC_AXES], s[R_MAX];
@@ -321,10 +337,10 @@ typedef struct {
 
 /* The exact lexicographic optimum on the face "rotors in wmask held at x[i]":
  * fills xh[i] for free rotors (copies x for held ones) and the multipliers. */
-static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
-                       const float *x, float *xh, face_mult_t *fm)
+static inline void face_solve_r(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
+                                const float *x, float *xh, face_mult_t *fm, const int r)
 {
-    const int n = al->n, r = al->r;
+    const int n = al->n;
     float cF[R_MAX], G[R_MAX][R_MAX];
     int nw = 0;
     for (int j = 0; j < r; j++) cF[j] = c[j];
@@ -540,13 +556,41 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
     }
 }
 
+/* face_solve_r with the rank as a constant, so that the compiler unrolls the
+ * short r-loops (the planar multirotors have r = 4, the omnidirectional 6). */
+static void face_solve_r4(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
+                          const float *x, float *xh, face_mult_t *fm)
+{
+    face_solve_r(al, c, wmask, x, xh, fm, 4);
+}
+static void face_solve_r6(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
+                          const float *x, float *xh, face_mult_t *fm)
+{
+    face_solve_r(al, c, wmask, x, xh, fm, 6);
+}
+static void face_solve_any(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
+                           const float *x, float *xh, face_mult_t *fm)
+{
+    face_solve_r(al, c, wmask, x, xh, fm, al->r);
+}
+static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
+                       const float *x, float *xh, face_mult_t *fm)
+{
+    if (al->r == 4) face_solve_r4(al, c, wmask, x, xh, fm);
+    else if (al->r == 6) face_solve_r6(al, c, wmask, x, xh, fm);
+    else face_solve_any(al, c, wmask, x, xh, fm);
+}
+
 /* Reach of each axis within the bounds: sum_i min/max(B_ki f_min_i, B_ki f_max_i). */
 static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
 {
     const int n = al->n;
-    if (al->reach_valid && memcmp(al->reach_fmin, f_min, (size_t)n * sizeof(float)) == 0 &&
-        memcmp(al->reach_fmax, f_max, (size_t)n * sizeof(float)) == 0)
-        return;
+    if (al->reach_valid) {
+        int same = 1;
+        for (int i = 0; i < n && same; i++)   /* == is fine: both are finite here */
+            same = al->reach_fmin[i] == f_min[i] && al->reach_fmax[i] == f_max[i];
+        if (same) return;
+    }
     for (int k = 0; k < ALLOC_AXES; k++) {
         float lo = 0.0f, hi = 0.0f;
         for (int i = 0; i < n; i++) {
@@ -556,27 +600,33 @@ static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
         al->reach_lo[k] = lo;
         al->reach_hi[k] = hi;
     }
-    memcpy(al->reach_fmin, f_min, (size_t)n * sizeof(float));
-    memcpy(al->reach_fmax, f_max, (size_t)n * sizeof(float));
+    for (int i = 0; i < n; i++) {
+        al->reach_fmin[i] = f_min[i];
+        al->reach_fmax[i] = f_max[i];
+    }
     al->reach_valid = 1;
 }
 
-static void finish(alloc_t *al, const float v[ALLOC_AXES], alloc_result_t *out)
+static void finish(const alloc_t *al, const float v[ALLOC_AXES], alloc_result_t *out)
 {
     const int n = al->n;
     const uint16_t wmask = out->at_min | out->at_max;
-    out->sat_axes = 0;
+    float f[AR_MAX_ROTORS];
+    for (int i = 0; i < n; i++) f[i] = out->f_n[i];
+    uint8_t sat = 0;
     for (int k = 0; k < ALLOC_AXES; k++) {
+        const float *bk = al->B[k];
         float a = 0.0f;
-        for (int i = 0; i < n; i++) a += al->B[k][i] * out->f_n[i];
+        for (int i = 0; i < n; i++) a += bk[i] * f[i];
+        const float e = v[k] - a;
         out->wrench[k] = a;
-        out->unmet[k] = v[k] - a;
+        out->unmet[k] = e;
         if (wmask) {
-            float thr = SAT_TOL * (al->reach_hi[k] - al->reach_lo[k]) +
-                        1e-6f * fm_fabsf(v[k]) + 1e-9f;
-            if (fm_fabsf(out->unmet[k]) > thr) out->sat_axes |= (uint8_t)ALLOC_AXIS_BIT(k);
+            float thr = SAT_TOL * (al->reach_hi[k] - al->reach_lo[k]) + 1e-6f * fm_fabsf(v[k]) + 1e-9f;
+            if (fm_fabsf(e) > thr) sat |= (uint8_t)ALLOC_AXIS_BIT(k);
         }
     }
+    out->sat_axes = sat;
 }
 
 /* Safe output for bad input: the previous f clamped to the bounds (f_min when
@@ -645,11 +695,14 @@ static alloc_status_t solve_pass(const alloc_t *al, const float ve[ALLOC_AXES], 
     at_max = (uint16_t)(warm_max & ~fixed & ~warm_min);
     if (!(at_min | at_max)) {
         /* fast path: the unbounded optimum, one matrix-vector product */
+        const float v0 = ve[0], v1 = ve[1], v2 = ve[2], v3 = ve[3], v4 = ve[4], v5 = ve[5];
         for (int i = 0; i < n; i++) {
-            float a = al->f0[i];
-            for (int k = 0; k < ALLOC_AXES; k++) a += al->M[i][k] * ve[k];
-            xh[i] = a - al->f_pref[i];
-            if (!(xh[i] >= l[i] - tolf[i] && xh[i] <= u[i] + tolf[i])) feasible = 0;
+            const float *mi = al->M[i];
+            float a = al->f0[i] + mi[0] * v0 + mi[1] * v1 + mi[2] * v2 + mi[3] * v3 + mi[4] * v4 +
+                      mi[5] * v5;
+            const float xi = a - al->f_pref[i];
+            xh[i] = xi;
+            if (!(xi >= l[i] - tolf[i] && xi <= u[i] + tolf[i])) feasible = 0;
         }
         iter = 1;
         if (feasible) {
@@ -772,11 +825,11 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     }
     const int n = al->n;
     for (int i = 0; i < n; i++)
-        if (!fm_isfinitef(f_min[i]) || !fm_isfinitef(f_max[i]) || !(f_min[i] >= 0.0f) ||
+        if (!finite_f(f_min[i]) || !finite_f(f_max[i]) || !(f_min[i] >= 0.0f) ||
             !(f_min[i] <= f_max[i]))
             return fail_safe(al, f_min, f_max, 0, ALLOC_ERR_BOUNDS, out);
     for (int k = 0; k < ALLOC_AXES; k++)
-        if (!fm_isfinitef(v[k])) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
+        if (!finite_f(v[k])) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
 
     update_reach(al, f_min, f_max);
     float ve[ALLOC_AXES];
@@ -786,7 +839,7 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     const uint16_t wmin = al->have_prev ? al->prev_at_min : 0;
     const uint16_t wmax = al->have_prev ? al->prev_at_max : 0;
     alloc_status_t status = solve_pass(al, ve, f_min, f_max, wmin, wmax, al->max_iter, out);
-    for (int pass = 0; pass < DESAT_PASSES && al->clip && (out->at_min | out->at_max) &&
+    for (int pass = 0; pass < al->desat_passes && al->clip && (out->at_min | out->at_max) &&
                        out->iterations < al->max_iter; pass++) {
         /* Desaturation pass: an axis left short keeps pulling on the others
          * in proportion to its miss; asking for just what it got (the clip
@@ -806,9 +859,16 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
                 if (al->prio[k] > top) top = al->prio[k];
             }
         }
-        /* relax only the missed axes of lower priority than the top missed one */
+        /* relax only the missed axes of lower priority than the top missed
+         * one, and only while that one misses by more than DESAT_TRIGGER */
+        int trigger = 0;
         for (int k = 0; k < ALLOC_AXES; k++)
-            if ((missed >> k & 1u) && al->prio[k] < top) { ve[k] = got[k]; changed = 1; }
+            if ((missed >> k & 1u) && al->prio[k] == top &&
+                fm_fabsf(ve[k] - got[k]) > DESAT_TRIGGER * (al->reach_hi[k] - al->reach_lo[k]))
+                trigger = 1;
+        if (trigger)
+            for (int k = 0; k < ALLOC_AXES; k++)
+                if ((missed >> k & 1u) && al->prio[k] < top) { ve[k] = got[k]; changed = 1; }
         if (changed) {
             alloc_result_t o2;
             const int used = out->iterations;
@@ -825,7 +885,7 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     finish(al, v, out);
     al->prev_at_min = out->at_min;
     al->prev_at_max = out->at_max;
-    memcpy(al->prev_f, out->f_n, (size_t)n * sizeof(float));
+    for (int i = 0; i < n; i++) al->prev_f[i] = out->f_n[i];
     al->have_prev = 1;
     return status;
 }

@@ -15,31 +15,45 @@
  * picks the one nearest f_pref. f_pref defaults to 0: the least squared thrust
  * (an electrical power proxy, the classic pseudo-inverse mixer). On symmetric
  * airframes equal thrusts give pure fz, so any uniform f_pref gives the same
- * answer as 0 while no bound is active.
+ * answer as 0 while no bound is active. A mixer should pass the mid-range
+ * thrust: it keeps margin where the primary leaves freedom, and on an
+ * omnicopter (whose all-ones null vector makes f_pref matter everywhere) the
+ * least-norm answer would otherwise need negative thrusts at hover.
  *
- * Demand clipping (on by default): before solving, each axis of v is clipped
- * to the interval that axis alone could reach within the bounds. Weighted
- * least squares trades axes in proportion to the weights and to the size of
- * the misses, so an unbounded miss on a low-priority axis (a huge yaw demand)
- * would eventually outweigh any weight ratio; with the clip each miss is at
- * most the axis's own authority and the priority ratio bounds the leak.
+ * Priority: clip and desaturation (on by default; no_demand_clip = 1 turns
+ * both off and solves the raw problem above). Weighted least squares trades
+ * axes in proportion to the weights *and to the size of the misses*, so a huge
+ * yaw demand would in the end outweigh any weight ratio. (1) Before solving,
+ * each axis of v is clipped to the interval that axis alone could reach within
+ * the bounds: a miss is then at most the axis's own authority. (2) When a
+ * higher-priority axis still misses (by > 1e-5 of its reach) while lower ones
+ * miss too, the lower ones are asked for just what they got and the problem is
+ * solved again from the warm active set (at most desat_passes = 2 times):
+ * the higher axis takes back what the weights had traded away. Measured: a
+ * quad/hexa asked for 100 N m of yaw keeps roll/pitch to ~1e-7..6e-7 of their
+ * reach (1.5e-3 after the clip alone, 0.15 with neither).
  *
  * Default weights (alloc_config_t.weight[k] == 0): w_k = prio_k / a_k^2 with
- * prio = (fx, fy, fz: 1; tx, ty: 1e6; tz: 1e3) and a_k the RMS over rotors of
+ * prio = (fx, fy, fz: 1; tx, ty: 1e4; tz: 1e2) and a_k the RMS over rotors of
  * row k of B, pooled per group (forces; roll+pitch; yaw) so that an axis with
  * (almost) no authority is not inflated. Dividing by a_k^2 makes the
  * priorities unit-free: N and N m differ, and per newton of rotor thrust a
  * rotor moves fz by ~1 N, roll by ~its arm (0.1-0.3 m) and yaw by ~kappa
  * (0.01-0.02 m), so raw SI weights of (1, 1e4, 1e2) would in fact put yaw 40x
  * *below* thrust on a 0.12 m quad. With normalisation a miss of a fraction x of
- * an axis's authority costs prio_k x^2 whatever the size of the vehicle. The
- * steps of 1e3 between groups make the leak into a higher-priority axis at
- * most ~1e-3 of the lower axis's miss; bigger steps would lose float32
- * accuracy in the traded axes (the spread of sqrt(w) reaches 1e3).
+ * an axis's authority costs prio_k x^2 whatever the size of the vehicle. Steps
+ * of 1e2 between groups keep the spread of sqrt(w) at 1e2: float32 resolves
+ * the traded axes to ~1e-6 (steps of 1e3 already lost accuracy on random
+ * airframes); strictness comes from the desaturation, not from the weights.
+ * Explicit weights are SI (1/N^2, 1/(N m)^2), e.g. airframe alloc_weight[].
  *
- * Cost: one N x 6 matrix-vector product when the unbounded optimum fits the
- * bounds (the fast path); otherwise a few active-set iterations, each an
- * r x r pivoted Cholesky (r = rank B <= 6) and O(N r) products. */
+ * Cost (tests/bench): one N x 6 matrix-vector product when the unbounded
+ * optimum fits the bounds (the fast path: ~1.6k / 2.5k Cortex-M4 instructions
+ * per call for a quad / octo including checks and the achieved wrench);
+ * otherwise a few active-set face solves, each an r x r pivoted Cholesky
+ * (r = rank <= 6) and O(N r) products, ~2-3k instructions each; saturated
+ * calls cost ~5k (warm, no desaturation) to ~10-15k (warm, desaturation) and
+ * up to ~40k cold (octo). Iteration cap default 2N + 4 face solves per call. */
 #ifndef MIXER_ALLOC_H
 #define MIXER_ALLOC_H
 
@@ -65,7 +79,8 @@ typedef struct {
     float weight[ALLOC_AXES];              /* w_k; 0 = default for that axis */
     const float *f_pref_n;                 /* secondary target (N values), NULL = all 0 */
     int max_iter;                          /* face solves per call; 0 = 2N + 4 */
-    int no_demand_clip;                    /* 1: solve the raw problem, no per-axis clip */
+    int no_demand_clip;                    /* 1: solve the raw problem: no clip, no desaturation */
+    int desat_passes;                      /* desaturation re-solves; 0 = 2, < 0 = none */
 } alloc_config_t;
 
 /* The allocator: configuration, precomputed factors, warm-start memory. */
@@ -75,6 +90,7 @@ typedef struct {
     int r;                                 /* rank of W^1/2 B */
     int max_iter;
     int clip;
+    int desat_passes;
     float B[ALLOC_AXES][AR_MAX_ROTORS];
     float w[ALLOC_AXES];                   /* weights in use */
     float prio[ALLOC_AXES];                /* w_k a_k^2: normalised priority (alloc.h) */

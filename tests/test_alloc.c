@@ -632,13 +632,11 @@ TEST(attainable_reproduced)
     CHECK(bad == 0, "%d bad", bad);
 }
 
-/* (d) a huge yaw demand with moderate roll/pitch on a quad and a hexa: yaw
- * saturates and is flagged, roll and pitch are still met. With the default
- * priorities (normalised 1e4 vs 1e2) and the per-axis demand clip, the leak
- * into roll/pitch is bounded by 1e-2 of their reach in general; on these
- * symmetric airframes the free rotors can make roll/pitch independently of the
- * traded (yaw, thrust) pair and the leak is at float level: tolerance 1e-5 of
- * the reach. Without the clip the same demand costs roll/pitch a lot. */
+/* (d) a huge yaw demand (100 N m, ~200x the reach) with moderate roll/pitch
+ * on a quad and a hexa: yaw saturates and is flagged, roll and pitch are
+ * still met to 1e-5 of their reach (the default clip + desaturation; with the
+ * weights alone the leak grows with the size of the yaw miss: printed for the
+ * raw problem). */
 TEST(priority_yaw_saturation)
 {
     const geom_t gs[2] = {geom_quad(), geom_hexa()};

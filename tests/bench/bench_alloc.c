@@ -85,17 +85,22 @@ typedef struct {
     float sink;
 } run_stats_t;
 
+static int bench_desat = 0;   /* alloc_config_t.desat_passes of the runs */
 static int run(const char *af, const char *sc, int reps, run_stats_t *st)
 {
     alloc_config_t cfg;
     memset(&cfg, 0, sizeof cfg);
+    cfg.desat_passes = bench_desat;
     float fz;
     cfg.n_rotors = airframe_B(af, cfg.B, &fz);
     if (!cfg.n_rotors) return -1;
+    /* f_pref = mid-range: what a mixer should configure (with 0 the
+     * omnicopter's least-norm hover needs negative thrusts) */
+    float lo[AR_MAX_ROTORS], hi[AR_MAX_ROTORS], pref[AR_MAX_ROTORS];
+    for (int i = 0; i < cfg.n_rotors; i++) { lo[i] = 0.3f; hi[i] = 6.0f; pref[i] = 3.15f; }
+    cfg.f_pref_n = pref;
     alloc_t al;
     if (alloc_configure(&al, &cfg) != 0) return -1;
-    float lo[AR_MAX_ROTORS], hi[AR_MAX_ROTORS];
-    for (int i = 0; i < cfg.n_rotors; i++) { lo[i] = 0.3f; hi[i] = 6.0f; }
     memset(st, 0, sizeof *st);
     alloc_result_t out;
     const int hover = !strcmp(sc, "hover"), cold = !strcmp(sc, "sat_cold");
@@ -135,19 +140,21 @@ long bench_alloc_run(const char *airframe, const char *scenario, int reps)
 void bench_alloc_report(void)
 {
     static const char *afs[5] = {"quad", "hexa", "octo", "tilted_hexa", "omni"};
-    static const char *scs[3] = {"hover", "sat_cold", "sat_warm"};
-    printf("%-28s %10s %10s %8s\n", "allocator (host)", "ns/call", "faces/call", "max");
+    static const char *scs[4] = {"hover", "sat_cold", "sat_warm", "sat_warm"};
+    printf("%-32s %10s %10s %8s\n", "allocator (host, f_pref mid)", "ns/call", "faces/call", "max");
     for (int a = 0; a < 5; a++)
-        for (int s = 0; s < 3; s++) {
+        for (int s = 0; s < 4; s++) {
+            bench_desat = s == 3 ? -1 : 0;   /* last row: without the desaturation passes */
             run_stats_t st;
             const int reps = 20000;
             run(afs[a], scs[s], reps / 10, &st);   /* warm the caches */
             double t0 = now_s();
             run(afs[a], scs[s], reps, &st);
             double dt = now_s() - t0;
-            char name[40];
-            snprintf(name, sizeof name, "alloc %s %s", afs[a], scs[s]);
-            printf("%-28s %10.0f %10.2f %8d\n", name, 1e9 * dt / (double)st.calls,
+            char name[48];
+            snprintf(name, sizeof name, "alloc %s %s%s", afs[a], scs[s], s == 3 ? " nodesat" : "");
+            printf("%-32s %10.0f %10.2f %8d\n", name, 1e9 * dt / (double)st.calls,
                    (double)st.face_solves / (double)st.calls, st.max_face);
         }
+    bench_desat = 0;
 }
