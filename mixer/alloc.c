@@ -874,9 +874,12 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
             const int used = out->iterations;
             alloc_status_t st2 = solve_pass(al, ve, f_min, f_max, out->at_min, out->at_max,
                                             al->max_iter - used, &o2);
+            if (st2 != ALLOC_OK) {   /* out of budget: keep the finished pass */
+                out->iterations = used + o2.iterations;
+                break;
+            }
             *out = o2;
             out->iterations += used;
-            if (status == ALLOC_OK) status = st2;
             out->status = status;
         } else {
             break;
