@@ -4,6 +4,7 @@
 #include <time.h>
 #include "host_sim/airframe_file.h"
 #include "host_sim/plant.h"
+#include "tests/bench/bench_alloc.h"
 #include "tests/bench/bench_mixer.h"
 #include "tests/bench/bench_util.h"
 
@@ -50,6 +51,7 @@ int main(void)
     printf("|----------------------------------------------|----------------|--------------|------------------------|\n");
     bench_plant("firmware/airframes/quad_x.af", "quad_x");
     bench_plant("firmware/airframes/octo_x.af", "octo_x");
+    bench_alloc_report();
     bench_mixer_report();
     return 0;
 }
