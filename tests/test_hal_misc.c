@@ -27,60 +27,60 @@ TEST(adc_setup_and_scaling)
 {
     memset(&ADC, 0, sizeof ADC);
     memset(&ADCC, 0, sizeof ADCC);
-    adc_vbat_t a;
-    adc_vbat_init(&a, &ADC, &ADCC, 12, 11000);
+    stm32_adc_vbat_t a;
+    stm32_adc_vbat_init(&a, &ADC, &ADCC, 12, 11000);
     CHECK(((ADC.SMPR1 >> 6) & 7u) == 7u && (ADC.SMPR1 & ~(7u << 6)) == 0, "channel 12 longest sample time");
     CHECK(ADC.SQR3 == 12 && ADC.SQR1 == 0, "one conversion of channel 12");
     CHECK(((ADCC.CCR >> 16) & 3u) == 1u, "ADCCLK = PCLK2 / 4");
     CHECK(ADC.CR2 == (ADC_CR2_ADON | ADC_CR2_SWSTART), "on and started");
-    CHECK(adc_vbat_mv(&a, 2048) == 18154, "2048 -> %u mV", adc_vbat_mv(&a, 2048));
-    CHECK(adc_vbat_mv(&a, 4095) == 36300, "full scale -> %u mV", adc_vbat_mv(&a, 4095));
-    CHECK(adc_vbat_mv(&a, 0) == 0, "zero");
-    adc_vbat_t b;
-    adc_vbat_init(&b, &ADC, &ADCC, 3, 1000);
+    CHECK(stm32_adc_vbat_mv(&a, 2048) == 18154, "2048 -> %u mV", stm32_adc_vbat_mv(&a, 2048));
+    CHECK(stm32_adc_vbat_mv(&a, 4095) == 36300, "full scale -> %u mV", stm32_adc_vbat_mv(&a, 4095));
+    CHECK(stm32_adc_vbat_mv(&a, 0) == 0, "zero");
+    stm32_adc_vbat_t b;
+    stm32_adc_vbat_init(&b, &ADC, &ADCC, 3, 1000);
     CHECK(((ADC.SMPR2 >> 9) & 7u) == 7u, "channel 3 in SMPR2 bits 11:9");
 }
 
 TEST(adc_poll_never_waits)
 {
     memset(&ADC, 0, sizeof ADC);
-    adc_vbat_t a;
-    adc_vbat_init(&a, &ADC, &ADCC, 12, 11000);
-    CHECK(adc_vbat_poll_mv(&a) == 0 && a.conversions == 0, "nothing converted yet: last value (0)");
+    stm32_adc_vbat_t a;
+    stm32_adc_vbat_init(&a, &ADC, &ADCC, 12, 11000);
+    CHECK(stm32_adc_vbat_poll_mv(&a) == 0 && a.conversions == 0, "nothing converted yet: last value (0)");
     ADC.SR = ADC_SR_EOC;
     ADC.DR = 2048;
-    CHECK(adc_vbat_poll_mv(&a) == 18154 && a.conversions == 1, "takes the finished conversion");
+    CHECK(stm32_adc_vbat_poll_mv(&a) == 18154 && a.conversions == 1, "takes the finished conversion");
     ADC.SR = 0;
     ADC.CR2 = 0;
-    CHECK(adc_vbat_poll_mv(&a) == 18154, "keeps the last value while converting");
+    CHECK(stm32_adc_vbat_poll_mv(&a) == 18154, "keeps the last value while converting");
     CHECK(ADC.CR2 & ADC_CR2_SWSTART, "and starts the next conversion");
 }
 
 TEST(iwdg_dividers_by_hand)
 {
     uint32_t pr, rlr;
-    iwdg_divider(100, &pr, &rlr);
+    stm32_iwdg_divider(100, &pr, &rlr);
     CHECK(pr == 0 && rlr == 799, "100 ms: PR %u RLR %u", pr, rlr);
-    iwdg_divider(500, &pr, &rlr);   /* 4000 ticks at /4 fit 4096 */
+    stm32_iwdg_divider(500, &pr, &rlr);   /* 4000 ticks at /4 fit 4096 */
     CHECK(pr == 0 && rlr == 3999, "500 ms: PR %u RLR %u", pr, rlr);
-    iwdg_divider(1000, &pr, &rlr);  /* /8: 4 kHz, 4000 ticks */
+    stm32_iwdg_divider(1000, &pr, &rlr);  /* /8: 4 kHz, 4000 ticks */
     CHECK(pr == 1 && rlr == 3999, "1 s: PR %u RLR %u", pr, rlr);
-    iwdg_divider(32768, &pr, &rlr); /* /256: 125 Hz, 4096 ticks: the longest */
+    stm32_iwdg_divider(32768, &pr, &rlr); /* /256: 125 Hz, 4096 ticks: the longest */
     CHECK(pr == 6 && rlr == 4095, "32.768 s: PR %u RLR %u", pr, rlr);
-    iwdg_divider(100000, &pr, &rlr);
+    stm32_iwdg_divider(100000, &pr, &rlr);
     CHECK(pr == 6 && rlr == 4095, "longer: clamped");
-    iwdg_divider(0, &pr, &rlr);
+    stm32_iwdg_divider(0, &pr, &rlr);
     CHECK(pr == 0 && rlr <= 7, "0 ms: the shortest");
 }
 
 TEST(iwdg_start_is_bounded)
 {
     memset(&IW, 0, sizeof IW);
-    CHECK(iwdg_start(&IW, 100) == HAL_OK, "start");
+    CHECK(stm32_iwdg_start(&IW, 100) == HAL_OK, "start");
     CHECK(IW.PR == 0 && IW.RLR == 799 && IW.KR == IWDG_KEY_RELOAD, "programmed and reloaded");
     memset(&IW, 0, sizeof IW);
     IW.SR = IWDG_SR_PVU | IWDG_SR_RVU;  /* update never completes */
-    CHECK(iwdg_start(&IW, 100) == HAL_ERR_TIMEOUT, "stuck status: reported, not hung");
+    CHECK(stm32_iwdg_start(&IW, 100) == HAL_ERR_TIMEOUT, "stuck status: reported, not hung");
     CHECK(IW.KR == IWDG_KEY_RELOAD, "still reloaded");
 }
 
@@ -88,26 +88,26 @@ TEST(systick_time_base)
 {
     memset(&ST, 0, sizeof ST);
     memset(&SCB, 0, sizeof SCB);
-    timebase_t t;
-    timebase_init(&t, &ST, &SCB, 168000000u);
+    stm32_timebase_t t;
+    stm32_timebase_init(&t, &ST, &SCB, 168000000u);
     CHECK(ST.LOAD == 167999 && ST.CTRL == 7u, "LOAD %u CTRL %u", ST.LOAD, ST.CTRL);
-    for (int i = 0; i < 5; i++) timebase_tick(&t);
+    for (int i = 0; i < 5; i++) stm32_timebase_tick(&t);
     ST.VAL = 167999 - 168 * 250;  /* 250 us into the 6th ms */
-    CHECK(timebase_us(&t) == 5250, "5250 us: %u", timebase_us(&t));
-    CHECK(timebase_cycles(&t) == 5u * 168000u + 42000u, "cycles %u", timebase_cycles(&t));
+    CHECK(stm32_timebase_us(&t) == 5250, "5250 us: %u", stm32_timebase_us(&t));
+    CHECK(stm32_timebase_cycles(&t) == 5u * 168000u + 42000u, "cycles %u", stm32_timebase_cycles(&t));
     /* the counter wrapped but the interrupt has not run yet */
     SCB.ICSR = SCB_ICSR_PENDSTSET;
     ST.VAL = 167999 - 168 * 3;
-    CHECK(timebase_us(&t) == 6003, "pending tick counted: %u", timebase_us(&t));
+    CHECK(stm32_timebase_us(&t) == 6003, "pending tick counted: %u", stm32_timebase_us(&t));
     SCB.ICSR = 0;
     t.ms = 4294967u;  /* ms * 1000 wraps 2^32: time stays continuous modulo 2^32 */
     ST.VAL = 167999;
-    uint32_t a = timebase_us(&t);
-    timebase_tick(&t);
-    uint32_t b = timebase_us(&t);
+    uint32_t a = stm32_timebase_us(&t);
+    stm32_timebase_tick(&t);
+    uint32_t b = stm32_timebase_us(&t);
     CHECK(b - a == 1000u, "1000 us across the wrap (%u)", b - a);
-    timebase_t q;
-    timebase_init(&q, &ST, &SCB, 16000000u);
+    stm32_timebase_t q;
+    stm32_timebase_init(&q, &ST, &SCB, 16000000u);
     CHECK(ST.LOAD == 15999 && q.cycles_per_us == 16, "HSI fallback: 16 MHz");
 }
 
@@ -116,46 +116,46 @@ static gpio_regs_t GA;
 
 TEST(spi_speed_setup_and_loopback)
 {
-    CHECK(spi_br_for(84000000u, 1000000u) == 6, "1 MHz at 84 MHz: BR %u", spi_br_for(84000000u, 1000000u));
-    CHECK(spi_br_for(84000000u, 20000000u) == 2, "20 MHz at 84 MHz: BR %u", spi_br_for(84000000u, 20000000u));
-    CHECK(spi_br_for(84000000u, 100u) == 7, "slowest");
+    CHECK(stm32_spi_br_for(84000000u, 1000000u) == 6, "1 MHz at 84 MHz: BR %u", stm32_spi_br_for(84000000u, 1000000u));
+    CHECK(stm32_spi_br_for(84000000u, 20000000u) == 2, "20 MHz at 84 MHz: BR %u", stm32_spi_br_for(84000000u, 20000000u));
+    CHECK(stm32_spi_br_for(84000000u, 100u) == 7, "slowest");
     memset(&SPI, 0, sizeof SPI);
     stm32_spi_t s;
-    spi_init(&s, &SPI, 6);
+    stm32_spi_init(&s, &SPI, 6);
     CHECK(SPI.CR1 == (SPI_CR1_MSTR | SPI_CR1_CPOL | SPI_CR1_CPHA | SPI_CR1_SSM | SPI_CR1_SSI | (6u << 3) | SPI_CR1_SPE),
           "CR1 0x%X: master, mode 3, software NSS, BR 6, on", SPI.CR1);
     SPI.SR = SPI_SR_TXE | SPI_SR_RXNE;  /* loopback fake: ready, DR reads back */
     uint8_t tx[3] = {0xA5, 0x5A, 0x3C}, rx[3] = {0};
-    CHECK(spi_xfer(&s, tx, rx, 3) == HAL_OK && memcmp(tx, rx, 3) == 0, "loopback");
+    CHECK(stm32_spi_xfer(&s, tx, rx, 3) == HAL_OK && memcmp(tx, rx, 3) == 0, "loopback");
     SPI.SR = 0;  /* TXE never comes */
-    CHECK(spi_xfer(&s, tx, rx, 1) == HAL_ERR_TIMEOUT, "bounded wait");
+    CHECK(stm32_spi_xfer(&s, tx, rx, 1) == HAL_ERR_TIMEOUT, "bounded wait");
     SPI.SR = SPI_SR_TXE | SPI_SR_RXNE | SPI_SR_BSY;  /* never idles */
-    CHECK(spi_xfer(&s, tx, rx, 1) == HAL_ERR_TIMEOUT, "busy forever: bounded");
+    CHECK(stm32_spi_xfer(&s, tx, rx, 1) == HAL_ERR_TIMEOUT, "busy forever: bounded");
     memset(&GA, 0xFF, sizeof GA);
     GA.BSRR = 0;
-    spi_dev_t d = {&s, &GA, 4, 6, 2};
+    stm32_spi_dev_t d = {&s, &GA, 4, 6, 2};
     SPI.SR = SPI_SR_TXE | SPI_SR_RXNE;
-    CHECK(spi_dev_transfer(&d, tx, rx, 1) == HAL_OK && GA.BSRR == (1u << 4), "CS released high at the end");
-    spi_dev_set_fast(&d, true);
+    CHECK(stm32_spi_dev_transfer(&d, tx, rx, 1) == HAL_OK && GA.BSRR == (1u << 4), "CS released high at the end");
+    stm32_spi_dev_set_fast(&d, true);
     CHECK(((SPI.CR1 >> 3) & 7u) == 2u && (SPI.CR1 & SPI_CR1_SPE), "fast: BR 2, re-enabled");
 }
 
 TEST(gpio_modes_and_alternate_functions)
 {
     memset(&GA, 0, sizeof GA);
-    gpio_config(&GA, 10, GPIO_MODE_AF, 7);   /* e.g. USART1_RX on PA10, AF7 */
+    stm32_gpio_config(&GA, 10, GPIO_MODE_AF, 7);   /* e.g. USART1_RX on PA10, AF7 */
     CHECK(((GA.MODER >> 20) & 3u) == 2u && ((GA.AFR[1] >> 8) & 0xFu) == 7u, "PA10 AF7 in AFRH");
     CHECK(((GA.OSPEEDR >> 20) & 3u) == 3u, "very high speed");
-    gpio_config(&GA, 4, GPIO_MODE_OUT, 0);
+    stm32_gpio_config(&GA, 4, GPIO_MODE_OUT, 0);
     CHECK(((GA.MODER >> 8) & 3u) == 1u && ((GA.MODER >> 20) & 3u) == 2u, "PA4 out, PA10 untouched");
-    gpio_config(&GA, 2, GPIO_MODE_ANALOG, 0);
+    stm32_gpio_config(&GA, 2, GPIO_MODE_ANALOG, 0);
     CHECK(((GA.MODER >> 4) & 3u) == 3u, "analog");
-    gpio_write(&GA, 4, false);
+    stm32_gpio_write(&GA, 4, false);
     CHECK(GA.BSRR == (1u << 20), "reset through BSRR high half");
-    gpio_write(&GA, 4, true);
+    stm32_gpio_write(&GA, 4, true);
     CHECK(GA.BSRR == (1u << 4), "set through BSRR low half");
     uint32_t before = GA.MODER;
-    gpio_config(&GA, 16, GPIO_MODE_OUT, 0);
+    stm32_gpio_config(&GA, 16, GPIO_MODE_OUT, 0);
     CHECK(GA.MODER == before, "pin 16 refused");
 }
 

@@ -48,13 +48,13 @@ void hal_delay_us(uint32_t us)
     if (g_last_write_reg == MPU_SIGNAL_PATH_RESET) g_delay_after_spr_us += us;
 }
 
-void spi_dev_set_fast(spi_dev_t *d, bool fast)
+void stm32_spi_dev_set_fast(stm32_spi_dev_t *d, bool fast)
 {
     (void)d;
     g_fast = fast;
 }
 
-int spi_dev_transfer(spi_dev_t *d, const uint8_t *tx, uint8_t *rx, size_t n)
+int stm32_spi_dev_transfer(stm32_spi_dev_t *d, const uint8_t *tx, uint8_t *rx, size_t n)
 {
     (void)d;
     if (n == 0) return HAL_OK;
@@ -92,7 +92,7 @@ TEST(init_follows_the_spi_reset_sequence)
 {
     fake_init();
     mpu6000_t m;
-    spi_dev_t dev;
+    stm32_spi_dev_t dev;
     CHECK(mpu6000_init(&m, &dev, kIdentity) == HAL_OK, "init");
     CHECK(g_write_log[0][0] == MPU_PWR_MGMT_1 && g_write_log[0][1] == 0x80, "first: DEVICE_RESET");
     CHECK(g_write_log[1][0] == MPU_SIGNAL_PATH_RESET && g_write_log[1][1] == 0x07, "then: SIGNAL_PATH_RESET all");
@@ -111,7 +111,7 @@ TEST(absent_or_wrong_chip)
 {
     fake_init();
     mpu6000_t m;
-    spi_dev_t dev;
+    stm32_spi_dev_t dev;
     g_absent = true;
     CHECK(mpu6000_init(&m, &dev, kIdentity) == HAL_ERR_NODEV, "nothing on the bus");
     hal_imu_sample_t s;
@@ -135,7 +135,7 @@ TEST(sample_scaling_by_hand)
 {
     fake_init();
     mpu6000_t m;
-    spi_dev_t dev;
+    stm32_spi_dev_t dev;
     CHECK(mpu6000_init(&m, &dev, kIdentity) == HAL_OK, "init");
     put16(0x3B, 0);      /* accel x */
     put16(0x3D, -2048);  /* accel y: -0.5 g */
@@ -159,7 +159,7 @@ TEST(board_rotation_cw180)
 {
     fake_init();
     mpu6000_t m;
-    spi_dev_t dev;
+    stm32_spi_dev_t dev;
     CHECK(mpu6000_init(&m, &dev, kCw180) == HAL_OK, "init");
     put16(0x3B, 4096);  /* +1 g on the chip's x */
     put16(0x3F, 4096);
@@ -179,7 +179,7 @@ TEST(stuck_bus_is_an_error_not_a_sample)
 {
     fake_init();
     mpu6000_t m;
-    spi_dev_t dev;
+    stm32_spi_dev_t dev;
     CHECK(mpu6000_init(&m, &dev, kIdentity) == HAL_OK, "init");
     hal_imu_sample_t s;
     memset(&g_regs[0x3B], 0x00, 14);

@@ -14,17 +14,17 @@ static void init(stm32_uart_t *u, uint32_t pclk, uint32_t baud)
 {
     memset(&R, 0, sizeof R);
     g_ispr = 0;
-    uart_init(u, &R, pclk, baud, &g_ispr, 1u << 5);
+    stm32_uart_init(u, &R, pclk, baud, &g_ispr, 1u << 5);
 }
 
 TEST(brr_from_the_reference_manual)
 {
-    CHECK(uart_brr(84000000u, 115200u) == 0x2D9u, "84 MHz 115200: 0x%X", uart_brr(84000000u, 115200u));
+    CHECK(stm32_uart_brr(84000000u, 115200u) == 0x2D9u, "84 MHz 115200: 0x%X", stm32_uart_brr(84000000u, 115200u));
     /* 42 MHz / 460800 = 91.15 -> 91 (USARTDIV 5.6875, error 0.16 %) */
-    CHECK(uart_brr(42000000u, 460800u) == 91u, "42 MHz 460800: %u", uart_brr(42000000u, 460800u));
+    CHECK(stm32_uart_brr(42000000u, 460800u) == 91u, "42 MHz 460800: %u", stm32_uart_brr(42000000u, 460800u));
     /* the fraction rounds up into the mantissa: 16 MHz / 9600 = 1666.67 -> 1667 = 0x683 */
-    CHECK(uart_brr(16000000u, 9600u) == 0x683u, "16 MHz 9600: 0x%X", uart_brr(16000000u, 9600u));
-    CHECK(uart_brr(84000000u, 0) == 0, "baud 0 refused");
+    CHECK(stm32_uart_brr(16000000u, 9600u) == 0x683u, "16 MHz 9600: 0x%X", stm32_uart_brr(16000000u, 9600u));
+    CHECK(stm32_uart_brr(84000000u, 0) == 0, "baud 0 refused");
 }
 
 TEST(init_sets_8n1_rx_interrupt)
@@ -45,14 +45,14 @@ TEST(receive_through_the_handler)
     for (int i = 0; msg[i]; i++) {
         R.SR = USART_SR_RXNE | USART_SR_TXE;
         R.DR = (uint8_t)msg[i];
-        uart_irq(&u);
+        stm32_uart_irq(&u);
     }
     R.SR = USART_SR_TXE;  /* an interrupt with nothing received adds nothing */
-    uart_irq(&u);
+    stm32_uart_irq(&u);
     uint8_t got[16];
-    size_t n = uart_read(&u, got, sizeof got);
+    size_t n = stm32_uart_read(&u, got, sizeof got);
     CHECK(n == 5 && memcmp(got, "hello", 5) == 0, "read %zu", n);
-    CHECK(uart_read(&u, got, sizeof got) == 0, "empty after read");
+    CHECK(stm32_uart_read(&u, got, sizeof got) == 0, "empty after read");
 }
 
 TEST(receive_overflow_and_errors_are_counted)
@@ -62,14 +62,14 @@ TEST(receive_overflow_and_errors_are_counted)
     for (unsigned i = 0; i < UART_RX_BYTES + 10; i++) {
         R.SR = USART_SR_RXNE;
         R.DR = i & 0xFFu;
-        uart_irq(&u);
+        stm32_uart_irq(&u);
     }
     CHECK(u.rx_dropped == 10, "dropped %u", u.rx_dropped);
     R.SR = USART_SR_RXNE | USART_SR_ORE | USART_SR_FE;  /* hardware overrun + framing error */
-    uart_irq(&u);
+    stm32_uart_irq(&u);
     CHECK(u.rx_dropped == 12 && u.rx_errors == 1, "dropped %u errors %u", u.rx_dropped, u.rx_errors);
     uint8_t got[UART_RX_BYTES];
-    size_t n = uart_read(&u, got, sizeof got);
+    size_t n = stm32_uart_read(&u, got, sizeof got);
     int order = n == UART_RX_BYTES;
     for (size_t i = 0; i < n && order; i++) order = got[i] == (uint8_t)i;
     CHECK(order, "the first %u bytes kept in order", UART_RX_BYTES);
@@ -79,18 +79,18 @@ TEST(transmit_waits_for_txe_like_silicon)
 {
     static stm32_uart_t u;
     init(&u, 84000000u, 115200u);
-    CHECK(uart_write(&u, (const uint8_t *)"abc", 3) == 3, "queued");
+    CHECK(stm32_uart_write(&u, (const uint8_t *)"abc", 3) == 3, "queued");
     CHECK(R.CR1 & USART_CR1_TXEIE, "TXEIE set");
     CHECK(g_ispr == (1u << 5), "interrupt pended in the NVIC (ISPR bit of the line)");
     R.SR = 0;  /* data register still full: nothing may be written */
     R.DR = 0x1FF;
-    uart_irq(&u);
+    stm32_uart_irq(&u);
     CHECK(u.tx_tail == 0 && R.DR == 0x1FF, "no write while TXE is clear");
     CHECK(R.CR1 & USART_CR1_TXEIE, "TXEIE kept while bytes wait");
     R.SR = USART_SR_TXE;
-    uart_irq(&u);
+    stm32_uart_irq(&u);
     CHECK(u.tx_tail == 3 && R.DR == 'c', "sent once TXE is set");
-    uart_irq(&u);
+    stm32_uart_irq(&u);
     CHECK(!(R.CR1 & USART_CR1_TXEIE), "TXEIE cleared when the queue is empty");
     CHECK(R.CR1 & USART_CR1_RXNEIE, "RX interrupt untouched");
 }
@@ -101,9 +101,9 @@ TEST(transmit_drains_while_txe_stays_set_like_qemu)
     init(&u, 84000000u, 115200u);
     uint8_t buf[300];
     for (int i = 0; i < 300; i++) buf[i] = (uint8_t)(i + 1);
-    CHECK(uart_write(&u, buf, 300) == 300, "queued");
+    CHECK(stm32_uart_write(&u, buf, 300) == 300, "queued");
     R.SR = USART_SR_TXE | USART_SR_TC;  /* QEMU: always set */
-    uart_irq(&u);
+    stm32_uart_irq(&u);
     CHECK(u.tx_tail == 300 && R.DR == 44u, "one interrupt sent all 300 (last byte %u)", R.DR);
     CHECK(!(R.CR1 & USART_CR1_TXEIE), "and stopped the TXE interrupt");
 }
@@ -114,12 +114,12 @@ TEST(transmit_queue_full_returns_short)
     init(&u, 84000000u, 115200u);
     static uint8_t big[UART_TX_BYTES + 100];
     memset(big, 0x55, sizeof big);
-    size_t n = uart_write(&u, big, sizeof big);
+    size_t n = stm32_uart_write(&u, big, sizeof big);
     CHECK(n == UART_TX_BYTES, "took %zu", n);
-    CHECK(uart_write(&u, big, 1) == 0, "full");
+    CHECK(stm32_uart_write(&u, big, 1) == 0, "full");
     R.SR = USART_SR_TXE;
-    uart_irq(&u);
-    CHECK(uart_write(&u, big, 10) == 10, "room again after draining");
+    stm32_uart_irq(&u);
+    CHECK(stm32_uart_write(&u, big, 10) == 10, "room again after draining");
 }
 
 TEST(indices_wrap_past_65535)
@@ -131,16 +131,16 @@ TEST(indices_wrap_past_65535)
     for (int i = 0; i < 20; i++) {
         R.SR = USART_SR_RXNE;
         R.DR = (uint32_t)(100 + i);
-        uart_irq(&u);
+        stm32_uart_irq(&u);
     }
     uint8_t got[32];
-    size_t n = uart_read(&u, got, sizeof got);
+    size_t n = stm32_uart_read(&u, got, sizeof got);
     int ok = n == 20;
     for (int i = 0; i < 20 && ok; i++) ok = got[i] == 100 + i;
     CHECK(ok, "rx across the wrap (%zu)", n);
-    CHECK(uart_write(&u, got, 20) == 20, "tx across the wrap");
+    CHECK(stm32_uart_write(&u, got, 20) == 20, "tx across the wrap");
     R.SR = USART_SR_TXE;
-    uart_irq(&u);
+    stm32_uart_irq(&u);
     CHECK(u.tx_tail == u.tx_head && R.DR == 119u, "drained");
 }
 

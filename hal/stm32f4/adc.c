@@ -3,7 +3,7 @@
 
 #include <string.h>
 
-void adc_vbat_init(adc_vbat_t *a, adc_regs_t *regs, adc_common_regs_t *common, uint8_t channel,
+void stm32_adc_vbat_init(stm32_adc_vbat_t *a, adc_regs_t *regs, adc_common_regs_t *common, uint8_t channel,
                    uint32_t scale_milli)
 {
     memset(a, 0, sizeof *a);
@@ -23,13 +23,13 @@ void adc_vbat_init(adc_vbat_t *a, adc_regs_t *regs, adc_common_regs_t *common, u
     regs->CR2 = ADC_CR2_ADON | ADC_CR2_SWSTART;
 }
 
-uint32_t adc_vbat_mv(const adc_vbat_t *a, uint16_t raw)
+uint32_t stm32_adc_vbat_mv(const stm32_adc_vbat_t *a, uint16_t raw)
 {
     uint64_t pin_uv_x1000 = (uint64_t)(raw & 0xFFFu) * ADC_VREF_MV * a->scale_milli;
     return (uint32_t)((pin_uv_x1000 + ADC_FULL_SCALE * 500u) / (ADC_FULL_SCALE * 1000u));
 }
 
-uint32_t adc_vbat_poll_mv(adc_vbat_t *a)
+uint32_t stm32_adc_vbat_poll_mv(stm32_adc_vbat_t *a)
 {
     adc_regs_t *r = a->regs;
     if (r->SR & ADC_SR_EOC) {
@@ -38,5 +38,5 @@ uint32_t adc_vbat_poll_mv(adc_vbat_t *a)
     }
     if (r->SR & ADC_SR_OVR) r->SR = ~ADC_SR_OVR;   /* rc_w0 */
     r->CR2 = ADC_CR2_ADON | ADC_CR2_SWSTART;
-    return adc_vbat_mv(a, a->last_raw);
+    return stm32_adc_vbat_mv(a, a->last_raw);
 }

@@ -17,14 +17,14 @@ typedef struct {
     uint32_t scale_milli;   /* battery V / pin V, x1000 */
     uint16_t last_raw;
     uint32_t conversions;   /* finished conversions seen */
-} adc_vbat_t;
+} stm32_adc_vbat_t;
 
 /* 12-bit, single conversion of channel (0..18), longest sample time (high-impedance divider). */
-void adc_vbat_init(adc_vbat_t *a, adc_regs_t *regs, adc_common_regs_t *common, uint8_t channel,
+void stm32_adc_vbat_init(stm32_adc_vbat_t *a, adc_regs_t *regs, adc_common_regs_t *common, uint8_t channel,
                    uint32_t scale_milli);
 /* Battery voltage in mV from a raw 12-bit sample. */
-uint32_t adc_vbat_mv(const adc_vbat_t *a, uint16_t raw);
+uint32_t stm32_adc_vbat_mv(const stm32_adc_vbat_t *a, uint16_t raw);
 /* Take the finished conversion if any, start the next; returns the newest battery mV. */
-uint32_t adc_vbat_poll_mv(adc_vbat_t *a);
+uint32_t stm32_adc_vbat_poll_mv(stm32_adc_vbat_t *a);
 
 #endif

@@ -16,16 +16,16 @@
 typedef struct {
     uint8_t port;  /* 0 = GPIOA .. 8 = GPIOI, PORT_NONE = not wired */
     uint8_t pin;   /* 0..15 */
-} pin_t;
+} stm32_pin_t;
 #define PIN(letter, n) {(uint8_t)((letter) - 'A'), (uint8_t)(n)}
 #define PIN_NONE {PORT_NONE, 0}
 
 typedef struct {
     uint32_t tim_base;  /* TIMx base address */
     uint8_t channel;    /* 0..3 for CH1..CH4 */
-    pin_t pin;
+    stm32_pin_t pin;
     uint8_t af;         /* alternate function number of the pin for this timer */
-} esc_pin_t;
+} stm32_esc_pin_t;
 
 /* PLL: SYSCLK = hse_hz / pll_m * pll_n / pll_p; 48 MHz domain = hse / m * n / q. */
 typedef struct {
@@ -36,34 +36,34 @@ typedef struct {
     uint8_t flash_ws;       /* wait states at the target SYSCLK (RM0090 table 10) */
     bool vos_scale1;        /* F405: set PWR_CR VOS for > 144 MHz */
     uint32_t emulated_sysclk_hz; /* core clock QEMU runs the machine at (RCC absent), 0 on hardware */
-} clock_cfg_t;
+} stm32_clock_cfg_t;
 
 typedef struct {
     const char *name;
     const char *mcu;
     uint32_t flags;               /* HAL_BOARD_* */
-    clock_cfg_t clock;
+    stm32_clock_cfg_t clock;
 
     uint8_t n_esc;
-    esc_pin_t esc[HAL_ESC_MAX];
+    stm32_esc_pin_t esc[HAL_ESC_MAX];
 
     uint32_t link_usart;          /* USARTx base */
     uint8_t link_irq;             /* its NVIC line */
-    pin_t link_tx, link_rx;
+    stm32_pin_t link_tx, link_rx;
     uint8_t link_af;              /* AF7 for USART1-3, AF8 for UART4-USART6 */
     uint32_t link_baud;
 
     uint32_t imu_spi;             /* SPIx base, 0 = no SPI IMU */
-    pin_t imu_sck, imu_miso, imu_mosi, imu_cs;
+    stm32_pin_t imu_sck, imu_miso, imu_mosi, imu_cs;
     uint8_t imu_af;               /* AF5 for SPI1/2, AF6 for SPI3 */
     int8_t imu_rot[9];            /* body = R * sensor, row-major, entries -1/0/1 */
 
     uint32_t vbat_adc;            /* ADCx base, 0 = none */
     uint8_t vbat_channel;
-    pin_t vbat_pin;
+    stm32_pin_t vbat_pin;
     uint32_t vbat_scale_milli;    /* battery V = pin V * scale / 1000 (divider ratio) */
 
-    pin_t led;
+    stm32_pin_t led;
     bool led_active_low;
 
     uint8_t param_sector[2];      /* flash sector numbers of the two slots */

@@ -34,7 +34,7 @@ static bool apb_div_ok(uint8_t d)
     return d == 1 || d == 2 || d == 4 || d == 8 || d == 16;
 }
 
-bool clock_cfg_valid(const clock_cfg_t *cfg)
+bool stm32_clock_cfg_valid(const stm32_clock_cfg_t *cfg)
 {
     if (cfg->pll_m < 2 || cfg->pll_m > 63 || cfg->pll_n < 50 || cfg->pll_n > 432) return false;
     if (cfg->pll_p != 2 && cfg->pll_p != 4 && cfg->pll_p != 6 && cfg->pll_p != 8) return false;
@@ -47,7 +47,7 @@ bool clock_cfg_valid(const clock_cfg_t *cfg)
     return sys <= 168000000u && sys / cfg->apb1_div <= 42000000u && sys / cfg->apb2_div <= 84000000u;
 }
 
-uint32_t clock_pllcfgr(const clock_cfg_t *cfg)
+uint32_t stm32_clock_pllcfgr(const stm32_clock_cfg_t *cfg)
 {
     uint32_t pllp = (uint32_t)(cfg->pll_p / 2u - 1u) & 3u;  /* 2,4,6,8 -> 0..3 */
     return ((uint32_t)cfg->pll_m << RCC_PLLCFGR_PLLM_Pos) | ((uint32_t)cfg->pll_n << RCC_PLLCFGR_PLLN_Pos) |
@@ -55,13 +55,13 @@ uint32_t clock_pllcfgr(const clock_cfg_t *cfg)
            ((uint32_t)cfg->pll_q << RCC_PLLCFGR_PLLQ_Pos);
 }
 
-uint32_t clock_pll_sysclk_hz(const clock_cfg_t *cfg)
+uint32_t stm32_clock_pll_sysclk_hz(const stm32_clock_cfg_t *cfg)
 {
     if (cfg->pll_m == 0 || cfg->pll_p == 0) return 0;
     return (uint32_t)((uint64_t)cfg->hse_hz / cfg->pll_m * cfg->pll_n / cfg->pll_p);
 }
 
-static void fill_buses(clock_result_t *r, uint32_t sysclk, uint8_t apb1_div, uint8_t apb2_div)
+static void fill_buses(stm32_clock_result_t *r, uint32_t sysclk, uint8_t apb1_div, uint8_t apb2_div)
 {
     r->sysclk_hz = sysclk;
     r->pclk1_hz = sysclk / apb1_div;
@@ -70,18 +70,18 @@ static void fill_buses(clock_result_t *r, uint32_t sysclk, uint8_t apb1_div, uin
     r->tim_apb2_hz = apb2_div == 1 ? r->pclk2_hz : 2u * r->pclk2_hz;
 }
 
-clock_result_t clock_init(rcc_regs_t *rcc, flash_regs_t *flash, pwr_regs_t *pwr, const clock_cfg_t *cfg)
+stm32_clock_result_t stm32_clock_init(rcc_regs_t *rcc, flash_regs_t *flash, pwr_regs_t *pwr, const stm32_clock_cfg_t *cfg)
 {
-    clock_result_t r;
+    stm32_clock_result_t r;
     bool rcc_present = (rcc->CR & RCC_CR_HSIRDY) != 0;
 
-    if (rcc_present && clock_cfg_valid(cfg)) {
+    if (rcc_present && stm32_clock_cfg_valid(cfg)) {
         rcc->APB1ENR |= RCC_APB1ENR_PWREN;
         if (cfg->vos_scale1) pwr->CR |= PWR_CR_VOS;
         rcc->CR |= RCC_CR_HSEON;
         if (wait_bits_set(&rcc->CR, RCC_CR_HSERDY, RCC_CR_HSERDY)) {
             rcc->CR &= ~RCC_CR_PLLON;  /* PLLCFGR may only change with the PLL off */
-            rcc->PLLCFGR = clock_pllcfgr(cfg);
+            rcc->PLLCFGR = stm32_clock_pllcfgr(cfg);
             rcc->CR |= RCC_CR_PLLON;
             if (wait_bits_set(&rcc->CR, RCC_CR_PLLRDY, RCC_CR_PLLRDY)) {
                 /* more wait states first, then the faster clock */
@@ -93,7 +93,7 @@ clock_result_t clock_init(rcc_regs_t *rcc, flash_regs_t *flash, pwr_regs_t *pwr,
                 rcc->CFGR = cfgr;
                 if (wait_bits_set(&rcc->CFGR, RCC_CFGR_SWS_Msk, RCC_CFGR_SWS_PLL)) {
                     r.source = CLOCK_SRC_PLL_HSE;
-                    fill_buses(&r, clock_pll_sysclk_hz(cfg), cfg->apb1_div, cfg->apb2_div);
+                    fill_buses(&r, stm32_clock_pll_sysclk_hz(cfg), cfg->apb1_div, cfg->apb2_div);
                     return r;
                 }
                 /* the switch did not happen: back to HSI, /1 buses, keep the wait states (safe) */

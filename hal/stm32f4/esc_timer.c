@@ -4,7 +4,7 @@
 #include <string.h>
 
 /* Pulse ranges of the analog ESC protocols (their common published definitions). */
-static const esc_protocol_info_t kProtocols[] = {
+static const stm32_esc_limits_t kProtocols[] = {
     [HAL_ESC_PWM] = {1000000u, 2000000u, 490u},
     [HAL_ESC_ONESHOT125] = {125000u, 250000u, 3900u},
     [HAL_ESC_ONESHOT42] = {41667u, 83333u, 11000u},
@@ -12,13 +12,13 @@ static const esc_protocol_info_t kProtocols[] = {
 };
 #define ESC_MIN_RATE_HZ 50u
 
-const esc_protocol_info_t *esc_protocol_info(hal_esc_protocol_t proto)
+const stm32_esc_limits_t *stm32_esc_limits(hal_esc_protocol_t proto)
 {
     if ((unsigned)proto > (unsigned)HAL_ESC_MULTISHOT) return NULL;
     return &kProtocols[proto];
 }
 
-void esc_timer_divider(uint32_t tim_clk_hz, uint32_t rate_hz, uint32_t *psc, uint32_t *arr)
+void stm32_esc_divider(uint32_t tim_clk_hz, uint32_t rate_hz, uint32_t *psc, uint32_t *arr)
 {
     uint64_t per_period = (uint64_t)tim_clk_hz / rate_hz;          /* kernel ticks per period */
     uint64_t div = (per_period + 65535u) / 65536u;                 /* smallest prescale with <= 65536 ticks */
@@ -32,7 +32,7 @@ void esc_timer_divider(uint32_t tim_clk_hz, uint32_t rate_hz, uint32_t *psc, uin
     *arr = (uint32_t)(ticks - 1u);
 }
 
-uint32_t esc_ccr_for_ns(const esc_channel_t *c, uint32_t pulse_ns)
+uint32_t stm32_esc_ccr_for_ns(const stm32_esc_channel_t *c, uint32_t pulse_ns)
 {
     uint64_t ccr = ((uint64_t)pulse_ns * c->ticks_per_ns_q32 + (1ull << 31)) >> 32;
     return ccr > c->arr ? c->arr : (uint32_t)ccr;
@@ -47,11 +47,11 @@ static void channel_pwm_mode(tim_regs_t *tim, uint8_t ch)
     tim->CCER |= TIM_CCER_CCE(ch);
 }
 
-int esc_config(esc_timer_t *e, const esc_hw_t *hw, unsigned n, hal_esc_protocol_t proto, uint32_t rate_hz)
+int stm32_esc_config(stm32_esc_t *e, const stm32_esc_hw_t *hw, unsigned n, hal_esc_protocol_t proto, uint32_t rate_hz)
 {
     if (!e || (!hw && n) || n > HAL_ESC_MAX) return HAL_ERR_ARG;
     if ((unsigned)proto >= (unsigned)HAL_ESC_PROTOCOL_COUNT) return HAL_ERR_ARG;
-    const esc_protocol_info_t *info = esc_protocol_info(proto);
+    const stm32_esc_limits_t *info = stm32_esc_limits(proto);
     if (!info) return HAL_ERR_UNSUPPORTED;   /* DShot: TODO timer + DMA */
     if (rate_hz < ESC_MIN_RATE_HZ || rate_hz > info->max_rate_hz) return HAL_ERR_ARG;
     for (unsigned i = 0; i < n; i++)
@@ -61,14 +61,14 @@ int esc_config(esc_timer_t *e, const esc_hw_t *hw, unsigned n, hal_esc_protocol_
     for (unsigned i = 0; i < n; i++) {
         tim_regs_t *tim = hw[i].tim;
         uint32_t psc, arr;
-        esc_timer_divider(hw[i].tim_clk_hz, rate_hz, &psc, &arr);
-        esc_channel_t *c = &e->ch[i];
+        stm32_esc_divider(hw[i].tim_clk_hz, rate_hz, &psc, &arr);
+        stm32_esc_channel_t *c = &e->ch[i];
         c->tim = tim;
         c->channel = hw[i].channel;
         c->arr = arr;
         uint64_t tick_hz_q32 = ((uint64_t)hw[i].tim_clk_hz << 32) / (psc + 1u);
         c->ticks_per_ns_q32 = (uint32_t)(tick_hz_q32 / 1000000000u);
-        c->disarm_ccr = esc_ccr_for_ns(c, info->min_ns);
+        c->disarm_ccr = stm32_esc_ccr_for_ns(c, info->min_ns);
 
         tim->CR1 &= ~TIM_CR1_CEN;
         tim->PSC = psc;
@@ -86,30 +86,30 @@ int esc_config(esc_timer_t *e, const esc_hw_t *hw, unsigned n, hal_esc_protocol_
     return HAL_OK;
 }
 
-int esc_write_ns(esc_timer_t *e, const uint32_t *pulse_ns, unsigned n)
+int stm32_esc_write_ns(stm32_esc_t *e, const uint32_t *pulse_ns, unsigned n)
 {
     if (!e || e->magic != ESC_MAGIC || !pulse_ns || n > e->n) return HAL_ERR_ARG;
-    const esc_protocol_info_t *info = esc_protocol_info(e->proto);
+    const stm32_esc_limits_t *info = stm32_esc_limits(e->proto);
     if (!info) return HAL_ERR_UNSUPPORTED;
     for (unsigned i = 0; i < n; i++) {
         uint32_t p = pulse_ns[i];
         if (p < info->min_ns) p = info->min_ns;
         if (p > info->max_ns) p = info->max_ns;
-        e->ch[i].tim->CCR[e->ch[i].channel] = esc_ccr_for_ns(&e->ch[i], p);
+        e->ch[i].tim->CCR[e->ch[i].channel] = stm32_esc_ccr_for_ns(&e->ch[i], p);
     }
     return HAL_OK;
 }
 
-void esc_disarm(esc_timer_t *e)
+void stm32_esc_disarm(stm32_esc_t *e)
 {
     if (!e || e->magic != ESC_MAGIC || e->n > HAL_ESC_MAX) return;
     for (unsigned i = 0; i < e->n; i++) e->ch[i].tim->CCR[e->ch[i].channel] = e->ch[i].disarm_ccr;
 }
 
-uint32_t esc_disarm_ccr_checked(const esc_timer_t *e, unsigned i, uint32_t arr_now)
+uint32_t stm32_esc_disarm_ccr_checked(const stm32_esc_t *e, unsigned i, uint32_t arr_now)
 {
     if (!e || e->magic != ESC_MAGIC || e->n > HAL_ESC_MAX || i >= e->n) return 0;
-    const esc_channel_t *c = &e->ch[i];
+    const stm32_esc_channel_t *c = &e->ch[i];
     if (c->arr != arr_now || c->disarm_ccr > arr_now) return 0;
     return c->disarm_ccr;
 }

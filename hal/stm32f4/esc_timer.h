@@ -4,7 +4,7 @@
  * compare channel per motor in PWM mode 1, preloaded so a new width takes
  * effect at the next period. Each timer's prescaler is the smallest that fits
  * the period into 16 bits (finest resolution). DShot (timer + DMA bursts) is
- * not implemented yet: esc_config() refuses it with HAL_ERR_UNSUPPORTED. */
+ * not implemented yet: stm32_esc_config() refuses it with HAL_ERR_UNSUPPORTED. */
 #ifndef HAL_STM32F4_ESC_TIMER_H
 #define HAL_STM32F4_ESC_TIMER_H
 
@@ -14,19 +14,19 @@
 #include "hal/include/hal.h"
 #include "hal/stm32f4/regs.h"
 
-#define ESC_MAGIC 0xE5C0A11Fu  /* marks a configured esc_timer_t (checked by the fault path) */
+#define ESC_MAGIC 0xE5C0A11Fu  /* marks a configured stm32_esc_t (checked by the fault path) */
 
 typedef struct {
     tim_regs_t *tim;
     uint8_t channel;      /* 0..3 */
     bool advanced;        /* TIM1/TIM8: main output enable (BDTR.MOE) needed */
     uint32_t tim_clk_hz;  /* timer kernel clock */
-} esc_hw_t;
+} stm32_esc_hw_t;
 
 typedef struct {
     uint32_t min_ns, max_ns;   /* pulse range; min is also the disarmed value */
     uint32_t max_rate_hz;
-} esc_protocol_info_t;
+} stm32_esc_limits_t;
 
 typedef struct {
     tim_regs_t *tim;
@@ -34,31 +34,31 @@ typedef struct {
     uint32_t arr;
     uint32_t ticks_per_ns_q32;  /* timer ticks per ns, 32 fractional bits */
     uint32_t disarm_ccr;
-} esc_channel_t;
+} stm32_esc_channel_t;
 
 typedef struct {
     uint32_t magic;
     hal_esc_protocol_t proto;
     uint32_t rate_hz;
     uint8_t n;
-    esc_channel_t ch[HAL_ESC_MAX];
-} esc_timer_t;
+    stm32_esc_channel_t ch[HAL_ESC_MAX];
+} stm32_esc_t;
 
 /* Pulse range and top rate of proto, NULL for the digital ones. */
-const esc_protocol_info_t *esc_protocol_info(hal_esc_protocol_t proto);
+const stm32_esc_limits_t *stm32_esc_limits(hal_esc_protocol_t proto);
 /* Prescaler and auto-reload for rate_hz from tim_clk_hz with a 16-bit period. */
-void esc_timer_divider(uint32_t tim_clk_hz, uint32_t rate_hz, uint32_t *psc, uint32_t *arr);
+void stm32_esc_divider(uint32_t tim_clk_hz, uint32_t rate_hz, uint32_t *psc, uint32_t *arr);
 /* Configure n outputs (all at once: timers shared by channels get the same rate)
  * and put them at the disarmed value. */
-int esc_config(esc_timer_t *e, const esc_hw_t *hw, unsigned n, hal_esc_protocol_t proto, uint32_t rate_hz);
+int stm32_esc_config(stm32_esc_t *e, const stm32_esc_hw_t *hw, unsigned n, hal_esc_protocol_t proto, uint32_t rate_hz);
 /* Set pulse widths, clamped to the protocol's range. */
-int esc_write_ns(esc_timer_t *e, const uint32_t *pulse_ns, unsigned n);
+int stm32_esc_write_ns(stm32_esc_t *e, const uint32_t *pulse_ns, unsigned n);
 /* Compare value for pulse_ns on channel c. */
-uint32_t esc_ccr_for_ns(const esc_channel_t *c, uint32_t pulse_ns);
+uint32_t stm32_esc_ccr_for_ns(const stm32_esc_channel_t *c, uint32_t pulse_ns);
 /* Every configured output to its disarmed value. */
-void esc_disarm(esc_timer_t *e);
+void stm32_esc_disarm(stm32_esc_t *e);
 /* Disarm value for output i if e looks intact and the value fits arr_now, else 0
  * (no pulse: ESCs stop on a lost signal). For the fault handler. */
-uint32_t esc_disarm_ccr_checked(const esc_timer_t *e, unsigned i, uint32_t arr_now);
+uint32_t stm32_esc_disarm_ccr_checked(const stm32_esc_t *e, unsigned i, uint32_t arr_now);
 
 #endif

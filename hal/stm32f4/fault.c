@@ -19,14 +19,14 @@ __attribute__((weak)) void hal_fault_hook(const hal_fault_t *f)
 __attribute__((used, noreturn)) static void fault_c(const uint32_t *frame)
 {
     const board_cfg_t *cfg = hal_stm32f4_cfg();
-    const esc_timer_t *esc = hal_stm32f4_esc();
+    const stm32_esc_t *esc = hal_stm32f4_esc();
     hal_fault_t f;
     f.n_esc = cfg->n_esc > HAL_ESC_MAX ? HAL_ESC_MAX : cfg->n_esc;
     for (unsigned i = 0; i < f.n_esc; i++) {
         tim_regs_t *tim = (tim_regs_t *)cfg->esc[i].tim_base;
         uint8_t ch = cfg->esc[i].channel & 3u;
         bool same = esc->magic == ESC_MAGIC && i < esc->n && esc->ch[i].tim == tim && esc->ch[i].channel == ch;
-        tim->CCR[ch] = same ? esc_disarm_ccr_checked(esc, i, tim->ARR) : 0u;
+        tim->CCR[ch] = same ? stm32_esc_disarm_ccr_checked(esc, i, tim->ARR) : 0u;
     }
     for (unsigned i = 0; i < f.n_esc; i++)
         f.esc_ccr[i] = ((tim_regs_t *)cfg->esc[i].tim_base)->CCR[cfg->esc[i].channel & 3u];

@@ -1,7 +1,7 @@
 /* hal/stm32f4/gpio.c - pin set-up and output (RM0090 section 8.4). */
 #include "hal/stm32f4/gpio.h"
 
-void gpio_config(gpio_regs_t *port, uint8_t pin, gpio_mode_t mode, uint8_t af)
+void stm32_gpio_config(gpio_regs_t *port, uint8_t pin, stm32_gpio_mode_t mode, uint8_t af)
 {
     if (pin > 15) return;
     uint32_t two = 2u * pin;
@@ -15,7 +15,7 @@ void gpio_config(gpio_regs_t *port, uint8_t pin, gpio_mode_t mode, uint8_t af)
     port->MODER = (port->MODER & ~(3u << two)) | ((uint32_t)mode << two);
 }
 
-void gpio_write(gpio_regs_t *port, uint8_t pin, bool high)
+void stm32_gpio_write(gpio_regs_t *port, uint8_t pin, bool high)
 {
     if (pin > 15) return;
     port->BSRR = high ? (1u << pin) : (1u << (pin + 16u));

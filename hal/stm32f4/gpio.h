@@ -7,12 +7,12 @@
 
 #include "hal/stm32f4/regs.h"
 
-typedef enum { GPIO_MODE_IN = 0, GPIO_MODE_OUT = 1, GPIO_MODE_AF = 2, GPIO_MODE_ANALOG = 3 } gpio_mode_t;
+typedef enum { GPIO_MODE_IN = 0, GPIO_MODE_OUT = 1, GPIO_MODE_AF = 2, GPIO_MODE_ANALOG = 3 } stm32_gpio_mode_t;
 
 /* Configure pin (0..15) of port regs: mode, alternate function (AF mode only),
  * push-pull, very high speed for AF (timer/SPI/USART edges), no pull. */
-void gpio_config(gpio_regs_t *port, uint8_t pin, gpio_mode_t mode, uint8_t af);
+void stm32_gpio_config(gpio_regs_t *port, uint8_t pin, stm32_gpio_mode_t mode, uint8_t af);
 /* Drive an output pin high or low (atomic, through BSRR). */
-void gpio_write(gpio_regs_t *port, uint8_t pin, bool high);
+void stm32_gpio_write(gpio_regs_t *port, uint8_t pin, bool high);
 
 #endif

@@ -6,7 +6,7 @@
 #include "hal/stm32f4/esc_timer.h"
 
 const board_cfg_t *hal_stm32f4_cfg(void);   /* the board (const, in flash) */
-const esc_timer_t *hal_stm32f4_esc(void);   /* the ESC state (RAM: check before trusting) */
+const stm32_esc_t *hal_stm32f4_esc(void);   /* the ESC state (RAM: check before trusting) */
 
 /* Fault record kept across the reset in .noinit RAM. */
 #define FAULT_RECORD_MAGIC 0xFA017ED0u

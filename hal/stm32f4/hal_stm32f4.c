@@ -34,14 +34,14 @@
 
 typedef struct {
     hal_board_t info;
-    clock_result_t clock;
-    timebase_t time;
+    stm32_clock_result_t clock;
+    stm32_timebase_t time;
     stm32_uart_t link;
     stm32_spi_t imu_bus;
-    spi_dev_t imu_dev;
+    stm32_spi_dev_t imu_dev;
     mpu6000_t imu;
-    adc_vbat_t vbat;
-    esc_timer_t esc;
+    stm32_adc_vbat_t vbat;
+    stm32_esc_t esc;
     pstore_t params;
     uint32_t last_fault_pc;
 } hal_state_t;
@@ -50,7 +50,7 @@ static hal_state_t g_hal;
 __attribute__((section(".noinit"))) static fault_record_t g_fault_record;
 
 const board_cfg_t *hal_stm32f4_cfg(void) { return &board_cfg; }
-const esc_timer_t *hal_stm32f4_esc(void) { return &g_hal.esc; }
+const stm32_esc_t *hal_stm32f4_esc(void) { return &g_hal.esc; }
 fault_record_t *hal_stm32f4_fault_record(void) { return &g_fault_record; }
 
 /* ---- clocks of the peripherals (RCC enable bits by base address) ---- */
@@ -96,14 +96,14 @@ static uint32_t timclk_of(uint32_t base)
     return base >= 0x40010000u ? g_hal.clock.tim_apb2_hz : g_hal.clock.tim_apb1_hz;
 }
 
-static gpio_regs_t *port_of(pin_t p)
+static gpio_regs_t *port_of(stm32_pin_t p)
 {
     return (gpio_regs_t *)GPIO_BASE(p.port);
 }
 
-static void pin_af(pin_t p, uint8_t af)
+static void pin_af(stm32_pin_t p, uint8_t af)
 {
-    if (p.port != PORT_NONE) gpio_config(port_of(p), p.pin, GPIO_MODE_AF, af);
+    if (p.port != PORT_NONE) stm32_gpio_config(port_of(p), p.pin, GPIO_MODE_AF, af);
 }
 
 static void nvic_enable(uint8_t irq, uint8_t prio)
@@ -119,9 +119,9 @@ int hal_init(void)
     const board_cfg_t *cfg = &board_cfg;
     memset(&g_hal, 0, sizeof g_hal);
 
-    g_hal.clock = clock_init(RCC_P, FLASH_P, PWR_P, &cfg->clock);
+    g_hal.clock = stm32_clock_init(RCC_P, FLASH_P, PWR_P, &cfg->clock);
     RCC_P->AHB1ENR |= 0x1FFu;  /* GPIOA..GPIOI */
-    timebase_init(&g_hal.time, SYSTICK_P, SCB_P, g_hal.clock.sysclk_hz);
+    stm32_timebase_init(&g_hal.time, SYSTICK_P, SCB_P, g_hal.clock.sysclk_hz);
     SCB_P->SHPR[11] = IRQ_PRIO_SYSTICK;  /* SysTick is exception 15 */
 
     g_hal.info.name = cfg->name;
@@ -134,14 +134,14 @@ int hal_init(void)
     g_fault_record.magic = 0;
 
     if (cfg->led.port != PORT_NONE) {
-        gpio_config(port_of(cfg->led), cfg->led.pin, GPIO_MODE_OUT, 0);
+        stm32_gpio_config(port_of(cfg->led), cfg->led.pin, GPIO_MODE_OUT, 0);
         hal_led_set(0, false);
     }
 
     periph_clock_on(cfg->link_usart);
     pin_af(cfg->link_tx, cfg->link_af);
     pin_af(cfg->link_rx, cfg->link_af);
-    uart_init(&g_hal.link, (usart_regs_t *)cfg->link_usart, pclk_of(cfg->link_usart), cfg->link_baud,
+    stm32_uart_init(&g_hal.link, (usart_regs_t *)cfg->link_usart, pclk_of(cfg->link_usart), cfg->link_baud,
               &NVIC_P->ISPR[cfg->link_irq >> 5], 1u << (cfg->link_irq & 31u));
     nvic_enable(cfg->link_irq, IRQ_PRIO_LINK);
 
@@ -156,23 +156,23 @@ int hal_init(void)
         pin_af(cfg->imu_sck, cfg->imu_af);
         pin_af(cfg->imu_miso, cfg->imu_af);
         pin_af(cfg->imu_mosi, cfg->imu_af);
-        gpio_config(port_of(cfg->imu_cs), cfg->imu_cs.pin, GPIO_MODE_OUT, 0);
-        gpio_write(port_of(cfg->imu_cs), cfg->imu_cs.pin, true);
+        stm32_gpio_config(port_of(cfg->imu_cs), cfg->imu_cs.pin, GPIO_MODE_OUT, 0);
+        stm32_gpio_write(port_of(cfg->imu_cs), cfg->imu_cs.pin, true);
         uint32_t pclk = pclk_of(cfg->imu_spi);
         g_hal.imu_dev.bus = &g_hal.imu_bus;
         g_hal.imu_dev.cs_port = port_of(cfg->imu_cs);
         g_hal.imu_dev.cs_pin = cfg->imu_cs.pin;
-        g_hal.imu_dev.br_slow = spi_br_for(pclk, MPU_SPI_SLOW_HZ);
-        g_hal.imu_dev.br_fast = spi_br_for(pclk, MPU_SPI_FAST_HZ);
-        spi_init(&g_hal.imu_bus, (spi_regs_t *)cfg->imu_spi, g_hal.imu_dev.br_slow);
+        g_hal.imu_dev.br_slow = stm32_spi_br_for(pclk, MPU_SPI_SLOW_HZ);
+        g_hal.imu_dev.br_fast = stm32_spi_br_for(pclk, MPU_SPI_FAST_HZ);
+        stm32_spi_init(&g_hal.imu_bus, (spi_regs_t *)cfg->imu_spi, g_hal.imu_dev.br_slow);
         rc = mpu6000_init(&g_hal.imu, &g_hal.imu_dev, cfg->imu_rot);
     }
 
     if (cfg->vbat_adc) {
         periph_clock_on(cfg->vbat_adc);
         if (cfg->vbat_pin.port != PORT_NONE)
-            gpio_config(port_of(cfg->vbat_pin), cfg->vbat_pin.pin, GPIO_MODE_ANALOG, 0);
-        adc_vbat_init(&g_hal.vbat, (adc_regs_t *)cfg->vbat_adc, ADC_COMMON_P, cfg->vbat_channel,
+            stm32_gpio_config(port_of(cfg->vbat_pin), cfg->vbat_pin.pin, GPIO_MODE_ANALOG, 0);
+        stm32_adc_vbat_init(&g_hal.vbat, (adc_regs_t *)cfg->vbat_adc, ADC_COMMON_P, cfg->vbat_channel,
                       cfg->vbat_scale_milli);
     }
 
@@ -187,9 +187,9 @@ int hal_init(void)
 
 const hal_board_t *hal_board(void) { return &g_hal.info; }
 
-uint32_t hal_time_us(void) { return timebase_us(&g_hal.time); }
+uint32_t hal_time_us(void) { return stm32_timebase_us(&g_hal.time); }
 
-uint32_t hal_cycles(void) { return timebase_cycles(&g_hal.time); }
+uint32_t hal_cycles(void) { return stm32_timebase_cycles(&g_hal.time); }
 
 void hal_spin(uint32_t iterations)
 {
@@ -212,19 +212,19 @@ int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n)
 {
     const board_cfg_t *cfg = &board_cfg;
     if (n > cfg->n_esc) return HAL_ERR_ARG;
-    esc_hw_t hw[HAL_ESC_MAX];
+    stm32_esc_hw_t hw[HAL_ESC_MAX];
     for (unsigned i = 0; i < n; i++) {
         hw[i].tim = (tim_regs_t *)cfg->esc[i].tim_base;
         hw[i].channel = cfg->esc[i].channel;
         hw[i].advanced = cfg->esc[i].tim_base == TIM1_BASE || cfg->esc[i].tim_base == TIM8_BASE;
         hw[i].tim_clk_hz = timclk_of(cfg->esc[i].tim_base);
     }
-    return esc_config(&g_hal.esc, hw, n, proto, rate_hz);
+    return stm32_esc_config(&g_hal.esc, hw, n, proto, rate_hz);
 }
 
 int hal_esc_write_pulse_ns(const uint32_t *pulse_ns, unsigned n)
 {
-    return esc_write_ns(&g_hal.esc, pulse_ns, n);
+    return stm32_esc_write_ns(&g_hal.esc, pulse_ns, n);
 }
 
 int hal_esc_write_dshot(const uint16_t *frame, unsigned n)
@@ -234,7 +234,7 @@ int hal_esc_write_dshot(const uint16_t *frame, unsigned n)
     return HAL_ERR_UNSUPPORTED;  /* TODO: DShot via timer + DMA burst */
 }
 
-void hal_esc_disarm(void) { esc_disarm(&g_hal.esc); }
+void hal_esc_disarm(void) { stm32_esc_disarm(&g_hal.esc); }
 
 int hal_imu_read(hal_imu_sample_t *s)
 {
@@ -248,17 +248,17 @@ int hal_imu_read(hal_imu_sample_t *s)
 float hal_battery_v(void)
 {
     if (!board_cfg.vbat_adc) return 0.0f;
-    return (float)adc_vbat_poll_mv(&g_hal.vbat) * 0.001f;
+    return (float)stm32_adc_vbat_poll_mv(&g_hal.vbat) * 0.001f;
 }
 
-size_t hal_link_write(const uint8_t *buf, size_t n) { return uart_write(&g_hal.link, buf, n); }
+size_t hal_link_write(const uint8_t *buf, size_t n) { return stm32_uart_write(&g_hal.link, buf, n); }
 
-size_t hal_link_read(uint8_t *buf, size_t max) { return uart_read(&g_hal.link, buf, max); }
+size_t hal_link_read(uint8_t *buf, size_t max) { return stm32_uart_read(&g_hal.link, buf, max); }
 
 size_t hal_link_write_polled(const uint8_t *buf, size_t n)
 {
     uint32_t primask = cpu_irq_save();
-    uart_write_polled((usart_regs_t *)board_cfg.link_usart, buf, n, 100000u);
+    stm32_uart_write_polled((usart_regs_t *)board_cfg.link_usart, buf, n, 100000u);
     cpu_irq_restore(primask);
     return n;
 }
@@ -274,14 +274,14 @@ int hal_param_save(const void *buf, size_t len)
     return pstore_save(&g_hal.params, buf, len);
 }
 
-void hal_watchdog_start(uint32_t timeout_ms) { (void)iwdg_start(IWDG_P, timeout_ms); }
+void hal_watchdog_start(uint32_t timeout_ms) { (void)stm32_iwdg_start(IWDG_P, timeout_ms); }
 
-void hal_watchdog_kick(void) { iwdg_kick(IWDG_P); }
+void hal_watchdog_kick(void) { stm32_iwdg_kick(IWDG_P); }
 
 void hal_led_set(unsigned led, bool on)
 {
     if (led != 0 || board_cfg.led.port == PORT_NONE) return;
-    gpio_write(port_of(board_cfg.led), board_cfg.led.pin, on != board_cfg.led_active_low);
+    stm32_gpio_write(port_of(board_cfg.led), board_cfg.led.pin, on != board_cfg.led_active_low);
 }
 
 void hal_idle(void) { cpu_wfi(); }
@@ -296,11 +296,11 @@ int hal_fault_test(void)
 
 /* ---- interrupt vectors ---- */
 
-void SysTick_Handler(void) { timebase_tick(&g_hal.time); }
+void SysTick_Handler(void) { stm32_timebase_tick(&g_hal.time); }
 
 static void link_irq(uint32_t base)
 {
-    if (board_cfg.link_usart == base) uart_irq(&g_hal.link);
+    if (board_cfg.link_usart == base) stm32_uart_irq(&g_hal.link);
 }
 
 void USART1_IRQHandler(void) { link_irq(USART1_BASE); }

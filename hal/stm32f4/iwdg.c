@@ -3,7 +3,7 @@
 
 #include "hal/include/hal.h"
 
-void iwdg_divider(uint32_t timeout_ms, uint32_t *pr, uint32_t *rlr)
+void stm32_iwdg_divider(uint32_t timeout_ms, uint32_t *pr, uint32_t *rlr)
 {
     if (timeout_ms == 0) timeout_ms = 1;
     for (uint32_t p = 0; p <= 6; p++) {
@@ -20,10 +20,10 @@ void iwdg_divider(uint32_t timeout_ms, uint32_t *pr, uint32_t *rlr)
     *rlr = 0xFFFu;
 }
 
-int iwdg_start(iwdg_regs_t *iwdg, uint32_t timeout_ms)
+int stm32_iwdg_start(iwdg_regs_t *iwdg, uint32_t timeout_ms)
 {
     uint32_t pr, rlr;
-    iwdg_divider(timeout_ms, &pr, &rlr);
+    stm32_iwdg_divider(timeout_ms, &pr, &rlr);
     iwdg->KR = IWDG_KEY_START;    /* starts the LSI and the counter */
     iwdg->KR = IWDG_KEY_ENABLE;   /* unlock PR and RLR */
     iwdg->PR = pr;
@@ -39,7 +39,7 @@ int iwdg_start(iwdg_regs_t *iwdg, uint32_t timeout_ms)
     return rc;
 }
 
-void iwdg_kick(iwdg_regs_t *iwdg)
+void stm32_iwdg_kick(iwdg_regs_t *iwdg)
 {
     iwdg->KR = IWDG_KEY_RELOAD;
 }

@@ -11,9 +11,9 @@
 
 /* Prescaler code PR (0..6 for /4../256) and reload RLR for timeout_ms at the
  * nominal LSI; the longest possible (~32.8 s) when timeout_ms is larger. */
-void iwdg_divider(uint32_t timeout_ms, uint32_t *pr, uint32_t *rlr);
+void stm32_iwdg_divider(uint32_t timeout_ms, uint32_t *pr, uint32_t *rlr);
 /* Start it: 0, or HAL_ERR_TIMEOUT if the register update never finished (it still runs). */
-int iwdg_start(iwdg_regs_t *iwdg, uint32_t timeout_ms);
-void iwdg_kick(iwdg_regs_t *iwdg);
+int stm32_iwdg_start(iwdg_regs_t *iwdg, uint32_t timeout_ms);
+void stm32_iwdg_kick(iwdg_regs_t *iwdg);
 
 #endif

@@ -12,7 +12,7 @@
 static int reg_write(mpu6000_t *m, uint8_t reg, uint8_t val)
 {
     uint8_t tx[2] = {(uint8_t)(reg & 0x7Fu), val};
-    return spi_dev_transfer(m->dev, tx, NULL, 2);
+    return stm32_spi_dev_transfer(m->dev, tx, NULL, 2);
 }
 
 static int reg_read(mpu6000_t *m, uint8_t reg, uint8_t *out, size_t n)
@@ -21,7 +21,7 @@ static int reg_read(mpu6000_t *m, uint8_t reg, uint8_t *out, size_t n)
     if (n > sizeof tx - 1) return HAL_ERR_ARG;
     memset(tx, 0xFF, n + 1);
     tx[0] = (uint8_t)(reg | MPU_READ);
-    int rc = spi_dev_transfer(m->dev, tx, rx, n + 1);
+    int rc = stm32_spi_dev_transfer(m->dev, tx, rx, n + 1);
     if (rc) return rc;
     memcpy(out, rx + 1, n);
     return HAL_OK;
@@ -38,12 +38,12 @@ static int reg_write_check(mpu6000_t *m, uint8_t reg, uint8_t val)
     return got == val ? HAL_OK : HAL_ERR_IO;
 }
 
-int mpu6000_init(mpu6000_t *m, spi_dev_t *dev, const int8_t rot[9])
+int mpu6000_init(mpu6000_t *m, stm32_spi_dev_t *dev, const int8_t rot[9])
 {
     memset(m, 0, sizeof *m);
     m->dev = dev;
     memcpy(m->rot, rot, sizeof m->rot);
-    spi_dev_set_fast(dev, false);
+    stm32_spi_dev_set_fast(dev, false);
 
     /* SPI reset sequence of register map section 4.28 */
     int rc = reg_write(m, MPU_PWR_MGMT_1, MPU_PWR1_DEVICE_RESET);
@@ -73,7 +73,7 @@ int mpu6000_init(mpu6000_t *m, spi_dev_t *dev, const int8_t rot[9])
         rc = reg_write_check(m, kConfig[i][0], kConfig[i][1]);
         if (rc) return rc;
     }
-    spi_dev_set_fast(dev, true);
+    stm32_spi_dev_set_fast(dev, true);
     m->ok = true;
     return HAL_OK;
 }

@@ -2,8 +2,8 @@
  *
  * Register numbers and values from the MPU-6000/6050 Register Map and
  * Descriptions (RM-MPU-6000A, rev. 4.2). Runs at 1 kHz output rate with the
- * 188 Hz DLPF, +-2000 deg/s and +-8 g. Uses spi_dev_transfer(),
- * spi_dev_set_fast() and hal_delay_us(): a host test supplies fakes of all three. */
+ * 188 Hz DLPF, +-2000 deg/s and +-8 g. Uses stm32_spi_dev_transfer(),
+ * stm32_spi_dev_set_fast() and hal_delay_us(): a host test supplies fakes of all three. */
 #ifndef HAL_STM32F4_MPU6000_H
 #define HAL_STM32F4_MPU6000_H
 
@@ -44,14 +44,14 @@
 #define MPU_RESET_DELAY_US 100000u      /* after DEVICE_RESET and after SIGNAL_PATH_RESET */
 
 typedef struct {
-    spi_dev_t *dev;
+    stm32_spi_dev_t *dev;
     int8_t rot[9];      /* body = rot * sensor */
     bool ok;
 } mpu6000_t;
 
 /* Reset, identify (WHO_AM_I) and configure; HAL_ERR_NODEV if absent, HAL_ERR_IO if a
  * configuration write does not read back. */
-int mpu6000_init(mpu6000_t *m, spi_dev_t *dev, const int8_t rot[9]);
+int mpu6000_init(mpu6000_t *m, stm32_spi_dev_t *dev, const int8_t rot[9]);
 /* One burst read of accel, temperature and gyro, scaled to SI and rotated into the body frame. */
 int mpu6000_read(mpu6000_t *m, hal_imu_sample_t *s);
 

@@ -4,14 +4,14 @@
 #include "hal/include/hal.h"
 #include "hal/stm32f4/gpio.h"
 
-uint8_t spi_br_for(uint32_t pclk_hz, uint32_t max_hz)
+uint8_t stm32_spi_br_for(uint32_t pclk_hz, uint32_t max_hz)
 {
     for (uint8_t br = 0; br < 7; br++)
         if ((pclk_hz >> (br + 1u)) <= max_hz) return br;
     return 7;
 }
 
-void spi_init(stm32_spi_t *s, spi_regs_t *regs, uint8_t br)
+void stm32_spi_init(stm32_spi_t *s, spi_regs_t *regs, uint8_t br)
 {
     s->regs = regs;
     regs->CR1 = 0;
@@ -30,7 +30,7 @@ static int wait_flag(volatile uint32_t *sr, uint32_t flag, bool set)
     return HAL_ERR_TIMEOUT;
 }
 
-int spi_xfer(stm32_spi_t *s, const uint8_t *tx, uint8_t *rx, size_t n)
+int stm32_spi_xfer(stm32_spi_t *s, const uint8_t *tx, uint8_t *rx, size_t n)
 {
     spi_regs_t *r = s->regs;
     for (size_t i = 0; i < n; i++) {
@@ -43,15 +43,15 @@ int spi_xfer(stm32_spi_t *s, const uint8_t *tx, uint8_t *rx, size_t n)
     return wait_flag(&r->SR, SPI_SR_BSY, false);
 }
 
-int spi_dev_transfer(spi_dev_t *d, const uint8_t *tx, uint8_t *rx, size_t n)
+int stm32_spi_dev_transfer(stm32_spi_dev_t *d, const uint8_t *tx, uint8_t *rx, size_t n)
 {
-    gpio_write(d->cs_port, d->cs_pin, false);
-    int rc = spi_xfer(d->bus, tx, rx, n);
-    gpio_write(d->cs_port, d->cs_pin, true);
+    stm32_gpio_write(d->cs_port, d->cs_pin, false);
+    int rc = stm32_spi_xfer(d->bus, tx, rx, n);
+    stm32_gpio_write(d->cs_port, d->cs_pin, true);
     return rc;
 }
 
-void spi_dev_set_fast(spi_dev_t *d, bool fast)
+void stm32_spi_dev_set_fast(stm32_spi_dev_t *d, bool fast)
 {
     spi_regs_t *r = d->bus->regs;
     uint8_t br = fast ? d->br_fast : d->br_slow;

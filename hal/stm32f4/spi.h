@@ -20,16 +20,16 @@ typedef struct {
     gpio_regs_t *cs_port;
     uint8_t cs_pin;
     uint8_t br_slow, br_fast;   /* BR codes: SCK = PCLK / 2^(BR+1) */
-} spi_dev_t;
+} stm32_spi_dev_t;
 
 /* Prescaler code BR (0..7) for the fastest SCK <= max_hz. */
-uint8_t spi_br_for(uint32_t pclk_hz, uint32_t max_hz);
-void spi_init(stm32_spi_t *s, spi_regs_t *regs, uint8_t br);
+uint8_t stm32_spi_br_for(uint32_t pclk_hz, uint32_t max_hz);
+void stm32_spi_init(stm32_spi_t *s, spi_regs_t *regs, uint8_t br);
 /* Full duplex: n bytes out of tx (0xFF when NULL), into rx (dropped when NULL). */
-int spi_xfer(stm32_spi_t *s, const uint8_t *tx, uint8_t *rx, size_t n);
+int stm32_spi_xfer(stm32_spi_t *s, const uint8_t *tx, uint8_t *rx, size_t n);
 
 /* The device seam used by sensor drivers (host tests replace these two). */
-int spi_dev_transfer(spi_dev_t *d, const uint8_t *tx, uint8_t *rx, size_t n); /* CS low, xfer, CS high */
-void spi_dev_set_fast(spi_dev_t *d, bool fast);                               /* pick br_fast or br_slow */
+int stm32_spi_dev_transfer(stm32_spi_dev_t *d, const uint8_t *tx, uint8_t *rx, size_t n); /* CS low, xfer, CS high */
+void stm32_spi_dev_set_fast(stm32_spi_dev_t *d, bool fast);                               /* pick br_fast or br_slow */
 
 #endif

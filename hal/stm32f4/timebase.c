@@ -3,7 +3,7 @@
 
 #include "hal/stm32f4/cpu.h"
 
-void timebase_init(timebase_t *t, systick_regs_t *systick, scb_regs_t *scb, uint32_t cpu_hz)
+void stm32_timebase_init(stm32_timebase_t *t, systick_regs_t *systick, scb_regs_t *scb, uint32_t cpu_hz)
 {
     t->systick = systick;
     t->scb = scb;
@@ -17,14 +17,14 @@ void timebase_init(timebase_t *t, systick_regs_t *systick, scb_regs_t *scb, uint
     systick->CTRL = SYSTICK_CTRL_CLKSOURCE | SYSTICK_CTRL_TICKINT | SYSTICK_CTRL_ENABLE;
 }
 
-void timebase_tick(timebase_t *t)
+void stm32_timebase_tick(stm32_timebase_t *t)
 {
     t->ms++;
 }
 
 /* ms and the down-counter read together: with interrupts off, a tick that is
  * pending but not yet counted means the counter has already wrapped. */
-static void snapshot(timebase_t *t, uint32_t *ms, uint32_t *elapsed)
+static void snapshot(stm32_timebase_t *t, uint32_t *ms, uint32_t *elapsed)
 {
     uint32_t primask = cpu_irq_save();
     uint32_t m = t->ms;
@@ -38,14 +38,14 @@ static void snapshot(timebase_t *t, uint32_t *ms, uint32_t *elapsed)
     *elapsed = val <= t->reload ? t->reload - val : 0u;
 }
 
-uint32_t timebase_us(timebase_t *t)
+uint32_t stm32_timebase_us(stm32_timebase_t *t)
 {
     uint32_t ms, el;
     snapshot(t, &ms, &el);
     return ms * 1000u + el / t->cycles_per_us;
 }
 
-uint32_t timebase_cycles(timebase_t *t)
+uint32_t stm32_timebase_cycles(stm32_timebase_t *t)
 {
     uint32_t ms, el;
     snapshot(t, &ms, &el);

@@ -17,11 +17,11 @@ typedef struct {
     volatile uint32_t ms;   /* milliseconds since init (the interrupt's count) */
     uint32_t reload;        /* LOAD = cycles per ms - 1 */
     uint32_t cycles_per_us;
-} timebase_t;
+} stm32_timebase_t;
 
-void timebase_init(timebase_t *t, systick_regs_t *systick, scb_regs_t *scb, uint32_t cpu_hz);
-void timebase_tick(timebase_t *t);          /* SysTick_Handler body */
-uint32_t timebase_us(timebase_t *t);        /* microseconds, wraps at 2^32 */
-uint32_t timebase_cycles(timebase_t *t);    /* core cycles, wraps at 2^32 */
+void stm32_timebase_init(stm32_timebase_t *t, systick_regs_t *systick, scb_regs_t *scb, uint32_t cpu_hz);
+void stm32_timebase_tick(stm32_timebase_t *t);          /* SysTick_Handler body */
+uint32_t stm32_timebase_us(stm32_timebase_t *t);        /* microseconds, wraps at 2^32 */
+uint32_t stm32_timebase_cycles(stm32_timebase_t *t);    /* core cycles, wraps at 2^32 */
 
 #endif

@@ -1,6 +1,6 @@
 /* hal/stm32f4/uart.c - USART driver with interrupt-fed ring buffers (RM0090 section 30.6).
  *
- * Transmit: uart_write queues the bytes, sets TXEIE and also pends the
+ * Transmit: stm32_uart_write queues the bytes, sets TXEIE and also pends the
  * USART's interrupt in the NVIC. On silicon TXEIE alone would do (TXE is set
  * while idle). QEMU 7.2's USART raises its interrupt only for RXNE, never for
  * TXE, and completes every DR write at once; so the handler sends while TXE
@@ -10,13 +10,13 @@
 
 #include <string.h>
 
-uint32_t uart_brr(uint32_t pclk_hz, uint32_t baud)
+uint32_t stm32_uart_brr(uint32_t pclk_hz, uint32_t baud)
 {
     if (baud == 0) return 0;
     return (pclk_hz + baud / 2u) / baud;  /* mantissa << 4 | fraction, carry included */
 }
 
-void uart_init(stm32_uart_t *u, usart_regs_t *regs, uint32_t pclk_hz, uint32_t baud,
+void stm32_uart_init(stm32_uart_t *u, usart_regs_t *regs, uint32_t pclk_hz, uint32_t baud,
                volatile uint32_t *irq_pend, uint32_t irq_pend_bit)
 {
     memset(u, 0, sizeof *u);
@@ -26,11 +26,11 @@ void uart_init(stm32_uart_t *u, usart_regs_t *regs, uint32_t pclk_hz, uint32_t b
     regs->CR1 = 0;
     regs->CR2 = 0;  /* 1 stop bit */
     regs->CR3 = 0;
-    regs->BRR = uart_brr(pclk_hz, baud);
+    regs->BRR = stm32_uart_brr(pclk_hz, baud);
     regs->CR1 = USART_CR1_UE | USART_CR1_TE | USART_CR1_RE | USART_CR1_RXNEIE;
 }
 
-void uart_irq(stm32_uart_t *u)
+void stm32_uart_irq(stm32_uart_t *u)
 {
     usart_regs_t *r = u->regs;
     uint32_t sr = r->SR;
@@ -60,7 +60,7 @@ void uart_irq(stm32_uart_t *u)
     }
 }
 
-size_t uart_write(stm32_uart_t *u, const uint8_t *p, size_t n)
+size_t stm32_uart_write(stm32_uart_t *u, const uint8_t *p, size_t n)
 {
     uint16_t head = u->tx_head;
     size_t room = UART_TX_BYTES - (uint16_t)(head - u->tx_tail);
@@ -75,7 +75,7 @@ size_t uart_write(stm32_uart_t *u, const uint8_t *p, size_t n)
     return n;
 }
 
-size_t uart_read(stm32_uart_t *u, uint8_t *p, size_t max)
+size_t stm32_uart_read(stm32_uart_t *u, uint8_t *p, size_t max)
 {
     uint16_t tail = u->rx_tail;
     size_t have = (uint16_t)(u->rx_head - tail);
@@ -86,7 +86,7 @@ size_t uart_read(stm32_uart_t *u, uint8_t *p, size_t max)
     return max;
 }
 
-void uart_write_polled(usart_regs_t *regs, const uint8_t *p, size_t n, uint32_t loops)
+void stm32_uart_write_polled(usart_regs_t *regs, const uint8_t *p, size_t n, uint32_t loops)
 {
     for (size_t i = 0; i < n; i++) {
         for (uint32_t k = 0; k < loops && !(regs->SR & USART_SR_TXE); k++) {

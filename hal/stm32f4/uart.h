@@ -27,18 +27,18 @@ typedef struct {
 } stm32_uart_t;
 
 /* BRR for 16x oversampling: USARTDIV * 16 = f_PCLK / baud, rounded (RM0090 30.3.4). */
-uint32_t uart_brr(uint32_t pclk_hz, uint32_t baud);
+uint32_t stm32_uart_brr(uint32_t pclk_hz, uint32_t baud);
 /* 8N1, RX interrupt on; the caller enables the NVIC line and passes its ISPR
- * word and bit (uart_write pends the interrupt to start sending, see uart.c). */
-void uart_init(stm32_uart_t *u, usart_regs_t *regs, uint32_t pclk_hz, uint32_t baud,
+ * word and bit (stm32_uart_write pends the interrupt to start sending, see uart.c). */
+void stm32_uart_init(stm32_uart_t *u, usart_regs_t *regs, uint32_t pclk_hz, uint32_t baud,
                volatile uint32_t *irq_pend, uint32_t irq_pend_bit);
 /* The USARTx interrupt handler's body. */
-void uart_irq(stm32_uart_t *u);
+void stm32_uart_irq(stm32_uart_t *u);
 /* Queue up to n bytes; returns how many fitted. */
-size_t uart_write(stm32_uart_t *u, const uint8_t *p, size_t n);
+size_t stm32_uart_write(stm32_uart_t *u, const uint8_t *p, size_t n);
 /* Take up to max received bytes; returns the count. */
-size_t uart_read(stm32_uart_t *u, uint8_t *p, size_t max);
+size_t stm32_uart_read(stm32_uart_t *u, uint8_t *p, size_t max);
 /* Polled transmit with interrupts off (fault handler): each byte waits at most loops. */
-void uart_write_polled(usart_regs_t *regs, const uint8_t *p, size_t n, uint32_t loops);
+void stm32_uart_write_polled(usart_regs_t *regs, const uint8_t *p, size_t n, uint32_t loops);
 
 #endif
