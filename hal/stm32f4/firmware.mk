@@ -131,8 +131,8 @@ qemu: firmware
 # make test: the host side always; the images where the cross compiler exists.
 TEST_EXTRA += pil-host fw-images
 
-# make bench: target cost per instruction count (QEMU -icount shift=0: SysTick
-# cycles convert to instructions exactly) and the image sizes. Not a test.
+# make bench: target cost in instructions (QEMU -icount shift=3, 8 ns per instruction: SysTick
+# ticks at 168 MHz resolve 0.74 instruction) and the image sizes. Not a test.
 .PHONY: bench-target
 bench-target:
 	@if [ -n "$(FW_HAVE_CC)" ] && [ -n "$(FW_HAVE_QEMU)" ]; then \
@@ -140,7 +140,7 @@ bench-target:
 	  echo "== target (QEMU, icount): cost of the link echo step and of hal_spin(n) = 2n instructions" && \
 	  for b in netduinoplus2 netduino2; do \
 	    timeout -s KILL 60 $(PIL_HOST) --machine $$b --elf $(BUILD)/$$b/anyrotor.elf --frames 200 \
-	      --icount 0 --timeout 45 --log $(BUILD)/pil/bench-$$b.log | grep -E '^# (board|echo step|hal_spin)'; \
+	      --icount 3 --timeout 45 --log $(BUILD)/pil/bench-$$b.log | grep -E '^# (board|echo step|hal_spin)'; \
 	  done; \
 	  echo "== image sizes (text = flash, bss = static RAM)"; \
 	  $(FW_SIZE) -B -d $(FW_BOARDS:%=$(BUILD)/%/anyrotor.elf); \
