@@ -48,7 +48,10 @@ help:
 	@echo "make bench      measure plant, allocator and fc_step speed and image size; print a table"
 	@echo "make fuzz       longer libFuzzer campaigns on every parser (needs clang)"
 	@echo "make firmware BOARD=b   cross-build build/<b>/anyrotor.elf/.bin/.hex (omnibusf4, netduinoplus2, netduino2)"
-	@echo "make pil        run a short PIL flight of the netduinoplus2 image in QEMU against the host plant"
+	@echo "make firmware-all       cross-build all three boards"
+	@echo "make pil        processor-in-the-loop: the netduinoplus2 image in QEMU, in lockstep with the host"
+	@echo "make qemu BOARD=b       boot a netduino image in QEMU with its link on TCP port 5760"
+	@echo "make bench-target       target instruction counts (QEMU icount) and image sizes"
 	@echo "make flash BOARD=b      flash the board image (st-flash, dfu-util or openocd)"
 	@echo "make clean      remove $(BUILD)/ and $(OUT)/"
 

@@ -61,12 +61,12 @@ static const char *const TELEM_NAMES[AF_ESC_TELEM_COUNT] = {"none", "bidir", "ed
 
 const char *airframe_esc_protocol_name(af_esc_protocol_t p)
 {
-    return (p >= 0 && p < AF_ESC_PROTOCOL_COUNT) ? ESC_NAMES[p] : "?";
+    return (unsigned)p < (unsigned)AF_ESC_PROTOCOL_COUNT ? ESC_NAMES[p] : "?";
 }
 
 const char *airframe_esc_telemetry_name(af_esc_telemetry_t t)
 {
-    return (t >= 0 && t < AF_ESC_TELEM_COUNT) ? TELEM_NAMES[t] : "?";
+    return (unsigned)t < (unsigned)AF_ESC_TELEM_COUNT ? TELEM_NAMES[t] : "?";
 }
 
 void airframe_defaults(airframe_t *af)

@@ -23,9 +23,7 @@ FW_CPU_M3  := -mcpu=cortex-m3 -mthumb -mfloat-abi=soft
 
 # Same warnings and float rules as the host build; size-optimised; every
 # function and object in its own section so --gc-sections drops what is unused.
-# -Wno-type-limits: the bare-metal AAPCS makes enums as small as their values
-# (unsigned char), so a portable "e >= 0 &&" range check is "always true" here.
-FW_CFLAGS  := -std=c11 $(WARN) -Wno-type-limits -ffp-contract=off -fno-math-errno -Os -g3 \
+FW_CFLAGS  := -std=c11 $(WARN) -ffp-contract=off -fno-math-errno -Os -g3 \
               -ffunction-sections -fdata-sections -fno-common -fno-strict-aliasing \
               -fstack-usage -I.
 # No crt0, newlib-nano for memcpy/memset only, no heap (nothing calls malloc;
