@@ -666,8 +666,8 @@ int bf_read_csv(const char *buf, size_t len, const char *name, const bf_read_opt
             for (int m = 0; m < BF_MAX_MOTORS; m++) {
                 int i = pick[q][m];
                 if (i < 0 || (q >= Q_DUTY && q <= Q_PWM && i != duty_col)) continue;
-                int w = snprintf(d->columns + used, sizeof d->columns - used, "%s%s%s<-'%s'",
-                                 used ? ", " : "", QTY_NAME[q], "", cols[i].header);
+                int w = snprintf(d->columns + used, sizeof d->columns - used, "%s%s<-'%s'",
+                                 used ? ", " : "", QTY_NAME[q], cols[i].header);
                 if (w < 0 || (size_t)w >= sizeof d->columns - used) break;
                 used += (size_t)w;
             }

@@ -180,7 +180,7 @@ static bf_sample_t *build_points(const bf_data_t *d, const int *hold, size_t *np
 /* y ~ c x (+ b with tare fit); zero-x rows give the tare with BF_TARE_ZERO */
 static void fit_through_origin(const double *x, const double *y, size_t n, bf_tare_t tare,
                                double *c, bf_est_t *est, bf_est_t *offset, const char *what,
-                               const char *unit_rms, bf_result_t *r)
+                               bf_result_t *r)
 {
     size_t n_zero = 0;
     double zero_sum = 0;
@@ -221,7 +221,6 @@ static void fit_through_origin(const double *x, const double *y, size_t n, bf_ta
     }
     double v = ls.x[0];
     *c = v;
-    (void)unit_rms;
     got(est, fabs(v), ls.ci95[0], ls.rms, m, "%s, %zu steady points%s", what, m,
         v < 0 ? " (logged with negative sign: magnitude used)" : "");
     if (offset) {
@@ -257,7 +256,7 @@ static void fit_thrust(const bf_data_t *d, const bf_sample_t *pt, size_t np, con
     if (nz) r->thrust_zero_n = zsum / (double)nz;
     double c = 0;
     fit_through_origin(x, y, n, o->tare, &c, &r->c_lift, &r->thrust_offset,
-                       "thrust vs sum of speed^2", "N", r);
+                       "thrust vs sum of speed^2", r);
     if (r->c_lift.ok && c < 0) *thrust_sign = -1;
     free(x);
     free(y);
@@ -293,7 +292,7 @@ static void fit_torque(const bf_data_t *d, const bf_sample_t *pt, size_t np, con
         n++;
     }
     double c = 0;
-    fit_through_origin(x, y, n, o->tare, &c, &r->kappa, &r->torque_offset, "torque vs thrust", "N m", r);
+    fit_through_origin(x, y, n, o->tare, &c, &r->kappa, &r->torque_offset, "torque vs thrust", r);
     free(x);
     free(y);
 }
