@@ -1,0 +1,346 @@
+/* firmware/controller.c - geometric position/attitude control for any rotor
+ * geometry (see controller.h for the laws and their sources). Float only. */
+#include <string.h>
+#include "firmware/controller.h"
+#include "model/config.h"
+#include "model/model.h"
+
+#define G_F ((float)AR_GRAVITY_M_S2)
+
+static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+/* Shepperd's method: unit quaternion of a rotation matrix */
+static void quat_from_rotm(const float m[3][3], float q[4])
+{
+    float tr = m[0][0] + m[1][1] + m[2][2];
+    if (tr > 0.0f) {
+        float s = 2.0f * fm_sqrtf(tr + 1.0f);
+        q[0] = 0.25f * s;
+        q[1] = (m[2][1] - m[1][2]) / s;
+        q[2] = (m[0][2] - m[2][0]) / s;
+        q[3] = (m[1][0] - m[0][1]) / s;
+    } else if (m[0][0] > m[1][1] && m[0][0] > m[2][2]) {
+        float s = 2.0f * fm_sqrtf(1.0f + m[0][0] - m[1][1] - m[2][2]);
+        q[0] = (m[2][1] - m[1][2]) / s;
+        q[1] = 0.25f * s;
+        q[2] = (m[0][1] + m[1][0]) / s;
+        q[3] = (m[0][2] + m[2][0]) / s;
+    } else if (m[1][1] > m[2][2]) {
+        float s = 2.0f * fm_sqrtf(1.0f + m[1][1] - m[0][0] - m[2][2]);
+        q[0] = (m[0][2] - m[2][0]) / s;
+        q[1] = (m[0][1] + m[1][0]) / s;
+        q[2] = 0.25f * s;
+        q[3] = (m[1][2] + m[2][1]) / s;
+    } else {
+        float s = 2.0f * fm_sqrtf(1.0f + m[2][2] - m[0][0] - m[1][1]);
+        q[0] = (m[1][0] - m[0][1]) / s;
+        q[1] = (m[0][2] + m[2][0]) / s;
+        q[2] = (m[1][2] + m[2][1]) / s;
+        q[3] = 0.25f * s;
+    }
+    quat_normalize_f(q);
+}
+
+/* shortest rotation taking unit a to unit b */
+static void quat_arc(const float a[3], const float b[3], float q[4])
+{
+    float c = vec3_dot_f(a, b);
+    if (c < -0.999999f) {
+        /* half turn about any axis normal to a */
+        float t[3] = {1.0f, 0.0f, 0.0f};
+        if (fm_fabsf(a[0]) > 0.9f) { t[0] = 0.0f; t[1] = 1.0f; }
+        float ax[3];
+        vec3_cross_f(a, t, ax);
+        q[0] = 0.0f; q[1] = ax[0]; q[2] = ax[1]; q[3] = ax[2];
+    } else {
+        float ax[3];
+        vec3_cross_f(a, b, ax);
+        q[0] = 1.0f + c; q[1] = ax[0]; q[2] = ax[1]; q[3] = ax[2];
+    }
+    quat_normalize_f(q);
+}
+
+static void yaw_quat(float yaw, float q[4])
+{
+    q[0] = fm_cosf(0.5f * yaw); q[1] = 0.0f; q[2] = 0.0f; q[3] = fm_sinf(0.5f * yaw);
+}
+
+static void vec3_limit_norm(float v[3], float max)
+{
+    float n = vec3_norm_f(v);
+    if (n > max && n > 0.0f) {
+        float s = max / n;
+        v[0] *= s; v[1] *= s; v[2] *= s;
+    }
+}
+
+void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act)
+{
+    memset(c, 0, sizeof *c);
+    c->g = *g;
+    c->act = *act;
+    float e3[3] = {0.0f, 0.0f, 1.0f}, q0[4];
+    float u[3] = {act->thrust_axis_b[0], act->thrust_axis_b[1], act->thrust_axis_b[2]};
+    if (!(vec3_norm_f(u) > 0.5f)) { u[0] = 0.0f; u[1] = 0.0f; u[2] = 1.0f; }
+    quat_arc(e3, u, q0);
+    quat_to_rotm_f(q0, c->rot0);
+    c->last_mode = CTL_IDLE;
+}
+
+void ctl_reset(controller_t *c, const ctl_state_t *s)
+{
+    memset(c->pos_int, 0, sizeof c->pos_int);
+    memset(c->att_int, 0, sizeof c->att_int);
+    memset(c->dob_f_b, 0, sizeof c->dob_f_b);
+    memset(c->dob_tau_b, 0, sizeof c->dob_tau_b);
+    memcpy(c->ref_p, s->p_w_m, sizeof c->ref_p);
+    memset(c->ref_v, 0, sizeof c->ref_v);
+    c->ref_init = 1;
+    c->airborne = 0;
+    c->z_takeoff_m = s->p_w_m[2];
+    c->land_z_m = s->p_w_m[2];
+    c->last_mode = CTL_IDLE;
+}
+
+/* Disturbance observer (controller.h): force by low-passing the unexplained
+ * specific force, torque by the momentum observer. */
+static void dob_update(controller_t *c, const ctl_state_t *s, const ctl_feedback_t *fb)
+{
+    const ctl_gains_t *g = &c->g;
+    float dt = g->dt_s;
+    float h[3], wxh[3];
+    mat3_mul_vec_f(g->inertia, s->w_b_rad_s, h);
+    if (!c->airborne) {
+        memset(c->dob_f_b, 0, sizeof c->dob_f_b);
+        memset(c->dob_tau_b, 0, sizeof c->dob_tau_b);
+        memcpy(c->dob_mom_s, h, sizeof h);
+        return;
+    }
+    float a = clampf(g->dob_force_rad_s * dt, 0.0f, 1.0f);
+    for (int k = 0; k < 3; k++) {
+        float unexplained = g->mass_kg * s->f_b_m_s2[k] - fb->force_pred_b_n[k];
+        c->dob_f_b[k] += a * (unexplained - c->dob_f_b[k]);
+    }
+    vec3_limit_norm(c->dob_f_b, g->dob_force_max_n);
+    vec3_cross_f(s->w_b_rad_s, h, wxh);
+    for (int k = 0; k < 3; k++) {
+        c->dob_mom_s[k] += dt * (fb->torque_pred_b_nm[k] - wxh[k] + c->dob_tau_b[k]);
+        c->dob_tau_b[k] = clampf(g->dob_torque_rad_s * (h[k] - c->dob_mom_s[k]), -g->dob_torque_max_nm,
+                                 g->dob_torque_max_nm);
+    }
+}
+
+/* the waypoint reference: approach the target along the straight line at
+ * speed min(v_max, sqrt(2 a_max d), 2 d/s), velocity changing at <= a_max */
+static void ref_waypoint(controller_t *c, const float target[3], float a_ff[3])
+{
+    const ctl_gains_t *g = &c->g;
+    float dt = g->dt_s, d[3], dist;
+    for (int k = 0; k < 3; k++) d[k] = target[k] - c->ref_p[k];
+    dist = vec3_norm_f(d);
+    float v_des[3] = {0.0f, 0.0f, 0.0f};
+    if (dist > 1e-6f) {
+        float sp = fm_sqrtf(2.0f * g->a_ref_max_m_s2 * dist);
+        if (sp > g->v_ref_max_m_s) sp = g->v_ref_max_m_s;
+        if (sp > 2.0f * dist) sp = 2.0f * dist;
+        for (int k = 0; k < 3; k++) v_des[k] = sp * d[k] / dist;
+    }
+    float dv[3];
+    for (int k = 0; k < 3; k++) dv[k] = v_des[k] - c->ref_v[k];
+    vec3_limit_norm(dv, g->a_ref_max_m_s2 * dt);
+    for (int k = 0; k < 3; k++) {
+        c->ref_v[k] += dv[k];
+        c->ref_p[k] += c->ref_v[k] * dt;
+        a_ff[k] = dv[k] / dt;
+    }
+}
+
+void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const ctl_feedback_t *fb,
+              ctl_out_t *out)
+{
+    const ctl_gains_t *g = &c->g;
+    const ctl_actuation_t *act = &c->act;
+    float dt = g->dt_s, m = g->mass_kg;
+    memset(out, 0, sizeof *out);
+    out->q_d[0] = 1.0f;
+    if (cmd->mode == CTL_IDLE) {
+        memcpy(out->q_d, s->q_bw, sizeof out->q_d);
+        c->last_mode = CTL_IDLE;
+        return;
+    }
+    float r[3][3], u_b[3] = {act->thrust_axis_b[0], act->thrust_axis_b[1], act->thrust_axis_b[2]};
+    quat_to_rotm_f(s->q_bw, r);
+    float u_w[3];
+    mat3_mul_vec_f(r, u_b, u_w);
+
+    /* airborne: climbed off the take-off height (or pushing hard without position) */
+    if (!c->airborne) {
+        float t_pred = vec3_dot_f(fb->force_pred_b_n, u_b);
+        if ((s->pos_ok && s->p_w_m[2] > c->z_takeoff_m + 0.15f) || t_pred > 1.3f * m * G_F) c->airborne = 1;
+    }
+    dob_update(c, s, fb);
+    float d_w[3];
+    mat3_mul_vec_f(r, c->dob_f_b, d_w);
+
+    int full = act->force_rank >= 3;
+    int position_like = cmd->mode == CTL_POSITION || cmd->mode == CTL_LAND || cmd->mode == CTL_LAND_BLIND;
+    float f_w[3] = {0.0f, 0.0f, 0.0f};
+    uint8_t force_unmet = fb->unmet_axes & 0x07u, torque_unmet = fb->unmet_axes & 0x38u;
+
+    if (cmd->mode == CTL_POSITION || cmd->mode == CTL_LAND) {
+        float a_ref[3] = {0.0f, 0.0f, 0.0f};
+        if (!c->ref_init || c->last_mode == CTL_IDLE || c->last_mode == CTL_ATTITUDE ||
+            c->last_mode == CTL_RATE || c->last_mode == CTL_LAND_BLIND) {
+            memcpy(c->ref_p, s->p_w_m, sizeof c->ref_p);
+            memcpy(c->ref_v, s->v_w_m_s, sizeof c->ref_v);
+            c->ref_init = 1;
+        }
+        if (cmd->mode == CTL_LAND) {
+            if (c->last_mode != CTL_LAND) c->land_z_m = c->ref_p[2];
+            c->land_z_m -= g->v_land_m_s * dt;
+            if (c->land_z_m < s->p_w_m[2] - 1.0f) c->land_z_m = s->p_w_m[2] - 1.0f;
+            c->ref_p[2] = c->land_z_m;
+            c->ref_v[0] = c->ref_v[1] = 0.0f;
+            c->ref_v[2] = -g->v_land_m_s;
+        } else if (cmd->waypoint) {
+            ref_waypoint(c, cmd->p_w_m, a_ref);
+        } else {
+            memcpy(c->ref_p, cmd->p_w_m, sizeof c->ref_p);
+            memcpy(c->ref_v, cmd->v_w_m_s, sizeof c->ref_v);
+            memcpy(a_ref, cmd->a_w_m_s2, sizeof a_ref);
+        }
+        float a[3];
+        int clipped = 0;
+        for (int k = 0; k < 3; k++) {
+            float ep = s->p_w_m[k] - c->ref_p[k], ev = s->v_w_m_s[k] - c->ref_v[k];
+            a[k] = a_ref[k] - g->k_pos[k] * ep - g->k_vel[k] * ev - c->pos_int[k];
+        }
+        float ah = fm_sqrtf(a[0] * a[0] + a[1] * a[1]);
+        if (ah > g->a_xy_max_m_s2) {
+            a[0] *= g->a_xy_max_m_s2 / ah; a[1] *= g->a_xy_max_m_s2 / ah;
+            clipped = 1;
+        }
+        if (a[2] > g->a_up_max_m_s2) { a[2] = g->a_up_max_m_s2; clipped = 1; }
+        if (a[2] < -g->a_down_max_m_s2) { a[2] = -g->a_down_max_m_s2; clipped = 1; }
+        if (c->airborne && !force_unmet && !clipped) {
+            for (int k = 0; k < 3; k++) {
+                float ep = s->p_w_m[k] - c->ref_p[k];
+                c->pos_int[k] = clampf(c->pos_int[k] + dt * g->k_pos_i[k] * ep, -g->pos_int_max_m_s2,
+                                       g->pos_int_max_m_s2);
+            }
+        }
+        for (int k = 0; k < 3; k++) f_w[k] = m * a[k] - d_w[k];
+        f_w[2] += m * G_F;
+    } else if (cmd->mode == CTL_LAND_BLIND) {
+        /* no position: level, descend at v_land on the dead-reckoned vertical speed */
+        float az = -g->k_vel[2] * (s->v_w_m_s[2] + g->v_land_m_s);
+        az = clampf(az, -g->a_down_max_m_s2, g->a_up_max_m_s2);
+        f_w[2] = m * (az + G_F) - d_w[2];
+    }
+
+    /* the attitude to turn to and the body force to ask for */
+    float q_d[4], f_b[3] = {0.0f, 0.0f, 0.0f};
+    if (position_like) {
+        float f_rb[3];
+        mat3_tmul_vec_f(r, f_w, f_rb);
+        if (full) {
+            if (cmd->use_q && cmd->mode == CTL_POSITION) memcpy(q_d, cmd->q_bw, sizeof q_d);
+            else yaw_quat(cmd->yaw_rad, q_d);
+            memcpy(f_b, f_rb, sizeof f_b);
+        } else {
+            /* Lee et al.: thrust axis along F^w (tilt limited), heading from yaw */
+            float b3[3] = {f_w[0], f_w[1], f_w[2]};
+            float n = vec3_norm_f(b3);
+            if (!(n > 1e-3f * m * G_F)) { b3[0] = 0.0f; b3[1] = 0.0f; b3[2] = 1.0f; n = 1.0f; }
+            for (int k = 0; k < 3; k++) b3[k] /= n;
+            float ct = fm_cosf(g->tilt_max_rad);
+            if (b3[2] < ct) {
+                float h = fm_sqrtf(b3[0] * b3[0] + b3[1] * b3[1]);
+                float st = fm_sinf(g->tilt_max_rad);
+                if (h > 1e-6f) { b3[0] *= st / h; b3[1] *= st / h; } else { b3[0] = 0.0f; b3[1] = 0.0f; }
+                b3[2] = ct;
+            }
+            float b1c[3] = {fm_cosf(cmd->yaw_rad), fm_sinf(cmd->yaw_rad), 0.0f}, b2[3], b1[3];
+            vec3_cross_f(b3, b1c, b2);
+            float n2 = vec3_norm_f(b2);
+            if (n2 < 1e-4f) { b2[0] = 0.0f; b2[1] = 1.0f; b2[2] = 0.0f; n2 = 1.0f; }
+            for (int k = 0; k < 3; k++) b2[k] /= n2;
+            vec3_cross_f(b2, b3, b1);
+            float rc[3][3], rd[3][3];
+            for (int k = 0; k < 3; k++) { rc[k][0] = b1[k]; rc[k][1] = b2[k]; rc[k][2] = b3[k]; }
+            /* R_d = R_c rot0^T so that R_d u = b3 */
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++)
+                    rd[i][j] = rc[i][0] * c->rot0[j][0] + rc[i][1] * c->rot0[j][1] + rc[i][2] * c->rot0[j][2];
+            quat_from_rotm(rd, q_d);
+            /* the reachable part of R^T F^w: its projection on the force basis */
+            for (int i = 0; i < act->force_rank; i++) {
+                float p = vec3_dot_f(act->force_basis_b[i], f_rb);
+                for (int k = 0; k < 3; k++) f_b[k] += p * act->force_basis_b[i][k];
+            }
+            float t = vec3_dot_f(f_b, u_b), t_min = c->airborne ? g->thrust_min_frac * m * G_F : 0.0f;
+            if (t < t_min)
+                for (int k = 0; k < 3; k++) f_b[k] += (t_min - t) * u_b[k];
+        }
+    } else {
+        /* stick modes: thrust along u from the throttle */
+        float t = clampf(cmd->throttle, 0.0f, 1.0f) * act->thrust_max_n;
+        for (int k = 0; k < 3; k++) f_b[k] = t * u_b[k];
+        mat3_mul_vec_f(r, f_b, f_w);
+        if (cmd->mode == CTL_ATTITUDE) memcpy(q_d, cmd->q_bw, sizeof q_d);
+        else memcpy(q_d, s->q_bw, sizeof q_d);
+    }
+    quat_normalize_f(q_d);
+
+    /* attitude error, tilt about axes normal to u, heading about u */
+    float qc[4], qe[4];
+    quat_conj_f(s->q_bw, qc);
+    quat_mul_f(qc, q_d, qe);
+    if (qe[0] < 0.0f) { qe[0] = -qe[0]; qe[1] = -qe[1]; qe[2] = -qe[2]; qe[3] = -qe[3]; }
+    float ut[3], q_red[4], q_redc[4], q_yaw[4];
+    quat_rotate_f(qe, u_b, ut);
+    quat_arc(u_b, ut, q_red);
+    quat_conj_f(q_red, q_redc);
+    quat_mul_f(q_redc, qe, q_yaw);
+    if (q_yaw[0] < 0.0f) { q_yaw[1] = -q_yaw[1]; q_yaw[2] = -q_yaw[2]; q_yaw[3] = -q_yaw[3]; }
+    float e_tilt[3] = {2.0f * q_red[1], 2.0f * q_red[2], 2.0f * q_red[3]};
+    float yaw_along = 2.0f * vec3_dot_f(&q_yaw[1], u_b);
+    float tilt_sin = clampf(vec3_norm_f(&q_red[1]), 0.0f, 1.0f);
+    out->att_err_rad = full ? 2.0f * fm_asinf(clampf(vec3_norm_f(&qe[1]), 0.0f, 1.0f))
+                            : 2.0f * fm_asinf(tilt_sin);
+
+    /* wanted angular acceleration: body axes x, y take the tilt gains, u the heading gain */
+    float alpha[3], w_d[3] = {0.0f, 0.0f, 0.0f};
+    if (cmd->mode == CTL_RATE) {
+        for (int k = 0; k < 3; k++)
+            w_d[k] = clampf(cmd->rate_b_rad_s[k], -g->rate_max_rad_s, g->rate_max_rad_s);
+    }
+    float w_err[3];
+    for (int k = 0; k < 3; k++) w_err[k] = w_d[k] - s->w_b_rad_s[k];
+    float w_err_u = vec3_dot_f(w_err, u_b);
+    for (int k = 0; k < 3; k++) {
+        float e_r = 0.0f;
+        if (cmd->mode != CTL_RATE) e_r = g->k_att[0] * e_tilt[k] + g->k_att[2] * yaw_along * u_b[k];
+        float w_perp = w_err[k] - w_err_u * u_b[k];
+        alpha[k] = e_r + g->k_rate[0] * w_perp + g->k_rate[2] * w_err_u * u_b[k] + c->att_int[k];
+    }
+    if (c->airborne && !torque_unmet && cmd->mode != CTL_RATE) {
+        for (int k = 0; k < 3; k++) {
+            float e_i = g->k_att_i[0] * e_tilt[k] + g->k_att_i[2] * yaw_along * u_b[k];
+            c->att_int[k] = clampf(c->att_int[k] + dt * e_i, -g->att_int_max_rad_s2, g->att_int_max_rad_s2);
+        }
+    }
+    float tau[3], iw[3], wxiw[3];
+    mat3_mul_vec_f(g->inertia, alpha, tau);
+    mat3_mul_vec_f(g->inertia, s->w_b_rad_s, iw);
+    vec3_cross_f(s->w_b_rad_s, iw, wxiw);
+    for (int k = 0; k < 3; k++) tau[k] += wxiw[k] - c->dob_tau_b[k];
+
+    memcpy(out->force_b_n, f_b, sizeof f_b);
+    memcpy(out->torque_b_nm, tau, sizeof tau);
+    memcpy(out->q_d, q_d, sizeof q_d);
+    memcpy(out->ref_p_w_m, c->ref_p, sizeof c->ref_p);
+    memcpy(out->ref_v_w_m_s, c->ref_v, sizeof c->ref_v);
+    memcpy(out->f_w_n, f_w, sizeof f_w);
+    c->last_mode = cmd->mode;
+}

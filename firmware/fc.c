@@ -1,0 +1,322 @@
+/* firmware/fc.c - one control period of the flight stack (fc.h has the order). */
+#include <string.h>
+#include "firmware/fc.h"
+#include "model/config.h"
+
+#define G_F ((float)AR_GRAVITY_M_S2)
+
+static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+static int finite_n(const float *v, int n)
+{
+    for (int i = 0; i < n; i++)
+        if (!fm_isfinitef(v[i])) return 0;
+    return 1;
+}
+
+void fc_cmd_neutral(fc_cmd_t *c)
+{
+    memset(c, 0, sizeof *c);
+    c->mode = FC_MODE_POSITION;
+    c->q_bw[0] = 1.0f;
+}
+
+/* numbers for a vehicle that will never arm (bad airframe): the estimator and
+ * the monitors still run and report */
+static void params_fallback(fc_params_t *p, const model_params_f *mp, float dt_s)
+{
+    model_params_f fake = *mp;
+    ctl_actuation_t act;
+    memset(&act, 0, sizeof act);
+    if (!(fake.mass_kg > 0.0f) || !fm_isfinitef(fake.mass_kg)) fake.mass_kg = 1.0f;
+    if (!(fake.vcc_v > 0.0f) || !fm_isfinitef(fake.vcc_v)) fake.vcc_v = 12.0f;
+    fake.j_rotor_kg_m2 = 3e-5f; fake.k_t = 0.01f; fake.r_motor_ohm = 0.1f; fake.kappa_m = 0.016f;
+    fake.c_lift = 1e-5f;
+    act.force_rank = 1;
+    act.thrust_axis_b[2] = 1.0f;
+    act.thrust_max_n = 2.0f * fake.mass_kg * G_F;
+    if (fc_params_default(p, &fake, &act, 500.0f, dt_s) != 0) memset(p, 0, sizeof *p);
+}
+
+int fc_init(fc_t *fc, const airframe_t *af, float dt_s)
+{
+    memset(fc, 0, sizeof *fc);
+    if (!(dt_s > 0.0f && dt_s < 0.1f)) dt_s = 0.001f;
+    fc->n = af->n_rotors > AR_MAX_ROTORS ? AR_MAX_ROTORS : (af->n_rotors < 0 ? 0 : af->n_rotors);
+    fc->esc_protocol = af->esc_protocol;
+    fc->pwm_min_us = (float)af->pwm_min_us;
+    fc->pwm_max_us = (float)af->pwm_max_us;
+    int ok = fc->n > 0 && model_params_from_airframe_f(&fc->mp, af) == 0;
+    float hover = 0.0f;
+    if (ok) {
+        tmpmix_init(&fc->mix, &fc->mp, (float)af->duty_min, (float)af->duty_max);
+        tmpmix_actuation(&fc->mix, &fc->mp, &fc->act, &hover);
+        ok = fc->act.torque_rank == 3 && fc->act.force_rank >= 1 &&
+             fc_params_default(&fc->prm, &fc->mp, &fc->act, hover, dt_s) == 0;
+    }
+    if (!ok) {
+        params_fallback(&fc->prm, &fc->mp, dt_s);
+        fc->act.thrust_axis_b[2] = 1.0f;
+        fc->act.force_rank = 1;
+        fc->act.force_basis_b[0][2] = 1.0f;
+    }
+    fc->ok = ok;
+    fc->prm.dt_s = dt_s;
+    fc->dt_us = (uint32_t)(dt_s * 1e6f + 0.5f);
+    est_init(&fc->est, &fc->prm.est);
+    ctl_init(&fc->ctl, &fc->prm.ctl, &fc->act);
+    fs_init(&fc->fs, &fc->prm.fs);
+    fs_sensors_init(&fc->sens);
+    rotor_observer_init(&fc->obs, fc->n, fc->prm.obs_gain, NULL);
+    tlm_queue_init(&fc->events);
+    fc->vcc_prev_v = fc->mp.vcc_v;
+    return ok ? 0 : -1;
+}
+
+static uint16_t esc_value_of(const fc_t *fc, float duty, int armed)
+{
+    /* TEMPORARY until mixer_t gives ESC values: DShot throttle 48..2047
+     * (0 = disarmed), analog pulses in microseconds */
+    float d = clampf(duty, 0.0f, 1.0f);
+    if (fc->esc_protocol >= AF_ESC_DSHOT150) return armed ? (uint16_t)(48.0f + d * 1999.0f + 0.5f) : 0;
+    float lo = 1000.0f, hi = 2000.0f;
+    if (fc->esc_protocol == AF_ESC_PWM && fc->pwm_max_us > fc->pwm_min_us) { lo = fc->pwm_min_us; hi = fc->pwm_max_us; }
+    if (fc->esc_protocol == AF_ESC_ONESHOT125) { lo = 125.0f; hi = 250.0f; }
+    if (fc->esc_protocol == AF_ESC_ONESHOT42) { lo = 41.67f; hi = 83.33f; }
+    if (fc->esc_protocol == AF_ESC_MULTISHOT) { lo = 5.0f; hi = 25.0f; }
+    return (uint16_t)(lo + (armed ? d : 0.0f) * (hi - lo) + 0.5f);
+}
+
+/* time of this period in ms, exact in integers (no float drift over hours) */
+static uint32_t fc_time_ms(const fc_t *fc)
+{
+    return (uint32_t)((uint64_t)fc->steps * fc->dt_us / 1000u);
+}
+
+static int cmd_valid(const fc_cmd_t *c)
+{
+    return c->mode < FC_MODE_COUNT && finite_n(c->p_w_m, 3) && finite_n(c->v_w_m_s, 3) &&
+           finite_n(c->a_w_m_s2, 3) && fm_isfinitef(c->yaw_rad) && finite_n(c->q_bw, 4) &&
+           finite_n(c->rate_b_rad_s, 3) && fm_isfinitef(c->throttle) &&
+           (c->q_bw[0] * c->q_bw[0] + c->q_bw[1] * c->q_bw[1] + c->q_bw[2] * c->q_bw[2] +
+            c->q_bw[3] * c->q_bw[3]) > 0.25f;
+}
+
+static void push_event(fc_t *fc, fc_output_t *out, uint8_t kind, uint8_t from, uint8_t to, uint8_t reason,
+                       uint32_t arg)
+{
+    tlm_event_t ev;
+    ev.t_ms = fc_time_ms(fc);
+    ev.kind = kind;
+    ev.from = from;
+    ev.to = to;
+    ev.reason = reason;
+    ev.arg = arg;
+    tlm_add_event(&out->tlm, &fc->events, &ev);
+}
+
+/* residual of the rotor observer below -(abs + rel phi) for fail_detect_s: failed */
+static void detect_failures(fc_t *fc, fc_output_t *out, int armed)
+{
+    const fc_params_t *p = &fc->prm;
+    float a = clampf(p->fail_lpf_rad_s * p->dt_s, 0.0f, 1.0f);
+    int n_failed = 0;
+    for (int i = 0; i < fc->n; i++) n_failed += (fc->failed_mask >> i) & 1u;
+    for (int i = 0; i < fc->n; i++) {
+        uint32_t bit = 1u << i;
+        if (!(fc->obs.measured_mask & bit)) continue;
+        fc->resid_lpf[i] += a * (fc->obs.residual_rad_s[i] - fc->resid_lpf[i]);
+        if (!armed || !fc->ctl.airborne || (fc->failed_mask & bit)) { fc->fail_s[i] = 0.0f; continue; }
+        float thr = p->fail_abs_rad_s + p->fail_rel * fc->obs.phi_rad_s[i];
+        fc->fail_s[i] = fc->resid_lpf[i] < -thr ? fc->fail_s[i] + p->dt_s : 0.0f;
+        if (fc->fail_s[i] >= p->fail_detect_s && n_failed + 3 < fc->n) {
+            fc->failed_mask |= bit;
+            n_failed++;
+            push_event(fc, out, TLM_EV_ROTOR_FAILED, fc->fs.state, fc->fs.state, FS_R_NONE, (uint32_t)i);
+        }
+    }
+}
+
+void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
+{
+    const fc_params_t *p = &fc->prm;
+    float dt = p->dt_s;
+    int n = fc->n;
+    memset(&out->tlm, 0, sizeof out->tlm);
+    out->n_rotors = n;
+    fc->steps++;
+
+    /* 1. sensor health */
+    uint32_t faults = fs_sensors_check(&fc->sens, &p->fs, in->gyro_rad_s, in->accel_m_s2, in->vbat_v);
+    int pos_sample = in->ext_pos_new && finite_n(in->ext_pos_w_m, 3) && fm_fabsf(in->ext_pos_w_m[0]) < 1e4f &&
+                     fm_fabsf(in->ext_pos_w_m[1]) < 1e4f && fm_fabsf(in->ext_pos_w_m[2]) < 1e4f;
+    if (in->ext_pos_new && !pos_sample) faults |= FS_SENS_POS_BAD;
+    float vcc = (faults & FS_SENS_VBAT) ? fc->mp.vcc_v : in->vbat_v;
+    vcc = fc->vcc_prev_v + clampf(100.0f * dt, 0.0f, 1.0f) * (vcc - fc->vcc_prev_v);
+    fc->vcc_prev_v = vcc;
+
+    /* 2. rotor observer: correct with measured speeds, watch the residual */
+    uint32_t valid = in->rotor_speed_valid & ((n >= 32) ? 0xffffffffu : ((1u << n) - 1u));
+    rotor_observer_correct(&fc->obs, in->rotor_speed_rad_s, valid);
+    detect_failures(fc, out, fs_is_armed(fc->fs.state));
+
+    /* 3. estimate */
+    int gyro_ok = !(faults & FS_SENS_GYRO_ANY), acc_ok = !(faults & FS_SENS_ACC_ANY);
+    if (gyro_ok) est_predict(&fc->est, in->gyro_rad_s, acc_ok ? in->accel_m_s2 : NULL, fc->fs.state == FS_DISARMED);
+    if (pos_sample) est_update_pos(&fc->est, in->ext_pos_w_m);
+    if (in->ext_vel_new && finite_n(in->ext_vel_w_m_s, 3)) est_update_vel(&fc->est, in->ext_vel_w_m_s);
+    if (in->ext_yaw_new && fm_isfinitef(in->ext_yaw_rad)) est_update_yaw(&fc->est, in->ext_yaw_rad);
+    int pos_ok = est_pos_ok(&fc->est);
+    if (fc->est.have_pos && !pos_ok) faults |= FS_SENS_POS_STALE;
+    if (faults & ~fc->faults_prev)
+        push_event(fc, out, TLM_EV_SENSOR, fc->fs.state, fc->fs.state, FS_R_NONE, faults & ~fc->faults_prev);
+    fc->faults_prev = faults;
+
+    /* 4. arming and failsafe */
+    const fc_cmd_t *cmd = &in->cmd;
+    int cmd_ok = cmd_valid(cmd);
+    fs_inputs_t fi;
+    memset(&fi, 0, sizeof fi);
+    fi.arm_request = cmd_ok ? cmd->arm : (fs_is_armed(fc->fs.state) ? 1 : 0);
+    fi.link_alive = cmd->link_alive && cmd_ok;
+    fi.airframe_ok = fc->ok;
+    fi.estimate_ready = fc->est.att_init;
+    fi.pos_ok = pos_ok;
+    fi.sensor_faults = faults;
+    fi.needs_position = cmd_ok && cmd->mode == FC_MODE_POSITION &&
+                        (fc->fs.state == FS_DISARMED || fc->fs.state == FS_ARMED);
+    if (cmd_ok && cmd->mode == FC_MODE_POSITION)
+        fi.thrust_low = cmd->p_w_m[2] <= fc->est.p_w_m[2] + 0.3f;
+    else
+        fi.thrust_low = cmd_ok && cmd->throttle <= p->arm_throttle_max;
+    float u_w[3];
+    quat_rotate_f(fc->est.q_bw, fc->act.thrust_axis_b, u_w);
+    fi.tilt_rad = fm_atan2f(fm_sqrtf(u_w[0] * u_w[0] + u_w[1] * u_w[1]), u_w[2]);
+    fi.att_error_rad = fc->att_err_prev;
+    float vn = vec3_norm_f(fc->est.v_w_m_s);
+    fi.landed = fc->thrust_up_prev_n < p->landed_thrust_frac * fc->mp.mass_kg * G_F && vn < p->landed_speed_m_s;
+    fs_event_t ev;
+    if (fs_step(&fc->fs, &fi, &ev))
+        push_event(fc, out, ev.from == ev.to ? TLM_EV_ARM_REFUSED : TLM_EV_STATE, (uint8_t)ev.from,
+                   (uint8_t)ev.to, (uint8_t)ev.reason, 0);
+    fs_state_t st = fc->fs.state;
+
+    ctl_state_t cs;
+    memcpy(cs.q_bw, fc->est.q_bw, sizeof cs.q_bw);
+    memcpy(cs.w_b_rad_s, fc->est.w_b_rad_s, sizeof cs.w_b_rad_s);
+    memcpy(cs.p_w_m, fc->est.p_w_m, sizeof cs.p_w_m);
+    memcpy(cs.v_w_m_s, fc->est.v_w_m_s, sizeof cs.v_w_m_s);
+    memcpy(cs.f_b_m_s2, fc->est.f_b_m_s2, sizeof cs.f_b_m_s2);
+    cs.pos_ok = pos_ok;
+    if (st != fc->state_prev) {
+        if (st == FS_ARMED && fc->state_prev == FS_DISARMED) {
+            ctl_reset(&fc->ctl, &cs);
+            fc->failed_mask = 0;
+            memset(fc->fail_s, 0, sizeof fc->fail_s);
+        }
+        if ((st == FS_HOLD) || (st == FS_LAND && fc->state_prev != FS_HOLD)) {
+            memcpy(fc->hold_p, fc->est.p_w_m, sizeof fc->hold_p);
+            fc->hold_yaw = est_yaw_of(fc->est.q_bw);
+        }
+        fc->state_prev = (uint8_t)st;
+    }
+
+    /* 5. controller */
+    ctl_cmd_t cc;
+    memset(&cc, 0, sizeof cc);
+    cc.q_bw[0] = 1.0f;
+    if (st == FS_DISARMED) {
+        cc.mode = CTL_IDLE;
+    } else if (st == FS_ARMED && cmd_ok) {
+        cc.yaw_rad = cmd->yaw_rad;
+        memcpy(cc.q_bw, cmd->q_bw, sizeof cc.q_bw);
+        cc.throttle = cmd->throttle;
+        if (cmd->mode == FC_MODE_POSITION) {
+            cc.mode = CTL_POSITION;
+            cc.waypoint = cmd->waypoint;
+            memcpy(cc.p_w_m, cmd->p_w_m, sizeof cc.p_w_m);
+            memcpy(cc.v_w_m_s, cmd->v_w_m_s, sizeof cc.v_w_m_s);
+            memcpy(cc.a_w_m_s2, cmd->a_w_m_s2, sizeof cc.a_w_m_s2);
+            cc.use_q = cmd->use_q;
+        } else if (cmd->mode == FC_MODE_ATTITUDE) {
+            cc.mode = CTL_ATTITUDE;
+        } else {
+            cc.mode = CTL_RATE;
+            memcpy(cc.rate_b_rad_s, cmd->rate_b_rad_s, sizeof cc.rate_b_rad_s);
+        }
+    } else if (st == FS_ARMED || st == FS_HOLD) {
+        /* hold where the link was lost (or the command went bad) */
+        if (st == FS_ARMED && !fc->cmd_bad_prev) {
+            memcpy(fc->hold_p, fc->est.p_w_m, sizeof fc->hold_p);
+            fc->hold_yaw = est_yaw_of(fc->est.q_bw);
+        }
+        cc.mode = pos_ok ? CTL_POSITION : CTL_LAND_BLIND;
+        cc.waypoint = 1;
+        memcpy(cc.p_w_m, fc->hold_p, sizeof cc.p_w_m);
+        cc.yaw_rad = fc->hold_yaw;
+    } else {
+        cc.mode = pos_ok ? CTL_LAND : CTL_LAND_BLIND;
+        cc.yaw_rad = fc->hold_yaw;
+    }
+    fc->cmd_bad_prev = (uint8_t)(st == FS_ARMED && !cmd_ok);
+    ctl_feedback_t fb;
+    memcpy(fb.force_pred_b_n, fc->force_pred_b, sizeof fb.force_pred_b_n);
+    memcpy(fb.torque_pred_b_nm, fc->torque_pred_b, sizeof fb.torque_pred_b_nm);
+    fb.unmet_axes = fc->unmet_prev;
+    ctl_out_t co;
+    ctl_step(&fc->ctl, &cc, &cs, &fb, &co);
+    fc->att_err_prev = st == FS_DISARMED ? 0.0f : co.att_err_rad;
+    fc->thrust_up_prev_n = co.f_w_n[2];
+
+    /* 6. mixer */
+    int armed = fs_is_armed(st);
+    tmpmix_out_t mo;
+    memset(&mo, 0, sizeof mo);
+    float wrench[6] = {co.force_b_n[0], co.force_b_n[1], co.force_b_n[2],
+                       co.torque_b_nm[0], co.torque_b_nm[1], co.torque_b_nm[2]};
+    if (armed) tmpmix_run(&fc->mix, &fc->mp, wrench, vcc, fc->obs.phi_rad_s, fc->failed_mask, dt, &mo);
+    for (int i = 0; i < n; i++) {
+        out->duty[i] = armed ? mo.duty[i] : 0.0f;
+        out->esc_value[i] = esc_value_of(fc, out->duty[i], armed);
+    }
+    for (int i = n; i < AR_MAX_ROTORS; i++) { out->duty[i] = 0.0f; out->esc_value[i] = 0; }
+    fc->unmet_prev = armed ? mo.unmet_axes : 0;
+
+    /* 7. predict the rotors over the coming period; the predicted actual wrench
+     * at the mid-period speeds feeds the next period's disturbance observer */
+    float phi0[AR_MAX_ROTORS], phim[AR_MAX_ROTORS];
+    memcpy(phi0, fc->obs.phi_rad_s, sizeof phi0);
+    rotor_observer_predict(&fc->obs, &fc->mp, out->duty, vcc, dt);
+    for (int i = 0; i < n; i++) phim[i] = 0.5f * (phi0[i] + fc->obs.phi_rad_s[i]);
+    model_wrench_f(&fc->mp, phim, out->duty, vcc, fc->force_pred_b, fc->torque_pred_b);
+
+    /* 8. telemetry */
+    fc_telemetry_t *t = &out->tlm;
+    t->t_ms = fc_time_ms(fc);
+    t->state = (uint8_t)st;
+    t->reason = (uint8_t)fc->fs.reason;
+    t->mode = cmd_ok ? cmd->mode : 0xff;
+    t->ctl_mode = (uint8_t)cc.mode;
+    t->sensor_faults = faults;
+    t->failed_rotors = fc->failed_mask;
+    t->unmet_axes = fc->unmet_prev;
+    t->saturated = armed ? mo.saturated : 0;
+    t->pos_ok = (uint8_t)pos_ok;
+    t->airborne = (uint8_t)fc->ctl.airborne;
+    memcpy(t->q_est, fc->est.q_bw, sizeof t->q_est);
+    memcpy(t->p_est_m, fc->est.p_w_m, sizeof t->p_est_m);
+    memcpy(t->v_est_m_s, fc->est.v_w_m_s, sizeof t->v_est_m_s);
+    memcpy(t->gyro_bias_rad_s, fc->est.gyro_bias_rad_s, sizeof t->gyro_bias_rad_s);
+    memcpy(t->ref_p_m, co.ref_p_w_m, sizeof t->ref_p_m);
+    memcpy(t->ref_v_m_s, co.ref_v_w_m_s, sizeof t->ref_v_m_s);
+    memcpy(t->q_d, co.q_d, sizeof t->q_d);
+    t->att_err_rad = fc->att_err_prev;
+    memcpy(t->wrench_wanted, wrench, sizeof wrench);
+    memcpy(t->wrench_achieved, mo.achieved, sizeof mo.achieved);
+    memcpy(t->dist_force_b_n, fc->ctl.dob_f_b, sizeof t->dist_force_b_n);
+    memcpy(t->dist_torque_b_nm, fc->ctl.dob_tau_b, sizeof t->dist_torque_b_nm);
+    t->vbat_v = vcc;
+    t->n_rotors = n;
+    memcpy(t->phi_est_rad_s, fc->obs.phi_rad_s, sizeof t->phi_est_rad_s);
+    memcpy(t->residual_rad_s, fc->resid_lpf, sizeof t->residual_rad_s);
+}

@@ -1,0 +1,107 @@
+/* firmware/fc.h - the flight stack as one step function.
+ *
+ * fc_step runs one control period: sensor samples and pilot/link commands in,
+ * ESC commands (duties and protocol values, from the mixer) and telemetry out.
+ * Inside, in order: sensor health checks; rotor observer correction with the
+ * measured speeds and motor-failure detection from its residual; attitude and
+ * position estimate; arming/failsafe state machine; controller (wanted body
+ * wrench); mixer (thrusts, duties, ESC values); rotor observer prediction and
+ * the predicted actual wrench for the next period's disturbance observer.
+ * SITL, PIL and the board call the same function. Float32 only, no heap, no
+ * globals, no libm, deterministic: the same inputs give the same bits. */
+#ifndef FIRMWARE_FC_H
+#define FIRMWARE_FC_H
+
+#include <stdint.h>
+#include "firmware/controller.h"
+#include "firmware/estimator.h"
+#include "firmware/failsafe.h"
+#include "firmware/fc_mixer_tmp.h"
+#include "firmware/params.h"
+#include "firmware/telemetry.h"
+#include "mixer/rotor_observer.h"
+#include "model/airframe.h"
+#include "model/model.h"
+
+typedef enum { FC_MODE_POSITION = 0, FC_MODE_ATTITUDE, FC_MODE_RATE, FC_MODE_COUNT } fc_mode_t;
+
+/* Pilot / ground-station commands, as the link last delivered them. */
+typedef struct {
+    uint8_t mode;               /* fc_mode_t */
+    uint8_t arm;                /* arm switch (arming needs its rising edge) */
+    uint8_t link_alive;         /* a valid command frame arrived recently (link layer) */
+    uint8_t waypoint;           /* position mode: 1 = p is a waypoint the onboard reference
+                                 * approaches; 0 = (p, v, a) is the setpoint itself */
+    float p_w_m[3], v_w_m_s[3], a_w_m_s2[3];
+    float yaw_rad;              /* heading (position mode) */
+    uint8_t use_q;              /* position mode, fully actuated: hold q_bw */
+    float q_bw[4];              /* attitude setpoint (attitude mode; see use_q) */
+    float rate_b_rad_s[3];      /* rate mode */
+    float throttle;             /* attitude/rate modes: [0, 1] of the thrust limit */
+} fc_cmd_t;
+
+typedef struct {
+    float gyro_rad_s[3];        /* body rate, rad/s */
+    float accel_m_s2[3];        /* specific force, body, m/s^2 (+g up at rest) */
+    uint8_t ext_pos_new;        /* a new external position sample this period */
+    float ext_pos_w_m[3];
+    uint8_t ext_vel_new;        /* a new external velocity sample */
+    float ext_vel_w_m_s[3];
+    uint8_t ext_yaw_new;        /* a new external heading sample */
+    float ext_yaw_rad;
+    uint32_t rotor_speed_valid; /* bit i: rotor_speed_rad_s[i] measured this period */
+    float rotor_speed_rad_s[AR_MAX_ROTORS];
+    float vbat_v;               /* battery (rail) voltage */
+    fc_cmd_t cmd;
+} fc_input_t;
+
+typedef struct {
+    int n_rotors;
+    float duty[AR_MAX_ROTORS];          /* [0, 1]: 0 when disarmed */
+    uint16_t esc_value[AR_MAX_ROTORS];  /* protocol value: DShot throttle (0 = disarmed,
+                                         * 48..2047) or analog pulse in us */
+    fc_telemetry_t tlm;
+} fc_output_t;
+
+typedef struct {
+    int ok;                     /* fc_init succeeded: the airframe can fly */
+    int n;
+    af_esc_protocol_t esc_protocol;
+    float pwm_min_us, pwm_max_us;
+    model_params_f mp;
+    fc_params_t prm;
+    ctl_actuation_t act;
+    estimator_t est;
+    controller_t ctl;
+    failsafe_t fs;
+    fs_sensors_t sens;
+    rotor_observer_t obs;
+    tmpmix_t mix;
+    uint32_t steps;
+    uint32_t dt_us;             /* control period in microseconds */
+    uint8_t cmd_bad_prev;
+    uint32_t failed_mask;
+    float resid_lpf[AR_MAX_ROTORS];
+    float fail_s[AR_MAX_ROTORS];
+    float duty_prev[AR_MAX_ROTORS];
+    float vcc_prev_v;
+    float force_pred_b[3], torque_pred_b[3];
+    uint8_t unmet_prev;
+    uint32_t faults_prev;
+    float att_err_prev, thrust_up_prev_n;
+    float hold_p[3], hold_yaw;
+    uint8_t state_prev;
+    tlm_queue_t events;
+} fc_t;
+
+/* Set up for an airframe with control period dt_s (e.g. 0.001). Returns 0,
+ * or -1 when the airframe cannot hover (the fc then stays disarmed and
+ * refuses to arm, reporting why). */
+int fc_init(fc_t *fc, const airframe_t *af, float dt_s);
+
+void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out);
+
+/* A command block with everything neutral (position mode, level, disarmed). */
+void fc_cmd_neutral(fc_cmd_t *c);
+
+#endif

@@ -1,0 +1,55 @@
+/* firmware/params.h - every tunable of the flight stack, with defaults derived
+ * from the airframe so that a new vehicle flies without hand tuning.
+ *
+ * The one design rule (params.c has the arithmetic): the attitude loop is
+ * placed from the actuator bandwidth, the position loop from the attitude
+ * loop, limits from the thrust and side-force authority.
+ *  tau_m   motor time constant at hover, rotor_time_constant_s_f (20-70 ms);
+ *          the mixer's lag compensation shortens the effective lag, so the
+ *          design uses tau_a = FC_LAG_FACTOR * tau_m.
+ *  attitude: tau_a s^3 + s^2 + K_w s + K_R (rotor lag, PD on the rigid body)
+ *          with a triple pole at s = -1/(3 tau_a): K_w = 1/(3 tau_a),
+ *          K_R = 1/(27 tau_a^2); heading (about the thrust axis): K_R/4, K_w/2.
+ *  position: PD with omega_p = FC_POS_OVER_ATT / (3 tau_a), damping 0.9,
+ *          K_i = 0.05 omega_p^3 (the disturbance observer does the heavy lifting).
+ *  estimator: Mahony k_P 0.5 rad/s, k_I 0.02 rad/s^2; position observer
+ *          poles at 3 rad/s; heading gain 0.5 1/s.
+ *  failsafe: link timeout 0.3 s, hold 3 s, crash 60 deg for 0.3 s, landed 0.5 s.
+ *  motor failure: residual below -(FC_FAIL_ABS + FC_FAIL_REL phi_pred) for
+ *          fail_detect_s = 15 ms. */
+#ifndef FIRMWARE_PARAMS_H
+#define FIRMWARE_PARAMS_H
+
+#include "firmware/controller.h"
+#include "firmware/estimator.h"
+#include "firmware/failsafe.h"
+#include "model/model.h"
+
+#define FC_LAG_FACTOR 0.5f
+#define FC_POS_OVER_ATT (1.0f / 6.0f)
+
+typedef struct {
+    float dt_s;
+    float hover_speed_rad_s;   /* mean rotor speed at hover */
+    float tau_motor_s;         /* rotor_time_constant_s_f at hover */
+    est_gains_t est;
+    ctl_gains_t ctl;
+    fs_cfg_t fs;
+    float obs_gain;            /* rotor observer correction gain L */
+    float fail_abs_rad_s;      /* motor-failure residual threshold, absolute part */
+    float fail_rel;            /* ... relative to the predicted speed */
+    float fail_lpf_rad_s;      /* residual low-pass */
+    float fail_detect_s;       /* residual beyond threshold this long = failed */
+    float landed_thrust_frac;  /* landed: thrust below this share of the weight ... */
+    float landed_speed_m_s;    /* ... and slower than this */
+    float arm_throttle_max;    /* attitude/rate modes: arm only below this throttle */
+} fc_params_t;
+
+/* Defaults for a vehicle. act: the controllable-directions summary
+ * (thrust_max_n, lateral_max_n, force_rank), hover_speed: mean rotor speed at
+ * hover. Returns 0, or -1 if the numbers make no flyable vehicle (NaN, zero
+ * mass, thrust below weight). */
+int fc_params_default(fc_params_t *p, const model_params_f *mp, const ctl_actuation_t *act,
+                      float hover_speed_rad_s, float dt_s);
+
+#endif

@@ -1,0 +1,78 @@
+/* host_sim/sensors.h - the simulated sensors the firmware sees in SITL: IMU
+ * (gyro and accelerometer with white noise and a constant bias per axis),
+ * external position (and heading) at a lower rate with noise, rotor-speed
+ * telemetry (bidirectional DShot eRPM) with relative noise, battery voltage.
+ *
+ * The accelerometer reads the specific force averaged over the last control
+ * period, f^b = R^T ((v^w(t) - v^w(t - dt)) / dt - g^w): exactly what the
+ * plant did, including external pushes, drag and ground contact, with no
+ * second copy of the force model. Noise is Gaussian-like: the sum of four
+ * 16-bit uniforms from one xoshiro256** draw, scaled to unit variance (bounded
+ * at +-3.46 sigma; cheap, and the same bits on every machine). The generator
+ * lives in the struct, seeded from --seed: the same seed gives the same run.
+ * Faults can be injected at a time (sensor failure tests and scenarios). */
+#ifndef HOST_SIM_SENSORS_H
+#define HOST_SIM_SENSORS_H
+
+#include <stdint.h>
+#include "firmware/fc.h"
+#include "host_sim/plant.h"
+
+typedef struct {
+    double gyro_noise_rad_s;      /* sigma per sample */
+    double gyro_bias_rad_s;       /* each axis' bias drawn uniformly in +-this */
+    double accel_noise_m_s2;
+    double accel_bias_m_s2;
+    double pos_rate_hz;           /* external position rate (0 = none) */
+    double pos_noise_m;
+    int yaw_enabled;              /* external heading with the position */
+    double yaw_noise_rad;
+    double rotor_rate_hz;         /* rotor-speed telemetry rate (0 = none) */
+    double rotor_noise_rel;       /* sigma as a share of the speed */
+    double rotor_noise_abs_rad_s; /* plus this */
+    double vbat_noise_v;
+} sensors_cfg_t;
+
+typedef enum {
+    SENS_FAULT_NONE = 0,
+    SENS_FAULT_GYRO_NAN,
+    SENS_FAULT_GYRO_RANGE,        /* reads far beyond full scale */
+    SENS_FAULT_GYRO_FROZEN,       /* repeats its last sample */
+    SENS_FAULT_ACCEL_NAN,
+    SENS_FAULT_ACCEL_FROZEN,
+    SENS_FAULT_ACCEL_RANGE,
+    SENS_FAULT_POS_LOST,          /* no more external position */
+    SENS_FAULT_VBAT_NAN,
+    SENS_FAULT_COUNT
+} sens_fault_t;
+
+typedef struct {
+    sensors_cfg_t cfg;
+    uint64_t rng[4];              /* xoshiro256** state */
+    double gyro_bias[3], accel_bias[3];
+    double v_w_prev[3];           /* world velocity at the previous sample */
+    double next_pos_s, next_rotor_s;
+    sens_fault_t fault;
+    double fault_t_s;
+    float last_gyro[3], last_acc[3];
+} sensors_t;
+
+/* Default noise (noise != 0) or ideal sensors with a 1-LSB dither (noise == 0:
+ * a real IMU never repeats exactly, and the frozen-sensor check relies on it). */
+void sensors_cfg_default(sensors_cfg_t *c, int noise);
+
+void sensors_init(sensors_t *s, const sensors_cfg_t *cfg, uint64_t seed, const plant_t *p);
+
+/* Sample everything for the control period that starts at the plant's time,
+ * dt_s after the previous call, into the sensor fields of *in (the commands
+ * are left alone). */
+void sensors_sample(sensors_t *s, const plant_t *p, double dt_s, fc_input_t *in);
+
+/* Inject a fault from time t_s on. */
+void sensors_set_fault(sensors_t *s, sens_fault_t f, double t_s);
+
+/* One standard-normal-like number (the generator above); exposed for tests. */
+double sensors_gauss(sensors_t *s);
+uint64_t sensors_next_u64(sensors_t *s);
+
+#endif

@@ -1,0 +1,71 @@
+/* host_sim/sitl.c - the lockstep runner (sitl.h). */
+#include <math.h>
+#include <string.h>
+#include "host_sim/sitl.h"
+
+void sitl_cfg_default(sitl_cfg_t *c)
+{
+    memset(c, 0, sizeof *c);
+    c->dt_s = 0.001;
+    c->substeps = 1;
+    plant_extras_parse("all", &c->extras);
+    sensors_cfg_default(&c->sensors, 1);
+    c->seed = 1;
+    c->ground = 1;
+}
+
+int sitl_init(sitl_t *s, const airframe_t *af, const sitl_cfg_t *cfg)
+{
+    memset(s, 0, sizeof *s);
+    s->cfg = *cfg;
+    if (s->cfg.substeps < 1) s->cfg.substeps = 1;
+    if (!(s->cfg.dt_s > 0)) s->cfg.dt_s = 0.001;
+    s->af = *af;
+    if (plant_init(&s->plant, af, &s->cfg.extras)) return -1;
+    fc_init(&s->fc, af, (float)s->cfg.dt_s);
+    sensors_init(&s->sens, &s->cfg.sensors, s->cfg.seed, &s->plant);
+    fc_cmd_neutral(&s->in.cmd);
+    s->on_ground = s->cfg.ground;
+    return 0;
+}
+
+/* the floor: below z = 0 the vehicle stops, sits level and keeps its heading */
+static int ground_clamp(plant_t *p)
+{
+    model_state_d *x = &p->x;
+    if (x->p_w_m[2] > 0.0) return 0;
+    double v_w[3];
+    quat_rotate_d(x->q_bw, x->v_b_m_s, v_w);
+    x->p_w_m[2] = 0.0;
+    if (v_w[2] < 0.0) {
+        memset(x->v_b_m_s, 0, sizeof x->v_b_m_s);
+        memset(x->w_b_rad_s, 0, sizeof x->w_b_rad_s);
+        double e[3];
+        quat_to_euler_zyx_d(x->q_bw, e);
+        x->q_bw[0] = cos(0.5 * e[2]);
+        x->q_bw[1] = 0.0;
+        x->q_bw[2] = 0.0;
+        x->q_bw[3] = sin(0.5 * e[2]);
+    }
+    return 1;
+}
+
+void sitl_step(sitl_t *s)
+{
+    double dt = s->cfg.dt_s;
+    sensors_sample(&s->sens, &s->plant, s->step == 0 ? dt : dt, &s->in);
+    fc_step(&s->fc, &s->in, &s->out);
+    double duty[AR_MAX_ROTORS];
+    for (int i = 0; i < s->plant.mp.n_rotors; i++) duty[i] = (double)s->out.duty[i];
+    plant_set_duty(&s->plant, duty);
+    double h = dt / s->cfg.substeps;
+    int grounded = 0;
+    for (int k = 0; k < s->cfg.substeps; k++) {
+        plant_step(&s->plant, h);
+        if (s->cfg.ground) grounded |= ground_clamp(&s->plant);
+    }
+    s->on_ground = grounded;
+    s->step++;
+    s->t_s = (double)s->step * dt;
+    s->plant.t_s = s->t_s; /* no drift of the clock over long runs */
+}

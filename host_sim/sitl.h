@@ -1,0 +1,55 @@
+/* host_sim/sitl.h - lockstep software-in-the-loop: the firmware's fc_step
+ * against the double-precision plant, one control period at a time.
+ *
+ * Each period (dt, 1 ms by default): the sensors sample the plant at the
+ * period's start, fc_step turns them (and the scenario's commands in
+ * s->in.cmd) into duties, and the plant integrates the period in `substeps`
+ * RK4 steps under those duties (held: the ESC's zero-order hold). A floor at
+ * z = 0 (optional) holds the vehicle when it sits or lands: the plant itself
+ * has no ground (DESIGN.md section 5), so the runner clamps the state after
+ * each substep: height 0, no downward velocity, no rates, level, heading kept.
+ * Nothing here is random except the sensors' seeded generator, so a seed
+ * fixes the run bit for bit. */
+#ifndef HOST_SIM_SITL_H
+#define HOST_SIM_SITL_H
+
+#include <stdint.h>
+#include "firmware/fc.h"
+#include "host_sim/plant.h"
+#include "host_sim/sensors.h"
+
+typedef struct {
+    double dt_s;                /* control period */
+    int substeps;               /* plant RK4 steps per period */
+    plant_extras_t extras;
+    sensors_cfg_t sensors;
+    uint64_t seed;
+    int ground;                 /* floor at z = 0 */
+} sitl_cfg_t;
+
+typedef struct {
+    sitl_cfg_t cfg;
+    airframe_t af;
+    plant_t plant;
+    sensors_t sens;
+    fc_t fc;
+    fc_input_t in;
+    fc_output_t out;
+    long step;
+    double t_s;
+    int on_ground;
+} sitl_t;
+
+/* Defaults: 1 ms control, 1 plant step per period, all plant extras, noisy
+ * sensors, seed 1, floor on. */
+void sitl_cfg_default(sitl_cfg_t *c);
+
+/* Set up at rest on the floor at the origin. Returns 0, or -1 if the plant
+ * refuses the airframe. fc_init's verdict is in s->fc.ok (a bad airframe still
+ * runs, disarmed). */
+int sitl_init(sitl_t *s, const airframe_t *af, const sitl_cfg_t *cfg);
+
+/* One control period. */
+void sitl_step(sitl_t *s);
+
+#endif
