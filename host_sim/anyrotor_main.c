@@ -11,6 +11,7 @@ typedef struct {
 
 static const command_t COMMANDS[] = {
     {"open-loop", cmd_open_loop, "the plant alone under constant duties (seed Section 4)"},
+    {"fly", cmd_fly, "the firmware flying the plant in lockstep (SITL) through a scenario"},
 };
 
 static void usage(FILE *f)

@@ -4,5 +4,6 @@
 #define HOST_SIM_COMMANDS_H
 
 int cmd_open_loop(int argc, char **argv);
+int cmd_fly(int argc, char **argv);
 
 #endif

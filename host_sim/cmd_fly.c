@@ -1,0 +1,222 @@
+/* host_sim/cmd_fly.c - `anyrotor fly`: the firmware (fc_step) flying the plant
+ * in lockstep (SITL) through one of the scenarios of host_sim/scenarios.c,
+ * printing its metrics; the log (--csv) and figure (--svg) on request.
+ * stdout depends only on the arguments (same seed, same bytes); the speed
+ * and progress lines go to stderr. */
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+#include "host_sim/airframe_file.h"
+#include "host_sim/cli.h"
+#include "host_sim/commands.h"
+#include "host_sim/fly_plot.h"
+#include "host_sim/scenarios.h"
+
+static void help(void)
+{
+    printf("usage: anyrotor fly --airframe F --scenario NAME [--duration S] [--seed N]\n"
+           "                    [--csv F] [--svg F] [--rate HZ] [--noise on|off] [--extras LIST]\n"
+           "                    [--substeps N] [--list]\n"
+           "  --airframe F    airframe file\n"
+           "  --scenario NAME one of the scenarios below\n"
+           "  --duration S    simulated seconds (default: the scenario's)\n"
+           "  --seed N        sensor noise seed (default 1); the same seed gives the same output\n"
+           "  --csv F         log (DESIGN.md columns, then reference, command, estimate, state...)\n"
+           "  --svg F         figure: trajectory against reference, attitude error, rotors, state\n"
+           "  --rate HZ       log rate, default 100\n"
+           "  --noise on|off  sensor noise and biases (default on; off leaves a 1-LSB IMU dither)\n"
+           "  --extras LIST   plant extras: all (default), none, or battery,esc,gyro,drag\n"
+           "  --substeps N    plant RK4 steps per 1 ms control period (default 1)\n"
+           "  --list          list the scenarios\n"
+           "scenarios:\n");
+    for (int i = 0; i < scenario_count(); i++)
+        printf("  %-14s %s\n", scenario_at(i)->name, scenario_at(i)->help);
+}
+
+static double wall_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+typedef struct {
+    int show;
+    double t_wall0, t_wall_last;
+} progress_t;
+
+static void progress(double t_s, double duration_s, void *ctx)
+{
+    progress_t *p = ctx;
+    if (!p->show) return;
+    double now = wall_s();
+    if (now - p->t_wall_last < 0.25 && t_s < duration_s) return;
+    p->t_wall_last = now;
+    fprintf(stderr, "\r  fly: t = %.0f / %.0f s", t_s, duration_s);
+    fflush(stderr);
+}
+
+static int parse_u64(const char *s, uint64_t *out)
+{
+    char *end;
+    errno = 0;
+    if (!s || !*s || *s == '-') return -1;
+    unsigned long long v = strtoull(s, &end, 10);
+    if (errno || *end) return -1;
+    *out = (uint64_t)v;
+    return 0;
+}
+
+int cmd_fly(int argc, char **argv)
+{
+    cli_opt_t opt[] = {{"--airframe", 1, NULL}, {"--scenario", 1, NULL}, {"--duration", 1, NULL},
+                       {"--seed", 1, NULL},     {"--csv", 1, NULL},      {"--svg", 1, NULL},
+                       {"--rate", 1, NULL},     {"--noise", 1, NULL},    {"--extras", 1, NULL},
+                       {"--substeps", 1, NULL}, {"--list", 0, NULL},     {"--help", 0, NULL}};
+    const size_t n_opt = sizeof opt / sizeof opt[0];
+    if (cli_parse("fly", argc, argv, opt, n_opt)) return 2;
+    if (cli_get(opt, n_opt, "--help")) { help(); return 0; }
+    if (cli_get(opt, n_opt, "--list")) {
+        for (int i = 0; i < scenario_count(); i++)
+            printf("%-14s %s\n", scenario_at(i)->name, scenario_at(i)->help);
+        return 0;
+    }
+    const char *af_path = cli_get(opt, n_opt, "--airframe");
+    const char *sc_name = cli_get(opt, n_opt, "--scenario");
+    if (!af_path || !sc_name) {
+        fprintf(stderr, "anyrotor fly: --airframe and --scenario are required (--help lists scenarios)\n");
+        return 2;
+    }
+    const scenario_t *sc = scenario_find(sc_name);
+    if (!sc) {
+        fprintf(stderr, "anyrotor fly: unknown scenario '%s'; one of:", sc_name);
+        for (int i = 0; i < scenario_count(); i++) fprintf(stderr, " %s", scenario_at(i)->name);
+        fprintf(stderr, "\n");
+        return 2;
+    }
+    sitl_cfg_t cfg;
+    sitl_cfg_default(&cfg);
+    double duration = 0.0, rate = 100.0, v;
+    const char *s;
+    if ((s = cli_get(opt, n_opt, "--duration")) && (cli_number(s, &duration) || !(duration > 0 && duration <= 1e6))) {
+        fprintf(stderr, "anyrotor fly: --duration must be a number of seconds in (0, 1e6]\n");
+        return 2;
+    }
+    if ((s = cli_get(opt, n_opt, "--seed")) && parse_u64(s, &cfg.seed)) {
+        fprintf(stderr, "anyrotor fly: --seed must be a non-negative integer\n");
+        return 2;
+    }
+    if ((s = cli_get(opt, n_opt, "--rate")) && (cli_number(s, &rate) || !(rate > 0 && rate <= 1000))) {
+        fprintf(stderr, "anyrotor fly: --rate must be in (0, 1000] Hz\n");
+        return 2;
+    }
+    if ((s = cli_get(opt, n_opt, "--noise"))) {
+        if (strcmp(s, "on") == 0) sensors_cfg_default(&cfg.sensors, 1);
+        else if (strcmp(s, "off") == 0) sensors_cfg_default(&cfg.sensors, 0);
+        else { fprintf(stderr, "anyrotor fly: --noise must be on or off\n"); return 2; }
+    }
+    if ((s = cli_get(opt, n_opt, "--extras")) && plant_extras_parse(s, &cfg.extras)) {
+        fprintf(stderr, "anyrotor fly: --extras: expected none, all or a list of battery,esc,gyro,drag\n");
+        return 2;
+    }
+    if ((s = cli_get(opt, n_opt, "--substeps"))) {
+        if (cli_number(s, &v) || !(v >= 1 && v <= 100) || v != (double)(int)v) {
+            fprintf(stderr, "anyrotor fly: --substeps must be an integer in 1..100\n");
+            return 2;
+        }
+        cfg.substeps = (int)v;
+    }
+    airframe_t af;
+    char err[256];
+    if (airframe_load(af_path, &af, err, sizeof err)) {
+        fprintf(stderr, "anyrotor fly: %s\n", err);
+        return 1;
+    }
+    sitl_t *sim = malloc(sizeof *sim);
+    if (!sim) { fprintf(stderr, "anyrotor fly: out of memory\n"); return 1; }
+    if (sitl_init(sim, &af, &cfg)) {
+        fprintf(stderr, "anyrotor fly: %s: the plant refuses this airframe (singular inertia)\n", af_path);
+        free(sim);
+        return 1;
+    }
+    if (!sim->fc.ok)
+        fprintf(stderr, "anyrotor fly: warning: %s cannot hover by the mixer's numbers; the firmware "
+                        "will refuse to arm\n", af_path);
+    const char *csv = cli_get(opt, n_opt, "--csv"), *svg = cli_get(opt, n_opt, "--svg");
+    flight_log_t log;
+    flight_log_init(&log);
+    int want_log = csv || svg;
+    if (want_log) scen_log_add_cols(&log, af.n_rotors);
+
+    scen_result_t res;
+    progress_t pr = {0, 0, 0};
+    double dur = duration > 0 ? duration : sc->duration_s;
+    pr.show = isatty(2) || dur > 300.0;
+    pr.t_wall0 = pr.t_wall_last = wall_s();
+    double w0 = wall_s();
+    if (scenario_run(sc, sim, duration, want_log ? &log : NULL, rate, &res, progress, &pr)) {
+        fprintf(stderr, "anyrotor fly: out of memory for the log\n");
+        flight_log_free(&log);
+        free(sim);
+        return 1;
+    }
+    double wall = wall_s() - w0;
+    if (pr.show) fprintf(stderr, "\n");
+    if (!res.applicable) {
+        printf("fly %s %s: not applicable: %s\n", af.name, sc->name, res.why);
+        flight_log_free(&log);
+        free(sim);
+        return 3;
+    }
+    printf("fly %s %s: %.6g s, seed %llu, control %.0f Hz, plant %d RK4 step(s) per period, noise %s\n",
+           af.name, sc->name, res.duration_s, (unsigned long long)cfg.seed, 1.0 / cfg.dt_s, cfg.substeps,
+           cfg.sensors.pos_noise_m > 0 ? "on" : "off");
+    printf("  position error vs reference  rms %.4f m  max %.4f m   (from t = %.0f s)\n", res.pos_rms_m,
+           res.pos_max_m, SCEN_T0);
+    printf("  attitude error vs wanted     rms %.3f deg  max %.3f deg\n", res.att_rms_deg, res.att_max_deg);
+    printf("  saturated                    %.2f %% of the time\n", 100.0 * res.sat_share);
+    printf("  energy drawn                 %.1f J\n", res.energy_j);
+    for (int i = 0; i < res.n_items; i++)
+        printf("  %-28s %.4g %s\n", res.items[i].name, res.items[i].value, res.items[i].unit);
+    printf("  events:\n");
+    for (int i = 0; i < res.n_events; i++) {
+        const scen_event_t *e = &res.events[i];
+        if (e->kind == TLM_EV_STATE)
+            printf("    t = %7.3f s  %s -> %s (%s)\n", e->t_s, fs_state_name(e->from), fs_state_name(e->to),
+                   fs_reason_name(e->reason));
+        else if (e->kind == TLM_EV_ARM_REFUSED)
+            printf("    t = %7.3f s  arm %s\n", e->t_s, fs_reason_name(e->reason));
+        else if (e->kind == TLM_EV_ROTOR_FAILED)
+            printf("    t = %7.3f s  rotor %u declared failed, re-allocated without it\n", e->t_s, e->arg + 1);
+        else
+            printf("    t = %7.3f s  sensor fault bits 0x%x\n", e->t_s, e->arg);
+    }
+    printf("  final state                  %s%s\n", fs_state_name(res.final_state), res.crashed ? " (crashed)" : "");
+    fprintf(stderr, "fly: %.1f s simulated in %.3f s wall (%.0fx real time)\n", res.duration_s, wall,
+            wall > 0 ? res.duration_s / wall : 0.0);
+    int rc = 0;
+    if (csv) {
+        if (flight_log_write_csv(&log, csv)) {
+            fprintf(stderr, "anyrotor fly: cannot write %s: %s\n", csv, strerror(errno));
+            rc = 1;
+        } else {
+            printf("  wrote %s\n", csv);
+        }
+    }
+    if (svg) {
+        char title[128];
+        snprintf(title, sizeof title, "%s, %s (seed %llu)", af.name, sc->name, (unsigned long long)cfg.seed);
+        if (fly_plot(&log, af.n_rotors, title, svg)) {
+            fprintf(stderr, "anyrotor fly: cannot write %s: %s\n", svg, strerror(errno));
+            rc = 1;
+        } else {
+            printf("  wrote %s\n", svg);
+        }
+    }
+    flight_log_free(&log);
+    free(sim);
+    return rc;
+}

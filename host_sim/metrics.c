@@ -1,0 +1,66 @@
+/* host_sim/metrics.c - on-line flight metrics (metrics.h). */
+#include <math.h>
+#include <string.h>
+#include "host_sim/metrics.h"
+#include "model/model.h"
+
+void metric_err_add(metric_err_t *m, double e)
+{
+    m->sum_sq += e * e;
+    if (!(e <= m->max)) m->max = e; /* NaN propagates into max */
+    m->n++;
+}
+
+double metric_err_rms(const metric_err_t *m) { return m->n ? sqrt(m->sum_sq / (double)m->n) : 0.0; }
+
+void settle_begin(settle_t *s, double t_start, const double *target, int dims, double tol)
+{
+    memset(s, 0, sizeof *s);
+    s->active = 1;
+    s->t_start = t_start;
+    s->tol = tol;
+    s->dims = dims == 3 ? 3 : 1;
+    for (int k = 0; k < s->dims; k++) s->target[k] = target[k];
+    s->t_last_out = t_start - 1.0;
+}
+
+double settle_update(settle_t *s, double t, const double *x)
+{
+    if (!s->active) return s->err_last;
+    double e2 = 0.0;
+    for (int k = 0; k < s->dims; k++) {
+        double d = x[k] - s->target[k];
+        e2 += d * d;
+    }
+    double e = sqrt(e2);
+    if (!(e <= s->tol)) s->t_last_out = t;
+    if (!(e <= s->err_max)) s->err_max = e;
+    s->err_last = e;
+    return e;
+}
+
+double settle_time(const settle_t *s, double dt)
+{
+    if (!(s->err_last <= s->tol)) return -1.0;
+    if (s->t_last_out < s->t_start) return 0.0;
+    return s->t_last_out + dt - s->t_start;
+}
+
+void settle_end(settle_t *s) { s->active = 0; }
+
+double quat_angle_between(const double a[4], const double b[4])
+{
+    double d = fabs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]);
+    if (d > 1.0) d = 1.0;
+    /* 2 acos(d), via atan2 for accuracy near 0 */
+    return 2.0 * atan2(sqrt(fmax(0.0, 1.0 - d * d)), d);
+}
+
+double axis_angle_between(const double a[4], const double b[4], const double u[3])
+{
+    double ua[3], ub[3], c[3];
+    quat_rotate_d(a, u, ua);
+    quat_rotate_d(b, u, ub);
+    vec3_cross_d(ua, ub, c);
+    return atan2(vec3_norm_d(c), vec3_dot_d(ua, ub));
+}

@@ -1,0 +1,518 @@
+/* host_sim/scenarios.c - the fly scenarios and their metrics (scenarios.h). */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include "host_sim/scenarios.h"
+
+#define DEG (3.14159265358979323846 / 180.0)
+#define PI_D 3.14159265358979323846
+
+/* ---- helpers shared by the scenarios ---- */
+
+static void item(scen_run_t *r, const char *name, double value, const char *unit)
+{
+    scen_result_t *res = r->res;
+    if (res->n_items >= SCEN_MAX_ITEMS) return;
+    scen_item_t *it = &res->items[res->n_items++];
+    snprintf(it->name, sizeof it->name, "%s", name);
+    snprintf(it->unit, sizeof it->unit, "%s", unit);
+    it->value = value;
+}
+
+double scen_item(const scen_result_t *r, const char *name)
+{
+    for (int i = 0; i < r->n_items; i++)
+        if (strcmp(r->items[i].name, name) == 0) return r->items[i].value;
+    return NAN;
+}
+
+static fc_cmd_t *cmd_of(scen_run_t *r) { return &r->s->in.cmd; }
+
+/* disarmed until SCEN_T_ARM, then armed; (0,0,0) until take-off, then (0,0,H0) */
+static void base_cmd(scen_run_t *r, double t)
+{
+    fc_cmd_t *c = cmd_of(r);
+    c->link_alive = 1;
+    c->mode = FC_MODE_POSITION;
+    c->waypoint = 1;
+    c->arm = t >= SCEN_T_ARM;
+    c->use_q = 0;
+    c->q_bw[0] = 1.0f; c->q_bw[1] = c->q_bw[2] = c->q_bw[3] = 0.0f;
+    c->yaw_rad = 0.0f;
+    memset(c->v_w_m_s, 0, sizeof c->v_w_m_s);
+    memset(c->a_w_m_s2, 0, sizeof c->a_w_m_s2);
+    c->p_w_m[0] = c->p_w_m[1] = 0.0f;
+    c->p_w_m[2] = t >= SCEN_T_TAKEOFF ? (float)SCEN_H0 : 0.0f;
+}
+
+static void set_p(scen_run_t *r, double x, double y, double z)
+{
+    fc_cmd_t *c = cmd_of(r);
+    c->p_w_m[0] = (float)x; c->p_w_m[1] = (float)y; c->p_w_m[2] = (float)z;
+}
+
+static int at(double t, double t_event, double dt) { return t >= t_event - 1e-9 && t < t_event + dt - 1e-9; }
+
+static void settle_pos(scen_run_t *r, int k, double t, double x, double y, double z, double tol)
+{
+    double p[3] = {x, y, z};
+    settle_begin(&r->st[k], t, p, 3, tol);
+    r->st_kind[k] = SETTLE_POS;
+}
+
+static double hover_throttle(scen_run_t *r, double tilt_rad)
+{
+    const fc_t *fc = &r->s->fc;
+    return fc->mp.mass_kg * AR_GRAVITY_M_S2 / (fc->act.thrust_max_n * cos(tilt_rad));
+}
+
+static void quat_roll(double roll, double q[4])
+{
+    q[0] = cos(0.5 * roll); q[1] = sin(0.5 * roll); q[2] = 0.0; q[3] = 0.0;
+}
+
+static double horiz_dist(const double p[3], double x, double y)
+{
+    return sqrt((p[0] - x) * (p[0] - x) + (p[1] - y) * (p[1] - y));
+}
+
+/* ---- the scenarios ---- */
+
+static void hover_tick(scen_run_t *r, double t) { base_cmd(r, t); }
+static void hover_finish(scen_run_t *r) { (void)r; }
+
+static void tl_tick(scen_run_t *r, double t)
+{
+    double dt = r->s->cfg.dt_s;
+    base_cmd(r, t);
+    if (t >= SCEN_T_TAKEOFF) set_p(r, 0, 0, 1.5);
+    if (at(t, SCEN_T_TAKEOFF, dt)) settle_pos(r, 0, t, 0, 0, 1.5, 0.1);
+    if (t >= 8.0) set_p(r, 0, 0, 0);
+    if (at(t, 8.0, dt)) {
+        r->v[2] = settle_time(&r->st[0], dt);
+        settle_end(&r->st[0]);
+        settle_pos(r, 1, t, 0, 0, 0, 0.05);
+        r->v[1] = 0;
+    }
+    if (t >= 13.0) cmd_of(r)->arm = 0;
+    /* touchdown speed: fastest descent below 0.2 m while landing */
+    const model_state_d *x = &r->s->plant.x;
+    double vw[3];
+    quat_rotate_d(x->q_bw, x->v_b_m_s, vw);
+    if (t > 8.0 && x->p_w_m[2] < 0.2 && -vw[2] > r->v[1]) r->v[1] = -vw[2];
+}
+
+static void tl_finish(scen_run_t *r)
+{
+    double dt = r->s->cfg.dt_s;
+    item(r, "takeoff_settle_s", r->st[0].active ? settle_time(&r->st[0], dt) : r->v[2], "s");
+    item(r, "land_settle_s", settle_time(&r->st[1], dt), "s");
+    item(r, "touchdown_speed_m_s", r->v[1], "m/s");
+    item(r, "final_z_m", r->s->plant.x.p_w_m[2], "m");
+}
+
+/* a 3-D square: (2,0,1) (2,2,2) (0,2,2) (0,0,1), SCEN_WP_HOLD s each */
+#define SCEN_WP_HOLD 6.0
+static const double WP[4][3] = {{2, 0, 1}, {2, 2, 2}, {0, 2, 2}, {0, 0, 1}};
+
+static void wp_tick(scen_run_t *r, double t)
+{
+    double dt = r->s->cfg.dt_s;
+    base_cmd(r, t);
+    for (int i = 0; i < 4; i++) {
+        double t_i = SCEN_T0 + SCEN_WP_HOLD * i;
+        if (t >= t_i) set_p(r, WP[i][0], WP[i][1], WP[i][2]);
+        if (at(t, t_i, dt)) {
+            if (i > 0) {
+                r->v[i - 1] = settle_time(&r->st[i - 1], dt);
+                r->v[4 + i - 1] = r->st[i - 1].err_last;
+                settle_end(&r->st[i - 1]);
+            }
+            settle_pos(r, i, t, WP[i][0], WP[i][1], WP[i][2], 0.1);
+            r->v[8 + i] = 1; /* started */
+        }
+    }
+}
+
+static void wp_finish(scen_run_t *r)
+{
+    double dt = r->s->cfg.dt_s, worst_settle = 0.0, worst_err = 0.0;
+    int all = 1;
+    for (int i = 0; i < 4; i++) {
+        double ts, err;
+        if (r->st[i].active) { ts = settle_time(&r->st[i], dt); err = r->st[i].err_last; }
+        else { ts = r->v[i]; err = r->v[4 + i]; }
+        if (r->v[8 + i] == 0) { ts = -1; err = NAN; } /* run too short to reach it */
+        char name[40];
+        snprintf(name, sizeof name, "wp%d_settle_s", i + 1);
+        item(r, name, ts, "s");
+        snprintf(name, sizeof name, "wp%d_err_m", i + 1);
+        item(r, name, err, "m");
+        if (ts < 0) all = 0;
+        if (ts > worst_settle) worst_settle = ts;
+        if (!(err <= worst_err)) worst_err = err;
+    }
+    item(r, "settle_max_s", all ? worst_settle : -1.0, "s");
+    item(r, "reach_err_max_m", worst_err, "m");
+}
+
+/* figure eight: x = A sin(w t), y = A/2 sin(2 w t), period 10 s, A = 1.5 m */
+#define F8_A 1.5
+#define F8_PERIOD 10.0
+
+static void f8_tick(scen_run_t *r, double t)
+{
+    base_cmd(r, t);
+    if (t < SCEN_T0) return;
+    fc_cmd_t *c = cmd_of(r);
+    double w = 2 * PI_D / F8_PERIOD, tt = t - SCEN_T0;
+    double s1 = sin(w * tt), c1 = cos(w * tt), s2 = sin(2 * w * tt), c2 = cos(2 * w * tt);
+    c->waypoint = 0;
+    set_p(r, F8_A * s1, 0.5 * F8_A * s2, SCEN_H0);
+    c->v_w_m_s[0] = (float)(F8_A * w * c1);
+    c->v_w_m_s[1] = (float)(F8_A * w * c2);
+    c->a_w_m_s2[0] = (float)(-F8_A * w * w * s1);
+    c->a_w_m_s2[1] = (float)(-2.0 * F8_A * w * w * s2);
+}
+
+static void f8_finish(scen_run_t *r) { (void)r; }
+
+/* position step of 1 m (setpoint, not waypoint), then a 10 deg roll step in attitude mode */
+static void step_tick(scen_run_t *r, double t)
+{
+    double dt = r->s->cfg.dt_s;
+    base_cmd(r, t);
+    fc_cmd_t *c = cmd_of(r);
+    const double *p = r->s->plant.x.p_w_m;
+    if (t >= SCEN_T0) { set_p(r, 1, 0, SCEN_H0); c->waypoint = 0; }
+    if (at(t, SCEN_T0, dt)) { settle_pos(r, 0, t, 1, 0, SCEN_H0, 0.05); r->v[0] = 0; }
+    if (t >= SCEN_T0 && t < 12.0 && p[0] - 1.0 > r->v[0]) r->v[0] = p[0] - 1.0;
+    if (t >= 12.0 && t < 13.0) {
+        if (at(t, 12.0, dt)) {
+            r->v[1] = settle_time(&r->st[0], dt);
+            settle_end(&r->st[0]);
+            quat_roll(10.0 * DEG, r->q_cmd);
+            double zero = 0.0;
+            settle_begin(&r->st[1], t, &zero, 1, 1.0 * DEG);
+            r->st_kind[1] = SETTLE_ATT;
+        }
+        c->mode = FC_MODE_ATTITUDE;
+        for (int k = 0; k < 4; k++) c->q_bw[k] = (float)r->q_cmd[k];
+        c->throttle = (float)hover_throttle(r, 10.0 * DEG);
+    }
+    if (at(t, 13.0, dt)) { r->v[2] = settle_time(&r->st[1], dt); r->v[3] = r->st[1].err_last; settle_end(&r->st[1]); }
+    if (t >= 13.0) { c->waypoint = 1; set_p(r, 1, 0, SCEN_H0); }
+}
+
+static void step_finish(scen_run_t *r)
+{
+    item(r, "pos_step_settle_s", r->v[1], "s");
+    item(r, "pos_step_overshoot_m", r->v[0], "m");
+    item(r, "att_step_settle_s", r->v[2], "s");
+    item(r, "att_step_err_deg", r->v[3] / DEG, "deg");
+}
+
+/* fully actuated: hold 20 deg roll in place */
+static int full_only(scen_run_t *r, char *why, size_t n)
+{
+    if (r->s->fc.act.force_rank >= 3) return 1;
+    snprintf(why, n, "%s cannot push sideways without tilting (force rank %d < 3)", r->s->af.name,
+             r->s->fc.act.force_rank);
+    return 0;
+}
+
+static void tilt_tick(scen_run_t *r, double t)
+{
+    base_cmd(r, t);
+    if (t < SCEN_T0) return;
+    fc_cmd_t *c = cmd_of(r);
+    quat_roll(20.0 * DEG, r->q_cmd);
+    c->use_q = 1;
+    for (int k = 0; k < 4; k++) c->q_bw[k] = (float)r->q_cmd[k];
+    if (t >= SCEN_T0 + 3.0) {
+        const model_state_d *x = &r->s->plant.x;
+        double ea = quat_angle_between(x->q_bw, r->q_cmd);
+        double ep = sqrt(x->p_w_m[0] * x->p_w_m[0] + x->p_w_m[1] * x->p_w_m[1] +
+                         (x->p_w_m[2] - SCEN_H0) * (x->p_w_m[2] - SCEN_H0));
+        if (ea > r->v[0]) r->v[0] = ea;
+        if (ep > r->v[1]) r->v[1] = ep;
+        r->v[2] += ea * ea;
+        r->v[3] += ep * ep;
+        r->v[4] += 1;
+    }
+}
+
+static void tilt_finish(scen_run_t *r)
+{
+    double n = r->v[4] > 0 ? r->v[4] : 1;
+    item(r, "tilt_att_err_max_deg", r->v[0] / DEG, "deg");
+    item(r, "tilt_att_err_rms_deg", sqrt(r->v[2] / n) / DEG, "deg");
+    item(r, "tilt_pos_err_max_m", r->v[1], "m");
+    item(r, "tilt_pos_err_rms_m", sqrt(r->v[3] / n), "m");
+}
+
+/* one rotor cut at 7 s; then fly to (1,0,1) at 10 s and back to (0,0,1) at 14 s */
+#define MF_T_FAIL 7.0
+#define MF_ROTOR 0
+
+static int mf_applies(scen_run_t *r, char *why, size_t n)
+{
+    fc_t *fc = &r->s->fc;
+    if (fc->n < 5) {
+        snprintf(why, n, "%s has %d rotors: it cannot hover on %d", r->s->af.name, fc->n, fc->n - 1);
+        return 0;
+    }
+    /* can the mixer hold the hover wrench without the rotor? */
+    float w[6] = {0, 0, fc->mp.mass_kg * (float)AR_GRAVITY_M_S2, 0, 0, 0};
+    tmpmix_out_t o;
+    tmpmix_t probe = fc->mix;
+    tmpmix_run(&probe, &fc->mp, w, fc->mp.vcc_v, NULL, 1u << MF_ROTOR, 0.001f, &o);
+    if (o.unmet_axes & 0x1f) {
+        snprintf(why, n, "%s cannot hold the hover wrench without rotor %d (mixer)", r->s->af.name, MF_ROTOR + 1);
+        return 0;
+    }
+    return 1;
+}
+
+static void mf_tick(scen_run_t *r, double t)
+{
+    double dt = r->s->cfg.dt_s;
+    base_cmd(r, t);
+    if (at(t, MF_T_FAIL, dt)) { r->s->plant.motor_health[MF_ROTOR] = 0.0; r->v[2] = -1; }
+    if (t >= 10.0) set_p(r, 1, 0, SCEN_H0);
+    if (t >= 14.0) set_p(r, 0, 0, SCEN_H0);
+    if (at(t, 10.0, dt)) settle_pos(r, 0, t, 1, 0, SCEN_H0, 0.1);
+    if (at(t, 14.0, dt)) { r->v[3] = settle_time(&r->st[0], dt); r->v[4] = r->st[0].err_last; settle_end(&r->st[0]); settle_pos(r, 1, t, 0, 0, SCEN_H0, 0.1); }
+    const double *p = r->s->plant.x.p_w_m;
+    if (t >= MF_T_FAIL && t < 10.0) {
+        if (SCEN_H0 - p[2] > r->v[0]) r->v[0] = SCEN_H0 - p[2];
+        double h = horiz_dist(p, 0, 0);
+        if (h > r->v[1]) r->v[1] = h;
+    }
+    const fc_output_t *o = &r->s->out;
+    for (int e = 0; e < o->tlm.n_events; e++)
+        if (o->tlm.events[e].kind == TLM_EV_ROTOR_FAILED && r->v[2] < 0 && t >= MF_T_FAIL)
+            r->v[2] = t - MF_T_FAIL;
+}
+
+static void mf_finish(scen_run_t *r)
+{
+    double dt = r->s->cfg.dt_s;
+    item(r, "detect_s", r->v[2], "s");
+    item(r, "alt_loss_m", r->v[0], "m");
+    item(r, "horiz_exc_m", r->v[1], "m");
+    item(r, "wp1_settle_s", r->v[3], "s");
+    item(r, "wp1_err_m", r->v[4], "m");
+    item(r, "wp2_settle_s", settle_time(&r->st[1], dt), "s");
+    item(r, "wp2_err_m", r->st[1].err_last, "m");
+}
+
+/* external force pulse: (0.3, 0.15, 0.1) m g for 1 s from 7 s */
+#define GUST_T 7.0
+#define GUST_LEN 1.0
+
+static void gust_tick(scen_run_t *r, double t)
+{
+    double dt = r->s->cfg.dt_s;
+    base_cmd(r, t);
+    plant_t *p = &r->s->plant;
+    double mg = p->af.mass_kg * AR_GRAVITY_M_S2;
+    int on = t >= GUST_T && t < GUST_T + GUST_LEN;
+    p->f_ext_w_n[0] = on ? 0.3 * mg : 0.0;
+    p->f_ext_w_n[1] = on ? 0.15 * mg : 0.0;
+    p->f_ext_w_n[2] = on ? 0.1 * mg : 0.0;
+    if (t >= GUST_T && t < GUST_T + 4.0) {
+        const double *x = p->x.p_w_m;
+        double d = sqrt(x[0] * x[0] + x[1] * x[1] + (x[2] - SCEN_H0) * (x[2] - SCEN_H0));
+        if (d > r->v[0]) r->v[0] = d;
+    }
+    if (at(t, GUST_T + GUST_LEN, dt)) settle_pos(r, 0, t, 0, 0, SCEN_H0, 0.05);
+}
+
+static void gust_finish(scen_run_t *r)
+{
+    item(r, "gust_dev_max_m", r->v[0], "m");
+    item(r, "gust_recover_s", settle_time(&r->st[0], r->s->cfg.dt_s), "s");
+}
+
+/* the command link goes silent at 7 s for good */
+#define LL_T 7.0
+
+static void ll_tick(scen_run_t *r, double t)
+{
+    base_cmd(r, t);
+    if (t >= LL_T) cmd_of(r)->link_alive = 0;
+    const fc_output_t *o = &r->s->out;
+    for (int e = 0; e < o->tlm.n_events; e++) {
+        const tlm_event_t *ev = &o->tlm.events[e];
+        if (ev->kind != TLM_EV_STATE) continue;
+        if (ev->to == FS_HOLD && r->v[0] == 0) { r->v[0] = t - LL_T; memcpy(&r->v[8], r->s->plant.x.p_w_m, 3 * sizeof(double)); }
+        if (ev->to == FS_LAND && r->v[1] == 0) r->v[1] = t - LL_T;
+        if (ev->to == FS_DISARMED && r->v[2] == 0) r->v[2] = t - LL_T;
+    }
+    if (r->s->out.tlm.state == FS_HOLD) {
+        const double *x = r->s->plant.x.p_w_m;
+        double d = sqrt((x[0] - r->v[8]) * (x[0] - r->v[8]) + (x[1] - r->v[9]) * (x[1] - r->v[9]) +
+                        (x[2] - r->v[10]) * (x[2] - r->v[10]));
+        if (d > r->v[3]) r->v[3] = d;
+    }
+}
+
+static void ll_finish(scen_run_t *r)
+{
+    item(r, "hold_after_s", r->v[0] > 0 ? r->v[0] : -1, "s");
+    item(r, "land_after_s", r->v[1] > 0 ? r->v[1] : -1, "s");
+    item(r, "disarm_after_s", r->v[2] > 0 ? r->v[2] : -1, "s");
+    item(r, "hold_drift_max_m", r->v[3], "m");
+    item(r, "final_z_m", r->s->plant.x.p_w_m[2], "m");
+}
+
+static const scenario_t SCENARIOS[] = {
+    {"hover", "take off to 1 m and hold (0,0,1)", 20.0, NULL, hover_tick, hover_finish},
+    {"takeoff-land", "take off to 1.5 m, land at 8 s, disarm at 13 s", 16.0, NULL, tl_tick, tl_finish},
+    {"waypoints", "a 3-D square (2,0,1) (2,2,2) (0,2,2) (0,0,1), 6 s per corner", 32.0, NULL, wp_tick, wp_finish},
+    {"figure8", "a 3 m x 1.5 m figure eight, 10 s a lap, setpoints with feed-forward", 28.0, NULL, f8_tick,
+     f8_finish},
+    {"step", "1 m position step at 6 s, 10 deg roll step (attitude mode) at 12 s", 20.0, NULL, step_tick,
+     step_finish},
+    {"tilt-hover", "fully actuated: hold 20 deg roll at (0,0,1)", 16.0, full_only, tilt_tick, tilt_finish},
+    {"motor-failure", "rotor 1 cut at 7 s; fly to (1,0,1) at 10 s and back at 14 s", 20.0, mf_applies, mf_tick,
+     mf_finish},
+    {"gust", "external force (0.3, 0.15, 0.1) m g for 1 s at 7 s", 16.0, NULL, gust_tick, gust_finish},
+    {"link-loss", "command link silent from 7 s: hold, land, disarm", 16.0, NULL, ll_tick, ll_finish},
+};
+
+int scenario_count(void) { return (int)(sizeof SCENARIOS / sizeof SCENARIOS[0]); }
+const scenario_t *scenario_at(int i) { return i >= 0 && i < scenario_count() ? &SCENARIOS[i] : NULL; }
+
+const scenario_t *scenario_find(const char *name)
+{
+    for (int i = 0; i < scenario_count(); i++)
+        if (strcmp(SCENARIOS[i].name, name) == 0) return &SCENARIOS[i];
+    return NULL;
+}
+
+/* ---- the log ---- */
+
+void scen_log_add_cols(flight_log_t *log, int n_rotors)
+{
+    static const char *const extra[] = {
+        "ref_x", "ref_y", "ref_z", "cmd_x", "cmd_y", "cmd_z", "est_px", "est_py", "est_pz", "est_vx",
+        "est_vy", "est_vz", "est_qw", "est_qx", "est_qy", "est_qz", "qd_w", "qd_x", "qd_y", "qd_z",
+        "state", "att_err_deg", "saturated", "unmet", "failed", "vbat", "energy_j", "fx", "fy", "fz",
+        "tx", "ty", "tz"};
+    flight_log_add_state_cols(log, n_rotors);
+    for (size_t k = 0; k < sizeof extra / sizeof extra[0]; k++) flight_log_add_col(log, extra[k]);
+}
+
+static int log_row(flight_log_t *log, const scen_run_t *r, double att_err)
+{
+    double *row = flight_log_new_row(log);
+    if (!row) return -1;
+    const sitl_t *s = r->s;
+    const fc_telemetry_t *t = &s->out.tlm;
+    flight_log_put_state(log, row, &s->plant);
+    int c = flight_log_col(log, "ref_x");
+    for (int k = 0; k < 3; k++) row[c++] = t->ref_p_m[k];
+    for (int k = 0; k < 3; k++) row[c++] = r->cmd_p[k];
+    for (int k = 0; k < 3; k++) row[c++] = t->p_est_m[k];
+    for (int k = 0; k < 3; k++) row[c++] = t->v_est_m_s[k];
+    for (int k = 0; k < 4; k++) row[c++] = t->q_est[k];
+    for (int k = 0; k < 4; k++) row[c++] = t->q_d[k];
+    row[c++] = t->state;
+    row[c++] = att_err / DEG;
+    row[c++] = t->saturated;
+    row[c++] = t->unmet_axes;
+    row[c++] = t->failed_rotors;
+    row[c++] = t->vbat_v;
+    row[c++] = s->plant.energy_j;
+    for (int k = 0; k < 6; k++) row[c++] = t->wrench_wanted[k];
+    return 0;
+}
+
+/* ---- the runner ---- */
+
+static double attitude_error(const scen_run_t *r)
+{
+    const sitl_t *s = r->s;
+    double qd[4];
+    for (int k = 0; k < 4; k++) qd[k] = s->out.tlm.q_d[k];
+    if (r->full) return quat_angle_between(s->plant.x.q_bw, qd);
+    double u[3] = {s->fc.act.thrust_axis_b[0], s->fc.act.thrust_axis_b[1], s->fc.act.thrust_axis_b[2]};
+    return axis_angle_between(s->plant.x.q_bw, qd, u);
+}
+
+int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_t *log,
+                 double log_rate_hz, scen_result_t *res, scen_progress_fn progress, void *ctx)
+{
+    scen_run_t run;
+    memset(&run, 0, sizeof run);
+    memset(res, 0, sizeof *res);
+    run.sc = sc;
+    run.s = s;
+    run.res = res;
+    run.duration_s = duration_s > 0 ? duration_s : sc->duration_s;
+    run.t_meas0 = SCEN_T0;
+    run.full = s->fc.act.force_rank >= 3;
+    res->duration_s = run.duration_s;
+    res->applicable = 1;
+    if (sc->applies && !sc->applies(&run, res->why, sizeof res->why)) {
+        res->applicable = 0;
+        return 0;
+    }
+    double dt = s->cfg.dt_s;
+    long steps = (long)floor(run.duration_s / dt + 0.5);
+    long per_row = log_rate_hz > 0 ? (long)floor(1.0 / (log_rate_hz * dt) + 0.5) : 0;
+    if (per_row < 1) per_row = 1;
+    long per_progress = (long)floor(1.0 / dt + 0.5);
+    if (log && log_row(log, &run, 0.0)) return -1; /* t = 0: at rest */
+    for (long k = 0; k < steps; k++) {
+        double t = (double)k * dt;
+        sc->tick(&run, t);
+        for (int i = 0; i < 3; i++) run.cmd_p[i] = s->in.cmd.p_w_m[i];
+        sitl_step(s);
+        /* metrics on the state reached at the end of the period, against
+         * what the firmware wanted in it */
+        const fc_telemetry_t *tl = &s->out.tlm;
+        for (int e = 0; e < tl->n_events && res->n_events < SCEN_MAX_EVENTS; e++) {
+            scen_event_t *se = &res->events[res->n_events++];
+            se->t_s = t;
+            se->kind = tl->events[e].kind;
+            se->from = tl->events[e].from;
+            se->to = tl->events[e].to;
+            se->reason = tl->events[e].reason;
+            se->arg = tl->events[e].arg;
+            if (se->kind == TLM_EV_STATE && se->reason == FS_R_CRASH) res->crashed = 1;
+        }
+        double att = attitude_error(&run);
+        if (t >= run.t_meas0) {
+            const double *p = s->plant.x.p_w_m;
+            double e2 = 0.0;
+            for (int i = 0; i < 3; i++) e2 += (p[i] - tl->ref_p_m[i]) * (p[i] - tl->ref_p_m[i]);
+            metric_err_add(&run.pos, sqrt(e2));
+            metric_err_add(&run.att, att / DEG);
+            run.meas_steps++;
+            if (tl->saturated || tl->unmet_axes) run.sat_steps++;
+        }
+        for (int i = 0; i < SCEN_MAX_SETTLE; i++) {
+            if (!run.st[i].active) continue;
+            if (run.st_kind[i] == SETTLE_POS) {
+                settle_update(&run.st[i], t + dt, s->plant.x.p_w_m);
+            } else {
+                double ea = quat_angle_between(s->plant.x.q_bw, run.q_cmd);
+                settle_update(&run.st[i], t + dt, &ea);
+            }
+        }
+        if (progress && (k + 1) % per_progress == 0) progress(t + dt, run.duration_s, ctx);
+        if (log && (k + 1) % per_row == 0 && log_row(log, &run, att)) return -1;
+    }
+    res->pos_rms_m = metric_err_rms(&run.pos);
+    res->pos_max_m = run.pos.max;
+    res->att_rms_deg = metric_err_rms(&run.att);
+    res->att_max_deg = run.att.max;
+    res->sat_share = run.meas_steps ? (double)run.sat_steps / (double)run.meas_steps : 0.0;
+    res->energy_j = s->plant.energy_j;
+    res->final_state = s->out.tlm.state;
+    sc->finish(&run);
+    return 0;
+}
