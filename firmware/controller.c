@@ -9,38 +9,6 @@
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
-/* Shepperd's method: unit quaternion of a rotation matrix */
-static void quat_from_rotm(const float m[3][3], float q[4])
-{
-    float tr = m[0][0] + m[1][1] + m[2][2];
-    if (tr > 0.0f) {
-        float s = 2.0f * fm_sqrtf(tr + 1.0f);
-        q[0] = 0.25f * s;
-        q[1] = (m[2][1] - m[1][2]) / s;
-        q[2] = (m[0][2] - m[2][0]) / s;
-        q[3] = (m[1][0] - m[0][1]) / s;
-    } else if (m[0][0] > m[1][1] && m[0][0] > m[2][2]) {
-        float s = 2.0f * fm_sqrtf(1.0f + m[0][0] - m[1][1] - m[2][2]);
-        q[0] = (m[2][1] - m[1][2]) / s;
-        q[1] = 0.25f * s;
-        q[2] = (m[0][1] + m[1][0]) / s;
-        q[3] = (m[0][2] + m[2][0]) / s;
-    } else if (m[1][1] > m[2][2]) {
-        float s = 2.0f * fm_sqrtf(1.0f + m[1][1] - m[0][0] - m[2][2]);
-        q[0] = (m[0][2] - m[2][0]) / s;
-        q[1] = (m[0][1] + m[1][0]) / s;
-        q[2] = 0.25f * s;
-        q[3] = (m[1][2] + m[2][1]) / s;
-    } else {
-        float s = 2.0f * fm_sqrtf(1.0f + m[2][2] - m[0][0] - m[1][1]);
-        q[0] = (m[1][0] - m[0][1]) / s;
-        q[1] = (m[0][2] + m[2][0]) / s;
-        q[2] = (m[1][2] + m[2][1]) / s;
-        q[3] = 0.25f * s;
-    }
-    quat_normalize_f(q);
-}
-
 /* shortest rotation taking unit a to unit b */
 static void quat_arc(const float a[3], const float b[3], float q[4])
 {
@@ -60,15 +28,24 @@ static void quat_arc(const float a[3], const float b[3], float q[4])
     quat_normalize_f(q);
 }
 
-static void yaw_quat(float yaw, float q[4])
+/* heading quaternion about the world vertical; cos and sin of the half angle
+ * are kept while the commanded heading does not change */
+static void yaw_quat(controller_t *c, float yaw, float q[4])
 {
-    q[0] = fm_cosf(0.5f * yaw); q[1] = 0.0f; q[2] = 0.0f; q[3] = fm_sinf(0.5f * yaw);
+    if (yaw != c->yaw_cached) {
+        c->yaw_cached = yaw;
+        c->cos_yaw = fm_cosf(0.5f * yaw);
+        c->sin_yaw = fm_sinf(0.5f * yaw);
+    }
+    q[0] = c->cos_yaw; q[1] = 0.0f; q[2] = 0.0f; q[3] = c->sin_yaw;
 }
 
 static void vec3_limit_norm(float v[3], float max)
 {
-    float n = vec3_norm_f(v);
-    if (n > max && n > 0.0f) {
+    float n2 = vec3_dot_f(v, v);
+    if (!(n2 > max * max)) return; /* the usual case costs no square root */
+    float n = fm_sqrtf(n2);
+    if (n > 0.0f) {
         float s = max / n;
         v[0] *= s; v[1] *= s; v[2] *= s;
     }
@@ -79,11 +56,17 @@ void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act)
     memset(c, 0, sizeof *c);
     c->g = *g;
     c->act = *act;
-    float e3[3] = {0.0f, 0.0f, 1.0f}, q0[4];
+    float e3[3] = {0.0f, 0.0f, 1.0f};
     float u[3] = {act->thrust_axis_b[0], act->thrust_axis_b[1], act->thrust_axis_b[2]};
     if (!(vec3_norm_f(u) > 0.5f)) { u[0] = 0.0f; u[1] = 0.0f; u[2] = 1.0f; }
-    quat_arc(e3, u, q0);
-    quat_to_rotm_f(q0, c->rot0);
+    quat_arc(e3, u, c->q0c);
+    quat_conj_f(c->q0c, c->q0c);
+    c->u_is_e3 = u[0] == 0.0f && u[1] == 0.0f && u[2] > 0.0f;
+    c->cos_tilt_max = fm_cosf(g->tilt_max_rad);
+    c->sin_tilt_max = fm_sinf(g->tilt_max_rad);
+    c->yaw_cached = 0.0f;
+    c->cos_yaw = 1.0f;  /* of half the heading */
+    c->sin_yaw = 0.0f;
     c->last_mode = CTL_IDLE;
 }
 
@@ -215,9 +198,10 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
             float ep = s->p_w_m[k] - c->ref_p[k], ev = s->v_w_m_s[k] - c->ref_v[k];
             a[k] = a_ref[k] - g->k_pos[k] * ep - g->k_vel[k] * ev - c->pos_int[k];
         }
-        float ah = fm_sqrtf(a[0] * a[0] + a[1] * a[1]);
-        if (ah > g->a_xy_max_m_s2) {
-            a[0] *= g->a_xy_max_m_s2 / ah; a[1] *= g->a_xy_max_m_s2 / ah;
+        float ah2 = a[0] * a[0] + a[1] * a[1];
+        if (ah2 > g->a_xy_max_m_s2 * g->a_xy_max_m_s2) {
+            float sc = g->a_xy_max_m_s2 / fm_sqrtf(ah2);
+            a[0] *= sc; a[1] *= sc;
             clipped = 1;
         }
         if (a[2] > g->a_up_max_m_s2) { a[2] = g->a_up_max_m_s2; clipped = 1; }
@@ -245,34 +229,34 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
         mat3_tmul_vec_f(r, f_w, f_rb);
         if (full) {
             if (cmd->use_q && cmd->mode == CTL_POSITION) memcpy(q_d, cmd->q_bw, sizeof q_d);
-            else yaw_quat(cmd->yaw_rad, q_d);
+            else yaw_quat(c, cmd->yaw_rad, q_d);
             memcpy(f_b, f_rb, sizeof f_b);
         } else {
-            /* Lee et al.: thrust axis along F^w (tilt limited), heading from yaw */
+            /* Lee et al.: thrust axis b3 along F^w (tilt limited); the wanted
+             * attitude turns to the heading, then tilts the shortest way to b3:
+             * q_d = arc(e3 -> b3) (x) yaw (x) q0^*, where q0 takes e3 to u, so
+             * R(q_d) u = b3 */
             float b3[3] = {f_w[0], f_w[1], f_w[2]};
             float n = vec3_norm_f(b3);
             if (!(n > 1e-3f * m * G_F)) { b3[0] = 0.0f; b3[1] = 0.0f; b3[2] = 1.0f; n = 1.0f; }
-            for (int k = 0; k < 3; k++) b3[k] /= n;
-            float ct = fm_cosf(g->tilt_max_rad);
-            if (b3[2] < ct) {
+            float inv_n = 1.0f / n;
+            for (int k = 0; k < 3; k++) b3[k] *= inv_n;
+            if (b3[2] < c->cos_tilt_max) {
                 float h = fm_sqrtf(b3[0] * b3[0] + b3[1] * b3[1]);
-                float st = fm_sinf(g->tilt_max_rad);
-                if (h > 1e-6f) { b3[0] *= st / h; b3[1] *= st / h; } else { b3[0] = 0.0f; b3[1] = 0.0f; }
-                b3[2] = ct;
+                if (h > 1e-6f) {
+                    float sc = c->sin_tilt_max / h;
+                    b3[0] *= sc; b3[1] *= sc;
+                } else {
+                    b3[0] = 0.0f; b3[1] = 0.0f;
+                }
+                b3[2] = c->cos_tilt_max;
             }
-            float b1c[3] = {fm_cosf(cmd->yaw_rad), fm_sinf(cmd->yaw_rad), 0.0f}, b2[3], b1[3];
-            vec3_cross_f(b3, b1c, b2);
-            float n2 = vec3_norm_f(b2);
-            if (n2 < 1e-4f) { b2[0] = 0.0f; b2[1] = 1.0f; b2[2] = 0.0f; n2 = 1.0f; }
-            for (int k = 0; k < 3; k++) b2[k] /= n2;
-            vec3_cross_f(b2, b3, b1);
-            float rc[3][3], rd[3][3];
-            for (int k = 0; k < 3; k++) { rc[k][0] = b1[k]; rc[k][1] = b2[k]; rc[k][2] = b3[k]; }
-            /* R_d = R_c rot0^T so that R_d u = b3 */
-            for (int i = 0; i < 3; i++)
-                for (int j = 0; j < 3; j++)
-                    rd[i][j] = rc[i][0] * c->rot0[j][0] + rc[i][1] * c->rot0[j][1] + rc[i][2] * c->rot0[j][2];
-            quat_from_rotm(rd, q_d);
+            float q_arc[4] = {1.0f + b3[2], -b3[1], b3[0], 0.0f}, q_y[4], q_t[4];
+            quat_normalize_f(q_arc);
+            yaw_quat(c, cmd->yaw_rad, q_y);
+            quat_mul_f(q_arc, q_y, q_t);
+            if (c->u_is_e3) memcpy(q_d, q_t, sizeof q_d);
+            else quat_mul_f(q_t, c->q0c, q_d);
             /* the reachable part of R^T F^w: its projection on the force basis */
             for (int i = 0; i < act->force_rank; i++) {
                 float p = vec3_dot_f(act->force_basis_b[i], f_rb);

@@ -105,7 +105,10 @@ typedef struct {
 typedef struct {
     ctl_gains_t g;
     ctl_actuation_t act;
-    float rot0[3][3];            /* rotation with rot0 e3 = u^b (control frame of the thrust axis) */
+    float q0c[4];                /* conjugate of the rotation taking e3 to u^b */
+    int u_is_e3;                 /* the thrust axis is body +z (no q0 needed) */
+    float cos_tilt_max, sin_tilt_max;
+    float yaw_cached, cos_yaw, sin_yaw; /* heading of the last step and its cosine and sine */
     float pos_int[3];            /* K_i int e_p, m/s^2, world */
     float att_int[3];            /* K_I int e_R, rad/s^2, body */
     float ref_p[3], ref_v[3];    /* reference generator state */

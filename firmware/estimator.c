@@ -122,6 +122,19 @@ void est_predict(estimator_t *e, const float gyro[3], const float accel[3], int 
         e->v_w_m_s[k] += dt * a_w[k];
         e->a_w_m_s2[k] = a_w[k];
     }
+    if (e->innov_left_s > 0.0f) {
+        /* continuous observer gains l1 = 3 w, l2 = 3 w^2, l3 = w^3 on the held innovation */
+        float w = g->omega_pos_rad_s, h = dt < e->innov_left_s ? dt : e->innov_left_s;
+        float l1 = 3.0f * w * h, l2 = 3.0f * w * w * h, l3 = w * w * w * h;
+        for (int k = 0; k < 3; k++) {
+            float y = e->innov_m[k];
+            e->p_w_m[k] += l1 * y;
+            e->v_w_m_s[k] += l2 * y;
+            e->acc_err_w_m_s2[k] = clampf(e->acc_err_w_m_s2[k] - l3 * y, -g->acc_bias_max_m_s2,
+                                          g->acc_bias_max_m_s2);
+        }
+        e->innov_left_s -= h;
+    }
     if (e->since_pos_s < 1e9f) e->since_pos_s += dt;
     if (e->since_yaw_s < 1e9f) e->since_yaw_s += dt;
 }
@@ -136,16 +149,11 @@ void est_update_pos(estimator_t *e, const float p_meas[3])
         e->since_pos_s = 0.0f;
         return;
     }
-    float t = clampf(e->since_pos_s, g->dt_s, 0.1f);
-    float w = g->omega_pos_rad_s;
-    float k1 = clampf(3.0f * w * t, 0.0f, 0.8f), k2 = 3.0f * w * w * t, k3 = w * w * w * t;
-    for (int k = 0; k < 3; k++) {
-        float y = p_meas[k] - e->p_w_m[k];
-        e->p_w_m[k] += k1 * y;
-        e->v_w_m_s[k] += k2 * y;
-        e->acc_err_w_m_s2[k] = clampf(e->acc_err_w_m_s2[k] - k3 * y, -g->acc_bias_max_m_s2,
-                                      g->acc_bias_max_m_s2);
-    }
+    /* the innovation is held until the next sample and fed in continuously
+     * (est_predict), so the estimate moves smoothly instead of stepping at
+     * the sample rate; over one interval T it adds l T y, as a jump would */
+    for (int k = 0; k < 3; k++) e->innov_m[k] = p_meas[k] - e->p_w_m[k];
+    e->innov_left_s = clampf(e->since_pos_s, g->dt_s, 0.1f);
     e->since_pos_s = 0.0f;
 }
 

@@ -21,8 +21,10 @@
  * (p, v, b): p' = v, v' = a_meas - b, b' = 0, a_meas = R f + g^w, propagated at
  * the control rate and corrected by each external position sample (50-100 Hz).
  * The gains place the continuous observer's three poles at -omega_o:
- * l1 = 3 omega_o, l2 = 3 omega_o^2, l3 = omega_o^3, applied as K = l T over
- * the T seconds since the last sample (valid while omega_o T << 1).
+ * l1 = 3 omega_o, l2 = 3 omega_o^2, l3 = omega_o^3. Each sample's innovation
+ * y = p_meas - p is held for the T seconds until the next sample and fed in
+ * at the control rate (l y per second), so the estimate never steps at the
+ * sample rate (valid while omega_o T << 1).
  * Rates and gains: see fc_params (firmware/params.c). Float only, no libm. */
 #ifndef FIRMWARE_ESTIMATOR_H
 #define FIRMWARE_ESTIMATOR_H
@@ -51,6 +53,8 @@ typedef struct {
     float p_w_m[3], v_w_m_s[3];
     float acc_err_w_m_s2[3]; /* b_w: world acceleration error (accel bias, tilt error) */
     float a_w_m_s2[3];       /* last world acceleration estimate R f + g - b */
+    float innov_m[3];        /* last position innovation, fed in over innov_left_s */
+    float innov_left_s;
     float since_pos_s;       /* time since the last external position sample */
     float since_yaw_s;       /* time since the last external heading sample */
     int have_pos;            /* a position sample has ever arrived */

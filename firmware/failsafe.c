@@ -18,7 +18,8 @@ void fs_sensors_init(fs_sensors_t *s)
     memset(s, 0, sizeof *s);
 }
 
-static int vec_bad(const float v[3]) { return !fm_isfinitef(v[0]) || !fm_isfinitef(v[1]) || !fm_isfinitef(v[2]); }
+/* NaN or inf in any component: x * 0 is NaN exactly then (IEEE 754) */
+static int vec_bad(const float v[3]) { return !((v[0] * 0.0f + v[1] * 0.0f + v[2] * 0.0f) == 0.0f); }
 
 static int vec_over(const float v[3], float lim)
 {
@@ -48,7 +49,7 @@ uint32_t fs_sensors_check(fs_sensors_t *s, const fs_cfg_t *cfg, const float gyro
     s->acc_same = same_count(s->last_acc, acc, s->acc_same);
     if (s->acc_same >= cfg->frozen_samples) f |= FS_SENS_ACC_FROZEN;
 
-    if (!fm_isfinitef(vbat_v) || vbat_v < cfg->vbat_min_v || vbat_v > cfg->vbat_max_v) f |= FS_SENS_VBAT;
+    if (!(vbat_v >= cfg->vbat_min_v && vbat_v <= cfg->vbat_max_v)) f |= FS_SENS_VBAT; /* NaN fails too */
     s->faults = f;
     return f;
 }

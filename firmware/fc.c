@@ -7,11 +7,13 @@
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
+/* all finite: x * 0 is 0 for a finite x and NaN for NaN or inf (IEEE 754),
+ * so one compare checks the lot */
 static int finite_n(const float *v, int n)
 {
-    for (int i = 0; i < n; i++)
-        if (!fm_isfinitef(v[i])) return 0;
-    return 1;
+    float z = 0.0f;
+    for (int i = 0; i < n; i++) z += v[i] * 0.0f;
+    return z == 0.0f;
 }
 
 void fc_cmd_neutral(fc_cmd_t *c)
@@ -95,9 +97,9 @@ static uint32_t fc_time_ms(const fc_t *fc)
 
 static int cmd_valid(const fc_cmd_t *c)
 {
-    return c->mode < FC_MODE_COUNT && finite_n(c->p_w_m, 3) && finite_n(c->v_w_m_s, 3) &&
-           finite_n(c->a_w_m_s2, 3) && fm_isfinitef(c->yaw_rad) && finite_n(c->q_bw, 4) &&
-           finite_n(c->rate_b_rad_s, 3) && fm_isfinitef(c->throttle) &&
+    float z = (c->yaw_rad + c->throttle) * 0.0f;
+    return c->mode < FC_MODE_COUNT && z == 0.0f && finite_n(c->p_w_m, 3) && finite_n(c->v_w_m_s, 3) &&
+           finite_n(c->a_w_m_s2, 3) && finite_n(c->q_bw, 4) && finite_n(c->rate_b_rad_s, 3) &&
            (c->q_bw[0] * c->q_bw[0] + c->q_bw[1] * c->q_bw[1] + c->q_bw[2] * c->q_bw[2] +
             c->q_bw[3] * c->q_bw[3]) > 0.25f;
 }

@@ -26,7 +26,7 @@
 #include "model/model.h"
 
 #define FC_LAG_FACTOR 0.5f
-#define FC_POS_OVER_ATT (1.0f / 6.0f)
+#define FC_POS_OVER_ATT (1.0f / 10.0f)
 
 typedef struct {
     float dt_s;
