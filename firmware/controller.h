@@ -40,6 +40,7 @@ typedef struct {
     float thrust_axis_b[3];      /* u^b: main thrust direction (unit), e.g. +z on a flat frame */
     float thrust_max_n;          /* largest thrust along u^b (all rotors at their limit) */
     float lateral_max_n;         /* fully actuated: side force reachable while hovering (N) */
+    float torque_margin_nm[3];   /* torque about each body axis reachable while hovering (N m) */
 } ctl_actuation_t;
 
 typedef struct {

@@ -1,6 +1,7 @@
 /* firmware/fc.c - one control period of the flight stack (fc.h has the order). */
 #include <string.h>
 #include "firmware/fc.h"
+#include "mixer/thrust_bounds.h"
 #include "model/config.h"
 
 #define G_F ((float)AR_GRAVITY_M_S2)
@@ -40,24 +41,181 @@ static void params_fallback(fc_params_t *p, const model_params_f *mp, float dt_s
     if (fc_params_default(p, &fake, &act, 500.0f, dt_s) != 0) memset(p, 0, sizeof *p);
 }
 
+/* eigen-decomposition of a symmetric 3x3 matrix by cyclic Jacobi rotations:
+ * a becomes diagonal (the eigenvalues), the columns of v the eigenvectors */
+static void sym3_eigen(float a[3][3], float v[3][3])
+{
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) v[i][j] = i == j ? 1.0f : 0.0f;
+    for (int sweep = 0; sweep < 12; sweep++) {
+        float off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+        if (off < 1e-14f) break;
+        for (int p = 0; p < 2; p++)
+            for (int q = p + 1; q < 3; q++) {
+                if (fm_fabsf(a[p][q]) < 1e-12f) continue;
+                float th = 0.5f * (a[q][q] - a[p][p]) / a[p][q];
+                float t = (th >= 0.0f ? 1.0f : -1.0f) / (fm_fabsf(th) + fm_sqrtf(th * th + 1.0f));
+                float c = 1.0f / fm_sqrtf(t * t + 1.0f), sn = t * c;
+                for (int k = 0; k < 3; k++) { /* a <- J^T a J */
+                    float akp = a[k][p], akq = a[k][q];
+                    a[k][p] = c * akp - sn * akq;
+                    a[k][q] = sn * akp + c * akq;
+                }
+                for (int k = 0; k < 3; k++) {
+                    float apk = a[p][k], aqk = a[q][k];
+                    a[p][k] = c * apk - sn * aqk;
+                    a[q][k] = sn * apk + c * aqk;
+                }
+                for (int k = 0; k < 3; k++) {
+                    float vkp = v[k][p], vkq = v[k][q];
+                    v[k][p] = c * vkp - sn * vkq;
+                    v[k][q] = sn * vkp + c * vkq;
+                }
+            }
+    }
+}
+
+/* The controller's view of the mixer's controllable-directions report: the
+ * body force directions reachable with zero torque are the eigenvectors of
+ * eigenvalue 1 of the force block P_ff of the projector P = sum b_j b_j^T
+ * onto range(B) (for x = (f, 0): |P x|^2 = f^T P_ff f, = |f|^2 exactly when
+ * x lies in range(B)). Authority by the allocator itself: the largest thrust
+ * along u with zero torque, the side force reachable at hover. */
+static int actuation_from_mixer(fc_t *fc, ctl_actuation_t *act, float *hover_speed)
+{
+    mixer_t *mx = &fc->mix;
+    const model_params_f *mp = &fc->mp;
+    int n = fc->n;
+    memset(act, 0, sizeof *act);
+    alloc_rank_t rk;
+    if (mixer_rank(mx, &rk) < 0) return -1;
+    float pff[3][3], ev[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            float acc = 0.0f;
+            for (int r = 0; r < rk.rank; r++) acc += rk.basis[r][i] * rk.basis[r][j];
+            pff[i][j] = acc;
+        }
+    sym3_eigen(pff, ev);
+    for (int k = 0; k < 3; k++)
+        if (pff[k][k] > 0.9f) {
+            for (int j = 0; j < 3; j++) act->force_basis_b[act->force_rank][j] = ev[j][k];
+            act->force_rank++;
+        }
+    act->torque_rank = (rk.uncontrollable_axes & 0x38u) ? 0 : 3;
+    if (act->force_rank == 0 || act->torque_rank < 3) return -1;
+    /* main thrust axis: the rotors' summed axes, in the reachable force directions */
+    float u[3] = {0.0f, 0.0f, 0.0f}, uu[3] = {0.0f, 0.0f, 0.0f};
+    for (int i = 0; i < n; i++)
+        for (int k = 0; k < 3; k++) u[k] += mp->k_f[i][k];
+    for (int r = 0; r < act->force_rank; r++) {
+        float d = vec3_dot_f(u, act->force_basis_b[r]);
+        for (int k = 0; k < 3; k++) uu[k] += d * act->force_basis_b[r][k];
+    }
+    float nu = vec3_norm_f(uu);
+    if (act->force_rank >= 3 && nu < 0.3f * (float)n) { uu[0] = 0.0f; uu[1] = 0.0f; uu[2] = 1.0f; nu = 1.0f; }
+    if (!(nu > 1e-3f)) return -1;
+    for (int k = 0; k < 3; k++) act->thrust_axis_b[k] = uu[k] / nu;
+
+    float fmin[AR_MAX_ROTORS], fmax[AR_MAX_ROTORS];
+    for (int i = 0; i < n; i++) thrust_bounds_steady(mp, mx->inv.duty_min, mx->inv.duty_max, mp->vcc_v, &fmin[i], &fmax[i]);
+    alloc_result_t res;
+    float weight = mp->mass_kg * G_F, w[ALLOC_AXES] = {0};
+    for (int k = 0; k < 3; k++) w[k] = 10.0f * weight * act->thrust_axis_b[k];
+    alloc_reset(&mx->al);
+    alloc_solve(&mx->al, w, fmin, fmax, &res);
+    act->thrust_max_n = vec3_dot_f(res.wrench, act->thrust_axis_b);
+    for (int k = 0; k < 3; k++) w[k] = weight * act->thrust_axis_b[k];
+    alloc_reset(&mx->al);
+    alloc_solve(&mx->al, w, fmin, fmax, &res);
+    float sp = 0.0f;
+    for (int i = 0; i < n; i++) sp += motor_speed_for_thrust_f(mp, res.f_n[i]);
+    *hover_speed = sp / (float)n;
+    /* torque margin at hover: the largest torque about each body axis (the
+     * smaller of the two signs) the allocator meets while holding the weight */
+    for (int ax = 0; ax < 3; ax++) {
+        float m_ax = 1e30f;
+        for (int sgn = 0; sgn < 2; sgn++) {
+            float lo = 0.0f, hi = weight;
+            for (int it = 0; it < 24; it++) {
+                float mid = 0.5f * (lo + hi), ww[ALLOC_AXES] = {0};
+                for (int k = 0; k < 3; k++) ww[k] = weight * act->thrust_axis_b[k];
+                ww[3 + ax] = sgn ? -mid : mid;
+                alloc_reset(&mx->al);
+                alloc_solve(&mx->al, ww, fmin, fmax, &res);
+                float miss = 0.0f;
+                for (int k = 0; k < ALLOC_AXES; k++) miss += fm_fabsf(res.unmet[k]);
+                if (miss > 1e-4f * weight) hi = mid; else lo = mid;
+            }
+            if (lo < m_ax) m_ax = lo;
+        }
+        act->torque_margin_nm[ax] = m_ax;
+    }
+    if (act->force_rank >= 3) {
+        /* side force at hover: bisection on each horizontal body axis (both signs) */
+        float lat = 1e30f;
+        for (int ax = 0; ax < 4; ax++) {
+            float lo = 0.0f, hi = 2.0f * weight;
+            for (int it = 0; it < 24; it++) {
+                float mid = 0.5f * (lo + hi), ww[ALLOC_AXES] = {0, 0, weight, 0, 0, 0};
+                ww[ax & 1] = (ax & 2) ? -mid : mid;
+                alloc_reset(&mx->al);
+                alloc_solve(&mx->al, ww, fmin, fmax, &res);
+                float miss = 0.0f;
+                for (int k = 0; k < ALLOC_AXES; k++) miss += fm_fabsf(res.unmet[k]);
+                if (miss > 1e-3f * weight) hi = mid; else lo = mid;
+            }
+            if (lo < lat) lat = lo;
+        }
+        act->lateral_max_n = lat;
+    }
+    alloc_reset(&mx->al);
+    return 0;
+}
+
+/* Allocation priorities for flight. The mixer's defaults rank roll/pitch >
+ * yaw > forces. That suits a fully actuated frame (its attitude is what it
+ * holds; side force can wait). A frame that must tilt to push sideways wants
+ * roll/pitch > forces > yaw instead: thrust keeps the altitude, and one that
+ * cannot hold its heading (a hexa that lost a rotor) spins slowly and keeps
+ * flying. So for those the mixer's normalised weights of the force and yaw
+ * groups are swapped (unless the airframe sets its own weights). */
+static int mixer_setup(fc_t *fc, const airframe_t *af)
+{
+    mixer_config_t mc;
+    memset(&mc, 0, sizeof mc);
+    mc.lag_time_s = FC_MIXER_LAG_S;
+    mc.observer_gain = FC_OBS_GAIN;
+    if (mixer_init(&fc->mix, af, &mc) != MIXER_OK) return -1;
+    if (af->has_alloc_weight) return 0;
+    ctl_actuation_t act;
+    float hover;
+    if (actuation_from_mixer(fc, &act, &hover) != 0 || act.force_rank >= 3) return 0;
+    float w[ALLOC_AXES];
+    for (int k = 0; k < ALLOC_AXES; k++) w[k] = fc->mix.al.w[k];
+    for (int k = 0; k < 3; k++) w[k] *= 1e3f;   /* forces: 1 -> 1e3 */
+    w[5] *= 1e-3f;                              /* yaw: 1e3 -> 1 */
+    mc.weight = w;
+    return mixer_init(&fc->mix, af, &mc) == MIXER_OK ? 0 : -1;
+}
+
 int fc_init(fc_t *fc, const airframe_t *af, float dt_s)
 {
     memset(fc, 0, sizeof *fc);
     if (!(dt_s > 0.0f && dt_s < 0.1f)) dt_s = 0.001f;
     fc->n = af->n_rotors > AR_MAX_ROTORS ? AR_MAX_ROTORS : (af->n_rotors < 0 ? 0 : af->n_rotors);
-    fc->esc_protocol = af->esc_protocol;
-    fc->pwm_min_us = (float)af->pwm_min_us;
-    fc->pwm_max_us = (float)af->pwm_max_us;
-    int ok = fc->n > 0 && model_params_from_airframe_f(&fc->mp, af) == 0;
+    int ok = fc->n > 0 && model_params_from_airframe_f(&fc->mp, af) == 0 && mixer_setup(fc, af) == 0;
     float hover = 0.0f;
     if (ok) {
-        tmpmix_init(&fc->mix, &fc->mp, (float)af->duty_min, (float)af->duty_max);
-        tmpmix_actuation(&fc->mix, &fc->mp, &fc->act, &hover);
-        ok = fc->act.torque_rank == 3 && fc->act.force_rank >= 1 &&
+        ok = actuation_from_mixer(fc, &fc->act, &hover) == 0 &&
              fc_params_default(&fc->prm, &fc->mp, &fc->act, hover, dt_s) == 0;
+        /* a vehicle that cannot turn about some axis while it hovers is not flyable */
+        for (int k = 0; k < 3 && ok; k++)
+            if (!(fc->act.torque_margin_nm[k] >= FC_MIN_HOVER_ALPHA_RAD_S2 * fc->mp.inertia_kg_m2[k][k])) ok = 0;
     }
     if (!ok) {
         params_fallback(&fc->prm, &fc->mp, dt_s);
+        memset(&fc->act, 0, sizeof fc->act);
         fc->act.thrust_axis_b[2] = 1.0f;
         fc->act.force_rank = 1;
         fc->act.force_basis_b[0][2] = 1.0f;
@@ -69,24 +227,9 @@ int fc_init(fc_t *fc, const airframe_t *af, float dt_s)
     ctl_init(&fc->ctl, &fc->prm.ctl, &fc->act);
     fs_init(&fc->fs, &fc->prm.fs);
     fs_sensors_init(&fc->sens);
-    rotor_observer_init(&fc->obs, fc->n, fc->prm.obs_gain, NULL);
     tlm_queue_init(&fc->events);
     fc->vcc_prev_v = fc->mp.vcc_v;
     return ok ? 0 : -1;
-}
-
-static uint16_t esc_value_of(const fc_t *fc, float duty, int armed)
-{
-    /* TEMPORARY until mixer_t gives ESC values: DShot throttle 48..2047
-     * (0 = disarmed), analog pulses in microseconds */
-    float d = clampf(duty, 0.0f, 1.0f);
-    if (fc->esc_protocol >= AF_ESC_DSHOT150) return armed ? (uint16_t)(48.0f + d * 1999.0f + 0.5f) : 0;
-    float lo = 1000.0f, hi = 2000.0f;
-    if (fc->esc_protocol == AF_ESC_PWM && fc->pwm_max_us > fc->pwm_min_us) { lo = fc->pwm_min_us; hi = fc->pwm_max_us; }
-    if (fc->esc_protocol == AF_ESC_ONESHOT125) { lo = 125.0f; hi = 250.0f; }
-    if (fc->esc_protocol == AF_ESC_ONESHOT42) { lo = 41.67f; hi = 83.33f; }
-    if (fc->esc_protocol == AF_ESC_MULTISHOT) { lo = 5.0f; hi = 25.0f; }
-    return (uint16_t)(lo + (armed ? d : 0.0f) * (hi - lo) + 0.5f);
 }
 
 /* time of this period in ms, exact in integers (no float drift over hours) */
@@ -126,10 +269,10 @@ static void detect_failures(fc_t *fc, fc_output_t *out, int armed)
     for (int i = 0; i < fc->n; i++) n_failed += (fc->failed_mask >> i) & 1u;
     for (int i = 0; i < fc->n; i++) {
         uint32_t bit = 1u << i;
-        if (!(fc->obs.measured_mask & bit)) continue;
-        fc->resid_lpf[i] += a * (fc->obs.residual_rad_s[i] - fc->resid_lpf[i]);
+        if (!(fc->mix.obs.measured_mask & bit)) continue;
+        fc->resid_lpf[i] += a * (fc->mix.obs.residual_rad_s[i] - fc->resid_lpf[i]);
         if (!armed || !fc->ctl.airborne || (fc->failed_mask & bit)) { fc->fail_s[i] = 0.0f; continue; }
-        float thr = p->fail_abs_rad_s + p->fail_rel * fc->obs.phi_rad_s[i];
+        float thr = p->fail_abs_rad_s + p->fail_rel * fc->mix.obs.phi_rad_s[i];
         fc->fail_s[i] = fc->resid_lpf[i] < -thr ? fc->fail_s[i] + p->dt_s : 0.0f;
         if (fc->fail_s[i] >= p->fail_detect_s && n_failed + 3 < fc->n) {
             fc->failed_mask |= bit;
@@ -159,7 +302,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
 
     /* 2. rotor observer: correct with measured speeds, watch the residual */
     uint32_t valid = in->rotor_speed_valid & ((n >= 32) ? 0xffffffffu : ((1u << n) - 1u));
-    rotor_observer_correct(&fc->obs, in->rotor_speed_rad_s, valid);
+    mixer_observe(&fc->mix, in->rotor_speed_rad_s, valid);
     detect_failures(fc, out, fs_is_armed(fc->fs.state));
 
     /* 3. estimate */
@@ -272,24 +415,30 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
 
     /* 6. mixer */
     int armed = fs_is_armed(st);
-    tmpmix_out_t mo;
-    memset(&mo, 0, sizeof mo);
     float wrench[6] = {co.force_b_n[0], co.force_b_n[1], co.force_b_n[2],
                        co.torque_b_nm[0], co.torque_b_nm[1], co.torque_b_nm[2]};
-    if (armed) tmpmix_run(&fc->mix, &fc->mp, wrench, vcc, fc->obs.phi_rad_s, fc->failed_mask, dt, &mo);
-    for (int i = 0; i < n; i++) {
-        out->duty[i] = armed ? mo.duty[i] : 0.0f;
-        out->esc_value[i] = esc_value_of(fc, out->duty[i], armed);
-    }
-    for (int i = n; i < AR_MAX_ROTORS; i++) { out->duty[i] = 0.0f; out->esc_value[i] = 0; }
-    fc->unmet_prev = armed ? mo.unmet_axes : 0;
-
-    /* 7. predict the rotors over the coming period; the predicted actual wrench
-     * at the mid-period speeds feeds the next period's disturbance observer */
+    mixer_input_t mi;
+    mixer_output_t mo;
+    memcpy(mi.wrench, wrench, sizeof mi.wrench);
+    mi.vcc_v = vcc;
+    mi.phi_est_rad_s = NULL; /* the mixer's own observer, corrected above */
+    mi.dt_s = dt;
+    mi.failed_mask = fc->failed_mask;
+    mi.armed = armed;
     float phi0[AR_MAX_ROTORS], phim[AR_MAX_ROTORS];
-    memcpy(phi0, fc->obs.phi_rad_s, sizeof phi0);
-    rotor_observer_predict(&fc->obs, &fc->mp, out->duty, vcc, dt);
-    for (int i = 0; i < n; i++) phim[i] = 0.5f * (phi0[i] + fc->obs.phi_rad_s[i]);
+    memcpy(phi0, fc->mix.obs.phi_rad_s, sizeof phi0);
+    mixer_step(&fc->mix, &mi, &mo); /* also advances the observer over the period */
+    for (int i = 0; i < n; i++) {
+        out->duty[i] = mo.duty[i];
+        out->dshot_value[i] = mo.dshot_value[i];
+        out->pulse_us[i] = mo.pulse_us[i];
+    }
+    for (int i = n; i < AR_MAX_ROTORS; i++) { out->duty[i] = 0.0f; out->dshot_value[i] = 0; out->pulse_us[i] = 0.0f; }
+    fc->unmet_prev = armed ? mo.sat_axes : 0;
+
+    /* 7. the predicted actual wrench at the observer's mid-period speeds feeds
+     * the next period's disturbance observer */
+    for (int i = 0; i < n; i++) phim[i] = 0.5f * (phi0[i] + fc->mix.obs.phi_rad_s[i]);
     model_wrench_f(&fc->mp, phim, out->duty, vcc, fc->force_pred_b, fc->torque_pred_b);
 
     /* 8. telemetry */
@@ -302,7 +451,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     t->sensor_faults = faults;
     t->failed_rotors = fc->failed_mask;
     t->unmet_axes = fc->unmet_prev;
-    t->saturated = armed ? mo.saturated : 0;
+    t->saturated = armed && (mo.at_max_mask || mo.duty_sat_mask || mo.sat_axes);
     t->pos_ok = (uint8_t)pos_ok;
     t->airborne = (uint8_t)fc->ctl.airborne;
     memcpy(t->q_est, fc->est.q_bw, sizeof t->q_est);
@@ -314,11 +463,11 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     memcpy(t->q_d, co.q_d, sizeof t->q_d);
     t->att_err_rad = fc->att_err_prev;
     memcpy(t->wrench_wanted, wrench, sizeof wrench);
-    memcpy(t->wrench_achieved, mo.achieved, sizeof mo.achieved);
+    memcpy(t->wrench_achieved, mo.wrench_achieved, sizeof t->wrench_achieved);
     memcpy(t->dist_force_b_n, fc->ctl.dob_f_b, sizeof t->dist_force_b_n);
     memcpy(t->dist_torque_b_nm, fc->ctl.dob_tau_b, sizeof t->dist_torque_b_nm);
     t->vbat_v = vcc;
     t->n_rotors = n;
-    memcpy(t->phi_est_rad_s, fc->obs.phi_rad_s, sizeof t->phi_est_rad_s);
+    memcpy(t->phi_est_rad_s, fc->mix.obs.phi_rad_s, sizeof t->phi_est_rad_s);
     memcpy(t->residual_rad_s, fc->resid_lpf, sizeof t->residual_rad_s);
 }

@@ -16,10 +16,9 @@
 #include "firmware/controller.h"
 #include "firmware/estimator.h"
 #include "firmware/failsafe.h"
-#include "firmware/fc_mixer_tmp.h"
 #include "firmware/params.h"
 #include "firmware/telemetry.h"
-#include "mixer/rotor_observer.h"
+#include "mixer/mixer.h"
 #include "model/airframe.h"
 #include "model/model.h"
 
@@ -58,16 +57,14 @@ typedef struct {
 typedef struct {
     int n_rotors;
     float duty[AR_MAX_ROTORS];          /* [0, 1]: 0 when disarmed */
-    uint16_t esc_value[AR_MAX_ROTORS];  /* protocol value: DShot throttle (0 = disarmed,
-                                         * 48..2047) or analog pulse in us */
+    uint16_t dshot_value[AR_MAX_ROTORS];/* DShot protocols: 0 = stop (disarmed), 48..2047 */
+    float pulse_us[AR_MAX_ROTORS];      /* analog protocols: pulse width (minimum when disarmed) */
     fc_telemetry_t tlm;
 } fc_output_t;
 
 typedef struct {
     int ok;                     /* fc_init succeeded: the airframe can fly */
     int n;
-    af_esc_protocol_t esc_protocol;
-    float pwm_min_us, pwm_max_us;
     model_params_f mp;
     fc_params_t prm;
     ctl_actuation_t act;
@@ -75,8 +72,7 @@ typedef struct {
     controller_t ctl;
     failsafe_t fs;
     fs_sensors_t sens;
-    rotor_observer_t obs;
-    tmpmix_t mix;
+    mixer_t mix;                /* allocation, motor inversion, ESC values, rotor observer */
     uint32_t steps;
     uint32_t dt_us;             /* control period in microseconds */
     uint8_t cmd_bad_prev;

@@ -26,6 +26,12 @@
 #include "model/model.h"
 
 #define FC_LAG_FACTOR 0.5f
+#define FC_MIXER_LAG_S (-1.0f)   /* mixer lag compensation: off (see fc.c mixer_setup) */
+#define FC_OBS_GAIN 0.3f         /* rotor observer correction gain L */
+/* fc_init refuses an airframe whose torque margin at hover, about any body
+ * axis, gives less angular acceleration than this (it could not hold its
+ * attitude against the smallest disturbance) */
+#define FC_MIN_HOVER_ALPHA_RAD_S2 1.0f
 #define FC_POS_OVER_ATT (1.0f / 10.0f)
 
 typedef struct {

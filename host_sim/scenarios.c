@@ -1,6 +1,7 @@
 /* host_sim/scenarios.c - the fly scenarios and their metrics (scenarios.h). */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include "host_sim/scenarios.h"
 
@@ -263,11 +264,17 @@ static int mf_applies(scen_run_t *r, char *why, size_t n)
         return 0;
     }
     /* can the mixer hold the hover wrench without the rotor? */
-    float w[6] = {0, 0, fc->mp.mass_kg * (float)AR_GRAVITY_M_S2, 0, 0, 0};
-    tmpmix_out_t o;
-    tmpmix_t probe = fc->mix;
-    tmpmix_run(&probe, &fc->mp, w, fc->mp.vcc_v, NULL, 1u << MF_ROTOR, 0.001f, &o);
-    if (o.unmet_axes & 0x1f) {
+    /* (the heading may be lost: a hexa without a rotor spins slowly, as it should) */
+    float weight = fc->mp.mass_kg * (float)AR_GRAVITY_M_S2;
+    mixer_input_t mi = {{0, 0, weight, 0, 0, 0}, fc->mp.vcc_v, NULL, 0.001f, 1u << MF_ROTOR, 1};
+    mixer_output_t o;
+    mixer_t *probe = malloc(sizeof *probe);
+    if (!probe) { snprintf(why, n, "out of memory"); return 0; }
+    *probe = fc->mix;
+    mixer_step(probe, &mi, &o);
+    free(probe);
+    if (!fc->ok || fabs(o.wrench_unmet[2]) > 1e-3 * weight || fabs(o.wrench_unmet[3]) > 1e-4 * weight ||
+        fabs(o.wrench_unmet[4]) > 1e-4 * weight) {
         snprintf(why, n, "%s cannot hold the hover wrench without rotor %d (mixer)", r->s->af.name, MF_ROTOR + 1);
         return 0;
     }
