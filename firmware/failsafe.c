@@ -49,7 +49,11 @@ uint32_t fs_sensors_check(fs_sensors_t *s, const fs_cfg_t *cfg, const float gyro
     s->acc_same = same_count(s->last_acc, acc, s->acc_same);
     if (s->acc_same >= cfg->frozen_samples) f |= FS_SENS_ACC_FROZEN;
 
-    if (!(vbat_v >= cfg->vbat_min_v && vbat_v <= cfg->vbat_max_v)) f |= FS_SENS_VBAT; /* NaN fails too */
+    /* a broken reading (NaN, above the range) at once; a low one only when it
+     * lasts (motors spinning up sag the pack for a moment) */
+    if (!(vbat_v <= cfg->vbat_max_v)) f |= FS_SENS_VBAT; /* NaN fails too */
+    s->vbat_low_n = vbat_v < cfg->vbat_min_v ? s->vbat_low_n + 1 : 0;
+    if (s->vbat_low_n >= cfg->vbat_low_samples) f |= FS_SENS_VBAT;
     s->faults = f;
     return f;
 }

@@ -60,6 +60,7 @@ typedef struct {
     float accel_max_m_s2;
     int frozen_samples;        /* this many bit-identical consecutive samples = frozen */
     float vbat_min_v, vbat_max_v;
+    int vbat_low_samples;      /* below vbat_min_v this many samples in a row = fault */
     float link_timeout_s;      /* link silence before HOLD */
     float hold_s;              /* HOLD before LAND */
     float crash_angle_rad;     /* attitude error limit ... */
@@ -73,6 +74,7 @@ typedef struct {
 typedef struct {
     float last_gyro[3], last_acc[3];
     int gyro_same, acc_same;
+    int vbat_low_n;            /* consecutive samples below vbat_min_v */
     uint32_t faults;           /* FS_SENS_* latched while present */
 } fs_sensors_t;
 

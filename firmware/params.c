@@ -100,6 +100,7 @@ int fc_params_default(fc_params_t *p, const model_params_f *mp, const ctl_actuat
     f->frozen_samples = (int)(0.05f / dt_s) + 1;
     f->vbat_min_v = 0.5f * mp->vcc_v;
     f->vbat_max_v = 1.3f * mp->vcc_v;
+    f->vbat_low_samples = (int)(0.5f / dt_s);
     f->link_timeout_s = 0.3f;
     f->hold_s = 3.0f;
     f->crash_angle_rad = 60.0f * DEG_F;
