@@ -79,6 +79,7 @@ void ctl_reset(controller_t *c, const ctl_state_t *s)
     memcpy(c->ref_p, s->p_w_m, sizeof c->ref_p);
     memset(c->ref_v, 0, sizeof c->ref_v);
     c->ref_init = 1;
+    c->a_prev_valid = 0;
     c->airborne = 0;
     c->z_takeoff_m = s->p_w_m[2];
     c->land_z_m = s->p_w_m[2];
@@ -179,6 +180,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
             c->ref_init = 1;
         }
         if (cmd->mode == CTL_LAND) {
+            c->a_prev_valid = 0;
             if (c->last_mode != CTL_LAND) c->land_z_m = c->ref_p[2];
             c->land_z_m -= g->v_land_m_s * dt;
             if (c->land_z_m < s->p_w_m[2] - 1.0f) c->land_z_m = s->p_w_m[2] - 1.0f;
@@ -187,10 +189,24 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
             c->ref_v[2] = -g->v_land_m_s;
         } else if (cmd->waypoint) {
             ref_waypoint(c, cmd->p_w_m, a_ref);
+            c->a_prev_valid = 0;
         } else {
             memcpy(c->ref_p, cmd->p_w_m, sizeof c->ref_p);
             memcpy(c->ref_v, cmd->v_w_m_s, sizeof c->ref_v);
             memcpy(a_ref, cmd->a_w_m_s2, sizeof a_ref);
+            /* a frame that tilts to push reaches a new acceleration only as
+             * fast as its attitude loop, which lags by about K_w/K_R: lead the
+             * feed-forward by that much with the setpoint's jerk */
+            if (!full && c->a_prev_valid) {
+                float lead = g->k_rate[0] / g->k_att[0];
+                for (int k = 0; k < 3; k++) {
+                    float da = clampf(lead * (cmd->a_w_m_s2[k] - c->a_prev[k]) / dt, -g->a_xy_max_m_s2,
+                                      g->a_xy_max_m_s2);
+                    a_ref[k] += da;
+                }
+            }
+            memcpy(c->a_prev, cmd->a_w_m_s2, sizeof c->a_prev);
+            c->a_prev_valid = 1;
         }
         float a[3];
         int clipped = 0;
@@ -207,8 +223,11 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
         if (a[2] > g->a_up_max_m_s2) { a[2] = g->a_up_max_m_s2; clipped = 1; }
         if (a[2] < -g->a_down_max_m_s2) { a[2] = -g->a_down_max_m_s2; clipped = 1; }
         if (c->airborne && !force_unmet && !clipped) {
+            /* only near the reference: the integral trims a steady bias; a
+             * step's transient would wind it up into a slow overshoot */
             for (int k = 0; k < 3; k++) {
                 float ep = s->p_w_m[k] - c->ref_p[k];
+                if (fm_fabsf(ep) > g->pos_int_band_m) continue;
                 c->pos_int[k] = clampf(c->pos_int[k] + dt * g->k_pos_i[k] * ep, -g->pos_int_max_m_s2,
                                        g->pos_int_max_m_s2);
             }

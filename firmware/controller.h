@@ -49,6 +49,7 @@ typedef struct {
     float inertia[3][3];
     float k_pos[3], k_vel[3], k_pos_i[3];  /* 1/s^2, 1/s, 1/s^3 per world axis */
     float pos_int_max_m_s2;                /* |K_i int e| limit */
+    float pos_int_band_m;                  /* integrate only while |e| is below this */
     float k_att[3], k_rate[3], k_att_i[3]; /* 1/s^2, 1/s, 1/s^3 per body axis (z: about u) */
     float att_int_max_rad_s2;
     float a_xy_max_m_s2;                   /* horizontal acceleration limit */
@@ -113,6 +114,8 @@ typedef struct {
     float pos_int[3];            /* K_i int e_p, m/s^2, world */
     float att_int[3];            /* K_I int e_R, rad/s^2, body */
     float ref_p[3], ref_v[3];    /* reference generator state */
+    float a_prev[3];             /* last setpoint acceleration (jerk lead) */
+    int a_prev_valid;
     int ref_init;
     float dob_f_b[3], dob_tau_b[3], dob_mom_s[3];
     int airborne;

@@ -60,14 +60,15 @@ void est_predict(estimator_t *e, const float gyro[3], const float accel[3], int 
         fn = vec3_norm_f(accel);
     }
     int acc_usable = accel && fn > 0.2f * G_F && fn < 3.0f * G_F;
+    float inv_fn = acc_usable ? 1.0f / fn : 0.0f;
     if (acc_usable && !e->att_init) {
-        float v[3] = {accel[0] / fn, accel[1] / fn, accel[2] / fn};
+        float v[3] = {accel[0] * inv_fn, accel[1] * inv_fn, accel[2] * inv_fn};
         att_from_up(v, e->q_bw);
         e->att_init = 1;
     }
     float kp = g->kp_att_rad_s;
     if (acc_usable) {
-        float v[3] = {accel[0] / fn, accel[1] / fn, accel[2] / fn};
+        float v[3] = {accel[0] * inv_fn, accel[1] * inv_fn, accel[2] * inv_fn};
         float vhat[3];
         float weight = 1.0f;
         if (est_pos_ok(e)) {
@@ -77,7 +78,8 @@ void est_predict(estimator_t *e, const float gyro[3], const float accel[3], int 
             for (int k = 0; k < 3; k++) vhat[k] = accel[k] - b_b[k];
             float n = vec3_norm_f(vhat);
             if (n < 1e-3f) { weight = 0.0f; n = 1.0f; }
-            for (int k = 0; k < 3; k++) vhat[k] /= n;
+            float inv_n = 1.0f / n;
+            for (int k = 0; k < 3; k++) vhat[k] *= inv_n;
         } else {
             /* unaided: gravity is "up"; trust it less the further |f| is from g */
             float up[3] = {0.0f, 0.0f, 1.0f};

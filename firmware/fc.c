@@ -334,9 +334,12 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
         fi.thrust_low = cmd->p_w_m[2] <= fc->est.p_w_m[2] + 0.3f;
     else
         fi.thrust_low = cmd_ok && cmd->throttle <= p->arm_throttle_max;
-    float u_w[3];
-    quat_rotate_f(fc->est.q_bw, fc->act.thrust_axis_b, u_w);
-    fi.tilt_rad = fm_atan2f(fm_sqrtf(u_w[0] * u_w[0] + u_w[1] * u_w[1]), u_w[2]);
+    fi.tilt_rad = 0.0f;
+    if (fc->fs.state == FS_DISARMED) { /* only the arming check reads it */
+        float u_w[3];
+        quat_rotate_f(fc->est.q_bw, fc->act.thrust_axis_b, u_w);
+        fi.tilt_rad = fm_atan2f(fm_sqrtf(u_w[0] * u_w[0] + u_w[1] * u_w[1]), u_w[2]);
+    }
     fi.att_error_rad = fc->att_err_prev;
     float vn = vec3_norm_f(fc->est.v_w_m_s);
     fi.landed = fc->thrust_up_prev_n < p->landed_thrust_frac * fc->mp.mass_kg * G_F && vn < p->landed_speed_m_s;
@@ -351,7 +354,11 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     memcpy(cs.w_b_rad_s, fc->est.w_b_rad_s, sizeof cs.w_b_rad_s);
     memcpy(cs.p_w_m, fc->est.p_w_m, sizeof cs.p_w_m);
     memcpy(cs.v_w_m_s, fc->est.v_w_m_s, sizeof cs.v_w_m_s);
-    memcpy(cs.f_b_m_s2, fc->est.f_b_m_s2, sizeof cs.f_b_m_s2);
+    /* the specific force less the accelerometer error the position fusion
+     * learned, so the disturbance observer does not take a bias for a push */
+    float err_b[3];
+    quat_rotate_inv_f(fc->est.q_bw, fc->est.acc_err_w_m_s2, err_b);
+    for (int k = 0; k < 3; k++) cs.f_b_m_s2[k] = fc->est.f_b_m_s2[k] - (pos_ok ? err_b[k] : 0.0f);
     cs.pos_ok = pos_ok;
     if (st != fc->state_prev) {
         if (st == FS_ARMED && fc->state_prev == FS_DISARMED) {

@@ -45,6 +45,7 @@ int fc_params_default(fc_params_t *p, const model_params_f *mp, const ctl_actuat
         c->k_pos_i[k] = 0.05f * w_p * w_p * w_p;
     }
     c->pos_int_max_m_s2 = 0.15f * G_F;
+    c->pos_int_band_m = 0.1f;
 
     /* limits from the authority */
     float twr = act->thrust_max_n / weight;

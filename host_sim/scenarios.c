@@ -157,23 +157,38 @@ static void wp_finish(scen_run_t *r)
     item(r, "reach_err_max_m", worst_err, "m");
 }
 
-/* figure eight: x = A sin(w t), y = A/2 sin(2 w t), period 10 s, A = 1.5 m */
+/* figure eight: x = A sin(th), y = A/2 sin(2 th), A = 1.5 m, 10 s a lap once
+ * up to speed; the phase rate th' ramps from 0 to w over F8_RAMP s (a
+ * raised cosine) so the reference starts at rest. Metrics from the end of
+ * the ramp. */
 #define F8_A 1.5
 #define F8_PERIOD 10.0
+#define F8_RAMP 3.0
 
 static void f8_tick(scen_run_t *r, double t)
 {
     base_cmd(r, t);
+    r->t_meas0 = SCEN_T0 + F8_RAMP;
     if (t < SCEN_T0) return;
     fc_cmd_t *c = cmd_of(r);
-    double w = 2 * PI_D / F8_PERIOD, tt = t - SCEN_T0;
-    double s1 = sin(w * tt), c1 = cos(w * tt), s2 = sin(2 * w * tt), c2 = cos(2 * w * tt);
+    double w = 2 * PI_D / F8_PERIOD, tt = t - SCEN_T0, th, thd, thdd;
+    if (tt < F8_RAMP) {
+        double k = PI_D / F8_RAMP;
+        th = w * (0.5 * tt - sin(k * tt) / (2 * k));
+        thd = 0.5 * w * (1 - cos(k * tt));
+        thdd = 0.5 * w * k * sin(k * tt);
+    } else {
+        th = w * (tt - 0.5 * F8_RAMP);
+        thd = w;
+        thdd = 0.0;
+    }
+    double s1 = sin(th), c1 = cos(th), s2 = sin(2 * th), c2 = cos(2 * th);
     c->waypoint = 0;
     set_p(r, F8_A * s1, 0.5 * F8_A * s2, SCEN_H0);
-    c->v_w_m_s[0] = (float)(F8_A * w * c1);
-    c->v_w_m_s[1] = (float)(F8_A * w * c2);
-    c->a_w_m_s2[0] = (float)(-F8_A * w * w * s1);
-    c->a_w_m_s2[1] = (float)(-2.0 * F8_A * w * w * s2);
+    c->v_w_m_s[0] = (float)(F8_A * c1 * thd);
+    c->v_w_m_s[1] = (float)(F8_A * c2 * thd);
+    c->a_w_m_s2[0] = (float)(-F8_A * s1 * thd * thd + F8_A * c1 * thdd);
+    c->a_w_m_s2[1] = (float)(-2.0 * F8_A * s2 * thd * thd + F8_A * c2 * thdd);
 }
 
 static void f8_finish(scen_run_t *r) { (void)r; }
@@ -214,12 +229,47 @@ static void step_finish(scen_run_t *r)
 }
 
 /* fully actuated: hold 20 deg roll in place */
+/* one allocation of wrench w on a copy of the firmware's mixer; returns the
+ * largest unmet part relative to the weight (or NAN without memory) */
+static double probe_unmet(const fc_t *fc, const float w[6], uint32_t failed, mixer_output_t *o)
+{
+    float weight = fc->mp.mass_kg * (float)AR_GRAVITY_M_S2;
+    mixer_input_t mi = {{w[0], w[1], w[2], w[3], w[4], w[5]}, fc->mp.vcc_v, NULL, 0.001f, failed, 1};
+    mixer_t *probe = malloc(sizeof *probe);
+    if (!probe) return NAN;
+    *probe = fc->mix;
+    mixer_step(probe, &mi, o);
+    free(probe);
+    double worst = 0.0;
+    for (int k = 0; k < 6; k++) {
+        double u = fabs(o->wrench_unmet[k]) / weight;
+        if (u > worst) worst = u;
+    }
+    return worst;
+}
+
+#define TILT_ROLL_DEG 20.0
+
 static int full_only(scen_run_t *r, char *why, size_t n)
 {
-    if (r->s->fc.act.force_rank >= 3) return 1;
-    snprintf(why, n, "%s cannot push sideways without tilting (force rank %d < 3)", r->s->af.name,
-             r->s->fc.act.force_rank);
-    return 0;
+    const fc_t *fc = &r->s->fc;
+    if (!fc->ok) { snprintf(why, n, "%s is refused by the firmware (cannot hover)", r->s->af.name); return 0; }
+    if (fc->act.force_rank < 3) {
+        snprintf(why, n, "%s cannot push sideways without tilting (force rank %d < 3)", r->s->af.name,
+                 fc->act.force_rank);
+        return 0;
+    }
+    /* the body wrench of a level-hovering weight seen at the roll angle */
+    double weight = fc->mp.mass_kg * AR_GRAVITY_M_S2, a = TILT_ROLL_DEG * DEG;
+    float w[6] = {0, (float)(weight * sin(a)), (float)(weight * cos(a)), 0, 0, 0};
+    mixer_output_t o;
+    double miss = probe_unmet(fc, w, 0, &o);
+    if (!(miss < 1e-3)) {
+        snprintf(why, n, "%s cannot hold %.0f deg roll: it needs %.2f N of side force, the mixer reaches %.2f N",
+                 r->s->af.name, TILT_ROLL_DEG, weight * sin(a), (double)o.wrench_achieved[1]);
+        return 0;
+    }
+    return 1;
 }
 
 static void tilt_tick(scen_run_t *r, double t)
@@ -227,7 +277,7 @@ static void tilt_tick(scen_run_t *r, double t)
     base_cmd(r, t);
     if (t < SCEN_T0) return;
     fc_cmd_t *c = cmd_of(r);
-    quat_roll(20.0 * DEG, r->q_cmd);
+    quat_roll(TILT_ROLL_DEG * DEG, r->q_cmd);
     c->use_q = 1;
     for (int k = 0; k < 4; k++) c->q_bw[k] = (float)r->q_cmd[k];
     if (t >= SCEN_T0 + 3.0) {
@@ -266,13 +316,10 @@ static int mf_applies(scen_run_t *r, char *why, size_t n)
     /* can the mixer hold the hover wrench without the rotor? */
     /* (the heading may be lost: a hexa without a rotor spins slowly, as it should) */
     float weight = fc->mp.mass_kg * (float)AR_GRAVITY_M_S2;
-    mixer_input_t mi = {{0, 0, weight, 0, 0, 0}, fc->mp.vcc_v, NULL, 0.001f, 1u << MF_ROTOR, 1};
+    float w[6] = {weight * fc->act.thrust_axis_b[0], weight * fc->act.thrust_axis_b[1],
+                  weight * fc->act.thrust_axis_b[2], 0, 0, 0};
     mixer_output_t o;
-    mixer_t *probe = malloc(sizeof *probe);
-    if (!probe) { snprintf(why, n, "out of memory"); return 0; }
-    *probe = fc->mix;
-    mixer_step(probe, &mi, &o);
-    free(probe);
+    probe_unmet(fc, w, 1u << MF_ROTOR, &o);
     if (!fc->ok || fabs(o.wrench_unmet[2]) > 1e-3 * weight || fabs(o.wrench_unmet[3]) > 1e-4 * weight ||
         fabs(o.wrench_unmet[4]) > 1e-4 * weight) {
         snprintf(why, n, "%s cannot hold the hover wrench without rotor %d (mixer)", r->s->af.name, MF_ROTOR + 1);
