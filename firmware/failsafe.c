@@ -4,6 +4,15 @@
 #include "firmware/failsafe.h"
 #include "model/fmath.h"
 
+static uint32_t periods(float t_s, float dt_s)
+{
+    if (!(dt_s > 0.0f) || !(t_s > 0.0f)) return 1;
+    float n = t_s / dt_s + 0.5f;
+    return n > 4e9f ? 4000000000u : (uint32_t)n;
+}
+
+static uint32_t inc(uint32_t n) { return n < 0xffffffffu ? n + 1 : n; }
+
 void fs_init(failsafe_t *fs, const fs_cfg_t *cfg)
 {
     memset(fs, 0, sizeof *fs);
@@ -11,6 +20,12 @@ void fs_init(failsafe_t *fs, const fs_cfg_t *cfg)
     fs->state = FS_DISARMED;
     fs->reason = FS_R_NONE;
     fs->prev_arm_request = 1; /* a switch already on at power-up does not arm */
+    /* times as whole periods: exact, where summed float periods drift */
+    fs->n_link = periods(cfg->link_timeout_s, cfg->dt_s);
+    fs->n_hold = periods(cfg->hold_s, cfg->dt_s);
+    fs->n_crash = periods(cfg->crash_s, cfg->dt_s);
+    fs->n_landed = periods(cfg->land_detect_s, cfg->dt_s);
+    fs->n_ready = periods(cfg->ready_s, cfg->dt_s);
 }
 
 void fs_sensors_init(fs_sensors_t *s)
@@ -42,12 +57,12 @@ uint32_t fs_sensors_check(fs_sensors_t *s, const fs_cfg_t *cfg, const float gyro
     if (vec_bad(gyro)) f |= FS_SENS_GYRO_NAN;
     else if (vec_over(gyro, cfg->gyro_max_rad_s)) f |= FS_SENS_GYRO_RANGE;
     s->gyro_same = same_count(s->last_gyro, gyro, s->gyro_same);
-    if (s->gyro_same >= cfg->frozen_samples) f |= FS_SENS_GYRO_FROZEN;
+    if (s->gyro_same + 1 >= cfg->frozen_samples) f |= FS_SENS_GYRO_FROZEN;
 
     if (vec_bad(acc)) f |= FS_SENS_ACC_NAN;
     else if (vec_over(acc, cfg->accel_max_m_s2)) f |= FS_SENS_ACC_RANGE;
     s->acc_same = same_count(s->last_acc, acc, s->acc_same);
-    if (s->acc_same >= cfg->frozen_samples) f |= FS_SENS_ACC_FROZEN;
+    if (s->acc_same + 1 >= cfg->frozen_samples) f |= FS_SENS_ACC_FROZEN;
 
     /* a broken reading (NaN, above the range) at once; a low one only when it
      * lasts (motors spinning up sag the pack for a moment) */
@@ -65,7 +80,7 @@ static int go(failsafe_t *fs, fs_state_t to, fs_reason_t why, fs_event_t *ev)
     ev->reason = why;
     fs->state = to;
     fs->reason = why;
-    fs->crash_s = fs->landed_s = fs->hold_s = 0.0f;
+    fs->crash_n = fs->landed_n = fs->hold_n = 0;
     return 1;
 }
 
@@ -75,7 +90,7 @@ static fs_reason_t arm_refusal(const failsafe_t *fs, const fs_inputs_t *in)
     if (!in->link_alive) return FS_R_REFUSE_LINK;
     if (!in->airframe_ok) return FS_R_REFUSE_AIRFRAME;
     if ((in->sensor_faults & (FS_SENS_GYRO_ANY | FS_SENS_ACC_ANY | FS_SENS_VBAT)) || !in->estimate_ready ||
-        fs->healthy_s < c->ready_s)
+        fs->healthy_n < fs->n_ready)
         return FS_R_REFUSE_SENSORS;
     if (in->needs_position && !in->pos_ok) return FS_R_REFUSE_POSITION;
     if (!in->thrust_low) return FS_R_REFUSE_THROTTLE;
@@ -86,12 +101,10 @@ static fs_reason_t arm_refusal(const failsafe_t *fs, const fs_inputs_t *in)
 int fs_step(failsafe_t *fs, const fs_inputs_t *in, fs_event_t *ev)
 {
     const fs_cfg_t *c = &fs->cfg;
-    float dt = c->dt_s;
     int rising = in->arm_request && !fs->prev_arm_request;
     if (in->link_alive) fs->prev_arm_request = in->arm_request; /* a dead link's switch is stale */
-    if (in->sensor_faults & (FS_SENS_GYRO_ANY | FS_SENS_ACC_ANY | FS_SENS_VBAT)) fs->healthy_s = 0.0f;
-    else if (fs->healthy_s < 1e6f) fs->healthy_s += dt;
-    fs->link_lost_s = in->link_alive ? 0.0f : fs->link_lost_s + dt;
+    fs->healthy_n = (in->sensor_faults & (FS_SENS_GYRO_ANY | FS_SENS_ACC_ANY | FS_SENS_VBAT)) ? 0 : inc(fs->healthy_n);
+    fs->link_lost_n = in->link_alive ? 0 : inc(fs->link_lost_n);
 
     if (fs->state == FS_DISARMED) {
         if (!rising) return 0;
@@ -107,25 +120,24 @@ int fs_step(failsafe_t *fs, const fs_inputs_t *in, fs_event_t *ev)
     /* armed: the most severe condition first */
     if (in->link_alive && !in->arm_request) return go(fs, FS_DISARMED, FS_R_DISARM_REQUEST, ev);
     if (in->sensor_faults & FS_SENS_GYRO_ANY) return go(fs, FS_DISARMED, FS_R_GYRO_FAULT, ev);
-    fs->crash_s = in->att_error_rad > c->crash_angle_rad || in->att_error_rad != in->att_error_rad
-                      ? fs->crash_s + dt : 0.0f;
-    if (fs->crash_s >= c->crash_s) return go(fs, FS_DISARMED, FS_R_CRASH, ev);
+    fs->crash_n = !(in->att_error_rad <= c->crash_angle_rad) ? inc(fs->crash_n) : 0; /* NaN counts */
+    if (fs->crash_n >= fs->n_crash) return go(fs, FS_DISARMED, FS_R_CRASH, ev);
     if (fs->state == FS_LAND) {
-        fs->landed_s = in->landed ? fs->landed_s + dt : 0.0f;
-        if (fs->landed_s >= c->land_detect_s) return go(fs, FS_DISARMED, FS_R_LANDED, ev);
+        fs->landed_n = in->landed ? inc(fs->landed_n) : 0;
+        if (fs->landed_n >= fs->n_landed) return go(fs, FS_DISARMED, FS_R_LANDED, ev);
         return 0;
     }
     if (in->sensor_faults & FS_SENS_ACC_ANY) return go(fs, FS_LAND, FS_R_ACCEL_FAULT, ev);
     if (in->sensor_faults & FS_SENS_VBAT) return go(fs, FS_LAND, FS_R_VBAT_FAULT, ev);
     if (in->needs_position && !in->pos_ok) return go(fs, FS_LAND, FS_R_POS_LOST, ev);
     if (fs->state == FS_ARMED) {
-        if (fs->link_lost_s >= c->link_timeout_s) return go(fs, FS_HOLD, FS_R_LINK_LOST, ev);
+        if (fs->link_lost_n >= fs->n_link) return go(fs, FS_HOLD, FS_R_LINK_LOST, ev);
         return 0;
     }
     /* HOLD */
     if (in->link_alive) return go(fs, FS_ARMED, FS_R_LINK_BACK, ev);
-    fs->hold_s += dt;
-    if (fs->hold_s >= c->hold_s) return go(fs, FS_LAND, FS_R_HOLD_TIMEOUT, ev);
+    fs->hold_n = inc(fs->hold_n);
+    if (fs->hold_n >= fs->n_hold) return go(fs, FS_LAND, FS_R_HOLD_TIMEOUT, ev);
     return 0;
 }
 

@@ -103,7 +103,8 @@ typedef struct {
     fs_state_t state;
     fs_reason_t reason;        /* why the current state was entered */
     int prev_arm_request;
-    float link_lost_s, hold_s, crash_s, landed_s, healthy_s;
+    uint32_t link_lost_n, hold_n, crash_n, landed_n, healthy_n;  /* periods so far */
+    uint32_t n_link, n_hold, n_crash, n_landed, n_ready;         /* the cfg times in periods */
 } failsafe_t;
 
 void fs_init(failsafe_t *fs, const fs_cfg_t *cfg);
