@@ -115,7 +115,11 @@ static void dob_update(controller_t *c, const ctl_state_t *s, const ctl_feedback
 }
 
 /* the waypoint reference: approach the target along the straight line at
- * speed min(v_max, sqrt(2 a_max d), 2 d/s), velocity changing at <= a_max */
+ * speed min(v_max, sqrt(2 a_max d), k d), velocity changing at <= a_max. The
+ * square root brakes at exactly a_max; its infinite slope at d = 0 would
+ * chatter in discrete time, so the last REF_D_LIN_M go linearly, k =
+ * sqrt(2 a_max / REF_D_LIN_M) (the two meet there). */
+#define REF_D_LIN_M 0.02f
 static void ref_waypoint(controller_t *c, const float target[3], float a_ff[3])
 {
     const ctl_gains_t *g = &c->g;
@@ -126,7 +130,8 @@ static void ref_waypoint(controller_t *c, const float target[3], float a_ff[3])
     if (dist > 1e-6f) {
         float sp = fm_sqrtf(2.0f * g->a_ref_max_m_s2 * dist);
         if (sp > g->v_ref_max_m_s) sp = g->v_ref_max_m_s;
-        if (sp > 2.0f * dist) sp = 2.0f * dist;
+        float k_lin = fm_sqrtf(2.0f * g->a_ref_max_m_s2 / REF_D_LIN_M);
+        if (sp > k_lin * dist) sp = k_lin * dist;
         for (int k = 0; k < 3; k++) v_des[k] = sp * d[k] / dist;
     }
     float dv[3];
