@@ -74,7 +74,7 @@ void tlm_add_event(fc_telemetry_t *t, tlm_queue_t *q, const tlm_event_t *ev);
  * airborne u8, then floats q_est[4] p_est[3] v_est[3] ref_p[3] att_err vbat
  * wrench_wanted[6] wrench_achieved[6], all little-endian: TLM_PACKED_LEN bytes.
  * Returns the length, or 0 if cap is too small. */
-#define TLM_PACKED_LEN (20 + 4 * 28)
+#define TLM_PACKED_LEN (20 + 4 * 27)
 size_t tlm_pack(const fc_telemetry_t *t, uint8_t *buf, size_t cap);
 
 const char *tlm_event_kind_name(tlm_event_kind_t k);

@@ -1,0 +1,429 @@
+/* tests/test_fc.c - the whole flight step (firmware/fc.h) with synthetic
+ * sensor inputs: what fc_init makes of every shipped airframe (against
+ * hand-worked authority figures), defined disarmed outputs, arming through
+ * fc_step, bad sensor input (NaN, frozen, out of range) and bad commands,
+ * determinism, the memory budget, the telemetry record and event queue. */
+#include <dirent.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "firmware/fc.h"
+#include "host_sim/airframe_file.h"
+#include "tests/harness.h"
+
+#define G 9.80665
+
+static fc_t fc_a, fc_b; /* big: keep them off the stack */
+
+static int load(const char *name, airframe_t *af)
+{
+    char path[160], err[256];
+    snprintf(path, sizeof path, "firmware/airframes/%s.af", name);
+    if (airframe_load(path, af, err, sizeof err)) {
+        printf("    %s\n", err);
+        return -1;
+    }
+    return 0;
+}
+
+/* a vehicle standing still and level on the floor at (0,0,0): gyro and
+ * accelerometer with a deterministic 1-LSB dither (real sensors never repeat),
+ * position at 50 Hz, rotors stopped, battery nominal */
+static void still_input(fc_input_t *in, long k, float vbat)
+{
+    float d = (k % 3 == 0) ? 1e-3f : ((k % 3 == 1) ? -1e-3f : 0.0f);
+    memset(in->gyro_rad_s, 0, sizeof in->gyro_rad_s);
+    in->gyro_rad_s[0] = d;
+    in->gyro_rad_s[2] = -d;
+    in->accel_m_s2[0] = 5.0f * d;
+    in->accel_m_s2[1] = -5.0f * d;
+    in->accel_m_s2[2] = (float)G;
+    in->ext_pos_new = (k % 20) == 0;
+    memset(in->ext_pos_w_m, 0, sizeof in->ext_pos_w_m);
+    in->ext_yaw_new = in->ext_pos_new;
+    in->ext_yaw_rad = 0.0f;
+    in->ext_vel_new = 0;
+    in->rotor_speed_valid = 0;
+    in->vbat_v = vbat;
+}
+
+static fc_output_t out_a, out_b;
+
+/* run n periods; returns the number of failsafe events seen, last in *ev */
+static int steps(fc_t *fc, fc_input_t *in, long k0, long n, tlm_event_t *ev)
+{
+    int events = 0;
+    for (long k = k0; k < k0 + n; k++) {
+        still_input(in, k, (float)fc->mp.vcc_v);
+        fc_step(fc, in, &out_a);
+        for (int e = 0; e < out_a.tlm.n_events; e++) {
+            if (out_a.tlm.events[e].kind == TLM_EV_SENSOR) continue;
+            events++;
+            if (ev) *ev = out_a.tlm.events[e];
+        }
+    }
+    return events;
+}
+
+TEST(every_shipped_airframe_gets_a_sound_actuation_summary)
+{
+    DIR *d = opendir("firmware/airframes");
+    CHECK(d != NULL, "firmware/airframes");
+    if (!d) return;
+    struct dirent *de;
+    int n = 0;
+    while ((de = readdir(d))) {
+        size_t len = strlen(de->d_name);
+        if (len < 4 || strcmp(de->d_name + len - 3, ".af")) continue;
+        char name[64];
+        snprintf(name, sizeof name, "%.*s", (int)(len - 3), de->d_name);
+        airframe_t af;
+        if (load(name, &af)) { CHECK(0, "%s does not load", name); continue; }
+        int rc = fc_init(&fc_a, &af, 0.001f);
+        n++;
+        const ctl_actuation_t *a = &fc_a.act;
+        /* the summed rotor axes tell flat frames (all +z) from tilted ones */
+        int flat = 1;
+        for (int i = 0; i < af.n_rotors; i++)
+            if (fabs(af.rotor[i].axis[2] - 1.0) > 1e-6) flat = 0;
+        if (flat) {
+            CHECK(rc == 0 && a->force_rank == 1, "%s: flat frame, rank %d, rc %d", name, a->force_rank, rc);
+            CHECK_NEAR(a->thrust_axis_b[2], 1.0, 1e-5);
+        } else if (strcmp(name, "omnicopter") != 0) {
+            CHECK(rc == 0 && a->force_rank == 3, "%s: tilted rotors push sideways, rank %d", name, a->force_rank);
+        }
+        if (rc == 0) {
+            CHECK(a->thrust_max_n > af.mass_kg * G, "%s: thrust %g N above the weight", name, a->thrust_max_n);
+            CHECK(fc_a.prm.tau_motor_s > 0.01f && fc_a.prm.tau_motor_s < 0.1f, "%s: tau %g", name,
+                  fc_a.prm.tau_motor_s);
+        }
+    }
+    closedir(d);
+    CHECK(n >= 8, "found %d airframes", n);
+}
+
+TEST(authority_matches_hand_worked_figures_for_quad_x)
+{
+    /* quad_x: hover 2.4517 N per rotor; the margin to the idle thrust (duty
+     * 0.05) is the limit: roll torque 4 (f_h - f_idle) 0.120208 m, yaw 4 (f_h -
+     * f_idle) kappa. f_idle from the loaded steady state at 12.4 V. */
+    airframe_t af;
+    if (load("quad_x", &af)) { CHECK(0, "quad_x"); return; }
+    CHECK(fc_init(&fc_a, &af, 0.001f) == 0, "init");
+    double c = af.r_motor_ohm / af.k_t * af.kappa_m * af.c_lift, v = af.vcc_v * 0.05;
+    double phi_idle = 2 * v / (af.k_t + sqrt(af.k_t * af.k_t + 4 * c * v));
+    double f_idle = af.c_lift * phi_idle * phi_idle, f_h = af.mass_kg * G / 4;
+    /* fc_init's bisection accepts an allocation missing by up to 1e-4 of the
+     * weight (0.98 mN m here), so the margins may read that much high */
+    double tol = 1e-4 * af.mass_kg * G + 1e-5;
+    CHECK_NEAR(fc_a.act.torque_margin_nm[0], 4 * (f_h - f_idle) * 0.120208, tol);
+    CHECK_NEAR(fc_a.act.torque_margin_nm[1], 4 * (f_h - f_idle) * 0.120208, tol);
+    CHECK_NEAR(fc_a.act.torque_margin_nm[2], 4 * (f_h - f_idle) * af.kappa_m, tol);
+    /* all four at duty 1: phi_max from the same root */
+    v = af.vcc_v * 1.0;
+    double phi_max = 2 * v / (af.k_t + sqrt(af.k_t * af.k_t + 4 * c * v));
+    CHECK_REL(fc_a.act.thrust_max_n, 4 * af.c_lift * phi_max * phi_max, 1e-3);
+    CHECK_REL(fc_a.prm.hover_speed_rad_s, sqrt(f_h / af.c_lift), 1e-4);
+}
+
+TEST(an_airframe_without_hover_authority_is_refused)
+{
+    /* the shipped omnicopter: an exact vertex enumeration of its allocation LP
+     * gives a roll-torque margin of +-0.0065 N m at hover (0.14 rad/s^2) */
+    airframe_t af;
+    if (load("omnicopter", &af)) { CHECK(0, "omnicopter"); return; }
+    CHECK(fc_init(&fc_a, &af, 0.001f) == -1 && !fc_a.ok, "refused");
+    CHECK(fc_a.act.torque_margin_nm[0] < 0.01f, "roll margin %g", fc_a.act.torque_margin_nm[0]);
+    fc_input_t in;
+    memset(&in, 0, sizeof in);
+    fc_cmd_neutral(&in.cmd);
+    in.cmd.link_alive = 1;
+    steps(&fc_a, &in, 0, 1000, NULL);
+    in.cmd.arm = 1;
+    tlm_event_t ev;
+    memset(&ev, 0, sizeof ev);
+    CHECK(steps(&fc_a, &in, 1000, 1, &ev) == 1 && ev.kind == TLM_EV_ARM_REFUSED &&
+          ev.reason == FS_R_REFUSE_AIRFRAME, "arm refused for the airframe: kind %d reason %s", ev.kind,
+          fs_reason_name(ev.reason));
+    CHECK(out_a.tlm.state == FS_DISARMED, "disarmed");
+}
+
+TEST(disarmed_outputs_are_the_stop_values)
+{
+    const char *names[2] = {"quad_x", "cf21_nano"}; /* DShot600, PWM */
+    for (int j = 0; j < 2; j++) {
+        airframe_t af;
+        if (load(names[j], &af)) { CHECK(0, "%s", names[j]); continue; }
+        fc_init(&fc_a, &af, 0.001f);
+        fc_input_t in;
+        memset(&in, 0, sizeof in);
+        fc_cmd_neutral(&in.cmd);
+        in.cmd.link_alive = 1;
+        steps(&fc_a, &in, 0, 50, NULL);
+        for (int i = 0; i < af.n_rotors; i++) {
+            CHECK(out_a.duty[i] == 0.0f, "%s duty %d = %g", names[j], i, out_a.duty[i]);
+            if (af.esc_protocol >= AF_ESC_DSHOT150) CHECK(out_a.dshot_value[i] == 0, "%s dshot %d", names[j], i);
+            else CHECK_NEAR(out_a.pulse_us[i], af.pwm_min_us, 1e-3);
+        }
+    }
+}
+
+/* a quad armed on the floor, position mode, setpoint at the floor */
+static void armed_quad(fc_input_t *in, long *k)
+{
+    airframe_t af;
+    load("quad_x", &af);
+    fc_init(&fc_a, &af, 0.001f);
+    memset(in, 0, sizeof *in);
+    fc_cmd_neutral(&in->cmd);
+    in->cmd.link_alive = 1;
+    steps(&fc_a, in, 0, 1000, NULL);
+    in->cmd.arm = 1;
+    steps(&fc_a, in, 1000, 1, NULL);
+    *k = 1001;
+}
+
+TEST(arming_through_fc_step)
+{
+    airframe_t af;
+    load("quad_x", &af);
+    fc_init(&fc_a, &af, 0.001f);
+    fc_input_t in;
+    memset(&in, 0, sizeof in);
+    fc_cmd_neutral(&in.cmd);
+    in.cmd.link_alive = 1;
+    tlm_event_t ev;
+    steps(&fc_a, &in, 0, 200, NULL);
+    in.cmd.arm = 1;
+    CHECK(steps(&fc_a, &in, 200, 1, &ev) == 1 && ev.reason == FS_R_REFUSE_SENSORS, "0.2 s: not ready (%s)",
+          fs_reason_name(ev.reason));
+    in.cmd.arm = 0;
+    steps(&fc_a, &in, 201, 800, NULL);
+    in.cmd.arm = 1;
+    in.cmd.p_w_m[2] = 1.0f; /* asking to climb is not a low thrust command */
+    CHECK(steps(&fc_a, &in, 1001, 1, &ev) == 1 && ev.reason == FS_R_REFUSE_THROTTLE, "climb setpoint refused (%s)",
+          fs_reason_name(ev.reason));
+    in.cmd.arm = 0;
+    steps(&fc_a, &in, 1002, 1, NULL);
+    in.cmd.mode = FC_MODE_ATTITUDE;
+    in.cmd.throttle = 0.5f;
+    in.cmd.arm = 1;
+    CHECK(steps(&fc_a, &in, 1003, 1, &ev) == 1 && ev.reason == FS_R_REFUSE_THROTTLE, "throttle up refused");
+    in.cmd.arm = 0;
+    steps(&fc_a, &in, 1004, 1, NULL);
+    in.cmd.throttle = 0.0f;
+    in.cmd.arm = 1;
+    CHECK(steps(&fc_a, &in, 1005, 1, &ev) == 1 && ev.kind == TLM_EV_STATE && ev.to == FS_ARMED, "armed");
+    for (int i = 0; i < 4; i++) CHECK(out_a.duty[i] >= 0.05f - 1e-6f, "armed: idle duty at least duty_min (%g)", out_a.duty[i]);
+    CHECK(fc_a.est.gyro_bias_rad_s[0] < 1e-3f, "bias from the dither average %g", fc_a.est.gyro_bias_rad_s[0]);
+}
+
+TEST(nan_gyro_disarms_at_once)
+{
+    fc_input_t in;
+    long k;
+    armed_quad(&in, &k);
+    CHECK(out_a.tlm.state == FS_ARMED, "armed first");
+    still_input(&in, k, 12.4f);
+    in.gyro_rad_s[1] = NAN;
+    fc_step(&fc_a, &in, &out_a);
+    CHECK(out_a.tlm.state == FS_DISARMED && out_a.tlm.reason == FS_R_GYRO_FAULT, "state %d reason %s",
+          out_a.tlm.state, fs_reason_name(out_a.tlm.reason));
+    for (int i = 0; i < 4; i++) CHECK(out_a.duty[i] == 0.0f && out_a.dshot_value[i] == 0, "motor %d stopped", i);
+    int found = 0;
+    for (int e = 0; e < out_a.tlm.n_events; e++)
+        if (out_a.tlm.events[e].kind == TLM_EV_STATE && out_a.tlm.events[e].reason == FS_R_GYRO_FAULT) found = 1;
+    CHECK(found, "the transition is in this period's telemetry");
+    CHECK(out_a.tlm.sensor_faults & FS_SENS_GYRO_NAN, "fault bit reported");
+    /* and the estimate was not fed the NaN */
+    for (int i = 0; i < 4; i++) CHECK(fm_isfinitef(out_a.tlm.q_est[i]), "q finite");
+}
+
+TEST(frozen_accelerometer_lands)
+{
+    fc_input_t in;
+    long k;
+    armed_quad(&in, &k);
+    float frozen[3];
+    still_input(&in, k, 12.4f);
+    memcpy(frozen, in.accel_m_s2, sizeof frozen);
+    int landed_at = -1;
+    for (int j = 0; j < 100 && landed_at < 0; j++) {
+        still_input(&in, k + j, 12.4f);
+        memcpy(in.accel_m_s2, frozen, sizeof frozen);
+        fc_step(&fc_a, &in, &out_a);
+        if (out_a.tlm.state == FS_LAND) landed_at = j;
+    }
+    /* frozen = 51 identical samples at 1 kHz: the 51st (index 50) trips it */
+    CHECK(landed_at == 50, "land after 50 ms of a stuck accelerometer (at %d)", landed_at);
+    CHECK(out_a.tlm.reason == FS_R_ACCEL_FAULT, "reason %s", fs_reason_name(out_a.tlm.reason));
+}
+
+TEST(out_of_range_and_battery_faults)
+{
+    fc_input_t in;
+    long k;
+    armed_quad(&in, &k);
+    still_input(&in, k, 12.4f);
+    in.accel_m_s2[0] = 1000.0f; /* beyond 16 g */
+    fc_step(&fc_a, &in, &out_a);
+    CHECK(out_a.tlm.state == FS_LAND && out_a.tlm.reason == FS_R_ACCEL_FAULT, "accel range: %s",
+          fs_reason_name(out_a.tlm.reason));
+    armed_quad(&in, &k);
+    still_input(&in, k, NAN);
+    fc_step(&fc_a, &in, &out_a);
+    CHECK(out_a.tlm.state == FS_LAND && out_a.tlm.reason == FS_R_VBAT_FAULT, "NaN battery: %s",
+          fs_reason_name(out_a.tlm.reason));
+    CHECK(fm_isfinitef(out_a.tlm.vbat_v) && out_a.tlm.vbat_v > 12.0f, "the mixer got the nominal Vcc: %g",
+          out_a.tlm.vbat_v);
+    for (int i = 0; i < 4; i++) CHECK(fm_isfinitef(out_a.duty[i]), "duty finite");
+    armed_quad(&in, &k);
+    still_input(&in, k, 12.4f);
+    in.gyro_rad_s[2] = 100.0f; /* beyond 2000 deg/s */
+    fc_step(&fc_a, &in, &out_a);
+    CHECK(out_a.tlm.state == FS_DISARMED && out_a.tlm.reason == FS_R_GYRO_FAULT, "gyro range");
+}
+
+TEST(bad_commands_hold_in_place)
+{
+    fc_input_t in;
+    long k;
+    armed_quad(&in, &k);
+    in.cmd.p_w_m[0] = NAN;
+    in.cmd.arm = 1;
+    /* a bad frame is no disarm: it holds where it is; a stream of them is as
+     * good as no link, so after the link timeout the failsafe takes over */
+    for (int j = 0; j < 299; j++) {
+        still_input(&in, k + j, 12.4f);
+        fc_step(&fc_a, &in, &out_a);
+    }
+    CHECK(out_a.tlm.state == FS_ARMED, "armed for 0.3 s: %d", out_a.tlm.state);
+    CHECK(out_a.tlm.ctl_mode == CTL_POSITION, "holding position");
+    for (int j = 299; j < 500; j++) {
+        still_input(&in, k + j, 12.4f);
+        fc_step(&fc_a, &in, &out_a);
+    }
+    CHECK(out_a.tlm.state == FS_HOLD && out_a.tlm.reason == FS_R_LINK_LOST, "then hold: %d %s", out_a.tlm.state,
+          fs_reason_name(out_a.tlm.reason));
+    for (int j = 0; j < 3; j++) CHECK(fm_isfinitef(out_a.tlm.ref_p_m[j]) && fabsf(out_a.tlm.ref_p_m[j]) < 0.01f,
+                                      "hold point %g", out_a.tlm.ref_p_m[j]);
+    for (int i = 0; i < 4; i++) CHECK(fm_isfinitef(out_a.duty[i]), "duty finite");
+    /* a mode out of range is bad too */
+    in.cmd.p_w_m[0] = 0.0f;
+    in.cmd.mode = 7;
+    still_input(&in, k + 500, 12.4f);
+    fc_step(&fc_a, &in, &out_a);
+    CHECK(out_a.tlm.mode == 0xff && out_a.tlm.ctl_mode == CTL_POSITION, "bad mode held: %d", out_a.tlm.mode);
+}
+
+/* a deterministic, varied input stream */
+static void wild_input(fc_input_t *in, long k, uint32_t *seed)
+{
+    *seed = *seed * 1664525u + 1013904223u;
+    float r = (float)(*seed >> 8) / 16777216.0f - 0.5f;
+    still_input(in, k, 12.0f + r);
+    in->gyro_rad_s[1] = 0.3f * r;
+    in->accel_m_s2[0] = r;
+    in->rotor_speed_valid = 0xf;
+    for (int i = 0; i < 4; i++) in->rotor_speed_rad_s[i] = k > 1100 ? 400.0f + 50.0f * r * (float)i : 0.0f;
+    in->cmd.link_alive = (k % 1000) < 900;
+    in->cmd.arm = k > 1000;
+    in->cmd.p_w_m[2] = k > 1500 ? 1.0f : 0.0f;
+}
+
+TEST(same_inputs_same_bits)
+{
+    airframe_t af;
+    load("quad_x", &af);
+    fc_init(&fc_a, &af, 0.001f);
+    fc_init(&fc_b, &af, 0.001f);
+    CHECK(memcmp(&fc_a, &fc_b, sizeof fc_a) == 0, "init is deterministic (no uninitialised padding either)");
+    fc_input_t in;
+    memset(&in, 0, sizeof in);
+    fc_cmd_neutral(&in.cmd);
+    uint32_t seed = 7;
+    long diff = -1;
+    for (long k = 0; k < 4000; k++) {
+        wild_input(&in, k, &seed);
+        fc_step(&fc_a, &in, &out_a);
+        fc_step(&fc_b, &in, &out_b);
+        if (diff < 0 && memcmp(&out_a, &out_b, sizeof out_a) != 0) diff = k;
+    }
+    CHECK(diff < 0, "outputs differ first at step %ld", diff);
+    CHECK(memcmp(&fc_a, &fc_b, sizeof fc_a) == 0, "states identical after 4 s");
+    CHECK(out_a.tlm.state != FS_DISARMED || out_a.tlm.reason != FS_R_NONE, "the stream did exercise the stack");
+}
+
+TEST(fits_the_target_memory)
+{
+    CHECK(sizeof(fc_t) <= 16 * 1024, "fc_t is %zu bytes", sizeof(fc_t));
+    CHECK(sizeof(fc_t) <= 8 * 1024, "and leaves room: %zu bytes", sizeof(fc_t));
+}
+
+TEST(telemetry_record_layout)
+{
+    fc_telemetry_t t;
+    memset(&t, 0, sizeof t);
+    t.t_ms = 0x04030201u;
+    t.state = FS_HOLD;
+    t.reason = FS_R_LINK_LOST;
+    t.mode = 1;
+    t.ctl_mode = 2;
+    t.sensor_faults = 0x0a0b0c0du;
+    t.failed_rotors = 0x20u;
+    t.unmet_axes = 0x21;
+    t.saturated = 1;
+    t.pos_ok = 1;
+    t.q_est[0] = 1.0f;         /* 0x3f800000 */
+    t.wrench_achieved[5] = -2.0f; /* 0xc0000000, the last float */
+    uint8_t buf[TLM_PACKED_LEN + 4];
+    CHECK(tlm_pack(&t, buf, 10) == 0, "too small");
+    size_t n = tlm_pack(&t, buf, sizeof buf);
+    CHECK(n == TLM_PACKED_LEN, "length %zu", n);
+    const uint8_t head[20] = {1, 2, 3, 4, FS_HOLD, FS_R_LINK_LOST, 1, 2, 0x0d, 0x0c, 0x0b, 0x0a,
+                              0x20, 0, 0, 0, 0x21, 1, 1, 0};
+    CHECK(memcmp(buf, head, 20) == 0, "header bytes");
+    const uint8_t one[4] = {0x00, 0x00, 0x80, 0x3f}, m2[4] = {0x00, 0x00, 0x00, 0xc0};
+    CHECK(memcmp(buf + 20, one, 4) == 0, "q_est[0] = 1.0f little-endian");
+    CHECK(memcmp(buf + n - 4, m2, 4) == 0, "last float -2.0f");
+}
+
+TEST(event_queue_keeps_the_newest)
+{
+    tlm_queue_t q;
+    tlm_queue_init(&q);
+    for (uint32_t i = 0; i < 20; i++) {
+        tlm_event_t ev;
+        memset(&ev, 0, sizeof ev);
+        ev.arg = i;
+        tlm_queue_push(&q, &ev);
+    }
+    CHECK(q.count == TLM_QUEUE_LEN && q.dropped == 20 - TLM_QUEUE_LEN, "count %d dropped %u", q.count, q.dropped);
+    tlm_event_t ev;
+    uint32_t expect = 20 - TLM_QUEUE_LEN;
+    int n = 0;
+    while (tlm_queue_pop(&q, &ev)) {
+        CHECK(ev.arg == expect, "order: %u vs %u", ev.arg, expect);
+        expect++;
+        n++;
+    }
+    CHECK(n == TLM_QUEUE_LEN && !tlm_queue_pop(&q, &ev), "drained");
+}
+
+int main(void)
+{
+    RUN(every_shipped_airframe_gets_a_sound_actuation_summary);
+    RUN(authority_matches_hand_worked_figures_for_quad_x);
+    RUN(an_airframe_without_hover_authority_is_refused);
+    RUN(disarmed_outputs_are_the_stop_values);
+    RUN(arming_through_fc_step);
+    RUN(nan_gyro_disarms_at_once);
+    RUN(frozen_accelerometer_lands);
+    RUN(out_of_range_and_battery_faults);
+    RUN(bad_commands_hold_in_place);
+    RUN(same_inputs_same_bits);
+    RUN(fits_the_target_memory);
+    RUN(telemetry_record_layout);
+    RUN(event_queue_keeps_the_newest);
+    TEST_MAIN_END();
+}
