@@ -133,6 +133,12 @@ static void ref_waypoint(controller_t *c, const float target[3], float a_ff[3])
         float k_lin = fm_sqrtf(2.0f * g->a_ref_max_m_s2 / REF_D_LIN_M);
         if (sp > k_lin * dist) sp = k_lin * dist;
         for (int k = 0; k < 3; k++) v_des[k] = sp * d[k] / dist;
+        /* descend no faster than v_ref_down: a vehicle sinking into its own
+         * downwash, or lagging its reference, should not meet the floor fast */
+        if (v_des[2] < -g->v_ref_down_max_m_s) {
+            float sc = -g->v_ref_down_max_m_s / v_des[2];
+            for (int k = 0; k < 3; k++) v_des[k] *= sc;
+        }
     }
     float dv[3];
     for (int k = 0; k < 3; k++) dv[k] = v_des[k] - c->ref_v[k];

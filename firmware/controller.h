@@ -57,6 +57,7 @@ typedef struct {
     float tilt_max_rad;                    /* underactuated: thrust axis vs up */
     float thrust_min_frac;                 /* minimum thrust, share of the weight, while flying */
     float v_ref_max_m_s, a_ref_max_m_s2;   /* waypoint reference generator */
+    float v_ref_down_max_m_s;              /* its descent speed limit */
     float v_land_m_s;                      /* landing descent speed */
     float rate_max_rad_s;                  /* rate-mode stick limit */
     float dob_force_rad_s;                 /* force disturbance low-pass */

@@ -70,6 +70,7 @@ int fc_params_default(fc_params_t *p, const model_params_f *mp, const ctl_actuat
     c->thrust_min_frac = 0.2f;
     c->a_ref_max_m_s2 = minf(2.0f, 0.5f * c->a_xy_max_m_s2);
     c->v_ref_max_m_s = 1.5f;
+    c->v_ref_down_max_m_s = 0.75f;
     c->v_land_m_s = 0.5f;
     c->rate_max_rad_s = 6.0f;
 

@@ -96,11 +96,13 @@ static void tl_tick(scen_run_t *r, double t)
         r->v[1] = 0;
     }
     if (t >= 13.0) cmd_of(r)->arm = 0;
-    /* touchdown speed: fastest descent below 0.2 m while landing */
+    /* touchdown speed: the sink rate in the period before the floor first
+     * holds the vehicle after 8 s (v[3]: last sink rate, v[4]: touched) */
     const model_state_d *x = &r->s->plant.x;
     double vw[3];
     quat_rotate_d(x->q_bw, x->v_b_m_s, vw);
-    if (t > 8.0 && x->p_w_m[2] < 0.2 && -vw[2] > r->v[1]) r->v[1] = -vw[2];
+    if (t > 8.0 && r->s->on_ground && r->v[4] == 0) { r->v[1] = r->v[3]; r->v[4] = 1; }
+    r->v[3] = -vw[2];
 }
 
 static void tl_finish(scen_run_t *r)

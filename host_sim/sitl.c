@@ -29,8 +29,13 @@ int sitl_init(sitl_t *s, const airframe_t *af, const sitl_cfg_t *cfg)
     return 0;
 }
 
-/* the floor: below z = 0 the vehicle stops, sits level and keeps its heading */
-static int ground_clamp(plant_t *p)
+/* the floor: below z = 0 the vehicle is held at z = 0 and its sink stopped
+ * at no more than SITL_FLOOR_STOP_G (landing gear, not a rigid wall: a 1 ms
+ * stop would read tens of g on the accelerometer); once stopped it sits level
+ * with its heading kept and no rates */
+#define SITL_FLOOR_STOP_G 5.0
+
+static int ground_clamp(plant_t *p, double h)
 {
     model_state_d *x = &p->x;
     if (x->p_w_m[2] > 0.0) return 0;
@@ -38,14 +43,19 @@ static int ground_clamp(plant_t *p)
     quat_rotate_d(x->q_bw, x->v_b_m_s, v_w);
     x->p_w_m[2] = 0.0;
     if (v_w[2] < 0.0) {
-        memset(x->v_b_m_s, 0, sizeof x->v_b_m_s);
-        memset(x->w_b_rad_s, 0, sizeof x->w_b_rad_s);
-        double e[3];
-        quat_to_euler_zyx_d(x->q_bw, e);
-        x->q_bw[0] = cos(0.5 * e[2]);
-        x->q_bw[1] = 0.0;
-        x->q_bw[2] = 0.0;
-        x->q_bw[3] = sin(0.5 * e[2]);
+        double dv = SITL_FLOOR_STOP_G * AR_GRAVITY_M_S2 * h, sink = -v_w[2];
+        double keep = sink > dv ? (sink - dv) / sink : 0.0;
+        for (int k = 0; k < 3; k++) v_w[k] *= keep; /* friction stops the slide with the sink */
+        if (keep == 0.0) {
+            memset(x->w_b_rad_s, 0, sizeof x->w_b_rad_s);
+            double e[3];
+            quat_to_euler_zyx_d(x->q_bw, e);
+            x->q_bw[0] = cos(0.5 * e[2]);
+            x->q_bw[1] = 0.0;
+            x->q_bw[2] = 0.0;
+            x->q_bw[3] = sin(0.5 * e[2]);
+        }
+        quat_rotate_inv_d(x->q_bw, v_w, x->v_b_m_s);
     }
     return 1;
 }
@@ -62,7 +72,7 @@ void sitl_step(sitl_t *s)
     int grounded = 0;
     for (int k = 0; k < s->cfg.substeps; k++) {
         plant_step(&s->plant, h);
-        if (s->cfg.ground) grounded |= ground_clamp(&s->plant);
+        if (s->cfg.ground) grounded |= ground_clamp(&s->plant, h);
     }
     s->on_ground = grounded;
     s->step++;

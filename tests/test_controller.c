@@ -34,6 +34,7 @@ static ctl_gains_t gains(void)
     g.tilt_max_rad = (float)(30.0 * PI / 180);
     g.thrust_min_frac = 0.2f;
     g.v_ref_max_m_s = 1.5f;
+    g.v_ref_down_max_m_s = 0.75f;
     g.a_ref_max_m_s2 = 2.0f;
     g.v_land_m_s = 0.5f;
     g.rate_max_rad_s = 6.0f;
