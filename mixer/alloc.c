@@ -25,7 +25,13 @@
  * V_F eta = x_F (the limit of the multipliers of J1 + eps J2 as eps -> 0). A
  * rotor whose multiplier has the wrong sign is released; primary violations
  * first. Blocked steps add the first bound hit. The objective never increases
- * along the iterates, so the current iterate is always the best so far. */
+ * along the iterates, so the current iterate is always the best so far.
+ *
+ * Float32 guards: a rotor released on a multiplier that the next step
+ * contradicts at once is held for the rest of the call; a working set met
+ * twice stops secondary (tie) releases; faces with a weak direction get one
+ * step of iterative refinement on x. The desaturation passes (alloc.h) re-run
+ * the active set from the warm set with a relaxed demand. */
 #include "mixer/alloc.h"
 
 #include <string.h>
@@ -35,16 +41,30 @@
 
 /* Tolerances (float32, relative). */
 #define SVD_RANK_TOL 1e-5f     /* singular value <= this * s_max counts as zero */
-#define GRAM_PIVOT_TOL 1e-5f   /* face Gram pivot (squared distance, V scale 1) */
+#define GRAM_PIVOT_TOL 1e-6f   /* face Gram pivot (squared distance, V scale 1): below,
+                                  the direction counts as out of the face's reach */
+#define REFINE_PIVOT 0.1f      /* smallest pivot below this: one refinement step */
 #define TIE_TOL 1e-5f          /* |g1_i| <= this * |S V_i| |S rho|: primary indifferent */
 #define MULT_TOL 1e-6f         /* stage-2 multiplier noise, times the largest bound range */
 #define FEAS_TOL 1e-6f         /* bound slack accepted (and clamped), times the range */
+#define ALLOC_SEEN_MAX 32      /* working sets remembered for cycle detection */
+#define DESAT_PASSES 2         /* default re-solves with the lower-priority misses relaxed */
+#define DESAT_TOL 1e-6f        /* a miss above this * reach counts for the desaturation */
+#define DESAT_TRIGGER 1e-5f    /* ... and a pass runs while the top missed axis misses more */
 #define SAT_TOL 1e-4f          /* unmet part above this * axis reach: saturated */
 
 /* Normalised default priorities fx fy fz tx ty tz (see alloc.h). */
 static const float alloc_default_prio[ALLOC_AXES] = {1.0f, 1.0f, 1.0f, 1e4f, 1e4f, 1e2f};
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+/* finite test as a bit test, inline (fm_isfinitef is out of line) */
+static inline int finite_f(float x)
+{
+    uint32_t b;
+    memcpy(&b, &x, sizeof b);
+    return (b & 0x7f800000u) != 0x7f800000u;
+}
 
 /* One-sided (Hestenes) Jacobi on the n x 6 matrix Y: on return its columns
  * are orthogonal, Y_out = Y_in J, and J (6 x 6, orthogonal) is returned.
@@ -159,6 +179,18 @@ static void hh_apply_qt(const float A[R_MAX][R_MAX], const hh_t *h, float y[R_MA
     }
 }
 
+/* y <- Q y */
+static void hh_apply_q(const float A[R_MAX][R_MAX], const hh_t *h, float y[R_MAX])
+{
+    for (int j = h->k - 1; j >= 0; j--) {
+        float d = h->v0[j] * y[j];
+        for (int i = j + 1; i < h->m; i++) d += A[i][j] * y[i];
+        d *= h->beta[j];
+        y[j] -= d * h->v0[j];
+        for (int i = j + 1; i < h->m; i++) y[i] -= d * A[i][j];
+    }
+}
+
 /* x = R^-1 (Q^T b)[0..k-1], given y = Q^T b */
 static void hh_solve_r(const float A[R_MAX][R_MAX], int k, const float y[R_MAX], float x[R_MAX])
 {
@@ -183,7 +215,7 @@ static int config_finite(const alloc_config_t *cfg)
 }
 
 /* Default weights w_k = prio_k / a_k^2, a_k pooled RMS row norms (alloc.h). */
-static void default_weights(const alloc_config_t *cfg, float w[ALLOC_AXES])
+static void default_weights(const alloc_config_t *cfg, float w[ALLOC_AXES], float prio[ALLOC_AXES])
 {
     const int n = cfg->n_rotors;
     float rms[ALLOC_AXES];
@@ -201,9 +233,11 @@ static void default_weights(const alloc_config_t *cfg, float w[ALLOC_AXES])
     if (!(rp > 0.0f)) rp = yaw > 0.0f ? yaw : 1.0f;
     if (!(yaw > 0.0f)) yaw = rp;
     const float scale[ALLOC_AXES] = {force, force, force, rp, rp, yaw};
-    for (int k = 0; k < ALLOC_AXES; k++)
+    for (int k = 0; k < ALLOC_AXES; k++) {
         w[k] = cfg->weight[k] > 0.0f ? cfg->weight[k]
                                       : alloc_default_prio[k] / (scale[k] * scale[k]);
+        prio[k] = w[k] * scale[k] * scale[k];
+    }
 }
 
 int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
@@ -215,9 +249,10 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     al->n = n;
     memcpy(al->B, cfg->B, sizeof al->B);
     for (int i = 0; i < n; i++) al->f_pref[i] = cfg->f_pref_n ? cfg->f_pref_n[i] : 0.0f;
-    default_weights(cfg, al->w);
+    default_weights(cfg, al->w, al->prio);
     al->max_iter = cfg->max_iter > 0 ? cfg->max_iter : 2 * n + 4;
     al->clip = !cfg->no_demand_clip;
+    al->desat_passes = cfg->desat_passes == 0 ? DESAT_PASSES : (cfg->desat_passes < 0 ? 0 : cfg->desat_passes);
 
     /* SVD of A = W^1/2 B via Jacobi on A^T */
     float Y[AR_MAX_ROTORS][R_MAX], J[R_MAX][R_MAX], sw[ALLOC_AXES], s[R_MAX];
@@ -239,8 +274,8 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     }
     for (int i = 0; i < n; i++) {
         float a = 0.0f;
-        for (int j = 0; j < r; j++) a += al->V[i][j] * al->V[i][j];
-        al->vnorm[i] = fm_sqrtf(a);
+        for (int j = 0; j < r; j++) a += al->s2[j] * al->V[i][j] * al->V[i][j];
+        al->svnorm[i] = fm_sqrtf(a);
     }
     /* c_pref = Pc B f_pref; M = V Pc; f0 = f_pref - M B f_pref */
     float bfp[ALLOC_AXES];
@@ -274,6 +309,24 @@ void alloc_reset(alloc_t *al)
     al->prev_at_min = al->prev_at_max = 0;
 }
 
+/* Solve (L L^T) y = b(perm) and scatter: w[perm[a]] = y[a]. */
+static void chol_solve_perm(const float L[R_MAX][R_MAX], const int perm[R_MAX], int r,
+                            const float b[R_MAX], float w[R_MAX])
+{
+    float y[R_MAX];
+    for (int a = 0; a < r; a++) {
+        float t = b[perm[a]];
+        for (int c = 0; c < a; c++) t -= L[a][c] * y[c];
+        y[a] = t / L[a][a];
+    }
+    for (int a = r - 1; a >= 0; a--) {
+        float t = y[a];
+        for (int c = a + 1; c < r; c++) t -= L[c][a] * y[c];
+        y[a] = t / L[a][a];
+    }
+    for (int a = 0; a < r; a++) w[perm[a]] = y[a];
+}
+
 /* Result of one face solve. */
 typedef struct {
     int full_rank;          /* the face meets the (reduced) wrench: g1 == 0 */
@@ -284,10 +337,10 @@ typedef struct {
 
 /* The exact lexicographic optimum on the face "rotors in wmask held at x[i]":
  * fills xh[i] for free rotors (copies x for held ones) and the multipliers. */
-static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
-                       const float *x, float *xh, face_mult_t *fm)
+static inline void face_solve_r(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
+                                const float *x, float *xh, face_mult_t *fm, const int r)
 {
-    const int n = al->n, r = al->r;
+    const int n = al->n;
     float cF[R_MAX], G[R_MAX][R_MAX];
     int nw = 0;
     for (int j = 0; j < r; j++) cF[j] = c[j];
@@ -316,10 +369,11 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
         for (int b = a + 1; b < r; b++) G[a][b] = G[b][a];
 
     /* pivoted Cholesky G(perm, perm) = L L^T, stopping at rank k */
-    int perm[R_MAX];
+    int perm[R_MAX] = {0, 1, 2, 3, 4, 5};
     float L[R_MAX][R_MAX], diag[R_MAX];
     for (int a = 0; a < r; a++) { perm[a] = a; diag[a] = G[a][a]; }
     int k = 0;
+    float dmin = 1.0f;
     for (; k < r; k++) {
         int p = k;
         for (int q = k + 1; q < r; q++)
@@ -328,6 +382,7 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
         int tp = perm[k]; perm[k] = perm[p]; perm[p] = tp;
         float td = diag[k]; diag[k] = diag[p]; diag[p] = td;
         for (int t = 0; t < k; t++) { float tl = L[k][t]; L[k][t] = L[p][t]; L[p][t] = tl; }
+        if (diag[k] < dmin) dmin = diag[k];
         float lkk = fm_sqrtf(diag[k]);
         L[k][k] = lkk;
         for (int q = k + 1; q < r; q++) {
@@ -345,18 +400,33 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
     hh_t hq;
     if (k == r) {
         /* G w = cF exactly: the face meets the wrench */
-        float y[R_MAX];
-        for (int a = 0; a < r; a++) {
-            float t = cF[perm[a]];
-            for (int b = 0; b < a; b++) t -= L[a][b] * y[b];
-            y[a] = t / L[a][a];
+        chol_solve_perm(L, perm, r, cF, w);
+        for (int i = 0; i < n; i++) {
+            if (wmask >> i & 1u) continue;
+            float t = 0.0f;
+            for (int j = 0; j < r; j++) t += al->V[i][j] * w[j];
+            xh[i] = t;
         }
-        for (int a = r - 1; a >= 0; a--) {
-            float t = y[a];
-            for (int b = a + 1; b < r; b++) t -= L[b][a] * y[b];
-            y[a] = t / L[a][a];
+        if (dmin < REFINE_PIVOT) {
+            /* A weak direction (pivot = squared distance d): w is large, and
+             * x = V_F w carries a cancellation error ~eps |w| ~ eps |x| / sqrt d.
+             * One refinement step on x itself, with the residual formed from V,
+             * brings the wrench residual back to ~eps |x|. */
+            float res[R_MAX] = {0}, dw[R_MAX];
+            for (int j = 0; j < r; j++) res[j] = cF[j];
+            for (int i = 0; i < n; i++) {
+                if (wmask >> i & 1u) continue;
+                for (int j = 0; j < r; j++) res[j] -= al->V[i][j] * xh[i];
+            }
+            chol_solve_perm(L, perm, r, res, dw);
+            for (int i = 0; i < n; i++) {
+                if (wmask >> i & 1u) continue;
+                float t = 0.0f;
+                for (int j = 0; j < r; j++) t += al->V[i][j] * dw[j];
+                xh[i] += t;
+            }
+            for (int j = 0; j < r; j++) w[j] += dw[j];
         }
-        for (int a = 0; a < r; a++) w[perm[a]] = y[a];
         for (int j = 0; j < r; j++) eta[j] = w[j];
         fm->full_rank = 1;
     } else {
@@ -375,6 +445,63 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
             hq.m = r;
         }
         for (int a = 0; a < k; a++) w[perm[a]] = wp[a];
+        for (int i = 0; i < n; i++) {
+            if (wmask >> i & 1u) continue;
+            float t = 0.0f;
+            for (int j = 0; j < r; j++) t += al->V[i][j] * w[j];
+            xh[i] = t;
+        }
+        if (hq.k == k && k > 0) {
+            /* one refinement step on x, as for full faces: weighted residual
+             * of the least-squares problem formed from V, corrected with the
+             * same QR (the fitted part of the residual is what is reduced) */
+            float res[R_MAX] = {0}, dwp[R_MAX];
+            for (int j = 0; j < r; j++) res[j] = cF[j];
+            for (int i = 0; i < n; i++) {
+                if (wmask >> i & 1u) continue;
+                for (int j = 0; j < r; j++) res[j] -= al->V[i][j] * xh[i];
+            }
+            for (int j = 0; j < r; j++) res[j] *= al->s[j];
+            hh_apply_qt(QA, &hq, res);
+            hh_solve_r(QA, k, res, dwp);
+            for (int i = 0; i < n; i++) {
+                if (wmask >> i & 1u) continue;
+                float t = 0.0f;
+                for (int a = 0; a < k; a++) t += al->V[i][perm[a]] * dwp[a];
+                xh[i] += t;
+            }
+            for (int a = 0; a < k; a++) w[perm[a]] += dwp[a];
+        }
+        fm->full_rank = 0;
+    }
+
+    /* Multipliers. g1_i = (S V_i) . (S rho), with S rho formed as Q [0; -d2]:
+     * its fitted components come out as exact zeros plus rounding of |d2|.
+     * Forming rho as G w - c instead would carry the rounding of the heavily
+     * weighted fitted components, ~eps s_max |c|, into g1 multiplied by s_max
+     * again and swamp the sign. */
+    int any_tie = fm->full_rank;
+    if (!fm->full_rank) {
+        float z[R_MAX], dn = 0.0f;
+        for (int j = 0; j < r; j++) z[j] = 0.0f;
+        for (int t = hq.k; t < r; t++) {
+            z[t] = -d2[t];
+            dn += d2[t] * d2[t];
+        }
+        dn = fm_sqrtf(dn);
+        hh_apply_q(QA, &hq, z);
+        for (int j = 0; j < r; j++) z[j] *= al->s[j];
+        for (int i = 0; i < n; i++) {
+            if (!(wmask >> i & 1u)) continue;
+            const float *vi = al->V[i];
+            float g = 0.0f;
+            for (int j = 0; j < r; j++) g += vi[j] * z[j];
+            fm->g1[i] = g;
+            fm->gtol[i] = TIE_TOL * al->svnorm[i] * dn;
+            if (fm_fabsf(g) <= fm->gtol[i]) any_tie = 1;
+        }
+    }
+    if (any_tie && !fm->full_rank) {
         /* eta = w + N t minimising |S^-1 eta|, N = null(V_F): for each dropped
          * index d, n_d = e_d - e_P z_d with G_PP z_d = G_P,d */
         float Z[R_MAX][R_MAX], Nb[R_MAX][R_MAX], b2[R_MAX], tt[R_MAX];
@@ -413,52 +540,57 @@ static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
             eta[perm[k + e]] += tt[e];
             for (int a = 0; a < k; a++) eta[perm[a]] -= Z[e][a] * tt[e];
         }
-        fm->full_rank = 0;
     }
-
-    /* Multipliers. g1_i = (S V_i) . (S rho): S rho is orthogonal to range
-     * (S G[:,P]), so only the trailing Q-coordinates of S V_i count. Forming
-     * it as V_i . S^2 rho instead would multiply the float noise of the fitted,
-     * heavily weighted components of rho by s_max^2 and swamp the sign. */
-    float dn = 0.0f;
-    if (!fm->full_rank)
-        for (int t = hq.k; t < r; t++) dn += d2[t] * d2[t];
-    dn = fm_sqrtf(dn);
     for (int i = 0; i < n; i++) {
+        if (!(wmask >> i & 1u)) continue;
         const float *vi = al->V[i];
-        if (wmask >> i & 1u) {
-            float e = 0.0f;
-            for (int j = 0; j < r; j++) e += vi[j] * eta[j];
-            fm->s2[i] = x[i] - e;
-            xh[i] = x[i];
+        xh[i] = x[i];
+        if (fm->full_rank) {
             fm->g1[i] = 0.0f;
             fm->gtol[i] = 0.0f;
-            if (!fm->full_rank) {
-                float y[R_MAX], sv = 0.0f, g = 0.0f;
-                for (int j = 0; j < r; j++) {
-                    y[j] = al->s[j] * vi[j];
-                    sv += y[j] * y[j];
-                }
-                hh_apply_qt(QA, &hq, y);
-                for (int t = hq.k; t < r; t++) g -= y[t] * d2[t];
-                fm->g1[i] = g;
-                fm->gtol[i] = TIE_TOL * fm_sqrtf(sv) * dn;
-            }
-        } else {
-            float t = 0.0f;
-            for (int j = 0; j < r; j++) t += vi[j] * w[j];
-            xh[i] = t;
         }
+        float e = 0.0f;
+        if (any_tie)
+            for (int j = 0; j < r; j++) e += vi[j] * eta[j];
+        fm->s2[i] = x[i] - e;
     }
+}
+
+/* face_solve_r with the rank as a constant, so that the compiler unrolls the
+ * short r-loops (the planar multirotors have r = 4, the omnidirectional 6). */
+static void face_solve_r4(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
+                          const float *x, float *xh, face_mult_t *fm)
+{
+    face_solve_r(al, c, wmask, x, xh, fm, 4);
+}
+static void face_solve_r6(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
+                          const float *x, float *xh, face_mult_t *fm)
+{
+    face_solve_r(al, c, wmask, x, xh, fm, 6);
+}
+static void face_solve_any(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
+                           const float *x, float *xh, face_mult_t *fm)
+{
+    face_solve_r(al, c, wmask, x, xh, fm, al->r);
+}
+static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
+                       const float *x, float *xh, face_mult_t *fm)
+{
+    if (al->r == 4) face_solve_r4(al, c, wmask, x, xh, fm);
+    else if (al->r == 6) face_solve_r6(al, c, wmask, x, xh, fm);
+    else face_solve_any(al, c, wmask, x, xh, fm);
 }
 
 /* Reach of each axis within the bounds: sum_i min/max(B_ki f_min_i, B_ki f_max_i). */
 static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
 {
     const int n = al->n;
-    if (al->reach_valid && memcmp(al->reach_fmin, f_min, (size_t)n * sizeof(float)) == 0 &&
-        memcmp(al->reach_fmax, f_max, (size_t)n * sizeof(float)) == 0)
-        return;
+    if (al->reach_valid) {
+        int same = 1;
+        for (int i = 0; i < n && same; i++)   /* == is fine: both are finite here */
+            same = al->reach_fmin[i] == f_min[i] && al->reach_fmax[i] == f_max[i];
+        if (same) return;
+    }
     for (int k = 0; k < ALLOC_AXES; k++) {
         float lo = 0.0f, hi = 0.0f;
         for (int i = 0; i < n; i++) {
@@ -468,27 +600,33 @@ static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
         al->reach_lo[k] = lo;
         al->reach_hi[k] = hi;
     }
-    memcpy(al->reach_fmin, f_min, (size_t)n * sizeof(float));
-    memcpy(al->reach_fmax, f_max, (size_t)n * sizeof(float));
+    for (int i = 0; i < n; i++) {
+        al->reach_fmin[i] = f_min[i];
+        al->reach_fmax[i] = f_max[i];
+    }
     al->reach_valid = 1;
 }
 
-static void finish(alloc_t *al, const float v[ALLOC_AXES], alloc_result_t *out)
+static void finish(const alloc_t *al, const float v[ALLOC_AXES], alloc_result_t *out)
 {
     const int n = al->n;
     const uint16_t wmask = out->at_min | out->at_max;
-    out->sat_axes = 0;
+    float f[AR_MAX_ROTORS];
+    for (int i = 0; i < n; i++) f[i] = out->f_n[i];
+    uint8_t sat = 0;
     for (int k = 0; k < ALLOC_AXES; k++) {
+        const float *bk = al->B[k];
         float a = 0.0f;
-        for (int i = 0; i < n; i++) a += al->B[k][i] * out->f_n[i];
+        for (int i = 0; i < n; i++) a += bk[i] * f[i];
+        const float e = v[k] - a;
         out->wrench[k] = a;
-        out->unmet[k] = v[k] - a;
+        out->unmet[k] = e;
         if (wmask) {
-            float thr = SAT_TOL * (al->reach_hi[k] - al->reach_lo[k]) +
-                        1e-6f * fm_fabsf(v[k]) + 1e-9f;
-            if (fm_fabsf(out->unmet[k]) > thr) out->sat_axes |= (uint8_t)ALLOC_AXIS_BIT(k);
+            float thr = SAT_TOL * (al->reach_hi[k] - al->reach_lo[k]) + 1e-6f * fm_fabsf(v[k]) + 1e-9f;
+            if (fm_fabsf(e) > thr) sat |= (uint8_t)ALLOC_AXIS_BIT(k);
         }
     }
+    out->sat_axes = sat;
 }
 
 /* Safe output for bad input: the previous f clamped to the bounds (f_min when
@@ -516,27 +654,14 @@ static alloc_status_t fail_safe(const alloc_t *al, const float *f_min, const flo
     return st;
 }
 
-alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
-                           const float *f_max, alloc_result_t *out)
+/* One active-set run for the wanted wrench ve from the warm set (warm_min,
+ * warm_max; both 0 = cold, from the fast path). Fills f_n, at_min, at_max,
+ * iterations and status of *out. */
+static alloc_status_t solve_pass(const alloc_t *al, const float ve[ALLOC_AXES], const float *f_min,
+                                 const float *f_max, uint16_t warm_min, uint16_t warm_max,
+                                 int max_iter, alloc_result_t *out)
 {
-    if (!al->configured) {
-        memset(out, 0, sizeof *out);
-        out->status = ALLOC_ERR_CONFIG;
-        return ALLOC_ERR_CONFIG;
-    }
     const int n = al->n, r = al->r;
-    for (int i = 0; i < n; i++)
-        if (!fm_isfinitef(f_min[i]) || !fm_isfinitef(f_max[i]) || !(f_min[i] >= 0.0f) ||
-            !(f_min[i] <= f_max[i]))
-            return fail_safe(al, f_min, f_max, 0, ALLOC_ERR_BOUNDS, out);
-    for (int k = 0; k < ALLOC_AXES; k++)
-        if (!fm_isfinitef(v[k])) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
-
-    update_reach(al, f_min, f_max);
-    float ve[ALLOC_AXES];
-    for (int k = 0; k < ALLOC_AXES; k++)
-        ve[k] = al->clip ? clampf(v[k], al->reach_lo[k], al->reach_hi[k]) : v[k];
-
     float l[AR_MAX_ROTORS], u[AR_MAX_ROTORS], tolf[AR_MAX_ROTORS];
     float x[AR_MAX_ROTORS] = {0}, xh[AR_MAX_ROTORS], range_max = 0.0f;
     uint16_t fixed = 0;
@@ -550,29 +675,34 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     }
     const float mult_tol = MULT_TOL * range_max + 1e-12f;
 
-    uint16_t at_min = 0, at_max = 0;
+    uint16_t at_min, at_max;
     /* anti-cycling: a rotor released on a multiplier that the very next step
      * contradicts (it blocks at once, alpha = 0) was released on float noise;
      * it stays held for the rest of this call */
     uint16_t banned = 0;
     int last_rel = -1;
+    /* and a working set seen twice at a feasible point means noise-level
+     * secondary decisions are going round: from then on only primary
+     * violations release (the primary optimum is kept exact) */
+    uint32_t seen[ALLOC_SEEN_MAX];
+    int n_seen = 0, no_stage2 = 0;
     int iter = 0, feasible = 1;
     alloc_status_t status = ALLOC_CAPPED;
     face_mult_t fm;
     float c[R_MAX];
 
-    if (al->have_prev) {
-        at_min = al->prev_at_min & (uint16_t)~fixed;
-        at_max = al->prev_at_max & (uint16_t)~fixed;
-    }
-    at_min |= fixed;
+    at_min = (uint16_t)((warm_min & ~fixed) | fixed);
+    at_max = (uint16_t)(warm_max & ~fixed & ~warm_min);
     if (!(at_min | at_max)) {
         /* fast path: the unbounded optimum, one matrix-vector product */
+        const float v0 = ve[0], v1 = ve[1], v2 = ve[2], v3 = ve[3], v4 = ve[4], v5 = ve[5];
         for (int i = 0; i < n; i++) {
-            float a = al->f0[i];
-            for (int k = 0; k < ALLOC_AXES; k++) a += al->M[i][k] * ve[k];
-            xh[i] = a - al->f_pref[i];
-            if (!(xh[i] >= l[i] - tolf[i] && xh[i] <= u[i] + tolf[i])) feasible = 0;
+            const float *mi = al->M[i];
+            float a = al->f0[i] + mi[0] * v0 + mi[1] * v1 + mi[2] * v2 + mi[3] * v3 + mi[4] * v4 +
+                      mi[5] * v5;
+            const float xi = a - al->f_pref[i];
+            xh[i] = xi;
+            if (!(xi >= l[i] - tolf[i] && xi <= u[i] + tolf[i])) feasible = 0;
         }
         iter = 1;
         if (feasible) {
@@ -608,6 +738,10 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     for (;;) {
         if (feasible) {
             /* x is the face optimum: check the multipliers of the held rotors */
+            const uint32_t key = (uint32_t)at_min | (uint32_t)at_max << 16;
+            for (int q = 0; q < n_seen; q++)
+                if (seen[q] == key) no_stage2 = 1;
+            if (n_seen < ALLOC_SEEN_MAX) seen[n_seen++] = key;
             int rel1 = -1, rel2 = -1;
             float worst1 = 0.0f, worst2 = -mult_tol;
             const uint16_t wm = at_min | at_max;
@@ -626,7 +760,7 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
                         tie = 0;
                     }
                 }
-                if (tie) {
+                if (tie && !no_stage2) {
                     const float lam2 = sgn * fm.s2[i];
                     if (lam2 < worst2) { worst2 = lam2; rel2 = i; }
                 }
@@ -637,7 +771,7 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
             at_min &= (uint16_t)~(1u << rel);
             at_max &= (uint16_t)~(1u << rel);
         }
-        if (iter >= al->max_iter) { status = ALLOC_CAPPED; break; }
+        if (iter >= max_iter) { status = ALLOC_CAPPED; break; }
         face_solve(al, c, at_min | at_max, x, xh, &fm);
         iter++;
         /* ratio test: step from x towards xh up to the first bound */
@@ -678,10 +812,83 @@ done:
     out->at_max = at_max;
     out->iterations = iter;
     out->status = status;
+    return status;
+}
+
+alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                           const float *f_max, alloc_result_t *out)
+{
+    if (!al->configured) {
+        memset(out, 0, sizeof *out);
+        out->status = ALLOC_ERR_CONFIG;
+        return ALLOC_ERR_CONFIG;
+    }
+    const int n = al->n;
+    for (int i = 0; i < n; i++)
+        if (!finite_f(f_min[i]) || !finite_f(f_max[i]) || !(f_min[i] >= 0.0f) ||
+            !(f_min[i] <= f_max[i]))
+            return fail_safe(al, f_min, f_max, 0, ALLOC_ERR_BOUNDS, out);
+    for (int k = 0; k < ALLOC_AXES; k++)
+        if (!finite_f(v[k])) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
+
+    update_reach(al, f_min, f_max);
+    float ve[ALLOC_AXES];
+    for (int k = 0; k < ALLOC_AXES; k++)
+        ve[k] = al->clip ? clampf(v[k], al->reach_lo[k], al->reach_hi[k]) : v[k];
+
+    const uint16_t wmin = al->have_prev ? al->prev_at_min : 0;
+    const uint16_t wmax = al->have_prev ? al->prev_at_max : 0;
+    alloc_status_t status = solve_pass(al, ve, f_min, f_max, wmin, wmax, al->max_iter, out);
+    for (int pass = 0; pass < al->desat_passes && al->clip && (out->at_min | out->at_max) &&
+                       out->iterations < al->max_iter; pass++) {
+        /* Desaturation pass: an axis left short keeps pulling on the others
+         * in proportion to its miss; asking for just what it got (the clip
+         * bounded the miss, this removes it) lets the higher-priority axes
+         * take back what the weights had traded away. Warm: usually one face
+         * solve. */
+        int changed = 0;
+        float got[ALLOC_AXES], top = 0.0f;
+        uint8_t missed = 0;
+        for (int k = 0; k < ALLOC_AXES; k++) {
+            float a = 0.0f;
+            for (int i = 0; i < n; i++) a += al->B[k][i] * out->f_n[i];
+            got[k] = a;
+            const float thr = DESAT_TOL * (al->reach_hi[k] - al->reach_lo[k]) + 1e-9f;
+            if (fm_fabsf(ve[k] - a) > thr) {
+                missed |= (uint8_t)(1u << k);
+                if (al->prio[k] > top) top = al->prio[k];
+            }
+        }
+        /* relax only the missed axes of lower priority than the top missed
+         * one, and only while that one misses by more than DESAT_TRIGGER */
+        int trigger = 0;
+        for (int k = 0; k < ALLOC_AXES; k++)
+            if ((missed >> k & 1u) && al->prio[k] == top &&
+                fm_fabsf(ve[k] - got[k]) > DESAT_TRIGGER * (al->reach_hi[k] - al->reach_lo[k]))
+                trigger = 1;
+        if (trigger)
+            for (int k = 0; k < ALLOC_AXES; k++)
+                if ((missed >> k & 1u) && al->prio[k] < top) { ve[k] = got[k]; changed = 1; }
+        if (changed) {
+            alloc_result_t o2;
+            const int used = out->iterations;
+            alloc_status_t st2 = solve_pass(al, ve, f_min, f_max, out->at_min, out->at_max,
+                                            al->max_iter - used, &o2);
+            if (st2 != ALLOC_OK) {   /* out of budget: keep the finished pass */
+                out->iterations = used + o2.iterations;
+                break;
+            }
+            *out = o2;
+            out->iterations += used;
+            out->status = status;
+        } else {
+            break;
+        }
+    }
     finish(al, v, out);
-    al->prev_at_min = at_min & (uint16_t)~fixed;
-    al->prev_at_max = at_max;
-    memcpy(al->prev_f, out->f_n, (size_t)n * sizeof(float));
+    al->prev_at_min = out->at_min;
+    al->prev_at_max = out->at_max;
+    for (int i = 0; i < n; i++) al->prev_f[i] = out->f_n[i];
     al->have_prev = 1;
     return status;
 }
