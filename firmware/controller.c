@@ -165,8 +165,6 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     }
     float r[3][3], u_b[3] = {act->thrust_axis_b[0], act->thrust_axis_b[1], act->thrust_axis_b[2]};
     quat_to_rotm_f(s->q_bw, r);
-    float u_w[3];
-    mat3_mul_vec_f(r, u_b, u_w);
 
     /* airborne: climbed off the take-off height (or pushing hard without position) */
     if (!c->airborne) {

@@ -232,10 +232,17 @@ int fc_init(fc_t *fc, const airframe_t *af, float dt_s)
     return ok ? 0 : -1;
 }
 
-/* time of this period in ms, exact in integers (no float drift over hours) */
-static uint32_t fc_time_ms(const fc_t *fc)
+/* time of this period in ms: whole ms and microseconds counted up each
+ * period (exact, no float drift, no 64-bit division on the target) */
+static uint32_t fc_time_ms(const fc_t *fc) { return fc->t_ms; }
+
+static void fc_clock_tick(fc_t *fc)
 {
-    return (uint32_t)((uint64_t)fc->steps * fc->dt_us / 1000u);
+    fc->t_us_frac += fc->dt_us;
+    while (fc->t_us_frac >= 1000u) {
+        fc->t_us_frac -= 1000u;
+        fc->t_ms++;
+    }
 }
 
 static int cmd_valid(const fc_cmd_t *c)
@@ -290,6 +297,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     memset(&out->tlm, 0, sizeof out->tlm);
     out->n_rotors = n;
     fc->steps++;
+    fc_clock_tick(fc);
 
     /* 1. sensor health */
     uint32_t faults = fs_sensors_check(&fc->sens, &p->fs, in->gyro_rad_s, in->accel_m_s2, in->vbat_v);

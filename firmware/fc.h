@@ -75,6 +75,7 @@ typedef struct {
     mixer_t mix;                /* allocation, motor inversion, ESC values, rotor observer */
     uint32_t steps;
     uint32_t dt_us;             /* control period in microseconds */
+    uint32_t t_ms, t_us_frac;   /* time of the current period: ms and the us beyond */
     uint8_t cmd_bad_prev;
     uint32_t failed_mask;
     float resid_lpf[AR_MAX_ROTORS];

@@ -1,0 +1,36 @@
+#!/bin/sh
+# tests/bench/fc_m4/run.sh [OUT] - build the fc_step cost probe for the Cortex-M4
+# (the same flight-stack sources as the target image, -O2, hard float; the SITL
+# plant alongside, in soft double) and count fc_step's instructions in QEMU
+# (netduinoplus2, -icount shift=3: ticks / 1.344).
+# Needs arm-none-eabi-gcc (+ newlib) and qemu-system-arm; says so and exits 0 if absent.
+set -e
+here=$(dirname "$0")
+root=$here/../../..
+out=${1:-build/fc_m4}
+if ! command -v arm-none-eabi-gcc >/dev/null || ! command -v qemu-system-arm >/dev/null; then
+    echo "fc_m4: SKIPPED (needs arm-none-eabi-gcc and qemu-system-arm)"; exit 0
+fi
+mkdir -p "$out"
+# the shipped airframe files as C strings
+{
+    for a in quad_x octo_x; do
+        up=$(echo "$a" | tr 'a-z' 'A-Z')
+        printf '#define AF_%s \\\n' "$up"
+        sed 's/\\/\\\\/g; s/"/\\"/g; s/^/    "/; s/$/\\n" \\/' "$root/firmware/airframes/$a.af"
+        echo '    ""'
+    done
+} > "$out/fc_m4_airframes.h"
+srcs="$root/firmware/fc.c $root/firmware/controller.c $root/firmware/estimator.c $root/firmware/failsafe.c
+      $root/firmware/params.c $root/firmware/telemetry.c $root/model/model_f.c $root/model/fmath.c
+      $root/model/airframe.c $(ls $root/mixer/*.c | grep -v -e _fixed.c)
+      $root/model/model_d.c $root/host_sim/plant.c $root/host_sim/sensors.c $root/host_sim/sitl.c"
+arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 \
+    -ffp-contract=off -fno-math-errno -std=c11 -I"$root" -I"$out" -ffunction-sections -fdata-sections -nostartfiles \
+    -T "$here/../alloc_m4/link.ld" "$here/../alloc_m4/start.c" "$here/main.c" $srcs \
+    -Wl,--gc-sections -o "$out/fc_m4.elf" -lm -lc -lnosys 2>&1 | grep -v "is not implemented" || true
+rm -f "$out/out.txt"
+timeout 300 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \
+    -chardev file,id=sh0,path="$out/out.txt" -semihosting-config enable=on,target=native,chardev=sh0 \
+    -icount shift=3 -kernel "$out/fc_m4.elf"
+tr -d '\r' < "$out/out.txt" | awk '/ticks/ { t = $NF; sub(/ ticks [0-9]+$/, ""); printf "%-28s %6d ticks = %6d Cortex-M4 instructions\n", $0, t, t / 1.344; next } { print }'
