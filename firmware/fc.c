@@ -1,6 +1,7 @@
 /* firmware/fc.c - one control period of the flight stack (fc.h has the order). */
 #include <string.h>
 #include "firmware/fc.h"
+#include "mixer/dshot.h"
 #include "mixer/thrust_bounds.h"
 #include "model/config.h"
 
@@ -221,6 +222,7 @@ int fc_init(fc_t *fc, const airframe_t *af, float dt_s)
         fc->act.force_basis_b[0][2] = 1.0f;
     }
     fc->ok = ok;
+    fc->motor_poles = af->motor_poles > 0 ? af->motor_poles : 14;
     fc->prm.dt_s = dt_s;
     fc->dt_us = (uint32_t)(dt_s * 1e6f + 0.5f);
     est_init(&fc->est, &fc->prm.est);
@@ -289,6 +291,43 @@ static void detect_failures(fc_t *fc, fc_output_t *out, int armed)
     }
 }
 
+/* One bench-mode period: the profile's duties to the ESCs (the driven ones
+ * as running motors, the others stopped), the rotor observer advanced under
+ * them, the log record out. */
+static void bench_drive(fc_t *fc, const fc_input_t *in, float vcc, fc_output_t *out)
+{
+    bench_in_t bi;
+    memset(&bi, 0, sizeof bi);
+    bi.t_us = fc->t_ms * 1000u + fc->t_us_frac;
+    bi.link_frame = in->cmd.link_alive;
+    bi.stop_cmd = in->bench_stop;
+    bi.armed = fs_is_armed(fc->fs.state);
+    bi.vbat_v = in->vbat_v;
+    bi.current_a = in->ibat_a;
+    /* eRPM = phi (rad/s) x pole pairs x 60 / (2 pi) */
+    float k_erpm = 0.5f * (float)fc->motor_poles * 60.0f / (2.0f * FM_PI_F);
+    for (int i = 0; i < AR_MAX_ROTORS; i++)
+        bi.erpm[i] = (i < fc->n && (in->rotor_speed_valid & (1u << i))) ? in->rotor_speed_rad_s[i] * k_erpm
+                                                                         : -1.0f;
+    float duty[AR_MAX_ROTORS];
+    bench_step(&fc->bench, &bi, duty, &out->bench_record);
+    out->bench_record_new = 1;
+    out->bench_active = (uint8_t)bench_active(&fc->bench);
+    for (int i = 0; i < fc->n; i++) {
+        /* once the run ends (done or aborted) every ESC gets its stop value */
+        int driven = out->bench_active && ((fc->bench.cfg.motor_mask >> i) & 1u);
+        out->duty[i] = driven ? duty[i] : 0.0f;
+        if (fc->mix.esc_is_dshot) {
+            out->dshot_value[i] = dshot_value_of_duty(out->duty[i], driven);
+            out->pulse_us[i] = 0.0f;
+        } else {
+            out->dshot_value[i] = 0;
+            out->pulse_us[i] = esc_pulse_us(&fc->mix.pulse, out->duty[i]);
+        }
+    }
+    rotor_observer_predict(&fc->mix.obs, &fc->mp, out->duty, vcc, fc->prm.dt_s);
+}
+
 void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
 {
     const fc_params_t *p = &fc->prm;
@@ -330,7 +369,14 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     int cmd_ok = cmd_valid(cmd);
     fs_inputs_t fi;
     memset(&fi, 0, sizeof fi);
-    fi.arm_request = cmd_ok ? cmd->arm : (fs_is_armed(fc->fs.state) ? 1 : 0);
+    /* bench mode: started only while disarmed; while it runs, arming is ignored */
+    if (in->bench_start && fc->fs.state == FS_DISARMED && !bench_active(&fc->bench)) {
+        uint32_t t_us = fc->t_ms * 1000u + fc->t_us_frac;
+        if (bench_start(&fc->bench, in->bench_start, t_us, 0) != 0)
+            push_event(fc, out, TLM_EV_BENCH, fc->fs.state, fc->fs.state, FS_R_NONE, 0xffffffffu);
+    }
+    int benching = bench_active(&fc->bench);
+    fi.arm_request = benching ? 0 : (cmd_ok ? cmd->arm : (fs_is_armed(fc->fs.state) ? 1 : 0));
     fi.link_alive = cmd->link_alive && cmd_ok;
     fi.airframe_ok = fc->ok;
     fi.estimate_ready = fc->est.att_init;
@@ -442,11 +488,23 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     mi.armed = armed;
     float phi0[AR_MAX_ROTORS], phim[AR_MAX_ROTORS];
     memcpy(phi0, fc->mix.obs.phi_rad_s, sizeof phi0);
-    mixer_step(&fc->mix, &mi, &mo); /* also advances the observer over the period */
-    for (int i = 0; i < n; i++) {
-        out->duty[i] = mo.duty[i];
-        out->dshot_value[i] = mo.dshot_value[i];
-        out->pulse_us[i] = mo.pulse_us[i];
+    out->bench_active = 0;
+    out->bench_record_new = 0;
+    if (benching && !armed) {
+        bench_drive(fc, in, vcc, out);
+        memset(&mo, 0, sizeof mo);
+    } else {
+        mixer_step(&fc->mix, &mi, &mo); /* also advances the observer over the period */
+        for (int i = 0; i < n; i++) {
+            out->duty[i] = mo.duty[i];
+            out->dshot_value[i] = mo.dshot_value[i];
+            out->pulse_us[i] = mo.pulse_us[i];
+        }
+    }
+    if (fc->bench.state != fc->bench_state_prev) {
+        push_event(fc, out, TLM_EV_BENCH, fc->fs.state, fc->fs.state, FS_R_NONE,
+                   (uint32_t)fc->bench.state | ((uint32_t)fc->bench.abort_reason << 8));
+        fc->bench_state_prev = (uint8_t)fc->bench.state;
     }
     for (int i = n; i < AR_MAX_ROTORS; i++) { out->duty[i] = 0.0f; out->dshot_value[i] = 0; out->pulse_us[i] = 0.0f; }
     fc->unmet_prev = armed ? mo.sat_axes : 0;

@@ -8,13 +8,18 @@
  * wrench); mixer (thrusts, duties, ESC values); rotor observer prediction and
  * the predicted actual wrench for the next period's disturbance observer.
  * SITL, PIL and the board call the same function. Float32 only, no heap, no
- * globals, no libm, deterministic: the same inputs give the same bits. */
+ * globals, no libm, deterministic: the same inputs give the same bits.
+ * Bench mode (firmware/bench_mode.h): while disarmed, fc_input_t.bench_start
+ * starts a motor test profile; while it runs, its duties go to the ESCs instead
+ * of the mixer's, arming is ignored, and fc_output_t carries its log record
+ * each period. Starts and ends are telemetry events. */
 #ifndef FIRMWARE_FC_H
 #define FIRMWARE_FC_H
 
 #include <stdint.h>
 #include "firmware/controller.h"
 #include "firmware/estimator.h"
+#include "firmware/bench_mode.h"
 #include "firmware/failsafe.h"
 #include "firmware/params.h"
 #include "firmware/telemetry.h"
@@ -51,7 +56,11 @@ typedef struct {
     uint32_t rotor_speed_valid; /* bit i: rotor_speed_rad_s[i] measured this period */
     float rotor_speed_rad_s[AR_MAX_ROTORS];
     float vbat_v;               /* battery (rail) voltage */
+    float ibat_a;               /* battery current, A; NaN when not measured (bench mode) */
     fc_cmd_t cmd;
+    /* bench mode (firmware/bench_mode.h): a bench command from the link */
+    const bench_cfg_t *bench_start; /* non-NULL for one period: start this profile (disarmed only) */
+    uint8_t bench_stop;         /* stop a running profile now */
 } fc_input_t;
 
 typedef struct {
@@ -60,6 +69,9 @@ typedef struct {
     uint16_t dshot_value[AR_MAX_ROTORS];/* DShot protocols: 0 = stop (disarmed), 48..2047 */
     float pulse_us[AR_MAX_ROTORS];      /* analog protocols: pulse width (minimum when disarmed) */
     fc_telemetry_t tlm;
+    uint8_t bench_active;               /* the bench profile, not the mixer, drives the ESCs */
+    uint8_t bench_record_new;           /* bench_record is this period's log record (send it) */
+    bench_record_t bench_record;
 } fc_output_t;
 
 typedef struct {
@@ -73,6 +85,9 @@ typedef struct {
     failsafe_t fs;
     fs_sensors_t sens;
     mixer_t mix;                /* allocation, motor inversion, ESC values, rotor observer */
+    bench_t bench;              /* motor bench mode (only while disarmed) */
+    int motor_poles;            /* for eRPM in the bench record */
+    uint8_t bench_state_prev;
     uint32_t steps;
     uint32_t dt_us;             /* control period in microseconds */
     uint32_t t_ms, t_us_frac;   /* time of the current period: ms and the us beyond */

@@ -20,7 +20,9 @@ typedef enum {
     TLM_EV_STATE = 0,   /* failsafe transition: from -> to, reason (fs_reason_t) */
     TLM_EV_ARM_REFUSED, /* from = to = disarmed, reason = FS_R_REFUSE_* */
     TLM_EV_ROTOR_FAILED,/* arg = rotor index; the mixer re-allocates without it */
-    TLM_EV_SENSOR       /* arg = new FS_SENS_* fault bits (reported when they appear) */
+    TLM_EV_SENSOR,      /* arg = new FS_SENS_* fault bits (reported when they appear) */
+    TLM_EV_BENCH        /* bench mode: arg = bench_state_t (+ 0x100 x bench_abort_t); a
+                         * refused start has arg 0xffffffff */
 } tlm_event_kind_t;
 
 typedef struct {

@@ -162,7 +162,8 @@ void sensors_sample(sensors_t *s, const plant_t *p, double dt_s, fc_input_t *in)
         in->rotor_speed_valid = n >= 32 ? 0xffffffffu : ((1u << n) - 1u);
     }
 
-    /* battery */
+    /* battery (a current sensor reads the plant's pack current) */
     in->vbat_v = (float)(p->vcc_v + c->vbat_noise_v * sensors_gauss(s));
+    in->ibat_a = (float)p->i_bat_a;
     if (f == SENS_FAULT_VBAT_NAN) in->vbat_v = (float)NAN;
 }

@@ -9,6 +9,7 @@
 #include <string.h>
 #include "firmware/fc.h"
 #include "host_sim/airframe_file.h"
+#include "mixer/dshot.h"
 #include "tests/harness.h"
 
 #define G 9.80665
@@ -410,6 +411,78 @@ TEST(event_queue_keeps_the_newest)
     CHECK(n == TLM_QUEUE_LEN && !tlm_queue_pop(&q, &ev), "drained");
 }
 
+TEST(bench_mode_drives_the_escs_while_disarmed)
+{
+    airframe_t af;
+    load("quad_x", &af); /* DShot600 */
+    fc_init(&fc_a, &af, 0.001f);
+    fc_input_t in;
+    memset(&in, 0, sizeof in);
+    fc_cmd_neutral(&in.cmd);
+    in.cmd.link_alive = 1;
+    in.ibat_a = NAN;
+    steps(&fc_a, &in, 0, 1000, NULL);
+    bench_cfg_t cfg;
+    memset(&cfg, 0, sizeof cfg);
+    cfg.n_rotors = 4;
+    cfg.motor_mask = 1u << 2;   /* the third ESC only */
+    cfg.duty_max = 0.8f;
+    cfg.ramp_down_per_s = 1.0f;
+    cfg.link_timeout_s = 0.5f;
+    bench_segment_t seg = {BENCH_SEG_STEP, 0.3f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f};
+    CHECK(bench_profile_add(&cfg.profile, &seg) == 0, "profile");
+    in.bench_start = &cfg;
+    still_input(&in, 1000, 12.4f);
+    fc_step(&fc_a, &in, &out_a);
+    in.bench_start = NULL;
+    CHECK(out_a.bench_active && out_a.bench_record_new, "bench running");
+    int ev_start = 0;
+    for (int e = 0; e < out_a.tlm.n_events; e++)
+        if (out_a.tlm.events[e].kind == TLM_EV_BENCH && out_a.tlm.events[e].arg == BENCH_RUNNING) ev_start = 1;
+    CHECK(ev_start, "start reported");
+    for (long k = 1001; k < 1300; k++) {
+        still_input(&in, k, 12.4f);
+        in.cmd.arm = k > 1100; /* the pilot tries to arm meanwhile */
+        fc_step(&fc_a, &in, &out_a);
+    }
+    CHECK(out_a.tlm.state == FS_DISARMED, "arming ignored during the bench");
+    CHECK_NEAR(out_a.duty[2], 0.3, 1e-6);
+    CHECK(out_a.dshot_value[2] == dshot_value_of_duty(0.3f, 1), "driven ESC: throttle value %u", out_a.dshot_value[2]);
+    for (int i = 0; i < 4; i++)
+        if (i != 2) CHECK(out_a.duty[i] == 0.0f && out_a.dshot_value[i] == 0, "ESC %d stopped", i);
+    CHECK_NEAR(out_a.bench_record.duty, 0.3, 1e-4);
+    /* the stop command aborts at once and is reported */
+    in.bench_stop = 1;
+    still_input(&in, 1300, 12.4f);
+    fc_step(&fc_a, &in, &out_a);
+    CHECK(!out_a.bench_active && out_a.duty[2] == 0.0f && out_a.dshot_value[2] == 0, "stopped");
+    int ev_abort = 0;
+    for (int e = 0; e < out_a.tlm.n_events; e++)
+        if (out_a.tlm.events[e].kind == TLM_EV_BENCH &&
+            out_a.tlm.events[e].arg == ((uint32_t)BENCH_ABORTED | ((uint32_t)BENCH_ABORT_STOP << 8))) ev_abort = 1;
+    CHECK(ev_abort, "abort reported");
+    /* a profile the bench module refuses is reported as a refused start */
+    in.bench_stop = 0;
+    bench_cfg_t bad = cfg;
+    bad.duty_max = 0.0f;
+    in.bench_start = &bad;
+    still_input(&in, 1301, 12.4f);
+    fc_step(&fc_a, &in, &out_a);
+    in.bench_start = NULL;
+    int refused = 0;
+    for (int e = 0; e < out_a.tlm.n_events; e++)
+        if (out_a.tlm.events[e].kind == TLM_EV_BENCH && out_a.tlm.events[e].arg == 0xffffffffu) refused = 1;
+    CHECK(refused && !out_a.bench_active, "bad profile refused and reported");
+    /* armed for flight, a bench start is not taken */
+    fc_input_t in2;
+    long k;
+    armed_quad(&in2, &k);
+    in2.bench_start = &cfg;
+    still_input(&in2, k, 12.4f);
+    fc_step(&fc_a, &in2, &out_a);
+    CHECK(!out_a.bench_active && out_a.tlm.state == FS_ARMED, "armed: no bench");
+}
+
 int main(void)
 {
     RUN(every_shipped_airframe_gets_a_sound_actuation_summary);
@@ -425,5 +498,6 @@ int main(void)
     RUN(fits_the_target_memory);
     RUN(telemetry_record_layout);
     RUN(event_queue_keeps_the_newest);
+    RUN(bench_mode_drives_the_escs_while_disarmed);
     TEST_MAIN_END();
 }
