@@ -27,7 +27,10 @@
  *          low-passed at 200 rad/s, below -(5% of hover speed + 5% of the
  *          predicted speed) for fail_detect_s = 15 ms: declared failed, the
  *          mixer re-allocates without it. A rotor that stops from hover is
- *          declared within ~25 ms (the residual needs ~10 ms to build up). */
+ *          declared in 24 ms (SITL, 450-class motors, tau_m 24 ms) to 51 ms
+ *          (4 kg X8, tau_m 45 ms): the residual builds up with the spin-down,
+ *          then must persist 15 ms. Needs measured rotor speeds (bidirectional
+ *          DShot); without them no failure is declared. */
 #ifndef FIRMWARE_PARAMS_H
 #define FIRMWARE_PARAMS_H
 
