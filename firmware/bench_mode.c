@@ -15,7 +15,7 @@ static int finite_in(float x, float lo, float hi)
 int bench_profile_add(bench_profile_t *p, const bench_segment_t *s)
 {
     if (p->n_segments < 0 || p->n_segments >= BENCH_MAX_SEGMENTS) return -1;
-    if ((int)s->kind < 0 || s->kind >= BENCH_SEG_KIND_COUNT) return -1;
+    if ((unsigned)s->kind >= (unsigned)BENCH_SEG_KIND_COUNT) return -1;
     if (!finite_in(s->duty, 0.0f, 1.0f) || !finite_in(s->hold_s, 0.0f, BENCH_MAX_PROFILE_S))
         return -1;
     if (s->kind != BENCH_SEG_STEP && !finite_in(s->time_s, 0.0f, BENCH_MAX_PROFILE_S)) return -1;
@@ -294,12 +294,12 @@ int bench_record_decode(const uint8_t in[BENCH_RECORD_BYTES], bench_record_t *re
 const char *bench_state_name(bench_state_t s)
 {
     static const char *const names[] = {"idle", "running", "ramp-down", "done", "aborted"};
-    return ((int)s >= 0 && (int)s < 5) ? names[s] : "?";
+    return (unsigned)s < 5u ? names[s] : "?";
 }
 
 const char *bench_abort_name(bench_abort_t a)
 {
     static const char *const names[] = {"none",        "stop",         "link-lost", "armed",
                                         "overcurrent", "undervoltage", "clock"};
-    return ((int)a >= 0 && a < BENCH_ABORT_COUNT) ? names[a] : "?";
+    return (unsigned)a < (unsigned)BENCH_ABORT_COUNT ? names[a] : "?";
 }

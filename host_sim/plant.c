@@ -46,21 +46,26 @@ void plant_set_duty(plant_t *p, const double *duty)
     }
 }
 
+/* Rail voltage under sag. A PWM ESC draws alpha times the motor current, so
+ * I_bat = sum alpha_i (Vcc alpha_i - K_t phi_i) / R; with Vcc = V_oc - R_int I_bat
+ * this is linear in Vcc and solved exactly. */
+static double plant_rail_v(const plant_t *p, const model_state_d *x, const double *duty)
+{
+    const model_params_d *mp = &p->mp;
+    if (!(p->ex.battery && p->af.battery_r_ohm > 0)) return p->v_oc_v;
+    double s_aa = 0, s_aphi = 0, k = p->af.battery_r_ohm * mp->inv_r;
+    for (int i = 0; i < mp->n_rotors; i++) {
+        s_aa += duty[i] * duty[i];
+        s_aphi += duty[i] * mp->k_t * x->phi_rad_s[i];
+    }
+    return (p->v_oc_v + k * s_aphi) / (1.0 + k * s_aa);
+}
+
 void plant_battery(const plant_t *p, const model_state_d *x, const double *duty, double *vcc_v,
                    double *i_bat_a)
 {
     const model_params_d *mp = &p->mp;
-    double vcc = p->v_oc_v;
-    if (p->ex.battery && p->af.battery_r_ohm > 0) {
-        /* I_bat = sum alpha_i (Vcc alpha_i - K_t phi_i) / R (a PWM ESC draws alpha
-         * times the motor current); with Vcc = V_oc - R_int I_bat this is linear in Vcc. */
-        double s_aa = 0, s_aphi = 0, k = p->af.battery_r_ohm / mp->r_motor_ohm;
-        for (int i = 0; i < mp->n_rotors; i++) {
-            s_aa += duty[i] * duty[i];
-            s_aphi += duty[i] * mp->k_t * x->phi_rad_s[i];
-        }
-        vcc = (p->v_oc_v + k * s_aphi) / (1.0 + k * s_aa);
-    }
+    double vcc = plant_rail_v(p, x, duty);
     double i_bat = 0;
     for (int i = 0; i < mp->n_rotors; i++)
         i_bat += duty[i] * rotor_current_a_d(mp, x->phi_rad_s[i], duty[i], vcc);
@@ -73,7 +78,10 @@ static void plant_extra_wrench(const plant_t *p, const model_state_d *x, double 
                                double tau_b[3])
 {
     const model_params_d *mp = &p->mp;
-    quat_rotate_inv_d(x->q_bw, p->f_ext_w_n, f_b);
+    if (p->f_ext_w_n[0] != 0 || p->f_ext_w_n[1] != 0 || p->f_ext_w_n[2] != 0)
+        quat_rotate_inv_d(x->q_bw, p->f_ext_w_n, f_b);
+    else
+        f_b[0] = f_b[1] = f_b[2] = 0;
     memcpy(tau_b, p->tau_ext_b_nm, 3 * sizeof(double));
     if (p->ex.gyro) {
         double h[3] = {0, 0, 0}, wxh[3];
@@ -84,7 +92,8 @@ static void plant_extra_wrench(const plant_t *p, const model_state_d *x, double 
     }
     if (p->ex.drag) {
         for (int k = 0; k < 3; k++) f_b[k] -= p->af.drag_body_n_s_m * x->v_b_m_s[k];
-        for (int i = 0; i < mp->n_rotors; i++) {
+        double c = p->af.drag_rotor_coef;
+        for (int i = 0; c > 0 && i < mp->n_rotors; i++) {
             /* rotor drag opposes the in-plane air velocity at the hub, grows with phi */
             double vr[3], wxp[3];
             vec3_cross_d(x->w_b_rad_s, mp->pos_m[i], wxp);
@@ -92,7 +101,7 @@ static void plant_extra_wrench(const plant_t *p, const model_state_d *x, double 
             double along = vec3_dot_d(vr, mp->k_f[i]);
             double fd[3], txf[3];
             for (int k = 0; k < 3; k++)
-                fd[k] = -p->af.drag_rotor_coef * x->phi_rad_s[i] * (vr[k] - along * mp->k_f[i][k]);
+                fd[k] = -c * x->phi_rad_s[i] * (vr[k] - along * mp->k_f[i][k]);
             vec3_cross_d(mp->pos_m[i], fd, txf);
             for (int k = 0; k < 3; k++) { f_b[k] += fd[k]; tau_b[k] += txf[k]; }
         }
@@ -108,8 +117,7 @@ static void plant_deriv_fn(void *ctx, const double *xa, double *xdot)
 {
     plant_ctx_t *c = ctx;
     const model_state_d *x = (const model_state_d *)(const void *)xa;
-    double i_bat;
-    if (c->p->ex.battery) plant_battery(c->p, x, c->u.duty, &c->u.vcc_v, &i_bat);
+    if (c->p->ex.battery) c->u.vcc_v = plant_rail_v(c->p, x, c->u.duty);
     plant_extra_wrench(c->p, x, c->u.f_ext_b_n, c->u.tau_ext_b_nm);
     model_deriv_d(&c->p->mp, x, &c->u, (model_state_d *)(void *)xdot);
 }

@@ -5,6 +5,7 @@
 #include "host_sim/airframe_file.h"
 #include "host_sim/plant.h"
 #include "tests/bench/bench_alloc.h"
+#include "tests/bench/bench_fc.h"
 #include "tests/bench/bench_mixer.h"
 #include "tests/bench/bench_util.h"
 
@@ -53,5 +54,6 @@ int main(void)
     bench_plant("firmware/airframes/octo_x.af", "octo_x");
     bench_alloc_report();
     bench_mixer_report();
+    bench_fc_report();
     return 0;
 }

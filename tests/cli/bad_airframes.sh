@@ -33,7 +33,8 @@ for f in "$tmp"/*.af; do
             fly) args="--scenario hover --duration 0.1 --csv $tmp/out.csv" ;;
             pil) args="--board netduinoplus2 --scenario hover --duration 0.1 --csv $tmp/out.csv" ;;
             analyze) args="" ;;
-            bench) args="--duration 0.1 --csv $tmp/out.csv" ;;
+            bench) args="--csv $tmp/out.csv" ;;
+            benchfit) continue ;;
             *) continue ;;
         esac
         rm -f "$tmp/out.csv"
