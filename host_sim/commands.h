@@ -5,6 +5,7 @@
 
 int cmd_open_loop(int argc, char **argv);
 int cmd_mix(int argc, char **argv);
+int cmd_fly(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
 int cmd_benchfit(int argc, char **argv);
 
