@@ -322,8 +322,10 @@ static int mf_applies(scen_run_t *r, char *why, size_t n)
                   weight * fc->act.thrust_axis_b[2], 0, 0, 0};
     mixer_output_t o;
     probe_unmet(fc, w, 1u << MF_ROTOR, &o);
+    /* a frame that pushes sideways must keep doing so: fx, fy count too */
+    float side = fc->act.force_rank >= 3 ? fabsf(o.wrench_unmet[0]) + fabsf(o.wrench_unmet[1]) : 0.0f;
     if (!fc->ok || fabs(o.wrench_unmet[2]) > 1e-3 * weight || fabs(o.wrench_unmet[3]) > 1e-4 * weight ||
-        fabs(o.wrench_unmet[4]) > 1e-4 * weight) {
+        fabs(o.wrench_unmet[4]) > 1e-4 * weight || side > 1e-3f * weight) {
         snprintf(why, n, "%s cannot hold the hover wrench without rotor %d (mixer)", r->s->af.name, MF_ROTOR + 1);
         return 0;
     }

@@ -90,7 +90,7 @@ TEST(every_shipped_airframe_gets_a_sound_actuation_summary)
         if (flat) {
             CHECK(rc == 0 && a->force_rank == 1, "%s: flat frame, rank %d, rc %d", name, a->force_rank, rc);
             CHECK_NEAR(a->thrust_axis_b[2], 1.0, 1e-5);
-        } else if (strcmp(name, "omnicopter") != 0) {
+        } else {
             CHECK(rc == 0 && a->force_rank == 3, "%s: tilted rotors push sideways, rank %d", name, a->force_rank);
         }
         if (rc == 0) {
@@ -127,12 +127,31 @@ TEST(authority_matches_hand_worked_figures_for_quad_x)
     CHECK_REL(fc_a.prm.hover_speed_rad_s, sqrt(f_h / af.c_lift), 1e-4);
 }
 
+/* The first omnicopter geometry tried: rotors at the cube's corners c with axes
+ * k = (c_z, c_y, c_x)/sqrt3, so four rotors point along their own radius and
+ * have no lever arm. An exact vertex enumeration of its allocation LP gives a
+ * roll-torque margin of +-0.0065 N m at hover (0.14 rad/s^2). */
+static const char NO_AUTHORITY_AF[] =
+    "name weak_omni\nmass 1.6\ninertia 0.048 0.048 0.048 0 0 0\n"
+    "c_lift 8.9e-6\nkappa 0.016\nk_t 0.0104\nr_motor 0.10\nj_rotor 3.0e-5\nvcc 12.4\n"
+    "rotor  0.15  0.15  0.15   0.57735  0.57735  0.57735 cw\n"
+    "rotor  0.15 -0.15  0.15   0.57735 -0.57735  0.57735 ccw\n"
+    "rotor -0.15 -0.15  0.15   0.57735 -0.57735 -0.57735 cw\n"
+    "rotor -0.15  0.15  0.15   0.57735  0.57735 -0.57735 ccw\n"
+    "rotor  0.15  0.15 -0.15  -0.57735  0.57735  0.57735 ccw\n"
+    "rotor  0.15 -0.15 -0.15  -0.57735 -0.57735  0.57735 cw\n"
+    "rotor -0.15 -0.15 -0.15  -0.57735 -0.57735 -0.57735 ccw\n"
+    "rotor -0.15  0.15 -0.15  -0.57735  0.57735 -0.57735 cw\n"
+    "duty_min 0.05\n";
+
 TEST(an_airframe_without_hover_authority_is_refused)
 {
-    /* the shipped omnicopter: an exact vertex enumeration of its allocation LP
-     * gives a roll-torque margin of +-0.0065 N m at hover (0.14 rad/s^2) */
     airframe_t af;
-    if (load("omnicopter", &af)) { CHECK(0, "omnicopter"); return; }
+    af_error_t e;
+    if (airframe_parse(NO_AUTHORITY_AF, sizeof NO_AUTHORITY_AF - 1, &af, &e)) {
+        CHECK(0, "weak_omni: line %d: %s", e.line, e.msg);
+        return;
+    }
     CHECK(fc_init(&fc_a, &af, 0.001f) == -1 && !fc_a.ok, "refused");
     CHECK(fc_a.act.torque_margin_nm[0] < 0.01f, "roll margin %g", fc_a.act.torque_margin_nm[0]);
     fc_input_t in;
