@@ -34,11 +34,15 @@ for f in "$tmp"/*.af; do
             pil) args="--board netduinoplus2 --scenario hover --duration 0.1 --csv $tmp/out.csv" ;;
             analyze) args="" ;;
             bench) args="--csv $tmp/out.csv" ;;
-            benchfit) continue ;;
+            benchfit) args="--keys $tmp/out.csv" ;;
             *) continue ;;
         esac
         rm -f "$tmp/out.csv"
-        $bin $c --airframe "$f" $args >"$tmp/stdout" 2>"$tmp/stderr"
+        if [ "$c" = benchfit ]; then
+            $bin $c tests/data/crazyflie21/cf2.1-stock-prop.csv --airframe "$f" $args >"$tmp/stdout" 2>"$tmp/stderr"
+        else
+            $bin $c --airframe "$f" $args >"$tmp/stdout" 2>"$tmp/stderr"
+        fi
         rc=$?
         check "$c refuses $name (exit $rc)" test $rc -ne 0
         check "$c names the file for $name" grep -q "$f" "$tmp/stderr"
