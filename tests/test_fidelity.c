@@ -10,6 +10,7 @@
 #include "host_sim/airframe_file.h"
 #include "host_sim/open_loop.h"
 #include "tests/harness.h"
+#include "tests/lib/load_airframe.h"
 #include "tests/lib/reference_dynamics.h"
 
 static double worst_rel;
@@ -51,16 +52,7 @@ static double compare(const airframe_t *af, const double *duty, double duration)
     return worst;
 }
 
-static airframe_t load(const char *path)
-{
-    airframe_t af;
-    char err[256];
-    if (airframe_load(path, &af, err, sizeof err)) {
-        printf("%s\n", err);
-        exit(1);
-    }
-    return af;
-}
+#define load test_load_airframe
 
 TEST(quad_x_seed_experiments)
 {

@@ -7,17 +7,9 @@
 #include "host_sim/airframe_file.h"
 #include "host_sim/plant.h"
 #include "tests/harness.h"
+#include "tests/lib/load_airframe.h"
 
-static airframe_t load(const char *path)
-{
-    airframe_t af;
-    char err[256];
-    if (airframe_load(path, &af, err, sizeof err)) {
-        printf("%s\n", err);
-        exit(1);
-    }
-    return af;
-}
+#define load test_load_airframe
 
 TEST(extras_parse)
 {

@@ -1,0 +1,16 @@
+/* tests/lib/load_airframe.c - see load_airframe.h. */
+#include <stdio.h>
+#include <stdlib.h>
+#include "host_sim/airframe_file.h"
+#include "tests/lib/load_airframe.h"
+
+airframe_t test_load_airframe(const char *path)
+{
+    airframe_t af;
+    char err[256];
+    if (airframe_load(path, &af, err, sizeof err)) {
+        printf("%s\n", err);
+        exit(1);
+    }
+    return af;
+}
