@@ -98,7 +98,7 @@ TEST(refuses_what_it_cannot_do)
     stm32_esc_hw_t h[1] = {hw(&T3, 0, false, 84000000u)};
     stm32_esc_t e;
     memset(&e, 0, sizeof e);
-    CHECK(stm32_esc_config(&e, h, 1, HAL_ESC_DSHOT600, 8000u) == HAL_ERR_UNSUPPORTED, "DShot not yet");
+    CHECK(stm32_esc_config(&e, h, 1, HAL_ESC_DSHOT600, 8000u) == HAL_ERR_UNSUPPORTED, "DShot is dshot_timer.c's");
     CHECK(stm32_esc_config(&e, h, 1, HAL_ESC_PWM, 500u) == HAL_ERR_ARG, "PWM above 490 Hz");
     CHECK(stm32_esc_config(&e, h, 1, HAL_ESC_PWM, 49u) == HAL_ERR_ARG, "below 50 Hz");
     CHECK(stm32_esc_config(&e, h, 1, HAL_ESC_ONESHOT125, 4000u) == HAL_ERR_ARG, "OneShot125 faster than its 250 us pulse");

@@ -53,6 +53,17 @@ TEST(esc_outputs)
           "OneShot125 disarmed at 125 us");
     CHECK(hal_esc_config(HAL_ESC_DSHOT600, 8000, 4) == HAL_OK && hal_esc_write_dshot(d, 1) == HAL_OK &&
           hal_host()->esc_dshot[0] == 0x1234, "DShot frames recorded");
+    hal_dshot_edges_t e = {{1, 2, 3}, 3, 112, 7}, got;
+    CHECK(hal_esc_read_dshot_edges(0, &got) == HAL_ERR_UNSUPPORTED, "no replies from plain DShot");
+    CHECK(hal_esc_config_flags(HAL_ESC_PWM, 400, 4, HAL_ESC_F_BIDIR) == HAL_ERR_ARG, "bidirectional PWM refused");
+    CHECK(hal_esc_config_flags(HAL_ESC_DSHOT600, 8000, 4, 0x80) == HAL_ERR_ARG, "unknown flag refused");
+    CHECK(hal_esc_config_flags(HAL_ESC_DSHOT600, 8000, 4, HAL_ESC_F_BIDIR) == HAL_OK, "bidirectional DShot");
+    CHECK(hal_esc_read_dshot_edges(1, &got) == HAL_ERR_NODATA, "nothing answered yet");
+    hal_host_set_dshot_reply(1, &e);
+    CHECK(hal_esc_read_dshot_edges(1, &got) == HAL_OK && got.n_edges == 3 && got.edge_ticks[2] == 3 &&
+          got.bit_ticks == 112 && got.seq == 7, "the injected reply, once");
+    CHECK(hal_esc_read_dshot_edges(1, &got) == HAL_ERR_NODATA && hal_esc_read_dshot_edges(4, &got) == HAL_ERR_ARG,
+          "then no data; output 4 not configured");
 }
 
 TEST(link_bytes_in_order)

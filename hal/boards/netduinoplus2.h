@@ -26,6 +26,9 @@ static const board_cfg_t board_cfg = {
         {TIM2_BASE, 0, PIN('A', 0), 1}, {TIM2_BASE, 1, PIN('A', 1), 1},
         {TIM2_BASE, 2, PIN('A', 2), 1}, {TIM2_BASE, 3, PIN('A', 3), 1},
     },
+    /* DShot bursts on TIM3_UP / TIM2_UP (RM0090 table 42); no reply-capture streams: the
+     * eight channels' TIMx_CHy requests collide on DMA1 streams 5-7. QEMU models no DMA. */
+    .esc_burst = {{TIM3_BASE, DMA_REQ(1, 2, 5)}, {TIM2_BASE, DMA_REQ(1, 7, 3)}},
     .link_usart = USART1_BASE, .link_irq = USART1_IRQn,
     .link_tx = PIN('B', 6), .link_rx = PIN('B', 7), .link_af = 7, .link_baud = 921600u,
     .imu_spi = 0,

@@ -22,13 +22,22 @@ static const board_cfg_t board_cfg = {
               .apb1_div = 4, .apb2_div = 2, .flash_ws = 5, .vos_scale1 = true,
               .emulated_sysclk_hz = 0},
     .n_esc = 6,
+    /* DShot: TIMx_UP bursts and TIMx_CHy reply captures, RM0090 tables 42/43 (DMAx, stream, channel);
+     * TIM3_UP/TIM3_CH4 and TIM2_UP/TIM2_CH3 share a line, so those two streams do both jobs in turn;
+     * TIM2_CH4 takes DMA1 stream 6 because stream 7 carries TIM3_CH3. */
     .esc = {
-        {TIM3_BASE, 2, PIN('B', 0), 2},   /* S1_OUT TIM3_CH3 */
-        {TIM3_BASE, 3, PIN('B', 1), 2},   /* S2_OUT TIM3_CH4 */
-        {TIM2_BASE, 3, PIN('A', 3), 1},   /* S3_OUT TIM2_CH4 */
-        {TIM2_BASE, 2, PIN('A', 2), 1},   /* S4_OUT TIM2_CH3 */
-        {TIM5_BASE, 1, PIN('A', 1), 2},   /* S5_OUT TIM5_CH2 */
-        {TIM1_BASE, 0, PIN('A', 8), 1},   /* S6_OUT TIM1_CH1 (advanced timer: MOE) */
+        {TIM3_BASE, 2, PIN('B', 0), 2, DMA_REQ(1, 7, 5)},   /* S1_OUT TIM3_CH3 */
+        {TIM3_BASE, 3, PIN('B', 1), 2, DMA_REQ(1, 2, 5)},   /* S2_OUT TIM3_CH4 */
+        {TIM2_BASE, 3, PIN('A', 3), 1, DMA_REQ(1, 6, 3)},   /* S3_OUT TIM2_CH4 */
+        {TIM2_BASE, 2, PIN('A', 2), 1, DMA_REQ(1, 1, 3)},   /* S4_OUT TIM2_CH3 */
+        {TIM5_BASE, 1, PIN('A', 1), 2, DMA_REQ(1, 4, 6)},   /* S5_OUT TIM5_CH2 */
+        {TIM1_BASE, 0, PIN('A', 8), 1, DMA_REQ(2, 1, 6)},   /* S6_OUT TIM1_CH1 (advanced timer: MOE) */
+    },
+    .esc_burst = {
+        {TIM3_BASE, DMA_REQ(1, 2, 5)},  /* TIM3_UP */
+        {TIM2_BASE, DMA_REQ(1, 1, 3)},  /* TIM2_UP */
+        {TIM5_BASE, DMA_REQ(1, 0, 6)},  /* TIM5_UP */
+        {TIM1_BASE, DMA_REQ(2, 5, 6)},  /* TIM1_UP */
     },
     .link_usart = USART3_BASE, .link_irq = USART3_IRQn,
     .link_tx = PIN('B', 10), .link_rx = PIN('B', 11), .link_af = 7, .link_baud = 460800u,

@@ -71,13 +71,38 @@ void hal_spin(uint32_t iterations) { (void)iterations; }
 
 void hal_delay_us(uint32_t us) { g_host.time_us += us; }
 
-int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n)
+int hal_esc_config_flags(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n, uint32_t flags)
 {
     if ((unsigned)proto >= (unsigned)HAL_ESC_PROTOCOL_COUNT || n > HAL_ESC_MAX || rate_hz == 0) return HAL_ERR_ARG;
+    if ((flags & ~HAL_ESC_F_BIDIR) || ((flags & HAL_ESC_F_BIDIR) && proto < HAL_ESC_DSHOT150)) return HAL_ERR_ARG;
     g_host.esc_proto = proto;
     g_host.esc_rate_hz = rate_hz;
     g_host.esc_n = n;
+    g_host.esc_flags = flags;
+    memset(g_host.dshot_reply_fresh, 0, sizeof g_host.dshot_reply_fresh);
     hal_esc_disarm();
+    return HAL_OK;
+}
+
+int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n)
+{
+    return hal_esc_config_flags(proto, rate_hz, n, 0);
+}
+
+void hal_host_set_dshot_reply(unsigned i, const hal_dshot_edges_t *e)
+{
+    if (i >= HAL_ESC_MAX || !e) return;
+    g_host.dshot_reply[i] = *e;
+    g_host.dshot_reply_fresh[i] = true;
+}
+
+int hal_esc_read_dshot_edges(unsigned i, hal_dshot_edges_t *e)
+{
+    if (!e || i >= g_host.esc_n || g_host.esc_proto < HAL_ESC_DSHOT150) return HAL_ERR_ARG;
+    if (!(g_host.esc_flags & HAL_ESC_F_BIDIR)) return HAL_ERR_UNSUPPORTED;
+    if (!g_host.dshot_reply_fresh[i]) return HAL_ERR_NODATA;
+    *e = g_host.dshot_reply[i];
+    g_host.dshot_reply_fresh[i] = false;
     return HAL_OK;
 }
 

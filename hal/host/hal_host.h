@@ -30,11 +30,14 @@ typedef struct {
 
     hal_esc_protocol_t esc_proto;
     uint32_t esc_rate_hz;
+    uint32_t esc_flags;             /* HAL_ESC_F_* */
     unsigned esc_n;                 /* configured outputs, 0 = not configured */
     uint32_t esc_pulse_ns[HAL_ESC_MAX];
     uint16_t esc_dshot[HAL_ESC_MAX];
     uint32_t esc_writes;
     bool esc_disarmed;              /* last action was hal_esc_disarm */
+    hal_dshot_edges_t dshot_reply[HAL_ESC_MAX]; /* bidirectional DShot: what the caller's ESCs answered */
+    bool dshot_reply_fresh[HAL_ESC_MAX];
 
     hal_host_queue_t link_rx;       /* to the firmware */
     hal_host_queue_t link_tx;       /* from the firmware */
@@ -56,6 +59,7 @@ void hal_host_set_time_us(uint64_t t_us);                /* move the simulation 
 void hal_host_set_imu(const hal_imu_sample_t *s);        /* next hal_imu_read() returns this */
 size_t hal_host_link_inject(const uint8_t *p, size_t n); /* bytes the firmware will receive */
 size_t hal_host_link_take(uint8_t *p, size_t max);       /* bytes the firmware sent */
-bool hal_host_watchdog_expired(void);                    /* started and not kicked within its timeout */
+bool hal_host_watchdog_expired(void);
+void hal_host_set_dshot_reply(unsigned i, const hal_dshot_edges_t *e); /* next hal_esc_read_dshot_edges(i) */                    /* started and not kicked within its timeout */
 
 #endif

@@ -25,7 +25,8 @@ typedef enum {
     HAL_ERR_TIMEOUT = -3,     /* a bounded wait ran out */
     HAL_ERR_UNSUPPORTED = -4, /* not on this board / not implemented yet */
     HAL_ERR_NODATA = -5,      /* nothing stored / no new sample */
-    HAL_ERR_IO = -6           /* write or verify failed (flash, bus) */
+    HAL_ERR_IO = -6,          /* write or verify failed (flash, bus) */
+    HAL_ERR_BUSY = -7         /* the previous operation is still running (DShot frame or reply window) */
 } hal_err_t;
 
 /* ESC signal protocols (same order as model/airframe.h af_esc_protocol_t). */
@@ -34,11 +35,23 @@ typedef enum {
     HAL_ESC_ONESHOT125,   /* 125-250 us pulses */
     HAL_ESC_ONESHOT42,    /* 41.67-83.33 us pulses */
     HAL_ESC_MULTISHOT,    /* 5-25 us pulses */
-    HAL_ESC_DSHOT150,     /* digital frames, timer + DMA (not yet on stm32f4) */
+    HAL_ESC_DSHOT150,     /* digital frames, timer + DMA burst */
     HAL_ESC_DSHOT300,
     HAL_ESC_DSHOT600,
     HAL_ESC_PROTOCOL_COUNT
 } hal_esc_protocol_t;
+
+#define HAL_ESC_F_BIDIR 0x1u  /* DShot: bidirectional (inverted line, the ESC answers with eRPM) */
+#define HAL_DSHOT_MAX_EDGES 22 /* a 21-bit reply has at most 21 edges, +1 to see a surplus */
+
+/* Edge times of one bidirectional-DShot reply, for mixer/dshot_reply.h
+ * dshot_reply_decode_edges(edge_ticks, n_edges, bit_ticks, ...). */
+typedef struct {
+    uint16_t edge_ticks[HAL_DSHOT_MAX_EDGES]; /* capture-timer counts, first = start bit's falling edge */
+    uint8_t n_edges;          /* 0: the ESC did not answer */
+    uint16_t bit_ticks;       /* reply bit period in the same ticks */
+    uint32_t seq;             /* counts captures: a gap means replies were not read */
+} hal_dshot_edges_t;
 
 /* What the board is and where its sensors come from. */
 #define HAL_BOARD_SENSORS_FROM_LINK 0x1u /* IMU/battery/rotor data arrive as link frames (PIL) */
@@ -70,9 +83,11 @@ void hal_spin(uint32_t iterations);          /* exactly 2 instructions per itera
 void hal_delay_us(uint32_t us);              /* busy-wait at least us microseconds */
 
 int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n); /* set protocol/rate of outputs 0..n-1 */
+int hal_esc_config_flags(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n, uint32_t flags); /* same, HAL_ESC_F_* */
 int hal_esc_write_pulse_ns(const uint32_t *pulse_ns, unsigned n);  /* PWM/OneShot/Multishot pulse widths, ns */
 int hal_esc_write_dshot(const uint16_t *frame, unsigned n);        /* DShot 16-bit frames (value, telemetry bit, CRC) */
 void hal_esc_disarm(void);                   /* every output to its protocol's disarmed value, now */
+int hal_esc_read_dshot_edges(unsigned i, hal_dshot_edges_t *e); /* bidirectional DShot: output i's last reply; HAL_ERR_NODATA if none new */
 
 int hal_imu_read(hal_imu_sample_t *s);       /* newest sample: 0, HAL_ERR_NODATA if none new, <0 on error */
 float hal_battery_v(void);                   /* latest battery voltage, V (starts the next conversion) */

@@ -20,12 +20,29 @@ typedef struct {
 #define PIN(letter, n) {(uint8_t)((letter) - 'A'), (uint8_t)(n)}
 #define PIN_NONE {PORT_NONE, 0}
 
+/* One DMA request line (RM0090 tables 42, 43: DMAx, stream, channel). */
+typedef struct {
+    uint8_t dma;        /* 1 = DMA1, 2 = DMA2, 0 = none */
+    uint8_t stream;     /* 0..7 */
+    uint8_t channel;    /* request channel, SxCR.CHSEL 0..7 */
+} stm32_dma_req_t;
+#define DMA_REQ(d, s, c) {(uint8_t)(d), (uint8_t)(s), (uint8_t)(c)}
+
 typedef struct {
     uint32_t tim_base;  /* TIMx base address */
     uint8_t channel;    /* 0..3 for CH1..CH4 */
     stm32_pin_t pin;
     uint8_t af;         /* alternate function number of the pin for this timer */
+    stm32_dma_req_t cap_dma; /* TIMx_CHy request: bidirectional-DShot reply capture (dma 0 = none) */
 } stm32_esc_pin_t;
+
+/* DShot output: one TIMx_UP request per motor timer drives a DMA burst into
+ * CCR[first..last] through TIMx_DMAR on every update (one bit period). */
+typedef struct {
+    uint32_t tim_base;  /* 0 ends the table */
+    stm32_dma_req_t up_dma;
+} stm32_esc_burst_t;
+#define ESC_BURST_MAX 4
 
 /* PLL: SYSCLK = hse_hz / pll_m * pll_n / pll_p; 48 MHz domain = hse / m * n / q. */
 typedef struct {
@@ -46,6 +63,7 @@ typedef struct {
 
     uint8_t n_esc;
     stm32_esc_pin_t esc[HAL_ESC_MAX];
+    stm32_esc_burst_t esc_burst[ESC_BURST_MAX]; /* DShot: the UP request of each motor timer */
 
     uint32_t link_usart;          /* USARTx base */
     uint8_t link_irq;             /* its NVIC line */

@@ -52,7 +52,7 @@ int stm32_esc_config(stm32_esc_t *e, const stm32_esc_hw_t *hw, unsigned n, hal_e
     if (!e || (!hw && n) || n > HAL_ESC_MAX) return HAL_ERR_ARG;
     if ((unsigned)proto >= (unsigned)HAL_ESC_PROTOCOL_COUNT) return HAL_ERR_ARG;
     const stm32_esc_limits_t *info = stm32_esc_limits(proto);
-    if (!info) return HAL_ERR_UNSUPPORTED;   /* DShot: TODO timer + DMA */
+    if (!info) return HAL_ERR_UNSUPPORTED;   /* DShot: dshot_timer.c */
     if (rate_hz < ESC_MIN_RATE_HZ || rate_hz > info->max_rate_hz) return HAL_ERR_ARG;
     for (unsigned i = 0; i < n; i++)
         if (!hw[i].tim || hw[i].channel > 3 || hw[i].tim_clk_hz / rate_hz < 100u) return HAL_ERR_ARG;

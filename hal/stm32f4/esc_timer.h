@@ -4,7 +4,7 @@
  * compare channel per motor in PWM mode 1, preloaded so a new width takes
  * effect at the next period. Each timer's prescaler is the smallest that fits
  * the period into 16 bits (finest resolution). DShot (timer + DMA bursts) is
- * not implemented yet: stm32_esc_config() refuses it with HAL_ERR_UNSUPPORTED. */
+ * hal/stm32f4/dshot_timer.c; stm32_esc_config() refuses it with HAL_ERR_UNSUPPORTED. */
 #ifndef HAL_STM32F4_ESC_TIMER_H
 #define HAL_STM32F4_ESC_TIMER_H
 

@@ -4,6 +4,8 @@
  * const board table in flash, and the disarm compare values from RAM are
  * used only if the ESC state's magic and the timer's ARR agree; otherwise the
  * output gets CCR = 0 (no pulse, which ESCs treat as signal loss: motor off).
+ * DShot outputs (stm32_esc_t not configured) get DIER = 0, which stops their
+ * DMA bursts mid-frame, and CCR = 0: the line stays idle.
  * Then the stacked PC/LR and the fault status registers go to a .noinit
  * record (reported at the next boot), the firmware's hal_fault_hook() may
  * send them out, and the core resets (AIRCR.SYSRESETREQ). */
@@ -25,6 +27,7 @@ __attribute__((used, noreturn)) static void fault_c(const uint32_t *frame)
     for (unsigned i = 0; i < f.n_esc; i++) {
         tim_regs_t *tim = (tim_regs_t *)cfg->esc[i].tim_base;
         uint8_t ch = cfg->esc[i].channel & 3u;
+        tim->DIER = 0u;  /* DShot: no more DMA bursts (a frame cut short fails its checksum) */
         bool same = esc->magic == ESC_MAGIC && i < esc->n && esc->ch[i].tim == tim && esc->ch[i].channel == ch;
         tim->CCR[ch] = same ? stm32_esc_disarm_ccr_checked(esc, i, tim->ARR) : 0u;
     }

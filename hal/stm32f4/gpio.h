@@ -12,6 +12,8 @@ typedef enum { GPIO_MODE_IN = 0, GPIO_MODE_OUT = 1, GPIO_MODE_AF = 2, GPIO_MODE_
 /* Configure pin (0..15) of port regs: mode, alternate function (AF mode only),
  * push-pull, very high speed for AF (timer/SPI/USART edges), no pull. */
 void stm32_gpio_config(gpio_regs_t *port, uint8_t pin, stm32_gpio_mode_t mode, uint8_t af);
+/* Pull-up (true) or no pull (false) on pin, any mode (e.g. a bidirectional-DShot line while it listens). */
+void stm32_gpio_pull_up(gpio_regs_t *port, uint8_t pin, bool up);
 /* Drive an output pin high or low (atomic, through BSRR). */
 void stm32_gpio_write(gpio_regs_t *port, uint8_t pin, bool high);
 

@@ -13,6 +13,7 @@
 #include "hal/stm32f4/board_cfg.h"
 #include "hal/stm32f4/clock.h"
 #include "hal/stm32f4/cpu.h"
+#include "hal/stm32f4/dshot_timer.h"
 #include "hal/stm32f4/esc_timer.h"
 #include "hal/stm32f4/gpio.h"
 #include "hal/stm32f4/hal_internal.h"
@@ -31,6 +32,7 @@
 
 #define IRQ_PRIO_LINK 0x40u     /* NVIC priority byte (upper 4 bits used) */
 #define IRQ_PRIO_SYSTICK 0x80u
+#define IRQ_PRIO_DSHOT 0x20u      /* the switch to reply capture must come within ~25 us of the frame's end */
 
 typedef struct {
     hal_board_t info;
@@ -42,6 +44,7 @@ typedef struct {
     mpu6000_t imu;
     stm32_adc_vbat_t vbat;
     stm32_esc_t esc;
+    stm32_dshot_t dshot;
     pstore_t params;
     uint32_t last_fault_pc;
 } hal_state_t;
@@ -208,10 +211,60 @@ void hal_delay_us(uint32_t us)
         if (hal_time_us() - t0 >= us) return;
 }
 
-int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n)
+static dma_regs_t *dma_of(uint8_t n)
+{
+    return n == 1 ? (dma_regs_t *)DMA1_BASE : n == 2 ? (dma_regs_t *)DMA2_BASE : NULL;
+}
+
+static uint8_t dma_irq_of(uint8_t n, uint8_t stream)
+{
+    if (n == 1) return stream < 7 ? (uint8_t)(DMA1_Stream0_IRQn + stream) : (uint8_t)DMA1_Stream7_IRQn;
+    return stream < 5 ? (uint8_t)(DMA2_Stream0_IRQn + stream) : (uint8_t)(DMA2_Stream5_IRQn + stream - 5);
+}
+
+static int esc_config_dshot(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n, bool bidir)
 {
     const board_cfg_t *cfg = &board_cfg;
-    if (n > cfg->n_esc) return HAL_ERR_ARG;
+    stm32_dshot_hw_t hw[HAL_ESC_MAX];
+    memset(hw, 0, sizeof hw);
+    for (unsigned i = 0; i < n; i++) {
+        const stm32_esc_pin_t *p = &cfg->esc[i];
+        hw[i].tim = (tim_regs_t *)p->tim_base;
+        hw[i].channel = p->channel;
+        hw[i].advanced = p->tim_base == TIM1_BASE || p->tim_base == TIM8_BASE;
+        hw[i].tim_clk_hz = timclk_of(p->tim_base);
+        for (unsigned k = 0; k < ESC_BURST_MAX && cfg->esc_burst[k].tim_base; k++) {
+            if (cfg->esc_burst[k].tim_base != p->tim_base) continue;
+            hw[i].up_dma = dma_of(cfg->esc_burst[k].up_dma.dma);
+            hw[i].up_stream = cfg->esc_burst[k].up_dma.stream;
+            hw[i].up_chsel = cfg->esc_burst[k].up_dma.channel;
+        }
+        hw[i].cap_dma = dma_of(p->cap_dma.dma);
+        hw[i].cap_stream = p->cap_dma.stream;
+        hw[i].cap_chsel = p->cap_dma.channel;
+    }
+    RCC_P->AHB1ENR |= RCC_AHB1ENR_DMA1EN | RCC_AHB1ENR_DMA2EN;
+    (void)RCC_P->AHB1ENR;
+    stm32_esc_disarm(&g_hal.esc);
+    int rc = stm32_dshot_config(&g_hal.dshot, hw, n, proto, rate_hz, bidir);
+    if (rc != HAL_OK) return rc;
+    memset(&g_hal.esc, 0, sizeof g_hal.esc);  /* the fault path then puts CCR = 0 on every output */
+    for (unsigned i = 0; i < n && bidir; i++) {
+        stm32_gpio_pull_up(port_of(cfg->esc[i].pin), cfg->esc[i].pin.pin, true);  /* idle high while listening */
+        for (unsigned k = 0; k < ESC_BURST_MAX && cfg->esc_burst[k].tim_base; k++)
+            if (cfg->esc_burst[k].tim_base == cfg->esc[i].tim_base)
+                nvic_enable(dma_irq_of(cfg->esc_burst[k].up_dma.dma, cfg->esc_burst[k].up_dma.stream), IRQ_PRIO_DSHOT);
+    }
+    return HAL_OK;
+}
+
+int hal_esc_config_flags(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n, uint32_t flags)
+{
+    const board_cfg_t *cfg = &board_cfg;
+    if (n > cfg->n_esc || (flags & ~HAL_ESC_F_BIDIR)) return HAL_ERR_ARG;
+    if (proto >= HAL_ESC_DSHOT150 && proto <= HAL_ESC_DSHOT600)
+        return esc_config_dshot(proto, rate_hz, n, (flags & HAL_ESC_F_BIDIR) != 0);
+    if (flags & HAL_ESC_F_BIDIR) return HAL_ERR_ARG;
     stm32_esc_hw_t hw[HAL_ESC_MAX];
     for (unsigned i = 0; i < n; i++) {
         hw[i].tim = (tim_regs_t *)cfg->esc[i].tim_base;
@@ -219,7 +272,13 @@ int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n)
         hw[i].advanced = cfg->esc[i].tim_base == TIM1_BASE || cfg->esc[i].tim_base == TIM8_BASE;
         hw[i].tim_clk_hz = timclk_of(cfg->esc[i].tim_base);
     }
+    stm32_dshot_stop(&g_hal.dshot);
     return stm32_esc_config(&g_hal.esc, hw, n, proto, rate_hz);
+}
+
+int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n)
+{
+    return hal_esc_config_flags(proto, rate_hz, n, 0);
 }
 
 int hal_esc_write_pulse_ns(const uint32_t *pulse_ns, unsigned n)
@@ -229,12 +288,19 @@ int hal_esc_write_pulse_ns(const uint32_t *pulse_ns, unsigned n)
 
 int hal_esc_write_dshot(const uint16_t *frame, unsigned n)
 {
-    (void)frame;
-    (void)n;
-    return HAL_ERR_UNSUPPORTED;  /* TODO: DShot via timer + DMA burst */
+    return stm32_dshot_write(&g_hal.dshot, frame, n);
 }
 
-void hal_esc_disarm(void) { stm32_esc_disarm(&g_hal.esc); }
+int hal_esc_read_dshot_edges(unsigned i, hal_dshot_edges_t *e)
+{
+    return stm32_dshot_read_edges(&g_hal.dshot, i, e);
+}
+
+void hal_esc_disarm(void)
+{
+    if (g_hal.dshot.magic == DSHOT_MAGIC) stm32_dshot_disarm(&g_hal.dshot);
+    else stm32_esc_disarm(&g_hal.esc);
+}
 
 int hal_imu_read(hal_imu_sample_t *s)
 {
@@ -309,3 +375,9 @@ void USART3_IRQHandler(void) { link_irq(USART3_BASE); }
 void UART4_IRQHandler(void) { link_irq(UART4_BASE); }
 void UART5_IRQHandler(void) { link_irq(UART5_BASE); }
 void USART6_IRQHandler(void) { link_irq(USART6_BASE); }
+
+/* DShot burst streams: transfer complete -> reply capture (bidirectional only). */
+#define DMA_IRQ(n, s) \
+    void DMA##n##_Stream##s##_IRQHandler(void) { stm32_dshot_dma_irq(&g_hal.dshot, (dma_regs_t *)DMA##n##_BASE, s); }
+DMA_IRQ(1, 0) DMA_IRQ(1, 1) DMA_IRQ(1, 2) DMA_IRQ(1, 3) DMA_IRQ(1, 4) DMA_IRQ(1, 5) DMA_IRQ(1, 6) DMA_IRQ(1, 7)
+DMA_IRQ(2, 0) DMA_IRQ(2, 1) DMA_IRQ(2, 2) DMA_IRQ(2, 3) DMA_IRQ(2, 4) DMA_IRQ(2, 5) DMA_IRQ(2, 6) DMA_IRQ(2, 7)

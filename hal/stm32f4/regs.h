@@ -238,11 +238,62 @@ _Static_assert(offsetof(tim_regs_t, BDTR) == 0x44, "TIM layout");
 
 #define TIM_CR1_CEN (1u << 0)
 #define TIM_CR1_ARPE (1u << 7)
+#define TIM_DIER_UDE (1u << 8)                /* update DMA request enable */
+#define TIM_DIER_CCDE(ch) (1u << (9u + (ch))) /* CCxDE: capture/compare x DMA request, ch 0..3 */
 #define TIM_EGR_UG (1u << 0)
 #define TIM_CCMR_OC_PWM1 6u   /* OCxM = 110: active while CNT < CCRx */
 #define TIM_CCMR_OCPE (1u << 3) /* OCxPE in the channel's byte */
+#define TIM_CCMR_CCS_TI 1u      /* CCxS = 01: input, ICx mapped on TIx */
+#define TIM_CCMR_ICF_Pos 4      /* ICxF in the channel's byte (input mode) */
 #define TIM_CCER_CCE(ch) (1u << (4u * (ch)))  /* ch 0..3 */
+#define TIM_CCER_CCP(ch) (1u << (4u * (ch) + 1u))  /* output active low / input falling edge */
+#define TIM_CCER_CCNP(ch) (1u << (4u * (ch) + 3u)) /* with CCxP: input capture on both edges */
 #define TIM_BDTR_MOE (1u << 15)
+#define TIM_DCR_DBA_Pos 0     /* DMA burst base: register offset from CR1 in words (CCR1 = 13) */
+#define TIM_DCR_DBL_Pos 8     /* DMA burst length - 1, in transfers */
+#define TIM_DCR_DBA_CCR1 13u
+
+/* ---- DMA controller, RM0090 section 10.5 ---- */
+typedef struct {
+    REG CR;    /* SxCR */
+    REG NDTR;  /* SxNDTR: items left to transfer */
+    REG PAR;   /* SxPAR: peripheral address */
+    REG M0AR;  /* SxM0AR: memory address */
+    REG M1AR;  /* SxM1AR (double-buffer mode) */
+    REG FCR;   /* SxFCR: FIFO control */
+} dma_stream_regs_t;
+
+typedef struct {
+    REG LISR;   /* 0x00: streams 0..3 flags */
+    REG HISR;   /* 0x04: streams 4..7 */
+    REG LIFCR;  /* 0x08: write 1 to clear */
+    REG HIFCR;  /* 0x0C */
+    dma_stream_regs_t S[8]; /* 0x10 + 0x18 * x */
+} dma_regs_t;
+_Static_assert(offsetof(dma_regs_t, S[1]) == 0x28, "DMA layout");
+_Static_assert(offsetof(dma_regs_t, S[7].FCR) == 0xCC, "DMA layout");
+
+#define DMA_SxCR_EN (1u << 0)
+#define DMA_SxCR_TEIE (1u << 2)
+#define DMA_SxCR_TCIE (1u << 4)
+#define DMA_SxCR_DIR_P2M (0u << 6)
+#define DMA_SxCR_DIR_M2P (1u << 6)
+#define DMA_SxCR_PINC (1u << 9)
+#define DMA_SxCR_MINC (1u << 10)
+#define DMA_SxCR_PSIZE_16 (1u << 11)
+#define DMA_SxCR_PSIZE_32 (2u << 11)
+#define DMA_SxCR_MSIZE_16 (1u << 13)
+#define DMA_SxCR_MSIZE_32 (2u << 13)
+#define DMA_SxCR_PL_HIGH (2u << 16)
+#define DMA_SxCR_PL_VERY_HIGH (3u << 16)
+#define DMA_SxCR_CHSEL_Pos 25  /* 3 bits: request channel */
+/* Flags of stream x in LISR/HISR (x & 3 -> bit offset 0, 6, 16, 22): FEIF, DMEIF, TEIF, HTIF, TCIF */
+#define DMA_FLAG_FEIF 0x01u
+#define DMA_FLAG_DMEIF 0x04u
+#define DMA_FLAG_TEIF 0x08u
+#define DMA_FLAG_HTIF 0x10u
+#define DMA_FLAG_TCIF 0x20u
+#define DMA_FLAGS_ALL 0x3Du
 
 /* ---- ADC, RM0090 section 13.13 ---- */
 typedef struct {
@@ -363,6 +414,8 @@ _Static_assert(offsetof(nvic_regs_t, IPR) == 0x300, "NVIC layout");
 #define SPI1_BASE 0x40013000u
 #define GPIO_BASE(port) (0x40020000u + 0x400u * (uint32_t)(port))  /* port 0 = A */
 #define RCC_BASE 0x40023800u
+#define DMA1_BASE 0x40026000u
+#define DMA2_BASE 0x40026400u
 #define FLASH_R_BASE 0x40023C00u
 #define SYSTICK_BASE 0xE000E010u
 #define NVIC_BASE 0xE000E100u
@@ -388,7 +441,11 @@ enum {
     USART1_IRQn = 37,
     USART2_IRQn = 38,
     USART3_IRQn = 39,
+    DMA1_Stream0_IRQn = 11,   /* DMA1 streams 0..6: 11..17 */
+    DMA1_Stream7_IRQn = 47,
     TIM5_IRQn = 50,
+    DMA2_Stream0_IRQn = 56,   /* DMA2 streams 0..4: 56..60 */
+    DMA2_Stream5_IRQn = 68,   /* DMA2 streams 5..7: 68..70 */
     UART4_IRQn = 52,
     UART5_IRQn = 53,
     USART6_IRQn = 71,
