@@ -31,6 +31,9 @@ static const board_cfg_t board_cfg = {
     .esc_burst = {{TIM3_BASE, DMA_REQ(1, 2, 5)}, {TIM2_BASE, DMA_REQ(1, 7, 3)}},
     .link_usart = USART1_BASE, .link_irq = USART1_IRQn,
     .link_tx = PIN('B', 6), .link_rx = PIN('B', 7), .link_af = 7, .link_baud = 921600u,
+    /* PIL: when QEMU runs with semihosting and the host made these FIFOs in its working
+     * directory, the link is semihosting file I/O (hal/stm32f4/link_semihost.h), else USART1 */
+    .link_sh_in = "link.h2t", .link_sh_out = "link.t2h",
     .imu_spi = 0,
     .imu_rot = {1, 0, 0, 0, 1, 0, 0, 0, 1},
     .vbat_adc = ADC1_BASE, .vbat_channel = 12, .vbat_pin = PIN('C', 2), .vbat_scale_milli = 11000u,

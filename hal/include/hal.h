@@ -57,6 +57,7 @@ typedef struct {
 #define HAL_BOARD_SENSORS_FROM_LINK 0x1u /* IMU/battery/rotor data arrive as link frames (PIL) */
 #define HAL_BOARD_EMULATED          0x2u /* running in QEMU: no RCC, flash, IWDG */
 #define HAL_BOARD_HAS_FPU           0x4u /* float in hardware (Cortex-M4F) */
+#define HAL_BOARD_LINK_SEMIHOST     0x8u /* the link is semihosting file I/O (QEMU PIL), not the USART */
 
 typedef struct {
     const char *name;     /* "omnibusf4", "netduinoplus2", "netduino2", "host" */
@@ -93,7 +94,8 @@ int hal_imu_read(hal_imu_sample_t *s);       /* newest sample: 0, HAL_ERR_NODATA
 float hal_battery_v(void);                   /* latest battery voltage, V (starts the next conversion) */
 
 size_t hal_link_write(const uint8_t *buf, size_t n); /* queue bytes for the link; returns how many fitted */
-size_t hal_link_read(uint8_t *buf, size_t max);      /* take up to max received bytes; returns the count */
+size_t hal_link_read(uint8_t *buf, size_t max);      /* take up to max received bytes; returns the count
+                                                      * (a semihosting link waits for at least one) */
 
 int hal_param_load(void *buf, size_t len, size_t *len_out); /* newest valid blob (CRC-checked) into buf */
 int hal_param_save(const void *buf, size_t len);            /* store a blob; survives power loss at any point */

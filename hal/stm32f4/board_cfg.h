@@ -70,6 +70,7 @@ typedef struct {
     stm32_pin_t link_tx, link_rx;
     uint8_t link_af;              /* AF7 for USART1-3, AF8 for UART4-USART6 */
     uint32_t link_baud;
+    const char *link_sh_in, *link_sh_out; /* emulated boards: semihosting FIFOs (host paths), NULL = USART only */
 
     uint32_t imu_spi;             /* SPIx base, 0 = no SPI IMU */
     stm32_pin_t imu_sck, imu_miso, imu_mosi, imu_cs;

@@ -11,6 +11,7 @@
  * send them out, and the core resets (AIRCR.SYSRESETREQ). */
 #include "hal/include/hal.h"
 #include "hal/stm32f4/hal_internal.h"
+#include "hal/stm32f4/link_semihost.h"
 #include "hal/stm32f4/regs.h"
 
 __attribute__((weak)) void hal_fault_hook(const hal_fault_t *f)
@@ -55,14 +56,39 @@ __attribute__((used, noreturn)) static void fault_c(const uint32_t *frame)
     }
 }
 
-/* Which stack the exception frame is on: EXC_RETURN bit 2 (0 = MSP, 1 = PSP). */
+/* A semihosting call (BKPT 0xAB) that faulted - QEMU without semihosting, or a
+ * board with no debugger attached (PM0214 4.4.16: BKPT escalates to HardFault):
+ * resume after the instruction with r0 = -1, the call's failure value, so
+ * hal_init's probe of the semihosting link falls back to the USART. */
+__attribute__((used)) static uint32_t fault_semihost_probe(uint32_t *frame)
+{
+    uint32_t pc = frame[6];
+    if ((pc & 1u) || pc < FLASH_BASE_ADDR || pc >= FLASH_BASE_ADDR + 0x100000u) return 0;
+    if (*(const volatile uint16_t *)pc != SH_BKPT_INSN) return 0;
+    SCB_P->HFSR = SCB_P->HFSR;  /* write 1 to clear FORCED / DEBUGEVT */
+    SCB_P->DFSR = SCB_P->DFSR;  /* and BKPT */
+    frame[0] = 0xFFFFFFFFu;
+    frame[6] = pc + 2u;
+    return 1;
+}
+
+/* Which stack the exception frame is on: EXC_RETURN bit 2 (0 = MSP, 1 = PSP).
+ * A faulted semihosting probe returns to the caller (BX EXC_RETURN); anything
+ * else goes to fault_c with interrupts off. */
 __attribute__((naked)) void HardFault_Handler(void)
 {
     __asm__ volatile(
-        "cpsid i\n\t"
         "tst lr, #4\n\t"
         "ite eq\n\t"
         "mrseq r0, msp\n\t"
         "mrsne r0, psp\n\t"
+        "push {r0, lr}\n\t"
+        "bl fault_semihost_probe\n\t"
+        "pop {r1, r2}\n\t"
+        "cmp r0, #0\n\t"
+        "it ne\n\t"
+        "bxne r2\n\t"
+        "cpsid i\n\t"
+        "mov r0, r1\n\t"
         "b fault_c\n\t");
 }

@@ -6,7 +6,7 @@
 #       -> build/<board>/anyrotor.elf .bin .hex .map and a size report (size.txt)
 #   make firmware-all          all three boards
 #   make flash BOARD=b         st-flash, else dfu-util, else openocd (whichever exists)
-#   make pil                   the PIL echo test against QEMU netduinoplus2
+#   make pil                   the PIL link tests against QEMU netduinoplus2/netduino2 (semihosting, USART)
 #   make qemu BOARD=b          boot the image in QEMU, link on a TCP port (interactive)
 
 BOARD      ?= omnibusf4
@@ -116,7 +116,8 @@ $(PIL_HOST): tests/pil/pil_host.c firmware/link_frame.c firmware/link_frame.h
 	$(CC) $(CFLAGS_HOST) tests/pil/pil_host.c firmware/link_frame.c -o $@ $(LDLIBS)
 
 pil: fw-check-cc pil-host
-	@$(MAKE) --no-print-directory fw-netduinoplus2
+	@$(MAKE) --no-print-directory fw-netduinoplus2 fw-netduino2
+	@sh tests/pil/pil_semihost.sh $(BUILD)
 	@sh tests/pil/pil_echo.sh $(BUILD)
 
 # Interactive: QEMU with the link USART on TCP port 5760 (connect with e.g. nc).
@@ -138,8 +139,13 @@ bench-target:
 	  echo "== target (QEMU, icount): cost of the link echo step and of hal_spin(n) = 2n instructions" && \
 	  for b in netduinoplus2 netduino2; do \
 	    timeout -s KILL 60 $(PIL_HOST) --machine $$b --elf $(BUILD)/$$b/anyrotor.elf --frames 200 \
-	      --icount 3 --timeout 45 --log $(BUILD)/pil/bench-$$b.log | grep -E '^# (board|echo step|hal_spin)'; \
+	      --icount 3 --link semihost --timeout 45 --log $(BUILD)/pil/bench-$$b.log | grep -E '^# (board|echo step|hal_spin)'; \
 	  done; \
+	  echo "== PIL link throughput (lockstep exchanges of ~100-byte frames each way, wall clock, no icount)" && \
+	  timeout -s KILL 60 $(PIL_HOST) --machine netduinoplus2 --elf $(BUILD)/netduinoplus2/anyrotor.elf --frames 10 \
+	    --link semihost --rate 10000 --timeout 45 --log $(BUILD)/pil/bench-rate-sh.log | sed -n 's/^# rate: /semihosting: /p'; \
+	  timeout -s KILL 60 $(PIL_HOST) --machine netduinoplus2 --elf $(BUILD)/netduinoplus2/anyrotor.elf --frames 10 \
+	    --link usart --rate 300 --timeout 45 --log $(BUILD)/pil/bench-rate-usart.log | sed -n 's/^# rate: /USART1:      /p'; \
 	  echo "== image sizes (text = flash, bss = static RAM)"; \
 	  $(FW_SIZE) -B -d $(FW_BOARDS:%=$(BUILD)/%/anyrotor.elf); \
 	else \

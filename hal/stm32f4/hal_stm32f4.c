@@ -18,6 +18,7 @@
 #include "hal/stm32f4/gpio.h"
 #include "hal/stm32f4/hal_internal.h"
 #include "hal/stm32f4/iwdg.h"
+#include "hal/stm32f4/link_semihost.h"
 #include "hal/stm32f4/mpu6000.h"
 #include "hal/stm32f4/param_store.h"
 #include "hal/stm32f4/regs.h"
@@ -39,6 +40,7 @@ typedef struct {
     stm32_clock_result_t clock;
     stm32_timebase_t time;
     stm32_uart_t link;
+    stm32_link_sh_t sh;          /* semihosting link (emulated boards), used when sh.ok */
     stm32_spi_t imu_bus;
     stm32_spi_dev_t imu_dev;
     mpu6000_t imu;
@@ -147,6 +149,8 @@ int hal_init(void)
     stm32_uart_init(&g_hal.link, (usart_regs_t *)cfg->link_usart, pclk_of(cfg->link_usart), cfg->link_baud,
               &NVIC_P->ISPR[cfg->link_irq >> 5], 1u << (cfg->link_irq & 31u));
     nvic_enable(cfg->link_irq, IRQ_PRIO_LINK);
+    if (cfg->link_sh_in && stm32_link_sh_open(&g_hal.sh, cfg->link_sh_in, cfg->link_sh_out))
+        g_hal.info.flags |= HAL_BOARD_LINK_SEMIHOST;
 
     for (unsigned i = 0; i < cfg->n_esc; i++) {
         periph_clock_on(cfg->esc[i].tim_base);
@@ -317,12 +321,21 @@ float hal_battery_v(void)
     return (float)stm32_adc_vbat_poll_mv(&g_hal.vbat) * 0.001f;
 }
 
-size_t hal_link_write(const uint8_t *buf, size_t n) { return stm32_uart_write(&g_hal.link, buf, n); }
+size_t hal_link_write(const uint8_t *buf, size_t n)
+{
+    if (g_hal.sh.ok) return stm32_link_sh_write(&g_hal.sh, buf, n);
+    return stm32_uart_write(&g_hal.link, buf, n);
+}
 
-size_t hal_link_read(uint8_t *buf, size_t max) { return stm32_uart_read(&g_hal.link, buf, max); }
+size_t hal_link_read(uint8_t *buf, size_t max)
+{
+    if (g_hal.sh.ok) return stm32_link_sh_read(&g_hal.sh, buf, max);
+    return stm32_uart_read(&g_hal.link, buf, max);
+}
 
 size_t hal_link_write_polled(const uint8_t *buf, size_t n)
 {
+    if (g_hal.sh.ok) return stm32_link_sh_write(&g_hal.sh, buf, n);  /* a semihosting call is synchronous */
     uint32_t primask = cpu_irq_save();
     stm32_uart_write_polled((usart_regs_t *)board_cfg.link_usart, buf, n, 100000u);
     cpu_irq_restore(primask);

@@ -39,10 +39,14 @@ typedef struct {
     const char *machine, *elf, *log_path, *expect_board;
     int frames, icount, fault_test, timeout_s;
     uint32_t disarm_ccr;
+    int semihost;   /* --link semihost: FIFOs + QEMU semihosting instead of the USART socket */
+    int rate_frames; /* --rate N: N fixed ~100-byte frames each way, frames/s measured */
 } opts_t;
 
 typedef struct {
-    int fd;
+    int fd;         /* host -> target */
+    int rfd;        /* target -> host (the same socket on the USART link) */
+    char fifo_in[160], fifo_out[160];
     pid_t qemu_pgid;
     char dir[64], sock[128];
     link_decoder_t dec;
@@ -83,10 +87,26 @@ static float rndf(float lo, float hi) { return lo + (hi - lo) * (float)(rnd() & 
 
 /* ---- QEMU ---- */
 
+/* Semihosting link: two FIFOs in QEMU's working directory (names from the netduino board
+ * files), opened read-write here so that neither side's open() waits for the other. */
+static int make_fifos(ctx_t *c)
+{
+    snprintf(c->fifo_in, sizeof c->fifo_in, "%s/link.h2t", c->dir);
+    snprintf(c->fifo_out, sizeof c->fifo_out, "%s/link.t2h", c->dir);
+    if (mkfifo(c->fifo_in, 0600) || mkfifo(c->fifo_out, 0600)) {
+        perror("mkfifo");
+        return -1;
+    }
+    c->fd = open(c->fifo_in, O_RDWR);
+    c->rfd = open(c->fifo_out, O_RDWR);
+    return c->fd < 0 || c->rfd < 0 ? -1 : 0;
+}
+
 static int start_qemu(ctx_t *c, const opts_t *o)
 {
     strcpy(c->dir, "/tmp/anyrotor-pil-XXXXXX");
     if (!mkdtemp(c->dir)) return -1;
+    if (o->semihost && make_fifos(c)) return -1;
     snprintf(c->sock, sizeof c->sock, "%s/link.sock", c->dir);
     int srv = socket(AF_UNIX, SOCK_STREAM, 0);
     struct sockaddr_un a;
@@ -114,12 +134,24 @@ static int start_qemu(ctx_t *c, const opts_t *o)
     argv[k++] = "-nographic";
     argv[k++] = "-monitor";
     argv[k++] = "none";
-    argv[k++] = "-chardev";
-    argv[k++] = chardev;
-    argv[k++] = "-serial";
-    argv[k++] = "chardev:link";
+    char elf_abs[4096];
+    if (!realpath(o->elf, elf_abs)) {
+        perror(o->elf);
+        return -1;
+    }
+    if (o->semihost) {
+        argv[k++] = "-semihosting-config";
+        argv[k++] = "enable=on,target=native";
+        argv[k++] = "-serial";
+        argv[k++] = "null";
+    } else {
+        argv[k++] = "-chardev";
+        argv[k++] = chardev;
+        argv[k++] = "-serial";
+        argv[k++] = "chardev:link";
+    }
     argv[k++] = "-kernel";
-    argv[k++] = o->elf;
+    argv[k++] = elf_abs;
     if (o->icount >= 0) {
         argv[k++] = "-icount";
         argv[k++] = icount;
@@ -140,25 +172,38 @@ static int start_qemu(ctx_t *c, const opts_t *o)
         int nul = open("/dev/null", O_RDONLY);
         if (nul >= 0) dup2(nul, 0);
         close(srv);
+        if (o->semihost) {
+            close(c->fd);
+            close(c->rfd);
+            if (chdir(c->dir)) _exit(126);  /* the target opens link.h2t / link.t2h relative to here */
+        }
         execvp(argv[0], (char *const *)argv);
         _exit(127);
     }
     setpgid(pid, pid);
     c->qemu_pgid = pid;
+    if (o->semihost) {
+        close(srv);
+        unlink(c->sock);
+        return 0;
+    }
     struct pollfd p = {srv, POLLIN, 0};
     if (poll(&p, 1, 10000) != 1) {
         fprintf(stderr, "QEMU did not connect to %s (see %s)\n", c->sock, o->log_path);
         close(srv);
         return -1;
     }
-    c->fd = accept(srv, NULL, NULL);
+    c->fd = c->rfd = accept(srv, NULL, NULL);
     close(srv);
     return c->fd < 0 ? -1 : 0;
 }
 
 static void stop_qemu(ctx_t *c)
 {
+    /* closing the FIFOs ends a semihosting read the target may be blocked in */
+    if (c->rfd >= 0 && c->rfd != c->fd) close(c->rfd);
     if (c->fd >= 0) close(c->fd);
+    c->fd = c->rfd = -1;
     if (c->qemu_pgid > 0) {
         kill(-c->qemu_pgid, SIGTERM);
         for (int i = 0; i < 40; i++) {
@@ -174,6 +219,8 @@ static void stop_qemu(ctx_t *c)
         }
     }
     if (c->sock[0]) unlink(c->sock);
+    if (c->fifo_in[0]) unlink(c->fifo_in);
+    if (c->fifo_out[0]) unlink(c->fifo_out);
     if (c->dir[0]) rmdir(c->dir);
 }
 
@@ -234,11 +281,11 @@ static int wait_frame(ctx_t *c, uint8_t want, int timeout_ms, frame_t *out)
         }
         int left = (int)((deadline - now_s()) * 1000.0);
         if (left <= 0) return -1;
-        struct pollfd p = {c->fd, POLLIN, 0};
+        struct pollfd p = {c->rfd, POLLIN, 0};
         int r = poll(&p, 1, left);
         if (r < 0 && errno == EINTR) continue;
         if (r <= 0) return -1;
-        ssize_t n = read(c->fd, buf, sizeof buf);
+        ssize_t n = read(c->rfd, buf, sizeof buf);
         if (n <= 0) return -1;
         have = (size_t)n;
         pos = 0;
@@ -380,6 +427,40 @@ static void run_lockstep(ctx_t *c, const opts_t *o, inject_t *inj, uint32_t cpu_
     }
 }
 
+/* Throughput: fixed frames of ~100 bytes each way (8 rotors, position and velocity). */
+static void run_rate(ctx_t *c, const opts_t *o)
+{
+    link_sensors_t s;
+    memset(&s, 0, sizeof s);
+    s.flags = LINK_SENS_POSVEL;
+    s.n_rotors = 8;
+    s.battery_v = 12.0f;
+    s.accel_m_s2[2] = 9.80665f;
+    for (int i = 0; i < 8; i++) s.rotor_rad_s[i] = 500.0f + (float)i;
+    uint8_t pl[LINK_MAX_PAYLOAD], wire[LINK_MAX_WIRE];
+    int len = link_pack_sensors(&s, pl, sizeof pl);
+    size_t sens_wire = link_frame_encode(wire, sizeof wire, LINK_MSG_SENSORS, 0, pl, (size_t)len);
+    size_t act_wire = 0;
+    int got = 0;
+    double t0 = now_s();
+    for (int k = 0; k < o->rate_frames; k++) {
+        s.sim_time_us = 1000ull * (uint64_t)k;
+        len = link_pack_sensors(&s, pl, sizeof pl);
+        uint16_t seq = send_frame(c, LINK_MSG_SENSORS, pl, len);
+        frame_t f;
+        link_actuators_t a;
+        if (wait_frame(c, LINK_MSG_ACTUATORS, 3000, &f) || link_unpack_actuators(&a, f.payload, f.len)) break;
+        if (a.ack_seq != seq || a.sim_time_us != s.sim_time_us) break;
+        act_wire = link_frame_encode(wire, sizeof wire, f.type, f.seq, f.payload, f.len);
+        got++;
+    }
+    double dt = now_s() - t0;
+    printf("# rate: %d lockstep exchanges, %zu-byte sensor frames, %zu-byte actuator frames (wire), "
+           "%.0f frames/s wall (%.1f us per exchange)\n",
+           got, sens_wire, act_wire, dt > 0 ? got / dt : 0.0, got ? 1e6 * dt / got : 0.0);
+    check(c, got == o->rate_frames, "rate test: %d/%d exchanges answered in order", got, o->rate_frames);
+}
+
 static void run_bench(ctx_t *c, const opts_t *o, uint32_t cpu_hz)
 {
     const uint32_t iters[] = {1000, 100000};
@@ -454,13 +535,13 @@ static void run_fault(ctx_t *c, const opts_t *o)
 static void usage(void)
 {
     fprintf(stderr, "usage: pil_host --machine M --elf F [--frames N] [--icount SHIFT] [--fault-test CCR]\n"
-                    "                [--board NAME] [--timeout S] [--log FILE]\n");
+                    "                [--board NAME] [--timeout S] [--log FILE] [--link usart|semihost] [--rate N]\n");
     exit(2);
 }
 
 int main(int argc, char **argv)
 {
-    opts_t o = {NULL, NULL, "qemu.log", NULL, 1000, -1, 0, 120, 0};
+    opts_t o = {NULL, NULL, "qemu.log", NULL, 1000, -1, 0, 120, 0, 0, 0};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!v) usage();
@@ -472,6 +553,12 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--board")) o.expect_board = v;
         else if (!strcmp(a, "--timeout")) o.timeout_s = atoi(v);
         else if (!strcmp(a, "--log")) o.log_path = v;
+        else if (!strcmp(a, "--rate")) o.rate_frames = atoi(v);
+        else if (!strcmp(a, "--link")) {
+            if (!strcmp(v, "semihost")) o.semihost = 1;
+            else if (!strcmp(v, "usart")) o.semihost = 0;
+            else usage();
+        }
         else usage();
         i++;
     }
@@ -480,7 +567,7 @@ int main(int argc, char **argv)
 
     ctx_t c;
     memset(&c, 0, sizeof c);
-    c.fd = -1;
+    c.fd = c.rfd = -1;
     link_decoder_init(&c.dec);
     if (start_qemu(&c, &o)) {
         check(&c, 0, "QEMU started and connected its link chardev");
@@ -497,8 +584,11 @@ int main(int argc, char **argv)
         check(&c, h.protocol_version == LINK_PROTOCOL_VERSION, "protocol version %u", h.protocol_version);
         if (o.expect_board) check(&c, strcmp(h.board, o.expect_board) == 0, "board is %s", o.expect_board);
         check(&c, h.cpu_hz > 0, "core clock reported");
+        check(&c, !!(h.board_flags & 0x8u) == o.semihost, "link is %s (HELLO board flags 0x%x)",
+              o.semihost ? "semihosting file I/O" : "the USART", h.board_flags);
         inject_t inj = {0, 0, 0, 0};
         run_lockstep(&c, &o, &inj, h.cpu_hz);
+        if (o.rate_frames > 0) run_rate(&c, &o);
         run_param(&c);
         if (o.icount >= 0) run_bench(&c, &o, h.cpu_hz);
         if (o.fault_test) run_fault(&c, &o);
