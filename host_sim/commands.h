@@ -5,5 +5,8 @@
 
 int cmd_open_loop(int argc, char **argv);
 int cmd_mix(int argc, char **argv);
+int cmd_fly(int argc, char **argv);
+int cmd_bench(int argc, char **argv);
+int cmd_benchfit(int argc, char **argv);
 
 #endif

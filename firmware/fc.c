@@ -1,0 +1,546 @@
+/* firmware/fc.c - one control period of the flight stack (fc.h has the order). */
+#include <string.h>
+#include "firmware/fc.h"
+#include "mixer/dshot.h"
+#include "mixer/thrust_bounds.h"
+#include "model/config.h"
+
+#define G_F ((float)AR_GRAVITY_M_S2)
+
+static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+/* all finite: x * 0 is 0 for a finite x and NaN for NaN or inf (IEEE 754),
+ * so one compare checks the lot */
+static int finite_n(const float *v, int n)
+{
+    float z = 0.0f;
+    for (int i = 0; i < n; i++) z += v[i] * 0.0f;
+    return z == 0.0f;
+}
+
+void fc_cmd_neutral(fc_cmd_t *c)
+{
+    memset(c, 0, sizeof *c);
+    c->mode = FC_MODE_POSITION;
+    c->q_bw[0] = 1.0f;
+}
+
+/* numbers for a vehicle that will never arm (bad airframe): the estimator and
+ * the monitors still run and report */
+static void params_fallback(fc_params_t *p, const model_params_f *mp, float dt_s)
+{
+    model_params_f fake = *mp;
+    ctl_actuation_t act;
+    memset(&act, 0, sizeof act);
+    if (!(fake.mass_kg > 0.0f) || !fm_isfinitef(fake.mass_kg)) fake.mass_kg = 1.0f;
+    if (!(fake.vcc_v > 0.0f) || !fm_isfinitef(fake.vcc_v)) fake.vcc_v = 12.0f;
+    fake.j_rotor_kg_m2 = 3e-5f; fake.k_t = 0.01f; fake.r_motor_ohm = 0.1f; fake.kappa_m = 0.016f;
+    fake.c_lift = 1e-5f;
+    act.force_rank = 1;
+    act.thrust_axis_b[2] = 1.0f;
+    act.thrust_max_n = 2.0f * fake.mass_kg * G_F;
+    if (fc_params_default(p, &fake, &act, 500.0f, dt_s) != 0) memset(p, 0, sizeof *p);
+}
+
+/* eigen-decomposition of a symmetric 3x3 matrix by cyclic Jacobi rotations:
+ * a becomes diagonal (the eigenvalues), the columns of v the eigenvectors */
+static void sym3_eigen(float a[3][3], float v[3][3])
+{
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) v[i][j] = i == j ? 1.0f : 0.0f;
+    for (int sweep = 0; sweep < 12; sweep++) {
+        float off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+        if (off < 1e-14f) break;
+        for (int p = 0; p < 2; p++)
+            for (int q = p + 1; q < 3; q++) {
+                if (fm_fabsf(a[p][q]) < 1e-12f) continue;
+                float th = 0.5f * (a[q][q] - a[p][p]) / a[p][q];
+                float t = (th >= 0.0f ? 1.0f : -1.0f) / (fm_fabsf(th) + fm_sqrtf(th * th + 1.0f));
+                float c = 1.0f / fm_sqrtf(t * t + 1.0f), sn = t * c;
+                for (int k = 0; k < 3; k++) { /* a <- J^T a J */
+                    float akp = a[k][p], akq = a[k][q];
+                    a[k][p] = c * akp - sn * akq;
+                    a[k][q] = sn * akp + c * akq;
+                }
+                for (int k = 0; k < 3; k++) {
+                    float apk = a[p][k], aqk = a[q][k];
+                    a[p][k] = c * apk - sn * aqk;
+                    a[q][k] = sn * apk + c * aqk;
+                }
+                for (int k = 0; k < 3; k++) {
+                    float vkp = v[k][p], vkq = v[k][q];
+                    v[k][p] = c * vkp - sn * vkq;
+                    v[k][q] = sn * vkp + c * vkq;
+                }
+            }
+    }
+}
+
+/* The controller's view of the mixer's controllable-directions report: the
+ * body force directions reachable with zero torque are the eigenvectors of
+ * eigenvalue 1 of the force block P_ff of the projector P = sum b_j b_j^T
+ * onto range(B) (for x = (f, 0): |P x|^2 = f^T P_ff f, = |f|^2 exactly when
+ * x lies in range(B)). Authority by the allocator itself: the largest thrust
+ * along u with zero torque, the side force reachable at hover. */
+static int actuation_from_mixer(fc_t *fc, ctl_actuation_t *act, float *hover_speed)
+{
+    mixer_t *mx = &fc->mix;
+    const model_params_f *mp = &fc->mp;
+    int n = fc->n;
+    memset(act, 0, sizeof *act);
+    alloc_rank_t rk;
+    if (mixer_rank(mx, &rk) < 0) return -1;
+    float pff[3][3], ev[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            float acc = 0.0f;
+            for (int r = 0; r < rk.rank; r++) acc += rk.basis[r][i] * rk.basis[r][j];
+            pff[i][j] = acc;
+        }
+    sym3_eigen(pff, ev);
+    for (int k = 0; k < 3; k++)
+        if (pff[k][k] > 0.9f) {
+            for (int j = 0; j < 3; j++) act->force_basis_b[act->force_rank][j] = ev[j][k];
+            act->force_rank++;
+        }
+    act->torque_rank = (rk.uncontrollable_axes & 0x38u) ? 0 : 3;
+    if (act->force_rank == 0 || act->torque_rank < 3) return -1;
+    /* main thrust axis: the rotors' summed axes, in the reachable force directions */
+    float u[3] = {0.0f, 0.0f, 0.0f}, uu[3] = {0.0f, 0.0f, 0.0f};
+    for (int i = 0; i < n; i++)
+        for (int k = 0; k < 3; k++) u[k] += mp->k_f[i][k];
+    for (int r = 0; r < act->force_rank; r++) {
+        float d = vec3_dot_f(u, act->force_basis_b[r]);
+        for (int k = 0; k < 3; k++) uu[k] += d * act->force_basis_b[r][k];
+    }
+    float nu = vec3_norm_f(uu);
+    if (act->force_rank >= 3 && nu < 0.3f * (float)n) { uu[0] = 0.0f; uu[1] = 0.0f; uu[2] = 1.0f; nu = 1.0f; }
+    if (!(nu > 1e-3f)) return -1;
+    for (int k = 0; k < 3; k++) act->thrust_axis_b[k] = uu[k] / nu;
+
+    float fmin[AR_MAX_ROTORS], fmax[AR_MAX_ROTORS];
+    for (int i = 0; i < n; i++) thrust_bounds_steady(mp, mx->inv.duty_min, mx->inv.duty_max, mp->vcc_v, &fmin[i], &fmax[i]);
+    alloc_result_t res;
+    float weight = mp->mass_kg * G_F, w[ALLOC_AXES] = {0};
+    for (int k = 0; k < 3; k++) w[k] = 10.0f * weight * act->thrust_axis_b[k];
+    alloc_reset(&mx->al);
+    alloc_solve(&mx->al, w, fmin, fmax, &res);
+    act->thrust_max_n = vec3_dot_f(res.wrench, act->thrust_axis_b);
+    for (int k = 0; k < 3; k++) w[k] = weight * act->thrust_axis_b[k];
+    alloc_reset(&mx->al);
+    alloc_solve(&mx->al, w, fmin, fmax, &res);
+    float sp = 0.0f;
+    for (int i = 0; i < n; i++) sp += motor_speed_for_thrust_f(mp, res.f_n[i]);
+    *hover_speed = sp / (float)n;
+    /* torque margin at hover: the largest torque about each body axis (the
+     * smaller of the two signs) the allocator meets while holding the weight */
+    for (int ax = 0; ax < 3; ax++) {
+        float m_ax = 1e30f;
+        for (int sgn = 0; sgn < 2; sgn++) {
+            float lo = 0.0f, hi = weight;
+            for (int it = 0; it < 24; it++) {
+                float mid = 0.5f * (lo + hi), ww[ALLOC_AXES] = {0};
+                for (int k = 0; k < 3; k++) ww[k] = weight * act->thrust_axis_b[k];
+                ww[3 + ax] = sgn ? -mid : mid;
+                alloc_reset(&mx->al);
+                alloc_solve(&mx->al, ww, fmin, fmax, &res);
+                float miss = 0.0f;
+                for (int k = 0; k < ALLOC_AXES; k++) miss += fm_fabsf(res.unmet[k]);
+                if (miss > 1e-4f * weight) hi = mid; else lo = mid;
+            }
+            if (lo < m_ax) m_ax = lo;
+        }
+        act->torque_margin_nm[ax] = m_ax;
+    }
+    if (act->force_rank >= 3) {
+        /* side force at hover: bisection on each horizontal body axis (both signs) */
+        float lat = 1e30f;
+        for (int ax = 0; ax < 4; ax++) {
+            float lo = 0.0f, hi = 2.0f * weight;
+            for (int it = 0; it < 24; it++) {
+                float mid = 0.5f * (lo + hi), ww[ALLOC_AXES] = {0, 0, weight, 0, 0, 0};
+                ww[ax & 1] = (ax & 2) ? -mid : mid;
+                alloc_reset(&mx->al);
+                alloc_solve(&mx->al, ww, fmin, fmax, &res);
+                float miss = 0.0f;
+                for (int k = 0; k < ALLOC_AXES; k++) miss += fm_fabsf(res.unmet[k]);
+                if (miss > 1e-3f * weight) hi = mid; else lo = mid;
+            }
+            if (lo < lat) lat = lo;
+        }
+        act->lateral_max_n = lat;
+    }
+    alloc_reset(&mx->al);
+    return 0;
+}
+
+/* Allocation priorities for flight. The mixer's defaults rank roll/pitch >
+ * yaw > forces. That suits a fully actuated frame (its attitude is what it
+ * holds; side force can wait). A frame that must tilt to push sideways wants
+ * roll/pitch > forces > yaw instead: thrust keeps the altitude, and one that
+ * cannot hold its heading (a hexa that lost a rotor) spins slowly and keeps
+ * flying. So for those the mixer's normalised weights of the force and yaw
+ * groups are swapped (unless the airframe sets its own weights). */
+static int mixer_setup(fc_t *fc, const airframe_t *af)
+{
+    mixer_config_t mc;
+    memset(&mc, 0, sizeof mc);
+    mc.lag_time_s = FC_MIXER_LAG_S;
+    mc.observer_gain = FC_OBS_GAIN;
+    if (mixer_init(&fc->mix, af, &mc) != MIXER_OK) return -1;
+    if (af->has_alloc_weight) return 0;
+    ctl_actuation_t act;
+    float hover;
+    if (actuation_from_mixer(fc, &act, &hover) != 0 || act.force_rank >= 3) return 0;
+    float w[ALLOC_AXES];
+    for (int k = 0; k < ALLOC_AXES; k++) w[k] = fc->mix.al.w[k];
+    for (int k = 0; k < 3; k++) w[k] *= 1e3f;   /* forces: 1 -> 1e3 */
+    w[5] *= 1e-3f;                              /* yaw: 1e3 -> 1 */
+    mc.weight = w;
+    return mixer_init(&fc->mix, af, &mc) == MIXER_OK ? 0 : -1;
+}
+
+int fc_init(fc_t *fc, const airframe_t *af, float dt_s)
+{
+    memset(fc, 0, sizeof *fc);
+    if (!(dt_s > 0.0f && dt_s < 0.1f)) dt_s = 0.001f;
+    fc->n = af->n_rotors > AR_MAX_ROTORS ? AR_MAX_ROTORS : (af->n_rotors < 0 ? 0 : af->n_rotors);
+    int ok = fc->n > 0 && model_params_from_airframe_f(&fc->mp, af) == 0 && mixer_setup(fc, af) == 0;
+    float hover = 0.0f;
+    if (ok) {
+        ok = actuation_from_mixer(fc, &fc->act, &hover) == 0 &&
+             fc_params_default(&fc->prm, &fc->mp, &fc->act, hover, dt_s) == 0;
+        /* a vehicle that cannot turn about some axis while it hovers is not flyable */
+        for (int k = 0; k < 3 && ok; k++)
+            if (!(fc->act.torque_margin_nm[k] >= FC_MIN_HOVER_ALPHA_RAD_S2 * fc->mp.inertia_kg_m2[k][k])) ok = 0;
+    }
+    if (!ok) {
+        params_fallback(&fc->prm, &fc->mp, dt_s);
+        memset(&fc->act, 0, sizeof fc->act);
+        fc->act.thrust_axis_b[2] = 1.0f;
+        fc->act.force_rank = 1;
+        fc->act.force_basis_b[0][2] = 1.0f;
+    }
+    fc->ok = ok;
+    fc->motor_poles = af->motor_poles > 0 ? af->motor_poles : 14;
+    fc->prm.dt_s = dt_s;
+    fc->dt_us = (uint32_t)(dt_s * 1e6f + 0.5f);
+    est_init(&fc->est, &fc->prm.est);
+    ctl_init(&fc->ctl, &fc->prm.ctl, &fc->act);
+    fs_init(&fc->fs, &fc->prm.fs);
+    fs_sensors_init(&fc->sens);
+    tlm_queue_init(&fc->events);
+    fc->vcc_prev_v = fc->mp.vcc_v;
+    return ok ? 0 : -1;
+}
+
+/* time of this period in ms: whole ms and microseconds counted up each
+ * period (exact, no float drift, no 64-bit division on the target) */
+static uint32_t fc_time_ms(const fc_t *fc) { return fc->t_ms; }
+
+static void fc_clock_tick(fc_t *fc)
+{
+    fc->t_us_frac += fc->dt_us;
+    while (fc->t_us_frac >= 1000u) {
+        fc->t_us_frac -= 1000u;
+        fc->t_ms++;
+    }
+}
+
+static int cmd_valid(const fc_cmd_t *c)
+{
+    float z = (c->yaw_rad + c->throttle) * 0.0f;
+    return c->mode < FC_MODE_COUNT && z == 0.0f && finite_n(c->p_w_m, 3) && finite_n(c->v_w_m_s, 3) &&
+           finite_n(c->a_w_m_s2, 3) && finite_n(c->q_bw, 4) && finite_n(c->rate_b_rad_s, 3) &&
+           (c->q_bw[0] * c->q_bw[0] + c->q_bw[1] * c->q_bw[1] + c->q_bw[2] * c->q_bw[2] +
+            c->q_bw[3] * c->q_bw[3]) > 0.25f;
+}
+
+static void push_event(fc_t *fc, fc_output_t *out, uint8_t kind, uint8_t from, uint8_t to, uint8_t reason,
+                       uint32_t arg)
+{
+    tlm_event_t ev;
+    ev.t_ms = fc_time_ms(fc);
+    ev.kind = kind;
+    ev.from = from;
+    ev.to = to;
+    ev.reason = reason;
+    ev.arg = arg;
+    tlm_add_event(&out->tlm, &fc->events, &ev);
+}
+
+/* residual of the rotor observer below -(abs + rel phi) for fail_detect_s: failed */
+static void detect_failures(fc_t *fc, fc_output_t *out, int armed)
+{
+    const fc_params_t *p = &fc->prm;
+    float a = clampf(p->fail_lpf_rad_s * p->dt_s, 0.0f, 1.0f);
+    int n_failed = 0;
+    for (int i = 0; i < fc->n; i++) n_failed += (fc->failed_mask >> i) & 1u;
+    for (int i = 0; i < fc->n; i++) {
+        uint32_t bit = 1u << i;
+        if (!(fc->mix.obs.measured_mask & bit)) continue;
+        fc->resid_lpf[i] += a * (fc->mix.obs.residual_rad_s[i] - fc->resid_lpf[i]);
+        if (!armed || !fc->ctl.airborne || (fc->failed_mask & bit)) { fc->fail_s[i] = 0.0f; continue; }
+        float thr = p->fail_abs_rad_s + p->fail_rel * fc->mix.obs.phi_rad_s[i];
+        fc->fail_s[i] = fc->resid_lpf[i] < -thr ? fc->fail_s[i] + p->dt_s : 0.0f;
+        if (fc->fail_s[i] >= p->fail_detect_s && n_failed + 3 < fc->n) {
+            fc->failed_mask |= bit;
+            n_failed++;
+            push_event(fc, out, TLM_EV_ROTOR_FAILED, fc->fs.state, fc->fs.state, FS_R_NONE, (uint32_t)i);
+        }
+    }
+}
+
+/* One bench-mode period: the profile's duties to the ESCs (the driven ones
+ * as running motors, the others stopped), the rotor observer advanced under
+ * them, the log record out. */
+static void bench_drive(fc_t *fc, const fc_input_t *in, float vcc, fc_output_t *out)
+{
+    bench_in_t bi;
+    memset(&bi, 0, sizeof bi);
+    bi.t_us = fc->t_ms * 1000u + fc->t_us_frac;
+    bi.link_frame = in->cmd.link_alive;
+    bi.stop_cmd = in->bench_stop;
+    bi.armed = fs_is_armed(fc->fs.state);
+    bi.vbat_v = in->vbat_v;
+    bi.current_a = in->ibat_a;
+    /* eRPM = phi (rad/s) x pole pairs x 60 / (2 pi) */
+    float k_erpm = 0.5f * (float)fc->motor_poles * 60.0f / (2.0f * FM_PI_F);
+    for (int i = 0; i < AR_MAX_ROTORS; i++)
+        bi.erpm[i] = (i < fc->n && (in->rotor_speed_valid & (1u << i))) ? in->rotor_speed_rad_s[i] * k_erpm
+                                                                         : -1.0f;
+    float duty[AR_MAX_ROTORS];
+    bench_step(&fc->bench, &bi, duty, &out->bench_record);
+    out->bench_record_new = 1;
+    out->bench_active = (uint8_t)bench_active(&fc->bench);
+    for (int i = 0; i < fc->n; i++) {
+        /* once the run ends (done or aborted) every ESC gets its stop value */
+        int driven = out->bench_active && ((fc->bench.cfg.motor_mask >> i) & 1u);
+        out->duty[i] = driven ? duty[i] : 0.0f;
+        if (fc->mix.esc_is_dshot) {
+            out->dshot_value[i] = dshot_value_of_duty(out->duty[i], driven);
+            out->pulse_us[i] = 0.0f;
+        } else {
+            out->dshot_value[i] = 0;
+            out->pulse_us[i] = esc_pulse_us(&fc->mix.pulse, out->duty[i]);
+        }
+    }
+    rotor_observer_predict(&fc->mix.obs, &fc->mp, out->duty, vcc, fc->prm.dt_s);
+}
+
+void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
+{
+    const fc_params_t *p = &fc->prm;
+    float dt = p->dt_s;
+    int n = fc->n;
+    memset(&out->tlm, 0, sizeof out->tlm);
+    out->n_rotors = n;
+    fc->steps++;
+    fc_clock_tick(fc);
+
+    /* 1. sensor health */
+    uint32_t faults = fs_sensors_check(&fc->sens, &p->fs, in->gyro_rad_s, in->accel_m_s2, in->vbat_v);
+    int pos_sample = in->ext_pos_new && finite_n(in->ext_pos_w_m, 3) && fm_fabsf(in->ext_pos_w_m[0]) < 1e4f &&
+                     fm_fabsf(in->ext_pos_w_m[1]) < 1e4f && fm_fabsf(in->ext_pos_w_m[2]) < 1e4f;
+    if (in->ext_pos_new && !pos_sample) faults |= FS_SENS_POS_BAD;
+    float vcc = (faults & FS_SENS_VBAT) ? fc->mp.vcc_v : in->vbat_v;
+    vcc = fc->vcc_prev_v + clampf(100.0f * dt, 0.0f, 1.0f) * (vcc - fc->vcc_prev_v);
+    fc->vcc_prev_v = vcc;
+
+    /* 2. rotor observer: correct with measured speeds, watch the residual */
+    uint32_t valid = in->rotor_speed_valid & ((n >= 32) ? 0xffffffffu : ((1u << n) - 1u));
+    mixer_observe(&fc->mix, in->rotor_speed_rad_s, valid);
+    detect_failures(fc, out, fs_is_armed(fc->fs.state));
+
+    /* 3. estimate */
+    int gyro_ok = !(faults & FS_SENS_GYRO_ANY), acc_ok = !(faults & FS_SENS_ACC_ANY);
+    if (gyro_ok) est_predict(&fc->est, in->gyro_rad_s, acc_ok ? in->accel_m_s2 : NULL, fc->fs.state == FS_DISARMED);
+    if (pos_sample) est_update_pos(&fc->est, in->ext_pos_w_m);
+    if (in->ext_vel_new && finite_n(in->ext_vel_w_m_s, 3)) est_update_vel(&fc->est, in->ext_vel_w_m_s);
+    if (in->ext_yaw_new && fm_isfinitef(in->ext_yaw_rad)) est_update_yaw(&fc->est, in->ext_yaw_rad);
+    int pos_ok = est_pos_ok(&fc->est);
+    if (fc->est.have_pos && !pos_ok) faults |= FS_SENS_POS_STALE;
+    if (faults & ~fc->faults_prev)
+        push_event(fc, out, TLM_EV_SENSOR, fc->fs.state, fc->fs.state, FS_R_NONE, faults & ~fc->faults_prev);
+    fc->faults_prev = faults;
+
+    /* 4. arming and failsafe */
+    const fc_cmd_t *cmd = &in->cmd;
+    int cmd_ok = cmd_valid(cmd);
+    fs_inputs_t fi;
+    memset(&fi, 0, sizeof fi);
+    /* bench mode: started only while disarmed; while it runs, arming is ignored */
+    if (in->bench_start && fc->fs.state == FS_DISARMED && !bench_active(&fc->bench)) {
+        uint32_t t_us = fc->t_ms * 1000u + fc->t_us_frac;
+        if (bench_start(&fc->bench, in->bench_start, t_us, 0) != 0)
+            push_event(fc, out, TLM_EV_BENCH, fc->fs.state, fc->fs.state, FS_R_NONE, 0xffffffffu);
+    }
+    int benching = bench_active(&fc->bench);
+    fi.arm_request = benching ? 0 : (cmd_ok ? cmd->arm : (fs_is_armed(fc->fs.state) ? 1 : 0));
+    fi.link_alive = cmd->link_alive && cmd_ok;
+    fi.airframe_ok = fc->ok;
+    fi.estimate_ready = fc->est.att_init;
+    fi.pos_ok = pos_ok;
+    fi.sensor_faults = faults;
+    fi.needs_position = cmd_ok && cmd->mode == FC_MODE_POSITION &&
+                        (fc->fs.state == FS_DISARMED || fc->fs.state == FS_ARMED);
+    if (cmd_ok && cmd->mode == FC_MODE_POSITION)
+        fi.thrust_low = cmd->p_w_m[2] <= fc->est.p_w_m[2] + 0.3f;
+    else
+        fi.thrust_low = cmd_ok && cmd->throttle <= p->arm_throttle_max;
+    fi.tilt_rad = 0.0f;
+    if (fc->fs.state == FS_DISARMED) { /* only the arming check reads it */
+        float u_w[3];
+        quat_rotate_f(fc->est.q_bw, fc->act.thrust_axis_b, u_w);
+        fi.tilt_rad = fm_atan2f(fm_sqrtf(u_w[0] * u_w[0] + u_w[1] * u_w[1]), u_w[2]);
+    }
+    fi.att_error_rad = fc->att_err_prev;
+    float vn = vec3_norm_f(fc->est.v_w_m_s);
+    fi.landed = fc->thrust_up_prev_n < p->landed_thrust_frac * fc->mp.mass_kg * G_F && vn < p->landed_speed_m_s;
+    fs_event_t ev;
+    if (fs_step(&fc->fs, &fi, &ev))
+        push_event(fc, out, ev.from == ev.to ? TLM_EV_ARM_REFUSED : TLM_EV_STATE, (uint8_t)ev.from,
+                   (uint8_t)ev.to, (uint8_t)ev.reason, 0);
+    fs_state_t st = fc->fs.state;
+
+    ctl_state_t cs;
+    memcpy(cs.q_bw, fc->est.q_bw, sizeof cs.q_bw);
+    memcpy(cs.w_b_rad_s, fc->est.w_b_rad_s, sizeof cs.w_b_rad_s);
+    memcpy(cs.p_w_m, fc->est.p_w_m, sizeof cs.p_w_m);
+    memcpy(cs.v_w_m_s, fc->est.v_w_m_s, sizeof cs.v_w_m_s);
+    /* the specific force less the accelerometer error the position fusion
+     * learned, so the disturbance observer does not take a bias for a push */
+    float err_b[3];
+    quat_rotate_inv_f(fc->est.q_bw, fc->est.acc_err_w_m_s2, err_b);
+    for (int k = 0; k < 3; k++) cs.f_b_m_s2[k] = fc->est.f_b_m_s2[k] - (pos_ok ? err_b[k] : 0.0f);
+    cs.pos_ok = pos_ok;
+    if (st != fc->state_prev) {
+        if (st == FS_ARMED && fc->state_prev == FS_DISARMED) {
+            ctl_reset(&fc->ctl, &cs);
+            fc->failed_mask = 0;
+            memset(fc->fail_s, 0, sizeof fc->fail_s);
+        }
+        if ((st == FS_HOLD) || (st == FS_LAND && fc->state_prev != FS_HOLD)) {
+            memcpy(fc->hold_p, fc->est.p_w_m, sizeof fc->hold_p);
+            fc->hold_yaw = est_yaw_of(fc->est.q_bw);
+        }
+        fc->state_prev = (uint8_t)st;
+    }
+
+    /* 5. controller */
+    ctl_cmd_t cc;
+    memset(&cc, 0, sizeof cc);
+    cc.q_bw[0] = 1.0f;
+    if (st == FS_DISARMED) {
+        cc.mode = CTL_IDLE;
+    } else if (st == FS_ARMED && cmd_ok) {
+        cc.yaw_rad = cmd->yaw_rad;
+        memcpy(cc.q_bw, cmd->q_bw, sizeof cc.q_bw);
+        cc.throttle = cmd->throttle;
+        if (cmd->mode == FC_MODE_POSITION) {
+            cc.mode = CTL_POSITION;
+            cc.waypoint = cmd->waypoint;
+            memcpy(cc.p_w_m, cmd->p_w_m, sizeof cc.p_w_m);
+            memcpy(cc.v_w_m_s, cmd->v_w_m_s, sizeof cc.v_w_m_s);
+            memcpy(cc.a_w_m_s2, cmd->a_w_m_s2, sizeof cc.a_w_m_s2);
+            cc.use_q = cmd->use_q;
+        } else if (cmd->mode == FC_MODE_ATTITUDE) {
+            cc.mode = CTL_ATTITUDE;
+        } else {
+            cc.mode = CTL_RATE;
+            memcpy(cc.rate_b_rad_s, cmd->rate_b_rad_s, sizeof cc.rate_b_rad_s);
+        }
+    } else if (st == FS_ARMED || st == FS_HOLD) {
+        /* hold where the link was lost (or the command went bad) */
+        if (st == FS_ARMED && !fc->cmd_bad_prev) {
+            memcpy(fc->hold_p, fc->est.p_w_m, sizeof fc->hold_p);
+            fc->hold_yaw = est_yaw_of(fc->est.q_bw);
+        }
+        cc.mode = pos_ok ? CTL_POSITION : CTL_LAND_BLIND;
+        cc.waypoint = 1;
+        memcpy(cc.p_w_m, fc->hold_p, sizeof cc.p_w_m);
+        cc.yaw_rad = fc->hold_yaw;
+    } else {
+        cc.mode = pos_ok ? CTL_LAND : CTL_LAND_BLIND;
+        cc.yaw_rad = fc->hold_yaw;
+    }
+    fc->cmd_bad_prev = (uint8_t)(st == FS_ARMED && !cmd_ok);
+    ctl_feedback_t fb;
+    memcpy(fb.force_pred_b_n, fc->force_pred_b, sizeof fb.force_pred_b_n);
+    memcpy(fb.torque_pred_b_nm, fc->torque_pred_b, sizeof fb.torque_pred_b_nm);
+    fb.unmet_axes = fc->unmet_prev;
+    ctl_out_t co;
+    ctl_step(&fc->ctl, &cc, &cs, &fb, &co);
+    fc->att_err_prev = st == FS_DISARMED ? 0.0f : co.att_err_rad;
+    fc->thrust_up_prev_n = co.f_w_n[2];
+
+    /* 6. mixer */
+    int armed = fs_is_armed(st);
+    float wrench[6] = {co.force_b_n[0], co.force_b_n[1], co.force_b_n[2],
+                       co.torque_b_nm[0], co.torque_b_nm[1], co.torque_b_nm[2]};
+    mixer_input_t mi;
+    mixer_output_t mo;
+    memcpy(mi.wrench, wrench, sizeof mi.wrench);
+    mi.vcc_v = vcc;
+    mi.phi_est_rad_s = NULL; /* the mixer's own observer, corrected above */
+    mi.dt_s = dt;
+    mi.failed_mask = fc->failed_mask;
+    mi.armed = armed;
+    float phi0[AR_MAX_ROTORS], phim[AR_MAX_ROTORS];
+    memcpy(phi0, fc->mix.obs.phi_rad_s, sizeof phi0);
+    out->bench_active = 0;
+    out->bench_record_new = 0;
+    if (benching && !armed) {
+        bench_drive(fc, in, vcc, out);
+        memset(&mo, 0, sizeof mo);
+    } else {
+        mixer_step(&fc->mix, &mi, &mo); /* also advances the observer over the period */
+        for (int i = 0; i < n; i++) {
+            out->duty[i] = mo.duty[i];
+            out->dshot_value[i] = mo.dshot_value[i];
+            out->pulse_us[i] = mo.pulse_us[i];
+        }
+    }
+    if (fc->bench.state != fc->bench_state_prev) {
+        push_event(fc, out, TLM_EV_BENCH, fc->fs.state, fc->fs.state, FS_R_NONE,
+                   (uint32_t)fc->bench.state | ((uint32_t)fc->bench.abort_reason << 8));
+        fc->bench_state_prev = (uint8_t)fc->bench.state;
+    }
+    for (int i = n; i < AR_MAX_ROTORS; i++) { out->duty[i] = 0.0f; out->dshot_value[i] = 0; out->pulse_us[i] = 0.0f; }
+    fc->unmet_prev = armed ? mo.sat_axes : 0;
+
+    /* 7. the predicted actual wrench at the observer's mid-period speeds feeds
+     * the next period's disturbance observer */
+    for (int i = 0; i < n; i++) phim[i] = 0.5f * (phi0[i] + fc->mix.obs.phi_rad_s[i]);
+    model_wrench_f(&fc->mp, phim, out->duty, vcc, fc->force_pred_b, fc->torque_pred_b);
+
+    /* 8. telemetry */
+    fc_telemetry_t *t = &out->tlm;
+    t->t_ms = fc_time_ms(fc);
+    t->state = (uint8_t)st;
+    t->reason = (uint8_t)fc->fs.reason;
+    t->mode = cmd_ok ? cmd->mode : 0xff;
+    t->ctl_mode = (uint8_t)cc.mode;
+    t->sensor_faults = faults;
+    t->failed_rotors = fc->failed_mask;
+    t->unmet_axes = fc->unmet_prev;
+    t->saturated = armed && (mo.at_max_mask || mo.duty_sat_mask || mo.sat_axes);
+    t->pos_ok = (uint8_t)pos_ok;
+    t->airborne = (uint8_t)fc->ctl.airborne;
+    memcpy(t->q_est, fc->est.q_bw, sizeof t->q_est);
+    memcpy(t->p_est_m, fc->est.p_w_m, sizeof t->p_est_m);
+    memcpy(t->v_est_m_s, fc->est.v_w_m_s, sizeof t->v_est_m_s);
+    memcpy(t->gyro_bias_rad_s, fc->est.gyro_bias_rad_s, sizeof t->gyro_bias_rad_s);
+    memcpy(t->ref_p_m, co.ref_p_w_m, sizeof t->ref_p_m);
+    memcpy(t->ref_v_m_s, co.ref_v_w_m_s, sizeof t->ref_v_m_s);
+    memcpy(t->q_d, co.q_d, sizeof t->q_d);
+    t->att_err_rad = fc->att_err_prev;
+    memcpy(t->wrench_wanted, wrench, sizeof wrench);
+    memcpy(t->wrench_achieved, mo.wrench_achieved, sizeof t->wrench_achieved);
+    memcpy(t->dist_force_b_n, fc->ctl.dob_f_b, sizeof t->dist_force_b_n);
+    memcpy(t->dist_torque_b_nm, fc->ctl.dob_tau_b, sizeof t->dist_torque_b_nm);
+    t->vbat_v = vcc;
+    t->n_rotors = n;
+    memcpy(t->phi_est_rad_s, fc->mix.obs.phi_rad_s, sizeof t->phi_est_rad_s);
+    memcpy(t->residual_rad_s, fc->resid_lpf, sizeof t->residual_rad_s);
+}
