@@ -565,3 +565,348 @@ int link_unpack_fault(link_fault_t *m, const uint8_t *p, size_t len)
     *m = f;
     return LINK_OK;
 }
+
+/* ---- PIL flight messages ---- */
+
+/* AIRFRAME: u16 offset, u8 n, n bytes. */
+int link_pack_af_chunk(const link_af_chunk_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    if (m->n > LINK_AF_CHUNK) return LINK_ERR_VALUE;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u16(&w, m->offset);
+    link_put_u8(&w, m->n);
+    link_put_bytes(&w, m->bytes, m->n);
+    return wr_result(&w);
+}
+
+int link_unpack_af_chunk(link_af_chunk_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_af_chunk_t c;
+    memset(&c, 0, sizeof c);
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    c.offset = link_get_u16(&r);
+    c.n = link_get_u8(&r);
+    if (r.err) return LINK_ERR_LENGTH;
+    if (c.n > LINK_AF_CHUNK) return LINK_ERR_VALUE;
+    link_get_bytes(&r, c.bytes, c.n);
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    *m = c;
+    return LINK_OK;
+}
+
+/* FC_START: u32 text_len, u16 text_crc, f32 dt_s (finite, > 0). */
+int link_pack_fc_start(const link_fc_start_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u32(&w, m->text_len);
+    link_put_u16(&w, m->text_crc);
+    link_put_f32(&w, m->dt_s);
+    return wr_result(&w);
+}
+
+int link_unpack_fc_start(link_fc_start_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_fc_start_t c;
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    c.text_len = link_get_u32(&r);
+    c.text_crc = link_get_u16(&r);
+    c.dt_s = link_get_f32(&r);
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    if (!f32_finite(c.dt_s) || !(c.dt_s > 0.0f)) return LINK_ERR_VALUE;
+    *m = c;
+    return LINK_OK;
+}
+
+/* FC_READY: i32 rc, u32 line, u8 fc_ok, u8 n_rotors, u8 esc_proto, i8 esc_rc, u32 fc_bytes, msg[64]. */
+int link_pack_fc_ready(const link_fc_ready_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u32(&w, (uint32_t)m->rc);
+    link_put_u32(&w, m->line);
+    link_put_u8(&w, m->fc_ok);
+    link_put_u8(&w, m->n_rotors);
+    link_put_u8(&w, m->esc_proto);
+    link_put_u8(&w, (uint8_t)m->esc_rc);
+    link_put_u32(&w, m->fc_bytes);
+    link_put_bytes(&w, m->msg, LINK_FC_MSG);
+    return wr_result(&w);
+}
+
+int link_unpack_fc_ready(link_fc_ready_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_fc_ready_t c;
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    c.rc = (int32_t)link_get_u32(&r);
+    c.line = link_get_u32(&r);
+    c.fc_ok = link_get_u8(&r);
+    c.n_rotors = link_get_u8(&r);
+    c.esc_proto = link_get_u8(&r);
+    c.esc_rc = (int8_t)link_get_u8(&r);
+    c.fc_bytes = link_get_u32(&r);
+    link_get_bytes(&r, c.msg, LINK_FC_MSG);
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    c.msg[LINK_FC_MSG - 1] = 0;
+    if (c.n_rotors > LINK_MAX_ROTORS) return LINK_ERR_VALUE;
+    *m = c;
+    return LINK_OK;
+}
+
+/* FC_INPUT: u32 step; gyro[3] accel[3]; u8 ext_pos_new, pos[3]; u8 ext_vel_new, vel[3];
+ * u8 ext_yaw_new, yaw; u32 rotor_speed_valid, rotor_speed[12]; vbat; cmd: u8 mode, arm,
+ * link_alive, waypoint; p[3] v[3] a[3] yaw; u8 use_q; q_bw[4] rate[3] throttle. */
+int link_pack_fc_input(uint32_t step, const fc_input_t *in, uint8_t *buf, size_t cap)
+{
+    if (!in || !buf) return LINK_ERR_ARG;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u32(&w, step);
+    put_f32s(&w, in->gyro_rad_s, 3);
+    put_f32s(&w, in->accel_m_s2, 3);
+    link_put_u8(&w, in->ext_pos_new);
+    put_f32s(&w, in->ext_pos_w_m, 3);
+    link_put_u8(&w, in->ext_vel_new);
+    put_f32s(&w, in->ext_vel_w_m_s, 3);
+    link_put_u8(&w, in->ext_yaw_new);
+    link_put_f32(&w, in->ext_yaw_rad);
+    link_put_u32(&w, in->rotor_speed_valid);
+    put_f32s(&w, in->rotor_speed_rad_s, AR_MAX_ROTORS);
+    link_put_f32(&w, in->vbat_v);
+    const fc_cmd_t *c = &in->cmd;
+    link_put_u8(&w, c->mode);
+    link_put_u8(&w, c->arm);
+    link_put_u8(&w, c->link_alive);
+    link_put_u8(&w, c->waypoint);
+    put_f32s(&w, c->p_w_m, 3);
+    put_f32s(&w, c->v_w_m_s, 3);
+    put_f32s(&w, c->a_w_m_s2, 3);
+    link_put_f32(&w, c->yaw_rad);
+    link_put_u8(&w, c->use_q);
+    put_f32s(&w, c->q_bw, 4);
+    put_f32s(&w, c->rate_b_rad_s, 3);
+    link_put_f32(&w, c->throttle);
+    return wr_result(&w);
+}
+
+int link_unpack_fc_input(uint32_t *step, fc_input_t *in, const uint8_t *p, size_t len)
+{
+    if (!step || !in || (!p && len)) return LINK_ERR_ARG;
+    fc_input_t v;
+    memset(&v, 0, sizeof v);
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    uint32_t k = link_get_u32(&r);
+    get_f32s(&r, v.gyro_rad_s, 3);
+    get_f32s(&r, v.accel_m_s2, 3);
+    v.ext_pos_new = link_get_u8(&r);
+    get_f32s(&r, v.ext_pos_w_m, 3);
+    v.ext_vel_new = link_get_u8(&r);
+    get_f32s(&r, v.ext_vel_w_m_s, 3);
+    v.ext_yaw_new = link_get_u8(&r);
+    v.ext_yaw_rad = link_get_f32(&r);
+    v.rotor_speed_valid = link_get_u32(&r);
+    get_f32s(&r, v.rotor_speed_rad_s, AR_MAX_ROTORS);
+    v.vbat_v = link_get_f32(&r);
+    fc_cmd_t *c = &v.cmd;
+    c->mode = link_get_u8(&r);
+    c->arm = link_get_u8(&r);
+    c->link_alive = link_get_u8(&r);
+    c->waypoint = link_get_u8(&r);
+    get_f32s(&r, c->p_w_m, 3);
+    get_f32s(&r, c->v_w_m_s, 3);
+    get_f32s(&r, c->a_w_m_s2, 3);
+    c->yaw_rad = link_get_f32(&r);
+    c->use_q = link_get_u8(&r);
+    get_f32s(&r, c->q_bw, 4);
+    get_f32s(&r, c->rate_b_rad_s, 3);
+    c->throttle = link_get_f32(&r);
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    *step = k;
+    *in = v;
+    return LINK_OK;
+}
+
+/* FC_OUTPUT: u32 step, u32 cycles, u8 n, duty[n], u16 dshot_value[n], pulse_us[n]. */
+int link_pack_fc_output(uint32_t step, uint32_t cycles, const fc_output_t *o, uint8_t *buf, size_t cap)
+{
+    if (!o || !buf) return LINK_ERR_ARG;
+    if (o->n_rotors < 0 || o->n_rotors > AR_MAX_ROTORS) return LINK_ERR_VALUE;
+    unsigned n = (unsigned)o->n_rotors;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u32(&w, step);
+    link_put_u32(&w, cycles);
+    link_put_u8(&w, (uint8_t)n);
+    put_f32s(&w, o->duty, n);
+    for (unsigned i = 0; i < n; i++) link_put_u16(&w, o->dshot_value[i]);
+    put_f32s(&w, o->pulse_us, n);
+    return wr_result(&w);
+}
+
+int link_unpack_fc_output(uint32_t *step, uint32_t *cycles, fc_output_t *o, const uint8_t *p, size_t len)
+{
+    if (!step || !cycles || !o || (!p && len)) return LINK_ERR_ARG;
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    uint32_t k = link_get_u32(&r), cy = link_get_u32(&r);
+    unsigned n = link_get_u8(&r);
+    if (r.err) return LINK_ERR_LENGTH;
+    if (n > AR_MAX_ROTORS) return LINK_ERR_VALUE;
+    float duty[AR_MAX_ROTORS], pulse[AR_MAX_ROTORS];
+    uint16_t dv[AR_MAX_ROTORS];
+    get_f32s(&r, duty, n);
+    for (unsigned i = 0; i < n; i++) dv[i] = link_get_u16(&r);
+    get_f32s(&r, pulse, n);
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    *step = k;
+    *cycles = cy;
+    o->n_rotors = (int)n;
+    memset(o->duty, 0, sizeof o->duty);
+    memset(o->dshot_value, 0, sizeof o->dshot_value);
+    memset(o->pulse_us, 0, sizeof o->pulse_us);
+    memcpy(o->duty, duty, n * sizeof duty[0]);
+    memcpy(o->dshot_value, dv, n * sizeof dv[0]);
+    memcpy(o->pulse_us, pulse, n * sizeof pulse[0]);
+    return LINK_OK;
+}
+
+/* FC_TLM part 0: u32 step, u8 0, u32 t_ms, u8 state reason mode ctl_mode, u32 sensor_faults,
+ * u32 failed_rotors, u8 unmet saturated pos_ok airborne, floats q_est[4] p_est[3] v_est[3]
+ * gyro_bias[3] ref_p[3] ref_v[3] q_d[4] att_err wrench_wanted[6] wrench_achieved[6]
+ * dist_force[3] dist_torque[3] vbat.
+ * Part 1: u32 step, u8 1, u8 n_rotors, phi_est[n], residual[n], u8 n_events, then per event
+ * u32 t_ms, u8 kind from to reason, u32 arg. */
+int link_pack_fc_tlm(uint32_t step, unsigned part, const fc_telemetry_t *t, uint8_t *buf, size_t cap)
+{
+    if (!t || !buf || part > 1) return LINK_ERR_ARG;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u32(&w, step);
+    link_put_u8(&w, (uint8_t)part);
+    if (part == 0) {
+        link_put_u32(&w, t->t_ms);
+        link_put_u8(&w, t->state);
+        link_put_u8(&w, t->reason);
+        link_put_u8(&w, t->mode);
+        link_put_u8(&w, t->ctl_mode);
+        link_put_u32(&w, t->sensor_faults);
+        link_put_u32(&w, t->failed_rotors);
+        link_put_u8(&w, t->unmet_axes);
+        link_put_u8(&w, t->saturated);
+        link_put_u8(&w, t->pos_ok);
+        link_put_u8(&w, t->airborne);
+        put_f32s(&w, t->q_est, 4);
+        put_f32s(&w, t->p_est_m, 3);
+        put_f32s(&w, t->v_est_m_s, 3);
+        put_f32s(&w, t->gyro_bias_rad_s, 3);
+        put_f32s(&w, t->ref_p_m, 3);
+        put_f32s(&w, t->ref_v_m_s, 3);
+        put_f32s(&w, t->q_d, 4);
+        link_put_f32(&w, t->att_err_rad);
+        put_f32s(&w, t->wrench_wanted, 6);
+        put_f32s(&w, t->wrench_achieved, 6);
+        put_f32s(&w, t->dist_force_b_n, 3);
+        put_f32s(&w, t->dist_torque_b_nm, 3);
+        link_put_f32(&w, t->vbat_v);
+        return wr_result(&w);
+    }
+    if (t->n_rotors < 0 || t->n_rotors > AR_MAX_ROTORS || t->n_events < 0 || t->n_events > TLM_EVENTS_PER_STEP)
+        return LINK_ERR_VALUE;
+    link_put_u8(&w, (uint8_t)t->n_rotors);
+    put_f32s(&w, t->phi_est_rad_s, (size_t)t->n_rotors);
+    put_f32s(&w, t->residual_rad_s, (size_t)t->n_rotors);
+    link_put_u8(&w, (uint8_t)t->n_events);
+    for (int e = 0; e < t->n_events; e++) {
+        const tlm_event_t *ev = &t->events[e];
+        link_put_u32(&w, ev->t_ms);
+        link_put_u8(&w, ev->kind);
+        link_put_u8(&w, ev->from);
+        link_put_u8(&w, ev->to);
+        link_put_u8(&w, ev->reason);
+        link_put_u32(&w, ev->arg);
+    }
+    return wr_result(&w);
+}
+
+int link_unpack_fc_tlm(uint32_t *step, unsigned *part, fc_telemetry_t *t, const uint8_t *p, size_t len)
+{
+    if (!step || !part || !t || (!p && len)) return LINK_ERR_ARG;
+    fc_telemetry_t v = *t;
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    uint32_t k = link_get_u32(&r);
+    unsigned pt = link_get_u8(&r);
+    if (r.err) return LINK_ERR_LENGTH;
+    if (pt > 1) return LINK_ERR_VALUE;
+    if (pt == 0) {
+        v.t_ms = link_get_u32(&r);
+        v.state = link_get_u8(&r);
+        v.reason = link_get_u8(&r);
+        v.mode = link_get_u8(&r);
+        v.ctl_mode = link_get_u8(&r);
+        v.sensor_faults = link_get_u32(&r);
+        v.failed_rotors = link_get_u32(&r);
+        v.unmet_axes = link_get_u8(&r);
+        v.saturated = link_get_u8(&r);
+        v.pos_ok = link_get_u8(&r);
+        v.airborne = link_get_u8(&r);
+        get_f32s(&r, v.q_est, 4);
+        get_f32s(&r, v.p_est_m, 3);
+        get_f32s(&r, v.v_est_m_s, 3);
+        get_f32s(&r, v.gyro_bias_rad_s, 3);
+        get_f32s(&r, v.ref_p_m, 3);
+        get_f32s(&r, v.ref_v_m_s, 3);
+        get_f32s(&r, v.q_d, 4);
+        v.att_err_rad = link_get_f32(&r);
+        get_f32s(&r, v.wrench_wanted, 6);
+        get_f32s(&r, v.wrench_achieved, 6);
+        get_f32s(&r, v.dist_force_b_n, 3);
+        get_f32s(&r, v.dist_torque_b_nm, 3);
+        v.vbat_v = link_get_f32(&r);
+    } else {
+        unsigned n = link_get_u8(&r);
+        if (r.err) return LINK_ERR_LENGTH;
+        if (n > AR_MAX_ROTORS) return LINK_ERR_VALUE;
+        v.n_rotors = (int)n;
+        memset(v.phi_est_rad_s, 0, sizeof v.phi_est_rad_s);
+        memset(v.residual_rad_s, 0, sizeof v.residual_rad_s);
+        get_f32s(&r, v.phi_est_rad_s, n);
+        get_f32s(&r, v.residual_rad_s, n);
+        unsigned ne = link_get_u8(&r);
+        if (r.err) return LINK_ERR_LENGTH;
+        if (ne > TLM_EVENTS_PER_STEP) return LINK_ERR_VALUE;
+        v.n_events = (int)ne;
+        memset(v.events, 0, sizeof v.events);
+        for (unsigned e = 0; e < ne; e++) {
+            tlm_event_t *ev = &v.events[e];
+            ev->t_ms = link_get_u32(&r);
+            ev->kind = link_get_u8(&r);
+            ev->from = link_get_u8(&r);
+            ev->to = link_get_u8(&r);
+            ev->reason = link_get_u8(&r);
+            ev->arg = link_get_u32(&r);
+        }
+    }
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    *step = k;
+    *part = pt;
+    *t = v;
+    return LINK_OK;
+}

@@ -24,7 +24,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define LINK_PROTOCOL_VERSION 1
+#include "firmware/fc.h"
+
+#define LINK_PROTOCOL_VERSION 2
 #define LINK_MAX_PAYLOAD 240
 #define LINK_HEADER_BYTES 4                 /* len, type, seq lo, seq hi */
 #define LINK_CRC_BYTES 2
@@ -47,6 +49,12 @@ typedef enum {
     LINK_MSG_COMMAND = 6,       /* host -> target: command id + argument */
     LINK_MSG_FAULT = 7,         /* target -> host: HardFault report (sent from the handler) */
     LINK_MSG_LOG = 8,           /* either way: text */
+    LINK_MSG_AIRFRAME = 9,      /* host -> target: a chunk of airframe file text (PIL flight) */
+    LINK_MSG_FC_START = 10,     /* host -> target: parse the text sent, fc_init */
+    LINK_MSG_FC_READY = 11,     /* target -> host: the parser's and fc_init's verdict */
+    LINK_MSG_FC_INPUT = 12,     /* host -> target: one period's fc_input_t */
+    LINK_MSG_FC_OUTPUT = 13,    /* target -> host: fc_step's ESC commands and its cost */
+    LINK_MSG_FC_TLM = 14,       /* target -> host: fc_step's telemetry, in two parts */
     LINK_MSG_TYPE_COUNT
 } link_msg_type_t;
 
@@ -200,6 +208,66 @@ typedef struct {                    /* LINK_MSG_FAULT */
     uint8_t n;                      /* ESC outputs reported, <= LINK_MAX_ROTORS */
     uint32_t esc_ccr[LINK_MAX_ROTORS]; /* compare registers read back after the disarm */
 } link_fault_t;
+
+/* ---- PIL flight (anyrotor pil, host_sim/cmd_pil.c <-> firmware/target_main.c) ----
+ * At start the host sends the airframe file's text in AIRFRAME chunks (u16
+ * offset, u8 n, n bytes), then FC_START; the target checks length and CRC,
+ * parses the text with the one parser (model/airframe.c), runs fc_init and
+ * answers FC_READY. Each control period: FC_INPUT (u32 step, the whole
+ * fc_input_t) -> fc_step -> FC_OUTPUT (u32 step, u32 cycles, ESC commands) and
+ * FC_TLM parts 0 and 1 (u32 step, u8 part, the telemetry). Floats travel as
+ * their IEEE bits and are not judged: a NaN the plant's sensor fault put in
+ * must reach fc_step as that NaN (the firmware's own checks handle it). */
+
+#define LINK_AF_CHUNK 200           /* airframe text bytes per AIRFRAME frame */
+#define LINK_FC_MSG 64              /* FC_READY message text */
+
+typedef enum {
+    LINK_FC_OK = 0,
+    LINK_FC_ERR_TEXT = -100,        /* text length / CRC / chunk order wrong, or too long for the target */
+    LINK_FC_ERR_NOT_READY = -101,   /* FC_INPUT before a good FC_START */
+    LINK_FC_ERR_UNFLYABLE = -102    /* parsed, but fc_init refuses it (it stays disarmed) */
+} link_fc_err_t;
+
+typedef struct {                    /* LINK_MSG_AIRFRAME */
+    uint16_t offset;                /* where the chunk goes in the text */
+    uint8_t n;                      /* <= LINK_AF_CHUNK */
+    uint8_t bytes[LINK_AF_CHUNK];
+} link_af_chunk_t;
+
+typedef struct {                    /* LINK_MSG_FC_START */
+    uint32_t text_len;
+    uint16_t text_crc;              /* link_crc16(0xFFFF, text, text_len) */
+    float dt_s;                     /* fc_init's control period, the host's float bits */
+} link_fc_start_t;
+
+typedef struct {                    /* LINK_MSG_FC_READY */
+    int32_t rc;                     /* LINK_FC_OK, a link_fc_err_t, or the parser's af_err code (> 0) */
+    uint32_t line;                  /* the parser's line of the first error */
+    uint8_t fc_ok;                  /* fc_init: the airframe can hover */
+    uint8_t n_rotors;
+    uint8_t esc_proto;              /* hal_esc_protocol_t the outputs run */
+    int8_t esc_rc;                  /* hal_esc_config's result for the airframe's protocol */
+    uint32_t fc_bytes;              /* sizeof(fc_t) on the target */
+    char msg[LINK_FC_MSG];          /* the parser's message, NUL-padded */
+} link_fc_ready_t;
+
+int link_pack_af_chunk(const link_af_chunk_t *m, uint8_t *buf, size_t cap);
+int link_unpack_af_chunk(link_af_chunk_t *m, const uint8_t *p, size_t len);
+int link_pack_fc_start(const link_fc_start_t *m, uint8_t *buf, size_t cap);
+int link_unpack_fc_start(link_fc_start_t *m, const uint8_t *p, size_t len);
+int link_pack_fc_ready(const link_fc_ready_t *m, uint8_t *buf, size_t cap);
+int link_unpack_fc_ready(link_fc_ready_t *m, const uint8_t *p, size_t len);
+/* fc_input_t: every field, all AR_MAX_ROTORS rotor speeds. */
+int link_pack_fc_input(uint32_t step, const fc_input_t *in, uint8_t *buf, size_t cap);
+int link_unpack_fc_input(uint32_t *step, fc_input_t *in, const uint8_t *p, size_t len);
+/* fc_output_t's ESC part (n_rotors, duty, dshot_value, pulse_us) and fc_step's cycles; tlm untouched. */
+int link_pack_fc_output(uint32_t step, uint32_t cycles, const fc_output_t *o, uint8_t *buf, size_t cap);
+int link_unpack_fc_output(uint32_t *step, uint32_t *cycles, fc_output_t *o, const uint8_t *p, size_t len);
+/* fc_telemetry_t, part 0 (the fixed fields) or 1 (per-rotor arrays and the period's events);
+ * unpack fills only its part's fields. */
+int link_pack_fc_tlm(uint32_t step, unsigned part, const fc_telemetry_t *t, uint8_t *buf, size_t cap);
+int link_unpack_fc_tlm(uint32_t *step, unsigned *part, fc_telemetry_t *t, const uint8_t *p, size_t len);
 
 int link_pack_sensors(const link_sensors_t *m, uint8_t *buf, size_t cap);
 int link_unpack_sensors(link_sensors_t *m, const uint8_t *p, size_t len);

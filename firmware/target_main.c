@@ -1,23 +1,55 @@
-/* firmware/target_main.c - the board's main(): link echo for the first PIL milestone.
+/* firmware/target_main.c - the board's main(): the PIL flight loop, plus link self-tests.
  *
- * Boots the HAL, says HELLO on the link until the host speaks, then answers
- * every sensor frame with an actuator frame in lockstep. The "control law" is
- * a stand-in the host can recompute bit for bit (float32, no contraction):
+ * Boots the HAL and says HELLO on the link until the host speaks. Flight
+ * (anyrotor pil, host_sim/cmd_pil.c): the host sends the airframe file's text
+ * (AIRFRAME chunks), then FC_START; the text is parsed here by the one parser
+ * (model/airframe.c) and fc_init sets up the flight stack, which then runs in
+ * lockstep: every FC_INPUT frame (the sensors and commands of one period) goes
+ * through fc_step, its ESC commands drive the outputs (PWM/OneShot pulses or
+ * DShot frames, as the airframe says; where the board cannot run that, the
+ * nearest it can) and go back in FC_OUTPUT with fc_step's cycle count, its
+ * telemetry in two FC_TLM frames. The airframe text shares its buffer with
+ * fc_t: it is dead once parsed.
+ * Link self-tests (tests/pil/pil_host.c): every SENSORS frame is answered by an
+ * ACTUATORS frame from a stand-in law the host recomputes bit for bit
  *     duty_i = rotor_i * 0.001 + gyro_x * accel_z * 0.0001
- * clamped to [0, 1] and sent to the ESC outputs as PWM. It will be replaced
- * by fc_step(). Also serves BENCH_REQ (cost of hal_spin(n): 2n instructions),
- * COMMANDs (fault test, parameter store round trip) and reports HardFaults
- * from the fault handler. State lives in one struct on main's stack. */
+ * clamped to [0, 1]; BENCH_REQ (cost of hal_spin(n): 2n instructions; RAM use);
+ * COMMANDs (fault test, parameter store round trip); HardFaults are reported
+ * from the fault handler. All state lives in one struct on main's stack. */
 #include <string.h>
 
+#include "firmware/fc.h"
 #include "firmware/link_frame.h"
 #include "hal/include/hal.h"
+#include "mixer/dshot.h"
+#include "model/airframe.h"
 
 #define HELLO_PERIOD_US 200000u
 #define ESC_RATE_HZ 400u
 
 enum { CMD_FAULT_TEST = 1, CMD_PARAM_ROUND_TRIP = 2, CMD_REPLY = 0x80 };
-enum { BENCH_SPIN = 1 };
+enum { BENCH_SPIN = 1, BENCH_RAM = 2 };
+
+#define AF_TEXT_MAX 4096u   /* longest airframe text accepted (the shipped ones are < 2 KB) */
+
+typedef struct {
+    bool ready;               /* fc_init ran on a parsed airframe */
+    uint32_t text_len;        /* text received so far, in order */
+    union {
+        char text[AF_TEXT_MAX];  /* until FC_START parses it */
+        fc_t fc;                 /* from then on */
+    } u;
+    union {
+        airframe_t af;           /* from the parser until fc_init and the ESC set-up have it */
+        struct {
+            fc_input_t in;       /* then one period's input and output */
+            fc_output_t out;
+        } io;
+    } v;
+    hal_esc_protocol_t esc_proto;
+    bool esc_on, esc_bidir;
+    unsigned n_out;
+} flight_t;
 
 typedef struct {
     link_decoder_t dec;
@@ -29,6 +61,7 @@ typedef struct {
     uint32_t last_hello_us;
     uint8_t wire[LINK_MAX_WIRE];
     uint8_t payload[LINK_MAX_PAYLOAD];
+    flight_t fl;
 } pil_t;
 
 static void send(pil_t *p, uint8_t type, int len)
@@ -110,6 +143,7 @@ static void on_bench(pil_t *p, const link_frame_t *f)
         t1 = hal_cycles();
     }
     b.cycles = t1 - t0;
+    if (b.id == BENCH_RAM) hal_ram_usage(&b.arg, &b.cycles);  /* arg: static bytes, cycles: stack peak bytes */
     b.cpu_hz = hal_board()->cpu_hz;
     send(p, LINK_MSG_BENCH_RESULT, link_pack_bench(&b, p->payload, sizeof p->payload));
 }
@@ -133,6 +167,129 @@ static void on_command(pil_t *p, const link_frame_t *f)
     }
     link_command_t r = {(uint8_t)(c.id | CMD_REPLY), (uint32_t)rc};
     send(p, LINK_MSG_COMMAND, link_pack_command(&r, p->payload, sizeof p->payload));
+}
+
+/* ---- the flight loop ---- */
+
+static void on_af_chunk(pil_t *p, const link_frame_t *f)
+{
+    link_af_chunk_t c;
+    if (link_unpack_af_chunk(&c, f->payload, f->len) != LINK_OK) {
+        p->bad_payloads++;
+        return;
+    }
+    flight_t *fl = &p->fl;
+    if (c.offset == 0) fl->text_len = 0;       /* a new upload starts over */
+    if (fl->ready) hal_esc_disarm();
+    fl->ready = false;                          /* the text overwrites fc_t */
+    if (c.offset != fl->text_len || fl->text_len + c.n > AF_TEXT_MAX) {
+        fl->text_len = AF_TEXT_MAX + 1u;       /* out of order or too long: FC_START will refuse */
+        return;
+    }
+    memcpy(fl->u.text + fl->text_len, c.bytes, c.n);
+    fl->text_len += c.n;
+}
+
+/* The airframe's ESC protocol at the control rate, else what this board can do. */
+static int esc_setup(flight_t *fl, float dt_s)
+{
+    unsigned n = (unsigned)fl->v.af.n_rotors;
+    if (n > hal_board()->n_esc) n = hal_board()->n_esc;
+    fl->n_out = n;
+    uint32_t rate = (uint32_t)(1.0f / dt_s + 0.5f);
+    hal_esc_protocol_t proto = (hal_esc_protocol_t)fl->v.af.esc_protocol;
+    bool bidir = fl->v.af.esc_telemetry == AF_ESC_TELEM_BIDIR && proto >= HAL_ESC_DSHOT150;
+    int rc = hal_esc_config_flags(proto, rate, n, bidir ? HAL_ESC_F_BIDIR : 0u);
+    int first = rc;
+    if (rc != HAL_OK && bidir) {  /* no reply capture on this board: plain DShot */
+        bidir = false;
+        rc = hal_esc_config_flags(proto, rate, n, 0u);
+    }
+    if (rc != HAL_OK && proto < HAL_ESC_DSHOT150 && rate > 400u) {  /* PWM caps at 490 Hz */
+        rate = 400u;
+        rc = hal_esc_config(proto, rate, n);
+    }
+    fl->esc_proto = proto;
+    fl->esc_bidir = bidir;
+    fl->esc_on = rc == HAL_OK;
+    return first;
+}
+
+static void on_fc_start(pil_t *p, const link_frame_t *f)
+{
+    flight_t *fl = &p->fl;
+    link_fc_start_t st;
+    link_fc_ready_t r;
+    memset(&r, 0, sizeof r);
+    r.fc_bytes = (uint32_t)sizeof(fc_t);
+    if (link_unpack_fc_start(&st, f->payload, f->len) != LINK_OK) {
+        p->bad_payloads++;
+        return;
+    }
+    af_error_t err;
+    memset(&err, 0, sizeof err);
+    if (fl->ready || st.text_len != fl->text_len || st.text_len > AF_TEXT_MAX ||
+        link_crc16(0xFFFF, (const uint8_t *)fl->u.text, st.text_len) != st.text_crc) {
+        r.rc = LINK_FC_ERR_TEXT;
+    } else if (airframe_parse(fl->u.text, st.text_len, &fl->v.af, &err) != 0) {
+        r.rc = 1;
+        r.line = (uint32_t)err.line;
+        for (unsigned i = 0; i < LINK_FC_MSG - 1u && err.msg[i]; i++) r.msg[i] = err.msg[i];  /* cut to fit */
+    } else {
+        int ok = fc_init(&fl->u.fc, &fl->v.af, st.dt_s) == 0;  /* text is dead from here */
+        fl->ready = true;
+        fl->text_len = 0;
+        r.rc = ok ? LINK_FC_OK : LINK_FC_ERR_UNFLYABLE;
+        r.fc_ok = (uint8_t)ok;
+        r.n_rotors = (uint8_t)fl->v.af.n_rotors;
+        r.esc_rc = (int8_t)esc_setup(fl, st.dt_s);
+        r.esc_proto = (uint8_t)fl->esc_proto;
+        memset(&fl->v.io, 0, sizeof fl->v.io);  /* the airframe is dead from here */
+    }
+    send(p, LINK_MSG_FC_READY, link_pack_fc_ready(&r, p->payload, sizeof p->payload));
+}
+
+static void esc_write(flight_t *fl)
+{
+    if (!fl->esc_on) return;
+    unsigned n = fl->n_out < (unsigned)fl->v.io.out.n_rotors ? fl->n_out : (unsigned)fl->v.io.out.n_rotors;
+    if (fl->esc_proto >= HAL_ESC_DSHOT150) {
+        uint16_t frame[HAL_ESC_MAX];
+        for (unsigned i = 0; i < n; i++) frame[i] = dshot_frame(fl->v.io.out.dshot_value[i], 0, fl->esc_bidir);
+        (void)hal_esc_write_dshot(frame, n);  /* busy: the previous frame still runs; this one is skipped */
+    } else {
+        uint32_t ns[HAL_ESC_MAX];
+        for (unsigned i = 0; i < n; i++) {
+            float us = fl->v.io.out.pulse_us[i];
+            ns[i] = us > 0.0f && us < 4.0e6f ? (uint32_t)(us * 1000.0f + 0.5f) : 0u;  /* 0 clamps to the minimum */
+        }
+        (void)hal_esc_write_pulse_ns(ns, n);
+    }
+}
+
+static void on_fc_input(pil_t *p, const link_frame_t *f)
+{
+    flight_t *fl = &p->fl;
+    uint32_t step;
+    if (link_unpack_fc_input(&step, &fl->v.io.in, f->payload, f->len) != LINK_OK) {
+        p->bad_payloads++;
+        return;
+    }
+    if (!fl->ready) {
+        link_fc_ready_t r;
+        memset(&r, 0, sizeof r);
+        r.rc = LINK_FC_ERR_NOT_READY;
+        send(p, LINK_MSG_FC_READY, link_pack_fc_ready(&r, p->payload, sizeof p->payload));
+        return;
+    }
+    uint32_t t0 = hal_cycles();
+    fc_step(&fl->u.fc, &fl->v.io.in, &fl->v.io.out);
+    uint32_t cycles = hal_cycles() - t0;
+    esc_write(fl);
+    p->frames_handled++;
+    send(p, LINK_MSG_FC_OUTPUT, link_pack_fc_output(step, cycles, &fl->v.io.out, p->payload, sizeof p->payload));
+    send(p, LINK_MSG_FC_TLM, link_pack_fc_tlm(step, 0, &fl->v.io.out.tlm, p->payload, sizeof p->payload));
+    send(p, LINK_MSG_FC_TLM, link_pack_fc_tlm(step, 1, &fl->v.io.out.tlm, p->payload, sizeof p->payload));
 }
 
 /* Runs inside the HardFault handler, outputs already disarmed: polled I/O only. */
@@ -173,6 +330,9 @@ int main(void)
             if (f.type == LINK_MSG_SENSORS) on_sensors(&p, &f);
             else if (f.type == LINK_MSG_BENCH_REQ) on_bench(&p, &f);
             else if (f.type == LINK_MSG_COMMAND) on_command(&p, &f);
+            else if (f.type == LINK_MSG_FC_INPUT) on_fc_input(&p, &f);
+            else if (f.type == LINK_MSG_AIRFRAME) on_af_chunk(&p, &f);
+            else if (f.type == LINK_MSG_FC_START) on_fc_start(&p, &f);
         }
         if (!p.host_spoke && hal_time_us() - p.last_hello_us > HELLO_PERIOD_US) {
             send_hello(&p);

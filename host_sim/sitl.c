@@ -64,7 +64,8 @@ void sitl_step(sitl_t *s)
 {
     double dt = s->cfg.dt_s;
     sensors_sample(&s->sens, &s->plant, s->step == 0 ? dt : dt, &s->in);
-    fc_step(&s->fc, &s->in, &s->out);
+    if (s->fc_step_fn) s->fc_step_fn(s->fc_step_ctx, &s->in, &s->out);
+    else fc_step(&s->fc, &s->in, &s->out);
     double duty[AR_MAX_ROTORS];
     for (int i = 0; i < s->plant.mp.n_rotors; i++) duty[i] = (double)s->out.duty[i];
     plant_set_duty(&s->plant, duty);

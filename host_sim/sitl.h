@@ -38,6 +38,10 @@ typedef struct {
     long step;
     double t_s;
     int on_ground;
+    /* PIL seam: when set, sitl_step calls this instead of fc_step(&fc, ...)
+     * (host_sim/cmd_pil.c: the step runs on the target, over the link) */
+    void (*fc_step_fn)(void *ctx, const fc_input_t *in, fc_output_t *out);
+    void *fc_step_ctx;
 } sitl_t;
 
 /* Defaults: 1 ms control, 1 plant step per period, all plant extras, noisy

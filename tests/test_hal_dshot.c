@@ -123,10 +123,10 @@ static uint32_t want_slot(uint16_t frame, unsigned r, uint32_t t0h, uint32_t t1h
 
 static int buffer_is(const stm32_dshot_timer_t *t, unsigned slot, uint16_t frame, uint32_t t0h, uint32_t t1h)
 {
+    const uint32_t *buf = g_d.buf[t - g_d.t];
     for (unsigned r = 0; r < DSHOT_DMA_LEN; r++)
-        if (t->buf[r * t->n_slots + slot] != want_slot(frame, r, t0h, t1h)) {
-            printf("    slot %u row %u: %u, want %u\n", slot, r, t->buf[r * t->n_slots + slot],
-                   want_slot(frame, r, t0h, t1h));
+        if (buf[r * t->n_slots + slot] != want_slot(frame, r, t0h, t1h)) {
+            printf("    slot %u row %u: %u, want %u\n", slot, r, buf[r * t->n_slots + slot], want_slot(frame, r, t0h, t1h));
             return 0;
         }
     return 1;
@@ -189,7 +189,7 @@ TEST(write_sequence_and_buffers)
         {&T3.DIER, 0},
         {&D1.LIFCR, 0x3Du << 16},
         {&D1.S[2].PAR, A(&T3.DMAR)},
-        {&D1.S[2].M0AR, A(g_d.t[0].buf)},
+        {&D1.S[2].M0AR, A(g_d.buf[0])},
         {&D1.S[2].NDTR, 36},
         {&D1.S[2].FCR, 0},
         {&D1.S[2].CR, cr},
@@ -237,7 +237,7 @@ TEST(channels_apart_leave_zero_slots)
     CHECK(stm32_dshot_write(&g_d, f, 2) == HAL_OK, "write");
     const stm32_dshot_timer_t *t = &g_d.t[0];
     int zero = 1;
-    for (unsigned r = 0; r < DSHOT_DMA_LEN; r++) zero &= t->buf[r * 4 + 1] == 0 && t->buf[r * 4 + 2] == 0;
+    for (unsigned r = 0; r < DSHOT_DMA_LEN; r++) zero &= g_d.buf[0][r * 4 + 1] == 0 && g_d.buf[0][r * 4 + 2] == 0;
     CHECK(zero && D1.S[6].NDTR == 72, "CCR2/CCR3 slots hold 0, 18 x 4 words");
     /* DShot300 at 84 MHz: T = 280, 0.375 T = 105, 0.75 T = 210 */
     CHECK(buffer_is(t, 0, 0xFFFF, 105, 210) && buffer_is(t, 3, 0x0606, 105, 210), "CH1 and CH4 rows");
@@ -272,7 +272,7 @@ TEST(bidirectional_capture_cycle)
         {&T3.CCER, 0x3B00u},
         {&D1.HIFCR, 0x3Du << 22},
         {&D1.S[7].PAR, A(&T3.CCR[2])},
-        {&D1.S[7].M0AR, A(g_d.out[0].cap_buf)},
+        {&D1.S[7].M0AR, A(g_d.cap_buf[0])},
         {&D1.S[7].NDTR, 22},
         {&D1.S[7].FCR, 0},
         {&D1.S[7].CR, cap},
@@ -284,7 +284,7 @@ TEST(bidirectional_capture_cycle)
         {&T3.CCER, 0xBB00u},
         {&D1.LIFCR, 0x3Du << 16},
         {&D1.S[2].PAR, A(&T3.CCR[3])},
-        {&D1.S[2].M0AR, A(g_d.out[1].cap_buf)},
+        {&D1.S[2].M0AR, A(g_d.cap_buf[1])},
         {&D1.S[2].NDTR, 22},
         {&D1.S[2].FCR, 0},
         {&D1.S[2].CR, cap},
@@ -306,7 +306,7 @@ TEST(bidirectional_capture_cycle)
     for (unsigned j = 1; j < 21; j++)
         if (line[j] != line[j - 1]) edges[n++] = (uint16_t)(t0 + j * bit);
     CHECK(n == 16, "16 edges");
-    memcpy(g_d.out[0].cap_buf, edges, n * sizeof edges[0]);
+    memcpy(g_d.cap_buf[0], edges, n * sizeof edges[0]);
     D1.S[7].NDTR = 22 - n;  /* what the capture stream leaves */
     /* output 1 stays silent: NDTR untouched at 22 */
 

@@ -489,6 +489,144 @@ TEST(small_messages_round_trip)
     CHECK(link_unpack_bench(NULL, b, 13) == LINK_ERR_ARG, "NULL out");
 }
 
+
+/* PIL flight messages: byte offsets counted by hand from the layouts in link_frame.c. */
+TEST(fc_input_layout_and_bits)
+{
+    fc_input_t in, out;
+    memset(&in, 0, sizeof in);
+    in.gyro_rad_s[0] = 1.5f;             /* 0x3FC00000 */
+    in.ext_pos_new = 1;
+    in.rotor_speed_valid = 0x00000A5Bu;
+    in.rotor_speed_rad_s[11] = -2.0f;    /* 0xC0000000 */
+    uint32_t nan_bits = 0x7FC00123u;     /* a NaN with a payload: must arrive as these bits */
+    memcpy(&in.vbat_v, &nan_bits, 4);
+    in.cmd.mode = 2;
+    in.cmd.arm = 1;
+    in.cmd.use_q = 1;
+    in.cmd.throttle = 0.25f;             /* 0x3E800000 */
+    uint8_t b[LINK_MAX_PAYLOAD];
+    int n = link_pack_fc_input(0x01020304u, &in, b, sizeof b);
+    /* 4 step, 24 gyro+accel, 1+12 pos, 1+12 vel, 1+4 yaw, 4 valid, 48 rotors, 4 vbat = 115;
+     * cmd: 4 u8, 36 p v a, 4 yaw, 1 use_q, 16 q, 12 rate, 4 throttle = 77 */
+    CHECK(n == 192, "length %d", n);
+    CHECK(b[0] == 0x04 && b[3] == 0x01, "step LE");
+    CHECK(b[4] == 0x00 && b[6] == 0xC0 && b[7] == 0x3F, "gyro x = 1.5f at 4");
+    CHECK(b[28] == 1, "ext_pos_new at 28");
+    CHECK(b[59] == 0x5B && b[60] == 0x0A, "rotor_speed_valid at 59");
+    CHECK(b[110] == 0xC0, "rotor 12 = -2.0f ends at 110");
+    CHECK(b[111] == 0x23 && b[112] == 0x01 && b[113] == 0xC0 && b[114] == 0x7F, "vbat NaN bits at 111");
+    CHECK(b[115] == 2 && b[116] == 1, "cmd mode, arm at 115");
+    CHECK(b[159] == 1, "use_q at 159");
+    CHECK(b[191] == 0x3E && b[190] == 0x80, "throttle last");
+    uint32_t step = 0;
+    CHECK(link_unpack_fc_input(&step, &out, b, (size_t)n) == LINK_OK && step == 0x01020304u, "unpack");
+    uint32_t got;
+    memcpy(&got, &out.vbat_v, 4);
+    CHECK(got == nan_bits && memcmp(&in, &out, sizeof in) == 0, "every byte back, the NaN too");
+    CHECK(link_unpack_fc_input(&step, &out, b, (size_t)n - 1) == LINK_ERR_LENGTH, "short");
+    CHECK(link_unpack_fc_input(&step, &out, b, (size_t)n + 1) == LINK_ERR_LENGTH, "long");
+    CHECK(link_pack_fc_input(0, &in, b, 191) == LINK_ERR_SPACE, "no room");
+}
+
+TEST(fc_output_and_tlm_round_trip)
+{
+    fc_output_t o, u;
+    memset(&o, 0, sizeof o);
+    o.n_rotors = 12;
+    for (int i = 0; i < 12; i++) {
+        o.duty[i] = 0.1f * (float)i;
+        o.dshot_value[i] = (uint16_t)(48 + i);
+        o.pulse_us[i] = 1000.0f + (float)i;
+    }
+    uint8_t b[LINK_MAX_PAYLOAD];
+    int n = link_pack_fc_output(7, 12345, &o, b, sizeof b);
+    CHECK(n == 4 + 4 + 1 + 48 + 24 + 48, "12 rotors: %d", n);
+    CHECK(b[8] == 12 && b[57] == 48 && b[58] == 0, "n at 8, dshot[0] = 48 at 57");
+    memset(&u, 0, sizeof u);
+    u.tlm.vbat_v = 11.5f;
+    uint32_t step, cyc;
+    CHECK(link_unpack_fc_output(&step, &cyc, &u, b, (size_t)n) == LINK_OK && step == 7 && cyc == 12345, "unpack");
+    CHECK(u.n_rotors == 12 && memcmp(u.duty, o.duty, sizeof o.duty) == 0 && u.dshot_value[11] == 59 &&
+              u.pulse_us[11] == 1011.0f && u.tlm.vbat_v == 11.5f,
+          "ESC part back, telemetry untouched");
+    b[8] = 13;
+    CHECK(link_unpack_fc_output(&step, &cyc, &u, b, (size_t)n) == LINK_ERR_VALUE, "13 rotors refused");
+    o.n_rotors = 13;
+    CHECK(link_pack_fc_output(0, 0, &o, b, sizeof b) == LINK_ERR_VALUE, "13 rotors not packed");
+
+    fc_telemetry_t t, tu;
+    memset(&t, 0, sizeof t);
+    t.t_ms = 4000;
+    t.state = 2;
+    t.q_est[0] = 1.0f;
+    t.vbat_v = 12.25f;
+    t.n_rotors = 8;
+    t.phi_est_rad_s[7] = 700.0f;
+    t.n_events = 2;
+    t.events[1].kind = 3;
+    t.events[1].arg = 0xCAFE;
+    n = link_pack_fc_tlm(9, 0, &t, b, sizeof b);
+    CHECK(n == 5 + 20 + 4 * 43, "part 0: %d", n);
+    memset(&tu, 0, sizeof tu);
+    unsigned part = 9;
+    CHECK(link_unpack_fc_tlm(&step, &part, &tu, b, (size_t)n) == LINK_OK && part == 0 && step == 9 && tu.t_ms == 4000 &&
+              tu.state == 2 && tu.vbat_v == 12.25f && tu.n_rotors == 0,
+          "part 0 back, part 1's fields untouched");
+    n = link_pack_fc_tlm(9, 1, &t, b, sizeof b);
+    CHECK(n == 5 + 1 + 32 + 32 + 1 + 2 * 12, "part 1 (8 rotors, 2 events): %d", n);
+    CHECK(link_unpack_fc_tlm(&step, &part, &tu, b, (size_t)n) == LINK_OK && part == 1 && tu.n_rotors == 8 &&
+              tu.phi_est_rad_s[7] == 700.0f && tu.n_events == 2 && tu.events[1].arg == 0xCAFE && tu.t_ms == 4000,
+          "part 1 back");
+    b[5 + 1 + 64] = 5;  /* n_events */
+    CHECK(link_unpack_fc_tlm(&step, &part, &tu, b, (size_t)n) != LINK_OK, "5 events refused");
+    b[4] = 2;
+    CHECK(link_unpack_fc_tlm(&step, &part, &tu, b, (size_t)n) == LINK_ERR_VALUE, "part 2 refused");
+    CHECK(link_pack_fc_tlm(0, 2, &t, b, sizeof b) == LINK_ERR_ARG, "no part 2");
+    t.n_events = 5;
+    CHECK(link_pack_fc_tlm(0, 1, &t, b, sizeof b) == LINK_ERR_VALUE, "5 events not packed");
+}
+
+TEST(airframe_upload_messages)
+{
+    uint8_t b[LINK_MAX_PAYLOAD];
+    link_af_chunk_t c, cu;
+    memset(&c, 0, sizeof c);
+    c.offset = 400;
+    c.n = LINK_AF_CHUNK;
+    memset(c.bytes, 'x', sizeof c.bytes);
+    int n = link_pack_af_chunk(&c, b, sizeof b);
+    CHECK(n == 3 + 200 && b[0] == 0x90 && b[1] == 0x01 && b[2] == 200, "chunk layout %d", n);
+    CHECK(link_unpack_af_chunk(&cu, b, (size_t)n) == LINK_OK && cu.offset == 400 && cu.n == 200 && cu.bytes[199] == 'x',
+          "chunk back");
+    b[2] = 201;
+    CHECK(link_unpack_af_chunk(&cu, b, (size_t)n) == LINK_ERR_VALUE, "n 201 refused");
+    link_fc_start_t st = {1656, 0xBEEF, 0.001f}, su;
+    n = link_pack_fc_start(&st, b, sizeof b);
+    CHECK(n == 10 && link_unpack_fc_start(&su, b, 10) == LINK_OK && su.text_len == 1656 && su.text_crc == 0xBEEF &&
+              su.dt_s == 0.001f,
+          "start");
+    st.dt_s = 0.0f;
+    n = link_pack_fc_start(&st, b, sizeof b);
+    CHECK(link_unpack_fc_start(&su, b, (size_t)n) == LINK_ERR_VALUE, "dt 0 refused");
+    link_fc_ready_t r, ru;
+    memset(&r, 0, sizeof r);
+    r.rc = -101;
+    r.line = 12;
+    r.fc_ok = 1;
+    r.n_rotors = 8;
+    r.esc_rc = -4;
+    r.fc_bytes = 6556;
+    memset(r.msg, 'm', sizeof r.msg);  /* no NUL: comes back cut to a C string */
+    n = link_pack_fc_ready(&r, b, sizeof b);
+    CHECK(n == 16 + LINK_FC_MSG, "ready length %d", n);
+    CHECK(link_unpack_fc_ready(&ru, b, (size_t)n) == LINK_OK && ru.rc == -101 && ru.line == 12 && ru.n_rotors == 8 &&
+              ru.esc_rc == -4 && ru.fc_bytes == 6556 && strlen(ru.msg) == LINK_FC_MSG - 1,
+          "ready back");
+    b[9] = 13;
+    CHECK(link_unpack_fc_ready(&ru, b, (size_t)n) == LINK_ERR_VALUE, "13 rotors refused");
+}
+
 int main(void)
 {
     RUN(crc16_check_value);
@@ -506,5 +644,8 @@ int main(void)
     RUN(sensors_unpack_refuses_bad_input);
     RUN(actuators_layout_and_round_trip);
     RUN(small_messages_round_trip);
+    RUN(fc_input_layout_and_bits);
+    RUN(fc_output_and_tlm_round_trip);
+    RUN(airframe_upload_messages);
     TEST_MAIN_END();
 }

@@ -191,3 +191,9 @@ void hal_idle(void) {}
 uint32_t hal_last_fault_pc(void) { return 0; }
 
 int hal_fault_test(void) { return HAL_ERR_UNSUPPORTED; }
+
+void hal_ram_usage(uint32_t *static_bytes, uint32_t *stack_peak_bytes)
+{
+    if (static_bytes) *static_bytes = 0;
+    if (stack_peak_bytes) *stack_peak_bytes = 0;
+}

@@ -103,6 +103,10 @@ int hal_param_save(const void *buf, size_t len);            /* store a blob; sur
 void hal_watchdog_start(uint32_t timeout_ms); /* start the independent watchdog (cannot be stopped) */
 void hal_watchdog_kick(void);                 /* reload it */
 
+/* RAM in use: static data (.data/.bss/.noinit) and the deepest the stack has
+ * been since hal_init (painted there; 0 on the host). */
+void hal_ram_usage(uint32_t *static_bytes, uint32_t *stack_peak_bytes);
+
 void hal_led_set(unsigned led, bool on);      /* board LED led (0 = status) on or off */
 void hal_idle(void);                          /* sleep until the next interrupt (WFI); returns at once on the host */
 

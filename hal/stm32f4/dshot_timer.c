@@ -109,7 +109,8 @@ static void timer_capture_mode(stm32_dshot_t *d, unsigned k)
     DSHOT_WR(tim->CR1, 0u);
     for (unsigned s = 0; s < t->n_slots; s++) {
         if (t->slot_out[s] < 0) continue;
-        stm32_dshot_out_t *o = &d->out[t->slot_out[s]];
+        int oi = t->slot_out[s];
+        stm32_dshot_out_t *o = &d->out[oi];
         uint8_t ch = o->channel;
         DSHOT_WR(tim->CCER, tim->CCER & ~ccer_mask(ch));
         ccmr_set(tim, ch, (DSHOT_CAPTURE_FILTER << TIM_CCMR_ICF_Pos) | TIM_CCMR_CCS_TI);
@@ -118,7 +119,7 @@ static void timer_capture_mode(stm32_dshot_t *d, unsigned k)
         dma_stream_regs_t *st = &o->cap_dma->S[o->cap_stream];
         flags_clear(o->cap_dma, o->cap_stream);
         DSHOT_WR(st->PAR, addr_of(&tim->CCR[ch]));
-        DSHOT_WR(st->M0AR, addr_of(o->cap_buf));
+        DSHOT_WR(st->M0AR, addr_of(d->cap_buf[oi]));
         DSHOT_WR(st->NDTR, (uint32_t)HAL_DSHOT_MAX_EDGES);
         DSHOT_WR(st->FCR, 0u);                               /* direct mode */
         uint32_t cr = ((uint32_t)o->cap_chsel << DMA_SxCR_CHSEL_Pos) | DMA_SxCR_DIR_P2M | DMA_SxCR_MINC |
@@ -139,16 +140,18 @@ static void timer_collect(stm32_dshot_t *d, unsigned k)
     stm32_dshot_timer_t *t = &d->t[k];
     for (unsigned s = 0; s < t->n_slots; s++) {
         if (t->slot_out[s] < 0) continue;
-        stm32_dshot_out_t *o = &d->out[t->slot_out[s]];
+        int oi = t->slot_out[s];
+        stm32_dshot_out_t *o = &d->out[oi];
         DSHOT_WR(t->tim->DIER, t->tim->DIER & ~TIM_DIER_CCDE(o->channel));
         stream_off(o->cap_dma, o->cap_stream);
         uint32_t left = o->cap_dma->S[o->cap_stream].NDTR;
         uint32_t n = left > HAL_DSHOT_MAX_EDGES ? 0u : HAL_DSHOT_MAX_EDGES - left;
-        memcpy(o->last.edge_ticks, o->cap_buf, sizeof o->cap_buf);
-        o->last.n_edges = (uint8_t)n;
-        o->last.bit_ticks = t->timing.reply_bit_ticks;
-        o->last.seq = ++d->captures;
-        o->fresh = true;
+        hal_dshot_edges_t *e = &d->last[oi];
+        memcpy(e->edge_ticks, d->cap_buf[oi], sizeof e->edge_ticks);
+        e->n_edges = (uint8_t)n;
+        e->bit_ticks = t->timing.reply_bit_ticks;
+        e->seq = ++d->captures;
+        d->fresh[oi] = true;
     }
 }
 
@@ -164,13 +167,13 @@ static void timer_send(stm32_dshot_t *d, unsigned k)
             for (unsigned r = 0; r < DSHOT_DMA_LEN; r++) rows[r * t->n_slots + s] = 0;
         }
     }
-    for (unsigned j = 0; j < n_words; j++) t->buf[j] = rows[j];  /* word transfers (32-bit CCRs) */
+    for (unsigned j = 0; j < n_words; j++) d->buf[k][j] = rows[j];  /* word transfers (32-bit CCRs) */
 
     dma_stream_regs_t *st = &t->dma->S[t->stream];
     DSHOT_WR(t->tim->DIER, t->tim->DIER & ~TIM_DIER_UDE);
     flags_clear(t->dma, t->stream);
     DSHOT_WR(st->PAR, addr_of(&t->tim->DMAR));
-    DSHOT_WR(st->M0AR, addr_of(t->buf));
+    DSHOT_WR(st->M0AR, addr_of(d->buf[k]));
     DSHOT_WR(st->NDTR, (uint32_t)n_words);
     DSHOT_WR(st->FCR, 0u);
     uint32_t cr = ((uint32_t)t->chsel << DMA_SxCR_CHSEL_Pos) | DMA_SxCR_DIR_M2P | DMA_SxCR_MINC |
@@ -198,7 +201,17 @@ static bool same_stream(const dma_regs_t *a, uint8_t sa, const dma_regs_t *b, ui
     return a == b && sa == sb;
 }
 
-static int check_streams(const stm32_dshot_t *d)
+/* A configuration being checked: the layout of stm32_dshot_t without its buffers. */
+typedef struct {
+    hal_esc_protocol_t proto;
+    bool bidir;
+    uint32_t rate_hz;
+    uint8_t n, n_timers;
+    stm32_dshot_timer_t t[DSHOT_MAX_TIMERS];
+    stm32_dshot_out_t out[HAL_ESC_MAX];
+} dshot_plan_t;
+
+static int check_streams(const dshot_plan_t *d)
 {
     for (unsigned a = 0; a < d->n_timers; a++)
         for (unsigned b = a + 1; b < d->n_timers; b++)
@@ -224,7 +237,7 @@ int stm32_dshot_config(stm32_dshot_t *d, const stm32_dshot_hw_t *hw, unsigned n,
     if (max_rate == 0) return HAL_ERR_ARG;
     if (rate_hz < DSHOT_MIN_RATE_HZ || rate_hz > max_rate) return HAL_ERR_ARG;
 
-    stm32_dshot_t c;  /* built aside: a refused configuration touches no register */
+    dshot_plan_t c;  /* built aside: a refused configuration touches no register */
     memset(&c, 0, sizeof c);
     c.proto = proto;
     c.bidir = bidir;
@@ -284,7 +297,14 @@ int stm32_dshot_config(stm32_dshot_t *d, const stm32_dshot_hw_t *hw, unsigned n,
     if (rc != HAL_OK) return rc;
 
     stm32_dshot_stop(d);
-    *d = c;
+    memset(d, 0, sizeof *d);
+    d->proto = c.proto;
+    d->bidir = c.bidir;
+    d->rate_hz = c.rate_hz;
+    d->n = c.n;
+    d->n_timers = c.n_timers;
+    memcpy(d->t, c.t, sizeof c.t);
+    memcpy(d->out, c.out, sizeof c.out);
     for (unsigned k = 0; k < d->n_timers; k++) {
         stm32_dshot_timer_t *t = &d->t[k];
         tim_regs_t *tim = t->tim;
@@ -346,9 +366,9 @@ int stm32_dshot_read_edges(stm32_dshot_t *d, unsigned i, hal_dshot_edges_t *out)
 {
     if (!d || d->magic != DSHOT_MAGIC || !out || i >= d->n) return HAL_ERR_ARG;
     if (!d->bidir) return HAL_ERR_UNSUPPORTED;
-    if (!d->out[i].fresh) return HAL_ERR_NODATA;
-    *out = d->out[i].last;
-    d->out[i].fresh = false;
+    if (!d->fresh[i]) return HAL_ERR_NODATA;
+    *out = d->last[i];
+    d->fresh[i] = false;
     return HAL_OK;
 }
 

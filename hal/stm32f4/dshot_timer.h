@@ -75,7 +75,6 @@ typedef struct {
     int8_t slot_out[DSHOT_MAX_SLOTS]; /* output index of each slot, -1 = not a motor (sends 0) */
     dshot_timing_t timing;
     volatile uint8_t phase;           /* stm32_dshot_phase_t; the DMA interrupt moves SENDING -> CAPTURING */
-    uint32_t buf[DSHOT_DMA_LEN * DSHOT_MAX_SLOTS]; /* interleaved compare values, one row per bit */
 } stm32_dshot_timer_t;
 
 typedef struct {
@@ -84,9 +83,6 @@ typedef struct {
     dma_regs_t *cap_dma;
     uint8_t cap_stream, cap_chsel;
     uint16_t frame;                   /* frame sent on every write until replaced */
-    uint16_t cap_buf[HAL_DSHOT_MAX_EDGES]; /* capture DMA target */
-    hal_dshot_edges_t last;           /* the last finished capture */
-    bool fresh;                       /* last not read yet */
 } stm32_dshot_out_t;
 
 typedef struct {
@@ -98,6 +94,11 @@ typedef struct {
     uint32_t captures;                /* captures finished (hal_dshot_edges_t.seq) */
     stm32_dshot_timer_t t[DSHOT_MAX_TIMERS];
     stm32_dshot_out_t out[HAL_ESC_MAX];
+    /* the DMA buffers (apart, so that a configuration can be checked in a small copy) */
+    uint32_t buf[DSHOT_MAX_TIMERS][DSHOT_DMA_LEN * DSHOT_MAX_SLOTS]; /* per timer: interleaved compare values */
+    uint16_t cap_buf[HAL_ESC_MAX][HAL_DSHOT_MAX_EDGES];              /* per output: capture DMA target */
+    hal_dshot_edges_t last[HAL_ESC_MAX];                             /* the last finished capture */
+    bool fresh[HAL_ESC_MAX];                                         /* last not read yet */
 } stm32_dshot_t;
 
 /* Highest frame rate of proto (with the reply window when bidir). 0 for a non-DShot proto. */

@@ -20,17 +20,18 @@ FW_HAVE_QEMU := $(shell command -v qemu-system-arm 2>/dev/null)
 
 FW_CPU_M4F := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
 FW_CPU_M3  := -mcpu=cortex-m3 -mthumb -mfloat-abi=soft
+FW_OPT     ?= -Os   # size first (64 KB budget); make FW_OPT=-O2 trades ~13 KB for ~10 % fewer fc_step instructions
 
 # Same warnings and float rules as the host build; size-optimised; every
 # function and object in its own section so --gc-sections drops what is unused.
-FW_CFLAGS  := -std=c11 $(WARN) -ffp-contract=off -fno-math-errno -Os -g3 \
+FW_CFLAGS  := -std=c11 $(WARN) -ffp-contract=off -fno-math-errno $(FW_OPT) -g3 \
               -ffunction-sections -fdata-sections -fno-common -fno-strict-aliasing \
               -fstack-usage -I.
 # No crt0, newlib-nano for memcpy/memset only, no heap (nothing calls malloc;
 # the link fails if something pulls in _sbrk).
 FW_LDFLAGS := -nostartfiles --specs=nano.specs -Wl,--gc-sections -Llinker \
               -Wl,--no-warn-rwx-segments -Wl,--print-memory-usage
-FW_LIBS    := -Wl,--start-group -lc -lgcc -Wl,--end-group
+FW_LIBS    := -Wl,--start-group -lc -lm -lgcc -Wl,--end-group
 
 FW_SRC := $(wildcard hal/stm32f4/*.c) $(wildcard firmware/*.c) $(wildcard model/*.c mixer/*.c)
 

@@ -119,9 +119,31 @@ static void nvic_enable(uint8_t irq, uint8_t prio)
 
 /* ---- hal.h ---- */
 
+/* ---- RAM use: the stack below hal_init's caller is painted, the peak read back ---- */
+
+extern uint32_t _end_of_ram_use[], _estack[];
+#define STACK_PAINT 0x5AC3A55Au
+#define RAM_ORIGIN 0x20000000u
+
+static void stack_paint(void)
+{
+    uint32_t sp;
+    __asm__ volatile("mov %0, sp" : "=r"(sp));
+    for (volatile uint32_t *w = _end_of_ram_use; (uint32_t)(uintptr_t)w + 128u < sp; w++) *w = STACK_PAINT;
+}
+
+void hal_ram_usage(uint32_t *static_bytes, uint32_t *stack_peak_bytes)
+{
+    const volatile uint32_t *w = _end_of_ram_use;
+    while (w < _estack && *w == STACK_PAINT) w++;
+    if (static_bytes) *static_bytes = (uint32_t)(uintptr_t)_end_of_ram_use - RAM_ORIGIN;
+    if (stack_peak_bytes) *stack_peak_bytes = (uint32_t)((uintptr_t)_estack - (uintptr_t)w);
+}
+
 int hal_init(void)
 {
     const board_cfg_t *cfg = &board_cfg;
+    stack_paint();
     memset(&g_hal, 0, sizeof g_hal);
 
     g_hal.clock = stm32_clock_init(RCC_P, FLASH_P, PWR_P, &cfg->clock);

@@ -7,8 +7,8 @@
 
 #include "hal/stm32f4/regs.h"
 
-#define UART_RX_BYTES 1024u   /* power of two; 4 max-size link frames */
-#define UART_TX_BYTES 1024u
+#define UART_RX_BYTES 512u    /* power of two; 2 max-size link frames */
+#define UART_TX_BYTES 512u
 _Static_assert((UART_RX_BYTES & (UART_RX_BYTES - 1u)) == 0, "ring size must be a power of two");
 _Static_assert((UART_TX_BYTES & (UART_TX_BYTES - 1u)) == 0, "ring size must be a power of two");
 

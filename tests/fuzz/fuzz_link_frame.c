@@ -14,8 +14,52 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
+/* The PIL flight unpackers: whatever unpacks packs back to the same bytes (FC_READY's
+ * message is cut to a C string, so its last byte is not compared). */
+static void check_repack_fc(const uint8_t *p, size_t len)
+{
+    uint8_t b[LINK_MAX_PAYLOAD];
+    int n;
+    uint32_t step, cyc;
+    unsigned part;
+    fc_input_t in;
+    fc_output_t o;
+    link_af_chunk_t ch;
+    link_fc_start_t st;
+    link_fc_ready_t rd;
+    if (link_unpack_fc_input(&step, &in, p, len) == LINK_OK) {
+        n = link_pack_fc_input(step, &in, b, sizeof b);
+        if (n != (int)len || memcmp(b, p, len) != 0) abort();
+    }
+    memset(&o, 0, sizeof o);
+    if (link_unpack_fc_output(&step, &cyc, &o, p, len) == LINK_OK) {
+        if (o.n_rotors < 0 || o.n_rotors > AR_MAX_ROTORS) abort();
+        n = link_pack_fc_output(step, cyc, &o, b, sizeof b);
+        if (n != (int)len || memcmp(b, p, len) != 0) abort();
+    }
+    if (link_unpack_fc_tlm(&step, &part, &o.tlm, p, len) == LINK_OK) {
+        if (part > 1 || o.tlm.n_events > TLM_EVENTS_PER_STEP || o.tlm.n_rotors > AR_MAX_ROTORS) abort();
+        n = link_pack_fc_tlm(step, part, &o.tlm, b, sizeof b);
+        if (n != (int)len || memcmp(b, p, len) != 0) abort();
+    }
+    if (link_unpack_af_chunk(&ch, p, len) == LINK_OK) {
+        n = link_pack_af_chunk(&ch, b, sizeof b);
+        if (n != (int)len || memcmp(b, p, len) != 0) abort();
+    }
+    if (link_unpack_fc_start(&st, p, len) == LINK_OK) {
+        if (!(st.dt_s > 0.0f)) abort();
+        n = link_pack_fc_start(&st, b, sizeof b);
+        if (n != (int)len || memcmp(b, p, len) != 0) abort();
+    }
+    if (link_unpack_fc_ready(&rd, p, len) == LINK_OK) {
+        n = link_pack_fc_ready(&rd, b, sizeof b);
+        if (n != (int)len || memcmp(b, p, len - 1) != 0 || strlen(rd.msg) >= LINK_FC_MSG) abort();
+    }
+}
+
 static void check_repack(const link_frame_t *f)
 {
+    check_repack_fc(f->payload, f->len);
     uint8_t b[LINK_MAX_PAYLOAD];
     int n = -1;
     link_sensors_t s;
@@ -67,6 +111,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     const link_stats_t *s = &d.stats;
     if (s->bytes != size) abort();
     if (s->frames_ok + s->bad_crc + s->bad_length + s->bad_type > zeros) abort();
+
+    /* the input itself as a payload of each flight message */
+    check_repack_fc(data, size > LINK_MAX_PAYLOAD ? LINK_MAX_PAYLOAD : size);
 
     /* the input as a payload must survive the round trip */
     size_t len = size > LINK_MAX_PAYLOAD ? LINK_MAX_PAYLOAD : size;

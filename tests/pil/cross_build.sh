@@ -36,7 +36,10 @@ for b in omnibusf4 netduinoplus2 netduino2; do
     echo "# $b: flash $flash B, RAM $ram B (static; stack not included)"
     check "$b: flash $flash B <= 65536" [ "$flash" -le 65536 ]
     check "$b: static RAM $ram B <= 16384" [ "$ram" -le 16384 ]
-    check "$b: .bin size matches the flash image ($binsize B)" [ "$binsize" -eq "$flash" ]
+    # the .bin also holds the padding before an aligned .text (newlib's string routines ask 64 B)
+    pad=$((binsize - flash))
+    check "$b: .bin is the flash image ($binsize B = text + data + $pad B alignment padding)" [ "$pad" -ge 0 -a "$pad" -lt 64 ]
+    check "$b: .bin $binsize B <= 65536" [ "$binsize" -le 65536 ]
 
     heap=$(arm-none-eabi-nm "$elf" | grep -cE ' (malloc|_malloc_r|_sbrk|_sbrk_r|free)$')
     check "$b: no heap linked" [ "$heap" -eq 0 ]

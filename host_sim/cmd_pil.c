@@ -1,0 +1,633 @@
+/* host_sim/cmd_pil.c - `anyrotor pil`: processor-in-the-loop. The same plant,
+ * sensors and scenario as `anyrotor fly` (host_sim/sitl.c, scenarios.c), with
+ * fc_step run by the real firmware image on an emulated Cortex-M (QEMU
+ * netduinoplus2: M4F, or netduino2: M3, soft float) over the link protocol of
+ * firmware/link_frame.h.
+ *
+ * Start-up: QEMU boots build/<board>/anyrotor.elf; the link is ARM semihosting
+ * on two FIFOs in a temporary directory (default, ~10^4 exchanges/s) or
+ * USART1 on a Unix socket (~10^2/s, --link usart). After the target's HELLO
+ * the airframe file's text goes over in AIRFRAME chunks and FC_START: the
+ * target parses it with the one parser (model/airframe.c) and runs fc_init.
+ * Each control period sitl_step hands fc_step's input to pil_step (the
+ * sitl_t.fc_step_fn seam), which sends it as FC_INPUT and returns what comes
+ * back (FC_OUTPUT + FC_TLM) as the period's output; the plant then flies on
+ * the target's ESC commands. The host also runs its own fc_step on the same
+ * input (the shadow: what SITL would have commanded) and compares the two bit
+ * for bit every period; the shadow also keeps the host's fc_t (which the
+ * scenarios read, e.g. after a rotor is declared failed) in step. With
+ * --icount N QEMU counts instructions (2^N ns each) and the target's SysTick
+ * cycles of fc_step become instruction counts. stdout: the same summary as
+ * fly plus the PIL lines; --csv/--svg as fly. */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "firmware/link_frame.h"
+#include "host_sim/airframe_file.h"
+#include "host_sim/cli.h"
+#include "host_sim/commands.h"
+#include "host_sim/fly_plot.h"
+#include "host_sim/scenarios.h"
+
+#define PIL_REPLY_TIMEOUT_MS 5000
+#define PIL_BOOT_TIMEOUT_MS 10000
+
+typedef struct {
+    /* QEMU and the link */
+    pid_t qemu_pgid;
+    int wfd, rfd;                       /* host -> target, target -> host */
+    char dir[64], sock[128], fifo_in[128], fifo_out[128];
+    link_decoder_t dec;
+    uint16_t tx_seq;
+    uint8_t rbuf[8192];
+    size_t rhave, rpos;
+    /* the flight */
+    sitl_t *sim;
+    uint32_t step;
+    int failed;                         /* link lost: the run is void */
+    char why[160];
+    long periods, esc_diff, tlm_diff, first_diff;
+    uint64_t cycles_sum;
+    uint32_t cycles_min, cycles_max;
+    double t_wall0;
+} pil_t;
+
+static double wall_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ---- QEMU ---- */
+
+static int pil_start(pil_t *p, const char *machine, const char *elf, int semihost, int icount,
+                     const char *log_path, int timeout_s)
+{
+    strcpy(p->dir, "/tmp/anyrotor-pil-XXXXXX");
+    if (!mkdtemp(p->dir)) return -1;
+    int srv = -1;
+    char chardev[200];
+    if (semihost) {
+        snprintf(p->fifo_in, sizeof p->fifo_in, "%s/link.h2t", p->dir);   /* names from the netduino board files */
+        snprintf(p->fifo_out, sizeof p->fifo_out, "%s/link.t2h", p->dir);
+        if (mkfifo(p->fifo_in, 0600) || mkfifo(p->fifo_out, 0600)) return -1;
+        p->wfd = open(p->fifo_in, O_RDWR);   /* read-write: neither side's open waits for the other */
+        p->rfd = open(p->fifo_out, O_RDWR);
+        if (p->wfd < 0 || p->rfd < 0) return -1;
+    } else {
+        snprintf(p->sock, sizeof p->sock, "%s/link.sock", p->dir);
+        srv = socket(AF_UNIX, SOCK_STREAM, 0);
+        struct sockaddr_un a;
+        memset(&a, 0, sizeof a);
+        a.sun_family = AF_UNIX;
+        memcpy(a.sun_path, p->sock, strlen(p->sock) + 1);
+        if (srv < 0 || bind(srv, (struct sockaddr *)&a, sizeof a) || listen(srv, 1)) return -1;
+        snprintf(chardev, sizeof chardev, "socket,id=link,path=%s", p->sock);
+    }
+    char elf_abs[4096], log_abs[4096], tmo[16], ic[32];
+    if (!realpath(elf, elf_abs)) {
+        fprintf(stderr, "anyrotor pil: %s: %s (build it with make firmware BOARD=%s)\n", elf, strerror(errno), machine);
+        return -1;
+    }
+    snprintf(tmo, sizeof tmo, "%d", timeout_s);
+    snprintf(ic, sizeof ic, "shift=%d", icount);
+    const char *argv[32];
+    int k = 0;
+    argv[k++] = "timeout";
+    argv[k++] = "-s";
+    argv[k++] = "KILL";
+    argv[k++] = tmo;
+    argv[k++] = "qemu-system-arm";
+    argv[k++] = "-M";
+    argv[k++] = machine;
+    argv[k++] = "-nographic";
+    argv[k++] = "-monitor";
+    argv[k++] = "none";
+    if (semihost) {
+        argv[k++] = "-semihosting-config";
+        argv[k++] = "enable=on,target=native";
+        argv[k++] = "-serial";
+        argv[k++] = "null";
+    } else {
+        argv[k++] = "-chardev";
+        argv[k++] = chardev;
+        argv[k++] = "-serial";
+        argv[k++] = "chardev:link";
+    }
+    argv[k++] = "-kernel";
+    argv[k++] = elf_abs;
+    if (icount >= 0) {
+        argv[k++] = "-icount";
+        argv[k++] = ic;
+    }
+    argv[k] = NULL;
+    int lf = open(log_path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (lf < 0 || !realpath(log_path, log_abs)) log_abs[0] = 0;
+    pid_t pid = fork();
+    if (pid < 0) return -1;
+    if (pid == 0) {
+        setpgid(0, 0);
+        if (lf >= 0) {
+            dup2(lf, 1);
+            dup2(lf, 2);
+        }
+        int nul = open("/dev/null", O_RDONLY);
+        if (nul >= 0) dup2(nul, 0);
+        if (srv >= 0) close(srv);
+        if (semihost) {
+            close(p->wfd);
+            close(p->rfd);
+            if (chdir(p->dir)) _exit(126);  /* the target opens link.h2t / link.t2h relative to here */
+        }
+        execvp(argv[0], (char *const *)argv);
+        _exit(127);
+    }
+    if (lf >= 0) close(lf);
+    setpgid(pid, pid);
+    p->qemu_pgid = pid;
+    if (semihost) return 0;
+    struct pollfd pf = {srv, POLLIN, 0};
+    if (poll(&pf, 1, PIL_BOOT_TIMEOUT_MS) != 1) {
+        close(srv);
+        fprintf(stderr, "anyrotor pil: QEMU did not connect its USART (see %s)\n", log_abs);
+        return -1;
+    }
+    p->wfd = p->rfd = accept(srv, NULL, NULL);
+    close(srv);
+    return p->wfd < 0 ? -1 : 0;
+}
+
+static void pil_stop(pil_t *p)
+{
+    /* closing the FIFOs ends a semihosting read the target may be blocked in */
+    if (p->rfd >= 0 && p->rfd != p->wfd) close(p->rfd);
+    if (p->wfd >= 0) close(p->wfd);
+    p->wfd = p->rfd = -1;
+    if (p->qemu_pgid > 0) {
+        kill(-p->qemu_pgid, SIGTERM);
+        for (int i = 0; i < 40 && p->qemu_pgid > 0; i++) {
+            if (waitpid(p->qemu_pgid, NULL, WNOHANG) == p->qemu_pgid) p->qemu_pgid = 0;
+            else usleep(50000);
+        }
+        if (p->qemu_pgid > 0) {
+            kill(-p->qemu_pgid, SIGKILL);
+            waitpid(p->qemu_pgid, NULL, 0);
+            p->qemu_pgid = 0;
+        }
+    }
+    if (p->sock[0]) unlink(p->sock);
+    if (p->fifo_in[0]) unlink(p->fifo_in);
+    if (p->fifo_out[0]) unlink(p->fifo_out);
+    if (p->dir[0]) rmdir(p->dir);
+}
+
+/* ---- frames ---- */
+
+static int send_frame(pil_t *p, uint8_t type, const uint8_t *payload, int len)
+{
+    if (len < 0) return -1;
+    uint8_t wire[LINK_MAX_WIRE];
+    size_t n = link_frame_encode(wire, sizeof wire, type, p->tx_seq++, payload, (size_t)len);
+    const uint8_t *q = wire;
+    while (n) {
+        ssize_t w = write(p->wfd, q, n);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) return -1;
+        q += w;
+        n -= (size_t)w;
+    }
+    return 0;
+}
+
+typedef struct {
+    uint8_t type, len;
+    uint8_t payload[LINK_MAX_PAYLOAD];
+} frame_t;
+
+/* Next frame of type want (0: any; LOG frames are shown, others dropped) within timeout_ms. */
+static int wait_frame(pil_t *p, uint8_t want, int timeout_ms, frame_t *out)
+{
+    double deadline = wall_s() + timeout_ms / 1000.0;
+    for (;;) {
+        while (p->rpos < p->rhave) {
+            link_frame_t f;
+            if (!link_decoder_feed(&p->dec, p->rbuf[p->rpos++], &f)) continue;
+            if (f.type == LINK_MSG_LOG) fprintf(stderr, "pil: target: %.*s\n", f.len, (const char *)f.payload);
+            if (f.type == LINK_MSG_FAULT) {
+                link_fault_t ft;
+                if (link_unpack_fault(&ft, f.payload, f.len) == LINK_OK)
+                    snprintf(p->why, sizeof p->why, "the target took a HardFault at pc 0x%08x", ft.pc);
+                return -1;
+            }
+            if (want != 0 && f.type != want) continue;
+            out->type = f.type;
+            out->len = f.len;
+            memcpy(out->payload, f.payload, f.len);
+            return 0;
+        }
+        int left = (int)((deadline - wall_s()) * 1000.0);
+        if (left <= 0) return -1;
+        struct pollfd pf = {p->rfd, POLLIN, 0};
+        int r = poll(&pf, 1, left);
+        if (r < 0 && errno == EINTR) continue;
+        if (r <= 0) return -1;
+        ssize_t n = read(p->rfd, p->rbuf, sizeof p->rbuf);
+        if (n <= 0) return -1;
+        p->rhave = (size_t)n;
+        p->rpos = 0;
+    }
+}
+
+/* Airframe text in chunks, then FC_START; the target's verdict. */
+static int send_airframe(pil_t *p, const char *text, size_t len, float dt_s, link_fc_ready_t *ready)
+{
+    uint8_t pl[LINK_MAX_PAYLOAD];
+    for (size_t off = 0; off < len; off += LINK_AF_CHUNK) {
+        link_af_chunk_t c;
+        c.offset = (uint16_t)off;
+        c.n = (uint8_t)(len - off < LINK_AF_CHUNK ? len - off : LINK_AF_CHUNK);
+        memcpy(c.bytes, text + off, c.n);
+        if (send_frame(p, LINK_MSG_AIRFRAME, pl, link_pack_af_chunk(&c, pl, sizeof pl))) return -1;
+    }
+    link_fc_start_t st = {(uint32_t)len, link_crc16(0xFFFF, (const uint8_t *)text, len), dt_s};
+    if (send_frame(p, LINK_MSG_FC_START, pl, link_pack_fc_start(&st, pl, sizeof pl))) return -1;
+    frame_t f;
+    if (wait_frame(p, LINK_MSG_FC_READY, PIL_REPLY_TIMEOUT_MS, &f)) return -1;
+    return link_unpack_fc_ready(ready, f.payload, f.len) == LINK_OK ? 0 : -1;
+}
+
+/* ---- the seam: one period's fc_step on the target ---- */
+
+static int esc_equal(const fc_output_t *a, const fc_output_t *b)
+{
+    if (a->n_rotors != b->n_rotors) return 0;
+    size_t n = (size_t)a->n_rotors;
+    return memcmp(a->duty, b->duty, n * sizeof a->duty[0]) == 0 &&
+           memcmp(a->dshot_value, b->dshot_value, n * sizeof a->dshot_value[0]) == 0 &&
+           memcmp(a->pulse_us, b->pulse_us, n * sizeof a->pulse_us[0]) == 0;
+}
+
+/* Every telemetry field the link carries, compared as bytes through the packer itself. */
+static int tlm_equal(const fc_telemetry_t *a, const fc_telemetry_t *b)
+{
+    for (unsigned part = 0; part < 2; part++) {
+        uint8_t x[LINK_MAX_PAYLOAD], y[LINK_MAX_PAYLOAD];
+        int nx = link_pack_fc_tlm(0, part, a, x, sizeof x), ny = link_pack_fc_tlm(0, part, b, y, sizeof y);
+        if (nx != ny || nx < 0 || memcmp(x, y, (size_t)nx) != 0) return 0;
+    }
+    return 1;
+}
+
+static void pil_step(void *ctx, const fc_input_t *in, fc_output_t *out)
+{
+    pil_t *p = ctx;
+    fc_output_t shadow;
+    memset(&shadow, 0, sizeof shadow);
+    fc_step(&p->sim->fc, in, &shadow);    /* SITL's answer; keeps the host's fc_t in step */
+    if (p->failed) {
+        memset(out, 0, sizeof *out);      /* void run: motors off until it ends */
+        out->n_rotors = shadow.n_rotors;
+        out->tlm = shadow.tlm;
+        return;
+    }
+    uint8_t pl[LINK_MAX_PAYLOAD];
+    uint32_t step = p->step++;
+    fc_output_t got;
+    memset(&got, 0, sizeof got);
+    frame_t f;
+    uint32_t k, cycles = 0, seen = 0;
+    if (send_frame(p, LINK_MSG_FC_INPUT, pl, link_pack_fc_input(step, in, pl, sizeof pl))) goto lost;
+    while (seen != 7u) {
+        if (wait_frame(p, 0, PIL_REPLY_TIMEOUT_MS, &f)) goto lost;
+        if (f.type == LINK_MSG_FC_OUTPUT) {
+            if (link_unpack_fc_output(&k, &cycles, &got, f.payload, f.len) || k != step) goto bad;
+            seen |= 1u;
+        } else if (f.type == LINK_MSG_FC_TLM) {
+            unsigned part;
+            if (link_unpack_fc_tlm(&k, &part, &got.tlm, f.payload, f.len) || k != step) goto bad;
+            seen |= 2u << part;
+        } else if (f.type == LINK_MSG_FC_READY) {
+            snprintf(p->why, sizeof p->why, "the target has no airframe (it rebooted?)");
+            goto lost;
+        }
+    }
+    p->periods++;
+    p->cycles_sum += cycles;
+    if (cycles < p->cycles_min) p->cycles_min = cycles;
+    if (cycles > p->cycles_max) p->cycles_max = cycles;
+    int esc_ok = esc_equal(&got, &shadow), tlm_ok = tlm_equal(&got.tlm, &shadow.tlm);
+    if (!esc_ok) p->esc_diff++;
+    if (!tlm_ok) p->tlm_diff++;
+    if ((!esc_ok || !tlm_ok) && p->first_diff < 0) p->first_diff = (long)step;
+    *out = got;
+    return;
+bad:
+    snprintf(p->why, sizeof p->why, "a bad or out-of-order reply at period %u", step);
+lost:
+    if (!p->why[0]) snprintf(p->why, sizeof p->why, "no reply from the target for period %u", step);
+    p->failed = 1;
+    memset(out, 0, sizeof *out);
+    out->n_rotors = shadow.n_rotors;
+    out->tlm = shadow.tlm;
+}
+
+/* ---- the command ---- */
+
+static void help(void)
+{
+    printf("usage: anyrotor pil --airframe F --scenario NAME [--board B] [--duration S] [--seed N]\n"
+           "                    [--csv F] [--svg F] [--rate HZ] [--noise on|off] [--extras LIST]\n"
+           "                    [--substeps N] [--elf F] [--link semihost|usart] [--icount N]\n"
+           "                    [--qemu-log F] [--timeout S]\n"
+           "  the options of `anyrotor fly` (same plant, sensors, scenario, log, figure), and:\n"
+           "  --board B       netduinoplus2 (Cortex-M4F, default) or netduino2 (Cortex-M3)\n"
+           "  --elf F         firmware image (default build/<board>/anyrotor.elf: make firmware BOARD=<board>)\n"
+           "  --link L        semihost (default: FIFOs, fast) or usart (QEMU's USART1, ~100 periods/s)\n"
+           "  --icount N      QEMU counts instructions, 2^N ns each: fc_step's cost in instructions\n"
+           "  --qemu-log F    QEMU's output (default /dev/null)\n"
+           "  --timeout S     wall-clock limit for QEMU (default 600)\n");
+}
+
+static int parse_u64(const char *s, uint64_t *out)
+{
+    char *end;
+    errno = 0;
+    if (!s || !*s || *s == '-') return -1;
+    unsigned long long v = strtoull(s, &end, 10);
+    if (errno || *end) return -1;
+    *out = (uint64_t)v;
+    return 0;
+}
+
+static char *read_text(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    char *buf = malloc(AIRFRAME_FILE_MAX + 1);
+    size_t n = buf ? fread(buf, 1, AIRFRAME_FILE_MAX + 1, f) : 0;
+    fclose(f);
+    if (!buf || n > AIRFRAME_FILE_MAX) {
+        free(buf);
+        return NULL;
+    }
+    *len = n;
+    return buf;
+}
+
+static void print_summary(const scen_result_t *res, const sitl_t *sim, const airframe_t *af, const scenario_t *sc,
+                          const char *board)
+{
+    const sitl_cfg_t *cfg = &sim->cfg;
+    printf("pil %s %s on %s: %.6g s, seed %llu, control %.0f Hz, plant %d RK4 step(s) per period, noise %s\n",
+           af->name, sc->name, board, res->duration_s, (unsigned long long)cfg->seed, 1.0 / cfg->dt_s,
+           cfg->substeps, cfg->sensors.pos_noise_m > 0 ? "on" : "off");
+    printf("  position error vs reference  rms %.4f m  max %.4f m   (from t = %.0f s)\n", res->pos_rms_m,
+           res->pos_max_m, SCEN_T0);
+    printf("  attitude error vs wanted     rms %.3f deg  max %.3f deg\n", res->att_rms_deg, res->att_max_deg);
+    printf("  saturated                    %.2f %% of the time\n", 100.0 * res->sat_share);
+    printf("  energy drawn                 %.1f J\n", res->energy_j);
+    for (int i = 0; i < res->n_items; i++)
+        printf("  %-28s %.4g %s\n", res->items[i].name, res->items[i].value, res->items[i].unit);
+    printf("  events:\n");
+    for (int i = 0; i < res->n_events; i++) {
+        const scen_event_t *e = &res->events[i];
+        if (e->kind == TLM_EV_STATE)
+            printf("    t = %7.3f s  %s -> %s (%s)\n", e->t_s, fs_state_name(e->from), fs_state_name(e->to),
+                   fs_reason_name(e->reason));
+        else if (e->kind == TLM_EV_ARM_REFUSED)
+            printf("    t = %7.3f s  arm %s\n", e->t_s, fs_reason_name(e->reason));
+        else if (e->kind == TLM_EV_ROTOR_FAILED)
+            printf("    t = %7.3f s  rotor %u declared failed, re-allocated without it\n", e->t_s, e->arg + 1);
+        else
+            printf("    t = %7.3f s  sensor fault bits 0x%x\n", e->t_s, e->arg);
+    }
+    printf("  final state                  %s%s\n", fs_state_name(res->final_state), res->crashed ? " (crashed)" : "");
+}
+
+int cmd_pil(int argc, char **argv)
+{
+    cli_opt_t opt[] = {{"--airframe", 1, NULL}, {"--scenario", 1, NULL}, {"--duration", 1, NULL},
+                       {"--seed", 1, NULL},     {"--csv", 1, NULL},      {"--svg", 1, NULL},
+                       {"--rate", 1, NULL},     {"--noise", 1, NULL},    {"--extras", 1, NULL},
+                       {"--substeps", 1, NULL}, {"--board", 1, NULL},    {"--elf", 1, NULL},
+                       {"--link", 1, NULL},     {"--icount", 1, NULL},   {"--qemu-log", 1, NULL},
+                       {"--timeout", 1, NULL},  {"--help", 0, NULL}};
+    const size_t n_opt = sizeof opt / sizeof opt[0];
+    if (cli_parse("pil", argc, argv, opt, n_opt)) return 2;
+    if (cli_get(opt, n_opt, "--help")) { help(); return 0; }
+    const char *af_path = cli_get(opt, n_opt, "--airframe"), *sc_name = cli_get(opt, n_opt, "--scenario");
+    if (!af_path || !sc_name) {
+        fprintf(stderr, "anyrotor pil: --airframe and --scenario are required (anyrotor fly --list lists scenarios)\n");
+        return 2;
+    }
+    const scenario_t *sc = scenario_find(sc_name);
+    if (!sc) { fprintf(stderr, "anyrotor pil: unknown scenario '%s' (anyrotor fly --list)\n", sc_name); return 2; }
+    const char *board = cli_get(opt, n_opt, "--board");
+    if (!board) board = "netduinoplus2";
+    if (strcmp(board, "netduinoplus2") && strcmp(board, "netduino2")) {
+        fprintf(stderr, "anyrotor pil: --board must be netduinoplus2 or netduino2 (the boards QEMU models)\n");
+        return 2;
+    }
+    char elf_default[256];
+    snprintf(elf_default, sizeof elf_default, "build/%s/anyrotor.elf", board);
+    const char *elf = cli_get(opt, n_opt, "--elf");
+    if (!elf) elf = elf_default;
+    const char *s;
+    int semihost = 1;
+    if ((s = cli_get(opt, n_opt, "--link"))) {
+        if (!strcmp(s, "usart")) semihost = 0;
+        else if (strcmp(s, "semihost")) { fprintf(stderr, "anyrotor pil: --link must be semihost or usart\n"); return 2; }
+    }
+    double v, duration = 0.0, rate = 100.0;
+    int icount = -1, timeout_s = 600;
+    if ((s = cli_get(opt, n_opt, "--icount"))) {
+        if (cli_number(s, &v) || !(v >= 0 && v <= 10) || v != (double)(int)v) {
+            fprintf(stderr, "anyrotor pil: --icount must be an integer shift in 0..10\n");
+            return 2;
+        }
+        icount = (int)v;
+    }
+    if ((s = cli_get(opt, n_opt, "--timeout"))) {
+        if (cli_number(s, &v) || !(v >= 1 && v <= 86400)) { fprintf(stderr, "anyrotor pil: --timeout in 1..86400 s\n"); return 2; }
+        timeout_s = (int)v;
+    }
+    sitl_cfg_t cfg;
+    sitl_cfg_default(&cfg);
+    if ((s = cli_get(opt, n_opt, "--duration")) && (cli_number(s, &duration) || !(duration > 0 && duration <= 1e6))) {
+        fprintf(stderr, "anyrotor pil: --duration must be a number of seconds in (0, 1e6]\n");
+        return 2;
+    }
+    if ((s = cli_get(opt, n_opt, "--seed")) && parse_u64(s, &cfg.seed)) {
+        fprintf(stderr, "anyrotor pil: --seed must be a non-negative integer\n");
+        return 2;
+    }
+    if ((s = cli_get(opt, n_opt, "--rate")) && (cli_number(s, &rate) || !(rate > 0 && rate <= 1000))) {
+        fprintf(stderr, "anyrotor pil: --rate must be in (0, 1000] Hz\n");
+        return 2;
+    }
+    if ((s = cli_get(opt, n_opt, "--noise"))) {
+        if (!strcmp(s, "on")) sensors_cfg_default(&cfg.sensors, 1);
+        else if (!strcmp(s, "off")) sensors_cfg_default(&cfg.sensors, 0);
+        else { fprintf(stderr, "anyrotor pil: --noise must be on or off\n"); return 2; }
+    }
+    if ((s = cli_get(opt, n_opt, "--extras")) && plant_extras_parse(s, &cfg.extras)) {
+        fprintf(stderr, "anyrotor pil: --extras: expected none, all or a list of battery,esc,gyro,drag\n");
+        return 2;
+    }
+    if ((s = cli_get(opt, n_opt, "--substeps"))) {
+        if (cli_number(s, &v) || !(v >= 1 && v <= 100) || v != (double)(int)v) {
+            fprintf(stderr, "anyrotor pil: --substeps must be an integer in 1..100\n");
+            return 2;
+        }
+        cfg.substeps = (int)v;
+    }
+    airframe_t af;
+    char err[256];
+    if (airframe_load(af_path, &af, err, sizeof err)) { fprintf(stderr, "anyrotor pil: %s\n", err); return 1; }
+    size_t text_len = 0;
+    char *text = read_text(af_path, &text_len);
+    if (!text) { fprintf(stderr, "anyrotor pil: cannot read %s\n", af_path); return 1; }
+
+    pil_t *p = calloc(1, sizeof *p);
+    sitl_t *sim = malloc(sizeof *sim);
+    if (!p || !sim) { fprintf(stderr, "anyrotor pil: out of memory\n"); free(p); free(sim); free(text); return 1; }
+    p->wfd = p->rfd = -1;
+    p->cycles_min = UINT32_MAX;
+    p->first_diff = -1;
+    link_decoder_init(&p->dec);
+    if (sitl_init(sim, &af, &cfg)) {
+        fprintf(stderr, "anyrotor pil: %s: the plant refuses this airframe (singular inertia)\n", af_path);
+        free(p); free(sim); free(text);
+        return 1;
+    }
+    p->sim = sim;
+    const char *qlog = cli_get(opt, n_opt, "--qemu-log");
+    int rc = 1;
+    link_hello_t hello;
+    link_fc_ready_t ready;
+    frame_t f;
+    if (pil_start(p, board, elf, semihost, icount, qlog ? qlog : "/dev/null", timeout_s)) {
+        fprintf(stderr, "anyrotor pil: could not start qemu-system-arm -M %s\n", board);
+        goto out;
+    }
+    if (wait_frame(p, LINK_MSG_HELLO, PIL_BOOT_TIMEOUT_MS, &f) || link_unpack_hello(&hello, f.payload, f.len)) {
+        fprintf(stderr, "anyrotor pil: no HELLO from the target within %d s\n", PIL_BOOT_TIMEOUT_MS / 1000);
+        goto out;
+    }
+    if (hello.protocol_version != LINK_PROTOCOL_VERSION) {
+        fprintf(stderr, "anyrotor pil: the image speaks link protocol %u, this host %u: rebuild it\n",
+                hello.protocol_version, LINK_PROTOCOL_VERSION);
+        goto out;
+    }
+    if (send_airframe(p, text, text_len, (float)cfg.dt_s, &ready)) {
+        fprintf(stderr, "anyrotor pil: the target did not take the airframe%s%s\n", p->why[0] ? ": " : "", p->why);
+        goto out;
+    }
+    if (ready.rc > 0) {
+        fprintf(stderr, "anyrotor pil: the target's parser refuses %s:%u: %s\n", af_path, ready.line, ready.msg);
+        goto out;
+    }
+    if (ready.rc != LINK_FC_OK && ready.rc != LINK_FC_ERR_UNFLYABLE) {
+        fprintf(stderr, "anyrotor pil: airframe upload failed (%d)\n", ready.rc);
+        goto out;
+    }
+    if (!ready.fc_ok != !sim->fc.ok)
+        fprintf(stderr, "anyrotor pil: warning: fc_init's verdict differs: target %d, host %d\n", ready.fc_ok, sim->fc.ok);
+    if (!sim->fc.ok)
+        fprintf(stderr, "anyrotor pil: warning: %s cannot hover by the mixer's numbers; the firmware will refuse to arm\n",
+                af_path);
+    sim->fc_step_fn = pil_step;
+    sim->fc_step_ctx = p;
+
+    const char *csv = cli_get(opt, n_opt, "--csv"), *svg = cli_get(opt, n_opt, "--svg");
+    flight_log_t log;
+    flight_log_init(&log);
+    int want_log = csv || svg;
+    if (want_log) scen_log_add_cols(&log, af.n_rotors);
+    scen_result_t res;
+    double w0 = wall_s();
+    if (scenario_run(sc, sim, duration, want_log ? &log : NULL, rate, &res, NULL, NULL)) {
+        fprintf(stderr, "anyrotor pil: out of memory for the log\n");
+        flight_log_free(&log);
+        goto out;
+    }
+    double wall = wall_s() - w0;
+    if (!res.applicable) {
+        printf("pil %s %s: not applicable: %s\n", af.name, sc->name, res.why);
+        flight_log_free(&log);
+        rc = 3;
+        goto out;
+    }
+    if (p->failed) {
+        fprintf(stderr, "anyrotor pil: link lost: %s; the run is void\n", p->why);
+        flight_log_free(&log);
+        goto out;
+    }
+    print_summary(&res, sim, &af, sc, board);
+    printf("  target                       %s (%s), %u Hz, ESC outputs %s%s (airframe: %s)\n", hello.board,
+           hello.mcu, hello.cpu_hz, airframe_esc_protocol_name((af_esc_protocol_t)ready.esc_proto),
+           ready.esc_rc ? ", fallback" : "", airframe_esc_protocol_name(af.esc_protocol));
+    printf("  link                         %s, %ld periods\n", (hello.board_flags & 0x8u) ? "semihosting" : "USART1",
+           p->periods);
+    printf("  ESC commands vs SITL         %s (%ld of %ld periods differ)\n",
+           p->esc_diff ? "DIFFER" : "bit-identical", p->esc_diff, p->periods);
+    printf("  telemetry vs SITL            %s (%ld of %ld periods differ)\n",
+           p->tlm_diff ? "DIFFER" : "bit-identical", p->tlm_diff, p->periods);
+    if (p->first_diff >= 0) printf("  first difference             period %ld\n", p->first_diff);
+    if (p->periods > 0 && icount >= 0) {
+        double mean = (double)p->cycles_sum / (double)p->periods;
+        double per = 1e9 / ((double)hello.cpu_hz * (double)(1u << icount));  /* instructions per SysTick cycle */
+        printf("  fc_step instructions         min %.0f  mean %.0f  max %.0f  (icount shift %d)\n",
+               p->cycles_min * per, mean * per, p->cycles_max * per, icount);
+    } else if (p->periods > 0) {
+        printf("  fc_step cost                 --icount N counts instructions (SysTick runs on wall time here)\n");
+    }
+    link_bench_t ram = {2, 0, 0, 0};  /* target_main.c BENCH_RAM */
+    uint8_t pl[LINK_MAX_PAYLOAD];
+    if (!send_frame(p, LINK_MSG_BENCH_REQ, pl, link_pack_bench(&ram, pl, sizeof pl)) &&
+        !wait_frame(p, LINK_MSG_BENCH_RESULT, PIL_REPLY_TIMEOUT_MS, &f) && !link_unpack_bench(&ram, f.payload, f.len))
+        printf("  target RAM                   %u B static + %u B stack peak = %u B (fc_t %u B)\n", ram.arg, ram.cycles,
+               ram.arg + ram.cycles, ready.fc_bytes);
+    fprintf(stderr, "pil: %.1f s simulated in %.3f s wall (%.1fx real time, %.0f periods/s)\n", res.duration_s, wall,
+            wall > 0 ? res.duration_s / wall : 0.0, wall > 0 ? (double)p->periods / wall : 0.0);
+    rc = (p->esc_diff || p->tlm_diff) ? 4 : 0;
+    if (csv) {
+        if (flight_log_write_csv(&log, csv)) {
+            fprintf(stderr, "anyrotor pil: cannot write %s: %s\n", csv, strerror(errno));
+            rc = 1;
+        } else {
+            printf("  wrote %s\n", csv);
+        }
+    }
+    if (svg) {
+        char title[160];
+        snprintf(title, sizeof title, "%s, %s (seed %llu, PIL %s)", af.name, sc->name, (unsigned long long)cfg.seed, board);
+        if (fly_plot(&log, af.n_rotors, title, svg)) {
+            fprintf(stderr, "anyrotor pil: cannot write %s: %s\n", svg, strerror(errno));
+            rc = 1;
+        } else {
+            printf("  wrote %s\n", svg);
+        }
+    }
+    flight_log_free(&log);
+out:
+    pil_stop(p);
+    free(text);
+    free(sim);
+    free(p);
+    return rc;
+}
