@@ -6,7 +6,8 @@
 #       -> build/<board>/anyrotor.elf .bin .hex .map and a size report (size.txt)
 #   make firmware-all          all three boards
 #   make flash BOARD=b         st-flash, else dfu-util, else openocd (whichever exists)
-#   make pil                   the PIL link tests against QEMU netduinoplus2/netduino2 (semihosting, USART)
+#   make pil                   the PIL tests against QEMU netduinoplus2/netduino2: link (semihosting,
+#                              USART) and flight (anyrotor pil against anyrotor fly, bit for bit)
 #   make qemu BOARD=b          boot the image in QEMU, link on a TCP port (interactive)
 
 BOARD      ?= omnibusf4
@@ -116,10 +117,11 @@ $(PIL_HOST): tests/pil/pil_host.c firmware/link_frame.c firmware/link_frame.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_HOST) tests/pil/pil_host.c firmware/link_frame.c -o $@ $(LDLIBS)
 
-pil: fw-check-cc pil-host
+pil: fw-check-cc pil-host $(ANYROTOR)
 	@$(MAKE) --no-print-directory fw-netduinoplus2 fw-netduino2
 	@sh tests/pil/pil_semihost.sh $(BUILD)
 	@sh tests/pil/pil_echo.sh $(BUILD)
+	@sh tests/pil/pil_flight.sh $(BUILD)
 
 # Interactive: QEMU with the link USART on TCP port 5760 (connect with e.g. nc).
 qemu: firmware
@@ -134,7 +136,7 @@ TEST_EXTRA += pil-host fw-images
 # make bench: target cost in instructions (QEMU -icount shift=3, 8 ns per instruction: SysTick
 # ticks at 168 MHz resolve 0.74 instruction) and the image sizes. Not a test.
 .PHONY: bench-target
-bench-target:
+bench-target: $(ANYROTOR)
 	@if [ -n "$(FW_HAVE_CC)" ] && [ -n "$(FW_HAVE_QEMU)" ]; then \
 	  $(MAKE) --no-print-directory fw-images pil-host >/dev/null && mkdir -p $(BUILD)/pil && \
 	  echo "== target (QEMU, icount): cost of the link echo step and of hal_spin(n) = 2n instructions" && \
@@ -147,6 +149,16 @@ bench-target:
 	    --link semihost --rate 10000 --timeout 45 --log $(BUILD)/pil/bench-rate-sh.log | sed -n 's/^# rate: /semihosting: /p'; \
 	  timeout -s KILL 60 $(PIL_HOST) --machine netduinoplus2 --elf $(BUILD)/netduinoplus2/anyrotor.elf --frames 10 \
 	    --link usart --rate 300 --timeout 45 --log $(BUILD)/pil/bench-rate-usart.log | sed -n 's/^# rate: /USART1:      /p'; \
+	  echo "== fc_step in the target image (anyrotor pil, hover 8 s at 1 kHz, QEMU -icount 3; FW_OPT=$(strip $(FW_OPT)))"; \
+	  printf '%-14s %-8s %9s %9s %9s  %-22s %s\n' board airframe "insn min" "insn mean" "insn max" "RAM static+stack" "vs SITL"; \
+	  for b in netduinoplus2 netduino2; do for a in quad_x octo_x; do \
+	    timeout -s KILL 120 $(ANYROTOR) pil --board $$b --airframe firmware/airframes/$$a.af --scenario hover \
+	      --duration 8 --icount 3 --timeout 100 2>/dev/null | awk -v b=$$b -v a=$$a ' \
+	      /fc_step instructions/ { mn = $$4; me = $$6; mx = $$8 } \
+	      /target RAM/ { ram = $$3 "+" $$7 " = " $$12 " B" } \
+	      /ESC commands vs SITL/ { id = $$5 } \
+	      END { printf "%-14s %-8s %9s %9s %9s  %-22s %s\n", b, a, mn, me, mx, ram, id }'; \
+	  done; done; \
 	  echo "== image sizes (text = flash, bss = static RAM)"; \
 	  $(FW_SIZE) -B -d $(FW_BOARDS:%=$(BUILD)/%/anyrotor.elf); \
 	else \
