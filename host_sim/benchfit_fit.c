@@ -64,16 +64,24 @@ static void got(bf_est_t *e, double v, double ci, double rms, size_t n, const ch
 void bf_equivalent_params_of(double k_t, double c2, double r_ohm, double c_lift, double theta,
                              double vcc_v, model_params_d *mp)
 {
-    memset(mp, 0, sizeof *mp);
-    mp->n_rotors = 1;
-    mp->k_t = k_t;
-    mp->r_motor_ohm = r_ohm > 0 ? r_ohm : 1.0;
-    mp->c_lift = c_lift > 0 ? c_lift : 1.0;
+    /* through the model's own constructor (it derives 1/J, K_t/R, ... once):
+     * a one-rotor airframe carrying the fitted motor */
+    airframe_t af;
+    airframe_defaults(&af);
+    af.mass_kg = 1;
+    af.inertia_kg_m2[0] = af.inertia_kg_m2[1] = af.inertia_kg_m2[2] = 1;
+    af.k_t = k_t;
+    af.r_motor_ohm = r_ohm > 0 ? r_ohm : 1.0;
+    af.c_lift = c_lift > 0 ? c_lift : 1.0;
     /* (R/K_t) kappa C_L = c2 keeps the fitted steady state exactly */
-    mp->kappa_m = c2 * k_t / (mp->r_motor_ohm * mp->c_lift);
+    af.kappa_m = c2 * k_t / (af.r_motor_ohm * af.c_lift);
     /* J R / K_t = theta keeps the fitted dynamics exactly */
-    mp->j_rotor_kg_m2 = theta * k_t / mp->r_motor_ohm;
-    mp->vcc_v = vcc_v;
+    af.j_rotor_kg_m2 = theta * k_t / af.r_motor_ohm;
+    af.vcc_v = vcc_v;
+    af.n_rotors = 1;
+    af.rotor[0].axis[2] = 1;
+    af.rotor[0].spin = 1;
+    if (model_params_from_airframe_d(mp, &af) != 0) memset(mp, 0, sizeof *mp); /* identity inertia: never */
 }
 
 void bf_equivalent_params(const bf_result_t *r, double theta, model_params_d *mp)
@@ -172,7 +180,7 @@ static bf_sample_t *build_points(const bf_data_t *d, const int *hold, size_t *np
 /* y ~ c x (+ b with tare fit); zero-x rows give the tare with BF_TARE_ZERO */
 static void fit_through_origin(const double *x, const double *y, size_t n, bf_tare_t tare,
                                double *c, bf_est_t *est, bf_est_t *offset, const char *what,
-                               const char *unit_rms, bf_result_t *r)
+                               bf_result_t *r)
 {
     size_t n_zero = 0;
     double zero_sum = 0;
@@ -213,7 +221,6 @@ static void fit_through_origin(const double *x, const double *y, size_t n, bf_ta
     }
     double v = ls.x[0];
     *c = v;
-    (void)unit_rms;
     got(est, fabs(v), ls.ci95[0], ls.rms, m, "%s, %zu steady points%s", what, m,
         v < 0 ? " (logged with negative sign: magnitude used)" : "");
     if (offset) {
@@ -249,7 +256,7 @@ static void fit_thrust(const bf_data_t *d, const bf_sample_t *pt, size_t np, con
     if (nz) r->thrust_zero_n = zsum / (double)nz;
     double c = 0;
     fit_through_origin(x, y, n, o->tare, &c, &r->c_lift, &r->thrust_offset,
-                       "thrust vs sum of speed^2", "N", r);
+                       "thrust vs sum of speed^2", r);
     if (r->c_lift.ok && c < 0) *thrust_sign = -1;
     free(x);
     free(y);
@@ -285,7 +292,7 @@ static void fit_torque(const bf_data_t *d, const bf_sample_t *pt, size_t np, con
         n++;
     }
     double c = 0;
-    fit_through_origin(x, y, n, o->tare, &c, &r->kappa, &r->torque_offset, "torque vs thrust", "N m", r);
+    fit_through_origin(x, y, n, o->tare, &c, &r->kappa, &r->torque_offset, "torque vs thrust", r);
     free(x);
     free(y);
 }

@@ -18,6 +18,7 @@ static void help(void)
            "  --motor N|all    ESC to drive, 1-based (default 1), or all\n"
            "  --profile P      steps | identify (default) | a list of segments:\n"
            "                   step:DUTY:HOLD, ramp:DUTY:TIME:HOLD, chirp:DUTY:AMP:F0:F1:TIME:HOLD\n"
+           "  --duration S     cut the profile after S seconds (then the ramp-down)\n"
            "  --duty-max D     safety ceiling on the duty (default 1)\n"
            "  --ramp-down R    end-of-profile ramp, duty per second (default 2)\n"
            "  --current-max A  abort above this battery current (default: none)\n"
@@ -32,13 +33,44 @@ static void help(void)
            "  --no-load-cell   leave thrust and torque out of the log (a plain ESC log)\n");
 }
 
+/* end the profile at dur_s: the segment running then is shortened (a ramp or
+ * a chirp keeps its rate and stops where it is) and the rest dropped */
+static void profile_cut(bench_profile_t *p, float dur_s)
+{
+    float t = 0.0f;
+    for (int i = 0; i < p->n_segments; i++) {
+        bench_segment_t *g = &p->seg[i];
+        float active = g->kind == BENCH_SEG_STEP ? 0.0f : g->time_s;
+        if (t + active + g->hold_s <= dur_s) {
+            t += active + g->hold_s;
+            continue;
+        }
+        float left = dur_s - t;
+        if (left < active) {
+            if (g->kind == BENCH_SEG_RAMP) {
+                float d0 = i > 0 ? p->seg[i - 1].duty : 0.0f;
+                g->duty = d0 + (g->duty - d0) * left / g->time_s;
+            } else {
+                g->f1_hz = g->f0_hz + (g->f1_hz - g->f0_hz) * left / g->time_s;
+            }
+            g->time_s = left;
+            g->hold_s = 0.0f;
+        } else {
+            g->hold_s = left - active;
+        }
+        p->n_segments = i + 1;
+        return;
+    }
+}
+
 int cmd_bench(int argc, char **argv)
 {
     cli_opt_t opt[] = {{"--airframe", 1, NULL},  {"--motor", 1, NULL},     {"--profile", 1, NULL},
                        {"--duty-max", 1, NULL},  {"--ramp-down", 1, NULL}, {"--current-max", 1, NULL},
                        {"--vbat-min", 1, NULL},  {"--rate", 1, NULL},      {"--extras", 1, NULL},
                        {"--noise", 0, NULL},     {"--seed", 1, NULL},      {"--csv", 1, NULL},
-                       {"--bin", 1, NULL},       {"--no-load-cell", 0, NULL}, {"--help", 0, NULL}};
+                       {"--bin", 1, NULL},       {"--no-load-cell", 0, NULL}, {"--duration", 1, NULL},
+                       {"--help", 0, NULL}};
     const size_t n_opt = sizeof opt / sizeof opt[0];
     if (cli_parse("bench", argc, argv, opt, n_opt)) return 2;
     if (cli_get(opt, n_opt, "--help")) { help(); return 0; }
@@ -75,6 +107,14 @@ int cmd_bench(int argc, char **argv)
     if (bf_profile_parse((s = cli_get(opt, n_opt, "--profile")) ? s : "identify", &cfg.profile, msg, sizeof msg)) {
         fprintf(stderr, "anyrotor bench: %s\n", msg);
         return 2;
+    }
+    if ((s = cli_get(opt, n_opt, "--duration"))) {
+        double dur;
+        if (cli_number(s, &dur) || !(dur > 0 && dur <= 3600)) {
+            fprintf(stderr, "anyrotor bench: --duration must be in (0, 3600] s\n");
+            return 2;
+        }
+        profile_cut(&cfg.profile, (float)dur);
     }
     struct { const char *name; float *dst; double lo, hi; } fl[] = {
         {"--duty-max", &cfg.duty_max, 1e-3, 1}, {"--ramp-down", &cfg.ramp_down_per_s, 0.01, 1e3},
