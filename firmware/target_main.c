@@ -36,8 +36,11 @@ typedef struct {
     bool ready;               /* fc_init ran on a parsed airframe */
     uint32_t text_len;        /* text received so far, in order */
     union {
-        char text[AF_TEXT_MAX];  /* until FC_START parses it */
-        fc_t fc;                 /* from then on */
+        struct {
+            char text[AF_TEXT_MAX];  /* until FC_START parses it */
+            airframe_t work;         /* the parser's work space */
+        } boot;
+        fc_t fc;                     /* from then on */
     } u;
     union {
         airframe_t af;           /* from the parser until fc_init and the ESC set-up have it */
@@ -186,7 +189,7 @@ static void on_af_chunk(pil_t *p, const link_frame_t *f)
         fl->text_len = AF_TEXT_MAX + 1u;       /* out of order or too long: FC_START will refuse */
         return;
     }
-    memcpy(fl->u.text + fl->text_len, c.bytes, c.n);
+    memcpy(fl->u.boot.text + fl->text_len, c.bytes, c.n);
     fl->text_len += c.n;
 }
 
@@ -229,9 +232,9 @@ static void on_fc_start(pil_t *p, const link_frame_t *f)
     af_error_t err;
     memset(&err, 0, sizeof err);
     if (fl->ready || st.text_len != fl->text_len || st.text_len > AF_TEXT_MAX ||
-        link_crc16(0xFFFF, (const uint8_t *)fl->u.text, st.text_len) != st.text_crc) {
+        link_crc16(0xFFFF, (const uint8_t *)fl->u.boot.text, st.text_len) != st.text_crc) {
         r.rc = LINK_FC_ERR_TEXT;
-    } else if (airframe_parse(fl->u.text, st.text_len, &fl->v.af, &err) != 0) {
+    } else if (airframe_parse_work(fl->u.boot.text, st.text_len, &fl->v.af, &fl->u.boot.work, &err) != 0) {
         r.rc = 1;
         r.line = (uint32_t)err.line;
         for (unsigned i = 0; i < LINK_FC_MSG - 1u && err.msg[i]; i++) r.msg[i] = err.msg[i];  /* cut to fit */

@@ -307,7 +307,15 @@ static int inertia_ok(const double in[6])
 
 int airframe_parse(const char *text, size_t len, airframe_t *out, af_error_t *err)
 {
-    airframe_t af;
+    airframe_t work;
+    return airframe_parse_work(text, len, out, &work, err);
+}
+
+int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_t *work,
+                        af_error_t *err)
+{
+    airframe_t *const afp = work; /* built here, copied to *out only when valid */
+#define af (*afp)
     airframe_defaults(&af);
     int first_line[N_KEYS];
     for (size_t k = 0; k < N_KEYS; k++) first_line[k] = 0;
@@ -398,4 +406,5 @@ int airframe_parse(const char *text, size_t len, airframe_t *out, af_error_t *er
     }
     *out = af;
     return 0;
+#undef af
 }

@@ -78,6 +78,11 @@ void airframe_defaults(airframe_t *af);
  * or -1 with *err set and *out unchanged. */
 int airframe_parse(const char *text, size_t len, airframe_t *out, af_error_t *err);
 
+/* The same with the caller's work space (a target can lend memory that is free
+ * until the flight stack starts, instead of 1.3 KB of stack); work != out. */
+int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_t *work,
+                        af_error_t *err);
+
 /* Name of a protocol as written in the file ("pwm", "dshot600", ...). */
 const char *airframe_esc_protocol_name(af_esc_protocol_t p);
 const char *airframe_esc_telemetry_name(af_esc_telemetry_t t);
