@@ -1,37 +1,53 @@
 /* mixer/alloc.c - bounded wrench allocation by an exact lexicographic active-set
- * method (problem, weights and clipping: see alloc.h).
+ * method (problem, weights, levels and clipping: see alloc.h).
  *
- * Coordinates. With x = f - f_pref and the SVD W^1/2 B = U S V^T (rank r, V
- * N x r with orthonormal columns, row i = V_i), the primary is
- *   J1 = ||S (V^T x - c)||^2 + const,   c = S^-1 U^T W^1/2 (v - B f_pref),
- * the secondary J2 = ||x||^2, and the bounds l = f_min - f_pref <= x <= u.
+ * Levels and coordinates. The axes are grouped into priority levels (one level
+ * for the raw problem). For each level l the SVD of its weighted rows,
+ * W_l^1/2 B_l = U_l S_l V_l^T, gives r_l rows a with J_l = sum_a s_a^2 (V_a . x -
+ * c_a)^2 + const, x = f - f_pref; the rows of one level are orthonormal over
+ * the rotors. The problem is: minimise J_0, then J_1 among its minimisers, ...,
+ * then ||x||^2, over l <= x <= u. With one level this is the primary/secondary
+ * pair of alloc.h.
  *
- * Face solve. With a working set W of rotors held at a bound and F the free
- * rest, the face optimum is x_F = V_F w where w solves, on the r x r Gram
- * G = V_F^T V_F (= I - V_W^T V_W), either G w = c_F exactly when G has full
- * rank (then the wrench is met and J1 is at its global minimum), or, when the
- * pivoted Cholesky of G finds rank k < r with pivots P, the small weighted
- * least-squares problem min ||S (G[:,P] w_P - c_F)||. Either way x_F lies in
- * range(V_F), which is the least-norm condition: this is the exact
- * lexicographic face optimum, not a regularised one, and it is independent of
- * S when the face can meet the wrench. Working in V's orthonormal coordinates
- * keeps G well conditioned (eigenvalues in [0, 1]); the weights only enter the
- * small r x k problem, solved by Householder QR so their spread is not squared.
+ * Face solve. With a working set W held at its bounds and F the free rest,
+ * the face optimum is x_F = sum_a V_a,F w_a over the accepted rows: the
+ * pivoted Cholesky of the rows' Gram G = V_F^T V_F (p x p, p <= 6; pivots are
+ * taken level by level, largest first within a level) splits the rows into
+ * accepted ones (independent of all earlier rows on F: their targets are met)
+ * and dependent ones (squared distance <= REACH_TOL, or within the rounding: out of the face's
+ * reach once the earlier rows are met). In the coordinates u of the
+ * orthonormal basis Q of the accepted rows (V_F^T = L Q), a level without
+ * dependent rows is met by forward substitution; a level with dependent rows
+ * solves its small weighted least-squares problem min ||S (T u - t)|| by
+ * Householder QR (T: its rows of L on its own pivots), so the weights' spread
+ * is not squared. Then L_acc^T w = u. x_F lies in the span of the accepted
+ * rows: it is the least-norm point, the last level. Working in V's
+ * orthonormal coordinates keeps G well conditioned (eigenvalues in [0, 1]).
  *
- * Multipliers. For a rotor i at a bound, the primary gradient g1_i =
- * V_i . S^2 rho (rho = V^T x - c) decides when it is clearly nonzero; when it
- * vanishes (always on a full-rank face) the secondary multiplier
- * s_i = x_i - V_i . eta decides, eta being the least-S^-1-norm solution of
- * V_F eta = x_F (the limit of the multipliers of J1 + eps J2 as eps -> 0). A
- * rotor whose multiplier has the wrong sign is released; primary violations
- * first. Blocked steps add the first bound hit. The objective never increases
- * along the iterates, so the current iterate is always the best so far.
+ * The factorisation depends on the held set only: it is kept in a small LRU
+ * cache in alloc_t (ALLOC_FACE_CACHE faces), so that a face met again - in
+ * the next iteration, or the next call of a slowly moving demand - costs only
+ * the O(p^2 + N p) solve.
+ *
+ * Multipliers (lexicographic: the limit of J_0 + eps J_1 + eps^2 J_2 + ... as
+ * eps -> 0). For a rotor i at a bound the first level whose multiplier is
+ * clearly nonzero decides. A level can only decide if it leaves a residual
+ * (dependent rows, residual above the rounding floor of its targets); its
+ * multiplier is lambda_i = V_i . z with z = the level's weighted residual
+ * S^2 e on its own rows and, on the rows of the levels above, the
+ * multipliers mu of their equalities, found by back substitution through the
+ * levels (mu: the least-S^-1-norm solution within a level that has dependent
+ * rows). The weighted residual is formed as S e = -Q [0; d] from the QR's
+ * trailing coordinates d, never as a difference of large fitted terms. The
+ * last level (least norm) gives lambda_i = x_i + V_i . z. A rotor whose
+ * multiplier has the wrong sign is released; the highest level first. Blocked
+ * steps add the first bound hit. The objective never increases along the
+ * iterates (lexicographically), so the current iterate is the best so far.
  *
  * Float32 guards: a rotor released on a multiplier that the next step
  * contradicts at once is held for the rest of the call; a working set met
- * twice stops secondary (tie) releases; faces with a weak direction get one
- * step of iterative refinement on x. The desaturation passes (alloc.h) re-run
- * the active set from the warm set with a relaxed demand. */
+ * twice stops least-norm (tie) releases; faces with a weak pivot get one step
+ * of iterative refinement on x. */
 #include "mixer/alloc.h"
 
 #include <string.h>
@@ -40,17 +56,16 @@
 #define R_MAX ALLOC_AXES
 
 /* Tolerances (float32, relative). */
-#define SVD_RANK_TOL 1e-5f     /* singular value <= this * s_max counts as zero */
-#define GRAM_PIVOT_TOL 1e-6f   /* face Gram pivot (squared distance, V scale 1): below,
-                                  the direction counts as out of the face's reach */
-#define REFINE_PIVOT 0.1f      /* smallest pivot below this: one refinement step */
-#define TIE_TOL 1e-5f          /* |g1_i| <= this * |S V_i| |S rho|: primary indifferent */
-#define MULT_TOL 1e-6f         /* stage-2 multiplier noise, times the largest bound range */
+#define SVD_RANK_TOL 1e-5f     /* singular value <= this * the level's s_max counts as zero */
+#define REACH_TOL 1e-10f      /* squared distance of a row from the earlier rows on the
+                                  face (V scale 1): below, out of the face's reach */
+#define ROUND_TOL 8e-6f        /* ... and below (this * amplification so far)^2 it is
+                                  rounding (64 float eps) */
+#define TIE_TOL 1e-5f          /* |lambda_i| <= this * |S V_i| |S^-1 z|: level indifferent */
+#define RES_FLOOR 1e-5f        /* level residual below this * its targets' size: met */
+#define MULT_TOL 1e-6f         /* least-norm multiplier noise, times the largest bound range */
 #define FEAS_TOL 1e-6f         /* bound slack accepted (and clamped), times the range */
 #define ALLOC_SEEN_MAX 32      /* working sets remembered for cycle detection */
-#define DESAT_PASSES 2         /* default re-solves with the lower-priority misses relaxed */
-#define DESAT_TOL 1e-6f        /* a miss above this * reach counts for the desaturation */
-#define DESAT_TRIGGER 1e-5f    /* ... and a pass runs while the top missed axis misses more */
 #define SAT_TOL 1e-4f          /* unmet part above this * axis reach: saturated */
 
 /* Normalised default priorities fx fy fz tx ty tz (see alloc.h). */
@@ -140,64 +155,46 @@ typedef struct {
     float v0[R_MAX], beta[R_MAX];
 } hh_t;
 
-static int hh_qr(float A[R_MAX][R_MAX], int m, int k, hh_t *h)
+/* Householder QR, in place, of the m x k block of A at rows/columns o..: R on
+ * and above the block's diagonal, the reflector tails below it, their heads in
+ * v0[o + j] and scales in beta[o + j] (H_j = I - beta u u^T, u = (v0, tail)).
+ * The blocks of different levels do not overlap, so one matrix holds them all.
+ * The block must have full column rank (true for T: lower trapezoidal with a
+ * nonzero diagonal). */
+static void hh_qr_blk(float A[R_MAX][R_MAX], int o, int m, int k, float *v0, float *beta)
 {
-    h->m = m;
-    h->k = k;
-    for (int j = 0; j < k; j++) {
+    for (int j = o; j < o + k; j++) {
         float nrm2 = 0.0f;
-        for (int i = j; i < m; i++) nrm2 += A[i][j] * A[i][j];
-        float nrm = fm_sqrtf(nrm2);
-        if (!(nrm > 0.0f)) return -1;
-        float alpha = A[j][j] > 0.0f ? -nrm : nrm;  /* no cancellation in v0 */
-        float v0 = A[j][j] - alpha;
-        float utu = v0 * v0 + (nrm2 - A[j][j] * A[j][j]);
-        float beta = utu > 0.0f ? 2.0f / utu : 0.0f;
-        for (int c = j + 1; c < k; c++) {
-            float d = v0 * A[j][c];
-            for (int i = j + 1; i < m; i++) d += A[i][j] * A[i][c];
-            d *= beta;
-            A[j][c] -= d * v0;
-            for (int i = j + 1; i < m; i++) A[i][c] -= d * A[i][j];
+        for (int i = j; i < o + m; i++) nrm2 += A[i][j] * A[i][j];
+        const float nrm = fm_sqrtf(nrm2);
+        const float alpha = A[j][j] > 0.0f ? -nrm : nrm;   /* no cancellation in v */
+        const float vh = A[j][j] - alpha;
+        const float utu = vh * vh + (nrm2 - A[j][j] * A[j][j]);
+        const float b = utu > 0.0f ? 2.0f / utu : 0.0f;
+        for (int c = j + 1; c < o + k; c++) {
+            float d = vh * A[j][c];
+            for (int i = j + 1; i < o + m; i++) d += A[i][j] * A[i][c];
+            d *= b;
+            A[j][c] -= d * vh;
+            for (int i = j + 1; i < o + m; i++) A[i][c] -= d * A[i][j];
         }
         A[j][j] = alpha;
-        h->v0[j] = v0;
-        h->beta[j] = beta;
-    }
-    return 0;
-}
-
-/* y <- Q^T y */
-static void hh_apply_qt(const float A[R_MAX][R_MAX], const hh_t *h, float y[R_MAX])
-{
-    for (int j = 0; j < h->k; j++) {
-        float d = h->v0[j] * y[j];
-        for (int i = j + 1; i < h->m; i++) d += A[i][j] * y[i];
-        d *= h->beta[j];
-        y[j] -= d * h->v0[j];
-        for (int i = j + 1; i < h->m; i++) y[i] -= d * A[i][j];
+        v0[j] = vh;
+        beta[j] = b;
     }
 }
 
-/* y <- Q y */
-static void hh_apply_q(const float A[R_MAX][R_MAX], const hh_t *h, float y[R_MAX])
+/* y <- Q^T y (qt = 1) or y <- Q y (qt = 0) on the block's rows o..o+m-1 */
+static void hh_apply_blk(const float A[R_MAX][R_MAX], int o, int m, int k, const float *v0,
+                         const float *beta, float *y, int qt)
 {
-    for (int j = h->k - 1; j >= 0; j--) {
-        float d = h->v0[j] * y[j];
-        for (int i = j + 1; i < h->m; i++) d += A[i][j] * y[i];
-        d *= h->beta[j];
-        y[j] -= d * h->v0[j];
-        for (int i = j + 1; i < h->m; i++) y[i] -= d * A[i][j];
-    }
-}
-
-/* x = R^-1 (Q^T b)[0..k-1], given y = Q^T b */
-static void hh_solve_r(const float A[R_MAX][R_MAX], int k, const float y[R_MAX], float x[R_MAX])
-{
-    for (int j = k - 1; j >= 0; j--) {
-        float t = y[j];
-        for (int c = j + 1; c < k; c++) t -= A[j][c] * x[c];
-        x[j] = t / A[j][j];
+    for (int t = 0; t < k; t++) {
+        const int j = qt ? o + t : o + k - 1 - t;
+        float d = v0[j] * y[j];
+        for (int i = j + 1; i < o + m; i++) d += A[i][j] * y[i];
+        d *= beta[j];
+        y[j] -= d * v0[j];
+        for (int i = j + 1; i < o + m; i++) y[i] -= d * A[i][j];
     }
 }
 
@@ -240,6 +237,332 @@ static void default_weights(const alloc_config_t *cfg, float w[ALLOC_AXES], floa
     }
 }
 
+/* ---- faces: factorisation (cached), solve, multipliers ---- */
+
+/* Orthonormal basis Q of the free rotors' level rows V_F^T, rows taken level by
+ * level (largest remaining norm first within a level), by modified
+ * Gram-Schmidt with one re-orthogonalisation of each accepted row: V_F^T = L Q
+ * on the accepted rows, dependent rows keep their projections in L. Unlike a
+ * Cholesky of the Gram V_F^T V_F this does not square the conditioning: a row
+ * barely reached (distance d) costs eps / d, not eps / d^2, in what follows.
+ * Then the QR of the levels with dependent rows (see the file comment). */
+static void face_factor(const alloc_t *al, uint16_t wmask, int joint, alloc_face_t *fc)
+{
+    const int n = al->n, p = al->p;
+    float Wr[R_MAX][AR_MAX_ROTORS], Q[R_MAX][AR_MAX_ROTORS];
+    int fid[AR_MAX_ROTORS], m = 0, perm[R_MAX];
+    for (int i = 0; i < n; i++)
+        if (!((wmask >> i) & 1u)) fid[m++] = i;
+    for (int a = 0; a < p; a++) {
+        perm[a] = a;
+        for (int j = 0; j < m; j++) Wr[a][j] = al->V[fid[j]][a];
+    }
+    memset(fc->L, 0, sizeof fc->L);
+    memset(fc->Qt, 0, sizeof fc->Qt);
+    fc->key = wmask;
+    float dmin = 1.0f;
+    const int n_grp = joint ? 1 : al->n_lev;
+    int n_dep = 0;
+    for (int l = 0; l < n_grp; l++) {
+        const int s0 = joint ? 0 : al->lev_start[l], s1 = joint ? p : al->lev_start[l + 1];
+        int k = s0;
+        for (; k < s1; k++) {
+            int best = -1;
+            const float na = ROUND_TOL / dmin, floor2 = na * na > REACH_TOL ? na * na : REACH_TOL;
+            float bn = floor2;
+            for (int t = k; t < s1; t++) {
+                const float *wt = Wr[perm[t]];
+                float nr = 0.0f;
+                for (int j = 0; j < m; j++) nr += wt[j] * wt[j];
+                if (nr > bn) { bn = nr; best = t; }
+            }
+            if (best < 0) break;
+            int tp = perm[k]; perm[k] = perm[best]; perm[best] = tp;
+            for (int t = 0; t < k; t++) { float tl = fc->L[k][t]; fc->L[k][t] = fc->L[best][t]; fc->L[best][t] = tl; }
+            float *wa = Wr[perm[k]];
+            for (int t = 0; t < k; t++) {   /* re-orthogonalise against the accepted q */
+                if (fc->dinv[t] == 0.0f) continue;
+                float h = 0.0f;
+                for (int j = 0; j < m; j++) h += Q[t][j] * wa[j];
+                for (int j = 0; j < m; j++) wa[j] -= h * Q[t][j];
+                fc->L[k][t] += h;
+            }
+            float nr = 0.0f;
+            for (int j = 0; j < m; j++) nr += wa[j] * wa[j];
+            if (!(nr > floor2)) break;   /* only rounding had lifted it */
+            const float nrm = fm_sqrtf(nr), inv = 1.0f / nrm;
+            fc->L[k][k] = nrm;
+            fc->dinv[k] = inv;
+            if (nrm < dmin) dmin = nrm;
+            for (int j = 0; j < m; j++) Q[k][j] = wa[j] * inv;
+            for (int t = k + 1; t < p; t++) {   /* project the later rows */
+                float *wb = Wr[perm[t]];
+                float h = 0.0f;
+                for (int j = 0; j < m; j++) h += Q[k][j] * wb[j];
+                for (int j = 0; j < m; j++) wb[j] -= h * Q[k][j];
+                fc->L[t][k] = h;
+            }
+        }
+        fc->nacc[l] = (uint8_t)(k - s0);
+        n_dep += s1 - k;
+        for (int q = k; q < s1; q++) fc->dinv[q] = 0.0f;
+        if (k < s1 && k > s0 && !joint) {
+            for (int q = s0; q < s1; q++)
+                for (int j = s0; j < k; j++) fc->H[q][j] = al->s[perm[q]] * fc->L[q][j];
+            hh_qr_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta);
+        }
+    }
+    fc->amp = 1.0f / dmin;
+    fc->n_dep = (uint8_t)n_dep;
+    for (int a = 0; a < p; a++) {
+        fc->perm[a] = (uint8_t)perm[a];
+        if (fc->dinv[a] != 0.0f)
+            for (int j = 0; j < m; j++) fc->Qt[fid[j]][a] = Q[a][j];
+    }
+}
+
+/* The cached factorisation of the face with held set wmask (LRU). */
+static const alloc_face_t *face_get(alloc_t *al, uint16_t wmask)
+{
+    alloc_face_t *old = &al->face[0];
+    for (int q = 0; q < ALLOC_FACE_CACHE; q++) {
+        alloc_face_t *fc = &al->face[q];
+        if (fc->age && fc->key == wmask) {
+            if (fc->age != al->face_clock) fc->age = ++al->face_clock;
+            if (al->face_clock == 255) {   /* renumber before the clock wraps */
+                for (int t = 0; t < ALLOC_FACE_CACHE; t++)
+                    if (al->face[t].age) al->face[t].age = (uint8_t)(al->face[t].age / 2 + 1);
+                al->face_clock = 128;
+                fc->age = al->face_clock;
+            }
+            return fc;
+        }
+        if (fc->age < old->age) old = fc;
+    }
+    face_factor(al, wmask, 0, old);
+    old->age = ++al->face_clock;
+    if (al->face_clock == 255) {
+        for (int t = 0; t < ALLOC_FACE_CACHE; t++)
+            if (al->face[t].age) al->face[t].age = (uint8_t)(al->face[t].age / 2 + 1);
+        al->face_clock = 128;
+        old->age = al->face_clock;
+    }
+    return old;
+}
+
+/* What a face solve leaves for the multipliers. */
+typedef struct {
+    const alloc_face_t *fc;
+    float u[R_MAX];          /* coordinates in the accepted basis, by position */
+    float se[R_MAX];         /* S e (weighted residual / s) by position, levels with a residual */
+    uint8_t dec;             /* bit l: level l leaves a residual above its floor */
+    uint8_t leak_only;       /* every residual within the amplified rounding floor */
+} face_ws_t;
+
+/* Targets t (by position) -> u, and S e and ||S e||^2 per level. */
+static void face_forward(const alloc_t *al, const alloc_face_t *fc, const float *t_in, float *u,
+                         float *se, float *dn2)
+{
+    float t[R_MAX], y[R_MAX];
+    for (int l = 0; l < al->n_lev; l++) {
+        const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1], k = s0 + fc->nacc[l];
+        for (int q = s0; q < s1; q++) {
+            float a = t_in[q];
+            for (int j = 0; j < s0; j++) a -= fc->L[q][j] * u[j];
+            t[q] = a;
+        }
+        if (k == s1) {   /* met: forward substitution */
+            for (int j = s0; j < s1; j++) {
+                float a = t[j];
+                for (int c = s0; c < j; c++) a -= fc->L[j][c] * u[c];
+                u[j] = a * fc->dinv[j];
+                se[j] = 0.0f;
+            }
+            dn2[l] = 0.0f;
+            continue;
+        }
+        for (int q = s0; q < s1; q++) y[q] = al->s[fc->perm[q]] * t[q];
+        if (k > s0) {
+            hh_apply_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta, y, 1);
+            for (int j = k - 1; j >= s0; j--) {
+                float a = y[j];
+                for (int c = j + 1; c < k; c++) a -= fc->H[j][c] * u[c];
+                u[j] = a / fc->H[j][j];
+            }
+        }
+        float d2 = 0.0f;
+        for (int q = s0; q < k; q++) y[q] = 0.0f;
+        for (int q = k; q < s1; q++) { u[q] = 0.0f; d2 += y[q] * y[q]; }
+        if (k > s0) hh_apply_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta, y, 0);
+        for (int q = s0; q < s1; q++) se[q] = -y[q];
+        dn2[l] = d2;
+    }
+}
+
+/* The face optimum: xh[i] for free rotors (held ones copy x), and *ws. */
+static void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[R_MAX],
+                       uint16_t wmask, const float *x, float *xh, face_ws_t *ws)
+{
+    const int n = al->n, p = al->p;
+    float cF[R_MAX], t[R_MAX] = {0}, dn2[R_MAX], xn2 = 0.0f;
+    for (int a = 0; a < p; a++) cF[a] = c[a];
+    for (int i = 0; i < n; i++) {
+        xn2 += x[i] * x[i];
+        if (!((wmask >> i) & 1u)) continue;
+        const float *vi = al->V[i];
+        const float xi = x[i];
+        for (int a = 0; a < p; a++) cF[a] -= vi[a] * xi;
+    }
+    for (int q = 0; q < p; q++) t[q] = cF[fc->perm[q]];
+    face_forward(al, fc, t, ws->u, ws->se, dn2);
+    for (int i = 0; i < n; i++) {
+        if ((wmask >> i) & 1u) { xh[i] = x[i]; continue; }
+        const float *qi = fc->Qt[i];
+        float a = 0.0f;
+        for (int b = 0; b < p; b++) a += qi[b] * ws->u[b];
+        xh[i] = a;
+    }
+    /* levels that can decide: a residual above the rounding of their targets
+     * (|V_a . x| <= ||x||, the rows being unit vectors over the rotors); and
+     * whether every residual might be that rounding amplified by 1 / (the
+     * smallest distance at which a row is met), see polish_met */
+    ws->dec = 0;
+    ws->leak_only = 1;
+    ws->fc = fc;
+    const float xn = fm_sqrtf(xn2);
+    for (int l = 0; l < al->n_lev; l++) {
+        if (!(dn2[l] > 0.0f)) continue;
+        float sc = 0.0f;
+        for (int a = al->lev_start[l]; a < al->lev_start[l + 1]; a++) {
+            const float m = al->s[a] * (fm_fabsf(c[a]) + xn);
+            sc += m * m;
+        }
+        if (dn2[l] > RES_FLOOR * RES_FLOOR * sc) ws->dec |= (uint8_t)(1u << l);
+        if (dn2[l] > RES_FLOOR * RES_FLOOR * fc->amp * fc->amp * sc) ws->leak_only = 0;
+    }
+}
+
+/* Multipliers of the equalities of levels l_top-1 .. 0 (z, by row) from the
+ * gradient g (by position) that the level below puts on their pivots. */
+static void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top, float *g, float *z)
+{
+    float mu[R_MAX], zz[R_MAX];
+    for (int m = l_top - 1; m >= 0; m--) {
+        const int s0 = al->lev_start[m], s1 = al->lev_start[m + 1], k = s0 + fc->nacc[m];
+        if (k == s1) {   /* T^T mu = -g, T lower triangular */
+            for (int j = s1 - 1; j >= s0; j--) {
+                float a = -g[j];
+                for (int q = j + 1; q < s1; q++) a -= fc->L[q][j] * mu[q];
+                mu[j] = a * fc->dinv[j];
+            }
+        } else if (k > s0) {   /* least-S^-1-norm: mu = S Q [R^-T (-g); 0] */
+            for (int j = s0; j < k; j++) {
+                float a = -g[j];
+                for (int c = s0; c < j; c++) a -= fc->H[c][j] * zz[c];
+                zz[j] = a / fc->H[j][j];
+            }
+            for (int q = k; q < s1; q++) zz[q] = 0.0f;
+            hh_apply_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta, zz, 0);
+            for (int q = s0; q < s1; q++) mu[q] = al->s[fc->perm[q]] * zz[q];
+        } else {
+            for (int q = s0; q < s1; q++) mu[q] = 0.0f;
+        }
+        for (int q = s0; q < s1; q++) {
+            z[fc->perm[q]] = mu[q];
+            if (mu[q] != 0.0f)
+                for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * mu[q];
+        }
+    }
+}
+
+/* The rotor to release at the face optimum x (ws from its face solve), or -1
+ * when every candidate's lexicographic multiplier has the right sign. cand:
+ * held rotors that may be released; least_norm: the last level may decide;
+ * *all (if not NULL): every rotor with a wrong sign at the deciding level. */
+static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x, uint16_t at_min,
+                        uint16_t cand, int least_norm, float mult_tol, uint16_t *all)
+{
+    const alloc_face_t *fc = ws->fc;
+    const int n = al->n, p = al->p;
+    float z[R_MAX], g[R_MAX];
+    uint16_t open = cand;
+    for (int l = 0; l < al->n_lev && open; l++) {
+        if (!((ws->dec >> l) & 1u)) continue;
+        const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1];
+        for (int j = 0; j < s0; j++) g[j] = 0.0f;
+        for (int q = s0; q < s1; q++) {
+            const int a = fc->perm[q];
+            const float om = al->s[a] * ws->se[q];
+            z[a] = om;
+            for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * om;
+        }
+        back_mu(al, fc, l, g, z);
+        float zn2 = 0.0f;
+        for (int a = 0; a < s1; a++) { const float e = z[a] / al->s[a]; zn2 += e * e; }
+        const float zn = fm_sqrtf(zn2);
+        int best = -1;
+        float bscore = 0.0f;
+        for (int i = 0; i < n; i++) {
+            const uint16_t bit = (uint16_t)(1u << i);
+            if (!(open & bit)) continue;
+            const float *vi = al->V[i];
+            float lam = 0.0f;
+            for (int a = 0; a < s1; a++) lam += vi[a] * z[a];
+            const float tol = TIE_TOL * al->svcum[i][l] * zn;
+            const float sg = (at_min & bit) ? lam : -lam;
+            if (sg < -tol) {
+                const float score = sg / (tol + 1e-30f);
+                if (score < bscore) { bscore = score; best = i; }
+                open &= (uint16_t)~bit;
+                if (all) *all |= bit;
+            } else if (sg > tol) {
+                open &= (uint16_t)~bit;
+            }
+        }
+        if (best >= 0) return best;
+    }
+    if (!open || !least_norm) return -1;
+    for (int q = 0; q < p; q++) g[q] = ws->u[q];
+    back_mu(al, fc, al->n_lev, g, z);
+    int best = -1;
+    float bw = -mult_tol;
+    for (int i = 0; i < n; i++) {
+        const uint16_t bit = (uint16_t)(1u << i);
+        if (!(open & bit)) continue;
+        const float *vi = al->V[i];
+        float lam = x[i];
+        for (int a = 0; a < p; a++) lam += vi[a] * z[a];
+        const float sg = (at_min & bit) ? lam : -lam;
+        if (sg < bw) { bw = sg; best = i; }
+        if (all && sg < -mult_tol) *all |= bit;
+    }
+    return best;
+}
+
+
+/* Priority levels: axes of equal normalised priority, highest first (one level
+ * for the raw problem or single_level). */
+static void make_levels(alloc_t *al, int one)
+{
+    if (one) {
+        al->n_lev = 1;
+        al->lev_axes[0] = 0x3f;
+        return;
+    }
+    uint8_t done = 0;
+    al->n_lev = 0;
+    while (done != 0x3f) {
+        float top = -1.0f;
+        for (int k = 0; k < ALLOC_AXES; k++)
+            if (!((done >> k) & 1u) && al->prio[k] > top) top = al->prio[k];
+        uint8_t m = 0;
+        for (int k = 0; k < ALLOC_AXES; k++)
+            if (!((done >> k) & 1u) && al->prio[k] == top) m |= (uint8_t)(1u << k);
+        al->lev_axes[al->n_lev++] = m;
+        done |= m;
+    }
+}
+
 int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
 {
     memset(al, 0, sizeof *al);
@@ -252,53 +575,64 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     default_weights(cfg, al->w, al->prio);
     al->max_iter = cfg->max_iter > 0 ? cfg->max_iter : 2 * n + 4;
     al->clip = !cfg->no_demand_clip;
-    al->desat_passes = cfg->desat_passes == 0 ? DESAT_PASSES : (cfg->desat_passes < 0 ? 0 : cfg->desat_passes);
+    make_levels(al, !al->clip || cfg->single_level);
 
-    /* SVD of A = W^1/2 B via Jacobi on A^T */
-    float Y[AR_MAX_ROTORS][R_MAX], J[R_MAX][R_MAX], sw[ALLOC_AXES], s[R_MAX];
-    int order[R_MAX];
+    /* per level: SVD of its weighted rows via Jacobi on their transpose */
+    float sw[ALLOC_AXES];
     for (int k = 0; k < ALLOC_AXES; k++) sw[k] = fm_sqrtf(al->w[k]);
-    for (int i = 0; i < n; i++)
-        for (int k = 0; k < ALLOC_AXES; k++) Y[i][k] = sw[k] * al->B[k][i];
-    jacobi_columns(Y, n, J);
-    column_order(Y, n, s, order);
-    if (!(s[0] > 0.0f)) return ALLOC_ERR_CONFIG;
-    int r = 0;
-    while (r < R_MAX && s[r] > SVD_RANK_TOL * s[0]) r++;
-    al->r = r;
-    for (int j = 0; j < r; j++) {
-        al->s[j] = s[j];
-        al->s2[j] = s[j] * s[j];
-        for (int i = 0; i < n; i++) al->V[i][j] = Y[i][order[j]] / s[j];
-        for (int k = 0; k < ALLOC_AXES; k++) al->Pc[j][k] = J[k][order[j]] * sw[k] / s[j];
+    int p = 0;
+    for (int l = 0; l < al->n_lev; l++) {
+        float Y[AR_MAX_ROTORS][R_MAX], J[R_MAX][R_MAX], s[R_MAX];
+        int order[R_MAX];
+        const uint8_t ax = al->lev_axes[l];
+        for (int i = 0; i < n; i++)
+            for (int k = 0; k < ALLOC_AXES; k++) Y[i][k] = ((ax >> k) & 1u) ? sw[k] * al->B[k][i] : 0.0f;
+        jacobi_columns(Y, n, J);
+        column_order(Y, n, s, order);
+        al->lev_start[l] = (uint8_t)p;
+        for (int j = 0; j < R_MAX && s[0] > 0.0f && s[j] > SVD_RANK_TOL * s[0]; j++, p++) {
+            al->s[p] = s[j];
+            for (int i = 0; i < n; i++) al->V[i][p] = Y[i][order[j]] / s[j];
+            for (int k = 0; k < ALLOC_AXES; k++)
+                al->Pc[p][k] = ((ax >> k) & 1u) ? J[k][order[j]] * sw[k] / s[j] : 0.0f;
+        }
     }
+    al->lev_start[al->n_lev] = (uint8_t)p;
+    al->p = p;
+    if (p == 0) return ALLOC_ERR_CONFIG;
     for (int i = 0; i < n; i++) {
         float a = 0.0f;
-        for (int j = 0; j < r; j++) a += al->s2[j] * al->V[i][j] * al->V[i][j];
-        al->svnorm[i] = fm_sqrtf(a);
+        for (int l = 0; l < al->n_lev; l++) {
+            for (int b = al->lev_start[l]; b < al->lev_start[l + 1]; b++)
+                a += al->s[b] * al->s[b] * al->V[i][b] * al->V[i][b];
+            al->svcum[i][l] = fm_sqrtf(a);
+        }
     }
-    /* c_pref = Pc B f_pref; M = V Pc; f0 = f_pref - M B f_pref */
     float bfp[ALLOC_AXES];
     for (int k = 0; k < ALLOC_AXES; k++) {
         float a = 0.0f;
         for (int i = 0; i < n; i++) a += al->B[k][i] * al->f_pref[i];
         bfp[k] = a;
     }
-    for (int j = 0; j < r; j++) {
-        float a = 0.0f;
-        for (int k = 0; k < ALLOC_AXES; k++) a += al->Pc[j][k] * bfp[k];
-        al->c_pref[j] = a;
+    for (int a = 0; a < p; a++) {
+        float t = 0.0f;
+        for (int k = 0; k < ALLOC_AXES; k++) t += al->Pc[a][k] * bfp[k];
+        al->c_pref[a] = t;
     }
-    for (int i = 0; i < n; i++) {
-        float a0 = 0.0f;
-        for (int k = 0; k < ALLOC_AXES; k++) {
-            float a = 0.0f;
-            for (int j = 0; j < r; j++) a += al->V[i][j] * al->Pc[j][k];
-            al->M[i][k] = a;
+    /* fast path: the all-free face solved for each axis and for f_pref */
+    const alloc_face_t *fc = face_get(al, 0);
+    float x0[AR_MAX_ROTORS] = {0}, xh[AR_MAX_ROTORS], c[R_MAX];
+    face_ws_t ws;
+    for (int k = 0; k <= ALLOC_AXES; k++) {
+        for (int a = 0; a < p; a++) c[a] = k < ALLOC_AXES ? al->Pc[a][k] : -al->c_pref[a];
+        face_solve(al, fc, c, 0, x0, xh, &ws);
+        for (int i = 0; i < n; i++) {
+            if (k < ALLOC_AXES) al->M[i][k] = xh[i];
+            else al->f0[i] = al->f_pref[i] + xh[i];
         }
-        for (int j = 0; j < r; j++) a0 += al->V[i][j] * al->c_pref[j];
-        al->f0[i] = al->f_pref[i] - a0;
     }
+    al->r = 0;
+    for (int l = 0; l < al->n_lev; l++) al->r += fc->nacc[l];
     al->configured = 1;
     return 0;
 }
@@ -307,278 +641,6 @@ void alloc_reset(alloc_t *al)
 {
     al->have_prev = 0;
     al->prev_at_min = al->prev_at_max = 0;
-}
-
-/* Solve (L L^T) y = b(perm) and scatter: w[perm[a]] = y[a]. */
-static void chol_solve_perm(const float L[R_MAX][R_MAX], const int perm[R_MAX], int r,
-                            const float b[R_MAX], float w[R_MAX])
-{
-    float y[R_MAX];
-    for (int a = 0; a < r; a++) {
-        float t = b[perm[a]];
-        for (int c = 0; c < a; c++) t -= L[a][c] * y[c];
-        y[a] = t / L[a][a];
-    }
-    for (int a = r - 1; a >= 0; a--) {
-        float t = y[a];
-        for (int c = a + 1; c < r; c++) t -= L[c][a] * y[c];
-        y[a] = t / L[a][a];
-    }
-    for (int a = 0; a < r; a++) w[perm[a]] = y[a];
-}
-
-/* Result of one face solve. */
-typedef struct {
-    int full_rank;          /* the face meets the (reduced) wrench: g1 == 0 */
-    float g1[AR_MAX_ROTORS];/* primary gradient, rotors in W */
-    float gtol[AR_MAX_ROTORS];/* |g1| below this: primary indifferent (a tie) */
-    float s2[AR_MAX_ROTORS];/* secondary multiplier, rotors in W */
-} face_mult_t;
-
-/* The exact lexicographic optimum on the face "rotors in wmask held at x[i]":
- * fills xh[i] for free rotors (copies x for held ones) and the multipliers. */
-static inline void face_solve_r(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
-                                const float *x, float *xh, face_mult_t *fm, const int r)
-{
-    const int n = al->n;
-    float cF[R_MAX], G[R_MAX][R_MAX];
-    int nw = 0;
-    for (int j = 0; j < r; j++) cF[j] = c[j];
-    for (int i = 0; i < n; i++) {
-        if (!(wmask >> i & 1u)) continue;
-        nw++;
-        for (int j = 0; j < r; j++) cF[j] -= al->V[i][j] * x[i];
-    }
-    /* G = V_F^T V_F, summed over the smaller of W and F (V^T V = I) */
-    const int use_w = nw <= n - nw;
-    for (int a = 0; a < r; a++)
-        for (int b = 0; b <= a; b++) G[a][b] = (use_w && a == b) ? 1.0f : 0.0f;
-    for (int i = 0; i < n; i++) {
-        int in_w = (wmask >> i) & 1u;
-        if (in_w != use_w) continue;
-        const float *vi = al->V[i];
-        if (use_w) {
-            for (int a = 0; a < r; a++)
-                for (int b = 0; b <= a; b++) G[a][b] -= vi[a] * vi[b];
-        } else {
-            for (int a = 0; a < r; a++)
-                for (int b = 0; b <= a; b++) G[a][b] += vi[a] * vi[b];
-        }
-    }
-    for (int a = 0; a < r; a++)
-        for (int b = a + 1; b < r; b++) G[a][b] = G[b][a];
-
-    /* pivoted Cholesky G(perm, perm) = L L^T, stopping at rank k */
-    int perm[R_MAX] = {0, 1, 2, 3, 4, 5};
-    float L[R_MAX][R_MAX], diag[R_MAX];
-    for (int a = 0; a < r; a++) { perm[a] = a; diag[a] = G[a][a]; }
-    int k = 0;
-    float dmin = 1.0f;
-    for (; k < r; k++) {
-        int p = k;
-        for (int q = k + 1; q < r; q++)
-            if (diag[q] > diag[p]) p = q;
-        if (!(diag[p] > GRAM_PIVOT_TOL)) break;
-        int tp = perm[k]; perm[k] = perm[p]; perm[p] = tp;
-        float td = diag[k]; diag[k] = diag[p]; diag[p] = td;
-        for (int t = 0; t < k; t++) { float tl = L[k][t]; L[k][t] = L[p][t]; L[p][t] = tl; }
-        if (diag[k] < dmin) dmin = diag[k];
-        float lkk = fm_sqrtf(diag[k]);
-        L[k][k] = lkk;
-        for (int q = k + 1; q < r; q++) {
-            float a = G[perm[q]][perm[k]];
-            for (int t = 0; t < k; t++) a -= L[q][t] * L[k][t];
-            L[q][k] = a / lkk;
-            diag[q] -= L[q][k] * L[q][k];
-        }
-    }
-
-    float w[R_MAX] = {0}, eta[R_MAX] = {0};
-    /* deficient faces: the QR of S G[:,P] and the trailing part d2[k..r-1] of
-     * Q^T S cF, which is minus the weighted residual in Q's coordinates */
-    float QA[R_MAX][R_MAX], d2[R_MAX];
-    hh_t hq;
-    if (k == r) {
-        /* G w = cF exactly: the face meets the wrench */
-        chol_solve_perm(L, perm, r, cF, w);
-        for (int i = 0; i < n; i++) {
-            if (wmask >> i & 1u) continue;
-            float t = 0.0f;
-            for (int j = 0; j < r; j++) t += al->V[i][j] * w[j];
-            xh[i] = t;
-        }
-        if (dmin < REFINE_PIVOT) {
-            /* A weak direction (pivot = squared distance d): w is large, and
-             * x = V_F w carries a cancellation error ~eps |w| ~ eps |x| / sqrt d.
-             * One refinement step on x itself, with the residual formed from V,
-             * brings the wrench residual back to ~eps |x|. */
-            float res[R_MAX] = {0}, dw[R_MAX];
-            for (int j = 0; j < r; j++) res[j] = cF[j];
-            for (int i = 0; i < n; i++) {
-                if (wmask >> i & 1u) continue;
-                for (int j = 0; j < r; j++) res[j] -= al->V[i][j] * xh[i];
-            }
-            chol_solve_perm(L, perm, r, res, dw);
-            for (int i = 0; i < n; i++) {
-                if (wmask >> i & 1u) continue;
-                float t = 0.0f;
-                for (int j = 0; j < r; j++) t += al->V[i][j] * dw[j];
-                xh[i] += t;
-            }
-            for (int j = 0; j < r; j++) w[j] += dw[j];
-        }
-        for (int j = 0; j < r; j++) eta[j] = w[j];
-        fm->full_rank = 1;
-    } else {
-        /* min || S (G[:,P] wp - cF) ||, P = perm[0..k-1], by Householder */
-        float wp[R_MAX];
-        for (int j = 0; j < r; j++) {
-            for (int a = 0; a < k; a++) QA[j][a] = al->s[j] * G[j][perm[a]];
-            d2[j] = al->s[j] * cF[j];
-        }
-        if (hh_qr(QA, r, k, &hq) == 0) {
-            hh_apply_qt(QA, &hq, d2);
-            hh_solve_r(QA, k, d2, wp);
-        } else {
-            for (int a = 0; a < k; a++) wp[a] = 0.0f;
-            hq.k = 0;
-            hq.m = r;
-        }
-        for (int a = 0; a < k; a++) w[perm[a]] = wp[a];
-        for (int i = 0; i < n; i++) {
-            if (wmask >> i & 1u) continue;
-            float t = 0.0f;
-            for (int j = 0; j < r; j++) t += al->V[i][j] * w[j];
-            xh[i] = t;
-        }
-        if (hq.k == k && k > 0) {
-            /* one refinement step on x, as for full faces: weighted residual
-             * of the least-squares problem formed from V, corrected with the
-             * same QR (the fitted part of the residual is what is reduced) */
-            float res[R_MAX] = {0}, dwp[R_MAX];
-            for (int j = 0; j < r; j++) res[j] = cF[j];
-            for (int i = 0; i < n; i++) {
-                if (wmask >> i & 1u) continue;
-                for (int j = 0; j < r; j++) res[j] -= al->V[i][j] * xh[i];
-            }
-            for (int j = 0; j < r; j++) res[j] *= al->s[j];
-            hh_apply_qt(QA, &hq, res);
-            hh_solve_r(QA, k, res, dwp);
-            for (int i = 0; i < n; i++) {
-                if (wmask >> i & 1u) continue;
-                float t = 0.0f;
-                for (int a = 0; a < k; a++) t += al->V[i][perm[a]] * dwp[a];
-                xh[i] += t;
-            }
-            for (int a = 0; a < k; a++) w[perm[a]] += dwp[a];
-        }
-        fm->full_rank = 0;
-    }
-
-    /* Multipliers. g1_i = (S V_i) . (S rho), with S rho formed as Q [0; -d2]:
-     * its fitted components come out as exact zeros plus rounding of |d2|.
-     * Forming rho as G w - c instead would carry the rounding of the heavily
-     * weighted fitted components, ~eps s_max |c|, into g1 multiplied by s_max
-     * again and swamp the sign. */
-    int any_tie = fm->full_rank;
-    if (!fm->full_rank) {
-        float z[R_MAX], dn = 0.0f;
-        for (int j = 0; j < r; j++) z[j] = 0.0f;
-        for (int t = hq.k; t < r; t++) {
-            z[t] = -d2[t];
-            dn += d2[t] * d2[t];
-        }
-        dn = fm_sqrtf(dn);
-        hh_apply_q(QA, &hq, z);
-        for (int j = 0; j < r; j++) z[j] *= al->s[j];
-        for (int i = 0; i < n; i++) {
-            if (!(wmask >> i & 1u)) continue;
-            const float *vi = al->V[i];
-            float g = 0.0f;
-            for (int j = 0; j < r; j++) g += vi[j] * z[j];
-            fm->g1[i] = g;
-            fm->gtol[i] = TIE_TOL * al->svnorm[i] * dn;
-            if (fm_fabsf(g) <= fm->gtol[i]) any_tie = 1;
-        }
-    }
-    if (any_tie && !fm->full_rank) {
-        /* eta = w + N t minimising |S^-1 eta|, N = null(V_F): for each dropped
-         * index d, n_d = e_d - e_P z_d with G_PP z_d = G_P,d */
-        float Z[R_MAX][R_MAX], Nb[R_MAX][R_MAX], b2[R_MAX], tt[R_MAX];
-        const int nd = r - k;
-        for (int e = 0; e < nd; e++) {
-            const int d = perm[k + e];
-            float *z = Z[e];
-            for (int a = 0; a < k; a++) {   /* L11 y = G[P][d] */
-                float t = G[perm[a]][d];
-                for (int q = 0; q < a; q++) t -= L[a][q] * z[q];
-                z[a] = t / L[a][a];
-            }
-            for (int a = k - 1; a >= 0; a--) {   /* L11^T z = y */
-                float t = z[a];
-                for (int q = a + 1; q < k; q++) t -= L[q][a] * z[q];
-                z[a] = t / L[a][a];
-            }
-            for (int j = 0; j < r; j++) Nb[j][e] = 0.0f;
-            Nb[d][e] = 1.0f;
-            for (int a = 0; a < k; a++) Nb[perm[a]][e] = -z[a];
-        }
-        for (int j = 0; j < r; j++) {
-            const float si = 1.0f / al->s[j];
-            for (int e = 0; e < nd; e++) Nb[j][e] *= si;
-            b2[j] = -w[j] * si;
-        }
-        hh_t hn;
-        if (hh_qr(Nb, r, nd, &hn) == 0) {
-            hh_apply_qt(Nb, &hn, b2);
-            hh_solve_r(Nb, nd, b2, tt);
-        } else {
-            for (int e = 0; e < nd; e++) tt[e] = 0.0f;
-        }
-        for (int j = 0; j < r; j++) eta[j] = w[j];
-        for (int e = 0; e < nd; e++) {
-            eta[perm[k + e]] += tt[e];
-            for (int a = 0; a < k; a++) eta[perm[a]] -= Z[e][a] * tt[e];
-        }
-    }
-    for (int i = 0; i < n; i++) {
-        if (!(wmask >> i & 1u)) continue;
-        const float *vi = al->V[i];
-        xh[i] = x[i];
-        if (fm->full_rank) {
-            fm->g1[i] = 0.0f;
-            fm->gtol[i] = 0.0f;
-        }
-        float e = 0.0f;
-        if (any_tie)
-            for (int j = 0; j < r; j++) e += vi[j] * eta[j];
-        fm->s2[i] = x[i] - e;
-    }
-}
-
-/* face_solve_r with the rank as a constant, so that the compiler unrolls the
- * short r-loops (the planar multirotors have r = 4, the omnidirectional 6). */
-static void face_solve_r4(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
-                          const float *x, float *xh, face_mult_t *fm)
-{
-    face_solve_r(al, c, wmask, x, xh, fm, 4);
-}
-static void face_solve_r6(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
-                          const float *x, float *xh, face_mult_t *fm)
-{
-    face_solve_r(al, c, wmask, x, xh, fm, 6);
-}
-static void face_solve_any(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
-                           const float *x, float *xh, face_mult_t *fm)
-{
-    face_solve_r(al, c, wmask, x, xh, fm, al->r);
-}
-static void face_solve(const alloc_t *al, const float c[R_MAX], uint16_t wmask,
-                       const float *x, float *xh, face_mult_t *fm)
-{
-    if (al->r == 4) face_solve_r4(al, c, wmask, x, xh, fm);
-    else if (al->r == 6) face_solve_r6(al, c, wmask, x, xh, fm);
-    else face_solve_any(al, c, wmask, x, xh, fm);
 }
 
 /* Reach of each axis within the bounds: sum_i min/max(B_ki f_min_i, B_ki f_max_i). */
@@ -654,14 +716,82 @@ static alloc_status_t fail_safe(const alloc_t *al, const float *f_min, const flo
     return st;
 }
 
+/* Level residuals J_l of the free part x (held rotors at x too) of a face. */
+static void level_costs(const alloc_t *al, const float cF[R_MAX], uint16_t wmask, const float *x,
+                        float *J)
+{
+    const int n = al->n, p = al->p;
+    float e[R_MAX];
+    for (int a = 0; a < p; a++) e[a] = -cF[a];
+    for (int i = 0; i < n; i++) {
+        if ((wmask >> i) & 1u) continue;
+        for (int a = 0; a < p; a++) e[a] += al->V[i][a] * x[i];
+    }
+    for (int l = 0; l < al->n_lev; l++) {
+        float j = 0.0f;
+        for (int a = al->lev_start[l]; a < al->lev_start[l + 1]; a++) j += al->s[a] * al->s[a] * e[a] * e[a];
+        J[l] = j;
+    }
+}
+
+/* A face whose levels are all met up to rounding: the hierarchy does not
+ * matter there, and the least-norm solution of all rows together,
+ * factorised with the largest remaining row first whatever its level, is
+ * backward stable. The level order instead carries an upper level's
+ * rounding, amplified by a row met at a small distance d, into a dependent
+ * lower row as ~eps / d (the omnicopter's yaw row lies at d ~ 5e-3 from the
+ * span of its roll/pitch rows). The joint solution replaces x when it is
+ * feasible and no level is worse; otherwise x stays. */
+static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, const float *l,
+                       const float *u_b, const float *tolf, float *x)
+{
+    const int n = al->n, p = al->p;
+    alloc_face_t fj;
+    face_factor(al, wmask, 1, &fj);
+    float cF[R_MAX], u[R_MAX], xj[AR_MAX_ROTORS], J0[R_MAX], J1[R_MAX];
+    for (int a = 0; a < p; a++) cF[a] = c[a];
+    for (int i = 0; i < n; i++) {
+        xj[i] = x[i];
+        if (!((wmask >> i) & 1u)) continue;
+        for (int a = 0; a < p; a++) cF[a] -= al->V[i][a] * x[i];
+    }
+    for (int j = 0; j < p; j++) {
+        if (fj.dinv[j] == 0.0f) { u[j] = 0.0f; continue; }
+        float a = cF[fj.perm[j]];
+        for (int t = 0; t < j; t++) a -= fj.L[j][t] * u[t];
+        u[j] = a * fj.dinv[j];
+    }
+    for (int i = 0; i < n; i++) {
+        if ((wmask >> i) & 1u) continue;
+        float a = 0.0f;
+        for (int b = 0; b < p; b++) a += fj.Qt[i][b] * u[b];
+        if (!(a >= l[i] - tolf[i] && a <= u_b[i] + tolf[i])) return;
+        xj[i] = a;
+    }
+    level_costs(al, cF, wmask, x, J0);
+    level_costs(al, cF, wmask, xj, J1);
+    float xn2 = 0.0f;
+    for (int i = 0; i < n; i++) xn2 += x[i] * x[i];
+    const float xn = fm_sqrtf(xn2);
+    for (int q = 0; q < al->n_lev; q++) {
+        float sc = 0.0f;   /* the rounding floor of face_solve */
+        for (int a = al->lev_start[q]; a < al->lev_start[q + 1]; a++) {
+            const float m = al->s[a] * (fm_fabsf(c[a]) + xn);
+            sc += m * m;
+        }
+        if (J1[q] > J0[q] + RES_FLOOR * RES_FLOOR * sc) return;
+    }
+    for (int i = 0; i < n; i++) x[i] = clampf(xj[i], l[i], u_b[i]);
+}
+
 /* One active-set run for the wanted wrench ve from the warm set (warm_min,
  * warm_max; both 0 = cold, from the fast path). Fills f_n, at_min, at_max,
  * iterations and status of *out. */
-static alloc_status_t solve_pass(const alloc_t *al, const float ve[ALLOC_AXES], const float *f_min,
+static alloc_status_t solve_pass(alloc_t *al, const float ve[ALLOC_AXES], const float *f_min,
                                  const float *f_max, uint16_t warm_min, uint16_t warm_max,
                                  int max_iter, alloc_result_t *out)
 {
-    const int n = al->n, r = al->r;
+    const int n = al->n, p = al->p;
     float l[AR_MAX_ROTORS], u[AR_MAX_ROTORS], tolf[AR_MAX_ROTORS];
     float x[AR_MAX_ROTORS] = {0}, xh[AR_MAX_ROTORS], range_max = 0.0f;
     uint16_t fixed = 0;
@@ -682,13 +812,13 @@ static alloc_status_t solve_pass(const alloc_t *al, const float ve[ALLOC_AXES], 
     uint16_t banned = 0;
     int last_rel = -1;
     /* and a working set seen twice at a feasible point means noise-level
-     * secondary decisions are going round: from then on only primary
-     * violations release (the primary optimum is kept exact) */
+     * least-norm decisions are going round: from then on only the wrench
+     * levels release (their optimum is kept exact) */
     uint32_t seen[ALLOC_SEEN_MAX];
     int n_seen = 0, no_stage2 = 0;
     int iter = 0, feasible = 1;
     alloc_status_t status = ALLOC_CAPPED;
-    face_mult_t fm;
+    face_ws_t ws;
     float c[R_MAX];
 
     at_min = (uint16_t)((warm_min & ~fixed) | fixed);
@@ -711,14 +841,14 @@ static alloc_status_t solve_pass(const alloc_t *al, const float ve[ALLOC_AXES], 
             goto done;
         }
     }
-    for (int j = 0; j < r; j++) {
-        float a = -al->c_pref[j];
-        for (int k = 0; k < ALLOC_AXES; k++) a += al->Pc[j][k] * ve[k];
-        c[j] = a;
+    for (int a = 0; a < p; a++) {
+        float t = -al->c_pref[a];
+        for (int k = 0; k < ALLOC_AXES; k++) t += al->Pc[a][k] * ve[k];
+        c[a] = t;
     }
     if (iter == 0) {   /* warm start: the previous face first */
         for (int i = 0; i < n; i++) x[i] = (at_max >> i & 1u) ? u[i] : l[i];
-        face_solve(al, c, at_min | at_max, x, xh, &fm);
+        face_solve(al, face_get(al, at_min | at_max), c, at_min | at_max, x, xh, &ws);
         iter = 1;
         feasible = 1;
         for (int i = 0; i < n; i++)
@@ -742,37 +872,19 @@ static alloc_status_t solve_pass(const alloc_t *al, const float ve[ALLOC_AXES], 
             for (int q = 0; q < n_seen; q++)
                 if (seen[q] == key) no_stage2 = 1;
             if (n_seen < ALLOC_SEEN_MAX) seen[n_seen++] = key;
-            int rel1 = -1, rel2 = -1;
-            float worst1 = 0.0f, worst2 = -mult_tol;
-            const uint16_t wm = at_min | at_max;
-            for (int i = 0; i < n; i++) {
-                const uint16_t bit = (uint16_t)(1u << i);
-                if (!(wm & bit) || ((fixed | banned) & bit)) continue;
-                const float sgn = (at_min & bit) ? 1.0f : -1.0f;
-                int tie = 1;
-                if (!fm.full_rank) {
-                    const float lam = sgn * fm.g1[i];
-                    if (lam < -fm.gtol[i]) {
-                        tie = 0;
-                        float score = lam / (fm.gtol[i] + 1e-30f);
-                        if (score < worst1) { worst1 = score; rel1 = i; }
-                    } else if (lam > fm.gtol[i]) {
-                        tie = 0;
-                    }
-                }
-                if (tie && !no_stage2) {
-                    const float lam2 = sgn * fm.s2[i];
-                    if (lam2 < worst2) { worst2 = lam2; rel2 = i; }
-                }
+            const uint16_t cand = (uint16_t)((at_min | at_max) & ~(fixed | banned));
+            const int rel = cand ? face_release(al, &ws, x, at_min, cand, !no_stage2, mult_tol, NULL) : -1;
+            if (rel < 0) {
+                status = ALLOC_OK;
+                if (ws.fc->n_dep && ws.leak_only) polish_met(al, c, at_min | at_max, l, u, tolf, x);
+                break;
             }
-            const int rel = rel1 >= 0 ? rel1 : rel2;
-            if (rel < 0) { status = ALLOC_OK; break; }
             last_rel = rel;
             at_min &= (uint16_t)~(1u << rel);
             at_max &= (uint16_t)~(1u << rel);
         }
         if (iter >= max_iter) { status = ALLOC_CAPPED; break; }
-        face_solve(al, c, at_min | at_max, x, xh, &fm);
+        face_solve(al, face_get(al, at_min | at_max), c, at_min | at_max, x, xh, &ws);
         iter++;
         /* ratio test: step from x towards xh up to the first bound */
         float alpha = 1.0f;
@@ -839,52 +951,6 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     const uint16_t wmin = al->have_prev ? al->prev_at_min : 0;
     const uint16_t wmax = al->have_prev ? al->prev_at_max : 0;
     alloc_status_t status = solve_pass(al, ve, f_min, f_max, wmin, wmax, al->max_iter, out);
-    for (int pass = 0; pass < al->desat_passes && al->clip && (out->at_min | out->at_max) &&
-                       out->iterations < al->max_iter; pass++) {
-        /* Desaturation pass: an axis left short keeps pulling on the others
-         * in proportion to its miss; asking for just what it got (the clip
-         * bounded the miss, this removes it) lets the higher-priority axes
-         * take back what the weights had traded away. Warm: usually one face
-         * solve. */
-        int changed = 0;
-        float got[ALLOC_AXES], top = 0.0f;
-        uint8_t missed = 0;
-        for (int k = 0; k < ALLOC_AXES; k++) {
-            float a = 0.0f;
-            for (int i = 0; i < n; i++) a += al->B[k][i] * out->f_n[i];
-            got[k] = a;
-            const float thr = DESAT_TOL * (al->reach_hi[k] - al->reach_lo[k]) + 1e-9f;
-            if (fm_fabsf(ve[k] - a) > thr) {
-                missed |= (uint8_t)(1u << k);
-                if (al->prio[k] > top) top = al->prio[k];
-            }
-        }
-        /* relax only the missed axes of lower priority than the top missed
-         * one, and only while that one misses by more than DESAT_TRIGGER */
-        int trigger = 0;
-        for (int k = 0; k < ALLOC_AXES; k++)
-            if ((missed >> k & 1u) && al->prio[k] == top &&
-                fm_fabsf(ve[k] - got[k]) > DESAT_TRIGGER * (al->reach_hi[k] - al->reach_lo[k]))
-                trigger = 1;
-        if (trigger)
-            for (int k = 0; k < ALLOC_AXES; k++)
-                if ((missed >> k & 1u) && al->prio[k] < top) { ve[k] = got[k]; changed = 1; }
-        if (changed) {
-            alloc_result_t o2;
-            const int used = out->iterations;
-            alloc_status_t st2 = solve_pass(al, ve, f_min, f_max, out->at_min, out->at_max,
-                                            al->max_iter - used, &o2);
-            if (st2 != ALLOC_OK) {   /* out of budget: keep the finished pass */
-                out->iterations = used + o2.iterations;
-                break;
-            }
-            *out = o2;
-            out->iterations += used;
-            out->status = status;
-        } else {
-            break;
-        }
-    }
     finish(al, v, out);
     al->prev_at_min = out->at_min;
     al->prev_at_max = out->at_max;
@@ -923,3 +989,4 @@ int alloc_rank_report(const float B[ALLOC_AXES][AR_MAX_ROTORS], int n, float rel
     }
     return r;
 }
+

@@ -79,33 +79,56 @@ typedef struct {
     float weight[ALLOC_AXES];              /* w_k; 0 = default for that axis */
     const float *f_pref_n;                 /* secondary target (N values), NULL = all 0 */
     int max_iter;                          /* face solves per call; 0 = 2N + 4 */
-    int no_demand_clip;                    /* 1: solve the raw problem: no clip, no desaturation */
-    int desat_passes;                      /* desaturation re-solves; 0 = 2, < 0 = none */
+    int no_demand_clip;                    /* 1: solve the raw problem: one level, no clip */
+    int single_level;                      /* 1: keep the clip but one weighted level
+                                              (no strict priority between the groups) */
 } alloc_config_t;
+
+#define ALLOC_FACE_CACHE 3                 /* face factorisations kept between calls */
+
+/* The factorisation of one face (a function of the held set only, so it is
+ * reused across iterations, desired wrenches and bounds). Rows are the level
+ * rows of alloc_t in pivot order ("positions"). */
+typedef struct {
+    uint16_t key;                          /* held set: bit i = rotor i at a bound */
+    uint8_t age;                           /* 0 = empty; else larger = more recent */
+    uint8_t n_dep;                         /* dependent rows */
+    uint8_t perm[ALLOC_AXES];              /* position -> row */
+    uint8_t nacc[ALLOC_AXES];              /* accepted pivots per level */
+    float L[ALLOC_AXES][ALLOC_AXES];       /* V_F^T = L Q (rows by position, lower trapezoidal) */
+    float dinv[ALLOC_AXES];                /* 1 / L[j][j], 0 at a dependent position */
+    float amp;                             /* 1 / the smallest L[j][j]: error amplification */
+    float Qt[AR_MAX_ROTORS][ALLOC_AXES];   /* Q^T: rotor i, accepted position j (held rotors: 0) */
+    float H[ALLOC_AXES][ALLOC_AXES];       /* per level with dependent rows: Householder QR of S T */
+    float hv0[ALLOC_AXES], hbeta[ALLOC_AXES];
+} alloc_face_t;
 
 /* The allocator: configuration, precomputed factors, warm-start memory. */
 typedef struct {
     int configured;
     int n;                                 /* rotors */
-    int r;                                 /* rank of W^1/2 B */
+    int r;                                 /* rank of B (independent level rows, all free) */
+    int p;                                 /* level rows (sum of the levels' ranks) */
+    int n_lev;                             /* priority levels (1 for the raw problem) */
+    uint8_t lev_start[ALLOC_AXES + 1];     /* rows of level l: lev_start[l] .. lev_start[l+1]-1 */
+    uint8_t lev_axes[ALLOC_AXES];          /* bit k: axis k belongs to level l */
     int max_iter;
     int clip;
-    int desat_passes;
     float B[ALLOC_AXES][AR_MAX_ROTORS];
     float w[ALLOC_AXES];                   /* weights in use */
     float prio[ALLOC_AXES];                /* w_k a_k^2: normalised priority (alloc.h) */
     float f_pref[AR_MAX_ROTORS];
-    /* SVD W^1/2 B = U S V^T, kept: the r right singular vectors (row i = V_i),
-     * s_j, and Pc = S^-1 U^T W^1/2 (r x 6), so the primary reads
-     * J1 = ||S (V^T x - c)||^2 + const with x = f - f_pref, c = Pc (v - B f_pref). */
+    /* Per level l the SVD W_l^1/2 B_l = U_l S_l V_l^T of its rows, kept as
+     * p rows a: V[i][a] (rotor i), s[a], and Pc (p x 6) so that level l reads
+     * J_l = sum_{a in l} s_a^2 (V_a . x - c_a)^2 + const, x = f - f_pref,
+     * c = Pc v - c_pref. Rows of one level are orthonormal over the rotors. */
     float V[AR_MAX_ROTORS][ALLOC_AXES];
     float s[ALLOC_AXES];
-    float s2[ALLOC_AXES];                  /* s_j^2 */
     float Pc[ALLOC_AXES][ALLOC_AXES];
     float c_pref[ALLOC_AXES];              /* Pc B f_pref */
-    float svnorm[AR_MAX_ROTORS];           /* ||S V_i|| */
+    float svcum[AR_MAX_ROTORS][ALLOC_AXES];/* ||S V_i|| over the rows of levels 0..l */
     /* fast path: f = f0 + M v is the unbounded lexicographic optimum */
-    float M[AR_MAX_ROTORS][ALLOC_AXES];    /* V Pc: the weighted pseudo-inverse of B */
+    float M[AR_MAX_ROTORS][ALLOC_AXES];    /* the (hierarchical) weighted pseudo-inverse of B */
     float f0[AR_MAX_ROTORS];               /* f_pref - M B f_pref */
     /* per-axis reach for the demand clip, cached for the last bounds */
     float reach_lo[ALLOC_AXES], reach_hi[ALLOC_AXES];
@@ -115,6 +138,8 @@ typedef struct {
     uint16_t prev_at_min, prev_at_max;     /* active set of the last good solve */
     float prev_f[AR_MAX_ROTORS];
     int have_prev;
+    uint8_t face_clock;                    /* LRU clock of the face cache */
+    alloc_face_t face[ALLOC_FACE_CACHE];
 } alloc_t;
 
 typedef struct {

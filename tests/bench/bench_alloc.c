@@ -85,12 +85,12 @@ typedef struct {
     float sink;
 } run_stats_t;
 
-static int bench_desat = 0;   /* alloc_config_t.desat_passes of the runs */
+static int bench_single = 0;   /* alloc_config_t.single_level of the runs */
 static int run(const char *af, const char *sc, int reps, run_stats_t *st)
 {
     alloc_config_t cfg;
     memset(&cfg, 0, sizeof cfg);
-    cfg.desat_passes = bench_desat;
+    cfg.single_level = bench_single;
     float fz;
     cfg.n_rotors = airframe_B(af, cfg.B, &fz);
     if (!cfg.n_rotors) return -1;
@@ -144,7 +144,7 @@ void bench_alloc_report(void)
     printf("%-32s %10s %10s %8s\n", "allocator (host, f_pref mid)", "ns/call", "faces/call", "max");
     for (int a = 0; a < 5; a++)
         for (int s = 0; s < 4; s++) {
-            bench_desat = s == 3 ? -1 : 0;   /* last row: without the desaturation passes */
+            bench_single = s == 3;   /* last row: one weighted level (no strict priority) */
             run_stats_t st;
             const int reps = 20000;
             run(afs[a], scs[s], reps / 10, &st);   /* warm the caches */
@@ -152,9 +152,9 @@ void bench_alloc_report(void)
             run(afs[a], scs[s], reps, &st);
             double dt = now_s() - t0;
             char name[48];
-            snprintf(name, sizeof name, "alloc %s %s%s", afs[a], scs[s], s == 3 ? " nodesat" : "");
+            snprintf(name, sizeof name, "alloc %s %s%s", afs[a], scs[s], s == 3 ? " 1level" : "");
             printf("%-32s %10.0f %10.2f %8d\n", name, 1e9 * dt / (double)st.calls,
                    (double)st.face_solves / (double)st.calls, st.max_face);
         }
-    bench_desat = 0;
+    bench_single = 0;
 }

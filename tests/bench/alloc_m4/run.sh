@@ -1,21 +1,54 @@
 #!/bin/sh
-# tests/bench/alloc_m4/run.sh - build the allocator cost probe for the Cortex-M4 and
-# count its instructions in QEMU (netduinoplus2, -icount shift=3: ticks / 1.344).
-# Needs arm-none-eabi-gcc (+ newlib) and qemu-system-arm; says so and exits 0 if absent.
-set -e
+# tests/bench/alloc_m4/run.sh [BUILD_DIR] - build the allocator cost probe for the
+# Cortex-M4 (-O2, hard float) and count its instructions in QEMU (netduinoplus2,
+# -icount shift=3: SysTick ticks / 1.344 = instructions). Prints `make bench`
+# table rows; SKIPPED (exit 0) when arm-none-eabi-gcc or qemu-system-arm is absent.
 here=$(dirname "$0")
 root=$here/../../..
 out=${1:-build/alloc_m4}
-if ! command -v arm-none-eabi-gcc >/dev/null || ! command -v qemu-system-arm >/dev/null; then
-    echo "alloc_m4: SKIPPED (needs arm-none-eabi-gcc and qemu-system-arm)"; exit 0
+if ! command -v arm-none-eabi-gcc >/dev/null 2>&1 || ! command -v qemu-system-arm >/dev/null 2>&1; then
+    echo "SKIPPED: alloc M4 instruction counts (needs arm-none-eabi-gcc and qemu-system-arm)"
+    exit 0
 fi
-mkdir -p "$out"
-arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 \
+mkdir -p "$out" || exit 1
+if ! arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 \
     -ffp-contract=off -fno-math-errno -std=c11 -I"$root" -ffunction-sections -nostartfiles \
     -T "$here/link.ld" "$here/start.c" "$here/main.c" "$root/mixer/alloc.c" "$root/model/fmath.c" \
-    -Wl,--gc-sections -o "$out/alloc_m4.elf" -lc -lnosys 2>&1 | grep -v "is not implemented" || true
+    -Wl,--gc-sections -o "$out/alloc_m4.elf" -lc -lnosys >"$out/build.log" 2>&1; then
+    cat "$out/build.log"
+    echo "FAILED: alloc M4 probe does not build"
+    exit 1
+fi
 rm -f "$out/out.txt"
-timeout 120 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \
+# bounded: the probe ends by semihosting exit in well under a second of host time
+timeout 60 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \
     -chardev file,id=sh0,path="$out/out.txt" -semihosting-config enable=on,target=native,chardev=sh0 \
-    -icount shift=3 -kernel "$out/alloc_m4.elf"
-tr -d '\r' < "$out/out.txt" | awk '/ticks/ { t = $NF; sub(/ ticks [0-9]+$/, ""); printf "%-28s %6d ticks = %6d Cortex-M4 instructions\n", $0, t, t / 1.344; next } { print }'
+    -icount shift=3 -kernel "$out/alloc_m4.elf" </dev/null >"$out/qemu.log" 2>&1 &
+qpid=$!
+wait $qpid
+rc=$?
+kill $qpid 2>/dev/null
+if [ $rc -ne 0 ] || ! grep -q "octo warm_sweep faces" "$out/out.txt" 2>/dev/null; then
+    cat "$out/qemu.log"
+    echo "FAILED: alloc M4 probe did not finish (qemu rc $rc)"
+    exit 1
+fi
+tr -d '\r' <"$out/out.txt" | awk '
+    function row(name, v) { printf "| alloc M4 instructions, %-26s | %6d | instr | <= 3000 (octo) |\n", name, v }
+    $3 == "worst" || $3 == "mean" { ins[$1 " " $2 " " $3] = int($5 / 1.344 + 0.5) }
+    $3 == "faces" { fac[$1 " " $2] = $4 }
+    END {
+        n = split("quad hexa octo", af, " ")
+        for (a = 1; a <= n; a++) {
+            row(af[a] " fast path", ins[af[a] " hover worst"])
+            row(af[a] " saturated cold worst", ins[af[a] " sat_cold worst"])
+            row(af[a] " saturated cold mean", ins[af[a] " sat_cold mean"])
+            row(af[a] " warm turn worst", ins[af[a] " warm_turn worst"])
+            row(af[a] " warm turn mean", ins[af[a] " warm_turn mean"])
+            row(af[a] " warm sweep worst", ins[af[a] " warm_sweep worst"])
+            row(af[a] " warm sweep mean", ins[af[a] " warm_sweep mean"])
+        }
+        for (a = 1; a <= n; a++)
+            printf "  (%s: face solves per call, worst: cold %d, warm turn %d, warm sweep %d)\n", af[a],
+                   fac[af[a] " sat_cold"], fac[af[a] " warm_turn"], fac[af[a] " warm_sweep"]
+    }'
