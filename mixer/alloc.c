@@ -475,19 +475,17 @@ static void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top, float 
     }
 }
 
-/* The rotor to release at the face optimum x (ws from its face solve), or -1
- * when every candidate's lexicographic multiplier has the right sign. cand:
- * held rotors that may be released; least_norm: the last level may decide;
- * *all (if not NULL): every rotor with a wrong sign at the deciding level. */
-static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x, uint16_t at_min,
-                        uint16_t cand, int least_norm, float mult_tol, uint16_t *all)
+/* Multipliers lambda_i (unsigned: d objective / d x_i) at level l of the
+ * rotors in mask, at the face optimum x that ws describes, with their noise
+ * tolerances. l < n_lev: a level with a residual (z = its weighted residual
+ * and the upper levels' mu); l = n_lev: the least-norm level. */
+static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, int l,
+                        uint16_t mask, float mult_tol, float *lam, float *tol)
 {
     const alloc_face_t *fc = ws->fc;
     const int n = al->n, p = al->p;
     float z[R_MAX], g[R_MAX];
-    uint16_t open = cand;
-    for (int l = 0; l < al->n_lev && open; l++) {
-        if (!((ws->dec >> l) & 1u)) continue;
+    if (l < al->n_lev) {
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1];
         for (int j = 0; j < s0; j++) g[j] = 0.0f;
         for (int q = s0; q < s1; q++) {
@@ -500,45 +498,59 @@ static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x, 
         float zn2 = 0.0f;
         for (int a = 0; a < s1; a++) { const float e = z[a] / al->s[a]; zn2 += e * e; }
         const float zn = fm_sqrtf(zn2);
+        for (int i = 0; i < n; i++) {
+            if (!((mask >> i) & 1u)) continue;
+            const float *vi = al->V[i];
+            float t = 0.0f;
+            for (int a = 0; a < s1; a++) t += vi[a] * z[a];
+            lam[i] = t;
+            tol[i] = TIE_TOL * al->svcum[i][l] * zn;
+        }
+        return;
+    }
+    for (int q = 0; q < p; q++) g[q] = ws->u[q];
+    back_mu(al, fc, al->n_lev, g, z);
+    for (int i = 0; i < n; i++) {
+        if (!((mask >> i) & 1u)) continue;
+        const float *vi = al->V[i];
+        float t = x[i];
+        for (int a = 0; a < p; a++) t += vi[a] * z[a];
+        lam[i] = t;
+        tol[i] = mult_tol;
+    }
+}
+
+/* The rotor to release at the face optimum x (ws from its face solve), or -1
+ * when every candidate's lexicographic multiplier has the right sign. cand:
+ * held rotors that may be released; least_norm: the last level may decide. */
+static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x, uint16_t at_min,
+                        uint16_t cand, int least_norm, float mult_tol)
+{
+    const int n = al->n;
+    float lam[AR_MAX_ROTORS], tol[AR_MAX_ROTORS];
+    uint16_t open = cand;
+    for (int l = 0; l <= al->n_lev && open; l++) {
+        if (l < al->n_lev ? !((ws->dec >> l) & 1u) : !least_norm) continue;
+        level_mults(al, ws, x, l, open, mult_tol, lam, tol);
         int best = -1;
         float bscore = 0.0f;
         for (int i = 0; i < n; i++) {
             const uint16_t bit = (uint16_t)(1u << i);
             if (!(open & bit)) continue;
-            const float *vi = al->V[i];
-            float lam = 0.0f;
-            for (int a = 0; a < s1; a++) lam += vi[a] * z[a];
-            const float tol = TIE_TOL * al->svcum[i][l] * zn;
-            const float sg = (at_min & bit) ? lam : -lam;
-            if (sg < -tol) {
-                const float score = sg / (tol + 1e-30f);
+            const float sg = (at_min & bit) ? lam[i] : -lam[i];
+            if (sg < -tol[i]) {
+                /* wrench levels: the clearest violation; least norm: the largest */
+                const float score = l < al->n_lev ? sg / (tol[i] + 1e-30f) : sg;
                 if (score < bscore) { bscore = score; best = i; }
                 open &= (uint16_t)~bit;
-                if (all) *all |= bit;
-            } else if (sg > tol) {
+            } else if (sg > tol[i]) {
                 open &= (uint16_t)~bit;
             }
         }
         if (best >= 0) return best;
     }
-    if (!open || !least_norm) return -1;
-    for (int q = 0; q < p; q++) g[q] = ws->u[q];
-    back_mu(al, fc, al->n_lev, g, z);
-    int best = -1;
-    float bw = -mult_tol;
-    for (int i = 0; i < n; i++) {
-        const uint16_t bit = (uint16_t)(1u << i);
-        if (!(open & bit)) continue;
-        const float *vi = al->V[i];
-        float lam = x[i];
-        for (int a = 0; a < p; a++) lam += vi[a] * z[a];
-        const float sg = (at_min & bit) ? lam : -lam;
-        if (sg < bw) { bw = sg; best = i; }
-        if (all && sg < -mult_tol) *all |= bit;
-    }
-    return best;
+    return -1;
 }
-
 
 /* Priority levels: axes of equal normalised priority, highest first (one level
  * for the raw problem or single_level). */
@@ -784,14 +796,14 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
     for (int i = 0; i < n; i++) x[i] = clampf(xj[i], l[i], u_b[i]);
 }
 
-/* One active-set run for the wanted wrench ve from the warm set (warm_min,
- * warm_max; both 0 = cold, from the fast path). Fills f_n, at_min, at_max,
- * iterations and status of *out. */
+/* One active-set run for the wanted wrench ve from the previous call's face
+ * (cold: from the fast path): each face optimum is either blocked by the
+ * first bound on the way (which joins the held set) or checked for a rotor to
+ * release. Fills f_n, at_min, at_max, iterations and status of *out. */
 static alloc_status_t solve_pass(alloc_t *al, const float ve[ALLOC_AXES], const float *f_min,
-                                 const float *f_max, uint16_t warm_min, uint16_t warm_max,
-                                 int max_iter, alloc_result_t *out)
+                                 const float *f_max, alloc_result_t *out)
 {
-    const int n = al->n, p = al->p;
+    const int n = al->n, p = al->p, max_iter = al->max_iter;
     float l[AR_MAX_ROTORS], u[AR_MAX_ROTORS], tolf[AR_MAX_ROTORS];
     float x[AR_MAX_ROTORS] = {0}, xh[AR_MAX_ROTORS], range_max = 0.0f;
     uint16_t fixed = 0;
@@ -820,49 +832,52 @@ static alloc_status_t solve_pass(alloc_t *al, const float ve[ALLOC_AXES], const 
     alloc_status_t status = ALLOC_CAPPED;
     face_ws_t ws;
     float c[R_MAX];
-
-    at_min = (uint16_t)((warm_min & ~fixed) | fixed);
-    at_max = (uint16_t)(warm_max & ~fixed & ~warm_min);
-    if (!(at_min | at_max)) {
-        /* fast path: the unbounded optimum, one matrix-vector product */
-        const float v0 = ve[0], v1 = ve[1], v2 = ve[2], v3 = ve[3], v4 = ve[4], v5 = ve[5];
-        for (int i = 0; i < n; i++) {
-            const float *mi = al->M[i];
-            float a = al->f0[i] + mi[0] * v0 + mi[1] * v1 + mi[2] * v2 + mi[3] * v3 + mi[4] * v4 +
-                      mi[5] * v5;
-            const float xi = a - al->f_pref[i];
-            xh[i] = xi;
-            if (!(xi >= l[i] - tolf[i] && xi <= u[i] + tolf[i])) feasible = 0;
-        }
-        iter = 1;
-        if (feasible) {
-            for (int i = 0; i < n; i++) x[i] = clampf(xh[i], l[i], u[i]);
-            status = ALLOC_OK;
-            goto done;
-        }
-    }
     for (int a = 0; a < p; a++) {
         float t = -al->c_pref[a];
         for (int k = 0; k < ALLOC_AXES; k++) t += al->Pc[a][k] * ve[k];
         c[a] = t;
     }
-    if (iter == 0) {   /* warm start: the previous face first */
-        for (int i = 0; i < n; i++) x[i] = (at_max >> i & 1u) ? u[i] : l[i];
-        face_solve(al, face_get(al, at_min | at_max), c, at_min | at_max, x, xh, &ws);
-        iter = 1;
-        feasible = 1;
-        for (int i = 0; i < n; i++)
-            if (!((at_min | at_max) >> i & 1u) &&
-                !(xh[i] >= l[i] - tolf[i] && xh[i] <= u[i] + tolf[i]))
-                feasible = 0;
-    }
-    /* a feasible start: the first face solution, clamped */
-    for (int i = 0; i < n; i++) {
-        const uint16_t bit = (uint16_t)(1u << i);
-        if ((at_min | at_max) & bit) continue;
-        if (xh[i] < l[i] - tolf[i]) { x[i] = l[i]; at_min |= bit; }
-        else if (xh[i] > u[i] + tolf[i]) { x[i] = u[i]; at_max |= bit; }
-        else x[i] = clampf(xh[i], l[i], u[i]);
+    const uint16_t warm_min = al->have_prev ? al->prev_at_min : 0;
+    const uint16_t warm_max = al->have_prev ? al->prev_at_max : 0;
+
+    {
+        at_min = (uint16_t)((warm_min & ~fixed) | fixed);
+        at_max = (uint16_t)(warm_max & ~fixed & ~warm_min);
+        if (!(at_min | at_max)) {
+            /* fast path: the unbounded optimum, one matrix-vector product */
+            const float v0 = ve[0], v1 = ve[1], v2 = ve[2], v3 = ve[3], v4 = ve[4], v5 = ve[5];
+            for (int i = 0; i < n; i++) {
+                const float *mi = al->M[i];
+                float a = al->f0[i] + mi[0] * v0 + mi[1] * v1 + mi[2] * v2 + mi[3] * v3 + mi[4] * v4 +
+                          mi[5] * v5;
+                const float xi = a - al->f_pref[i];
+                xh[i] = xi;
+                if (!(xi >= l[i] - tolf[i] && xi <= u[i] + tolf[i])) feasible = 0;
+            }
+            iter = 1;
+            if (feasible) {
+                for (int i = 0; i < n; i++) x[i] = clampf(xh[i], l[i], u[i]);
+                status = ALLOC_OK;
+                goto done;
+            }
+        } else {   /* the previous face first */
+            for (int i = 0; i < n; i++) x[i] = (at_max >> i & 1u) ? u[i] : l[i];
+            face_solve(al, face_get(al, at_min | at_max), c, at_min | at_max, x, xh, &ws);
+            iter = 1;
+            feasible = 1;
+            for (int i = 0; i < n; i++)
+                if (!((at_min | at_max) >> i & 1u) &&
+                    !(xh[i] >= l[i] - tolf[i] && xh[i] <= u[i] + tolf[i]))
+                    feasible = 0;
+        }
+        /* a feasible start: the first face solution, clamped */
+        for (int i = 0; i < n; i++) {
+            const uint16_t bit = (uint16_t)(1u << i);
+            if ((at_min | at_max) & bit) continue;
+            if (xh[i] < l[i] - tolf[i]) { x[i] = l[i]; at_min |= bit; }
+            else if (xh[i] > u[i] + tolf[i]) { x[i] = u[i]; at_max |= bit; }
+            else x[i] = clampf(xh[i], l[i], u[i]);
+        }
     }
 
     for (;;) {
@@ -873,10 +888,10 @@ static alloc_status_t solve_pass(alloc_t *al, const float ve[ALLOC_AXES], const 
                 if (seen[q] == key) no_stage2 = 1;
             if (n_seen < ALLOC_SEEN_MAX) seen[n_seen++] = key;
             const uint16_t cand = (uint16_t)((at_min | at_max) & ~(fixed | banned));
-            const int rel = cand ? face_release(al, &ws, x, at_min, cand, !no_stage2, mult_tol, NULL) : -1;
+            const int rel = cand ? face_release(al, &ws, x, at_min, cand, !no_stage2, mult_tol) : -1;
             if (rel < 0) {
                 status = ALLOC_OK;
-                if (ws.fc->n_dep && ws.leak_only) polish_met(al, c, at_min | at_max, l, u, tolf, x);
+                if ((at_min | at_max) && ws.fc->n_dep && ws.leak_only) polish_met(al, c, at_min | at_max, l, u, tolf, x);
                 break;
             }
             last_rel = rel;
@@ -948,9 +963,7 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     for (int k = 0; k < ALLOC_AXES; k++)
         ve[k] = al->clip ? clampf(v[k], al->reach_lo[k], al->reach_hi[k]) : v[k];
 
-    const uint16_t wmin = al->have_prev ? al->prev_at_min : 0;
-    const uint16_t wmax = al->have_prev ? al->prev_at_max : 0;
-    alloc_status_t status = solve_pass(al, ve, f_min, f_max, wmin, wmax, al->max_iter, out);
+    alloc_status_t status = solve_pass(al, ve, f_min, f_max, out);
     finish(al, v, out);
     al->prev_at_min = out->at_min;
     al->prev_at_max = out->at_max;
