@@ -50,10 +50,14 @@
  * of iterative refinement on x. */
 #include "mixer/alloc.h"
 
+#include <float.h>
 #include <string.h>
 #include "model/fmath.h"
 
 #define R_MAX ALLOC_AXES
+#ifndef FLIP_RULE
+#define FLIP_RULE 1
+#endif
 
 /* Tolerances (float32, relative). */
 #define SVD_RANK_TOL 1e-5f     /* singular value <= this * the level's s_max counts as zero */
@@ -71,7 +75,9 @@
 /* Normalised default priorities fx fy fz tx ty tz (see alloc.h). */
 static const float alloc_default_prio[ALLOC_AXES] = {1.0f, 1.0f, 1.0f, 1e4f, 1e4f, 1e2f};
 
-static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+static inline float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+/* |x| as one instruction (vabs; exact, so host and target agree) */
+static inline float absf(float x) { return __builtin_fabsf(x); }
 
 /* finite test as a bit test, inline (fm_isfinitef is out of line) */
 static inline int finite_f(float x)
@@ -246,20 +252,30 @@ static void default_weights(const alloc_config_t *cfg, float w[ALLOC_AXES], floa
  * Cholesky of the Gram V_F^T V_F this does not square the conditioning: a row
  * barely reached (distance d) costs eps / d, not eps / d^2, in what follows.
  * Then the QR of the levels with dependent rows (see the file comment). */
-static void face_factor(const alloc_t *al, uint16_t wmask, int joint, alloc_face_t *fc)
+static inline __attribute__((always_inline)) void face_factor_p(const alloc_t *al, uint16_t wmask,
+                                                          int joint, alloc_face_t *fc, const int p)
 {
-    const int n = al->n, p = al->p;
-    float Wr[R_MAX][AR_MAX_ROTORS], Q[R_MAX][AR_MAX_ROTORS];
-    int fid[AR_MAX_ROTORS], m = 0, perm[R_MAX];
-    for (int i = 0; i < n; i++)
-        if (!((wmask >> i) & 1u)) fid[m++] = i;
+    const int n = al->n;
+    float Wr[R_MAX][AR_MAX_ROTORS], Q[R_MAX][AR_MAX_ROTORS], nr2[R_MAX], nr0[R_MAX];
+    int m = 0, nh = 0, perm[R_MAX];
+    for (int i = 0; i < n; i++) {
+        if (!((wmask >> i) & 1u)) fc->fl[m++] = (uint8_t)i;
+        else fc->hl[nh++] = (uint8_t)i;
+    }
+    fc->m = (uint8_t)m;
+    fc->nh = (uint8_t)nh;
+    fc->key = wmask;
+    #pragma GCC unroll 6
     for (int a = 0; a < p; a++) {
         perm[a] = a;
-        for (int j = 0; j < m; j++) Wr[a][j] = al->V[fid[j]][a];
+        float nr = 0.0f;
+        for (int j = 0; j < m; j++) {
+            const float w = al->V[fc->fl[j]][a];
+            Wr[a][j] = w;
+            nr += w * w;
+        }
+        nr2[a] = nr0[a] = nr;
     }
-    memset(fc->L, 0, sizeof fc->L);
-    memset(fc->Qt, 0, sizeof fc->Qt);
-    fc->key = wmask;
     float dmin = 1.0f;
     const int n_grp = joint ? 1 : al->n_lev;
     int n_dep = 0;
@@ -267,25 +283,27 @@ static void face_factor(const alloc_t *al, uint16_t wmask, int joint, alloc_face
         const int s0 = joint ? 0 : al->lev_start[l], s1 = joint ? p : al->lev_start[l + 1];
         int k = s0;
         for (; k < s1; k++) {
-            int best = -1;
+            /* the largest remaining row of the level (norms downdated) */
             const float na = ROUND_TOL / dmin, floor2 = na * na > REACH_TOL ? na * na : REACH_TOL;
+            int best = -1;
             float bn = floor2;
-            for (int t = k; t < s1; t++) {
-                const float *wt = Wr[perm[t]];
-                float nr = 0.0f;
-                for (int j = 0; j < m; j++) nr += wt[j] * wt[j];
-                if (nr > bn) { bn = nr; best = t; }
-            }
+            for (int t = k; t < s1; t++)
+                if (nr2[perm[t]] > bn) { bn = nr2[perm[t]]; best = t; }
             if (best < 0) break;
             int tp = perm[k]; perm[k] = perm[best]; perm[best] = tp;
+            #pragma GCC unroll 6
             for (int t = 0; t < k; t++) { float tl = fc->L[k][t]; fc->L[k][t] = fc->L[best][t]; fc->L[best][t] = tl; }
             float *wa = Wr[perm[k]];
-            for (int t = 0; t < k; t++) {   /* re-orthogonalise against the accepted q */
-                if (fc->dinv[t] == 0.0f) continue;
-                float h = 0.0f;
-                for (int j = 0; j < m; j++) h += Q[t][j] * wa[j];
-                for (int j = 0; j < m; j++) wa[j] -= h * Q[t][j];
-                fc->L[k][t] += h;
+            if (bn < 0.25f * nr0[perm[k]]) {
+                /* cancellation: one re-orthogonalisation ("twice is enough") */
+                #pragma GCC unroll 6
+                for (int t = 0; t < k; t++) {
+                    if (fc->dinv[t] == 0.0f) continue;
+                    float h = 0.0f;
+                    for (int j = 0; j < m; j++) h += Q[t][j] * wa[j];
+                    for (int j = 0; j < m; j++) wa[j] -= h * Q[t][j];
+                    fc->L[k][t] += h;
+                }
             }
             float nr = 0.0f;
             for (int j = 0; j < m; j++) nr += wa[j] * wa[j];
@@ -295,30 +313,47 @@ static void face_factor(const alloc_t *al, uint16_t wmask, int joint, alloc_face
             fc->dinv[k] = inv;
             if (nrm < dmin) dmin = nrm;
             for (int j = 0; j < m; j++) Q[k][j] = wa[j] * inv;
+            #pragma GCC unroll 6
             for (int t = k + 1; t < p; t++) {   /* project the later rows */
                 float *wb = Wr[perm[t]];
                 float h = 0.0f;
                 for (int j = 0; j < m; j++) h += Q[k][j] * wb[j];
                 for (int j = 0; j < m; j++) wb[j] -= h * Q[k][j];
                 fc->L[t][k] = h;
+                nr2[perm[t]] -= h * h;
             }
         }
         fc->nacc[l] = (uint8_t)(k - s0);
         n_dep += s1 - k;
-        for (int q = k; q < s1; q++) fc->dinv[q] = 0.0f;
+        for (int q = k; q < s1; q++) {   /* a dependent position: no pivot, a zero column */
+            fc->dinv[q] = 0.0f;
+            fc->L[q][q] = 0.0f;
+            for (int t = q + 1; t < p; t++) fc->L[t][q] = 0.0f;
+        }
         if (k < s1 && k > s0 && !joint) {
+            #pragma GCC unroll 6
             for (int q = s0; q < s1; q++)
+                #pragma GCC unroll 6
                 for (int j = s0; j < k; j++) fc->H[q][j] = al->s[perm[q]] * fc->L[q][j];
             hh_qr_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta);
         }
     }
     fc->amp = 1.0f / dmin;
     fc->n_dep = (uint8_t)n_dep;
-    for (int a = 0; a < p; a++) {
-        fc->perm[a] = (uint8_t)perm[a];
-        if (fc->dinv[a] != 0.0f)
-            for (int j = 0; j < m; j++) fc->Qt[fid[j]][a] = Q[a][j];
+    #pragma GCC unroll 6
+    for (int a = 0; a < p; a++) fc->perm[a] = (uint8_t)perm[a];
+    for (int j = 0; j < m; j++) {
+        float *qt = fc->Qt[fc->fl[j]];
+        #pragma GCC unroll 6
+        for (int a = 0; a < p; a++) qt[a] = fc->dinv[a] != 0.0f ? Q[a][j] : 0.0f;
     }
+}
+
+static void face_factor(const alloc_t *al, uint16_t wmask, int joint, alloc_face_t *fc)
+{
+    if (al->p == 4) face_factor_p(al, wmask, joint, fc, 4);
+    else if (al->p == 6) face_factor_p(al, wmask, joint, fc, 6);
+    else face_factor_p(al, wmask, joint, fc, al->p);
 }
 
 /* The cached factorisation of the face with held set wmask (LRU). */
@@ -360,18 +395,21 @@ typedef struct {
 } face_ws_t;
 
 /* Targets t (by position) -> u, and S e and ||S e||^2 per level. */
-static void face_forward(const alloc_t *al, const alloc_face_t *fc, const float *t_in, float *u,
-                         float *se, float *dn2)
+static inline __attribute__((always_inline)) void face_forward(const alloc_t *al, const alloc_face_t *fc, const float *t_in,
+                                                         float *u, float *se, float *dn2)
 {
     float t[R_MAX], y[R_MAX];
     for (int l = 0; l < al->n_lev; l++) {
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1], k = s0 + fc->nacc[l];
+        #pragma GCC unroll 6
         for (int q = s0; q < s1; q++) {
             float a = t_in[q];
+            #pragma GCC unroll 6
             for (int j = 0; j < s0; j++) a -= fc->L[q][j] * u[j];
             t[q] = a;
         }
         if (k == s1) {   /* met: forward substitution */
+            #pragma GCC unroll 6
             for (int j = s0; j < s1; j++) {
                 float a = t[j];
                 for (int c = s0; c < j; c++) a -= fc->L[j][c] * u[c];
@@ -381,44 +419,58 @@ static void face_forward(const alloc_t *al, const alloc_face_t *fc, const float 
             dn2[l] = 0.0f;
             continue;
         }
+        #pragma GCC unroll 6
         for (int q = s0; q < s1; q++) y[q] = al->s[fc->perm[q]] * t[q];
         if (k > s0) {
             hh_apply_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta, y, 1);
             for (int j = k - 1; j >= s0; j--) {
                 float a = y[j];
+                #pragma GCC unroll 6
                 for (int c = j + 1; c < k; c++) a -= fc->H[j][c] * u[c];
                 u[j] = a / fc->H[j][j];
             }
         }
         float d2 = 0.0f;
+        #pragma GCC unroll 6
         for (int q = s0; q < k; q++) y[q] = 0.0f;
+        #pragma GCC unroll 6
         for (int q = k; q < s1; q++) { u[q] = 0.0f; d2 += y[q] * y[q]; }
         if (k > s0) hh_apply_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta, y, 0);
+        #pragma GCC unroll 6
         for (int q = s0; q < s1; q++) se[q] = -y[q];
         dn2[l] = d2;
     }
 }
 
-/* The face optimum: xh[i] for free rotors (held ones copy x), and *ws. */
-static void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[R_MAX],
-                       uint16_t wmask, const float *x, float *xh, face_ws_t *ws)
+/* The face optimum: xh[i] for the free rotors, and *ws. x: held rotors at
+ * their bounds (the free entries only enter the rounding floor). */
+static inline __attribute__((always_inline)) void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[R_MAX],
+                                                       const float *x, float *xh, face_ws_t *ws,
+                                                       const int p)
 {
-    const int n = al->n, p = al->p;
     float cF[R_MAX], t[R_MAX] = {0}, dn2[R_MAX], xn2 = 0.0f;
+#pragma GCC unroll 6
     for (int a = 0; a < p; a++) cF[a] = c[a];
-    for (int i = 0; i < n; i++) {
-        xn2 += x[i] * x[i];
-        if (!((wmask >> i) & 1u)) continue;
+    for (int h = 0; h < fc->nh; h++) {
+        const int i = fc->hl[h];
         const float *vi = al->V[i];
         const float xi = x[i];
+        xn2 += xi * xi;
+#pragma GCC unroll 6
         for (int a = 0; a < p; a++) cF[a] -= vi[a] * xi;
     }
+    for (int j = 0; j < fc->m; j++) {
+        const float xi = x[fc->fl[j]];
+        xn2 += xi * xi;
+    }
+#pragma GCC unroll 6
     for (int q = 0; q < p; q++) t[q] = cF[fc->perm[q]];
     face_forward(al, fc, t, ws->u, ws->se, dn2);
-    for (int i = 0; i < n; i++) {
-        if ((wmask >> i) & 1u) { xh[i] = x[i]; continue; }
+    for (int j = 0; j < fc->m; j++) {
+        const int i = fc->fl[j];
         const float *qi = fc->Qt[i];
         float a = 0.0f;
+#pragma GCC unroll 6
         for (int b = 0; b < p; b++) a += qi[b] * ws->u[b];
         xh[i] = a;
     }
@@ -433,8 +485,9 @@ static void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[
     for (int l = 0; l < al->n_lev; l++) {
         if (!(dn2[l] > 0.0f)) continue;
         float sc = 0.0f;
+        #pragma GCC unroll 6
         for (int a = al->lev_start[l]; a < al->lev_start[l + 1]; a++) {
-            const float m = al->s[a] * (fm_fabsf(c[a]) + xn);
+            const float m = al->s[a] * (absf(c[a]) + xn);
             sc += m * m;
         }
         if (dn2[l] > RES_FLOOR * RES_FLOOR * sc) ws->dec |= (uint8_t)(1u << l);
@@ -444,7 +497,8 @@ static void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[
 
 /* Multipliers of the equalities of levels l_top-1 .. 0 (z, by row) from the
  * gradient g (by position) that the level below puts on their pivots. */
-static void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top, float *g, float *z)
+static inline __attribute__((always_inline)) void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top, float *g,
+                                                    float *z)
 {
     float mu[R_MAX], zz[R_MAX];
     for (int m = l_top - 1; m >= 0; m--) {
@@ -452,102 +506,139 @@ static void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top, float 
         if (k == s1) {   /* T^T mu = -g, T lower triangular */
             for (int j = s1 - 1; j >= s0; j--) {
                 float a = -g[j];
+                #pragma GCC unroll 6
                 for (int q = j + 1; q < s1; q++) a -= fc->L[q][j] * mu[q];
                 mu[j] = a * fc->dinv[j];
             }
         } else if (k > s0) {   /* least-S^-1-norm: mu = S Q [R^-T (-g); 0] */
+            #pragma GCC unroll 6
             for (int j = s0; j < k; j++) {
                 float a = -g[j];
                 for (int c = s0; c < j; c++) a -= fc->H[c][j] * zz[c];
                 zz[j] = a / fc->H[j][j];
             }
+            #pragma GCC unroll 6
             for (int q = k; q < s1; q++) zz[q] = 0.0f;
             hh_apply_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta, zz, 0);
+            #pragma GCC unroll 6
             for (int q = s0; q < s1; q++) mu[q] = al->s[fc->perm[q]] * zz[q];
         } else {
+            #pragma GCC unroll 6
             for (int q = s0; q < s1; q++) mu[q] = 0.0f;
         }
+        #pragma GCC unroll 6
         for (int q = s0; q < s1; q++) {
             z[fc->perm[q]] = mu[q];
             if (mu[q] != 0.0f)
+                #pragma GCC unroll 6
                 for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * mu[q];
         }
     }
 }
 
-/* Multipliers lambda_i (unsigned: d objective / d x_i) at level l of the
- * rotors in mask, at the face optimum x that ws describes, with their noise
- * tolerances. l < n_lev: a level with a residual (z = its weighted residual
- * and the upper levels' mu); l = n_lev: the least-norm level. */
-static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, int l,
-                        uint16_t mask, float mult_tol, float *lam, float *tol)
+/* Multipliers lambda (unsigned: d objective / d x_i) at level l of the
+ * rotors ci[0..nc-1], at the face optimum x that ws describes, with their
+ * noise tolerances. l < n_lev: a level with a residual (z = its weighted
+ * residual and the upper levels' mu); l = n_lev: the least-norm level. */
+static inline __attribute__((always_inline)) void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, int l,
+                                                        const uint8_t *ci, int nc, float mult_tol,
+                                                        float *lam, float *tol, const int p)
 {
     const alloc_face_t *fc = ws->fc;
-    const int n = al->n, p = al->p;
     float z[R_MAX], g[R_MAX];
     if (l < al->n_lev) {
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1];
+        #pragma GCC unroll 6
         for (int j = 0; j < s0; j++) g[j] = 0.0f;
+        #pragma GCC unroll 6
         for (int q = s0; q < s1; q++) {
             const int a = fc->perm[q];
             const float om = al->s[a] * ws->se[q];
             z[a] = om;
+            #pragma GCC unroll 6
             for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * om;
         }
         back_mu(al, fc, l, g, z);
         float zn2 = 0.0f;
-        for (int a = 0; a < s1; a++) { const float e = z[a] / al->s[a]; zn2 += e * e; }
-        const float zn = fm_sqrtf(zn2);
-        for (int i = 0; i < n; i++) {
-            if (!((mask >> i) & 1u)) continue;
+        #pragma GCC unroll 6
+        for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
+        const float zn = TIE_TOL * fm_sqrtf(zn2);
+        for (int c = 0; c < nc; c++) {
+            const int i = ci[c];
             const float *vi = al->V[i];
             float t = 0.0f;
+            #pragma GCC unroll 6
             for (int a = 0; a < s1; a++) t += vi[a] * z[a];
-            lam[i] = t;
-            tol[i] = TIE_TOL * al->svcum[i][l] * zn;
+            lam[c] = t;
+            tol[c] = al->svcum[i][l] * zn;
         }
         return;
     }
+#pragma GCC unroll 6
     for (int q = 0; q < p; q++) g[q] = ws->u[q];
     back_mu(al, fc, al->n_lev, g, z);
-    for (int i = 0; i < n; i++) {
-        if (!((mask >> i) & 1u)) continue;
+    for (int c = 0; c < nc; c++) {
+        const int i = ci[c];
         const float *vi = al->V[i];
         float t = x[i];
+#pragma GCC unroll 6
         for (int a = 0; a < p; a++) t += vi[a] * z[a];
-        lam[i] = t;
-        tol[i] = mult_tol;
+        lam[c] = t;
+        tol[c] = mult_tol;
     }
 }
 
 /* The rotor to release at the face optimum x (ws from its face solve), or -1
- * when every candidate's lexicographic multiplier has the right sign. cand:
- * held rotors that may be released; least_norm: the last level may decide. */
-static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x, uint16_t at_min,
-                        uint16_t cand, int least_norm, float mult_tol)
+ * when every candidate's lexicographic multiplier has the right sign. ci:
+ * the held rotors that may be released (nc); least_norm: the last level may
+ * decide. */
+static inline __attribute__((always_inline)) int face_release(const alloc_t *al, const face_ws_t *ws, const float *x,
+                                                        uint16_t at_min, const uint8_t *ci, int nc,
+                                                        int least_norm, float mult_tol, const int p)
 {
-    const int n = al->n;
     float lam[AR_MAX_ROTORS], tol[AR_MAX_ROTORS];
-    uint16_t open = cand;
-    for (int l = 0; l <= al->n_lev && open; l++) {
+    uint8_t open[AR_MAX_ROTORS];
+    int no = nc;
+    for (int c = 0; c < nc; c++) open[c] = ci[c];
+    for (int l = 0; l <= al->n_lev && no; l++) {
         if (l < al->n_lev ? !((ws->dec >> l) & 1u) : !least_norm) continue;
-        level_mults(al, ws, x, l, open, mult_tol, lam, tol);
-        int best = -1;
+        level_mults(al, ws, x, l, open, no, mult_tol, lam, tol, p);
+        int best = -1, keep = 0, nviol = 0;
         float bscore = 0.0f;
-        for (int i = 0; i < n; i++) {
-            const uint16_t bit = (uint16_t)(1u << i);
-            if (!(open & bit)) continue;
-            const float sg = (at_min & bit) ? lam[i] : -lam[i];
-            if (sg < -tol[i]) {
+        uint8_t viol[AR_MAX_ROTORS];
+        for (int c = 0; c < no; c++) {
+            const int i = open[c];
+            const float sg = ((at_min >> i) & 1u) ? lam[c] : -lam[c];
+            if (sg < -tol[c]) {
                 /* wrench levels: the clearest violation; least norm: the largest */
-                const float score = l < al->n_lev ? sg / (tol[i] + 1e-30f) : sg;
+                const float score = l < al->n_lev ? sg / (tol[c] + 1e-30f) : sg;
                 if (score < bscore) { bscore = score; best = i; }
-                open &= (uint16_t)~bit;
-            } else if (sg > tol[i]) {
-                open &= (uint16_t)~bit;
+                viol[nviol++] = (uint8_t)i;
+            } else if (!(sg > tol[c])) {
+                open[keep++] = (uint8_t)i;   /* a tie: the next level decides */
+            }
+        }
+        if (FLIP_RULE && best >= 0 && nviol == no && nviol > 1 && l < al->n_lev) {
+            /* Every candidate violates at this level: its residual has just
+             * changed sign (it passed through zero, where the level is met and
+             * the lower levels decide). Choose among them as the lower levels
+             * would: the most violated there, if any is. */
+            for (int l2 = l + 1; l2 <= al->n_lev; l2++) {
+                if (l2 < al->n_lev && !((ws->dec >> l2) & 1u)) continue;
+                level_mults(al, ws, x, l2, viol, nviol, mult_tol, lam, tol, p);
+                int b2 = -1;
+                float s2 = 0.0f;
+                for (int c = 0; c < nviol; c++) {
+                    const int i = viol[c];
+                    const float sg = ((at_min >> i) & 1u) ? lam[c] : -lam[c];
+                    const float score = l2 < al->n_lev ? sg / (tol[c] + 1e-30f) : sg;
+                    if (sg < -tol[c] && score < s2) { s2 = score; b2 = i; }
+                }
+                if (b2 >= 0) return b2;
             }
         }
         if (best >= 0) return best;
+        no = keep;
     }
     return -1;
 }
@@ -565,9 +656,11 @@ static void make_levels(alloc_t *al, int one)
     al->n_lev = 0;
     while (done != 0x3f) {
         float top = -1.0f;
+        #pragma GCC unroll 6
         for (int k = 0; k < ALLOC_AXES; k++)
             if (!((done >> k) & 1u) && al->prio[k] > top) top = al->prio[k];
         uint8_t m = 0;
+        #pragma GCC unroll 6
         for (int k = 0; k < ALLOC_AXES; k++)
             if (!((done >> k) & 1u) && al->prio[k] == top) m |= (uint8_t)(1u << k);
         al->lev_axes[al->n_lev++] = m;
@@ -591,6 +684,7 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
 
     /* per level: SVD of its weighted rows via Jacobi on their transpose */
     float sw[ALLOC_AXES];
+    #pragma GCC unroll 6
     for (int k = 0; k < ALLOC_AXES; k++) sw[k] = fm_sqrtf(al->w[k]);
     int p = 0;
     for (int l = 0; l < al->n_lev; l++) {
@@ -598,13 +692,16 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
         int order[R_MAX];
         const uint8_t ax = al->lev_axes[l];
         for (int i = 0; i < n; i++)
+            #pragma GCC unroll 6
             for (int k = 0; k < ALLOC_AXES; k++) Y[i][k] = ((ax >> k) & 1u) ? sw[k] * al->B[k][i] : 0.0f;
         jacobi_columns(Y, n, J);
         column_order(Y, n, s, order);
         al->lev_start[l] = (uint8_t)p;
         for (int j = 0; j < R_MAX && s[0] > 0.0f && s[j] > SVD_RANK_TOL * s[0]; j++, p++) {
             al->s[p] = s[j];
+            al->sinv[p] = 1.0f / s[j];
             for (int i = 0; i < n; i++) al->V[i][p] = Y[i][order[j]] / s[j];
+            #pragma GCC unroll 6
             for (int k = 0; k < ALLOC_AXES; k++)
                 al->Pc[p][k] = ((ax >> k) & 1u) ? J[k][order[j]] * sw[k] / s[j] : 0.0f;
         }
@@ -615,19 +712,23 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     for (int i = 0; i < n; i++) {
         float a = 0.0f;
         for (int l = 0; l < al->n_lev; l++) {
+            #pragma GCC unroll 6
             for (int b = al->lev_start[l]; b < al->lev_start[l + 1]; b++)
                 a += al->s[b] * al->s[b] * al->V[i][b] * al->V[i][b];
             al->svcum[i][l] = fm_sqrtf(a);
         }
     }
     float bfp[ALLOC_AXES];
+    #pragma GCC unroll 6
     for (int k = 0; k < ALLOC_AXES; k++) {
         float a = 0.0f;
         for (int i = 0; i < n; i++) a += al->B[k][i] * al->f_pref[i];
         bfp[k] = a;
     }
+    #pragma GCC unroll 6
     for (int a = 0; a < p; a++) {
         float t = 0.0f;
+        #pragma GCC unroll 6
         for (int k = 0; k < ALLOC_AXES; k++) t += al->Pc[a][k] * bfp[k];
         al->c_pref[a] = t;
     }
@@ -636,8 +737,9 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     float x0[AR_MAX_ROTORS] = {0}, xh[AR_MAX_ROTORS], c[R_MAX];
     face_ws_t ws;
     for (int k = 0; k <= ALLOC_AXES; k++) {
+        #pragma GCC unroll 6
         for (int a = 0; a < p; a++) c[a] = k < ALLOC_AXES ? al->Pc[a][k] : -al->c_pref[a];
-        face_solve(al, fc, c, 0, x0, xh, &ws);
+        face_solve(al, fc, c, x0, xh, &ws, p);
         for (int i = 0; i < n; i++) {
             if (k < ALLOC_AXES) al->M[i][k] = xh[i];
             else al->f0[i] = al->f_pref[i] + xh[i];
@@ -659,12 +761,7 @@ void alloc_reset(alloc_t *al)
 static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
 {
     const int n = al->n;
-    if (al->reach_valid) {
-        int same = 1;
-        for (int i = 0; i < n && same; i++)   /* == is fine: both are finite here */
-            same = al->reach_fmin[i] == f_min[i] && al->reach_fmax[i] == f_max[i];
-        if (same) return;
-    }
+    #pragma GCC unroll 6
     for (int k = 0; k < ALLOC_AXES; k++) {
         float lo = 0.0f, hi = 0.0f;
         for (int i = 0; i < n; i++) {
@@ -673,6 +770,7 @@ static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
         }
         al->reach_lo[k] = lo;
         al->reach_hi[k] = hi;
+        al->sat_thr[k] = SAT_TOL * (hi - lo) + 1e-9f;
     }
     for (int i = 0; i < n; i++) {
         al->reach_fmin[i] = f_min[i];
@@ -681,24 +779,30 @@ static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
     al->reach_valid = 1;
 }
 
+/* The achieved wrench B f, the unmet part and the saturation flags. */
 static void finish(const alloc_t *al, const float v[ALLOC_AXES], alloc_result_t *out)
 {
     const int n = al->n;
-    const uint16_t wmask = out->at_min | out->at_max;
-    float f[AR_MAX_ROTORS];
-    for (int i = 0; i < n; i++) f[i] = out->f_n[i];
+    float w0 = 0.0f, w1 = 0.0f, w2 = 0.0f, w3 = 0.0f, w4 = 0.0f, w5 = 0.0f;
+    for (int i = 0; i < n; i++) {   /* rotor by rotor: f_i loaded once, six sums in registers */
+        const float fi = out->f_n[i];
+        w0 += al->B[0][i] * fi;
+        w1 += al->B[1][i] * fi;
+        w2 += al->B[2][i] * fi;
+        w3 += al->B[3][i] * fi;
+        w4 += al->B[4][i] * fi;
+        w5 += al->B[5][i] * fi;
+    }
+    const float w[ALLOC_AXES] = {w0, w1, w2, w3, w4, w5};
     uint8_t sat = 0;
+    const int held = (out->at_min | out->at_max) != 0;
+    #pragma GCC unroll 6
     for (int k = 0; k < ALLOC_AXES; k++) {
-        const float *bk = al->B[k];
-        float a = 0.0f;
-        for (int i = 0; i < n; i++) a += bk[i] * f[i];
-        const float e = v[k] - a;
-        out->wrench[k] = a;
+        const float e = v[k] - w[k];
+        out->wrench[k] = w[k];
         out->unmet[k] = e;
-        if (wmask) {
-            float thr = SAT_TOL * (al->reach_hi[k] - al->reach_lo[k]) + 1e-6f * fm_fabsf(v[k]) + 1e-9f;
-            if (fm_fabsf(e) > thr) sat |= (uint8_t)ALLOC_AXIS_BIT(k);
-        }
+        if (held && absf(e) > al->sat_thr[k] + 1e-6f * absf(v[k]))
+            sat |= (uint8_t)ALLOC_AXIS_BIT(k);
     }
     out->sat_axes = sat;
 }
@@ -718,6 +822,7 @@ static alloc_status_t fail_safe(const alloc_t *al, const float *f_min, const flo
             f = al->have_prev ? al->prev_f[i] : 0.0f;
         out->f_n[i] = f;
     }
+    #pragma GCC unroll 6
     for (int k = 0; k < ALLOC_AXES; k++) {
         float a = 0.0f;
         for (int i = 0; i < n; i++) a += al->B[k][i] * out->f_n[i];
@@ -734,13 +839,16 @@ static void level_costs(const alloc_t *al, const float cF[R_MAX], uint16_t wmask
 {
     const int n = al->n, p = al->p;
     float e[R_MAX];
+    #pragma GCC unroll 6
     for (int a = 0; a < p; a++) e[a] = -cF[a];
     for (int i = 0; i < n; i++) {
         if ((wmask >> i) & 1u) continue;
+        #pragma GCC unroll 6
         for (int a = 0; a < p; a++) e[a] += al->V[i][a] * x[i];
     }
     for (int l = 0; l < al->n_lev; l++) {
         float j = 0.0f;
+        #pragma GCC unroll 6
         for (int a = al->lev_start[l]; a < al->lev_start[l + 1]; a++) j += al->s[a] * al->s[a] * e[a] * e[a];
         J[l] = j;
     }
@@ -761,12 +869,15 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
     alloc_face_t fj;
     face_factor(al, wmask, 1, &fj);
     float cF[R_MAX], u[R_MAX], xj[AR_MAX_ROTORS], J0[R_MAX], J1[R_MAX];
+    #pragma GCC unroll 6
     for (int a = 0; a < p; a++) cF[a] = c[a];
     for (int i = 0; i < n; i++) {
         xj[i] = x[i];
         if (!((wmask >> i) & 1u)) continue;
+        #pragma GCC unroll 6
         for (int a = 0; a < p; a++) cF[a] -= al->V[i][a] * x[i];
     }
+    #pragma GCC unroll 6
     for (int j = 0; j < p; j++) {
         if (fj.dinv[j] == 0.0f) { u[j] = 0.0f; continue; }
         float a = cF[fj.perm[j]];
@@ -776,6 +887,7 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
     for (int i = 0; i < n; i++) {
         if ((wmask >> i) & 1u) continue;
         float a = 0.0f;
+        #pragma GCC unroll 6
         for (int b = 0; b < p; b++) a += fj.Qt[i][b] * u[b];
         if (!(a >= l[i] - tolf[i] && a <= u_b[i] + tolf[i])) return;
         xj[i] = a;
@@ -800,20 +912,41 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
  * (cold: from the fast path): each face optimum is either blocked by the
  * first bound on the way (which joins the held set) or checked for a rotor to
  * release. Fills f_n, at_min, at_max, iterations and status of *out. */
-static alloc_status_t solve_pass(alloc_t *al, const float ve[ALLOC_AXES], const float *f_min,
-                                 const float *f_max, alloc_result_t *out)
+static inline __attribute__((always_inline)) alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
+                                                                  const float *f_min, const float *f_max,
+                                                                  uint16_t fixed, alloc_result_t *out,
+                                                                  const int p)
 {
-    const int n = al->n, p = al->p, max_iter = al->max_iter;
+    const int n = al->n, max_iter = al->max_iter;
+    const uint16_t warm_min = al->have_prev ? al->prev_at_min : 0;
+    const uint16_t warm_max = al->have_prev ? al->prev_at_max : 0;
+    const float v0 = ve[0], v1 = ve[1], v2 = ve[2], v3 = ve[3], v4 = ve[4], v5 = ve[5];
+    if (!(warm_min | warm_max | fixed)) {
+        /* fast path: the unbounded optimum f0 + M v, one matrix-vector product */
+        int i = 0;
+        for (; i < n; i++) {
+            const float *mi = al->M[i];
+            const float f = al->f0[i] + mi[0] * v0 + mi[1] * v1 + mi[2] * v2 + mi[3] * v3 +
+                            mi[4] * v4 + mi[5] * v5;
+            const float lo = f_min[i], hi = f_max[i], tol = FEAS_TOL * (hi - lo);
+            if (!(f >= lo - tol && f <= hi + tol)) break;
+            out->f_n[i] = clampf(f, lo, hi);
+        }
+        if (i == n) {
+            out->at_min = out->at_max = 0;
+            out->iterations = 1;
+            out->status = ALLOC_OK;
+            return ALLOC_OK;
+        }
+    }
     float l[AR_MAX_ROTORS], u[AR_MAX_ROTORS], tolf[AR_MAX_ROTORS];
-    float x[AR_MAX_ROTORS] = {0}, xh[AR_MAX_ROTORS], range_max = 0.0f;
-    uint16_t fixed = 0;
+    float x[AR_MAX_ROTORS], xh[AR_MAX_ROTORS], range_max = 0.0f;
     for (int i = 0; i < n; i++) {
         l[i] = f_min[i] - al->f_pref[i];
         u[i] = f_max[i] - al->f_pref[i];
         float rg = f_max[i] - f_min[i];
         tolf[i] = FEAS_TOL * rg;
         if (rg > range_max) range_max = rg;
-        if (!(rg > 0.0f)) fixed |= (uint16_t)(1u << i);
     }
     const float mult_tol = MULT_TOL * range_max + 1e-12f;
 
@@ -832,20 +965,19 @@ static alloc_status_t solve_pass(alloc_t *al, const float ve[ALLOC_AXES], const 
     alloc_status_t status = ALLOC_CAPPED;
     face_ws_t ws;
     float c[R_MAX];
+    #pragma GCC unroll 6
     for (int a = 0; a < p; a++) {
         float t = -al->c_pref[a];
+        #pragma GCC unroll 6
         for (int k = 0; k < ALLOC_AXES; k++) t += al->Pc[a][k] * ve[k];
         c[a] = t;
     }
-    const uint16_t warm_min = al->have_prev ? al->prev_at_min : 0;
-    const uint16_t warm_max = al->have_prev ? al->prev_at_max : 0;
-
+    const alloc_face_t *fc = NULL;
     {
         at_min = (uint16_t)((warm_min & ~fixed) | fixed);
         at_max = (uint16_t)(warm_max & ~fixed & ~warm_min);
         if (!(at_min | at_max)) {
-            /* fast path: the unbounded optimum, one matrix-vector product */
-            const float v0 = ve[0], v1 = ve[1], v2 = ve[2], v3 = ve[3], v4 = ve[4], v5 = ve[5];
+            /* cold: the unbounded optimum, clamped */
             for (int i = 0; i < n; i++) {
                 const float *mi = al->M[i];
                 float a = al->f0[i] + mi[0] * v0 + mi[1] * v1 + mi[2] * v2 + mi[3] * v3 + mi[4] * v4 +
@@ -860,38 +992,43 @@ static alloc_status_t solve_pass(alloc_t *al, const float ve[ALLOC_AXES], const 
                 status = ALLOC_OK;
                 goto done;
             }
+            for (int i = 0; i < n; i++) {   /* a feasible start: clamped */
+                const uint16_t bit = (uint16_t)(1u << i);
+                if (xh[i] < l[i] - tolf[i]) { x[i] = l[i]; at_min |= bit; }
+                else if (xh[i] > u[i] + tolf[i]) { x[i] = u[i]; at_max |= bit; }
+                else x[i] = clampf(xh[i], l[i], u[i]);
+            }
         } else {   /* the previous face first */
-            for (int i = 0; i < n; i++) x[i] = (at_max >> i & 1u) ? u[i] : l[i];
-            face_solve(al, face_get(al, at_min | at_max), c, at_min | at_max, x, xh, &ws);
+            for (int i = 0; i < n; i++) x[i] = ((at_max >> i) & 1u) ? u[i] : l[i];
+            fc = face_get(al, at_min | at_max);
+            face_solve(al, fc, c, x, xh, &ws, p);
             iter = 1;
             feasible = 1;
-            for (int i = 0; i < n; i++)
-                if (!((at_min | at_max) >> i & 1u) &&
-                    !(xh[i] >= l[i] - tolf[i] && xh[i] <= u[i] + tolf[i]))
-                    feasible = 0;
-        }
-        /* a feasible start: the first face solution, clamped */
-        for (int i = 0; i < n; i++) {
-            const uint16_t bit = (uint16_t)(1u << i);
-            if ((at_min | at_max) & bit) continue;
-            if (xh[i] < l[i] - tolf[i]) { x[i] = l[i]; at_min |= bit; }
-            else if (xh[i] > u[i] + tolf[i]) { x[i] = u[i]; at_max |= bit; }
-            else x[i] = clampf(xh[i], l[i], u[i]);
+            for (int j = 0; j < fc->m; j++) {   /* clamp what it pushes out */
+                const int i = fc->fl[j];
+                const uint16_t bit = (uint16_t)(1u << i);
+                if (xh[i] < l[i] - tolf[i]) { x[i] = l[i]; at_min |= bit; feasible = 0; }
+                else if (xh[i] > u[i] + tolf[i]) { x[i] = u[i]; at_max |= bit; feasible = 0; }
+                else x[i] = clampf(xh[i], l[i], u[i]);
+            }
         }
     }
 
     for (;;) {
         if (feasible) {
-            /* x is the face optimum: check the multipliers of the held rotors */
+            /* x is the face optimum (of fc): check the multipliers of the held rotors */
             const uint32_t key = (uint32_t)at_min | (uint32_t)at_max << 16;
             for (int q = 0; q < n_seen; q++)
                 if (seen[q] == key) no_stage2 = 1;
             if (n_seen < ALLOC_SEEN_MAX) seen[n_seen++] = key;
-            const uint16_t cand = (uint16_t)((at_min | at_max) & ~(fixed | banned));
-            const int rel = cand ? face_release(al, &ws, x, at_min, cand, !no_stage2, mult_tol) : -1;
+            uint8_t ci[AR_MAX_ROTORS];
+            int nc = 0;
+            for (int h = 0; h < fc->nh; h++)
+                if (!(((fixed | banned) >> fc->hl[h]) & 1u)) ci[nc++] = fc->hl[h];
+            const int rel = nc ? face_release(al, &ws, x, at_min, ci, nc, !no_stage2, mult_tol, p) : -1;
             if (rel < 0) {
                 status = ALLOC_OK;
-                if ((at_min | at_max) && ws.fc->n_dep && ws.leak_only) polish_met(al, c, at_min | at_max, l, u, tolf, x);
+                if (fc->nh && fc->n_dep && ws.leak_only) polish_met(al, c, at_min | at_max, l, u, tolf, x);
                 break;
             }
             last_rel = rel;
@@ -899,13 +1036,14 @@ static alloc_status_t solve_pass(alloc_t *al, const float ve[ALLOC_AXES], const 
             at_max &= (uint16_t)~(1u << rel);
         }
         if (iter >= max_iter) { status = ALLOC_CAPPED; break; }
-        face_solve(al, face_get(al, at_min | at_max), c, at_min | at_max, x, xh, &ws);
+        fc = face_get(al, at_min | at_max);
+        face_solve(al, fc, c, x, xh, &ws, p);
         iter++;
         /* ratio test: step from x towards xh up to the first bound */
         float alpha = 1.0f;
         int block = -1, block_up = 0;
-        for (int i = 0; i < n; i++) {
-            if ((at_min | at_max) >> i & 1u) continue;
+        for (int j = 0; j < fc->m; j++) {
+            const int i = fc->fl[j];
             const float d = xh[i] - x[i];
             if (xh[i] < l[i] - tolf[i]) {
                 float a = (l[i] - x[i]) / d;
@@ -917,15 +1055,18 @@ static alloc_status_t solve_pass(alloc_t *al, const float ve[ALLOC_AXES], const 
         }
         if (block < 0) {
             last_rel = -1;
-            for (int i = 0; i < n; i++) x[i] = clampf(xh[i], l[i], u[i]);
+            for (int j = 0; j < fc->m; j++) {
+                const int i = fc->fl[j];
+                x[i] = clampf(xh[i], l[i], u[i]);
+            }
             feasible = 1;
             continue;
         }
         if (alpha < 0.0f) alpha = 0.0f;
         if (block == last_rel && alpha < 1e-6f) banned |= (uint16_t)(1u << block);
         last_rel = -1;
-        for (int i = 0; i < n; i++) {
-            if ((at_min | at_max) >> i & 1u) continue;
+        for (int j = 0; j < fc->m; j++) {
+            const int i = fc->fl[j];
             x[i] = clampf(x[i] + alpha * (xh[i] - x[i]), l[i], u[i]);
         }
         if (block_up) { x[block] = u[block]; at_max |= (uint16_t)(1u << block); }
@@ -942,6 +1083,16 @@ done:
     return status;
 }
 
+/* solve_pass_p with the row count as a constant, so that the compiler unrolls
+ * the short p-loops (planar multirotors have p = 4, fully actuated ones 6). */
+static alloc_status_t solve_pass(alloc_t *al, const float ve[ALLOC_AXES], const float *f_min,
+                                 const float *f_max, uint16_t fixed, alloc_result_t *out)
+{
+    if (al->p == 4) return solve_pass_p(al, ve, f_min, f_max, fixed, out, 4);
+    if (al->p == 6) return solve_pass_p(al, ve, f_min, f_max, fixed, out, 6);
+    return solve_pass_p(al, ve, f_min, f_max, fixed, out, al->p);
+}
+
 alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
                            const float *f_max, alloc_result_t *out)
 {
@@ -951,19 +1102,25 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
         return ALLOC_ERR_CONFIG;
     }
     const int n = al->n;
-    for (int i = 0; i < n; i++)
-        if (!finite_f(f_min[i]) || !finite_f(f_max[i]) || !(f_min[i] >= 0.0f) ||
-            !(f_min[i] <= f_max[i]))
+    uint16_t fixed = 0;
+    int same = al->reach_valid;
+    for (int i = 0; i < n; i++) {
+        /* finite, 0 <= lo <= hi (NaN fails every comparison) */
+        const float lo = f_min[i], hi = f_max[i];
+        if (!(lo >= 0.0f && lo <= hi && hi <= FLT_MAX))
             return fail_safe(al, f_min, f_max, 0, ALLOC_ERR_BOUNDS, out);
+        if (!(hi > lo)) fixed |= (uint16_t)(1u << i);
+        same &= (lo == al->reach_fmin[i]) & (hi == al->reach_fmax[i]);
+    }
     for (int k = 0; k < ALLOC_AXES; k++)
-        if (!finite_f(v[k])) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
+        if (!(v[k] >= -FLT_MAX && v[k] <= FLT_MAX)) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
 
-    update_reach(al, f_min, f_max);
+    if (!same) update_reach(al, f_min, f_max);
     float ve[ALLOC_AXES];
     for (int k = 0; k < ALLOC_AXES; k++)
         ve[k] = al->clip ? clampf(v[k], al->reach_lo[k], al->reach_hi[k]) : v[k];
 
-    alloc_status_t status = solve_pass(al, ve, f_min, f_max, out);
+    alloc_status_t status = solve_pass(al, ve, f_min, f_max, fixed, out);
     finish(al, v, out);
     al->prev_at_min = out->at_min;
     al->prev_at_max = out->at_max;

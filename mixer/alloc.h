@@ -94,6 +94,8 @@ typedef struct {
     uint8_t age;                           /* 0 = empty; else larger = more recent */
     uint8_t n_dep;                         /* dependent rows */
     uint8_t perm[ALLOC_AXES];              /* position -> row */
+    uint8_t m, nh;                         /* free and held rotors */
+    uint8_t fl[AR_MAX_ROTORS], hl[AR_MAX_ROTORS]; /* their indices */
     uint8_t nacc[ALLOC_AXES];              /* accepted pivots per level */
     float L[ALLOC_AXES][ALLOC_AXES];       /* V_F^T = L Q (rows by position, lower trapezoidal) */
     float dinv[ALLOC_AXES];                /* 1 / L[j][j], 0 at a dependent position */
@@ -124,6 +126,7 @@ typedef struct {
      * c = Pc v - c_pref. Rows of one level are orthonormal over the rotors. */
     float V[AR_MAX_ROTORS][ALLOC_AXES];
     float s[ALLOC_AXES];
+    float sinv[ALLOC_AXES];                /* 1 / s */
     float Pc[ALLOC_AXES][ALLOC_AXES];
     float c_pref[ALLOC_AXES];              /* Pc B f_pref */
     float svcum[AR_MAX_ROTORS][ALLOC_AXES];/* ||S V_i|| over the rows of levels 0..l */
@@ -132,6 +135,7 @@ typedef struct {
     float f0[AR_MAX_ROTORS];               /* f_pref - M B f_pref */
     /* per-axis reach for the demand clip, cached for the last bounds */
     float reach_lo[ALLOC_AXES], reach_hi[ALLOC_AXES];
+    float sat_thr[ALLOC_AXES];             /* SAT_TOL of the reach (+ a floor) */
     float reach_fmin[AR_MAX_ROTORS], reach_fmax[AR_MAX_ROTORS];
     int reach_valid;
     /* warm start */
