@@ -673,6 +673,270 @@ TEST(priority_yaw_saturation)
     }
 }
 
+/* (d2) strict priority (the default levels of alloc.h: roll/pitch, then yaw,
+ * then the forces, then the least ||f - f_pref||) against a brute force in
+ * double: every assignment of each rotor to {lower, upper, free}; on each face
+ * the lexicographic optimum by sequential null-space projection (level by
+ * level the least-norm least squares of the level's weighted rows within the
+ * directions the levels above leave free, from an eigen-decomposition of the
+ * projected rows' Gram); the feasible face optimum that is lexicographically
+ * least (level by level, ties within 1e-11 of the level's size) is the truth.
+ * The demand is clipped per axis to its reach first, as documented. */
+typedef struct {
+    int n, nlev;
+    double B[6][NMAX], w[6], fmin[NMAX], fmax[NMAX], fpref[NMAX], v[6];
+    unsigned lev[6];
+} hprob_t;
+
+/* Jacobi eigen-decomposition of the symmetric d x d A (destroyed): eigenvalues
+ * ev, eigenvectors the columns of E */
+static void jacobi_eig(double A[NMAX][NMAX], int d, double ev[NMAX], double E[NMAX][NMAX])
+{
+    for (int i = 0; i < d; i++)
+        for (int j = 0; j < d; j++) E[i][j] = i == j;
+    for (int sweep = 0; sweep < 60; sweep++) {
+        double off = 0.0, tot = 0.0;
+        for (int i = 0; i < d; i++)
+            for (int j = 0; j < d; j++) {
+                tot += A[i][j] * A[i][j];
+                if (i != j) off += A[i][j] * A[i][j];
+            }
+        if (off <= 1e-30 * tot || tot == 0.0) break;
+        for (int p = 0; p < d; p++)
+            for (int q = p + 1; q < d; q++) {
+                if (fabs(A[p][q]) < 1e-300) continue;
+                double th = (A[q][q] - A[p][p]) / (2.0 * A[p][q]);
+                double t = (th >= 0 ? 1.0 : -1.0) / (fabs(th) + sqrt(th * th + 1.0));
+                double c = 1.0 / sqrt(t * t + 1.0), sn = t * c;
+                for (int k = 0; k < d; k++) {
+                    double akp = A[k][p], akq = A[k][q];
+                    A[k][p] = c * akp - sn * akq;
+                    A[k][q] = sn * akp + c * akq;
+                }
+                for (int k = 0; k < d; k++) {
+                    double apk = A[p][k], aqk = A[q][k];
+                    A[p][k] = c * apk - sn * aqk;
+                    A[q][k] = sn * apk + c * aqk;
+                }
+                for (int k = 0; k < d; k++) {
+                    double ekp = E[k][p], ekq = E[k][q];
+                    E[k][p] = c * ekp - sn * ekq;
+                    E[k][q] = sn * ekp + c * ekq;
+                }
+            }
+    }
+    for (int i = 0; i < d; i++) ev[i] = A[i][i];
+}
+
+/* level costs J[l] and J[nlev] = ||f - f_pref||^2 */
+static void h_costs(const hprob_t *P, const double *f, double *J)
+{
+    for (int l = 0; l <= P->nlev; l++) J[l] = 0.0;
+    for (int k = 0; k < 6; k++) {
+        double e = -P->v[k];
+        for (int i = 0; i < P->n; i++) e += P->B[k][i] * f[i];
+        for (int l = 0; l < P->nlev; l++)
+            if (P->lev[l] >> k & 1u) J[l] += P->w[k] * e * e;
+    }
+    for (int i = 0; i < P->n; i++) J[P->nlev] += (f[i] - P->fpref[i]) * (f[i] - P->fpref[i]);
+}
+
+/* the lexicographic optimum of one face (state: 0 lower, 1 upper, 2 free) */
+static void h_face(const hprob_t *P, const int *state, double *f)
+{
+    const int n = P->n;
+    int fid[NMAX], m = 0;
+    for (int i = 0; i < n; i++) {
+        if (state[i] == 0) f[i] = P->fmin[i];
+        else if (state[i] == 1) f[i] = P->fmax[i];
+        else { fid[m++] = i; f[i] = P->fpref[i]; }
+    }
+    double Z[NMAX][NMAX], y[NMAX] = {0};
+    int d = m;
+    for (int a = 0; a < m; a++)
+        for (int b = 0; b < m; b++) Z[a][b] = a == b;
+    for (int l = 0; l < P->nlev && d > 0; l++) {
+        int rows[6], nr = 0;
+        for (int k = 0; k < 6; k++)
+            if (P->lev[l] >> k & 1u) rows[nr++] = k;
+        double C[6][NMAX], r[6], cn = 0.0;
+        for (int q = 0; q < nr; q++) {
+            const int k = rows[q];
+            const double sw = sqrt(P->w[k]);
+            double e = P->v[k];
+            for (int i = 0; i < n; i++) e -= P->B[k][i] * f[i];
+            for (int a = 0; a < m; a++) e -= P->B[k][fid[a]] * y[a];
+            r[q] = sw * e;
+            for (int j = 0; j < d; j++) {
+                double t = 0.0;
+                for (int a = 0; a < m; a++) t += P->B[k][fid[a]] * Z[a][j];
+                C[q][j] = sw * t;
+            }
+            for (int a = 0; a < m; a++) cn += P->w[k] * P->B[k][fid[a]] * P->B[k][fid[a]];
+        }
+        double G[NMAX][NMAX], ev[NMAX], E[NMAX][NMAX], gr[NMAX], uz[NMAX] = {0}, Zn[NMAX][NMAX];
+        for (int i = 0; i < d; i++)
+            for (int j = 0; j < d; j++) {
+                double t = 0.0;
+                for (int q = 0; q < nr; q++) t += C[q][i] * C[q][j];
+                G[i][j] = t;
+            }
+        jacobi_eig(G, d, ev, E);
+        for (int j = 0; j < d; j++) {
+            double t = 0.0;
+            for (int q = 0; q < nr; q++) t += C[q][j] * r[q];
+            gr[j] = t;
+        }
+        int dn = 0;
+        for (int e = 0; e < d; e++) {
+            if (ev[e] > 1e-10 * cn) {   /* a direction this level can use */
+                double t = 0.0;
+                for (int j = 0; j < d; j++) t += E[j][e] * gr[j];
+                for (int j = 0; j < d; j++) uz[j] += E[j][e] * t / ev[e];
+            } else {   /* left free for the levels below */
+                for (int a = 0; a < m; a++) {
+                    double t = 0.0;
+                    for (int j = 0; j < d; j++) t += Z[a][j] * E[j][e];
+                    Zn[a][dn] = t;
+                }
+                dn++;
+            }
+        }
+        for (int a = 0; a < m; a++) {
+            double t = 0.0;
+            for (int j = 0; j < d; j++) t += Z[a][j] * uz[j];
+            y[a] += t;
+        }
+        for (int a = 0; a < m; a++)
+            for (int j = 0; j < dn; j++) Z[a][j] = Zn[a][j];
+        d = dn;
+    }
+    for (int a = 0; a < m; a++) f[fid[a]] = P->fpref[fid[a]] + y[a];
+}
+
+/* the lexicographic optimum over the box; returns the feasible faces */
+static int h_brute(const hprob_t *P, double *fbest, double *Jbest, double *scale)
+{
+    const int n = P->n;
+    long total = 1;
+    for (int i = 0; i < n; i++) total *= 3;
+    for (int l = 0; l <= P->nlev; l++) scale[l] = 0.0;
+    for (int k = 0; k < 6; k++) {
+        double a = fabs(P->v[k]);
+        for (int i = 0; i < n; i++) a += fabs(P->B[k][i]) * P->fmax[i];
+        for (int l = 0; l < P->nlev; l++)
+            if (P->lev[l] >> k & 1u) scale[l] += P->w[k] * a * a;
+    }
+    for (int i = 0; i < n; i++) scale[P->nlev] += P->fmax[i] * P->fmax[i] + P->fpref[i] * P->fpref[i];
+    int nf = 0, have = 0;
+    for (long code = 0; code < total; code++) {
+        int st[NMAX];
+        long c = code;
+        for (int i = 0; i < n; i++) { st[i] = (int)(c % 3); c /= 3; }
+        double f[NMAX], J[7];
+        h_face(P, st, f);
+        int feas = 1;
+        for (int i = 0; i < n; i++) {
+            double tol = 1e-12 * (P->fmax[i] - P->fmin[i] + 1.0);
+            if (f[i] < P->fmin[i] - tol || f[i] > P->fmax[i] + tol) feas = 0;
+        }
+        if (!feas) continue;
+        nf++;
+        h_costs(P, f, J);
+        int better = !have;
+        for (int l = 0; l <= P->nlev && have; l++) {
+            const double tol = 1e-11 * scale[l];
+            if (J[l] < Jbest[l] - tol) { better = 1; break; }
+            if (J[l] > Jbest[l] + tol) break;
+        }
+        if (better) {
+            have = 1;
+            memcpy(fbest, f, sizeof(double) * n);
+            memcpy(Jbest, J, sizeof(double) * (P->nlev + 1));
+        }
+    }
+    return nf;
+}
+
+TEST(brute_force_strict_priority)
+{
+    const geom_t named[5] = {geom_quad(), geom_hexa(), geom_octo(), geom_tilted_hexa(), geom_omni()};
+    double wJ = 0.0, wf = 0.0;
+    int bad = 0, cases = 0;
+    cfg_max_iter = 200;
+    for (int t = 0; t < 70; t++) {
+        /* the named airframes a few times each (3^8 faces for the octo and the
+         * omnicopter), random geometries of 3..6 rotors otherwise */
+        geom_t g = t < 20 ? named[t % 5] : geom_random(3 + t % 4);
+        if (t < 20 && g.n == 8 && t >= 10) continue;
+        alloc_t al;
+        prob_t P;
+        float fpref[NMAX];
+        for (int i = 0; i < g.n; i++) fpref[i] = (float)urange(0.5, 3.5);
+        configure(&al, &P, &g, NULL, urand() < 0.5 ? fpref : NULL, 0);
+        hprob_t H;
+        memset(&H, 0, sizeof H);
+        H.n = g.n;
+        H.nlev = 3;   /* alloc.h's default priorities: tx ty > tz > fx fy fz */
+        H.lev[0] = ALLOC_AXIS_BIT(ALLOC_TX) | ALLOC_AXIS_BIT(ALLOC_TY);
+        H.lev[1] = ALLOC_AXIS_BIT(ALLOC_TZ);
+        H.lev[2] = ALLOC_AXIS_BIT(ALLOC_FX) | ALLOC_AXIS_BIT(ALLOC_FY) | ALLOC_AXIS_BIT(ALLOC_FZ);
+        float v[6];
+        for (int i = 0; i < g.n; i++) {
+            P.fmin[i] = (float)urange(0.0, 1.0);
+            P.fmax[i] = P.fmin[i] + (float)urange(2.0, 6.0);
+            H.fmin[i] = P.fmin[i];
+            H.fmax[i] = P.fmax[i];
+            H.fpref[i] = P.fpref[i];
+        }
+        for (int k = 0; k < 6; k++) {
+            /* from well inside to far beyond the reach, per axis */
+            double a = 0.0, lo = 0.0, hi = 0.0;
+            for (int i = 0; i < g.n; i++) {
+                a += P.B[k][i] * urange(0.2, 0.8) * P.fmax[i];
+                double p0 = (double)P.B[k][i] * P.fmin[i], p1 = (double)P.B[k][i] * P.fmax[i];
+                lo += fmin(p0, p1);
+                hi += fmax(p0, p1);
+            }
+            v[k] = (float)(a * urange(0.5, 3.0));
+            H.v[k] = fmin(fmax((double)v[k], lo), hi);   /* the documented clip */
+            H.w[k] = P.w[k];
+            for (int i = 0; i < g.n; i++) H.B[k][i] = P.B[k][i];
+        }
+        alloc_result_t out;
+        alloc_status_t st = alloc_solve(&al, v, P.fmin, P.fmax, &out);
+        double fb[NMAX], Jb[7], sc[7], Js[7], fs[NMAX];
+        int nf = h_brute(&H, fb, Jb, sc);
+        for (int i = 0; i < g.n; i++) fs[i] = out.f_n[i];
+        h_costs(&H, fs, Js);
+        /* each level's cost against the truth's, relative to it and floored by
+         * what float32 can resolve (~1e-7 of the level's size in the residual) */
+        double rel = 0.0, df = 0.0, rmax = 0.0;
+        for (int l = 0; l < H.nlev; l++) {
+            const double den = fmax(fmax(Jb[l], sqrt(Jb[l] * sc[l])), 1e-7 * sc[l]);
+            rel = fmax(rel, fabs(Js[l] - Jb[l]) / den);
+        }
+        for (int i = 0; i < g.n; i++) {
+            rmax = fmax(rmax, P.fmax[i] - P.fmin[i]);
+            df = fmax(df, fabs(fs[i] - fb[i]));
+        }
+        df /= rmax;
+        cases++;
+        wJ = fmax(wJ, rel);
+        wf = fmax(wf, df);
+        if (st != ALLOC_OK || !feasible(&P, out.f_n) || nf < 1 || rel > 1e-5 || df > 2e-4) {
+            bad++;
+            printf("    t=%d n=%d st=%d J:", t, g.n, st);
+            for (int l = 0; l <= H.nlev; l++) printf(" %.6g/%.6g", Js[l], Jb[l]);
+            printf(" rel %.3g df %.3g\n", rel, df);
+        }
+    }
+    cfg_max_iter = 0;
+    printf("    %d cases: worst level cost |J_l - J_l*| (relative) %.3g, worst |f - f*|/range %.3g\n",
+           cases, wJ, wf);
+    CHECK(bad == 0, "%d of %d disagree", bad, cases);
+}
+
 /* (e) with caps 1, 2, 3, ... the answer is always feasible, the cap is
  * respected, a large cap reaches OK, and on the raw problem (no demand clip,
  * which would move the demand between passes) J1 never grows with the cap. */
@@ -951,6 +1215,7 @@ int main(void)
     RUN(kkt_random_up_to_12);
     RUN(attainable_reproduced);
     RUN(priority_yaw_saturation);
+    RUN(brute_force_strict_priority);
     RUN(iteration_cap);
     RUN(warm_start);
     RUN(bad_input_safe);
