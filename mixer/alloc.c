@@ -760,21 +760,30 @@ void alloc_reset(alloc_t *al)
 /* Reach of each axis within the bounds: sum_i min/max(B_ki f_min_i, B_ki f_max_i). */
 static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
 {
+    /* sum_i B_ki mid_i -+ |B_ki| half_i, rotor by rotor with twelve sums in
+     * registers (mid, half: centre and half-width of rotor i's range) */
     const int n = al->n;
-    #pragma GCC unroll 6
-    for (int k = 0; k < ALLOC_AXES; k++) {
-        float lo = 0.0f, hi = 0.0f;
-        for (int i = 0; i < n; i++) {
-            float a = al->B[k][i] * f_min[i], b = al->B[k][i] * f_max[i];
-            if (a <= b) { lo += a; hi += b; } else { lo += b; hi += a; }
-        }
-        al->reach_lo[k] = lo;
-        al->reach_hi[k] = hi;
-        al->sat_thr[k] = SAT_TOL * (hi - lo) + 1e-9f;
-    }
+    float c0 = 0.0f, c1 = 0.0f, c2 = 0.0f, c3 = 0.0f, c4 = 0.0f, c5 = 0.0f;
+    float r0 = 0.0f, r1 = 0.0f, r2 = 0.0f, r3 = 0.0f, r4 = 0.0f, r5 = 0.0f;
     for (int i = 0; i < n; i++) {
-        al->reach_fmin[i] = f_min[i];
-        al->reach_fmax[i] = f_max[i];
+        const float lo = f_min[i], hi = f_max[i];
+        const float mid = 0.5f * (lo + hi), half = 0.5f * (hi - lo);
+        const float b0 = al->B[0][i], b1 = al->B[1][i], b2 = al->B[2][i];
+        const float b3 = al->B[3][i], b4 = al->B[4][i], b5 = al->B[5][i];
+        c0 += b0 * mid; r0 += absf(b0) * half;
+        c1 += b1 * mid; r1 += absf(b1) * half;
+        c2 += b2 * mid; r2 += absf(b2) * half;
+        c3 += b3 * mid; r3 += absf(b3) * half;
+        c4 += b4 * mid; r4 += absf(b4) * half;
+        c5 += b5 * mid; r5 += absf(b5) * half;
+        al->reach_fmin[i] = lo;
+        al->reach_fmax[i] = hi;
+    }
+    const float c[ALLOC_AXES] = {c0, c1, c2, c3, c4, c5}, r[ALLOC_AXES] = {r0, r1, r2, r3, r4, r5};
+    for (int k = 0; k < ALLOC_AXES; k++) {
+        al->reach_lo[k] = c[k] - r[k];
+        al->reach_hi[k] = c[k] + r[k];
+        al->sat_thr[k] = SAT_TOL * 2.0f * r[k] + 1e-9f;
     }
     al->reach_valid = 1;
 }
@@ -1103,19 +1112,24 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     }
     const int n = al->n;
     uint16_t fixed = 0;
-    int same = al->reach_valid;
+    uint32_t diff = al->reach_valid ? 0u : 1u;
     for (int i = 0; i < n; i++) {
         /* finite, 0 <= lo <= hi (NaN fails every comparison) */
         const float lo = f_min[i], hi = f_max[i];
         if (!(lo >= 0.0f && lo <= hi && hi <= FLT_MAX))
             return fail_safe(al, f_min, f_max, 0, ALLOC_ERR_BOUNDS, out);
         if (!(hi > lo)) fixed |= (uint16_t)(1u << i);
-        same &= (lo == al->reach_fmin[i]) & (hi == al->reach_fmax[i]);
+        uint32_t a, b, c, d;   /* the bounds of the cached reach, compared bit for bit */
+        memcpy(&a, &f_min[i], 4);
+        memcpy(&b, &al->reach_fmin[i], 4);
+        memcpy(&c, &f_max[i], 4);
+        memcpy(&d, &al->reach_fmax[i], 4);
+        diff |= (a ^ b) | (c ^ d);
     }
     for (int k = 0; k < ALLOC_AXES; k++)
         if (!(v[k] >= -FLT_MAX && v[k] <= FLT_MAX)) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
 
-    if (!same) update_reach(al, f_min, f_max);
+    if (diff) update_reach(al, f_min, f_max);
     float ve[ALLOC_AXES];
     for (int k = 0; k < ALLOC_AXES; k++)
         ve[k] = al->clip ? clampf(v[k], al->reach_lo[k], al->reach_hi[k]) : v[k];
