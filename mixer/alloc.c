@@ -79,13 +79,6 @@ static inline float clampf(float x, float lo, float hi) { return x < lo ? lo : (
 /* |x| as one instruction (vabs; exact, so host and target agree) */
 static inline float absf(float x) { return __builtin_fabsf(x); }
 
-/* finite test as a bit test, inline (fm_isfinitef is out of line) */
-static inline int finite_f(float x)
-{
-    uint32_t b;
-    memcpy(&b, &x, sizeof b);
-    return (b & 0x7f800000u) != 0x7f800000u;
-}
 
 /* One-sided (Hestenes) Jacobi on the n x 6 matrix Y: on return its columns
  * are orthogonal, Y_out = Y_in J, and J (6 x 6, orthogonal) is returned.
@@ -277,6 +270,7 @@ static inline __attribute__((always_inline)) void face_factor_p(const alloc_t *a
         nr2[a] = nr0[a] = nr;
     }
     float dmin = 1.0f;
+    int simple = 1;
     const int n_grp = joint ? 1 : al->n_lev;
     int n_dep = 0;
     for (int l = 0; l < n_grp; l++) {
@@ -325,6 +319,7 @@ static inline __attribute__((always_inline)) void face_factor_p(const alloc_t *a
         }
         fc->nacc[l] = (uint8_t)(k - s0);
         n_dep += s1 - k;
+        if (k > s0 && k < s1) simple = 0;
         for (int q = k; q < s1; q++) {   /* a dependent position: no pivot, a zero column */
             fc->dinv[q] = 0.0f;
             fc->L[q][q] = 0.0f;
@@ -340,6 +335,7 @@ static inline __attribute__((always_inline)) void face_factor_p(const alloc_t *a
     }
     fc->amp = 1.0f / dmin;
     fc->n_dep = (uint8_t)n_dep;
+    fc->simple = (uint8_t)simple;
     #pragma GCC unroll 6
     for (int a = 0; a < p; a++) fc->perm[a] = (uint8_t)perm[a];
     for (int j = 0; j < m; j++) {
@@ -396,9 +392,29 @@ typedef struct {
 
 /* Targets t (by position) -> u, and S e and ||S e||^2 per level. */
 static inline __attribute__((always_inline)) void face_forward(const alloc_t *al, const alloc_face_t *fc, const float *t_in,
-                                                         float *u, float *se, float *dn2)
+                                                         float *u, float *se, float *dn2, const int p)
 {
     float t[R_MAX], y[R_MAX];
+    if (fc->simple) {
+        /* every level met or without a pivot of its own: one triangular sweep
+         * (a dependent position has a zero column, so the same sums give its
+         * residual) */
+#pragma GCC unroll 6
+        for (int q = 0; q < p; q++) {
+            float a = t_in[q];
+#pragma GCC unroll 6
+            for (int j = 0; j < q; j++) a -= fc->L[q][j] * u[j];
+            if (fc->dinv[q] != 0.0f) { u[q] = a * fc->dinv[q]; se[q] = 0.0f; }
+            else { u[q] = 0.0f; se[q] = -al->s[fc->perm[q]] * a; }
+        }
+        for (int l = 0; l < al->n_lev; l++) {
+            float d2 = 0.0f;
+            if (fc->nacc[l] == 0)
+                for (int q = al->lev_start[l]; q < al->lev_start[l + 1]; q++) d2 += se[q] * se[q];
+            dn2[l] = d2;
+        }
+        return;
+    }
     for (int l = 0; l < al->n_lev; l++) {
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1], k = s0 + fc->nacc[l];
         #pragma GCC unroll 6
@@ -442,8 +458,8 @@ static inline __attribute__((always_inline)) void face_forward(const alloc_t *al
     }
 }
 
-/* The face optimum: xh[i] for the free rotors, and *ws. x: held rotors at
- * their bounds (the free entries only enter the rounding floor). */
+/* The face optimum: xh[i] for the free rotors, and *ws. x: the held rotors'
+ * values (their bounds); the free entries are not read. */
 static inline __attribute__((always_inline)) void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[R_MAX],
                                                        const float *x, float *xh, face_ws_t *ws,
                                                        const int p)
@@ -459,13 +475,9 @@ static inline __attribute__((always_inline)) void face_solve(const alloc_t *al, 
 #pragma GCC unroll 6
         for (int a = 0; a < p; a++) cF[a] -= vi[a] * xi;
     }
-    for (int j = 0; j < fc->m; j++) {
-        const float xi = x[fc->fl[j]];
-        xn2 += xi * xi;
-    }
 #pragma GCC unroll 6
     for (int q = 0; q < p; q++) t[q] = cF[fc->perm[q]];
-    face_forward(al, fc, t, ws->u, ws->se, dn2);
+    face_forward(al, fc, t, ws->u, ws->se, dn2, p);
     for (int j = 0; j < fc->m; j++) {
         const int i = fc->fl[j];
         const float *qi = fc->Qt[i];
@@ -473,6 +485,7 @@ static inline __attribute__((always_inline)) void face_solve(const alloc_t *al, 
 #pragma GCC unroll 6
         for (int b = 0; b < p; b++) a += qi[b] * ws->u[b];
         xh[i] = a;
+        xn2 += a * a;
     }
     /* levels that can decide: a residual above the rounding of their targets
      * (|V_a . x| <= ||x||, the rows being unit vectors over the rotors); and
@@ -498,9 +511,25 @@ static inline __attribute__((always_inline)) void face_solve(const alloc_t *al, 
 /* Multipliers of the equalities of levels l_top-1 .. 0 (z, by row) from the
  * gradient g (by position) that the level below puts on their pivots. */
 static inline __attribute__((always_inline)) void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top, float *g,
-                                                    float *z)
+                                                    float *z, const int p)
 {
     float mu[R_MAX], zz[R_MAX];
+    if (fc->simple) {
+        /* one upper-triangular sweep over the positions of the levels above */
+        const int st = al->lev_start[l_top];
+#pragma GCC unroll 6
+        for (int j = p - 1; j >= 0; j--) {
+            if (j >= st || fc->dinv[j] == 0.0f) { mu[j] = 0.0f; continue; }
+            float a = -g[j];
+#pragma GCC unroll 6
+            for (int q = j + 1; q < p; q++) a -= fc->L[q][j] * mu[q];
+            mu[j] = a * fc->dinv[j];
+        }
+#pragma GCC unroll 6
+        for (int q = 0; q < p; q++)
+            if (q < st) z[fc->perm[q]] = mu[q];
+        return;
+    }
     for (int m = l_top - 1; m >= 0; m--) {
         const int s0 = al->lev_start[m], s1 = al->lev_start[m + 1], k = s0 + fc->nacc[m];
         if (k == s1) {   /* T^T mu = -g, T lower triangular */
@@ -558,17 +587,18 @@ static inline __attribute__((always_inline)) void level_mults(const alloc_t *al,
             #pragma GCC unroll 6
             for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * om;
         }
-        back_mu(al, fc, l, g, z);
+        back_mu(al, fc, l, g, z, p);
         float zn2 = 0.0f;
         #pragma GCC unroll 6
         for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
+        for (int a = s1; a < p; a++) z[a] = 0.0f;   /* the levels below take no part */
         const float zn = TIE_TOL * fm_sqrtf(zn2);
         for (int c = 0; c < nc; c++) {
             const int i = ci[c];
             const float *vi = al->V[i];
             float t = 0.0f;
             #pragma GCC unroll 6
-            for (int a = 0; a < s1; a++) t += vi[a] * z[a];
+            for (int a = 0; a < p; a++) t += vi[a] * z[a];
             lam[c] = t;
             tol[c] = al->svcum[i][l] * zn;
         }
@@ -576,7 +606,7 @@ static inline __attribute__((always_inline)) void level_mults(const alloc_t *al,
     }
 #pragma GCC unroll 6
     for (int q = 0; q < p; q++) g[q] = ws->u[q];
-    back_mu(al, fc, al->n_lev, g, z);
+    back_mu(al, fc, al->n_lev, g, z, p);
     for (int c = 0; c < nc; c++) {
         const int i = ci[c];
         const float *vi = al->V[i];
@@ -1008,8 +1038,11 @@ static inline __attribute__((always_inline)) alloc_status_t solve_pass_p(alloc_t
                 else x[i] = clampf(xh[i], l[i], u[i]);
             }
         } else {   /* the previous face first */
-            for (int i = 0; i < n; i++) x[i] = ((at_max >> i) & 1u) ? u[i] : l[i];
             fc = face_get(al, at_min | at_max);
+            for (int h = 0; h < fc->nh; h++) {
+                const int i = fc->hl[h];
+                x[i] = ((at_max >> i) & 1u) ? u[i] : l[i];
+            }
             face_solve(al, fc, c, x, xh, &ws, p);
             iter = 1;
             feasible = 1;
@@ -1084,7 +1117,18 @@ static inline __attribute__((always_inline)) alloc_status_t solve_pass_p(alloc_t
     }
 
 done:
-    for (int i = 0; i < n; i++) out->f_n[i] = clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
+    if (fc && (fc->key == (at_min | at_max))) {   /* held rotors exactly at their bounds */
+        for (int h = 0; h < fc->nh; h++) {
+            const int i = fc->hl[h];
+            out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i] : f_min[i];
+        }
+        for (int j = 0; j < fc->m; j++) {
+            const int i = fc->fl[j];
+            out->f_n[i] = clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
+        }
+    } else {
+        for (int i = 0; i < n; i++) out->f_n[i] = clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
+    }
     out->at_min = at_min;
     out->at_max = at_max;
     out->iterations = iter;

@@ -93,6 +93,7 @@ typedef struct {
     uint16_t key;                          /* held set: bit i = rotor i at a bound */
     uint8_t age;                           /* 0 = empty; else larger = more recent */
     uint8_t n_dep;                         /* dependent rows */
+    uint8_t simple;                        /* no level both met and short: flat sweeps */
     uint8_t perm[ALLOC_AXES];              /* position -> row */
     uint8_t m, nh;                         /* free and held rotors */
     uint8_t fl[AR_MAX_ROTORS], hl[AR_MAX_ROTORS]; /* their indices */
