@@ -65,6 +65,7 @@
                                   face (V scale 1): below, out of the face's reach */
 #define ROUND_TOL 8e-6f        /* ... and below (this * amplification so far)^2 it is
                                   rounding (64 float eps) */
+#define GRAM_SAFE 0.1f        /* smallest pivot (squared distance) of the Gram factorisation */
 #define TIE_TOL 1e-5f          /* |lambda_i| <= this * |S V_i| |S^-1 z|: level indifferent */
 #define RES_FLOOR 1e-5f        /* level residual below this * its targets' size: met */
 #define MULT_TOL 1e-6f         /* least-norm multiplier noise, times the largest bound range */
@@ -245,6 +246,95 @@ static void default_weights(const alloc_config_t *cfg, float w[ALLOC_AXES], floa
  * Cholesky of the Gram V_F^T V_F this does not square the conditioning: a row
  * barely reached (distance d) costs eps / d, not eps / d^2, in what follows.
  * Then the QR of the levels with dependent rows (see the file comment). */
+/* The same factorisation from the Gram G = V_F^T V_F of the free rows (summed
+ * over the smaller of the free and held sets: G = Gfull - V_W^T V_W), by a
+ * Cholesky pivoted within levels: ~4x cheaper than the orthogonalisation,
+ * but it squares the conditioning, and a row's remaining squared distance is
+ * only known to ~eps there. So it is used only where that cannot matter:
+ * every accepted pivot (squared distance) >= GRAM_SAFE, and rows beyond the
+ * face's rank (the number of free rotors) dependent by structure. Returns 0
+ * (use face_factor_p's orthogonalisation) otherwise. x_F = V_F w, L^T w = u. */
+static inline __attribute__((always_inline)) int gram_factor_p(const alloc_t *al, alloc_face_t *fc,
+                                                         const int p)
+{
+    const int m = fc->m, nh = fc->nh;
+    float G[R_MAX][R_MAX], diag[R_MAX];
+    int perm[R_MAX];
+    const int use_w = nh < m;
+    const uint8_t *lst = use_w ? fc->hl : fc->fl;
+    const int nl = use_w ? nh : m;
+#pragma GCC unroll 6
+    for (int a = 0; a < p; a++)
+#pragma GCC unroll 6
+        for (int b = 0; b <= a; b++) G[a][b] = use_w ? al->Gfull[a][b] : 0.0f;
+    for (int q = 0; q < nl; q++) {
+        const float *vi = al->V[lst[q]];
+        if (use_w) {
+#pragma GCC unroll 6
+            for (int a = 0; a < p; a++)
+#pragma GCC unroll 6
+                for (int b = 0; b <= a; b++) G[a][b] -= vi[a] * vi[b];
+        } else {
+#pragma GCC unroll 6
+            for (int a = 0; a < p; a++)
+#pragma GCC unroll 6
+                for (int b = 0; b <= a; b++) G[a][b] += vi[a] * vi[b];
+        }
+    }
+#pragma GCC unroll 6
+    for (int a = 0; a < p; a++) { perm[a] = a; diag[a] = G[a][a]; }
+    float dmin = 1.0f;
+    int acc = 0, simple = 1, n_dep = 0;
+    for (int l = 0; l < al->n_lev; l++) {
+        const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1];
+        int k = s0;
+        for (; k < s1 && acc < m; k++) {
+            int best = k;
+            for (int t = k + 1; t < s1; t++)
+                if (diag[t] > diag[best]) best = t;
+            if (!(diag[best] >= GRAM_SAFE)) return 0;
+            int tp = perm[k]; perm[k] = perm[best]; perm[best] = tp;
+            float td = diag[k]; diag[k] = diag[best]; diag[best] = td;
+#pragma GCC unroll 6
+            for (int t = 0; t < k; t++) { float tl = fc->L[k][t]; fc->L[k][t] = fc->L[best][t]; fc->L[best][t] = tl; }
+            const float lkk = fm_sqrtf(diag[k]), inv = 1.0f / lkk;
+            fc->L[k][k] = lkk;
+            fc->dinv[k] = inv;
+            if (lkk < dmin) dmin = lkk;
+            for (int q = k + 1; q < p; q++) {
+                const int a = perm[q], b = perm[k];
+                float g = a >= b ? G[a][b] : G[b][a];
+#pragma GCC unroll 6
+                for (int t = 0; t < k; t++) g -= fc->L[q][t] * fc->L[k][t];
+                g *= inv;
+                fc->L[q][k] = g;
+                diag[q] -= g * g;
+            }
+            acc++;
+        }
+        fc->nacc[l] = (uint8_t)(k - s0);
+        n_dep += s1 - k;
+        if (k > s0 && k < s1) simple = 0;
+        for (int q = k; q < s1; q++) {
+            fc->dinv[q] = 0.0f;
+            fc->L[q][q] = 0.0f;
+            for (int t = q + 1; t < p; t++) fc->L[t][q] = 0.0f;
+        }
+        if (k < s1 && k > s0) {
+            for (int q = s0; q < s1; q++)
+                for (int j = s0; j < k; j++) fc->H[q][j] = al->s[perm[q]] * fc->L[q][j];
+            hh_qr_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta);
+        }
+    }
+    fc->amp = 1.0f / dmin;
+    fc->n_dep = (uint8_t)n_dep;
+    fc->simple = (uint8_t)simple;
+    fc->gram = 1;
+#pragma GCC unroll 6
+    for (int a = 0; a < p; a++) fc->perm[a] = (uint8_t)perm[a];
+    return 1;
+}
+
 static inline __attribute__((always_inline)) void face_factor_p(const alloc_t *al, uint16_t wmask,
                                                           int joint, alloc_face_t *fc, const int p)
 {
@@ -258,6 +348,8 @@ static inline __attribute__((always_inline)) void face_factor_p(const alloc_t *a
     fc->m = (uint8_t)m;
     fc->nh = (uint8_t)nh;
     fc->key = wmask;
+    if (!joint && gram_factor_p(al, fc, p)) return;
+    fc->gram = 0;
     #pragma GCC unroll 6
     for (int a = 0; a < p; a++) {
         perm[a] = a;
@@ -478,12 +570,26 @@ static inline __attribute__((always_inline)) void face_solve(const alloc_t *al, 
 #pragma GCC unroll 6
     for (int q = 0; q < p; q++) t[q] = cF[fc->perm[q]];
     face_forward(al, fc, t, ws->u, ws->se, dn2, p);
+    float wv[R_MAX];
+    if (fc->gram) {   /* L^T w = u, w scattered to row order */
+        float w[R_MAX];
+#pragma GCC unroll 6
+        for (int j = p - 1; j >= 0; j--) {
+            float a = ws->u[j];
+#pragma GCC unroll 6
+            for (int q = j + 1; q < p; q++) a -= fc->L[q][j] * w[q];
+            w[j] = a * fc->dinv[j];   /* 0 at a dependent position */
+        }
+#pragma GCC unroll 6
+        for (int q = 0; q < p; q++) wv[fc->perm[q]] = w[q];
+    }
     for (int j = 0; j < fc->m; j++) {
         const int i = fc->fl[j];
-        const float *qi = fc->Qt[i];
+        const float *qi = fc->gram ? al->V[i] : fc->Qt[i];
+        const float *ui = fc->gram ? wv : ws->u;
         float a = 0.0f;
 #pragma GCC unroll 6
-        for (int b = 0; b < p; b++) a += qi[b] * ws->u[b];
+        for (int b = 0; b < p; b++) a += qi[b] * ui[b];
         xh[i] = a;
         xn2 += a * a;
     }
@@ -739,6 +845,12 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     al->lev_start[al->n_lev] = (uint8_t)p;
     al->p = p;
     if (p == 0) return ALLOC_ERR_CONFIG;
+    for (int a = 0; a < p; a++)
+        for (int b = 0; b <= a; b++) {
+            float g = 0.0f;
+            for (int i = 0; i < n; i++) g += al->V[i][a] * al->V[i][b];
+            al->Gfull[a][b] = g;
+        }
     for (int i = 0; i < n; i++) {
         float a = 0.0f;
         for (int l = 0; l < al->n_lev; l++) {

@@ -94,6 +94,7 @@ typedef struct {
     uint8_t age;                           /* 0 = empty; else larger = more recent */
     uint8_t n_dep;                         /* dependent rows */
     uint8_t simple;                        /* no level both met and short: flat sweeps */
+    uint8_t gram;                          /* factorised from the Gram: no Qt, x_F = V_F w */
     uint8_t perm[ALLOC_AXES];              /* position -> row */
     uint8_t m, nh;                         /* free and held rotors */
     uint8_t fl[AR_MAX_ROTORS], hl[AR_MAX_ROTORS]; /* their indices */
@@ -130,6 +131,7 @@ typedef struct {
     float sinv[ALLOC_AXES];                /* 1 / s */
     float Pc[ALLOC_AXES][ALLOC_AXES];
     float c_pref[ALLOC_AXES];              /* Pc B f_pref */
+    float Gfull[ALLOC_AXES][ALLOC_AXES];   /* sum_i V_i V_i^T (lower triangle; identity blocks) */
     float svcum[AR_MAX_ROTORS][ALLOC_AXES];/* ||S V_i|| over the rows of levels 0..l */
     /* fast path: f = f0 + M v is the unbounded lexicographic optimum */
     float M[AR_MAX_ROTORS][ALLOC_AXES];    /* the (hierarchical) weighted pseudo-inverse of B */
