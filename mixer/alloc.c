@@ -80,6 +80,37 @@ static inline float clampf(float x, float lo, float hi) { return x < lo ? lo : (
 /* |x| as one instruction (vabs; exact, so host and target agree) */
 static inline float absf(float x) { return __builtin_fabsf(x); }
 
+/* Short row-space kernels with the planar multirotors' p = 4 written out (the
+ * loop is kept for other p; the same operations in the same order, so the
+ * bits agree either way). */
+static inline float dot_p(const float *a, const float *b, int p)
+{
+    if (p == 4) return ((a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]) + a[3] * b[3];
+    float t = 0.0f;
+    for (int k = 0; k < p; k++) t += a[k] * b[k];
+    return t;
+}
+/* t0 + a . b, summed left to right */
+static inline float dot_acc_p(float t0, const float *a, const float *b, int p)
+{
+    if (p == 4) return (((t0 + a[0] * b[0]) + a[1] * b[1]) + a[2] * b[2]) + a[3] * b[3];
+    float t = t0;
+    for (int k = 0; k < p; k++) t += a[k] * b[k];
+    return t;
+}
+/* y -= x s */
+static inline void sub_scaled_p(float *y, const float *x, float s, int p)
+{
+    if (p == 4) {
+        y[0] -= x[0] * s;
+        y[1] -= x[1] * s;
+        y[2] -= x[2] * s;
+        y[3] -= x[3] * s;
+        return;
+    }
+    for (int k = 0; k < p; k++) y[k] -= x[k] * s;
+}
+
 
 /* One-sided (Hestenes) Jacobi on the n x 6 matrix Y: on return its columns
  * are orthogonal, Y_out = Y_in J, and J (6 x 6, orthogonal) is returned.
@@ -254,7 +285,7 @@ static void default_weights(const alloc_config_t *cfg, float w[ALLOC_AXES], floa
  * every accepted pivot (squared distance) >= GRAM_SAFE, and rows beyond the
  * face's rank (the number of free rotors) dependent by structure. Returns 0
  * (use face_factor_p's orthogonalisation) otherwise. x_F = V_F w, L^T w = u. */
-static inline __attribute__((always_inline)) int gram_factor_p(const alloc_t *al, alloc_face_t *fc,
+static inline int gram_factor_p(const alloc_t *al, alloc_face_t *fc,
                                                          const int p)
 {
     const int m = fc->m, nh = fc->nh;
@@ -263,26 +294,31 @@ static inline __attribute__((always_inline)) int gram_factor_p(const alloc_t *al
     const int use_w = nh < m;
     const uint8_t *lst = use_w ? fc->hl : fc->fl;
     const int nl = use_w ? nh : m;
-#pragma GCC unroll 6
-    for (int a = 0; a < p; a++)
-#pragma GCC unroll 6
-        for (int b = 0; b <= a; b++) G[a][b] = use_w ? al->Gfull[a][b] : 0.0f;
+    if (use_w) memcpy(G, al->Gfull, sizeof G);
+    else memset(G, 0, sizeof G);
     for (int q = 0; q < nl; q++) {
         const float *vi = al->V[lst[q]];
-        if (use_w) {
-#pragma GCC unroll 6
+        if (p == 4) {   /* the lower triangle written out; a - x*y == a + (-x)*y */
+            const float sg = use_w ? -1.0f : 1.0f;
+            const float v0 = vi[0], v1 = vi[1], v2 = vi[2], v3 = vi[3];
+            const float w0 = sg * v0, w1 = sg * v1, w2 = sg * v2, w3 = sg * v3;
+            G[0][0] += w0 * v0;
+            G[1][0] += w1 * v0; G[1][1] += w1 * v1;
+            G[2][0] += w2 * v0; G[2][1] += w2 * v1; G[2][2] += w2 * v2;
+            G[3][0] += w3 * v0; G[3][1] += w3 * v1; G[3][2] += w3 * v2; G[3][3] += w3 * v3;
+        } else if (use_w) {
             for (int a = 0; a < p; a++)
-#pragma GCC unroll 6
                 for (int b = 0; b <= a; b++) G[a][b] -= vi[a] * vi[b];
         } else {
-#pragma GCC unroll 6
             for (int a = 0; a < p; a++)
-#pragma GCC unroll 6
                 for (int b = 0; b <= a; b++) G[a][b] += vi[a] * vi[b];
         }
     }
-#pragma GCC unroll 6
-    for (int a = 0; a < p; a++) { perm[a] = a; diag[a] = G[a][a]; }
+    for (int a = 0; a < p; a++) {
+        perm[a] = a;
+        diag[a] = G[a][a];
+        for (int b = 0; b < a; b++) G[b][a] = G[a][b];   /* both triangles: no branch below */
+    }
     float dmin = 1.0f;
     int acc = 0, simple = 1, n_dep = 0;
     for (int l = 0; l < al->n_lev; l++) {
@@ -295,16 +331,13 @@ static inline __attribute__((always_inline)) int gram_factor_p(const alloc_t *al
             if (!(diag[best] >= GRAM_SAFE)) return 0;
             int tp = perm[k]; perm[k] = perm[best]; perm[best] = tp;
             float td = diag[k]; diag[k] = diag[best]; diag[best] = td;
-#pragma GCC unroll 6
             for (int t = 0; t < k; t++) { float tl = fc->L[k][t]; fc->L[k][t] = fc->L[best][t]; fc->L[best][t] = tl; }
             const float lkk = fm_sqrtf(diag[k]), inv = 1.0f / lkk;
             fc->L[k][k] = lkk;
             fc->dinv[k] = inv;
             if (lkk < dmin) dmin = lkk;
             for (int q = k + 1; q < p; q++) {
-                const int a = perm[q], b = perm[k];
-                float g = a >= b ? G[a][b] : G[b][a];
-#pragma GCC unroll 6
+                float g = G[perm[q]][perm[k]];
                 for (int t = 0; t < k; t++) g -= fc->L[q][t] * fc->L[k][t];
                 g *= inv;
                 fc->L[q][k] = g;
@@ -330,12 +363,11 @@ static inline __attribute__((always_inline)) int gram_factor_p(const alloc_t *al
     fc->n_dep = (uint8_t)n_dep;
     fc->simple = (uint8_t)simple;
     fc->gram = 1;
-#pragma GCC unroll 6
     for (int a = 0; a < p; a++) fc->perm[a] = (uint8_t)perm[a];
     return 1;
 }
 
-static inline __attribute__((always_inline)) void face_factor_p(const alloc_t *al, uint16_t wmask,
+static void face_factor_p(const alloc_t *al, uint16_t wmask,
                                                           int joint, alloc_face_t *fc, const int p)
 {
     const int n = al->n;
@@ -350,7 +382,6 @@ static inline __attribute__((always_inline)) void face_factor_p(const alloc_t *a
     fc->key = wmask;
     if (!joint && gram_factor_p(al, fc, p)) return;
     fc->gram = 0;
-    #pragma GCC unroll 6
     for (int a = 0; a < p; a++) {
         perm[a] = a;
         float nr = 0.0f;
@@ -377,12 +408,10 @@ static inline __attribute__((always_inline)) void face_factor_p(const alloc_t *a
                 if (nr2[perm[t]] > bn) { bn = nr2[perm[t]]; best = t; }
             if (best < 0) break;
             int tp = perm[k]; perm[k] = perm[best]; perm[best] = tp;
-            #pragma GCC unroll 6
             for (int t = 0; t < k; t++) { float tl = fc->L[k][t]; fc->L[k][t] = fc->L[best][t]; fc->L[best][t] = tl; }
             float *wa = Wr[perm[k]];
             if (bn < 0.25f * nr0[perm[k]]) {
                 /* cancellation: one re-orthogonalisation ("twice is enough") */
-                #pragma GCC unroll 6
                 for (int t = 0; t < k; t++) {
                     if (fc->dinv[t] == 0.0f) continue;
                     float h = 0.0f;
@@ -399,7 +428,6 @@ static inline __attribute__((always_inline)) void face_factor_p(const alloc_t *a
             fc->dinv[k] = inv;
             if (nrm < dmin) dmin = nrm;
             for (int j = 0; j < m; j++) Q[k][j] = wa[j] * inv;
-            #pragma GCC unroll 6
             for (int t = k + 1; t < p; t++) {   /* project the later rows */
                 float *wb = Wr[perm[t]];
                 float h = 0.0f;
@@ -418,9 +446,7 @@ static inline __attribute__((always_inline)) void face_factor_p(const alloc_t *a
             for (int t = q + 1; t < p; t++) fc->L[t][q] = 0.0f;
         }
         if (k < s1 && k > s0 && !joint) {
-            #pragma GCC unroll 6
             for (int q = s0; q < s1; q++)
-                #pragma GCC unroll 6
                 for (int j = s0; j < k; j++) fc->H[q][j] = al->s[perm[q]] * fc->L[q][j];
             hh_qr_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta);
         }
@@ -428,20 +454,16 @@ static inline __attribute__((always_inline)) void face_factor_p(const alloc_t *a
     fc->amp = 1.0f / dmin;
     fc->n_dep = (uint8_t)n_dep;
     fc->simple = (uint8_t)simple;
-    #pragma GCC unroll 6
     for (int a = 0; a < p; a++) fc->perm[a] = (uint8_t)perm[a];
     for (int j = 0; j < m; j++) {
         float *qt = fc->Qt[fc->fl[j]];
-        #pragma GCC unroll 6
         for (int a = 0; a < p; a++) qt[a] = fc->dinv[a] != 0.0f ? Q[a][j] : 0.0f;
     }
 }
 
 static void face_factor(const alloc_t *al, uint16_t wmask, int joint, alloc_face_t *fc)
 {
-    if (al->p == 4) face_factor_p(al, wmask, joint, fc, 4);
-    else if (al->p == 6) face_factor_p(al, wmask, joint, fc, 6);
-    else face_factor_p(al, wmask, joint, fc, al->p);
+    face_factor_p(al, wmask, joint, fc, al->p);
 }
 
 /* The cached factorisation of the face with held set wmask (LRU). */
@@ -483,7 +505,7 @@ typedef struct {
 } face_ws_t;
 
 /* Targets t (by position) -> u, and S e and ||S e||^2 per level. */
-static inline __attribute__((always_inline)) void face_forward(const alloc_t *al, const alloc_face_t *fc, const float *t_in,
+static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const float *t_in,
                                                          float *u, float *se, float *dn2, const int p)
 {
     float t[R_MAX], y[R_MAX];
@@ -491,11 +513,16 @@ static inline __attribute__((always_inline)) void face_forward(const alloc_t *al
         /* every level met or without a pivot of its own: one triangular sweep
          * (a dependent position has a zero column, so the same sums give its
          * residual) */
-#pragma GCC unroll 6
+        const float (*L)[R_MAX] = fc->L;
         for (int q = 0; q < p; q++) {
             float a = t_in[q];
-#pragma GCC unroll 6
-            for (int j = 0; j < q; j++) a -= fc->L[q][j] * u[j];
+            if (p == 4) {   /* written out: the same subtractions in the same order */
+                if (q == 1) a -= L[1][0] * u[0];
+                else if (q == 2) a = (a - L[2][0] * u[0]) - L[2][1] * u[1];
+                else if (q == 3) a = ((a - L[3][0] * u[0]) - L[3][1] * u[1]) - L[3][2] * u[2];
+            } else {
+                for (int j = 0; j < q; j++) a -= L[q][j] * u[j];
+            }
             if (fc->dinv[q] != 0.0f) { u[q] = a * fc->dinv[q]; se[q] = 0.0f; }
             else { u[q] = 0.0f; se[q] = -al->s[fc->perm[q]] * a; }
         }
@@ -509,15 +536,12 @@ static inline __attribute__((always_inline)) void face_forward(const alloc_t *al
     }
     for (int l = 0; l < al->n_lev; l++) {
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1], k = s0 + fc->nacc[l];
-        #pragma GCC unroll 6
         for (int q = s0; q < s1; q++) {
             float a = t_in[q];
-            #pragma GCC unroll 6
             for (int j = 0; j < s0; j++) a -= fc->L[q][j] * u[j];
             t[q] = a;
         }
         if (k == s1) {   /* met: forward substitution */
-            #pragma GCC unroll 6
             for (int j = s0; j < s1; j++) {
                 float a = t[j];
                 for (int c = s0; c < j; c++) a -= fc->L[j][c] * u[c];
@@ -527,24 +551,19 @@ static inline __attribute__((always_inline)) void face_forward(const alloc_t *al
             dn2[l] = 0.0f;
             continue;
         }
-        #pragma GCC unroll 6
         for (int q = s0; q < s1; q++) y[q] = al->s[fc->perm[q]] * t[q];
         if (k > s0) {
             hh_apply_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta, y, 1);
             for (int j = k - 1; j >= s0; j--) {
                 float a = y[j];
-                #pragma GCC unroll 6
                 for (int c = j + 1; c < k; c++) a -= fc->H[j][c] * u[c];
                 u[j] = a / fc->H[j][j];
             }
         }
         float d2 = 0.0f;
-        #pragma GCC unroll 6
         for (int q = s0; q < k; q++) y[q] = 0.0f;
-        #pragma GCC unroll 6
         for (int q = k; q < s1; q++) { u[q] = 0.0f; d2 += y[q] * y[q]; }
         if (k > s0) hh_apply_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta, y, 0);
-        #pragma GCC unroll 6
         for (int q = s0; q < s1; q++) se[q] = -y[q];
         dn2[l] = d2;
     }
@@ -552,44 +571,44 @@ static inline __attribute__((always_inline)) void face_forward(const alloc_t *al
 
 /* The face optimum: xh[i] for the free rotors, and *ws. x: the held rotors'
  * values (their bounds); the free entries are not read. */
-static inline __attribute__((always_inline)) void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[R_MAX],
+static void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[R_MAX],
                                                        const float *x, float *xh, face_ws_t *ws,
                                                        const int p)
 {
     float cF[R_MAX], t[R_MAX] = {0}, dn2[R_MAX], xn2 = 0.0f;
-#pragma GCC unroll 6
     for (int a = 0; a < p; a++) cF[a] = c[a];
     for (int h = 0; h < fc->nh; h++) {
         const int i = fc->hl[h];
         const float *vi = al->V[i];
         const float xi = x[i];
         xn2 += xi * xi;
-#pragma GCC unroll 6
-        for (int a = 0; a < p; a++) cF[a] -= vi[a] * xi;
+        sub_scaled_p(cF, vi, xi, p);
     }
-#pragma GCC unroll 6
     for (int q = 0; q < p; q++) t[q] = cF[fc->perm[q]];
     face_forward(al, fc, t, ws->u, ws->se, dn2, p);
     float wv[R_MAX];
-    if (fc->gram) {   /* L^T w = u, w scattered to row order */
+    if (fc->gram) {   /* L^T w = u (0 at a dependent position), w scattered to row order */
         float w[R_MAX];
-#pragma GCC unroll 6
-        for (int j = p - 1; j >= 0; j--) {
-            float a = ws->u[j];
-#pragma GCC unroll 6
-            for (int q = j + 1; q < p; q++) a -= fc->L[q][j] * w[q];
-            w[j] = a * fc->dinv[j];   /* 0 at a dependent position */
+        const float (*L)[R_MAX] = fc->L;
+        const float *u = ws->u, *di = fc->dinv;
+        if (p == 4) {
+            w[3] = u[3] * di[3];
+            w[2] = (u[2] - L[3][2] * w[3]) * di[2];
+            w[1] = ((u[1] - L[2][1] * w[2]) - L[3][1] * w[3]) * di[1];
+            w[0] = (((u[0] - L[1][0] * w[1]) - L[2][0] * w[2]) - L[3][0] * w[3]) * di[0];
+        } else {
+            for (int j = p - 1; j >= 0; j--) {
+                float a = u[j];
+                for (int q = j + 1; q < p; q++) a -= L[q][j] * w[q];
+                w[j] = a * di[j];
+            }
         }
-#pragma GCC unroll 6
         for (int q = 0; q < p; q++) wv[fc->perm[q]] = w[q];
     }
+    const float *ui = fc->gram ? wv : ws->u;
     for (int j = 0; j < fc->m; j++) {
         const int i = fc->fl[j];
-        const float *qi = fc->gram ? al->V[i] : fc->Qt[i];
-        const float *ui = fc->gram ? wv : ws->u;
-        float a = 0.0f;
-#pragma GCC unroll 6
-        for (int b = 0; b < p; b++) a += qi[b] * ui[b];
+        const float a = dot_p(fc->gram ? al->V[i] : fc->Qt[i], ui, p);
         xh[i] = a;
         xn2 += a * a;
     }
@@ -604,7 +623,6 @@ static inline __attribute__((always_inline)) void face_solve(const alloc_t *al, 
     for (int l = 0; l < al->n_lev; l++) {
         if (!(dn2[l] > 0.0f)) continue;
         float sc = 0.0f;
-        #pragma GCC unroll 6
         for (int a = al->lev_start[l]; a < al->lev_start[l + 1]; a++) {
             const float m = al->s[a] * (absf(c[a]) + xn);
             sc += m * m;
@@ -616,22 +634,26 @@ static inline __attribute__((always_inline)) void face_solve(const alloc_t *al, 
 
 /* Multipliers of the equalities of levels l_top-1 .. 0 (z, by row) from the
  * gradient g (by position) that the level below puts on their pivots. */
-static inline __attribute__((always_inline)) void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top, float *g,
+static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top, float *g,
                                                     float *z, const int p)
 {
     float mu[R_MAX], zz[R_MAX];
     if (fc->simple) {
         /* one upper-triangular sweep over the positions of the levels above */
         const int st = al->lev_start[l_top];
-#pragma GCC unroll 6
+        const float (*L)[R_MAX] = fc->L;
         for (int j = p - 1; j >= 0; j--) {
             if (j >= st || fc->dinv[j] == 0.0f) { mu[j] = 0.0f; continue; }
             float a = -g[j];
-#pragma GCC unroll 6
-            for (int q = j + 1; q < p; q++) a -= fc->L[q][j] * mu[q];
+            if (p == 4) {   /* written out: the same subtractions in the same order */
+                if (j == 2) a -= L[3][2] * mu[3];
+                else if (j == 1) a = (a - L[2][1] * mu[2]) - L[3][1] * mu[3];
+                else if (j == 0) a = ((a - L[1][0] * mu[1]) - L[2][0] * mu[2]) - L[3][0] * mu[3];
+            } else {
+                for (int q = j + 1; q < p; q++) a -= L[q][j] * mu[q];
+            }
             mu[j] = a * fc->dinv[j];
         }
-#pragma GCC unroll 6
         for (int q = 0; q < p; q++)
             if (q < st) z[fc->perm[q]] = mu[q];
         return;
@@ -641,31 +663,24 @@ static inline __attribute__((always_inline)) void back_mu(const alloc_t *al, con
         if (k == s1) {   /* T^T mu = -g, T lower triangular */
             for (int j = s1 - 1; j >= s0; j--) {
                 float a = -g[j];
-                #pragma GCC unroll 6
                 for (int q = j + 1; q < s1; q++) a -= fc->L[q][j] * mu[q];
                 mu[j] = a * fc->dinv[j];
             }
         } else if (k > s0) {   /* least-S^-1-norm: mu = S Q [R^-T (-g); 0] */
-            #pragma GCC unroll 6
             for (int j = s0; j < k; j++) {
                 float a = -g[j];
                 for (int c = s0; c < j; c++) a -= fc->H[c][j] * zz[c];
                 zz[j] = a / fc->H[j][j];
             }
-            #pragma GCC unroll 6
             for (int q = k; q < s1; q++) zz[q] = 0.0f;
             hh_apply_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta, zz, 0);
-            #pragma GCC unroll 6
             for (int q = s0; q < s1; q++) mu[q] = al->s[fc->perm[q]] * zz[q];
         } else {
-            #pragma GCC unroll 6
             for (int q = s0; q < s1; q++) mu[q] = 0.0f;
         }
-        #pragma GCC unroll 6
         for (int q = s0; q < s1; q++) {
             z[fc->perm[q]] = mu[q];
             if (mu[q] != 0.0f)
-                #pragma GCC unroll 6
                 for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * mu[q];
         }
     }
@@ -675,7 +690,7 @@ static inline __attribute__((always_inline)) void back_mu(const alloc_t *al, con
  * rotors ci[0..nc-1], at the face optimum x that ws describes, with their
  * noise tolerances. l < n_lev: a level with a residual (z = its weighted
  * residual and the upper levels' mu); l = n_lev: the least-norm level. */
-static inline __attribute__((always_inline)) void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, int l,
+static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, int l,
                                                         const uint8_t *ci, int nc, float mult_tol,
                                                         float *lam, float *tol, const int p)
 {
@@ -683,43 +698,30 @@ static inline __attribute__((always_inline)) void level_mults(const alloc_t *al,
     float z[R_MAX], g[R_MAX];
     if (l < al->n_lev) {
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1];
-        #pragma GCC unroll 6
         for (int j = 0; j < s0; j++) g[j] = 0.0f;
-        #pragma GCC unroll 6
         for (int q = s0; q < s1; q++) {
             const int a = fc->perm[q];
             const float om = al->s[a] * ws->se[q];
             z[a] = om;
-            #pragma GCC unroll 6
             for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * om;
         }
         back_mu(al, fc, l, g, z, p);
         float zn2 = 0.0f;
-        #pragma GCC unroll 6
         for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
         for (int a = s1; a < p; a++) z[a] = 0.0f;   /* the levels below take no part */
         const float zn = TIE_TOL * fm_sqrtf(zn2);
         for (int c = 0; c < nc; c++) {
             const int i = ci[c];
-            const float *vi = al->V[i];
-            float t = 0.0f;
-            #pragma GCC unroll 6
-            for (int a = 0; a < p; a++) t += vi[a] * z[a];
-            lam[c] = t;
+            lam[c] = dot_p(al->V[i], z, p);
             tol[c] = al->svcum[i][l] * zn;
         }
         return;
     }
-#pragma GCC unroll 6
     for (int q = 0; q < p; q++) g[q] = ws->u[q];
     back_mu(al, fc, al->n_lev, g, z, p);
     for (int c = 0; c < nc; c++) {
         const int i = ci[c];
-        const float *vi = al->V[i];
-        float t = x[i];
-#pragma GCC unroll 6
-        for (int a = 0; a < p; a++) t += vi[a] * z[a];
-        lam[c] = t;
+        lam[c] = dot_acc_p(x[i], al->V[i], z, p);
         tol[c] = mult_tol;
     }
 }
@@ -728,7 +730,7 @@ static inline __attribute__((always_inline)) void level_mults(const alloc_t *al,
  * when every candidate's lexicographic multiplier has the right sign. ci:
  * the held rotors that may be released (nc); least_norm: the last level may
  * decide. */
-static inline __attribute__((always_inline)) int face_release(const alloc_t *al, const face_ws_t *ws, const float *x,
+static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x,
                                                         uint16_t at_min, const uint8_t *ci, int nc,
                                                         int least_norm, float mult_tol, const int p)
 {
@@ -854,7 +856,6 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     for (int i = 0; i < n; i++) {
         float a = 0.0f;
         for (int l = 0; l < al->n_lev; l++) {
-            #pragma GCC unroll 6
             for (int b = al->lev_start[l]; b < al->lev_start[l + 1]; b++)
                 a += al->s[b] * al->s[b] * al->V[i][b] * al->V[i][b];
             al->svcum[i][l] = fm_sqrtf(a);
@@ -867,7 +868,6 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
         for (int i = 0; i < n; i++) a += al->B[k][i] * al->f_pref[i];
         bfp[k] = a;
     }
-    #pragma GCC unroll 6
     for (int a = 0; a < p; a++) {
         float t = 0.0f;
         #pragma GCC unroll 6
@@ -879,7 +879,6 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     float x0[AR_MAX_ROTORS] = {0}, xh[AR_MAX_ROTORS], c[R_MAX];
     face_ws_t ws;
     for (int k = 0; k <= ALLOC_AXES; k++) {
-        #pragma GCC unroll 6
         for (int a = 0; a < p; a++) c[a] = k < ALLOC_AXES ? al->Pc[a][k] : -al->c_pref[a];
         face_solve(al, fc, c, x0, xh, &ws, p);
         for (int i = 0; i < n; i++) {
@@ -990,16 +989,13 @@ static void level_costs(const alloc_t *al, const float cF[R_MAX], uint16_t wmask
 {
     const int n = al->n, p = al->p;
     float e[R_MAX];
-    #pragma GCC unroll 6
     for (int a = 0; a < p; a++) e[a] = -cF[a];
     for (int i = 0; i < n; i++) {
         if ((wmask >> i) & 1u) continue;
-        #pragma GCC unroll 6
         for (int a = 0; a < p; a++) e[a] += al->V[i][a] * x[i];
     }
     for (int l = 0; l < al->n_lev; l++) {
         float j = 0.0f;
-        #pragma GCC unroll 6
         for (int a = al->lev_start[l]; a < al->lev_start[l + 1]; a++) j += al->s[a] * al->s[a] * e[a] * e[a];
         J[l] = j;
     }
@@ -1020,15 +1016,12 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
     alloc_face_t fj;
     face_factor(al, wmask, 1, &fj);
     float cF[R_MAX], u[R_MAX], xj[AR_MAX_ROTORS], J0[R_MAX], J1[R_MAX];
-    #pragma GCC unroll 6
     for (int a = 0; a < p; a++) cF[a] = c[a];
     for (int i = 0; i < n; i++) {
         xj[i] = x[i];
         if (!((wmask >> i) & 1u)) continue;
-        #pragma GCC unroll 6
         for (int a = 0; a < p; a++) cF[a] -= al->V[i][a] * x[i];
     }
-    #pragma GCC unroll 6
     for (int j = 0; j < p; j++) {
         if (fj.dinv[j] == 0.0f) { u[j] = 0.0f; continue; }
         float a = cF[fj.perm[j]];
@@ -1038,7 +1031,6 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
     for (int i = 0; i < n; i++) {
         if ((wmask >> i) & 1u) continue;
         float a = 0.0f;
-        #pragma GCC unroll 6
         for (int b = 0; b < p; b++) a += fj.Qt[i][b] * u[b];
         if (!(a >= l[i] - tolf[i] && a <= u_b[i] + tolf[i])) return;
         xj[i] = a;
@@ -1063,7 +1055,7 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
  * (cold: from the fast path): each face optimum is either blocked by the
  * first bound on the way (which joins the held set) or checked for a rotor to
  * release. Fills f_n, at_min, at_max, iterations and status of *out. */
-static inline __attribute__((always_inline)) alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
+static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                                                                   const float *f_min, const float *f_max,
                                                                   uint16_t fixed, alloc_result_t *out,
                                                                   const int p)
@@ -1116,7 +1108,6 @@ static inline __attribute__((always_inline)) alloc_status_t solve_pass_p(alloc_t
     alloc_status_t status = ALLOC_CAPPED;
     face_ws_t ws;
     float c[R_MAX];
-    #pragma GCC unroll 6
     for (int a = 0; a < p; a++) {
         float t = -al->c_pref[a];
         #pragma GCC unroll 6
@@ -1248,13 +1239,12 @@ done:
     return status;
 }
 
-/* solve_pass_p with the row count as a constant, so that the compiler unrolls
- * the short p-loops (planar multirotors have p = 4, fully actuated ones 6). */
+/* solve_pass_p with the row count as a constant where it pays: planar
+ * multirotors have p = 4 (the short row loops unroll); others take the
+ * generic instance. */
 static alloc_status_t solve_pass(alloc_t *al, const float ve[ALLOC_AXES], const float *f_min,
                                  const float *f_max, uint16_t fixed, alloc_result_t *out)
 {
-    if (al->p == 4) return solve_pass_p(al, ve, f_min, f_max, fixed, out, 4);
-    if (al->p == 6) return solve_pass_p(al, ve, f_min, f_max, fixed, out, 6);
     return solve_pass_p(al, ve, f_min, f_max, fixed, out, al->p);
 }
 
