@@ -353,11 +353,6 @@ static inline int gram_factor_p(const alloc_t *al, alloc_face_t *fc,
             fc->L[q][q] = 0.0f;
             for (int t = q + 1; t < p; t++) fc->L[t][q] = 0.0f;
         }
-        if (k < s1 && k > s0) {
-            for (int q = s0; q < s1; q++)
-                for (int j = s0; j < k; j++) fc->H[q][j] = al->s[perm[q]] * fc->L[q][j];
-            hh_qr_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta);
-        }
     }
     fc->amp = 1.0f / dmin;
     fc->n_dep = (uint8_t)n_dep;
@@ -445,11 +440,6 @@ static void face_factor_p(const alloc_t *al, uint16_t wmask,
             fc->L[q][q] = 0.0f;
             for (int t = q + 1; t < p; t++) fc->L[t][q] = 0.0f;
         }
-        if (k < s1 && k > s0 && !joint) {
-            for (int q = s0; q < s1; q++)
-                for (int j = s0; j < k; j++) fc->H[q][j] = al->s[perm[q]] * fc->L[q][j];
-            hh_qr_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta);
-        }
     }
     fc->amp = 1.0f / dmin;
     fc->n_dep = (uint8_t)n_dep;
@@ -505,6 +495,19 @@ typedef struct {
 } face_ws_t;
 
 /* Targets t (by position) -> u, and S e and ||S e||^2 per level. */
+/* The Householder QR of S T for level l of a face (T: the level's rows of L
+ * on its own pivots), for a level with both pivots and dependent rows: rare,
+ * so made when needed rather than kept in the face cache. */
+typedef struct {
+    float H[R_MAX][R_MAX], v0[R_MAX], beta[R_MAX];
+} level_qr_t;
+static void level_qr(const alloc_t *al, const alloc_face_t *fc, int s0, int s1, int k, level_qr_t *q)
+{
+    for (int r = s0; r < s1; r++)
+        for (int j = s0; j < k; j++) q->H[r][j] = al->s[fc->perm[r]] * fc->L[r][j];
+    hh_qr_blk(q->H, s0, s1 - s0, k - s0, q->v0, q->beta);
+}
+
 static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const float *t_in,
                                                          float *u, float *se, float *dn2, const int p)
 {
@@ -552,18 +555,20 @@ static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const
             continue;
         }
         for (int q = s0; q < s1; q++) y[q] = al->s[fc->perm[q]] * t[q];
+        level_qr_t qr;
         if (k > s0) {
-            hh_apply_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta, y, 1);
+            level_qr(al, fc, s0, s1, k, &qr);
+            hh_apply_blk(qr.H, s0, s1 - s0, k - s0, qr.v0, qr.beta, y, 1);
             for (int j = k - 1; j >= s0; j--) {
                 float a = y[j];
-                for (int c = j + 1; c < k; c++) a -= fc->H[j][c] * u[c];
-                u[j] = a / fc->H[j][j];
+                for (int c = j + 1; c < k; c++) a -= qr.H[j][c] * u[c];
+                u[j] = a / qr.H[j][j];
             }
         }
         float d2 = 0.0f;
         for (int q = s0; q < k; q++) y[q] = 0.0f;
         for (int q = k; q < s1; q++) { u[q] = 0.0f; d2 += y[q] * y[q]; }
-        if (k > s0) hh_apply_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta, y, 0);
+        if (k > s0) hh_apply_blk(qr.H, s0, s1 - s0, k - s0, qr.v0, qr.beta, y, 0);
         for (int q = s0; q < s1; q++) se[q] = -y[q];
         dn2[l] = d2;
     }
@@ -667,13 +672,15 @@ static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top,
                 mu[j] = a * fc->dinv[j];
             }
         } else if (k > s0) {   /* least-S^-1-norm: mu = S Q [R^-T (-g); 0] */
+            level_qr_t qr;
+            level_qr(al, fc, s0, s1, k, &qr);
             for (int j = s0; j < k; j++) {
                 float a = -g[j];
-                for (int c = s0; c < j; c++) a -= fc->H[c][j] * zz[c];
-                zz[j] = a / fc->H[j][j];
+                for (int c = s0; c < j; c++) a -= qr.H[c][j] * zz[c];
+                zz[j] = a / qr.H[j][j];
             }
             for (int q = k; q < s1; q++) zz[q] = 0.0f;
-            hh_apply_blk(fc->H, s0, s1 - s0, k - s0, fc->hv0, fc->hbeta, zz, 0);
+            hh_apply_blk(qr.H, s0, s1 - s0, k - s0, qr.v0, qr.beta, zz, 0);
             for (int q = s0; q < s1; q++) mu[q] = al->s[fc->perm[q]] * zz[q];
         } else {
             for (int q = s0; q < s1; q++) mu[q] = 0.0f;

@@ -103,8 +103,6 @@ typedef struct {
     float dinv[ALLOC_AXES];                /* 1 / L[j][j], 0 at a dependent position */
     float amp;                             /* 1 / the smallest L[j][j]: error amplification */
     float Qt[AR_MAX_ROTORS][ALLOC_AXES];   /* Q^T: rotor i, accepted position j (held rotors: 0) */
-    float H[ALLOC_AXES][ALLOC_AXES];       /* per level with dependent rows: Householder QR of S T */
-    float hv0[ALLOC_AXES], hbeta[ALLOC_AXES];
 } alloc_face_t;
 
 /* The allocator: configuration, precomputed factors, warm-start memory. */
