@@ -7,27 +7,34 @@
  * c_a)^2 + const, x = f - f_pref; the rows of one level are orthonormal over
  * the rotors. The problem is: minimise J_0, then J_1 among its minimisers, ...,
  * then ||x||^2, over l <= x <= u. With one level this is the primary/secondary
- * pair of alloc.h.
+ * pair of alloc.h. The p <= 6 level rows are stacked level by level (p = 4 for
+ * planar multirotors: roll/pitch 2, yaw 1, thrust 1).
  *
  * Face solve. With a working set W held at its bounds and F the free rest,
- * the face optimum is x_F = sum_a V_a,F w_a over the accepted rows: the
- * pivoted Cholesky of the rows' Gram G = V_F^T V_F (p x p, p <= 6; pivots are
- * taken level by level, largest first within a level) splits the rows into
- * accepted ones (independent of all earlier rows on F: their targets are met)
- * and dependent ones (squared distance <= REACH_TOL, or within the rounding: out of the face's
- * reach once the earlier rows are met). In the coordinates u of the
- * orthonormal basis Q of the accepted rows (V_F^T = L Q), a level without
- * dependent rows is met by forward substitution; a level with dependent rows
- * solves its small weighted least-squares problem min ||S (T u - t)|| by
- * Householder QR (T: its rows of L on its own pivots), so the weights' spread
- * is not squared. Then L_acc^T w = u. x_F lies in the span of the accepted
- * rows: it is the least-norm point, the last level. Working in V's
- * orthonormal coordinates keeps G well conditioned (eigenvalues in [0, 1]).
+ * the free rows V_F^T (p x |F|) are factorised as L Q, rows taken level by
+ * level and, within a level, largest remaining first: a row is accepted (its
+ * target is met) unless it lies within REACH_TOL (squared distance) of the
+ * earlier rows, or within the rounding accumulated so far - then it is
+ * dependent (out of the face's reach once the earlier rows are met). In the
+ * coordinates u of the orthonormal basis Q, a level without dependent rows is
+ * met by forward substitution; a level with dependent rows solves its small
+ * weighted least-squares problem min ||S (T u - t)|| (T: its rows of L on its
+ * own pivots; Householder QR, so the weights' spread is not squared; a level
+ * with no pivot of its own just keeps its residual). x_F = Q^T u lies in the
+ * span of the accepted rows: it is the least-norm point, the last level.
+ * "Simple" faces (every level met, or without a pivot of its own: the usual
+ * case) need only one triangular sweep.
  *
- * The factorisation depends on the held set only: it is kept in a small LRU
- * cache in alloc_t (ALLOC_FACE_CACHE faces), so that a face met again - in
- * the next iteration, or the next call of a slowly moving demand - costs only
- * the O(p^2 + N p) solve.
+ * Factorisation. From the Gram V_F^T V_F, summed over the smaller of F and W
+ * (Gfull - V_W^T V_W), by a Cholesky pivoted within levels, when that is safe:
+ * every pivot >= GRAM_SAFE and the rows beyond the face's rank (|F|) dependent
+ * by structure; x_F = V_F w with L^T w = u. Otherwise by modified
+ * Gram-Schmidt on the rows with norm downdating and one re-orthogonalisation
+ * where cancellation shows ("twice is enough"), which does not square the
+ * conditioning (the omnicopter's yaw row lies at distance ~5e-3 from its
+ * roll/pitch rows). The factorisation depends on the held set only and is
+ * kept in an LRU cache of ALLOC_FACE_CACHE faces: a face met again (the next
+ * iteration, or the next call of a slowly moving demand) costs only the solve.
  *
  * Multipliers (lexicographic: the limit of J_0 + eps J_1 + eps^2 J_2 + ... as
  * eps -> 0). For a rotor i at a bound the first level whose multiplier is
@@ -37,17 +44,27 @@
  * S^2 e on its own rows and, on the rows of the levels above, the
  * multipliers mu of their equalities, found by back substitution through the
  * levels (mu: the least-S^-1-norm solution within a level that has dependent
- * rows). The weighted residual is formed as S e = -Q [0; d] from the QR's
- * trailing coordinates d, never as a difference of large fitted terms. The
- * last level (least norm) gives lambda_i = x_i + V_i . z. A rotor whose
- * multiplier has the wrong sign is released; the highest level first. Blocked
- * steps add the first bound hit. The objective never increases along the
- * iterates (lexicographically), so the current iterate is the best so far.
+ * rows). The weighted residual is formed from the QR's trailing coordinates
+ * (or directly, for a level without pivots), never as a difference of large
+ * fitted terms. The last level (least norm) gives lambda_i = x_i + V_i . z.
+ * A rotor whose multiplier has the wrong sign is released, the highest level
+ * first, the clearest violation; when every candidate violates at a level
+ * (its residual has just changed sign) the lower levels choose among them.
+ * Blocked steps add the first bound hit. The objective never increases along
+ * the iterates (lexicographically), so the current iterate is the best so far.
  *
  * Float32 guards: a rotor released on a multiplier that the next step
  * contradicts at once is held for the rest of the call; a working set met
- * twice stops least-norm (tie) releases; faces with a weak pivot get one step
- * of iterative refinement on x. */
+ * twice stops least-norm (tie) releases; when the final face meets every level
+ * up to rounding but has dependent rows, its solution is recomputed jointly
+ * (all rows as one level, largest first): backward stable, where the level
+ * order would carry an upper level's rounding, amplified by a row met at a
+ * small distance, into a lower dependent row (polish_met).
+ *
+ * Cost is kept low for the Cortex-M4: the fast path first, lists of the free
+ * and held rotors per face, the p = 4 kernels written out (same operations in
+ * the same order as the loops, so the bits agree), rotor-outer sums with the
+ * six axes in registers; tests/bench/alloc_m4 counts the instructions. */
 #include "mixer/alloc.h"
 
 #include <float.h>
@@ -55,9 +72,6 @@
 #include "model/fmath.h"
 
 #define R_MAX ALLOC_AXES
-#ifndef FLIP_RULE
-#define FLIP_RULE 1
-#endif
 
 /* Tolerances (float32, relative). */
 #define SVD_RANK_TOL 1e-5f     /* singular value <= this * the level's s_max counts as zero */
@@ -763,7 +777,7 @@ static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x,
                 open[keep++] = (uint8_t)i;   /* a tie: the next level decides */
             }
         }
-        if (FLIP_RULE && best >= 0 && nviol == no && nviol > 1 && l < al->n_lev) {
+        if (best >= 0 && nviol == no && nviol > 1 && l < al->n_lev) {
             /* Every candidate violates at this level: its residual has just
              * changed sign (it passed through zero, where the level is met and
              * the lower levels decide). Choose among them as the lower levels

@@ -20,18 +20,23 @@
  * omnicopter (whose all-ones null vector makes f_pref matter everywhere) the
  * least-norm answer would otherwise need negative thrusts at hover.
  *
- * Priority: clip and desaturation (on by default; no_demand_clip = 1 turns
- * both off and solves the raw problem above). Weighted least squares trades
- * axes in proportion to the weights *and to the size of the misses*, so a huge
- * yaw demand would in the end outweigh any weight ratio. (1) Before solving,
- * each axis of v is clipped to the interval that axis alone could reach within
- * the bounds: a miss is then at most the axis's own authority. (2) When a
- * higher-priority axis still misses (by > 1e-5 of its reach) while lower ones
- * miss too, the lower ones are asked for just what they got and the problem is
- * solved again from the warm active set (at most desat_passes = 2 times):
- * the higher axis takes back what the weights had traded away. Measured: a
- * quad/hexa asked for 100 N m of yaw keeps roll/pitch to ~1e-7..6e-7 of their
- * reach (1.5e-3 after the clip alone, 0.15 with neither).
+ * Strict priority (the default; no_demand_clip = 1 solves the raw problem
+ * above). Weighted least squares trades axes in proportion to the weights *and
+ * to the size of the misses*, so a huge yaw demand would in the end outweigh
+ * any weight ratio. So the axes are grouped into priority levels - axes of
+ * equal normalised priority prio_k (below), highest first: by default
+ * roll/pitch, then yaw, then the forces - and the problem is solved
+ * lexicographically over the levels: J over the highest level's axes is
+ * minimised, then J over the next level's among its minimisers, ..., then
+ * ||f - f_pref||^2; within a level the weights trade as above. This is the
+ * limit of the weighted problem as the weight ratios between levels go to
+ * infinity, solved exactly in one active-set run (no re-solves; a miss of a
+ * higher level is never traded for a lower one). Each axis of v is first
+ * clipped to the interval that axis alone could reach within the bounds, so
+ * that a miss within a level is at most the axis's own authority. Measured: a
+ * quad/hexa asked for 100 N m of yaw keeps roll/pitch to ~1e-8 of their reach
+ * (0.15 for the raw problem). single_level = 1 keeps the clip but one level
+ * (the weights alone trade between the groups).
  *
  * Default weights (alloc_config_t.weight[k] == 0): w_k = prio_k / a_k^2 with
  * prio = (fx, fy, fz: 1; tx, ty: 1e4; tz: 1e2) and a_k the RMS over rotors of
@@ -41,19 +46,22 @@
  * rotor moves fz by ~1 N, roll by ~its arm (0.1-0.3 m) and yaw by ~kappa
  * (0.01-0.02 m), so raw SI weights of (1, 1e4, 1e2) would in fact put yaw 40x
  * *below* thrust on a 0.12 m quad. With normalisation a miss of a fraction x of
- * an axis's authority costs prio_k x^2 whatever the size of the vehicle. Steps
- * of 1e2 between groups keep the spread of sqrt(w) at 1e2: float32 resolves
- * the traded axes to ~1e-6 (steps of 1e3 already lost accuracy on random
- * airframes); strictness comes from the desaturation, not from the weights.
- * Explicit weights are SI (1/N^2, 1/(N m)^2), e.g. airframe alloc_weight[].
+ * an axis's authority costs prio_k x^2 whatever the size of the vehicle; the
+ * distinct values of prio_k define the levels. Explicit weights are SI (1/N^2,
+ * 1/(N m)^2), e.g. airframe alloc_weight[]; their prio_k group them likewise.
  *
- * Cost (tests/bench): one N x 6 matrix-vector product when the unbounded
- * optimum fits the bounds (the fast path: ~1.6k / 2.5k Cortex-M4 instructions
- * per call for a quad / octo including checks and the achieved wrench);
- * otherwise a few active-set face solves, each an r x r pivoted Cholesky
- * (r = rank <= 6) and O(N r) products, ~2-3k instructions each; saturated
- * calls cost ~5k (warm, no desaturation) to ~10-15k (warm, desaturation) and
- * up to ~40k cold (octo). Iteration cap default 2N + 4 face solves per call. */
+ * Cost (Cortex-M4 instructions, -O2, tests/bench/alloc_m4; bounds 0.3..6 N):
+ * the fast path (the unbounded optimum fits: one N x 6 matrix-vector product,
+ * the reach of each axis for the clip, checks and the achieved wrench) ~1.0k /
+ * 1.3k / 1.5k for a quad / hexa / octo. Saturated, warm-started from the
+ * previous call with a slowly moving demand: ~2.6-3.2k per call on average
+ * (one face solve; the face's factorisation is cached), 11-24k in the worst
+ * calls, where several rotors change at once (a priority level's residual
+ * changing sign) and the active set needs 6-8 face solves of ~1.5-3k each.
+ * Cold (after alloc_reset): ~6-13k mean, up to ~28k (octo). The iteration cap
+ * (default 2N + 4 face solves) bounds a call: max_iter = 4 bounds the octo's
+ * worst warm call to ~15k with 1-2 % of the calls capped (feasible, best so
+ * far; the next call goes on from there). */
 #ifndef MIXER_ALLOC_H
 #define MIXER_ALLOC_H
 
@@ -81,7 +89,7 @@ typedef struct {
     int max_iter;                          /* face solves per call; 0 = 2N + 4 */
     int no_demand_clip;                    /* 1: solve the raw problem: one level, no clip */
     int single_level;                      /* 1: keep the clip but one weighted level
-                                              (no strict priority between the groups) */
+                                              (no strict priority between the levels) */
 } alloc_config_t;
 
 #define ALLOC_FACE_CACHE 3                 /* face factorisations kept between calls */
@@ -93,7 +101,7 @@ typedef struct {
     uint16_t key;                          /* held set: bit i = rotor i at a bound */
     uint8_t age;                           /* 0 = empty; else larger = more recent */
     uint8_t n_dep;                         /* dependent rows */
-    uint8_t simple;                        /* no level both met and short: flat sweeps */
+    uint8_t simple;                        /* every level met or pivot-free: flat sweeps */
     uint8_t gram;                          /* factorised from the Gram: no Qt, x_F = V_F w */
     uint8_t perm[ALLOC_AXES];              /* position -> row */
     uint8_t m, nh;                         /* free and held rotors */
@@ -102,7 +110,7 @@ typedef struct {
     float L[ALLOC_AXES][ALLOC_AXES];       /* V_F^T = L Q (rows by position, lower trapezoidal) */
     float dinv[ALLOC_AXES];                /* 1 / L[j][j], 0 at a dependent position */
     float amp;                             /* 1 / the smallest L[j][j]: error amplification */
-    float Qt[AR_MAX_ROTORS][ALLOC_AXES];   /* Q^T: rotor i, accepted position j (held rotors: 0) */
+    float Qt[AR_MAX_ROTORS][ALLOC_AXES];   /* Q^T (orthogonalised faces): free rotor i, position j */
 } alloc_face_t;
 
 /* The allocator: configuration, precomputed factors, warm-start memory. */
@@ -129,7 +137,7 @@ typedef struct {
     float sinv[ALLOC_AXES];                /* 1 / s */
     float Pc[ALLOC_AXES][ALLOC_AXES];
     float c_pref[ALLOC_AXES];              /* Pc B f_pref */
-    float Gfull[ALLOC_AXES][ALLOC_AXES];   /* sum_i V_i V_i^T (lower triangle; identity blocks) */
+    float Gfull[ALLOC_AXES][ALLOC_AXES];   /* sum_i V_i V_i^T, lower triangle (identity blocks) */
     float svcum[AR_MAX_ROTORS][ALLOC_AXES];/* ||S V_i|| over the rows of levels 0..l */
     /* fast path: f = f0 + M v is the unbounded lexicographic optimum */
     float M[AR_MAX_ROTORS][ALLOC_AXES];    /* the (hierarchical) weighted pseudo-inverse of B */

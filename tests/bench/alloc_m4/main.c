@@ -10,6 +10,9 @@
  *              400 calls, yaw 0.5 sin(2 phase) N m (beyond the yaw reach)
  *   warm_sweep the 64 saturating wrenches visited in turn, 40 calls from one to
  *              the next (linear), warm: the same demands changing slowly
+ *   *_cap4     the two warm cases with max_iter = 4 face solves per call (a
+ *              capped call returns its feasible best-so-far and the next call
+ *              goes on from there); "capped" counts those calls
  * Prints one "<airframe> <case> <statistic> ticks <n>" line per figure via
  * semihosting; the worst face count of each warm case as "faces <n>". */
 #include <stdint.h>
@@ -74,7 +77,7 @@ static void sat_wrench(int j, float fz, float v[6])
 }
 
 typedef struct {
-    uint32_t worst, total, calls, worst_faces;
+    uint32_t worst, total, calls, worst_faces, capped;
 } stat_t;
 
 static uint32_t timed(alloc_t *al, const float v[6], const float *lo, const float *hi,
@@ -88,6 +91,7 @@ static uint32_t timed(alloc_t *al, const float v[6], const float *lo, const floa
     st->calls++;
     if (d > st->worst) st->worst = d;
     if ((uint32_t)out->iterations > st->worst_faces) st->worst_faces = (uint32_t)out->iterations;
+    if (out->status == ALLOC_CAPPED) st->capped++;
     return d;
 }
 
@@ -96,6 +100,43 @@ static void report(const char *af, const char *sc, const stat_t *st)
     put_line(af, sc, "worst ticks", st->worst);
     put_line(af, sc, "mean ticks", st->total / st->calls);
     put_line(af, sc, "faces", st->worst_faces);
+    put_line(af, sc, "capped", st->capped);
+}
+
+static void warm_cases(alloc_t *al, const char *name, float fz, const float *lo, const float *hi,
+                       const char *turn_name, const char *sweep_name)
+{
+    alloc_result_t out;
+    float v[6];
+    stat_t turn = {0};
+    alloc_reset(al);
+    for (int r = 0; r < 800; r++) {   /* two turns: the first warms the face cache */
+        float ph = 6.2831853f * (float)r / 400.0f;
+        v[0] = v[1] = 0.0f;
+        v[2] = fz * 1.2f;
+        v[3] = 1.2f * sin_approx(ph);
+        v[4] = 1.2f * cos_approx(ph);
+        v[5] = 0.5f * sin_approx(2.0f * ph);
+        if (r < 400) alloc_solve(al, v, lo, hi, &out);
+        else timed(al, v, lo, hi, &out, &turn);
+    }
+    report(name, turn_name, &turn);
+
+    stat_t sweep = {0};
+    alloc_reset(al);
+    sat_wrench(0, fz, v);
+    alloc_solve(al, v, lo, hi, &out);   /* start warm */
+    float va[6], vb[6];
+    for (int j = 0; j < N_SAT; j++) {
+        sat_wrench(j, fz, va);
+        sat_wrench((j + 1) % N_SAT, fz, vb);
+        for (int s = 0; s < 40; s++) {
+            const float t = (float)s / 40.0f;
+            for (int k = 0; k < 6; k++) v[k] = va[k] + t * (vb[k] - va[k]);
+            timed(al, v, lo, hi, &out, &sweep);
+        }
+    }
+    report(name, sweep_name, &sweep);
 }
 
 int main(void)
@@ -139,35 +180,10 @@ int main(void)
         }
         report(names[a], "sat_cold", &cold);
 
-        stat_t turn = {0};
-        alloc_reset(&al);
-        for (int r = 0; r < 800; r++) {   /* two turns: the first warms the face cache */
-            float ph = 6.2831853f * (float)r / 400.0f;
-            v[0] = v[1] = 0.0f;
-            v[2] = fzs[a] * 1.2f;
-            v[3] = 1.2f * sin_approx(ph);
-            v[4] = 1.2f * cos_approx(ph);
-            v[5] = 0.5f * sin_approx(2.0f * ph);
-            if (r < 400) alloc_solve(&al, v, lo, hi, &out);
-            else timed(&al, v, lo, hi, &out, &turn);
-        }
-        report(names[a], "warm_turn", &turn);
-
-        stat_t sweep = {0};
-        alloc_reset(&al);
-        sat_wrench(0, fzs[a], v);
-        alloc_solve(&al, v, lo, hi, &out);   /* start warm */
-        float va[6], vb[6];
-        for (int j = 0; j < N_SAT; j++) {
-            sat_wrench(j, fzs[a], va);
-            sat_wrench((j + 1) % N_SAT, fzs[a], vb);
-            for (int s = 0; s < 40; s++) {
-                const float t = (float)s / 40.0f;
-                for (int k = 0; k < 6; k++) v[k] = va[k] + t * (vb[k] - va[k]);
-                timed(&al, v, lo, hi, &out, &sweep);
-            }
-        }
-        report(names[a], "warm_sweep", &sweep);
+        warm_cases(&al, names[a], fzs[a], lo, hi, "warm_turn", "warm_sweep");
+        cfg.max_iter = 4;
+        alloc_configure(&al, &cfg);
+        warm_cases(&al, names[a], fzs[a], lo, hi, "warm_turn_cap4", "warm_sweep_cap4");
     }
     return 0;
 }

@@ -21,22 +21,23 @@ if ! arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=har
 fi
 rm -f "$out/out.txt"
 # bounded: the probe ends by semihosting exit in well under a second of host time
-timeout 60 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \
+timeout -k 5 60 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \
     -chardev file,id=sh0,path="$out/out.txt" -semihosting-config enable=on,target=native,chardev=sh0 \
     -icount shift=3 -kernel "$out/alloc_m4.elf" </dev/null >"$out/qemu.log" 2>&1 &
 qpid=$!
 wait $qpid
 rc=$?
 kill $qpid 2>/dev/null
-if [ $rc -ne 0 ] || ! grep -q "octo warm_sweep faces" "$out/out.txt" 2>/dev/null; then
+if [ $rc -ne 0 ] || ! grep -q "octo warm_sweep_cap4 capped" "$out/out.txt" 2>/dev/null; then
     cat "$out/qemu.log"
     echo "FAILED: alloc M4 probe did not finish (qemu rc $rc)"
     exit 1
 fi
 tr -d '\r' <"$out/out.txt" | awk '
-    function row(name, v) { printf "| alloc M4 instructions, %-26s | %6d | instr | <= 3000 (octo) |\n", name, v }
+    function row(name, v) { printf "| alloc M4 instructions, %-32s | %6d | instr | <= 3000 (octo) |\n", name, v }
     $3 == "worst" || $3 == "mean" { ins[$1 " " $2 " " $3] = int($5 / 1.344 + 0.5) }
     $3 == "faces" { fac[$1 " " $2] = $4 }
+    $3 == "capped" { cap[$1 " " $2] = $4 }
     END {
         n = split("quad hexa octo", af, " ")
         for (a = 1; a <= n; a++) {
@@ -47,8 +48,11 @@ tr -d '\r' <"$out/out.txt" | awk '
             row(af[a] " warm turn mean", ins[af[a] " warm_turn mean"])
             row(af[a] " warm sweep worst", ins[af[a] " warm_sweep worst"])
             row(af[a] " warm sweep mean", ins[af[a] " warm_sweep mean"])
+            row(af[a] " warm turn worst, cap 4", ins[af[a] " warm_turn_cap4 worst"])
+            row(af[a] " warm sweep worst, cap 4", ins[af[a] " warm_sweep_cap4 worst"])
         }
         for (a = 1; a <= n; a++)
-            printf "  (%s: face solves per call, worst: cold %d, warm turn %d, warm sweep %d)\n", af[a],
-                   fac[af[a] " sat_cold"], fac[af[a] " warm_turn"], fac[af[a] " warm_sweep"]
+            printf "  (%s: face solves per call, worst: cold %d, warm turn %d, warm sweep %d; with max_iter 4: %d of 400 turn and %d of 2560 sweep calls capped)\n", af[a],
+                   fac[af[a] " sat_cold"], fac[af[a] " warm_turn"], fac[af[a] " warm_sweep"],
+                   cap[af[a] " warm_turn_cap4"], cap[af[a] " warm_sweep_cap4"]
     }'
