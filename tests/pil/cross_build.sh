@@ -34,12 +34,15 @@ for b in omnibusf4 netduinoplus2 netduino2; do
     text=$1; data=$2; bss=$3
     flash=$((text + data)); ram=$((data + bss))
     echo "# $b: flash $flash B, RAM $ram B (static; stack not included)"
-    check "$b: flash $flash B <= 65536" [ "$flash" -le 65536 ]
+    # the 64 KB goal is the F405 flight image's; the F205 (Cortex-M3) build
+    # carries the soft-float library and only has to fit its 256 KB code region
+    case $b in netduino2) limit=262144 ;; *) limit=65536 ;; esac
+    check "$b: flash $flash B <= $limit" [ "$flash" -le "$limit" ]
     check "$b: static RAM $ram B <= 16384" [ "$ram" -le 16384 ]
     # the .bin also holds the padding before an aligned .text (newlib's string routines ask 64 B)
     pad=$((binsize - flash))
     check "$b: .bin is the flash image ($binsize B = text + data + $pad B alignment padding)" [ "$pad" -ge 0 -a "$pad" -lt 64 ]
-    check "$b: .bin $binsize B <= 65536" [ "$binsize" -le 65536 ]
+    check "$b: .bin $binsize B <= $limit" [ "$binsize" -le "$limit" ]
 
     heap=$(arm-none-eabi-nm "$elf" | grep -cE ' (malloc|_malloc_r|_sbrk|_sbrk_r|free)$')
     check "$b: no heap linked" [ "$heap" -eq 0 ]
