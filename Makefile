@@ -110,6 +110,7 @@ test-extra-prep: $(TEST_EXTRA_PREP)
 
 bench: $(BENCH) $(ANYROTOR) $(BENCH_EXTRA)
 	@$(BENCH)
+	@sh tests/bench/alloc_m4/run.sh $(BUILD)
 
 fuzz:
 	@sh tests/fuzz/libfuzzer.sh

@@ -15,10 +15,14 @@ static const char *const AXIS[ALLOC_AXES] = {"fx", "fy", "fz", "tx", "ty", "tz"}
 static void help(void)
 {
     printf("usage: anyrotor mix --airframe F --wrench fx,fy,fz,tx,ty,tz [--vcc V] [--json]\n"
+           "                    [--priority weighted|strict]\n"
            "  --airframe F   airframe file (README: airframe file format)\n"
            "  --wrench LIST  wanted body wrench: force N (x forward, y left, z up), torque N m\n"
            "  --vcc V        measured rail voltage (default: the airframe's nominal vcc)\n"
            "  --json         one JSON object instead of the table\n"
+           "  --priority P   weighted (default): the exact optimum of min sum_k w_k (B f - v)_k^2\n"
+           "                 within the thrust bounds, with the weights printed; strict: what the\n"
+           "                 firmware flies, roll/pitch, then yaw, then forces as strict levels\n"
            "Duties are steady-state ones (rotors already at speed, no lag term).\n");
 }
 
@@ -99,7 +103,7 @@ static void print_table(const airframe_t *af, const mixer_t *mx, const mixer_out
 int cmd_mix(int argc, char **argv)
 {
     cli_opt_t opt[] = {{"--airframe", 1, NULL}, {"--wrench", 1, NULL}, {"--vcc", 1, NULL},
-                       {"--json", 0, NULL},     {"--help", 0, NULL}};
+                       {"--json", 0, NULL},     {"--priority", 1, NULL}, {"--help", 0, NULL}};
     const size_t n_opt = sizeof opt / sizeof opt[0];
     if (cli_parse("mix", argc, argv, opt, n_opt)) return 2;
     if (cli_get(opt, n_opt, "--help")) { help(); return 0; }
@@ -131,6 +135,13 @@ int cmd_mix(int argc, char **argv)
     mixer_config_t cfg;
     memset(&cfg, 0, sizeof cfg);
     cfg.lag_time_s = -1.0f; /* steady duties: see the file comment */
+    const char *prio = cli_get(opt, n_opt, "--priority");
+    if (!prio || strcmp(prio, "weighted") == 0) {
+        cfg.weighted_only = 1;
+    } else if (strcmp(prio, "strict") != 0) {
+        fprintf(stderr, "anyrotor mix: --priority must be weighted or strict\n");
+        return 2;
+    }
     mixer_t mx;
     int rc = mixer_init(&mx, &af, &cfg);
     if (rc != MIXER_OK) {

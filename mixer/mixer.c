@@ -16,7 +16,7 @@ static int configure_alloc(mixer_t *mx)
 
 int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
 {
-    static const mixer_config_t defaults = {0.0f, 0.0f, 0, 0};
+    static const mixer_config_t defaults = {0.0f, 0.0f, 0, 0, 0};
     if (!cfg) cfg = &defaults;
     memset(mx, 0, sizeof *mx);
     if (af->n_rotors < 1 || af->n_rotors > AR_MAX_ROTORS) return MIXER_ERR_AIRFRAME;
@@ -25,6 +25,7 @@ int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
     effectiveness_from_params_f(&mx->mp, mx->B);
 
     mx->al_cfg.n_rotors = mx->n_rotors;
+    mx->al_cfg.no_demand_clip = cfg->weighted_only != 0;
     for (int k = 0; k < ALLOC_AXES; k++) /* 0 asks the allocator for its default */
         mx->al_cfg.weight[k] = cfg->weight ? cfg->weight[k]
                                : af->has_alloc_weight ? (float)af->alloc_weight[k] : 0.0f;

@@ -47,6 +47,8 @@ typedef struct {
     float observer_gain;       /* L of the rotor observer: 0 = ROTOR_OBS_GAIN_DEFAULT */
     int rate_bounds;           /* 1: narrow thrust bounds to what each rotor reaches in one period */
     const float *weight;       /* 6 allocation weights overriding the airframe's; NULL = airframe/defaults */
+    int weighted_only;         /* 1: the weighted problem exactly as stated, one level (alloc.h
+                                  no_demand_clip); 0: strict priority levels (the flight default) */
 } mixer_config_t;
 
 typedef struct {

@@ -93,4 +93,9 @@ $bin mix --airframe "$tmp/bad.af" --wrench 0,0,9.8,0,0,0 >"$tmp/bad.out" 2>"$tmp
 check "malformed airframe refused" test $? -ne 0
 check "the message names the file and line" grep -q "$tmp/bad.af:2:" "$tmp/bad.err"
 check "nothing printed on stdout for it" test ! -s "$tmp/bad.out"
+check "unknown --priority refused" refuse $bin mix --airframe $af --wrench 0,0,9.8,0,0,0 --priority lexical
+# within reach the two modes agree (both reproduce the wanted wrench)
+$bin mix --airframe $af --wrench 0,0,9.8,0.1,0,0 --priority weighted --json >"$tmp/w.json" 2>&1
+$bin mix --airframe $af --wrench 0,0,9.8,0.1,0,0 --priority strict --json >"$tmp/s.json" 2>&1
+check "weighted and strict agree within reach" cmp -s "$tmp/w.json" "$tmp/s.json"
 finish
