@@ -1,7 +1,6 @@
 /* firmware/fc.c - one control period of the flight stack (fc.h has the order). */
 #include <string.h>
 #include "firmware/fc.h"
-#include "mixer/dshot.h"
 #include "mixer/thrust_bounds.h"
 #include "model/config.h"
 
@@ -179,8 +178,8 @@ static int actuation_from_mixer(fc_t *fc, ctl_actuation_t *act, float *hover_spe
  * holds; side force can wait). A frame that must tilt to push sideways wants
  * roll/pitch > forces > yaw instead: thrust keeps the altitude, and one that
  * cannot hold its heading (a hexa that lost a rotor) spins slowly and keeps
- * flying. So for those the mixer's normalised weights of the force and yaw
- * groups are swapped (unless the airframe sets its own weights). */
+ * flying. mixer_set_priority(MIXER_PRIO_AUTO) makes exactly that choice
+ * (unless the airframe sets its own weights). */
 static int mixer_setup(fc_t *fc, const airframe_t *af)
 {
     mixer_config_t mc;
@@ -188,16 +187,7 @@ static int mixer_setup(fc_t *fc, const airframe_t *af)
     mc.lag_time_s = FC_MIXER_LAG_S;
     mc.observer_gain = FC_OBS_GAIN;
     if (mixer_init(&fc->mix, af, &mc) != MIXER_OK) return -1;
-    if (af->has_alloc_weight) return 0;
-    ctl_actuation_t act;
-    float hover;
-    if (actuation_from_mixer(fc, &act, &hover) != 0 || act.force_rank >= 3) return 0;
-    float w[ALLOC_AXES];
-    for (int k = 0; k < ALLOC_AXES; k++) w[k] = fc->mix.al.w[k];
-    for (int k = 0; k < 3; k++) w[k] *= 1e3f;   /* forces: 1 -> 1e3 */
-    w[5] *= 1e-3f;                              /* yaw: 1e3 -> 1 */
-    mc.weight = w;
-    return mixer_init(&fc->mix, af, &mc) == MIXER_OK ? 0 : -1;
+    return mixer_set_priority(&fc->mix, MIXER_PRIO_AUTO) == MIXER_OK ? 0 : -1;
 }
 
 int fc_init(fc_t *fc, const airframe_t *af, float dt_s)
@@ -317,15 +307,9 @@ static void bench_drive(fc_t *fc, const fc_input_t *in, float vcc, fc_output_t *
         /* once the run ends (done or aborted) every ESC gets its stop value */
         int driven = out->bench_active && ((fc->bench.cfg.motor_mask >> i) & 1u);
         out->duty[i] = driven ? duty[i] : 0.0f;
-        if (fc->mix.esc_is_dshot) {
-            out->dshot_value[i] = dshot_value_of_duty(out->duty[i], driven);
-            out->pulse_us[i] = 0.0f;
-        } else {
-            out->dshot_value[i] = 0;
-            out->pulse_us[i] = esc_pulse_us(&fc->mix.pulse, out->duty[i]);
-        }
+        mixer_esc_value(&fc->mix, out->duty[i], driven, &out->dshot_value[i], &out->pulse_us[i]);
     }
-    rotor_observer_predict(&fc->mix.obs, &fc->mp, out->duty, vcc, fc->prm.dt_s);
+    mixer_advance(&fc->mix, out->duty, vcc, fc->prm.dt_s);
 }
 
 void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)

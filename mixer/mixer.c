@@ -6,12 +6,38 @@
 #include "mixer/mixer.h"
 #include "mixer/thrust_bounds.h"
 
-static int finite_pos(float x) { return x > 0.0f && fm_isfinitef(x); }
+/* positive and finite, without a call (x - x is NaN for inf) */
+static int finite_pos(float x) { return x > 0.0f && x - x == 0.0f; }
 
 static int configure_alloc(mixer_t *mx)
 {
     memcpy(mx->al_cfg.B, mx->B, sizeof mx->B);
     return alloc_configure(&mx->al, &mx->al_cfg) == 0 ? MIXER_OK : MIXER_ERR_ALLOC;
+}
+
+/* Fewer than three body force directions reachable with zero torque (the
+ * frame must tilt to push sideways). Those directions are the eigenvectors of
+ * eigenvalue 1 of the force block P_ff of the projector P = sum b_j b_j^T onto
+ * range(B) (for x = (f, 0): |P x|^2 = f^T P_ff f, = |f|^2 exactly when x lies
+ * in range(B)); all three are reachable when every eigenvalue of P_ff exceeds
+ * 0.9, i.e. when P_ff - 0.9 I is positive definite (Sylvester: its leading
+ * principal minors are all positive). */
+static int must_tilt_to_push(const mixer_t *mx)
+{
+    alloc_rank_t rk;
+    if (mixer_rank(mx, &rk) < 0) return 0;
+    float m[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            float acc = 0.0f;
+            for (int r = 0; r < rk.rank; r++) acc += rk.basis[r][i] * rk.basis[r][j];
+            m[i][j] = acc - (i == j ? 0.9f : 0.0f);
+        }
+    float d1 = m[0][0], d2 = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    float d3 = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+               m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+               m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    return !(d1 > 0.0f && d2 > 0.0f && d3 > 0.0f);
 }
 
 int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
@@ -30,6 +56,7 @@ int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
                                : af->has_alloc_weight ? (float)af->alloc_weight[k] : 0.0f;
     int rc = configure_alloc(mx);
     if (rc != MIXER_OK) return rc;
+    mx->weights_given = cfg->weight || af->has_alloc_weight;
 
     mx->inv.duty_min = (float)af->duty_min;
     mx->inv.duty_max = (float)af->duty_max;
@@ -55,6 +82,34 @@ int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
     return MIXER_OK;
 }
 
+int mixer_set_priority(mixer_t *mx, mixer_priority_t prio)
+{
+    if (mx->weights_given) return MIXER_OK;
+    int swap = prio == MIXER_PRIO_FORCE_OVER_YAW || (prio == MIXER_PRIO_AUTO && must_tilt_to_push(mx));
+    if (swap == mx->force_over_yaw) return MIXER_OK;
+    float keep[ALLOC_AXES];
+    memcpy(keep, mx->al_cfg.weight, sizeof keep);
+    /* the allocator's normalised defaults (0 asks for them; in use already
+     * unless they were reordered) */
+    memset(mx->al_cfg.weight, 0, sizeof mx->al_cfg.weight);
+    int rc = mx->force_over_yaw ? configure_alloc(mx) : MIXER_OK;
+    if (rc == MIXER_OK && swap) {
+        /* ... with the force and yaw groups swapped, kept as explicit
+         * weights (so they survive a tilt change) */
+        for (int k = 0; k < ALLOC_AXES; k++) mx->al_cfg.weight[k] = mx->al.w[k];
+        for (int k = 0; k < 3; k++) mx->al_cfg.weight[k] *= 1e3f; /* forces: 1 -> 1e3 */
+        mx->al_cfg.weight[5] *= 1e-3f;                            /* yaw: 1e3 -> 1 */
+        rc = configure_alloc(mx);
+    }
+    if (rc != MIXER_OK) {
+        memcpy(mx->al_cfg.weight, keep, sizeof keep);
+        configure_alloc(mx);
+        return rc;
+    }
+    mx->force_over_yaw = swap;
+    return MIXER_OK;
+}
+
 int mixer_set_tilt(mixer_t *mx, const float *tilt_rad)
 {
     float prev[AR_MAX_ROTORS];
@@ -75,13 +130,7 @@ int mixer_set_tilt(mixer_t *mx, const float *tilt_rad)
 
 static void esc_values(const mixer_t *mx, float duty, int run, mixer_output_t *out, int i)
 {
-    if (mx->esc_is_dshot) {
-        out->dshot_value[i] = dshot_value_of_duty(duty, run);
-        out->pulse_us[i] = 0.0f;
-    } else {
-        out->dshot_value[i] = 0;
-        out->pulse_us[i] = esc_pulse_us(&mx->pulse, run ? duty : 0.0f);
-    }
+    mixer_esc_value(mx, duty, run, &out->dshot_value[i], &out->pulse_us[i]);
 }
 
 int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
@@ -108,17 +157,10 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     alloc_result_t res;
     out->alloc_status = alloc_solve(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n, &res);
 
-    for (int i = 0; i < n; i++) {
-        int run = !(failed & (1u << i));
-        float f = run ? res.f_n[i] : 0.0f, phi_t = 0.0f, duty = 0.0f;
-        int sat = 0;
-        if (run) duty = motor_inverse_duty_f(mp, &mx->inv, f, phi_est[i], vcc, dt, &phi_t, &sat);
-        out->thrust_n[i] = f;
-        out->speed_rad_s[i] = phi_t;
-        out->duty[i] = duty;
-        if (sat) out->duty_sat_mask |= 1u << i;
-        esc_values(mx, duty, run, out, i);
-    }
+    for (int i = 0; i < n; i++) out->thrust_n[i] = (failed & (1u << i)) ? 0.0f : res.f_n[i];
+    out->duty_sat_mask = motor_inverse_duties_f(mp, &mx->inv, n, out->thrust_n, phi_est, vcc, dt, failed,
+                                                out->duty, out->speed_rad_s);
+    for (int i = 0; i < n; i++) esc_values(mx, out->duty[i], !(failed & (1u << i)), out, i);
     memcpy(out->wrench_achieved, res.wrench, sizeof out->wrench_achieved);
     memcpy(out->wrench_unmet, res.unmet, sizeof out->wrench_unmet);
     out->at_min_mask = res.at_min;
@@ -126,6 +168,22 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     out->sat_axes = res.sat_axes;
     rotor_observer_predict(&mx->obs, mp, out->duty, vcc, dt);
     return out->alloc_status;
+}
+
+void mixer_esc_value(const mixer_t *mx, float duty, int run, uint16_t *dshot_value, float *pulse_us)
+{
+    if (mx->esc_is_dshot) {
+        *dshot_value = dshot_value_of_duty(duty, run);
+        *pulse_us = 0.0f;
+    } else {
+        *dshot_value = 0;
+        *pulse_us = esc_pulse_us(&mx->pulse, run ? duty : 0.0f);
+    }
+}
+
+void mixer_advance(mixer_t *mx, const float *duty, float vcc_v, float dt_s)
+{
+    rotor_observer_predict(&mx->obs, &mx->mp, duty, vcc_v, dt_s);
 }
 
 void mixer_observe(mixer_t *mx, const float *phi_meas_rad_s, uint32_t valid_mask)

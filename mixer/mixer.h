@@ -15,9 +15,15 @@
  *   5. the rotor observer (rotor_observer.h) advances its estimates under the
  *      duties just sent; mixer_observe corrects them with measured speeds.
  *
- * Weights: the airframe's alloc_weights when given, else the allocator's
- * defaults (alloc.h: priorities roll/pitch > yaw > forces, normalised by each
- * axis's authority). A failed rotor gets thrust 0, duty 0 and the DShot stop
+ * Weights: mixer_config_t.weight, else the airframe's alloc_weights, else the
+ * allocator's defaults (alloc.h: priorities roll/pitch > yaw > forces,
+ * normalised by each axis's authority), reordered by mixer_set_priority:
+ * MIXER_PRIO_FORCE_OVER_YAW gives roll/pitch > forces > yaw (the normalised
+ * weights of the force and yaw groups swapped: forces x 1e3, yaw x 1e-3),
+ * which suits a frame that must tilt to push sideways (thrust keeps the
+ * altitude; one that cannot hold its heading spins slowly and keeps flying);
+ * MIXER_PRIO_AUTO picks that order exactly for such frames (fewer than three
+ * body force directions reachable with zero torque). A failed rotor gets thrust 0, duty 0 and the DShot stop
  * value. Disarmed, every output is zero thrust, duty 0, DShot stop (value 0),
  * the minimum analog pulse. */
 #ifndef MIXER_MIXER_H
@@ -41,6 +47,13 @@ typedef enum {
     MIXER_ERR_ESC = -3         /* analog ESC protocol refused its pulse range / frame rate */
 } mixer_err_t;
 
+/* Order of the allocator's default weights (mixer_set_priority). */
+typedef enum {
+    MIXER_PRIO_DEFAULT = 0,        /* alloc.h defaults: roll/pitch > yaw > forces */
+    MIXER_PRIO_FORCE_OVER_YAW = 1, /* roll/pitch > forces > yaw */
+    MIXER_PRIO_AUTO = 2            /* FORCE_OVER_YAW if the frame must tilt to push, else DEFAULT */
+} mixer_priority_t;
+
 /* Options for mixer_init; zero-initialise for the defaults. */
 typedef struct {
     float lag_time_s;          /* T of the lag compensation: 0 = MOTOR_LAG_TIME_DEFAULT_S, < 0 = off */
@@ -58,6 +71,8 @@ typedef struct {
     motor_inverse_cfg_t inv;             /* duty range and lag time */
     rotor_observer_t obs;                /* rotor-speed estimates */
     int rate_bounds;
+    int weights_given;                   /* weights from mixer_config_t or the airframe */
+    int force_over_yaw;                  /* the default weights are reordered (mixer_set_priority) */
     af_esc_protocol_t esc_protocol;
     int esc_is_dshot;
     esc_pulse_t pulse;                   /* analog protocols: pulse range (timer at MIXER_ESC_CLOCK_HZ) */
@@ -92,11 +107,26 @@ typedef struct {
 /* Set up for an airframe (cfg NULL = defaults); rotors at rest. Returns MIXER_OK or a mixer_err_t. */
 int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg);
 
+/* Order of the default weights (no effect when weights were given): the
+ * allocator is reconfigured (warm start dropped). Returns MIXER_OK or
+ * MIXER_ERR_ALLOC (the previous weights are then kept). */
+int mixer_set_priority(mixer_t *mx, mixer_priority_t prio);
+
 /* Tilt angles theta_i (rad, NULL = 0) of tilting rotors: rebuilds B and the allocator. */
 int mixer_set_tilt(mixer_t *mx, const float *tilt_rad);
 
 /* One control period: in -> out (always filled; safe values on bad input). Returns out->alloc_status. */
 int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out);
+
+/* ESC values of one output at a duty, as mixer_step sends them: DShot value
+ * (0 = stop when !run or NaN, else 48..2047) and pulse 0 for DShot; value 0
+ * and the pulse of the duty (the minimum pulse when !run) for analog. For
+ * callers that drive the ESCs with duties of their own (bench mode). */
+void mixer_esc_value(const mixer_t *mx, float duty, int run, uint16_t *dshot_value, float *pulse_us);
+
+/* Advance the rotor observer over a period in which the ESCs got these duties
+ * from elsewhere (bench mode), as mixer_step does under its own. */
+void mixer_advance(mixer_t *mx, const float *duty, float vcc_v, float dt_s);
 
 /* Measured rotor speeds (rad/s) for the rotors of valid_mask, of the instant the next step starts. */
 void mixer_observe(mixer_t *mx, const float *phi_meas_rad_s, uint32_t valid_mask);

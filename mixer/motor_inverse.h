@@ -20,6 +20,7 @@
 #ifndef MIXER_MOTOR_INVERSE_H
 #define MIXER_MOTOR_INVERSE_H
 
+#include <stdint.h>
 #include "model/model.h"
 
 #define MOTOR_LAG_TIME_DEFAULT_S 0.002f /* T: 2 ms, about a tenth of a typical tau */
@@ -42,5 +43,15 @@ float motor_speed_for_thrust_f(const model_params_f *mp, float thrust_n);
 float motor_inverse_duty_f(const model_params_f *mp, const motor_inverse_cfg_t *cfg, float thrust_n,
                            float phi_est_rad_s, float vcc_v, float dt_s, float *phi_target_rad_s,
                            int *sat);
+
+/* The same for n rotors at once, as mixer_step needs it: vcc, dt and the
+ * per-airframe factors (1/C_L, 1/Vcc, R J / (K_t T)) are worked out once, not
+ * per rotor, and no division or finiteness call is left in the loop. Rotors of
+ * skip_mask get thrust 0, target speed 0, duty 0 and no flag. Same results as
+ * motor_inverse_duty_f rotor by rotor, up to float rounding. phi_est_rad_s
+ * may be NULL (no lag term). Returns the mask of rotors whose duty was clipped. */
+uint32_t motor_inverse_duties_f(const model_params_f *mp, const motor_inverse_cfg_t *cfg, int n,
+                                const float *thrust_n, const float *phi_est_rad_s, float vcc_v,
+                                float dt_s, uint32_t skip_mask, float *duty, float *phi_target_rad_s);
 
 #endif

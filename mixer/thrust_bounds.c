@@ -4,7 +4,7 @@
 
 static float vcc_or_nominal(const model_params_f *mp, float vcc_v)
 {
-    return (vcc_v > 0.0f && fm_isfinitef(vcc_v)) ? vcc_v : mp->vcc_v;
+    return (vcc_v > 0.0f && vcc_v - vcc_v == 0.0f) ? vcc_v : mp->vcc_v; /* finite: x - x == 0 */
 }
 
 void thrust_bounds_steady(const model_params_f *mp, float duty_min, float duty_max, float vcc_v,
@@ -22,7 +22,7 @@ void thrust_bounds_all(const model_params_f *mp, float duty_min, float duty_max,
     vcc_v = vcc_or_nominal(mp, vcc_v);
     float lo, hi;
     thrust_bounds_steady(mp, duty_min, duty_max, vcc_v, &lo, &hi);
-    int reach = phi_est_rad_s != 0 && dt_s > 0.0f && fm_isfinitef(dt_s);
+    int reach = phi_est_rad_s != 0 && dt_s > 0.0f && dt_s - dt_s == 0.0f;
     for (int i = 0; i < mp->n_rotors; i++) {
         if (failed_mask & (1u << i)) {
             f_min_n[i] = f_max_n[i] = 0.0f;
@@ -30,7 +30,7 @@ void thrust_bounds_all(const model_params_f *mp, float duty_min, float duty_max,
         }
         float a = lo, b = hi;
         float p = reach ? phi_est_rad_s[i] : -1.0f;
-        if (p >= 0.0f && fm_isfinitef(p)) {
+        if (p >= 0.0f && p - p == 0.0f) {
             /* the motor ODE is monotone in duty: full duty bounds the speed
              * from above after dt, the minimum duty from below */
             float f_up = rotor_thrust_n_f(mp, rotor_predict_f(mp, p, duty_max, vcc_v, dt_s));
