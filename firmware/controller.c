@@ -6,6 +6,7 @@
 #include "model/model.h"
 
 #define G_F ((float)AR_GRAVITY_M_S2)
+#define REF_D_LIN_M 0.02f /* waypoint reference: linear last stretch (ref_waypoint) */
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
@@ -68,6 +69,9 @@ void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act)
     c->cos_yaw = 1.0f;  /* of half the heading */
     c->sin_yaw = 0.0f;
     c->last_mode = CTL_IDLE;
+    c->ref_k_lin = fm_sqrtf(2.0f * g->a_ref_max_m_s2 / REF_D_LIN_M);
+    c->inv_dt = g->dt_s > 0.0f ? 1.0f / g->dt_s : 0.0f;
+    c->dob_force_a = clampf(g->dob_force_rad_s * g->dt_s, 0.0f, 1.0f);
 }
 
 void ctl_reset(controller_t *c, const ctl_state_t *s)
@@ -87,26 +91,25 @@ void ctl_reset(controller_t *c, const ctl_state_t *s)
 }
 
 /* Disturbance observer (controller.h): force by low-passing the unexplained
- * specific force, torque by the momentum observer. */
-static void dob_update(controller_t *c, const ctl_state_t *s, const ctl_feedback_t *fb)
+ * specific force, torque by the momentum observer. h = I w and w x h are the
+ * caller's (the torque law needs them too). */
+static void dob_update(controller_t *c, const ctl_state_t *s, const ctl_feedback_t *fb, const float h[3],
+                       const float wxh[3])
 {
     const ctl_gains_t *g = &c->g;
     float dt = g->dt_s;
-    float h[3], wxh[3];
-    mat3_mul_vec_f(g->inertia, s->w_b_rad_s, h);
     if (!c->airborne) {
         memset(c->dob_f_b, 0, sizeof c->dob_f_b);
         memset(c->dob_tau_b, 0, sizeof c->dob_tau_b);
-        memcpy(c->dob_mom_s, h, sizeof h);
+        memcpy(c->dob_mom_s, h, sizeof c->dob_mom_s);
         return;
     }
-    float a = clampf(g->dob_force_rad_s * dt, 0.0f, 1.0f);
+    float a = c->dob_force_a;
     for (int k = 0; k < 3; k++) {
         float unexplained = g->mass_kg * s->f_b_m_s2[k] - fb->force_pred_b_n[k];
         c->dob_f_b[k] += a * (unexplained - c->dob_f_b[k]);
     }
     vec3_limit_norm(c->dob_f_b, g->dob_force_max_n);
-    vec3_cross_f(s->w_b_rad_s, h, wxh);
     for (int k = 0; k < 3; k++) {
         c->dob_mom_s[k] += dt * (fb->torque_pred_b_nm[k] - wxh[k] + c->dob_tau_b[k]);
         c->dob_tau_b[k] = clampf(g->dob_torque_rad_s * (h[k] - c->dob_mom_s[k]), -g->dob_torque_max_nm,
@@ -119,7 +122,6 @@ static void dob_update(controller_t *c, const ctl_state_t *s, const ctl_feedback
  * square root brakes at exactly a_max; its infinite slope at d = 0 would
  * chatter in discrete time, so the last REF_D_LIN_M go linearly, k =
  * sqrt(2 a_max / REF_D_LIN_M) (the two meet there). */
-#define REF_D_LIN_M 0.02f
 static void ref_waypoint(controller_t *c, const float target[3], float a_ff[3])
 {
     const ctl_gains_t *g = &c->g;
@@ -128,11 +130,12 @@ static void ref_waypoint(controller_t *c, const float target[3], float a_ff[3])
     dist = vec3_norm_f(d);
     float v_des[3] = {0.0f, 0.0f, 0.0f};
     if (dist > 1e-6f) {
-        float sp = fm_sqrtf(2.0f * g->a_ref_max_m_s2 * dist);
+        /* speed along the line: k d near the target (no root needed there) */
+        float sp = c->ref_k_lin * dist;
+        if (dist > REF_D_LIN_M) sp = fm_sqrtf(2.0f * g->a_ref_max_m_s2 * dist);
         if (sp > g->v_ref_max_m_s) sp = g->v_ref_max_m_s;
-        float k_lin = fm_sqrtf(2.0f * g->a_ref_max_m_s2 / REF_D_LIN_M);
-        if (sp > k_lin * dist) sp = k_lin * dist;
-        for (int k = 0; k < 3; k++) v_des[k] = sp * d[k] / dist;
+        float sp_per_m = sp / dist;
+        for (int k = 0; k < 3; k++) v_des[k] = sp_per_m * d[k];
         /* descend no faster than v_ref_down: a vehicle sinking into its own
          * downwash, or lagging its reference, should not meet the floor fast */
         if (v_des[2] < -g->v_ref_down_max_m_s) {
@@ -146,7 +149,7 @@ static void ref_waypoint(controller_t *c, const float target[3], float a_ff[3])
     for (int k = 0; k < 3; k++) {
         c->ref_v[k] += dv[k];
         c->ref_p[k] += c->ref_v[k] * dt;
-        a_ff[k] = dv[k] / dt;
+        a_ff[k] = dv[k] * c->inv_dt;
     }
 }
 
@@ -171,7 +174,10 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
         float t_pred = vec3_dot_f(fb->force_pred_b_n, u_b);
         if ((s->pos_ok && s->p_w_m[2] > c->z_takeoff_m + 0.15f) || t_pred > 1.3f * m * G_F) c->airborne = 1;
     }
-    dob_update(c, s, fb);
+    float iw[3], wxiw[3]; /* angular momentum I w and w x I w (observer and torque law) */
+    mat3_mul_vec_f(g->inertia, s->w_b_rad_s, iw);
+    vec3_cross_f(s->w_b_rad_s, iw, wxiw);
+    dob_update(c, s, fb, iw, wxiw);
     float d_w[3];
     mat3_mul_vec_f(r, c->dob_f_b, d_w);
 
@@ -304,17 +310,35 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     }
     quat_normalize_f(q_d);
 
-    /* attitude error, tilt about axes normal to u, heading about u */
+    /* attitude error, tilt about axes normal to u, heading about u: the
+     * swing-twist split qe = q_red (x) q_yaw about u. With qe = (w, v) and
+     * p = v . u, s = sqrt(w^2 + p^2): q_yaw = (w, p u) / s and
+     * q_red = (s^2, w (v - p u) - p v x u) / s, whose axis is normal to u, so
+     * it is the shortest arc from u to R(qe) u. Only a half turn about an axis
+     * normal to u (s = 0) needs the arc itself. */
     float qc[4], qe[4];
     quat_conj_f(s->q_bw, qc);
     quat_mul_f(qc, q_d, qe);
     if (qe[0] < 0.0f) { qe[0] = -qe[0]; qe[1] = -qe[1]; qe[2] = -qe[2]; qe[3] = -qe[3]; }
-    float ut[3], q_red[4], q_redc[4], q_yaw[4];
-    quat_rotate_f(qe, u_b, ut);
-    quat_arc(u_b, ut, q_red);
-    quat_conj_f(q_red, q_redc);
-    quat_mul_f(q_redc, qe, q_yaw);
-    if (q_yaw[0] < 0.0f) { q_yaw[1] = -q_yaw[1]; q_yaw[2] = -q_yaw[2]; q_yaw[3] = -q_yaw[3]; }
+    float q_red[4], q_yaw[4];
+    float pu = vec3_dot_f(&qe[1], u_b), s2 = qe[0] * qe[0] + pu * pu;
+    if (s2 > 1e-12f) {
+        float inv_s = 1.0f / fm_sqrtf(s2), vxu[3];
+        vec3_cross_f(&qe[1], u_b, vxu);
+        q_red[0] = s2 * inv_s;
+        for (int k = 0; k < 3; k++) {
+            q_red[1 + k] = (qe[0] * (qe[1 + k] - pu * u_b[k]) - pu * vxu[k]) * inv_s;
+            q_yaw[1 + k] = pu * inv_s * u_b[k];
+        }
+        q_yaw[0] = qe[0] * inv_s;
+    } else {
+        float ut[3], q_redc[4];
+        quat_rotate_f(qe, u_b, ut);
+        quat_arc(u_b, ut, q_red);
+        quat_conj_f(q_red, q_redc);
+        quat_mul_f(q_redc, qe, q_yaw);
+        if (q_yaw[0] < 0.0f) { q_yaw[1] = -q_yaw[1]; q_yaw[2] = -q_yaw[2]; q_yaw[3] = -q_yaw[3]; }
+    }
     float e_tilt[3] = {2.0f * q_red[1], 2.0f * q_red[2], 2.0f * q_red[3]};
     float yaw_along = 2.0f * vec3_dot_f(&q_yaw[1], u_b);
     float tilt_sin = clampf(vec3_norm_f(&q_red[1]), 0.0f, 1.0f);
@@ -342,10 +366,8 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
             c->att_int[k] = clampf(c->att_int[k] + dt * e_i, -g->att_int_max_rad_s2, g->att_int_max_rad_s2);
         }
     }
-    float tau[3], iw[3], wxiw[3];
+    float tau[3];
     mat3_mul_vec_f(g->inertia, alpha, tau);
-    mat3_mul_vec_f(g->inertia, s->w_b_rad_s, iw);
-    vec3_cross_f(s->w_b_rad_s, iw, wxiw);
     for (int k = 0; k < 3; k++) tau[k] += wxiw[k] - c->dob_tau_b[k];
 
     memcpy(out->force_b_n, f_b, sizeof f_b);

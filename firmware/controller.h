@@ -123,6 +123,10 @@ typedef struct {
     float z_takeoff_m;
     ctl_mode_t last_mode;
     float land_z_m;              /* descending setpoint while landing */
+    /* per-airframe constants worked out once (ctl_init) */
+    float ref_k_lin;             /* waypoint reference: sqrt(2 a_ref_max / REF_D_LIN_M), 1/s */
+    float inv_dt;                /* 1 / dt_s */
+    float dob_force_a;           /* force disturbance low-pass share per period */
 } controller_t;
 
 void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act);

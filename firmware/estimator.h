@@ -60,6 +60,7 @@ typedef struct {
     int have_pos;            /* a position sample has ever arrived */
     int have_yaw;            /* a heading sample has ever arrived */
     int att_init;            /* attitude initialised from the accelerometer */
+    float l_pos[3];          /* observer gains 3 w, 3 w^2, w^3 (est_init) */
 } estimator_t;
 
 void est_init(estimator_t *e, const est_gains_t *g);
@@ -78,7 +79,10 @@ void est_update_vel(estimator_t *e, const float v_w_m_s[3]);
 void est_update_yaw(estimator_t *e, float yaw_rad);
 
 /* The external position is fresh enough to aid the estimate. */
-int est_pos_ok(const estimator_t *e);
+static inline int est_pos_ok(const estimator_t *e)
+{
+    return e->have_pos && e->since_pos_s <= e->g.ext_timeout_s;
+}
 
 /* ZYX yaw of a quaternion without libm beyond fm_atan2f. */
 float est_yaw_of(const float q_bw[4]);
