@@ -3,6 +3,8 @@
 #include <string.h>
 #include "host_sim/plant.h"
 
+static void plant_extras_prepare(plant_t *p);
+
 int plant_extras_parse(const char *list, plant_extras_t *ex)
 {
     memset(ex, 0, sizeof *ex);
@@ -35,6 +37,7 @@ int plant_init(plant_t *p, const airframe_t *af, const plant_extras_t *ex)
     p->v_oc_v = af->vcc_v;
     p->vcc_v = af->vcc_v;
     for (int i = 0; i < af->n_rotors; i++) p->motor_health[i] = 1.0;
+    plant_extras_prepare(p);
     return 0;
 }
 
@@ -73,39 +76,134 @@ void plant_battery(const plant_t *p, const model_state_d *x, const double *duty,
     *i_bat_a = i_bat;
 }
 
-/* the extra body wrench: drag, gyroscopic torque, external pushes */
+/* Per-airframe constants of the extras, worked out once (plant_init): the
+ * rotor's angular momentum per rad/s, J k*_i; and, when every rotor has the
+ * same axis k (a flat frame), the rotor drag in summed form. Rotor drag is
+ * fd_i = -c phi_i P (v + w x p_i) with P = I - k k^T (the in-plane part of
+ * the air velocity at the hub) and its torque p_i x fd_i; summed over the
+ * rotors, with Phi = sum phi_i and S = sum phi_i p_i:
+ *   F   = -c P (Phi v + w x S)
+ *   tau = -c (S x P v + M w),  M = sum phi_i M_i,  M_i = -[p_i]x P [p_i]x
+ * (p x P (w x p) = -[p]x P [p]x w; M_i is symmetric: 6 numbers a rotor). */
+static void plant_extras_prepare(plant_t *p)
+{
+    const model_params_d *mp = &p->mp;
+    for (int i = 0; i < mp->n_rotors; i++)
+        for (int a = 0; a < 3; a++) p->gyro_jk[i][a] = mp->j_rotor_kg_m2 * mp->k_tau[i][a];
+    p->drag_common_axis = mp->n_rotors > 0;
+    for (int i = 1; i < mp->n_rotors; i++)
+        for (int a = 0; a < 3; a++)
+            if (mp->k_f[i][a] != mp->k_f[0][a]) p->drag_common_axis = 0;
+    if (!p->drag_common_axis) return;
+    const double *k = mp->k_f[0];
+    double P[3][3];
+    for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++) P[a][b] = (a == b ? 1.0 : 0.0) - k[a] * k[b];
+    for (int i = 0; i < mp->n_rotors; i++) {
+        const double *r = mp->pos_m[i];
+        double X[3][3] = {{0, -r[2], r[1]}, {r[2], 0, -r[0]}, {-r[1], r[0], 0}}, PX[3][3], M[3][3];
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) {
+                double acc = 0;
+                for (int m = 0; m < 3; m++) acc += P[a][m] * X[m][b];
+                PX[a][b] = acc;
+            }
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) {
+                double acc = 0;
+                for (int m = 0; m < 3; m++) acc += X[a][m] * PX[m][b];
+                M[a][b] = -acc;
+            }
+        double *d = p->drag_m[i];
+        d[0] = M[0][0]; d[1] = M[0][1]; d[2] = M[0][2]; d[3] = M[1][1]; d[4] = M[1][2]; d[5] = M[2][2];
+    }
+}
+
+/* the extra body wrench: drag, gyroscopic torque, external pushes; one pass
+ * over the rotors for both per-rotor extras, written out per component (it
+ * runs in every RK4 stage) */
 static void plant_extra_wrench(const plant_t *p, const model_state_d *x, double f_b[3],
                                double tau_b[3])
 {
     const model_params_d *mp = &p->mp;
-    if (p->f_ext_w_n[0] != 0 || p->f_ext_w_n[1] != 0 || p->f_ext_w_n[2] != 0)
-        quat_rotate_inv_d(x->q_bw, p->f_ext_w_n, f_b);
-    else
-        f_b[0] = f_b[1] = f_b[2] = 0;
-    memcpy(tau_b, p->tau_ext_b_nm, 3 * sizeof(double));
-    if (p->ex.gyro) {
-        double h[3] = {0, 0, 0}, wxh[3];
-        for (int i = 0; i < mp->n_rotors; i++)
-            for (int k = 0; k < 3; k++) h[k] += mp->j_rotor_kg_m2 * x->phi_rad_s[i] * mp->k_tau[i][k];
-        vec3_cross_d(x->w_b_rad_s, h, wxh);
-        for (int k = 0; k < 3; k++) tau_b[k] += wxh[k];
+    double fx = 0, fy = 0, fz = 0;
+    if (p->f_ext_w_n[0] != 0 || p->f_ext_w_n[1] != 0 || p->f_ext_w_n[2] != 0) {
+        double fe[3];
+        quat_rotate_inv_d(x->q_bw, p->f_ext_w_n, fe);
+        fx = fe[0]; fy = fe[1]; fz = fe[2];
     }
-    if (p->ex.drag) {
-        for (int k = 0; k < 3; k++) f_b[k] -= p->af.drag_body_n_s_m * x->v_b_m_s[k];
-        double c = p->af.drag_rotor_coef;
-        for (int i = 0; c > 0 && i < mp->n_rotors; i++) {
-            /* rotor drag opposes the in-plane air velocity at the hub, grows with phi */
-            double vr[3], wxp[3];
-            vec3_cross_d(x->w_b_rad_s, mp->pos_m[i], wxp);
-            for (int k = 0; k < 3; k++) vr[k] = x->v_b_m_s[k] + wxp[k];
-            double along = vec3_dot_d(vr, mp->k_f[i]);
-            double fd[3], txf[3];
-            for (int k = 0; k < 3; k++)
-                fd[k] = -c * x->phi_rad_s[i] * (vr[k] - along * mp->k_f[i][k]);
-            vec3_cross_d(mp->pos_m[i], fd, txf);
-            for (int k = 0; k < 3; k++) { f_b[k] += fd[k]; tau_b[k] += txf[k]; }
+    double tx = p->tau_ext_b_nm[0], ty = p->tau_ext_b_nm[1], tz = p->tau_ext_b_nm[2];
+    const double vx = x->v_b_m_s[0], vy = x->v_b_m_s[1], vz = x->v_b_m_s[2];
+    const double wx = x->w_b_rad_s[0], wy = x->w_b_rad_s[1], wz = x->w_b_rad_s[2];
+    int gyro = p->ex.gyro, drag = p->ex.drag;
+    double c = drag ? p->af.drag_rotor_coef : 0.0;
+    int rotor_drag = c > 0;
+    if (drag) {
+        double cb = p->af.drag_body_n_s_m;
+        fx -= cb * vx; fy -= cb * vy; fz -= cb * vz;
+    }
+    if (rotor_drag && p->drag_common_axis) {
+        const double *k = mp->k_f[0];
+        double phs = 0, sx = 0, sy = 0, sz = 0, m[6] = {0, 0, 0, 0, 0, 0};
+        double h0 = 0, h1 = 0, h2 = 0;
+        for (int i = 0; i < mp->n_rotors; i++) {
+            double phi = x->phi_rad_s[i];
+            const double *r = mp->pos_m[i], *mi = p->drag_m[i];
+            phs += phi;
+            sx += phi * r[0]; sy += phi * r[1]; sz += phi * r[2];
+            for (int j = 0; j < 6; j++) m[j] += phi * mi[j];
+            if (gyro) {
+                h0 += phi * p->gyro_jk[i][0];
+                h1 += phi * p->gyro_jk[i][1];
+                h2 += phi * p->gyro_jk[i][2];
+            }
+        }
+        /* a = Phi v + w x S, then F = -c P a (P y = y - (y . k) k) */
+        double ax = phs * vx + (wy * sz - wz * sy);
+        double ay = phs * vy + (wz * sx - wx * sz);
+        double az = phs * vz + (wx * sy - wy * sx);
+        double ka = ax * k[0] + ay * k[1] + az * k[2], kv = vx * k[0] + vy * k[1] + vz * k[2];
+        fx -= c * (ax - ka * k[0]); fy -= c * (ay - ka * k[1]); fz -= c * (az - ka * k[2]);
+        double px = vx - kv * k[0], py = vy - kv * k[1], pz = vz - kv * k[2];
+        tx -= c * ((sy * pz - sz * py) + m[0] * wx + m[1] * wy + m[2] * wz);
+        ty -= c * ((sz * px - sx * pz) + m[1] * wx + m[3] * wy + m[4] * wz);
+        tz -= c * ((sx * py - sy * px) + m[2] * wx + m[4] * wy + m[5] * wz);
+        if (gyro) {
+            tx += wy * h2 - wz * h1;
+            ty += wz * h0 - wx * h2;
+            tz += wx * h1 - wy * h0;
+        }
+    } else if (gyro || rotor_drag) {
+        double h0 = 0, h1 = 0, h2 = 0;
+        for (int i = 0; i < mp->n_rotors; i++) {
+            double phi = x->phi_rad_s[i];
+            if (gyro) {
+                h0 += phi * p->gyro_jk[i][0];
+                h1 += phi * p->gyro_jk[i][1];
+                h2 += phi * p->gyro_jk[i][2];
+            }
+            if (rotor_drag) {
+                /* rotor drag opposes the in-plane air velocity at the hub, grows with phi */
+                const double *r = mp->pos_m[i], *k = mp->k_f[i];
+                double ax = vx + (wy * r[2] - wz * r[1]);
+                double ay = vy + (wz * r[0] - wx * r[2]);
+                double az = vz + (wx * r[1] - wy * r[0]);
+                double along = ax * k[0] + ay * k[1] + az * k[2], s = -c * phi;
+                double dx = s * (ax - along * k[0]), dy = s * (ay - along * k[1]), dz = s * (az - along * k[2]);
+                fx += dx; fy += dy; fz += dz;
+                tx += r[1] * dz - r[2] * dy;
+                ty += r[2] * dx - r[0] * dz;
+                tz += r[0] * dy - r[1] * dx;
+            }
+        }
+        if (gyro) { /* + w x h */
+            tx += wy * h2 - wz * h1;
+            ty += wz * h0 - wx * h2;
+            tz += wx * h1 - wy * h0;
         }
     }
+    f_b[0] = fx; f_b[1] = fy; f_b[2] = fz;
+    tau_b[0] = tx; tau_b[1] = ty; tau_b[2] = tz;
 }
 
 typedef struct {

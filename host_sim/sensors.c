@@ -47,13 +47,13 @@ uint64_t sensors_next_u64(sensors_t *s)
 
 double sensors_gauss(sensors_t *s)
 {
-    /* sum of four 16-bit uniforms: mean 2, variance 4/12; scaled to unit variance */
+    /* sum of four 16-bit uniforms (k + 0.5) / 65536: mean 2, variance 4/12;
+     * scaled to unit variance. The four integers are summed first: every
+     * term and partial sum is exact in double, so this is the same number as
+     * summing the four doubles, with one conversion instead of four. */
     uint64_t r = sensors_next_u64(s);
-    double sum = 0.0;
-    for (int k = 0; k < 4; k++) {
-        sum += ((double)(r & 0xffffu) + 0.5) / 65536.0;
-        r >>= 16;
-    }
+    uint64_t k = (r & 0xffffu) + ((r >> 16) & 0xffffu) + ((r >> 32) & 0xffffu) + (r >> 48);
+    double sum = ((double)k + 2.0) * (1.0 / 65536.0);
     return (sum - 2.0) * 1.7320508075688772;
 }
 
