@@ -265,12 +265,14 @@ static void detect_failures(fc_t *fc, fc_output_t *out, int armed)
     const fc_params_t *p = &fc->prm;
     float a = clampf(p->fail_lpf_rad_s * p->dt_s, 0.0f, 1.0f);
     int n_failed = 0;
-    for (int i = 0; i < fc->n; i++) n_failed += (fc->failed_mask >> i) & 1u;
+    for (uint32_t m = fc->failed_mask; m; m &= m - 1u) n_failed++; /* bits set */
+    int watch = armed && fc->ctl.airborne;
+    uint32_t measured = fc->mix.obs.measured_mask;
     for (int i = 0; i < fc->n; i++) {
         uint32_t bit = 1u << i;
-        if (!(fc->mix.obs.measured_mask & bit)) continue;
+        if (!(measured & bit)) continue;
         fc->resid_lpf[i] += a * (fc->mix.obs.residual_rad_s[i] - fc->resid_lpf[i]);
-        if (!armed || !fc->ctl.airborne || (fc->failed_mask & bit)) { fc->fail_s[i] = 0.0f; continue; }
+        if (!watch || (fc->failed_mask & bit)) { fc->fail_s[i] = 0.0f; continue; }
         float thr = p->fail_abs_rad_s + p->fail_rel * fc->mix.obs.phi_rad_s[i];
         fc->fail_s[i] = fc->resid_lpf[i] < -thr ? fc->fail_s[i] + p->dt_s : 0.0f;
         if (fc->fail_s[i] >= p->fail_detect_s && n_failed + 3 < fc->n) {
@@ -317,7 +319,9 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     const fc_params_t *p = &fc->prm;
     float dt = p->dt_s;
     int n = fc->n;
-    memset(&out->tlm, 0, sizeof out->tlm);
+    /* every other field of the record is written below */
+    out->tlm.n_events = 0;
+    memset(out->tlm.events, 0, sizeof out->tlm.events);
     out->n_rotors = n;
     fc->steps++;
     fc_clock_tick(fc);

@@ -160,7 +160,11 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     for (int i = 0; i < n; i++) out->thrust_n[i] = (failed & (1u << i)) ? 0.0f : res.f_n[i];
     out->duty_sat_mask = motor_inverse_duties_f(mp, &mx->inv, n, out->thrust_n, phi_est, vcc, dt, failed,
                                                 out->duty, out->speed_rad_s);
-    for (int i = 0; i < n; i++) esc_values(mx, out->duty[i], !(failed & (1u << i)), out, i);
+    /* ESC values (pulse_us / dshot_value of the other protocol stay 0) */
+    if (mx->esc_is_dshot)
+        for (int i = 0; i < n; i++) out->dshot_value[i] = dshot_value_of_duty(out->duty[i], !(failed & (1u << i)));
+    else
+        for (int i = 0; i < n; i++) out->pulse_us[i] = esc_pulse_us(&mx->pulse, out->duty[i]); /* failed: duty 0 */
     memcpy(out->wrench_achieved, res.wrench, sizeof out->wrench_achieved);
     memcpy(out->wrench_unmet, res.unmet, sizeof out->wrench_unmet);
     out->at_min_mask = res.at_min;
