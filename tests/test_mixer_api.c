@@ -1,0 +1,150 @@
+/* tests/test_mixer_api.c - the mixer's calls for its other users (mixer.h):
+ * mixer_set_priority (the allocation order a frame that must tilt to push
+ * wants), mixer_esc_value (duty -> ESC value for bench mode) and
+ * mixer_advance (the observer under duties sent from elsewhere), against
+ * independent truth: what each priority order means for a demand the rotors
+ * cannot meet, the DShot and PWM spec formulas worked by hand, and the loaded
+ * motor's analytic steady speed. */
+#include <math.h>
+#include <stdint.h>
+#include "mixer/mixer.h"
+#include "tests/harness.h"
+#include "tests/mixer_test_airframes.h"
+
+TEST(force_over_yaw_keeps_thrust_when_yaw_cannot_be_met)
+{
+    airframe_t af;
+    mta_load("quad_x", &af);
+    mixer_t a, b;
+    CHECK(mixer_init(&a, &af, NULL) == MIXER_OK && mixer_init(&b, &af, NULL) == MIXER_OK, "init");
+    CHECK(mixer_set_priority(&b, MIXER_PRIO_FORCE_OVER_YAW) == MIXER_OK, "priority");
+    CHECK(b.force_over_yaw == 1 && a.force_over_yaw == 0, "flags %d %d", a.force_over_yaw, b.force_over_yaw);
+    /* weights: forces up by 1e3, yaw down by 1e3, roll/pitch kept */
+    for (int k = 0; k < 3; k++) CHECK_REL(b.al.w[k], 1e3 * a.al.w[k], 1e-5);
+    CHECK_REL(b.al.w[3], a.al.w[3], 1e-6);
+    CHECK_REL(b.al.w[5], 1e-3 * a.al.w[5], 1e-5);
+    /* behaviour: hover thrust plus an impossible yaw torque. Default order
+     * (yaw > forces) gives up thrust for yaw; forces > yaw keeps the thrust. */
+    float w[6] = {0, 0, (float)(af.mass_kg * AR_GRAVITY_M_S2), 0, 0, 5.0f};
+    mixer_input_t in;
+    memset(&in, 0, sizeof in);
+    memcpy(in.wrench, w, sizeof w);
+    in.vcc_v = (float)af.vcc_v;
+    in.dt_s = 0.001f;
+    in.armed = 1;
+    mixer_output_t oa, ob;
+    mixer_step(&a, &in, &oa);
+    mixer_step(&b, &in, &ob);
+    double fz_miss_a = fabs(oa.wrench_unmet[2]), fz_miss_b = fabs(ob.wrench_unmet[2]);
+    CHECK(fz_miss_b < 1e-3 * w[2], "forces first: fz missed by %g N", fz_miss_b);
+    CHECK(fz_miss_a > 10.0 * fz_miss_b + 1e-3, "default order should trade thrust for yaw: %g vs %g", fz_miss_a,
+          fz_miss_b);
+    CHECK(ob.wrench_achieved[5] > 0.0f && ob.wrench_achieved[5] < oa.wrench_achieved[5],
+          "yaw got less under forces first: %g vs %g", ob.wrench_achieved[5], oa.wrench_achieved[5]);
+    /* back to the defaults */
+    CHECK(mixer_set_priority(&b, MIXER_PRIO_DEFAULT) == MIXER_OK && b.force_over_yaw == 0, "back");
+    for (int k = 0; k < ALLOC_AXES; k++) CHECK_REL(b.al.w[k], a.al.w[k], 1e-6);
+}
+
+TEST(auto_priority_by_geometry)
+{
+    /* flat frames must tilt to push sideways: forces first; the omnicopter
+     * pushes in every direction with zero torque: the defaults stay */
+    const char *tilt[] = {"quad_x", "quad_plus", "hexa_x", "octo_x", "y6"};
+    for (int k = 0; k < 5; k++) {
+        airframe_t af;
+        mta_load(tilt[k], &af);
+        mixer_t mx;
+        CHECK(mixer_init(&mx, &af, NULL) == MIXER_OK, "%s init", tilt[k]);
+        CHECK(mixer_set_priority(&mx, MIXER_PRIO_AUTO) == MIXER_OK, "%s", tilt[k]);
+        CHECK(mx.force_over_yaw == !af.has_alloc_weight, "%s: force_over_yaw %d", tilt[k], mx.force_over_yaw);
+    }
+    airframe_t af;
+    mta_load("omnicopter", &af);
+    mixer_t mx;
+    CHECK(mixer_init(&mx, &af, NULL) == MIXER_OK, "omni init");
+    CHECK(mixer_set_priority(&mx, MIXER_PRIO_AUTO) == MIXER_OK && mx.force_over_yaw == 0, "omnicopter reordered");
+    /* explicit weights are never reordered */
+    mta_load("quad_x", &af);
+    float wt[6] = {1, 1, 1, 100, 100, 10};
+    mixer_config_t cfg;
+    memset(&cfg, 0, sizeof cfg);
+    cfg.weight = wt;
+    CHECK(mixer_init(&mx, &af, &cfg) == MIXER_OK, "init weights");
+    CHECK(mixer_set_priority(&mx, MIXER_PRIO_FORCE_OVER_YAW) == MIXER_OK && mx.force_over_yaw == 0,
+          "explicit weights reordered");
+    CHECK(mx.al.w[5] == 10.0f, "weight %g", mx.al.w[5]);
+}
+
+TEST(esc_value_follows_the_protocol_specs)
+{
+    airframe_t af;
+    mta_load("quad_x", &af);
+    af.esc_protocol = AF_ESC_DSHOT600;
+    mixer_t mx;
+    CHECK(mixer_init(&mx, &af, NULL) == MIXER_OK, "dshot init");
+    uint16_t v;
+    float pw;
+    /* DShot throttle: 48 + round(duty * 1999), 0 = stop */
+    mixer_esc_value(&mx, 0.5f, 1, &v, &pw);
+    CHECK(v == 48 + 1000 && pw == 0.0f, "dshot 0.5: %u %g", v, pw);
+    mixer_esc_value(&mx, 1.0f, 1, &v, &pw);
+    CHECK(v == 2047, "dshot 1: %u", v);
+    mixer_esc_value(&mx, 0.0f, 1, &v, &pw);
+    CHECK(v == 48, "dshot 0 running: %u", v);
+    mixer_esc_value(&mx, 0.7f, 0, &v, &pw);
+    CHECK(v == 0, "dshot stopped: %u", v);
+    mixer_esc_value(&mx, NAN, 1, &v, &pw);
+    CHECK(v == 0, "dshot NaN: %u", v);
+    /* PWM 1000..2000 us: 1000 + 1000 duty, the minimum when stopped */
+    af.esc_protocol = AF_ESC_PWM;
+    af.pwm_min_us = 1000.0;
+    af.pwm_max_us = 2000.0;
+    af.esc_frame_hz = 400.0;
+    CHECK(mixer_init(&mx, &af, NULL) == MIXER_OK, "pwm init");
+    mixer_esc_value(&mx, 0.25f, 1, &v, &pw);
+    CHECK(v == 0, "pwm value %u", v);
+    CHECK_NEAR(pw, 1250.0, 1e-3);
+    mixer_esc_value(&mx, 0.25f, 0, &v, &pw);
+    CHECK_NEAR(pw, 1000.0, 1e-3);
+    mixer_esc_value(&mx, 2.0f, 1, &v, &pw);
+    CHECK_NEAR(pw, 2000.0, 1e-3);
+}
+
+TEST(advance_settles_at_the_loaded_steady_speed)
+{
+    /* under a constant duty the observer must settle where the loaded motor
+     * does: Vcc alpha = K_t phi + (R/K_t) kappa C_L phi^2, solved here in
+     * double from the airframe constants */
+    airframe_t af;
+    mta_load("quad_x", &af);
+    mixer_t mx;
+    CHECK(mixer_init(&mx, &af, NULL) == MIXER_OK, "init");
+    float duty[AR_MAX_ROTORS] = {0.3f, 0.5f, 0.7f, 0.9f};
+    for (int k = 0; k < 3000; k++) mixer_advance(&mx, duty, (float)af.vcc_v, 0.001f);
+    for (int i = 0; i < 4; i++) {
+        double a = af.r_motor_ohm / af.k_t * af.kappa_m * af.c_lift, b = af.k_t, c = -af.vcc_v * duty[i];
+        double phi = (-b + sqrt(b * b - 4 * a * c)) / (2 * a);
+        CHECK_REL(mx.obs.phi_rad_s[i], phi, 2e-6);
+    }
+    /* and it is the step mixer_step itself takes when disarmed (duty 0) */
+    mixer_t m2 = mx;
+    float zero[AR_MAX_ROTORS] = {0};
+    mixer_advance(&mx, zero, (float)af.vcc_v, 0.001f);
+    mixer_input_t in;
+    memset(&in, 0, sizeof in);
+    in.vcc_v = (float)af.vcc_v;
+    in.dt_s = 0.001f;
+    mixer_output_t out;
+    mixer_step(&m2, &in, &out);
+    for (int i = 0; i < 4; i++) CHECK(mx.obs.phi_rad_s[i] == m2.obs.phi_rad_s[i], "rotor %d", i);
+}
+
+int main(void)
+{
+    RUN(force_over_yaw_keeps_thrust_when_yaw_cannot_be_met);
+    RUN(auto_priority_by_geometry);
+    RUN(esc_value_follows_the_protocol_specs);
+    RUN(advance_settles_at_the_loaded_steady_speed);
+    TEST_MAIN_END();
+}
