@@ -41,7 +41,7 @@ static void yaw_quat(controller_t *c, float yaw, float q[4])
     q[0] = c->cos_yaw; q[1] = 0.0f; q[2] = 0.0f; q[3] = c->sin_yaw;
 }
 
-static void vec3_limit_norm(float v[3], float max)
+static inline void vec3_limit_norm(float v[3], float max)
 {
     float n2 = vec3_dot_f(v, v);
     if (!(n2 > max * max)) return; /* the usual case costs no square root */
@@ -288,7 +288,11 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
             float q_arc[4] = {1.0f + b3[2], -b3[1], b3[0], 0.0f}, q_y[4], q_t[4];
             quat_normalize_f(q_arc);
             yaw_quat(c, cmd->yaw_rad, q_y);
-            quat_mul_f(q_arc, q_y, q_t);
+            /* q_arc (x) q_y with q_arc = (a0, a1, a2, 0), q_y = (cy, 0, 0, sy) */
+            q_t[0] = q_arc[0] * q_y[0];
+            q_t[1] = q_arc[1] * q_y[0] + q_arc[2] * q_y[3];
+            q_t[2] = q_arc[2] * q_y[0] - q_arc[1] * q_y[3];
+            q_t[3] = q_arc[0] * q_y[3];
             if (c->u_is_e3) memcpy(q_d, q_t, sizeof q_d);
             else quat_mul_f(q_t, c->q0c, q_d);
             /* the reachable part of R^T F^w: its projection on the force basis */

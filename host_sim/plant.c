@@ -76,30 +76,43 @@ void plant_battery(const plant_t *p, const model_state_d *x, const double *duty,
     *i_bat_a = i_bat;
 }
 
-/* Per-airframe constants of the extras, worked out once (plant_init): the
- * rotor's angular momentum per rad/s, J k*_i; and, when every rotor has the
- * same axis k (a flat frame), the rotor drag in summed form. Rotor drag is
- * fd_i = -c phi_i P (v + w x p_i) with P = I - k k^T (the in-plane part of
- * the air velocity at the hub) and its torque p_i x fd_i; summed over the
- * rotors, with Phi = sum phi_i and S = sum phi_i p_i:
+/* The extras in every RK4 stage. Everything they need from the rotors is
+ * linear in the speeds phi_i: the rail voltage's sum alpha_i K_t phi_i, the
+ * rotors' angular momentum sum J k*_i phi_i, and (for a frame whose rotors
+ * share one axis k) the rotor drag. Rotor drag is fd_i = -c phi_i P (v + w x
+ * p_i), P = I - k k^T (the in-plane air velocity at the hub), with torque
+ * p_i x fd_i; summed, with Phi = sum phi_i and S = sum phi_i p_i:
  *   F   = -c P (Phi v + w x S)
  *   tau = -c (S x P v + M w),  M = sum phi_i M_i,  M_i = -[p_i]x P [p_i]x
- * (p x P (w x p) = -[p]x P [p]x w; M_i is symmetric: 6 numbers a rotor). */
+ * (p x P (w x p) = -[p]x P [p]x w; M_i is symmetric: 6 numbers). So each
+ * stage takes one pass sum_i phi_i C_i over a table of per-rotor
+ * coefficients C_i (PLANT_C_*), worked out at plant_init, the rail column
+ * alpha_i K_t once per step. Frames with differing axes sum their rotor
+ * drag rotor by rotor. */
+enum {
+    PLANT_C_PHI = 0,   /* 1: Phi */
+    PLANT_C_S = 1,     /* p_i: S (3) */
+    PLANT_C_M = 4,     /* M_i: xx xy xz yy yz zz (6) */
+    PLANT_C_H = 10,    /* J k*_i: angular momentum (3) */
+    PLANT_C_RAIL = 13  /* alpha_i K_t (this step's duty) */
+};
+
 static void plant_extras_prepare(plant_t *p)
 {
     const model_params_d *mp = &p->mp;
-    for (int i = 0; i < mp->n_rotors; i++)
-        for (int a = 0; a < 3; a++) p->gyro_jk[i][a] = mp->j_rotor_kg_m2 * mp->k_tau[i][a];
+    memset(p->coef, 0, sizeof p->coef);
     p->drag_common_axis = mp->n_rotors > 0;
     for (int i = 1; i < mp->n_rotors; i++)
         for (int a = 0; a < 3; a++)
             if (mp->k_f[i][a] != mp->k_f[0][a]) p->drag_common_axis = 0;
-    if (!p->drag_common_axis) return;
     const double *k = mp->k_f[0];
     double P[3][3];
     for (int a = 0; a < 3; a++)
         for (int b = 0; b < 3; b++) P[a][b] = (a == b ? 1.0 : 0.0) - k[a] * k[b];
     for (int i = 0; i < mp->n_rotors; i++) {
+        double *ci = p->coef[i];
+        for (int a = 0; a < 3; a++) ci[PLANT_C_H + a] = mp->j_rotor_kg_m2 * mp->k_tau[i][a];
+        if (!p->drag_common_axis) continue;
         const double *r = mp->pos_m[i];
         double X[3][3] = {{0, -r[2], r[1]}, {r[2], 0, -r[0]}, {-r[1], r[0], 0}}, PX[3][3], M[3][3];
         for (int a = 0; a < 3; a++)
@@ -114,18 +127,37 @@ static void plant_extras_prepare(plant_t *p)
                 for (int m = 0; m < 3; m++) acc += X[a][m] * PX[m][b];
                 M[a][b] = -acc;
             }
-        double *d = p->drag_m[i];
+        ci[PLANT_C_PHI] = 1.0;
+        for (int a = 0; a < 3; a++) ci[PLANT_C_S + a] = r[a];
+        double *d = &ci[PLANT_C_M];
         d[0] = M[0][0]; d[1] = M[0][1]; d[2] = M[0][2]; d[3] = M[1][1]; d[4] = M[1][2]; d[5] = M[2][2];
     }
 }
 
-/* the extra body wrench: drag, gyroscopic torque, external pushes; one pass
- * over the rotors for both per-rotor extras, written out per component (it
- * runs in every RK4 stage) */
-static void plant_extra_wrench(const plant_t *p, const model_state_d *x, double f_b[3],
-                               double tau_b[3])
+typedef struct {
+    const plant_t *p;
+    model_input_d u;
+    int battery;           /* the rail sags (battery extra on, R_int > 0) */
+    double k_bat;          /* R_int / R */
+    double rail_den;       /* 1 + k_bat sum alpha_i^2 (the duties are held over the step) */
+    int gyro, drag, rotor_drag_common, rotor_drag_each;
+    double c_rotor, c_body;
+} plant_ctx_t;
+
+/* the extra body wrench (drag, gyroscopic torque, external pushes) and the
+ * rail voltage of one stage state, into c->u */
+static void plant_extras(plant_ctx_t *c, const model_state_d *x)
 {
+    const plant_t *p = c->p;
     const model_params_d *mp = &p->mp;
+    double s[PLANT_NCOEF] = {0};
+    for (int i = 0; i < mp->n_rotors; i++) {
+        double phi = x->phi_rad_s[i];
+        const double *ci = p->coef[i];
+        for (int m = 0; m < PLANT_NCOEF; m++) s[m] += phi * ci[m];
+    }
+    if (c->battery) c->u.vcc_v = (p->v_oc_v + c->k_bat * s[PLANT_C_RAIL]) / c->rail_den;
+
     double fx = 0, fy = 0, fz = 0;
     if (p->f_ext_w_n[0] != 0 || p->f_ext_w_n[1] != 0 || p->f_ext_w_n[2] != 0) {
         double fe[3];
@@ -135,88 +167,53 @@ static void plant_extra_wrench(const plant_t *p, const model_state_d *x, double 
     double tx = p->tau_ext_b_nm[0], ty = p->tau_ext_b_nm[1], tz = p->tau_ext_b_nm[2];
     const double vx = x->v_b_m_s[0], vy = x->v_b_m_s[1], vz = x->v_b_m_s[2];
     const double wx = x->w_b_rad_s[0], wy = x->w_b_rad_s[1], wz = x->w_b_rad_s[2];
-    int gyro = p->ex.gyro, drag = p->ex.drag;
-    double c = drag ? p->af.drag_rotor_coef : 0.0;
-    int rotor_drag = c > 0;
-    if (drag) {
-        double cb = p->af.drag_body_n_s_m;
+    if (c->gyro) { /* + w x h */
+        const double *h = &s[PLANT_C_H];
+        tx += wy * h[2] - wz * h[1];
+        ty += wz * h[0] - wx * h[2];
+        tz += wx * h[1] - wy * h[0];
+    }
+    if (c->drag) {
+        double cb = c->c_body;
         fx -= cb * vx; fy -= cb * vy; fz -= cb * vz;
     }
-    if (rotor_drag && p->drag_common_axis) {
-        const double *k = mp->k_f[0];
-        double phs = 0, sx = 0, sy = 0, sz = 0, m[6] = {0, 0, 0, 0, 0, 0};
-        double h0 = 0, h1 = 0, h2 = 0;
-        for (int i = 0; i < mp->n_rotors; i++) {
-            double phi = x->phi_rad_s[i];
-            const double *r = mp->pos_m[i], *mi = p->drag_m[i];
-            phs += phi;
-            sx += phi * r[0]; sy += phi * r[1]; sz += phi * r[2];
-            for (int j = 0; j < 6; j++) m[j] += phi * mi[j];
-            if (gyro) {
-                h0 += phi * p->gyro_jk[i][0];
-                h1 += phi * p->gyro_jk[i][1];
-                h2 += phi * p->gyro_jk[i][2];
-            }
-        }
+    double cr = c->c_rotor;
+    if (c->rotor_drag_common) {
+        const double *k = mp->k_f[0], *m = &s[PLANT_C_M];
+        double phs = s[PLANT_C_PHI], sx = s[PLANT_C_S], sy = s[PLANT_C_S + 1], sz = s[PLANT_C_S + 2];
         /* a = Phi v + w x S, then F = -c P a (P y = y - (y . k) k) */
         double ax = phs * vx + (wy * sz - wz * sy);
         double ay = phs * vy + (wz * sx - wx * sz);
         double az = phs * vz + (wx * sy - wy * sx);
         double ka = ax * k[0] + ay * k[1] + az * k[2], kv = vx * k[0] + vy * k[1] + vz * k[2];
-        fx -= c * (ax - ka * k[0]); fy -= c * (ay - ka * k[1]); fz -= c * (az - ka * k[2]);
+        fx -= cr * (ax - ka * k[0]); fy -= cr * (ay - ka * k[1]); fz -= cr * (az - ka * k[2]);
         double px = vx - kv * k[0], py = vy - kv * k[1], pz = vz - kv * k[2];
-        tx -= c * ((sy * pz - sz * py) + m[0] * wx + m[1] * wy + m[2] * wz);
-        ty -= c * ((sz * px - sx * pz) + m[1] * wx + m[3] * wy + m[4] * wz);
-        tz -= c * ((sx * py - sy * px) + m[2] * wx + m[4] * wy + m[5] * wz);
-        if (gyro) {
-            tx += wy * h2 - wz * h1;
-            ty += wz * h0 - wx * h2;
-            tz += wx * h1 - wy * h0;
-        }
-    } else if (gyro || rotor_drag) {
-        double h0 = 0, h1 = 0, h2 = 0;
+        tx -= cr * ((sy * pz - sz * py) + m[0] * wx + m[1] * wy + m[2] * wz);
+        ty -= cr * ((sz * px - sx * pz) + m[1] * wx + m[3] * wy + m[4] * wz);
+        tz -= cr * ((sx * py - sy * px) + m[2] * wx + m[4] * wy + m[5] * wz);
+    } else if (c->rotor_drag_each) {
         for (int i = 0; i < mp->n_rotors; i++) {
-            double phi = x->phi_rad_s[i];
-            if (gyro) {
-                h0 += phi * p->gyro_jk[i][0];
-                h1 += phi * p->gyro_jk[i][1];
-                h2 += phi * p->gyro_jk[i][2];
-            }
-            if (rotor_drag) {
-                /* rotor drag opposes the in-plane air velocity at the hub, grows with phi */
-                const double *r = mp->pos_m[i], *k = mp->k_f[i];
-                double ax = vx + (wy * r[2] - wz * r[1]);
-                double ay = vy + (wz * r[0] - wx * r[2]);
-                double az = vz + (wx * r[1] - wy * r[0]);
-                double along = ax * k[0] + ay * k[1] + az * k[2], s = -c * phi;
-                double dx = s * (ax - along * k[0]), dy = s * (ay - along * k[1]), dz = s * (az - along * k[2]);
-                fx += dx; fy += dy; fz += dz;
-                tx += r[1] * dz - r[2] * dy;
-                ty += r[2] * dx - r[0] * dz;
-                tz += r[0] * dy - r[1] * dx;
-            }
-        }
-        if (gyro) { /* + w x h */
-            tx += wy * h2 - wz * h1;
-            ty += wz * h0 - wx * h2;
-            tz += wx * h1 - wy * h0;
+            const double *r = mp->pos_m[i], *k = mp->k_f[i];
+            double ax = vx + (wy * r[2] - wz * r[1]);
+            double ay = vy + (wz * r[0] - wx * r[2]);
+            double az = vz + (wx * r[1] - wy * r[0]);
+            double along = ax * k[0] + ay * k[1] + az * k[2], sc = -cr * x->phi_rad_s[i];
+            double dx = sc * (ax - along * k[0]), dy = sc * (ay - along * k[1]), dz = sc * (az - along * k[2]);
+            fx += dx; fy += dy; fz += dz;
+            tx += r[1] * dz - r[2] * dy;
+            ty += r[2] * dx - r[0] * dz;
+            tz += r[0] * dy - r[1] * dx;
         }
     }
-    f_b[0] = fx; f_b[1] = fy; f_b[2] = fz;
-    tau_b[0] = tx; tau_b[1] = ty; tau_b[2] = tz;
+    c->u.f_ext_b_n[0] = fx; c->u.f_ext_b_n[1] = fy; c->u.f_ext_b_n[2] = fz;
+    c->u.tau_ext_b_nm[0] = tx; c->u.tau_ext_b_nm[1] = ty; c->u.tau_ext_b_nm[2] = tz;
 }
-
-typedef struct {
-    const plant_t *p;
-    model_input_d u;
-} plant_ctx_t;
 
 static void plant_deriv_fn(void *ctx, const double *xa, double *xdot)
 {
     plant_ctx_t *c = ctx;
     const model_state_d *x = (const model_state_d *)(const void *)xa;
-    if (c->p->ex.battery) c->u.vcc_v = plant_rail_v(c->p, x, c->u.duty);
-    plant_extra_wrench(c->p, x, c->u.f_ext_b_n, c->u.tau_ext_b_nm);
+    plant_extras(c, x);
     model_deriv_d(&c->p->mp, x, &c->u, (model_state_d *)(void *)xdot);
 }
 
@@ -253,6 +250,23 @@ void plant_step(plant_t *p, double dt_s)
         p->t_s += dt_s;
         return;
     }
+    c.battery = p->ex.battery && p->af.battery_r_ohm > 0;
+    if (c.battery) {
+        double s_aa = 0;
+        c.k_bat = p->af.battery_r_ohm * mp->inv_r;
+        for (int i = 0; i < n; i++) {
+            s_aa += c.u.duty[i] * c.u.duty[i];
+            p->coef[i][PLANT_C_RAIL] = c.u.duty[i] * mp->k_t;
+        }
+        c.rail_den = 1.0 + c.k_bat * s_aa;
+    }
+    c.gyro = p->ex.gyro;
+    c.drag = p->ex.drag;
+    c.c_body = p->af.drag_body_n_s_m;
+    c.c_rotor = p->af.drag_rotor_coef;
+    int rotor_drag = p->ex.drag && c.c_rotor > 0;
+    c.rotor_drag_common = rotor_drag && p->drag_common_axis;
+    c.rotor_drag_each = rotor_drag && !p->drag_common_axis;
     rk4_step_d(model_state_as_array_d(&p->x), model_state_len_d(mp), dt_s, plant_deriv_fn, &c);
     quat_normalize_d(p->x.q_bw);
     for (int i = 0; i < n; i++)

@@ -13,6 +13,8 @@
 
 #include "model/model.h"
 
+#define PLANT_NCOEF 14 /* per-rotor coefficients of the extras (plant.c) */
+
 typedef struct {
     int battery;
     int esc;
@@ -36,10 +38,10 @@ typedef struct {
     double energy_j;                  /* battery energy drawn so far */
     double f_ext_w_n[3];              /* external force in the world frame (gusts) */
     double tau_ext_b_nm[3];           /* external body torque */
-    /* constants of the extras from mp, worked out by plant_init (mp is fixed after it) */
-    double gyro_jk[AR_MAX_ROTORS][3]; /* J k*_i */
-    int drag_common_axis;             /* every rotor axis the same: rotor drag summed (plant.c) */
-    double drag_m[AR_MAX_ROTORS][6];  /* then M_i = -[p_i]x P [p_i]x: xx xy xz yy yz zz */
+    /* the extras' per-rotor coefficients (plant.c), from mp by plant_init (mp
+     * is fixed after it); the last column is set by each plant_step */
+    int drag_common_axis;             /* every rotor axis the same: rotor drag summed */
+    double coef[AR_MAX_ROTORS][PLANT_NCOEF];
 } plant_t;
 
 /* Parse "battery,esc,gyro,drag", "all" or "none" into *ex; -1 on an unknown word. */
