@@ -481,20 +481,19 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     if (benching && !armed) {
         bench_drive(fc, in, vcc, out);
         memset(&mo, 0, sizeof mo);
+        for (int i = n; i < AR_MAX_ROTORS; i++) { out->duty[i] = 0.0f; out->dshot_value[i] = 0; out->pulse_us[i] = 0.0f; }
     } else {
         mixer_step(&fc->mix, &mi, &mo); /* also advances the observer over the period */
-        for (int i = 0; i < n; i++) {
-            out->duty[i] = mo.duty[i];
-            out->dshot_value[i] = mo.dshot_value[i];
-            out->pulse_us[i] = mo.pulse_us[i];
-        }
+        /* whole arrays: the mixer's are 0 beyond rotor n */
+        memcpy(out->duty, mo.duty, sizeof out->duty);
+        memcpy(out->dshot_value, mo.dshot_value, sizeof out->dshot_value);
+        memcpy(out->pulse_us, mo.pulse_us, sizeof out->pulse_us);
     }
     if (fc->bench.state != fc->bench_state_prev) {
         push_event(fc, out, TLM_EV_BENCH, fc->fs.state, fc->fs.state, FS_R_NONE,
                    (uint32_t)fc->bench.state | ((uint32_t)fc->bench.abort_reason << 8));
         fc->bench_state_prev = (uint8_t)fc->bench.state;
     }
-    for (int i = n; i < AR_MAX_ROTORS; i++) { out->duty[i] = 0.0f; out->dshot_value[i] = 0; out->pulse_us[i] = 0.0f; }
     fc->unmet_prev = armed ? mo.sat_axes : 0;
 
     /* 7. the predicted actual wrench at the observer's mid-period speeds feeds

@@ -53,7 +53,7 @@ double sensors_gauss(sensors_t *s)
      * summing the four doubles, with one conversion instead of four. */
     uint64_t r = sensors_next_u64(s);
     uint64_t k = (r & 0xffffu) + ((r >> 16) & 0xffffu) + ((r >> 32) & 0xffffu) + (r >> 48);
-    double sum = ((double)k + 2.0) * (1.0 / 65536.0);
+    double sum = ((double)(int32_t)k + 2.0) * (1.0 / 65536.0); /* k < 2^18: exact */
     return (sum - 2.0) * 1.7320508075688772;
 }
 
