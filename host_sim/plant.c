@@ -49,31 +49,27 @@ void plant_set_duty(plant_t *p, const double *duty)
     }
 }
 
-/* Rail voltage under sag. A PWM ESC draws alpha times the motor current, so
- * I_bat = sum alpha_i (Vcc alpha_i - K_t phi_i) / R; with Vcc = V_oc - R_int I_bat
- * this is linear in Vcc and solved exactly. */
-static double plant_rail_v(const plant_t *p, const model_state_d *x, const double *duty)
-{
-    const model_params_d *mp = &p->mp;
-    if (!(p->ex.battery && p->af.battery_r_ohm > 0)) return p->v_oc_v;
-    double s_aa = 0, s_aphi = 0, k = p->af.battery_r_ohm * mp->inv_r;
-    for (int i = 0; i < mp->n_rotors; i++) {
-        s_aa += duty[i] * duty[i];
-        s_aphi += duty[i] * mp->k_t * x->phi_rad_s[i];
-    }
-    return (p->v_oc_v + k * s_aphi) / (1.0 + k * s_aa);
-}
-
+/* Rail voltage and battery current. A PWM ESC draws alpha times the motor
+ * current, so I_bat = sum alpha_i (Vcc alpha_i - K_t phi_i) / R
+ * = (Vcc sum alpha_i^2 - K_t sum alpha_i phi_i) / R; with Vcc = V_oc - R_int
+ * I_bat this is linear in Vcc and solved exactly. The two sums serve both. */
 void plant_battery(const plant_t *p, const model_state_d *x, const double *duty, double *vcc_v,
                    double *i_bat_a)
 {
     const model_params_d *mp = &p->mp;
-    double vcc = plant_rail_v(p, x, duty);
-    double i_bat = 0;
-    for (int i = 0; i < mp->n_rotors; i++)
-        i_bat += duty[i] * rotor_current_a_d(mp, x->phi_rad_s[i], duty[i], vcc);
+    double s_aa = 0, s_aphi = 0;
+    for (int i = 0; i < mp->n_rotors; i++) {
+        s_aa += duty[i] * duty[i];
+        s_aphi += duty[i] * x->phi_rad_s[i];
+    }
+    s_aphi *= mp->k_t;
+    double vcc = p->v_oc_v;
+    if (p->ex.battery && p->af.battery_r_ohm > 0) {
+        double k = p->af.battery_r_ohm * mp->inv_r;
+        vcc = (p->v_oc_v + k * s_aphi) / (1.0 + k * s_aa);
+    }
     *vcc_v = vcc;
-    *i_bat_a = i_bat;
+    *i_bat_a = (vcc * s_aa - s_aphi) * mp->inv_r;
 }
 
 /* The extras in every RK4 stage. Everything they need from the rotors is
