@@ -325,16 +325,27 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     quat_mul_f(qc, q_d, qe);
     if (qe[0] < 0.0f) { qe[0] = -qe[0]; qe[1] = -qe[1]; qe[2] = -qe[2]; qe[3] = -qe[3]; }
     float q_red[4], q_yaw[4];
-    float pu = vec3_dot_f(&qe[1], u_b), s2 = qe[0] * qe[0] + pu * pu;
+    const int e3 = c->u_is_e3; /* u = body z: the same formulas with its zeros left out */
+    float pu = e3 ? qe[3] : vec3_dot_f(&qe[1], u_b), s2 = qe[0] * qe[0] + pu * pu;
     if (s2 > 1e-12f) {
-        float inv_s = 1.0f / fm_sqrtf(s2), vxu[3];
-        vec3_cross_f(&qe[1], u_b, vxu);
+        float inv_s = 1.0f / fm_sqrtf(s2);
         q_red[0] = s2 * inv_s;
-        for (int k = 0; k < 3; k++) {
-            q_red[1 + k] = (qe[0] * (qe[1 + k] - pu * u_b[k]) - pu * vxu[k]) * inv_s;
-            q_yaw[1 + k] = pu * inv_s * u_b[k];
-        }
         q_yaw[0] = qe[0] * inv_s;
+        if (e3) { /* v x e3 = (v_y, -v_x, 0), v - p e3 = (v_x, v_y, 0) */
+            q_red[1] = (qe[0] * qe[1] - pu * qe[2]) * inv_s;
+            q_red[2] = (qe[0] * qe[2] + pu * qe[1]) * inv_s;
+            q_red[3] = 0.0f;
+            q_yaw[1] = 0.0f;
+            q_yaw[2] = 0.0f;
+            q_yaw[3] = pu * inv_s;
+        } else {
+            float vxu[3];
+            vec3_cross_f(&qe[1], u_b, vxu);
+            for (int k = 0; k < 3; k++) {
+                q_red[1 + k] = (qe[0] * (qe[1 + k] - pu * u_b[k]) - pu * vxu[k]) * inv_s;
+                q_yaw[1 + k] = pu * inv_s * u_b[k];
+            }
+        }
     } else {
         float ut[3], q_redc[4];
         quat_rotate_f(qe, u_b, ut);
@@ -344,7 +355,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
         if (q_yaw[0] < 0.0f) { q_yaw[1] = -q_yaw[1]; q_yaw[2] = -q_yaw[2]; q_yaw[3] = -q_yaw[3]; }
     }
     float e_tilt[3] = {2.0f * q_red[1], 2.0f * q_red[2], 2.0f * q_red[3]};
-    float yaw_along = 2.0f * vec3_dot_f(&q_yaw[1], u_b);
+    float yaw_along = 2.0f * (e3 ? q_yaw[3] : vec3_dot_f(&q_yaw[1], u_b));
     float tilt_sin = clampf(vec3_norm_f(&q_red[1]), 0.0f, 1.0f);
     out->att_err_rad = full ? 2.0f * fm_asinf(clampf(vec3_norm_f(&qe[1]), 0.0f, 1.0f))
                             : 2.0f * fm_asinf(tilt_sin);
@@ -357,16 +368,24 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     }
     float w_err[3];
     for (int k = 0; k < 3; k++) w_err[k] = w_d[k] - s->w_b_rad_s[k];
-    float w_err_u = vec3_dot_f(w_err, u_b);
-    for (int k = 0; k < 3; k++) {
-        float e_r = 0.0f;
-        if (cmd->mode != CTL_RATE) e_r = g->k_att[0] * e_tilt[k] + g->k_att[2] * yaw_along * u_b[k];
-        float w_perp = w_err[k] - w_err_u * u_b[k];
-        alpha[k] = e_r + g->k_rate[0] * w_perp + g->k_rate[2] * w_err_u * u_b[k] + c->att_int[k];
-    }
-    if (c->airborne && !torque_unmet && cmd->mode != CTL_RATE) {
+    int att = cmd->mode != CTL_RATE;
+    if (e3) { /* x, y: tilt gains; z = u: heading gains */
+        for (int k = 0; k < 2; k++)
+            alpha[k] = (att ? g->k_att[0] * e_tilt[k] : 0.0f) + g->k_rate[0] * w_err[k] + c->att_int[k];
+        alpha[2] = (att ? g->k_att[2] * yaw_along : 0.0f) + g->k_rate[2] * w_err[2] + c->att_int[2];
+    } else {
+        float w_err_u = vec3_dot_f(w_err, u_b);
         for (int k = 0; k < 3; k++) {
-            float e_i = g->k_att_i[0] * e_tilt[k] + g->k_att_i[2] * yaw_along * u_b[k];
+            float e_r = 0.0f;
+            if (att) e_r = g->k_att[0] * e_tilt[k] + g->k_att[2] * yaw_along * u_b[k];
+            float w_perp = w_err[k] - w_err_u * u_b[k];
+            alpha[k] = e_r + g->k_rate[0] * w_perp + g->k_rate[2] * w_err_u * u_b[k] + c->att_int[k];
+        }
+    }
+    if (c->airborne && !torque_unmet && att) {
+        for (int k = 0; k < 3; k++) {
+            float e_i = e3 ? (k < 2 ? g->k_att_i[0] * e_tilt[k] : g->k_att_i[2] * yaw_along)
+                           : g->k_att_i[0] * e_tilt[k] + g->k_att_i[2] * yaw_along * u_b[k];
             c->att_int[k] = clampf(c->att_int[k] + dt * e_i, -g->att_int_max_rad_s2, g->att_int_max_rad_s2);
         }
     }
