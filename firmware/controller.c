@@ -10,6 +10,17 @@
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
+/* I v; with a diagonal inertia (most frames) only the diagonal products */
+static inline void inertia_mul(const controller_t *c, const float v[3], float out[3])
+{
+    const float (*in)[3] = c->g.inertia;
+    if (c->inertia_diag) {
+        out[0] = in[0][0] * v[0]; out[1] = in[1][1] * v[1]; out[2] = in[2][2] * v[2];
+    } else {
+        mat3_mul_vec_f(in, v, out);
+    }
+}
+
 /* shortest rotation taking unit a to unit b */
 static void quat_arc(const float a[3], const float b[3], float q[4])
 {
@@ -69,6 +80,8 @@ void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act)
     c->cos_yaw = 1.0f;  /* of half the heading */
     c->sin_yaw = 0.0f;
     c->last_mode = CTL_IDLE;
+    c->inertia_diag = g->inertia[0][1] == 0.0f && g->inertia[0][2] == 0.0f && g->inertia[1][0] == 0.0f &&
+                      g->inertia[1][2] == 0.0f && g->inertia[2][0] == 0.0f && g->inertia[2][1] == 0.0f;
     c->ref_k_lin = fm_sqrtf(2.0f * g->a_ref_max_m_s2 / REF_D_LIN_M);
     c->inv_dt = g->dt_s > 0.0f ? 1.0f / g->dt_s : 0.0f;
     c->dob_force_a = clampf(g->dob_force_rad_s * g->dt_s, 0.0f, 1.0f);
@@ -175,7 +188,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
         if ((s->pos_ok && s->p_w_m[2] > c->z_takeoff_m + 0.15f) || t_pred > 1.3f * m * G_F) c->airborne = 1;
     }
     float iw[3], wxiw[3]; /* angular momentum I w and w x I w (observer and torque law) */
-    mat3_mul_vec_f(g->inertia, s->w_b_rad_s, iw);
+    inertia_mul(c, s->w_b_rad_s, iw);
     vec3_cross_f(s->w_b_rad_s, iw, wxiw);
     dob_update(c, s, fb, iw, wxiw);
     float d_w[3];
@@ -390,7 +403,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
         }
     }
     float tau[3];
-    mat3_mul_vec_f(g->inertia, alpha, tau);
+    inertia_mul(c, alpha, tau);
     for (int k = 0; k < 3; k++) tau[k] += wxiw[k] - c->dob_tau_b[k];
 
     memcpy(out->force_b_n, f_b, sizeof f_b);
