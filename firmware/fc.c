@@ -263,19 +263,26 @@ static void push_event(fc_t *fc, fc_output_t *out, uint8_t kind, uint8_t from, u
 static void detect_failures(fc_t *fc, fc_output_t *out, int armed)
 {
     const fc_params_t *p = &fc->prm;
-    float a = clampf(p->fail_lpf_rad_s * p->dt_s, 0.0f, 1.0f);
+    /* the numbers in locals: the stores below are floats too, so the
+     * compiler would otherwise load them again for every rotor */
+    const float a = clampf(p->fail_lpf_rad_s * p->dt_s, 0.0f, 1.0f), dt = p->dt_s;
+    const float thr_abs = p->fail_abs_rad_s, thr_rel = p->fail_rel, detect_s = p->fail_detect_s;
+    const float *resid = fc->mix.obs.residual_rad_s, *phi = fc->mix.obs.phi_rad_s;
+    const int n = fc->n;
     int n_failed = 0;
     for (uint32_t m = fc->failed_mask; m; m &= m - 1u) n_failed++; /* bits set */
     int watch = armed && fc->ctl.airborne;
     uint32_t measured = fc->mix.obs.measured_mask;
-    for (int i = 0; i < fc->n; i++) {
+    for (int i = 0; i < n; i++) {
         uint32_t bit = 1u << i;
         if (!(measured & bit)) continue;
-        fc->resid_lpf[i] += a * (fc->mix.obs.residual_rad_s[i] - fc->resid_lpf[i]);
+        float r = fc->resid_lpf[i] + a * (resid[i] - fc->resid_lpf[i]);
+        fc->resid_lpf[i] = r;
         if (!watch || (fc->failed_mask & bit)) { fc->fail_s[i] = 0.0f; continue; }
-        float thr = p->fail_abs_rad_s + p->fail_rel * fc->mix.obs.phi_rad_s[i];
-        fc->fail_s[i] = fc->resid_lpf[i] < -thr ? fc->fail_s[i] + p->dt_s : 0.0f;
-        if (fc->fail_s[i] >= p->fail_detect_s && n_failed + 3 < fc->n) {
+        float thr = thr_abs + thr_rel * phi[i];
+        float t_fail = r < -thr ? fc->fail_s[i] + dt : 0.0f;
+        fc->fail_s[i] = t_fail;
+        if (t_fail >= detect_s && n_failed + 3 < n) {
             fc->failed_mask |= bit;
             n_failed++;
             push_event(fc, out, TLM_EV_ROTOR_FAILED, fc->fs.state, fc->fs.state, FS_R_NONE, (uint32_t)i);

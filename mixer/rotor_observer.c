@@ -70,14 +70,17 @@ void rotor_observer_predict(rotor_observer_t *ob, const model_params_f *mp, cons
 
 void rotor_observer_correct(rotor_observer_t *ob, const float *phi_meas_rad_s, uint32_t valid_mask)
 {
-    ob->measured_mask = 0;
-    for (int i = 0; i < ob->n_rotors; i++) {
+    const float gain = ob->gain; /* a local: the float stores below would make it reload */
+    const int n = ob->n_rotors;
+    uint32_t measured = 0;
+    for (int i = 0; i < n; i++) {
         if (!(valid_mask & (1u << i))) continue;
         float m = phi_meas_rad_s[i];
         if (!(m >= 0.0f) || !finite_f(m)) continue;
         float r = m - ob->phi_rad_s[i];
         ob->residual_rad_s[i] = r;
-        ob->phi_rad_s[i] += ob->gain * r;
-        ob->measured_mask |= 1u << i;
+        ob->phi_rad_s[i] += gain * r;
+        measured |= 1u << i;
     }
+    ob->measured_mask = measured;
 }
