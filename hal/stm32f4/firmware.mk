@@ -6,7 +6,8 @@
 #       -> build/<board>/anyrotor.elf .bin .hex .map and a size report (size.txt)
 #   make firmware-all          all three boards
 #   make flash BOARD=b         st-flash, else dfu-util, else openocd (whichever exists)
-#   make pil                   the PIL echo test against QEMU netduinoplus2
+#   make pil                   the PIL tests against QEMU netduinoplus2/netduino2: link (semihosting,
+#                              USART) and flight (anyrotor pil against anyrotor fly, bit for bit)
 #   make qemu BOARD=b          boot the image in QEMU, link on a TCP port (interactive)
 
 BOARD      ?= omnibusf4
@@ -20,17 +21,18 @@ FW_HAVE_QEMU := $(shell command -v qemu-system-arm 2>/dev/null)
 
 FW_CPU_M4F := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
 FW_CPU_M3  := -mcpu=cortex-m3 -mthumb -mfloat-abi=soft
+FW_OPT     ?= -Os   # size first (64 KB budget); make FW_OPT=-O2 trades ~13 KB for ~10 % fewer fc_step instructions
 
 # Same warnings and float rules as the host build; size-optimised; every
 # function and object in its own section so --gc-sections drops what is unused.
-FW_CFLAGS  := -std=c11 $(WARN) -ffp-contract=off -fno-math-errno -Os -g3 \
+FW_CFLAGS  := -std=c11 $(WARN) -ffp-contract=off -fno-math-errno $(FW_OPT) -g3 \
               -ffunction-sections -fdata-sections -fno-common -fno-strict-aliasing \
               -fstack-usage -I.
 # No crt0, newlib-nano for memcpy/memset only, no heap (nothing calls malloc;
 # the link fails if something pulls in _sbrk).
 FW_LDFLAGS := -nostartfiles --specs=nano.specs -Wl,--gc-sections -Llinker \
               -Wl,--no-warn-rwx-segments -Wl,--print-memory-usage
-FW_LIBS    := -Wl,--start-group -lc -lgcc -Wl,--end-group
+FW_LIBS    := -Wl,--start-group -lc -lm -lgcc -Wl,--end-group
 
 FW_SRC := $(wildcard hal/stm32f4/*.c) $(wildcard firmware/*.c) $(wildcard model/*.c mixer/*.c)
 
@@ -115,9 +117,11 @@ $(PIL_HOST): tests/pil/pil_host.c firmware/link_frame.c firmware/link_frame.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_HOST) tests/pil/pil_host.c firmware/link_frame.c -o $@ $(LDLIBS)
 
-pil: fw-check-cc pil-host
-	@$(MAKE) --no-print-directory fw-netduinoplus2
+pil: fw-check-cc pil-host $(ANYROTOR)
+	@$(MAKE) --no-print-directory fw-netduinoplus2 fw-netduino2
+	@sh tests/pil/pil_semihost.sh $(BUILD)
 	@sh tests/pil/pil_echo.sh $(BUILD)
+	@sh tests/pil/pil_flight.sh $(BUILD)
 
 # Interactive: QEMU with the link USART on TCP port 5760 (connect with e.g. nc).
 qemu: firmware
@@ -132,14 +136,29 @@ TEST_EXTRA += pil-host fw-images
 # make bench: target cost in instructions (QEMU -icount shift=3, 8 ns per instruction: SysTick
 # ticks at 168 MHz resolve 0.74 instruction) and the image sizes. Not a test.
 .PHONY: bench-target
-bench-target:
+bench-target: $(ANYROTOR)
 	@if [ -n "$(FW_HAVE_CC)" ] && [ -n "$(FW_HAVE_QEMU)" ]; then \
 	  $(MAKE) --no-print-directory fw-images pil-host >/dev/null && mkdir -p $(BUILD)/pil && \
 	  echo "== target (QEMU, icount): cost of the link echo step and of hal_spin(n) = 2n instructions" && \
 	  for b in netduinoplus2 netduino2; do \
 	    timeout -s KILL 60 $(PIL_HOST) --machine $$b --elf $(BUILD)/$$b/anyrotor.elf --frames 200 \
-	      --icount 3 --timeout 45 --log $(BUILD)/pil/bench-$$b.log | grep -E '^# (board|echo step|hal_spin)'; \
+	      --icount 3 --link semihost --timeout 45 --log $(BUILD)/pil/bench-$$b.log | grep -E '^# (board|echo step|hal_spin)'; \
 	  done; \
+	  echo "== PIL link throughput (lockstep exchanges of ~100-byte frames each way, wall clock, no icount)" && \
+	  timeout -s KILL 60 $(PIL_HOST) --machine netduinoplus2 --elf $(BUILD)/netduinoplus2/anyrotor.elf --frames 10 \
+	    --link semihost --rate 10000 --timeout 45 --log $(BUILD)/pil/bench-rate-sh.log | sed -n 's/^# rate: /semihosting: /p'; \
+	  timeout -s KILL 60 $(PIL_HOST) --machine netduinoplus2 --elf $(BUILD)/netduinoplus2/anyrotor.elf --frames 10 \
+	    --link usart --rate 300 --timeout 45 --log $(BUILD)/pil/bench-rate-usart.log | sed -n 's/^# rate: /USART1:      /p'; \
+	  echo "== fc_step in the target image (anyrotor pil, hover 8 s at 1 kHz, QEMU -icount 3; FW_OPT=$(strip $(FW_OPT)))"; \
+	  printf '%-14s %-8s %9s %9s %9s  %-22s %s\n' board airframe "insn min" "insn mean" "insn max" "RAM static+stack" "vs SITL"; \
+	  for b in netduinoplus2 netduino2; do for a in quad_x octo_x; do \
+	    timeout -s KILL 120 $(ANYROTOR) pil --board $$b --airframe firmware/airframes/$$a.af --scenario hover \
+	      --duration 8 --icount 3 --timeout 100 2>/dev/null | awk -v b=$$b -v a=$$a ' \
+	      /fc_step instructions/ { mn = $$4; me = $$6; mx = $$8 } \
+	      /target RAM/ { ram = $$3 "+" $$7 " = " $$12 " B" } \
+	      /ESC commands vs SITL/ { id = $$5 } \
+	      END { printf "%-14s %-8s %9s %9s %9s  %-22s %s\n", b, a, mn, me, mx, ram, id }'; \
+	  done; done; \
 	  echo "== image sizes (text = flash, bss = static RAM)"; \
 	  $(FW_SIZE) -B -d $(FW_BOARDS:%=$(BUILD)/%/anyrotor.elf); \
 	else \

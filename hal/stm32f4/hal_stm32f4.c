@@ -13,10 +13,12 @@
 #include "hal/stm32f4/board_cfg.h"
 #include "hal/stm32f4/clock.h"
 #include "hal/stm32f4/cpu.h"
+#include "hal/stm32f4/dshot_timer.h"
 #include "hal/stm32f4/esc_timer.h"
 #include "hal/stm32f4/gpio.h"
 #include "hal/stm32f4/hal_internal.h"
 #include "hal/stm32f4/iwdg.h"
+#include "hal/stm32f4/link_semihost.h"
 #include "hal/stm32f4/mpu6000.h"
 #include "hal/stm32f4/param_store.h"
 #include "hal/stm32f4/regs.h"
@@ -31,17 +33,20 @@
 
 #define IRQ_PRIO_LINK 0x40u     /* NVIC priority byte (upper 4 bits used) */
 #define IRQ_PRIO_SYSTICK 0x80u
+#define IRQ_PRIO_DSHOT 0x20u      /* the switch to reply capture must come within ~25 us of the frame's end */
 
 typedef struct {
     hal_board_t info;
     stm32_clock_result_t clock;
     stm32_timebase_t time;
     stm32_uart_t link;
+    stm32_link_sh_t sh;          /* semihosting link (emulated boards), used when sh.ok */
     stm32_spi_t imu_bus;
     stm32_spi_dev_t imu_dev;
     mpu6000_t imu;
     stm32_adc_vbat_t vbat;
     stm32_esc_t esc;
+    stm32_dshot_t dshot;
     pstore_t params;
     uint32_t last_fault_pc;
 } hal_state_t;
@@ -114,9 +119,31 @@ static void nvic_enable(uint8_t irq, uint8_t prio)
 
 /* ---- hal.h ---- */
 
+/* ---- RAM use: the stack below hal_init's caller is painted, the peak read back ---- */
+
+extern uint32_t _end_of_ram_use[], _estack[];
+#define STACK_PAINT 0x5AC3A55Au
+#define RAM_ORIGIN 0x20000000u
+
+static void stack_paint(void)
+{
+    uint32_t sp;
+    __asm__ volatile("mov %0, sp" : "=r"(sp));
+    for (volatile uint32_t *w = _end_of_ram_use; (uint32_t)(uintptr_t)w + 128u < sp; w++) *w = STACK_PAINT;
+}
+
+void hal_ram_usage(uint32_t *static_bytes, uint32_t *stack_peak_bytes)
+{
+    const volatile uint32_t *w = _end_of_ram_use;
+    while (w < _estack && *w == STACK_PAINT) w++;
+    if (static_bytes) *static_bytes = (uint32_t)(uintptr_t)_end_of_ram_use - RAM_ORIGIN;
+    if (stack_peak_bytes) *stack_peak_bytes = (uint32_t)((uintptr_t)_estack - (uintptr_t)w);
+}
+
 int hal_init(void)
 {
     const board_cfg_t *cfg = &board_cfg;
+    stack_paint();
     memset(&g_hal, 0, sizeof g_hal);
 
     g_hal.clock = stm32_clock_init(RCC_P, FLASH_P, PWR_P, &cfg->clock);
@@ -144,6 +171,8 @@ int hal_init(void)
     stm32_uart_init(&g_hal.link, (usart_regs_t *)cfg->link_usart, pclk_of(cfg->link_usart), cfg->link_baud,
               &NVIC_P->ISPR[cfg->link_irq >> 5], 1u << (cfg->link_irq & 31u));
     nvic_enable(cfg->link_irq, IRQ_PRIO_LINK);
+    if (cfg->link_sh_in && stm32_link_sh_open(&g_hal.sh, cfg->link_sh_in, cfg->link_sh_out))
+        g_hal.info.flags |= HAL_BOARD_LINK_SEMIHOST;
 
     for (unsigned i = 0; i < cfg->n_esc; i++) {
         periph_clock_on(cfg->esc[i].tim_base);
@@ -208,10 +237,60 @@ void hal_delay_us(uint32_t us)
         if (hal_time_us() - t0 >= us) return;
 }
 
-int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n)
+static dma_regs_t *dma_of(uint8_t n)
+{
+    return n == 1 ? (dma_regs_t *)DMA1_BASE : n == 2 ? (dma_regs_t *)DMA2_BASE : NULL;
+}
+
+static uint8_t dma_irq_of(uint8_t n, uint8_t stream)
+{
+    if (n == 1) return stream < 7 ? (uint8_t)(DMA1_Stream0_IRQn + stream) : (uint8_t)DMA1_Stream7_IRQn;
+    return stream < 5 ? (uint8_t)(DMA2_Stream0_IRQn + stream) : (uint8_t)(DMA2_Stream5_IRQn + stream - 5);
+}
+
+static int esc_config_dshot(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n, bool bidir)
 {
     const board_cfg_t *cfg = &board_cfg;
-    if (n > cfg->n_esc) return HAL_ERR_ARG;
+    stm32_dshot_hw_t hw[HAL_ESC_MAX];
+    memset(hw, 0, sizeof hw);
+    for (unsigned i = 0; i < n; i++) {
+        const stm32_esc_pin_t *p = &cfg->esc[i];
+        hw[i].tim = (tim_regs_t *)p->tim_base;
+        hw[i].channel = p->channel;
+        hw[i].advanced = p->tim_base == TIM1_BASE || p->tim_base == TIM8_BASE;
+        hw[i].tim_clk_hz = timclk_of(p->tim_base);
+        for (unsigned k = 0; k < ESC_BURST_MAX && cfg->esc_burst[k].tim_base; k++) {
+            if (cfg->esc_burst[k].tim_base != p->tim_base) continue;
+            hw[i].up_dma = dma_of(cfg->esc_burst[k].up_dma.dma);
+            hw[i].up_stream = cfg->esc_burst[k].up_dma.stream;
+            hw[i].up_chsel = cfg->esc_burst[k].up_dma.channel;
+        }
+        hw[i].cap_dma = dma_of(p->cap_dma.dma);
+        hw[i].cap_stream = p->cap_dma.stream;
+        hw[i].cap_chsel = p->cap_dma.channel;
+    }
+    RCC_P->AHB1ENR |= RCC_AHB1ENR_DMA1EN | RCC_AHB1ENR_DMA2EN;
+    (void)RCC_P->AHB1ENR;
+    stm32_esc_disarm(&g_hal.esc);
+    int rc = stm32_dshot_config(&g_hal.dshot, hw, n, proto, rate_hz, bidir);
+    if (rc != HAL_OK) return rc;
+    memset(&g_hal.esc, 0, sizeof g_hal.esc);  /* the fault path then puts CCR = 0 on every output */
+    for (unsigned i = 0; i < n && bidir; i++) {
+        stm32_gpio_pull_up(port_of(cfg->esc[i].pin), cfg->esc[i].pin.pin, true);  /* idle high while listening */
+        for (unsigned k = 0; k < ESC_BURST_MAX && cfg->esc_burst[k].tim_base; k++)
+            if (cfg->esc_burst[k].tim_base == cfg->esc[i].tim_base)
+                nvic_enable(dma_irq_of(cfg->esc_burst[k].up_dma.dma, cfg->esc_burst[k].up_dma.stream), IRQ_PRIO_DSHOT);
+    }
+    return HAL_OK;
+}
+
+int hal_esc_config_flags(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n, uint32_t flags)
+{
+    const board_cfg_t *cfg = &board_cfg;
+    if (n > cfg->n_esc || (flags & ~HAL_ESC_F_BIDIR)) return HAL_ERR_ARG;
+    if (proto >= HAL_ESC_DSHOT150 && proto <= HAL_ESC_DSHOT600)
+        return esc_config_dshot(proto, rate_hz, n, (flags & HAL_ESC_F_BIDIR) != 0);
+    if (flags & HAL_ESC_F_BIDIR) return HAL_ERR_ARG;
     stm32_esc_hw_t hw[HAL_ESC_MAX];
     for (unsigned i = 0; i < n; i++) {
         hw[i].tim = (tim_regs_t *)cfg->esc[i].tim_base;
@@ -219,7 +298,13 @@ int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n)
         hw[i].advanced = cfg->esc[i].tim_base == TIM1_BASE || cfg->esc[i].tim_base == TIM8_BASE;
         hw[i].tim_clk_hz = timclk_of(cfg->esc[i].tim_base);
     }
+    stm32_dshot_stop(&g_hal.dshot);
     return stm32_esc_config(&g_hal.esc, hw, n, proto, rate_hz);
+}
+
+int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n)
+{
+    return hal_esc_config_flags(proto, rate_hz, n, 0);
 }
 
 int hal_esc_write_pulse_ns(const uint32_t *pulse_ns, unsigned n)
@@ -229,12 +314,19 @@ int hal_esc_write_pulse_ns(const uint32_t *pulse_ns, unsigned n)
 
 int hal_esc_write_dshot(const uint16_t *frame, unsigned n)
 {
-    (void)frame;
-    (void)n;
-    return HAL_ERR_UNSUPPORTED;  /* TODO: DShot via timer + DMA burst */
+    return stm32_dshot_write(&g_hal.dshot, frame, n);
 }
 
-void hal_esc_disarm(void) { stm32_esc_disarm(&g_hal.esc); }
+int hal_esc_read_dshot_edges(unsigned i, hal_dshot_edges_t *e)
+{
+    return stm32_dshot_read_edges(&g_hal.dshot, i, e);
+}
+
+void hal_esc_disarm(void)
+{
+    if (g_hal.dshot.magic == DSHOT_MAGIC) stm32_dshot_disarm(&g_hal.dshot);
+    else stm32_esc_disarm(&g_hal.esc);
+}
 
 int hal_imu_read(hal_imu_sample_t *s)
 {
@@ -251,12 +343,21 @@ float hal_battery_v(void)
     return (float)stm32_adc_vbat_poll_mv(&g_hal.vbat) * 0.001f;
 }
 
-size_t hal_link_write(const uint8_t *buf, size_t n) { return stm32_uart_write(&g_hal.link, buf, n); }
+size_t hal_link_write(const uint8_t *buf, size_t n)
+{
+    if (g_hal.sh.ok) return stm32_link_sh_write(&g_hal.sh, buf, n);
+    return stm32_uart_write(&g_hal.link, buf, n);
+}
 
-size_t hal_link_read(uint8_t *buf, size_t max) { return stm32_uart_read(&g_hal.link, buf, max); }
+size_t hal_link_read(uint8_t *buf, size_t max)
+{
+    if (g_hal.sh.ok) return stm32_link_sh_read(&g_hal.sh, buf, max);
+    return stm32_uart_read(&g_hal.link, buf, max);
+}
 
 size_t hal_link_write_polled(const uint8_t *buf, size_t n)
 {
+    if (g_hal.sh.ok) return stm32_link_sh_write(&g_hal.sh, buf, n);  /* a semihosting call is synchronous */
     uint32_t primask = cpu_irq_save();
     stm32_uart_write_polled((usart_regs_t *)board_cfg.link_usart, buf, n, 100000u);
     cpu_irq_restore(primask);
@@ -309,3 +410,9 @@ void USART3_IRQHandler(void) { link_irq(USART3_BASE); }
 void UART4_IRQHandler(void) { link_irq(UART4_BASE); }
 void UART5_IRQHandler(void) { link_irq(UART5_BASE); }
 void USART6_IRQHandler(void) { link_irq(USART6_BASE); }
+
+/* DShot burst streams: transfer complete -> reply capture (bidirectional only). */
+#define DMA_IRQ(n, s) \
+    void DMA##n##_Stream##s##_IRQHandler(void) { stm32_dshot_dma_irq(&g_hal.dshot, (dma_regs_t *)DMA##n##_BASE, s); }
+DMA_IRQ(1, 0) DMA_IRQ(1, 1) DMA_IRQ(1, 2) DMA_IRQ(1, 3) DMA_IRQ(1, 4) DMA_IRQ(1, 5) DMA_IRQ(1, 6) DMA_IRQ(1, 7)
+DMA_IRQ(2, 0) DMA_IRQ(2, 1) DMA_IRQ(2, 2) DMA_IRQ(2, 3) DMA_IRQ(2, 4) DMA_IRQ(2, 5) DMA_IRQ(2, 6) DMA_IRQ(2, 7)
