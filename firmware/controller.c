@@ -10,17 +10,6 @@
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
-/* I v; with a diagonal inertia (most frames) only the diagonal products */
-static inline void inertia_mul(const controller_t *c, const float v[3], float out[3])
-{
-    const float (*in)[3] = c->g.inertia;
-    if (c->inertia_diag) {
-        out[0] = in[0][0] * v[0]; out[1] = in[1][1] * v[1]; out[2] = in[2][2] * v[2];
-    } else {
-        mat3_mul_vec_f(in, v, out);
-    }
-}
-
 /* shortest rotation taking unit a to unit b */
 static void quat_arc(const float a[3], const float b[3], float q[4])
 {
@@ -52,7 +41,7 @@ static void yaw_quat(controller_t *c, float yaw, float q[4])
     q[0] = c->cos_yaw; q[1] = 0.0f; q[2] = 0.0f; q[3] = c->sin_yaw;
 }
 
-static inline void vec3_limit_norm(float v[3], float max)
+static void vec3_limit_norm(float v[3], float max)
 {
     float n2 = vec3_dot_f(v, v);
     if (!(n2 > max * max)) return; /* the usual case costs no square root */
@@ -80,8 +69,6 @@ void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act)
     c->cos_yaw = 1.0f;  /* of half the heading */
     c->sin_yaw = 0.0f;
     c->last_mode = CTL_IDLE;
-    c->inertia_diag = g->inertia[0][1] == 0.0f && g->inertia[0][2] == 0.0f && g->inertia[1][0] == 0.0f &&
-                      g->inertia[1][2] == 0.0f && g->inertia[2][0] == 0.0f && g->inertia[2][1] == 0.0f;
     c->ref_k_lin = fm_sqrtf(2.0f * g->a_ref_max_m_s2 / REF_D_LIN_M);
     c->inv_dt = g->dt_s > 0.0f ? 1.0f / g->dt_s : 0.0f;
     c->dob_force_a = clampf(g->dob_force_rad_s * g->dt_s, 0.0f, 1.0f);
@@ -188,7 +175,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
         if ((s->pos_ok && s->p_w_m[2] > c->z_takeoff_m + 0.15f) || t_pred > 1.3f * m * G_F) c->airborne = 1;
     }
     float iw[3], wxiw[3]; /* angular momentum I w and w x I w (observer and torque law) */
-    inertia_mul(c, s->w_b_rad_s, iw);
+    mat3_mul_vec_f(g->inertia, s->w_b_rad_s, iw);
     vec3_cross_f(s->w_b_rad_s, iw, wxiw);
     dob_update(c, s, fb, iw, wxiw);
     float d_w[3];
@@ -338,26 +325,17 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     quat_mul_f(qc, q_d, qe);
     if (qe[0] < 0.0f) { qe[0] = -qe[0]; qe[1] = -qe[1]; qe[2] = -qe[2]; qe[3] = -qe[3]; }
     float q_red[4], q_yaw[4];
-    const int e3 = c->u_is_e3; /* u = body z: the same formulas with its zeros left out */
+    const int e3 = c->u_is_e3; /* u = body z: dot products with u are one component */
     float pu = e3 ? qe[3] : vec3_dot_f(&qe[1], u_b), s2 = qe[0] * qe[0] + pu * pu;
     if (s2 > 1e-12f) {
         float inv_s = 1.0f / fm_sqrtf(s2);
         q_red[0] = s2 * inv_s;
         q_yaw[0] = qe[0] * inv_s;
-        if (e3) { /* v x e3 = (v_y, -v_x, 0), v - p e3 = (v_x, v_y, 0) */
-            q_red[1] = (qe[0] * qe[1] - pu * qe[2]) * inv_s;
-            q_red[2] = (qe[0] * qe[2] + pu * qe[1]) * inv_s;
-            q_red[3] = 0.0f;
-            q_yaw[1] = 0.0f;
-            q_yaw[2] = 0.0f;
-            q_yaw[3] = pu * inv_s;
-        } else {
-            float vxu[3];
-            vec3_cross_f(&qe[1], u_b, vxu);
-            for (int k = 0; k < 3; k++) {
-                q_red[1 + k] = (qe[0] * (qe[1 + k] - pu * u_b[k]) - pu * vxu[k]) * inv_s;
-                q_yaw[1 + k] = pu * inv_s * u_b[k];
-            }
+        float vxu[3];
+        vec3_cross_f(&qe[1], u_b, vxu);
+        for (int k = 0; k < 3; k++) {
+            q_red[1 + k] = (qe[0] * (qe[1 + k] - pu * u_b[k]) - pu * vxu[k]) * inv_s;
+            q_yaw[1 + k] = pu * inv_s * u_b[k];
         }
     } else {
         float ut[3], q_redc[4];
@@ -382,28 +360,21 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     float w_err[3];
     for (int k = 0; k < 3; k++) w_err[k] = w_d[k] - s->w_b_rad_s[k];
     int att = cmd->mode != CTL_RATE;
-    if (e3) { /* x, y: tilt gains; z = u: heading gains */
-        for (int k = 0; k < 2; k++)
-            alpha[k] = (att ? g->k_att[0] * e_tilt[k] : 0.0f) + g->k_rate[0] * w_err[k] + c->att_int[k];
-        alpha[2] = (att ? g->k_att[2] * yaw_along : 0.0f) + g->k_rate[2] * w_err[2] + c->att_int[2];
-    } else {
-        float w_err_u = vec3_dot_f(w_err, u_b);
-        for (int k = 0; k < 3; k++) {
-            float e_r = 0.0f;
-            if (att) e_r = g->k_att[0] * e_tilt[k] + g->k_att[2] * yaw_along * u_b[k];
-            float w_perp = w_err[k] - w_err_u * u_b[k];
-            alpha[k] = e_r + g->k_rate[0] * w_perp + g->k_rate[2] * w_err_u * u_b[k] + c->att_int[k];
-        }
+    float w_err_u = e3 ? w_err[2] : vec3_dot_f(w_err, u_b);
+    for (int k = 0; k < 3; k++) {
+        float e_r = 0.0f;
+        if (att) e_r = g->k_att[0] * e_tilt[k] + g->k_att[2] * yaw_along * u_b[k];
+        float w_perp = w_err[k] - w_err_u * u_b[k];
+        alpha[k] = e_r + g->k_rate[0] * w_perp + g->k_rate[2] * w_err_u * u_b[k] + c->att_int[k];
     }
     if (c->airborne && !torque_unmet && att) {
         for (int k = 0; k < 3; k++) {
-            float e_i = e3 ? (k < 2 ? g->k_att_i[0] * e_tilt[k] : g->k_att_i[2] * yaw_along)
-                           : g->k_att_i[0] * e_tilt[k] + g->k_att_i[2] * yaw_along * u_b[k];
+            float e_i = g->k_att_i[0] * e_tilt[k] + g->k_att_i[2] * yaw_along * u_b[k];
             c->att_int[k] = clampf(c->att_int[k] + dt * e_i, -g->att_int_max_rad_s2, g->att_int_max_rad_s2);
         }
     }
     float tau[3];
-    inertia_mul(c, alpha, tau);
+    mat3_mul_vec_f(g->inertia, alpha, tau);
     for (int k = 0; k < 3; k++) tau[k] += wxiw[k] - c->dob_tau_b[k];
 
     memcpy(out->force_b_n, f_b, sizeof f_b);

@@ -127,7 +127,6 @@ typedef struct {
     float ref_k_lin;             /* waypoint reference: sqrt(2 a_ref_max / REF_D_LIN_M), 1/s */
     float inv_dt;                /* 1 / dt_s */
     float dob_force_a;           /* force disturbance low-pass share per period */
-    int inertia_diag;            /* no products of inertia: I v by the diagonal alone */
 } controller_t;
 
 void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act);

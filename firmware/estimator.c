@@ -16,10 +16,6 @@ void est_init(estimator_t *e, const est_gains_t *g)
     e->q_bw[0] = 1.0f;
     e->since_pos_s = 1e9f;
     e->since_yaw_s = 1e9f;
-    float w = g->omega_pos_rad_s;
-    e->l_pos[0] = 3.0f * w;
-    e->l_pos[1] = 3.0f * w * w;
-    e->l_pos[2] = w * w * w;
 }
 
 
@@ -129,8 +125,8 @@ void est_predict(estimator_t *e, const float gyro[3], const float accel[3], int 
     }
     if (e->innov_left_s > 0.0f) {
         /* continuous observer gains l1 = 3 w, l2 = 3 w^2, l3 = w^3 on the held innovation */
-        float h = dt < e->innov_left_s ? dt : e->innov_left_s;
-        float l1 = e->l_pos[0] * h, l2 = e->l_pos[1] * h, l3 = e->l_pos[2] * h;
+        float w = g->omega_pos_rad_s, h = dt < e->innov_left_s ? dt : e->innov_left_s;
+        float l1 = 3.0f * w * h, l2 = 3.0f * w * w * h, l3 = w * w * w * h;
         for (int k = 0; k < 3; k++) {
             float y = e->innov_m[k];
             e->p_w_m[k] += l1 * y;

@@ -60,7 +60,6 @@ typedef struct {
     int have_pos;            /* a position sample has ever arrived */
     int have_yaw;            /* a heading sample has ever arrived */
     int att_init;            /* attitude initialised from the accelerometer */
-    float l_pos[3];          /* observer gains 3 w, 3 w^2, w^3 (est_init) */
 } estimator_t;
 
 void est_init(estimator_t *e, const est_gains_t *g);

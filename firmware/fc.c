@@ -75,6 +75,26 @@ static void sym3_eigen(float a[3][3], float v[3][3])
     }
 }
 
+/* The largest demand along wrench axis `axis` (sign +-1), on top of `base`,
+ * that the allocator meets within tol, by 24 bisection steps on [0, hi]. */
+static float reach_at_hover(mixer_t *mx, const float base[ALLOC_AXES], int axis, float sign, float hi, float tol,
+                            const float *fmin, const float *fmax)
+{
+    float lo = 0.0f;
+    alloc_result_t res;
+    for (int it = 0; it < 24; it++) {
+        float mid = 0.5f * (lo + hi), ww[ALLOC_AXES];
+        for (int k = 0; k < ALLOC_AXES; k++) ww[k] = base[k];
+        ww[axis] = sign * mid;
+        alloc_reset(&mx->al);
+        alloc_solve(&mx->al, ww, fmin, fmax, &res);
+        float miss = 0.0f;
+        for (int k = 0; k < ALLOC_AXES; k++) miss += fm_fabsf(res.unmet[k]);
+        if (miss > tol) hi = mid; else lo = mid;
+    }
+    return lo;
+}
+
 /* The controller's view of the mixer's controllable-directions report: the
  * body force directions reachable with zero torque are the eigenvectors of
  * eigenvalue 1 of the force block P_ff of the projector P = sum b_j b_j^T
@@ -116,6 +136,15 @@ static int actuation_from_mixer(fc_t *fc, ctl_actuation_t *act, float *hover_spe
     if (act->force_rank >= 3 && nu < 0.3f * (float)n) { uu[0] = 0.0f; uu[1] = 0.0f; uu[2] = 1.0f; nu = 1.0f; }
     if (!(nu > 1e-3f)) return -1;
     for (int k = 0; k < 3; k++) act->thrust_axis_b[k] = uu[k] / nu;
+    /* allocation priorities for flight (before the authority is measured with
+     * them). The mixer's defaults rank roll/pitch > yaw > forces. That suits a
+     * fully actuated frame (its attitude is what it holds; side force can
+     * wait). A frame that must tilt to push sideways wants roll/pitch > forces
+     * > yaw instead: thrust keeps the altitude, and one that cannot hold its
+     * heading (a hexa that lost a rotor) spins slowly and keeps flying. The
+     * airframe's own weights, when it has them, are kept (mixer.h). */
+    if (mixer_set_priority(mx, act->force_rank >= 3 ? MIXER_PRIO_DEFAULT : MIXER_PRIO_FORCE_OVER_YAW) != MIXER_OK)
+        return -1;
 
     float fmin[AR_MAX_ROTORS], fmax[AR_MAX_ROTORS];
     for (int i = 0; i < n; i++) thrust_bounds_steady(mp, mx->inv.duty_min, mx->inv.duty_max, mp->vcc_v, &fmin[i], &fmax[i]);
@@ -133,38 +162,23 @@ static int actuation_from_mixer(fc_t *fc, ctl_actuation_t *act, float *hover_spe
     *hover_speed = sp / (float)n;
     /* torque margin at hover: the largest torque about each body axis (the
      * smaller of the two signs) the allocator meets while holding the weight */
+    float hold[ALLOC_AXES] = {0};
+    for (int k = 0; k < 3; k++) hold[k] = weight * act->thrust_axis_b[k];
     for (int ax = 0; ax < 3; ax++) {
         float m_ax = 1e30f;
         for (int sgn = 0; sgn < 2; sgn++) {
-            float lo = 0.0f, hi = weight;
-            for (int it = 0; it < 24; it++) {
-                float mid = 0.5f * (lo + hi), ww[ALLOC_AXES] = {0};
-                for (int k = 0; k < 3; k++) ww[k] = weight * act->thrust_axis_b[k];
-                ww[3 + ax] = sgn ? -mid : mid;
-                alloc_reset(&mx->al);
-                alloc_solve(&mx->al, ww, fmin, fmax, &res);
-                float miss = 0.0f;
-                for (int k = 0; k < ALLOC_AXES; k++) miss += fm_fabsf(res.unmet[k]);
-                if (miss > 1e-4f * weight) hi = mid; else lo = mid;
-            }
+            float lo = reach_at_hover(mx, hold, 3 + ax, sgn ? -1.0f : 1.0f, weight, 1e-4f * weight, fmin, fmax);
             if (lo < m_ax) m_ax = lo;
         }
         act->torque_margin_nm[ax] = m_ax;
     }
     if (act->force_rank >= 3) {
-        /* side force at hover: bisection on each horizontal body axis (both signs) */
+        /* side force at hover on each horizontal body axis (both signs) */
+        const float up[ALLOC_AXES] = {0, 0, weight, 0, 0, 0};
         float lat = 1e30f;
         for (int ax = 0; ax < 4; ax++) {
-            float lo = 0.0f, hi = 2.0f * weight;
-            for (int it = 0; it < 24; it++) {
-                float mid = 0.5f * (lo + hi), ww[ALLOC_AXES] = {0, 0, weight, 0, 0, 0};
-                ww[ax & 1] = (ax & 2) ? -mid : mid;
-                alloc_reset(&mx->al);
-                alloc_solve(&mx->al, ww, fmin, fmax, &res);
-                float miss = 0.0f;
-                for (int k = 0; k < ALLOC_AXES; k++) miss += fm_fabsf(res.unmet[k]);
-                if (miss > 1e-3f * weight) hi = mid; else lo = mid;
-            }
+            float lo = reach_at_hover(mx, up, ax & 1, (ax & 2) ? -1.0f : 1.0f, 2.0f * weight, 1e-3f * weight,
+                                      fmin, fmax);
             if (lo < lat) lat = lo;
         }
         act->lateral_max_n = lat;
@@ -173,21 +187,14 @@ static int actuation_from_mixer(fc_t *fc, ctl_actuation_t *act, float *hover_spe
     return 0;
 }
 
-/* Allocation priorities for flight. The mixer's defaults rank roll/pitch >
- * yaw > forces. That suits a fully actuated frame (its attitude is what it
- * holds; side force can wait). A frame that must tilt to push sideways wants
- * roll/pitch > forces > yaw instead: thrust keeps the altitude, and one that
- * cannot hold its heading (a hexa that lost a rotor) spins slowly and keeps
- * flying. mixer_set_priority(MIXER_PRIO_AUTO) makes exactly that choice
- * (unless the airframe sets its own weights). */
+/* the mixer for flight: lag compensation and observer gain of fc_params */
 static int mixer_setup(fc_t *fc, const airframe_t *af)
 {
     mixer_config_t mc;
     memset(&mc, 0, sizeof mc);
     mc.lag_time_s = FC_MIXER_LAG_S;
     mc.observer_gain = FC_OBS_GAIN;
-    if (mixer_init(&fc->mix, af, &mc) != MIXER_OK) return -1;
-    return mixer_set_priority(&fc->mix, MIXER_PRIO_AUTO) == MIXER_OK ? 0 : -1;
+    return mixer_init(&fc->mix, af, &mc) == MIXER_OK ? 0 : -1;
 }
 
 int fc_init(fc_t *fc, const airframe_t *af, float dt_s)

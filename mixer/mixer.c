@@ -15,31 +15,6 @@ static int configure_alloc(mixer_t *mx)
     return alloc_configure(&mx->al, &mx->al_cfg) == 0 ? MIXER_OK : MIXER_ERR_ALLOC;
 }
 
-/* Fewer than three body force directions reachable with zero torque (the
- * frame must tilt to push sideways). Those directions are the eigenvectors of
- * eigenvalue 1 of the force block P_ff of the projector P = sum b_j b_j^T onto
- * range(B) (for x = (f, 0): |P x|^2 = f^T P_ff f, = |f|^2 exactly when x lies
- * in range(B)); all three are reachable when every eigenvalue of P_ff exceeds
- * 0.9, i.e. when P_ff - 0.9 I is positive definite (Sylvester: its leading
- * principal minors are all positive). */
-static int must_tilt_to_push(const mixer_t *mx)
-{
-    alloc_rank_t rk;
-    if (mixer_rank(mx, &rk) < 0) return 0;
-    float m[3][3];
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            float acc = 0.0f;
-            for (int r = 0; r < rk.rank; r++) acc += rk.basis[r][i] * rk.basis[r][j];
-            m[i][j] = acc - (i == j ? 0.9f : 0.0f);
-        }
-    float d1 = m[0][0], d2 = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-    float d3 = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-               m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-               m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-    return !(d1 > 0.0f && d2 > 0.0f && d3 > 0.0f);
-}
-
 int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
 {
     static const mixer_config_t defaults = {0.0f, 0.0f, 0, 0};
@@ -85,7 +60,7 @@ int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
 int mixer_set_priority(mixer_t *mx, mixer_priority_t prio)
 {
     if (mx->weights_given) return MIXER_OK;
-    int swap = prio == MIXER_PRIO_FORCE_OVER_YAW || (prio == MIXER_PRIO_AUTO && must_tilt_to_push(mx));
+    int swap = prio == MIXER_PRIO_FORCE_OVER_YAW;
     if (swap == mx->force_over_yaw) return MIXER_OK;
     float keep[ALLOC_AXES];
     memcpy(keep, mx->al_cfg.weight, sizeof keep);

@@ -21,10 +21,10 @@
  * MIXER_PRIO_FORCE_OVER_YAW gives roll/pitch > forces > yaw (the normalised
  * weights of the force and yaw groups swapped: forces x 1e3, yaw x 1e-3),
  * which suits a frame that must tilt to push sideways (thrust keeps the
- * altitude; one that cannot hold its heading spins slowly and keeps flying);
- * MIXER_PRIO_AUTO picks that order exactly for such frames (fewer than three
- * body force directions reachable with zero torque). A failed rotor gets thrust 0, duty 0 and the DShot stop
- * value. Disarmed, every output is zero thrust, duty 0, DShot stop (value 0),
+ * altitude; one that cannot hold its heading spins slowly and keeps flying;
+ * the flight stack picks it for frames with fewer than three body force
+ * directions reachable with zero torque). A failed rotor gets thrust 0, duty 0
+ * and the DShot stop value. Disarmed, every output is zero thrust, duty 0, DShot stop (value 0),
  * the minimum analog pulse. */
 #ifndef MIXER_MIXER_H
 #define MIXER_MIXER_H
@@ -50,8 +50,7 @@ typedef enum {
 /* Order of the allocator's default weights (mixer_set_priority). */
 typedef enum {
     MIXER_PRIO_DEFAULT = 0,        /* alloc.h defaults: roll/pitch > yaw > forces */
-    MIXER_PRIO_FORCE_OVER_YAW = 1, /* roll/pitch > forces > yaw */
-    MIXER_PRIO_AUTO = 2            /* FORCE_OVER_YAW if the frame must tilt to push, else DEFAULT */
+    MIXER_PRIO_FORCE_OVER_YAW = 1  /* roll/pitch > forces > yaw */
 } mixer_priority_t;
 
 /* Options for mixer_init; zero-initialise for the defaults. */

@@ -1,12 +1,13 @@
 /* tests/test_mixer_api.c - the mixer's calls for its other users (mixer.h):
  * mixer_set_priority (the allocation order a frame that must tilt to push
- * wants), mixer_esc_value (duty -> ESC value for bench mode) and
+ * wants, and the flight stack's choice of it by geometry), mixer_esc_value (duty -> ESC value for bench mode) and
  * mixer_advance (the observer under duties sent from elsewhere), against
  * independent truth: what each priority order means for a demand the rotors
  * cannot meet, the DShot and PWM spec formulas worked by hand, and the loaded
  * motor's analytic steady speed. */
 #include <math.h>
 #include <stdint.h>
+#include "firmware/fc.h"
 #include "mixer/mixer.h"
 #include "tests/harness.h"
 #include "tests/mixer_test_airframes.h"
@@ -46,25 +47,28 @@ TEST(force_over_yaw_keeps_thrust_when_yaw_cannot_be_met)
     for (int k = 0; k < ALLOC_AXES; k++) CHECK_REL(b.al.w[k], a.al.w[k], 1e-6);
 }
 
-TEST(auto_priority_by_geometry)
+static fc_t fc; /* big: off the stack */
+
+TEST(flight_stack_orders_priorities_by_geometry)
 {
-    /* flat frames must tilt to push sideways: forces first; the omnicopter
-     * pushes in every direction with zero torque: the defaults stay */
+    /* flat frames must tilt to push sideways: forces before yaw; the
+     * omnicopter pushes in every direction with zero torque: the defaults */
     const char *tilt[] = {"quad_x", "quad_plus", "hexa_x", "octo_x", "y6"};
     for (int k = 0; k < 5; k++) {
         airframe_t af;
         mta_load(tilt[k], &af);
-        mixer_t mx;
-        CHECK(mixer_init(&mx, &af, NULL) == MIXER_OK, "%s init", tilt[k]);
-        CHECK(mixer_set_priority(&mx, MIXER_PRIO_AUTO) == MIXER_OK, "%s", tilt[k]);
-        CHECK(mx.force_over_yaw == !af.has_alloc_weight, "%s: force_over_yaw %d", tilt[k], mx.force_over_yaw);
+        fc_init(&fc, &af, 0.001f);
+        CHECK(fc.act.force_rank == 1, "%s: force rank %d", tilt[k], fc.act.force_rank);
+        CHECK(fc.mix.force_over_yaw == !af.has_alloc_weight, "%s: force_over_yaw %d", tilt[k],
+              fc.mix.force_over_yaw);
     }
     airframe_t af;
     mta_load("omnicopter", &af);
-    mixer_t mx;
-    CHECK(mixer_init(&mx, &af, NULL) == MIXER_OK, "omni init");
-    CHECK(mixer_set_priority(&mx, MIXER_PRIO_AUTO) == MIXER_OK && mx.force_over_yaw == 0, "omnicopter reordered");
+    fc_init(&fc, &af, 0.001f);
+    CHECK(fc.act.force_rank == 3 && fc.mix.force_over_yaw == 0, "omnicopter: rank %d, reordered %d",
+          fc.act.force_rank, fc.mix.force_over_yaw);
     /* explicit weights are never reordered */
+    mixer_t mx;
     mta_load("quad_x", &af);
     float wt[6] = {1, 1, 1, 100, 100, 10};
     mixer_config_t cfg;
@@ -143,7 +147,7 @@ TEST(advance_settles_at_the_loaded_steady_speed)
 int main(void)
 {
     RUN(force_over_yaw_keeps_thrust_when_yaw_cannot_be_met);
-    RUN(auto_priority_by_geometry);
+    RUN(flight_stack_orders_priorities_by_geometry);
     RUN(esc_value_follows_the_protocol_specs);
     RUN(advance_settles_at_the_loaded_steady_speed);
     TEST_MAIN_END();
