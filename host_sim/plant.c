@@ -136,6 +136,7 @@ typedef struct {
     int battery;           /* the rail sags (battery extra on, R_int > 0) */
     double k_bat;          /* R_int / R */
     double rail_den;       /* 1 + k_bat sum alpha_i^2 (the duties are held over the step) */
+    int f_ext;             /* an external world force acts (gust) */
     int gyro, drag, rotor_drag_common, rotor_drag_each;
     double c_rotor, c_body;
 } plant_ctx_t;
@@ -155,7 +156,7 @@ static void plant_extras(plant_ctx_t *c, const model_state_d *x)
     if (c->battery) c->u.vcc_v = (p->v_oc_v + c->k_bat * s[PLANT_C_RAIL]) / c->rail_den;
 
     double fx = 0, fy = 0, fz = 0;
-    if (p->f_ext_w_n[0] != 0 || p->f_ext_w_n[1] != 0 || p->f_ext_w_n[2] != 0) {
+    if (c->f_ext) {
         double fe[3];
         quat_rotate_inv_d(x->q_bw, p->f_ext_w_n, fe);
         fx = fe[0]; fy = fe[1]; fz = fe[2];
@@ -256,6 +257,7 @@ void plant_step(plant_t *p, double dt_s)
         }
         c.rail_den = 1.0 + c.k_bat * s_aa;
     }
+    c.f_ext = p->f_ext_w_n[0] != 0 || p->f_ext_w_n[1] != 0 || p->f_ext_w_n[2] != 0;
     c.gyro = p->ex.gyro;
     c.drag = p->ex.drag;
     c.c_body = p->af.drag_body_n_s_m;
