@@ -18,7 +18,6 @@ void est_init(estimator_t *e, const est_gains_t *g)
     e->since_yaw_s = 1e9f;
 }
 
-int est_pos_ok(const estimator_t *e) { return e->have_pos && e->since_pos_s <= e->g.ext_timeout_s; }
 
 float est_yaw_of(const float q[4])
 {

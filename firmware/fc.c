@@ -1,7 +1,6 @@
 /* firmware/fc.c - one control period of the flight stack (fc.h has the order). */
 #include <string.h>
 #include "firmware/fc.h"
-#include "mixer/dshot.h"
 #include "mixer/thrust_bounds.h"
 #include "model/config.h"
 
@@ -76,6 +75,26 @@ static void sym3_eigen(float a[3][3], float v[3][3])
     }
 }
 
+/* The largest demand along wrench axis `axis` (sign +-1), on top of `base`,
+ * that the allocator meets within tol, by 24 bisection steps on [0, hi]. */
+static float reach_at_hover(mixer_t *mx, const float base[ALLOC_AXES], int axis, float sign, float hi, float tol,
+                            const float *fmin, const float *fmax)
+{
+    float lo = 0.0f;
+    alloc_result_t res;
+    for (int it = 0; it < 24; it++) {
+        float mid = 0.5f * (lo + hi), ww[ALLOC_AXES];
+        for (int k = 0; k < ALLOC_AXES; k++) ww[k] = base[k];
+        ww[axis] = sign * mid;
+        alloc_reset(&mx->al);
+        alloc_solve(&mx->al, ww, fmin, fmax, &res);
+        float miss = 0.0f;
+        for (int k = 0; k < ALLOC_AXES; k++) miss += fm_fabsf(res.unmet[k]);
+        if (miss > tol) hi = mid; else lo = mid;
+    }
+    return lo;
+}
+
 /* The controller's view of the mixer's controllable-directions report: the
  * body force directions reachable with zero torque are the eigenvectors of
  * eigenvalue 1 of the force block P_ff of the projector P = sum b_j b_j^T
@@ -117,6 +136,15 @@ static int actuation_from_mixer(fc_t *fc, ctl_actuation_t *act, float *hover_spe
     if (act->force_rank >= 3 && nu < 0.3f * (float)n) { uu[0] = 0.0f; uu[1] = 0.0f; uu[2] = 1.0f; nu = 1.0f; }
     if (!(nu > 1e-3f)) return -1;
     for (int k = 0; k < 3; k++) act->thrust_axis_b[k] = uu[k] / nu;
+    /* allocation priorities for flight (before the authority is measured with
+     * them). The mixer's defaults rank roll/pitch > yaw > forces. That suits a
+     * fully actuated frame (its attitude is what it holds; side force can
+     * wait). A frame that must tilt to push sideways wants roll/pitch > forces
+     * > yaw instead: thrust keeps the altitude, and one that cannot hold its
+     * heading (a hexa that lost a rotor) spins slowly and keeps flying. The
+     * airframe's own weights, when it has them, are kept (mixer.h). */
+    if (mixer_set_priority(mx, act->force_rank >= 3 ? MIXER_PRIO_DEFAULT : MIXER_PRIO_FORCE_OVER_YAW) != MIXER_OK)
+        return -1;
 
     float fmin[AR_MAX_ROTORS], fmax[AR_MAX_ROTORS];
     for (int i = 0; i < n; i++) thrust_bounds_steady(mp, mx->inv.duty_min, mx->inv.duty_max, mp->vcc_v, &fmin[i], &fmax[i]);
@@ -134,38 +162,23 @@ static int actuation_from_mixer(fc_t *fc, ctl_actuation_t *act, float *hover_spe
     *hover_speed = sp / (float)n;
     /* torque margin at hover: the largest torque about each body axis (the
      * smaller of the two signs) the allocator meets while holding the weight */
+    float hold[ALLOC_AXES] = {0};
+    for (int k = 0; k < 3; k++) hold[k] = weight * act->thrust_axis_b[k];
     for (int ax = 0; ax < 3; ax++) {
         float m_ax = 1e30f;
         for (int sgn = 0; sgn < 2; sgn++) {
-            float lo = 0.0f, hi = weight;
-            for (int it = 0; it < 24; it++) {
-                float mid = 0.5f * (lo + hi), ww[ALLOC_AXES] = {0};
-                for (int k = 0; k < 3; k++) ww[k] = weight * act->thrust_axis_b[k];
-                ww[3 + ax] = sgn ? -mid : mid;
-                alloc_reset(&mx->al);
-                alloc_solve(&mx->al, ww, fmin, fmax, &res);
-                float miss = 0.0f;
-                for (int k = 0; k < ALLOC_AXES; k++) miss += fm_fabsf(res.unmet[k]);
-                if (miss > 1e-4f * weight) hi = mid; else lo = mid;
-            }
+            float lo = reach_at_hover(mx, hold, 3 + ax, sgn ? -1.0f : 1.0f, weight, 1e-4f * weight, fmin, fmax);
             if (lo < m_ax) m_ax = lo;
         }
         act->torque_margin_nm[ax] = m_ax;
     }
     if (act->force_rank >= 3) {
-        /* side force at hover: bisection on each horizontal body axis (both signs) */
+        /* side force at hover on each horizontal body axis (both signs) */
+        const float up[ALLOC_AXES] = {0, 0, weight, 0, 0, 0};
         float lat = 1e30f;
         for (int ax = 0; ax < 4; ax++) {
-            float lo = 0.0f, hi = 2.0f * weight;
-            for (int it = 0; it < 24; it++) {
-                float mid = 0.5f * (lo + hi), ww[ALLOC_AXES] = {0, 0, weight, 0, 0, 0};
-                ww[ax & 1] = (ax & 2) ? -mid : mid;
-                alloc_reset(&mx->al);
-                alloc_solve(&mx->al, ww, fmin, fmax, &res);
-                float miss = 0.0f;
-                for (int k = 0; k < ALLOC_AXES; k++) miss += fm_fabsf(res.unmet[k]);
-                if (miss > 1e-3f * weight) hi = mid; else lo = mid;
-            }
+            float lo = reach_at_hover(mx, up, ax & 1, (ax & 2) ? -1.0f : 1.0f, 2.0f * weight, 1e-3f * weight,
+                                      fmin, fmax);
             if (lo < lat) lat = lo;
         }
         act->lateral_max_n = lat;
@@ -174,29 +187,13 @@ static int actuation_from_mixer(fc_t *fc, ctl_actuation_t *act, float *hover_spe
     return 0;
 }
 
-/* Allocation priorities for flight. The mixer's defaults rank roll/pitch >
- * yaw > forces. That suits a fully actuated frame (its attitude is what it
- * holds; side force can wait). A frame that must tilt to push sideways wants
- * roll/pitch > forces > yaw instead: thrust keeps the altitude, and one that
- * cannot hold its heading (a hexa that lost a rotor) spins slowly and keeps
- * flying. So for those the mixer's normalised weights of the force and yaw
- * groups are swapped (unless the airframe sets its own weights). */
+/* the mixer for flight: lag compensation and observer gain of fc_params */
 static int mixer_setup(fc_t *fc, const airframe_t *af)
 {
     mixer_config_t mc;
     memset(&mc, 0, sizeof mc);
     mc.lag_time_s = FC_MIXER_LAG_S;
     mc.observer_gain = FC_OBS_GAIN;
-    if (mixer_init(&fc->mix, af, &mc) != MIXER_OK) return -1;
-    if (af->has_alloc_weight) return 0;
-    ctl_actuation_t act;
-    float hover;
-    if (actuation_from_mixer(fc, &act, &hover) != 0 || act.force_rank >= 3) return 0;
-    float w[ALLOC_AXES];
-    for (int k = 0; k < ALLOC_AXES; k++) w[k] = fc->mix.al.w[k];
-    for (int k = 0; k < 3; k++) w[k] *= 1e3f;   /* forces: 1 -> 1e3 */
-    w[5] *= 1e-3f;                              /* yaw: 1e3 -> 1 */
-    mc.weight = w;
     return mixer_init(&fc->mix, af, &mc) == MIXER_OK ? 0 : -1;
 }
 
@@ -273,17 +270,26 @@ static void push_event(fc_t *fc, fc_output_t *out, uint8_t kind, uint8_t from, u
 static void detect_failures(fc_t *fc, fc_output_t *out, int armed)
 {
     const fc_params_t *p = &fc->prm;
-    float a = clampf(p->fail_lpf_rad_s * p->dt_s, 0.0f, 1.0f);
+    /* the numbers in locals: the stores below are floats too, so the
+     * compiler would otherwise load them again for every rotor */
+    const float a = clampf(p->fail_lpf_rad_s * p->dt_s, 0.0f, 1.0f), dt = p->dt_s;
+    const float thr_abs = p->fail_abs_rad_s, thr_rel = p->fail_rel, detect_s = p->fail_detect_s;
+    const float *resid = fc->mix.obs.residual_rad_s, *phi = fc->mix.obs.phi_rad_s;
+    const int n = fc->n;
     int n_failed = 0;
-    for (int i = 0; i < fc->n; i++) n_failed += (fc->failed_mask >> i) & 1u;
-    for (int i = 0; i < fc->n; i++) {
+    for (uint32_t m = fc->failed_mask; m; m &= m - 1u) n_failed++; /* bits set */
+    int watch = armed && fc->ctl.airborne;
+    uint32_t measured = fc->mix.obs.measured_mask;
+    for (int i = 0; i < n; i++) {
         uint32_t bit = 1u << i;
-        if (!(fc->mix.obs.measured_mask & bit)) continue;
-        fc->resid_lpf[i] += a * (fc->mix.obs.residual_rad_s[i] - fc->resid_lpf[i]);
-        if (!armed || !fc->ctl.airborne || (fc->failed_mask & bit)) { fc->fail_s[i] = 0.0f; continue; }
-        float thr = p->fail_abs_rad_s + p->fail_rel * fc->mix.obs.phi_rad_s[i];
-        fc->fail_s[i] = fc->resid_lpf[i] < -thr ? fc->fail_s[i] + p->dt_s : 0.0f;
-        if (fc->fail_s[i] >= p->fail_detect_s && n_failed + 3 < fc->n) {
+        if (!(measured & bit)) continue;
+        float r = fc->resid_lpf[i] + a * (resid[i] - fc->resid_lpf[i]);
+        fc->resid_lpf[i] = r;
+        if (!watch || (fc->failed_mask & bit)) { fc->fail_s[i] = 0.0f; continue; }
+        float thr = thr_abs + thr_rel * phi[i];
+        float t_fail = r < -thr ? fc->fail_s[i] + dt : 0.0f;
+        fc->fail_s[i] = t_fail;
+        if (t_fail >= detect_s && n_failed + 3 < n) {
             fc->failed_mask |= bit;
             n_failed++;
             push_event(fc, out, TLM_EV_ROTOR_FAILED, fc->fs.state, fc->fs.state, FS_R_NONE, (uint32_t)i);
@@ -317,15 +323,9 @@ static void bench_drive(fc_t *fc, const fc_input_t *in, float vcc, fc_output_t *
         /* once the run ends (done or aborted) every ESC gets its stop value */
         int driven = out->bench_active && ((fc->bench.cfg.motor_mask >> i) & 1u);
         out->duty[i] = driven ? duty[i] : 0.0f;
-        if (fc->mix.esc_is_dshot) {
-            out->dshot_value[i] = dshot_value_of_duty(out->duty[i], driven);
-            out->pulse_us[i] = 0.0f;
-        } else {
-            out->dshot_value[i] = 0;
-            out->pulse_us[i] = esc_pulse_us(&fc->mix.pulse, out->duty[i]);
-        }
+        mixer_esc_value(&fc->mix, out->duty[i], driven, &out->dshot_value[i], &out->pulse_us[i]);
     }
-    rotor_observer_predict(&fc->mix.obs, &fc->mp, out->duty, vcc, fc->prm.dt_s);
+    mixer_advance(&fc->mix, out->duty, vcc, fc->prm.dt_s);
 }
 
 void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
@@ -333,7 +333,9 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     const fc_params_t *p = &fc->prm;
     float dt = p->dt_s;
     int n = fc->n;
-    memset(&out->tlm, 0, sizeof out->tlm);
+    /* every other field of the record is written below */
+    out->tlm.n_events = 0;
+    memset(out->tlm.events, 0, sizeof out->tlm.events);
     out->n_rotors = n;
     fc->steps++;
     fc_clock_tick(fc);
@@ -493,20 +495,19 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     if (benching && !armed) {
         bench_drive(fc, in, vcc, out);
         memset(&mo, 0, sizeof mo);
+        for (int i = n; i < AR_MAX_ROTORS; i++) { out->duty[i] = 0.0f; out->dshot_value[i] = 0; out->pulse_us[i] = 0.0f; }
     } else {
         mixer_step(&fc->mix, &mi, &mo); /* also advances the observer over the period */
-        for (int i = 0; i < n; i++) {
-            out->duty[i] = mo.duty[i];
-            out->dshot_value[i] = mo.dshot_value[i];
-            out->pulse_us[i] = mo.pulse_us[i];
-        }
+        /* whole arrays: the mixer's are 0 beyond rotor n */
+        memcpy(out->duty, mo.duty, sizeof out->duty);
+        memcpy(out->dshot_value, mo.dshot_value, sizeof out->dshot_value);
+        memcpy(out->pulse_us, mo.pulse_us, sizeof out->pulse_us);
     }
     if (fc->bench.state != fc->bench_state_prev) {
         push_event(fc, out, TLM_EV_BENCH, fc->fs.state, fc->fs.state, FS_R_NONE,
                    (uint32_t)fc->bench.state | ((uint32_t)fc->bench.abort_reason << 8));
         fc->bench_state_prev = (uint8_t)fc->bench.state;
     }
-    for (int i = n; i < AR_MAX_ROTORS; i++) { out->duty[i] = 0.0f; out->dshot_value[i] = 0; out->pulse_us[i] = 0.0f; }
     fc->unmet_prev = armed ? mo.sat_axes : 0;
 
     /* 7. the predicted actual wrench at the observer's mid-period speeds feeds

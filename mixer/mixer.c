@@ -6,7 +6,8 @@
 #include "mixer/mixer.h"
 #include "mixer/thrust_bounds.h"
 
-static int finite_pos(float x) { return x > 0.0f && fm_isfinitef(x); }
+/* positive and finite, without a call (x - x is NaN for inf) */
+static int finite_pos(float x) { return x > 0.0f && x - x == 0.0f; }
 
 static int configure_alloc(mixer_t *mx)
 {
@@ -31,6 +32,7 @@ int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
                                : af->has_alloc_weight ? (float)af->alloc_weight[k] : 0.0f;
     int rc = configure_alloc(mx);
     if (rc != MIXER_OK) return rc;
+    mx->weights_given = cfg->weight || af->has_alloc_weight;
 
     mx->inv.duty_min = (float)af->duty_min;
     mx->inv.duty_max = (float)af->duty_max;
@@ -56,6 +58,34 @@ int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
     return MIXER_OK;
 }
 
+int mixer_set_priority(mixer_t *mx, mixer_priority_t prio)
+{
+    if (mx->weights_given) return MIXER_OK;
+    int swap = prio == MIXER_PRIO_FORCE_OVER_YAW;
+    if (swap == mx->force_over_yaw) return MIXER_OK;
+    float keep[ALLOC_AXES];
+    memcpy(keep, mx->al_cfg.weight, sizeof keep);
+    /* the allocator's normalised defaults (0 asks for them; in use already
+     * unless they were reordered) */
+    memset(mx->al_cfg.weight, 0, sizeof mx->al_cfg.weight);
+    int rc = mx->force_over_yaw ? configure_alloc(mx) : MIXER_OK;
+    if (rc == MIXER_OK && swap) {
+        /* ... with the force and yaw groups swapped, kept as explicit
+         * weights (so they survive a tilt change) */
+        for (int k = 0; k < ALLOC_AXES; k++) mx->al_cfg.weight[k] = mx->al.w[k];
+        for (int k = 0; k < 3; k++) mx->al_cfg.weight[k] *= 1e3f; /* forces: 1 -> 1e3 */
+        mx->al_cfg.weight[5] *= 1e-3f;                            /* yaw: 1e3 -> 1 */
+        rc = configure_alloc(mx);
+    }
+    if (rc != MIXER_OK) {
+        memcpy(mx->al_cfg.weight, keep, sizeof keep);
+        configure_alloc(mx);
+        return rc;
+    }
+    mx->force_over_yaw = swap;
+    return MIXER_OK;
+}
+
 int mixer_set_tilt(mixer_t *mx, const float *tilt_rad)
 {
     float prev[AR_MAX_ROTORS];
@@ -76,13 +106,7 @@ int mixer_set_tilt(mixer_t *mx, const float *tilt_rad)
 
 static void esc_values(const mixer_t *mx, float duty, int run, mixer_output_t *out, int i)
 {
-    if (mx->esc_is_dshot) {
-        out->dshot_value[i] = dshot_value_of_duty(duty, run);
-        out->pulse_us[i] = 0.0f;
-    } else {
-        out->dshot_value[i] = 0;
-        out->pulse_us[i] = esc_pulse_us(&mx->pulse, run ? duty : 0.0f);
-    }
+    mixer_esc_value(mx, duty, run, &out->dshot_value[i], &out->pulse_us[i]);
 }
 
 int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
@@ -109,17 +133,14 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     alloc_result_t res;
     out->alloc_status = alloc_solve(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n, &res);
 
-    for (int i = 0; i < n; i++) {
-        int run = !(failed & (1u << i));
-        float f = run ? res.f_n[i] : 0.0f, phi_t = 0.0f, duty = 0.0f;
-        int sat = 0;
-        if (run) duty = motor_inverse_duty_f(mp, &mx->inv, f, phi_est[i], vcc, dt, &phi_t, &sat);
-        out->thrust_n[i] = f;
-        out->speed_rad_s[i] = phi_t;
-        out->duty[i] = duty;
-        if (sat) out->duty_sat_mask |= 1u << i;
-        esc_values(mx, duty, run, out, i);
-    }
+    for (int i = 0; i < n; i++) out->thrust_n[i] = (failed & (1u << i)) ? 0.0f : res.f_n[i];
+    out->duty_sat_mask = motor_inverse_duties_f(mp, &mx->inv, n, out->thrust_n, phi_est, vcc, dt, failed,
+                                                out->duty, out->speed_rad_s);
+    /* ESC values (pulse_us / dshot_value of the other protocol stay 0) */
+    if (mx->esc_is_dshot)
+        for (int i = 0; i < n; i++) out->dshot_value[i] = dshot_value_of_duty(out->duty[i], !(failed & (1u << i)));
+    else
+        for (int i = 0; i < n; i++) out->pulse_us[i] = esc_pulse_us(&mx->pulse, out->duty[i]); /* failed: duty 0 */
     memcpy(out->wrench_achieved, res.wrench, sizeof out->wrench_achieved);
     memcpy(out->wrench_unmet, res.unmet, sizeof out->wrench_unmet);
     out->at_min_mask = res.at_min;
@@ -127,6 +148,22 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     out->sat_axes = res.sat_axes;
     rotor_observer_predict(&mx->obs, mp, out->duty, vcc, dt);
     return out->alloc_status;
+}
+
+void mixer_esc_value(const mixer_t *mx, float duty, int run, uint16_t *dshot_value, float *pulse_us)
+{
+    if (mx->esc_is_dshot) {
+        *dshot_value = dshot_value_of_duty(duty, run);
+        *pulse_us = 0.0f;
+    } else {
+        *dshot_value = 0;
+        *pulse_us = esc_pulse_us(&mx->pulse, run ? duty : 0.0f);
+    }
+}
+
+void mixer_advance(mixer_t *mx, const float *duty, float vcc_v, float dt_s)
+{
+    rotor_observer_predict(&mx->obs, &mx->mp, duty, vcc_v, dt_s);
 }
 
 void mixer_observe(mixer_t *mx, const float *phi_meas_rad_s, uint32_t valid_mask)
