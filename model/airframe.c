@@ -90,6 +90,13 @@ static int is_word_char(char c)
            c == '-' || c == '.';
 }
 
+/* strcmp(a, b) == 0, without linking newlib's 700-byte strcmp into the flight image */
+static int same(const char *a, const char *b)
+{
+    while (*a && *a == *b) a++, b++;
+    return *a == *b;
+}
+
 static void set_err(af_error_t *err, int line, const char *a, const char *b, const char *c)
 {
     err->line = line;
@@ -225,8 +232,8 @@ static int parse_rotor(airframe_t *af, char **tok, int ntok, int line, af_error_
             parse_value(tok[4 + k], -1e3, 1e3, 0, &r.axis[k], line, "rotor axis", err))
             return -1;
     }
-    if (strcmp(tok[7], "cw") == 0) r.spin = 1;
-    else if (strcmp(tok[7], "ccw") == 0) r.spin = -1;
+    if (same(tok[7], "cw")) r.spin = 1;
+    else if (same(tok[7], "ccw")) r.spin = -1;
     else {
         set_err(err, line, "rotor: expected spin 'cw' or 'ccw', got ", quoted(q, tok[7]), "");
         return -1;
@@ -259,7 +266,7 @@ static int parse_key(airframe_t *af, const key_spec_t *ks, char **tok, int ntok,
     }
     if (ks->kind == V_WORD) {
         const char *w = tok[1];
-        if (strcmp(ks->key, "name") == 0) {
+        if (same(ks->key, "name")) {
             size_t len = strlen(w);
             int ok = len > 0 && len < AF_NAME_LEN;
             for (size_t i = 0; ok && i < len; i++) ok = is_word_char(w[i]);
@@ -271,14 +278,14 @@ static int parse_key(airframe_t *af, const key_spec_t *ks, char **tok, int ntok,
             memcpy(af->name, w, len + 1);
             return 0;
         }
-        if (strcmp(ks->key, "esc_telemetry") == 0) {
+        if (same(ks->key, "esc_telemetry")) {
             for (int t = 0; t < AF_ESC_TELEM_COUNT; t++)
-                if (strcmp(w, TELEM_NAMES[t]) == 0) { af->esc_telemetry = (af_esc_telemetry_t)t; return 0; }
+                if (same(w, TELEM_NAMES[t])) { af->esc_telemetry = (af_esc_telemetry_t)t; return 0; }
             set_err(err, line, "esc_telemetry: expected none, bidir or edt, got ", quoted(q, w), "");
             return -1;
         }
         for (int p = 0; p < AF_ESC_PROTOCOL_COUNT; p++)
-            if (strcmp(w, ESC_NAMES[p]) == 0) { af->esc_protocol = (af_esc_protocol_t)p; return 0; }
+            if (same(w, ESC_NAMES[p])) { af->esc_protocol = (af_esc_protocol_t)p; return 0; }
         set_err(err, line, "esc_protocol: expected pwm, oneshot125, oneshot42, multishot, "
                 "dshot150, dshot300 or dshot600, got ", quoted(q, w), "");
         return -1;
@@ -290,7 +297,7 @@ static int parse_key(airframe_t *af, const key_spec_t *ks, char **tok, int ntok,
         if (ks->kind == V_INT) ((int *)(void *)((char *)af + ks->offset))[k] = (int)v;
         else ((double *)(void *)((char *)af + ks->offset))[k] = v;
     }
-    if (strcmp(ks->key, "alloc_weights") == 0) af->has_alloc_weight = 1;
+    if (same(ks->key, "alloc_weights")) af->has_alloc_weight = 1;
     return 0;
 }
 
@@ -362,13 +369,13 @@ int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_
         if (ntok == 0) continue;
 
         size_t k = 0;
-        while (k < N_KEYS && strcmp(tok[0], KEYS[k].key) != 0) k++;
+        while (k < N_KEYS && !same(tok[0], KEYS[k].key)) k++;
         if (k == N_KEYS) {
             set_err(err, line, "unknown key ", quoted(q, tok[0]),
                     " (see README: airframe file format)");
             return -1;
         }
-        if (strcmp(tok[0], "rotor") == 0) {
+        if (same(tok[0], "rotor")) {
             if (parse_rotor(&af, tok, ntok, line, err)) return -1;
         } else {
             if (first_line[k]) {
@@ -382,8 +389,8 @@ int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_
 
     for (size_t k = 0; k < N_KEYS; k++) {
         if (KEYS[k].required && !first_line[k]) {
-            const char *what = strcmp(KEYS[k].key, "rotor") == 0 ? "no rotor line" : "missing required key ";
-            set_err(err, 0, what, strcmp(KEYS[k].key, "rotor") == 0 ? "" : quoted(q, KEYS[k].key), "");
+            const char *what = same(KEYS[k].key, "rotor") ? "no rotor line" : "missing required key ";
+            set_err(err, 0, what, same(KEYS[k].key, "rotor") ? "" : quoted(q, KEYS[k].key), "");
             return -1;
         }
     }
