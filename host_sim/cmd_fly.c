@@ -14,6 +14,7 @@
 #include "host_sim/commands.h"
 #include "host_sim/fly_plot.h"
 #include "host_sim/scenarios.h"
+#include "host_sim/sitl_cli.h"
 
 static void help(void)
 {
@@ -99,7 +100,7 @@ int cmd_fly(int argc, char **argv)
     }
     sitl_cfg_t cfg;
     sitl_cfg_default(&cfg);
-    double duration = 0.0, rate = 100.0, v;
+    double duration = 0.0, rate = 100.0;
     const char *s;
     if ((s = cli_get(opt, n_opt, "--duration")) && (cli_number(s, &duration) || !(duration > 0 && duration <= 1e6))) {
         fprintf(stderr, "anyrotor fly: --duration must be a number of seconds in (0, 1e6]\n");
@@ -109,26 +110,7 @@ int cmd_fly(int argc, char **argv)
         fprintf(stderr, "anyrotor fly: --seed must be a non-negative integer\n");
         return 2;
     }
-    if ((s = cli_get(opt, n_opt, "--rate")) && (cli_number(s, &rate) || !(rate > 0 && rate <= 1000))) {
-        fprintf(stderr, "anyrotor fly: --rate must be in (0, 1000] Hz\n");
-        return 2;
-    }
-    if ((s = cli_get(opt, n_opt, "--noise"))) {
-        if (strcmp(s, "on") == 0) sensors_cfg_default(&cfg.sensors, 1);
-        else if (strcmp(s, "off") == 0) sensors_cfg_default(&cfg.sensors, 0);
-        else { fprintf(stderr, "anyrotor fly: --noise must be on or off\n"); return 2; }
-    }
-    if ((s = cli_get(opt, n_opt, "--extras")) && plant_extras_parse(s, &cfg.extras)) {
-        fprintf(stderr, "anyrotor fly: --extras: expected none, all or a list of battery,esc,gyro,drag\n");
-        return 2;
-    }
-    if ((s = cli_get(opt, n_opt, "--substeps"))) {
-        if (cli_number(s, &v) || !(v >= 1 && v <= 100) || v != (double)(int)v) {
-            fprintf(stderr, "anyrotor fly: --substeps must be an integer in 1..100\n");
-            return 2;
-        }
-        cfg.substeps = (int)v;
-    }
+    if (sitl_cli_options("fly", opt, n_opt, &cfg, &rate)) return 2;
     airframe_t af;
     char err[256];
     if (airframe_load(af_path, &af, err, sizeof err)) {

@@ -41,6 +41,7 @@
 #include "host_sim/commands.h"
 #include "host_sim/fly_plot.h"
 #include "host_sim/scenarios.h"
+#include "host_sim/sitl_cli.h"
 
 #define PIL_REPLY_TIMEOUT_MS 5000
 #define PIL_BOOT_TIMEOUT_MS 10000
@@ -475,26 +476,7 @@ int cmd_pil(int argc, char **argv)
         fprintf(stderr, "anyrotor pil: --seed must be a non-negative integer\n");
         return 2;
     }
-    if ((s = cli_get(opt, n_opt, "--rate")) && (cli_number(s, &rate) || !(rate > 0 && rate <= 1000))) {
-        fprintf(stderr, "anyrotor pil: --rate must be in (0, 1000] Hz\n");
-        return 2;
-    }
-    if ((s = cli_get(opt, n_opt, "--noise"))) {
-        if (!strcmp(s, "on")) sensors_cfg_default(&cfg.sensors, 1);
-        else if (!strcmp(s, "off")) sensors_cfg_default(&cfg.sensors, 0);
-        else { fprintf(stderr, "anyrotor pil: --noise must be on or off\n"); return 2; }
-    }
-    if ((s = cli_get(opt, n_opt, "--extras")) && plant_extras_parse(s, &cfg.extras)) {
-        fprintf(stderr, "anyrotor pil: --extras: expected none, all or a list of battery,esc,gyro,drag\n");
-        return 2;
-    }
-    if ((s = cli_get(opt, n_opt, "--substeps"))) {
-        if (cli_number(s, &v) || !(v >= 1 && v <= 100) || v != (double)(int)v) {
-            fprintf(stderr, "anyrotor pil: --substeps must be an integer in 1..100\n");
-            return 2;
-        }
-        cfg.substeps = (int)v;
-    }
+    if (sitl_cli_options("pil", opt, n_opt, &cfg, &rate)) return 2;
     airframe_t af;
     char err[256];
     if (airframe_load(af_path, &af, err, sizeof err)) { fprintf(stderr, "anyrotor pil: %s\n", err); return 1; }

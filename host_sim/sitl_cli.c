@@ -1,0 +1,34 @@
+/* host_sim/sitl_cli.c - see sitl_cli.h. */
+#include <stdio.h>
+#include <string.h>
+#include "host_sim/sitl_cli.h"
+
+int sitl_cli_options(const char *cmd, const cli_opt_t *opts, size_t n_opts, sitl_cfg_t *cfg,
+                     double *rate_hz)
+{
+    const char *s;
+    double v;
+    if ((s = cli_get(opts, n_opts, "--rate")) &&
+        (cli_number(s, rate_hz) || !(*rate_hz > 0 && *rate_hz <= 1000))) {
+        fprintf(stderr, "anyrotor %s: --rate must be in (0, 1000] Hz\n", cmd);
+        return 2;
+    }
+    if ((s = cli_get(opts, n_opts, "--noise"))) {
+        if (strcmp(s, "on") == 0) sensors_cfg_default(&cfg->sensors, 1);
+        else if (strcmp(s, "off") == 0) sensors_cfg_default(&cfg->sensors, 0);
+        else { fprintf(stderr, "anyrotor %s: --noise must be on or off\n", cmd); return 2; }
+    }
+    if ((s = cli_get(opts, n_opts, "--extras")) && plant_extras_parse(s, &cfg->extras)) {
+        fprintf(stderr, "anyrotor %s: --extras: expected none, all or a list of battery,esc,gyro,drag\n",
+                cmd);
+        return 2;
+    }
+    if ((s = cli_get(opts, n_opts, "--substeps"))) {
+        if (cli_number(s, &v) || !(v >= 1 && v <= 100) || v != (double)(int)v) {
+            fprintf(stderr, "anyrotor %s: --substeps must be an integer in 1..100\n", cmd);
+            return 2;
+        }
+        cfg->substeps = (int)v;
+    }
+    return 0;
+}
