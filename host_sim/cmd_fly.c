@@ -60,17 +60,6 @@ static void progress(double t_s, double duration_s, void *ctx)
     fflush(stderr);
 }
 
-static int parse_u64(const char *s, uint64_t *out)
-{
-    char *end;
-    errno = 0;
-    if (!s || !*s || *s == '-') return -1;
-    unsigned long long v = strtoull(s, &end, 10);
-    if (errno || *end) return -1;
-    *out = (uint64_t)v;
-    return 0;
-}
-
 int cmd_fly(int argc, char **argv)
 {
     cli_opt_t opt[] = {{"--airframe", 1, NULL}, {"--scenario", 1, NULL}, {"--duration", 1, NULL},
@@ -101,16 +90,7 @@ int cmd_fly(int argc, char **argv)
     sitl_cfg_t cfg;
     sitl_cfg_default(&cfg);
     double duration = 0.0, rate = 100.0;
-    const char *s;
-    if ((s = cli_get(opt, n_opt, "--duration")) && (cli_number(s, &duration) || !(duration > 0 && duration <= 1e6))) {
-        fprintf(stderr, "anyrotor fly: --duration must be a number of seconds in (0, 1e6]\n");
-        return 2;
-    }
-    if ((s = cli_get(opt, n_opt, "--seed")) && parse_u64(s, &cfg.seed)) {
-        fprintf(stderr, "anyrotor fly: --seed must be a non-negative integer\n");
-        return 2;
-    }
-    if (sitl_cli_options("fly", opt, n_opt, &cfg, &rate)) return 2;
+    if (sitl_cli_options("fly", opt, n_opt, &cfg, &duration, &rate)) return 2;
     airframe_t af;
     char err[256];
     if (airframe_load(af_path, &af, err, sizeof err)) {

@@ -363,17 +363,6 @@ static void help(void)
            "  --timeout S     wall-clock limit for QEMU (default 600)\n");
 }
 
-static int parse_u64(const char *s, uint64_t *out)
-{
-    char *end;
-    errno = 0;
-    if (!s || !*s || *s == '-') return -1;
-    unsigned long long v = strtoull(s, &end, 10);
-    if (errno || *end) return -1;
-    *out = (uint64_t)v;
-    return 0;
-}
-
 static char *read_text(const char *path, size_t *len)
 {
     FILE *f = fopen(path, "rb");
@@ -468,15 +457,7 @@ int cmd_pil(int argc, char **argv)
     }
     sitl_cfg_t cfg;
     sitl_cfg_default(&cfg);
-    if ((s = cli_get(opt, n_opt, "--duration")) && (cli_number(s, &duration) || !(duration > 0 && duration <= 1e6))) {
-        fprintf(stderr, "anyrotor pil: --duration must be a number of seconds in (0, 1e6]\n");
-        return 2;
-    }
-    if ((s = cli_get(opt, n_opt, "--seed")) && parse_u64(s, &cfg.seed)) {
-        fprintf(stderr, "anyrotor pil: --seed must be a non-negative integer\n");
-        return 2;
-    }
-    if (sitl_cli_options("pil", opt, n_opt, &cfg, &rate)) return 2;
+    if (sitl_cli_options("pil", opt, n_opt, &cfg, &duration, &rate)) return 2;
     airframe_t af;
     char err[256];
     if (airframe_load(af_path, &af, err, sizeof err)) { fprintf(stderr, "anyrotor pil: %s\n", err); return 1; }

@@ -1,13 +1,36 @@
 /* host_sim/sitl_cli.c - see sitl_cli.h. */
+#include <errno.h>
+#include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include "host_sim/sitl_cli.h"
 
+static int parse_u64(const char *s, uint64_t *out)
+{
+    char *end;
+    errno = 0;
+    if (!s || !*s || *s == '-') return -1;
+    unsigned long long v = strtoull(s, &end, 10);
+    if (errno || *end) return -1;
+    *out = (uint64_t)v;
+    return 0;
+}
+
 int sitl_cli_options(const char *cmd, const cli_opt_t *opts, size_t n_opts, sitl_cfg_t *cfg,
-                     double *rate_hz)
+                     double *duration_s, double *rate_hz)
 {
     const char *s;
     double v;
+    if ((s = cli_get(opts, n_opts, "--duration")) &&
+        (cli_number(s, duration_s) || !(*duration_s > 0 && *duration_s <= 1e6))) {
+        fprintf(stderr, "anyrotor %s: --duration must be a number of seconds in (0, 1e6]\n", cmd);
+        return 2;
+    }
+    if ((s = cli_get(opts, n_opts, "--seed")) && parse_u64(s, &cfg->seed)) {
+        fprintf(stderr, "anyrotor %s: --seed must be a non-negative integer\n", cmd);
+        return 2;
+    }
     if ((s = cli_get(opts, n_opts, "--rate")) &&
         (cli_number(s, rate_hz) || !(*rate_hz > 0 && *rate_hz <= 1000))) {
         fprintf(stderr, "anyrotor %s: --rate must be in (0, 1000] Hz\n", cmd);
