@@ -104,7 +104,7 @@ static float reach_at_hover(mixer_t *mx, const float base[ALLOC_AXES], int axis,
 static int actuation_from_mixer(fc_t *fc, ctl_actuation_t *act, float *hover_speed)
 {
     mixer_t *mx = &fc->mix;
-    const model_params_f *mp = &fc->mp;
+    const model_params_f *mp = &fc->mix.mp;
     int n = fc->n;
     memset(act, 0, sizeof *act);
     alloc_rank_t rk;
@@ -197,28 +197,35 @@ static int mixer_setup(fc_t *fc, const airframe_t *af)
     return mixer_init(&fc->mix, af, &mc) == MIXER_OK ? 0 : -1;
 }
 
-int fc_init(fc_t *fc, const airframe_t *af, float dt_s)
+int fc_init(fc_t *fc, const airframe_t *af, float dt_s) { return fc_init_mixer(fc, af, dt_s, NULL); }
+
+int fc_init_mixer(fc_t *fc, const airframe_t *af, float dt_s, const mixer_backend_t *backend)
 {
     memset(fc, 0, sizeof *fc);
     if (!(dt_s > 0.0f && dt_s < 0.1f)) dt_s = 0.001f;
     fc->n = af->n_rotors > AR_MAX_ROTORS ? AR_MAX_ROTORS : (af->n_rotors < 0 ? 0 : af->n_rotors);
-    int ok = fc->n > 0 && model_params_from_airframe_f(&fc->mp, af) == 0 && mixer_setup(fc, af) == 0;
+    int ok = fc->n > 0 && mixer_setup(fc, af) == 0; /* mixer_init makes the float model, fc->mix.mp */
     float hover = 0.0f;
     if (ok) {
         ok = actuation_from_mixer(fc, &fc->act, &hover) == 0 &&
-             fc_params_default(&fc->prm, &fc->mp, &fc->act, hover, dt_s) == 0;
+             fc_params_default(&fc->prm, &fc->mix.mp, &fc->act, hover, dt_s) == 0;
         /* a vehicle that cannot turn about some axis while it hovers is not flyable */
         for (int k = 0; k < 3 && ok; k++)
-            if (!(fc->act.torque_margin_nm[k] >= FC_MIN_HOVER_ALPHA_RAD_S2 * fc->mp.inertia_kg_m2[k][k])) ok = 0;
+            if (!(fc->act.torque_margin_nm[k] >= FC_MIN_HOVER_ALPHA_RAD_S2 * fc->mix.mp.inertia_kg_m2[k][k])) ok = 0;
     }
     if (!ok) {
-        params_fallback(&fc->prm, &fc->mp, dt_s);
+        params_fallback(&fc->prm, &fc->mix.mp, dt_s);
         memset(&fc->act, 0, sizeof fc->act);
         fc->act.thrust_axis_b[2] = 1.0f;
         fc->act.force_rank = 1;
         fc->act.force_basis_b[0][2] = 1.0f;
     }
     fc->ok = ok;
+    /* the per-period arithmetic, quantised from the configured float mixer
+     * (a constant default: the backend not named is not linked) */
+    if (!backend) backend = AR_MIXER_FIXED ? &mixer_backend_fixed : &mixer_backend_float;
+    if (backend->prepare(&fc->mix_fx, &fc->mix, dt_s) != 0) backend = &mixer_backend_float;
+    fc->mix_be = backend;
     fc->motor_poles = af->motor_poles > 0 ? af->motor_poles : 14;
     fc->prm.dt_s = dt_s;
     fc->dt_us = (uint32_t)(dt_s * 1e6f + 0.5f);
@@ -227,7 +234,7 @@ int fc_init(fc_t *fc, const airframe_t *af, float dt_s)
     fs_init(&fc->fs, &fc->prm.fs);
     fs_sensors_init(&fc->sens);
     tlm_queue_init(&fc->events);
-    fc->vcc_prev_v = fc->mp.vcc_v;
+    fc->vcc_prev_v = fc->mix.mp.vcc_v;
     return ok ? 0 : -1;
 }
 
@@ -325,7 +332,7 @@ static void bench_drive(fc_t *fc, const fc_input_t *in, float vcc, fc_output_t *
         out->duty[i] = driven ? duty[i] : 0.0f;
         mixer_esc_value(&fc->mix, out->duty[i], driven, &out->dshot_value[i], &out->pulse_us[i]);
     }
-    mixer_advance(&fc->mix, out->duty, vcc, fc->prm.dt_s);
+    fc->mix_be->advance(&fc->mix, &fc->mix_fx, out->duty, vcc, fc->prm.dt_s);
 }
 
 void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
@@ -345,13 +352,13 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     int pos_sample = in->ext_pos_new && finite_n(in->ext_pos_w_m, 3) && fm_fabsf(in->ext_pos_w_m[0]) < 1e4f &&
                      fm_fabsf(in->ext_pos_w_m[1]) < 1e4f && fm_fabsf(in->ext_pos_w_m[2]) < 1e4f;
     if (in->ext_pos_new && !pos_sample) faults |= FS_SENS_POS_BAD;
-    float vcc = (faults & FS_SENS_VBAT) ? fc->mp.vcc_v : in->vbat_v;
+    float vcc = (faults & FS_SENS_VBAT) ? fc->mix.mp.vcc_v : in->vbat_v;
     vcc = fc->vcc_prev_v + clampf(100.0f * dt, 0.0f, 1.0f) * (vcc - fc->vcc_prev_v);
     fc->vcc_prev_v = vcc;
 
     /* 2. rotor observer: correct with measured speeds, watch the residual */
     uint32_t valid = in->rotor_speed_valid & ((n >= 32) ? 0xffffffffu : ((1u << n) - 1u));
-    mixer_observe(&fc->mix, in->rotor_speed_rad_s, valid);
+    fc->mix_be->observe(&fc->mix, &fc->mix_fx, in->rotor_speed_rad_s, valid);
     detect_failures(fc, out, fs_is_armed(fc->fs.state));
 
     /* 3. estimate */
@@ -398,7 +405,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     }
     fi.att_error_rad = fc->att_err_prev;
     float vn = vec3_norm_f(fc->est.v_w_m_s);
-    fi.landed = fc->thrust_up_prev_n < p->landed_thrust_frac * fc->mp.mass_kg * G_F && vn < p->landed_speed_m_s;
+    fi.landed = fc->thrust_up_prev_n < p->landed_thrust_frac * fc->mix.mp.mass_kg * G_F && vn < p->landed_speed_m_s;
     fs_event_t ev;
     if (fs_step(&fc->fs, &fi, &ev))
         push_event(fc, out, ev.from == ev.to ? TLM_EV_ARM_REFUSED : TLM_EV_STATE, (uint8_t)ev.from,
@@ -497,7 +504,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
         memset(&mo, 0, sizeof mo);
         for (int i = n; i < AR_MAX_ROTORS; i++) { out->duty[i] = 0.0f; out->dshot_value[i] = 0; out->pulse_us[i] = 0.0f; }
     } else {
-        mixer_step(&fc->mix, &mi, &mo); /* also advances the observer over the period */
+        fc->mix_be->step(&fc->mix, &fc->mix_fx, &mi, &mo); /* also advances the observer over the period */
         /* whole arrays: the mixer's are 0 beyond rotor n */
         memcpy(out->duty, mo.duty, sizeof out->duty);
         memcpy(out->dshot_value, mo.dshot_value, sizeof out->dshot_value);
@@ -513,7 +520,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     /* 7. the predicted actual wrench at the observer's mid-period speeds feeds
      * the next period's disturbance observer */
     for (int i = 0; i < n; i++) phim[i] = 0.5f * (phi0[i] + fc->mix.obs.phi_rad_s[i]);
-    model_wrench_f(&fc->mp, phim, out->duty, vcc, fc->force_pred_b, fc->torque_pred_b);
+    model_wrench_f(&fc->mix.mp, phim, out->duty, vcc, fc->force_pred_b, fc->torque_pred_b);
 
     /* 8. telemetry */
     fc_telemetry_t *t = &out->tlm;

@@ -24,6 +24,7 @@
 #include "firmware/params.h"
 #include "firmware/telemetry.h"
 #include "mixer/mixer.h"
+#include "mixer/mixer_fixed.h"
 #include "model/airframe.h"
 #include "model/model.h"
 
@@ -77,14 +78,16 @@ typedef struct {
 typedef struct {
     int ok;                     /* fc_init succeeded: the airframe can fly */
     int n;
-    model_params_f mp;
     fc_params_t prm;
     ctl_actuation_t act;
     estimator_t est;
     controller_t ctl;
     failsafe_t fs;
     fs_sensors_t sens;
-    mixer_t mix;                /* allocation, motor inversion, ESC values, rotor observer */
+    mixer_t mix;                /* allocation, motor inversion, ESC values, rotor observer;
+                                 * mix.mp is the vehicle's float model (one copy) */
+    const mixer_backend_t *mix_be; /* the mixer's per-period arithmetic (fc_init_mixer) */
+    mixer_fx_t mix_fx;          /* its state when that is fixed point */
     bench_t bench;              /* motor bench mode (only while disarmed) */
     int motor_poles;            /* for eRPM in the bench record */
     uint8_t bench_state_prev;
@@ -110,6 +113,14 @@ typedef struct {
  * or -1 when the airframe cannot hover (the fc then stays disarmed and
  * refuses to arm, reporting why). */
 int fc_init(fc_t *fc, const airframe_t *af, float dt_s);
+
+/* fc_init with the mixer's per-period arithmetic chosen: &mixer_backend_float,
+ * &mixer_backend_fixed (integers: allocation fast path, motor inversion,
+ * rotor observer; for FPU-less MCUs), or NULL for the build's default
+ * (model/config.h AR_MIXER_FIXED: fixed in the netduino2 image, float
+ * elsewhere). An airframe outside the fixed formats falls back to float;
+ * fc->mix_be says which runs. fc_init(fc, af, dt) = fc_init_mixer(.., NULL). */
+int fc_init_mixer(fc_t *fc, const airframe_t *af, float dt_s, const mixer_backend_t *backend);
 
 void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out);
 

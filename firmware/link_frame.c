@@ -279,6 +279,8 @@ static bool all_finite(const float *v, size_t n)
     return true;
 }
 
+_Static_assert(AR_MAX_ROTORS <= LINK_MAX_ROTORS, "an image's rotors must fit the wire format");
+
 static void put_f32s(link_wr_t *w, const float *v, size_t n)
 {
     for (size_t i = 0; i < n; i++) link_put_f32(w, v[i]);
@@ -685,6 +687,7 @@ int link_pack_fc_input(uint32_t step, const fc_input_t *in, uint8_t *buf, size_t
     link_put_f32(&w, in->ext_yaw_rad);
     link_put_u32(&w, in->rotor_speed_valid);
     put_f32s(&w, in->rotor_speed_rad_s, AR_MAX_ROTORS);
+    for (int i = AR_MAX_ROTORS; i < LINK_MAX_ROTORS; i++) link_put_f32(&w, 0.0f); /* the wire has 12 */
     link_put_f32(&w, in->vbat_v);
     const fc_cmd_t *c = &in->cmd;
     link_put_u8(&w, c->mode);
@@ -720,6 +723,7 @@ int link_unpack_fc_input(uint32_t *step, fc_input_t *in, const uint8_t *p, size_
     v.ext_yaw_rad = link_get_f32(&r);
     v.rotor_speed_valid = link_get_u32(&r);
     get_f32s(&r, v.rotor_speed_rad_s, AR_MAX_ROTORS);
+    for (int i = AR_MAX_ROTORS; i < LINK_MAX_ROTORS; i++) (void)link_get_f32(&r); /* an image built for fewer */
     v.vbat_v = link_get_f32(&r);
     fc_cmd_t *c = &v.cmd;
     c->mode = link_get_u8(&r);

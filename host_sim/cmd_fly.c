@@ -20,7 +20,7 @@ static void help(void)
 {
     printf("usage: anyrotor fly --airframe F --scenario NAME [--duration S] [--seed N]\n"
            "                    [--csv F] [--svg F] [--rate HZ] [--noise on|off] [--extras LIST]\n"
-           "                    [--substeps N] [--list]\n"
+           "                    [--substeps N] [--mixer float|fixed] [--list]\n"
            "  --airframe F    airframe file\n"
            "  --scenario NAME one of the scenarios below\n"
            "  --duration S    simulated seconds (default: the scenario's)\n"
@@ -31,6 +31,8 @@ static void help(void)
            "  --noise on|off  sensor noise and biases (default on; off leaves a 1-LSB IMU dither)\n"
            "  --extras LIST   plant extras: all (default), none, or battery,esc,gyro,drag\n"
            "  --substeps N    plant RK4 steps per 1 ms control period (default 1)\n"
+           "  --mixer M       firmware mixer arithmetic: float (default) or fixed (integer\n"
+           "                  allocation fast path, motor inversion, observer: the netduino2 image's)\n"
            "  --list          list the scenarios\n"
            "scenarios:\n");
     for (int i = 0; i < scenario_count(); i++)
@@ -65,7 +67,8 @@ int cmd_fly(int argc, char **argv)
     cli_opt_t opt[] = {{"--airframe", 1, NULL}, {"--scenario", 1, NULL}, {"--duration", 1, NULL},
                        {"--seed", 1, NULL},     {"--csv", 1, NULL},      {"--svg", 1, NULL},
                        {"--rate", 1, NULL},     {"--noise", 1, NULL},    {"--extras", 1, NULL},
-                       {"--substeps", 1, NULL}, {"--list", 0, NULL},     {"--help", 0, NULL}};
+                       {"--substeps", 1, NULL}, {"--list", 0, NULL},     {"--help", 0, NULL},
+                       {"--mixer", 1, NULL}};
     const size_t n_opt = sizeof opt / sizeof opt[0];
     if (cli_parse("fly", argc, argv, opt, n_opt)) return 2;
     if (cli_get(opt, n_opt, "--help")) { help(); return 0; }
@@ -91,6 +94,8 @@ int cmd_fly(int argc, char **argv)
     sitl_cfg_default(&cfg);
     double duration = 0.0, rate = 100.0;
     if (sitl_cli_options("fly", opt, n_opt, &cfg, &duration, &rate)) return 2;
+    const mixer_backend_t *mixer;
+    if (sitl_cli_mixer("fly", opt, n_opt, "float", &mixer)) return 2;
     airframe_t af;
     char err[256];
     if (airframe_load(af_path, &af, err, sizeof err)) {
@@ -104,6 +109,7 @@ int cmd_fly(int argc, char **argv)
         free(sim);
         return 1;
     }
+    if (mixer != &mixer_backend_float && sitl_use_mixer("fly", sim, mixer)) { free(sim); return 1; }
     if (!sim->fc.ok)
         fprintf(stderr, "anyrotor fly: warning: %s cannot hover by the mixer's numbers; the firmware "
                         "will refuse to arm\n", af_path);
@@ -141,6 +147,7 @@ int cmd_fly(int argc, char **argv)
     printf("  attitude error vs wanted     rms %.3f deg  max %.3f deg\n", res.att_rms_deg, res.att_max_deg);
     printf("  saturated                    %.2f %% of the time\n", 100.0 * res.sat_share);
     printf("  energy drawn                 %.1f J\n", res.energy_j);
+    if (sim->fc.mix_be != &mixer_backend_float) printf("  mixer                        %s\n", sim->fc.mix_be->name);
     for (int i = 0; i < res.n_items; i++)
         printf("  %-28s %.4g %s\n", res.items[i].name, res.items[i].value, res.items[i].unit);
     printf("  events:\n");

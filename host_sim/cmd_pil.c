@@ -353,14 +353,16 @@ static void help(void)
     printf("usage: anyrotor pil --airframe F --scenario NAME [--board B] [--duration S] [--seed N]\n"
            "                    [--csv F] [--svg F] [--rate HZ] [--noise on|off] [--extras LIST]\n"
            "                    [--substeps N] [--elf F] [--link semihost|usart] [--icount N]\n"
-           "                    [--qemu-log F] [--timeout S]\n"
+           "                    [--qemu-log F] [--timeout S] [--mixer float|fixed]\n"
            "  the options of `anyrotor fly` (same plant, sensors, scenario, log, figure), and:\n"
            "  --board B       netduinoplus2 (Cortex-M4F, default) or netduino2 (Cortex-M3)\n"
            "  --elf F         firmware image (default build/<board>/anyrotor.elf: make firmware BOARD=<board>)\n"
            "  --link L        semihost (default: FIFOs, fast) or usart (QEMU's USART1, ~100 periods/s)\n"
            "  --icount N      QEMU counts instructions, 2^N ns each: fc_step's cost in instructions\n"
            "  --qemu-log F    QEMU's output (default /dev/null)\n"
-           "  --timeout S     wall-clock limit for QEMU (default 600)\n");
+           "  --timeout S     wall-clock limit for QEMU (default 600)\n"
+           "  --mixer M       mixer arithmetic of the host's reference run: by default the image's\n"
+           "                  (fixed on netduino2, built with AR_MIXER_FIXED=1; float on netduinoplus2)\n");
 }
 
 static char *read_text(const char *path, size_t *len)
@@ -390,6 +392,7 @@ static void print_summary(const scen_result_t *res, const sitl_t *sim, const air
     printf("  attitude error vs wanted     rms %.3f deg  max %.3f deg\n", res->att_rms_deg, res->att_max_deg);
     printf("  saturated                    %.2f %% of the time\n", 100.0 * res->sat_share);
     printf("  energy drawn                 %.1f J\n", res->energy_j);
+    printf("  mixer (host reference)       %s\n", sim->fc.mix_be->name);
     for (int i = 0; i < res->n_items; i++)
         printf("  %-28s %.4g %s\n", res->items[i].name, res->items[i].value, res->items[i].unit);
     printf("  events:\n");
@@ -415,7 +418,7 @@ int cmd_pil(int argc, char **argv)
                        {"--rate", 1, NULL},     {"--noise", 1, NULL},    {"--extras", 1, NULL},
                        {"--substeps", 1, NULL}, {"--board", 1, NULL},    {"--elf", 1, NULL},
                        {"--link", 1, NULL},     {"--icount", 1, NULL},   {"--qemu-log", 1, NULL},
-                       {"--timeout", 1, NULL},  {"--help", 0, NULL}};
+                       {"--timeout", 1, NULL},  {"--help", 0, NULL},     {"--mixer", 1, NULL}};
     const size_t n_opt = sizeof opt / sizeof opt[0];
     if (cli_parse("pil", argc, argv, opt, n_opt)) return 2;
     if (cli_get(opt, n_opt, "--help")) { help(); return 0; }
@@ -458,6 +461,8 @@ int cmd_pil(int argc, char **argv)
     sitl_cfg_t cfg;
     sitl_cfg_default(&cfg);
     if (sitl_cli_options("pil", opt, n_opt, &cfg, &duration, &rate)) return 2;
+    const mixer_backend_t *mixer;
+    if (sitl_cli_mixer("pil", opt, n_opt, strcmp(board, "netduino2") ? "float" : "fixed", &mixer)) return 2;
     airframe_t af;
     char err[256];
     if (airframe_load(af_path, &af, err, sizeof err)) { fprintf(stderr, "anyrotor pil: %s\n", err); return 1; }
@@ -474,6 +479,10 @@ int cmd_pil(int argc, char **argv)
     link_decoder_init(&p->dec);
     if (sitl_init(sim, &af, &cfg)) {
         fprintf(stderr, "anyrotor pil: %s: the plant refuses this airframe (singular inertia)\n", af_path);
+        free(p); free(sim); free(text);
+        return 1;
+    }
+    if (mixer != &mixer_backend_float && sitl_use_mixer("pil", sim, mixer)) {
         free(p); free(sim); free(text);
         return 1;
     }

@@ -64,7 +64,7 @@ static void settle_pos(scen_run_t *r, int k, double t, double x, double y, doubl
 static double hover_throttle(scen_run_t *r, double tilt_rad)
 {
     const fc_t *fc = &r->s->fc;
-    return fc->mp.mass_kg * AR_GRAVITY_M_S2 / (fc->act.thrust_max_n * cos(tilt_rad));
+    return fc->mix.mp.mass_kg * AR_GRAVITY_M_S2 / (fc->act.thrust_max_n * cos(tilt_rad));
 }
 
 static void quat_roll(double roll, double q[4])
@@ -235,8 +235,8 @@ static void step_finish(scen_run_t *r)
  * largest unmet part relative to the weight (or NAN without memory) */
 static double probe_unmet(const fc_t *fc, const float w[6], uint32_t failed, mixer_output_t *o)
 {
-    float weight = fc->mp.mass_kg * (float)AR_GRAVITY_M_S2;
-    mixer_input_t mi = {{w[0], w[1], w[2], w[3], w[4], w[5]}, fc->mp.vcc_v, NULL, 0.001f, failed, 1};
+    float weight = fc->mix.mp.mass_kg * (float)AR_GRAVITY_M_S2;
+    mixer_input_t mi = {{w[0], w[1], w[2], w[3], w[4], w[5]}, fc->mix.mp.vcc_v, NULL, 0.001f, failed, 1};
     mixer_t *probe = malloc(sizeof *probe);
     if (!probe) return NAN;
     *probe = fc->mix;
@@ -262,7 +262,7 @@ static int full_only(scen_run_t *r, char *why, size_t n)
         return 0;
     }
     /* the body wrench of a level-hovering weight seen at the roll angle */
-    double weight = fc->mp.mass_kg * AR_GRAVITY_M_S2, a = TILT_ROLL_DEG * DEG;
+    double weight = fc->mix.mp.mass_kg * AR_GRAVITY_M_S2, a = TILT_ROLL_DEG * DEG;
     float w[6] = {0, (float)(weight * sin(a)), (float)(weight * cos(a)), 0, 0, 0};
     mixer_output_t o;
     double miss = probe_unmet(fc, w, 0, &o);
@@ -317,7 +317,7 @@ static int mf_applies(scen_run_t *r, char *why, size_t n)
     }
     /* can the mixer hold the hover wrench without the rotor? */
     /* (the heading may be lost: a hexa without a rotor spins slowly, as it should) */
-    float weight = fc->mp.mass_kg * (float)AR_GRAVITY_M_S2;
+    float weight = fc->mix.mp.mass_kg * (float)AR_GRAVITY_M_S2;
     float w[6] = {weight * fc->act.thrust_axis_b[0], weight * fc->act.thrust_axis_b[1],
                   weight * fc->act.thrust_axis_b[2], 0, 0, 0};
     mixer_output_t o;

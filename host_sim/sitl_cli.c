@@ -55,3 +55,25 @@ int sitl_cli_options(const char *cmd, const cli_opt_t *opts, size_t n_opts, sitl
     }
     return 0;
 }
+
+int sitl_cli_mixer(const char *cmd, const cli_opt_t *opts, size_t n_opts, const char *dflt,
+                   const mixer_backend_t **backend)
+{
+    const char *s = cli_get(opts, n_opts, "--mixer");
+    if (!s) s = dflt;
+    if (strcmp(s, "float") == 0) *backend = &mixer_backend_float;
+    else if (strcmp(s, "fixed") == 0) *backend = &mixer_backend_fixed;
+    else { fprintf(stderr, "anyrotor %s: --mixer must be float or fixed\n", cmd); return 2; }
+    return 0;
+}
+
+int sitl_use_mixer(const char *cmd, sitl_t *s, const mixer_backend_t *backend)
+{
+    fc_init_mixer(&s->fc, &s->af, (float)s->cfg.dt_s, backend);
+    if (s->fc.mix_be != backend) {
+        fprintf(stderr, "anyrotor %s: %s: the motor or airframe does not fit the fixed-point mixer's formats\n",
+                cmd, s->af.name);
+        return -1;
+    }
+    return 0;
+}

@@ -8,10 +8,12 @@
 /* round-to-nearest of a float to int32 (|x| < 2^31 checked by the caller) */
 static int32_t round_to_i32(float x) { return (int32_t)(x >= 0.0f ? x + 0.5f : x - 0.5f); }
 
-int alloc_fixed_from_float(alloc_fixed_t *fx, const alloc_t *al)
+int alloc_fixed_from_float(alloc_fixed_t *fx, const alloc_t *al) { return alloc_fixed_from_float_q(fx, al, 16); }
+
+int alloc_fixed_from_float_q(alloc_fixed_t *fx, const alloc_t *al, int q_frac)
 {
     memset(fx, 0, sizeof *fx);
-    if (!al->configured) return -1;
+    if (!al->configured || al->n > AR_FIXED_MAX_ROTORS || q_frac < 0 || q_frac > 30) return -1;
     float mmax = 0.0f;
     for (int i = 0; i < al->n; i++)
         for (int k = 0; k < ALLOC_AXES; k++)
@@ -26,13 +28,15 @@ int alloc_fixed_from_float(alloc_fixed_t *fx, const alloc_t *al)
     } else {
         m_frac = 16;
     }
-    float scale = 1.0f;
+    float scale = 1.0f, f_scale = 1.0f;
     for (int b = 0; b < m_frac; b++) scale *= 2.0f;
+    for (int b = 0; b < q_frac; b++) f_scale *= 2.0f;
     fx->n = al->n;
     fx->m_frac = m_frac;
+    fx->q_frac = q_frac;
     for (int i = 0; i < al->n; i++) {
         for (int k = 0; k < ALLOC_AXES; k++) fx->M_q[i][k] = round_to_i32(al->M[i][k] * scale);
-        float f0 = al->f0[i] * 65536.0f;
+        float f0 = al->f0[i] * f_scale;
         if (!(fm_fabsf(f0) < 2147483520.0f)) return -1;
         fx->f0_q16[i] = round_to_i32(f0);
     }

@@ -9,10 +9,17 @@
 /* positive and finite, without a call (x - x is NaN for inf) */
 static int finite_pos(float x) { return x > 0.0f && x - x == 0.0f; }
 
+/* the configuration is built here from B and the weights (not kept: a
+ * second copy of B in mixer_t would cost RAM on the target) */
 static int configure_alloc(mixer_t *mx)
 {
-    memcpy(mx->al_cfg.B, mx->B, sizeof mx->B);
-    return alloc_configure(&mx->al, &mx->al_cfg) == 0 ? MIXER_OK : MIXER_ERR_ALLOC;
+    alloc_config_t c;
+    memset(&c, 0, sizeof c);
+    c.n_rotors = mx->n_rotors;
+    memcpy(c.B, mx->B, sizeof c.B);
+    memcpy(c.weight, mx->al_weight, sizeof c.weight);
+    c.no_demand_clip = mx->al_no_demand_clip;
+    return alloc_configure(&mx->al, &c) == 0 ? MIXER_OK : MIXER_ERR_ALLOC;
 }
 
 int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
@@ -25,10 +32,9 @@ int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
     mx->n_rotors = af->n_rotors;
     effectiveness_from_params_f(&mx->mp, mx->B);
 
-    mx->al_cfg.n_rotors = mx->n_rotors;
-    mx->al_cfg.no_demand_clip = cfg->weighted_only != 0;
+    mx->al_no_demand_clip = cfg->weighted_only != 0;
     for (int k = 0; k < ALLOC_AXES; k++) /* 0 asks the allocator for its default */
-        mx->al_cfg.weight[k] = cfg->weight ? cfg->weight[k]
+        mx->al_weight[k] = cfg->weight ? cfg->weight[k]
                                : af->has_alloc_weight ? (float)af->alloc_weight[k] : 0.0f;
     int rc = configure_alloc(mx);
     if (rc != MIXER_OK) return rc;
@@ -64,21 +70,21 @@ int mixer_set_priority(mixer_t *mx, mixer_priority_t prio)
     int swap = prio == MIXER_PRIO_FORCE_OVER_YAW;
     if (swap == mx->force_over_yaw) return MIXER_OK;
     float keep[ALLOC_AXES];
-    memcpy(keep, mx->al_cfg.weight, sizeof keep);
+    memcpy(keep, mx->al_weight, sizeof keep);
     /* the allocator's normalised defaults (0 asks for them; in use already
      * unless they were reordered) */
-    memset(mx->al_cfg.weight, 0, sizeof mx->al_cfg.weight);
+    memset(mx->al_weight, 0, sizeof mx->al_weight);
     int rc = mx->force_over_yaw ? configure_alloc(mx) : MIXER_OK;
     if (rc == MIXER_OK && swap) {
         /* ... with the force and yaw groups swapped, kept as explicit
          * weights (so they survive a tilt change) */
-        for (int k = 0; k < ALLOC_AXES; k++) mx->al_cfg.weight[k] = mx->al.w[k];
-        for (int k = 0; k < 3; k++) mx->al_cfg.weight[k] *= 1e3f; /* forces: 1 -> 1e3 */
-        mx->al_cfg.weight[5] *= 1e-3f;                            /* yaw: 1e3 -> 1 */
+        for (int k = 0; k < ALLOC_AXES; k++) mx->al_weight[k] = mx->al.w[k];
+        for (int k = 0; k < 3; k++) mx->al_weight[k] *= 1e3f; /* forces: 1 -> 1e3 */
+        mx->al_weight[5] *= 1e-3f;                            /* yaw: 1e3 -> 1 */
         rc = configure_alloc(mx);
     }
     if (rc != MIXER_OK) {
-        memcpy(mx->al_cfg.weight, keep, sizeof keep);
+        memcpy(mx->al_weight, keep, sizeof keep);
         configure_alloc(mx);
         return rc;
     }
@@ -183,3 +189,26 @@ void mixer_reset(mixer_t *mx, const float *phi_rad_s)
     rotor_observer_init(&mx->obs, mx->n_rotors, mx->obs.gain, phi_rad_s);
     alloc_reset(&mx->al);
 }
+
+/* the float backend (mixer.h): the functions above, fx unused */
+static int float_prepare(mixer_fx_t *fx, const mixer_t *mx, float dt_s)
+{
+    (void)fx; (void)mx; (void)dt_s;
+    return 0;
+}
+static int float_step(mixer_t *mx, mixer_fx_t *fx, const mixer_input_t *in, mixer_output_t *out)
+{
+    (void)fx;
+    return mixer_step(mx, in, out);
+}
+static void float_observe(mixer_t *mx, mixer_fx_t *fx, const float *phi_meas_rad_s, uint32_t valid_mask)
+{
+    (void)fx;
+    mixer_observe(mx, phi_meas_rad_s, valid_mask);
+}
+static void float_advance(mixer_t *mx, mixer_fx_t *fx, const float *duty, float vcc_v, float dt_s)
+{
+    (void)fx;
+    mixer_advance(mx, duty, vcc_v, dt_s);
+}
+const mixer_backend_t mixer_backend_float = {"float", float_prepare, float_step, float_observe, float_advance};

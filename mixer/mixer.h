@@ -68,7 +68,9 @@ typedef struct {
     model_params_f mp;                   /* the float model (B is rebuilt from it on tilt) */
     float B[ALLOC_AXES][AR_MAX_ROTORS];  /* effectiveness, wrench per newton of thrust */
     alloc_t al;                          /* bounded allocator (its w[] are the weights in use) */
-    alloc_config_t al_cfg;               /* kept to reconfigure after a tilt change */
+    float al_weight[ALLOC_AXES];         /* allocator weights asked for (0 = its default), kept
+                                          * to reconfigure after a tilt or priority change */
+    int al_no_demand_clip;               /* alloc_config_t.no_demand_clip */
     motor_inverse_cfg_t inv;             /* duty range and lag time */
     rotor_observer_t obs;                /* rotor-speed estimates */
     int rate_bounds;
@@ -104,6 +106,22 @@ typedef struct {
     uint8_t sat_axes;                    /* ALLOC_AXIS_BIT(k): axis k saturated (anti-windup) */
     int alloc_status;                    /* alloc_status_t of the allocation */
 } mixer_output_t;
+
+/* Arithmetic of the per-period path, chosen by the caller at run time as a
+ * table (so an image links only the backends it names): mixer_backend_float
+ * (this file's mixer_step / mixer_observe / mixer_advance; fx unused, may be
+ * NULL) or mixer_backend_fixed (mixer_fixed.h: integers, for FPU-less MCUs;
+ * fx holds its state). Set-up (mixer_init, priorities, tilt) is float in both. */
+typedef struct mixer_fx mixer_fx_t;
+typedef struct {
+    const char *name;                    /* "float", "fixed" */
+    int (*prepare)(mixer_fx_t *fx, const mixer_t *mx, float dt_s); /* after set-up: 0 or -1 */
+    int (*step)(mixer_t *mx, mixer_fx_t *fx, const mixer_input_t *in, mixer_output_t *out);
+    void (*observe)(mixer_t *mx, mixer_fx_t *fx, const float *phi_meas_rad_s, uint32_t valid_mask);
+    void (*advance)(mixer_t *mx, mixer_fx_t *fx, const float *duty, float vcc_v, float dt_s);
+} mixer_backend_t;
+extern const mixer_backend_t mixer_backend_float;
+extern const mixer_backend_t mixer_backend_fixed;
 
 /* Set up for an airframe (cfg NULL = defaults); rotors at rest. Returns MIXER_OK or a mixer_err_t. */
 int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg);

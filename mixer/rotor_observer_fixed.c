@@ -21,6 +21,7 @@ int rotor_obs_fx_init(rotor_obs_fx_t *ob, const model_params_f *mp, const motor_
     float g1 = mp->k_t * mp->k_t * dt_s / rj;
     float g2 = mp->kappa_m * mp->c_lift * phi_ref * dt_s / mp->j_rotor_kg_m2;
     float lim = 2.0f; /* a G >= 2 would mean dt beyond the motor's time constant */
+    if (mp->n_rotors < 0 || mp->n_rotors > AR_FIXED_MAX_ROTORS) return -1;
     if (!(dt_s > 0.0f) || !(g0 < lim) || !(g1 < lim) || !(g2 < lim) || !(phi_ref > 0.0f)) return -1;
     if (!(gain > 0.0f && gain <= 1.0f)) gain = ROTOR_OBS_GAIN_DEFAULT;
     if (motor_poles < 2 || (motor_poles & 1)) motor_poles = 14;
@@ -35,7 +36,7 @@ int rotor_obs_fx_init(rotor_obs_fx_t *ob, const model_params_f *mp, const motor_
     float k = 2.0f * FM_PI_F * 1e6f / ((float)(motor_poles / 2) * phi_ref) * (float)Q_ONE(Q_SPEED_FRAC);
     ob->period_to_speed_q = (k < 1.8e19f) ? (uint64_t)k : UINT64_MAX;
     ob->measured_mask = 0;
-    for (int i = 0; i < AR_MAX_ROTORS; i++) ob->phi_q[i] = ob->residual_q[i] = 0;
+    for (int i = 0; i < AR_FIXED_MAX_ROTORS; i++) ob->phi_q[i] = ob->residual_q[i] = 0;
     return 0;
 }
 

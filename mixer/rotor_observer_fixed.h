@@ -31,15 +31,16 @@ typedef struct {
     int32_t g0_q, g1_q, g2_q;             /* per-step ODE coefficients / 6, Q_OBS_G_FRAC */
     int32_t gain_q;                       /* L, Q_OBS_GAIN_FRAC */
     uint64_t period_to_speed_q;           /* 2 pi 1e6 / (pole pairs phi_ref), Q_SPEED_FRAC */
-    int32_t phi_q[AR_MAX_ROTORS];         /* estimate, Q_SPEED_FRAC, [0, 4) */
-    int32_t residual_q[AR_MAX_ROTORS];    /* last phi_meas - phi^-, Q_SPEED_FRAC (signed) */
+    int32_t phi_q[AR_FIXED_MAX_ROTORS];      /* estimate, Q_SPEED_FRAC, [0, 4) */
+    int32_t residual_q[AR_FIXED_MAX_ROTORS]; /* last phi_meas - phi^-, Q_SPEED_FRAC (signed) */
     uint32_t measured_mask;               /* bit i: residual_q[i] is from the last correction */
 } rotor_obs_fx_t;
 
 /* Set up for a motor (mp, scales from c = motor_inv_fx_init of the same mp),
  * control period dt_s, gain (outside (0, 1]: ROTOR_OBS_GAIN_DEFAULT) and
  * motor_poles (for periods; even, >= 2, else 14). All speeds start at 0.
- * Returns 0, or -1 when dt_s is too long for the formats (a G >= 2). */
+ * Returns 0, or -1 when dt_s is too long for the formats (a G >= 2) or the
+ * airframe has more than AR_FIXED_MAX_ROTORS rotors (model/config.h). */
 int rotor_obs_fx_init(rotor_obs_fx_t *ob, const model_params_f *mp, const motor_inv_fx_t *c,
                       float dt_s, float gain, int motor_poles);
 

@@ -55,7 +55,7 @@ static int steps(fc_t *fc, fc_input_t *in, long k0, long n, tlm_event_t *ev)
 {
     int events = 0;
     for (long k = k0; k < k0 + n; k++) {
-        still_input(in, k, (float)fc->mp.vcc_v);
+        still_input(in, k, (float)fc->mix.mp.vcc_v);
         fc_step(fc, in, &out_a);
         for (int e = 0; e < out_a.tlm.n_events; e++) {
             if (out_a.tlm.events[e].kind == TLM_EV_SENSOR) continue;

@@ -15,7 +15,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define HAL_ESC_MAX 12          /* ESC outputs a board may have (= AR_MAX_ROTORS) */
+#ifndef HAL_ESC_MAX
+#define HAL_ESC_MAX 12          /* ESC outputs a board may have (<= AR_MAX_ROTORS); the cross
+                                 * builds set their boards' largest, 8 (firmware.mk) */
+#endif
 #define HAL_PARAM_MAX_BYTES 2048 /* largest parameter blob hal_param_save() takes */
 
 typedef enum {

@@ -22,15 +22,20 @@ FW_HAVE_QEMU := $(shell command -v qemu-system-arm 2>/dev/null)
 FW_CPU_M4F := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
 FW_CPU_M3  := -mcpu=cortex-m3 -mthumb -mfloat-abi=soft
 FW_OPT     ?= -Os   # size first (64 KB budget); make FW_OPT=-O2 trades ~13 KB for ~10 % fewer fc_step instructions
+# Link-time optimisation: cross-module inlining and dead-code removal, ~4 KB of
+# the F405 image. It changes no rounding (-ffp-contract=off holds per function).
+# The per-function stack report (-fstack-usage) then comes from the link:
+# build/<board>/anyrotor.elf.ltrans0.ltrans.su, frames as finally inlined.
+FW_LTO     ?= -flto -flto-partition=one
 
 # Same warnings and float rules as the host build; size-optimised; every
 # function and object in its own section so --gc-sections drops what is unused.
-FW_CFLAGS  := -std=c11 $(WARN) -ffp-contract=off -fno-math-errno $(FW_OPT) -g3 \
+FW_CFLAGS  := -std=c11 $(WARN) -ffp-contract=off -fno-math-errno $(FW_OPT) $(FW_LTO) -g3 \
               -ffunction-sections -fdata-sections -fno-common -fno-strict-aliasing \
               -fstack-usage -I.
 # No crt0, newlib-nano for memcpy/memset only, no heap (nothing calls malloc;
 # the link fails if something pulls in _sbrk).
-FW_LDFLAGS := -nostartfiles --specs=nano.specs -Wl,--gc-sections -Llinker \
+FW_LDFLAGS := $(FW_OPT) $(FW_LTO) -fstack-usage -nostartfiles --specs=nano.specs -Wl,--gc-sections -Llinker \
               -Wl,--no-warn-rwx-segments -Wl,--print-memory-usage
 FW_LIBS    := -Wl,--start-group -lc -lm -lgcc -Wl,--end-group
 
@@ -43,13 +48,21 @@ FW_LD_netduino2      := stm32f205
 FW_CPU_omnibusf4     := $(FW_CPU_M4F)
 FW_CPU_netduinoplus2 := $(FW_CPU_M4F)
 FW_CPU_netduino2     := $(FW_CPU_M3)
+# Per-image configuration (values, read as constants; model/config.h, hal/include/hal.h):
+# the F405 images hold at most 8 rotors (omnibusf4 wires 6 ESC outputs, the
+# netduino boards 8), which keeps an octo inside 16 KB of RAM; the F205
+# (Cortex-M3, no FPU) runs the fixed-point mixer and keeps 12 rotors (128 KB SRAM);
+# the float images hold no fixed-point mixer state (AR_FIXED_MAX_ROTORS=1).
+FW_DEFS_omnibusf4     := -DAR_MAX_ROTORS=8 -DAR_FIXED_MAX_ROTORS=1 -DHAL_ESC_MAX=8
+FW_DEFS_netduinoplus2 := -DAR_MAX_ROTORS=8 -DAR_FIXED_MAX_ROTORS=1 -DHAL_ESC_MAX=8
+FW_DEFS_netduino2     := -DAR_MIXER_FIXED=1 -DHAL_ESC_MAX=8
 
 define FW_BOARD_RULES
 FW_OBJ_$(1) := $$(FW_SRC:%.c=$$(BUILD)/$(1)/obj/%.o)
 
 $$(BUILD)/$(1)/obj/%.o: %.c
 	@mkdir -p $$(dir $$@)
-	$$(FW_CC) $$(FW_CPU_$(1)) $$(FW_CFLAGS) -DBOARD_HEADER='"hal/boards/$(1).h"' -MMD -MP -c $$< -o $$@
+	$$(FW_CC) $$(FW_CPU_$(1)) $$(FW_CFLAGS) $$(FW_DEFS_$(1)) -DBOARD_HEADER='"hal/boards/$(1).h"' -MMD -MP -c $$< -o $$@
 
 $$(BUILD)/$(1)/anyrotor.elf: $$(FW_OBJ_$(1)) linker/$$(FW_LD_$(1)).ld linker/stm32_sections.ld
 	$$(FW_CC) $$(FW_CPU_$(1)) $$(FW_LDFLAGS) -T linker/$$(FW_LD_$(1)).ld \
