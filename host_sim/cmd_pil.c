@@ -392,7 +392,8 @@ static void print_summary(const scen_result_t *res, const sitl_t *sim, const air
     printf("  attitude error vs wanted     rms %.3f deg  max %.3f deg\n", res->att_rms_deg, res->att_max_deg);
     printf("  saturated                    %.2f %% of the time\n", 100.0 * res->sat_share);
     printf("  energy drawn                 %.1f J\n", res->energy_j);
-    printf("  mixer (host reference)       %s\n", sim->fc.mix_be->name);
+    if (sim->fc.mix_be != &mixer_backend_float) /* as anyrotor fly says it */
+        printf("  mixer                        %s\n", sim->fc.mix_be->name);
     for (int i = 0; i < res->n_items; i++)
         printf("  %-28s %.4g %s\n", res->items[i].name, res->items[i].value, res->items[i].unit);
     printf("  events:\n");

@@ -99,12 +99,12 @@ TEST(transmit_drains_while_txe_stays_set_like_qemu)
 {
     static stm32_uart_t u;
     init(&u, 84000000u, 115200u);
-    uint8_t buf[300];
-    for (int i = 0; i < 300; i++) buf[i] = (uint8_t)(i + 1);
-    CHECK(stm32_uart_write(&u, buf, 300) == 300, "queued");
+    uint8_t buf[250]; /* a max-size link frame: fits the 256-byte ring */
+    for (int i = 0; i < 250; i++) buf[i] = (uint8_t)(i + 1);
+    CHECK(stm32_uart_write(&u, buf, 250) == 250, "queued");
     R.SR = USART_SR_TXE | USART_SR_TC;  /* QEMU: always set */
     stm32_uart_irq(&u);
-    CHECK(u.tx_tail == 300 && R.DR == 44u, "one interrupt sent all 300 (last byte %u)", R.DR);
+    CHECK(u.tx_tail == 250 && R.DR == 250u, "one interrupt sent all 250 (last byte %u)", R.DR);
     CHECK(!(R.CR1 & USART_CR1_TXEIE), "and stopped the TXE interrupt");
 }
 

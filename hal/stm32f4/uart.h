@@ -7,8 +7,12 @@
 
 #include "hal/stm32f4/regs.h"
 
-#define UART_RX_BYTES 512u    /* power of two; 2 max-size link frames */
-#define UART_TX_BYTES 512u
+#define UART_RX_BYTES 512u    /* power of two; 2 max-size link frames (the host may send
+                               * while fc_step runs) */
+#define UART_TX_BYTES 256u    /* one max-size frame (~250 B on the wire); the sender waits
+                               * for room (target_main.c send), so a larger ring would only
+                               * hold RAM: at 460800 baud a period's telemetry needs ~13 ms
+                               * on the wire whatever the ring */
 _Static_assert((UART_RX_BYTES & (UART_RX_BYTES - 1u)) == 0, "ring size must be a power of two");
 _Static_assert((UART_TX_BYTES & (UART_TX_BYTES - 1u)) == 0, "ring size must be a power of two");
 

@@ -6,7 +6,9 @@
 # (bit 0 set) inside the image; .bin is the flash image byte for byte from
 # 0x08000000; no heap (no malloc/_sbrk linked); flash <= 64 KB and RAM <= 16 KB
 # (DESIGN.md section 8); the M4F images use the hard-float ABI and FPU
-# registers, the M3 image (netduino2) contains no floating-point instruction.
+# registers, the M3 image (netduino2) contains no floating-point instruction;
+# the fixed-point mixer is in the M3 image only; a stack report exists and has
+# no dynamically sized frame.
 . tests/pil/lib.inc
 need_tools "cross-build image checks" arm-none-eabi-gcc
 need_images || { bad "images build (make fw-images)"; finish; }
@@ -44,6 +46,13 @@ for b in omnibusf4 netduinoplus2 netduino2; do
     check "$b: .bin is the flash image ($binsize B = text + data + $pad B alignment padding)" [ "$pad" -ge 0 -a "$pad" -lt 64 ]
     check "$b: .bin $binsize B <= $limit" [ "$binsize" -le "$limit" ]
 
+    # the mixer backend an image runs (mixer.h): the float images link no fixed-point mixer
+    fx=$(arm-none-eabi-nm "$elf" | grep -cE ' (mixer_fx_step|mixer_backend_fixed|alloc_fixed_fast)')
+    if [ "$b" = netduino2 ]; then
+        check "$b: the fixed-point mixer is linked ($fx symbols)" [ "$fx" -ge 2 ]
+    else
+        check "$b: no fixed-point mixer code in the float image ($fx symbols)" [ "$fx" -eq 0 ]
+    fi
     heap=$(arm-none-eabi-nm "$elf" | grep -cE ' (malloc|_malloc_r|_sbrk|_sbrk_r|free)$')
     check "$b: no heap linked" [ "$heap" -eq 0 ]
 
@@ -62,7 +71,8 @@ for b in omnibusf4 netduinoplus2 netduino2; do
     fi
 
     # worst stack frame of any function (-fstack-usage): no dynamic frames
-    su=$(cat $(find "$top/$b/obj" -name '*.su') 2>/dev/null)
+    su=$(cat $(find "$top/$b" -name '*.su') 2>/dev/null)  # LTO: the link writes anyrotor.elf.ltrans*.su
+    check "$b: stack usage report written (-fstack-usage)" [ -n "$su" ]
     dyn=$(echo "$su" | grep -c dynamic)
     worst=$(echo "$su" | awk -F'\t' '{print $2, $1}' | sort -n | tail -n 1)
     echo "# $b: largest stack frame: $worst"

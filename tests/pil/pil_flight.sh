@@ -26,7 +26,8 @@ flight() { # name board airframe scenario duration
         --seed 7 --csv "$out/$name-pil.csv" --qemu-log "$out/$name-qemu.log" --timeout 100 \
         > "$out/$name-pil.txt" 2> "$out/$name-pil.err"
     prc=$?
-    timeout -s KILL 120 "$ar" fly --airframe "$af" --scenario "$sc" --duration "$dur" --seed 7 \
+    mixer=float; [ "$board" = netduino2 ] && mixer=fixed   # the image's mixer (AR_MIXER_FIXED)
+    timeout -s KILL 120 "$ar" fly --airframe "$af" --scenario "$sc" --duration "$dur" --seed 7 --mixer $mixer \
         --csv "$out/$name-fly.csv" > "$out/$name-fly.txt" 2>/dev/null
     sed -n 's/^\(  \(ESC\|telemetry\|target\|link\|fc_step\)\)/# \1/p' "$out/$name-pil.txt"
     sed -n 's/^pil: /# /p' "$out/$name-pil.err"
