@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "hal/stm32f4/clock.c"
+#include "hal/stm32f4/udiv64.c"
 #include "tests/harness.h"
 
 static const stm32_clock_cfg_t kOmnibus = {8000000u, 8, 2, 7, 336, 4, 2, 5, true, 0};

@@ -37,6 +37,7 @@ static void trace_wr(volatile uint32_t *reg, uint32_t val)
 #define DSHOT_WR(reg, val) trace_wr(&(reg), (val))
 
 #include "hal/stm32f4/dshot_timer.c"
+#include "hal/stm32f4/udiv64.c"
 #include "mixer/dshot_reply.h"
 #include "tests/harness.h"
 

@@ -8,6 +8,7 @@
  * 28 MHz, period 57143 ticks, 1000 us = 28000 ticks. Protocol pulse ranges:
  * PWM 1000-2000 us, OneShot125 125-250 us. */
 #include "hal/stm32f4/esc_timer.c"
+#include "hal/stm32f4/udiv64.c"
 #include "tests/harness.h"
 
 static tim_regs_t T3, T2, T1;

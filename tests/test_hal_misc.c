@@ -11,6 +11,7 @@
  * (<= 20 MHz); a fake SPI block is a loopback (DR reads what was written).
  * GPIO: 2 mode bits per pin in MODER, 4 AF bits per pin in AFRL/AFRH. */
 #include "hal/stm32f4/adc.c"
+#include "hal/stm32f4/udiv64.c"
 #include "hal/stm32f4/iwdg.c"
 #include "hal/stm32f4/gpio.c"
 #include "hal/stm32f4/spi.c"
@@ -39,6 +40,49 @@ TEST(adc_setup_and_scaling)
     stm32_adc_vbat_t b;
     stm32_adc_vbat_init(&b, &ADC, &ADCC, 3, 1000);
     CHECK(((ADC.SMPR2 >> 9) & 7u) == 7u, "channel 3 in SMPR2 bits 11:9");
+}
+
+/* the 32-bit scaling against the formula in 64 bits, every raw value, dividers 1:1 .. 1000:1 */
+TEST(adc_scaling_exact_in_32_bits)
+{
+    const uint32_t scales[] = {1000u, 7800u, 11000u, 16000u, 65535u, 123457u, 999999u};
+    int bad = 0;
+    for (unsigned k = 0; k < sizeof scales / sizeof scales[0]; k++) {
+        stm32_adc_vbat_t a;
+        stm32_adc_vbat_init(&a, &ADC, &ADCC, 12, scales[k]);
+        for (uint32_t raw = 0; raw < 4096u; raw++) {
+            uint64_t want = ((uint64_t)raw * 3300u * scales[k] + 4095u * 500u) / (4095u * 1000u);
+            if (stm32_adc_vbat_mv(&a, (uint16_t)raw) != (uint32_t)want && bad++ < 3)
+                CHECK(0, "scale %u raw %u: %u mV, want %llu", scales[k], raw, stm32_adc_vbat_mv(&a, (uint16_t)raw),
+                      (unsigned long long)want);
+        }
+    }
+    CHECK(bad == 0, "%d mismatches", bad);
+    stm32_adc_vbat_t big;
+    stm32_adc_vbat_init(&big, &ADC, &ADCC, 12, 5000000u);
+    CHECK(big.scale_milli < ADC_SCALE_MAX, "an impossible divider is clamped (%u)", big.scale_milli);
+}
+
+/* the drivers' set-up division against the C operator: edges and a sweep */
+TEST(udiv64_matches_the_operator)
+{
+    const uint64_t edge[] = {0, 1, 2, 3, 999, 1000, 65535, 65536, 4294967295ull, 4294967296ull,
+                             168000000ull << 32, 0x8000000000000000ull, UINT64_MAX};
+    int bad = 0;
+    for (unsigned i = 0; i < sizeof edge / sizeof edge[0]; i++)
+        for (unsigned j = 0; j < sizeof edge / sizeof edge[0]; j++) {
+            if (edge[j] == 0) continue;
+            if (stm32_udiv64(edge[i], edge[j]) != edge[i] / edge[j]) bad++;
+        }
+    uint64_t x = 0x9E3779B97F4A7C15ull;
+    for (int k = 0; k < 20000; k++) {
+        x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+        uint64_t n = x, d = (x >> (k % 64)) | 1u;
+        if (stm32_udiv64(n, d) != n / d) bad++;
+        if (stm32_udiv64(n >> 32, d & 0xFFFFFFFFu) != (n >> 32) / (d & 0xFFFFFFFFu)) bad++;
+    }
+    CHECK(bad == 0, "%d mismatches", bad);
+    CHECK(stm32_udiv64(5, 0) == UINT64_MAX, "division by 0: UINT64_MAX");
 }
 
 TEST(adc_poll_never_waits)
@@ -162,6 +206,8 @@ TEST(gpio_modes_and_alternate_functions)
 int main(void)
 {
     RUN(adc_setup_and_scaling);
+    RUN(adc_scaling_exact_in_32_bits);
+    RUN(udiv64_matches_the_operator);
     RUN(adc_poll_never_waits);
     RUN(iwdg_dividers_by_hand);
     RUN(iwdg_start_is_bounded);

@@ -8,7 +8,7 @@ void stm32_adc_vbat_init(stm32_adc_vbat_t *a, adc_regs_t *regs, adc_common_regs_
 {
     memset(a, 0, sizeof *a);
     a->regs = regs;
-    a->scale_milli = scale_milli;
+    a->scale_milli = scale_milli < ADC_SCALE_MAX ? scale_milli : ADC_SCALE_MAX - 1u;
     if (channel > 18) channel = 18;
     /* ADCCLK = PCLK2 / 4: 21 MHz at 84 MHz (F4 limit 36), 15 MHz at 60 MHz (F2 limit 30) */
     common->CCR = (common->CCR & ~(3u << ADC_CCR_ADCPRE_Pos)) | (1u << ADC_CCR_ADCPRE_Pos);
@@ -23,10 +23,17 @@ void stm32_adc_vbat_init(stm32_adc_vbat_t *a, adc_regs_t *regs, adc_common_regs_
     regs->CR2 = ADC_CR2_ADON | ADC_CR2_SWSTART;
 }
 
+/* mV = round(raw VREF scale / (FULL 1000)), in 32 bits (a 64-bit division
+ * would link libgcc's __udivmoddi4, 700 B of flash). With x = raw VREF =
+ * q FULL + r and q s = a1 1000 + a0:  x s = a1 (FULL 1000) + a0 FULL + r s,
+ * so the quotient is a1 + (a0 FULL + r s + FULL 500) / (FULL 1000), exactly;
+ * every term stays below 2^32 for scale_milli < ADC_SCALE_MAX (init clamps). */
 uint32_t stm32_adc_vbat_mv(const stm32_adc_vbat_t *a, uint16_t raw)
 {
-    uint64_t pin_uv_x1000 = (uint64_t)(raw & 0xFFFu) * ADC_VREF_MV * a->scale_milli;
-    return (uint32_t)((pin_uv_x1000 + ADC_FULL_SCALE * 500u) / (ADC_FULL_SCALE * 1000u));
+    uint32_t x = (uint32_t)(raw & 0xFFFu) * ADC_VREF_MV, s = a->scale_milli;
+    uint32_t q = x / ADC_FULL_SCALE, r = x % ADC_FULL_SCALE;
+    uint32_t qs = q * s, a1 = qs / 1000u, a0 = qs % 1000u;
+    return a1 + (a0 * ADC_FULL_SCALE + r * s + ADC_FULL_SCALE * 500u) / (ADC_FULL_SCALE * 1000u);
 }
 
 uint32_t stm32_adc_vbat_poll_mv(stm32_adc_vbat_t *a)

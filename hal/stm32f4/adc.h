@@ -11,6 +11,7 @@
 
 #define ADC_VREF_MV 3300u   /* VDDA = VREF+ on these boards */
 #define ADC_FULL_SCALE 4095u
+#define ADC_SCALE_MAX 1000000u  /* divider ratio x 1000 must stay below (a 1000:1 divider) */
 
 typedef struct {
     adc_regs_t *regs;

@@ -9,6 +9,7 @@
  * HSI is the reset clock, so reading 0 there means "no RCC" and the code
  * assumes the emulator's nominal clock. */
 #include "hal/stm32f4/clock.h"
+#include "hal/stm32f4/udiv64.h"
 
 static int wait_bits_set(volatile uint32_t *reg, uint32_t mask, uint32_t want)
 {
@@ -43,7 +44,7 @@ bool stm32_clock_cfg_valid(const stm32_clock_cfg_t *cfg)
     uint32_t vco_in = cfg->hse_hz / cfg->pll_m;
     uint64_t vco = (uint64_t)vco_in * cfg->pll_n;
     if (vco_in < 950000u || vco_in > 2100000u || vco < 100000000u || vco > 432000000u) return false;
-    uint32_t sys = (uint32_t)(vco / cfg->pll_p);
+    uint32_t sys = (uint32_t)stm32_udiv64(vco, cfg->pll_p);
     return sys <= 168000000u && sys / cfg->apb1_div <= 42000000u && sys / cfg->apb2_div <= 84000000u;
 }
 
@@ -58,7 +59,7 @@ uint32_t stm32_clock_pllcfgr(const stm32_clock_cfg_t *cfg)
 uint32_t stm32_clock_pll_sysclk_hz(const stm32_clock_cfg_t *cfg)
 {
     if (cfg->pll_m == 0 || cfg->pll_p == 0) return 0;
-    return (uint32_t)((uint64_t)cfg->hse_hz / cfg->pll_m * cfg->pll_n / cfg->pll_p);
+    return (uint32_t)stm32_udiv64(stm32_udiv64(cfg->hse_hz, cfg->pll_m) * cfg->pll_n, cfg->pll_p);
 }
 
 static void fill_buses(stm32_clock_result_t *r, uint32_t sysclk, uint8_t apb1_div, uint8_t apb2_div)

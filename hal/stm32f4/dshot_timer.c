@@ -1,6 +1,7 @@
 /* hal/stm32f4/dshot_timer.c - DShot by timer compare + DMA burst, bidirectional reply capture
  * (RM0090 10.3 DMA streams, 18.3.19 DMA burst mode, 18.3.5 input capture; see dshot_timer.h). */
 #include "hal/stm32f4/dshot_timer.h"
+#include "hal/stm32f4/udiv64.h"
 
 #include <stddef.h>
 #include "mixer/dshot_reply.h"
@@ -76,7 +77,7 @@ uint32_t stm32_dshot_max_rate_hz(hal_esc_protocol_t proto, bool bidir)
     uint64_t period = (uint64_t)(1u + DSHOT_DMA_LEN) * 5000000u;
     if (bidir)
         period += (uint64_t)DSHOT_TURNAROUND_US * 5u * rate + (uint64_t)(DSHOT_REPLY_LINE_BITS + DSHOT_REPLY_SLACK_BITS) * 4000000u;
-    return (uint32_t)(5000000u * rate / period);
+    return (uint32_t)stm32_udiv64(5000000u * rate, period);
 }
 
 /* ---- phases of one timer ---- */

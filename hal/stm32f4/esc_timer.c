@@ -1,5 +1,6 @@
 /* hal/stm32f4/esc_timer.c - ESC pulse outputs on timer compare channels (RM0090 18.3.9 PWM mode). */
 #include "hal/stm32f4/esc_timer.h"
+#include "hal/stm32f4/udiv64.h"
 
 #include <string.h>
 
@@ -20,12 +21,12 @@ const stm32_esc_limits_t *stm32_esc_limits(hal_esc_protocol_t proto)
 
 void stm32_esc_divider(uint32_t tim_clk_hz, uint32_t rate_hz, uint32_t *psc, uint32_t *arr)
 {
-    uint64_t per_period = (uint64_t)tim_clk_hz / rate_hz;          /* kernel ticks per period */
-    uint64_t div = (per_period + 65535u) / 65536u;                 /* smallest prescale with <= 65536 ticks */
+    uint64_t per_period = stm32_udiv64(tim_clk_hz, rate_hz);       /* kernel ticks per period */
+    uint64_t div = (per_period + 65535u) >> 16;                    /* smallest prescale with <= 65536 ticks */
     if (div == 0) div = 1;
     if (div > 65536u) div = 65536u;
-    uint64_t tick_hz = tim_clk_hz / div;
-    uint64_t ticks = (tick_hz + rate_hz / 2u) / rate_hz;
+    uint64_t tick_hz = stm32_udiv64(tim_clk_hz, div);
+    uint64_t ticks = stm32_udiv64(tick_hz + rate_hz / 2u, rate_hz);
     if (ticks > 65536u) ticks = 65536u;
     if (ticks < 2u) ticks = 2u;
     *psc = (uint32_t)(div - 1u);
@@ -66,8 +67,8 @@ int stm32_esc_config(stm32_esc_t *e, const stm32_esc_hw_t *hw, unsigned n, hal_e
         c->tim = tim;
         c->channel = hw[i].channel;
         c->arr = arr;
-        uint64_t tick_hz_q32 = ((uint64_t)hw[i].tim_clk_hz << 32) / (psc + 1u);
-        c->ticks_per_ns_q32 = (uint32_t)(tick_hz_q32 / 1000000000u);
+        uint64_t tick_hz_q32 = stm32_udiv64((uint64_t)hw[i].tim_clk_hz << 32, psc + 1u);
+        c->ticks_per_ns_q32 = (uint32_t)stm32_udiv64(tick_hz_q32, 1000000000u);
         c->disarm_ccr = stm32_esc_ccr_for_ns(c, info->min_ns);
 
         tim->CR1 &= ~TIM_CR1_CEN;

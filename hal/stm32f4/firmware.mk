@@ -162,15 +162,16 @@ bench-target: $(ANYROTOR)
 	    --link semihost --rate 10000 --timeout 45 --log $(BUILD)/pil/bench-rate-sh.log | sed -n 's/^# rate: /semihosting: /p'; \
 	  timeout -s KILL 60 $(PIL_HOST) --machine netduinoplus2 --elf $(BUILD)/netduinoplus2/anyrotor.elf --frames 10 \
 	    --link usart --rate 300 --timeout 45 --log $(BUILD)/pil/bench-rate-usart.log | sed -n 's/^# rate: /USART1:      /p'; \
-	  echo "== fc_step in the target image (anyrotor pil, hover 8 s at 1 kHz, QEMU -icount 3; FW_OPT=$(strip $(FW_OPT)))"; \
-	  printf '%-14s %-8s %9s %9s %9s  %-22s %s\n' board airframe "insn min" "insn mean" "insn max" "RAM static+stack" "vs SITL"; \
+	  echo "== fc_step in the target image (anyrotor pil, hover 8 s at 1 kHz, QEMU -icount 3; FW_OPT=$(strip $(FW_OPT)); netduino2: fixed-point mixer)"; \
+	  printf '%-14s %-8s %-6s %9s %9s %9s  %-22s %s\n' board airframe mixer "insn min" "insn mean" "insn max" "RAM static+stack" "vs SITL"; \
 	  for b in netduinoplus2 netduino2; do for a in quad_x octo_x; do \
 	    timeout -s KILL 120 $(ANYROTOR) pil --board $$b --airframe firmware/airframes/$$a.af --scenario hover \
 	      --duration 8 --icount 3 --timeout 100 2>/dev/null | awk -v b=$$b -v a=$$a ' \
 	      /fc_step instructions/ { mn = $$4; me = $$6; mx = $$8 } \
 	      /target RAM/ { ram = $$3 "+" $$7 " = " $$12 " B" } \
 	      /ESC commands vs SITL/ { id = $$5 } \
-	      END { printf "%-14s %-8s %9s %9s %9s  %-22s %s\n", b, a, mn, me, mx, ram, id }'; \
+	      /^  mixer  / { mix = $$2 } \
+	      END { printf "%-14s %-8s %-6s %9s %9s %9s  %-22s %s\n", b, a, (mix == "" ? "float" : mix), mn, me, mx, ram, id }'; \
 	  done; done; \
 	  echo "== image sizes (text = flash, bss = static RAM)"; \
 	  $(FW_SIZE) -B -d $(FW_BOARDS:%=$(BUILD)/%/anyrotor.elf); \

@@ -1,5 +1,6 @@
 /* hal/stm32f4/iwdg.c - independent watchdog start and reload (RM0090 19.3). */
 #include "hal/stm32f4/iwdg.h"
+#include "hal/stm32f4/udiv64.h"
 
 #include "hal/include/hal.h"
 
@@ -8,7 +9,7 @@ void stm32_iwdg_divider(uint32_t timeout_ms, uint32_t *pr, uint32_t *rlr)
     if (timeout_ms == 0) timeout_ms = 1;
     for (uint32_t p = 0; p <= 6; p++) {
         uint32_t tick_hz = IWDG_LSI_HZ / (4u << p);   /* 8000, 4000, .. 125 Hz */
-        uint64_t ticks = (uint64_t)timeout_ms * tick_hz / 1000u;
+        uint64_t ticks = stm32_udiv64((uint64_t)timeout_ms * tick_hz, 1000u);
         if (ticks == 0) ticks = 1;
         if (ticks <= 4096u) {
             *pr = p;

@@ -23,7 +23,7 @@ mkdir -p "$out"
 } > "$out/fc_m4_airframes.h"
 srcs="$root/firmware/fc.c $root/firmware/bench_mode.c $root/firmware/controller.c $root/firmware/estimator.c $root/firmware/failsafe.c
       $root/firmware/params.c $root/firmware/telemetry.c $root/model/model_f.c $root/model/fmath.c
-      $root/model/airframe.c $(ls $root/mixer/*.c | grep -v -e _fixed.c)
+      $root/model/airframe.c $(ls $root/mixer/*.c)
       $root/model/model_d.c $root/host_sim/plant.c $root/host_sim/sensors.c $root/host_sim/sitl.c"
 arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 \
     -ffp-contract=off -fno-math-errno -std=c11 -I"$root" -I"$out" -ffunction-sections -fdata-sections -nostartfiles \
