@@ -63,7 +63,9 @@ struct mixer_fx {
 
 /* Quantise a configured float mixer for control period dt_s; the observer
  * starts from mx->obs's speeds. Returns 0, or -1 when the airframe does not
- * fit the Q formats (then the float backend must be used). */
+ * fit the Q formats or has more than AR_FIXED_MAX_ROTORS rotors (then the
+ * float backend must be used). The integer M and B are copies: after
+ * mixer_set_priority or mixer_set_tilt, prepare again. */
 int mixer_fx_prepare(mixer_fx_t *fx, const mixer_t *mx, float dt_s);
 
 /* One control period (mixer_step's contract; in->dt_s is the period given to
