@@ -35,7 +35,7 @@ int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
     mx->al_no_demand_clip = cfg->weighted_only != 0;
     for (int k = 0; k < ALLOC_AXES; k++) /* 0 asks the allocator for its default */
         mx->al_weight[k] = cfg->weight ? cfg->weight[k]
-                               : af->has_alloc_weight ? (float)af->alloc_weight[k] : 0.0f;
+                           : af->has_alloc_weight ? (float)af->alloc_weight[k] : 0.0f;
     int rc = configure_alloc(mx);
     if (rc != MIXER_OK) return rc;
     mx->weights_given = cfg->weight || af->has_alloc_weight;

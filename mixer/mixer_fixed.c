@@ -56,6 +56,7 @@ int mixer_fx_prepare(mixer_fx_t *fx, const mixer_t *mx, float dt_s)
     const model_params_f *mp = &mx->mp;
     const int n = mx->n_rotors;
     if (n < 1 || n > AR_FIXED_MAX_ROTORS) return -1;
+    if (mx->rate_bounds) return -1; /* per-rotor reachable bounds: the float path only */
     if (motor_inv_fx_init(&fx->inv, mp, mx->inv.duty_min, mx->inv.duty_max, mx->inv.lag_time_s, dt_s) != 0)
         return -1;
     /* F: the most fraction bits with n rotors at 4 f_ref below 2^30 N */

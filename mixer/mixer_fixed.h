@@ -63,8 +63,9 @@ struct mixer_fx {
 
 /* Quantise a configured float mixer for control period dt_s; the observer
  * starts from mx->obs's speeds. Returns 0, or -1 when the airframe does not
- * fit the Q formats or has more than AR_FIXED_MAX_ROTORS rotors (then the
- * float backend must be used). The integer M and B are copies: after
+ * fit the Q formats, has more than AR_FIXED_MAX_ROTORS rotors or the mixer
+ * narrows its bounds per rotor (mixer_config_t.rate_bounds; then the float
+ * backend must be used). The integer M and B are copies: after
  * mixer_set_priority or mixer_set_tilt, prepare again. */
 int mixer_fx_prepare(mixer_fx_t *fx, const mixer_t *mx, float dt_s);
 
