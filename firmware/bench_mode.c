@@ -84,6 +84,8 @@ int bench_cfg_check(const bench_cfg_t *cfg)
     if (!finite_in(cfg->link_timeout_s, 1e-4f, 60.0f)) return -1;
     if (!finite_in(cfg->current_max_a, 0.0f, 1e4f) || !finite_in(cfg->vbat_min_v, 0.0f, 1e3f))
         return -1;
+    if (cfg->abort_ramp_per_s != 0.0f && !finite_in(cfg->abort_ramp_per_s, BENCH_MIN_RAMP_DOWN_PER_S, 1e6f))
+        return -1;
     const bench_profile_t *p = &cfg->profile;
     if (p->n_segments < 1 || p->n_segments > BENCH_MAX_SEGMENTS) return -1;
     for (int i = 0; i < p->n_segments; i++) {
@@ -146,12 +148,22 @@ bench_state_t bench_step(bench_t *b, const bench_in_t *in, float duty_out[AR_MAX
 {
     if (bench_active(b)) {
         bench_abort_t why = safety(b, in);
-        if (why != BENCH_ABORT_NONE) {
+        /* armed for flight or a broken clock: let go of the ESCs now */
+        if (why == BENCH_ABORT_TIME || why == BENCH_ABORT_ARMED ||
+            (why != BENCH_ABORT_NONE && !(b->cfg.abort_ramp_per_s > 0.0f))) {
             stop(b, BENCH_ABORTED, why);
         } else {
+            float tau = (float)(in->t_us - b->t0_us) * 1e-6f;
+            if (why != BENCH_ABORT_NONE && b->abort_reason == BENCH_ABORT_NONE) {
+                /* stop, link loss or a limit: ramp down from the duty applied now */
+                float d0 = b->duty > b->cfg.duty_max ? b->cfg.duty_max : b->duty;
+                b->state = BENCH_RAMP_DOWN;
+                b->abort_reason = why;
+                b->seg_t0_s = tau;
+                b->seg_duty0 = d0 > 0.0f ? d0 : 0.0f;
+            }
             if (in->link_frame) b->t_link_us = in->t_us;
             b->t_last_us = in->t_us;
-            float tau = (float)(in->t_us - b->t0_us) * 1e-6f;
             const bench_profile_t *p = &b->cfg.profile;
             while (b->state == BENCH_RUNNING) {
                 const bench_segment_t *s = &p->seg[b->seg];
@@ -168,9 +180,11 @@ bench_state_t bench_step(bench_t *b, const bench_in_t *in, float duty_out[AR_MAX
                 }
             }
             if (b->state == BENCH_RAMP_DOWN) {
-                /* seg_t0_s is now the profile's end and seg_duty0 its last duty */
-                float d = b->seg_duty0 - b->cfg.ramp_down_per_s * (tau - b->seg_t0_s);
-                if (d <= 0.0f) stop(b, BENCH_DONE, BENCH_ABORT_NONE);
+                /* seg_t0_s is where the ramp started (profile end or abort), seg_duty0 its duty */
+                int aborting = b->abort_reason != BENCH_ABORT_NONE;
+                float rate = aborting ? b->cfg.abort_ramp_per_s : b->cfg.ramp_down_per_s;
+                float d = b->seg_duty0 - rate * (tau - b->seg_t0_s);
+                if (d <= 0.0f) stop(b, aborting ? BENCH_ABORTED : BENCH_DONE, b->abort_reason);
                 else b->duty = d;
             }
         }

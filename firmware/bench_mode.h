@@ -18,10 +18,14 @@
  *   - bench_step() returns the duties to command; after BENCH_DONE or
  *     BENCH_ABORTED they are 0 and stay 0 until the next bench_start().
  *
- * Safety: duties are clamped to cfg.duty_max; the run aborts (all duties 0 at
- * once) on a stop command, when no link frame arrived for link_timeout_s, when
- * the vehicle is armed for flight, on over-current or battery under-voltage
- * (when those limits are set and measured), or when the clock runs backwards. A profile that ends normally ramps down to 0 at ramp_down_per_s.
+ * Safety: duties are clamped to cfg.duty_max; the run aborts on a stop
+ * command, when no link frame arrived for link_timeout_s, on over-current or
+ * battery under-voltage (when those limits are set and measured): with
+ * cfg.abort_ramp_per_s > 0 the duty ramps from where it is to 0 at that rate
+ * (state BENCH_RAMP_DOWN with abort_reason set, then BENCH_ABORTED), with 0
+ * all duties are 0 at once. Armed for flight or a clock running backwards
+ * always cut at once. A profile that ends normally ramps down to 0 at
+ * ramp_down_per_s (BENCH_RAMP_DOWN, abort_reason none, then BENCH_DONE).
  *
  * Binary record on the link (BENCH_RECORD_BYTES = 36, all little-endian):
  *   off len field
@@ -84,6 +88,7 @@ typedef struct {
     float link_timeout_s;     /* abort when no link frame for longer than this, > 0 */
     float current_max_a;      /* abort above this battery current; 0 = no limit */
     float vbat_min_v;         /* abort below this battery voltage; 0 = no limit */
+    float abort_ramp_per_s;   /* stop, link loss, limits: ramp to 0 at this rate, duty/s; 0 = cut at once */
     bench_profile_t profile;
 } bench_cfg_t;
 

@@ -304,6 +304,86 @@ TEST(missing_measurements)
     CHECK(buf[9] == 0, "no valid flags (%02x)", buf[9]);
 }
 
+/* with abort_ramp_per_s set, stop / link loss / limits ramp from the applied
+ * duty to 0 at that rate (closed form d = 0.4 - 2 (t - t_abort)), then end
+ * aborted; armed and a clock jump still cut at once */
+static void abort_ramp_case(int which, bench_abort_t expect)
+{
+    bench_cfg_t c = base_cfg();
+    c.current_max_a = 10.0f;
+    c.vbat_min_v = 10.0f;
+    c.link_timeout_s = 0.1f;
+    c.abort_ramp_per_s = 2.0f;
+    add(&c, BENCH_SEG_STEP, 0.4f, 0.0f, 10.0f);
+    bench_t b;
+    CHECK(bench_start(&b, &c, 0, 0) == 0, "start");
+    float duty[AR_MAX_ROTORS];
+    bench_record_t rec;
+    int cut = which == 1 || which == 4, t_abort_ms = which == 5 ? 150 : 50, end_ms = -1;
+    for (int k = 1; k <= 500; k++) {
+        bench_in_t in = in_at((uint32_t)k * 1000u);
+        if (k >= 50) {
+            switch (which) {
+            case 0: in.stop_cmd = (k == 50); break;          /* one stop frame is enough */
+            case 1: in.armed = 1; break;
+            case 2: in.current_a = 10.5f; break;
+            case 3: in.vbat_v = 9.5f; break;
+            case 4: in.t_us = 40u * 1000u; break;
+            case 5: in.link_frame = 0; break;                  /* last frame at 49 ms: lost at 150 */
+            }
+        } else if (which == 5) {
+            in.link_frame = 1;
+        }
+        bench_state_t s = bench_step(&b, &in, duty, &rec);
+        if (which == 5 && k >= 50 && k < 150) { CHECK(s == BENCH_RUNNING, "not lost yet at %d", k); continue; }
+        if (k < t_abort_ms) { CHECK(s == BENCH_RUNNING && duty[0] == 0.4f, "running at %d", k); continue; }
+        if (cut) {
+            CHECK(s == BENCH_ABORTED && duty[0] == 0.0f && b.abort_reason == expect, "cut at once (%d)", k);
+            continue;
+        }
+        /* which == 5: the abort is seen at the first step past the timeout (> 0.1 s after 49 ms) */
+        double t0 = (which == 5 ? 150 : 50) * 1e-3, want = 0.4 - 2.0 * (k * 1e-3 - t0);
+                if (want > 1e-5) {
+            CHECK(s == BENCH_RAMP_DOWN && rec.state == BENCH_RAMP_DOWN && rec.abort_reason == expect,
+                  "ramping down for %s at %d", bench_abort_name(expect), k);
+            CHECK_NEAR(duty[0], want, 2e-6);
+        } else if (want < -1e-5) {
+            CHECK(s == BENCH_ABORTED && duty[0] == 0.0f && rec.abort_reason == expect, "ended aborted at %d", k);
+            if (end_ms < 0) end_ms = k;
+        }
+    }
+    if (!cut) CHECK(end_ms > 0 && end_ms <= (which == 5 ? 352 : 251), "ramp ended at %d ms", end_ms);
+}
+
+TEST(aborts_ramp_down)
+{
+    abort_ramp_case(0, BENCH_ABORT_STOP);
+    abort_ramp_case(1, BENCH_ABORT_ARMED);
+    abort_ramp_case(2, BENCH_ABORT_OVERCURRENT);
+    abort_ramp_case(3, BENCH_ABORT_UNDERVOLTAGE);
+    abort_ramp_case(4, BENCH_ABORT_TIME);
+    abort_ramp_case(5, BENCH_ABORT_LINK);
+    /* a stop during the end-of-profile ramp (1 /s) switches to the abort ramp (4 /s) from where it is */
+    bench_cfg_t c = base_cfg();
+    c.abort_ramp_per_s = 4.0f;
+    add(&c, BENCH_SEG_STEP, 0.5f, 0.0f, 0.1f);
+    bench_t b;
+    CHECK(bench_start(&b, &c, 0, 0) == 0, "start");
+    float duty[AR_MAX_ROTORS];
+    for (int k = 1; k <= 300; k++) {
+        bench_in_t in = in_at((uint32_t)k * 1000u);
+        in.stop_cmd = k == 200;
+        bench_state_t s = bench_step(&b, &in, duty, NULL);
+        double t = k * 1e-3, want = k <= 100 ? 0.5 : k < 200 ? 0.5 - 1.0 * (t - 0.1) : 0.401 - 4.0 * (t - 0.2); /* from the 0.401 applied at 199 ms */
+        if (want > 1e-5) CHECK_NEAR(duty[0], want, 2e-6);
+        if (want < -1e-5) CHECK(s == BENCH_ABORTED && b.abort_reason == BENCH_ABORT_STOP, "aborted at %d", k);
+    }
+    c.abort_ramp_per_s = 1e-3f; /* below the minimum ramp rate */
+    CHECK(bench_cfg_check(&c) != 0, "too slow an abort ramp is refused");
+    c.abort_ramp_per_s = -1.0f;
+    CHECK(bench_cfg_check(&c) != 0, "a negative one too");
+}
+
 int main(void)
 {
     RUN(crc_check_value);
@@ -315,6 +395,7 @@ int main(void)
     RUN(runs_profile_and_ramps_down);
     RUN(safety_stops);
     RUN(link_loss);
+    RUN(aborts_ramp_down);
     RUN(missing_measurements);
     TEST_MAIN_END();
 }
