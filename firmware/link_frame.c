@@ -910,3 +910,154 @@ int link_unpack_fc_tlm(uint32_t *step, unsigned *part, fc_telemetry_t *t, const 
     *t = v;
     return LINK_OK;
 }
+
+/* ---- bench mode messages (layouts in link_frame.h) ---- */
+
+int link_pack_bench_start(uint32_t t_us, const bench_cfg_t *c, uint8_t *buf, size_t cap)
+{
+    if (!c || !buf) return LINK_ERR_ARG;
+    if (bench_cfg_check(c) || c->motor_mask > 0xFFFFu) return LINK_ERR_VALUE;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u32(&w, t_us);
+    link_put_u8(&w, (uint8_t)c->n_rotors);
+    link_put_u16(&w, (uint16_t)c->motor_mask);
+    link_put_f32(&w, c->duty_max);
+    link_put_f32(&w, c->ramp_down_per_s);
+    link_put_f32(&w, c->abort_ramp_per_s);
+    link_put_f32(&w, c->link_timeout_s);
+    link_put_f32(&w, c->current_max_a);
+    link_put_f32(&w, c->vbat_min_v);
+    link_put_u8(&w, (uint8_t)c->profile.n_segments);
+    for (int i = 0; i < c->profile.n_segments; i++) {
+        const bench_segment_t *g = &c->profile.seg[i];
+        link_put_u8(&w, (uint8_t)g->kind);
+        link_put_f32(&w, g->duty);
+        link_put_f32(&w, g->hold_s);
+        if (g->kind != BENCH_SEG_STEP) link_put_f32(&w, g->time_s);
+        if (g->kind == BENCH_SEG_CHIRP) {
+            link_put_f32(&w, g->amp);
+            link_put_f32(&w, g->f0_hz);
+            link_put_f32(&w, g->f1_hz);
+        }
+    }
+    return wr_result(&w);
+}
+
+int link_unpack_bench_start(uint32_t *t_us, bench_cfg_t *c, const uint8_t *p, size_t len)
+{
+    if (!t_us || !c || (!p && len)) return LINK_ERR_ARG;
+    bench_cfg_t v;
+    memset(&v, 0, sizeof v);
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    uint32_t t = link_get_u32(&r);
+    v.n_rotors = link_get_u8(&r);
+    v.motor_mask = link_get_u16(&r);
+    v.duty_max = link_get_f32(&r);
+    v.ramp_down_per_s = link_get_f32(&r);
+    v.abort_ramp_per_s = link_get_f32(&r);
+    v.link_timeout_s = link_get_f32(&r);
+    v.current_max_a = link_get_f32(&r);
+    v.vbat_min_v = link_get_f32(&r);
+    unsigned n = link_get_u8(&r);
+    if (r.err) return LINK_ERR_LENGTH;
+    if (n > BENCH_MAX_SEGMENTS) return LINK_ERR_VALUE;
+    for (unsigned i = 0; i < n; i++) {
+        bench_segment_t *g = &v.profile.seg[i];
+        unsigned kind = link_get_u8(&r);
+        if (kind >= (unsigned)BENCH_SEG_KIND_COUNT) return r.err ? LINK_ERR_LENGTH : LINK_ERR_VALUE;
+        g->kind = (bench_seg_kind_t)kind;
+        g->duty = link_get_f32(&r);
+        g->hold_s = link_get_f32(&r);
+        if (kind != BENCH_SEG_STEP) g->time_s = link_get_f32(&r);
+        if (kind == BENCH_SEG_CHIRP) {
+            g->amp = link_get_f32(&r);
+            g->f0_hz = link_get_f32(&r);
+            g->f1_hz = link_get_f32(&r);
+        }
+    }
+    v.profile.n_segments = (int)n;
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    if (bench_cfg_check(&v)) return LINK_ERR_VALUE;  /* also every segment, NaN and Inf */
+    *t_us = t;
+    *c = v;
+    return LINK_OK;
+}
+
+int link_unpack_bench_stop(const uint8_t *p, size_t len)
+{
+    (void)p;
+    return len == 0 ? LINK_OK : LINK_ERR_LENGTH;
+}
+
+int link_pack_bench_input(const bench_in_t *in, unsigned n, uint8_t *buf, size_t cap)
+{
+    if (!in || !buf) return LINK_ERR_ARG;
+    if (n > LINK_MAX_ROTORS) return LINK_ERR_VALUE;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u32(&w, in->t_us);
+    link_put_u8(&w, in->link_frame ? LINK_BENCH_IN_LINK : 0u);
+    link_put_f32(&w, in->vbat_v);
+    link_put_f32(&w, in->current_a);
+    link_put_u8(&w, (uint8_t)n);
+    put_f32s(&w, in->erpm, n);
+    return wr_result(&w);
+}
+
+int link_unpack_bench_input(bench_in_t *in, unsigned *n, const uint8_t *p, size_t len)
+{
+    if (!in || !n || (!p && len)) return LINK_ERR_ARG;
+    bench_in_t v;
+    memset(&v, 0, sizeof v);
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    v.t_us = link_get_u32(&r);
+    unsigned flags = link_get_u8(&r);
+    v.vbat_v = link_get_f32(&r);
+    v.current_a = link_get_f32(&r);
+    unsigned k = link_get_u8(&r);
+    if (r.err) return LINK_ERR_LENGTH;
+    if (k > LINK_MAX_ROTORS || (flags & ~LINK_BENCH_IN_LINK)) return LINK_ERR_VALUE;
+    v.link_frame = (int)(flags & LINK_BENCH_IN_LINK);
+    for (unsigned i = k; i < AR_MAX_ROTORS; i++) v.erpm[i] = __builtin_nanf("");
+    get_f32s(&r, v.erpm, k);
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    *in = v;
+    *n = k;
+    return LINK_OK;
+}
+
+int link_pack_bench_log(const link_bench_log_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_bytes(&w, m->record, BENCH_RECORD_BYTES);
+    link_put_f32(&w, m->duty);
+    link_put_u8(&w, m->esc_disarmed);
+    link_put_u16(&w, m->esc_value);
+    return wr_result(&w);
+}
+
+int link_unpack_bench_log(link_bench_log_t *m, bench_record_t *rec, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_bench_log_t v;
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    link_get_bytes(&r, v.record, BENCH_RECORD_BYTES);
+    v.duty = link_get_f32(&r);
+    v.esc_disarmed = link_get_u8(&r);
+    v.esc_value = link_get_u16(&r);
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    bench_record_t d;
+    if (bench_record_decode(v.record, &d) || !f32_finite(v.duty) || v.esc_disarmed > 1) return LINK_ERR_VALUE;
+    *m = v;
+    if (rec) *rec = d;
+    return LINK_OK;
+}

@@ -26,7 +26,7 @@
 
 #include "firmware/fc.h"
 
-#define LINK_PROTOCOL_VERSION 2
+#define LINK_PROTOCOL_VERSION 3
 #define LINK_MAX_PAYLOAD 240
 #define LINK_HEADER_BYTES 4                 /* len, type, seq lo, seq hi */
 #define LINK_CRC_BYTES 2
@@ -55,6 +55,10 @@ typedef enum {
     LINK_MSG_FC_INPUT = 12,     /* host -> target: one period's fc_input_t */
     LINK_MSG_FC_OUTPUT = 13,    /* target -> host: fc_step's ESC commands and its cost */
     LINK_MSG_FC_TLM = 14,       /* target -> host: fc_step's telemetry, in two parts */
+    LINK_MSG_BENCH_START = 15,  /* host -> target: run a bench profile (disarmed only) */
+    LINK_MSG_BENCH_STOP = 16,   /* host -> target: stop it (ramp-down) */
+    LINK_MSG_BENCH_INPUT = 17,  /* host -> target: one bench period's clock and measurements */
+    LINK_MSG_BENCH_LOG = 18,    /* target -> host: that period's bench record and ESC output */
     LINK_MSG_TYPE_COUNT
 } link_msg_type_t;
 
@@ -268,6 +272,55 @@ int link_unpack_fc_output(uint32_t *step, uint32_t *cycles, fc_output_t *o, cons
  * unpack fills only its part's fields. */
 int link_pack_fc_tlm(uint32_t step, unsigned part, const fc_telemetry_t *t, uint8_t *buf, size_t cap);
 int link_unpack_fc_tlm(uint32_t *step, unsigned *part, fc_telemetry_t *t, const uint8_t *p, size_t len);
+
+/* ---- bench mode over the link (firmware/bench_mode.h; anyrotor bench --board, host_sim/bench_pil.c) ----
+ * BENCH_START carries the profile and limits; the target answers with a
+ * COMMAND frame {id LINK_BENCH_START_REPLY, arg rc}: 0 started, a link_err_t
+ * of the unpacker, or LINK_BENCH_REFUSED (armed for flight, a run already on).
+ * Each period BENCH_INPUT (the bench clock and what was measured) -> one
+ * bench_step on the target -> BENCH_LOG. BENCH_STOP (no payload) makes the
+ * next step see the stop command. When no BENCH_INPUT arrives for
+ * link_timeout_s the target steps on its own clock (1 ms) with nothing
+ * measured and no link frame, so the run aborts on link loss and ramps down;
+ * its BENCH_LOG frames still go out. Floats of BENCH_INPUT travel as their
+ * IEEE bits and are not judged (NaN = not measured, as bench_step takes it).
+ *
+ * BENCH_START: u32 t_us (the bench clock at the start), u8 n_rotors, u16 motor_mask,
+ *   f32 duty_max, ramp_down_per_s, abort_ramp_per_s, link_timeout_s, current_max_a,
+ *   vbat_min_v, u8 n_segments, then per segment u8 kind, f32 duty, f32 hold_s,
+ *   [ramp, chirp: f32 time_s], [chirp: f32 amp, f0_hz, f1_hz]  (32 + 9/13/25 B a segment)
+ * BENCH_INPUT: u32 t_us, u8 flags (bit 0: the command link delivered a frame this
+ *   period), f32 vbat_v, f32 current_a, u8 n, f32 erpm[n]     (14 + 4n B)
+ * BENCH_LOG: the 36-byte bench record v1 of bench_mode.h verbatim (own sync, type
+ *   and CRC: the host writes it straight to its record file), f32 duty (the float
+ *   the driven ESCs got; the record rounds it to 1/65535), u8 esc_disarmed (1: the
+ *   run is over and every output is at its disarmed value), u16 esc_value (what the
+ *   driven ESCs were sent: pulse us, or the DShot value)        (43 B) */
+
+#define LINK_BENCH_IN_LINK 0x01u        /* BENCH_INPUT flags: a command-link frame this period */
+#define LINK_BENCH_START_REPLY 0x83u    /* COMMAND id of the answer to BENCH_START */
+#define LINK_BENCH_REFUSED (-5)         /* its arg: armed for flight, or a run already on */
+#define LINK_BENCH_LOG_BYTES (BENCH_RECORD_BYTES + 7)
+
+typedef struct {                        /* LINK_MSG_BENCH_LOG */
+    uint8_t record[BENCH_RECORD_BYTES]; /* bench_record_encode() of the period's record */
+    float duty;
+    uint8_t esc_disarmed;
+    uint16_t esc_value;
+} link_bench_log_t;
+
+/* pack refuses (LINK_ERR_VALUE) what bench_cfg_check refuses, and masks over
+ * 16 bits; unpack refuses a profile or limits bench_cfg_check refuses, unknown
+ * segment kinds, and more segments than fit. */
+int link_pack_bench_start(uint32_t t_us, const bench_cfg_t *c, uint8_t *buf, size_t cap);
+int link_unpack_bench_start(uint32_t *t_us, bench_cfg_t *c, const uint8_t *p, size_t len);
+int link_unpack_bench_stop(const uint8_t *p, size_t len);   /* LINK_OK for the empty payload */
+/* n: erpm[0..n) are sent (n <= LINK_MAX_ROTORS); unpack sets erpm[n..] to NaN, stop_cmd and armed to 0. */
+int link_pack_bench_input(const bench_in_t *in, unsigned n, uint8_t *buf, size_t cap);
+int link_unpack_bench_input(bench_in_t *in, unsigned *n, const uint8_t *p, size_t len);
+/* unpack checks the record's sync, type and CRC and decodes it into *rec (may be NULL). */
+int link_pack_bench_log(const link_bench_log_t *m, uint8_t *buf, size_t cap);
+int link_unpack_bench_log(link_bench_log_t *m, bench_record_t *rec, const uint8_t *p, size_t len);
 
 int link_pack_sensors(const link_sensors_t *m, uint8_t *buf, size_t cap);
 int link_unpack_sensors(link_sensors_t *m, const uint8_t *p, size_t len);
