@@ -913,10 +913,29 @@ int link_unpack_fc_tlm(uint32_t *step, unsigned *part, fc_telemetry_t *t, const 
 
 /* ---- bench mode messages (layouts in link_frame.h) ---- */
 
+/* What the layout can carry: counts in range, known kinds, finite floats. The
+ * ranges (duties in [0, 1], rates, times) are bench_start's (bench_cfg_check),
+ * so the link code does not depend on the bench module. */
+static bool bench_start_shape_ok(const bench_cfg_t *c)
+{
+    if (c->n_rotors < 1 || c->n_rotors > LINK_MAX_ROTORS || c->motor_mask > 0xFFFFu ||
+        c->profile.n_segments < 1 || c->profile.n_segments > BENCH_MAX_SEGMENTS)
+        return false;
+    float lim[6] = {c->duty_max, c->ramp_down_per_s, c->abort_ramp_per_s, c->link_timeout_s, c->current_max_a,
+                    c->vbat_min_v};
+    if (!all_finite(lim, 6)) return false;
+    for (int i = 0; i < c->profile.n_segments; i++) {
+        const bench_segment_t *g = &c->profile.seg[i];
+        float f[6] = {g->duty, g->time_s, g->hold_s, g->amp, g->f0_hz, g->f1_hz};
+        if ((unsigned)g->kind >= (unsigned)BENCH_SEG_KIND_COUNT || !all_finite(f, 6)) return false;
+    }
+    return true;
+}
+
 int link_pack_bench_start(uint32_t t_us, const bench_cfg_t *c, uint8_t *buf, size_t cap)
 {
     if (!c || !buf) return LINK_ERR_ARG;
-    if (bench_cfg_check(c) || c->motor_mask > 0xFFFFu) return LINK_ERR_VALUE;
+    if (!bench_start_shape_ok(c)) return LINK_ERR_VALUE;
     link_wr_t w;
     link_wr_init(&w, buf, cap);
     link_put_u32(&w, t_us);
@@ -980,7 +999,7 @@ int link_unpack_bench_start(uint32_t *t_us, bench_cfg_t *c, const uint8_t *p, si
     v.profile.n_segments = (int)n;
     int rc = rd_result(&r);
     if (rc) return rc;
-    if (bench_cfg_check(&v)) return LINK_ERR_VALUE;  /* also every segment, NaN and Inf */
+    if (!bench_start_shape_ok(&v)) return LINK_ERR_VALUE;
     *t_us = t;
     *c = v;
     return LINK_OK;
@@ -1031,33 +1050,60 @@ int link_unpack_bench_input(bench_in_t *in, unsigned *n, const uint8_t *p, size_
     return LINK_OK;
 }
 
+static bool bench_log_ok(const bench_record_t *r)
+{
+    return r->state <= BENCH_ABORTED && r->abort_reason < BENCH_ABORT_COUNT && r->n_erpm >= 0 &&
+           r->n_erpm <= BENCH_LOG_MOTORS && f32_finite(r->duty);
+}
+
 int link_pack_bench_log(const link_bench_log_t *m, uint8_t *buf, size_t cap)
 {
     if (!m || !buf) return LINK_ERR_ARG;
+    const bench_record_t *r = &m->rec;
+    if (!bench_log_ok(r)) return LINK_ERR_VALUE;
     link_wr_t w;
     link_wr_init(&w, buf, cap);
-    link_put_bytes(&w, m->record, BENCH_RECORD_BYTES);
-    link_put_f32(&w, m->duty);
+    link_put_u32(&w, r->t_us);
+    link_put_u16(&w, r->seq);
+    link_put_u8(&w, (uint8_t)(r->state | (r->abort_reason << 4)));
+    link_put_u16(&w, r->motor_mask);
+    link_put_f32(&w, r->duty);
+    link_put_f32(&w, r->vbat_v);
+    link_put_f32(&w, r->current_a);
+    link_put_u8(&w, (uint8_t)r->n_erpm);
+    put_f32s(&w, r->erpm, (size_t)r->n_erpm);
     link_put_u8(&w, m->esc_disarmed);
     link_put_u16(&w, m->esc_value);
     return wr_result(&w);
 }
 
-int link_unpack_bench_log(link_bench_log_t *m, bench_record_t *rec, const uint8_t *p, size_t len)
+int link_unpack_bench_log(link_bench_log_t *m, const uint8_t *p, size_t len)
 {
     if (!m || (!p && len)) return LINK_ERR_ARG;
     link_bench_log_t v;
-    link_rd_t r;
-    link_rd_init(&r, p, len);
-    link_get_bytes(&r, v.record, BENCH_RECORD_BYTES);
-    v.duty = link_get_f32(&r);
-    v.esc_disarmed = link_get_u8(&r);
-    v.esc_value = link_get_u16(&r);
-    int rc = rd_result(&r);
+    memset(&v, 0, sizeof v);
+    bench_record_t *r = &v.rec;
+    link_rd_t rd;
+    link_rd_init(&rd, p, len);
+    r->t_us = link_get_u32(&rd);
+    r->seq = link_get_u16(&rd);
+    uint8_t st = link_get_u8(&rd);
+    r->state = st & 0x0Fu;
+    r->abort_reason = (uint8_t)(st >> 4);
+    r->motor_mask = link_get_u16(&rd);
+    r->duty = link_get_f32(&rd);
+    r->vbat_v = link_get_f32(&rd);
+    r->current_a = link_get_f32(&rd);
+    r->n_erpm = link_get_u8(&rd);
+    if (rd.err) return LINK_ERR_LENGTH;
+    if (!bench_log_ok(r)) return LINK_ERR_VALUE;
+    for (int k = r->n_erpm; k < BENCH_LOG_MOTORS; k++) r->erpm[k] = __builtin_nanf("");
+    get_f32s(&rd, r->erpm, (size_t)r->n_erpm);
+    v.esc_disarmed = link_get_u8(&rd);
+    v.esc_value = link_get_u16(&rd);
+    int rc = rd_result(&rd);
     if (rc) return rc;
-    bench_record_t d;
-    if (bench_record_decode(v.record, &d) || !f32_finite(v.duty) || v.esc_disarmed > 1) return LINK_ERR_VALUE;
+    if (v.esc_disarmed > 1) return LINK_ERR_VALUE;
     *m = v;
-    if (rec) *rec = d;
     return LINK_OK;
 }

@@ -291,36 +291,39 @@ int link_unpack_fc_tlm(uint32_t *step, unsigned *part, fc_telemetry_t *t, const 
  *   [ramp, chirp: f32 time_s], [chirp: f32 amp, f0_hz, f1_hz]  (32 + 9/13/25 B a segment)
  * BENCH_INPUT: u32 t_us, u8 flags (bit 0: the command link delivered a frame this
  *   period), f32 vbat_v, f32 current_a, u8 n, f32 erpm[n]     (14 + 4n B)
- * BENCH_LOG: the 36-byte bench record v1 of bench_mode.h verbatim (own sync, type
- *   and CRC: the host writes it straight to its record file), f32 duty (the float
- *   the driven ESCs got; the record rounds it to 1/65535), u8 esc_disarmed (1: the
- *   run is over and every output is at its disarmed value), u16 esc_value (what the
- *   driven ESCs were sent: pulse us, or the DShot value)        (43 B) */
+ * BENCH_LOG: u32 t_us (since the start), u16 seq, u8 state (low nibble bench_state_t,
+ *   high nibble bench_abort_t), u16 motor_mask, f32 duty (what every driven ESC got),
+ *   f32 vbat_v, f32 current_a, u8 n_erpm (<= 4), f32 erpm[n_erpm] (the driven ESCs
+ *   in ascending order), u8 esc_disarmed (1: the run is over and every output is
+ *   at its disarmed value), u16 esc_value (what the driven ESCs were sent: pulse
+ *   us, or the DShot value)                                     (25 + 4 n_erpm B)
+ *   These are the fields of bench_record_t as floats, not yet rounded: the host
+ *   turns them into the 36-byte record v1 (bench_record_encode) as SITL does. */
 
 #define LINK_BENCH_IN_LINK 0x01u        /* BENCH_INPUT flags: a command-link frame this period */
 #define LINK_BENCH_START_REPLY 0x83u    /* COMMAND id of the answer to BENCH_START */
 #define LINK_BENCH_REFUSED (-5)         /* its arg: armed for flight, or a run already on */
-#define LINK_BENCH_LOG_BYTES (BENCH_RECORD_BYTES + 7)
 
 typedef struct {                        /* LINK_MSG_BENCH_LOG */
-    uint8_t record[BENCH_RECORD_BYTES]; /* bench_record_encode() of the period's record */
-    float duty;
+    bench_record_t rec;                 /* bench_step's record of the period */
     uint8_t esc_disarmed;
     uint16_t esc_value;
 } link_bench_log_t;
 
-/* pack refuses (LINK_ERR_VALUE) what bench_cfg_check refuses, and masks over
- * 16 bits; unpack refuses a profile or limits bench_cfg_check refuses, unknown
- * segment kinds, and more segments than fit. */
+/* pack and unpack refuse (LINK_ERR_VALUE) what the layout cannot carry: no or
+ * more than 12 rotors, masks over 16 bits, no or more than 16 segments,
+ * unknown segment kinds, NaN/Inf. The ranges (duties in [0, 1], rates, times,
+ * the mask against n_rotors) are judged by bench_start (bench_cfg_check) on
+ * the target, which then answers LINK_BENCH_REFUSED. */
 int link_pack_bench_start(uint32_t t_us, const bench_cfg_t *c, uint8_t *buf, size_t cap);
 int link_unpack_bench_start(uint32_t *t_us, bench_cfg_t *c, const uint8_t *p, size_t len);
 int link_unpack_bench_stop(const uint8_t *p, size_t len);   /* LINK_OK for the empty payload */
 /* n: erpm[0..n) are sent (n <= LINK_MAX_ROTORS); unpack sets erpm[n..] to NaN, stop_cmd and armed to 0. */
 int link_pack_bench_input(const bench_in_t *in, unsigned n, uint8_t *buf, size_t cap);
 int link_unpack_bench_input(bench_in_t *in, unsigned *n, const uint8_t *p, size_t len);
-/* unpack checks the record's sync, type and CRC and decodes it into *rec (may be NULL). */
+/* refuse states and reasons out of their enums, n_erpm > 4, a NaN/Inf duty; unpack sets erpm[n_erpm..] to NaN. */
 int link_pack_bench_log(const link_bench_log_t *m, uint8_t *buf, size_t cap);
-int link_unpack_bench_log(link_bench_log_t *m, bench_record_t *rec, const uint8_t *p, size_t len);
+int link_unpack_bench_log(link_bench_log_t *m, const uint8_t *p, size_t len);
 
 int link_pack_sensors(const link_sensors_t *m, uint8_t *buf, size_t cap);
 int link_unpack_sensors(link_sensors_t *m, const uint8_t *p, size_t len);

@@ -15,7 +15,17 @@
  *     duty_i = rotor_i * 0.001 + gyro_x * accel_z * 0.0001
  * clamped to [0, 1]; BENCH_REQ (cost of hal_spin(n): 2n instructions; RAM use);
  * COMMANDs (fault test, parameter store round trip); HardFaults are reported
- * from the fault handler. All state lives in one struct on main's stack. */
+ * from the fault handler. All state lives in one struct on main's stack.
+ * Bench mode (anyrotor bench --board, host_sim/bench_pil.c; messages in
+ * link_frame.h): next to flight, disarmed only. BENCH_START (answered by a
+ * COMMAND reply) starts firmware/bench_mode.c on the profile sent; each
+ * BENCH_INPUT (the bench clock and the measured eRPM, Vcc, current) is one
+ * bench_step, its duties drive the ESC outputs (the airframe's protocol once
+ * FC_START set one up, else the boot PWM) and its record goes back in
+ * BENCH_LOG. BENCH_STOP and silence longer than the link timeout (the target
+ * then steps on its own clock) abort with the ramp-down; at the end every
+ * output goes to its disarmed value. While a run is on, flight frames are
+ * refused (FC_READY LINK_FC_ERR_BENCH). */
 #include <string.h>
 
 #include "firmware/fc.h"
@@ -28,7 +38,9 @@
 #define ESC_RATE_HZ 400u
 
 enum { CMD_FAULT_TEST = 1, CMD_PARAM_ROUND_TRIP = 2, CMD_REPLY = 0x80 };
-enum { BENCH_SPIN = 1, BENCH_RAM = 2 };
+enum { BENCH_SPIN = 1, BENCH_RAM = 2, BENCH_LINK = 3 };
+#define LINK_FC_ERR_BENCH (-103)   /* FC_READY rc: a bench run owns the ESCs */
+#define BENCH_SELF_STEP_US 1000u   /* own-clock period once the host went silent */
 
 #define AF_TEXT_MAX 4096u   /* longest airframe text accepted (the shipped ones are < 2 KB) */
 
@@ -55,6 +67,15 @@ typedef struct {
 } flight_t;
 
 typedef struct {
+    bench_t b;
+    bool on;                  /* a run owns the ESCs: not yet released to their disarmed value */
+    bool stop;                /* BENCH_STOP arrived: the next step sees it */
+    uint32_t t_in_us;         /* bench clock of the last BENCH_INPUT */
+    uint32_t rx_us;           /* hal_time_us when it arrived */
+    uint32_t self_us;         /* hal_time_us of the last own-clock step */
+} benchrun_t;
+
+typedef struct {
     link_decoder_t dec;
     uint16_t tx_seq;
     uint32_t frames_handled;
@@ -65,6 +86,7 @@ typedef struct {
     uint8_t wire[LINK_MAX_WIRE];
     uint8_t payload[LINK_MAX_PAYLOAD];
     flight_t fl;
+    benchrun_t bench;
 } pil_t;
 
 static void send(pil_t *p, uint8_t type, int len)
@@ -147,6 +169,10 @@ static void on_bench(pil_t *p, const link_frame_t *f)
     }
     b.cycles = t1 - t0;
     if (b.id == BENCH_RAM) hal_ram_usage(&b.arg, &b.cycles);  /* arg: static bytes, cycles: stack peak bytes */
+    if (b.id == BENCH_LINK) {  /* arg: frames the decoder dropped, cycles: payloads refused */
+        b.arg = p->dec.stats.bad_crc + p->dec.stats.bad_length + p->dec.stats.bad_type;
+        b.cycles = p->bad_payloads;
+    }
     b.cpu_hz = hal_board()->cpu_hz;
     send(p, LINK_MSG_BENCH_RESULT, link_pack_bench(&b, p->payload, sizeof p->payload));
 }
@@ -270,6 +296,14 @@ static void esc_write(flight_t *fl)
     }
 }
 
+static void fc_ready_reply(pil_t *p, int32_t rc)
+{
+    link_fc_ready_t r;
+    memset(&r, 0, sizeof r);
+    r.rc = rc;
+    send(p, LINK_MSG_FC_READY, link_pack_fc_ready(&r, p->payload, sizeof p->payload));
+}
+
 static void on_fc_input(pil_t *p, const link_frame_t *f)
 {
     flight_t *fl = &p->fl;
@@ -279,10 +313,7 @@ static void on_fc_input(pil_t *p, const link_frame_t *f)
         return;
     }
     if (!fl->ready) {
-        link_fc_ready_t r;
-        memset(&r, 0, sizeof r);
-        r.rc = LINK_FC_ERR_NOT_READY;
-        send(p, LINK_MSG_FC_READY, link_pack_fc_ready(&r, p->payload, sizeof p->payload));
+        fc_ready_reply(p, LINK_FC_ERR_NOT_READY);
         return;
     }
     uint32_t t0 = hal_cycles();
@@ -293,6 +324,100 @@ static void on_fc_input(pil_t *p, const link_frame_t *f)
     send(p, LINK_MSG_FC_OUTPUT, link_pack_fc_output(step, cycles, &fl->v.io.out, p->payload, sizeof p->payload));
     send(p, LINK_MSG_FC_TLM, link_pack_fc_tlm(step, 0, &fl->v.io.out.tlm, p->payload, sizeof p->payload));
     send(p, LINK_MSG_FC_TLM, link_pack_fc_tlm(step, 1, &fl->v.io.out.tlm, p->payload, sizeof p->payload));
+}
+
+
+/* ---- bench mode ---- */
+
+static bool flight_armed(const flight_t *fl)
+{
+    return fl->ready && fs_is_armed(fl->u.fc.fs.state);
+}
+
+static void on_bench_start(pil_t *p, const link_frame_t *f)
+{
+    benchrun_t *br = &p->bench;
+    bench_cfg_t cfg;
+    uint32_t t_us;
+    int rc = link_unpack_bench_start(&t_us, &cfg, f->payload, f->len);
+    if (rc != LINK_OK) p->bad_payloads++;
+    else if (br->on || bench_start(&br->b, &cfg, t_us, flight_armed(&p->fl)) != 0) rc = LINK_BENCH_REFUSED;
+    if (rc == LINK_OK) {
+        br->on = true;
+        br->stop = false;
+        br->t_in_us = t_us;
+        br->rx_us = br->self_us = hal_time_us();
+    }
+    link_command_t r = {LINK_BENCH_START_REPLY, (uint32_t)rc};
+    send(p, LINK_MSG_COMMAND, link_pack_command(&r, p->payload, sizeof p->payload));
+}
+
+/* One bench period: bench_step, the ESC outputs, the BENCH_LOG frame. */
+static void bench_period(pil_t *p, bench_in_t *in)
+{
+    benchrun_t *br = &p->bench;
+    flight_t *fl = &p->fl;
+    in->stop_cmd = br->stop;
+    in->armed = flight_armed(fl);
+    float duty[AR_MAX_ROTORS];
+    bench_record_t rec;
+    bench_step(&br->b, in, duty, &rec);
+    bool active = bench_active(&br->b);
+    fc_output_t *o = &fl->v.io.out;  /* the flight path's output buffer and writer */
+    o->n_rotors = br->b.cfg.n_rotors;
+    for (int i = 0; i < o->n_rotors; i++) {
+        int run = active && duty[i] > 0.0f;
+        if (fl->ready) {
+            mixer_esc_value(&fl->u.fc.mix, duty[i], run, &o->dshot_value[i], &o->pulse_us[i]);
+        } else {  /* boot PWM, 1000-2000 us */
+            o->dshot_value[i] = 0;
+            o->pulse_us[i] = 1000.0f + 1000.0f * duty[i];
+        }
+    }
+    unsigned first = 0;  /* the lowest driven ESC reports the value sent */
+    while (first + 1u < (unsigned)o->n_rotors && !(br->b.cfg.motor_mask & (1u << first))) first++;
+    link_bench_log_t m;
+    m.rec = rec;
+    m.esc_disarmed = !active;
+    if (active) esc_write(fl);
+    else {
+        hal_esc_disarm();  /* the run is over: every output to its disarmed value */
+        br->on = false;
+    }
+    m.esc_value = fl->esc_proto >= HAL_ESC_DSHOT150 ? o->dshot_value[first] : (uint16_t)(o->pulse_us[first] + 0.5f);
+    send(p, LINK_MSG_BENCH_LOG, link_pack_bench_log(&m, p->payload, sizeof p->payload));
+}
+
+static void on_bench_input(pil_t *p, const link_frame_t *f)
+{
+    benchrun_t *br = &p->bench;
+    bench_in_t in;
+    unsigned n;
+    if (!br->on || link_unpack_bench_input(&in, &n, f->payload, f->len) != LINK_OK) {
+        p->bad_payloads++;
+        return;
+    }
+    br->t_in_us = in.t_us;
+    br->rx_us = br->self_us = hal_time_us();
+    bench_period(p, &in);
+}
+
+/* The host went silent for longer than the link timeout: step on our own
+ * clock, nothing measured and no link frame, so the run aborts and ramps down. */
+static void bench_watch(pil_t *p)
+{
+    benchrun_t *br = &p->bench;
+    uint32_t now = hal_time_us();
+    if (!br->on || (float)(now - br->rx_us) * 1e-6f <= br->b.cfg.link_timeout_s ||
+        now - br->self_us < BENCH_SELF_STEP_US)
+        return;
+    br->self_us = now;
+    bench_in_t in;
+    memset(&in, 0, sizeof in);
+    in.t_us = br->t_in_us + (now - br->rx_us);
+    in.vbat_v = in.current_a = __builtin_nanf("");
+    for (unsigned i = 0; i < AR_MAX_ROTORS; i++) in.erpm[i] = -1.0f;
+    bench_period(p, &in);
 }
 
 /* Runs inside the HardFault handler, outputs already disarmed: polled I/O only. */
@@ -319,7 +444,8 @@ int main(void)
     pil_t p;
     memset(&p, 0, sizeof p);
     link_decoder_init(&p.dec);
-    (void)hal_esc_config(HAL_ESC_PWM, ESC_RATE_HZ, hal_board()->n_esc);
+    p.fl.n_out = hal_board()->n_esc;  /* boot PWM: what the bench drives until FC_START sets up the airframe's */
+    p.fl.esc_on = hal_esc_config(HAL_ESC_PWM, ESC_RATE_HZ, p.fl.n_out) == HAL_OK;
     hal_watchdog_start(500);
     send_hello(&p);
     p.last_hello_us = hal_time_us();
@@ -330,7 +456,18 @@ int main(void)
             link_frame_t f;
             if (!link_decoder_feed(&p.dec, in[i], &f)) continue;
             p.host_spoke = true;
-            if (f.type == LINK_MSG_SENSORS) on_sensors(&p, &f);
+            if (p.bench.on && (f.type == LINK_MSG_FC_INPUT || f.type == LINK_MSG_AIRFRAME ||
+                               f.type == LINK_MSG_FC_START)) {
+                p.bad_payloads++;  /* the bench owns the ESCs and the output buffer */
+                if (f.type != LINK_MSG_AIRFRAME) fc_ready_reply(&p, LINK_FC_ERR_BENCH);
+            }
+            else if (f.type == LINK_MSG_BENCH_INPUT) on_bench_input(&p, &f);
+            else if (f.type == LINK_MSG_BENCH_START) on_bench_start(&p, &f);
+            else if (f.type == LINK_MSG_BENCH_STOP) {
+                if (link_unpack_bench_stop(f.payload, f.len) == LINK_OK && p.bench.on) p.bench.stop = true;
+                else p.bad_payloads++;
+            }
+            else if (f.type == LINK_MSG_SENSORS) on_sensors(&p, &f);
             else if (f.type == LINK_MSG_BENCH_REQ) on_bench(&p, &f);
             else if (f.type == LINK_MSG_COMMAND) on_command(&p, &f);
             else if (f.type == LINK_MSG_FC_INPUT) on_fc_input(&p, &f);
@@ -341,6 +478,7 @@ int main(void)
             send_hello(&p);
             p.last_hello_us = hal_time_us();
         }
+        bench_watch(&p);
         hal_watchdog_kick();
         if (n == 0) hal_idle();
     }

@@ -5,8 +5,9 @@
  * in link_frame.h and the IEEE-754 bit patterns of simple floats (1.0f =
  * 0x3F800000, 0.5f = 0x3F000000, 2.0f = 0x40000000, 0.25f = 0x3E800000,
  * 0.125f = 0x3E000000, 4.0f = 0x40800000, 10.0f = 0x41200000); every
- * truncation and extension of a good payload is refused; values the bench
- * module refuses (bench_cfg_check) are refused by the unpacker. */
+ * truncation and extension of a good payload is refused; what the layout
+ * cannot carry is refused by the unpacker, out-of-range values by the bench
+ * module (bench_cfg_check, which the target's bench_start applies). */
 #include <math.h>
 #include <string.h>
 
@@ -111,13 +112,20 @@ TEST(bench_start_refuses_bad_values)
         memcpy(m, b, n);
         put_le(m, bad[i].at, bad[i].v, bad[i].bytes);
         int rc = link_unpack_bench_start(&t, &c, m, n);
-        if (i == 15) CHECK(rc == LINK_OK, "%s (%d)", bad[i].what, rc);
-        else CHECK(rc == LINK_ERR_VALUE || rc == LINK_ERR_LENGTH, "%s refused (%d)", bad[i].what, rc);
+        /* what the layout cannot carry is the unpacker's to refuse; ranges are bench_cfg_check's */
+        int shape = strstr(bad[i].what, "rotors") || strstr(bad[i].what, "NaN") || strstr(bad[i].what, "Inf") ||
+                    strstr(bad[i].what, "segments") || strstr(bad[i].what, "kind");
+        if (i == 15) CHECK(rc == LINK_OK && bench_cfg_check(&c) == 0, "%s (%d)", bad[i].what, rc);
+        else if (shape) CHECK(rc == LINK_ERR_VALUE || rc == LINK_ERR_LENGTH, "%s refused by unpack (%d)", bad[i].what, rc);
+        else CHECK(rc == LINK_OK && bench_cfg_check(&c) != 0, "%s refused by bench_cfg_check (%d)", bad[i].what, rc);
     }
     bench_cfg_t g = two_segments();
     g.motor_mask = 1u << 16;
     g.n_rotors = 12;
-    CHECK(link_pack_bench_start(0, &g, b, sizeof b) == LINK_ERR_VALUE, "pack refuses a bad configuration");
+    CHECK(link_pack_bench_start(0, &g, b, sizeof b) == LINK_ERR_VALUE, "pack refuses a 17-bit mask");
+    g = two_segments();
+    g.profile.seg[1].f1_hz = nanf("");
+    CHECK(link_pack_bench_start(0, &g, b, sizeof b) == LINK_ERR_VALUE, "pack refuses NaN");
     /* the longest profile that fits: 8 chirps (32 + 8 * 25 = 232 B); 9 do not */
     bench_cfg_t l = two_segments();
     l.profile.n_segments = 0;
@@ -171,49 +179,70 @@ TEST(bench_input_layout_and_nan_bits)
     CHECK(link_pack_bench_input(&in, 13, got, sizeof got) == LINK_ERR_VALUE, "pack refuses 13 ESCs");
 }
 
-TEST(bench_log_layout_and_record_check)
+TEST(bench_log_layout_by_hand)
 {
-    bench_record_t r;
-    memset(&r, 0, sizeof r);
-    r.t_us = 1000;
-    r.seq = 1;
-    r.state = BENCH_RAMP_DOWN;
-    r.abort_reason = BENCH_ABORT_STOP;
-    r.duty = 0.25f;
-    r.vbat_v = 12.0f;
-    r.current_a = 1.5f;
-    r.motor_mask = 1;
-    r.n_erpm = 1;
-    r.erpm[0] = 5000.0f;
-    r.erpm[1] = r.erpm[2] = r.erpm[3] = nanf("");
     link_bench_log_t m;
-    bench_record_encode(&r, m.record);
-    m.duty = 0.25f;
+    memset(&m, 0, sizeof m);
+    bench_record_t *r = &m.rec;
+    r->t_us = 0x00030201u;
+    r->seq = 0x0504;
+    r->state = BENCH_RAMP_DOWN;          /* 2 */
+    r->abort_reason = BENCH_ABORT_STOP;  /* 1 */
+    r->motor_mask = 0x0009;
+    r->duty = 0.25f;
+    r->vbat_v = 2.0f;
+    r->current_a = nanf("");
+    r->n_erpm = 2;
+    r->erpm[0] = 4.0f;
+    r->erpm[1] = 10.0f;
     m.esc_disarmed = 0;
     m.esc_value = 1250;
     uint8_t want[64], got[64];
-    memcpy(want, m.record, BENCH_RECORD_BYTES);
-    size_t k = BENCH_RECORD_BYTES;
+    uint32_t nan_bits;
+    memcpy(&nan_bits, &r->current_a, 4);
+    size_t k = 0;
+    k = put_le(want, k, 0x00030201u, 4);
+    k = put_le(want, k, 0x0504, 2);
+    k = put_le(want, k, 0x12, 1);
+    k = put_le(want, k, 0x0009, 2);
     k = put_le(want, k, 0x3E800000u, 4);
+    k = put_le(want, k, 0x40000000u, 4);
+    k = put_le(want, k, nan_bits, 4);
+    k = put_le(want, k, 2, 1);
+    k = put_le(want, k, 0x40800000u, 4);
+    k = put_le(want, k, 0x41200000u, 4);
     k = put_le(want, k, 0, 1);
     k = put_le(want, k, 1250, 2);
-    CHECK(k == LINK_BENCH_LOG_BYTES && k == 43, "43 B");
+    CHECK(k == 25 + 8, "33 B");
     CHECK(link_pack_bench_log(&m, got, sizeof got) == (int)k && memcmp(got, want, k) == 0, "pack by hand");
     link_bench_log_t back;
-    bench_record_t rb;
-    CHECK(link_unpack_bench_log(&back, &rb, want, k) == LINK_OK, "unpack");
-    CHECK(rb.state == BENCH_RAMP_DOWN && rb.abort_reason == BENCH_ABORT_STOP && rb.t_us == 1000 &&
-              rb.erpm[0] == 5000.0f && back.esc_value == 1250 && back.duty == 0.25f,
-          "record decoded, tail read");
-    for (size_t j = 0; j < k; j++) CHECK(link_unpack_bench_log(&back, &rb, want, j) == LINK_ERR_LENGTH, "short %zu", j);
-    want[5] ^= 0x10; /* inside the record: its CRC no longer matches */
-    CHECK(link_unpack_bench_log(&back, &rb, want, k) == LINK_ERR_VALUE, "record CRC checked");
-    want[5] ^= 0x10;
-    want[40] = 2;
-    CHECK(link_unpack_bench_log(&back, &rb, want, k) == LINK_ERR_VALUE, "esc_disarmed is 0 or 1");
-    want[40] = 1;
-    put_le(want, 36, 0x7FC00000u, 4);
-    CHECK(link_unpack_bench_log(&back, &rb, want, k) == LINK_ERR_VALUE, "NaN duty");
+    CHECK(link_unpack_bench_log(&back, want, k) == LINK_OK, "unpack");
+    const bench_record_t *b = &back.rec;
+    CHECK(b->state == BENCH_RAMP_DOWN && b->abort_reason == BENCH_ABORT_STOP && b->t_us == 0x00030201u &&
+              b->seq == 0x0504 && b->motor_mask == 9 && b->duty == 0.25f && b->vbat_v == 2.0f &&
+              isnan(b->current_a) && b->n_erpm == 2 && b->erpm[1] == 10.0f && isnan(b->erpm[2]) &&
+              back.esc_value == 1250 && back.esc_disarmed == 0,
+          "fields");
+    /* the host's record file: the same 36 bytes as the record bench_step would have encoded */
+    uint8_t r1[BENCH_RECORD_BYTES], r2[BENCH_RECORD_BYTES];
+    bench_record_encode(r, r1);
+    bench_record_encode(b, r2);
+    CHECK(memcmp(r1, r2, sizeof r1) == 0, "record v1 bytes survive the link");
+    for (size_t j = 0; j < k; j++) CHECK(link_unpack_bench_log(&back, want, j) == LINK_ERR_LENGTH, "short %zu", j);
+    want[k] = 0;
+    CHECK(link_unpack_bench_log(&back, want, k + 1) == LINK_ERR_LENGTH, "long");
+    struct { size_t at; uint32_t v; int n; const char *what; } bad[] = {
+        {6, 0x05, 1, "state 5"}, {6, 0x72, 1, "abort reason 7"}, {21, 5, 1, "5 eRPM slots"},
+        {9, 0x7FC00000u, 4, "NaN duty"}, {30, 2, 1, "esc_disarmed 2"}};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        uint8_t x[64];
+        memcpy(x, want, k);
+        put_le(x, bad[i].at, bad[i].v, bad[i].n);
+        int rc = link_unpack_bench_log(&back, x, k);
+        CHECK(rc == LINK_ERR_VALUE || rc == LINK_ERR_LENGTH, "%s refused (%d)", bad[i].what, rc);
+    }
+    m.rec.n_erpm = 5;
+    CHECK(link_pack_bench_log(&m, got, sizeof got) == LINK_ERR_VALUE, "pack refuses 5 slots");
 }
 
 /* a whole BENCH_INPUT frame with any one bit flipped is dropped and counted, never handed on */
@@ -252,7 +281,7 @@ int main(void)
     RUN(bench_start_layout_by_hand);
     RUN(bench_start_refuses_bad_values);
     RUN(bench_input_layout_and_nan_bits);
-    RUN(bench_log_layout_and_record_check);
+    RUN(bench_log_layout_by_hand);
     RUN(corrupt_bench_frame_is_dropped_and_counted);
     TEST_MAIN_END();
 }
