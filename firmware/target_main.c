@@ -57,7 +57,10 @@ typedef struct {
     union {
         airframe_t af;           /* from the parser until fc_init and the ESC set-up have it */
         struct {
-            fc_input_t in;       /* then one period's input and output */
+            union {
+                fc_input_t in;   /* then one period's input and output */
+                bench_t bench;   /* or a bench run's state (flight frames are refused meanwhile) */
+            };
             fc_output_t out;
         } io;
     } v;
@@ -66,8 +69,7 @@ typedef struct {
     unsigned n_out;
 } flight_t;
 
-typedef struct {
-    bench_t b;
+typedef struct {           /* a bench run; bench_t itself is in flight_t.v.io */
     bool on;                  /* a run owns the ESCs: not yet released to their disarmed value */
     bool stop;                /* BENCH_STOP arrived: the next step sees it */
     uint32_t t_in_us;         /* bench clock of the last BENCH_INPUT */
@@ -341,7 +343,7 @@ static void on_bench_start(pil_t *p, const link_frame_t *f)
     uint32_t t_us;
     int rc = link_unpack_bench_start(&t_us, &cfg, f->payload, f->len);
     if (rc != LINK_OK) p->bad_payloads++;
-    else if (br->on || bench_start(&br->b, &cfg, t_us, flight_armed(&p->fl)) != 0) rc = LINK_BENCH_REFUSED;
+    else if (br->on || bench_start(&p->fl.v.io.bench, &cfg, t_us, flight_armed(&p->fl)) != 0) rc = LINK_BENCH_REFUSED;
     if (rc == LINK_OK) {
         br->on = true;
         br->stop = false;
@@ -361,10 +363,10 @@ static void bench_period(pil_t *p, bench_in_t *in)
     in->armed = flight_armed(fl);
     float duty[AR_MAX_ROTORS];
     bench_record_t rec;
-    bench_step(&br->b, in, duty, &rec);
-    bool active = bench_active(&br->b);
+    bench_step(&p->fl.v.io.bench, in, duty, &rec);
+    bool active = bench_active(&p->fl.v.io.bench);
     fc_output_t *o = &fl->v.io.out;  /* the flight path's output buffer and writer */
-    o->n_rotors = br->b.cfg.n_rotors;
+    o->n_rotors = p->fl.v.io.bench.cfg.n_rotors;
     for (int i = 0; i < o->n_rotors; i++) {
         int run = active && duty[i] > 0.0f;
         if (fl->ready) {
@@ -375,7 +377,7 @@ static void bench_period(pil_t *p, bench_in_t *in)
         }
     }
     unsigned first = 0;  /* the lowest driven ESC reports the value sent */
-    while (first + 1u < (unsigned)o->n_rotors && !(br->b.cfg.motor_mask & (1u << first))) first++;
+    while (first + 1u < (unsigned)o->n_rotors && !(p->fl.v.io.bench.cfg.motor_mask & (1u << first))) first++;
     link_bench_log_t m;
     m.rec = rec;
     m.esc_disarmed = !active;
@@ -408,7 +410,7 @@ static void bench_watch(pil_t *p)
 {
     benchrun_t *br = &p->bench;
     uint32_t now = hal_time_us();
-    if (!br->on || (float)(now - br->rx_us) * 1e-6f <= br->b.cfg.link_timeout_s ||
+    if (!br->on || (float)(now - br->rx_us) * 1e-6f <= p->fl.v.io.bench.cfg.link_timeout_s ||
         now - br->self_us < BENCH_SELF_STEP_US)
         return;
     br->self_us = now;

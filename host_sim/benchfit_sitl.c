@@ -85,8 +85,8 @@ int bf_sitl_run(const airframe_t *af, const plant_extras_t *ex, const bench_cfg_
     if (csv) {
         fprintf(csv, "# anyrotor bench log v1\n# poles %d\n# motors ", poles);
         for (int k = 0; k < n_driven; k++) fprintf(csv, "%s%d", k ? "," : "", driven[k] + 1);
-        fprintf(csv, "\n# airframe %s\n# rate_hz %g\n# source sitl\nt_s,state,duty,vbat_v,current_a", af->name,
-                o->rate_hz);
+        fprintf(csv, "\n# airframe %s\n# rate_hz %g\n# source %s\nt_s,state,duty,vbat_v,current_a", af->name,
+                o->rate_hz, o->source ? o->source : "sitl");
         for (int k = 0; k < n_driven; k++) fprintf(csv, ",erpm%d", k + 1);
         fprintf(csv, o->load_cell ? ",thrust_n,torque_nm\n" : "\n");
     }
@@ -122,7 +122,7 @@ int bf_sitl_run(const airframe_t *af, const plant_extras_t *ex, const bench_cfg_
         }
         float duty_f[AR_MAX_ROTORS];
         bench_record_t rec;
-        st = bench_step(&b, &in, duty_f, &rec);
+        st = o->step_fn ? o->step_fn(o->step_ctx, &b, &in, duty_f, &rec) : bench_step(&b, &in, duty_f, &rec);
         for (int i = 0; i < af->n_rotors; i++) duty_d[i] = duty_f[i];
         plant_set_duty(p, duty_d);
         /* the record crosses the link: what the host logs is what the bytes say */

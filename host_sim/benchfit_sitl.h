@@ -35,6 +35,13 @@ typedef struct {
     unsigned long long seed;
     int load_cell;            /* write thrust_n and torque_nm */
     int log_current;          /* write current_a (else empty) */
+    /* The bench step: NULL runs bench_step here (SITL); `anyrotor bench --board`
+     * puts the target's in its place (host_sim/bench_pil.c). It may change *in
+     * (a stop command) before stepping. source: the "# source" header word. */
+    bench_state_t (*step_fn)(void *ctx, bench_t *b, bench_in_t *in, float duty[AR_MAX_ROTORS],
+                             bench_record_t *rec);
+    void *step_ctx;
+    const char *source;       /* NULL: "sitl" */
 } bf_sitl_opts_t;
 
 typedef struct {

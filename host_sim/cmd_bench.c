@@ -1,12 +1,14 @@
 /* host_sim/cmd_bench.c - `anyrotor bench`: the firmware's bench mode
- * (firmware/bench_mode.h) in SITL against the plant; writes the CSV bench log
- * (host_sim/benchfit_sitl.h) that `anyrotor benchfit` reads, and optionally the
- * raw binary link records. */
+ * (firmware/bench_mode.h) in SITL against the plant, or with --board in PIL
+ * (the image in QEMU runs bench_step over the link, host_sim/bench_pil.h);
+ * writes the CSV bench log (host_sim/benchfit_sitl.h) that `anyrotor
+ * benchfit` reads, and optionally the raw binary records. */
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "host_sim/airframe_file.h"
+#include "host_sim/bench_pil.h"
 #include "host_sim/benchfit_sitl.h"
 #include "host_sim/cli.h"
 #include "host_sim/commands.h"
@@ -30,7 +32,36 @@ static void help(void)
            "  --seed N         noise seed (default 1)\n"
            "  --csv F          write the CSV bench log\n"
            "  --bin F          write the binary link records\n"
-           "  --no-load-cell   leave thrust and torque out of the log (a plain ESC log)\n");
+           "  --no-load-cell   leave thrust and torque out of the log (a plain ESC log)\n"
+           "  --abort-ramp R   stop, link loss, limits: ramp down at R duty/s (default: --ramp-down; 0 cuts at once)\n"
+           "  --link-timeout S abort when the command link is silent for S s (default 0.5)\n"
+           "  --stop-at S      send the stop command at S s of bench time\n"
+           "PIL (the firmware image in QEMU runs the bench; the same log as SITL):\n"
+           "  --board B        netduinoplus2 (Cortex-M4F) or netduino2 (Cortex-M3)\n"
+           "  --elf F          image (default build/<board>/anyrotor.elf: make firmware BOARD=<board>)\n"
+           "  --link L         semihost (default, fast) or usart (QEMU's USART1, slow)\n"
+           "  --icount N       QEMU counts instructions, 2^N ns each\n"
+           "  --qemu-log F     QEMU's output (default /dev/null)\n"
+           "  --timeout S      wall-clock limit for QEMU (default 600)\n"
+           "  --silence-at S   tests: the host stops talking at S s; the target must ramp down on its own\n"
+           "  --corrupt-at S   tests: a corrupt and a short BENCH_INPUT frame at S s; both dropped and counted\n");
+}
+
+/* SITL with --stop-at: the stop command in the period PIL sends it */
+typedef struct {
+    double stop_at_s;
+    int sent;
+} sitl_stop_t;
+
+static bench_state_t sitl_stop_step(void *ctx, bench_t *b, bench_in_t *in, float duty[AR_MAX_ROTORS],
+                                    bench_record_t *rec)
+{
+    sitl_stop_t *s = ctx;
+    if (!s->sent && (double)in->t_us * 1e-6 >= s->stop_at_s) {
+        in->stop_cmd = 1;
+        s->sent = 1;
+    }
+    return bench_step(b, in, duty, rec);
 }
 
 /* end the profile at dur_s: the segment running then is shortened (a ramp or
@@ -70,6 +101,10 @@ int cmd_bench(int argc, char **argv)
                        {"--vbat-min", 1, NULL},  {"--rate", 1, NULL},      {"--extras", 1, NULL},
                        {"--noise", 0, NULL},     {"--seed", 1, NULL},      {"--csv", 1, NULL},
                        {"--bin", 1, NULL},       {"--no-load-cell", 0, NULL}, {"--duration", 1, NULL},
+                       {"--abort-ramp", 1, NULL}, {"--link-timeout", 1, NULL}, {"--stop-at", 1, NULL},
+                       {"--board", 1, NULL},     {"--elf", 1, NULL},       {"--link", 1, NULL},
+                       {"--icount", 1, NULL},    {"--qemu-log", 1, NULL},  {"--timeout", 1, NULL},
+                       {"--silence-at", 1, NULL}, {"--corrupt-at", 1, NULL},
                        {"--help", 0, NULL}};
     const size_t n_opt = sizeof opt / sizeof opt[0];
     if (cli_parse("bench", argc, argv, opt, n_opt)) return 2;
@@ -116,9 +151,11 @@ int cmd_bench(int argc, char **argv)
         }
         profile_cut(&cfg.profile, (float)dur);
     }
+    cfg.abort_ramp_per_s = -1.0f; /* unset: the ramp-down rate */
     struct { const char *name; float *dst; double lo, hi; } fl[] = {
         {"--duty-max", &cfg.duty_max, 1e-3, 1}, {"--ramp-down", &cfg.ramp_down_per_s, 0.01, 1e3},
-        {"--current-max", &cfg.current_max_a, 1e-3, 1e4}, {"--vbat-min", &cfg.vbat_min_v, 1e-3, 1e3}};
+        {"--current-max", &cfg.current_max_a, 1e-3, 1e4}, {"--vbat-min", &cfg.vbat_min_v, 1e-3, 1e3},
+        {"--abort-ramp", &cfg.abort_ramp_per_s, 0, 1e3}, {"--link-timeout", &cfg.link_timeout_s, 1e-3, 60}};
     for (size_t i = 0; i < sizeof fl / sizeof fl[0]; i++) {
         double v;
         if (!(s = cli_get(opt, n_opt, fl[i].name))) continue;
@@ -127,6 +164,60 @@ int cmd_bench(int argc, char **argv)
             return 2;
         }
         *fl[i].dst = (float)v;
+    }
+    if (cfg.abort_ramp_per_s < 0.0f) cfg.abort_ramp_per_s = cfg.ramp_down_per_s;
+    if (cfg.abort_ramp_per_s > 0.0f && cfg.abort_ramp_per_s < 0.01f) {
+        fprintf(stderr, "anyrotor bench: --abort-ramp is 0 (cut at once) or in [0.01, 1000]\n");
+        return 2;
+    }
+    /* PIL options and the test hooks */
+    bench_pil_opts_t po;
+    bench_pil_opts_default(&po);
+    const char *board = cli_get(opt, n_opt, "--board");
+    struct { const char *name; double *dst; double lo, hi; int pil_only; } tm[] = {
+        {"--stop-at", &po.stop_at_s, 0, 3600, 0}, {"--silence-at", &po.silence_at_s, 0, 3600, 1},
+        {"--corrupt-at", &po.corrupt_at_s, 0, 3600, 1}};
+    for (size_t i = 0; i < sizeof tm / sizeof tm[0]; i++) {
+        if (!(s = cli_get(opt, n_opt, tm[i].name))) continue;
+        if (tm[i].pil_only && !board) {
+            fprintf(stderr, "anyrotor bench: %s needs --board (it tests the link)\n", tm[i].name);
+            return 2;
+        }
+        if (cli_number(s, tm[i].dst) || !(*tm[i].dst >= tm[i].lo && *tm[i].dst <= tm[i].hi)) {
+            fprintf(stderr, "anyrotor bench: %s must be in [0, 3600] s\n", tm[i].name);
+            return 2;
+        }
+    }
+    const char *pil_only[] = {"--elf", "--link", "--icount", "--qemu-log", "--timeout"};
+    for (size_t i = 0; i < sizeof pil_only / sizeof pil_only[0]; i++)
+        if (!board && cli_get(opt, n_opt, pil_only[i])) {
+            fprintf(stderr, "anyrotor bench: %s needs --board\n", pil_only[i]);
+            return 2;
+        }
+    if (board) {
+        if (strcmp(board, "netduinoplus2") && strcmp(board, "netduino2")) {
+            fprintf(stderr, "anyrotor bench: --board must be netduinoplus2 or netduino2 (the boards QEMU models)\n");
+            return 2;
+        }
+        po.board = board;
+        po.elf = cli_get(opt, n_opt, "--elf");
+        po.qemu_log = cli_get(opt, n_opt, "--qemu-log");
+        if ((s = cli_get(opt, n_opt, "--link"))) {
+            if (!strcmp(s, "usart")) po.semihost = 0;
+            else if (strcmp(s, "semihost")) { fprintf(stderr, "anyrotor bench: --link must be semihost or usart\n"); return 2; }
+        }
+        double v;
+        if ((s = cli_get(opt, n_opt, "--icount"))) {
+            if (cli_number(s, &v) || !(v >= 0 && v <= 10) || v != (double)(int)v) {
+                fprintf(stderr, "anyrotor bench: --icount must be an integer shift in 0..10\n");
+                return 2;
+            }
+            po.icount = (int)v;
+        }
+        if ((s = cli_get(opt, n_opt, "--timeout"))) {
+            if (cli_number(s, &v) || !(v >= 1 && v <= 86400)) { fprintf(stderr, "anyrotor bench: --timeout in 1..86400 s\n"); return 2; }
+            po.timeout_s = (int)v;
+        }
     }
     bf_sitl_opts_t so;
     bf_sitl_opts_default(&so);
@@ -168,19 +259,42 @@ int cmd_bench(int argc, char **argv)
         return 1;
     }
     bf_sitl_summary_t sum;
-    int rc = bf_sitl_run(&af, &ex, &cfg, &so, csv, bin, &sum, msg, sizeof msg);
+    bench_pil_report_t rep;
+    sitl_stop_t stop = {po.stop_at_s, 0};
+    if (!board && po.stop_at_s >= 0) {
+        so.step_fn = sitl_stop_step;
+        so.step_ctx = &stop;
+    }
+    int rc = board ? bench_pil_run(&af, &ex, &cfg, &so, &po, csv, bin, &sum, &rep, msg, sizeof msg)
+                   : bf_sitl_run(&af, &ex, &cfg, &so, csv, bin, &sum, msg, sizeof msg);
     if (csv && fclose(csv) && rc == 0) { snprintf(msg, sizeof msg, "cannot write %s", csv_path); rc = -1; }
     if (bin && fclose(bin) && rc == 0) { snprintf(msg, sizeof msg, "cannot write %s", bin_path); rc = -1; }
     if (rc) {
         fprintf(stderr, "anyrotor bench: %s\n", msg);
         return 1;
     }
-    printf("bench %s: %d segment%s, %.3f s, %ld records at %g Hz, max speed %.1f rad/s, %s%s%s\n", af.name,
+    printf("bench %s%s%s: %d segment%s, %.3f s, %ld records at %g Hz, max speed %.1f rad/s, %s%s%s\n", af.name,
+           board ? " on " : "", board ? board : "",
            cfg.profile.n_segments, cfg.profile.n_segments == 1 ? "" : "s", sum.duration_s, sum.rows, so.rate_hz,
            sum.phi_max_rad_s, bench_state_name(sum.final_state),
            sum.final_state == BENCH_ABORTED ? ": " : "",
            sum.final_state == BENCH_ABORTED ? bench_abort_name(sum.abort_reason) : "");
+    if (board) {
+        printf("  target                       %s (%s), %u Hz, link %s\n", rep.hello.board, rep.hello.mcu,
+               rep.hello.cpu_hz, po.semihost ? "semihosting" : "USART1");
+        printf("  records vs SITL              %s (%ld of %ld periods differ)\n", rep.rec_diff ? "DIFFER" : "bit-identical",
+               rep.rec_diff, rep.periods);
+        if (rep.first_diff >= 0) printf("  first difference             t = %.6f s\n", rep.first_diff * 1e-6);
+        if (rep.own_clock_records)
+            printf("  after the host went silent   %ld records on the target's own clock\n", rep.own_clock_records);
+        printf("  ESC output                   %s (%ld periods off the PWM pulse of the duty); at the end %s, %u us\n",
+               rep.esc_bad ? "WRONG" : "as commanded", rep.esc_bad, rep.esc_disarmed ? "disarmed" : "NOT DISARMED",
+               rep.esc_last);
+        printf("  target link                  %u frames dropped, %u payloads refused\n", rep.dropped, rep.refused);
+        fprintf(stderr, "bench pil: %.3f s of bench in %.2f s wall\n", sum.duration_s, rep.wall_s);
+    }
     if (csv_path) printf("  wrote %s\n", csv_path);
     if (bin_path) printf("  wrote %s\n", bin_path);
+    if (board && (rep.rec_diff || rep.esc_bad || !rep.esc_disarmed)) return 4;
     return sum.final_state == BENCH_DONE ? 0 : 3;
 }

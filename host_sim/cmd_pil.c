@@ -21,237 +21,33 @@
  * fly plus the PIL lines; --csv/--svg as fly. */
 #define _GNU_SOURCE
 #include <errno.h>
-#include <fcntl.h>
 #include <math.h>
-#include <poll.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/socket.h>
-#include <sys/stat.h>
-#include <sys/un.h>
-#include <sys/wait.h>
-#include <time.h>
-#include <unistd.h>
 
 #include "firmware/link_frame.h"
 #include "host_sim/airframe_file.h"
 #include "host_sim/cli.h"
 #include "host_sim/commands.h"
 #include "host_sim/fly_plot.h"
+#include "host_sim/pil_link.h"
 #include "host_sim/scenarios.h"
 #include "host_sim/sitl_cli.h"
 
 #define PIL_REPLY_TIMEOUT_MS 5000
-#define PIL_BOOT_TIMEOUT_MS 10000
 
 typedef struct {
-    /* QEMU and the link */
-    pid_t qemu_pgid;
-    int wfd, rfd;                       /* host -> target, target -> host */
-    char dir[64], sock[128], fifo_in[128], fifo_out[128];
-    link_decoder_t dec;
-    uint16_t tx_seq;
-    uint8_t rbuf[8192];
-    size_t rhave, rpos;
+    pil_link_t link;                    /* QEMU and the link (host_sim/pil_link.h) */
     /* the flight */
     sitl_t *sim;
     uint32_t step;
     int failed;                         /* link lost: the run is void */
-    char why[160];
     long periods, esc_diff, tlm_diff, first_diff;
     uint64_t cycles_sum;
     uint32_t cycles_min, cycles_max;
     double t_wall0;
 } pil_t;
-
-static double wall_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-/* ---- QEMU ---- */
-
-static int pil_start(pil_t *p, const char *machine, const char *elf, int semihost, int icount,
-                     const char *log_path, int timeout_s)
-{
-    strcpy(p->dir, "/tmp/anyrotor-pil-XXXXXX");
-    if (!mkdtemp(p->dir)) return -1;
-    int srv = -1;
-    char chardev[200];
-    if (semihost) {
-        snprintf(p->fifo_in, sizeof p->fifo_in, "%s/link.h2t", p->dir);   /* names from the netduino board files */
-        snprintf(p->fifo_out, sizeof p->fifo_out, "%s/link.t2h", p->dir);
-        if (mkfifo(p->fifo_in, 0600) || mkfifo(p->fifo_out, 0600)) return -1;
-        p->wfd = open(p->fifo_in, O_RDWR);   /* read-write: neither side's open waits for the other */
-        p->rfd = open(p->fifo_out, O_RDWR);
-        if (p->wfd < 0 || p->rfd < 0) return -1;
-    } else {
-        snprintf(p->sock, sizeof p->sock, "%s/link.sock", p->dir);
-        srv = socket(AF_UNIX, SOCK_STREAM, 0);
-        struct sockaddr_un a;
-        memset(&a, 0, sizeof a);
-        a.sun_family = AF_UNIX;
-        memcpy(a.sun_path, p->sock, strlen(p->sock) + 1);
-        if (srv < 0 || bind(srv, (struct sockaddr *)&a, sizeof a) || listen(srv, 1)) return -1;
-        snprintf(chardev, sizeof chardev, "socket,id=link,path=%s", p->sock);
-    }
-    char elf_abs[4096], log_abs[4096], tmo[16], ic[32];
-    if (!realpath(elf, elf_abs)) {
-        fprintf(stderr, "anyrotor pil: %s: %s (build it with make firmware BOARD=%s)\n", elf, strerror(errno), machine);
-        return -1;
-    }
-    snprintf(tmo, sizeof tmo, "%d", timeout_s);
-    snprintf(ic, sizeof ic, "shift=%d", icount);
-    const char *argv[32];
-    int k = 0;
-    argv[k++] = "timeout";
-    argv[k++] = "-s";
-    argv[k++] = "KILL";
-    argv[k++] = tmo;
-    argv[k++] = "qemu-system-arm";
-    argv[k++] = "-M";
-    argv[k++] = machine;
-    argv[k++] = "-nographic";
-    argv[k++] = "-monitor";
-    argv[k++] = "none";
-    if (semihost) {
-        argv[k++] = "-semihosting-config";
-        argv[k++] = "enable=on,target=native";
-        argv[k++] = "-serial";
-        argv[k++] = "null";
-    } else {
-        argv[k++] = "-chardev";
-        argv[k++] = chardev;
-        argv[k++] = "-serial";
-        argv[k++] = "chardev:link";
-    }
-    argv[k++] = "-kernel";
-    argv[k++] = elf_abs;
-    if (icount >= 0) {
-        argv[k++] = "-icount";
-        argv[k++] = ic;
-    }
-    argv[k] = NULL;
-    int lf = open(log_path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (lf < 0 || !realpath(log_path, log_abs)) log_abs[0] = 0;
-    pid_t pid = fork();
-    if (pid < 0) return -1;
-    if (pid == 0) {
-        setpgid(0, 0);
-        if (lf >= 0) {
-            dup2(lf, 1);
-            dup2(lf, 2);
-        }
-        int nul = open("/dev/null", O_RDONLY);
-        if (nul >= 0) dup2(nul, 0);
-        if (srv >= 0) close(srv);
-        if (semihost) {
-            close(p->wfd);
-            close(p->rfd);
-            if (chdir(p->dir)) _exit(126);  /* the target opens link.h2t / link.t2h relative to here */
-        }
-        execvp(argv[0], (char *const *)argv);
-        _exit(127);
-    }
-    if (lf >= 0) close(lf);
-    setpgid(pid, pid);
-    p->qemu_pgid = pid;
-    if (semihost) return 0;
-    struct pollfd pf = {srv, POLLIN, 0};
-    if (poll(&pf, 1, PIL_BOOT_TIMEOUT_MS) != 1) {
-        close(srv);
-        fprintf(stderr, "anyrotor pil: QEMU did not connect its USART (see %s)\n", log_abs);
-        return -1;
-    }
-    p->wfd = p->rfd = accept(srv, NULL, NULL);
-    close(srv);
-    return p->wfd < 0 ? -1 : 0;
-}
-
-static void pil_stop(pil_t *p)
-{
-    /* closing the FIFOs ends a semihosting read the target may be blocked in */
-    if (p->rfd >= 0 && p->rfd != p->wfd) close(p->rfd);
-    if (p->wfd >= 0) close(p->wfd);
-    p->wfd = p->rfd = -1;
-    if (p->qemu_pgid > 0) {
-        kill(-p->qemu_pgid, SIGTERM);
-        for (int i = 0; i < 40 && p->qemu_pgid > 0; i++) {
-            if (waitpid(p->qemu_pgid, NULL, WNOHANG) == p->qemu_pgid) p->qemu_pgid = 0;
-            else usleep(50000);
-        }
-        if (p->qemu_pgid > 0) {
-            kill(-p->qemu_pgid, SIGKILL);
-            waitpid(p->qemu_pgid, NULL, 0);
-            p->qemu_pgid = 0;
-        }
-    }
-    if (p->sock[0]) unlink(p->sock);
-    if (p->fifo_in[0]) unlink(p->fifo_in);
-    if (p->fifo_out[0]) unlink(p->fifo_out);
-    if (p->dir[0]) rmdir(p->dir);
-}
-
-/* ---- frames ---- */
-
-static int send_frame(pil_t *p, uint8_t type, const uint8_t *payload, int len)
-{
-    if (len < 0) return -1;
-    uint8_t wire[LINK_MAX_WIRE];
-    size_t n = link_frame_encode(wire, sizeof wire, type, p->tx_seq++, payload, (size_t)len);
-    const uint8_t *q = wire;
-    while (n) {
-        ssize_t w = write(p->wfd, q, n);
-        if (w < 0 && errno == EINTR) continue;
-        if (w <= 0) return -1;
-        q += w;
-        n -= (size_t)w;
-    }
-    return 0;
-}
-
-typedef struct {
-    uint8_t type, len;
-    uint8_t payload[LINK_MAX_PAYLOAD];
-} frame_t;
-
-/* Next frame of type want (0: any; LOG frames are shown, others dropped) within timeout_ms. */
-static int wait_frame(pil_t *p, uint8_t want, int timeout_ms, frame_t *out)
-{
-    double deadline = wall_s() + timeout_ms / 1000.0;
-    for (;;) {
-        while (p->rpos < p->rhave) {
-            link_frame_t f;
-            if (!link_decoder_feed(&p->dec, p->rbuf[p->rpos++], &f)) continue;
-            if (f.type == LINK_MSG_LOG) fprintf(stderr, "pil: target: %.*s\n", f.len, (const char *)f.payload);
-            if (f.type == LINK_MSG_FAULT) {
-                link_fault_t ft;
-                if (link_unpack_fault(&ft, f.payload, f.len) == LINK_OK)
-                    snprintf(p->why, sizeof p->why, "the target took a HardFault at pc 0x%08x", ft.pc);
-                return -1;
-            }
-            if (want != 0 && f.type != want) continue;
-            out->type = f.type;
-            out->len = f.len;
-            memcpy(out->payload, f.payload, f.len);
-            return 0;
-        }
-        int left = (int)((deadline - wall_s()) * 1000.0);
-        if (left <= 0) return -1;
-        struct pollfd pf = {p->rfd, POLLIN, 0};
-        int r = poll(&pf, 1, left);
-        if (r < 0 && errno == EINTR) continue;
-        if (r <= 0) return -1;
-        ssize_t n = read(p->rfd, p->rbuf, sizeof p->rbuf);
-        if (n <= 0) return -1;
-        p->rhave = (size_t)n;
-        p->rpos = 0;
-    }
-}
 
 /* Airframe text in chunks, then FC_START; the target's verdict. */
 static int send_airframe(pil_t *p, const char *text, size_t len, float dt_s, link_fc_ready_t *ready)
@@ -262,12 +58,12 @@ static int send_airframe(pil_t *p, const char *text, size_t len, float dt_s, lin
         c.offset = (uint16_t)off;
         c.n = (uint8_t)(len - off < LINK_AF_CHUNK ? len - off : LINK_AF_CHUNK);
         memcpy(c.bytes, text + off, c.n);
-        if (send_frame(p, LINK_MSG_AIRFRAME, pl, link_pack_af_chunk(&c, pl, sizeof pl))) return -1;
+        if (pil_link_send(&p->link, LINK_MSG_AIRFRAME, pl, link_pack_af_chunk(&c, pl, sizeof pl))) return -1;
     }
     link_fc_start_t st = {(uint32_t)len, link_crc16(0xFFFF, (const uint8_t *)text, len), dt_s};
-    if (send_frame(p, LINK_MSG_FC_START, pl, link_pack_fc_start(&st, pl, sizeof pl))) return -1;
-    frame_t f;
-    if (wait_frame(p, LINK_MSG_FC_READY, PIL_REPLY_TIMEOUT_MS, &f)) return -1;
+    if (pil_link_send(&p->link, LINK_MSG_FC_START, pl, link_pack_fc_start(&st, pl, sizeof pl))) return -1;
+    pil_frame_t f;
+    if (pil_link_wait(&p->link, LINK_MSG_FC_READY, PIL_REPLY_TIMEOUT_MS, &f)) return -1;
     return link_unpack_fc_ready(ready, f.payload, f.len) == LINK_OK ? 0 : -1;
 }
 
@@ -309,11 +105,11 @@ static void pil_step(void *ctx, const fc_input_t *in, fc_output_t *out)
     uint32_t step = p->step++;
     fc_output_t got;
     memset(&got, 0, sizeof got);
-    frame_t f;
+    pil_frame_t f;
     uint32_t k, cycles = 0, seen = 0;
-    if (send_frame(p, LINK_MSG_FC_INPUT, pl, link_pack_fc_input(step, in, pl, sizeof pl))) goto lost;
+    if (pil_link_send(&p->link, LINK_MSG_FC_INPUT, pl, link_pack_fc_input(step, in, pl, sizeof pl))) goto lost;
     while (seen != 7u) {
-        if (wait_frame(p, 0, PIL_REPLY_TIMEOUT_MS, &f)) goto lost;
+        if (pil_link_wait(&p->link, 0, PIL_REPLY_TIMEOUT_MS, &f)) goto lost;
         if (f.type == LINK_MSG_FC_OUTPUT) {
             if (link_unpack_fc_output(&k, &cycles, &got, f.payload, f.len) || k != step) goto bad;
             seen |= 1u;
@@ -322,7 +118,7 @@ static void pil_step(void *ctx, const fc_input_t *in, fc_output_t *out)
             if (link_unpack_fc_tlm(&k, &part, &got.tlm, f.payload, f.len) || k != step) goto bad;
             seen |= 2u << part;
         } else if (f.type == LINK_MSG_FC_READY) {
-            snprintf(p->why, sizeof p->why, "the target has no airframe (it rebooted?)");
+            snprintf(p->link.why, sizeof p->link.why, "the target has no airframe (it rebooted?)");
             goto lost;
         }
     }
@@ -337,9 +133,9 @@ static void pil_step(void *ctx, const fc_input_t *in, fc_output_t *out)
     *out = got;
     return;
 bad:
-    snprintf(p->why, sizeof p->why, "a bad or out-of-order reply at period %u", step);
+    snprintf(p->link.why, sizeof p->link.why, "a bad or out-of-order reply at period %u", step);
 lost:
-    if (!p->why[0]) snprintf(p->why, sizeof p->why, "no reply from the target for period %u", step);
+    if (!p->link.why[0]) snprintf(p->link.why, sizeof p->link.why, "no reply from the target for period %u", step);
     p->failed = 1;
     memset(out, 0, sizeof *out);
     out->n_rotors = shadow.n_rotors;
@@ -468,10 +264,9 @@ int cmd_pil(int argc, char **argv)
     pil_t *p = calloc(1, sizeof *p);
     sitl_t *sim = malloc(sizeof *sim);
     if (!p || !sim) { fprintf(stderr, "anyrotor pil: out of memory\n"); free(p); free(sim); free(text); return 1; }
-    p->wfd = p->rfd = -1;
+    pil_link_init(&p->link);
     p->cycles_min = UINT32_MAX;
     p->first_diff = -1;
-    link_decoder_init(&p->dec);
     if (sitl_init(sim, &af, &cfg)) {
         fprintf(stderr, "anyrotor pil: %s: the plant refuses this airframe (singular inertia)\n", af_path);
         free(p); free(sim); free(text);
@@ -482,22 +277,17 @@ int cmd_pil(int argc, char **argv)
     int rc = 1;
     link_hello_t hello;
     link_fc_ready_t ready;
-    frame_t f;
-    if (pil_start(p, board, elf, semihost, icount, qlog ? qlog : "/dev/null", timeout_s)) {
+    pil_frame_t f;
+    if (pil_link_start(&p->link, board, elf, semihost, icount, qlog ? qlog : "/dev/null", timeout_s)) {
         fprintf(stderr, "anyrotor pil: could not start qemu-system-arm -M %s\n", board);
         goto out;
     }
-    if (wait_frame(p, LINK_MSG_HELLO, PIL_BOOT_TIMEOUT_MS, &f) || link_unpack_hello(&hello, f.payload, f.len)) {
-        fprintf(stderr, "anyrotor pil: no HELLO from the target within %d s\n", PIL_BOOT_TIMEOUT_MS / 1000);
-        goto out;
-    }
-    if (hello.protocol_version != LINK_PROTOCOL_VERSION) {
-        fprintf(stderr, "anyrotor pil: the image speaks link protocol %u, this host %u: rebuild it\n",
-                hello.protocol_version, LINK_PROTOCOL_VERSION);
+    if (pil_link_hello(&p->link, &hello)) {
+        fprintf(stderr, "anyrotor pil: %s\n", p->link.why);
         goto out;
     }
     if (send_airframe(p, text, text_len, (float)cfg.dt_s, &ready)) {
-        fprintf(stderr, "anyrotor pil: the target did not take the airframe%s%s\n", p->why[0] ? ": " : "", p->why);
+        fprintf(stderr, "anyrotor pil: the target did not take the airframe%s%s\n", p->link.why[0] ? ": " : "", p->link.why);
         goto out;
     }
     if (ready.rc > 0) {
@@ -522,13 +312,13 @@ int cmd_pil(int argc, char **argv)
     int want_log = csv || svg;
     if (want_log) scen_log_add_cols(&log, af.n_rotors);
     scen_result_t res;
-    double w0 = wall_s();
+    double w0 = pil_wall_s();
     if (scenario_run(sc, sim, duration, want_log ? &log : NULL, rate, &res, NULL, NULL)) {
         fprintf(stderr, "anyrotor pil: out of memory for the log\n");
         flight_log_free(&log);
         goto out;
     }
-    double wall = wall_s() - w0;
+    double wall = pil_wall_s() - w0;
     if (!res.applicable) {
         printf("pil %s %s: not applicable: %s\n", af.name, sc->name, res.why);
         flight_log_free(&log);
@@ -536,7 +326,7 @@ int cmd_pil(int argc, char **argv)
         goto out;
     }
     if (p->failed) {
-        fprintf(stderr, "anyrotor pil: link lost: %s; the run is void\n", p->why);
+        fprintf(stderr, "anyrotor pil: link lost: %s; the run is void\n", p->link.why);
         flight_log_free(&log);
         goto out;
     }
@@ -561,8 +351,8 @@ int cmd_pil(int argc, char **argv)
     }
     link_bench_t ram = {2, 0, 0, 0};  /* target_main.c BENCH_RAM */
     uint8_t pl[LINK_MAX_PAYLOAD];
-    if (!send_frame(p, LINK_MSG_BENCH_REQ, pl, link_pack_bench(&ram, pl, sizeof pl)) &&
-        !wait_frame(p, LINK_MSG_BENCH_RESULT, PIL_REPLY_TIMEOUT_MS, &f) && !link_unpack_bench(&ram, f.payload, f.len))
+    if (!pil_link_send(&p->link, LINK_MSG_BENCH_REQ, pl, link_pack_bench(&ram, pl, sizeof pl)) &&
+        !pil_link_wait(&p->link, LINK_MSG_BENCH_RESULT, PIL_REPLY_TIMEOUT_MS, &f) && !link_unpack_bench(&ram, f.payload, f.len))
         printf("  target RAM                   %u B static + %u B stack peak = %u B (fc_t %u B)\n", ram.arg, ram.cycles,
                ram.arg + ram.cycles, ready.fc_bytes);
     fprintf(stderr, "pil: %.1f s simulated in %.3f s wall (%.1fx real time, %.0f periods/s)\n", res.duration_s, wall,
@@ -588,7 +378,7 @@ int cmd_pil(int argc, char **argv)
     }
     flight_log_free(&log);
 out:
-    pil_stop(p);
+    pil_link_stop(&p->link);
     free(text);
     free(sim);
     free(p);
