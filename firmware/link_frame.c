@@ -963,6 +963,14 @@ int link_pack_bench_start(uint32_t t_us, const bench_cfg_t *c, uint8_t *buf, siz
     return wr_result(&w);
 }
 
+/* a float that must be finite: a NaN/Inf marks the reader bad (as a value error) */
+static float get_fin(link_rd_t *r, bool *bad)
+{
+    float v = link_get_f32(r);
+    if (!f32_finite(v)) *bad = true;
+    return v;
+}
+
 int link_unpack_bench_start(uint32_t *t_us, bench_cfg_t *c, const uint8_t *p, size_t len)
 {
     if (!t_us || !c || (!p && len)) return LINK_ERR_ARG;
@@ -970,36 +978,37 @@ int link_unpack_bench_start(uint32_t *t_us, bench_cfg_t *c, const uint8_t *p, si
     memset(&v, 0, sizeof v);
     link_rd_t r;
     link_rd_init(&r, p, len);
+    bool bad = false;
     uint32_t t = link_get_u32(&r);
     v.n_rotors = link_get_u8(&r);
     v.motor_mask = link_get_u16(&r);
-    v.duty_max = link_get_f32(&r);
-    v.ramp_down_per_s = link_get_f32(&r);
-    v.abort_ramp_per_s = link_get_f32(&r);
-    v.link_timeout_s = link_get_f32(&r);
-    v.current_max_a = link_get_f32(&r);
-    v.vbat_min_v = link_get_f32(&r);
+    v.duty_max = get_fin(&r, &bad);
+    v.ramp_down_per_s = get_fin(&r, &bad);
+    v.abort_ramp_per_s = get_fin(&r, &bad);
+    v.link_timeout_s = get_fin(&r, &bad);
+    v.current_max_a = get_fin(&r, &bad);
+    v.vbat_min_v = get_fin(&r, &bad);
     unsigned n = link_get_u8(&r);
     if (r.err) return LINK_ERR_LENGTH;
-    if (n > BENCH_MAX_SEGMENTS) return LINK_ERR_VALUE;
+    if (n < 1 || n > BENCH_MAX_SEGMENTS || v.n_rotors < 1 || v.n_rotors > LINK_MAX_ROTORS) return LINK_ERR_VALUE;
     for (unsigned i = 0; i < n; i++) {
         bench_segment_t *g = &v.profile.seg[i];
         unsigned kind = link_get_u8(&r);
         if (kind >= (unsigned)BENCH_SEG_KIND_COUNT) return r.err ? LINK_ERR_LENGTH : LINK_ERR_VALUE;
         g->kind = (bench_seg_kind_t)kind;
-        g->duty = link_get_f32(&r);
-        g->hold_s = link_get_f32(&r);
-        if (kind != BENCH_SEG_STEP) g->time_s = link_get_f32(&r);
+        g->duty = get_fin(&r, &bad);
+        g->hold_s = get_fin(&r, &bad);
+        if (kind != BENCH_SEG_STEP) g->time_s = get_fin(&r, &bad);
         if (kind == BENCH_SEG_CHIRP) {
-            g->amp = link_get_f32(&r);
-            g->f0_hz = link_get_f32(&r);
-            g->f1_hz = link_get_f32(&r);
+            g->amp = get_fin(&r, &bad);
+            g->f0_hz = get_fin(&r, &bad);
+            g->f1_hz = get_fin(&r, &bad);
         }
     }
     v.profile.n_segments = (int)n;
     int rc = rd_result(&r);
     if (rc) return rc;
-    if (!bench_start_shape_ok(&v)) return LINK_ERR_VALUE;
+    if (bad) return LINK_ERR_VALUE;
     *t_us = t;
     *c = v;
     return LINK_OK;

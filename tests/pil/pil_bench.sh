@@ -99,7 +99,14 @@ check "corrupt: 1 frame dropped (CRC) and 1 payload refused (length)" \
     grep -q "target link  *1 frames dropped, 1 payloads refused" "$out/corrupt-pil.txt"
 check "corrupt: log identical to the undisturbed SITL run" same_log corrupt
 
-# 5. the Cortex-M3 (soft float), and the USART link with a silence
+# 5. a limit: over-current at 0.5 duty, judged on the target, ramps down as in SITL
+pil amps netduinoplus2 --profile step:0.5:1 --current-max 5 --seed 5
+sitl amps --profile step:0.5:1 --current-max 5 --seed 5
+check "over-current: exit 3, aborted: overcurrent (got $prc)" sh -c "[ $prc -eq 3 ] && grep -q 'aborted: overcurrent$' '$out/amps-pil.txt'"
+amps_ok() { grep -q '^[0-9.]*,2,' "$out/amps-pil.csv" && same_log amps; }
+check "over-current: log identical to SITL's, with a ramp-down" amps_ok
+
+# 6. the Cortex-M3 (soft float), and the USART link with a silence
 pil m3 netduino2 --profile steps --duration 2 --seed 9
 sitl m3 --profile steps --duration 2 --seed 9
 check "m3: exit 0 and bit-identical (got $prc)" sh -c "[ $prc -eq 0 ] && grep -q 'records vs SITL  *bit-identical (0 of' '$out/m3-pil.txt'"
@@ -108,7 +115,7 @@ pil usart netduinoplus2 --profile step:0.4:0.5 --rate 200 --seed 5 --silence-at 
 check "usart: silence ends aborted: link-lost, disarmed (got $prc)" \
     sh -c "[ $prc -eq 3 ] && grep -q 'link USART1' '$out/usart-pil.txt' && grep -q 'aborted: link-lost' '$out/usart-pil.txt' && grep -q 'at the end disarmed' '$out/usart-pil.txt'"
 
-# 6. refusals
+# 7. refusals
 "$ar" bench --airframe "$af" --board omnibusf4 > /dev/null 2>&1
 check "a board QEMU does not model is refused (exit 2)" [ $? -eq 2 ]
 "$ar" bench --airframe "$af" --silence-at 1 > /dev/null 2>&1
