@@ -12,6 +12,12 @@
  *   - with --icount N: the cycles SysTick measured over hal_spin(n), which is
  *     2n instructions, give 2n within 1% once converted at 2^N ns/instruction;
  *   - the parameter-store round trip (QEMU drops flash writes: must fail cleanly);
+ *   - bench mode's rules on the target: a bad or short BENCH_START refused with
+ *     its code, a second start and flight frames refused while a run is on, a
+ *     BENCH_INPUT answered by the profile's duty on the boot PWM (1000 + 1000 d
+ *     us), a malformed BENCH_STOP ignored, a good one ramping down at 2 /s to
+ *     aborted with the outputs disarmed, inputs after the end refused, and the
+ *     target's refused-payload counter counting exactly those;
  *   - with --fault-test: a HardFault report whose ESC compare values are the
  *     disarmed 1000 us pulse, then a reboot whose HELLO names the faulting PC.
  * QEMU runs in its own process group under `timeout`, and the group is killed
@@ -497,6 +503,111 @@ static void run_param(ctx_t *c)
           ok ? (int)(int32_t)r.arg : 999);
 }
 
+
+/* ---- bench mode's rules (firmware/target_main.c, messages in link_frame.h) ---- */
+
+static int bench_start_rc(ctx_t *c, const bench_cfg_t *cfg, int cut)
+{
+    uint8_t pl[LINK_MAX_PAYLOAD];
+    int len = link_pack_bench_start(0, cfg, pl, sizeof pl);
+    send_frame(c, LINK_MSG_BENCH_START, pl, len - cut);
+    frame_t f;
+    link_command_t r;
+    if (wait_frame(c, LINK_MSG_COMMAND, 3000, &f) || link_unpack_command(&r, f.payload, f.len) ||
+        r.id != LINK_BENCH_START_REPLY)
+        return 999;
+    return (int32_t)r.arg;
+}
+
+static int bench_in(ctx_t *c, uint32_t t_us, link_bench_log_t *m)
+{
+    bench_in_t in;
+    memset(&in, 0, sizeof in);
+    in.t_us = t_us;
+    in.link_frame = 1;
+    in.vbat_v = 12.0f;
+    in.current_a = 1.0f;
+    in.erpm[0] = 5000.0f;
+    uint8_t pl[LINK_MAX_PAYLOAD];
+    send_frame(c, LINK_MSG_BENCH_INPUT, pl, link_pack_bench_input(&in, 4, pl, sizeof pl));
+    frame_t f;
+    return wait_frame(c, LINK_MSG_BENCH_LOG, 3000, &f) || link_unpack_bench_log(m, f.payload, f.len) ? -1 : 0;
+}
+
+static uint32_t refused_count(ctx_t *c)
+{
+    link_bench_t q = {3, 0, 0, 0};  /* target_main.c BENCH_LINK: cycles = payloads refused */
+    uint8_t pl[32];
+    send_frame(c, LINK_MSG_BENCH_REQ, pl, link_pack_bench(&q, pl, sizeof pl));
+    frame_t f;
+    if (wait_frame(c, LINK_MSG_BENCH_RESULT, 3000, &f) || link_unpack_bench(&q, f.payload, f.len)) return 0xFFFFFFFFu;
+    return q.cycles;
+}
+
+static void run_bench_mode(ctx_t *c)
+{
+    bench_cfg_t cfg;
+    memset(&cfg, 0, sizeof cfg);
+    cfg.n_rotors = 4;
+    cfg.motor_mask = 0x2;
+    cfg.duty_max = 1.0f;
+    cfg.ramp_down_per_s = cfg.abort_ramp_per_s = 2.0f;
+    cfg.link_timeout_s = 5.0f;
+    bench_segment_t st = {BENCH_SEG_STEP, 0.3f, 0.0f, 10.0f, 0.0f, 0.0f, 0.0f};
+    cfg.profile.seg[0] = st;
+    cfg.profile.n_segments = 1;
+    uint32_t refused0 = refused_count(c);
+    bench_cfg_t bad = cfg;
+    bad.profile.seg[0].duty = 1.5f;
+    int rc = bench_start_rc(c, &bad, 0);
+    check(c, rc == LINK_BENCH_REFUSED, "bench: a profile at duty 1.5 refused by bench_start (%d)", rc);
+    rc = bench_start_rc(c, &cfg, 1);
+    check(c, rc == LINK_ERR_LENGTH, "bench: a BENCH_START one byte short refused as a length error (%d)", rc);
+    rc = bench_start_rc(c, &cfg, 0);
+    check(c, rc == 0, "bench: started (%d)", rc);
+    rc = bench_start_rc(c, &cfg, 0);
+    check(c, rc == LINK_BENCH_REFUSED, "bench: a second start while running refused (%d)", rc);
+    fc_input_t fi;
+    memset(&fi, 0, sizeof fi);
+    uint8_t pl[LINK_MAX_PAYLOAD];
+    send_frame(c, LINK_MSG_FC_INPUT, pl, link_pack_fc_input(0, &fi, pl, sizeof pl));
+    frame_t f;
+    link_fc_ready_t ready;
+    int ok = !wait_frame(c, LINK_MSG_FC_READY, 3000, &f) && !link_unpack_fc_ready(&ready, f.payload, f.len);
+    check(c, ok && ready.rc == -103, "bench: a flight frame during the run refused (FC_READY %d)", ok ? ready.rc : 999);
+    link_bench_log_t m;
+    ok = bench_in(c, 1000, &m) == 0;
+    check(c, ok && m.rec.state == BENCH_RUNNING && m.rec.duty == 0.3f && m.esc_value == 1300 && !m.esc_disarmed &&
+              m.rec.motor_mask == 2 && m.rec.n_erpm == 1 && m.rec.erpm[0] == 0.0f,
+          "bench: the input answered with duty 0.3 on ESC 2, 1300 us (state %d, %u us)", ok ? m.rec.state : -1,
+          ok ? m.esc_value : 0);
+    send_frame(c, LINK_MSG_BENCH_STOP, pl, 1);  /* a stop with a payload: malformed, ignored */
+    ok = bench_in(c, 2000, &m) == 0;
+    check(c, ok && m.rec.state == BENCH_RUNNING, "bench: a malformed BENCH_STOP changes nothing");
+    send_frame(c, LINK_MSG_BENCH_STOP, pl, 0);
+    int steps = 0, monotone = 1;
+    float prev = 0.3f;
+    uint32_t t = 3000;
+    while (ok && steps < 1000) {
+        ok = bench_in(c, t, &m) == 0;
+        if (!ok || m.rec.state != BENCH_RAMP_DOWN) break;
+        if (m.rec.duty > prev || m.rec.abort_reason != BENCH_ABORT_STOP) monotone = 0;
+        prev = m.rec.duty;
+        steps++;
+        t += 1000;
+    }
+    check(c, ok && monotone && steps >= 145 && steps <= 151, "bench: the stop ramps 0.3 down at 2 /s (%d ms)", steps);
+    check(c, ok && m.rec.state == BENCH_ABORTED && m.rec.abort_reason == BENCH_ABORT_STOP && m.rec.duty == 0.0f &&
+              m.esc_disarmed && m.esc_value == 1000,
+          "bench: ends aborted by the stop, outputs disarmed (1000 us)");
+    bench_in_t late;
+    memset(&late, 0, sizeof late);
+    send_frame(c, LINK_MSG_BENCH_INPUT, pl, link_pack_bench_input(&late, 0, pl, sizeof pl));
+    uint32_t refused = refused_count(c) - refused0;
+    check(c, refused == 4, "bench: 4 payloads refused (short start, flight frame, malformed stop, late input): %u",
+          refused);
+}
+
 static void run_fault(ctx_t *c, const opts_t *o)
 {
     /* drive the outputs away from the disarmed value first: duties ~0.9 */
@@ -590,6 +701,7 @@ int main(int argc, char **argv)
         run_lockstep(&c, &o, &inj, h.cpu_hz);
         if (o.rate_frames > 0) run_rate(&c, &o);
         run_param(&c);
+        run_bench_mode(&c);
         if (o.icount >= 0) run_bench(&c, &o, h.cpu_hz);
         if (o.fault_test) run_fault(&c, &o);
     }
