@@ -982,12 +982,14 @@ int link_unpack_bench_start(uint32_t *t_us, bench_cfg_t *c, const uint8_t *p, si
     uint32_t t = link_get_u32(&r);
     v.n_rotors = link_get_u8(&r);
     v.motor_mask = link_get_u16(&r);
-    v.duty_max = get_fin(&r, &bad);
-    v.ramp_down_per_s = get_fin(&r, &bad);
-    v.abort_ramp_per_s = get_fin(&r, &bad);
-    v.link_timeout_s = get_fin(&r, &bad);
-    v.current_max_a = get_fin(&r, &bad);
-    v.vbat_min_v = get_fin(&r, &bad);
+    float f[6];  /* the limits in their order on the wire, then each segment's floats */
+    for (int k = 0; k < 6; k++) f[k] = get_fin(&r, &bad);
+    v.duty_max = f[0];
+    v.ramp_down_per_s = f[1];
+    v.abort_ramp_per_s = f[2];
+    v.link_timeout_s = f[3];
+    v.current_max_a = f[4];
+    v.vbat_min_v = f[5];
     unsigned n = link_get_u8(&r);
     if (r.err) return LINK_ERR_LENGTH;
     if (n < 1 || n > BENCH_MAX_SEGMENTS || v.n_rotors < 1 || v.n_rotors > LINK_MAX_ROTORS) return LINK_ERR_VALUE;
@@ -995,15 +997,17 @@ int link_unpack_bench_start(uint32_t *t_us, bench_cfg_t *c, const uint8_t *p, si
         bench_segment_t *g = &v.profile.seg[i];
         unsigned kind = link_get_u8(&r);
         if (kind >= (unsigned)BENCH_SEG_KIND_COUNT) return r.err ? LINK_ERR_LENGTH : LINK_ERR_VALUE;
+        /* duty, hold_s, [time_s], [amp, f0_hz, f1_hz] */
+        int nf = kind == BENCH_SEG_STEP ? 2 : (kind == BENCH_SEG_RAMP ? 3 : 6);
+        memset(f, 0, sizeof f);
+        for (int k = 0; k < nf; k++) f[k] = get_fin(&r, &bad);
         g->kind = (bench_seg_kind_t)kind;
-        g->duty = get_fin(&r, &bad);
-        g->hold_s = get_fin(&r, &bad);
-        if (kind != BENCH_SEG_STEP) g->time_s = get_fin(&r, &bad);
-        if (kind == BENCH_SEG_CHIRP) {
-            g->amp = get_fin(&r, &bad);
-            g->f0_hz = get_fin(&r, &bad);
-            g->f1_hz = get_fin(&r, &bad);
-        }
+        g->duty = f[0];
+        g->hold_s = f[1];
+        g->time_s = f[2];
+        g->amp = f[3];
+        g->f0_hz = f[4];
+        g->f1_hz = f[5];
     }
     v.profile.n_segments = (int)n;
     int rc = rd_result(&r);
