@@ -25,7 +25,8 @@
  * BENCH_LOG. BENCH_STOP and silence longer than the link timeout (the target
  * then steps on its own clock) abort with the ramp-down; at the end every
  * output goes to its disarmed value. While a run is on, flight frames are
- * refused (FC_READY LINK_FC_ERR_BENCH). */
+ * refused (FC_INPUT and FC_START answered by FC_READY LINK_FC_ERR_BENCH;
+ * AIRFRAME and the self-test SENSORS only counted). */
 #include <string.h>
 
 #include "firmware/fc.h"
@@ -328,7 +329,6 @@ static void on_fc_input(pil_t *p, const link_frame_t *f)
     send(p, LINK_MSG_FC_TLM, link_pack_fc_tlm(step, 1, &fl->v.io.out.tlm, p->payload, sizeof p->payload));
 }
 
-
 /* ---- bench mode ---- */
 
 static bool flight_armed(const flight_t *fl)
@@ -359,14 +359,15 @@ static void bench_period(pil_t *p, bench_in_t *in)
 {
     benchrun_t *br = &p->bench;
     flight_t *fl = &p->fl;
+    bench_t *b = &fl->v.io.bench;
     in->stop_cmd = br->stop;
     in->armed = flight_armed(fl);
     float duty[AR_MAX_ROTORS];
     bench_record_t rec;
-    bench_step(&p->fl.v.io.bench, in, duty, &rec);
-    bool active = bench_active(&p->fl.v.io.bench);
+    bench_step(b, in, duty, &rec);
+    bool active = bench_active(b);
     fc_output_t *o = &fl->v.io.out;  /* the flight path's output buffer and writer */
-    o->n_rotors = p->fl.v.io.bench.cfg.n_rotors;
+    o->n_rotors = b->cfg.n_rotors;
     for (int i = 0; i < o->n_rotors; i++) {
         int run = active && duty[i] > 0.0f;
         if (fl->ready) {
@@ -377,7 +378,7 @@ static void bench_period(pil_t *p, bench_in_t *in)
         }
     }
     unsigned first = 0;  /* the lowest driven ESC reports the value sent */
-    while (first + 1u < (unsigned)o->n_rotors && !(p->fl.v.io.bench.cfg.motor_mask & (1u << first))) first++;
+    while (first + 1u < (unsigned)o->n_rotors && !(b->cfg.motor_mask & (1u << first))) first++;
     link_bench_log_t m;
     m.rec = rec;
     m.esc_disarmed = !active;
@@ -459,9 +460,9 @@ int main(void)
             if (!link_decoder_feed(&p.dec, in[i], &f)) continue;
             p.host_spoke = true;
             if (p.bench.on && (f.type == LINK_MSG_FC_INPUT || f.type == LINK_MSG_AIRFRAME ||
-                               f.type == LINK_MSG_FC_START)) {
+                               f.type == LINK_MSG_FC_START || f.type == LINK_MSG_SENSORS)) {
                 p.bad_payloads++;  /* the bench owns the ESCs and the output buffer */
-                if (f.type != LINK_MSG_AIRFRAME) fc_ready_reply(&p, LINK_FC_ERR_BENCH);
+                if (f.type == LINK_MSG_FC_INPUT || f.type == LINK_MSG_FC_START) fc_ready_reply(&p, LINK_FC_ERR_BENCH);
             }
             else if (f.type == LINK_MSG_BENCH_INPUT) on_bench_input(&p, &f);
             else if (f.type == LINK_MSG_BENCH_START) on_bench_start(&p, &f);
