@@ -336,7 +336,9 @@ static bool flight_armed(const flight_t *fl)
     return fl->ready && fs_is_armed(fl->u.fc.fs.state);
 }
 
-static void on_bench_start(pil_t *p, const link_frame_t *f)
+/* not inlined: its 480-byte cfg must not join main's frame, which is under
+ * fc_step's at the stack peak */
+__attribute__((noinline)) static void on_bench_start(pil_t *p, const link_frame_t *f)
 {
     benchrun_t *br = &p->bench;
     bench_cfg_t cfg;
