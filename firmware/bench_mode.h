@@ -12,9 +12,10 @@
  *   - every loop while bench_active(): fill a bench_in_t (loop time, link and
  *     stop flags, flight-arming state, battery voltage/current and eRPM where
  *     measured, NaN where not), call bench_step(), send duty_out[] to the ESCs
- *     instead of the mixer's output, and queue bench_record_encode() of the
- *     record on the serial link (36 bytes a loop: 36 kB/s at 1 kHz, so
- *     460800 baud or faster, or send every k-th record);
+ *     instead of the mixer's output, and send the record on the serial link
+ *     (the BENCH_LOG message of firmware/link_frame.h, 38 bytes a loop on the
+ *     wire for one motor: 460800 baud at 1 kHz; firmware/target_main.c does
+ *     this for PIL, the host writes the record below to its --bin file);
  *   - bench_step() returns the duties to command; after BENCH_DONE or
  *     BENCH_ABORTED they are 0 and stay 0 until the next bench_start().
  *
