@@ -914,3 +914,213 @@ int link_unpack_fc_tlm(uint32_t *step, unsigned *part, fc_telemetry_t *t, const 
     *t = v;
     return LINK_OK;
 }
+
+/* ---- bench mode messages (layouts in link_frame.h) ---- */
+
+/* What the layout can carry: counts in range, known kinds, finite floats. The
+ * ranges (duties in [0, 1], rates, times) are bench_start's (bench_cfg_check),
+ * so the link code does not depend on the bench module. */
+static bool bench_start_shape_ok(const bench_cfg_t *c)
+{
+    if (c->n_rotors < 1 || c->n_rotors > LINK_MAX_ROTORS || c->motor_mask > 0xFFFFu ||
+        c->profile.n_segments < 1 || c->profile.n_segments > BENCH_MAX_SEGMENTS)
+        return false;
+    float lim[6] = {c->duty_max, c->ramp_down_per_s, c->abort_ramp_per_s, c->link_timeout_s, c->current_max_a,
+                    c->vbat_min_v};
+    if (!all_finite(lim, 6)) return false;
+    for (int i = 0; i < c->profile.n_segments; i++) {
+        const bench_segment_t *g = &c->profile.seg[i];
+        float f[6] = {g->duty, g->time_s, g->hold_s, g->amp, g->f0_hz, g->f1_hz};
+        if ((unsigned)g->kind >= (unsigned)BENCH_SEG_KIND_COUNT || !all_finite(f, 6)) return false;
+    }
+    return true;
+}
+
+int link_pack_bench_start(uint32_t t_us, const bench_cfg_t *c, uint8_t *buf, size_t cap)
+{
+    if (!c || !buf) return LINK_ERR_ARG;
+    if (!bench_start_shape_ok(c)) return LINK_ERR_VALUE;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u32(&w, t_us);
+    link_put_u8(&w, (uint8_t)c->n_rotors);
+    link_put_u16(&w, (uint16_t)c->motor_mask);
+    link_put_f32(&w, c->duty_max);
+    link_put_f32(&w, c->ramp_down_per_s);
+    link_put_f32(&w, c->abort_ramp_per_s);
+    link_put_f32(&w, c->link_timeout_s);
+    link_put_f32(&w, c->current_max_a);
+    link_put_f32(&w, c->vbat_min_v);
+    link_put_u8(&w, (uint8_t)c->profile.n_segments);
+    for (int i = 0; i < c->profile.n_segments; i++) {
+        const bench_segment_t *g = &c->profile.seg[i];
+        link_put_u8(&w, (uint8_t)g->kind);
+        link_put_f32(&w, g->duty);
+        link_put_f32(&w, g->hold_s);
+        if (g->kind != BENCH_SEG_STEP) link_put_f32(&w, g->time_s);
+        if (g->kind == BENCH_SEG_CHIRP) {
+            link_put_f32(&w, g->amp);
+            link_put_f32(&w, g->f0_hz);
+            link_put_f32(&w, g->f1_hz);
+        }
+    }
+    return wr_result(&w);
+}
+
+/* a float that must be finite: a NaN/Inf marks the reader bad (as a value error) */
+static float get_fin(link_rd_t *r, bool *bad)
+{
+    float v = link_get_f32(r);
+    if (!f32_finite(v)) *bad = true;
+    return v;
+}
+
+int link_unpack_bench_start(uint32_t *t_us, bench_cfg_t *c, const uint8_t *p, size_t len)
+{
+    if (!t_us || !c || (!p && len)) return LINK_ERR_ARG;
+    bench_cfg_t v;
+    memset(&v, 0, sizeof v);
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    bool bad = false;
+    uint32_t t = link_get_u32(&r);
+    v.n_rotors = link_get_u8(&r);
+    v.motor_mask = link_get_u16(&r);
+    float f[6];  /* the limits in their order on the wire, then each segment's floats */
+    for (int k = 0; k < 6; k++) f[k] = get_fin(&r, &bad);
+    v.duty_max = f[0];
+    v.ramp_down_per_s = f[1];
+    v.abort_ramp_per_s = f[2];
+    v.link_timeout_s = f[3];
+    v.current_max_a = f[4];
+    v.vbat_min_v = f[5];
+    unsigned n = link_get_u8(&r);
+    if (r.err) return LINK_ERR_LENGTH;
+    if (n < 1 || n > BENCH_MAX_SEGMENTS || v.n_rotors < 1 || v.n_rotors > LINK_MAX_ROTORS) return LINK_ERR_VALUE;
+    for (unsigned i = 0; i < n; i++) {
+        bench_segment_t *g = &v.profile.seg[i];
+        unsigned kind = link_get_u8(&r);
+        if (kind >= (unsigned)BENCH_SEG_KIND_COUNT) return r.err ? LINK_ERR_LENGTH : LINK_ERR_VALUE;
+        /* duty, hold_s, [time_s], [amp, f0_hz, f1_hz] */
+        int nf = kind == BENCH_SEG_STEP ? 2 : (kind == BENCH_SEG_RAMP ? 3 : 6);
+        memset(f, 0, sizeof f);
+        for (int k = 0; k < nf; k++) f[k] = get_fin(&r, &bad);
+        g->kind = (bench_seg_kind_t)kind;
+        g->duty = f[0];
+        g->hold_s = f[1];
+        g->time_s = f[2];
+        g->amp = f[3];
+        g->f0_hz = f[4];
+        g->f1_hz = f[5];
+    }
+    v.profile.n_segments = (int)n;
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    if (bad) return LINK_ERR_VALUE;
+    *t_us = t;
+    *c = v;
+    return LINK_OK;
+}
+
+int link_unpack_bench_stop(const uint8_t *p, size_t len)
+{
+    (void)p;
+    return len == 0 ? LINK_OK : LINK_ERR_LENGTH;
+}
+
+int link_pack_bench_input(const bench_in_t *in, unsigned n, uint8_t *buf, size_t cap)
+{
+    if (!in || !buf) return LINK_ERR_ARG;
+    if (n > LINK_MAX_ROTORS) return LINK_ERR_VALUE;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u32(&w, in->t_us);
+    link_put_u8(&w, in->link_frame ? LINK_BENCH_IN_LINK : 0u);
+    link_put_f32(&w, in->vbat_v);
+    link_put_f32(&w, in->current_a);
+    link_put_u8(&w, (uint8_t)n);
+    put_f32s(&w, in->erpm, n);
+    return wr_result(&w);
+}
+
+int link_unpack_bench_input(bench_in_t *in, unsigned *n, const uint8_t *p, size_t len)
+{
+    if (!in || !n || (!p && len)) return LINK_ERR_ARG;
+    bench_in_t v;
+    memset(&v, 0, sizeof v);
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    v.t_us = link_get_u32(&r);
+    unsigned flags = link_get_u8(&r);
+    v.vbat_v = link_get_f32(&r);
+    v.current_a = link_get_f32(&r);
+    unsigned k = link_get_u8(&r);
+    if (r.err) return LINK_ERR_LENGTH;
+    if (k > LINK_MAX_ROTORS || (flags & ~LINK_BENCH_IN_LINK)) return LINK_ERR_VALUE;
+    v.link_frame = (int)(flags & LINK_BENCH_IN_LINK);
+    for (unsigned i = k; i < AR_MAX_ROTORS; i++) v.erpm[i] = __builtin_nanf("");
+    get_f32s(&r, v.erpm, k);
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    *in = v;
+    *n = k;
+    return LINK_OK;
+}
+
+static bool bench_log_ok(const bench_record_t *r)
+{
+    return r->state <= BENCH_ABORTED && r->abort_reason < BENCH_ABORT_COUNT && r->n_erpm >= 0 &&
+           r->n_erpm <= BENCH_LOG_MOTORS && f32_finite(r->duty);
+}
+
+int link_pack_bench_log(const link_bench_log_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    const bench_record_t *r = &m->rec;
+    if (!bench_log_ok(r)) return LINK_ERR_VALUE;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u32(&w, r->t_us);
+    link_put_u16(&w, r->seq);
+    link_put_u8(&w, (uint8_t)(r->state | (r->abort_reason << 4)));
+    link_put_u16(&w, r->motor_mask);
+    link_put_f32(&w, r->duty);
+    link_put_f32(&w, r->vbat_v);
+    link_put_f32(&w, r->current_a);
+    link_put_u8(&w, (uint8_t)r->n_erpm);
+    put_f32s(&w, r->erpm, (size_t)r->n_erpm);
+    link_put_u8(&w, m->esc_disarmed);
+    link_put_u16(&w, m->esc_value);
+    return wr_result(&w);
+}
+
+int link_unpack_bench_log(link_bench_log_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_bench_log_t v;
+    memset(&v, 0, sizeof v);
+    bench_record_t *r = &v.rec;
+    link_rd_t rd;
+    link_rd_init(&rd, p, len);
+    r->t_us = link_get_u32(&rd);
+    r->seq = link_get_u16(&rd);
+    uint8_t st = link_get_u8(&rd);
+    r->state = st & 0x0Fu;
+    r->abort_reason = (uint8_t)(st >> 4);
+    r->motor_mask = link_get_u16(&rd);
+    r->duty = link_get_f32(&rd);
+    r->vbat_v = link_get_f32(&rd);
+    r->current_a = link_get_f32(&rd);
+    r->n_erpm = link_get_u8(&rd);
+    if (rd.err) return LINK_ERR_LENGTH;
+    if (!bench_log_ok(r)) return LINK_ERR_VALUE;
+    for (int k = r->n_erpm; k < BENCH_LOG_MOTORS; k++) r->erpm[k] = __builtin_nanf("");
+    get_f32s(&rd, r->erpm, (size_t)r->n_erpm);
+    v.esc_disarmed = link_get_u8(&rd);
+    v.esc_value = link_get_u16(&rd);
+    int rc = rd_result(&rd);
+    if (rc) return rc;
+    if (v.esc_disarmed > 1) return LINK_ERR_VALUE;
+    *m = v;
+    return LINK_OK;
+}
