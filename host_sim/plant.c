@@ -141,17 +141,29 @@ typedef struct {
     double c_rotor, c_body;
 } plant_ctx_t;
 
+/* s = sum_i phi_i C_i over the n rotors */
+static inline void coef_sums(const plant_t *p, const model_state_d *x, const int n, double s[PLANT_NCOEF])
+{
+    for (int m = 0; m < PLANT_NCOEF; m++) s[m] = 0;
+    for (int i = 0; i < n; i++) {
+        double phi = x->phi_rad_s[i];
+        const double *ci = p->coef[i];
+        for (int m = 0; m < PLANT_NCOEF; m++) s[m] += phi * ci[m];
+    }
+}
+
 /* the extra body wrench (drag, gyroscopic torque, external pushes) and the
  * rail voltage of one stage state, into c->u */
 static void plant_extras(plant_ctx_t *c, const model_state_d *x)
 {
     const plant_t *p = c->p;
     const model_params_d *mp = &p->mp;
-    double s[PLANT_NCOEF] = {0};
-    for (int i = 0; i < mp->n_rotors; i++) {
-        double phi = x->phi_rad_s[i];
-        const double *ci = p->coef[i];
-        for (int m = 0; m < PLANT_NCOEF; m++) s[m] += phi * ci[m];
+    double s[PLANT_NCOEF];
+    switch (mp->n_rotors) { /* a constant count unrolls the sum */
+    case 4: coef_sums(p, x, 4, s); break;
+    case 6: coef_sums(p, x, 6, s); break;
+    case 8: coef_sums(p, x, 8, s); break;
+    default: coef_sums(p, x, mp->n_rotors, s); break;
     }
     if (c->battery) c->u.vcc_v = (p->v_oc_v + c->k_bat * s[PLANT_C_RAIL]) / c->rail_den;
 
@@ -265,7 +277,13 @@ void plant_step(plant_t *p, double dt_s)
     int rotor_drag = p->ex.drag && c.c_rotor > 0;
     c.rotor_drag_common = rotor_drag && p->drag_common_axis;
     c.rotor_drag_each = rotor_drag && !p->drag_common_axis;
-    rk4_step_d(model_state_as_array_d(&p->x), model_state_len_d(mp), dt_s, plant_deriv_fn, &c);
+    double *xa = model_state_as_array_d(&p->x);
+    switch (n) { /* a constant state length unrolls the stage updates */
+    case 4: rk4_step_inline_d(xa, AR_STATE_BASE + 4, dt_s, plant_deriv_fn, &c); break;
+    case 6: rk4_step_inline_d(xa, AR_STATE_BASE + 6, dt_s, plant_deriv_fn, &c); break;
+    case 8: rk4_step_inline_d(xa, AR_STATE_BASE + 8, dt_s, plant_deriv_fn, &c); break;
+    default: rk4_step_inline_d(xa, model_state_len_d(mp), dt_s, plant_deriv_fn, &c); break;
+    }
     quat_normalize_d(p->x.q_bw);
     for (int i = 0; i < n; i++)
         if (p->x.phi_rad_s[i] < 0) p->x.phi_rad_s[i] = 0;

@@ -542,8 +542,10 @@ int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_
             se->arg = tl->events[e].arg;
             if (se->kind == TLM_EV_STATE && se->reason == FS_R_CRASH) res->crashed = 1;
         }
-        double att = attitude_error(&run);
-        if (t >= run.t_meas0) {
+        int logged = log && (k + 1) % per_row == 0;
+        int measured = t >= run.t_meas0;
+        double att = measured || logged ? attitude_error(&run) : 0.0; /* only where it is used */
+        if (measured) {
             const double *p = s->plant.x.p_w_m;
             double e2 = 0.0;
             for (int i = 0; i < 3; i++) e2 += (p[i] - tl->ref_p_m[i]) * (p[i] - tl->ref_p_m[i]);
@@ -562,7 +564,7 @@ int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_
             }
         }
         if (progress && (k + 1) % per_progress == 0) progress(t + dt, run.duration_s, ctx);
-        if (log && (k + 1) % per_row == 0 && log_row(log, &run, att)) return -1;
+        if (logged && log_row(log, &run, att)) return -1;
     }
     res->pos_rms_m = metric_err_rms(&run.pos);
     res->pos_max_m = run.pos.max;

@@ -47,14 +47,23 @@ uint64_t sensors_next_u64(sensors_t *s)
 
 double sensors_gauss(sensors_t *s)
 {
-    /* sum of four 16-bit uniforms (k + 0.5) / 65536: mean 2, variance 4/12;
-     * scaled to unit variance. The four integers are summed first: every
-     * term and partial sum is exact in double, so this is the same number as
-     * summing the four doubles, with one conversion instead of four. */
+    /* the sum of four 8-bit uniforms (k + 0.5) / 256 (mean 2, variance
+     * (1 - 2^-16) / 3), centred and scaled to unit variance: z = (K - 510) c
+     * with K the sum of the four bytes. One xoshiro256** draw holds eight
+     * bytes: two numbers, the second kept for the next call. The bytes are
+     * summed in parallel lanes (pairs into 16-bit lanes, then into 32-bit
+     * ones); every step is exact. |z| <= 510 c = 3.45. */
+    const double c = 0.006765875086793227; /* 1 / sqrt(var K) = 1 / sqrt(4 (256^2 - 1) / 12) */
+    if (s->gauss_spare_ok) {
+        s->gauss_spare_ok = 0;
+        return s->gauss_spare;
+    }
     uint64_t r = sensors_next_u64(s);
-    uint64_t k = (r & 0xffffu) + ((r >> 16) & 0xffffu) + ((r >> 32) & 0xffffu) + (r >> 48);
-    double sum = ((double)(int32_t)k + 2.0) * (1.0 / 65536.0); /* k < 2^18: exact */
-    return (sum - 2.0) * 1.7320508075688772;
+    uint64_t k = (r & 0x00ff00ff00ff00ffull) + ((r >> 8) & 0x00ff00ff00ff00ffull);
+    k = (k & 0x0000ffff0000ffffull) + ((k >> 16) & 0x0000ffff0000ffffull);
+    s->gauss_spare = (double)((int32_t)(k >> 32) - 510) * c;
+    s->gauss_spare_ok = 1;
+    return (double)((int32_t)(k & 0xffffffffu) - 510) * c;
 }
 
 static double uniform_pm1(sensors_t *s)

@@ -7,8 +7,9 @@
  * period, f^b = R^T ((v^w(t) - v^w(t - dt)) / dt - g^w): exactly what the
  * plant did, including external pushes, drag and ground contact, with no
  * second copy of the force model. Noise is Gaussian-like: the sum of four
- * 16-bit uniforms from one xoshiro256** draw, scaled to unit variance (bounded
- * at +-3.46 sigma; cheap, and the same bits on every machine). The generator
+ * 8-bit uniforms, two numbers from each xoshiro256** draw, scaled to exactly
+ * unit variance (bounded at +-3.45 sigma, 1021 levels; cheap, and the same
+ * bits on every machine). The generator
  * lives in the struct, seeded from --seed: the same seed gives the same run.
  * Faults can be injected at a time (sensor failure tests and scenarios). */
 #ifndef HOST_SIM_SENSORS_H
@@ -49,6 +50,8 @@ typedef enum {
 typedef struct {
     sensors_cfg_t cfg;
     uint64_t rng[4];              /* xoshiro256** state */
+    double gauss_spare;           /* the second number of the last draw (sensors_gauss) */
+    int gauss_spare_ok;
     double gyro_bias[3], accel_bias[3];
     double v_w_prev[3];           /* world velocity at the previous sample */
     double next_pos_s, next_rotor_s;

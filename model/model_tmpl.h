@@ -104,6 +104,23 @@ static inline real_t *NAME(model_state_as_array)(NAME(model_state) *x) { return 
 /* One classical RK4 step of x' = fn(ctx, x) over n reals (inputs held). */
 void NAME(rk4_step)(real_t *x, int n, real_t dt_s, NAME(deriv_fn) fn, void *ctx);
 
+/* The same step, inline: a caller passing its own static fn gets fn inlined
+ * into the four stages (the plant's hot path). rk4_step is this, out of line.
+ * The stage buffer's tail past n is left undefined: fn reads x[0..n). */
+static inline void NAME(rk4_step_inline)(real_t *x, int n, real_t dt_s, NAME(deriv_fn) fn, void *ctx)
+{
+    real_t k[AR_STATE_MAX], acc[AR_STATE_MAX], tmp[AR_STATE_MAX];
+    real_t half = RC(0.5) * dt_s, sixth = dt_s / 6;
+    fn(ctx, x, k);                                               /* k1 */
+    for (int i = 0; i < n; i++) { acc[i] = k[i]; tmp[i] = x[i] + half * k[i]; }
+    fn(ctx, tmp, k);                                             /* k2 */
+    for (int i = 0; i < n; i++) { acc[i] += 2 * k[i]; tmp[i] = x[i] + half * k[i]; }
+    fn(ctx, tmp, k);                                             /* k3 */
+    for (int i = 0; i < n; i++) { acc[i] += 2 * k[i]; tmp[i] = x[i] + dt_s * k[i]; }
+    fn(ctx, tmp, k);                                             /* k4 */
+    for (int i = 0; i < n; i++) x[i] += sixth * (acc[i] + k[i]);
+}
+
 /* A state at rest at the origin, level, rotors stopped. */
 void NAME(model_state_rest)(NAME(model_state) *x);
 

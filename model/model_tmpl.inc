@@ -148,15 +148,17 @@ static inline void NAME(body_deriv)(const NAME(model_params) *mp, const NAME(mod
     NAME(mat3_mul_vec)(mp->inertia_inv, net, xdot->w_b_rad_s);     /* w' = I^-1 (tau - w x I w) */
 }
 
-void NAME(model_deriv)(const NAME(model_params) *mp, const NAME(model_state) *x,
-                       const NAME(model_input) *u, NAME(model_state) *xdot)
+/* model_deriv for n rotors; inlined with n a constant for the common counts,
+ * so the rotor loop is unrolled with no run-time trip count */
+static inline void NAME(model_deriv_n)(const NAME(model_params) *mp, const NAME(model_state) *x,
+                                       const NAME(model_input) *u, NAME(model_state) *xdot, const int n)
 {
     /* the plant's hot path: written out per component (no inner loops) */
     real_t fx = u->f_ext_b_n[0], fy = u->f_ext_b_n[1], fz = u->f_ext_b_n[2];
     real_t tx = u->tau_ext_b_nm[0], ty = u->tau_ext_b_nm[1], tz = u->tau_ext_b_nm[2];
     const real_t kt_r = mp->kt_over_r, inv_j = mp->inv_j, kt = mp->k_t, cl = mp->c_lift;
     const real_t kappa = mp->kappa_m, vcc = u->vcc_v;
-    for (int i = 0; i < mp->n_rotors; i++) {
+    for (int i = 0; i < n; i++) {
         real_t phi = x->phi_rad_s[i];
         real_t thrust = cl * phi * phi;                              /* Eq. 7 */
         real_t react = kt_r * (vcc * u->duty[i] - kt * phi);         /* motor torque, Eq. 13 */
@@ -171,6 +173,17 @@ void NAME(model_deriv)(const NAME(model_params) *mp, const NAME(model_state) *x,
     }
     real_t f[3] = {fx, fy, fz}, t[3] = {tx, ty, tz};
     NAME(body_deriv)(mp, x, f, t, xdot);
+}
+
+void NAME(model_deriv)(const NAME(model_params) *mp, const NAME(model_state) *x,
+                       const NAME(model_input) *u, NAME(model_state) *xdot)
+{
+    switch (mp->n_rotors) {
+    case 4: NAME(model_deriv_n)(mp, x, u, xdot, 4); break;
+    case 6: NAME(model_deriv_n)(mp, x, u, xdot, 6); break;
+    case 8: NAME(model_deriv_n)(mp, x, u, xdot, 8); break;
+    default: NAME(model_deriv_n)(mp, x, u, xdot, mp->n_rotors); break;
+    }
 }
 
 void NAME(model_affine)(const NAME(model_params) *mp, const NAME(model_state) *x,
@@ -213,16 +226,7 @@ void NAME(model_affine)(const NAME(model_params) *mp, const NAME(model_state) *x
 
 void NAME(rk4_step)(real_t *x, int n, real_t dt_s, NAME(deriv_fn) fn, void *ctx)
 {
-    real_t k[AR_STATE_MAX], acc[AR_STATE_MAX], tmp[AR_STATE_MAX] = {0}; /* zeroed: fn may view all of it */
-    real_t half = RC(0.5) * dt_s, sixth = dt_s / 6;
-    fn(ctx, x, k);                                               /* k1 */
-    for (int i = 0; i < n; i++) { acc[i] = k[i]; tmp[i] = x[i] + half * k[i]; }
-    fn(ctx, tmp, k);                                             /* k2 */
-    for (int i = 0; i < n; i++) { acc[i] += 2 * k[i]; tmp[i] = x[i] + half * k[i]; }
-    fn(ctx, tmp, k);                                             /* k3 */
-    for (int i = 0; i < n; i++) { acc[i] += 2 * k[i]; tmp[i] = x[i] + dt_s * k[i]; }
-    fn(ctx, tmp, k);                                             /* k4 */
-    for (int i = 0; i < n; i++) x[i] += sixth * (acc[i] + k[i]);
+    NAME(rk4_step_inline)(x, n, dt_s, fn, ctx);
 }
 
 void NAME(model_state_rest)(NAME(model_state) *x)
