@@ -142,10 +142,21 @@ static inline void NAME(body_deriv)(const NAME(model_params) *mp, const NAME(mod
         xdot->v_b_m_s[k] = f_b[k] * inv_m - wxv[k] - r[2][k] * g;
     NAME(quat_deriv)(x->q_bw, x->w_b_rad_s, xdot->q_bw);            /* q' = 1/2 q (x) (0, w) */
     real_t iw[3], wxiw[3], net[3];
-    NAME(mat3_mul_vec)(mp->inertia_kg_m2, x->w_b_rad_s, iw);
-    NAME(vec3_cross)(x->w_b_rad_s, iw, wxiw);
+    const real_t *w = x->w_b_rad_s;
+    const real_t (*in)[3] = mp->inertia_kg_m2;
+    const int diag = in[0][1] == 0 && in[0][2] == 0 && in[1][2] == 0; /* I symmetric: so is I^-1 */
+    if (diag) { /* the same numbers as the full products (their other terms are 0) */
+        for (int k = 0; k < 3; k++) iw[k] = mp->inertia_kg_m2[k][k] * w[k];
+    } else {
+        NAME(mat3_mul_vec)(mp->inertia_kg_m2, w, iw);
+    }
+    NAME(vec3_cross)(w, iw, wxiw);
     for (int k = 0; k < 3; k++) net[k] = tau_b[k] - wxiw[k];
-    NAME(mat3_mul_vec)(mp->inertia_inv, net, xdot->w_b_rad_s);     /* w' = I^-1 (tau - w x I w) */
+    if (diag) {                                                      /* w' = I^-1 (tau - w x I w) */
+        for (int k = 0; k < 3; k++) xdot->w_b_rad_s[k] = mp->inertia_inv[k][k] * net[k];
+    } else {
+        NAME(mat3_mul_vec)(mp->inertia_inv, net, xdot->w_b_rad_s);
+    }
 }
 
 /* model_deriv for n rotors; inlined with n a constant for the common counts,
