@@ -128,6 +128,7 @@ static void plant_extras_prepare(plant_t *p)
         double *d = &ci[PLANT_C_M];
         d[0] = M[0][0]; d[1] = M[0][1]; d[2] = M[0][2]; d[3] = M[1][1]; d[4] = M[1][2]; d[5] = M[2][2];
     }
+    p->drag_axis_z = p->drag_common_axis && k[0] == 0 && k[1] == 0 && k[2] == 1;
 }
 
 typedef struct {
@@ -187,7 +188,18 @@ static void plant_extras(plant_ctx_t *c, const model_state_d *x)
         fx -= cb * vx; fy -= cb * vy; fz -= cb * vz;
     }
     double cr = c->c_rotor;
-    if (c->rotor_drag_common) {
+    if (c->rotor_drag_common && p->drag_axis_z) {
+        /* the common-axis form below with k = (0, 0, 1): P y = (y_x, y_y, 0)
+         * (the same numbers: the terms dropped are exact zeros) */
+        const double *m = &s[PLANT_C_M];
+        double phs = s[PLANT_C_PHI], sx = s[PLANT_C_S], sy = s[PLANT_C_S + 1], sz = s[PLANT_C_S + 2];
+        double ax = phs * vx + (wy * sz - wz * sy);
+        double ay = phs * vy + (wz * sx - wx * sz);
+        fx -= cr * ax; fy -= cr * ay;
+        tx -= cr * ((-(sz * vy)) + m[0] * wx + m[1] * wy + m[2] * wz);
+        ty -= cr * ((sz * vx) + m[1] * wx + m[3] * wy + m[4] * wz);
+        tz -= cr * ((sx * vy - sy * vx) + m[2] * wx + m[4] * wy + m[5] * wz);
+    } else if (c->rotor_drag_common) {
         const double *k = mp->k_f[0], *m = &s[PLANT_C_M];
         double phs = s[PLANT_C_PHI], sx = s[PLANT_C_S], sy = s[PLANT_C_S + 1], sz = s[PLANT_C_S + 2];
         /* a = Phi v + w x S, then F = -c P a (P y = y - (y . k) k) */

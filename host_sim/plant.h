@@ -41,6 +41,7 @@ typedef struct {
     /* the extras' per-rotor coefficients (plant.c), from mp by plant_init (mp
      * is fixed after it); the last column is set by each plant_step */
     int drag_common_axis;             /* every rotor axis the same: rotor drag summed */
+    int drag_axis_z;                  /* ... and that axis is exactly body z (P = diag(1, 1, 0)) */
     double coef[AR_MAX_ROTORS][PLANT_NCOEF];
 } plant_t;
 

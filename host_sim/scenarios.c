@@ -54,11 +54,17 @@ static void set_p(scen_run_t *r, double x, double y, double z)
 
 static int at(double t, double t_event, double dt) { return t >= t_event - 1e-9 && t < t_event + dt - 1e-9; }
 
+static void settle_kind(scen_run_t *r, int k, int kind)
+{
+    r->st_kind[k] = kind;
+    if (k >= r->n_st) r->n_st = k + 1;
+}
+
 static void settle_pos(scen_run_t *r, int k, double t, double x, double y, double z, double tol)
 {
     double p[3] = {x, y, z};
     settle_begin(&r->st[k], t, p, 3, tol);
-    r->st_kind[k] = SETTLE_POS;
+    settle_kind(r, k, SETTLE_POS);
 }
 
 static double hover_throttle(scen_run_t *r, double tilt_rad)
@@ -212,7 +218,7 @@ static void step_tick(scen_run_t *r, double t)
             quat_roll(10.0 * DEG, r->q_cmd);
             double zero = 0.0;
             settle_begin(&r->st[1], t, &zero, 1, 1.0 * DEG);
-            r->st_kind[1] = SETTLE_ATT;
+            settle_kind(r, 1, SETTLE_ATT);
         }
         c->mode = FC_MODE_ATTITUDE;
         for (int k = 0; k < 4; k++) c->q_bw[k] = (float)r->q_cmd[k];
@@ -554,7 +560,7 @@ int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_
             run.meas_steps++;
             if (tl->saturated || tl->unmet_axes) run.sat_steps++;
         }
-        for (int i = 0; i < SCEN_MAX_SETTLE; i++) {
+        for (int i = 0; i < run.n_st; i++) {
             if (!run.st[i].active) continue;
             if (run.st_kind[i] == SETTLE_POS) {
                 settle_update(&run.st[i], t + dt, s->plant.x.p_w_m);

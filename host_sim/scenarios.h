@@ -79,6 +79,7 @@ struct scen_run {
     long sat_steps, meas_steps;
     settle_t st[SCEN_MAX_SETTLE];
     int st_kind[SCEN_MAX_SETTLE];
+    int n_st;                    /* st[n_st..] never begun (the runner looks at st[0..n_st)) */
     double q_cmd[4];             /* commanded attitude (SETTLE_ATT) */
     double cmd_p[3];             /* what the scenario asks for, for the log */
     double v[16];                /* scenario scratch */
