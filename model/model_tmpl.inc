@@ -159,12 +159,13 @@ static inline void NAME(body_deriv)(const NAME(model_params) *mp, const NAME(mod
     }
 }
 
-/* model_deriv for n rotors; inlined with n a constant for the common counts,
- * so the rotor loop is unrolled with no run-time trip count */
-static inline void NAME(model_deriv_n)(const NAME(model_params) *mp, const NAME(model_state) *x,
-                                       const NAME(model_input) *u, NAME(model_state) *xdot, const int n)
+/* model_deriv's rotor rows and body wrench for n rotors; inlined with n a
+ * constant for the common counts, so the loop unrolls with no run-time trip
+ * count */
+static inline void NAME(rotor_rows_n)(const NAME(model_params) *mp, const NAME(model_state) *x,
+                                      const NAME(model_input) *u, NAME(model_state) *xdot,
+                                      real_t f[3], real_t t[3], const int n)
 {
-    /* the plant's hot path: written out per component (no inner loops) */
     real_t fx = u->f_ext_b_n[0], fy = u->f_ext_b_n[1], fz = u->f_ext_b_n[2];
     real_t tx = u->tau_ext_b_nm[0], ty = u->tau_ext_b_nm[1], tz = u->tau_ext_b_nm[2];
     const real_t kt_r = mp->kt_over_r, inv_j = mp->inv_j, kt = mp->k_t, cl = mp->c_lift;
@@ -182,19 +183,22 @@ static inline void NAME(model_deriv_n)(const NAME(model_params) *mp, const NAME(
         tz += pk[2] * thrust + ks[2] * react;
         xdot->phi_rad_s[i] = (react - kappa * thrust) * inv_j;      /* Eq. 15 row 5 */
     }
-    real_t f[3] = {fx, fy, fz}, t[3] = {tx, ty, tz};
-    NAME(body_deriv)(mp, x, f, t, xdot);
+    f[0] = fx; f[1] = fy; f[2] = fz;
+    t[0] = tx; t[1] = ty; t[2] = tz;
 }
 
 void NAME(model_deriv)(const NAME(model_params) *mp, const NAME(model_state) *x,
                        const NAME(model_input) *u, NAME(model_state) *xdot)
 {
+    /* the plant's hot path: written out per component */
+    real_t f[3], t[3];
     switch (mp->n_rotors) {
-    case 4: NAME(model_deriv_n)(mp, x, u, xdot, 4); break;
-    case 6: NAME(model_deriv_n)(mp, x, u, xdot, 6); break;
-    case 8: NAME(model_deriv_n)(mp, x, u, xdot, 8); break;
-    default: NAME(model_deriv_n)(mp, x, u, xdot, mp->n_rotors); break;
+    case 4: NAME(rotor_rows_n)(mp, x, u, xdot, f, t, 4); break;
+    case 6: NAME(rotor_rows_n)(mp, x, u, xdot, f, t, 6); break;
+    case 8: NAME(rotor_rows_n)(mp, x, u, xdot, f, t, 8); break;
+    default: NAME(rotor_rows_n)(mp, x, u, xdot, f, t, mp->n_rotors); break;
     }
+    NAME(body_deriv)(mp, x, f, t, xdot);
 }
 
 void NAME(model_affine)(const NAME(model_params) *mp, const NAME(model_state) *x,
@@ -202,26 +206,13 @@ void NAME(model_affine)(const NAME(model_params) *mp, const NAME(model_state) *x
                         real_t g[AR_STATE_MAX][AR_MAX_ROTORS])
 {
     int n = mp->n_rotors;
-    real_t f[3], t[3];
     real_t kt_r = mp->kt_over_r;
     real_t inv_j = mp->inv_j;
-    for (int k = 0; k < 3; k++) {
-        f[k] = u_ext->f_ext_b_n[k];
-        t[k] = u_ext->tau_ext_b_nm[k];
-    }
-    /* f(x): everything at zero duty (Eq. 17 corrected: -K_t^2/R phi in the torque
-     * rows, and -kappa C_L phi^2 / J in the rotor rows) */
-    for (int i = 0; i < n; i++) {
-        real_t phi = x->phi_rad_s[i];
-        real_t thrust = mp->c_lift * phi * phi;
-        real_t back_emf_torque = -kt_r * mp->k_t * phi;
-        for (int k = 0; k < 3; k++) {
-            f[k] += mp->k_f[i][k] * thrust;
-            t[k] += mp->p_x_k[i][k] * thrust + mp->k_tau[i][k] * back_emf_torque;
-        }
-        fx->phi_rad_s[i] = (back_emf_torque - mp->kappa_m * thrust) * inv_j;
-    }
-    NAME(body_deriv)(mp, x, f, t, fx);
+    /* f(x): x' at zero duty (Eq. 17 corrected: -K_t^2/R phi in the torque
+     * rows, and -kappa C_L phi^2 / J in the rotor rows), by model_deriv itself */
+    NAME(model_input) u0 = *u_ext;
+    for (int i = 0; i < n; i++) u0.duty[i] = 0;
+    NAME(model_deriv)(mp, x, &u0, fx);
 
     /* g(x): rows 0..9 zero, 10..12 (K_t Vcc / R) I^-1 K_tau, 13.. (K_t Vcc / (R J)) I_N */
     for (int r = 0; r < AR_STATE_BASE + n; r++)
