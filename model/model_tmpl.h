@@ -31,6 +31,10 @@ typedef struct {
     real_t k_f[AR_MAX_ROTORS][3];    /* K_f columns k_i = Rot(theta_i n_i) k_i0 */
     real_t k_tau[AR_MAX_ROTORS][3];  /* K_tau columns k*_i = spin_i k_i */
     real_t p_x_k[AR_MAX_ROTORS][3];  /* p_i x k_i, the (P x K_f) columns */
+    int axes_z;                      /* every k_i is exactly body z (most frames): K_f, K_tau
+                                      * and P x K_f have known zeros that model_deriv skips.
+                                      * Set by model_set_tilt in the double (plant) variant
+                                      * only (model_d.c); always 0 in float (size first) */
 } NAME(model_params);
 
 /* The state as named fields; it is also read as a flat array of 13 + N reals

@@ -54,6 +54,7 @@ void NAME(model_set_tilt)(NAME(model_params) *mp, const real_t *tilt_rad)
         for (int k = 0; k < 3; k++) mp->k_tau[i][k] = mp->spin[i] * mp->k_f[i][k]; /* Eq. 8 */
         NAME(vec3_cross)(mp->pos_m[i], mp->k_f[i], mp->p_x_k[i]);
     }
+    NAME(axes_hint)(mp);
 }
 
 real_t NAME(rotor_thrust_n)(const NAME(model_params) *mp, real_t phi_rad_s)
@@ -170,6 +171,24 @@ static inline void NAME(rotor_rows_n)(const NAME(model_params) *mp, const NAME(m
     real_t tx = u->tau_ext_b_nm[0], ty = u->tau_ext_b_nm[1], tz = u->tau_ext_b_nm[2];
     const real_t kt_r = mp->kt_over_r, inv_j = mp->inv_j, kt = mp->k_t, cl = mp->c_lift;
     const real_t kappa = mp->kappa_m, vcc = u->vcc_v;
+    if (mp->axes_z) {
+        /* k_i = (0, 0, 1): k*_i = (0, 0, spin_i), p_i x k_i = (y_i, -x_i, 0);
+         * the terms left out below are exact zeros (the same numbers) */
+        for (int i = 0; i < n; i++) {
+            real_t phi = x->phi_rad_s[i];
+            real_t thrust = cl * phi * phi;
+            real_t react = kt_r * (vcc * u->duty[i] - kt * phi);
+            const real_t *pk = mp->p_x_k[i];
+            fz += thrust;
+            tx += pk[0] * thrust;
+            ty += pk[1] * thrust;
+            tz += mp->k_tau[i][2] * react;
+            xdot->phi_rad_s[i] = (react - kappa * thrust) * inv_j;
+        }
+        f[0] = fx; f[1] = fy; f[2] = fz;
+        t[0] = tx; t[1] = ty; t[2] = tz;
+        return;
+    }
     for (int i = 0; i < n; i++) {
         real_t phi = x->phi_rad_s[i];
         real_t thrust = cl * phi * phi;                              /* Eq. 7 */
