@@ -53,16 +53,10 @@ void plant_set_duty(plant_t *p, const double *duty)
  * current, so I_bat = sum alpha_i (Vcc alpha_i - K_t phi_i) / R
  * = (Vcc sum alpha_i^2 - K_t sum alpha_i phi_i) / R; with Vcc = V_oc - R_int
  * I_bat this is linear in Vcc and solved exactly. The two sums serve both. */
-void plant_battery(const plant_t *p, const model_state_d *x, const double *duty, double *vcc_v,
-                   double *i_bat_a)
+/* the rail and the pack current from the sums sum alpha_i^2 and K_t sum alpha_i phi_i */
+static void rail_of_sums(const plant_t *p, double s_aa, double s_aphi, double *vcc_v, double *i_bat_a)
 {
     const model_params_d *mp = &p->mp;
-    double s_aa = 0, s_aphi = 0;
-    for (int i = 0; i < mp->n_rotors; i++) {
-        s_aa += duty[i] * duty[i];
-        s_aphi += duty[i] * x->phi_rad_s[i];
-    }
-    s_aphi *= mp->k_t;
     double vcc = p->v_oc_v;
     if (p->ex.battery && p->af.battery_r_ohm > 0) {
         double k = p->af.battery_r_ohm * mp->inv_r;
@@ -70,6 +64,17 @@ void plant_battery(const plant_t *p, const model_state_d *x, const double *duty,
     }
     *vcc_v = vcc;
     *i_bat_a = (vcc * s_aa - s_aphi) * mp->inv_r;
+}
+
+void plant_battery(const plant_t *p, const model_state_d *x, const double *duty, double *vcc_v,
+                   double *i_bat_a)
+{
+    double s_aa = 0, s_aphi = 0;
+    for (int i = 0; i < p->mp.n_rotors; i++) {
+        s_aa += duty[i] * duty[i];
+        s_aphi += duty[i] * x->phi_rad_s[i];
+    }
+    rail_of_sums(p, s_aa, s_aphi * p->mp.k_t, vcc_v, i_bat_a);
 }
 
 /* The extras in every RK4 stage. Everything they need from the rotors is
@@ -254,34 +259,34 @@ void plant_step(plant_t *p, double dt_s)
             while (p->esc_next_update_s <= p->t_s + 1e-12) p->esc_next_update_s += period;
         }
     }
+    /* the duties the motors see, and their sums for the rail (once per step:
+     * they are held over it) */
     plant_ctx_t c;
-    memset(&c, 0, sizeof c);
     c.p = p;
-    for (int i = 0; i < n; i++) c.u.duty[i] = p->duty_esc[i] * p->motor_health[i];
+    double s_aa = 0, s_aphi = 0;
+    for (int i = 0; i < n; i++) {
+        double d = p->duty_esc[i] * p->motor_health[i];
+        c.u.duty[i] = d;
+        s_aa += d * d;
+        s_aphi += d * p->x.phi_rad_s[i];
+        p->coef[i][PLANT_C_RAIL] = d * mp->k_t;
+    }
     c.u.vcc_v = p->v_oc_v;
-
-    plant_battery(p, &p->x, c.u.duty, &p->vcc_v, &p->i_bat_a);
+    c.battery = p->ex.battery && p->af.battery_r_ohm > 0;
+    c.k_bat = c.battery ? p->af.battery_r_ohm * mp->inv_r : 0.0;
+    c.rail_den = 1.0 + c.k_bat * s_aa;
+    rail_of_sums(p, s_aa, s_aphi * mp->k_t, &p->vcc_v, &p->i_bat_a); /* at the step's start */
     p->energy_j += p->vcc_v * p->i_bat_a * dt_s;
 
-    int plain = !p->ex.battery && !p->ex.gyro && !p->ex.drag && p->f_ext_w_n[0] == 0 &&
-                p->f_ext_w_n[1] == 0 && p->f_ext_w_n[2] == 0 && p->tau_ext_b_nm[0] == 0 &&
+    c.f_ext = p->f_ext_w_n[0] != 0 || p->f_ext_w_n[1] != 0 || p->f_ext_w_n[2] != 0;
+    int plain = !p->ex.battery && !p->ex.gyro && !p->ex.drag && !c.f_ext && p->tau_ext_b_nm[0] == 0 &&
                 p->tau_ext_b_nm[1] == 0 && p->tau_ext_b_nm[2] == 0;
     if (plain) {
+        for (int k = 0; k < 3; k++) c.u.f_ext_b_n[k] = c.u.tau_ext_b_nm[k] = 0.0;
         model_step_rk4_d(mp, &p->x, &c.u, dt_s); /* the seed model alone */
         p->t_s += dt_s;
         return;
     }
-    c.battery = p->ex.battery && p->af.battery_r_ohm > 0;
-    if (c.battery) {
-        double s_aa = 0;
-        c.k_bat = p->af.battery_r_ohm * mp->inv_r;
-        for (int i = 0; i < n; i++) {
-            s_aa += c.u.duty[i] * c.u.duty[i];
-            p->coef[i][PLANT_C_RAIL] = c.u.duty[i] * mp->k_t;
-        }
-        c.rail_den = 1.0 + c.k_bat * s_aa;
-    }
-    c.f_ext = p->f_ext_w_n[0] != 0 || p->f_ext_w_n[1] != 0 || p->f_ext_w_n[2] != 0;
     c.gyro = p->ex.gyro;
     c.drag = p->ex.drag;
     c.c_body = p->af.drag_body_n_s_m;
