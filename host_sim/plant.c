@@ -134,6 +134,8 @@ static void plant_extras_prepare(plant_t *p)
         d[0] = M[0][0]; d[1] = M[0][1]; d[2] = M[0][2]; d[3] = M[1][1]; d[4] = M[1][2]; d[5] = M[2][2];
     }
     p->drag_axis_z = p->drag_common_axis && k[0] == 0 && k[1] == 0 && k[2] == 1;
+    p->drag_flat = p->drag_axis_z;
+    for (int i = 0; i < mp->n_rotors; i++) p->drag_flat &= mp->pos_m[i][2] == 0;
 }
 
 typedef struct {
@@ -182,7 +184,11 @@ static void plant_extras(plant_ctx_t *c, const model_state_d *x)
     double tx = p->tau_ext_b_nm[0], ty = p->tau_ext_b_nm[1], tz = p->tau_ext_b_nm[2];
     const double vx = x->v_b_m_s[0], vy = x->v_b_m_s[1], vz = x->v_b_m_s[2];
     const double wx = x->w_b_rad_s[0], wy = x->w_b_rad_s[1], wz = x->w_b_rad_s[2];
-    if (c->gyro) { /* + w x h */
+    if (c->gyro && mp->axes_z) { /* + w x h, h = (0, 0, h_z) (the same numbers) */
+        const double hz = s[PLANT_C_H + 2];
+        tx += wy * hz;
+        ty -= wx * hz;
+    } else if (c->gyro) { /* + w x h */
         const double *h = &s[PLANT_C_H];
         tx += wy * h[2] - wz * h[1];
         ty += wz * h[0] - wx * h[2];
@@ -193,7 +199,14 @@ static void plant_extras(plant_ctx_t *c, const model_state_d *x)
         fx -= cb * vx; fy -= cb * vy; fz -= cb * vz;
     }
     double cr = c->c_rotor;
-    if (c->rotor_drag_common && p->drag_axis_z) {
+    if (c->rotor_drag_common && p->drag_flat) {
+        /* the form below with S_z = 0 and M = diag(0, 0, M_zz): the in-plane
+         * torque is zero (the same numbers) */
+        double phs = s[PLANT_C_PHI], sx = s[PLANT_C_S], sy = s[PLANT_C_S + 1];
+        fx -= cr * (phs * vx - wz * sy);
+        fy -= cr * (phs * vy + wz * sx);
+        tz -= cr * ((sx * vy - sy * vx) + s[PLANT_C_M + 5] * wz);
+    } else if (c->rotor_drag_common && p->drag_axis_z) {
         /* the common-axis form below with k = (0, 0, 1): P y = (y_x, y_y, 0)
          * (the same numbers: the terms dropped are exact zeros) */
         const double *m = &s[PLANT_C_M];

@@ -42,6 +42,7 @@ typedef struct {
      * is fixed after it); the last column is set by each plant_step */
     int drag_common_axis;             /* every rotor axis the same: rotor drag summed */
     int drag_axis_z;                  /* ... and that axis is exactly body z (P = diag(1, 1, 0)) */
+    int drag_flat;                    /* ... and every hub at z = 0: S_z = 0, M = diag(0, 0, M_zz) */
     double coef[AR_MAX_ROTORS][PLANT_NCOEF];
 } plant_t;
 
