@@ -163,9 +163,13 @@ void sensors_sample(sensors_t *s, const plant_t *p, double dt_s, fc_input_t *in)
     int n = p->mp.n_rotors;
     if (c->rotor_rate_hz > 0 && t + 1e-9 >= s->next_rotor_s) {
         s->next_rotor_s += 1.0 / c->rotor_rate_hz;
+        /* relative and absolute noise are independent: one number with their
+         * summed variance (rel phi)^2 + abs^2 */
+        const double rel2 = c->rotor_noise_rel * c->rotor_noise_rel;
+        const double abs2 = c->rotor_noise_abs_rad_s * c->rotor_noise_abs_rad_s;
         for (int i = 0; i < n; i++) {
             double phi = p->x.phi_rad_s[i];
-            double m = phi * (1.0 + c->rotor_noise_rel * sensors_gauss(s)) + c->rotor_noise_abs_rad_s * sensors_gauss(s);
+            double m = phi + sqrt(rel2 * phi * phi + abs2) * sensors_gauss(s);
             in->rotor_speed_rad_s[i] = (float)(m > 0 ? m : 0);
         }
         in->rotor_speed_valid = n >= 32 ? 0xffffffffu : ((1u << n) - 1u);

@@ -30,7 +30,7 @@ typedef struct {
     double yaw_noise_rad;
     double rotor_rate_hz;         /* rotor-speed telemetry rate (0 = none) */
     double rotor_noise_rel;       /* sigma as a share of the speed */
-    double rotor_noise_abs_rad_s; /* plus this */
+    double rotor_noise_abs_rad_s; /* plus this (independent: the variances add) */
     double vbat_noise_v;
 } sensors_cfg_t;
 

@@ -1,8 +1,9 @@
 /* tests/test_sensors.c - the simulated sensors' noise and the flight metrics'
  * angles against independent truth: the Gaussian-like generator's moments
  * (mean 0, variance 1, kurtosis of a sum of four uniforms, 3 - 6/(5*4)),
- * bound and determinism; the IMU's noise std and bias as configured
- * (sensors.h), read off a plant at rest; and the metrics' angles against
+ * bound and determinism; the IMU's noise std and bias and the rotor
+ * telemetry's std as configured (sensors.h), read off a plant held still;
+ * and the metrics' angles against
  * libm's atan2/acos on random rotations, small and large. */
 #include <stdlib.h>
 #include "host_sim/metrics.h"
@@ -96,6 +97,43 @@ TEST(imu_noise_std_and_bias_as_configured)
     free(p);
 }
 
+/* rotor telemetry at a known speed: mean phi, std sqrt((rel phi)^2 + abs^2) */
+TEST(rotor_speed_noise_as_configured)
+{
+    sensors_t *s = calloc(1, sizeof *s);
+    plant_t *p = calloc(1, sizeof *p);
+    airframe_t af = test_load_airframe("firmware/airframes/quad_x.af");
+    plant_init(p, &af, NULL);
+    const double phi[4] = {0.0, 50.0, 400.0, 900.0};
+    for (int i = 0; i < 4; i++) p->x.phi_rad_s[i] = phi[i];
+    sensors_cfg_t cfg;
+    sensors_cfg_default(&cfg, 1);
+    sensors_init(s, &cfg, 5, p);
+    enum { N = 40000 };
+    double m1[4] = {0}, m2[4] = {0};
+    fc_input_t in;
+    memset(&in, 0, sizeof in);
+    for (int k = 0; k < N; k++) {
+        sensors_sample(s, p, 0.001, &in);
+        p->t_s += 0.001;
+        CHECK(in.rotor_speed_valid == 0xfu, "valid mask %x", in.rotor_speed_valid);
+        for (int i = 0; i < 4; i++) {
+            m1[i] += in.rotor_speed_rad_s[i];
+            m2[i] += (double)in.rotor_speed_rad_s[i] * in.rotor_speed_rad_s[i];
+        }
+    }
+    for (int i = 1; i < 4; i++) { /* (phi = 0 is clipped at 0: its mean is biased up) */
+        double mean = m1[i] / N, sd = sqrt(m2[i] / N - mean * mean);
+        double want = sqrt(cfg.rotor_noise_rel * cfg.rotor_noise_rel * phi[i] * phi[i] +
+                           cfg.rotor_noise_abs_rad_s * cfg.rotor_noise_abs_rad_s);
+        CHECK_NEAR(mean, phi[i], 5.0 * want / sqrt(N) + 1e-4 * phi[i]);
+        CHECK_REL(sd, want, 0.03);
+    }
+    CHECK(m1[0] >= 0.0, "no negative speeds");
+    free(s);
+    free(p);
+}
+
 static double urand(unsigned long long *st)
 {
     *st = *st * 6364136223846793005ull + 1442695040888963407ull;
@@ -153,6 +191,7 @@ int main(void)
     RUN(gauss_moments_and_bound);
     RUN(gauss_same_seed_same_numbers);
     RUN(imu_noise_std_and_bias_as_configured);
+    RUN(rotor_speed_noise_as_configured);
     RUN(metric_angles_match_libm);
     TEST_MAIN_END();
 }
