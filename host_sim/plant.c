@@ -136,6 +136,13 @@ static void plant_extras_prepare(plant_t *p)
     p->drag_axis_z = p->drag_common_axis && k[0] == 0 && k[1] == 0 && k[2] == 1;
     p->drag_flat = p->drag_axis_z;
     for (int i = 0; i < mp->n_rotors; i++) p->drag_flat &= mp->pos_m[i][2] == 0;
+    p->flat6 = p->drag_flat && mp->axes_z;
+    for (int i = 0; i < mp->n_rotors; i++) {
+        const double *ci = p->coef[i];
+        double *c6 = p->coef6[i];
+        c6[0] = ci[PLANT_C_PHI]; c6[1] = ci[PLANT_C_S]; c6[2] = ci[PLANT_C_S + 1];
+        c6[3] = ci[PLANT_C_M + 5]; c6[4] = ci[PLANT_C_H + 2]; c6[5] = ci[PLANT_C_RAIL];
+    }
 }
 
 typedef struct {
@@ -167,11 +174,22 @@ static void plant_extras(plant_ctx_t *c, const model_state_d *x)
     const plant_t *p = c->p;
     const model_params_d *mp = &p->mp;
     double s[PLANT_NCOEF];
-    switch (mp->n_rotors) { /* a constant count unrolls the sum */
-    case 4: coef_sums(p, x, 4, s); break;
-    case 6: coef_sums(p, x, 6, s); break;
-    case 8: coef_sums(p, x, 8, s); break;
-    default: coef_sums(p, x, mp->n_rotors, s); break;
+    if (p->flat6) { /* only the six columns the flat paths below read */
+        double a[6] = {0, 0, 0, 0, 0, 0};
+        for (int i = 0; i < mp->n_rotors; i++) {
+            double phi = x->phi_rad_s[i];
+            const double *ci = p->coef6[i];
+            for (int m = 0; m < 6; m++) a[m] += phi * ci[m];
+        }
+        s[PLANT_C_PHI] = a[0]; s[PLANT_C_S] = a[1]; s[PLANT_C_S + 1] = a[2];
+        s[PLANT_C_M + 5] = a[3]; s[PLANT_C_H + 2] = a[4]; s[PLANT_C_RAIL] = a[5];
+    } else {
+        switch (mp->n_rotors) { /* a constant count unrolls the sum */
+        case 4: coef_sums(p, x, 4, s); break;
+        case 6: coef_sums(p, x, 6, s); break;
+        case 8: coef_sums(p, x, 8, s); break;
+        default: coef_sums(p, x, mp->n_rotors, s); break;
+        }
     }
     if (c->battery) c->u.vcc_v = (p->v_oc_v + c->k_bat * s[PLANT_C_RAIL]) / c->rail_den;
 
@@ -282,7 +300,7 @@ void plant_step(plant_t *p, double dt_s)
         c.u.duty[i] = d;
         s_aa += d * d;
         s_aphi += d * p->x.phi_rad_s[i];
-        p->coef[i][PLANT_C_RAIL] = d * mp->k_t;
+        p->coef[i][PLANT_C_RAIL] = p->coef6[i][5] = d * mp->k_t;
     }
     c.u.vcc_v = p->v_oc_v;
     c.battery = p->ex.battery && p->af.battery_r_ohm > 0;

@@ -44,6 +44,10 @@ typedef struct {
     int drag_axis_z;                  /* ... and that axis is exactly body z (P = diag(1, 1, 0)) */
     int drag_flat;                    /* ... and every hub at z = 0: S_z = 0, M = diag(0, 0, M_zz) */
     double coef[AR_MAX_ROTORS][PLANT_NCOEF];
+    /* a flat frame on body z (drag_flat, axes_z) needs 6 of the columns:
+     * Phi, S_x, S_y, M_zz, h_z and the rail; the others are exact zeros */
+    int flat6;
+    double coef6[AR_MAX_ROTORS][6];
 } plant_t;
 
 /* Parse "battery,esc,gyro,drag", "all" or "none" into *ex; -1 on an unknown word. */
