@@ -151,6 +151,7 @@ typedef struct {
     int battery;           /* the rail sags (battery extra on, R_int > 0) */
     double k_bat;          /* R_int / R */
     double rail_den;       /* 1 + k_bat sum alpha_i^2 (the duties are held over the step) */
+    double inv_rail_den;   /* its inverse: a product per stage, not a division */
     int f_ext;             /* an external world force acts (gust) */
     int gyro, drag, rotor_drag_common, rotor_drag_each;
     double c_rotor, c_body;
@@ -191,7 +192,7 @@ static void plant_extras(plant_ctx_t *c, const model_state_d *x)
         default: coef_sums(p, x, mp->n_rotors, s); break;
         }
     }
-    if (c->battery) c->u.vcc_v = (p->v_oc_v + c->k_bat * s[PLANT_C_RAIL]) / c->rail_den;
+    if (c->battery) c->u.vcc_v = (p->v_oc_v + c->k_bat * s[PLANT_C_RAIL]) * c->inv_rail_den;
 
     double fx = 0, fy = 0, fz = 0;
     if (c->f_ext) {
@@ -306,6 +307,7 @@ void plant_step(plant_t *p, double dt_s)
     c.battery = p->ex.battery && p->af.battery_r_ohm > 0;
     c.k_bat = c.battery ? p->af.battery_r_ohm * mp->inv_r : 0.0;
     c.rail_den = 1.0 + c.k_bat * s_aa;
+    c.inv_rail_den = 1.0 / c.rail_den;
     rail_of_sums(p, s_aa, s_aphi * mp->k_t, &p->vcc_v, &p->i_bat_a); /* at the step's start */
     p->energy_j += p->vcc_v * p->i_bat_a * dt_s;
 

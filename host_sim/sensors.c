@@ -115,7 +115,8 @@ void sensors_sample(sensors_t *s, const plant_t *p, double dt_s, fc_input_t *in)
     /* IMU */
     double v_w[3], f_w[3], f_b[3];
     world_velocity(p, v_w);
-    for (int k = 0; k < 3; k++) f_w[k] = dt_s > 0 ? (v_w[k] - s->v_w_prev[k]) / dt_s : 0.0;
+    const double inv_dt = dt_s > 0 ? 1.0 / dt_s : 0.0; /* one division, not three */
+    for (int k = 0; k < 3; k++) f_w[k] = (v_w[k] - s->v_w_prev[k]) * inv_dt;
     f_w[2] += AR_GRAVITY_M_S2;
     memcpy(s->v_w_prev, v_w, sizeof v_w);
     quat_rotate_inv_d(p->x.q_bw, f_w, f_b);
