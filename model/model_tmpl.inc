@@ -260,20 +260,21 @@ void NAME(model_step_rk4)(const NAME(model_params) *mp, NAME(model_state) *x,
                           const NAME(model_input) *u, real_t dt_s)
 {
     /* rk4_step with model_deriv called directly: the plant's hot path */
-    NAME(model_state) k, tmp = *x; /* (the copy also defines the unused tail) */
-    real_t acc[AR_STATE_MAX];
-    real_t *xa = NAME(model_state_as_array)(x), *ka = NAME(model_state_as_array)(&k);
-    real_t *ta = NAME(model_state_as_array)(&tmp);
+    /* (the slopes kept apart and summed once, as in rk4_step_inline) */
+    NAME(model_state) k1, k2, k3, k4, tmp = *x; /* (the copy also defines the unused tail) */
+    real_t *xa = NAME(model_state_as_array)(x), *ta = NAME(model_state_as_array)(&tmp);
+    const real_t *a1 = NAME(model_state_as_array)(&k1), *a2 = NAME(model_state_as_array)(&k2);
+    const real_t *a3 = NAME(model_state_as_array)(&k3), *a4 = NAME(model_state_as_array)(&k4);
     int n = NAME(model_state_len)(mp);
     real_t half = RC(0.5) * dt_s, sixth = dt_s / 6;
-    NAME(model_deriv)(mp, x, u, &k);
-    for (int i = 0; i < n; i++) { acc[i] = ka[i]; ta[i] = xa[i] + half * ka[i]; }
-    NAME(model_deriv)(mp, &tmp, u, &k);
-    for (int i = 0; i < n; i++) { acc[i] += 2 * ka[i]; ta[i] = xa[i] + half * ka[i]; }
-    NAME(model_deriv)(mp, &tmp, u, &k);
-    for (int i = 0; i < n; i++) { acc[i] += 2 * ka[i]; ta[i] = xa[i] + dt_s * ka[i]; }
-    NAME(model_deriv)(mp, &tmp, u, &k);
-    for (int i = 0; i < n; i++) xa[i] += sixth * (acc[i] + ka[i]);
+    NAME(model_deriv)(mp, x, u, &k1);
+    for (int i = 0; i < n; i++) ta[i] = xa[i] + half * a1[i];
+    NAME(model_deriv)(mp, &tmp, u, &k2);
+    for (int i = 0; i < n; i++) ta[i] = xa[i] + half * a2[i];
+    NAME(model_deriv)(mp, &tmp, u, &k3);
+    for (int i = 0; i < n; i++) ta[i] = xa[i] + dt_s * a3[i];
+    NAME(model_deriv)(mp, &tmp, u, &k4);
+    for (int i = 0; i < n; i++) xa[i] += sixth * (((a1[i] + 2 * a2[i]) + 2 * a3[i]) + a4[i]);
     NAME(quat_normalize)(x->q_bw);
     for (int i = 0; i < mp->n_rotors; i++)
         if (x->phi_rad_s[i] < 0) x->phi_rad_s[i] = 0;
