@@ -75,11 +75,25 @@ double quat_angle_between(const double a[4], const double b[4])
     return 2.0 * angle_atan2(sqrt(fmax(0.0, 1.0 - d * d)), d);
 }
 
+/* R(q) e_z, the third column of R(q) */
+static void rotate_e_z(const double q[4], double out[3])
+{
+    double w = q[0], x = q[1], y = q[2], z = q[3];
+    out[0] = 2.0 * (x * z + w * y);
+    out[1] = 2.0 * (y * z - w * x);
+    out[2] = 1.0 - 2.0 * (x * x + y * y);
+}
+
 double axis_angle_between(const double a[4], const double b[4], const double u[3])
 {
     double ua[3], ub[3], c[3];
-    quat_rotate_d(a, u, ua);
-    quat_rotate_d(b, u, ub);
+    if (u[0] == 0.0 && u[1] == 0.0 && u[2] == 1.0) { /* a flat frame's thrust axis */
+        rotate_e_z(a, ua);
+        rotate_e_z(b, ub);
+    } else {
+        quat_rotate_d(a, u, ua);
+        quat_rotate_d(b, u, ub);
+    }
     vec3_cross_d(ua, ub, c);
     return angle_atan2(vec3_norm_d(c), vec3_dot_d(ua, ub));
 }

@@ -156,6 +156,7 @@ TEST(metric_angles_match_libm)
     for (int k = 0; k < 20000; k++) {
         double scale = k % 3 == 0 ? 1e-4 : (k % 3 == 1 ? 0.05 : 2.0);
         double a[4], d[4], b[4], u[3] = {0, 0, 1};
+        if (k % 2) { u[0] = 0.6; u[1] = 0.0; u[2] = 0.8; } /* a tilted thrust axis too */
         random_quat(&st, 1.0, a);
         random_quat(&st, scale, d);
         quat_mul_d(a, d, b);
@@ -166,7 +167,8 @@ TEST(metric_angles_match_libm)
         vec3_cross_d(ua, ub, c);
         double ref = atan2(vec3_norm_d(c), vec3_dot_d(ua, ub));
         double got = axis_angle_between(a, b, u);
-        double e = fabs(got - ref) / (ref > 1e-300 ? ref : 1.0);
+        /* (the rotated unit vectors round to ~1e-16 either way: an absolute floor) */
+        double e = fmax(0.0, fabs(got - ref) - 1e-15) / (ref > 1e-300 ? ref : 1.0);
         if (e > worst_axis) worst_axis = e;
         /* quaternion angle: 2 acos |a . b| as 2 atan2(sqrt(1 - d^2), d) in libm */
         double dd = fabs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]);
