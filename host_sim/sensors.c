@@ -47,14 +47,23 @@ uint64_t sensors_next_u64(sensors_t *s)
 
 double sensors_gauss(sensors_t *s)
 {
-    /* sum of four 16-bit uniforms (k + 0.5) / 65536: mean 2, variance 4/12;
-     * scaled to unit variance. The four integers are summed first: every
-     * term and partial sum is exact in double, so this is the same number as
-     * summing the four doubles, with one conversion instead of four. */
+    /* the sum of four 8-bit uniforms (k + 0.5) / 256 (mean 2, variance
+     * (1 - 2^-16) / 3), centred and scaled to unit variance: z = (K - 510) c
+     * with K the sum of the four bytes. One xoshiro256** draw holds eight
+     * bytes: two numbers, the second kept for the next call. The bytes are
+     * summed in parallel lanes (pairs into 16-bit lanes, then into 32-bit
+     * ones); every step is exact. |z| <= 510 c = 3.45. */
+    const double c = 0.006765875086793227; /* 1 / sqrt(var K) = 1 / sqrt(4 (256^2 - 1) / 12) */
+    if (s->gauss_spare_ok) {
+        s->gauss_spare_ok = 0;
+        return s->gauss_spare;
+    }
     uint64_t r = sensors_next_u64(s);
-    uint64_t k = (r & 0xffffu) + ((r >> 16) & 0xffffu) + ((r >> 32) & 0xffffu) + (r >> 48);
-    double sum = ((double)(int32_t)k + 2.0) * (1.0 / 65536.0); /* k < 2^18: exact */
-    return (sum - 2.0) * 1.7320508075688772;
+    uint64_t k = (r & 0x00ff00ff00ff00ffull) + ((r >> 8) & 0x00ff00ff00ff00ffull);
+    k = (k & 0x0000ffff0000ffffull) + ((k >> 16) & 0x0000ffff0000ffffull);
+    s->gauss_spare = (double)((int32_t)(k >> 32) - 510) * c;
+    s->gauss_spare_ok = 1;
+    return (double)((int32_t)(k & 0xffffffffu) - 510) * c;
 }
 
 static double uniform_pm1(sensors_t *s)
@@ -106,7 +115,8 @@ void sensors_sample(sensors_t *s, const plant_t *p, double dt_s, fc_input_t *in)
     /* IMU */
     double v_w[3], f_w[3], f_b[3];
     world_velocity(p, v_w);
-    for (int k = 0; k < 3; k++) f_w[k] = dt_s > 0 ? (v_w[k] - s->v_w_prev[k]) / dt_s : 0.0;
+    const double inv_dt = dt_s > 0 ? 1.0 / dt_s : 0.0; /* one division, not three */
+    for (int k = 0; k < 3; k++) f_w[k] = (v_w[k] - s->v_w_prev[k]) * inv_dt;
     f_w[2] += AR_GRAVITY_M_S2;
     memcpy(s->v_w_prev, v_w, sizeof v_w);
     quat_rotate_inv_d(p->x.q_bw, f_w, f_b);
@@ -154,9 +164,13 @@ void sensors_sample(sensors_t *s, const plant_t *p, double dt_s, fc_input_t *in)
     int n = p->mp.n_rotors;
     if (c->rotor_rate_hz > 0 && t + 1e-9 >= s->next_rotor_s) {
         s->next_rotor_s += 1.0 / c->rotor_rate_hz;
+        /* relative and absolute noise are independent: one number with their
+         * summed variance (rel phi)^2 + abs^2 */
+        const double rel2 = c->rotor_noise_rel * c->rotor_noise_rel;
+        const double abs2 = c->rotor_noise_abs_rad_s * c->rotor_noise_abs_rad_s;
         for (int i = 0; i < n; i++) {
             double phi = p->x.phi_rad_s[i];
-            double m = phi * (1.0 + c->rotor_noise_rel * sensors_gauss(s)) + c->rotor_noise_abs_rad_s * sensors_gauss(s);
+            double m = phi + sqrt(rel2 * phi * phi + abs2) * sensors_gauss(s);
             in->rotor_speed_rad_s[i] = (float)(m > 0 ? m : 0);
         }
         in->rotor_speed_valid = n >= 32 ? 0xffffffffu : ((1u << n) - 1u);

@@ -31,6 +31,10 @@ typedef struct {
     real_t k_f[AR_MAX_ROTORS][3];    /* K_f columns k_i = Rot(theta_i n_i) k_i0 */
     real_t k_tau[AR_MAX_ROTORS][3];  /* K_tau columns k*_i = spin_i k_i */
     real_t p_x_k[AR_MAX_ROTORS][3];  /* p_i x k_i, the (P x K_f) columns */
+    int axes_z;                      /* every k_i is exactly body z (most frames): K_f, K_tau
+                                      * and P x K_f have known zeros that model_deriv skips.
+                                      * Set by model_set_tilt in the double (plant) variant
+                                      * only (model_d.c); always 0 in float (size first) */
 } NAME(model_params);
 
 /* The state as named fields; it is also read as a flat array of 13 + N reals
@@ -103,6 +107,25 @@ static inline real_t *NAME(model_state_as_array)(NAME(model_state) *x) { return 
 
 /* One classical RK4 step of x' = fn(ctx, x) over n reals (inputs held). */
 void NAME(rk4_step)(real_t *x, int n, real_t dt_s, NAME(deriv_fn) fn, void *ctx);
+
+/* The same step, inline: a caller passing its own static fn gets fn inlined
+ * into the four stages (the plant's hot path). rk4_step is this, out of line.
+ * The stage buffer's tail past n is left undefined: fn reads x[0..n). */
+static inline void NAME(rk4_step_inline)(real_t *x, int n, real_t dt_s, NAME(deriv_fn) fn, void *ctx)
+{
+    /* the four slopes kept apart and summed once at the end, in the order
+     * ((k1 + 2 k2) + 2 k3) + k4 of a running sum: the same numbers, one pass fewer */
+    real_t k1[AR_STATE_MAX], k2[AR_STATE_MAX], k3[AR_STATE_MAX], k4[AR_STATE_MAX], tmp[AR_STATE_MAX];
+    real_t half = RC(0.5) * dt_s, sixth = dt_s / 6;
+    fn(ctx, x, k1);
+    for (int i = 0; i < n; i++) tmp[i] = x[i] + half * k1[i];
+    fn(ctx, tmp, k2);
+    for (int i = 0; i < n; i++) tmp[i] = x[i] + half * k2[i];
+    fn(ctx, tmp, k3);
+    for (int i = 0; i < n; i++) tmp[i] = x[i] + dt_s * k3[i];
+    fn(ctx, tmp, k4);
+    for (int i = 0; i < n; i++) x[i] += sixth * (((k1[i] + 2 * k2[i]) + 2 * k3[i]) + k4[i]);
+}
 
 /* A state at rest at the origin, level, rotors stopped. */
 void NAME(model_state_rest)(NAME(model_state) *x);

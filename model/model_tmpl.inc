@@ -54,6 +54,7 @@ void NAME(model_set_tilt)(NAME(model_params) *mp, const real_t *tilt_rad)
         for (int k = 0; k < 3; k++) mp->k_tau[i][k] = mp->spin[i] * mp->k_f[i][k]; /* Eq. 8 */
         NAME(vec3_cross)(mp->pos_m[i], mp->k_f[i], mp->p_x_k[i]);
     }
+    NAME(axes_hint)(mp);
 }
 
 real_t NAME(rotor_thrust_n)(const NAME(model_params) *mp, real_t phi_rad_s)
@@ -142,21 +143,53 @@ static inline void NAME(body_deriv)(const NAME(model_params) *mp, const NAME(mod
         xdot->v_b_m_s[k] = f_b[k] * inv_m - wxv[k] - r[2][k] * g;
     NAME(quat_deriv)(x->q_bw, x->w_b_rad_s, xdot->q_bw);            /* q' = 1/2 q (x) (0, w) */
     real_t iw[3], wxiw[3], net[3];
-    NAME(mat3_mul_vec)(mp->inertia_kg_m2, x->w_b_rad_s, iw);
-    NAME(vec3_cross)(x->w_b_rad_s, iw, wxiw);
+    const real_t *w = x->w_b_rad_s;
+    const real_t (*in)[3] = mp->inertia_kg_m2;
+    const int diag = in[0][1] == 0 && in[0][2] == 0 && in[1][2] == 0; /* I symmetric: so is I^-1 */
+    if (diag) { /* the same numbers as the full products (their other terms are 0) */
+        for (int k = 0; k < 3; k++) iw[k] = mp->inertia_kg_m2[k][k] * w[k];
+    } else {
+        NAME(mat3_mul_vec)(mp->inertia_kg_m2, w, iw);
+    }
+    NAME(vec3_cross)(w, iw, wxiw);
     for (int k = 0; k < 3; k++) net[k] = tau_b[k] - wxiw[k];
-    NAME(mat3_mul_vec)(mp->inertia_inv, net, xdot->w_b_rad_s);     /* w' = I^-1 (tau - w x I w) */
+    if (diag) {                                                      /* w' = I^-1 (tau - w x I w) */
+        for (int k = 0; k < 3; k++) xdot->w_b_rad_s[k] = mp->inertia_inv[k][k] * net[k];
+    } else {
+        NAME(mat3_mul_vec)(mp->inertia_inv, net, xdot->w_b_rad_s);
+    }
 }
 
-void NAME(model_deriv)(const NAME(model_params) *mp, const NAME(model_state) *x,
-                       const NAME(model_input) *u, NAME(model_state) *xdot)
+/* model_deriv's rotor rows and body wrench for n rotors; inlined with n a
+ * constant for the common counts, so the loop unrolls with no run-time trip
+ * count */
+static inline void NAME(rotor_rows_n)(const NAME(model_params) *mp, const NAME(model_state) *x,
+                                      const NAME(model_input) *u, NAME(model_state) *xdot,
+                                      real_t f[3], real_t t[3], const int n)
 {
-    /* the plant's hot path: written out per component (no inner loops) */
     real_t fx = u->f_ext_b_n[0], fy = u->f_ext_b_n[1], fz = u->f_ext_b_n[2];
     real_t tx = u->tau_ext_b_nm[0], ty = u->tau_ext_b_nm[1], tz = u->tau_ext_b_nm[2];
     const real_t kt_r = mp->kt_over_r, inv_j = mp->inv_j, kt = mp->k_t, cl = mp->c_lift;
     const real_t kappa = mp->kappa_m, vcc = u->vcc_v;
-    for (int i = 0; i < mp->n_rotors; i++) {
+    if (mp->axes_z) {
+        /* k_i = (0, 0, 1): k*_i = (0, 0, spin_i), p_i x k_i = (y_i, -x_i, 0);
+         * the terms left out below are exact zeros (the same numbers) */
+        for (int i = 0; i < n; i++) {
+            real_t phi = x->phi_rad_s[i];
+            real_t thrust = cl * phi * phi;
+            real_t react = kt_r * (vcc * u->duty[i] - kt * phi);
+            const real_t *pk = mp->p_x_k[i];
+            fz += thrust;
+            tx += pk[0] * thrust;
+            ty += pk[1] * thrust;
+            tz += mp->k_tau[i][2] * react;
+            xdot->phi_rad_s[i] = (react - kappa * thrust) * inv_j;
+        }
+        f[0] = fx; f[1] = fy; f[2] = fz;
+        t[0] = tx; t[1] = ty; t[2] = tz;
+        return;
+    }
+    for (int i = 0; i < n; i++) {
         real_t phi = x->phi_rad_s[i];
         real_t thrust = cl * phi * phi;                              /* Eq. 7 */
         real_t react = kt_r * (vcc * u->duty[i] - kt * phi);         /* motor torque, Eq. 13 */
@@ -169,7 +202,21 @@ void NAME(model_deriv)(const NAME(model_params) *mp, const NAME(model_state) *x,
         tz += pk[2] * thrust + ks[2] * react;
         xdot->phi_rad_s[i] = (react - kappa * thrust) * inv_j;      /* Eq. 15 row 5 */
     }
-    real_t f[3] = {fx, fy, fz}, t[3] = {tx, ty, tz};
+    f[0] = fx; f[1] = fy; f[2] = fz;
+    t[0] = tx; t[1] = ty; t[2] = tz;
+}
+
+void NAME(model_deriv)(const NAME(model_params) *mp, const NAME(model_state) *x,
+                       const NAME(model_input) *u, NAME(model_state) *xdot)
+{
+    /* the plant's hot path: written out per component */
+    real_t f[3], t[3];
+    switch (mp->n_rotors) {
+    case 4: NAME(rotor_rows_n)(mp, x, u, xdot, f, t, 4); break;
+    case 6: NAME(rotor_rows_n)(mp, x, u, xdot, f, t, 6); break;
+    case 8: NAME(rotor_rows_n)(mp, x, u, xdot, f, t, 8); break;
+    default: NAME(rotor_rows_n)(mp, x, u, xdot, f, t, mp->n_rotors); break;
+    }
     NAME(body_deriv)(mp, x, f, t, xdot);
 }
 
@@ -178,26 +225,13 @@ void NAME(model_affine)(const NAME(model_params) *mp, const NAME(model_state) *x
                         real_t g[AR_STATE_MAX][AR_MAX_ROTORS])
 {
     int n = mp->n_rotors;
-    real_t f[3], t[3];
     real_t kt_r = mp->kt_over_r;
     real_t inv_j = mp->inv_j;
-    for (int k = 0; k < 3; k++) {
-        f[k] = u_ext->f_ext_b_n[k];
-        t[k] = u_ext->tau_ext_b_nm[k];
-    }
-    /* f(x): everything at zero duty (Eq. 17 corrected: -K_t^2/R phi in the torque
-     * rows, and -kappa C_L phi^2 / J in the rotor rows) */
-    for (int i = 0; i < n; i++) {
-        real_t phi = x->phi_rad_s[i];
-        real_t thrust = mp->c_lift * phi * phi;
-        real_t back_emf_torque = -kt_r * mp->k_t * phi;
-        for (int k = 0; k < 3; k++) {
-            f[k] += mp->k_f[i][k] * thrust;
-            t[k] += mp->p_x_k[i][k] * thrust + mp->k_tau[i][k] * back_emf_torque;
-        }
-        fx->phi_rad_s[i] = (back_emf_torque - mp->kappa_m * thrust) * inv_j;
-    }
-    NAME(body_deriv)(mp, x, f, t, fx);
+    /* f(x): x' at zero duty (Eq. 17 corrected: -K_t^2/R phi in the torque
+     * rows, and -kappa C_L phi^2 / J in the rotor rows), by model_deriv itself */
+    NAME(model_input) u0 = *u_ext;
+    for (int i = 0; i < n; i++) u0.duty[i] = 0;
+    NAME(model_deriv)(mp, x, &u0, fx);
 
     /* g(x): rows 0..9 zero, 10..12 (K_t Vcc / R) I^-1 K_tau, 13.. (K_t Vcc / (R J)) I_N */
     for (int r = 0; r < AR_STATE_BASE + n; r++)
@@ -213,16 +247,7 @@ void NAME(model_affine)(const NAME(model_params) *mp, const NAME(model_state) *x
 
 void NAME(rk4_step)(real_t *x, int n, real_t dt_s, NAME(deriv_fn) fn, void *ctx)
 {
-    real_t k[AR_STATE_MAX], acc[AR_STATE_MAX], tmp[AR_STATE_MAX] = {0}; /* zeroed: fn may view all of it */
-    real_t half = RC(0.5) * dt_s, sixth = dt_s / 6;
-    fn(ctx, x, k);                                               /* k1 */
-    for (int i = 0; i < n; i++) { acc[i] = k[i]; tmp[i] = x[i] + half * k[i]; }
-    fn(ctx, tmp, k);                                             /* k2 */
-    for (int i = 0; i < n; i++) { acc[i] += 2 * k[i]; tmp[i] = x[i] + half * k[i]; }
-    fn(ctx, tmp, k);                                             /* k3 */
-    for (int i = 0; i < n; i++) { acc[i] += 2 * k[i]; tmp[i] = x[i] + dt_s * k[i]; }
-    fn(ctx, tmp, k);                                             /* k4 */
-    for (int i = 0; i < n; i++) x[i] += sixth * (acc[i] + k[i]);
+    NAME(rk4_step_inline)(x, n, dt_s, fn, ctx);
 }
 
 void NAME(model_state_rest)(NAME(model_state) *x)
@@ -235,20 +260,21 @@ void NAME(model_step_rk4)(const NAME(model_params) *mp, NAME(model_state) *x,
                           const NAME(model_input) *u, real_t dt_s)
 {
     /* rk4_step with model_deriv called directly: the plant's hot path */
-    NAME(model_state) k, tmp = *x; /* (the copy also defines the unused tail) */
-    real_t acc[AR_STATE_MAX];
-    real_t *xa = NAME(model_state_as_array)(x), *ka = NAME(model_state_as_array)(&k);
-    real_t *ta = NAME(model_state_as_array)(&tmp);
+    /* (the slopes kept apart and summed once, as in rk4_step_inline) */
+    NAME(model_state) k1, k2, k3, k4, tmp = *x; /* (the copy also defines the unused tail) */
+    real_t *xa = NAME(model_state_as_array)(x), *ta = NAME(model_state_as_array)(&tmp);
+    const real_t *a1 = NAME(model_state_as_array)(&k1), *a2 = NAME(model_state_as_array)(&k2);
+    const real_t *a3 = NAME(model_state_as_array)(&k3), *a4 = NAME(model_state_as_array)(&k4);
     int n = NAME(model_state_len)(mp);
     real_t half = RC(0.5) * dt_s, sixth = dt_s / 6;
-    NAME(model_deriv)(mp, x, u, &k);
-    for (int i = 0; i < n; i++) { acc[i] = ka[i]; ta[i] = xa[i] + half * ka[i]; }
-    NAME(model_deriv)(mp, &tmp, u, &k);
-    for (int i = 0; i < n; i++) { acc[i] += 2 * ka[i]; ta[i] = xa[i] + half * ka[i]; }
-    NAME(model_deriv)(mp, &tmp, u, &k);
-    for (int i = 0; i < n; i++) { acc[i] += 2 * ka[i]; ta[i] = xa[i] + dt_s * ka[i]; }
-    NAME(model_deriv)(mp, &tmp, u, &k);
-    for (int i = 0; i < n; i++) xa[i] += sixth * (acc[i] + ka[i]);
+    NAME(model_deriv)(mp, x, u, &k1);
+    for (int i = 0; i < n; i++) ta[i] = xa[i] + half * a1[i];
+    NAME(model_deriv)(mp, &tmp, u, &k2);
+    for (int i = 0; i < n; i++) ta[i] = xa[i] + half * a2[i];
+    NAME(model_deriv)(mp, &tmp, u, &k3);
+    for (int i = 0; i < n; i++) ta[i] = xa[i] + dt_s * a3[i];
+    NAME(model_deriv)(mp, &tmp, u, &k4);
+    for (int i = 0; i < n; i++) xa[i] += sixth * (((a1[i] + 2 * a2[i]) + 2 * a3[i]) + a4[i]);
     NAME(quat_normalize)(x->q_bw);
     for (int i = 0; i < mp->n_rotors; i++)
         if (x->phi_rad_s[i] < 0) x->phi_rad_s[i] = 0;
