@@ -504,6 +504,8 @@ typedef struct {
     const alloc_face_t *fc;
     float u[R_MAX];          /* coordinates in the accepted basis, by position */
     float se[R_MAX];         /* S e (weighted residual / s) by position, levels with a residual */
+    float dn2[R_MAX];        /* ||S e||^2 per level */
+    float xn2;               /* ||x||^2 at the face optimum */
     uint8_t dec;             /* bit l: level l leaves a residual above its floor */
     uint8_t leak_only;       /* every residual within the amplified rounding floor */
 } face_ws_t;
@@ -594,7 +596,8 @@ static void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[
                                                        const float *x, float *xh, face_ws_t *ws,
                                                        const int p)
 {
-    float cF[R_MAX], t[R_MAX] = {0}, dn2[R_MAX], xn2 = 0.0f;
+    float cF[R_MAX], t[R_MAX] = {0}, xn2 = 0.0f;
+    float *dn2 = ws->dn2;
     for (int a = 0; a < p; a++) cF[a] = c[a];
     for (int h = 0; h < fc->nh; h++) {
         const int i = fc->hl[h];
@@ -631,14 +634,22 @@ static void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[
         xh[i] = a;
         xn2 += a * a;
     }
-    /* levels that can decide: a residual above the rounding of their targets
-     * (|V_a . x| <= ||x||, the rows being unit vectors over the rotors); and
-     * whether every residual might be that rounding amplified by 1 / (the
-     * smallest distance at which a row is met), see polish_met */
+    ws->xn2 = xn2;
+    ws->fc = fc;
+}
+
+/* Which levels of a solved face can decide (for the multipliers, so only at a
+ * feasible face optimum): a residual above the rounding of their targets
+ * (|V_a . x| <= ||x||, the rows being unit vectors over the rotors); and
+ * whether every residual might be that rounding amplified by 1 / (the
+ * smallest distance at which a row is met), see polish_met. */
+static void face_decide(const alloc_t *al, const float c[R_MAX], face_ws_t *ws)
+{
+    const alloc_face_t *fc = ws->fc;
+    const float *dn2 = ws->dn2;
     ws->dec = 0;
     ws->leak_only = 1;
-    ws->fc = fc;
-    const float xn = fm_sqrtf(xn2);
+    const float xn = fm_sqrtf(ws->xn2);
     for (int l = 0; l < al->n_lev; l++) {
         if (!(dn2[l] > 0.0f)) continue;
         float sc = 0.0f;
@@ -927,9 +938,16 @@ static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
     const int n = al->n;
     float c0 = 0.0f, c1 = 0.0f, c2 = 0.0f, c3 = 0.0f, c4 = 0.0f, c5 = 0.0f;
     float r0 = 0.0f, r1 = 0.0f, r2 = 0.0f, r3 = 0.0f, r4 = 0.0f, r5 = 0.0f;
+    float range_max = 0.0f;
+    uint16_t fixed = 0;
     for (int i = 0; i < n; i++) {
-        const float lo = f_min[i], hi = f_max[i];
-        const float mid = 0.5f * (lo + hi), half = 0.5f * (hi - lo);
+        const float lo = f_min[i], hi = f_max[i], rg = hi - lo;
+        al->x_lo[i] = lo - al->f_pref[i];
+        al->x_hi[i] = hi - al->f_pref[i];
+        al->tol_x[i] = FEAS_TOL * rg;
+        if (rg > range_max) range_max = rg;
+        if (!(hi > lo)) fixed |= (uint16_t)(1u << i);
+        const float mid = 0.5f * (lo + hi), half = 0.5f * rg;
         const float b0 = al->B[0][i], b1 = al->B[1][i], b2 = al->B[2][i];
         const float b3 = al->B[3][i], b4 = al->B[4][i], b5 = al->B[5][i];
         c0 += b0 * mid; r0 += absf(b0) * half;
@@ -941,6 +959,8 @@ static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
         al->reach_fmin[i] = lo;
         al->reach_fmax[i] = hi;
     }
+    al->mult_tol = MULT_TOL * range_max + 1e-12f;
+    al->fixed = fixed;
     const float c[ALLOC_AXES] = {c0, c1, c2, c3, c4, c5}, r[ALLOC_AXES] = {r0, r1, r2, r3, r4, r5};
     for (int k = 0; k < ALLOC_AXES; k++) {
         al->reach_lo[k] = c[k] - r[k];
@@ -1103,16 +1123,10 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             return ALLOC_OK;
         }
     }
-    float l[AR_MAX_ROTORS], u[AR_MAX_ROTORS], tolf[AR_MAX_ROTORS];
-    float x[AR_MAX_ROTORS], xh[AR_MAX_ROTORS], range_max = 0.0f;
-    for (int i = 0; i < n; i++) {
-        l[i] = f_min[i] - al->f_pref[i];
-        u[i] = f_max[i] - al->f_pref[i];
-        float rg = f_max[i] - f_min[i];
-        tolf[i] = FEAS_TOL * rg;
-        if (rg > range_max) range_max = rg;
-    }
-    const float mult_tol = MULT_TOL * range_max + 1e-12f;
+    /* the bounds in x = f - f_pref and their slack, cached with the reach */
+    const float *l = al->x_lo, *u = al->x_hi, *tolf = al->tol_x;
+    const float mult_tol = al->mult_tol;
+    float x[AR_MAX_ROTORS], xh[AR_MAX_ROTORS];
 
     uint16_t at_min, at_max;
     /* anti-cycling: a rotor released on a multiplier that the very next step
@@ -1191,6 +1205,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             int nc = 0;
             for (int h = 0; h < fc->nh; h++)
                 if (!(((fixed | banned) >> fc->hl[h]) & 1u)) ci[nc++] = fc->hl[h];
+            if (nc || (fc->nh && fc->n_dep)) face_decide(al, c, &ws);
             const int rel = nc ? face_release(al, &ws, x, at_min, ci, nc, !no_stage2, mult_tol, p) : -1;
             if (rel < 0) {
                 status = ALLOC_OK;
@@ -1278,14 +1293,12 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
         return ALLOC_ERR_CONFIG;
     }
     const int n = al->n;
-    uint16_t fixed = 0;
     uint32_t diff = al->reach_valid ? 0u : 1u;
     for (int i = 0; i < n; i++) {
         /* finite, 0 <= lo <= hi (NaN fails every comparison) */
         const float lo = f_min[i], hi = f_max[i];
         if (!(lo >= 0.0f && lo <= hi && hi <= FLT_MAX))
             return fail_safe(al, f_min, f_max, 0, ALLOC_ERR_BOUNDS, out);
-        if (!(hi > lo)) fixed |= (uint16_t)(1u << i);
         uint32_t a, b, c, d;   /* the bounds of the cached reach, compared bit for bit */
         memcpy(&a, &f_min[i], 4);
         memcpy(&b, &al->reach_fmin[i], 4);
@@ -1297,6 +1310,7 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
         if (!(v[k] >= -FLT_MAX && v[k] <= FLT_MAX)) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
 
     if (diff) update_reach(al, f_min, f_max);
+    const uint16_t fixed = al->fixed;
     float ve[ALLOC_AXES];
     for (int k = 0; k < ALLOC_AXES; k++)
         ve[k] = al->clip ? clampf(v[k], al->reach_lo[k], al->reach_hi[k]) : v[k];

@@ -145,8 +145,13 @@ typedef struct {
     /* per-axis reach for the demand clip, cached for the last bounds */
     float reach_lo[ALLOC_AXES], reach_hi[ALLOC_AXES];
     float sat_thr[ALLOC_AXES];             /* SAT_TOL of the reach (+ a floor) */
-    float reach_fmin[AR_MAX_ROTORS], reach_fmax[AR_MAX_ROTORS];
+    float reach_fmin[AR_MAX_ROTORS], reach_fmax[AR_MAX_ROTORS]; /* those bounds (validated) */
     int reach_valid;
+    /* the same bounds in the solver's coordinates x = f - f_pref, with their
+     * feasibility slack: recomputed only when a bound changes */
+    float x_lo[AR_MAX_ROTORS], x_hi[AR_MAX_ROTORS], tol_x[AR_MAX_ROTORS];
+    float mult_tol;                        /* least-norm multiplier noise for those bounds */
+    uint16_t fixed;                        /* bit i: f_min_i == f_max_i */
     /* warm start */
     uint16_t prev_at_min, prev_at_max;     /* active set of the last good solve */
     float prev_f[AR_MAX_ROTORS];
