@@ -92,7 +92,11 @@ typedef struct {
                                               (no strict priority between the levels) */
 } alloc_config_t;
 
-#define ALLOC_FACE_CACHE 3                 /* face factorisations kept between calls */
+/* The face-solve cap recommended for a real-time loop (alloc_config_t.max_iter;
+ * measured figures: see the file comment). */
+#define ALLOC_RT_MAX_ITER 2
+
+#define ALLOC_FACE_CACHE 2                 /* face factorisations kept between calls */
 
 /* The factorisation of one face (a function of the held set only, so it is
  * reused across iterations, desired wrenches and bounds). Rows are the level

@@ -10,9 +10,15 @@
  *              400 calls, yaw 0.5 sin(2 phase) N m (beyond the yaw reach)
  *   warm_sweep the 64 saturating wrenches visited in turn, 40 calls from one to
  *              the next (linear), warm: the same demands changing slowly
- *   *_cap4     the two warm cases with max_iter = 4 face solves per call (a
- *              capped call returns its feasible best-so-far and the next call
- *              goes on from there); "capped" counts those calls
+ *   *_capK     the two warm cases with max_iter = K face solves per call
+ *              (K = 1, 2, 4; ALLOC_RT_MAX_ITER is one of them): a capped call
+ *              returns its feasible best-so-far and the next call goes on from
+ *              there. "capped" counts those calls, "run" the longest run of
+ *              consecutive capped calls: a capped transition reaches the exact
+ *              optimum (ALLOC_OK) on the call after its run
+ *   warm_jitter the warm sweep with bounds that change on every call (as in
+ *              flight, where f_max follows the filtered battery voltage), at
+ *              ALLOC_RT_MAX_ITER: nothing cached on the bounds helps here
  * Prints one "<airframe> <case> <statistic> ticks <n>" line per figure via
  * semihosting; the worst face count of each warm case as "faces <n>". */
 #include <stdint.h>
@@ -77,7 +83,7 @@ static void sat_wrench(int j, float fz, float v[6])
 }
 
 typedef struct {
-    uint32_t worst, total, calls, worst_faces, capped;
+    uint32_t worst, total, calls, worst_faces, capped, run, max_run;
 } stat_t;
 
 static uint32_t timed(alloc_t *al, const float v[6], const float *lo, const float *hi,
@@ -91,7 +97,12 @@ static uint32_t timed(alloc_t *al, const float v[6], const float *lo, const floa
     st->calls++;
     if (d > st->worst) st->worst = d;
     if ((uint32_t)out->iterations > st->worst_faces) st->worst_faces = (uint32_t)out->iterations;
-    if (out->status == ALLOC_CAPPED) st->capped++;
+    if (out->status == ALLOC_CAPPED) {
+        st->capped++;
+        if (++st->run > st->max_run) st->max_run = st->run;
+    } else {
+        st->run = 0;
+    }
     return d;
 }
 
@@ -101,10 +112,11 @@ static void report(const char *af, const char *sc, const stat_t *st)
     put_line(af, sc, "mean ticks", st->total / st->calls);
     put_line(af, sc, "faces", st->worst_faces);
     put_line(af, sc, "capped", st->capped);
+    put_line(af, sc, "run", st->max_run);
 }
 
 static void warm_cases(alloc_t *al, const char *name, float fz, const float *lo, const float *hi,
-                       const char *turn_name, const char *sweep_name)
+                       const char *turn_name, const char *sweep_name, int jitter)
 {
     alloc_result_t out;
     float v[6];
@@ -133,7 +145,10 @@ static void warm_cases(alloc_t *al, const char *name, float fz, const float *lo,
         for (int s = 0; s < 40; s++) {
             const float t = (float)s / 40.0f;
             for (int k = 0; k < 6; k++) v[k] = va[k] + t * (vb[k] - va[k]);
-            timed(al, v, lo, hi, &out, &sweep);
+            float hj[AR_MAX_ROTORS];
+            for (int i = 0; i < AR_MAX_ROTORS; i++)   /* +-2 mN, a new value every call */
+                hj[i] = hi[i] - 0.001f * (float)((j * 40 + s + i) % 5);
+            timed(al, v, lo, jitter ? hj : hi, &out, &sweep);
         }
     }
     report(name, sweep_name, &sweep);
@@ -180,10 +195,18 @@ int main(void)
         }
         report(names[a], "sat_cold", &cold);
 
-        warm_cases(&al, names[a], fzs[a], lo, hi, "warm_turn", "warm_sweep");
-        cfg.max_iter = 4;
+        warm_cases(&al, names[a], fzs[a], lo, hi, "warm_turn", "warm_sweep", 0);
+        static const int caps[3] = {1, 2, 4};
+        static const char *tn[3] = {"warm_turn_cap1", "warm_turn_cap2", "warm_turn_cap4"};
+        static const char *sn[3] = {"warm_sweep_cap1", "warm_sweep_cap2", "warm_sweep_cap4"};
+        for (int c = 0; c < 3; c++) {
+            cfg.max_iter = caps[c];
+            alloc_configure(&al, &cfg);
+            warm_cases(&al, names[a], fzs[a], lo, hi, tn[c], sn[c], 0);
+        }
+        cfg.max_iter = ALLOC_RT_MAX_ITER;
         alloc_configure(&al, &cfg);
-        warm_cases(&al, names[a], fzs[a], lo, hi, "warm_turn_cap4", "warm_sweep_cap4");
+        warm_cases(&al, names[a], fzs[a], lo, hi, "warm_turn_rtj", "warm_jitter", 1);
     }
     return 0;
 }

@@ -28,7 +28,7 @@ qpid=$!
 wait $qpid
 rc=$?
 kill $qpid 2>/dev/null
-if [ $rc -ne 0 ] || ! grep -q "octo warm_sweep_cap4 capped" "$out/out.txt" 2>/dev/null; then
+if [ $rc -ne 0 ] || ! grep -q "octo warm_jitter run" "$out/out.txt" 2>/dev/null; then
     cat "$out/qemu.log"
     echo "FAILED: alloc M4 probe did not finish (qemu rc $rc)"
     exit 1
@@ -38,6 +38,7 @@ tr -d '\r' <"$out/out.txt" | awk '
     $3 == "worst" || $3 == "mean" { ins[$1 " " $2 " " $3] = int($5 / 1.344 + 0.5) }
     $3 == "faces" { fac[$1 " " $2] = $4 }
     $3 == "capped" { cap[$1 " " $2] = $4 }
+    $3 == "run" { run[$1 " " $2] = $4 }
     END {
         n = split("quad hexa octo", af, " ")
         for (a = 1; a <= n; a++) {
@@ -48,11 +49,23 @@ tr -d '\r' <"$out/out.txt" | awk '
             row(af[a] " warm turn mean", ins[af[a] " warm_turn mean"])
             row(af[a] " warm sweep worst", ins[af[a] " warm_sweep worst"])
             row(af[a] " warm sweep mean", ins[af[a] " warm_sweep mean"])
-            row(af[a] " warm turn worst, cap 4", ins[af[a] " warm_turn_cap4 worst"])
-            row(af[a] " warm sweep worst, cap 4", ins[af[a] " warm_sweep_cap4 worst"])
+            for (k = 1; k <= 4; k *= 2) {
+                row(af[a] " warm turn worst, cap " k, ins[af[a] " warm_turn_cap" k " worst"])
+                row(af[a] " warm turn mean, cap " k, ins[af[a] " warm_turn_cap" k " mean"])
+                row(af[a] " warm sweep worst, cap " k, ins[af[a] " warm_sweep_cap" k " worst"])
+                row(af[a] " warm sweep mean, cap " k, ins[af[a] " warm_sweep_cap" k " mean"])
+            }
+            row(af[a] " bounds moving, worst, RT cap", ins[af[a] " warm_jitter worst"])
+            row(af[a] " bounds moving, mean, RT cap", ins[af[a] " warm_jitter mean"])
         }
-        for (a = 1; a <= n; a++)
-            printf "  (%s: face solves per call, worst: cold %d, warm turn %d, warm sweep %d; with max_iter 4: %d of 400 turn and %d of 2560 sweep calls capped)\n", af[a],
-                   fac[af[a] " sat_cold"], fac[af[a] " warm_turn"], fac[af[a] " warm_sweep"],
-                   cap[af[a] " warm_turn_cap4"], cap[af[a] " warm_sweep_cap4"]
+        for (a = 1; a <= n; a++) {
+            printf "  (%s: face solves per call, worst: cold %d, warm turn %d, warm sweep %d)\n", af[a],
+                   fac[af[a] " sat_cold"], fac[af[a] " warm_turn"], fac[af[a] " warm_sweep"]
+            for (k = 1; k <= 4; k *= 2)
+                printf "  (%s, max_iter %d: %d of 400 turn and %d of 2560 sweep calls capped; optimum reached %d / %d calls after a transition starts, worst)\n",
+                       af[a], k, cap[af[a] " warm_turn_cap" k], cap[af[a] " warm_sweep_cap" k],
+                       run[af[a] " warm_turn_cap" k] + 1, run[af[a] " warm_sweep_cap" k] + 1
+            printf "  (%s, bounds moving every call, ALLOC_RT_MAX_ITER: %d of 2560 capped, optimum %d calls after a transition starts)\n",
+                   af[a], cap[af[a] " warm_jitter"], run[af[a] " warm_jitter"] + 1
+        }
     }'
