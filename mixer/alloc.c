@@ -1140,6 +1140,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
     uint32_t seen[ALLOC_SEEN_MAX];
     int n_seen = 0, no_stage2 = 0;
     int iter = 0, feasible = 1;
+    int solved = 0;   /* the face fc is solved already (the warm start): ratio test next */
     alloc_status_t status = ALLOC_CAPPED;
     face_ws_t ws;
     float c[R_MAX];
@@ -1183,14 +1184,18 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             }
             face_solve(al, fc, c, x, xh, &ws, p);
             iter = 1;
-            feasible = 1;
-            for (int j = 0; j < fc->m; j++) {   /* clamp what it pushes out */
+            /* the step starts from the previous output, clamped to the new
+             * bounds: feasible, so the ratio test below is an ordinary
+             * active-set step. (Clamping the new face optimum instead would
+             * add every violator at once, but that is not a descent step: a
+             * capped call could undo what the last one did, and a run of
+             * max_iter = 1 calls went round for ~200 calls on the octo.) */
+            for (int j = 0; j < fc->m; j++) {
                 const int i = fc->fl[j];
-                const uint16_t bit = (uint16_t)(1u << i);
-                if (xh[i] < l[i] - tolf[i]) { x[i] = l[i]; at_min |= bit; feasible = 0; }
-                else if (xh[i] > u[i] + tolf[i]) { x[i] = u[i]; at_max |= bit; feasible = 0; }
-                else x[i] = clampf(xh[i], l[i], u[i]);
+                x[i] = clampf(al->prev_f[i] - al->f_pref[i], l[i], u[i]);
             }
+            solved = 1;
+            feasible = 0;
         }
     }
 
@@ -1216,10 +1221,13 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             at_min &= (uint16_t)~(1u << rel);
             at_max &= (uint16_t)~(1u << rel);
         }
-        if (iter >= max_iter) { status = ALLOC_CAPPED; break; }
-        fc = face_get(al, at_min | at_max);
-        face_solve(al, fc, c, x, xh, &ws, p);
-        iter++;
+        if (!solved) {
+            if (iter >= max_iter) { status = ALLOC_CAPPED; break; }
+            fc = face_get(al, at_min | at_max);
+            face_solve(al, fc, c, x, xh, &ws, p);
+            iter++;
+        }
+        solved = 0;
         /* ratio test: step from x towards xh up to the first bound */
         float alpha = 1.0f;
         int block = -1, block_up = 0;
