@@ -112,6 +112,14 @@ static inline float dot_acc_p(float t0, const float *a, const float *b, int p)
     for (int k = 0; k < p; k++) t += a[k] * b[k];
     return t;
 }
+/* t0 - a . b, subtracted left to right: dot_acc_p(t0, a, -b) bit for bit */
+static inline float dot_sub_p(float t0, const float *a, const float *b, int p)
+{
+    if (p == 4) return (((t0 - a[0] * b[0]) - a[1] * b[1]) - a[2] * b[2]) - a[3] * b[3];
+    float t = t0;
+    for (int k = 0; k < p; k++) t -= a[k] * b[k];
+    return t;
+}
 /* y -= x s */
 static inline void sub_scaled_p(float *y, const float *x, float s, int p)
 {
@@ -504,6 +512,7 @@ typedef struct {
     const alloc_face_t *fc;
     float u[R_MAX];          /* coordinates in the accepted basis, by position */
     float se[R_MAX];         /* S e (weighted residual / s) by position, levels with a residual */
+    float wv[R_MAX];         /* Gram faces: x_F = V_F wv (by row) */
     float dn2[R_MAX];        /* ||S e||^2 per level */
     float xn2;               /* ||x||^2 at the face optimum */
     uint8_t dec;             /* bit l: level l leaves a residual above its floor */
@@ -608,7 +617,7 @@ static void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[
     }
     for (int q = 0; q < p; q++) t[q] = cF[fc->perm[q]];
     face_forward(al, fc, t, ws->u, ws->se, dn2, p);
-    float wv[R_MAX];
+    float *wv = ws->wv;
     if (fc->gram) {   /* L^T w = u (0 at a dependent position), w scattered to row order */
         float w[R_MAX];
         const float (*L)[R_MAX] = fc->L;
@@ -746,6 +755,17 @@ static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, 
             const int i = ci[c];
             lam[c] = dot_p(al->V[i], z, p);
             tol[c] = al->svcum[i][l] * zn;
+        }
+        return;
+    }
+    if (fc->gram && fc->simple) {
+        /* the least-norm level's mu solves L^T mu = -u, the same sweep as
+         * L^T w = u in face_solve: z = -wv, bit for bit (IEEE negation is
+         * exact), so lambda_i = x_i - V_i . wv */
+        for (int c = 0; c < nc; c++) {
+            const int i = ci[c];
+            lam[c] = dot_sub_p(x[i], al->V[i], ws->wv, p);
+            tol[c] = mult_tol;
         }
         return;
     }
