@@ -397,6 +397,7 @@ static void face_factor_p(const alloc_t *al, uint16_t wmask,
     fc->m = (uint8_t)m;
     fc->nh = (uint8_t)nh;
     fc->key = wmask;
+    fc->zmask = 0;
     if (!joint && gram_factor_p(al, fc, p)) return;
     fc->gram = 0;
     for (int a = 0; a < p; a++) {
@@ -479,7 +480,7 @@ static void face_factor(const alloc_t *al, uint16_t wmask, int joint, alloc_face
 }
 
 /* The cached factorisation of the face with held set wmask (LRU). */
-static const alloc_face_t *face_get(alloc_t *al, uint16_t wmask)
+static alloc_face_t *face_get(alloc_t *al, uint16_t wmask)
 {
     alloc_face_t *old = &al->face[0];
     for (int q = 0; q < ALLOC_FACE_CACHE; q++) {
@@ -509,7 +510,7 @@ static const alloc_face_t *face_get(alloc_t *al, uint16_t wmask)
 
 /* What a face solve leaves for the multipliers. */
 typedef struct {
-    const alloc_face_t *fc;
+    alloc_face_t *fc;        /* non-const: level_mults keeps zeta in it */
     float u[R_MAX];          /* coordinates in the accepted basis, by position */
     float se[R_MAX];         /* S e (weighted residual / s) by position, levels with a residual */
     float wv[R_MAX];         /* Gram faces: x_F = V_F wv (by row) */
@@ -601,7 +602,7 @@ static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const
 
 /* The face optimum: xh[i] for the free rotors, and *ws. x: the held rotors'
  * values (their bounds); the free entries are not read. */
-static void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[R_MAX],
+static void face_solve(const alloc_t *al, alloc_face_t *fc, const float c[R_MAX],
                                                        const float *x, float *xh, face_ws_t *ws,
                                                        const int p)
 {
@@ -735,14 +736,28 @@ static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, 
                                                         const uint8_t *ci, int nc, float mult_tol,
                                                         float *lam, float *tol, const int p)
 {
-    const alloc_face_t *fc = ws->fc;
+    alloc_face_t *fc = ws->fc;
     float z[R_MAX], g[R_MAX];
     if (l < al->n_lev) {
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1];
+        /* a simple face's deciding level has no pivot of its own; with one
+         * row (yaw, thrust of a planar frame) z is om times a vector of the
+         * face alone: made once, kept with the face */
+        const int one = fc->simple && s1 == s0 + 1;
+        if (one && ((fc->zmask >> l) & 1u)) {
+            const float om = al->s[s0] * ws->se[s0];   /* perm[s0] = s0: one row */
+            const float zn = TIE_TOL * absf(om) * fc->zkap[l];
+            for (int c = 0; c < nc; c++) {
+                const int i = ci[c];
+                lam[c] = om * dot_p(al->V[i], fc->zeta[l], p);
+                tol[c] = al->svcum[i][l] * zn;
+            }
+            return;
+        }
         for (int j = 0; j < s0; j++) g[j] = 0.0f;
         for (int q = s0; q < s1; q++) {
             const int a = fc->perm[q];
-            const float om = al->s[a] * ws->se[q];
+            const float om = one ? 1.0f : al->s[a] * ws->se[q];
             z[a] = om;
             for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * om;
         }
@@ -750,6 +765,13 @@ static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, 
         float zn2 = 0.0f;
         for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
         for (int a = s1; a < p; a++) z[a] = 0.0f;   /* the levels below take no part */
+        if (one) {   /* keep zeta, then the fast branch above */
+            for (int a = 0; a < p; a++) fc->zeta[l][a] = z[a];
+            fc->zkap[l] = fm_sqrtf(zn2);
+            fc->zmask |= (uint8_t)(1u << l);
+            level_mults(al, ws, x, l, ci, nc, mult_tol, lam, tol, p);
+            return;
+        }
         const float zn = TIE_TOL * fm_sqrtf(zn2);
         for (int c = 0; c < nc; c++) {
             const int i = ci[c];
@@ -927,7 +949,7 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
         al->c_pref[a] = t;
     }
     /* fast path: the all-free face solved for each axis and for f_pref */
-    const alloc_face_t *fc = face_get(al, 0);
+    alloc_face_t *fc = face_get(al, 0);
     float x0[AR_MAX_ROTORS] = {0}, xh[AR_MAX_ROTORS], c[R_MAX];
     face_ws_t ws;
     for (int k = 0; k <= ALLOC_AXES; k++) {
@@ -1170,7 +1192,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         for (int k = 0; k < ALLOC_AXES; k++) t += al->Pc[a][k] * ve[k];
         c[a] = t;
     }
-    const alloc_face_t *fc = NULL;
+    alloc_face_t *fc = NULL;
     {
         at_min = (uint16_t)((warm_min & ~fixed) | fixed);
         at_max = (uint16_t)(warm_max & ~fixed & ~warm_min);

@@ -115,6 +115,12 @@ typedef struct {
     float dinv[ALLOC_AXES];                /* 1 / L[j][j], 0 at a dependent position */
     float amp;                             /* 1 / the smallest L[j][j]: error amplification */
     float Qt[AR_MAX_ROTORS][ALLOC_AXES];   /* Q^T (orthogonalised faces): free rotor i, position j */
+    /* simple faces, a level l of one row and no pivot: its multipliers are
+     * lambda_i = om V_i . zeta[l] (om: the level's weighted residual), made on
+     * first use and kept with the face */
+    uint8_t zmask;                         /* bit l: zeta[l], zkap[l] made */
+    float zeta[ALLOC_AXES][ALLOC_AXES];    /* z per unit om, by row */
+    float zkap[ALLOC_AXES];                /* ||S^-1 zeta[l]|| */
 } alloc_face_t;
 
 /* The allocator: configuration, precomputed factors, warm-start memory. */
