@@ -508,6 +508,14 @@ static alloc_face_t *face_get(alloc_t *al, uint16_t wmask)
     return old;
 }
 
+/* Whether the face with held set wmask is in the cache (no factorisation). */
+static int face_cached(const alloc_t *al, uint16_t wmask)
+{
+    for (int q = 0; q < ALLOC_FACE_CACHE; q++)
+        if (al->face[q].age && al->face[q].key == wmask) return 1;
+    return 0;
+}
+
 /* What a face solve leaves for the multipliers. */
 typedef struct {
     alloc_face_t *fc;        /* non-const: level_mults keeps zeta in it */
@@ -891,6 +899,7 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     for (int i = 0; i < n; i++) al->f_pref[i] = cfg->f_pref_n ? cfg->f_pref_n[i] : 0.0f;
     default_weights(cfg, al->w, al->prio);
     al->max_iter = cfg->max_iter > 0 ? cfg->max_iter : 2 * n + 4;
+    al->count_factor = cfg->count_factor != 0;
     al->clip = !cfg->no_demand_clip;
     make_levels(al, !al->clip || cfg->single_level);
 
@@ -1196,8 +1205,10 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
     {
         at_min = (uint16_t)((warm_min & ~fixed) | fixed);
         at_max = (uint16_t)(warm_max & ~fixed & ~warm_min);
-        if (!(at_min | at_max)) {
-            /* cold: the unbounded optimum, clamped */
+        if (!(at_min | at_max) && !al->have_prev) {
+            /* cold: the unbounded optimum, clamped (warm with nothing held
+             * goes on from the previous output below instead: the clamp is
+             * no descent step, and a capped call would return it) */
             for (int i = 0; i < n; i++) {
                 const float *mi = al->M[i];
                 float a = al->f0[i] + mi[0] * v0 + mi[1] * v1 + mi[2] * v2 + mi[3] * v3 + mi[4] * v4 +
@@ -1219,13 +1230,28 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                 else x[i] = clampf(xh[i], l[i], u[i]);
             }
         } else {   /* the previous face first */
+            if (al->count_factor && !face_cached(al, at_min | at_max)) {
+                /* its factorisation counts as a face solve: with max_iter 1
+                 * this call ends with the previous output (clamped) */
+                fc = face_get(al, at_min | at_max);
+                iter = 1;
+                if (iter >= max_iter) {
+                    for (int i = 0; i < n; i++) x[i] = clampf(al->prev_f[i] - al->f_pref[i], l[i], u[i]);
+                    for (int h = 0; h < fc->nh; h++) {
+                        const int i = fc->hl[h];
+                        x[i] = ((at_max >> i) & 1u) ? u[i] : l[i];
+                    }
+                    status = ALLOC_CAPPED;
+                    goto done;
+                }
+            }
             fc = face_get(al, at_min | at_max);
             for (int h = 0; h < fc->nh; h++) {
                 const int i = fc->hl[h];
                 x[i] = ((at_max >> i) & 1u) ? u[i] : l[i];
             }
             face_solve(al, fc, c, x, xh, &ws, p);
-            iter = 1;
+            iter++;
             /* the step starts from the previous output, clamped to the new
              * bounds: feasible, so the ratio test below is an ordinary
              * active-set step. (Clamping the new face optimum instead would
@@ -1265,6 +1291,12 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         }
         if (!solved) {
             if (iter >= max_iter) { status = ALLOC_CAPPED; break; }
+            if (al->count_factor && !face_cached(al, at_min | at_max)) {
+                /* factorisation and solve: both must fit (the next call
+                 * factorises first) */
+                if (iter + 2 > max_iter) { status = ALLOC_CAPPED; break; }
+                iter++;
+            }
             fc = face_get(al, at_min | at_max);
             face_solve(al, fc, c, x, xh, &ws, p);
             iter++;

@@ -87,6 +87,9 @@ typedef struct {
     float weight[ALLOC_AXES];              /* w_k; 0 = default for that axis */
     const float *f_pref_n;                 /* secondary target (N values), NULL = all 0 */
     int max_iter;                          /* face solves per call; 0 = 2N + 4 */
+    int count_factor;                      /* 1: a face factorisation (a face not in the
+                                              cache) counts as a face solve toward
+                                              max_iter: bounds a call's work (ALLOC_RT_*) */
     int no_demand_clip;                    /* 1: solve the raw problem: one level, no clip */
     int single_level;                      /* 1: keep the clip but one weighted level
                                               (no strict priority between the levels) */
@@ -133,6 +136,7 @@ typedef struct {
     uint8_t lev_start[ALLOC_AXES + 1];     /* rows of level l: lev_start[l] .. lev_start[l+1]-1 */
     uint8_t lev_axes[ALLOC_AXES];          /* bit k: axis k belongs to level l */
     int max_iter;
+    int count_factor;
     int clip;
     float B[ALLOC_AXES][AR_MAX_ROTORS];
     float w[ALLOC_AXES];                   /* weights in use */
@@ -177,7 +181,8 @@ typedef struct {
     uint8_t sat_axes;                      /* bit k: a bound is active and |unmet_k| is
                                               above 1e-4 of axis k's reach (anti-windup) */
     uint16_t at_min, at_max;               /* final active set: bit i = rotor i at a bound */
-    int iterations;                        /* face solves used (fast path = 1) */
+    int iterations;                        /* face solves used (fast path = 1), plus the
+                                              factorisations with count_factor */
     alloc_status_t status;
 } alloc_result_t;
 

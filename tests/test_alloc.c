@@ -978,6 +978,69 @@ TEST(iteration_cap)
     CHECK(bad == 0, "%d bad", bad);
 }
 
+/* (e2) capped calls in sequence (the real-time use: max_iter 1 or 2, with and
+ * without count_factor) on the raw problem with a fixed demand, warm from the
+ * optimum of another demand: every call is feasible and within its cap, J1
+ * never grows from one call to the next (each call goes on from the last
+ * one's feasible point by descent steps), and the run ends at ALLOC_OK with
+ * the brute-force optimum J1*. */
+TEST(capped_calls_descend)
+{
+    static const int caps[3][2] = {{1, 0}, {1, 1}, {2, 1}};   /* max_iter, count_factor */
+    int bad = 0, worst_calls = 0;
+    double worst_rel = 0.0;
+    for (int trial = 0; trial < 60; trial++) {
+        const int n = 4 + trial % 5;
+        alloc_t al;
+        prob_t P;
+        random_problem(&al, &P, n, 1);
+        double fb[NMAX], J1b;
+        brute_force(&P, fb, &J1b);
+        double Jv = 0.0;
+        for (int k = 0; k < 6; k++) Jv += (double)P.w[k] * P.v[k] * P.v[k];
+        float v0[6];
+        for (int k = 0; k < 6; k++) v0[k] = -0.7f * P.v[k] + 0.1f * (float)(k - 2);
+        for (int c = 0; c < 3; c++) {
+            alloc_config_t cfg;
+            memset(&cfg, 0, sizeof cfg);
+            cfg.n_rotors = n;
+            memcpy(cfg.B, P.B, sizeof cfg.B);
+            memcpy(cfg.weight, P.w, sizeof cfg.weight);
+            cfg.f_pref_n = P.fpref;
+            cfg.no_demand_clip = 1;
+            cfg.max_iter = caps[c][0];
+            cfg.count_factor = caps[c][1];
+            alloc_t ac;
+            alloc_configure(&ac, &cfg);
+            alloc_result_t out;
+            int calls = 0;
+            while (alloc_solve(&ac, v0, P.fmin, P.fmax, &out) == ALLOC_CAPPED && ++calls < 400) {}
+            double prevJ = INFINITY;
+            alloc_status_t st = ALLOC_CAPPED;
+            for (calls = 1; calls <= 400; calls++) {
+                st = alloc_solve(&ac, P.v, P.fmin, P.fmax, &out);
+                const double J = J1_of_f(&P, out.f_n);
+                if (!feasible(&P, out.f_n) || out.iterations > cfg.max_iter ||
+                    (st != ALLOC_OK && st != ALLOC_CAPPED) || J > prevJ * (1.0 + 1e-5) + 1e-12 * Jv) {
+                    bad++;
+                    printf("    n=%d cap=%d/%d call %d: it=%d st=%d J=%.9g prev=%.9g\n", n, caps[c][0],
+                           caps[c][1], calls, out.iterations, st, J, prevJ);
+                    break;
+                }
+                prevJ = J;
+                if (st == ALLOC_OK) break;
+            }
+            if (st != ALLOC_OK) { bad++; printf("    n=%d cap=%d/%d: not OK after 400 calls\n", n, caps[c][0], caps[c][1]); continue; }
+            if (calls > worst_calls) worst_calls = calls;
+            const double rel = (prevJ - J1b) / (J1b + 1e-9 * Jv + 1e-30);
+            if (rel > worst_rel) worst_rel = rel;
+            if (rel > 1e-5) { bad++; printf("    n=%d cap=%d/%d: J1 %.9g vs brute force %.9g\n", n, caps[c][0], caps[c][1], prevJ, J1b); }
+        }
+    }
+    printf("    180 capped runs: optimum after at most %d calls, worst (J1 - J1*)/J1* %.2g\n", worst_calls, worst_rel);
+    CHECK(bad == 0, "%d bad", bad);
+}
+
 /* (f) a slowly turning saturating demand: the warm-started allocator gives the
  * same thrusts as a cold one (reset each call) in fewer face solves. */
 TEST(warm_start)
@@ -1217,6 +1280,7 @@ int main(void)
     RUN(priority_yaw_saturation);
     RUN(brute_force_strict_priority);
     RUN(iteration_cap);
+    RUN(capped_calls_descend);
     RUN(warm_start);
     RUN(bad_input_safe);
     RUN(rank_report);
