@@ -95,9 +95,10 @@ typedef struct {
                                               (no strict priority between the levels) */
 } alloc_config_t;
 
-/* The face-solve cap recommended for a real-time loop (alloc_config_t.max_iter;
- * measured figures: see the file comment). */
-#define ALLOC_RT_MAX_ITER 2
+/* The per-call work bound recommended for a real-time loop: max_iter and
+ * count_factor of alloc_config_t (measured figures: the file comment). */
+#define ALLOC_RT_MAX_ITER 1
+#define ALLOC_RT_COUNT_FACTOR 1
 
 #define ALLOC_FACE_CACHE 2                 /* face factorisations kept between calls */
 

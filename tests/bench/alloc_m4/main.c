@@ -16,9 +16,12 @@
  *              there. "capped" counts those calls, "run" the longest run of
  *              consecutive capped calls: a capped transition reaches the exact
  *              optimum (ALLOC_OK) on the call after its run
+ *   *_rt       the two warm cases with the real-time bound ALLOC_RT_MAX_ITER,
+ *              ALLOC_RT_COUNT_FACTOR; "dev" is the largest |f - f*| of a call
+ *              (uN), f* from an uncapped allocator fed the same calls
  *   warm_jitter the warm sweep with bounds that change on every call (as in
- *              flight, where f_max follows the filtered battery voltage), at
- *              ALLOC_RT_MAX_ITER: nothing cached on the bounds helps here
+ *              flight, where f_max follows the filtered battery voltage), with
+ *              the real-time bound: nothing cached on the bounds helps here
  * Prints one "<airframe> <case> <statistic> ticks <n>" line per figure via
  * semihosting; the worst face count of each warm case as "faces <n>". */
 #include <stdint.h>
@@ -83,8 +86,11 @@ static void sat_wrench(int j, float fz, float v[6])
 }
 
 typedef struct {
-    uint32_t worst, total, calls, worst_faces, capped, run, max_run;
+    uint32_t worst, total, calls, worst_faces, capped, run, max_run, dev_un;
 } stat_t;
+
+static alloc_t exact;    /* uncapped, for the deviation of the capped calls */
+static int use_exact;
 
 static uint32_t timed(alloc_t *al, const float v[6], const float *lo, const float *hi,
                       alloc_result_t *out, stat_t *st)
@@ -103,6 +109,16 @@ static uint32_t timed(alloc_t *al, const float v[6], const float *lo, const floa
     } else {
         st->run = 0;
     }
+    if (use_exact) {
+        alloc_result_t ox;
+        alloc_solve(&exact, v, lo, hi, &ox);
+        for (int i = 0; i < al->n; i++) {
+            float e = out->f_n[i] - ox.f_n[i];
+            if (e < 0.0f) e = -e;
+            const uint32_t u = (uint32_t)(e * 1e6f + 0.5f);
+            if (u > st->dev_un) st->dev_un = u;
+        }
+    }
     return d;
 }
 
@@ -113,6 +129,7 @@ static void report(const char *af, const char *sc, const stat_t *st)
     put_line(af, sc, "faces", st->worst_faces);
     put_line(af, sc, "capped", st->capped);
     put_line(af, sc, "run", st->max_run);
+    put_line(af, sc, "dev", st->dev_un);
 }
 
 static void warm_cases(alloc_t *al, const char *name, float fz, const float *lo, const float *hi,
@@ -122,6 +139,7 @@ static void warm_cases(alloc_t *al, const char *name, float fz, const float *lo,
     float v[6];
     stat_t turn = {0};
     alloc_reset(al);
+    alloc_reset(&exact);
     for (int r = 0; r < 800; r++) {   /* two turns: the first warms the face cache */
         float ph = 6.2831853f * (float)r / 400.0f;
         v[0] = v[1] = 0.0f;
@@ -129,15 +147,20 @@ static void warm_cases(alloc_t *al, const char *name, float fz, const float *lo,
         v[3] = 1.2f * sin_approx(ph);
         v[4] = 1.2f * cos_approx(ph);
         v[5] = 0.5f * sin_approx(2.0f * ph);
-        if (r < 400) alloc_solve(al, v, lo, hi, &out);
+        if (r < 400) {
+            alloc_solve(al, v, lo, hi, &out);
+            if (use_exact) alloc_solve(&exact, v, lo, hi, &out);
+        }
         else timed(al, v, lo, hi, &out, &turn);
     }
     report(name, turn_name, &turn);
 
     stat_t sweep = {0};
     alloc_reset(al);
+    alloc_reset(&exact);
     sat_wrench(0, fz, v);
     alloc_solve(al, v, lo, hi, &out);   /* start warm */
+    if (use_exact) alloc_solve(&exact, v, lo, hi, &out);
     float va[6], vb[6];
     for (int j = 0; j < N_SAT; j++) {
         sat_wrench(j, fz, va);
@@ -199,14 +222,20 @@ int main(void)
         static const int caps[3] = {1, 2, 4};
         static const char *tn[3] = {"warm_turn_cap1", "warm_turn_cap2", "warm_turn_cap4"};
         static const char *sn[3] = {"warm_sweep_cap1", "warm_sweep_cap2", "warm_sweep_cap4"};
+        alloc_configure(&exact, &cfg);   /* uncapped: max_iter 0 = 2N + 4 */
+        use_exact = 1;
         for (int c = 0; c < 3; c++) {
             cfg.max_iter = caps[c];
             alloc_configure(&al, &cfg);
             warm_cases(&al, names[a], fzs[a], lo, hi, tn[c], sn[c], 0);
         }
         cfg.max_iter = ALLOC_RT_MAX_ITER;
+        cfg.count_factor = ALLOC_RT_COUNT_FACTOR;
         alloc_configure(&al, &cfg);
+        warm_cases(&al, names[a], fzs[a], lo, hi, "warm_turn_rt", "warm_sweep_rt", 0);
         warm_cases(&al, names[a], fzs[a], lo, hi, "warm_turn_rtj", "warm_jitter", 1);
+        use_exact = 0;
+        cfg.count_factor = 0;
     }
     return 0;
 }

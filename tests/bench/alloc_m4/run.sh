@@ -39,6 +39,7 @@ tr -d '\r' <"$out/out.txt" | awk '
     $3 == "faces" { fac[$1 " " $2] = $4 }
     $3 == "capped" { cap[$1 " " $2] = $4 }
     $3 == "run" { run[$1 " " $2] = $4 }
+    $3 == "dev" { dev[$1 " " $2] = $4 }
     END {
         n = split("quad hexa octo", af, " ")
         for (a = 1; a <= n; a++) {
@@ -55,17 +56,24 @@ tr -d '\r' <"$out/out.txt" | awk '
                 row(af[a] " warm sweep worst, cap " k, ins[af[a] " warm_sweep_cap" k " worst"])
                 row(af[a] " warm sweep mean, cap " k, ins[af[a] " warm_sweep_cap" k " mean"])
             }
-            row(af[a] " bounds moving, worst, RT cap", ins[af[a] " warm_jitter worst"])
-            row(af[a] " bounds moving, mean, RT cap", ins[af[a] " warm_jitter mean"])
+            row(af[a] " warm turn worst, RT bound", ins[af[a] " warm_turn_rt worst"])
+            row(af[a] " warm turn mean, RT bound", ins[af[a] " warm_turn_rt mean"])
+            row(af[a] " warm sweep worst, RT bound", ins[af[a] " warm_sweep_rt worst"])
+            row(af[a] " warm sweep mean, RT bound", ins[af[a] " warm_sweep_rt mean"])
+            row(af[a] " bounds moving, worst, RT bound", ins[af[a] " warm_jitter worst"])
+            row(af[a] " bounds moving, mean, RT bound", ins[af[a] " warm_jitter mean"])
         }
         for (a = 1; a <= n; a++) {
             printf "  (%s: face solves per call, worst: cold %d, warm turn %d, warm sweep %d)\n", af[a],
                    fac[af[a] " sat_cold"], fac[af[a] " warm_turn"], fac[af[a] " warm_sweep"]
             for (k = 1; k <= 4; k *= 2)
-                printf "  (%s, max_iter %d: %d of 400 turn and %d of 2560 sweep calls capped; optimum reached %d / %d calls after a transition starts, worst)\n",
+                printf "  (%s, max_iter %d: %d of 400 turn and %d of 2560 sweep calls capped; optimum reached %d / %d calls after a transition starts, worst; largest |f - f*| of a call %.3f / %.3f N)\n",
                        af[a], k, cap[af[a] " warm_turn_cap" k], cap[af[a] " warm_sweep_cap" k],
-                       run[af[a] " warm_turn_cap" k] + 1, run[af[a] " warm_sweep_cap" k] + 1
-            printf "  (%s, bounds moving every call, ALLOC_RT_MAX_ITER: %d of 2560 capped, optimum %d calls after a transition starts)\n",
-                   af[a], cap[af[a] " warm_jitter"], run[af[a] " warm_jitter"] + 1
+                       run[af[a] " warm_turn_cap" k] + 1, run[af[a] " warm_sweep_cap" k] + 1,
+                       dev[af[a] " warm_turn_cap" k] / 1e6, dev[af[a] " warm_sweep_cap" k] / 1e6
+            printf "  (%s, RT bound: %d of 400 turn, %d of 2560 sweep and %d of 2560 moving-bounds calls capped; optimum %d / %d / %d calls after a transition starts; largest |f - f*| of a call %.3f / %.3f / %.3f N)\n",
+                   af[a], cap[af[a] " warm_turn_rt"], cap[af[a] " warm_sweep_rt"], cap[af[a] " warm_jitter"],
+                   run[af[a] " warm_turn_rt"] + 1, run[af[a] " warm_sweep_rt"] + 1, run[af[a] " warm_jitter"] + 1,
+                   dev[af[a] " warm_turn_rt"] / 1e6, dev[af[a] " warm_sweep_rt"] / 1e6, dev[af[a] " warm_jitter"] / 1e6
         }
     }'
