@@ -86,6 +86,7 @@
 #define FEAS_TOL 1e-6f         /* bound slack accepted (and clamped), times the range */
 #define ALLOC_SEEN_MAX 32      /* working sets remembered for cycle detection */
 #define SAT_TOL 1e-4f          /* unmet part above this * axis reach: saturated */
+#define ATTAIN_TOL 1e-6f       /* v attained: |v - B f|_k below this * (|v_k| + sum_i |B_ki| max f_max) */
 
 /* Normalised default priorities fx fy fz tx ty tz (see alloc.h). */
 static const float alloc_default_prio[ALLOC_AXES] = {1.0f, 1.0f, 1.0f, 1e4f, 1e4f, 1e2f};
@@ -944,6 +945,11 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
             al->svcum[i][l] = fm_sqrtf(a);
         }
     }
+    for (int k = 0; k < ALLOC_AXES; k++) {
+        float a = 0.0f;
+        for (int i = 0; i < n; i++) a += fm_fabsf(al->B[k][i]);
+        al->bnorm[k] = a;
+    }
     float bfp[ALLOC_AXES];
     #pragma GCC unroll 6
     for (int k = 0; k < ALLOC_AXES; k++) {
@@ -1047,6 +1053,38 @@ static void finish(const alloc_t *al, const float v[ALLOC_AXES], alloc_result_t 
             sat |= (uint8_t)ALLOC_AXIS_BIT(k);
     }
     out->sat_axes = sat;
+}
+
+/* New bounds, nothing held: the unbounded optimum for the unclipped v. If it
+ * fits the bounds and attains v (to ATTAIN_TOL), v lies within each axis's
+ * reach, so the demand clip would not have moved it and this is the answer;
+ * the reach (~0.4k instructions on an octo, and in flight the bounds follow
+ * the battery voltage on every call) is then not needed. Returns 1 with *out
+ * filled, or 0 (nothing usable: the caller goes on as usual). */
+static int fast_attained(const alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                         const float *f_max, alloc_result_t *out)
+{
+    const int n = al->n;
+    const float v0 = v[0], v1 = v[1], v2 = v[2], v3 = v[3], v4 = v[4], v5 = v[5];
+    float fmax_max = 0.0f;
+    for (int i = 0; i < n; i++) {
+        const float *mi = al->M[i];
+        const float f = al->f0[i] + mi[0] * v0 + mi[1] * v1 + mi[2] * v2 + mi[3] * v3 +
+                        mi[4] * v4 + mi[5] * v5;
+        const float lo = f_min[i], hi = f_max[i], tol = FEAS_TOL * (hi - lo);
+        /* (a fixed rotor, lo == hi, takes the usual path: it is held there) */
+        if (!(f >= lo - tol && f <= hi + tol && hi > lo)) return 0;
+        out->f_n[i] = clampf(f, lo, hi);
+        if (hi > fmax_max) fmax_max = hi;
+    }
+    out->at_min = out->at_max = 0;
+    finish(al, v, out);   /* nothing held: no saturation flags */
+    for (int k = 0; k < ALLOC_AXES; k++)
+        if (!(absf(out->unmet[k]) <= ATTAIN_TOL * (absf(v[k]) + al->bnorm[k] * fmax_max)))
+            return 0;
+    out->iterations = 1;
+    out->status = ALLOC_OK;
+    return 1;
 }
 
 /* Safe output for bad input: the previous f clamped to the bounds (f_min when
@@ -1381,6 +1419,7 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
         const float lo = f_min[i], hi = f_max[i];
         if (!(lo >= 0.0f && lo <= hi && hi <= FLT_MAX))
             return fail_safe(al, f_min, f_max, 0, ALLOC_ERR_BOUNDS, out);
+
         uint32_t a, b, c, d;   /* the bounds of the cached reach, compared bit for bit */
         memcpy(&a, &f_min[i], 4);
         memcpy(&b, &al->reach_fmin[i], 4);
@@ -1391,14 +1430,21 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     for (int k = 0; k < ALLOC_AXES; k++)
         if (!(v[k] >= -FLT_MAX && v[k] <= FLT_MAX)) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
 
+    alloc_status_t status;
+    if (diff && !(al->have_prev && (al->prev_at_min | al->prev_at_max)) &&
+        fast_attained(al, v, f_min, f_max, out)) {
+        status = ALLOC_OK;   /* the reach can wait for a call that needs it */
+        goto keep;
+    }
     if (diff) update_reach(al, f_min, f_max);
     const uint16_t fixed = al->fixed;
     float ve[ALLOC_AXES];
     for (int k = 0; k < ALLOC_AXES; k++)
         ve[k] = al->clip ? clampf(v[k], al->reach_lo[k], al->reach_hi[k]) : v[k];
 
-    alloc_status_t status = solve_pass(al, ve, f_min, f_max, fixed, out);
+    status = solve_pass(al, ve, f_min, f_max, fixed, out);
     finish(al, v, out);
+keep:
     al->prev_at_min = out->at_min;
     al->prev_at_max = out->at_max;
     for (int i = 0; i < n; i++) al->prev_f[i] = out->f_n[i];

@@ -157,6 +157,7 @@ typedef struct {
     /* fast path: f = f0 + M v is the unbounded lexicographic optimum */
     float M[AR_MAX_ROTORS][ALLOC_AXES];    /* the (hierarchical) weighted pseudo-inverse of B */
     float f0[AR_MAX_ROTORS];               /* f_pref - M B f_pref */
+    float bnorm[ALLOC_AXES];               /* sum_i |B_ki|: the scale of B f on axis k */
     /* per-axis reach for the demand clip, cached for the last bounds */
     float reach_lo[ALLOC_AXES], reach_hi[ALLOC_AXES];
     float sat_thr[ALLOC_AXES];             /* SAT_TOL of the reach (+ a floor) */

@@ -3,7 +3,8 @@
  * at 168 MHz, so instructions = ticks / 1.344; run.sh converts). Same geometry
  * and saturating set as tests/bench/bench_alloc.c (float, own sine), bounds
  * 0.3 .. 6 N, f_pref = mid-range. Cases per airframe (quad, hexa, octo):
- *   hover      the fast path (a small attainable torque)
+ *   hover      the fast path (a small attainable torque); hover_jitter the
+ *              same with bounds that change on every call
  *   sat_cold   the 64 saturating wrenches, each solved from a reset allocator
  *   warm_turn  a slowly turning saturating demand, as in flight with a big yaw
  *              demand: 1.2 x hover thrust, 1.2 N m roll/pitch turning once in
@@ -209,6 +210,18 @@ int main(void)
             timed(&al, v, lo, hi, &out, &hov);
         }
         report(names[a], "hover", &hov);
+        stat_t hovj = {0};
+        for (int r = 0; r < 8; r++) {
+            float hj[AR_MAX_ROTORS];
+            for (int i = 0; i < AR_MAX_ROTORS; i++) hj[i] = hi[i] - 0.001f * (float)((r + i) % 5);
+            v[0] = v[1] = 0.0f;
+            v[2] = fzs[a];
+            v[3] = 0.01f * (float)(r % 7);
+            v[4] = 0.0f;
+            v[5] = -0.005f * (float)(r % 5);
+            timed(&al, v, lo, hj, &out, &hovj);
+        }
+        report(names[a], "hover_jitter", &hovj);
 
         stat_t cold = {0};
         for (int j = 0; j < N_SAT; j++) {

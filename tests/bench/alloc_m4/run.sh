@@ -44,6 +44,7 @@ tr -d '\r' <"$out/out.txt" | awk '
         n = split("quad hexa octo", af, " ")
         for (a = 1; a <= n; a++) {
             row(af[a] " fast path", ins[af[a] " hover worst"])
+            row(af[a] " fast path, bounds moving", ins[af[a] " hover_jitter worst"])
             row(af[a] " saturated cold worst", ins[af[a] " sat_cold worst"])
             row(af[a] " saturated cold mean", ins[af[a] " sat_cold mean"])
             row(af[a] " warm turn worst", ins[af[a] " warm_turn worst"])
