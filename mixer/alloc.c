@@ -1312,10 +1312,15 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             for (int q = 0; q < n_seen; q++)
                 if (seen[q] == key) no_stage2 = 1;
             if (n_seen < ALLOC_SEEN_MAX) seen[n_seen++] = key;
-            uint8_t ci[AR_MAX_ROTORS];
-            int nc = 0;
-            for (int h = 0; h < fc->nh; h++)
-                if (!(((fixed | banned) >> fc->hl[h]) & 1u)) ci[nc++] = fc->hl[h];
+            uint8_t cbuf[AR_MAX_ROTORS];
+            const uint8_t *ci = fc->hl;   /* the candidates: held, not fixed, not banned */
+            int nc = fc->nh;
+            if ((fixed | banned) & (at_min | at_max)) {
+                ci = cbuf;
+                nc = 0;
+                for (int h = 0; h < fc->nh; h++)
+                    if (!(((fixed | banned) >> fc->hl[h]) & 1u)) cbuf[nc++] = fc->hl[h];
+            }
             if (nc || (fc->nh && fc->n_dep)) face_decide(al, c, &ws);
             const int rel = nc ? face_release(al, &ws, x, at_min, ci, nc, !no_stage2, mult_tol, p) : -1;
             if (rel < 0) {
