@@ -398,7 +398,7 @@ static void face_factor_p(const alloc_t *al, uint16_t wmask,
     fc->m = (uint8_t)m;
     fc->nh = (uint8_t)nh;
     fc->key = wmask;
-    fc->zmask = 0;
+    memset(fc->zlev, 0xff, sizeof fc->zlev);
     if (!joint && gram_factor_p(al, fc, p)) return;
     fc->gram = 0;
     for (int a = 0; a < p; a++) {
@@ -752,13 +752,20 @@ static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, 
         /* a simple face's deciding level has no pivot of its own; with one
          * row (yaw, thrust of a planar frame) z is om times a vector of the
          * face alone: made once, kept with the face */
-        const int one = fc->simple && s1 == s0 + 1;
-        if (one && ((fc->zmask >> l) & 1u)) {
+        int one = fc->simple && s1 == s0 + 1, slot = -1;
+        if (one) {
+            for (int q = 0; q < ALLOC_ZETA; q++) {
+                if (fc->zlev[q] == l) { slot = q; break; }
+                if (fc->zlev[q] == 0xff && slot < 0) slot = q;   /* the first free one */
+            }
+            if (slot < 0) one = 0;   /* no room: the general way */
+        }
+        if (one && fc->zlev[slot] == l) {
             const float om = al->s[s0] * ws->se[s0];   /* perm[s0] = s0: one row */
-            const float zn = TIE_TOL * absf(om) * fc->zkap[l];
+            const float zn = TIE_TOL * absf(om) * fc->zkap[slot];
             for (int c = 0; c < nc; c++) {
                 const int i = ci[c];
-                lam[c] = om * dot_p(al->V[i], fc->zeta[l], p);
+                lam[c] = om * dot_p(al->V[i], fc->zeta[slot], p);
                 tol[c] = al->svcum[i][l] * zn;
             }
             return;
@@ -775,9 +782,9 @@ static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, 
         for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
         for (int a = s1; a < p; a++) z[a] = 0.0f;   /* the levels below take no part */
         if (one) {   /* keep zeta, then the fast branch above */
-            for (int a = 0; a < p; a++) fc->zeta[l][a] = z[a];
-            fc->zkap[l] = fm_sqrtf(zn2);
-            fc->zmask |= (uint8_t)(1u << l);
+            for (int a = 0; a < p; a++) fc->zeta[slot][a] = z[a];
+            fc->zkap[slot] = fm_sqrtf(zn2);
+            fc->zlev[slot] = (uint8_t)l;
             level_mults(al, ws, x, l, ci, nc, mult_tol, lam, tol, p);
             return;
         }

@@ -100,6 +100,7 @@ typedef struct {
 #define ALLOC_RT_MAX_ITER 1
 #define ALLOC_RT_COUNT_FACTOR 1
 
+#define ALLOC_ZETA 2                       /* one-row deciding levels kept per face (yaw, thrust) */
 #define ALLOC_FACE_CACHE 2                 /* face factorisations kept between calls */
 
 /* The factorisation of one face (a function of the held set only, so it is
@@ -122,9 +123,9 @@ typedef struct {
     /* simple faces, a level l of one row and no pivot: its multipliers are
      * lambda_i = om V_i . zeta[l] (om: the level's weighted residual), made on
      * first use and kept with the face */
-    uint8_t zmask;                         /* bit l: zeta[l], zkap[l] made */
-    float zeta[ALLOC_AXES][ALLOC_AXES];    /* z per unit om, by row */
-    float zkap[ALLOC_AXES];                /* ||S^-1 zeta[l]|| */
+    uint8_t zlev[ALLOC_ZETA];              /* the level of each slot, 0xff = free */
+    float zeta[ALLOC_ZETA][ALLOC_AXES];    /* z per unit om, by row */
+    float zkap[ALLOC_ZETA];                /* ||S^-1 zeta|| */
 } alloc_face_t;
 
 /* The allocator: configuration, precomputed factors, warm-start memory. */
