@@ -47,11 +47,23 @@
  * rows). The weighted residual is formed from the QR's trailing coordinates
  * (or directly, for a level without pivots), never as a difference of large
  * fitted terms. The last level (least norm) gives lambda_i = x_i + V_i . z.
+ * On a simple face z depends on the face alone up to the scalar residual of
+ * a one-row deciding level (yaw, thrust), so that direction is kept with the
+ * face (zeta); on a simple Gram face the least-norm z is -w of the solve.
  * A rotor whose multiplier has the wrong sign is released, the highest level
  * first, the clearest violation; when every candidate violates at a level
  * (its residual has just changed sign) the lower levels choose among them.
  * Blocked steps add the first bound hit. The objective never increases along
  * the iterates (lexicographically), so the current iterate is the best so far.
+ *
+ * Warm start and the per-call cap. A call starts from the previous call's
+ * working set and output (clamped to the new bounds: feasible) and takes an
+ * ordinary ratio-test step towards that face's new optimum, so a call capped
+ * by max_iter returns a feasible point and the next call goes on by descent
+ * steps (for a fixed demand J never grows from call to call). count_factor
+ * makes a factorisation (a face not in the cache) count as a face solve, so
+ * max_iter = 1 bounds a call to one factorisation or one face solve and its
+ * multiplier check (ALLOC_RT_* in alloc.h).
  *
  * Float32 guards: a rotor released on a multiplier that the next step
  * contradicts at once is held for the rest of the call; a working set met
@@ -61,10 +73,15 @@
  * order would carry an upper level's rounding, amplified by a row met at a
  * small distance, into a lower dependent row (polish_met).
  *
- * Cost is kept low for the Cortex-M4: the fast path first, lists of the free
- * and held rotors per face, the p = 4 kernels written out (same operations in
- * the same order as the loops, so the bits agree), rotor-outer sums with the
- * six axes in registers; tests/bench/alloc_m4 counts the instructions. */
+ * Cost is kept low for the Cortex-M4: the fast path first (with new bounds
+ * and nothing held it is tried on the unclipped demand, and when that
+ * attains v the per-axis reach is not needed), what depends on the bounds
+ * alone cached until a bound changes, lists of the free and held rotors per
+ * face, the p = 4 kernels written out (same operations in the same order as
+ * the loops, so the bits agree), rotor-outer sums with the six axes in
+ * registers, level decisions only at a feasible face optimum;
+ * tests/bench/alloc_m4 counts the instructions (profiled there with QEMU's
+ * translation-block trace: the cost is spread thin, no kernel above ~15 %). */
 #include "mixer/alloc.h"
 
 #include <float.h>

@@ -50,18 +50,28 @@
  * distinct values of prio_k define the levels. Explicit weights are SI (1/N^2,
  * 1/(N m)^2), e.g. airframe alloc_weight[]; their prio_k group them likewise.
  *
- * Cost (Cortex-M4 instructions, -O2, tests/bench/alloc_m4; bounds 0.3..6 N):
- * the fast path (the unbounded optimum fits: one N x 6 matrix-vector product,
- * the reach of each axis for the clip, checks and the achieved wrench) ~1.0k /
- * 1.3k / 1.5k for a quad / hexa / octo. Saturated, warm-started from the
- * previous call with a slowly moving demand: ~2.6-3.2k per call on average
- * (one face solve; the face's factorisation is cached), 11-24k in the worst
+ * Cost (Cortex-M4 instructions, -O2, tests/bench/alloc_m4; bounds 0.3..6 N,
+ * f_pref mid-range): the fast path (the unbounded optimum fits and attains
+ * v: one N x 6 matrix-vector product, checks and the achieved wrench) 0.67k /
+ * 0.86k / 1.06k for a quad / hexa / octo, also when the bounds change on
+ * every call. Saturated, warm-started from the previous call with a slowly
+ * moving demand: ~2.4-3.0k per call on average (one face solve and its
+ * multiplier check, the face's factorisation cached; +0.6k when the bounds
+ * change every call: the reach for the clip), 11-24k in the worst uncapped
  * calls, where several rotors change at once (a priority level's residual
- * changing sign) and the active set needs 6-8 face solves of ~1.5-3k each.
- * Cold (after alloc_reset): ~6-13k mean, up to ~28k (octo). The iteration cap
- * (default 2N + 4 face solves) bounds a call: max_iter = 4 bounds the octo's
- * worst warm call to ~15k with 1-2 % of the calls capped (feasible, best so
- * far; the next call goes on from there). */
+ * changing sign) and the active set needs 6-8 face solves of ~1.5-3k each
+ * (a new face adds its factorisation: ~0.7k from the Gram, ~2.9k when that
+ * is unsafe and the rows are orthogonalised). Cold (after alloc_reset):
+ * ~6-13k mean, up to ~28k (octo). The cap (max_iter face solves per call,
+ * default 2N + 4) bounds a call; a capped call returns a feasible best so
+ * far and the next call goes on from there. Octo, warm turn / warm sweep
+ * (400 / 2560 calls), worst and mean per call, calls capped, calls until the
+ * optimum after a transition starts:
+ *   max_iter 4                 11.0k / 13.6k, 2.8k,  3 % /  1 %,  2 /  2
+ *   max_iter 2                  7.7k / 10.0k, 2.7k,  9 % /  5 %,  5 /  5
+ *   max_iter 1                  5.6k /  5.8k, 2.5k, 22 % / 12 %, 13 / 19
+ *   max_iter 1, count_factor    4.2k /  4.2k, 2.3k, 44 % / 23 %, 50 / 34
+ * (4.8k worst, 3.2k mean with the bounds changing on every call). */
 #ifndef MIXER_ALLOC_H
 #define MIXER_ALLOC_H
 
@@ -96,12 +106,23 @@ typedef struct {
 } alloc_config_t;
 
 /* The per-call work bound recommended for a real-time loop: max_iter and
- * count_factor of alloc_config_t (measured figures: the file comment). */
+ * count_factor of alloc_config_t. A call then does one factorisation or one
+ * face solve with its multiplier check: octo worst 4.2k M4 instructions
+ * (4.8k with bounds changing every call; the issue's 3000 is not met: the
+ * worst call is a face whose Gram pivot is unsafe, ~0.9k for the Gram try and
+ * ~2.0k for the orthogonalisation, plus ~1.3k fixed per call), mean 2.3-2.6k
+ * saturated, 1.06k unsaturated; 23-44 % of the saturated warm calls capped,
+ * the optimum reached within 34-50 calls of a transition. max_iter 1 without
+ * count_factor: worst 5.8k, 12-22 % capped, within 13-19 calls. */
 #define ALLOC_RT_MAX_ITER 1
 #define ALLOC_RT_COUNT_FACTOR 1
 
 #define ALLOC_ZETA 2                       /* one-row deciding levels kept per face (yaw, thrust) */
-#define ALLOC_FACE_CACHE 2                 /* face factorisations kept between calls */
+/* Face factorisations kept between calls. Measured on the octo: 1, 2, 3 or 4
+ * give the same mean within 0.5 %; 2 (not 1) keeps a flicker between two
+ * neighbouring faces free of refactorisation and saves ~7 % of the capped
+ * calls under ALLOC_RT_*; a face is ~0.55 kB. */
+#define ALLOC_FACE_CACHE 2
 
 /* The factorisation of one face (a function of the held set only, so it is
  * reused across iterations, desired wrenches and bounds). Rows are the level
