@@ -402,8 +402,13 @@ static inline int gram_factor_p(const alloc_t *al, alloc_face_t *fc,
     return 1;
 }
 
-static void face_factor_p(const alloc_t *al, uint16_t wmask,
-                                                          int joint, alloc_face_t *fc, const int p)
+/* How a face is factorised: from the Gram where that is safe, else by
+ * orthogonalisation (FACT_AUTO); the Gram try alone (FACT_GRAM: returns 0 when
+ * it is unsafe, fc then holds nothing); the orthogonalisation alone. */
+enum { FACT_AUTO, FACT_GRAM, FACT_ORTH };
+
+static int face_factor_p(const alloc_t *al, uint16_t wmask,
+                                                          int joint, int how, alloc_face_t *fc, const int p)
 {
     const int n = al->n;
     float Wr[R_MAX][AR_MAX_ROTORS], Q[R_MAX][AR_MAX_ROTORS], nr2[R_MAX], nr0[R_MAX];
@@ -416,7 +421,8 @@ static void face_factor_p(const alloc_t *al, uint16_t wmask,
     fc->nh = (uint8_t)nh;
     fc->key = wmask;
     memset(fc->zlev, 0xff, sizeof fc->zlev);
-    if (!joint && gram_factor_p(al, fc, p)) return;
+    if (!joint && how != FACT_ORTH && gram_factor_p(al, fc, p)) return 1;
+    if (how == FACT_GRAM) return 0;
     fc->gram = 0;
     for (int a = 0; a < p; a++) {
         perm[a] = a;
@@ -490,15 +496,18 @@ static void face_factor_p(const alloc_t *al, uint16_t wmask,
         float *qt = fc->Qt[fc->fl[j]];
         for (int a = 0; a < p; a++) qt[a] = fc->dinv[a] != 0.0f ? Q[a][j] : 0.0f;
     }
+    return 1;
 }
 
-static void face_factor(const alloc_t *al, uint16_t wmask, int joint, alloc_face_t *fc)
+static int face_factor(const alloc_t *al, uint16_t wmask, int joint, int how, alloc_face_t *fc)
 {
-    face_factor_p(al, wmask, joint, fc, al->p);
+    return face_factor_p(al, wmask, joint, how, fc, al->p);
 }
 
-/* The cached factorisation of the face with held set wmask (LRU). */
-static alloc_face_t *face_get(alloc_t *al, uint16_t wmask)
+/* The cached factorisation of the face with held set wmask (LRU), made the
+ * way `how` says when it is not cached; NULL when FACT_GRAM finds the Gram
+ * unsafe (the slot it used is then empty). */
+static alloc_face_t *face_get(alloc_t *al, uint16_t wmask, int how)
 {
     alloc_face_t *old = &al->face[0];
     for (int q = 0; q < ALLOC_FACE_CACHE; q++) {
@@ -515,7 +524,10 @@ static alloc_face_t *face_get(alloc_t *al, uint16_t wmask)
         }
         if (fc->age < old->age) old = fc;
     }
-    face_factor(al, wmask, 0, old);
+    if (!face_factor(al, wmask, 0, how, old)) {
+        old->age = 0;
+        return NULL;
+    }
     old->age = ++al->face_clock;
     if (al->face_clock == 255) {
         for (int t = 0; t < ALLOC_FACE_CACHE; t++)
@@ -532,6 +544,26 @@ static int face_cached(const alloc_t *al, uint16_t wmask)
     for (int q = 0; q < ALLOC_FACE_CACHE; q++)
         if (al->face[q].age && al->face[q].key == wmask) return 1;
     return 0;
+}
+
+/* count_factor: spend factorisation units on the face of wmask while *iter <
+ * lim, one unit a factorisation (count_factor 1) or, with count_factor 2, a
+ * Gram try and, where that was unsafe, the orthogonalisation as the next
+ * unit (remembered for the next call). Returns 1 when the face is cached. */
+static int factor_units(alloc_t *al, uint16_t wmask, int *iter, int lim)
+{
+    while (!face_cached(al, wmask)) {
+        if (*iter >= lim) return 0;
+        (*iter)++;
+        if (al->orth_due && al->orth_key == wmask) {
+            face_get(al, wmask, FACT_ORTH);
+            al->orth_due = 0;
+        } else if (!face_get(al, wmask, al->count_factor == 2 ? FACT_GRAM : FACT_AUTO)) {
+            al->orth_key = wmask;
+            al->orth_due = 1;
+        }
+    }
+    return 1;
 }
 
 /* What a face solve leaves for the multipliers. */
@@ -924,7 +956,7 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     for (int i = 0; i < n; i++) al->f_pref[i] = cfg->f_pref_n ? cfg->f_pref_n[i] : 0.0f;
     default_weights(cfg, al->w, al->prio);
     al->max_iter = cfg->max_iter > 0 ? cfg->max_iter : 2 * n + 4;
-    al->count_factor = cfg->count_factor != 0;
+    al->count_factor = cfg->count_factor < 0 ? 0 : (cfg->count_factor > 2 ? 2 : cfg->count_factor);
     al->clip = !cfg->no_demand_clip;
     make_levels(al, !al->clip || cfg->single_level);
 
@@ -988,7 +1020,7 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
         al->c_pref[a] = t;
     }
     /* fast path: the all-free face solved for each axis and for f_pref */
-    alloc_face_t *fc = face_get(al, 0);
+    alloc_face_t *fc = face_get(al, 0, FACT_AUTO);
     float x0[AR_MAX_ROTORS] = {0}, xh[AR_MAX_ROTORS], c[R_MAX];
     face_ws_t ws;
     for (int k = 0; k <= ALLOC_AXES; k++) {
@@ -1168,7 +1200,7 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
 {
     const int n = al->n, p = al->p;
     alloc_face_t fj;
-    face_factor(al, wmask, 1, &fj);
+    face_factor(al, wmask, 1, FACT_ORTH, &fj);
     float cF[R_MAX], u[R_MAX], xj[AR_MAX_ROTORS], J0[R_MAX], J1[R_MAX];
     for (int a = 0; a < p; a++) cF[a] = c[a];
     for (int i = 0; i < n; i++) {
@@ -1293,21 +1325,19 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             }
         } else {   /* the previous face first */
             if (al->count_factor && !face_cached(al, at_min | at_max)) {
-                /* its factorisation counts as a face solve: with max_iter 1
+                /* its factorisation counts as face solves: with max_iter 1
                  * this call ends with the previous output (clamped) */
-                fc = face_get(al, at_min | at_max);
-                iter = 1;
-                if (iter >= max_iter) {
-                    for (int i = 0; i < n; i++) x[i] = clampf(al->prev_f[i] - al->f_pref[i], l[i], u[i]);
-                    for (int h = 0; h < fc->nh; h++) {
-                        const int i = fc->hl[h];
-                        x[i] = ((at_max >> i) & 1u) ? u[i] : l[i];
-                    }
+                factor_units(al, at_min | at_max, &iter, max_iter);
+                if (iter >= max_iter || !face_cached(al, at_min | at_max)) {
+                    const uint16_t held = at_min | at_max;
+                    for (int i = 0; i < n; i++)
+                        out->f_n[i] = ((held >> i) & 1u) ? (((at_max >> i) & 1u) ? f_max[i] : f_min[i])
+                                                         : clampf(al->prev_f[i], f_min[i], f_max[i]);
                     status = ALLOC_CAPPED;
-                    goto done;
+                    goto out_set;
                 }
             }
-            fc = face_get(al, at_min | at_max);
+            fc = face_get(al, at_min | at_max, FACT_AUTO);
             for (int h = 0; h < fc->nh; h++) {
                 const int i = fc->hl[h];
                 x[i] = ((at_max >> i) & 1u) ? u[i] : l[i];
@@ -1359,12 +1389,14 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         if (!solved) {
             if (iter >= max_iter) { status = ALLOC_CAPPED; break; }
             if (al->count_factor && !face_cached(al, at_min | at_max)) {
-                /* factorisation and solve: both must fit (the next call
+                /* factorisation and solve must fit (else the next call
                  * factorises first) */
-                if (iter + 2 > max_iter) { status = ALLOC_CAPPED; break; }
-                iter++;
+                if (iter + 2 > max_iter || !factor_units(al, at_min | at_max, &iter, max_iter - 1)) {
+                    status = ALLOC_CAPPED;
+                    break;
+                }
             }
-            fc = face_get(al, at_min | at_max);
+            fc = face_get(al, at_min | at_max, FACT_AUTO);
             face_solve(al, fc, c, x, xh, &ws, p);
             iter++;
         }
@@ -1417,6 +1449,7 @@ done:
     } else {
         for (int i = 0; i < n; i++) out->f_n[i] = clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
     }
+out_set:
     out->at_min = at_min;
     out->at_max = at_max;
     out->iterations = iter;

@@ -99,7 +99,9 @@ typedef struct {
     int max_iter;                          /* face solves per call; 0 = 2N + 4 */
     int count_factor;                      /* 1: a face factorisation (a face not in the
                                               cache) counts as a face solve toward
-                                              max_iter: bounds a call's work (ALLOC_RT_*) */
+                                              max_iter: bounds a call's work (ALLOC_RT_*);
+                                              2: the Gram try and, where it is unsafe,
+                                              the orthogonalisation count one each */
     int no_demand_clip;                    /* 1: solve the raw problem: one level, no clip */
     int single_level;                      /* 1: keep the clip but one weighted level
                                               (no strict priority between the levels) */
@@ -115,7 +117,7 @@ typedef struct {
  * the optimum reached within 34-50 calls of a transition. max_iter 1 without
  * count_factor: worst 5.8k, 12-22 % capped, within 13-19 calls. */
 #define ALLOC_RT_MAX_ITER 1
-#define ALLOC_RT_COUNT_FACTOR 1
+#define ALLOC_RT_COUNT_FACTOR 2
 
 #define ALLOC_ZETA 2                       /* one-row deciding levels kept per face (yaw, thrust) */
 /* Face factorisations kept between calls. Measured on the octo: 1, 2, 3 or 4
@@ -160,6 +162,8 @@ typedef struct {
     uint8_t lev_axes[ALLOC_AXES];          /* bit k: axis k belongs to level l */
     int max_iter;
     int count_factor;
+    uint16_t orth_key;                     /* count_factor 2: the face whose Gram was unsafe */
+    uint8_t orth_due;                      /* ... and is to be orthogonalised next */
     int clip;
     float B[ALLOC_AXES][AR_MAX_ROTORS];
     float w[ALLOC_AXES];                   /* weights in use */

@@ -986,7 +986,7 @@ TEST(iteration_cap)
  * the brute-force optimum J1*. */
 TEST(capped_calls_descend)
 {
-    static const int caps[3][2] = {{1, 0}, {1, 1}, {2, 1}};   /* max_iter, count_factor */
+    static const int caps[4][2] = {{1, 0}, {1, 1}, {2, 1}, {1, 2}};   /* max_iter, count_factor */
     int bad = 0, worst_calls = 0;
     double worst_rel = 0.0;
     for (int trial = 0; trial < 60; trial++) {
@@ -1000,7 +1000,7 @@ TEST(capped_calls_descend)
         for (int k = 0; k < 6; k++) Jv += (double)P.w[k] * P.v[k] * P.v[k];
         float v0[6];
         for (int k = 0; k < 6; k++) v0[k] = -0.7f * P.v[k] + 0.1f * (float)(k - 2);
-        for (int c = 0; c < 3; c++) {
+        for (int c = 0; c < 4; c++) {
             alloc_config_t cfg;
             memset(&cfg, 0, sizeof cfg);
             cfg.n_rotors = n;
@@ -1037,7 +1037,7 @@ TEST(capped_calls_descend)
             if (rel > 1e-5) { bad++; printf("    n=%d cap=%d/%d: J1 %.9g vs brute force %.9g\n", n, caps[c][0], caps[c][1], prevJ, J1b); }
         }
     }
-    printf("    180 capped runs: optimum after at most %d calls, worst (J1 - J1*)/J1* %.2g\n", worst_calls, worst_rel);
+    printf("    240 capped runs: optimum after at most %d calls, worst (J1 - J1*)/J1* %.2g\n", worst_calls, worst_rel);
     CHECK(bad == 0, "%d bad", bad);
 }
 
