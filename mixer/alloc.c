@@ -63,7 +63,8 @@
  * steps (for a fixed demand J never grows from call to call). count_factor
  * makes a factorisation (a face not in the cache) count as a face solve, so
  * max_iter = 1 bounds a call to one factorisation or one face solve and its
- * multiplier check (ALLOC_RT_* in alloc.h).
+ * multiplier check; count_factor 2 also splits an unsafe Gram try from the
+ * orthogonalisation that follows (ALLOC_RT_* in alloc.h).
  *
  * Float32 guards: a rotor released on a multiplier that the next step
  * contradicts at once is held for the rest of the call; a working set met

@@ -70,8 +70,10 @@
  *   max_iter 4                 11.0k / 13.6k, 2.8k,  3 % /  1 %,  2 /  2
  *   max_iter 2                  7.7k / 10.0k, 2.7k,  9 % /  5 %,  5 /  5
  *   max_iter 1                  5.6k /  5.8k, 2.5k, 22 % / 12 %, 13 / 19
- *   max_iter 1, count_factor    4.2k /  4.2k, 2.3k, 44 % / 23 %, 50 / 34
- * (4.8k worst, 3.2k mean with the bounds changing on every call). */
+ *   max_iter 1, count_factor 1  4.2k /  4.2k, 2.3k, 44 % / 23 %, 50 / 34
+ *   max_iter 1, count_factor 2  3.3k /  3.8k, 2.4k, 50 % / 25 %, 58 / 32
+ * (with count_factor 2: 4.4k worst, 3.1k mean when the bounds change on
+ * every call). */
 #ifndef MIXER_ALLOC_H
 #define MIXER_ALLOC_H
 
@@ -108,14 +110,19 @@ typedef struct {
 } alloc_config_t;
 
 /* The per-call work bound recommended for a real-time loop: max_iter and
- * count_factor of alloc_config_t. A call then does one factorisation or one
- * face solve with its multiplier check: octo worst 4.2k M4 instructions
- * (4.8k with bounds changing every call; the issue's 3000 is not met: the
- * worst call is a face whose Gram pivot is unsafe, ~0.9k for the Gram try and
- * ~2.0k for the orthogonalisation, plus ~1.3k fixed per call), mean 2.3-2.6k
- * saturated, 1.06k unsaturated; 23-44 % of the saturated warm calls capped,
- * the optimum reached within 34-50 calls of a transition. max_iter 1 without
- * count_factor: worst 5.8k, 12-22 % capped, within 13-19 calls. */
+ * count_factor of alloc_config_t. A call then does one unit of work: a face
+ * solve with its multiplier check, a Gram factorisation, or (where the Gram
+ * is unsafe) the orthogonalisation. Octo, M4: worst 3.3k / 3.8k instructions
+ * on the warm turn / sweep (4.4k with the bounds changing on every call: the
+ * reach for the clip; the issue's 3000 is not met: the worst calls are now a
+ * multiplier check with level ties or a non-simple face, ~1.3k fixed per
+ * call), mean 2.3k / 2.5k saturated, 1.06k unsaturated; 50 % / 25 % of the
+ * saturated warm calls capped, the optimum reached within 58 / 32 calls of a
+ * transition (capped calls are feasible, but a rotor may be up to its whole
+ * range away from the optimum meanwhile). Alternatives measured (turn /
+ * sweep): count_factor 1: worst 4.2k / 4.2k, 44 % / 23 % capped, 50 / 34
+ * calls; max_iter 1 alone: 5.6k / 5.8k, 22 % / 12 %, 13 / 19 calls; max_iter
+ * 2: 7.7k / 10.1k, 9 % / 5 %, 5 / 5 calls. */
 #define ALLOC_RT_MAX_ITER 1
 #define ALLOC_RT_COUNT_FACTOR 2
 
