@@ -104,6 +104,7 @@
 #define FEAS_TOL 1e-6f         /* bound slack accepted (and clamped), times the range */
 #define ALLOC_SEEN_MAX 32      /* working sets remembered for cycle detection */
 #define SAT_TOL 1e-4f          /* unmet part above this * axis reach: saturated */
+#define REFINE_TOL 1e-3f       /* ... and below this * the same scale: worth one refinement */
 #define ATTAIN_TOL 1e-6f       /* v attained: |v - B f|_k below this * (|v_k| + sum_i |B_ki| max f_max) */
 
 /* Normalised default priorities fx fy fz tx ty tz (see alloc.h). */
@@ -1135,11 +1136,30 @@ static int fast_attained(const alloc_t *al, const float v[ALLOC_AXES], const flo
         if (hi > fmax_max) fmax_max = hi;
     }
     out->at_min = out->at_max = 0;
-    finish(al, v, out);   /* nothing held: no saturation flags */
-    for (int k = 0; k < ALLOC_AXES; k++)
-        if (!(absf(out->unmet[k]) <= ATTAIN_TOL * (absf(v[k]) + al->bnorm[k] * fmax_max)))
-            return 0;
     out->iterations = 1;
+    for (int pass = 0;; pass++) {
+        finish(al, v, out);   /* nothing held: no saturation flags */
+        int met = 1;
+        for (int k = 0; k < ALLOC_AXES; k++)
+            if (!(absf(out->unmet[k]) <= ATTAIN_TOL * (absf(v[k]) + al->bnorm[k] * fmax_max))) met = 0;
+        if (met) break;
+        if (pass) return 0;
+        for (int k = 0; k < ALLOC_AXES; k++)
+            if (!(absf(out->unmet[k]) <= REFINE_TOL * (absf(v[k]) + al->bnorm[k] * fmax_max))) return 0;
+        /* attained but for rounding that an ill-conditioned B amplified in M:
+         * one step of iterative refinement, f += M (v - B f) (M B M = M, so
+         * what no f can attain is not moved) */
+        const float e0 = out->unmet[0], e1 = out->unmet[1], e2 = out->unmet[2];
+        const float e3 = out->unmet[3], e4 = out->unmet[4], e5 = out->unmet[5];
+        for (int i = 0; i < n; i++) {
+            const float *mi = al->M[i];
+            const float f = out->f_n[i] + (mi[0] * e0 + mi[1] * e1 + mi[2] * e2 + mi[3] * e3 +
+                                           mi[4] * e4 + mi[5] * e5);
+            const float lo = f_min[i], hi = f_max[i], tol = FEAS_TOL * (hi - lo);
+            if (!(f >= lo - tol && f <= hi + tol)) return 0;
+            out->f_n[i] = clampf(f, lo, hi);
+        }
+    }
     out->status = ALLOC_OK;
     return 1;
 }
@@ -1494,9 +1514,9 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
         if (!(v[k] >= -FLT_MAX && v[k] <= FLT_MAX)) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
 
     alloc_status_t status;
-    if (diff && !(al->have_prev && (al->prev_at_min | al->prev_at_max)) &&
+    if (!(al->have_prev && (al->prev_at_min | al->prev_at_max)) &&
         fast_attained(al, v, f_min, f_max, out)) {
-        status = ALLOC_OK;   /* the reach can wait for a call that needs it */
+        status = ALLOC_OK;   /* the reach (and the clip) can wait for a call that needs them */
         goto keep;
     }
     if (diff) update_reach(al, f_min, f_max);

@@ -630,6 +630,9 @@ TEST(attainable_reproduced)
     printf("    worst |B f - v|_k / reach_k = %.3g on the airframes; random: worst %.3g, "
            "%d of %d within 1e-6\n", worst, worst_rand, n_rand_tight, n_rand);
     CHECK(bad == 0, "%d bad", bad);
+    /* the unbounded optimum is refined once where an ill-conditioned B left
+     * rounding above 1e-6 (before: 149 of 150, worst 2e-6) */
+    CHECK(n_rand_tight == n_rand, "%d of %d", n_rand_tight, n_rand);
 }
 
 /* (d) a huge yaw demand (100 N m, ~200x the reach) with moderate roll/pitch
