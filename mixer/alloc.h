@@ -52,8 +52,8 @@
  *
  * Cost (Cortex-M4 instructions, -O2, tests/bench/alloc_m4; bounds 0.3..6 N,
  * f_pref mid-range): the fast path (the unbounded optimum fits and attains
- * v: one N x 6 matrix-vector product, checks and the achieved wrench) 0.67k /
- * 0.86k / 1.06k for a quad / hexa / octo, also when the bounds change on
+ * v: one N x 6 matrix-vector product, checks and the achieved wrench) 0.68k /
+ * 0.87k / 1.07k for a quad / hexa / octo, also when the bounds change on
  * every call. Saturated, warm-started from the previous call with a slowly
  * moving demand: ~2.4-3.0k per call on average (one face solve and its
  * multiplier check, the face's factorisation cached; +0.6k when the bounds
@@ -116,7 +116,7 @@ typedef struct {
  * on the warm turn / sweep (4.4k with the bounds changing on every call: the
  * reach for the clip; the issue's 3000 is not met: the worst calls are now a
  * multiplier check with level ties or a non-simple face, ~1.3k fixed per
- * call), mean 2.3k / 2.5k saturated, 1.06k unsaturated; 50 % / 25 % of the
+ * call), mean 2.3k / 2.5k saturated, 1.07k unsaturated; 50 % / 25 % of the
  * saturated warm calls capped, the optimum reached within 58 / 32 calls of a
  * transition (capped calls are feasible, but a rotor may be up to its whole
  * range away from the optimum meanwhile). Alternatives measured (turn /

@@ -579,9 +579,9 @@ TEST(kkt_random_up_to_12)
  * exactly at one) is met to 1e-6 of each axis's reach sum_i |B_ki| f_max_i on
  * the five airframes. Random geometries are often nearly degenerate: a face
  * whose free rotors reach a direction only at a distance < 1e-3 (Gram pivot
- * < 1e-6) counts it as out of reach, and the one-shot fast path carries the
- * rounding of B's conditioning; there the bound asserted is 1e-4 and the share
- * within 1e-6 is printed. */
+ * < 1e-6) counts it as out of reach, and the fast path carries the rounding
+ * of B's conditioning (refined once); there the bound asserted is 1e-4 and
+ * all 150 within 1e-6 (this seed). */
 TEST(attainable_reproduced)
 {
     const geom_t gs[5] = {geom_quad(), geom_hexa(), geom_octo(), geom_tilted_hexa(), geom_omni()};
