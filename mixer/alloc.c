@@ -802,44 +802,41 @@ static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, 
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1];
         /* a simple face's deciding level has no pivot of its own; with one
          * row (yaw, thrust of a planar frame) z is om times a vector of the
-         * face alone: made once, kept with the face */
-        int one = fc->simple && s1 == s0 + 1, slot = -1;
-        if (one) {
+         * face alone: made once, kept with the face in a free slot */
+        int slot = -1;
+        if (fc->simple && s1 == s0 + 1)
             for (int q = 0; q < ALLOC_ZETA; q++) {
                 if (fc->zlev[q] == l) { slot = q; break; }
-                if (fc->zlev[q] == 0xff && slot < 0) slot = q;   /* the first free one */
+                if (fc->zlev[q] == 0xff && slot < 0) slot = q;
             }
-            if (slot < 0) one = 0;   /* no room: the general way */
-        }
-        if (one && fc->zlev[slot] == l) {
-            const float om = al->s[s0] * ws->se[s0];   /* perm[s0] = s0: one row */
-            const float zn = TIE_TOL * absf(om) * fc->zkap[slot];
-            for (int c = 0; c < nc; c++) {
-                const int i = ci[c];
-                lam[c] = om * dot_p(al->V[i], fc->zeta[slot], p);
-                tol[c] = al->svcum[i][l] * zn;
+        const float om1 = al->s[s0] * ws->se[s0];   /* the one row's om (perm[s0] = s0) */
+        float zn;
+        if (slot >= 0 && fc->zlev[slot] == l) {
+            for (int a = 0; a < p; a++) z[a] = om1 * fc->zeta[slot][a];
+            zn = TIE_TOL * absf(om1) * fc->zkap[slot];
+        } else {
+            for (int j = 0; j < s0; j++) g[j] = 0.0f;
+            for (int q = s0; q < s1; q++) {
+                const int a = fc->perm[q];
+                const float om = slot >= 0 ? 1.0f : al->s[a] * ws->se[q];
+                z[a] = om;
+                for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * om;
             }
-            return;
+            back_mu(al, fc, l, g, z, p);
+            float zn2 = 0.0f;
+            for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
+            for (int a = s1; a < p; a++) z[a] = 0.0f;   /* the levels below take no part */
+            zn = TIE_TOL * fm_sqrtf(zn2);
+            if (slot >= 0) {   /* keep zeta (om = 1), then scale */
+                for (int a = 0; a < p; a++) {
+                    fc->zeta[slot][a] = z[a];
+                    z[a] *= om1;
+                }
+                fc->zkap[slot] = fm_sqrtf(zn2);
+                fc->zlev[slot] = (uint8_t)l;
+                zn *= absf(om1);
+            }
         }
-        for (int j = 0; j < s0; j++) g[j] = 0.0f;
-        for (int q = s0; q < s1; q++) {
-            const int a = fc->perm[q];
-            const float om = one ? 1.0f : al->s[a] * ws->se[q];
-            z[a] = om;
-            for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * om;
-        }
-        back_mu(al, fc, l, g, z, p);
-        float zn2 = 0.0f;
-        for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
-        for (int a = s1; a < p; a++) z[a] = 0.0f;   /* the levels below take no part */
-        if (one) {   /* keep zeta, then the fast branch above */
-            for (int a = 0; a < p; a++) fc->zeta[slot][a] = z[a];
-            fc->zkap[slot] = fm_sqrtf(zn2);
-            fc->zlev[slot] = (uint8_t)l;
-            level_mults(al, ws, x, l, ci, nc, mult_tol, lam, tol, p);
-            return;
-        }
-        const float zn = TIE_TOL * fm_sqrtf(zn2);
         for (int c = 0; c < nc; c++) {
             const int i = ci[c];
             lam[c] = dot_p(al->V[i], z, p);
@@ -935,11 +932,9 @@ static void make_levels(alloc_t *al, int one)
     al->n_lev = 0;
     while (done != 0x3f) {
         float top = -1.0f;
-        #pragma GCC unroll 6
         for (int k = 0; k < ALLOC_AXES; k++)
             if (!((done >> k) & 1u) && al->prio[k] > top) top = al->prio[k];
         uint8_t m = 0;
-        #pragma GCC unroll 6
         for (int k = 0; k < ALLOC_AXES; k++)
             if (!((done >> k) & 1u) && al->prio[k] == top) m |= (uint8_t)(1u << k);
         al->lev_axes[al->n_lev++] = m;
@@ -964,7 +959,6 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
 
     /* per level: SVD of its weighted rows via Jacobi on their transpose */
     float sw[ALLOC_AXES];
-    #pragma GCC unroll 6
     for (int k = 0; k < ALLOC_AXES; k++) sw[k] = fm_sqrtf(al->w[k]);
     int p = 0;
     for (int l = 0; l < al->n_lev; l++) {
@@ -972,7 +966,6 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
         int order[R_MAX];
         const uint8_t ax = al->lev_axes[l];
         for (int i = 0; i < n; i++)
-            #pragma GCC unroll 6
             for (int k = 0; k < ALLOC_AXES; k++) Y[i][k] = ((ax >> k) & 1u) ? sw[k] * al->B[k][i] : 0.0f;
         jacobi_columns(Y, n, J);
         column_order(Y, n, s, order);
@@ -981,7 +974,6 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
             al->s[p] = s[j];
             al->sinv[p] = 1.0f / s[j];
             for (int i = 0; i < n; i++) al->V[i][p] = Y[i][order[j]] / s[j];
-            #pragma GCC unroll 6
             for (int k = 0; k < ALLOC_AXES; k++)
                 al->Pc[p][k] = ((ax >> k) & 1u) ? J[k][order[j]] * sw[k] / s[j] : 0.0f;
         }
@@ -1009,7 +1001,6 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
         al->bnorm[k] = a;
     }
     float bfp[ALLOC_AXES];
-    #pragma GCC unroll 6
     for (int k = 0; k < ALLOC_AXES; k++) {
         float a = 0.0f;
         for (int i = 0; i < n; i++) a += al->B[k][i] * al->f_pref[i];
@@ -1017,7 +1008,6 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     }
     for (int a = 0; a < p; a++) {
         float t = 0.0f;
-        #pragma GCC unroll 6
         for (int k = 0; k < ALLOC_AXES; k++) t += al->Pc[a][k] * bfp[k];
         al->c_pref[a] = t;
     }
@@ -1113,6 +1103,24 @@ static void finish(const alloc_t *al, const float v[ALLOC_AXES], alloc_result_t 
     out->sat_axes = sat;
 }
 
+/* f_out = base + M e for every rotor (not clamped); 1 when each is within its
+ * bounds (FEAS_TOL). With base = f0 and e = v: the unbounded optimum. */
+static int fast_fit(const alloc_t *al, const float *base, const float e[ALLOC_AXES], const float *f_min,
+                    const float *f_max, float *f_out)
+{
+    const float e0 = e[0], e1 = e[1], e2 = e[2], e3 = e[3], e4 = e[4], e5 = e[5];
+    int fits = 1;
+    for (int i = 0; i < al->n; i++) {
+        const float *mi = al->M[i];
+        const float f = base[i] + mi[0] * e0 + mi[1] * e1 + mi[2] * e2 + mi[3] * e3 + mi[4] * e4 +
+                        mi[5] * e5;
+        const float lo = f_min[i], hi = f_max[i], tol = FEAS_TOL * (hi - lo);
+        if (!(f >= lo - tol && f <= hi + tol)) fits = 0;
+        f_out[i] = f;
+    }
+    return fits;
+}
+
 /* New bounds, nothing held: the unbounded optimum for the unclipped v. If it
  * fits the bounds and attains v (to ATTAIN_TOL), v lies within each axis's
  * reach, so the demand clip would not have moved it and this is the answer;
@@ -1123,21 +1131,18 @@ static int fast_attained(const alloc_t *al, const float v[ALLOC_AXES], const flo
                          const float *f_max, alloc_result_t *out)
 {
     const int n = al->n;
-    const float v0 = v[0], v1 = v[1], v2 = v[2], v3 = v[3], v4 = v[4], v5 = v[5];
-    float fmax_max = 0.0f;
+    float fmax_max = 0.0f, f[AR_MAX_ROTORS];
     for (int i = 0; i < n; i++) {
-        const float *mi = al->M[i];
-        const float f = al->f0[i] + mi[0] * v0 + mi[1] * v1 + mi[2] * v2 + mi[3] * v3 +
-                        mi[4] * v4 + mi[5] * v5;
-        const float lo = f_min[i], hi = f_max[i], tol = FEAS_TOL * (hi - lo);
         /* (a fixed rotor, lo == hi, takes the usual path: it is held there) */
-        if (!(f >= lo - tol && f <= hi + tol && hi > lo)) return 0;
-        out->f_n[i] = clampf(f, lo, hi);
-        if (hi > fmax_max) fmax_max = hi;
+        if (!(f_max[i] > f_min[i])) return 0;
+        if (f_max[i] > fmax_max) fmax_max = f_max[i];
     }
+    const float *base = al->f0, *e = v;
     out->at_min = out->at_max = 0;
     out->iterations = 1;
     for (int pass = 0;; pass++) {
+        if (!fast_fit(al, base, e, f_min, f_max, f)) return 0;
+        for (int i = 0; i < n; i++) out->f_n[i] = clampf(f[i], f_min[i], f_max[i]);
         finish(al, v, out);   /* nothing held: no saturation flags */
         int met = 1;
         for (int k = 0; k < ALLOC_AXES; k++)
@@ -1149,16 +1154,8 @@ static int fast_attained(const alloc_t *al, const float v[ALLOC_AXES], const flo
         /* attained but for rounding that an ill-conditioned B amplified in M:
          * one step of iterative refinement, f += M (v - B f) (M B M = M, so
          * what no f can attain is not moved) */
-        const float e0 = out->unmet[0], e1 = out->unmet[1], e2 = out->unmet[2];
-        const float e3 = out->unmet[3], e4 = out->unmet[4], e5 = out->unmet[5];
-        for (int i = 0; i < n; i++) {
-            const float *mi = al->M[i];
-            const float f = out->f_n[i] + (mi[0] * e0 + mi[1] * e1 + mi[2] * e2 + mi[3] * e3 +
-                                           mi[4] * e4 + mi[5] * e5);
-            const float lo = f_min[i], hi = f_max[i], tol = FEAS_TOL * (hi - lo);
-            if (!(f >= lo - tol && f <= hi + tol)) return 0;
-            out->f_n[i] = clampf(f, lo, hi);
-        }
+        base = out->f_n;
+        e = out->unmet;
     }
     out->status = ALLOC_OK;
     return 1;
@@ -1179,7 +1176,6 @@ static alloc_status_t fail_safe(const alloc_t *al, const float *f_min, const flo
             f = al->have_prev ? al->prev_f[i] : 0.0f;
         out->f_n[i] = f;
     }
-    #pragma GCC unroll 6
     for (int k = 0; k < ALLOC_AXES; k++) {
         float a = 0.0f;
         for (int i = 0; i < n; i++) a += al->B[k][i] * out->f_n[i];
@@ -1270,19 +1266,11 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
     const int n = al->n, max_iter = al->max_iter;
     const uint16_t warm_min = al->have_prev ? al->prev_at_min : 0;
     const uint16_t warm_max = al->have_prev ? al->prev_at_max : 0;
-    const float v0 = ve[0], v1 = ve[1], v2 = ve[2], v3 = ve[3], v4 = ve[4], v5 = ve[5];
+    float fu[AR_MAX_ROTORS];   /* the unbounded optimum (when nothing is held) */
     if (!(warm_min | warm_max | fixed)) {
         /* fast path: the unbounded optimum f0 + M v, one matrix-vector product */
-        int i = 0;
-        for (; i < n; i++) {
-            const float *mi = al->M[i];
-            const float f = al->f0[i] + mi[0] * v0 + mi[1] * v1 + mi[2] * v2 + mi[3] * v3 +
-                            mi[4] * v4 + mi[5] * v5;
-            const float lo = f_min[i], hi = f_max[i], tol = FEAS_TOL * (hi - lo);
-            if (!(f >= lo - tol && f <= hi + tol)) break;
-            out->f_n[i] = clampf(f, lo, hi);
-        }
-        if (i == n) {
+        if (fast_fit(al, al->f0, ve, f_min, f_max, fu)) {
+            for (int i = 0; i < n; i++) out->f_n[i] = clampf(fu[i], f_min[i], f_max[i]);
             out->at_min = out->at_max = 0;
             out->iterations = 1;
             out->status = ALLOC_OK;
@@ -1324,11 +1312,8 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             /* cold: the unbounded optimum, clamped (warm with nothing held
              * goes on from the previous output below instead: the clamp is
              * no descent step, and a capped call would return it) */
-            for (int i = 0; i < n; i++) {
-                const float *mi = al->M[i];
-                float a = al->f0[i] + mi[0] * v0 + mi[1] * v1 + mi[2] * v2 + mi[3] * v3 + mi[4] * v4 +
-                          mi[5] * v5;
-                const float xi = a - al->f_pref[i];
+            for (int i = 0; i < n; i++) {   /* (the fast path above made fu) */
+                const float xi = fu[i] - al->f_pref[i];
                 xh[i] = xi;
                 if (!(xi >= l[i] - tolf[i] && xi <= u[i] + tolf[i])) feasible = 0;
             }
