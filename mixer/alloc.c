@@ -1103,21 +1103,28 @@ static void finish(const alloc_t *al, const float v[ALLOC_AXES], alloc_result_t 
     out->sat_axes = sat;
 }
 
-/* f_out = base + M e for every rotor (not clamped); 1 when each is within its
- * bounds (FEAS_TOL). With base = f0 and e = v: the unbounded optimum. */
-static int fast_fit(const alloc_t *al, const float *base, const float e[ALLOC_AXES], const float *f_min,
-                    const float *f_max, float *f_out)
+/* f = base + M e for every rotor: into f_raw (if not NULL) as it is, into
+ * f_out clamped to the bounds; 1 when each is within its bounds (FEAS_TOL)
+ * and no range is closed (f_min < f_max). With base = f0 and e = v: the
+ * unbounded optimum. *fmax_max: the largest f_max. */
+static inline int fast_fit(const alloc_t *al, const float *base, const float e[ALLOC_AXES],
+                           const float *f_min, const float *f_max, float *f_out, float *f_raw,
+                           float *fmax_max)
 {
     const float e0 = e[0], e1 = e[1], e2 = e[2], e3 = e[3], e4 = e[4], e5 = e[5];
     int fits = 1;
+    float fm = 0.0f;
     for (int i = 0; i < al->n; i++) {
         const float *mi = al->M[i];
         const float f = base[i] + mi[0] * e0 + mi[1] * e1 + mi[2] * e2 + mi[3] * e3 + mi[4] * e4 +
                         mi[5] * e5;
         const float lo = f_min[i], hi = f_max[i], tol = FEAS_TOL * (hi - lo);
-        if (!(f >= lo - tol && f <= hi + tol)) fits = 0;
-        f_out[i] = f;
+        if (!(f >= lo - tol && f <= hi + tol && hi > lo)) fits = 0;
+        if (hi > fm) fm = hi;
+        if (f_raw) f_raw[i] = f;
+        f_out[i] = clampf(f, lo, hi);
     }
+    *fmax_max = fm;
     return fits;
 }
 
@@ -1130,19 +1137,13 @@ static int fast_fit(const alloc_t *al, const float *base, const float e[ALLOC_AX
 static int fast_attained(const alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
                          const float *f_max, alloc_result_t *out)
 {
-    const int n = al->n;
-    float fmax_max = 0.0f, f[AR_MAX_ROTORS];
-    for (int i = 0; i < n; i++) {
-        /* (a fixed rotor, lo == hi, takes the usual path: it is held there) */
-        if (!(f_max[i] > f_min[i])) return 0;
-        if (f_max[i] > fmax_max) fmax_max = f_max[i];
-    }
+    float fmax_max, ref[ALLOC_AXES];
     const float *base = al->f0, *e = v;
     out->at_min = out->at_max = 0;
     out->iterations = 1;
     for (int pass = 0;; pass++) {
-        if (!fast_fit(al, base, e, f_min, f_max, f)) return 0;
-        for (int i = 0; i < n; i++) out->f_n[i] = clampf(f[i], f_min[i], f_max[i]);
+        /* (a fixed rotor, f_min == f_max, takes the usual path: held there) */
+        if (!fast_fit(al, base, e, f_min, f_max, out->f_n, NULL, &fmax_max)) return 0;
         finish(al, v, out);   /* nothing held: no saturation flags */
         int met = 1;
         for (int k = 0; k < ALLOC_AXES; k++)
@@ -1154,8 +1155,9 @@ static int fast_attained(const alloc_t *al, const float v[ALLOC_AXES], const flo
         /* attained but for rounding that an ill-conditioned B amplified in M:
          * one step of iterative refinement, f += M (v - B f) (M B M = M, so
          * what no f can attain is not moved) */
+        memcpy(ref, out->unmet, sizeof ref);
         base = out->f_n;
-        e = out->unmet;
+        e = ref;
     }
     out->status = ALLOC_OK;
     return 1;
@@ -1269,8 +1271,8 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
     float fu[AR_MAX_ROTORS];   /* the unbounded optimum (when nothing is held) */
     if (!(warm_min | warm_max | fixed)) {
         /* fast path: the unbounded optimum f0 + M v, one matrix-vector product */
-        if (fast_fit(al, al->f0, ve, f_min, f_max, fu)) {
-            for (int i = 0; i < n; i++) out->f_n[i] = clampf(fu[i], f_min[i], f_max[i]);
+        float fmx;
+        if (fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu, &fmx)) {
             out->at_min = out->at_max = 0;
             out->iterations = 1;
             out->status = ALLOC_OK;
