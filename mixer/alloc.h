@@ -52,8 +52,8 @@
  *
  * Cost (Cortex-M4 instructions, -O2, tests/bench/alloc_m4; bounds 0.3..6 N,
  * f_pref mid-range): the fast path (the unbounded optimum fits and attains
- * v: one N x 6 matrix-vector product, checks and the achieved wrench) 0.68k /
- * 0.87k / 1.07k for a quad / hexa / octo, also when the bounds change on
+ * v: one N x 6 matrix-vector product, checks and the achieved wrench) 0.69k /
+ * 0.89k / 1.08k for a quad / hexa / octo, also when the bounds change on
  * every call. Saturated, warm-started from the previous call with a slowly
  * moving demand: ~2.4-3.0k per call on average (one face solve and its
  * multiplier check, the face's factorisation cached; +0.6k when the bounds
@@ -62,17 +62,18 @@
  * changing sign) and the active set needs 6-8 face solves of ~1.5-3k each
  * (a new face adds its factorisation: ~0.7k from the Gram, ~2.9k when that
  * is unsafe and the rows are orthogonalised). Cold (after alloc_reset):
- * ~6-13k mean, up to ~28k (octo). The cap (max_iter face solves per call,
+ * ~6.7-14k mean, up to ~29k (octo). The cap (max_iter face solves per call,
  * default 2N + 4) bounds a call; a capped call returns a feasible best so
  * far and the next call goes on from there. Octo, warm turn / warm sweep
  * (400 / 2560 calls), worst and mean per call, calls capped, calls until the
  * optimum after a transition starts:
+ *   uncapped (2N + 4)          16.9k / 23.8k, 2.9k,  0 % /  0 %,  1 /  1
  *   max_iter 4                 11.0k / 13.6k, 2.8k,  3 % /  1 %,  2 /  2
- *   max_iter 2                  7.7k / 10.0k, 2.7k,  9 % /  5 %,  5 /  5
- *   max_iter 1                  5.6k /  5.8k, 2.5k, 22 % / 12 %, 13 / 19
+ *   max_iter 2                  7.6k / 10.0k, 2.8k,  9 % /  5 %,  5 /  5
+ *   max_iter 1                  5.5k /  5.8k, 2.6k, 22 % / 12 %, 13 / 19
  *   max_iter 1, count_factor 1  4.2k /  4.2k, 2.3k, 44 % / 23 %, 50 / 34
- *   max_iter 1, count_factor 2  3.3k /  3.8k, 2.4k, 50 % / 25 %, 58 / 32
- * (with count_factor 2: 4.4k worst, 3.1k mean when the bounds change on
+ *   max_iter 1, count_factor 2  3.3k /  3.7k, 2.4k, 50 % / 25 %, 58 / 32
+ * (with count_factor 2: 4.3k worst, 3.1k mean when the bounds change on
  * every call). */
 #ifndef MIXER_ALLOC_H
 #define MIXER_ALLOC_H
@@ -112,17 +113,19 @@ typedef struct {
 /* The per-call work bound recommended for a real-time loop: max_iter and
  * count_factor of alloc_config_t. A call then does one unit of work: a face
  * solve with its multiplier check, a Gram factorisation, or (where the Gram
- * is unsafe) the orthogonalisation. Octo, M4: worst 3.3k / 3.8k instructions
- * on the warm turn / sweep (4.4k with the bounds changing on every call: the
+ * is unsafe) the orthogonalisation. Octo, M4: worst 3.3k / 3.7k instructions
+ * on the warm turn / sweep (4.3k with the bounds changing on every call: the
  * reach for the clip; the issue's 3000 is not met: the worst calls are now a
  * multiplier check with level ties or a non-simple face, ~1.3k fixed per
- * call), mean 2.3k / 2.5k saturated, 1.07k unsaturated; 50 % / 25 % of the
+ * call), mean 2.3k / 2.5k saturated, 1.08k unsaturated; 50 % / 25 % of the
  * saturated warm calls capped, the optimum reached within 58 / 32 calls of a
  * transition (capped calls are feasible, but a rotor may be up to its whole
  * range away from the optimum meanwhile). Alternatives measured (turn /
  * sweep): count_factor 1: worst 4.2k / 4.2k, 44 % / 23 % capped, 50 / 34
- * calls; max_iter 1 alone: 5.6k / 5.8k, 22 % / 12 %, 13 / 19 calls; max_iter
- * 2: 7.7k / 10.1k, 9 % / 5 %, 5 / 5 calls. */
+ * calls; max_iter 1 alone: 5.5k / 5.8k, 22 % / 12 %, 13 / 19 calls; max_iter
+ * 2: 7.6k / 10.0k, 9 % / 5 %, 5 / 5 calls. Wired into the mixer, the octo's
+ * fc_step (tests/bench/fc_m4 flight) went to mean 7.1k, worst 9.7k (uncapped
+ * on the same base: 7.5k, 16.7k). */
 #define ALLOC_RT_MAX_ITER 1
 #define ALLOC_RT_COUNT_FACTOR 2
 
