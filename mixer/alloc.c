@@ -1310,11 +1310,15 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
     {
         at_min = (uint16_t)((warm_min & ~fixed) | fixed);
         at_max = (uint16_t)(warm_max & ~fixed & ~warm_min);
-        if (!(at_min | at_max) && !al->have_prev) {
-            /* cold: the unbounded optimum, clamped (warm with nothing held
-             * goes on from the previous output below instead: the clamp is
-             * no descent step, and a capped call would return it) */
-            for (int i = 0; i < n; i++) {   /* (the fast path above made fu) */
+        if (!al->have_prev) {
+            /* cold: the unbounded optimum, clamped (warm, even with nothing
+             * held, goes on from the previous output below instead: the clamp
+             * is no descent step, and a capped call would return it) */
+            if (fixed) {   /* (else the fast path above made fu) */
+                float fmx;
+                fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu, &fmx);
+            }
+            for (int i = 0; i < n; i++) {
                 const float xi = fu[i] - al->f_pref[i];
                 xh[i] = xi;
                 if (!(xi >= l[i] - tolf[i] && xi <= u[i] + tolf[i])) feasible = 0;
@@ -1327,7 +1331,8 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             }
             for (int i = 0; i < n; i++) {   /* a feasible start: clamped */
                 const uint16_t bit = (uint16_t)(1u << i);
-                if (xh[i] < l[i] - tolf[i]) { x[i] = l[i]; at_min |= bit; }
+                if (fixed & bit) x[i] = l[i];   /* held at its one value */
+                else if (xh[i] < l[i] - tolf[i]) { x[i] = l[i]; at_min |= bit; }
                 else if (xh[i] > u[i] + tolf[i]) { x[i] = u[i]; at_max |= bit; }
                 else x[i] = clampf(xh[i], l[i], u[i]);
             }

@@ -1042,6 +1042,34 @@ TEST(capped_calls_descend)
     }
     printf("    240 capped runs: optimum after at most %d calls, worst (J1 - J1*)/J1* %.2g\n", worst_calls, worst_rel);
     CHECK(bad == 0, "%d bad", bad);
+
+    /* a fresh allocator (no previous output) with a failed rotor (f_min =
+     * f_max = 0) under the real-time bound: its first call starts from the
+     * clamped unbounded optimum, so a hover demand the other seven can meet
+     * gets most of its thrust at once (sum f = fz on a flat octo), and the
+     * calls that follow reach it exactly */
+    const geom_t g = geom_octo();
+    for (int c = 0; c < 4; c++) {
+        alloc_t al;
+        prob_t P;
+        cfg_max_iter = caps[c][0];
+        configure(&al, &P, &g, NULL, NULL, 0);
+        cfg_max_iter = 0;
+        al.count_factor = caps[c][1];
+        set_bounds(&P, 0.2f, 6.0f);
+        P.fmin[0] = P.fmax[0] = 0.0f;
+        const float v[6] = {0.0f, 0.0f, 20.0f, 0.0f, 0.0f, 0.0f};
+        alloc_result_t out;
+        alloc_status_t st = alloc_solve(&al, v, P.fmin, P.fmax, &out);
+        double fz = 0.0;
+        for (int i = 0; i < P.n; i++) fz += out.f_n[i];
+        CHECK(feasible(&P, out.f_n) && fz > 0.8 * 20.0, "cap %d/%d: first call sum f %.3f", caps[c][0], caps[c][1], fz);
+        int calls = 1;
+        while (st == ALLOC_CAPPED && calls < 100) { st = alloc_solve(&al, v, P.fmin, P.fmax, &out); calls++; }
+        fz = 0.0;
+        for (int i = 0; i < P.n; i++) fz += out.f_n[i];
+        CHECK(st == ALLOC_OK && fabs(fz - 20.0) < 1e-4 && out.f_n[0] == 0.0f, "cap %d/%d: %d calls, sum f %.6f", caps[c][0], caps[c][1], calls, fz);
+    }
 }
 
 /* (f) a slowly turning saturating demand: the warm-started allocator gives the
