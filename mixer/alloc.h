@@ -154,8 +154,8 @@ typedef struct {
     float amp;                             /* 1 / the smallest L[j][j]: error amplification */
     float Qt[AR_MAX_ROTORS][ALLOC_AXES];   /* Q^T (orthogonalised faces): free rotor i, position j */
     /* simple faces, a level l of one row and no pivot: its multipliers are
-     * lambda_i = om V_i . zeta[l] (om: the level's weighted residual), made on
-     * first use and kept with the face */
+     * lambda_i = V_i . (om zeta[q]) with zlev[q] = l (om: the level's weighted
+     * residual), made on first use and kept with the face */
     uint8_t zlev[ALLOC_ZETA];              /* the level of each slot, 0xff = free */
     float zeta[ALLOC_ZETA][ALLOC_AXES];    /* z per unit om, by row */
     float zkap[ALLOC_ZETA];                /* ||S^-1 zeta|| */
