@@ -47,11 +47,24 @@
  * rows). The weighted residual is formed from the QR's trailing coordinates
  * (or directly, for a level without pivots), never as a difference of large
  * fitted terms. The last level (least norm) gives lambda_i = x_i + V_i . z.
+ * On a simple face z depends on the face alone up to the scalar residual of
+ * a one-row deciding level (yaw, thrust), so that direction is kept with the
+ * face (zeta); on a simple Gram face the least-norm z is -w of the solve.
  * A rotor whose multiplier has the wrong sign is released, the highest level
  * first, the clearest violation; when every candidate violates at a level
  * (its residual has just changed sign) the lower levels choose among them.
  * Blocked steps add the first bound hit. The objective never increases along
  * the iterates (lexicographically), so the current iterate is the best so far.
+ *
+ * Warm start and the per-call cap. A call starts from the previous call's
+ * working set and output (clamped to the new bounds: feasible) and takes an
+ * ordinary ratio-test step towards that face's new optimum, so a call capped
+ * by max_iter returns a feasible point and the next call goes on by descent
+ * steps (for a fixed demand J never grows from call to call). count_factor
+ * makes a factorisation (a face not in the cache) count as a face solve, so
+ * max_iter = 1 bounds a call to one factorisation or one face solve and its
+ * multiplier check; count_factor 2 also splits an unsafe Gram try from the
+ * orthogonalisation that follows (ALLOC_RT_* in alloc.h).
  *
  * Float32 guards: a rotor released on a multiplier that the next step
  * contradicts at once is held for the rest of the call; a working set met
@@ -61,10 +74,15 @@
  * order would carry an upper level's rounding, amplified by a row met at a
  * small distance, into a lower dependent row (polish_met).
  *
- * Cost is kept low for the Cortex-M4: the fast path first, lists of the free
- * and held rotors per face, the p = 4 kernels written out (same operations in
- * the same order as the loops, so the bits agree), rotor-outer sums with the
- * six axes in registers; tests/bench/alloc_m4 counts the instructions. */
+ * Cost is kept low for the Cortex-M4: the fast path first (with new bounds
+ * and nothing held it is tried on the unclipped demand, and when that
+ * attains v the per-axis reach is not needed), what depends on the bounds
+ * alone cached until a bound changes, lists of the free and held rotors per
+ * face, the p = 4 kernels written out (same operations in the same order as
+ * the loops, so the bits agree), rotor-outer sums with the six axes in
+ * registers, level decisions only at a feasible face optimum;
+ * tests/bench/alloc_m4 counts the instructions (profiled there with QEMU's
+ * translation-block trace: the cost is spread thin, no kernel above ~15 %). */
 #include "mixer/alloc.h"
 
 #include <float.h>
@@ -86,6 +104,8 @@
 #define FEAS_TOL 1e-6f         /* bound slack accepted (and clamped), times the range */
 #define ALLOC_SEEN_MAX 32      /* working sets remembered for cycle detection */
 #define SAT_TOL 1e-4f          /* unmet part above this * axis reach: saturated */
+#define REFINE_TOL 1e-3f       /* ... and below this * the same scale: worth one refinement */
+#define ATTAIN_TOL 1e-6f       /* v attained: |v - B f|_k below this * (|v_k| + sum_i |B_ki| max f_max) */
 
 /* Normalised default priorities fx fy fz tx ty tz (see alloc.h). */
 static const float alloc_default_prio[ALLOC_AXES] = {1.0f, 1.0f, 1.0f, 1e4f, 1e4f, 1e2f};
@@ -110,6 +130,14 @@ static inline float dot_acc_p(float t0, const float *a, const float *b, int p)
     if (p == 4) return (((t0 + a[0] * b[0]) + a[1] * b[1]) + a[2] * b[2]) + a[3] * b[3];
     float t = t0;
     for (int k = 0; k < p; k++) t += a[k] * b[k];
+    return t;
+}
+/* t0 - a . b, subtracted left to right: dot_acc_p(t0, a, -b) bit for bit */
+static inline float dot_sub_p(float t0, const float *a, const float *b, int p)
+{
+    if (p == 4) return (((t0 - a[0] * b[0]) - a[1] * b[1]) - a[2] * b[2]) - a[3] * b[3];
+    float t = t0;
+    for (int k = 0; k < p; k++) t -= a[k] * b[k];
     return t;
 }
 /* y -= x s */
@@ -376,8 +404,13 @@ static inline int gram_factor_p(const alloc_t *al, alloc_face_t *fc,
     return 1;
 }
 
-static void face_factor_p(const alloc_t *al, uint16_t wmask,
-                                                          int joint, alloc_face_t *fc, const int p)
+/* How a face is factorised: from the Gram where that is safe, else by
+ * orthogonalisation (FACT_AUTO); the Gram try alone (FACT_GRAM: returns 0 when
+ * it is unsafe, fc then holds nothing); the orthogonalisation alone. */
+enum { FACT_AUTO, FACT_GRAM, FACT_ORTH };
+
+static int face_factor_p(const alloc_t *al, uint16_t wmask,
+                                                          int joint, int how, alloc_face_t *fc, const int p)
 {
     const int n = al->n;
     float Wr[R_MAX][AR_MAX_ROTORS], Q[R_MAX][AR_MAX_ROTORS], nr2[R_MAX], nr0[R_MAX];
@@ -389,7 +422,9 @@ static void face_factor_p(const alloc_t *al, uint16_t wmask,
     fc->m = (uint8_t)m;
     fc->nh = (uint8_t)nh;
     fc->key = wmask;
-    if (!joint && gram_factor_p(al, fc, p)) return;
+    memset(fc->zlev, 0xff, sizeof fc->zlev);
+    if (!joint && how != FACT_ORTH && gram_factor_p(al, fc, p)) return 1;
+    if (how == FACT_GRAM) return 0;
     fc->gram = 0;
     for (int a = 0; a < p; a++) {
         perm[a] = a;
@@ -463,15 +498,18 @@ static void face_factor_p(const alloc_t *al, uint16_t wmask,
         float *qt = fc->Qt[fc->fl[j]];
         for (int a = 0; a < p; a++) qt[a] = fc->dinv[a] != 0.0f ? Q[a][j] : 0.0f;
     }
+    return 1;
 }
 
-static void face_factor(const alloc_t *al, uint16_t wmask, int joint, alloc_face_t *fc)
+static int face_factor(const alloc_t *al, uint16_t wmask, int joint, int how, alloc_face_t *fc)
 {
-    face_factor_p(al, wmask, joint, fc, al->p);
+    return face_factor_p(al, wmask, joint, how, fc, al->p);
 }
 
-/* The cached factorisation of the face with held set wmask (LRU). */
-static const alloc_face_t *face_get(alloc_t *al, uint16_t wmask)
+/* The cached factorisation of the face with held set wmask (LRU), made the
+ * way `how` says when it is not cached; NULL when FACT_GRAM finds the Gram
+ * unsafe (the slot it used is then empty). */
+static alloc_face_t *face_get(alloc_t *al, uint16_t wmask, int how)
 {
     alloc_face_t *old = &al->face[0];
     for (int q = 0; q < ALLOC_FACE_CACHE; q++) {
@@ -488,7 +526,10 @@ static const alloc_face_t *face_get(alloc_t *al, uint16_t wmask)
         }
         if (fc->age < old->age) old = fc;
     }
-    face_factor(al, wmask, 0, old);
+    if (!face_factor(al, wmask, 0, how, old)) {
+        old->age = 0;
+        return NULL;
+    }
     old->age = ++al->face_clock;
     if (al->face_clock == 255) {
         for (int t = 0; t < ALLOC_FACE_CACHE; t++)
@@ -499,11 +540,42 @@ static const alloc_face_t *face_get(alloc_t *al, uint16_t wmask)
     return old;
 }
 
+/* Whether the face with held set wmask is in the cache (no factorisation). */
+static int face_cached(const alloc_t *al, uint16_t wmask)
+{
+    for (int q = 0; q < ALLOC_FACE_CACHE; q++)
+        if (al->face[q].age && al->face[q].key == wmask) return 1;
+    return 0;
+}
+
+/* count_factor: spend factorisation units on the face of wmask while *iter <
+ * lim, one unit a factorisation (count_factor 1) or, with count_factor 2, a
+ * Gram try and, where that was unsafe, the orthogonalisation as the next
+ * unit (remembered for the next call). Returns 1 when the face is cached. */
+static int factor_units(alloc_t *al, uint16_t wmask, int *iter, int lim)
+{
+    while (!face_cached(al, wmask)) {
+        if (*iter >= lim) return 0;
+        (*iter)++;
+        if (al->orth_due && al->orth_key == wmask) {
+            face_get(al, wmask, FACT_ORTH);
+            al->orth_due = 0;
+        } else if (!face_get(al, wmask, al->count_factor == 2 ? FACT_GRAM : FACT_AUTO)) {
+            al->orth_key = wmask;
+            al->orth_due = 1;
+        }
+    }
+    return 1;
+}
+
 /* What a face solve leaves for the multipliers. */
 typedef struct {
-    const alloc_face_t *fc;
+    alloc_face_t *fc;        /* non-const: level_mults keeps zeta in it */
     float u[R_MAX];          /* coordinates in the accepted basis, by position */
     float se[R_MAX];         /* S e (weighted residual / s) by position, levels with a residual */
+    float wv[R_MAX];         /* Gram faces: x_F = V_F wv (by row) */
+    float dn2[R_MAX];        /* ||S e||^2 per level */
+    float xn2;               /* ||x||^2 at the face optimum */
     uint8_t dec;             /* bit l: level l leaves a residual above its floor */
     uint8_t leak_only;       /* every residual within the amplified rounding floor */
 } face_ws_t;
@@ -590,11 +662,12 @@ static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const
 
 /* The face optimum: xh[i] for the free rotors, and *ws. x: the held rotors'
  * values (their bounds); the free entries are not read. */
-static void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[R_MAX],
+static void face_solve(const alloc_t *al, alloc_face_t *fc, const float c[R_MAX],
                                                        const float *x, float *xh, face_ws_t *ws,
                                                        const int p)
 {
-    float cF[R_MAX], t[R_MAX] = {0}, dn2[R_MAX], xn2 = 0.0f;
+    float cF[R_MAX], t[R_MAX] = {0}, xn2 = 0.0f;
+    float *dn2 = ws->dn2;
     for (int a = 0; a < p; a++) cF[a] = c[a];
     for (int h = 0; h < fc->nh; h++) {
         const int i = fc->hl[h];
@@ -605,7 +678,7 @@ static void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[
     }
     for (int q = 0; q < p; q++) t[q] = cF[fc->perm[q]];
     face_forward(al, fc, t, ws->u, ws->se, dn2, p);
-    float wv[R_MAX];
+    float *wv = ws->wv;
     if (fc->gram) {   /* L^T w = u (0 at a dependent position), w scattered to row order */
         float w[R_MAX];
         const float (*L)[R_MAX] = fc->L;
@@ -631,14 +704,22 @@ static void face_solve(const alloc_t *al, const alloc_face_t *fc, const float c[
         xh[i] = a;
         xn2 += a * a;
     }
-    /* levels that can decide: a residual above the rounding of their targets
-     * (|V_a . x| <= ||x||, the rows being unit vectors over the rotors); and
-     * whether every residual might be that rounding amplified by 1 / (the
-     * smallest distance at which a row is met), see polish_met */
+    ws->xn2 = xn2;
+    ws->fc = fc;
+}
+
+/* Which levels of a solved face can decide (for the multipliers, so only at a
+ * feasible face optimum): a residual above the rounding of their targets
+ * (|V_a . x| <= ||x||, the rows being unit vectors over the rotors); and
+ * whether every residual might be that rounding amplified by 1 / (the
+ * smallest distance at which a row is met), see polish_met. */
+static void face_decide(const alloc_t *al, const float c[R_MAX], face_ws_t *ws)
+{
+    const alloc_face_t *fc = ws->fc;
+    const float *dn2 = ws->dn2;
     ws->dec = 0;
     ws->leak_only = 1;
-    ws->fc = fc;
-    const float xn = fm_sqrtf(xn2);
+    const float xn = fm_sqrtf(ws->xn2);
     for (int l = 0; l < al->n_lev; l++) {
         if (!(dn2[l] > 0.0f)) continue;
         float sc = 0.0f;
@@ -715,26 +796,62 @@ static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, 
                                                         const uint8_t *ci, int nc, float mult_tol,
                                                         float *lam, float *tol, const int p)
 {
-    const alloc_face_t *fc = ws->fc;
+    alloc_face_t *fc = ws->fc;
     float z[R_MAX], g[R_MAX];
     if (l < al->n_lev) {
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1];
-        for (int j = 0; j < s0; j++) g[j] = 0.0f;
-        for (int q = s0; q < s1; q++) {
-            const int a = fc->perm[q];
-            const float om = al->s[a] * ws->se[q];
-            z[a] = om;
-            for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * om;
+        /* a simple face's deciding level has no pivot of its own; with one
+         * row (yaw, thrust of a planar frame) z is om times a vector of the
+         * face alone: made once, kept with the face in a free slot */
+        int slot = -1;
+        if (fc->simple && s1 == s0 + 1)
+            for (int q = 0; q < ALLOC_ZETA; q++) {
+                if (fc->zlev[q] == l) { slot = q; break; }
+                if (fc->zlev[q] == 0xff && slot < 0) slot = q;
+            }
+        const float om1 = al->s[s0] * ws->se[s0];   /* the one row's om (perm[s0] = s0) */
+        float zn;
+        if (slot >= 0 && fc->zlev[slot] == l) {
+            for (int a = 0; a < p; a++) z[a] = om1 * fc->zeta[slot][a];
+            zn = TIE_TOL * absf(om1) * fc->zkap[slot];
+        } else {
+            for (int j = 0; j < s0; j++) g[j] = 0.0f;
+            for (int q = s0; q < s1; q++) {
+                const int a = fc->perm[q];
+                const float om = slot >= 0 ? 1.0f : al->s[a] * ws->se[q];
+                z[a] = om;
+                for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * om;
+            }
+            back_mu(al, fc, l, g, z, p);
+            float zn2 = 0.0f;
+            for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
+            for (int a = s1; a < p; a++) z[a] = 0.0f;   /* the levels below take no part */
+            zn = TIE_TOL * fm_sqrtf(zn2);
+            if (slot >= 0) {   /* keep zeta (om = 1), then scale */
+                for (int a = 0; a < p; a++) {
+                    fc->zeta[slot][a] = z[a];
+                    z[a] *= om1;
+                }
+                fc->zkap[slot] = fm_sqrtf(zn2);
+                fc->zlev[slot] = (uint8_t)l;
+                zn *= absf(om1);
+            }
         }
-        back_mu(al, fc, l, g, z, p);
-        float zn2 = 0.0f;
-        for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
-        for (int a = s1; a < p; a++) z[a] = 0.0f;   /* the levels below take no part */
-        const float zn = TIE_TOL * fm_sqrtf(zn2);
         for (int c = 0; c < nc; c++) {
             const int i = ci[c];
             lam[c] = dot_p(al->V[i], z, p);
             tol[c] = al->svcum[i][l] * zn;
+        }
+        return;
+    }
+    if (fc->gram && fc->simple) {
+        /* the least-norm level's mu solves L^T mu = -u, the same sweep as
+         * L^T w = u in face_solve: z = -wv, bit for bit (IEEE negation is
+         * exact), so lambda_i = x_i - V_i . wv */
+        for (int c = 0; c < nc; c++) {
+            const int i = ci[c];
+            lam[c] = dot_sub_p(x[i], al->V[i], ws->wv, p);
+            tol[c] = mult_tol;
         }
         return;
     }
@@ -815,11 +932,9 @@ static void make_levels(alloc_t *al, int one)
     al->n_lev = 0;
     while (done != 0x3f) {
         float top = -1.0f;
-        #pragma GCC unroll 6
         for (int k = 0; k < ALLOC_AXES; k++)
             if (!((done >> k) & 1u) && al->prio[k] > top) top = al->prio[k];
         uint8_t m = 0;
-        #pragma GCC unroll 6
         for (int k = 0; k < ALLOC_AXES; k++)
             if (!((done >> k) & 1u) && al->prio[k] == top) m |= (uint8_t)(1u << k);
         al->lev_axes[al->n_lev++] = m;
@@ -838,12 +953,12 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     for (int i = 0; i < n; i++) al->f_pref[i] = cfg->f_pref_n ? cfg->f_pref_n[i] : 0.0f;
     default_weights(cfg, al->w, al->prio);
     al->max_iter = cfg->max_iter > 0 ? cfg->max_iter : 2 * n + 4;
+    al->count_factor = cfg->count_factor < 0 ? 0 : (cfg->count_factor > 2 ? 2 : cfg->count_factor);
     al->clip = !cfg->no_demand_clip;
     make_levels(al, !al->clip || cfg->single_level);
 
     /* per level: SVD of its weighted rows via Jacobi on their transpose */
     float sw[ALLOC_AXES];
-    #pragma GCC unroll 6
     for (int k = 0; k < ALLOC_AXES; k++) sw[k] = fm_sqrtf(al->w[k]);
     int p = 0;
     for (int l = 0; l < al->n_lev; l++) {
@@ -851,7 +966,6 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
         int order[R_MAX];
         const uint8_t ax = al->lev_axes[l];
         for (int i = 0; i < n; i++)
-            #pragma GCC unroll 6
             for (int k = 0; k < ALLOC_AXES; k++) Y[i][k] = ((ax >> k) & 1u) ? sw[k] * al->B[k][i] : 0.0f;
         jacobi_columns(Y, n, J);
         column_order(Y, n, s, order);
@@ -860,7 +974,6 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
             al->s[p] = s[j];
             al->sinv[p] = 1.0f / s[j];
             for (int i = 0; i < n; i++) al->V[i][p] = Y[i][order[j]] / s[j];
-            #pragma GCC unroll 6
             for (int k = 0; k < ALLOC_AXES; k++)
                 al->Pc[p][k] = ((ax >> k) & 1u) ? J[k][order[j]] * sw[k] / s[j] : 0.0f;
         }
@@ -882,8 +995,12 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
             al->svcum[i][l] = fm_sqrtf(a);
         }
     }
+    for (int k = 0; k < ALLOC_AXES; k++) {
+        float a = 0.0f;
+        for (int i = 0; i < n; i++) a += fm_fabsf(al->B[k][i]);
+        al->bnorm[k] = a;
+    }
     float bfp[ALLOC_AXES];
-    #pragma GCC unroll 6
     for (int k = 0; k < ALLOC_AXES; k++) {
         float a = 0.0f;
         for (int i = 0; i < n; i++) a += al->B[k][i] * al->f_pref[i];
@@ -891,12 +1008,11 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     }
     for (int a = 0; a < p; a++) {
         float t = 0.0f;
-        #pragma GCC unroll 6
         for (int k = 0; k < ALLOC_AXES; k++) t += al->Pc[a][k] * bfp[k];
         al->c_pref[a] = t;
     }
     /* fast path: the all-free face solved for each axis and for f_pref */
-    const alloc_face_t *fc = face_get(al, 0);
+    alloc_face_t *fc = face_get(al, 0, FACT_AUTO);
     float x0[AR_MAX_ROTORS] = {0}, xh[AR_MAX_ROTORS], c[R_MAX];
     face_ws_t ws;
     for (int k = 0; k <= ALLOC_AXES; k++) {
@@ -927,9 +1043,16 @@ static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
     const int n = al->n;
     float c0 = 0.0f, c1 = 0.0f, c2 = 0.0f, c3 = 0.0f, c4 = 0.0f, c5 = 0.0f;
     float r0 = 0.0f, r1 = 0.0f, r2 = 0.0f, r3 = 0.0f, r4 = 0.0f, r5 = 0.0f;
+    float range_max = 0.0f;
+    uint16_t fixed = 0;
     for (int i = 0; i < n; i++) {
-        const float lo = f_min[i], hi = f_max[i];
-        const float mid = 0.5f * (lo + hi), half = 0.5f * (hi - lo);
+        const float lo = f_min[i], hi = f_max[i], rg = hi - lo;
+        al->x_lo[i] = lo - al->f_pref[i];
+        al->x_hi[i] = hi - al->f_pref[i];
+        al->tol_x[i] = FEAS_TOL * rg;
+        if (rg > range_max) range_max = rg;
+        if (!(hi > lo)) fixed |= (uint16_t)(1u << i);
+        const float mid = 0.5f * (lo + hi), half = 0.5f * rg;
         const float b0 = al->B[0][i], b1 = al->B[1][i], b2 = al->B[2][i];
         const float b3 = al->B[3][i], b4 = al->B[4][i], b5 = al->B[5][i];
         c0 += b0 * mid; r0 += absf(b0) * half;
@@ -941,6 +1064,8 @@ static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
         al->reach_fmin[i] = lo;
         al->reach_fmax[i] = hi;
     }
+    al->mult_tol = MULT_TOL * range_max + 1e-12f;
+    al->fixed = fixed;
     const float c[ALLOC_AXES] = {c0, c1, c2, c3, c4, c5}, r[ALLOC_AXES] = {r0, r1, r2, r3, r4, r5};
     for (int k = 0; k < ALLOC_AXES; k++) {
         al->reach_lo[k] = c[k] - r[k];
@@ -978,6 +1103,66 @@ static void finish(const alloc_t *al, const float v[ALLOC_AXES], alloc_result_t 
     out->sat_axes = sat;
 }
 
+/* f = base + M e for every rotor: into f_raw (if not NULL) as it is, into
+ * f_out clamped to the bounds; 1 when each is within its bounds (FEAS_TOL)
+ * and no range is closed (f_min < f_max). With base = f0 and e = v: the
+ * unbounded optimum. *fmax_max: the largest f_max. */
+static inline int fast_fit(const alloc_t *al, const float *base, const float e[ALLOC_AXES],
+                           const float *f_min, const float *f_max, float *f_out, float *f_raw,
+                           float *fmax_max)
+{
+    const float e0 = e[0], e1 = e[1], e2 = e[2], e3 = e[3], e4 = e[4], e5 = e[5];
+    int fits = 1;
+    float fm = 0.0f;
+    for (int i = 0; i < al->n; i++) {
+        const float *mi = al->M[i];
+        const float f = base[i] + mi[0] * e0 + mi[1] * e1 + mi[2] * e2 + mi[3] * e3 + mi[4] * e4 +
+                        mi[5] * e5;
+        const float lo = f_min[i], hi = f_max[i], tol = FEAS_TOL * (hi - lo);
+        if (!(f >= lo - tol && f <= hi + tol && hi > lo)) fits = 0;
+        if (hi > fm) fm = hi;
+        if (f_raw) f_raw[i] = f;
+        f_out[i] = clampf(f, lo, hi);
+    }
+    *fmax_max = fm;
+    return fits;
+}
+
+/* New bounds, nothing held: the unbounded optimum for the unclipped v. If it
+ * fits the bounds and attains v (to ATTAIN_TOL), v lies within each axis's
+ * reach, so the demand clip would not have moved it and this is the answer;
+ * the reach (~0.4k instructions on an octo, and in flight the bounds follow
+ * the battery voltage on every call) is then not needed. Returns 1 with *out
+ * filled, or 0 (nothing usable: the caller goes on as usual). */
+static int fast_attained(const alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                         const float *f_max, alloc_result_t *out)
+{
+    float fmax_max, ref[ALLOC_AXES];
+    const float *base = al->f0, *e = v;
+    out->at_min = out->at_max = 0;
+    out->iterations = 1;
+    for (int pass = 0;; pass++) {
+        /* (a fixed rotor, f_min == f_max, takes the usual path: held there) */
+        if (!fast_fit(al, base, e, f_min, f_max, out->f_n, NULL, &fmax_max)) return 0;
+        finish(al, v, out);   /* nothing held: no saturation flags */
+        int met = 1;
+        for (int k = 0; k < ALLOC_AXES; k++)
+            if (!(absf(out->unmet[k]) <= ATTAIN_TOL * (absf(v[k]) + al->bnorm[k] * fmax_max))) met = 0;
+        if (met) break;
+        if (pass) return 0;
+        for (int k = 0; k < ALLOC_AXES; k++)
+            if (!(absf(out->unmet[k]) <= REFINE_TOL * (absf(v[k]) + al->bnorm[k] * fmax_max))) return 0;
+        /* attained but for rounding that an ill-conditioned B amplified in M:
+         * one step of iterative refinement, f += M (v - B f) (M B M = M, so
+         * what no f can attain is not moved) */
+        memcpy(ref, out->unmet, sizeof ref);
+        base = out->f_n;
+        e = ref;
+    }
+    out->status = ALLOC_OK;
+    return 1;
+}
+
 /* Safe output for bad input: the previous f clamped to the bounds (f_min when
  * there is none); with bad bounds the previous f as it was, or 0. */
 static alloc_status_t fail_safe(const alloc_t *al, const float *f_min, const float *f_max,
@@ -993,7 +1178,6 @@ static alloc_status_t fail_safe(const alloc_t *al, const float *f_min, const flo
             f = al->have_prev ? al->prev_f[i] : 0.0f;
         out->f_n[i] = f;
     }
-    #pragma GCC unroll 6
     for (int k = 0; k < ALLOC_AXES; k++) {
         float a = 0.0f;
         for (int i = 0; i < n; i++) a += al->B[k][i] * out->f_n[i];
@@ -1035,7 +1219,7 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
 {
     const int n = al->n, p = al->p;
     alloc_face_t fj;
-    face_factor(al, wmask, 1, &fj);
+    face_factor(al, wmask, 1, FACT_ORTH, &fj);
     float cF[R_MAX], u[R_MAX], xj[AR_MAX_ROTORS], J0[R_MAX], J1[R_MAX];
     for (int a = 0; a < p; a++) cF[a] = c[a];
     for (int i = 0; i < n; i++) {
@@ -1084,35 +1268,21 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
     const int n = al->n, max_iter = al->max_iter;
     const uint16_t warm_min = al->have_prev ? al->prev_at_min : 0;
     const uint16_t warm_max = al->have_prev ? al->prev_at_max : 0;
-    const float v0 = ve[0], v1 = ve[1], v2 = ve[2], v3 = ve[3], v4 = ve[4], v5 = ve[5];
+    float fu[AR_MAX_ROTORS];   /* the unbounded optimum (when nothing is held) */
     if (!(warm_min | warm_max | fixed)) {
         /* fast path: the unbounded optimum f0 + M v, one matrix-vector product */
-        int i = 0;
-        for (; i < n; i++) {
-            const float *mi = al->M[i];
-            const float f = al->f0[i] + mi[0] * v0 + mi[1] * v1 + mi[2] * v2 + mi[3] * v3 +
-                            mi[4] * v4 + mi[5] * v5;
-            const float lo = f_min[i], hi = f_max[i], tol = FEAS_TOL * (hi - lo);
-            if (!(f >= lo - tol && f <= hi + tol)) break;
-            out->f_n[i] = clampf(f, lo, hi);
-        }
-        if (i == n) {
+        float fmx;
+        if (fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu, &fmx)) {
             out->at_min = out->at_max = 0;
             out->iterations = 1;
             out->status = ALLOC_OK;
             return ALLOC_OK;
         }
     }
-    float l[AR_MAX_ROTORS], u[AR_MAX_ROTORS], tolf[AR_MAX_ROTORS];
-    float x[AR_MAX_ROTORS], xh[AR_MAX_ROTORS], range_max = 0.0f;
-    for (int i = 0; i < n; i++) {
-        l[i] = f_min[i] - al->f_pref[i];
-        u[i] = f_max[i] - al->f_pref[i];
-        float rg = f_max[i] - f_min[i];
-        tolf[i] = FEAS_TOL * rg;
-        if (rg > range_max) range_max = rg;
-    }
-    const float mult_tol = MULT_TOL * range_max + 1e-12f;
+    /* the bounds in x = f - f_pref and their slack, cached with the reach */
+    const float *l = al->x_lo, *u = al->x_hi, *tolf = al->tol_x;
+    const float mult_tol = al->mult_tol;
+    float x[AR_MAX_ROTORS], xh[AR_MAX_ROTORS];
 
     uint16_t at_min, at_max;
     /* anti-cycling: a rotor released on a multiplier that the very next step
@@ -1126,6 +1296,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
     uint32_t seen[ALLOC_SEEN_MAX];
     int n_seen = 0, no_stage2 = 0;
     int iter = 0, feasible = 1;
+    int solved = 0;   /* the face fc is solved already (the warm start): ratio test next */
     alloc_status_t status = ALLOC_CAPPED;
     face_ws_t ws;
     float c[R_MAX];
@@ -1135,17 +1306,20 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         for (int k = 0; k < ALLOC_AXES; k++) t += al->Pc[a][k] * ve[k];
         c[a] = t;
     }
-    const alloc_face_t *fc = NULL;
+    alloc_face_t *fc = NULL;
     {
         at_min = (uint16_t)((warm_min & ~fixed) | fixed);
         at_max = (uint16_t)(warm_max & ~fixed & ~warm_min);
-        if (!(at_min | at_max)) {
-            /* cold: the unbounded optimum, clamped */
+        if (!al->have_prev) {
+            /* cold: the unbounded optimum, clamped (warm, even with nothing
+             * held, goes on from the previous output below instead: the clamp
+             * is no descent step, and a capped call would return it) */
+            if (fixed) {   /* (else the fast path above made fu) */
+                float fmx;
+                fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu, &fmx);
+            }
             for (int i = 0; i < n; i++) {
-                const float *mi = al->M[i];
-                float a = al->f0[i] + mi[0] * v0 + mi[1] * v1 + mi[2] * v2 + mi[3] * v3 + mi[4] * v4 +
-                          mi[5] * v5;
-                const float xi = a - al->f_pref[i];
+                const float xi = fu[i] - al->f_pref[i];
                 xh[i] = xi;
                 if (!(xi >= l[i] - tolf[i] && xi <= u[i] + tolf[i])) feasible = 0;
             }
@@ -1157,26 +1331,44 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             }
             for (int i = 0; i < n; i++) {   /* a feasible start: clamped */
                 const uint16_t bit = (uint16_t)(1u << i);
-                if (xh[i] < l[i] - tolf[i]) { x[i] = l[i]; at_min |= bit; }
+                if (fixed & bit) x[i] = l[i];   /* held at its one value */
+                else if (xh[i] < l[i] - tolf[i]) { x[i] = l[i]; at_min |= bit; }
                 else if (xh[i] > u[i] + tolf[i]) { x[i] = u[i]; at_max |= bit; }
                 else x[i] = clampf(xh[i], l[i], u[i]);
             }
         } else {   /* the previous face first */
-            fc = face_get(al, at_min | at_max);
+            if (al->count_factor && !face_cached(al, at_min | at_max)) {
+                /* its factorisation counts as face solves: with max_iter 1
+                 * this call ends with the previous output (clamped) */
+                factor_units(al, at_min | at_max, &iter, max_iter);
+                if (iter >= max_iter || !face_cached(al, at_min | at_max)) {
+                    const uint16_t held = at_min | at_max;
+                    for (int i = 0; i < n; i++)
+                        out->f_n[i] = ((held >> i) & 1u) ? (((at_max >> i) & 1u) ? f_max[i] : f_min[i])
+                                                         : clampf(al->prev_f[i], f_min[i], f_max[i]);
+                    status = ALLOC_CAPPED;
+                    goto out_set;
+                }
+            }
+            fc = face_get(al, at_min | at_max, FACT_AUTO);
             for (int h = 0; h < fc->nh; h++) {
                 const int i = fc->hl[h];
                 x[i] = ((at_max >> i) & 1u) ? u[i] : l[i];
             }
             face_solve(al, fc, c, x, xh, &ws, p);
-            iter = 1;
-            feasible = 1;
-            for (int j = 0; j < fc->m; j++) {   /* clamp what it pushes out */
+            iter++;
+            /* the step starts from the previous output, clamped to the new
+             * bounds: feasible, so the ratio test below is an ordinary
+             * active-set step. (Clamping the new face optimum instead would
+             * add every violator at once, but that is not a descent step: a
+             * capped call could undo what the last one did, and a run of
+             * max_iter = 1 calls went round for ~200 calls on the octo.) */
+            for (int j = 0; j < fc->m; j++) {
                 const int i = fc->fl[j];
-                const uint16_t bit = (uint16_t)(1u << i);
-                if (xh[i] < l[i] - tolf[i]) { x[i] = l[i]; at_min |= bit; feasible = 0; }
-                else if (xh[i] > u[i] + tolf[i]) { x[i] = u[i]; at_max |= bit; feasible = 0; }
-                else x[i] = clampf(xh[i], l[i], u[i]);
+                x[i] = clampf(al->prev_f[i] - al->f_pref[i], l[i], u[i]);
             }
+            solved = 1;
+            feasible = 0;
         }
     }
 
@@ -1187,10 +1379,16 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             for (int q = 0; q < n_seen; q++)
                 if (seen[q] == key) no_stage2 = 1;
             if (n_seen < ALLOC_SEEN_MAX) seen[n_seen++] = key;
-            uint8_t ci[AR_MAX_ROTORS];
-            int nc = 0;
-            for (int h = 0; h < fc->nh; h++)
-                if (!(((fixed | banned) >> fc->hl[h]) & 1u)) ci[nc++] = fc->hl[h];
+            uint8_t cbuf[AR_MAX_ROTORS];
+            const uint8_t *ci = fc->hl;   /* the candidates: held, not fixed, not banned */
+            int nc = fc->nh;
+            if ((fixed | banned) & (at_min | at_max)) {
+                ci = cbuf;
+                nc = 0;
+                for (int h = 0; h < fc->nh; h++)
+                    if (!(((fixed | banned) >> fc->hl[h]) & 1u)) cbuf[nc++] = fc->hl[h];
+            }
+            if (nc || (fc->nh && fc->n_dep)) face_decide(al, c, &ws);
             const int rel = nc ? face_release(al, &ws, x, at_min, ci, nc, !no_stage2, mult_tol, p) : -1;
             if (rel < 0) {
                 status = ALLOC_OK;
@@ -1201,10 +1399,21 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             at_min &= (uint16_t)~(1u << rel);
             at_max &= (uint16_t)~(1u << rel);
         }
-        if (iter >= max_iter) { status = ALLOC_CAPPED; break; }
-        fc = face_get(al, at_min | at_max);
-        face_solve(al, fc, c, x, xh, &ws, p);
-        iter++;
+        if (!solved) {
+            if (iter >= max_iter) { status = ALLOC_CAPPED; break; }
+            if (al->count_factor && !face_cached(al, at_min | at_max)) {
+                /* factorisation and solve must fit (else the next call
+                 * factorises first) */
+                if (iter + 2 > max_iter || !factor_units(al, at_min | at_max, &iter, max_iter - 1)) {
+                    status = ALLOC_CAPPED;
+                    break;
+                }
+            }
+            fc = face_get(al, at_min | at_max, FACT_AUTO);
+            face_solve(al, fc, c, x, xh, &ws, p);
+            iter++;
+        }
+        solved = 0;
         /* ratio test: step from x towards xh up to the first bound */
         float alpha = 1.0f;
         int block = -1, block_up = 0;
@@ -1253,6 +1462,7 @@ done:
     } else {
         for (int i = 0; i < n; i++) out->f_n[i] = clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
     }
+out_set:
     out->at_min = at_min;
     out->at_max = at_max;
     out->iterations = iter;
@@ -1278,14 +1488,13 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
         return ALLOC_ERR_CONFIG;
     }
     const int n = al->n;
-    uint16_t fixed = 0;
     uint32_t diff = al->reach_valid ? 0u : 1u;
     for (int i = 0; i < n; i++) {
         /* finite, 0 <= lo <= hi (NaN fails every comparison) */
         const float lo = f_min[i], hi = f_max[i];
         if (!(lo >= 0.0f && lo <= hi && hi <= FLT_MAX))
             return fail_safe(al, f_min, f_max, 0, ALLOC_ERR_BOUNDS, out);
-        if (!(hi > lo)) fixed |= (uint16_t)(1u << i);
+
         uint32_t a, b, c, d;   /* the bounds of the cached reach, compared bit for bit */
         memcpy(&a, &f_min[i], 4);
         memcpy(&b, &al->reach_fmin[i], 4);
@@ -1296,13 +1505,21 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     for (int k = 0; k < ALLOC_AXES; k++)
         if (!(v[k] >= -FLT_MAX && v[k] <= FLT_MAX)) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
 
+    alloc_status_t status;
+    if (!(al->have_prev && (al->prev_at_min | al->prev_at_max)) &&
+        fast_attained(al, v, f_min, f_max, out)) {
+        status = ALLOC_OK;   /* the reach (and the clip) can wait for a call that needs them */
+        goto keep;
+    }
     if (diff) update_reach(al, f_min, f_max);
+    const uint16_t fixed = al->fixed;
     float ve[ALLOC_AXES];
     for (int k = 0; k < ALLOC_AXES; k++)
         ve[k] = al->clip ? clampf(v[k], al->reach_lo[k], al->reach_hi[k]) : v[k];
 
-    alloc_status_t status = solve_pass(al, ve, f_min, f_max, fixed, out);
+    status = solve_pass(al, ve, f_min, f_max, fixed, out);
     finish(al, v, out);
+keep:
     al->prev_at_min = out->at_min;
     al->prev_at_max = out->at_max;
     for (int i = 0; i < n; i++) al->prev_f[i] = out->f_n[i];

@@ -50,18 +50,31 @@
  * distinct values of prio_k define the levels. Explicit weights are SI (1/N^2,
  * 1/(N m)^2), e.g. airframe alloc_weight[]; their prio_k group them likewise.
  *
- * Cost (Cortex-M4 instructions, -O2, tests/bench/alloc_m4; bounds 0.3..6 N):
- * the fast path (the unbounded optimum fits: one N x 6 matrix-vector product,
- * the reach of each axis for the clip, checks and the achieved wrench) ~1.0k /
- * 1.3k / 1.5k for a quad / hexa / octo. Saturated, warm-started from the
- * previous call with a slowly moving demand: ~2.6-3.2k per call on average
- * (one face solve; the face's factorisation is cached), 11-24k in the worst
+ * Cost (Cortex-M4 instructions, -O2, tests/bench/alloc_m4; bounds 0.3..6 N,
+ * f_pref mid-range): the fast path (the unbounded optimum fits and attains
+ * v: one N x 6 matrix-vector product, checks and the achieved wrench) 0.69k /
+ * 0.89k / 1.08k for a quad / hexa / octo, also when the bounds change on
+ * every call. Saturated, warm-started from the previous call with a slowly
+ * moving demand: ~2.4-3.0k per call on average (one face solve and its
+ * multiplier check, the face's factorisation cached; +0.6k when the bounds
+ * change every call: the reach for the clip), 11-24k in the worst uncapped
  * calls, where several rotors change at once (a priority level's residual
- * changing sign) and the active set needs 6-8 face solves of ~1.5-3k each.
- * Cold (after alloc_reset): ~6-13k mean, up to ~28k (octo). The iteration cap
- * (default 2N + 4 face solves) bounds a call: max_iter = 4 bounds the octo's
- * worst warm call to ~15k with 1-2 % of the calls capped (feasible, best so
- * far; the next call goes on from there). */
+ * changing sign) and the active set needs 6-8 face solves of ~1.5-3k each
+ * (a new face adds its factorisation: ~0.7k from the Gram, ~2.9k when that
+ * is unsafe and the rows are orthogonalised). Cold (after alloc_reset):
+ * ~6.7-14k mean, up to ~29k (octo). The cap (max_iter face solves per call,
+ * default 2N + 4) bounds a call; a capped call returns a feasible best so
+ * far and the next call goes on from there. Octo, warm turn / warm sweep
+ * (400 / 2560 calls), worst and mean per call, calls capped, calls until the
+ * optimum after a transition starts:
+ *   uncapped (2N + 4)          16.9k / 23.8k, 2.9k,  0 % /  0 %,  1 /  1
+ *   max_iter 4                 11.0k / 13.6k, 2.8k,  3 % /  1 %,  2 /  2
+ *   max_iter 2                  7.6k / 10.0k, 2.8k,  9 % /  5 %,  5 /  5
+ *   max_iter 1                  5.5k /  5.8k, 2.6k, 22 % / 12 %, 13 / 19
+ *   max_iter 1, count_factor 1  4.2k /  4.2k, 2.3k, 44 % / 23 %, 50 / 34
+ *   max_iter 1, count_factor 2  3.3k /  3.7k, 2.4k, 50 % / 25 %, 58 / 32
+ * (with count_factor 2: 4.3k worst, 3.1k mean when the bounds change on
+ * every call). */
 #ifndef MIXER_ALLOC_H
 #define MIXER_ALLOC_H
 
@@ -87,12 +100,41 @@ typedef struct {
     float weight[ALLOC_AXES];              /* w_k; 0 = default for that axis */
     const float *f_pref_n;                 /* secondary target (N values), NULL = all 0 */
     int max_iter;                          /* face solves per call; 0 = 2N + 4 */
+    int count_factor;                      /* 1: a face factorisation (a face not in the
+                                              cache) counts as a face solve toward
+                                              max_iter: bounds a call's work (ALLOC_RT_*);
+                                              2: the Gram try and, where it is unsafe,
+                                              the orthogonalisation count one each */
     int no_demand_clip;                    /* 1: solve the raw problem: one level, no clip */
     int single_level;                      /* 1: keep the clip but one weighted level
                                               (no strict priority between the levels) */
 } alloc_config_t;
 
-#define ALLOC_FACE_CACHE 3                 /* face factorisations kept between calls */
+/* The per-call work bound recommended for a real-time loop: max_iter and
+ * count_factor of alloc_config_t. A call then does one unit of work: a face
+ * solve with its multiplier check, a Gram factorisation, or (where the Gram
+ * is unsafe) the orthogonalisation. Octo, M4: worst 3.3k / 3.7k instructions
+ * on the warm turn / sweep (4.3k with the bounds changing on every call: the
+ * reach for the clip; the issue's 3000 is not met: the worst calls are now a
+ * multiplier check with level ties or a non-simple face, ~1.3k fixed per
+ * call), mean 2.3k / 2.5k saturated, 1.08k unsaturated; 50 % / 25 % of the
+ * saturated warm calls capped, the optimum reached within 58 / 32 calls of a
+ * transition (capped calls are feasible, but a rotor may be up to its whole
+ * range away from the optimum meanwhile). Alternatives measured (turn /
+ * sweep): count_factor 1: worst 4.2k / 4.2k, 44 % / 23 % capped, 50 / 34
+ * calls; max_iter 1 alone: 5.5k / 5.8k, 22 % / 12 %, 13 / 19 calls; max_iter
+ * 2: 7.6k / 10.0k, 9 % / 5 %, 5 / 5 calls. Wired into the mixer, the octo's
+ * fc_step (tests/bench/fc_m4 flight) went to mean 7.1k, worst 9.7k (uncapped
+ * on the same base: 7.5k, 16.7k). */
+#define ALLOC_RT_MAX_ITER 1
+#define ALLOC_RT_COUNT_FACTOR 2
+
+#define ALLOC_ZETA 2                       /* one-row deciding levels kept per face (yaw, thrust) */
+/* Face factorisations kept between calls. Measured on the octo: 1, 2, 3 or 4
+ * give the same mean within 0.5 %; 2 (not 1) keeps a flicker between two
+ * neighbouring faces free of refactorisation and saves ~7 % of the capped
+ * calls under ALLOC_RT_*; a face is ~0.55 kB. */
+#define ALLOC_FACE_CACHE 2
 
 /* The factorisation of one face (a function of the held set only, so it is
  * reused across iterations, desired wrenches and bounds). Rows are the level
@@ -111,6 +153,12 @@ typedef struct {
     float dinv[ALLOC_AXES];                /* 1 / L[j][j], 0 at a dependent position */
     float amp;                             /* 1 / the smallest L[j][j]: error amplification */
     float Qt[AR_MAX_ROTORS][ALLOC_AXES];   /* Q^T (orthogonalised faces): free rotor i, position j */
+    /* simple faces, a level l of one row and no pivot: its multipliers are
+     * lambda_i = V_i . (om zeta[q]) with zlev[q] = l (om: the level's weighted
+     * residual), made on first use and kept with the face */
+    uint8_t zlev[ALLOC_ZETA];              /* the level of each slot, 0xff = free */
+    float zeta[ALLOC_ZETA][ALLOC_AXES];    /* z per unit om, by row */
+    float zkap[ALLOC_ZETA];                /* ||S^-1 zeta|| */
 } alloc_face_t;
 
 /* The allocator: configuration, precomputed factors, warm-start memory. */
@@ -123,6 +171,9 @@ typedef struct {
     uint8_t lev_start[ALLOC_AXES + 1];     /* rows of level l: lev_start[l] .. lev_start[l+1]-1 */
     uint8_t lev_axes[ALLOC_AXES];          /* bit k: axis k belongs to level l */
     int max_iter;
+    int count_factor;
+    uint16_t orth_key;                     /* count_factor 2: the face whose Gram was unsafe */
+    uint8_t orth_due;                      /* ... and is to be orthogonalised next */
     int clip;
     float B[ALLOC_AXES][AR_MAX_ROTORS];
     float w[ALLOC_AXES];                   /* weights in use */
@@ -142,11 +193,17 @@ typedef struct {
     /* fast path: f = f0 + M v is the unbounded lexicographic optimum */
     float M[AR_MAX_ROTORS][ALLOC_AXES];    /* the (hierarchical) weighted pseudo-inverse of B */
     float f0[AR_MAX_ROTORS];               /* f_pref - M B f_pref */
+    float bnorm[ALLOC_AXES];               /* sum_i |B_ki|: the scale of B f on axis k */
     /* per-axis reach for the demand clip, cached for the last bounds */
     float reach_lo[ALLOC_AXES], reach_hi[ALLOC_AXES];
     float sat_thr[ALLOC_AXES];             /* SAT_TOL of the reach (+ a floor) */
-    float reach_fmin[AR_MAX_ROTORS], reach_fmax[AR_MAX_ROTORS];
+    float reach_fmin[AR_MAX_ROTORS], reach_fmax[AR_MAX_ROTORS]; /* those bounds (validated) */
     int reach_valid;
+    /* the same bounds in the solver's coordinates x = f - f_pref, with their
+     * feasibility slack: recomputed only when a bound changes */
+    float x_lo[AR_MAX_ROTORS], x_hi[AR_MAX_ROTORS], tol_x[AR_MAX_ROTORS];
+    float mult_tol;                        /* least-norm multiplier noise for those bounds */
+    uint16_t fixed;                        /* bit i: f_min_i == f_max_i */
     /* warm start */
     uint16_t prev_at_min, prev_at_max;     /* active set of the last good solve */
     float prev_f[AR_MAX_ROTORS];
@@ -162,7 +219,8 @@ typedef struct {
     uint8_t sat_axes;                      /* bit k: a bound is active and |unmet_k| is
                                               above 1e-4 of axis k's reach (anti-windup) */
     uint16_t at_min, at_max;               /* final active set: bit i = rotor i at a bound */
-    int iterations;                        /* face solves used (fast path = 1) */
+    int iterations;                        /* face solves used (fast path = 1), plus the
+                                              factorisations with count_factor */
     alloc_status_t status;
 } alloc_result_t;
 

@@ -579,9 +579,9 @@ TEST(kkt_random_up_to_12)
  * exactly at one) is met to 1e-6 of each axis's reach sum_i |B_ki| f_max_i on
  * the five airframes. Random geometries are often nearly degenerate: a face
  * whose free rotors reach a direction only at a distance < 1e-3 (Gram pivot
- * < 1e-6) counts it as out of reach, and the one-shot fast path carries the
- * rounding of B's conditioning; there the bound asserted is 1e-4 and the share
- * within 1e-6 is printed. */
+ * < 1e-6) counts it as out of reach, and the fast path carries the rounding
+ * of B's conditioning (refined once); there the bound asserted is 1e-4 and
+ * all 150 within 1e-6 (this seed). */
 TEST(attainable_reproduced)
 {
     const geom_t gs[5] = {geom_quad(), geom_hexa(), geom_octo(), geom_tilted_hexa(), geom_omni()};
@@ -630,6 +630,9 @@ TEST(attainable_reproduced)
     printf("    worst |B f - v|_k / reach_k = %.3g on the airframes; random: worst %.3g, "
            "%d of %d within 1e-6\n", worst, worst_rand, n_rand_tight, n_rand);
     CHECK(bad == 0, "%d bad", bad);
+    /* the unbounded optimum is refined once where an ill-conditioned B left
+     * rounding above 1e-6 (before: 149 of 150, worst 2e-6) */
+    CHECK(n_rand_tight == n_rand, "%d of %d", n_rand_tight, n_rand);
 }
 
 /* (d) a huge yaw demand (100 N m, ~200x the reach) with moderate roll/pitch
@@ -978,6 +981,97 @@ TEST(iteration_cap)
     CHECK(bad == 0, "%d bad", bad);
 }
 
+/* (e2) capped calls in sequence (the real-time use: max_iter 1 or 2, with and
+ * without count_factor) on the raw problem with a fixed demand, warm from the
+ * optimum of another demand: every call is feasible and within its cap, J1
+ * never grows from one call to the next (each call goes on from the last
+ * one's feasible point by descent steps), and the run ends at ALLOC_OK with
+ * the brute-force optimum J1*. */
+TEST(capped_calls_descend)
+{
+    static const int caps[4][2] = {{1, 0}, {1, 1}, {2, 1}, {1, 2}};   /* max_iter, count_factor */
+    int bad = 0, worst_calls = 0;
+    double worst_rel = 0.0;
+    for (int trial = 0; trial < 60; trial++) {
+        const int n = 4 + trial % 5;
+        alloc_t al;
+        prob_t P;
+        random_problem(&al, &P, n, 1);
+        double fb[NMAX], J1b;
+        brute_force(&P, fb, &J1b);
+        double Jv = 0.0;
+        for (int k = 0; k < 6; k++) Jv += (double)P.w[k] * P.v[k] * P.v[k];
+        float v0[6];
+        for (int k = 0; k < 6; k++) v0[k] = -0.7f * P.v[k] + 0.1f * (float)(k - 2);
+        for (int c = 0; c < 4; c++) {
+            alloc_config_t cfg;
+            memset(&cfg, 0, sizeof cfg);
+            cfg.n_rotors = n;
+            memcpy(cfg.B, P.B, sizeof cfg.B);
+            memcpy(cfg.weight, P.w, sizeof cfg.weight);
+            cfg.f_pref_n = P.fpref;
+            cfg.no_demand_clip = 1;
+            cfg.max_iter = caps[c][0];
+            cfg.count_factor = caps[c][1];
+            alloc_t ac;
+            alloc_configure(&ac, &cfg);
+            alloc_result_t out;
+            int calls = 0;
+            while (alloc_solve(&ac, v0, P.fmin, P.fmax, &out) == ALLOC_CAPPED && ++calls < 400) {}
+            double prevJ = INFINITY;
+            alloc_status_t st = ALLOC_CAPPED;
+            for (calls = 1; calls <= 400; calls++) {
+                st = alloc_solve(&ac, P.v, P.fmin, P.fmax, &out);
+                const double J = J1_of_f(&P, out.f_n);
+                if (!feasible(&P, out.f_n) || out.iterations > cfg.max_iter ||
+                    (st != ALLOC_OK && st != ALLOC_CAPPED) || J > prevJ * (1.0 + 1e-5) + 1e-12 * Jv) {
+                    bad++;
+                    printf("    n=%d cap=%d/%d call %d: it=%d st=%d J=%.9g prev=%.9g\n", n, caps[c][0],
+                           caps[c][1], calls, out.iterations, st, J, prevJ);
+                    break;
+                }
+                prevJ = J;
+                if (st == ALLOC_OK) break;
+            }
+            if (st != ALLOC_OK) { bad++; printf("    n=%d cap=%d/%d: not OK after 400 calls\n", n, caps[c][0], caps[c][1]); continue; }
+            if (calls > worst_calls) worst_calls = calls;
+            const double rel = (prevJ - J1b) / (J1b + 1e-9 * Jv + 1e-30);
+            if (rel > worst_rel) worst_rel = rel;
+            if (rel > 1e-5) { bad++; printf("    n=%d cap=%d/%d: J1 %.9g vs brute force %.9g\n", n, caps[c][0], caps[c][1], prevJ, J1b); }
+        }
+    }
+    printf("    240 capped runs: optimum after at most %d calls, worst (J1 - J1*)/J1* %.2g\n", worst_calls, worst_rel);
+    CHECK(bad == 0, "%d bad", bad);
+
+    /* a fresh allocator (no previous output) with a failed rotor (f_min =
+     * f_max = 0) under the real-time bound: its first call starts from the
+     * clamped unbounded optimum, so a hover demand the other seven can meet
+     * gets most of its thrust at once (sum f = fz on a flat octo), and the
+     * calls that follow reach it exactly */
+    const geom_t g = geom_octo();
+    for (int c = 0; c < 4; c++) {
+        alloc_t al;
+        prob_t P;
+        cfg_max_iter = caps[c][0];
+        configure(&al, &P, &g, NULL, NULL, 0);
+        cfg_max_iter = 0;
+        al.count_factor = caps[c][1];
+        set_bounds(&P, 0.2f, 6.0f);
+        P.fmin[0] = P.fmax[0] = 0.0f;
+        const float v[6] = {0.0f, 0.0f, 20.0f, 0.0f, 0.0f, 0.0f};
+        alloc_result_t out;
+        alloc_status_t st = alloc_solve(&al, v, P.fmin, P.fmax, &out);
+        double fz = 0.0;
+        for (int i = 0; i < P.n; i++) fz += out.f_n[i];
+        CHECK(feasible(&P, out.f_n) && fz > 0.8 * 20.0, "cap %d/%d: first call sum f %.3f", caps[c][0], caps[c][1], fz);
+        int calls = 1;
+        while (st == ALLOC_CAPPED && calls < 100) { st = alloc_solve(&al, v, P.fmin, P.fmax, &out); calls++; }
+        fz = 0.0;
+        for (int i = 0; i < P.n; i++) fz += out.f_n[i];
+        CHECK(st == ALLOC_OK && fabs(fz - 20.0) < 1e-4 && out.f_n[0] == 0.0f, "cap %d/%d: %d calls, sum f %.6f", caps[c][0], caps[c][1], calls, fz);
+    }
+}
+
 /* (f) a slowly turning saturating demand: the warm-started allocator gives the
  * same thrusts as a cold one (reset each call) in fewer face solves. */
 TEST(warm_start)
@@ -1217,6 +1311,7 @@ int main(void)
     RUN(priority_yaw_saturation);
     RUN(brute_force_strict_priority);
     RUN(iteration_cap);
+    RUN(capped_calls_descend);
     RUN(warm_start);
     RUN(bad_input_safe);
     RUN(rank_report);

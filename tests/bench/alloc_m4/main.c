@@ -3,16 +3,26 @@
  * at 168 MHz, so instructions = ticks / 1.344; run.sh converts). Same geometry
  * and saturating set as tests/bench/bench_alloc.c (float, own sine), bounds
  * 0.3 .. 6 N, f_pref = mid-range. Cases per airframe (quad, hexa, octo):
- *   hover      the fast path (a small attainable torque)
+ *   hover      the fast path (a small attainable torque); hover_jitter the
+ *              same with bounds that change on every call
  *   sat_cold   the 64 saturating wrenches, each solved from a reset allocator
  *   warm_turn  a slowly turning saturating demand, as in flight with a big yaw
  *              demand: 1.2 x hover thrust, 1.2 N m roll/pitch turning once in
  *              400 calls, yaw 0.5 sin(2 phase) N m (beyond the yaw reach)
  *   warm_sweep the 64 saturating wrenches visited in turn, 40 calls from one to
  *              the next (linear), warm: the same demands changing slowly
- *   *_cap4     the two warm cases with max_iter = 4 face solves per call (a
- *              capped call returns its feasible best-so-far and the next call
- *              goes on from there); "capped" counts those calls
+ *   *_capK     the two warm cases with max_iter = K face solves per call
+ *              (K = 1, 2, 4; ALLOC_RT_MAX_ITER is one of them): a capped call
+ *              returns its feasible best-so-far and the next call goes on from
+ *              there. "capped" counts those calls, "run" the longest run of
+ *              consecutive capped calls: a capped transition reaches the exact
+ *              optimum (ALLOC_OK) on the call after its run
+ *   *_rt       the two warm cases with the real-time bound ALLOC_RT_MAX_ITER,
+ *              ALLOC_RT_COUNT_FACTOR; "dev" is the largest |f - f*| of a call
+ *              (uN), f* from an uncapped allocator fed the same calls
+ *   warm_jitter the warm sweep with bounds that change on every call (as in
+ *              flight, where f_max follows the filtered battery voltage), with
+ *              the real-time bound: nothing cached on the bounds helps here
  * Prints one "<airframe> <case> <statistic> ticks <n>" line per figure via
  * semihosting; the worst face count of each warm case as "faces <n>". */
 #include <stdint.h>
@@ -77,8 +87,11 @@ static void sat_wrench(int j, float fz, float v[6])
 }
 
 typedef struct {
-    uint32_t worst, total, calls, worst_faces, capped;
+    uint32_t worst, total, calls, worst_faces, capped, run, max_run, dev_un;
 } stat_t;
+
+static alloc_t exact;    /* uncapped, for the deviation of the capped calls */
+static int use_exact;
 
 static uint32_t timed(alloc_t *al, const float v[6], const float *lo, const float *hi,
                       alloc_result_t *out, stat_t *st)
@@ -91,7 +104,22 @@ static uint32_t timed(alloc_t *al, const float v[6], const float *lo, const floa
     st->calls++;
     if (d > st->worst) st->worst = d;
     if ((uint32_t)out->iterations > st->worst_faces) st->worst_faces = (uint32_t)out->iterations;
-    if (out->status == ALLOC_CAPPED) st->capped++;
+    if (out->status == ALLOC_CAPPED) {
+        st->capped++;
+        if (++st->run > st->max_run) st->max_run = st->run;
+    } else {
+        st->run = 0;
+    }
+    if (use_exact) {
+        alloc_result_t ox;
+        alloc_solve(&exact, v, lo, hi, &ox);
+        for (int i = 0; i < al->n; i++) {
+            float e = out->f_n[i] - ox.f_n[i];
+            if (e < 0.0f) e = -e;
+            const uint32_t u = (uint32_t)(e * 1e6f + 0.5f);
+            if (u > st->dev_un) st->dev_un = u;
+        }
+    }
     return d;
 }
 
@@ -101,15 +129,18 @@ static void report(const char *af, const char *sc, const stat_t *st)
     put_line(af, sc, "mean ticks", st->total / st->calls);
     put_line(af, sc, "faces", st->worst_faces);
     put_line(af, sc, "capped", st->capped);
+    put_line(af, sc, "run", st->max_run);
+    put_line(af, sc, "dev", st->dev_un);
 }
 
 static void warm_cases(alloc_t *al, const char *name, float fz, const float *lo, const float *hi,
-                       const char *turn_name, const char *sweep_name)
+                       const char *turn_name, const char *sweep_name, int jitter)
 {
     alloc_result_t out;
     float v[6];
     stat_t turn = {0};
     alloc_reset(al);
+    alloc_reset(&exact);
     for (int r = 0; r < 800; r++) {   /* two turns: the first warms the face cache */
         float ph = 6.2831853f * (float)r / 400.0f;
         v[0] = v[1] = 0.0f;
@@ -117,15 +148,20 @@ static void warm_cases(alloc_t *al, const char *name, float fz, const float *lo,
         v[3] = 1.2f * sin_approx(ph);
         v[4] = 1.2f * cos_approx(ph);
         v[5] = 0.5f * sin_approx(2.0f * ph);
-        if (r < 400) alloc_solve(al, v, lo, hi, &out);
+        if (r < 400) {
+            alloc_solve(al, v, lo, hi, &out);
+            if (use_exact) alloc_solve(&exact, v, lo, hi, &out);
+        }
         else timed(al, v, lo, hi, &out, &turn);
     }
     report(name, turn_name, &turn);
 
     stat_t sweep = {0};
     alloc_reset(al);
+    alloc_reset(&exact);
     sat_wrench(0, fz, v);
     alloc_solve(al, v, lo, hi, &out);   /* start warm */
+    if (use_exact) alloc_solve(&exact, v, lo, hi, &out);
     float va[6], vb[6];
     for (int j = 0; j < N_SAT; j++) {
         sat_wrench(j, fz, va);
@@ -133,7 +169,10 @@ static void warm_cases(alloc_t *al, const char *name, float fz, const float *lo,
         for (int s = 0; s < 40; s++) {
             const float t = (float)s / 40.0f;
             for (int k = 0; k < 6; k++) v[k] = va[k] + t * (vb[k] - va[k]);
-            timed(al, v, lo, hi, &out, &sweep);
+            float hj[AR_MAX_ROTORS];
+            for (int i = 0; i < AR_MAX_ROTORS; i++)   /* +-2 mN, a new value every call */
+                hj[i] = hi[i] - 0.001f * (float)((j * 40 + s + i) % 5);
+            timed(al, v, lo, jitter ? hj : hi, &out, &sweep);
         }
     }
     report(name, sweep_name, &sweep);
@@ -171,6 +210,18 @@ int main(void)
             timed(&al, v, lo, hi, &out, &hov);
         }
         report(names[a], "hover", &hov);
+        stat_t hovj = {0};
+        for (int r = 0; r < 8; r++) {
+            float hj[AR_MAX_ROTORS];
+            for (int i = 0; i < AR_MAX_ROTORS; i++) hj[i] = hi[i] - 0.001f * (float)((r + i) % 5);
+            v[0] = v[1] = 0.0f;
+            v[2] = fzs[a];
+            v[3] = 0.01f * (float)(r % 7);
+            v[4] = 0.0f;
+            v[5] = -0.005f * (float)(r % 5);
+            timed(&al, v, lo, hj, &out, &hovj);
+        }
+        report(names[a], "hover_jitter", &hovj);
 
         stat_t cold = {0};
         for (int j = 0; j < N_SAT; j++) {
@@ -180,10 +231,24 @@ int main(void)
         }
         report(names[a], "sat_cold", &cold);
 
-        warm_cases(&al, names[a], fzs[a], lo, hi, "warm_turn", "warm_sweep");
-        cfg.max_iter = 4;
+        warm_cases(&al, names[a], fzs[a], lo, hi, "warm_turn", "warm_sweep", 0);
+        static const int caps[3] = {1, 2, 4};
+        static const char *tn[3] = {"warm_turn_cap1", "warm_turn_cap2", "warm_turn_cap4"};
+        static const char *sn[3] = {"warm_sweep_cap1", "warm_sweep_cap2", "warm_sweep_cap4"};
+        alloc_configure(&exact, &cfg);   /* uncapped: max_iter 0 = 2N + 4 */
+        use_exact = 1;
+        for (int c = 0; c < 3; c++) {
+            cfg.max_iter = caps[c];
+            alloc_configure(&al, &cfg);
+            warm_cases(&al, names[a], fzs[a], lo, hi, tn[c], sn[c], 0);
+        }
+        cfg.max_iter = ALLOC_RT_MAX_ITER;
+        cfg.count_factor = ALLOC_RT_COUNT_FACTOR;
         alloc_configure(&al, &cfg);
-        warm_cases(&al, names[a], fzs[a], lo, hi, "warm_turn_cap4", "warm_sweep_cap4");
+        warm_cases(&al, names[a], fzs[a], lo, hi, "warm_turn_rt", "warm_sweep_rt", 0);
+        warm_cases(&al, names[a], fzs[a], lo, hi, "warm_turn_rtj", "warm_jitter", 1);
+        use_exact = 0;
+        cfg.count_factor = 0;
     }
     return 0;
 }
