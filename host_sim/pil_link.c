@@ -180,8 +180,11 @@ int pil_link_wait(pil_link_t *p, uint8_t want, int timeout_ms, pil_frame_t *out)
         while (p->rpos < p->rhave) {
             link_frame_t f;
             if (!link_decoder_feed(&p->dec, p->rbuf[p->rpos++], &f)) continue;
-            if (f.type == LINK_MSG_LOG) fprintf(stderr, "target: %.*s\n", f.len, (const char *)f.payload);
-            if (f.type == LINK_MSG_FAULT) {
+            if (f.type == LINK_MSG_LOG) {
+                p->n_log++;
+                fprintf(stderr, "target: %.*s\n", f.len, (const char *)f.payload);
+            }
+            if (f.type == LINK_MSG_FAULT && want != LINK_MSG_FAULT) {
                 link_fault_t ft;
                 if (link_unpack_fault(&ft, f.payload, f.len) == LINK_OK)
                     snprintf(p->why, sizeof p->why, "the target took a HardFault at pc 0x%08x", ft.pc);
@@ -190,6 +193,7 @@ int pil_link_wait(pil_link_t *p, uint8_t want, int timeout_ms, pil_frame_t *out)
             if (want != 0 && f.type != want) continue;
             out->type = f.type;
             out->len = f.len;
+            out->seq = f.seq;
             memcpy(out->payload, f.payload, f.len);
             return 0;
         }

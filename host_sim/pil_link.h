@@ -27,11 +27,13 @@ typedef struct {
     uint16_t tx_seq;
     uint8_t rbuf[8192];
     size_t rhave, rpos;
+    uint32_t n_log;                     /* LOG frames seen */
     char why[160];                      /* what went wrong, for the message */
 } pil_link_t;
 
 typedef struct {
     uint8_t type, len;
+    uint16_t seq;
     uint8_t payload[LINK_MAX_PAYLOAD];
 } pil_frame_t;
 
@@ -44,7 +46,8 @@ void pil_link_stop(pil_link_t *p);
 /* One frame of type with payload[0..len) (len < 0: a failed pack, refused); 0 or -1. */
 int pil_link_send(pil_link_t *p, uint8_t type, const uint8_t *payload, int len);
 int pil_link_send_raw(pil_link_t *p, const uint8_t *bytes, size_t n);
-/* Next frame of type want (0: any) within timeout_ms: 0, or -1 (timeout, EOF, a FAULT frame). */
+/* Next frame of type want (0: any) within timeout_ms: 0, or -1 (timeout, EOF, a FAULT frame
+ * unless want is LINK_MSG_FAULT). */
 int pil_link_wait(pil_link_t *p, uint8_t want, int timeout_ms, pil_frame_t *out);
 /* The target's HELLO after boot, and its protocol version checked: 0 or -1 (why says). */
 int pil_link_hello(pil_link_t *p, link_hello_t *hello);

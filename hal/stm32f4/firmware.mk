@@ -126,9 +126,9 @@ flash: firmware
 # The host side of the PIL tests: a small C program on the same link code.
 PIL_HOST := $(BUILD)/host/pil_host
 pil-host: $(PIL_HOST)
-$(PIL_HOST): tests/pil/pil_host.c firmware/link_frame.c firmware/link_frame.h
+$(PIL_HOST): tests/pil/pil_host.c firmware/link_frame.c firmware/link_frame.h host_sim/pil_link.c host_sim/pil_link.h
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_HOST) tests/pil/pil_host.c firmware/link_frame.c -o $@ $(LDLIBS)
+	$(CC) $(CFLAGS_HOST) tests/pil/pil_host.c firmware/link_frame.c host_sim/pil_link.c -o $@ $(LDLIBS)
 
 pil: fw-check-cc pil-host $(ANYROTOR)
 	@$(MAKE) --no-print-directory fw-netduinoplus2 fw-netduino2

@@ -40,6 +40,7 @@
 #include <unistd.h>
 
 #include "firmware/link_frame.h"
+#include "host_sim/pil_link.h"
 
 typedef struct {
     const char *machine, *elf, *log_path, *expect_board;
@@ -50,15 +51,8 @@ typedef struct {
 } opts_t;
 
 typedef struct {
-    int fd;         /* host -> target */
-    int rfd;        /* target -> host (the same socket on the USART link) */
-    char fifo_in[160], fifo_out[160];
-    pid_t qemu_pgid;
-    char dir[64], sock[128];
-    link_decoder_t dec;
-    uint16_t tx_seq;
+    pil_link_t link;   /* QEMU and the framed link (host_sim/pil_link.c) */
     int passed, failed;
-    uint32_t logs;   /* LOG frames seen */
 } ctx_t;
 
 static void check(ctx_t *c, int ok, const char *fmt, ...)
@@ -74,13 +68,6 @@ static void check(ctx_t *c, int ok, const char *fmt, ...)
     else c->failed++;
 }
 
-static double now_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
 static uint64_t rng = 0x2545F4914F6CDD1Dull;
 static uint32_t rnd(void)
 {
@@ -93,209 +80,23 @@ static float rndf(float lo, float hi) { return lo + (hi - lo) * (float)(rnd() & 
 
 /* ---- QEMU ---- */
 
-/* Semihosting link: two FIFOs in QEMU's working directory (names from the netduino board
- * files), opened read-write here so that neither side's open() waits for the other. */
-static int make_fifos(ctx_t *c)
-{
-    snprintf(c->fifo_in, sizeof c->fifo_in, "%s/link.h2t", c->dir);
-    snprintf(c->fifo_out, sizeof c->fifo_out, "%s/link.t2h", c->dir);
-    if (mkfifo(c->fifo_in, 0600) || mkfifo(c->fifo_out, 0600)) {
-        perror("mkfifo");
-        return -1;
-    }
-    c->fd = open(c->fifo_in, O_RDWR);
-    c->rfd = open(c->fifo_out, O_RDWR);
-    return c->fd < 0 || c->rfd < 0 ? -1 : 0;
-}
+/* ---- link I/O: host_sim/pil_link.c, with the sequence number a check needs ---- */
 
-static int start_qemu(ctx_t *c, const opts_t *o)
-{
-    strcpy(c->dir, "/tmp/anyrotor-pil-XXXXXX");
-    if (!mkdtemp(c->dir)) return -1;
-    if (o->semihost && make_fifos(c)) return -1;
-    snprintf(c->sock, sizeof c->sock, "%s/link.sock", c->dir);
-    int srv = socket(AF_UNIX, SOCK_STREAM, 0);
-    struct sockaddr_un a;
-    memset(&a, 0, sizeof a);
-    a.sun_family = AF_UNIX;
-    if (strlen(c->sock) >= sizeof a.sun_path) return -1;
-    memcpy(a.sun_path, c->sock, strlen(c->sock) + 1);
-    if (srv < 0 || bind(srv, (struct sockaddr *)&a, sizeof a) || listen(srv, 1)) {
-        perror("socket");
-        return -1;
-    }
-    char chardev[256], tmo[16], icount[64];
-    snprintf(chardev, sizeof chardev, "socket,id=link,path=%s", c->sock);
-    snprintf(tmo, sizeof tmo, "%d", o->timeout_s);
-    snprintf(icount, sizeof icount, "shift=%d", o->icount);
-    const char *argv[32];
-    int k = 0;
-    argv[k++] = "timeout";
-    argv[k++] = "-s";
-    argv[k++] = "KILL";
-    argv[k++] = tmo;
-    argv[k++] = "qemu-system-arm";
-    argv[k++] = "-M";
-    argv[k++] = o->machine;
-    argv[k++] = "-nographic";
-    argv[k++] = "-monitor";
-    argv[k++] = "none";
-    char elf_abs[4096];
-    if (!realpath(o->elf, elf_abs)) {
-        perror(o->elf);
-        return -1;
-    }
-    if (o->semihost) {
-        argv[k++] = "-semihosting-config";
-        argv[k++] = "enable=on,target=native";
-        argv[k++] = "-serial";
-        argv[k++] = "null";
-    } else {
-        argv[k++] = "-chardev";
-        argv[k++] = chardev;
-        argv[k++] = "-serial";
-        argv[k++] = "chardev:link";
-    }
-    argv[k++] = "-kernel";
-    argv[k++] = elf_abs;
-    if (o->icount >= 0) {
-        argv[k++] = "-icount";
-        argv[k++] = icount;
-    }
-    argv[k] = NULL;
-    printf("# %s", argv[4]);
-    for (int i = 5; i < k; i++) printf(" %s", argv[i]);
-    printf("\n");
-    pid_t pid = fork();
-    if (pid < 0) return -1;
-    if (pid == 0) {
-        setpgid(0, 0);
-        int lf = open(o->log_path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        if (lf >= 0) {
-            dup2(lf, 1);
-            dup2(lf, 2);
-        }
-        int nul = open("/dev/null", O_RDONLY);
-        if (nul >= 0) dup2(nul, 0);
-        close(srv);
-        if (o->semihost) {
-            close(c->fd);
-            close(c->rfd);
-            if (chdir(c->dir)) _exit(126);  /* the target opens link.h2t / link.t2h relative to here */
-        }
-        execvp(argv[0], (char *const *)argv);
-        _exit(127);
-    }
-    setpgid(pid, pid);
-    c->qemu_pgid = pid;
-    if (o->semihost) {
-        close(srv);
-        unlink(c->sock);
-        return 0;
-    }
-    struct pollfd p = {srv, POLLIN, 0};
-    if (poll(&p, 1, 10000) != 1) {
-        fprintf(stderr, "QEMU did not connect to %s (see %s)\n", c->sock, o->log_path);
-        close(srv);
-        return -1;
-    }
-    c->fd = c->rfd = accept(srv, NULL, NULL);
-    close(srv);
-    return c->fd < 0 ? -1 : 0;
-}
-
-static void stop_qemu(ctx_t *c)
-{
-    /* closing the FIFOs ends a semihosting read the target may be blocked in */
-    if (c->rfd >= 0 && c->rfd != c->fd) close(c->rfd);
-    if (c->fd >= 0) close(c->fd);
-    c->fd = c->rfd = -1;
-    if (c->qemu_pgid > 0) {
-        kill(-c->qemu_pgid, SIGTERM);
-        for (int i = 0; i < 40; i++) {
-            if (waitpid(c->qemu_pgid, NULL, WNOHANG) == c->qemu_pgid) {
-                c->qemu_pgid = 0;
-                break;
-            }
-            usleep(50000);
-        }
-        if (c->qemu_pgid > 0) {
-            kill(-c->qemu_pgid, SIGKILL);
-            waitpid(c->qemu_pgid, NULL, 0);
-        }
-    }
-    if (c->sock[0]) unlink(c->sock);
-    if (c->fifo_in[0]) unlink(c->fifo_in);
-    if (c->fifo_out[0]) unlink(c->fifo_out);
-    if (c->dir[0]) rmdir(c->dir);
-}
-
-/* ---- link I/O ---- */
-
-static int send_all(ctx_t *c, const uint8_t *p, size_t n)
-{
-    while (n) {
-        ssize_t w = write(c->fd, p, n);
-        if (w < 0 && errno == EINTR) continue;
-        if (w <= 0) return -1;
-        p += w;
-        n -= (size_t)w;
-    }
-    return 0;
-}
+static int send_all(ctx_t *c, const uint8_t *p, size_t n) { return pil_link_send_raw(&c->link, p, n); }
 
 static uint16_t send_frame(ctx_t *c, uint8_t type, const uint8_t *payload, int len)
 {
-    uint8_t wire[LINK_MAX_WIRE];
-    uint16_t seq = c->tx_seq++;
-    size_t n = link_frame_encode(wire, sizeof wire, type, seq, payload, (size_t)len);
-    if (n == 0 || send_all(c, wire, n)) fprintf(stderr, "send failed\n");
+    uint16_t seq = c->link.tx_seq;
+    if (pil_link_send(&c->link, type, payload, len)) fprintf(stderr, "send failed\n");
     return seq;
 }
 
-typedef struct {
-    uint8_t type;
-    uint16_t seq;
-    uint8_t len;
-    uint8_t payload[LINK_MAX_PAYLOAD];
-} frame_t;
+typedef pil_frame_t frame_t;
 
-/* Next frame of the wanted type (0 = any) within timeout_ms; others are counted and dropped. */
+/* Next frame of the wanted type (0 = any) within timeout_ms; others are dropped. */
 static int wait_frame(ctx_t *c, uint8_t want, int timeout_ms, frame_t *out)
 {
-    double deadline = now_s() + timeout_ms / 1000.0;
-    static uint8_t buf[4096];
-    static size_t have = 0, pos = 0;
-    for (;;) {
-        while (pos < have) {
-            link_frame_t f;
-            if (link_decoder_feed(&c->dec, buf[pos++], &f)) {
-                if (f.type == LINK_MSG_LOG) {
-                    c->logs++;
-                    printf("# target log: %.*s\n", f.len, (const char *)f.payload);
-                }
-                if (want == 0 || f.type == want) {
-                    out->type = f.type;
-                    out->seq = f.seq;
-                    out->len = f.len;
-                    memcpy(out->payload, f.payload, f.len);
-                    return 0;
-                }
-                if (f.type != LINK_MSG_LOG)
-                    printf("# unexpected frame type %u while waiting for %u\n", f.type, want);
-            }
-        }
-        int left = (int)((deadline - now_s()) * 1000.0);
-        if (left <= 0) return -1;
-        struct pollfd p = {c->rfd, POLLIN, 0};
-        int r = poll(&p, 1, left);
-        if (r < 0 && errno == EINTR) continue;
-        if (r <= 0) return -1;
-        ssize_t n = read(c->rfd, buf, sizeof buf);
-        if (n <= 0) return -1;
-        have = (size_t)n;
-        pos = 0;
-    }
+    return pil_link_wait(&c->link, want, timeout_ms, out);
 }
 
 /* ---- the checks ---- */
@@ -339,7 +140,7 @@ static void run_lockstep(ctx_t *c, const opts_t *o, inject_t *inj, uint32_t cpu_
     uint32_t max_cycles = 0, min_cycles = UINT32_MAX;
     link_actuators_t last;
     memset(&last, 0, sizeof last);
-    double t0 = now_s();
+    double t0 = pil_wall_s();
     for (int k = 0; k < o->frames; k++) {
         if (k % 97 == 50) {  /* garbage without zeros: flushed as one bad frame by the next 00 */
             uint8_t junk[40];
@@ -353,7 +154,7 @@ static void run_lockstep(ctx_t *c, const opts_t *o, inject_t *inj, uint32_t cpu_
             inj->corrupt++;
         }
         if (k % 151 == 80) {
-            c->tx_seq++;  /* skip one sequence number */
+            c->link.tx_seq++;  /* skip one sequence number */
             inj->skipped++;
         }
         link_sensors_t s;
@@ -408,7 +209,7 @@ static void run_lockstep(ctx_t *c, const opts_t *o, inject_t *inj, uint32_t cpu_
         }
         last = a;
     }
-    double dt = now_s() - t0;
+    double dt = pil_wall_s() - t0;
     int got = o->frames - lost;
     check(c, lost == 0, "lockstep: %d/%d actuator frames (%.0f frames/s wall)", got, o->frames,
           dt > 0 ? got / dt : 0.0);
@@ -448,7 +249,7 @@ static void run_rate(ctx_t *c, const opts_t *o)
     size_t sens_wire = link_frame_encode(wire, sizeof wire, LINK_MSG_SENSORS, 0, pl, (size_t)len);
     size_t act_wire = 0;
     int got = 0;
-    double t0 = now_s();
+    double t0 = pil_wall_s();
     for (int k = 0; k < o->rate_frames; k++) {
         s.sim_time_us = 1000ull * (uint64_t)k;
         len = link_pack_sensors(&s, pl, sizeof pl);
@@ -460,7 +261,7 @@ static void run_rate(ctx_t *c, const opts_t *o)
         act_wire = link_frame_encode(wire, sizeof wire, f.type, f.seq, f.payload, f.len);
         got++;
     }
-    double dt = now_s() - t0;
+    double dt = pil_wall_s() - t0;
     printf("# rate: %d lockstep exchanges, %zu-byte sensor frames, %zu-byte actuator frames (wire), "
            "%.0f frames/s wall (%.1f us per exchange)\n",
            got, sens_wire, act_wire, dt > 0 ? got / dt : 0.0, got ? 1e6 * dt / got : 0.0);
@@ -678,11 +479,10 @@ int main(int argc, char **argv)
 
     ctx_t c;
     memset(&c, 0, sizeof c);
-    c.fd = c.rfd = -1;
-    link_decoder_init(&c.dec);
-    if (start_qemu(&c, &o)) {
+    pil_link_init(&c.link);
+    if (pil_link_start(&c.link, o.machine, o.elf, o.semihost, o.icount, o.log_path, o.timeout_s)) {
         check(&c, 0, "QEMU started and connected its link chardev");
-        stop_qemu(&c);
+        pil_link_stop(&c.link);
         printf("%d passed, %d failed\n", c.passed, c.failed);
         return 1;
     }
@@ -705,7 +505,7 @@ int main(int argc, char **argv)
         if (o.icount >= 0) run_bench(&c, &o, h.cpu_hz);
         if (o.fault_test) run_fault(&c, &o);
     }
-    stop_qemu(&c);
+    pil_link_stop(&c.link);
     printf("%d passed, %d failed\n", c.passed, c.failed);
     return c.failed ? 1 : 0;
 }
