@@ -52,10 +52,8 @@ static void vec3_limit_norm(float v[3], float max)
     }
 }
 
-void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act)
+void ctl_set_actuation(controller_t *c, const ctl_actuation_t *act)
 {
-    memset(c, 0, sizeof *c);
-    c->g = *g;
     c->act = *act;
     float e3[3] = {0.0f, 0.0f, 1.0f};
     float u[3] = {act->thrust_axis_b[0], act->thrust_axis_b[1], act->thrust_axis_b[2]};
@@ -63,6 +61,13 @@ void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act)
     quat_arc(e3, u, c->q0c);
     quat_conj_f(c->q0c, c->q0c);
     c->u_is_e3 = u[0] == 0.0f && u[1] == 0.0f && u[2] > 0.0f;
+}
+
+void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act)
+{
+    memset(c, 0, sizeof *c);
+    c->g = *g;
+    ctl_set_actuation(c, act);
     c->cos_tilt_max = fm_cosf(g->tilt_max_rad);
     c->sin_tilt_max = fm_sinf(g->tilt_max_rad);
     c->yaw_cached = 0.0f;

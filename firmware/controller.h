@@ -131,6 +131,11 @@ typedef struct {
 
 void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act);
 
+/* A new actuation report in flight (the fc after a rotor failure): the
+ * thrust axis and force directions change, integrals, reference and
+ * disturbance estimates are kept. */
+void ctl_set_actuation(controller_t *c, const ctl_actuation_t *act);
+
 /* Forget integrals, reference and disturbance (on arming). */
 void ctl_reset(controller_t *c, const ctl_state_t *s);
 

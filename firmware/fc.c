@@ -95,6 +95,31 @@ static float reach_at_hover(mixer_t *mx, const float base[ALLOC_AXES], int axis,
     return lo;
 }
 
+/* The body force directions reachable with zero torque are the eigenvectors
+ * of eigenvalue 1 of the force block P_ff of the projector P = sum b_j b_j^T
+ * onto range(B) (for x = (f, 0): |P x|^2 = f^T P_ff f, = |f|^2 exactly when
+ * x lies in range(B)); the torque rank is 3 unless a torque axis is mostly
+ * outside range(B). Sets act's force_rank, force_basis_b and torque_rank. */
+static void force_dirs(const alloc_rank_t *rk, ctl_actuation_t *act, float min_eig)
+{
+    float pff[3][3], ev[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            float acc = 0.0f;
+            for (int r = 0; r < rk->rank; r++) acc += rk->basis[r][i] * rk->basis[r][j];
+            pff[i][j] = acc;
+        }
+    sym3_eigen(pff, ev);
+    act->force_rank = 0;
+    memset(act->force_basis_b, 0, sizeof act->force_basis_b);
+    for (int k = 0; k < 3; k++)
+        if (pff[k][k] > min_eig) {
+            for (int j = 0; j < 3; j++) act->force_basis_b[act->force_rank][j] = ev[j][k];
+            act->force_rank++;
+        }
+    act->torque_rank = (rk->uncontrollable_axes & 0x38u) ? 0 : 3;
+}
+
 /* The controller's view of the mixer's controllable-directions report: the
  * body force directions reachable with zero torque are the eigenvectors of
  * eigenvalue 1 of the force block P_ff of the projector P = sum b_j b_j^T
@@ -109,20 +134,7 @@ static int actuation_from_mixer(fc_t *fc, ctl_actuation_t *act, float *hover_spe
     memset(act, 0, sizeof *act);
     alloc_rank_t rk;
     if (mixer_rank(mx, &rk) < 0) return -1;
-    float pff[3][3], ev[3][3];
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            float acc = 0.0f;
-            for (int r = 0; r < rk.rank; r++) acc += rk.basis[r][i] * rk.basis[r][j];
-            pff[i][j] = acc;
-        }
-    sym3_eigen(pff, ev);
-    for (int k = 0; k < 3; k++)
-        if (pff[k][k] > 0.9f) {
-            for (int j = 0; j < 3; j++) act->force_basis_b[act->force_rank][j] = ev[j][k];
-            act->force_rank++;
-        }
-    act->torque_rank = (rk.uncontrollable_axes & 0x38u) ? 0 : 3;
+    force_dirs(&rk, act, 0.9f);
     if (act->force_rank == 0 || act->torque_rank < 3) return -1;
     /* main thrust axis: the rotors' summed axes, in the reachable force directions */
     float u[3] = {0.0f, 0.0f, 0.0f}, uu[3] = {0.0f, 0.0f, 0.0f};
@@ -221,6 +233,7 @@ int fc_init_mixer(fc_t *fc, const airframe_t *af, float dt_s, const mixer_backen
         fc->act.force_basis_b[0][2] = 1.0f;
     }
     fc->ok = ok;
+    fc->act_init = fc->act;
     /* the per-period arithmetic, quantised from the configured float mixer
      * (a constant default: the backend not named is not linked) */
     if (!backend) backend = AR_MIXER_FIXED ? &mixer_backend_fixed : &mixer_backend_float;
@@ -273,6 +286,196 @@ static void push_event(fc_t *fc, fc_output_t *out, uint8_t kind, uint8_t from, u
     tlm_add_event(&out->tlm, &fc->events, &ev);
 }
 
+/* the build's default priorities of the allocator for an actuation (see actuation_from_mixer) */
+static int set_priority_for(fc_t *fc, const ctl_actuation_t *act)
+{
+    int rc = mixer_set_priority(&fc->mix, act->force_rank >= 3 ? MIXER_PRIO_DEFAULT : MIXER_PRIO_FORCE_OVER_YAW);
+    /* the fixed-point copy is quantised from the float set-up: again */
+    if (fc->mix_be->prepare(&fc->mix_fx, &fc->mix, fc->prm.dt_s) != 0) fc->mix_be = &mixer_backend_float;
+    return rc == MIXER_OK ? 0 : -1;
+}
+
+/* One candidate hover axis d (unit, body) after a failure: the allocation
+ * of m g along d at zero torque with the flight priorities (roll/pitch >
+ * forces > yaw). Returns its score, or -1e30 when the force or roll/pitch is
+ * missed by more than 1e-3 m g; *lo = the smallest share of a working
+ * rotor's thrust range left free below its thrust. Score: the headroom
+ * above (the smallest share free above: climb and attitude authority) less
+ * the unmet yaw torque (what spins the frame up) in units of the torque
+ * that spins it up at FC_DEGRADE_SPIN_RAD_S2 (j_u: inertia about d). */
+static float hover_probe(fc_t *fc, const float d[3], const float *fmin, const float *fmax, float *lo)
+{
+    mixer_t *mx = &fc->mix;
+    const model_params_f *mp = &mx->mp;
+    const float weight = mp->mass_kg * G_F;
+    float w[ALLOC_AXES] = {0};
+    for (int k = 0; k < 3; k++) w[k] = weight * d[k];
+    alloc_result_t res;
+    alloc_reset(&mx->al);
+    alloc_solve(&mx->al, w, fmin, fmax, &res);
+    float miss = 0.0f;
+    for (int k = 0; k < 5; k++) miss += fm_fabsf(res.unmet[k]);
+    if (res.status < 0 || !(miss < 1e-3f * weight)) return -1e30f;
+    float m_lo = 1.0f, m_hi = 1.0f;
+    for (int i = 0; i < fc->n; i++) {
+        float range = fmax[i] - fmin[i];
+        if ((fc->failed_mask & (1u << i)) || !(range > 0.0f)) continue;
+        float l = (res.f_n[i] - fmin[i]) / range, h = (fmax[i] - res.f_n[i]) / range;
+        if (l < m_lo) m_lo = l;
+        if (h < m_hi) m_hi = h;
+    }
+    float id[3];
+    mat3_mul_vec_f(mp->inertia_kg_m2, d, id);
+    float j_u = vec3_dot_f(d, id);
+    *lo = m_lo;
+    return m_hi - fm_fabsf(res.unmet[5]) / (j_u * FC_DEGRADE_SPIN_RAD_S2);
+}
+
+/* rank of a candidate: the best score among those that keep
+ * FC_DEGRADE_MARGIN of every rotor's range free below, else the largest
+ * such margin */
+static int hover_better(float score, float lo, float best_score, float best_lo)
+{
+    int ok = lo >= FC_DEGRADE_MARGIN, best_ok = best_lo >= FC_DEGRADE_MARGIN;
+    if (ok != best_ok) return ok;
+    return ok ? score > best_score : lo > best_lo;
+}
+
+/* A fully actuated frame lost rotors (failed_mask): the rank report of B
+ * without their columns. While three force directions are left at zero
+ * torque nothing changes. Fewer: the frame flies as an underactuated one,
+ * along the thrust axis u it hovers along best. Such a frame may have no
+ * hover at zero torque with any thrust to spare (the tilted hexa without
+ * rotor 1: at zero yaw torque the opposite rotor sits on its lower bound),
+ * so u trades yaw for margin, as a flat hexa without a rotor does: among the
+ * body directions d within FC_DEGRADE_TILT_RAD of the old u whose hover
+ * allocation (roll/pitch > forces > yaw) keeps FC_DEGRADE_MARGIN of every
+ * rotor's range free below its thrust, the best score of hover_probe
+ * (headroom above less the yaw spin-up the unmet yaw torque causes).
+ * Search: a grid of 8 tilts x 16 azimuths, then two finer 5 x 5 grids
+ * around the best (161 allocations, once per failure). thrust_max is the
+ * allocator's largest force along u. The allocator keeps roll/pitch >
+ * forces > yaw, as for flat frames. A frame still fully actuated without
+ * the rotor keeps its actuation if it can still hover as it did (m g along
+ * the old axis at zero torque), else it too flies along the u found, with
+ * that one force direction. Returns the number of force directions the
+ * controller now uses (1, 2; 3: unchanged), or -1 when no hover is left
+ * (the actuation is then kept: it flies as well as it can). */
+static int degrade_actuation(fc_t *fc)
+{
+    mixer_t *mx = &fc->mix;
+    const int n = fc->n;
+    float b_left[ALLOC_AXES][AR_MAX_ROTORS];
+    memcpy(b_left, mx->B, sizeof b_left);
+    for (int i = 0; i < n; i++)
+        if (fc->failed_mask & (1u << i))
+            for (int k = 0; k < ALLOC_AXES; k++) b_left[k][i] = 0.0f;
+    alloc_rank_t rk;
+    if (alloc_rank_report(b_left, n, 0.0f, &rk) < 0) return -1;
+    ctl_actuation_t act = fc->act;
+    /* eigenvalue 1 strictly: 1 - |c_f|^2 for a lost direction c can be
+     * near 1 when c is mostly torque (0.91 on the tilted hexa) */
+    force_dirs(&rk, &act, 0.999f);
+    if (act.force_rank == 0 || act.torque_rank < 3) return -1;
+    float fmin[AR_MAX_ROTORS], fmax[AR_MAX_ROTORS];
+    const model_params_f *mp = &mx->mp;
+    for (int i = 0; i < n; i++) {
+        thrust_bounds_steady(mp, mx->inv.duty_min, mx->inv.duty_max, mp->vcc_v, &fmin[i], &fmax[i]);
+        if (fc->failed_mask & (1u << i)) { fmin[i] = 0.0f; fmax[i] = 0.0f; }
+    }
+    const float weight = mp->mass_kg * G_F;
+    const float *u0 = fc->act.thrust_axis_b;
+    alloc_result_t res;
+    if (act.force_rank >= 3) {
+        /* still fully actuated: unchanged while it can hover as it did
+         * (m g along the old axis at zero torque); otherwise (the omnicopter
+         * without a rotor) it flies along the axis it can hover along */
+        float w0[ALLOC_AXES] = {weight * u0[0], weight * u0[1], weight * u0[2], 0.0f, 0.0f, 0.0f};
+        alloc_reset(&mx->al);
+        alloc_solve(&mx->al, w0, fmin, fmax, &res);
+        alloc_reset(&mx->al);
+        float miss = 0.0f;
+        for (int k = 0; k < ALLOC_AXES; k++) miss += fm_fabsf(res.unmet[k]);
+        if (res.status >= 0 && miss < 1e-3f * weight) return 3;
+        act.force_rank = 1; /* along u only: the controller's underactuated path */
+    }
+    if (set_priority_for(fc, &act) != 0) return -1;
+    /* an orthonormal frame (e1, e2, u0) around the old axis */
+    float e1[3] = {1.0f, 0.0f, 0.0f}, e2[3];
+    if (fm_fabsf(u0[0]) > 0.7f) { e1[0] = 0.0f; e1[1] = 1.0f; }
+    float d0 = vec3_dot_f(e1, u0);
+    for (int k = 0; k < 3; k++) e1[k] -= d0 * u0[k];
+    float ne = vec3_norm_f(e1);
+    for (int k = 0; k < 3; k++) e1[k] /= ne;
+    vec3_cross_f(u0, e1, e2);
+    float best_sc = -1e30f, best_lo = -1e30f, best_tilt = 0.0f, best_az = 0.0f, u[3] = {u0[0], u0[1], u0[2]};
+    float tilt_step = FC_DEGRADE_TILT_RAD / 7.0f, az_step = 2.0f * FM_PI_F / 16.0f;
+    int found = 0;
+    for (int pass = 0; pass < 3; pass++) {
+        int nt = pass ? 5 : 8, na = pass ? 5 : 16;
+        float t0 = pass ? best_tilt - 2.0f * tilt_step : 0.0f, a0 = pass ? best_az - 2.0f * az_step : 0.0f;
+        for (int it = 0; it < nt; it++)
+            for (int ia = 0; ia < na; ia++) {
+                float tilt = t0 + tilt_step * (float)it, az = a0 + az_step * (float)ia;
+                if (tilt < 0.0f || (tilt == 0.0f && ia > 0) || (pass && it == 2 && ia == 2)) continue;
+                float st = fm_sinf(tilt), ct = fm_cosf(tilt), sa = fm_sinf(az), ca = fm_cosf(az), d[3], lo;
+                for (int k = 0; k < 3; k++) d[k] = ct * u0[k] + st * (ca * e1[k] + sa * e2[k]);
+                float sc = hover_probe(fc, d, fmin, fmax, &lo);
+                if (sc < -1e29f || (found && !hover_better(sc, lo, best_sc, best_lo))) continue;
+                found = 1;
+                best_sc = sc; best_lo = lo; best_tilt = tilt; best_az = az;
+                for (int k = 0; k < 3; k++) u[k] = d[k];
+            }
+        tilt_step *= 0.4f;
+        az_step *= 0.4f;
+    }
+    /* the thrust limit along u: a far demand, roll/pitch held first */
+    float w[ALLOC_AXES] = {0};
+    if (found) {
+        for (int k = 0; k < 3; k++) w[k] = 10.0f * weight * u[k];
+        alloc_reset(&mx->al);
+        alloc_solve(&mx->al, w, fmin, fmax, &res);
+    }
+    alloc_reset(&mx->al);
+    float t_max = found ? vec3_dot_f(res.wrench, u) : 0.0f;
+    if (!(t_max > weight)) {
+        (void)set_priority_for(fc, &fc->act);
+        return -1;
+    }
+    /* the controller pushes along u and the rest of the zero-torque plane */
+    float v[3] = {0.0f, 0.0f, 0.0f};
+    if (act.force_rank == 2) {
+        int r = fm_fabsf(vec3_dot_f(act.force_basis_b[0], u)) < fm_fabsf(vec3_dot_f(act.force_basis_b[1], u)) ? 0 : 1;
+        float dv = vec3_dot_f(act.force_basis_b[r], u);
+        for (int k = 0; k < 3; k++) v[k] = act.force_basis_b[r][k] - dv * u[k];
+        float nv = vec3_norm_f(v);
+        if (nv > 0.1f) for (int k = 0; k < 3; k++) v[k] /= nv;
+        else act.force_rank = 1;
+    }
+    memset(act.force_basis_b, 0, sizeof act.force_basis_b);
+    for (int k = 0; k < 3; k++) {
+        act.force_basis_b[0][k] = u[k];
+        act.force_basis_b[1][k] = act.force_rank == 2 ? v[k] : 0.0f;
+        act.thrust_axis_b[k] = u[k];
+    }
+    act.thrust_max_n = t_max;
+    act.lateral_max_n = 0.0f;
+    fc->act = act;
+    ctl_set_actuation(&fc->ctl, &act);
+    fc->degraded = 1;
+    return act.force_rank;
+}
+
+/* back to the actuation of fc_init (on arming: the failures are forgotten) */
+static void restore_actuation(fc_t *fc)
+{
+    if (!fc->degraded) return;
+    fc->act = fc->act_init;
+    ctl_set_actuation(&fc->ctl, &fc->act);
+    (void)set_priority_for(fc, &fc->act);
+    fc->degraded = 0;
+}
+
 /* residual of the rotor observer below -(abs + rel phi) for fail_detect_s: failed */
 static void detect_failures(fc_t *fc, fc_output_t *out, int armed)
 {
@@ -300,6 +503,12 @@ static void detect_failures(fc_t *fc, fc_output_t *out, int armed)
             fc->failed_mask |= bit;
             n_failed++;
             push_event(fc, out, TLM_EV_ROTOR_FAILED, fc->fs.state, fc->fs.state, FS_R_NONE, (uint32_t)i);
+            if (fc->act.force_rank >= 3) {
+                int rank = degrade_actuation(fc);
+                if (rank < 3)
+                    push_event(fc, out, TLM_EV_ACTUATION, fc->fs.state, fc->fs.state, FS_R_NONE,
+                               rank < 0 ? 0xffffffffu : (uint32_t)rank | ((uint32_t)i << 8));
+            }
         }
     }
 }
@@ -425,6 +634,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     cs.pos_ok = pos_ok;
     if (st != fc->state_prev) {
         if (st == FS_ARMED && fc->state_prev == FS_DISARMED) {
+            restore_actuation(fc);
             ctl_reset(&fc->ctl, &cs);
             fc->failed_mask = 0;
             memset(fc->fail_s, 0, sizeof fc->fail_s);

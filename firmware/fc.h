@@ -28,6 +28,15 @@
 #include "model/airframe.h"
 #include "model/model.h"
 
+/* A fully actuated frame that loses its full actuation to a rotor failure
+ * flies on underactuated (fc.c degrade_actuation) with the hover axis,
+ * within FC_DEGRADE_TILT_RAD of the old thrust axis, that keeps
+ * FC_DEGRADE_MARGIN of every working rotor's thrust range free at hover and
+ * leaves the least yaw torque unmet. */
+#define FC_DEGRADE_TILT_RAD 0.785398f /* 45 deg */
+#define FC_DEGRADE_MARGIN 0.005f
+#define FC_DEGRADE_SPIN_RAD_S2 2.0f /* yaw spin-up that costs as much as all the headroom */
+
 typedef enum { FC_MODE_POSITION = 0, FC_MODE_ATTITUDE, FC_MODE_RATE, FC_MODE_COUNT } fc_mode_t;
 
 /* Pilot / ground-station commands, as the link last delivered them. */
@@ -79,7 +88,9 @@ typedef struct {
     int ok;                     /* fc_init succeeded: the airframe can fly */
     int n;
     fc_params_t prm;
-    ctl_actuation_t act;
+    ctl_actuation_t act;        /* what the controller flies with (changes after a failure) */
+    ctl_actuation_t act_init;   /* of fc_init: restored on arming */
+    uint8_t degraded;           /* act is the reduced one of a failure (fc.c degrade_actuation) */
     estimator_t est;
     controller_t ctl;
     failsafe_t fs;

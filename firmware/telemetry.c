@@ -76,6 +76,7 @@ const char *tlm_event_kind_name(tlm_event_kind_t k)
     case TLM_EV_ROTOR_FAILED: return "rotor failed";
     case TLM_EV_SENSOR: return "sensor fault";
     case TLM_EV_BENCH: return "bench";
+    case TLM_EV_ACTUATION: return "actuation";
     }
     return "?";
 }

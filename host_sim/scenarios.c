@@ -239,13 +239,18 @@ static void step_finish(scen_run_t *r)
 /* fully actuated: hold 20 deg roll in place */
 /* one allocation of wrench w on a copy of the firmware's mixer; returns the
  * largest unmet part relative to the weight (or NAN without memory) */
-static double probe_unmet(const fc_t *fc, const float w[6], uint32_t failed, mixer_output_t *o)
+static double probe_unmet_prio(const fc_t *fc, const float w[6], uint32_t failed, int force_over_yaw,
+                               mixer_output_t *o)
 {
     float weight = fc->mix.mp.mass_kg * (float)AR_GRAVITY_M_S2;
     mixer_input_t mi = {{w[0], w[1], w[2], w[3], w[4], w[5]}, fc->mix.mp.vcc_v, NULL, 0.001f, failed, 1};
     mixer_t *probe = malloc(sizeof *probe);
     if (!probe) return NAN;
     *probe = fc->mix;
+    if (force_over_yaw && mixer_set_priority(probe, MIXER_PRIO_FORCE_OVER_YAW) != MIXER_OK) {
+        free(probe);
+        return NAN;
+    }
     mixer_step(probe, &mi, o);
     free(probe);
     double worst = 0.0;
@@ -254,6 +259,11 @@ static double probe_unmet(const fc_t *fc, const float w[6], uint32_t failed, mix
         if (u > worst) worst = u;
     }
     return worst;
+}
+
+static double probe_unmet(const fc_t *fc, const float w[6], uint32_t failed, mixer_output_t *o)
+{
+    return probe_unmet_prio(fc, w, failed, 0, o);
 }
 
 #define TILT_ROLL_DEG 20.0
@@ -321,28 +331,72 @@ static int mf_applies(scen_run_t *r, char *why, size_t n)
         snprintf(why, n, "%s has %d rotors: it cannot hover on %d", r->s->af.name, fc->n, fc->n - 1);
         return 0;
     }
-    /* can the mixer hold the hover wrench without the rotor? */
-    /* (the heading may be lost: a hexa without a rotor spins slowly, as it should) */
-    float weight = fc->mix.mp.mass_kg * (float)AR_GRAVITY_M_S2;
-    float w[6] = {weight * fc->act.thrust_axis_b[0], weight * fc->act.thrust_axis_b[1],
-                  weight * fc->act.thrust_axis_b[2], 0, 0, 0};
-    mixer_output_t o;
-    probe_unmet(fc, w, 1u << MF_ROTOR, &o);
-    /* a frame that pushes sideways must keep doing so: fx, fy count too */
-    float side = fc->act.force_rank >= 3 ? fabsf(o.wrench_unmet[0]) + fabsf(o.wrench_unmet[1]) : 0.0f;
-    if (!fc->ok || fabs(o.wrench_unmet[2]) > 1e-3 * weight || fabs(o.wrench_unmet[3]) > 1e-4 * weight ||
-        fabs(o.wrench_unmet[4]) > 1e-4 * weight || side > 1e-3f * weight) {
-        snprintf(why, n, "%s cannot hold the hover wrench without rotor %d (mixer)", r->s->af.name, MF_ROTOR + 1);
+    if (!fc->ok) {
+        snprintf(why, n, "%s is refused by the firmware (cannot hover)", r->s->af.name);
         return 0;
     }
-    return 1;
+    /* can the mixer hold a hover wrench without the rotor? The heading may
+     * be lost (a hexa without a rotor spins slowly, as it should): the force
+     * of m g and zero roll/pitch torque count. */
+    float weight = fc->mix.mp.mass_kg * (float)AR_GRAVITY_M_S2;
+    const float *u = fc->act.thrust_axis_b;
+    mixer_output_t o;
+    if (fc->act.force_rank < 3) {
+        /* a frame that tilts to push: along its thrust axis */
+        float w[6] = {weight * u[0], weight * u[1], weight * u[2], 0, 0, 0};
+        probe_unmet(fc, w, 1u << MF_ROTOR, &o);
+        if (fabs(o.wrench_unmet[2]) > 1e-3 * weight || fabs(o.wrench_unmet[3]) > 1e-4 * weight ||
+            fabs(o.wrench_unmet[4]) > 1e-4 * weight) {
+            snprintf(why, n, "%s cannot hold the hover wrench without rotor %d (mixer)", r->s->af.name, MF_ROTOR + 1);
+            return 0;
+        }
+        return 1;
+    }
+    /* A fully actuated frame need not keep its side force: it hovers like a
+     * flat frame if some body direction within 60 deg of its thrust axis
+     * takes m g at zero roll/pitch torque within the bounds (it tilts until
+     * that direction points up). Every 2 deg of tilt, 6 deg of azimuth,
+     * forces over yaw as the firmware allocates after a failure. */
+    double e1[3] = {1, 0, 0}, e2[3];
+    if (fabs(u[0]) > 0.7) { e1[0] = 0; e1[1] = 1; }
+    double d0 = e1[0] * u[0] + e1[1] * u[1] + e1[2] * u[2];
+    for (int k = 0; k < 3; k++) e1[k] -= d0 * u[k];
+    double ne = sqrt(e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]);
+    for (int k = 0; k < 3; k++) e1[k] /= ne;
+    e2[0] = u[1] * e1[2] - u[2] * e1[1];
+    e2[1] = u[2] * e1[0] - u[0] * e1[2];
+    e2[2] = u[0] * e1[1] - u[1] * e1[0];
+    double least = INFINITY;
+    for (int it = 0; it <= 30; it++)
+        for (int ia = 0; ia < (it ? 60 : 1); ia++) {
+            double tilt = it * 2.0 * DEG, az = ia * 6.0 * DEG;
+            float w[6] = {0};
+            for (int k = 0; k < 3; k++)
+                w[k] = (float)(weight * (cos(tilt) * u[k] + sin(tilt) * (cos(az) * e1[k] + sin(az) * e2[k])));
+            probe_unmet_prio(fc, w, 1u << MF_ROTOR, 1, &o);
+            double miss = 0.0;
+            for (int k = 0; k < 5; k++) miss += fabs(o.wrench_unmet[k]);
+            if (miss < least) least = miss;
+            if (miss <= 1e-3 * weight) return 1;
+        }
+    snprintf(why, n,
+             "%s cannot hover without rotor %d: no body direction within 60 deg of its thrust axis takes m g at "
+             "zero roll/pitch torque (least miss %.3f N; mixer)",
+             r->s->af.name, MF_ROTOR + 1, least);
+    return 0;
 }
 
 static void mf_tick(scen_run_t *r, double t)
 {
     double dt = r->s->cfg.dt_s;
     base_cmd(r, t);
-    if (at(t, MF_T_FAIL, dt)) { r->s->plant.motor_health[MF_ROTOR] = 0.0; r->v[2] = -1; }
+    if (at(t, MF_T_FAIL, dt)) {
+        r->s->plant.motor_health[MF_ROTOR] = 0.0;
+        r->v[2] = -1;
+        /* the thrust the rotor carried when it was cut, share of the weight */
+        double phi = r->s->plant.x.phi_rad_s[MF_ROTOR];
+        r->v[5] = (double)r->s->fc.mix.mp.c_lift * phi * phi / ((double)r->s->fc.mix.mp.mass_kg * AR_GRAVITY_M_S2);
+    }
     if (t >= 10.0) set_p(r, 1, 0, SCEN_H0);
     if (t >= 14.0) set_p(r, 0, 0, SCEN_H0);
     if (at(t, 10.0, dt)) settle_pos(r, 0, t, 1, 0, SCEN_H0, 0.1);
@@ -363,6 +417,7 @@ static void mf_finish(scen_run_t *r)
 {
     double dt = r->s->cfg.dt_s;
     item(r, "detect_s", r->v[2], "s");
+    item(r, "cut_thrust_share", r->v[5], "of m g");
     item(r, "alt_loss_m", r->v[0], "m");
     item(r, "horiz_exc_m", r->v[1], "m");
     item(r, "wp1_settle_s", r->v[3], "s");

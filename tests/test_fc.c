@@ -2,13 +2,17 @@
  * sensor inputs: what fc_init makes of every shipped airframe (against
  * hand-worked authority figures), defined disarmed outputs, arming through
  * fc_step, bad sensor input (NaN, frozen, out of range) and bad commands,
- * determinism, the memory budget, the telemetry record and event queue. */
+ * determinism, the memory budget, the telemetry record and event queue, and
+ * the switch of a fully actuated frame to underactuated flight after a
+ * rotor failure (checked by an exact linear solve of the reduced B). */
 #include <dirent.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "firmware/fc.h"
 #include "host_sim/airframe_file.h"
+#include "host_sim/scenarios.h"
+#include "mixer/thrust_bounds.h"
 #include "mixer/dshot.h"
 #include "tests/harness.h"
 
@@ -505,6 +509,104 @@ TEST(bench_mode_drives_the_escs_while_disarmed)
     CHECK(!out_a.bench_active && out_a.tlm.state == FS_ARMED, "armed: no bench");
 }
 
+
+/* Solve the n x n system a x = b in place (Gaussian elimination, partial
+ * pivoting); 0, or -1 when singular. */
+static int solve_dense(int n, double a[6][7])
+{
+    for (int c = 0; c < n; c++) {
+        int p = c;
+        for (int r = c + 1; r < n; r++)
+            if (fabs(a[r][c]) > fabs(a[p][c])) p = r;
+        for (int k = 0; k <= n; k++) { double t = a[c][k]; a[c][k] = a[p][k]; a[p][k] = t; }
+        if (fabs(a[c][c]) < 1e-12) return -1;
+        for (int r = 0; r < n; r++)
+            if (r != c) {
+                double f = a[r][c] / a[c][c];
+                for (int k = 0; k <= n; k++) a[r][k] -= f * a[c][k];
+            }
+    }
+    for (int c = 0; c < n; c++) a[c][n] /= a[c][c];
+    return 0;
+}
+
+/* tilted_hexa loses rotor 1 in flight (SITL, the motor-failure scenario
+ * cut at 7 s, run to 8 s): the fc must have switched to the underactuated
+ * path and said so, and its new thrust axis u must carry the weight with
+ * the five rotors left. Independent truth: with rotor 1 gone the 5 thrusts
+ * that give force m g u and zero roll and pitch torque are unique (5
+ * equations of the reduced B, 5 unknowns): solved exactly in double, they
+ * must lie within the thrust bounds, and the yaw torque they leave (the
+ * heading is given up, as on a flat hexa) must spin the frame up by less
+ * than FC_DEGRADE_SPIN_RAD_S2. And the reason for the switch: the level
+ * hover of before is out of reach (m g along body z at zero roll and pitch
+ * torque needs a rotor below its lower thrust bound). */
+TEST(tilted_hexa_flies_underactuated_after_a_rotor_failure)
+{
+    airframe_t af;
+    if (load("tilted_hexa", &af)) { CHECK(0, "tilted_hexa"); return; }
+    sitl_t *sim = malloc(sizeof *sim);
+    if (!sim) { CHECK(0, "memory"); return; }
+    sitl_cfg_t cfg;
+    sitl_cfg_default(&cfg);
+    CHECK(sitl_init(sim, &af, &cfg) == 0 && sim->fc.ok, "sitl up");
+    CHECK(sim->fc.act.force_rank == 3, "fully actuated before: force rank %d", sim->fc.act.force_rank);
+    static scen_result_t res;
+    scenario_run(scenario_find("motor-failure"), sim, 8.0, NULL, 0.0, &res, NULL, NULL);
+    const fc_t *fc = &sim->fc;
+    CHECK(res.applicable && fc->failed_mask == 1u, "rotor 1 declared failed (mask 0x%x)", fc->failed_mask);
+    CHECK(fc->degraded && fc->act.force_rank < 3, "underactuated after: force rank %d", fc->act.force_rank);
+    CHECK(fc->ctl.act.force_rank == fc->act.force_rank, "the controller has the new actuation");
+    int told = 0;
+    for (int e = 0; e < res.n_events; e++)
+        if (res.events[e].kind == TLM_EV_ACTUATION && (res.events[e].arg >> 8) == 0u &&
+            (res.events[e].arg & 0xffu) == (uint32_t)fc->act.force_rank)
+            told = 1;
+    CHECK(told, "the switch is a telemetry event");
+    const float *u = fc->act.thrust_axis_b;
+    CHECK_NEAR(sqrt((double)u[0] * u[0] + (double)u[1] * u[1] + (double)u[2] * u[2]), 1.0, 1e-5);
+    CHECK(fc->act.thrust_max_n > fc->mix.mp.mass_kg * G, "thrust limit %.2f N above the weight",
+          fc->act.thrust_max_n);
+
+    /* the exact hover along u with rotors 2..6 */
+    const double weight = fc->mix.mp.mass_kg * G;
+    float lo, hi;
+    thrust_bounds_steady(&fc->mix.mp, fc->mix.inv.duty_min, fc->mix.inv.duty_max, fc->mix.mp.vcc_v, &lo, &hi);
+    double a[6][7];
+    for (int r = 0; r < 5; r++) {
+        for (int c = 0; c < 5; c++) a[r][c] = fc->mix.B[r][c + 1];
+        a[r][5] = r < 3 ? weight * u[r] : 0.0;
+    }
+    CHECK(solve_dense(5, a) == 0, "reduced B regular");
+    double tz = 0.0, f_least = 1e9;
+    for (int c = 0; c < 5; c++) {
+        double f = a[c][5];
+        CHECK(f >= lo - 1e-4 && f <= hi + 1e-4, "rotor %d thrust %.4f N within [%.4f, %.4f]", c + 2, f, lo, hi);
+        tz += fc->mix.B[5][c + 1] * f;
+        if (f < f_least) f_least = f;
+    }
+    double j_u = 0.0;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) j_u += u[i] * fc->mix.mp.inertia_kg_m2[i][j] * u[j];
+    CHECK(fabs(tz) / j_u < FC_DEGRADE_SPIN_RAD_S2, "yaw spin-up %.3f rad/s^2 (yaw torque %.4f N m)", fabs(tz) / j_u,
+          tz);
+    printf("    tilted_hexa without rotor 1: u = (%.3f %.3f %.3f), %.1f deg off body z, thrusts from %.3f N, "
+           "yaw torque %.3f N m, thrust limit %.2f N\n",
+           u[0], u[1], u[2], acos(u[2]) / (3.14159265358979 / 180.0), f_least, tz, fc->act.thrust_max_n);
+
+    /* the old level hover is out of reach: m g along body z at zero roll
+     * and pitch torque needs a thrust below the bounds */
+    for (int r = 0; r < 5; r++) {
+        for (int c = 0; c < 5; c++) a[r][c] = fc->mix.B[r][c + 1];
+        a[r][5] = r == 2 ? weight : 0.0;
+    }
+    CHECK(solve_dense(5, a) == 0, "reduced B regular");
+    double f_min_level = 1e9;
+    for (int c = 0; c < 5; c++) if (a[c][5] < f_min_level) f_min_level = a[c][5];
+    CHECK(f_min_level < lo, "level hover needs %.4f N from a rotor, below its %.4f N", f_min_level, lo);
+    free(sim);
+}
+
 int main(void)
 {
     RUN(every_shipped_airframe_gets_a_sound_actuation_summary);
@@ -521,5 +623,6 @@ int main(void)
     RUN(telemetry_record_layout);
     RUN(event_queue_keeps_the_newest);
     RUN(bench_mode_drives_the_escs_while_disarmed);
+    RUN(tilted_hexa_flies_underactuated_after_a_rotor_failure);
     TEST_MAIN_END();
 }
