@@ -152,16 +152,7 @@ int cmd_fly(int argc, char **argv)
         printf("  %-28s %.4g %s\n", res.items[i].name, res.items[i].value, res.items[i].unit);
     printf("  events:\n");
     for (int i = 0; i < res.n_events; i++) {
-        const scen_event_t *e = &res.events[i];
-        if (e->kind == TLM_EV_STATE)
-            printf("    t = %7.3f s  %s -> %s (%s)\n", e->t_s, fs_state_name(e->from), fs_state_name(e->to),
-                   fs_reason_name(e->reason));
-        else if (e->kind == TLM_EV_ARM_REFUSED)
-            printf("    t = %7.3f s  arm %s\n", e->t_s, fs_reason_name(e->reason));
-        else if (e->kind == TLM_EV_ROTOR_FAILED)
-            printf("    t = %7.3f s  rotor %u declared failed, re-allocated without it\n", e->t_s, e->arg + 1);
-        else
-            printf("    t = %7.3f s  sensor fault bits 0x%x\n", e->t_s, e->arg);
+        scen_print_event(&res.events[i]);
     }
     printf("  final state                  %s%s\n", fs_state_name(res.final_state), res.crashed ? " (crashed)" : "");
     fprintf(stderr, "fly: %.1f s simulated in %.3f s wall (%.0fx real time)\n", res.duration_s, wall,

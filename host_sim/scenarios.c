@@ -637,3 +637,23 @@ int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_
     sc->finish(&run);
     return 0;
 }
+
+void scen_print_event(const scen_event_t *e)
+{
+    if (e->kind == TLM_EV_STATE)
+        printf("    t = %7.3f s  %s -> %s (%s)\n", e->t_s, fs_state_name(e->from), fs_state_name(e->to),
+               fs_reason_name(e->reason));
+    else if (e->kind == TLM_EV_ARM_REFUSED)
+        printf("    t = %7.3f s  arm %s\n", e->t_s, fs_reason_name(e->reason));
+    else if (e->kind == TLM_EV_ROTOR_FAILED)
+        printf("    t = %7.3f s  rotor %u declared failed, re-allocated without it\n", e->t_s, e->arg + 1);
+    else if (e->kind == TLM_EV_ACTUATION && e->arg == 0xffffffffu)
+        printf("    t = %7.3f s  no hover at zero torque left: actuation kept\n", e->t_s);
+    else if (e->kind == TLM_EV_ACTUATION)
+        printf("    t = %7.3f s  without rotor %u: flies underactuated along %u force direction(s)\n", e->t_s,
+               (e->arg >> 8) + 1, e->arg & 0xffu);
+    else if (e->kind == TLM_EV_BENCH)
+        printf("    t = %7.3f s  bench event 0x%x\n", e->t_s, e->arg);
+    else
+        printf("    t = %7.3f s  sensor fault bits 0x%x\n", e->t_s, e->arg);
+}

@@ -106,4 +106,7 @@ double scen_item(const scen_result_t *r, const char *name);
  * estimate, wanted attitude, state...). */
 void scen_log_add_cols(flight_log_t *log, int n_rotors);
 
+/* One telemetry event as the CLI prints it ("    t = ...  what"), on stdout. */
+void scen_print_event(const scen_event_t *e);
+
 #endif

@@ -37,6 +37,10 @@ check "another seed: another flight" sh -c "! cmp -s '$tmp/a.csv' '$tmp/c.csv'"
 check "tilt-hover does not apply to a quad (exit 3)" [ $? -eq 3 ]
 check "and says why" grep -q "cannot push sideways" "$tmp/na.out"
 
+"$bin" fly --airframe firmware/airframes/tilted_hexa.af --scenario motor-failure --duration 9 >"$tmp/mf.out" 2>&1
+check "a fully actuated frame's switch to underactuated flight is printed" \
+    grep -q "without rotor 1: flies underactuated along [12] force direction" "$tmp/mf.out"
+
 "$bin" fly --airframe $af --scenario nosuch >/dev/null 2>&1; check "unknown scenario: exit 2" [ $? -eq 2 ]
 "$bin" fly --scenario hover >/dev/null 2>&1; check "no airframe: exit 2" [ $? -eq 2 ]
 "$bin" fly --airframe $af --scenario hover --duration -1 >/dev/null 2>&1; check "negative duration: exit 2" [ $? -eq 2 ]
