@@ -361,7 +361,7 @@ static int hover_better(float score, float lo, float best_score, float best_lo)
  * that one force direction. Returns the number of force directions the
  * controller now uses (1, 2; 3: unchanged), or -1 when no hover is left
  * (the actuation is then kept: it flies as well as it can). */
-static int degrade_actuation(fc_t *fc)
+__attribute__((noinline)) static int degrade_actuation(fc_t *fc)
 {
     mixer_t *mx = &fc->mix;
     const int n = fc->n;
