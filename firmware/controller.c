@@ -351,7 +351,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
         if (q_yaw[0] < 0.0f) { q_yaw[1] = -q_yaw[1]; q_yaw[2] = -q_yaw[2]; q_yaw[3] = -q_yaw[3]; }
     }
     float e_tilt[3] = {2.0f * q_red[1], 2.0f * q_red[2], 2.0f * q_red[3]};
-    float yaw_along = 2.0f * (e3 ? q_yaw[3] : vec3_dot_f(&q_yaw[1], u_b));
+    float yaw_along = cmd->heading_free ? 0.0f : 2.0f * (e3 ? q_yaw[3] : vec3_dot_f(&q_yaw[1], u_b));
     float tilt_sin = clampf(vec3_norm_f(&q_red[1]), 0.0f, 1.0f);
     out->att_err_rad = full ? 2.0f * fm_asinf(clampf(vec3_norm_f(&qe[1]), 0.0f, 1.0f))
                             : 2.0f * fm_asinf(tilt_sin);

@@ -74,6 +74,8 @@ typedef struct {
     int waypoint;
     float p_w_m[3], v_w_m_s[3], a_w_m_s2[3];
     float yaw_rad;               /* heading of the thrust frame (underactuated) */
+    int heading_free;            /* 1: no heading error (the heading is let go: yaw keeps
+                                    only its rate damping) */
     int use_q;                   /* fully actuated / attitude mode: hold q_bw below */
     float q_bw[4];
     /* CTL_ATTITUDE / CTL_RATE (stick style) */

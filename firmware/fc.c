@@ -683,6 +683,18 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
         cc.mode = pos_ok ? CTL_LAND : CTL_LAND_BLIND;
         cc.yaw_rad = fc->hold_yaw;
     }
+    /* A frame that lost a rotor may have lost its heading too (a flat PNPNPN
+     * hexa: the remaining rotors cannot cancel their reaction torque). Once
+     * yaw stays saturated for FC_YAW_FREE_S after a failure, the heading
+     * is let go until it is disarmed: no heading error, the yaw loop keeps
+     * only its rate damping, instead of a heading error that grows, wraps
+     * through 180 deg and flips the wanted yaw torque (the allocation then
+     * jumps between its extremes). */
+    if (fc->failed_mask && fs_is_armed(st) && (fc->unmet_prev & (1u << ALLOC_TZ))) fc->yaw_sat_s += fc->prm.dt_s;
+    else fc->yaw_sat_s = 0.0f;
+    if (fc->yaw_sat_s >= FC_YAW_FREE_S) fc->yaw_free = 1;
+    if (st == FS_DISARMED) fc->yaw_free = 0;
+    cc.heading_free = fc->yaw_free;
     fc->cmd_bad_prev = (uint8_t)(st == FS_ARMED && !cmd_ok);
     ctl_feedback_t fb;
     memcpy(fb.force_pred_b_n, fc->force_pred_b, sizeof fb.force_pred_b_n);

@@ -36,6 +36,8 @@
 #define FC_DEGRADE_TILT_RAD 0.785398f /* 45 deg */
 #define FC_DEGRADE_MARGIN 0.005f
 #define FC_DEGRADE_SPIN_RAD_S2 2.0f /* yaw spin-up that costs as much as all the headroom */
+/* after a rotor failure, yaw saturated this long frees the heading (fc.c step 5) */
+#define FC_YAW_FREE_S 0.5f
 
 typedef enum { FC_MODE_POSITION = 0, FC_MODE_ATTITUDE, FC_MODE_RATE, FC_MODE_COUNT } fc_mode_t;
 
@@ -116,6 +118,8 @@ typedef struct {
     uint32_t faults_prev;
     float att_err_prev, thrust_up_prev_n;
     float hold_p[3], hold_yaw;
+    float yaw_sat_s;             /* time yaw has been saturated since a rotor failed */
+    uint8_t yaw_free;            /* latched: the heading is let go (fc.c step 5) */
     uint8_t state_prev;
     tlm_queue_t events;
 } fc_t;

@@ -607,6 +607,35 @@ TEST(tilted_hexa_flies_underactuated_after_a_rotor_failure)
     free(sim);
 }
 
+/* A flat PNPNPN hexa without a rotor cannot cancel the reaction torque of
+ * the rest (yaw stays saturated): after FC_YAW_FREE_S of that the heading
+ * setpoint follows the vehicle (fc.c step 5) until disarmed. An octo that
+ * loses a rotor keeps its heading: its yaw must stay held. */
+TEST(a_hexa_that_loses_its_heading_lets_it_go)
+{
+    sitl_t *sim = malloc(sizeof *sim);
+    if (!sim) { CHECK(0, "memory"); return; }
+    static const char *const names[2] = {"hexa_x", "octo_x"};
+    for (int k = 0; k < 2; k++) {
+        airframe_t af;
+        if (load(names[k], &af)) { CHECK(0, "%s", names[k]); continue; }
+        sitl_cfg_t cfg;
+        sitl_cfg_default(&cfg);
+        CHECK(sitl_init(sim, &af, &cfg) == 0 && sim->fc.ok, "%s: sitl up", names[k]);
+        static scen_result_t res;
+        scenario_run(scenario_find("motor-failure"), sim, 0.0, NULL, 0.0, &res, NULL, NULL);
+        const fc_t *fc = &sim->fc;
+        CHECK(res.applicable && fc->failed_mask == 1u, "%s: rotor 1 declared failed", names[k]);
+        if (k == 0) {
+            CHECK(fc->yaw_free == 1, "hexa_x: heading freed after the failure");
+            CHECK(fs_is_armed(fc->fs.state), "hexa_x: still flying (state %d)", fc->fs.state);
+        } else {
+            CHECK(fc->yaw_free == 0, "octo_x: heading kept (it can hold it without a rotor)");
+        }
+    }
+    free(sim);
+}
+
 int main(void)
 {
     RUN(every_shipped_airframe_gets_a_sound_actuation_summary);
@@ -624,5 +653,6 @@ int main(void)
     RUN(event_queue_keeps_the_newest);
     RUN(bench_mode_drives_the_escs_while_disarmed);
     RUN(tilted_hexa_flies_underactuated_after_a_rotor_failure);
+    RUN(a_hexa_that_loses_its_heading_lets_it_go);
     TEST_MAIN_END();
 }

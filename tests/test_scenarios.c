@@ -56,6 +56,16 @@ static const char *const EXTRA[] = {
     "rotor -0.25 -0.25 0.04 0 0 1 cw\nrotor -0.25 -0.25 -0.04 0 0 1 ccw\n"
     "rotor -0.25 0.25 0.04 0 0 1 ccw\nrotor -0.25 0.25 -0.04 0 0 1 cw\n"
     "duty_min 0.05\nesc_protocol dshot300\nbattery_r 0.03\ndrag_body 0.1\ndrag_rotor 2.0e-5\n",
+    /* a 3 kg 6S hexa (PNPNPN) with 0.35 m arms: without a rotor it cannot hold
+     * its heading and spins up to ~4 rad/s; with a heading that keeps its
+     * setpoint the wanted yaw torque flips at each half turn and the second
+     * waypoint after the failure was missed (0.17 m) */
+    "name hexa_big\nmass 3.0\ninertia 0.08 0.08 0.15 0 0 0\nc_lift 2.2e-5\nkappa 0.018\n"
+    "k_t 0.012\nr_motor 0.08\nj_rotor 1.2e-4\nvcc 22.2\n"
+    "rotor 0.303109 0.175 0 0 0 1 cw\nrotor 0.303109 -0.175 0 0 0 1 ccw\nrotor 0 -0.35 0 0 0 1 cw\n"
+    "rotor -0.303109 -0.175 0 0 0 1 ccw\nrotor -0.303109 0.175 0 0 0 1 cw\nrotor 0 0.35 0 0 0 1 ccw\n"
+    "duty_min 0.05\nesc_protocol dshot600\nesc_telemetry bidir\nmotor_poles 14\nbattery_r 0.02\n"
+    "drag_body 0.05\ndrag_rotor 1.0e-5\n",
     /* a quad whose centre of mass sits 2 cm behind and 1 cm left of the middle */
     "name quad_offset\nmass 1.2\ninertia 0.013 0.014 0.024 0.0005 0 0\nc_lift 8.9e-6\nkappa 0.016\n"
     "k_t 0.0104\nr_motor 0.10\nj_rotor 3.0e-5\nvcc 12.4\n"
