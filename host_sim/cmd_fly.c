@@ -142,40 +142,12 @@ int cmd_fly(int argc, char **argv)
     printf("fly %s %s: %.6g s, seed %llu, control %.0f Hz, plant %d RK4 step(s) per period, noise %s\n",
            af.name, sc->name, res.duration_s, (unsigned long long)cfg.seed, 1.0 / cfg.dt_s, cfg.substeps,
            cfg.sensors.pos_noise_m > 0 ? "on" : "off");
-    printf("  position error vs reference  rms %.4f m  max %.4f m   (from t = %.0f s)\n", res.pos_rms_m,
-           res.pos_max_m, SCEN_T0);
-    printf("  attitude error vs wanted     rms %.3f deg  max %.3f deg\n", res.att_rms_deg, res.att_max_deg);
-    printf("  saturated                    %.2f %% of the time\n", 100.0 * res.sat_share);
-    printf("  energy drawn                 %.1f J\n", res.energy_j);
-    if (sim->fc.mix_be != &mixer_backend_float) printf("  mixer                        %s\n", sim->fc.mix_be->name);
-    for (int i = 0; i < res.n_items; i++)
-        printf("  %-28s %.4g %s\n", res.items[i].name, res.items[i].value, res.items[i].unit);
-    printf("  events:\n");
-    for (int i = 0; i < res.n_events; i++) {
-        scen_print_event(&res.events[i]);
-    }
-    printf("  final state                  %s%s\n", fs_state_name(res.final_state), res.crashed ? " (crashed)" : "");
+    scen_print_metrics(&res, sim);
     fprintf(stderr, "fly: %.1f s simulated in %.3f s wall (%.0fx real time)\n", res.duration_s, wall,
             wall > 0 ? res.duration_s / wall : 0.0);
-    int rc = 0;
-    if (csv) {
-        if (flight_log_write_csv(&log, csv)) {
-            fprintf(stderr, "anyrotor fly: cannot write %s: %s\n", csv, strerror(errno));
-            rc = 1;
-        } else {
-            printf("  wrote %s\n", csv);
-        }
-    }
-    if (svg) {
-        char title[128];
-        snprintf(title, sizeof title, "%s, %s (seed %llu)", af.name, sc->name, (unsigned long long)cfg.seed);
-        if (fly_plot(&log, af.n_rotors, title, svg)) {
-            fprintf(stderr, "anyrotor fly: cannot write %s: %s\n", svg, strerror(errno));
-            rc = 1;
-        } else {
-            printf("  wrote %s\n", svg);
-        }
-    }
+    char title[128];
+    snprintf(title, sizeof title, "%s, %s (seed %llu)", af.name, sc->name, (unsigned long long)cfg.seed);
+    int rc = fly_write_outputs(&log, af.n_rotors, title, csv, svg, "fly");
     flight_log_free(&log);
     free(sim);
     return rc;

@@ -1,6 +1,7 @@
 /* host_sim/fly_plot.c - the fly figure (fly_plot.h) on host_sim/svg_plot. */
 #include <errno.h>
 #include <stdio.h>
+#include <string.h>
 #include "host_sim/fly_plot.h"
 #include "host_sim/svg_plot.h"
 
@@ -54,5 +55,28 @@ int fly_plot(const flight_log_t *log, int n_rotors, const char *title, const cha
     }
     rc = svg_figure_write(f, path);
     svg_figure_free(f);
+    return rc;
+}
+
+int fly_write_outputs(const flight_log_t *log, int n_rotors, const char *title, const char *csv, const char *svg,
+                      const char *cmd)
+{
+    int rc = 0;
+    if (csv) {
+        if (flight_log_write_csv(log, csv)) {
+            fprintf(stderr, "anyrotor %s: cannot write %s: %s\n", cmd, csv, strerror(errno));
+            rc = 1;
+        } else {
+            printf("  wrote %s\n", csv);
+        }
+    }
+    if (svg) {
+        if (fly_plot(log, n_rotors, title, svg)) {
+            fprintf(stderr, "anyrotor %s: cannot write %s: %s\n", cmd, svg, strerror(errno));
+            rc = 1;
+        } else {
+            printf("  wrote %s\n", svg);
+        }
+    }
     return rc;
 }

@@ -638,6 +638,21 @@ int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_
     return 0;
 }
 
+void scen_print_metrics(const scen_result_t *res, const sitl_t *sim)
+{
+    printf("  position error vs reference  rms %.4f m  max %.4f m   (from t = %.0f s)\n", res->pos_rms_m,
+           res->pos_max_m, SCEN_T0);
+    printf("  attitude error vs wanted     rms %.3f deg  max %.3f deg\n", res->att_rms_deg, res->att_max_deg);
+    printf("  saturated                    %.2f %% of the time\n", 100.0 * res->sat_share);
+    printf("  energy drawn                 %.1f J\n", res->energy_j);
+    if (sim->fc.mix_be != &mixer_backend_float) printf("  mixer                        %s\n", sim->fc.mix_be->name);
+    for (int i = 0; i < res->n_items; i++)
+        printf("  %-28s %.4g %s\n", res->items[i].name, res->items[i].value, res->items[i].unit);
+    printf("  events:\n");
+    for (int i = 0; i < res->n_events; i++) scen_print_event(&res->events[i]);
+    printf("  final state                  %s%s\n", fs_state_name(res->final_state), res->crashed ? " (crashed)" : "");
+}
+
 void scen_print_event(const scen_event_t *e)
 {
     if (e->kind == TLM_EV_STATE)

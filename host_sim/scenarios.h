@@ -108,5 +108,9 @@ void scen_log_add_cols(flight_log_t *log, int n_rotors);
 
 /* One telemetry event as the CLI prints it ("    t = ...  what"), on stdout. */
 void scen_print_event(const scen_event_t *e);
+/* The metrics block of `anyrotor fly` and `pil` after their first line: errors,
+ * saturation, energy, the mixer if not float, the scenario's items, the
+ * events and the final state, on stdout. */
+void scen_print_metrics(const scen_result_t *res, const sitl_t *sim);
 
 #endif
