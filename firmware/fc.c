@@ -466,7 +466,12 @@ __attribute__((noinline)) static int degrade_actuation(fc_t *fc)
     return act.force_rank;
 }
 
-/* back to the actuation of fc_init (on arming: the failures are forgotten) */
+/* back to the actuation of fc_init, on disarming: the arming check measures
+ * the tilt of the thrust axis the frame will take off with, and a degraded
+ * axis can lie beyond arm_tilt_max_rad of the level frame (tilted_hexa
+ * without rotor 1: 30.9 deg), which would refuse every later arm request.
+ * The failures themselves are forgotten on arming (telemetry shows them
+ * until then). */
 static void restore_actuation(fc_t *fc)
 {
     if (!fc->degraded) return;
@@ -633,8 +638,8 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     for (int k = 0; k < 3; k++) cs.f_b_m_s2[k] = fc->est.f_b_m_s2[k] - (pos_ok ? err_b[k] : 0.0f);
     cs.pos_ok = pos_ok;
     if (st != fc->state_prev) {
+        if (st == FS_DISARMED) restore_actuation(fc);
         if (st == FS_ARMED && fc->state_prev == FS_DISARMED) {
-            restore_actuation(fc);
             ctl_reset(&fc->ctl, &cs);
             fc->failed_mask = 0;
             memset(fc->fail_s, 0, sizeof fc->fail_s);

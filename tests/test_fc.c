@@ -4,7 +4,8 @@
  * fc_step, bad sensor input (NaN, frozen, out of range) and bad commands,
  * determinism, the memory budget, the telemetry record and event queue, and
  * the switch of a fully actuated frame to underactuated flight after a
- * rotor failure (checked by an exact linear solve of the reduced B). */
+ * rotor failure (checked by an exact linear solve of the reduced B) and
+ * back on the next arming. */
 #include <dirent.h>
 #include <math.h>
 #include <stdlib.h>
@@ -607,6 +608,64 @@ TEST(tilted_hexa_flies_underactuated_after_a_rotor_failure)
     free(sim);
 }
 
+/* After the failure of tilted_hexa above, the pilot lands, disarms and arms
+ * again. Its degraded thrust axis lies 30.9 deg off body z, beyond the 30 deg
+ * arming tilt limit: while the degraded actuation stayed in place until
+ * arming, a level frame was refused for tilt. Truth: arming is accepted, and
+ * the actuation, the controller's copy and the allocator's priority weights
+ * are those of a freshly initialised fc on the same airframe. */
+TEST(a_degraded_frame_can_be_armed_again_and_flies_its_original_actuation)
+{
+    airframe_t af;
+    if (load("tilted_hexa", &af)) { CHECK(0, "tilted_hexa"); return; }
+    sitl_t *sim = malloc(sizeof *sim);
+    if (!sim) { CHECK(0, "memory"); return; }
+    sitl_cfg_t cfg;
+    sitl_cfg_default(&cfg);
+    CHECK(sitl_init(sim, &af, &cfg) == 0 && sim->fc.ok, "sitl up");
+    static scen_result_t res;
+    scenario_run(scenario_find("motor-failure"), sim, 8.0, NULL, 0.0, &res, NULL, NULL);
+    fc_t *fc = &sim->fc;
+    CHECK(fc->degraded && fc->act.force_rank < 3, "degraded after the failure (force rank %d)", fc->act.force_rank);
+
+    fc_input_t in;
+    memset(&in, 0, sizeof in);
+    fc_cmd_neutral(&in.cmd);
+    in.cmd.link_alive = 1;
+    in.cmd.mode = FC_MODE_ATTITUDE;
+    in.cmd.throttle = 0.0f;
+    in.cmd.arm = 1;                      /* still armed: the switch is up */
+    steps(fc, &in, 0, 1, NULL);
+    in.cmd.arm = 0;
+    tlm_event_t ev;
+    steps(fc, &in, 1, 1, &ev);
+    CHECK(fc->fs.state == FS_DISARMED, "disarmed (state %d)", fc->fs.state);
+    steps(fc, &in, 2, 1500, NULL);       /* level and still on the floor */
+    in.cmd.arm = 1;
+    memset(&ev, 0, sizeof ev);
+    int n_ev = steps(fc, &in, 1502, 1, &ev);
+    CHECK(n_ev == 1 && ev.kind == TLM_EV_STATE && ev.to == FS_ARMED, "armed again (event %d, reason %s)",
+          (int)ev.kind, fs_reason_name(ev.reason));
+
+    fc_init(&fc_b, &af, 0.001f);
+    CHECK(!fc->degraded && fc->failed_mask == 0u, "failures forgotten");
+    CHECK(fc->act.force_rank == fc_b.act.force_rank && fc->ctl.act.force_rank == fc_b.act.force_rank,
+          "force rank %d / controller %d, fresh %d", fc->act.force_rank, fc->ctl.act.force_rank,
+          fc_b.act.force_rank);
+    for (int k = 0; k < 3; k++) {
+        CHECK(fc->act.thrust_axis_b[k] == fc_b.act.thrust_axis_b[k] &&
+                  fc->ctl.act.thrust_axis_b[k] == fc_b.act.thrust_axis_b[k],
+              "thrust axis[%d] %g, fresh %g", k, fc->act.thrust_axis_b[k], fc_b.act.thrust_axis_b[k]);
+    }
+    CHECK(fc->act.thrust_max_n == fc_b.act.thrust_max_n, "thrust limit %g N, fresh %g N", fc->act.thrust_max_n,
+          fc_b.act.thrust_max_n);
+    for (int k = 0; k < ALLOC_AXES; k++)
+        CHECK(fc->mix.al.w[k] == fc_b.mix.al.w[k] && fc->mix.al.prio[k] == fc_b.mix.al.prio[k],
+              "allocation weight[%d] %g (priority %g), fresh %g (%g)", k, fc->mix.al.w[k], fc->mix.al.prio[k],
+              fc_b.mix.al.w[k], fc_b.mix.al.prio[k]);
+    free(sim);
+}
+
 /* A flat PNPNPN hexa without a rotor cannot cancel the reaction torque of
  * the rest (yaw stays saturated): after FC_YAW_FREE_S of that the heading
  * setpoint follows the vehicle (fc.c step 5) until disarmed. An octo that
@@ -653,6 +712,7 @@ int main(void)
     RUN(event_queue_keeps_the_newest);
     RUN(bench_mode_drives_the_escs_while_disarmed);
     RUN(tilted_hexa_flies_underactuated_after_a_rotor_failure);
+    RUN(a_degraded_frame_can_be_armed_again_and_flies_its_original_actuation);
     RUN(a_hexa_that_loses_its_heading_lets_it_go);
     TEST_MAIN_END();
 }
