@@ -125,7 +125,19 @@ typedef struct {
  * calls; max_iter 1 alone: 5.5k / 5.8k, 22 % / 12 %, 13 / 19 calls; max_iter
  * 2: 7.6k / 10.0k, 9 % / 5 %, 5 / 5 calls. Wired into the mixer, the octo's
  * fc_step (tests/bench/fc_m4 flight) went to mean 7.1k, worst 9.7k (uncapped
- * on the same base: 7.5k, 16.7k). */
+ * on the same base: 7.5k, 16.7k).
+ * Where the worst bounded call goes (octo, M4 -O2, SysTick probes around
+ * each step, moving bounds): checks 0.27k, reach 0.62k (only when a bound
+ * changed), clip 0.11k, targets c 0.16k, output 0.15k, achieved wrench and
+ * flags 0.30k: ~1.0k fixed, 1.6k with moving bounds; then the unit: a face
+ * solve 0.58k (1.22k on a face with a partly met level: its Householder QR,
+ * made per use, ~0.3k of it), level decision 0.2k, multiplier check 0.65k
+ * (1.6k when every candidate violates a level and the lower levels choose),
+ * ratio test 0.3k. Tried and not kept: the reach made lazily per axis from
+ * how far the bounds moved (-0.1k only: a saturated demand needs the exact
+ * reach on 2-3 axes anyway) and no lower-level choice under the bound
+ * (-0.34k on the sweep's worst call, but 45 instead of 31 calls to the
+ * optimum). */
 #define ALLOC_RT_MAX_ITER 1
 #define ALLOC_RT_COUNT_FACTOR 2
 
