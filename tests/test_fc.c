@@ -531,6 +531,22 @@ static int solve_dense(int n, double a[6][7])
     return 0;
 }
 
+/* tilted_hexa in SITL through the motor-failure scenario (rotor 1 cut at
+ * 7 s), run to 8 s; NULL (a failed check) if it cannot be set up. The
+ * caller frees the simulation. */
+static sitl_t *tilted_hexa_after_failure(airframe_t *af, scen_result_t *res)
+{
+    if (load("tilted_hexa", af)) { CHECK(0, "tilted_hexa"); return NULL; }
+    sitl_t *sim = malloc(sizeof *sim);
+    if (!sim) { CHECK(0, "memory"); return NULL; }
+    sitl_cfg_t cfg;
+    sitl_cfg_default(&cfg);
+    CHECK(sitl_init(sim, af, &cfg) == 0 && sim->fc.ok, "sitl up");
+    CHECK(sim->fc.act.force_rank == 3, "fully actuated before: force rank %d", sim->fc.act.force_rank);
+    scenario_run(scenario_find("motor-failure"), sim, 8.0, NULL, 0.0, res, NULL, NULL);
+    return sim;
+}
+
 /* tilted_hexa loses rotor 1 in flight (SITL, the motor-failure scenario
  * cut at 7 s, run to 8 s): the fc must have switched to the underactuated
  * path and said so, and its new thrust axis u must carry the weight with
@@ -545,15 +561,9 @@ static int solve_dense(int n, double a[6][7])
 TEST(tilted_hexa_flies_underactuated_after_a_rotor_failure)
 {
     airframe_t af;
-    if (load("tilted_hexa", &af)) { CHECK(0, "tilted_hexa"); return; }
-    sitl_t *sim = malloc(sizeof *sim);
-    if (!sim) { CHECK(0, "memory"); return; }
-    sitl_cfg_t cfg;
-    sitl_cfg_default(&cfg);
-    CHECK(sitl_init(sim, &af, &cfg) == 0 && sim->fc.ok, "sitl up");
-    CHECK(sim->fc.act.force_rank == 3, "fully actuated before: force rank %d", sim->fc.act.force_rank);
     static scen_result_t res;
-    scenario_run(scenario_find("motor-failure"), sim, 8.0, NULL, 0.0, &res, NULL, NULL);
+    sitl_t *sim = tilted_hexa_after_failure(&af, &res);
+    if (!sim) return;
     const fc_t *fc = &sim->fc;
     CHECK(res.applicable && fc->failed_mask == 1u, "rotor 1 declared failed (mask 0x%x)", fc->failed_mask);
     CHECK(fc->degraded && fc->act.force_rank < 3, "underactuated after: force rank %d", fc->act.force_rank);
@@ -617,14 +627,9 @@ TEST(tilted_hexa_flies_underactuated_after_a_rotor_failure)
 TEST(a_degraded_frame_can_be_armed_again_and_flies_its_original_actuation)
 {
     airframe_t af;
-    if (load("tilted_hexa", &af)) { CHECK(0, "tilted_hexa"); return; }
-    sitl_t *sim = malloc(sizeof *sim);
-    if (!sim) { CHECK(0, "memory"); return; }
-    sitl_cfg_t cfg;
-    sitl_cfg_default(&cfg);
-    CHECK(sitl_init(sim, &af, &cfg) == 0 && sim->fc.ok, "sitl up");
     static scen_result_t res;
-    scenario_run(scenario_find("motor-failure"), sim, 8.0, NULL, 0.0, &res, NULL, NULL);
+    sitl_t *sim = tilted_hexa_after_failure(&af, &res);
+    if (!sim) return;
     fc_t *fc = &sim->fc;
     CHECK(fc->degraded && fc->act.force_rank < 3, "degraded after the failure (force rank %d)", fc->act.force_rank);
 
