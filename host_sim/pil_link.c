@@ -161,15 +161,7 @@ int pil_link_send(pil_link_t *p, uint8_t type, const uint8_t *payload, int len)
     if (len < 0) return -1;
     uint8_t wire[LINK_MAX_WIRE];
     size_t n = link_frame_encode(wire, sizeof wire, type, p->tx_seq++, payload, (size_t)len);
-    const uint8_t *q = wire;
-    while (n) {
-        ssize_t w = write(p->wfd, q, n);
-        if (w < 0 && errno == EINTR) continue;
-        if (w <= 0) return -1;
-        q += w;
-        n -= (size_t)w;
-    }
-    return 0;
+    return pil_link_send_raw(p, wire, n);
 }
 
 /* Next frame of type want (0: any; LOG frames are shown, others dropped) within timeout_ms. */

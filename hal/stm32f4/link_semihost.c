@@ -63,22 +63,24 @@ bool stm32_link_sh_open(stm32_link_sh_t *l, const char *path_in, const char *pat
     return true;
 }
 
+/* SYS_READ / SYS_WRITE of n bytes at buf on fd: the bytes moved (the call
+ * returns how many it did NOT move) */
+static size_t sh_transfer(stm32_link_sh_t *l, uint32_t op, int32_t fd, const void *buf, size_t n)
+{
+    if (!l->ok || !buf || n == 0) return 0;
+    uintptr_t block[3] = {(uintptr_t)(uint32_t)fd, field_of(buf), n};
+    l->calls++;
+    int32_t left = SEMIHOST_CALL(op, block);
+    if (left < 0 || (uint32_t)left > n) return 0;
+    return n - (size_t)left;
+}
+
 size_t stm32_link_sh_read(stm32_link_sh_t *l, uint8_t *buf, size_t max)
 {
-    if (!l->ok || !buf || max == 0) return 0;
-    uintptr_t block[3] = {(uintptr_t)(uint32_t)l->fd_in, field_of(buf), max};
-    l->calls++;
-    int32_t left = SEMIHOST_CALL(SH_SYS_READ, block);  /* bytes NOT read */
-    if (left < 0 || (uint32_t)left > max) return 0;
-    return max - (size_t)left;
+    return sh_transfer(l, SH_SYS_READ, l->fd_in, buf, max);
 }
 
 size_t stm32_link_sh_write(stm32_link_sh_t *l, const uint8_t *buf, size_t n)
 {
-    if (!l->ok || !buf || n == 0) return 0;
-    uintptr_t block[3] = {(uintptr_t)(uint32_t)l->fd_out, field_of(buf), n};
-    l->calls++;
-    int32_t left = SEMIHOST_CALL(SH_SYS_WRITE, block);  /* bytes NOT written */
-    if (left < 0 || (uint32_t)left > n) return 0;
-    return n - (size_t)left;
+    return sh_transfer(l, SH_SYS_WRITE, l->fd_out, buf, n);
 }
