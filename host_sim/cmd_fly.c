@@ -115,9 +115,7 @@ int cmd_fly(int argc, char **argv)
                         "will refuse to arm\n", af_path);
     const char *csv = cli_get(opt, n_opt, "--csv"), *svg = cli_get(opt, n_opt, "--svg");
     flight_log_t log;
-    flight_log_init(&log);
-    int want_log = csv || svg;
-    if (want_log) scen_log_add_cols(&log, af.n_rotors);
+    flight_log_t *logp = fly_log_begin(&log, af.n_rotors, csv, svg);
 
     scen_result_t res;
     progress_t pr = {0, 0, 0};
@@ -125,7 +123,7 @@ int cmd_fly(int argc, char **argv)
     pr.show = isatty(2) || dur > 300.0;
     pr.t_wall0 = pr.t_wall_last = wall_s();
     double w0 = wall_s();
-    if (scenario_run(sc, sim, duration, want_log ? &log : NULL, rate, &res, progress, &pr)) {
+    if (scenario_run(sc, sim, duration, logp, rate, &res, progress, &pr)) {
         fprintf(stderr, "anyrotor fly: out of memory for the log\n");
         flight_log_free(&log);
         free(sim);

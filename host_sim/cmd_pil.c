@@ -296,12 +296,10 @@ int cmd_pil(int argc, char **argv)
 
     const char *csv = cli_get(opt, n_opt, "--csv"), *svg = cli_get(opt, n_opt, "--svg");
     flight_log_t log;
-    flight_log_init(&log);
-    int want_log = csv || svg;
-    if (want_log) scen_log_add_cols(&log, af.n_rotors);
+    flight_log_t *logp = fly_log_begin(&log, af.n_rotors, csv, svg);
     scen_result_t res;
     double w0 = pil_wall_s();
-    if (scenario_run(sc, sim, duration, want_log ? &log : NULL, rate, &res, NULL, NULL)) {
+    if (scenario_run(sc, sim, duration, logp, rate, &res, NULL, NULL)) {
         fprintf(stderr, "anyrotor pil: out of memory for the log\n");
         flight_log_free(&log);
         goto out;

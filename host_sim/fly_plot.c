@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "host_sim/fly_plot.h"
+#include "host_sim/scenarios.h"
 #include "host_sim/svg_plot.h"
 
 /* a column of the log as a strided series; -1 when the column is missing */
@@ -56,6 +57,14 @@ int fly_plot(const flight_log_t *log, int n_rotors, const char *title, const cha
     rc = svg_figure_write(f, path);
     svg_figure_free(f);
     return rc;
+}
+
+flight_log_t *fly_log_begin(flight_log_t *log, int n_rotors, const char *csv, const char *svg)
+{
+    flight_log_init(log);
+    if (!csv && !svg) return NULL;
+    scen_log_add_cols(log, n_rotors);
+    return log;
 }
 
 int fly_write_outputs(const flight_log_t *log, int n_rotors, const char *title, const char *csv, const char *svg,
