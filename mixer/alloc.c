@@ -319,6 +319,31 @@ static void default_weights(const alloc_config_t *cfg, float w[ALLOC_AXES], floa
  * Cholesky of the Gram V_F^T V_F this does not square the conditioning: a row
  * barely reached (distance d) costs eps / d, not eps / d^2, in what follows.
  * Then the QR of the levels with dependent rows (see the file comment). */
+/* Level l of a face factorised: its pivots took positions s0..k-1 of s0..s1;
+ * the rest are dependent positions (no pivot, a zero column). Counts them
+ * into *n_dep; a level both pivoted and dependent makes the face not simple. */
+static inline void level_close(alloc_face_t *fc, int l, int s0, int s1, int k, int p, int *n_dep,
+                               int *simple)
+{
+    fc->nacc[l] = (uint8_t)(k - s0);
+    *n_dep += s1 - k;
+    if (k > s0 && k < s1) *simple = 0;
+    for (int q = k; q < s1; q++) {
+        fc->dinv[q] = 0.0f;
+        fc->L[q][q] = 0.0f;
+        for (int t = q + 1; t < p; t++) fc->L[t][q] = 0.0f;
+    }
+}
+
+/* Every level closed: the face's summary (dmin: its smallest pivot). */
+static inline void face_close(alloc_face_t *fc, float dmin, int n_dep, int simple, const int *perm, int p)
+{
+    fc->amp = 1.0f / dmin;
+    fc->n_dep = (uint8_t)n_dep;
+    fc->simple = (uint8_t)simple;
+    for (int a = 0; a < p; a++) fc->perm[a] = (uint8_t)perm[a];
+}
+
 /* The same factorisation from the Gram G = V_F^T V_F of the free rows (summed
  * over the smaller of the free and held sets: G = Gfull - V_W^T V_W), by a
  * Cholesky pivoted within levels: ~4x cheaper than the orthogonalisation,
@@ -387,20 +412,10 @@ static inline int gram_factor_p(const alloc_t *al, alloc_face_t *fc,
             }
             acc++;
         }
-        fc->nacc[l] = (uint8_t)(k - s0);
-        n_dep += s1 - k;
-        if (k > s0 && k < s1) simple = 0;
-        for (int q = k; q < s1; q++) {
-            fc->dinv[q] = 0.0f;
-            fc->L[q][q] = 0.0f;
-            for (int t = q + 1; t < p; t++) fc->L[t][q] = 0.0f;
-        }
+        level_close(fc, l, s0, s1, k, p, &n_dep, &simple);
     }
-    fc->amp = 1.0f / dmin;
-    fc->n_dep = (uint8_t)n_dep;
-    fc->simple = (uint8_t)simple;
+    face_close(fc, dmin, n_dep, simple, perm, p);
     fc->gram = 1;
-    for (int a = 0; a < p; a++) fc->perm[a] = (uint8_t)perm[a];
     return 1;
 }
 
@@ -481,19 +496,9 @@ static int face_factor_p(const alloc_t *al, uint16_t wmask,
                 nr2[perm[t]] -= h * h;
             }
         }
-        fc->nacc[l] = (uint8_t)(k - s0);
-        n_dep += s1 - k;
-        if (k > s0 && k < s1) simple = 0;
-        for (int q = k; q < s1; q++) {   /* a dependent position: no pivot, a zero column */
-            fc->dinv[q] = 0.0f;
-            fc->L[q][q] = 0.0f;
-            for (int t = q + 1; t < p; t++) fc->L[t][q] = 0.0f;
-        }
+        level_close(fc, l, s0, s1, k, p, &n_dep, &simple);
     }
-    fc->amp = 1.0f / dmin;
-    fc->n_dep = (uint8_t)n_dep;
-    fc->simple = (uint8_t)simple;
-    for (int a = 0; a < p; a++) fc->perm[a] = (uint8_t)perm[a];
+    face_close(fc, dmin, n_dep, simple, perm, p);
     for (int j = 0; j < m; j++) {
         float *qt = fc->Qt[fc->fl[j]];
         for (int a = 0; a < p; a++) qt[a] = fc->dinv[a] != 0.0f ? Q[a][j] : 0.0f;
