@@ -110,11 +110,6 @@ int mixer_set_tilt(mixer_t *mx, const float *tilt_rad)
     return rc;
 }
 
-static void esc_values(const mixer_t *mx, float duty, int run, mixer_output_t *out, int i)
-{
-    mixer_esc_value(mx, duty, run, &out->dshot_value[i], &out->pulse_us[i]);
-}
-
 int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
 {
     const int n = mx->n_rotors;
@@ -127,7 +122,7 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     uint32_t failed = in->failed_mask & ((1u << n) - 1u);
 
     if (!in->armed) {
-        for (int i = 0; i < n; i++) esc_values(mx, 0.0f, 0, out, i);
+        mixer_esc_outputs(mx, out, 0xffffffffu);   /* duties 0 */
         memcpy(out->wrench_unmet, in->wrench, sizeof out->wrench_unmet);
         rotor_observer_predict(&mx->obs, mp, out->duty, vcc, dt);
         out->alloc_status = ALLOC_OK;
@@ -142,11 +137,7 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     for (int i = 0; i < n; i++) out->thrust_n[i] = (failed & (1u << i)) ? 0.0f : res.f_n[i];
     out->duty_sat_mask = motor_inverse_duties_f(mp, &mx->inv, n, out->thrust_n, phi_est, vcc, dt, failed,
                                                 out->duty, out->speed_rad_s);
-    /* ESC values (pulse_us / dshot_value of the other protocol stay 0) */
-    if (mx->esc_is_dshot)
-        for (int i = 0; i < n; i++) out->dshot_value[i] = dshot_value_of_duty(out->duty[i], !(failed & (1u << i)));
-    else
-        for (int i = 0; i < n; i++) out->pulse_us[i] = esc_pulse_us(&mx->pulse, out->duty[i]); /* failed: duty 0 */
+    mixer_esc_outputs(mx, out, failed);   /* failed: duty 0 */
     memcpy(out->wrench_achieved, res.wrench, sizeof out->wrench_achieved);
     memcpy(out->wrench_unmet, res.unmet, sizeof out->wrench_unmet);
     out->at_min_mask = res.at_min;
@@ -165,6 +156,15 @@ void mixer_esc_value(const mixer_t *mx, float duty, int run, uint16_t *dshot_val
         *dshot_value = 0;
         *pulse_us = esc_pulse_us(&mx->pulse, run ? duty : 0.0f);
     }
+}
+
+void mixer_esc_outputs(const mixer_t *mx, mixer_output_t *out, uint32_t stopped)
+{
+    const int n = mx->n_rotors;
+    if (mx->esc_is_dshot)
+        for (int i = 0; i < n; i++) out->dshot_value[i] = dshot_value_of_duty(out->duty[i], !(stopped & (1u << i)));
+    else
+        for (int i = 0; i < n; i++) out->pulse_us[i] = esc_pulse_us(&mx->pulse, out->duty[i]);
 }
 
 void mixer_advance(mixer_t *mx, const float *duty, float vcc_v, float dt_s)

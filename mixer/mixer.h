@@ -137,6 +137,11 @@ int mixer_set_tilt(mixer_t *mx, const float *tilt_rad);
 /* One control period: in -> out (always filled; safe values on bad input). Returns out->alloc_status. */
 int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out);
 
+/* out->dshot_value or out->pulse_us (whichever the protocol uses; the other
+ * stays as it is) of rotors 0..n-1 from out->duty, rotors with a bit in
+ * stopped sent the stop value (their duty is 0): what both backends send. */
+void mixer_esc_outputs(const mixer_t *mx, mixer_output_t *out, uint32_t stopped);
+
 /* ESC values of one output at a duty, as mixer_step sends them: DShot value
  * (0 = stop when !run or NaN, else 48..2047) and pulse 0 for DShot; value 0
  * and the pulse of the duty (the minimum pulse when !run) for analog. For

@@ -4,7 +4,6 @@
 #include "mixer/mixer_fixed.h"
 
 #include <string.h>
-#include "mixer/dshot.h"
 
 #define DUTY_INV_F (1.0f / 32768.0f)   /* Q_DUTY_FRAC = 15 */
 #define I32_LIM_F 2147483520.0f        /* the largest float below 2^31 */
@@ -119,15 +118,6 @@ static int32_t thrust_q_of_n(const mixer_fx_t *fx, int32_t f_n)
     return apply_ms(f_n, fx->t_of_n_mult, fx->t_of_n_shift, (uint64_t)1 << (fx->t_of_n_shift - 1));
 }
 
-static void esc_outputs(const mixer_t *mx, mixer_output_t *out, uint32_t stopped)
-{
-    const int n = mx->n_rotors;
-    if (mx->esc_is_dshot)
-        for (int i = 0; i < n; i++) out->dshot_value[i] = dshot_value_of_duty(out->duty[i], !(stopped & (1u << i)));
-    else
-        for (int i = 0; i < n; i++) out->pulse_us[i] = esc_pulse_us(&mx->pulse, out->duty[i]);
-}
-
 int mixer_fx_step(mixer_t *mx, mixer_fx_t *fx, const mixer_input_t *in, mixer_output_t *out)
 {
     const int n = mx->n_rotors;
@@ -140,7 +130,7 @@ int mixer_fx_step(mixer_t *mx, mixer_fx_t *fx, const mixer_input_t *in, mixer_ou
     memset(duty_q, 0, sizeof duty_q);
 
     if (!in->armed) {
-        esc_outputs(mx, out, 0xffffffffu);
+        mixer_esc_outputs(mx, out, 0xffffffffu);
         memcpy(out->wrench_unmet, in->wrench, sizeof out->wrench_unmet);
         rotor_obs_fx_predict(&fx->obs, &v, duty_q);
         mirror_phi(mx, fx);
@@ -213,7 +203,7 @@ int mixer_fx_step(mixer_t *mx, mixer_fx_t *fx, const mixer_input_t *in, mixer_ou
     out->duty_sat_mask = sat_mask;
 
     /* 4. ESC values of those duties, 5. the observer over the period */
-    esc_outputs(mx, out, failed);
+    mixer_esc_outputs(mx, out, failed);
     rotor_obs_fx_predict(&fx->obs, &v, duty_q);
     mirror_phi(mx, fx);
     return out->alloc_status;
