@@ -75,6 +75,30 @@ static void sym3_eigen(float a[3][3], float v[3][3])
     }
 }
 
+/* The allocator priorities a flight with this actuation uses. The mixer's
+ * defaults rank roll/pitch > yaw > forces. That suits a fully actuated frame
+ * (its attitude is what it holds; side force can wait). A frame that must
+ * tilt to push sideways wants roll/pitch > forces > yaw instead: thrust keeps
+ * the altitude, and one that cannot hold its heading (a hexa that lost a
+ * rotor) spins slowly and keeps flying. The airframe's own weights, when it
+ * has them, are kept (mixer.h). */
+static mixer_priority_t flight_priority(const ctl_actuation_t *act)
+{
+    return act->force_rank >= 3 ? MIXER_PRIO_DEFAULT : MIXER_PRIO_FORCE_OVER_YAW;
+}
+
+/* A set-up allocation of w from a cold start (no warm start kept from or
+ * for flight): *res, and the sum of |unmet| over the first n_axes axes. */
+static float cold_alloc_miss(mixer_t *mx, const float w[ALLOC_AXES], const float *fmin, const float *fmax,
+                             int n_axes, alloc_result_t *res)
+{
+    alloc_reset(&mx->al);
+    alloc_solve(&mx->al, w, fmin, fmax, res);
+    float miss = 0.0f;
+    for (int k = 0; k < n_axes; k++) miss += fm_fabsf(res->unmet[k]);
+    return miss;
+}
+
 /* The largest demand along wrench axis `axis` (sign +-1), on top of `base`,
  * that the allocator meets within tol, by 24 bisection steps on [0, hi]. */
 static float reach_at_hover(mixer_t *mx, const float base[ALLOC_AXES], int axis, float sign, float hi, float tol,
@@ -86,11 +110,7 @@ static float reach_at_hover(mixer_t *mx, const float base[ALLOC_AXES], int axis,
         float mid = 0.5f * (lo + hi), ww[ALLOC_AXES];
         for (int k = 0; k < ALLOC_AXES; k++) ww[k] = base[k];
         ww[axis] = sign * mid;
-        alloc_reset(&mx->al);
-        alloc_solve(&mx->al, ww, fmin, fmax, &res);
-        float miss = 0.0f;
-        for (int k = 0; k < ALLOC_AXES; k++) miss += fm_fabsf(res.unmet[k]);
-        if (miss > tol) hi = mid; else lo = mid;
+        if (cold_alloc_miss(mx, ww, fmin, fmax, ALLOC_AXES, &res) > tol) hi = mid; else lo = mid;
     }
     return lo;
 }
@@ -120,12 +140,9 @@ static void force_dirs(const alloc_rank_t *rk, ctl_actuation_t *act, float min_e
     act->torque_rank = (rk->uncontrollable_axes & 0x38u) ? 0 : 3;
 }
 
-/* The controller's view of the mixer's controllable-directions report: the
- * body force directions reachable with zero torque are the eigenvectors of
- * eigenvalue 1 of the force block P_ff of the projector P = sum b_j b_j^T
- * onto range(B) (for x = (f, 0): |P x|^2 = f^T P_ff f, = |f|^2 exactly when
- * x lies in range(B)). Authority by the allocator itself: the largest thrust
- * along u with zero torque, the side force reachable at hover. */
+/* The controller's view of the mixer's controllable-directions report (the
+ * force directions of force_dirs). Authority by the allocator itself: the
+ * largest thrust along u with zero torque, the side force reachable at hover. */
 static int actuation_from_mixer(fc_t *fc, ctl_actuation_t *act, float *hover_speed)
 {
     mixer_t *mx = &fc->mix;
@@ -148,15 +165,8 @@ static int actuation_from_mixer(fc_t *fc, ctl_actuation_t *act, float *hover_spe
     if (act->force_rank >= 3 && nu < 0.3f * (float)n) { uu[0] = 0.0f; uu[1] = 0.0f; uu[2] = 1.0f; nu = 1.0f; }
     if (!(nu > 1e-3f)) return -1;
     for (int k = 0; k < 3; k++) act->thrust_axis_b[k] = uu[k] / nu;
-    /* allocation priorities for flight (before the authority is measured with
-     * them). The mixer's defaults rank roll/pitch > yaw > forces. That suits a
-     * fully actuated frame (its attitude is what it holds; side force can
-     * wait). A frame that must tilt to push sideways wants roll/pitch > forces
-     * > yaw instead: thrust keeps the altitude, and one that cannot hold its
-     * heading (a hexa that lost a rotor) spins slowly and keeps flying. The
-     * airframe's own weights, when it has them, are kept (mixer.h). */
-    if (mixer_set_priority(mx, act->force_rank >= 3 ? MIXER_PRIO_DEFAULT : MIXER_PRIO_FORCE_OVER_YAW) != MIXER_OK)
-        return -1;
+    /* allocation priorities for flight, before the authority is measured with them */
+    if (mixer_set_priority(mx, flight_priority(act)) != MIXER_OK) return -1;
 
     float fmin[AR_MAX_ROTORS], fmax[AR_MAX_ROTORS];
     for (int i = 0; i < n; i++) thrust_bounds_steady(mp, mx->inv.duty_min, mx->inv.duty_max, mp->vcc_v, &fmin[i], &fmax[i]);
@@ -289,7 +299,7 @@ static void push_event(fc_t *fc, fc_output_t *out, uint8_t kind, uint8_t from, u
 /* the build's default priorities of the allocator for an actuation (see actuation_from_mixer) */
 static int set_priority_for(fc_t *fc, const ctl_actuation_t *act)
 {
-    int rc = mixer_set_priority(&fc->mix, act->force_rank >= 3 ? MIXER_PRIO_DEFAULT : MIXER_PRIO_FORCE_OVER_YAW);
+    int rc = mixer_set_priority(&fc->mix, flight_priority(act));
     /* the fixed-point copy is quantised from the float set-up: again */
     if (fc->mix_be->prepare(&fc->mix_fx, &fc->mix, fc->prm.dt_s) != 0) fc->mix_be = &mixer_backend_float;
     return rc == MIXER_OK ? 0 : -1;
@@ -311,10 +321,7 @@ static float hover_probe(fc_t *fc, const float d[3], const float *fmin, const fl
     float w[ALLOC_AXES] = {0};
     for (int k = 0; k < 3; k++) w[k] = weight * d[k];
     alloc_result_t res;
-    alloc_reset(&mx->al);
-    alloc_solve(&mx->al, w, fmin, fmax, &res);
-    float miss = 0.0f;
-    for (int k = 0; k < 5; k++) miss += fm_fabsf(res.unmet[k]);
+    float miss = cold_alloc_miss(mx, w, fmin, fmax, 5, &res);
     if (res.status < 0 || !(miss < 1e-3f * weight)) return -1e30f;
     float m_lo = 1.0f, m_hi = 1.0f;
     for (int i = 0; i < fc->n; i++) {
@@ -391,11 +398,8 @@ __attribute__((noinline)) static int degrade_actuation(fc_t *fc)
          * (m g along the old axis at zero torque); otherwise (the omnicopter
          * without a rotor) it flies along the axis it can hover along */
         float w0[ALLOC_AXES] = {weight * u0[0], weight * u0[1], weight * u0[2], 0.0f, 0.0f, 0.0f};
+        float miss = cold_alloc_miss(mx, w0, fmin, fmax, ALLOC_AXES, &res);
         alloc_reset(&mx->al);
-        alloc_solve(&mx->al, w0, fmin, fmax, &res);
-        alloc_reset(&mx->al);
-        float miss = 0.0f;
-        for (int k = 0; k < ALLOC_AXES; k++) miss += fm_fabsf(res.unmet[k]);
         if (res.status >= 0 && miss < 1e-3f * weight) return 3;
         act.force_rank = 1; /* along u only: the controller's underactuated path */
     }
@@ -638,7 +642,10 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     for (int k = 0; k < 3; k++) cs.f_b_m_s2[k] = fc->est.f_b_m_s2[k] - (pos_ok ? err_b[k] : 0.0f);
     cs.pos_ok = pos_ok;
     if (st != fc->state_prev) {
-        if (st == FS_DISARMED) restore_actuation(fc);
+        if (st == FS_DISARMED) {
+            restore_actuation(fc);
+            fc->yaw_free = 0;
+        }
         if (st == FS_ARMED && fc->state_prev == FS_DISARMED) {
             ctl_reset(&fc->ctl, &cs);
             fc->failed_mask = 0;
@@ -690,15 +697,14 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     }
     /* A frame that lost a rotor may have lost its heading too (a flat PNPNPN
      * hexa: the remaining rotors cannot cancel their reaction torque). Once
-     * yaw stays saturated for FC_YAW_FREE_S after a failure, the heading
-     * is let go until it is disarmed: no heading error, the yaw loop keeps
-     * only its rate damping, instead of a heading error that grows, wraps
-     * through 180 deg and flips the wanted yaw torque (the allocation then
-     * jumps between its extremes). */
+     * yaw stays saturated for FC_YAW_FREE_S after a failure, the heading is
+     * let go until it is disarmed (cleared with the actuation above): no
+     * heading error, the yaw loop keeps only its rate damping, instead of a
+     * heading error that grows, wraps through 180 deg and flips the wanted
+     * yaw torque (the allocation then jumps between its extremes). */
     if (fc->failed_mask && fs_is_armed(st) && (fc->unmet_prev & (1u << ALLOC_TZ))) fc->yaw_sat_s += fc->prm.dt_s;
     else fc->yaw_sat_s = 0.0f;
     if (fc->yaw_sat_s >= FC_YAW_FREE_S) fc->yaw_free = 1;
-    if (st == FS_DISARMED) fc->yaw_free = 0;
     cc.heading_free = fc->yaw_free;
     fc->cmd_bad_prev = (uint8_t)(st == FS_ARMED && !cmd_ok);
     ctl_feedback_t fb;
