@@ -13,14 +13,36 @@
 
 #define N_DRAWS 400000
 
+/* quad_x's plant at rest and sensors with the default noisy configuration
+ * (sensors_init is left to the test: it may set the plant up first) */
+typedef struct {
+    sensors_t *s;
+    plant_t *p;
+    sensors_cfg_t cfg;
+} rig_t;
+
+static void rig_open(rig_t *r)
+{
+    r->s = calloc(1, sizeof *r->s);
+    r->p = calloc(1, sizeof *r->p);
+    airframe_t af = test_load_airframe("firmware/airframes/quad_x.af");
+    plant_init(r->p, &af, NULL);
+    sensors_cfg_default(&r->cfg, 1);
+}
+
+static void rig_close(rig_t *r)
+{
+    free(r->s);
+    free(r->p);
+}
+
 TEST(gauss_moments_and_bound)
 {
-    sensors_t *s = calloc(1, sizeof *s);
-    plant_t *p = calloc(1, sizeof *p);
-    airframe_t af = test_load_airframe("firmware/airframes/quad_x.af");
-    plant_init(p, &af, NULL);
-    sensors_cfg_t cfg;
-    sensors_cfg_default(&cfg, 1);
+    rig_t r;
+    rig_open(&r);
+    sensors_t *s = r.s;
+    plant_t *p = r.p;
+    const sensors_cfg_t cfg = r.cfg;
     sensors_init(s, &cfg, 7, p);
     double m1 = 0, m2 = 0, m4 = 0, zmax = 0;
     for (long k = 0; k < N_DRAWS; k++) {
@@ -35,18 +57,16 @@ TEST(gauss_moments_and_bound)
     /* the sum of n = 4 uniforms has excess kurtosis -6/(5n): kurtosis 2.7 */
     CHECK_NEAR(m4 / (m2 * m2), 2.7, 0.03);
     CHECK(zmax <= 3.4508 && zmax > 3.0, "max |z| = %g (bound 510 / sqrt(21845) = 3.4506)", zmax);
-    free(s);
-    free(p);
+    rig_close(&r);
 }
 
 TEST(gauss_same_seed_same_numbers)
 {
-    sensors_t *a = calloc(1, sizeof *a), *b = calloc(1, sizeof *b);
-    plant_t *p = calloc(1, sizeof *p);
-    airframe_t af = test_load_airframe("firmware/airframes/quad_x.af");
-    plant_init(p, &af, NULL);
-    sensors_cfg_t cfg;
-    sensors_cfg_default(&cfg, 1);
+    rig_t r;
+    rig_open(&r);
+    sensors_t *a = r.s, *b = calloc(1, sizeof *b);
+    plant_t *p = r.p;
+    const sensors_cfg_t cfg = r.cfg;
     sensors_init(a, &cfg, 3, p);
     sensors_init(b, &cfg, 3, p);
     int same = 1, differs = 0;
@@ -55,9 +75,8 @@ TEST(gauss_same_seed_same_numbers)
     for (int k = 0; k < 1001; k++) differs |= sensors_gauss(a) != sensors_gauss(b);
     CHECK(same, "seed 3 twice: the same sequence");
     CHECK(differs, "seeds 3 and 4: different sequences");
-    free(a);
     free(b);
-    free(p);
+    rig_close(&r);
 }
 
 /* At rest on the floor the gyro reads bias + noise and the accelerometer
@@ -65,12 +84,11 @@ TEST(gauss_same_seed_same_numbers)
  * |bias| <= the configured bound) and the sample std the configured sigma. */
 TEST(imu_noise_std_and_bias_as_configured)
 {
-    sensors_t *s = calloc(1, sizeof *s);
-    plant_t *p = calloc(1, sizeof *p);
-    airframe_t af = test_load_airframe("firmware/airframes/quad_x.af");
-    plant_init(p, &af, NULL);
-    sensors_cfg_t cfg;
-    sensors_cfg_default(&cfg, 1);
+    rig_t r;
+    rig_open(&r);
+    sensors_t *s = r.s;
+    plant_t *p = r.p;
+    const sensors_cfg_t cfg = r.cfg;
     sensors_init(s, &cfg, 11, p);
     enum { N = 40000 };
     double sg[3] = {0}, sg2[3] = {0}, sa[3] = {0}, sa2[3] = {0};
@@ -93,21 +111,19 @@ TEST(imu_noise_std_and_bias_as_configured)
         CHECK(fabs(s->accel_bias[a]) <= cfg.accel_bias_m_s2, "accel bias %g", s->accel_bias[a]);
         CHECK_REL(stda, cfg.accel_noise_m_s2, 0.03);
     }
-    free(s);
-    free(p);
+    rig_close(&r);
 }
 
 /* rotor telemetry at a known speed: mean phi, std sqrt((rel phi)^2 + abs^2) */
 TEST(rotor_speed_noise_as_configured)
 {
-    sensors_t *s = calloc(1, sizeof *s);
-    plant_t *p = calloc(1, sizeof *p);
-    airframe_t af = test_load_airframe("firmware/airframes/quad_x.af");
-    plant_init(p, &af, NULL);
+    rig_t r;
+    rig_open(&r);
+    sensors_t *s = r.s;
+    plant_t *p = r.p;
+    const sensors_cfg_t cfg = r.cfg;
     const double phi[4] = {0.0, 50.0, 400.0, 900.0};
     for (int i = 0; i < 4; i++) p->x.phi_rad_s[i] = phi[i];
-    sensors_cfg_t cfg;
-    sensors_cfg_default(&cfg, 1);
     sensors_init(s, &cfg, 5, p);
     enum { N = 40000 };
     double m1[4] = {0}, m2[4] = {0};
@@ -130,8 +146,7 @@ TEST(rotor_speed_noise_as_configured)
         CHECK_REL(sd, want, 0.03);
     }
     CHECK(m1[0] >= 0.0, "no negative speeds");
-    free(s);
-    free(p);
+    rig_close(&r);
 }
 
 static double urand(unsigned long long *st)
