@@ -5,52 +5,63 @@
  * its line and what was expected; the result is built in a local copy and only
  * copied out when the whole file is valid, so a refused file changes nothing.
  * Numbers are read by our own strict decimal reader (no locale, no strtod),
- * which gives the same double on the host and on the target. */
+ * which gives the same double on the host and on the target. The arithmetic
+ * on them (decimal scaling, axis normalisation, the inertia test) is IEEE
+ * binary64 done on integers (model/binary64.h): the same bits as C doubles,
+ * without linking soft-float double routines into the flight image. */
 #include <stdint.h>
 #include <string.h>
 #include "model/airframe.h"
+#include "model/binary64.h"
 
 #define AF_LINE_MAX 256
 #define AF_TOKENS_MAX 12
 
 typedef enum { V_NUM, V_INT, V_WORD } val_kind_t;
 
+/* A bound is m * 10^e (b64_decimal): two bytes instead of a double. */
 typedef struct {
-    const char *key;
-    val_kind_t kind;
-    int count;          /* values after the key (rotor: 7 or 10, handled apart) */
-    int required;
-    size_t offset;      /* of the first double/int in airframe_t */
-    double lo, hi;      /* allowed range (inclusive unless noted in check_ranges) */
+    int8_t m, e;
+} bound_t;
+
+typedef struct {
+    char key[15];
+    uint8_t kind;       /* val_kind_t */
+    uint8_t count;      /* values after the key (rotor: 7 or 10, handled apart) */
+    uint8_t required;
+    uint16_t offset;    /* of the first double/int in airframe_t */
+    bound_t lo, hi;     /* allowed range, inclusive */
 } key_spec_t;
 
 #define OFF(f) offsetof(airframe_t, f)
+#define B(m, e) {m, e}
 static const key_spec_t KEYS[] = {
-    {"name", V_WORD, 1, 1, OFF(name), 0, 0},
-    {"mass", V_NUM, 1, 1, OFF(mass_kg), 1e-6, 1e6},
-    {"inertia", V_NUM, 6, 1, OFF(inertia_kg_m2), -1e6, 1e6},
-    {"c_lift", V_NUM, 1, 1, OFF(c_lift), 1e-15, 1e3},
-    {"kappa", V_NUM, 1, 1, OFF(kappa_m), 0, 10},
-    {"k_t", V_NUM, 1, 1, OFF(k_t), 1e-9, 100},
-    {"r_motor", V_NUM, 1, 1, OFF(r_motor_ohm), 1e-9, 1e4},
-    {"j_rotor", V_NUM, 1, 1, OFF(j_rotor_kg_m2), 1e-15, 1e3},
-    {"vcc", V_NUM, 1, 1, OFF(vcc_v), 1e-3, 1e4},
-    {"rotor", V_NUM, 7, 1, 0, -1e3, 1e3},
-    {"duty_min", V_NUM, 1, 0, OFF(duty_min), 0, 0.99},
-    {"duty_max", V_NUM, 1, 0, OFF(duty_max), 0.01, 1},
-    {"esc_protocol", V_WORD, 1, 0, OFF(esc_protocol), 0, 0},
-    {"pwm_min_us", V_NUM, 1, 0, OFF(pwm_min_us), 1, 1e5},
-    {"pwm_max_us", V_NUM, 1, 0, OFF(pwm_max_us), 1, 1e5},
-    {"esc_frame_hz", V_NUM, 1, 0, OFF(esc_frame_hz), 0, 1e5},
-    {"esc_telemetry", V_WORD, 1, 0, OFF(esc_telemetry), 0, 0},
-    {"motor_poles", V_INT, 1, 0, OFF(motor_poles), 2, 100},
-    {"alloc_weights", V_NUM, 6, 0, OFF(alloc_weight), 1e-9, 1e12},
-    {"battery_r", V_NUM, 1, 0, OFF(battery_r_ohm), 0, 100},
-    {"esc_rate_hz", V_NUM, 1, 0, OFF(esc_rate_hz), 0, 1e6},
-    {"esc_resolution", V_INT, 1, 0, OFF(esc_resolution), 0, 1000000},
-    {"drag_body", V_NUM, 1, 0, OFF(drag_body_n_s_m), 0, 1e4},
-    {"drag_rotor", V_NUM, 1, 0, OFF(drag_rotor_coef), 0, 1e3},
+    {"name", V_WORD, 1, 1, OFF(name), B(0, 0), B(0, 0)},
+    {"mass", V_NUM, 1, 1, OFF(mass_kg), B(1, -6), B(1, 6)},
+    {"inertia", V_NUM, 6, 1, OFF(inertia_kg_m2), B(-1, 6), B(1, 6)},
+    {"c_lift", V_NUM, 1, 1, OFF(c_lift), B(1, -15), B(1, 3)},
+    {"kappa", V_NUM, 1, 1, OFF(kappa_m), B(0, 0), B(10, 0)},
+    {"k_t", V_NUM, 1, 1, OFF(k_t), B(1, -9), B(100, 0)},
+    {"r_motor", V_NUM, 1, 1, OFF(r_motor_ohm), B(1, -9), B(1, 4)},
+    {"j_rotor", V_NUM, 1, 1, OFF(j_rotor_kg_m2), B(1, -15), B(1, 3)},
+    {"vcc", V_NUM, 1, 1, OFF(vcc_v), B(1, -3), B(1, 4)},
+    {"rotor", V_NUM, 7, 1, 0, B(-1, 3), B(1, 3)},
+    {"duty_min", V_NUM, 1, 0, OFF(duty_min), B(0, 0), B(99, -2)},
+    {"duty_max", V_NUM, 1, 0, OFF(duty_max), B(1, -2), B(1, 0)},
+    {"esc_protocol", V_WORD, 1, 0, OFF(esc_protocol), B(0, 0), B(0, 0)},
+    {"pwm_min_us", V_NUM, 1, 0, OFF(pwm_min_us), B(1, 0), B(1, 5)},
+    {"pwm_max_us", V_NUM, 1, 0, OFF(pwm_max_us), B(1, 0), B(1, 5)},
+    {"esc_frame_hz", V_NUM, 1, 0, OFF(esc_frame_hz), B(0, 0), B(1, 5)},
+    {"esc_telemetry", V_WORD, 1, 0, OFF(esc_telemetry), B(0, 0), B(0, 0)},
+    {"motor_poles", V_INT, 1, 0, OFF(motor_poles), B(2, 0), B(100, 0)},
+    {"alloc_weights", V_NUM, 6, 0, OFF(alloc_weight), B(1, -9), B(1, 12)},
+    {"battery_r", V_NUM, 1, 0, OFF(battery_r_ohm), B(0, 0), B(100, 0)},
+    {"esc_rate_hz", V_NUM, 1, 0, OFF(esc_rate_hz), B(0, 0), B(1, 6)},
+    {"esc_resolution", V_INT, 1, 0, OFF(esc_resolution), B(0, 0), B(1, 6)},
+    {"drag_body", V_NUM, 1, 0, OFF(drag_body_n_s_m), B(0, 0), B(1, 4)},
+    {"drag_rotor", V_NUM, 1, 0, OFF(drag_rotor_coef), B(0, 0), B(1, 3)},
 };
+_Static_assert(sizeof(airframe_t) <= 0xFFFF, "key_spec_t.offset is 16 bits");
 #define N_KEYS (sizeof KEYS / sizeof KEYS[0])
 
 static const char *const ESC_NAMES[AF_ESC_PROTOCOL_COUNT] = {
@@ -118,15 +129,23 @@ static const char *quoted(char *buf, const char *tok)
     return buf;
 }
 
+/* m * 10^e, the C literal's value (10^|e| is exact, so one rounding) */
+static b64_t b64_decimal(bound_t b)
+{
+    int k = b.e < 0 ? -b.e : b.e;
+    b64_t v = b64_from_u64((uint64_t)(b.m < 0 ? -b.m : b.m));
+    v = b.e < 0 ? b64_div(v, b64_pow10(k)) : b64_mul(v, b64_pow10(k));
+    return b.m < 0 ? b64_neg(v) : v;
+}
+
 /* Strict decimal: [+-] digits [. digits] [(e|E) [+-] digits], at least one
  * mantissa digit, nothing after. Up to 19 significant digits are kept; the
  * value is exact-then-rounded when the mantissa and power of ten are exactly
- * representable (the common case), otherwise within a few ulp. */
-static int parse_number(const char *s, double *out)
+ * representable (the common case), otherwise within a few ulp: the mantissa
+ * is rounded to a double, then scaled by 10^22 steps and a last 10^k, each a
+ * rounded binary64 multiply or divide. */
+static int parse_number(const char *s, b64_t *out)
 {
-    static const double POW10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                                     1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
-                                     1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
     int neg = 0, digits = 0, kept = 0, exp10 = 0;
     uint64_t mant = 0;
     if (*s == '+' || *s == '-') neg = (*s++ == '-');
@@ -157,27 +176,24 @@ static int parse_number(const char *s, double *out)
         exp10 += eneg ? -e : e;
     }
     if (*s != '\0') return -1;
-    double v = (double)mant;
+    b64_t v = b64_from_u64(mant);
     if (mant != 0) {
         if (exp10 > 330 || exp10 < -345) return -2;
-        if (mant < (1ull << 53) && exp10 >= -22 && exp10 <= 22) {
-            v = exp10 >= 0 ? v * POW10[exp10] : v / POW10[-exp10];
-        } else {
-            for (; exp10 > 22; exp10 -= 22) v *= 1e22;
-            for (; exp10 < -22; exp10 += 22) v /= 1e22;
-            v = exp10 >= 0 ? v * POW10[exp10] : v / POW10[-exp10];
-        }
-        if (!(v - v == 0) || v == 0) return -2; /* overflow to inf, or underflow */
+        const b64_t e22 = b64_pow10(22);
+        for (; exp10 > 22; exp10 -= 22) v = b64_mul(v, e22);
+        for (; exp10 < -22; exp10 += 22) v = b64_div(v, e22);
+        v = exp10 >= 0 ? b64_mul(v, b64_pow10(exp10)) : b64_div(v, b64_pow10(-exp10));
+        if (!b64_is_finite(v) || b64_is_zero(v)) return -2; /* overflow to inf, or underflow */
     }
-    *out = neg ? -v : v;
+    *out = neg ? b64_neg(v) : v;
     return 0;
 }
 
-static int parse_value(const char *tok, double lo, double hi, int integer, double *out,
+static int parse_value(const char *tok, b64_t lo, b64_t hi, int integer, b64_t *out,
                        int line, const char *key, af_error_t *err)
 {
     char q[32];
-    double v;
+    b64_t v;
     int rc = parse_number(tok, &v);
     if (rc == -1) {
         set_err(err, line, key, ": expected a number, got ", quoted(q, tok));
@@ -187,11 +203,11 @@ static int parse_value(const char *tok, double lo, double hi, int integer, doubl
         set_err(err, line, key, ": number out of range: ", quoted(q, tok));
         return -1;
     }
-    if (integer && v != (double)(int64_t)v) {
+    if (integer && !b64_is_int64(v)) {
         set_err(err, line, key, ": expected a whole number, got ", quoted(q, tok));
         return -1;
     }
-    if (!(v >= lo && v <= hi)) {
+    if (b64_lt(v, lo) || b64_lt(hi, v)) {
         set_err(err, line, key, ": value outside its allowed range: ", quoted(q, tok));
         return -1;
     }
@@ -199,18 +215,39 @@ static int parse_value(const char *tok, double lo, double hi, int integer, doubl
     return 0;
 }
 
-static int normalise(double v[3])
+/* v /= |v|; -1 for a zero-length v */
+static int normalise(b64_t v[3])
 {
-    double n2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-    if (!(n2 > 1e-18)) return -1;
-    /* sqrt by Newton from a float-free start: the parser must not need libm */
-    double r = n2 > 1 ? n2 : 1;
+    b64_t n2 = b64_add(b64_add(b64_mul(v[0], v[0]), b64_mul(v[1], v[1])), b64_mul(v[2], v[2]));
+    if (!b64_lt(b64_bits(1e-18), n2)) return -1;
+    /* sqrt by Newton, r <- (r + n2 / r) / 2, from max(n2, 1): the parser must not need libm */
+    const b64_t one = b64_bits(1.0), half = b64_bits(0.5);
+    b64_t r = b64_lt(one, n2) ? n2 : one;
     for (int i = 0; i < 200; i++) {
-        double nr = 0.5 * (r + n2 / r);
+        b64_t nr = b64_mul(half, b64_add(r, b64_div(n2, r)));
         if (nr == r) break;
         r = nr;
     }
-    for (int k = 0; k < 3; k++) v[k] /= r;
+    for (int k = 0; k < 3; k++) v[k] = b64_div(v[k], r);
+    return 0;
+}
+
+/* x /= |x| (through its bits); -1 for a zero-length x */
+static int normalise_vec3(double x[3])
+{
+    b64_t v[3] = {b64_bits(x[0]), b64_bits(x[1]), b64_bits(x[2])};
+    if (normalise(v)) return -1;
+    for (int k = 0; k < 3; k++) x[k] = b64_double(v[k]);
+    return 0;
+}
+
+/* a rotor number: in [-1e3, 1e3] */
+static int rotor_value(const char *tok, double *x, int line, const char *what, af_error_t *err)
+{
+    const b64_t lim = b64_bits(1e3);
+    b64_t v;
+    if (parse_value(tok, b64_neg(lim), lim, 0, &v, line, what, err)) return -1;
+    *x = b64_double(v);
     return 0;
 }
 
@@ -228,8 +265,8 @@ static int parse_rotor(airframe_t *af, char **tok, int ntok, int line, af_error_
     af_rotor_t r;
     memset(&r, 0, sizeof r);
     for (int k = 0; k < 3; k++) {
-        if (parse_value(tok[1 + k], -1e3, 1e3, 0, &r.pos_m[k], line, "rotor position", err) ||
-            parse_value(tok[4 + k], -1e3, 1e3, 0, &r.axis[k], line, "rotor axis", err))
+        if (rotor_value(tok[1 + k], &r.pos_m[k], line, "rotor position", err) ||
+            rotor_value(tok[4 + k], &r.axis[k], line, "rotor axis", err))
             return -1;
     }
     if (same(tok[7], "cw")) r.spin = 1;
@@ -238,15 +275,14 @@ static int parse_rotor(airframe_t *af, char **tok, int ntok, int line, af_error_
         set_err(err, line, "rotor: expected spin 'cw' or 'ccw', got ", quoted(q, tok[7]), "");
         return -1;
     }
-    if (normalise(r.axis)) {
+    if (normalise_vec3(r.axis)) {
         set_err(err, line, "rotor: the thrust axis (kx ky kz) has zero length", "", "");
         return -1;
     }
     if (ntok == 11) {
         for (int k = 0; k < 3; k++)
-            if (parse_value(tok[8 + k], -1e3, 1e3, 0, &r.tilt_axis[k], line, "rotor tilt axis", err))
-                return -1;
-        if (normalise(r.tilt_axis)) {
+            if (rotor_value(tok[8 + k], &r.tilt_axis[k], line, "rotor tilt axis", err)) return -1;
+        if (normalise_vec3(r.tilt_axis)) {
             set_err(err, line, "rotor: the tilt axis (nx ny nz) has zero length", "", "");
             return -1;
         }
@@ -267,7 +303,8 @@ static int parse_key(airframe_t *af, const key_spec_t *ks, char **tok, int ntok,
     if (ks->kind == V_WORD) {
         const char *w = tok[1];
         if (same(ks->key, "name")) {
-            size_t len = strlen(w);
+            size_t len = 0;
+            while (w[len] && len < AF_NAME_LEN) len++;
             int ok = len > 0 && len < AF_NAME_LEN;
             for (size_t i = 0; ok && i < len; i++) ok = is_word_char(w[i]);
             if (!ok) {
@@ -290,26 +327,35 @@ static int parse_key(airframe_t *af, const key_spec_t *ks, char **tok, int ntok,
                 "dshot150, dshot300 or dshot600, got ", quoted(q, w), "");
         return -1;
     }
+    const b64_t lo = b64_decimal(ks->lo), hi = b64_decimal(ks->hi);
     for (int k = 0; k < ks->count; k++) {
-        double v;
-        if (parse_value(tok[1 + k], ks->lo, ks->hi, ks->kind == V_INT, &v, line, ks->key, err))
+        b64_t v;
+        if (parse_value(tok[1 + k], lo, hi, ks->kind == V_INT, &v, line, ks->key, err))
             return -1;
-        if (ks->kind == V_INT) ((int *)(void *)((char *)af + ks->offset))[k] = (int)v;
-        else ((double *)(void *)((char *)af + ks->offset))[k] = v;
+        if (ks->kind == V_INT) ((int *)(void *)((char *)af + ks->offset))[k] = b64_to_int(v);
+        else ((double *)(void *)((char *)af + ks->offset))[k] = b64_double(v);
     }
     if (same(ks->key, "alloc_weights")) af->has_alloc_weight = 1;
     return 0;
 }
 
-/* Positive definite by Sylvester's criterion on Eq. 5's matrix. */
+/* Positive definite by Sylvester's criterion on Eq. 5's matrix:
+ *   a > 0, a b - xy^2 > 0, det > 1e-12 max(a, b, c)^3
+ * (written in binary64 ops in C's order of evaluation). */
 static int inertia_ok(const double in[6])
 {
-    double a = in[0], b = in[1], c = in[2], xy = -in[3], xz = -in[4], yz = -in[5];
-    double m2 = a * b - xy * xy;
-    double det = a * (b * c - yz * yz) - xy * (xy * c - yz * xz) + xz * (xy * yz - b * xz);
-    double scale = a > b ? a : b;
-    scale = scale > c ? scale : c;
-    return a > 0 && m2 > 0 && det > 1e-12 * scale * scale * scale;
+    const b64_t zero = 0;
+    b64_t a = b64_bits(in[0]), b = b64_bits(in[1]), c = b64_bits(in[2]);
+    b64_t xy = b64_neg(b64_bits(in[3])), xz = b64_neg(b64_bits(in[4])), yz = b64_neg(b64_bits(in[5]));
+    b64_t m2 = b64_sub(b64_mul(a, b), b64_mul(xy, xy));
+    b64_t t1 = b64_mul(a, b64_sub(b64_mul(b, c), b64_mul(yz, yz)));
+    b64_t t2 = b64_mul(xy, b64_sub(b64_mul(xy, c), b64_mul(yz, xz)));
+    b64_t t3 = b64_mul(xz, b64_sub(b64_mul(xy, yz), b64_mul(b, xz)));
+    b64_t det = b64_add(b64_sub(t1, t2), t3);
+    b64_t scale = b64_lt(b, a) ? a : b;
+    scale = b64_lt(c, scale) ? scale : c;
+    b64_t bound = b64_mul(b64_mul(b64_mul(b64_bits(1e-12), scale), scale), scale);
+    return b64_lt(zero, a) && b64_lt(zero, m2) && b64_lt(bound, det);
 }
 
 int airframe_parse(const char *text, size_t len, airframe_t *out, af_error_t *err)
@@ -399,11 +445,11 @@ int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_
         set_err(err, first_line[k_inertia], "inertia: the tensor (Eq. 5) is not positive definite", "", "");
         return -1;
     }
-    if (!(af.duty_max > af.duty_min)) {
+    if (!b64_lt(b64_bits(af.duty_min), b64_bits(af.duty_max))) {
         set_err(err, 0, "duty_max must be greater than duty_min", "", "");
         return -1;
     }
-    if (!(af.pwm_max_us > af.pwm_min_us)) {
+    if (!b64_lt(b64_bits(af.pwm_min_us), b64_bits(af.pwm_max_us))) {
         set_err(err, 0, "pwm_max_us must be greater than pwm_min_us", "", "");
         return -1;
     }

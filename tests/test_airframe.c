@@ -155,6 +155,41 @@ TEST(numbers_agree_with_strtod)
     }
 }
 
+/* The allowed ranges are inclusive and their ends are the decimal values
+ * themselves: a number just past an end (15 digits, so read exactly) is
+ * refused, the end accepted. */
+TEST(range_ends_are_exact_and_inclusive)
+{
+    static const struct { const char *line; int ok; } cases[] = {
+        {"duty_min 0.99", 1}, {"duty_min 0.990000000000001", 0},
+        {"duty_min 0\nduty_max 0.01", 1}, {"duty_min 0\nduty_max 0.00999999999999999", 0},
+        {"alloc_weights 1e12 1e-9 1 1 1 1", 1}, {"alloc_weights 1.00000000000001e12 1 1 1 1 1", 0},
+        {"alloc_weights 1 9.99999999999999e-10 1 1 1 1", 0},
+        {"esc_resolution 1000000", 1}, {"esc_resolution 1000001", 0}, {"motor_poles 2", 1}, {"motor_poles 0", 0},
+        {"battery_r 0", 1}, {"battery_r -0", 1}, {"battery_r -1e-300", 0}, {"battery_r 100", 1},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char text[512];
+        snprintf(text, sizeof text, GOOD_HEAD ROTORS4 "%s\n", cases[i].line);
+        airframe_t af;
+        af_error_t e;
+        int rc = parse(text, &af, &e);
+        CHECK((rc == 0) == cases[i].ok, "'%s': rc %d (%s)", cases[i].line, rc, e.msg);
+        if (!cases[i].ok) CHECK(strstr(e.msg, "outside its allowed range") != NULL, "%s: %s", cases[i].line, e.msg);
+    }
+    /* c_lift's lower end, 1e-15, with the rest of a good file */
+    static const char *const c_lift[2] = {"1e-15", "9.99999999999999e-16"};
+    for (int i = 0; i < 2; i++) {
+        char text[512];
+        snprintf(text, sizeof text, "name t\nmass 1.0\ninertia 0.011 0.011 0.021 0 0 0\nc_lift %s\n"
+                 "kappa 0.016\nk_t 0.0104\nr_motor 0.10\nj_rotor 3.0e-5\nvcc 12.4\n" ROTORS4, c_lift[i]);
+        airframe_t af;
+        af_error_t e;
+        int rc = parse(text, &af, &e);
+        CHECK(i == 0 ? rc == 0 && af.c_lift == 1e-15 : rc == -1 && strstr(e.msg, "outside") != NULL, "c_lift %s: %s", c_lift[i], e.msg);
+    }
+}
+
 int main(void)
 {
     RUN(shipped_airframes_parse);
@@ -162,5 +197,6 @@ int main(void)
     RUN(bad_files_refused_with_line_and_reason);
     RUN(load_names_the_file_and_line);
     RUN(numbers_agree_with_strtod);
+    RUN(range_ends_are_exact_and_inclusive);
     TEST_MAIN_END();
 }
