@@ -104,13 +104,19 @@ static void send(pil_t *p, uint8_t type, int len)
     }
 }
 
+/* strncpy(dst, src, LINK_MAX_NAME - 1) into a zeroed dst, without newlib's strncpy */
+static void copy_name(char dst[LINK_MAX_NAME], const char *src)
+{
+    for (unsigned i = 0; i < LINK_MAX_NAME - 1u && src[i]; i++) dst[i] = src[i];
+}
+
 static void send_hello(pil_t *p)
 {
     const hal_board_t *b = hal_board();
     link_hello_t h;
     memset(&h, 0, sizeof h);
-    strncpy(h.board, b->name, LINK_MAX_NAME - 1);
-    strncpy(h.mcu, b->mcu, LINK_MAX_NAME - 1);
+    copy_name(h.board, b->name);
+    copy_name(h.mcu, b->mcu);
     h.cpu_hz = b->cpu_hz;
     h.protocol_version = LINK_PROTOCOL_VERSION;
     h.n_esc = b->n_esc;
@@ -195,7 +201,9 @@ static void on_command(pil_t *p, const link_frame_t *f)
         size_t len = 0;
         rc = hal_param_save(blob, sizeof blob);
         if (rc == HAL_OK) rc = hal_param_load(back, sizeof back, &len);
-        if (rc == HAL_OK && (len != sizeof blob || memcmp(back, blob, sizeof blob) != 0)) rc = HAL_ERR_IO;
+        if (rc == HAL_OK && len != sizeof blob) rc = HAL_ERR_IO;
+        for (unsigned i = 0; rc == HAL_OK && i < 4u; i++)  /* word compare: no memcmp in the image */
+            if (back[i] != blob[i]) rc = HAL_ERR_IO;
     }
     link_command_t r = {(uint8_t)(c.id | CMD_REPLY), (uint32_t)rc};
     send(p, LINK_MSG_COMMAND, link_pack_command(&r, p->payload, sizeof p->payload));

@@ -116,9 +116,10 @@ int pstore_save(pstore_t *ps, const void *buf, size_t len)
     if (rc) return rc;
     /* read back before committing: payload and header as intended */
     const volatile uint32_t *w = (const volatile uint32_t *)base;
-    if (w[1] != hdr[0] || w[2] != hdr[1] || w[3] != hdr[2] ||
-        (len && memcmp((const void *)(base + PSTORE_HEADER_BYTES), src, len) != 0))
-        return HAL_ERR_IO;
+    if (w[1] != hdr[0] || w[2] != hdr[1] || w[3] != hdr[2]) return HAL_ERR_IO;
+    const volatile uint8_t *back = (const volatile uint8_t *)(base + PSTORE_HEADER_BYTES);
+    for (size_t i = 0; i < len; i++)  /* a loop, not newlib's memcmp (its only other user is a self-test) */
+        if (back[i] != src[i]) return HAL_ERR_IO;
     const uint32_t magic = PSTORE_MAGIC;
     rc = stm32_flash_program(base, &magic, 1);
     if (rc) return rc;
