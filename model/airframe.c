@@ -33,28 +33,31 @@ typedef struct {
     bound_t lo, hi;     /* allowed range, inclusive */
 } key_spec_t;
 
+/* the keys the parser treats apart, by their index in KEYS */
+enum { K_NAME = 0, K_INERTIA = 2, K_ROTOR = 9, K_ESC_TELEMETRY = 16, K_ALLOC_WEIGHTS = 18 };
+
 #define OFF(f) offsetof(airframe_t, f)
 #define B(m, e) {m, e}
 static const key_spec_t KEYS[] = {
-    {"name", V_WORD, 1, 1, OFF(name), B(0, 0), B(0, 0)},
+    [K_NAME] = {"name", V_WORD, 1, 1, OFF(name), B(0, 0), B(0, 0)},
     {"mass", V_NUM, 1, 1, OFF(mass_kg), B(1, -6), B(1, 6)},
-    {"inertia", V_NUM, 6, 1, OFF(inertia_kg_m2), B(-1, 6), B(1, 6)},
+    [K_INERTIA] = {"inertia", V_NUM, 6, 1, OFF(inertia_kg_m2), B(-1, 6), B(1, 6)},
     {"c_lift", V_NUM, 1, 1, OFF(c_lift), B(1, -15), B(1, 3)},
     {"kappa", V_NUM, 1, 1, OFF(kappa_m), B(0, 0), B(10, 0)},
     {"k_t", V_NUM, 1, 1, OFF(k_t), B(1, -9), B(100, 0)},
     {"r_motor", V_NUM, 1, 1, OFF(r_motor_ohm), B(1, -9), B(1, 4)},
     {"j_rotor", V_NUM, 1, 1, OFF(j_rotor_kg_m2), B(1, -15), B(1, 3)},
     {"vcc", V_NUM, 1, 1, OFF(vcc_v), B(1, -3), B(1, 4)},
-    {"rotor", V_NUM, 7, 1, 0, B(-1, 3), B(1, 3)},
+    [K_ROTOR] = {"rotor", V_NUM, 7, 1, 0, B(-1, 3), B(1, 3)},
     {"duty_min", V_NUM, 1, 0, OFF(duty_min), B(0, 0), B(99, -2)},
     {"duty_max", V_NUM, 1, 0, OFF(duty_max), B(1, -2), B(1, 0)},
     {"esc_protocol", V_WORD, 1, 0, OFF(esc_protocol), B(0, 0), B(0, 0)},
     {"pwm_min_us", V_NUM, 1, 0, OFF(pwm_min_us), B(1, 0), B(1, 5)},
     {"pwm_max_us", V_NUM, 1, 0, OFF(pwm_max_us), B(1, 0), B(1, 5)},
     {"esc_frame_hz", V_NUM, 1, 0, OFF(esc_frame_hz), B(0, 0), B(1, 5)},
-    {"esc_telemetry", V_WORD, 1, 0, OFF(esc_telemetry), B(0, 0), B(0, 0)},
+    [K_ESC_TELEMETRY] = {"esc_telemetry", V_WORD, 1, 0, OFF(esc_telemetry), B(0, 0), B(0, 0)},
     {"motor_poles", V_INT, 1, 0, OFF(motor_poles), B(2, 0), B(100, 0)},
-    {"alloc_weights", V_NUM, 6, 0, OFF(alloc_weight), B(1, -9), B(1, 12)},
+    [K_ALLOC_WEIGHTS] = {"alloc_weights", V_NUM, 6, 0, OFF(alloc_weight), B(1, -9), B(1, 12)},
     {"battery_r", V_NUM, 1, 0, OFF(battery_r_ohm), B(0, 0), B(100, 0)},
     {"esc_rate_hz", V_NUM, 1, 0, OFF(esc_rate_hz), B(0, 0), B(1, 6)},
     {"esc_resolution", V_INT, 1, 0, OFF(esc_resolution), B(0, 0), B(1, 6)},
@@ -302,7 +305,7 @@ static int parse_key(airframe_t *af, const key_spec_t *ks, char **tok, int ntok,
     }
     if (ks->kind == V_WORD) {
         const char *w = tok[1];
-        if (same(ks->key, "name")) {
+        if (ks == &KEYS[K_NAME]) {
             size_t len = 0;
             while (w[len] && len < AF_NAME_LEN) len++;
             int ok = len > 0 && len < AF_NAME_LEN;
@@ -315,7 +318,7 @@ static int parse_key(airframe_t *af, const key_spec_t *ks, char **tok, int ntok,
             memcpy(af->name, w, len + 1);
             return 0;
         }
-        if (same(ks->key, "esc_telemetry")) {
+        if (ks == &KEYS[K_ESC_TELEMETRY]) {
             for (int t = 0; t < AF_ESC_TELEM_COUNT; t++)
                 if (same(w, TELEM_NAMES[t])) { af->esc_telemetry = (af_esc_telemetry_t)t; return 0; }
             set_err(err, line, "esc_telemetry: expected none, bidir or edt, got ", quoted(q, w), "");
@@ -335,7 +338,7 @@ static int parse_key(airframe_t *af, const key_spec_t *ks, char **tok, int ntok,
         if (ks->kind == V_INT) ((int *)(void *)((char *)af + ks->offset))[k] = b64_to_int(v);
         else ((double *)(void *)((char *)af + ks->offset))[k] = b64_double(v);
     }
-    if (same(ks->key, "alloc_weights")) af->has_alloc_weight = 1;
+    if (ks == &KEYS[K_ALLOC_WEIGHTS]) af->has_alloc_weight = 1;
     return 0;
 }
 
@@ -421,7 +424,7 @@ int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_
                     " (see README: airframe file format)");
             return -1;
         }
-        if (same(tok[0], "rotor")) {
+        if (k == K_ROTOR) {
             if (parse_rotor(&af, tok, ntok, line, err)) return -1;
         } else {
             if (first_line[k]) {
@@ -435,14 +438,13 @@ int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_
 
     for (size_t k = 0; k < N_KEYS; k++) {
         if (KEYS[k].required && !first_line[k]) {
-            const char *what = same(KEYS[k].key, "rotor") ? "no rotor line" : "missing required key ";
-            set_err(err, 0, what, same(KEYS[k].key, "rotor") ? "" : quoted(q, KEYS[k].key), "");
+            if (k == K_ROTOR) set_err(err, 0, "no rotor line", "", "");
+            else set_err(err, 0, "missing required key ", quoted(q, KEYS[k].key), "");
             return -1;
         }
     }
-    size_t k_inertia = 2;
     if (!inertia_ok(af.inertia_kg_m2)) {
-        set_err(err, first_line[k_inertia], "inertia: the tensor (Eq. 5) is not positive definite", "", "");
+        set_err(err, first_line[K_INERTIA], "inertia: the tensor (Eq. 5) is not positive definite", "", "");
         return -1;
     }
     if (!b64_lt(b64_bits(af.duty_min), b64_bits(af.duty_max))) {
