@@ -161,7 +161,9 @@ bool link_decoder_feed(link_decoder_t *d, uint8_t byte, link_frame_t *out)
 
 /* ---- cursors ---- */
 
-void link_wr_init(link_wr_t *w, uint8_t *p, size_t cap)
+/* The cursor set-ups and results are not inlined: in the flight image a call
+ * is smaller than their copies in each of the packers. */
+__attribute__((noinline)) void link_wr_init(link_wr_t *w, uint8_t *p, size_t cap)
 {
     w->p = p;
     w->cap = p ? cap : 0;
@@ -207,7 +209,7 @@ void link_put_f32(link_wr_t *w, float v)
     link_put_u32(w, bits);
 }
 
-void link_rd_init(link_rd_t *r, const uint8_t *p, size_t len)
+__attribute__((noinline)) void link_rd_init(link_rd_t *r, const uint8_t *p, size_t len)
 {
     r->p = p;
     r->len = p ? len : 0;
@@ -291,20 +293,106 @@ static void get_f32s(link_rd_t *r, float *v, size_t n)
     for (size_t i = 0; i < n; i++) v[i] = link_get_f32(r);
 }
 
-static int wr_result(const link_wr_t *w)
+__attribute__((noinline)) static int wr_result(const link_wr_t *w)
 {
     return w->err ? LINK_ERR_SPACE : (int)w->n;
 }
 
 /* Unpack epilogue: the reader must have used exactly the whole payload. */
-static int rd_result(const link_rd_t *r)
+__attribute__((noinline)) static int rd_result(const link_rd_t *r)
 {
     return (r->err || r->pos != r->len) ? LINK_ERR_LENGTH : LINK_OK;
+}
+
+/* ---- fixed runs of fields, as tables ----
+ * A message's fixed fields are a table of {offset in its struct, size, count}
+ * in wire order; one loop packs or unpacks them (a table row is 4 bytes of
+ * flash, a put/get call at each field ~10). A field travels as an unsigned
+ * little-endian integer of its own size: a float as its IEEE bits, an int8_t
+ * or int32_t as its two's complement. LF checks at compile time that the
+ * member is of that size (an array: its elements). */
+typedef struct {
+    uint16_t off;
+    uint8_t size;   /* bytes of one value: 1, 2, 4, 8 */
+    uint8_t n;      /* values (array elements) */
+} link_field_t;
+
+#define LF_CHECK(cond) (0 * sizeof(char[(cond) ? 1 : -1]))
+/* scalar member */
+#define LF(type, member, sz) \
+    {(uint16_t)offsetof(type, member), sz, (uint8_t)(1 + LF_CHECK(sizeof(((type *)0)->member) == (sz)))}
+/* array member, all of it */
+#define LFA(type, member, sz)                                                           \
+    {(uint16_t)offsetof(type, member), sz,                                              \
+     (uint8_t)(sizeof(((type *)0)->member) / (sz) + LF_CHECK(sizeof(((type *)0)->member[0]) == (sz)))}
+#define LF_COUNT(t) (sizeof(t) / sizeof((t)[0]))
+
+static void put_fields(link_wr_t *w, const void *m, const link_field_t *f, size_t nf)
+{
+    for (; nf; nf--, f++) {
+        const uint8_t *p = (const uint8_t *)m + f->off;
+        for (unsigned i = 0; i < f->n; i++, p += f->size) {
+            uint8_t u8;
+            uint16_t u16;
+            uint32_t u32;
+            uint64_t u64;
+            switch (f->size) {
+            case 1: memcpy(&u8, p, 1); link_put_u8(w, u8); break;
+            case 2: memcpy(&u16, p, 2); link_put_u16(w, u16); break;
+            case 4: memcpy(&u32, p, 4); link_put_u32(w, u32); break;
+            default: memcpy(&u64, p, 8); link_put_u64(w, u64); break;
+            }
+        }
+    }
+}
+
+static void get_fields(link_rd_t *r, void *m, const link_field_t *f, size_t nf);
+
+/* a message that is one table: pack it, or unpack it (exact length) into *v */
+__attribute__((noinline)) static int pack_table(const void *m, const link_field_t *f, size_t nf, uint8_t *buf, size_t cap)
+{
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    put_fields(&w, m, f, nf);
+    return wr_result(&w);
+}
+
+__attribute__((noinline)) static int unpack_table(void *v, const link_field_t *f, size_t nf, const uint8_t *p, size_t len)
+{
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    get_fields(&r, v, f, nf);
+    return rd_result(&r);
+}
+
+static void get_fields(link_rd_t *r, void *m, const link_field_t *f, size_t nf)
+{
+    for (; nf; nf--, f++) {
+        uint8_t *p = (uint8_t *)m + f->off;
+        for (unsigned i = 0; i < f->n; i++, p += f->size) {
+            uint8_t u8;
+            uint16_t u16;
+            uint32_t u32;
+            uint64_t u64;
+            switch (f->size) {
+            case 1: u8 = link_get_u8(r); memcpy(p, &u8, 1); break;
+            case 2: u16 = link_get_u16(r); memcpy(p, &u16, 2); break;
+            case 4: u32 = link_get_u32(r); memcpy(p, &u32, 4); break;
+            default: u64 = link_get_u64(r); memcpy(p, &u64, 8); break;
+            }
+        }
+    }
 }
 
 /* Sensors: u64 time, f32 gyro[3], f32 accel[3], f32 battery, u8 flags,
  * u8 n_rotors, u8 n_cmd, u8 0, then [pos[3] vel[3]] [att_q[4]] rotor[n] cmd[n]. */
 #define SENS_FIXED_BYTES 40u
+
+static const link_field_t SENS_HEAD[] = {
+    LF(link_sensors_t, sim_time_us, 8), LFA(link_sensors_t, gyro_rad_s, 4), LFA(link_sensors_t, accel_m_s2, 4),
+    LF(link_sensors_t, battery_v, 4), LF(link_sensors_t, flags, 1), LF(link_sensors_t, n_rotors, 1),
+    LF(link_sensors_t, n_cmd, 1),
+};
 
 int link_pack_sensors(const link_sensors_t *m, uint8_t *buf, size_t cap)
 {
@@ -314,13 +402,7 @@ int link_pack_sensors(const link_sensors_t *m, uint8_t *buf, size_t cap)
         return LINK_ERR_VALUE;
     link_wr_t w;
     link_wr_init(&w, buf, cap);
-    link_put_u64(&w, m->sim_time_us);
-    put_f32s(&w, m->gyro_rad_s, 3);
-    put_f32s(&w, m->accel_m_s2, 3);
-    link_put_f32(&w, m->battery_v);
-    link_put_u8(&w, m->flags);
-    link_put_u8(&w, m->n_rotors);
-    link_put_u8(&w, m->n_cmd);
+    put_fields(&w, m, SENS_HEAD, LF_COUNT(SENS_HEAD));
     link_put_u8(&w, 0);
     if (m->flags & LINK_SENS_POSVEL) {
         put_f32s(&w, m->pos_m, 3);
@@ -339,13 +421,7 @@ int link_unpack_sensors(link_sensors_t *m, const uint8_t *p, size_t len)
     memset(&s, 0, sizeof s);
     link_rd_t r;
     link_rd_init(&r, p, len);
-    s.sim_time_us = link_get_u64(&r);
-    get_f32s(&r, s.gyro_rad_s, 3);
-    get_f32s(&r, s.accel_m_s2, 3);
-    s.battery_v = link_get_f32(&r);
-    s.flags = link_get_u8(&r);
-    s.n_rotors = link_get_u8(&r);
-    s.n_cmd = link_get_u8(&r);
+    get_fields(&r, &s, SENS_HEAD, LF_COUNT(SENS_HEAD));
     uint8_t reserved = link_get_u8(&r);
     if (r.err) return LINK_ERR_LENGTH;
     if (s.n_rotors > LINK_MAX_ROTORS || s.n_cmd > LINK_MAX_CMD || reserved != 0 ||
@@ -368,27 +444,16 @@ int link_unpack_sensors(link_sensors_t *m, const uint8_t *p, size_t len)
     return LINK_OK;
 }
 
-static void put_stats(link_wr_t *w, const link_stats_t *s)
-{
-    link_put_u32(w, s->bytes);
-    link_put_u32(w, s->frames_ok);
-    link_put_u32(w, s->bad_crc);
-    link_put_u32(w, s->bad_length);
-    link_put_u32(w, s->bad_type);
-    link_put_u32(w, s->seq_gaps);
-    link_put_u32(w, s->seq_repeats);
-}
-
-static void get_stats(link_rd_t *r, link_stats_t *s)
-{
-    s->bytes = link_get_u32(r);
-    s->frames_ok = link_get_u32(r);
-    s->bad_crc = link_get_u32(r);
-    s->bad_length = link_get_u32(r);
-    s->bad_type = link_get_u32(r);
-    s->seq_gaps = link_get_u32(r);
-    s->seq_repeats = link_get_u32(r);
-}
+static const link_field_t ACT_HEAD[] = {
+    LF(link_actuators_t, sim_time_us, 8), LF(link_actuators_t, ack_seq, 2), LF(link_actuators_t, n, 1),
+    LF(link_actuators_t, status, 1),
+};
+/* loop_cycles, then the decoder counters in link_stats_t's order (bytes .. seq_repeats) */
+static const link_field_t ACT_STATS[] = {
+    LF(link_actuators_t, loop_cycles, 4), LF(link_actuators_t, rx.bytes, 4), LF(link_actuators_t, rx.frames_ok, 4),
+    LF(link_actuators_t, rx.bad_crc, 4), LF(link_actuators_t, rx.bad_length, 4), LF(link_actuators_t, rx.bad_type, 4),
+    LF(link_actuators_t, rx.seq_gaps, 4), LF(link_actuators_t, rx.seq_repeats, 4),
+};
 
 /* Actuators: u64 time, u16 ack_seq, u8 n, u8 status, f32 duty[n],
  * u16 esc_value[n], u32 loop_cycles, 7 x u32 rx stats, u8 n_tlm, f32 tlm[n_tlm]. */
@@ -398,14 +463,10 @@ int link_pack_actuators(const link_actuators_t *m, uint8_t *buf, size_t cap)
     if (m->n > LINK_MAX_ROTORS || m->n_tlm > LINK_MAX_TLM) return LINK_ERR_VALUE;
     link_wr_t w;
     link_wr_init(&w, buf, cap);
-    link_put_u64(&w, m->sim_time_us);
-    link_put_u16(&w, m->ack_seq);
-    link_put_u8(&w, m->n);
-    link_put_u8(&w, m->status);
+    put_fields(&w, m, ACT_HEAD, LF_COUNT(ACT_HEAD));
     put_f32s(&w, m->duty, m->n);
     for (unsigned i = 0; i < m->n; i++) link_put_u16(&w, m->esc_value[i]);
-    link_put_u32(&w, m->loop_cycles);
-    put_stats(&w, &m->rx);
+    put_fields(&w, m, ACT_STATS, LF_COUNT(ACT_STATS));
     link_put_u8(&w, m->n_tlm);
     put_f32s(&w, m->tlm, m->n_tlm);
     return wr_result(&w);
@@ -418,16 +479,12 @@ int link_unpack_actuators(link_actuators_t *m, const uint8_t *p, size_t len)
     memset(&a, 0, sizeof a);
     link_rd_t r;
     link_rd_init(&r, p, len);
-    a.sim_time_us = link_get_u64(&r);
-    a.ack_seq = link_get_u16(&r);
-    a.n = link_get_u8(&r);
-    a.status = link_get_u8(&r);
+    get_fields(&r, &a, ACT_HEAD, LF_COUNT(ACT_HEAD));
     if (r.err) return LINK_ERR_LENGTH;
     if (a.n > LINK_MAX_ROTORS) return LINK_ERR_VALUE;
     get_f32s(&r, a.duty, a.n);
     for (unsigned i = 0; i < a.n; i++) a.esc_value[i] = link_get_u16(&r);
-    a.loop_cycles = link_get_u32(&r);
-    get_stats(&r, &a.rx);
+    get_fields(&r, &a, ACT_STATS, LF_COUNT(ACT_STATS));
     a.n_tlm = link_get_u8(&r);
     if (r.err) return LINK_ERR_LENGTH;
     if (a.n_tlm > LINK_MAX_TLM) return LINK_ERR_VALUE;
@@ -441,35 +498,24 @@ int link_unpack_actuators(link_actuators_t *m, const uint8_t *p, size_t len)
 
 /* Hello: char board[16], char mcu[16], u32 cpu_hz, u8 version, u8 n_esc,
  * u16 board_flags, u32 last_fault_pc. */
+static const link_field_t HELLO[] = {
+    LFA(link_hello_t, board, 1), LFA(link_hello_t, mcu, 1), LF(link_hello_t, cpu_hz, 4),
+    LF(link_hello_t, protocol_version, 1), LF(link_hello_t, n_esc, 1), LF(link_hello_t, board_flags, 2),
+    LF(link_hello_t, last_fault_pc, 4),
+};
+_Static_assert(sizeof(((link_hello_t *)0)->board) == LINK_MAX_NAME, "board[16] on the wire");
+
 int link_pack_hello(const link_hello_t *m, uint8_t *buf, size_t cap)
 {
     if (!m || !buf) return LINK_ERR_ARG;
-    link_wr_t w;
-    link_wr_init(&w, buf, cap);
-    link_put_bytes(&w, m->board, LINK_MAX_NAME);
-    link_put_bytes(&w, m->mcu, LINK_MAX_NAME);
-    link_put_u32(&w, m->cpu_hz);
-    link_put_u8(&w, m->protocol_version);
-    link_put_u8(&w, m->n_esc);
-    link_put_u16(&w, m->board_flags);
-    link_put_u32(&w, m->last_fault_pc);
-    return wr_result(&w);
+    return pack_table(m, HELLO, LF_COUNT(HELLO), buf, cap);
 }
 
 int link_unpack_hello(link_hello_t *m, const uint8_t *p, size_t len)
 {
     if (!m || (!p && len)) return LINK_ERR_ARG;
     link_hello_t h;
-    link_rd_t r;
-    link_rd_init(&r, p, len);
-    link_get_bytes(&r, h.board, LINK_MAX_NAME);
-    link_get_bytes(&r, h.mcu, LINK_MAX_NAME);
-    h.cpu_hz = link_get_u32(&r);
-    h.protocol_version = link_get_u8(&r);
-    h.n_esc = link_get_u8(&r);
-    h.board_flags = link_get_u16(&r);
-    h.last_fault_pc = link_get_u32(&r);
-    int rc = rd_result(&r);
+    int rc = unpack_table(&h, HELLO, LF_COUNT(HELLO), p, len);
     if (rc) return rc;
     h.board[LINK_MAX_NAME - 1] = '\0';  /* always a C string for the reader */
     h.mcu[LINK_MAX_NAME - 1] = '\0';
@@ -478,71 +524,58 @@ int link_unpack_hello(link_hello_t *m, const uint8_t *p, size_t len)
 }
 
 /* Bench: u8 id, u32 arg, u32 cycles, u32 cpu_hz (request and result alike). */
+static const link_field_t BENCH[] = {
+    LF(link_bench_t, id, 1), LF(link_bench_t, arg, 4), LF(link_bench_t, cycles, 4), LF(link_bench_t, cpu_hz, 4),
+};
+
 int link_pack_bench(const link_bench_t *m, uint8_t *buf, size_t cap)
 {
     if (!m || !buf) return LINK_ERR_ARG;
-    link_wr_t w;
-    link_wr_init(&w, buf, cap);
-    link_put_u8(&w, m->id);
-    link_put_u32(&w, m->arg);
-    link_put_u32(&w, m->cycles);
-    link_put_u32(&w, m->cpu_hz);
-    return wr_result(&w);
+    return pack_table(m, BENCH, LF_COUNT(BENCH), buf, cap);
 }
 
 int link_unpack_bench(link_bench_t *m, const uint8_t *p, size_t len)
 {
     if (!m || (!p && len)) return LINK_ERR_ARG;
     link_bench_t b;
-    link_rd_t r;
-    link_rd_init(&r, p, len);
-    b.id = link_get_u8(&r);
-    b.arg = link_get_u32(&r);
-    b.cycles = link_get_u32(&r);
-    b.cpu_hz = link_get_u32(&r);
-    int rc = rd_result(&r);
+    int rc = unpack_table(&b, BENCH, LF_COUNT(BENCH), p, len);
     if (rc) return rc;
     *m = b;
     return LINK_OK;
 }
 
 /* Command: u8 id, u32 arg. */
+static const link_field_t COMMAND[] = {LF(link_command_t, id, 1), LF(link_command_t, arg, 4)};
+
 int link_pack_command(const link_command_t *m, uint8_t *buf, size_t cap)
 {
     if (!m || !buf) return LINK_ERR_ARG;
-    link_wr_t w;
-    link_wr_init(&w, buf, cap);
-    link_put_u8(&w, m->id);
-    link_put_u32(&w, m->arg);
-    return wr_result(&w);
+    return pack_table(m, COMMAND, LF_COUNT(COMMAND), buf, cap);
 }
 
 int link_unpack_command(link_command_t *m, const uint8_t *p, size_t len)
 {
     if (!m || (!p && len)) return LINK_ERR_ARG;
     link_command_t c;
-    link_rd_t r;
-    link_rd_init(&r, p, len);
-    c.id = link_get_u8(&r);
-    c.arg = link_get_u32(&r);
-    int rc = rd_result(&r);
+    int rc = unpack_table(&c, COMMAND, LF_COUNT(COMMAND), p, len);
     if (rc) return rc;
     *m = c;
     return LINK_OK;
 }
 
 /* Fault: u32 pc, lr, cfsr, hfsr, u8 n, u32 esc_ccr[n]. */
+static const link_field_t FAULT[] = {
+    LF(link_fault_t, pc, 4), LF(link_fault_t, lr, 4), LF(link_fault_t, cfsr, 4), LF(link_fault_t, hfsr, 4),
+    LF(link_fault_t, n, 1),
+};
+
 int link_pack_fault(const link_fault_t *m, uint8_t *buf, size_t cap)
 {
     if (!m || !buf) return LINK_ERR_ARG;
     if (m->n > LINK_MAX_ROTORS) return LINK_ERR_VALUE;
     link_wr_t w;
     link_wr_init(&w, buf, cap);
-    link_put_u32(&w, m->pc);
-    link_put_u32(&w, m->lr);
-    link_put_u32(&w, m->cfsr);
-    link_put_u32(&w, m->hfsr);
-    link_put_u8(&w, m->n);
+    put_fields(&w, m, FAULT, LF_COUNT(FAULT));
     for (unsigned i = 0; i < m->n; i++) link_put_u32(&w, m->esc_ccr[i]);
     return wr_result(&w);
 }
@@ -554,11 +587,7 @@ int link_unpack_fault(link_fault_t *m, const uint8_t *p, size_t len)
     memset(&f, 0, sizeof f);
     link_rd_t r;
     link_rd_init(&r, p, len);
-    f.pc = link_get_u32(&r);
-    f.lr = link_get_u32(&r);
-    f.cfsr = link_get_u32(&r);
-    f.hfsr = link_get_u32(&r);
-    f.n = link_get_u8(&r);
+    get_fields(&r, &f, FAULT, LF_COUNT(FAULT));
     if (r.err) return LINK_ERR_LENGTH;
     if (f.n > LINK_MAX_ROTORS) return LINK_ERR_VALUE;
     for (unsigned i = 0; i < f.n; i++) f.esc_ccr[i] = link_get_u32(&r);
@@ -602,27 +631,21 @@ int link_unpack_af_chunk(link_af_chunk_t *m, const uint8_t *p, size_t len)
 }
 
 /* FC_START: u32 text_len, u16 text_crc, f32 dt_s (finite, > 0). */
+static const link_field_t FC_START[] = {
+    LF(link_fc_start_t, text_len, 4), LF(link_fc_start_t, text_crc, 2), LF(link_fc_start_t, dt_s, 4),
+};
+
 int link_pack_fc_start(const link_fc_start_t *m, uint8_t *buf, size_t cap)
 {
     if (!m || !buf) return LINK_ERR_ARG;
-    link_wr_t w;
-    link_wr_init(&w, buf, cap);
-    link_put_u32(&w, m->text_len);
-    link_put_u16(&w, m->text_crc);
-    link_put_f32(&w, m->dt_s);
-    return wr_result(&w);
+    return pack_table(m, FC_START, LF_COUNT(FC_START), buf, cap);
 }
 
 int link_unpack_fc_start(link_fc_start_t *m, const uint8_t *p, size_t len)
 {
     if (!m || (!p && len)) return LINK_ERR_ARG;
     link_fc_start_t c;
-    link_rd_t r;
-    link_rd_init(&r, p, len);
-    c.text_len = link_get_u32(&r);
-    c.text_crc = link_get_u16(&r);
-    c.dt_s = link_get_f32(&r);
-    int rc = rd_result(&r);
+    int rc = unpack_table(&c, FC_START, LF_COUNT(FC_START), p, len);
     if (rc) return rc;
     if (!f32_finite(c.dt_s) || !(c.dt_s > 0.0f)) return LINK_ERR_VALUE;
     *m = c;
@@ -630,37 +653,24 @@ int link_unpack_fc_start(link_fc_start_t *m, const uint8_t *p, size_t len)
 }
 
 /* FC_READY: i32 rc, u32 line, u8 fc_ok, u8 n_rotors, u8 esc_proto, i8 esc_rc, u32 fc_bytes, msg[64]. */
+static const link_field_t FC_READY[] = {
+    LF(link_fc_ready_t, rc, 4), LF(link_fc_ready_t, line, 4), LF(link_fc_ready_t, fc_ok, 1),
+    LF(link_fc_ready_t, n_rotors, 1), LF(link_fc_ready_t, esc_proto, 1), LF(link_fc_ready_t, esc_rc, 1),
+    LF(link_fc_ready_t, fc_bytes, 4), LFA(link_fc_ready_t, msg, 1),
+};
+_Static_assert(sizeof(((link_fc_ready_t *)0)->msg) == LINK_FC_MSG, "msg[64] on the wire");
+
 int link_pack_fc_ready(const link_fc_ready_t *m, uint8_t *buf, size_t cap)
 {
     if (!m || !buf) return LINK_ERR_ARG;
-    link_wr_t w;
-    link_wr_init(&w, buf, cap);
-    link_put_u32(&w, (uint32_t)m->rc);
-    link_put_u32(&w, m->line);
-    link_put_u8(&w, m->fc_ok);
-    link_put_u8(&w, m->n_rotors);
-    link_put_u8(&w, m->esc_proto);
-    link_put_u8(&w, (uint8_t)m->esc_rc);
-    link_put_u32(&w, m->fc_bytes);
-    link_put_bytes(&w, m->msg, LINK_FC_MSG);
-    return wr_result(&w);
+    return pack_table(m, FC_READY, LF_COUNT(FC_READY), buf, cap);
 }
 
 int link_unpack_fc_ready(link_fc_ready_t *m, const uint8_t *p, size_t len)
 {
     if (!m || (!p && len)) return LINK_ERR_ARG;
     link_fc_ready_t c;
-    link_rd_t r;
-    link_rd_init(&r, p, len);
-    c.rc = (int32_t)link_get_u32(&r);
-    c.line = link_get_u32(&r);
-    c.fc_ok = link_get_u8(&r);
-    c.n_rotors = link_get_u8(&r);
-    c.esc_proto = link_get_u8(&r);
-    c.esc_rc = (int8_t)link_get_u8(&r);
-    c.fc_bytes = link_get_u32(&r);
-    link_get_bytes(&r, c.msg, LINK_FC_MSG);
-    int rc = rd_result(&r);
+    int rc = unpack_table(&c, FC_READY, LF_COUNT(FC_READY), p, len);
     if (rc) return rc;
     c.msg[LINK_FC_MSG - 1] = 0;
     if (c.n_rotors > LINK_MAX_ROTORS) return LINK_ERR_VALUE;
@@ -671,37 +681,30 @@ int link_unpack_fc_ready(link_fc_ready_t *m, const uint8_t *p, size_t len)
 /* FC_INPUT: u32 step; gyro[3] accel[3]; u8 ext_pos_new, pos[3]; u8 ext_vel_new, vel[3];
  * u8 ext_yaw_new, yaw; u32 rotor_speed_valid, rotor_speed[12]; vbat; cmd: u8 mode, arm,
  * link_alive, waypoint; p[3] v[3] a[3] yaw; u8 use_q; q_bw[4] rate[3] throttle. */
+static const link_field_t FC_IN_HEAD[] = {
+    LFA(fc_input_t, gyro_rad_s, 4), LFA(fc_input_t, accel_m_s2, 4), LF(fc_input_t, ext_pos_new, 1),
+    LFA(fc_input_t, ext_pos_w_m, 4), LF(fc_input_t, ext_vel_new, 1), LFA(fc_input_t, ext_vel_w_m_s, 4),
+    LF(fc_input_t, ext_yaw_new, 1), LF(fc_input_t, ext_yaw_rad, 4), LF(fc_input_t, rotor_speed_valid, 4),
+    LFA(fc_input_t, rotor_speed_rad_s, 4),
+};
+/* after the 12 rotor speeds of the wire */
+static const link_field_t FC_IN_TAIL[] = {
+    LF(fc_input_t, vbat_v, 4), LF(fc_input_t, cmd.mode, 1), LF(fc_input_t, cmd.arm, 1),
+    LF(fc_input_t, cmd.link_alive, 1), LF(fc_input_t, cmd.waypoint, 1), LFA(fc_input_t, cmd.p_w_m, 4),
+    LFA(fc_input_t, cmd.v_w_m_s, 4), LFA(fc_input_t, cmd.a_w_m_s2, 4), LF(fc_input_t, cmd.yaw_rad, 4),
+    LF(fc_input_t, cmd.use_q, 1), LFA(fc_input_t, cmd.q_bw, 4), LFA(fc_input_t, cmd.rate_b_rad_s, 4),
+    LF(fc_input_t, cmd.throttle, 4),
+};
+
 int link_pack_fc_input(uint32_t step, const fc_input_t *in, uint8_t *buf, size_t cap)
 {
     if (!in || !buf) return LINK_ERR_ARG;
     link_wr_t w;
     link_wr_init(&w, buf, cap);
     link_put_u32(&w, step);
-    put_f32s(&w, in->gyro_rad_s, 3);
-    put_f32s(&w, in->accel_m_s2, 3);
-    link_put_u8(&w, in->ext_pos_new);
-    put_f32s(&w, in->ext_pos_w_m, 3);
-    link_put_u8(&w, in->ext_vel_new);
-    put_f32s(&w, in->ext_vel_w_m_s, 3);
-    link_put_u8(&w, in->ext_yaw_new);
-    link_put_f32(&w, in->ext_yaw_rad);
-    link_put_u32(&w, in->rotor_speed_valid);
-    put_f32s(&w, in->rotor_speed_rad_s, AR_MAX_ROTORS);
+    put_fields(&w, in, FC_IN_HEAD, LF_COUNT(FC_IN_HEAD));
     for (int i = AR_MAX_ROTORS; i < LINK_MAX_ROTORS; i++) link_put_f32(&w, 0.0f); /* the wire has 12 */
-    link_put_f32(&w, in->vbat_v);
-    const fc_cmd_t *c = &in->cmd;
-    link_put_u8(&w, c->mode);
-    link_put_u8(&w, c->arm);
-    link_put_u8(&w, c->link_alive);
-    link_put_u8(&w, c->waypoint);
-    put_f32s(&w, c->p_w_m, 3);
-    put_f32s(&w, c->v_w_m_s, 3);
-    put_f32s(&w, c->a_w_m_s2, 3);
-    link_put_f32(&w, c->yaw_rad);
-    link_put_u8(&w, c->use_q);
-    put_f32s(&w, c->q_bw, 4);
-    put_f32s(&w, c->rate_b_rad_s, 3);
-    link_put_f32(&w, c->throttle);
+    put_fields(&w, in, FC_IN_TAIL, LF_COUNT(FC_IN_TAIL));
     return wr_result(&w);
 }
 
@@ -713,31 +716,9 @@ int link_unpack_fc_input(uint32_t *step, fc_input_t *in, const uint8_t *p, size_
     link_rd_t r;
     link_rd_init(&r, p, len);
     uint32_t k = link_get_u32(&r);
-    get_f32s(&r, v.gyro_rad_s, 3);
-    get_f32s(&r, v.accel_m_s2, 3);
-    v.ext_pos_new = link_get_u8(&r);
-    get_f32s(&r, v.ext_pos_w_m, 3);
-    v.ext_vel_new = link_get_u8(&r);
-    get_f32s(&r, v.ext_vel_w_m_s, 3);
-    v.ext_yaw_new = link_get_u8(&r);
-    v.ext_yaw_rad = link_get_f32(&r);
-    v.rotor_speed_valid = link_get_u32(&r);
-    get_f32s(&r, v.rotor_speed_rad_s, AR_MAX_ROTORS);
+    get_fields(&r, &v, FC_IN_HEAD, LF_COUNT(FC_IN_HEAD));
     for (int i = AR_MAX_ROTORS; i < LINK_MAX_ROTORS; i++) (void)link_get_f32(&r); /* an image built for fewer */
-    v.vbat_v = link_get_f32(&r);
-    fc_cmd_t *c = &v.cmd;
-    c->mode = link_get_u8(&r);
-    c->arm = link_get_u8(&r);
-    c->link_alive = link_get_u8(&r);
-    c->waypoint = link_get_u8(&r);
-    get_f32s(&r, c->p_w_m, 3);
-    get_f32s(&r, c->v_w_m_s, 3);
-    get_f32s(&r, c->a_w_m_s2, 3);
-    c->yaw_rad = link_get_f32(&r);
-    c->use_q = link_get_u8(&r);
-    get_f32s(&r, c->q_bw, 4);
-    get_f32s(&r, c->rate_b_rad_s, 3);
-    c->throttle = link_get_f32(&r);
+    get_fields(&r, &v, FC_IN_TAIL, LF_COUNT(FC_IN_TAIL));
     int rc = rd_result(&r);
     if (rc) return rc;
     *step = k;
@@ -796,6 +777,22 @@ int link_unpack_fc_output(uint32_t *step, uint32_t *cycles, fc_output_t *o, cons
  * dist_force[3] dist_torque[3] vbat.
  * Part 1: u32 step, u8 1, u8 n_rotors, phi_est[n], residual[n], u8 n_events, then per event
  * u32 t_ms, u8 kind from to reason, u32 arg. */
+static const link_field_t FC_TLM0[] = {
+    LF(fc_telemetry_t, t_ms, 4), LF(fc_telemetry_t, state, 1), LF(fc_telemetry_t, reason, 1),
+    LF(fc_telemetry_t, mode, 1), LF(fc_telemetry_t, ctl_mode, 1), LF(fc_telemetry_t, sensor_faults, 4),
+    LF(fc_telemetry_t, failed_rotors, 4), LF(fc_telemetry_t, unmet_axes, 1), LF(fc_telemetry_t, saturated, 1),
+    LF(fc_telemetry_t, pos_ok, 1), LF(fc_telemetry_t, airborne, 1), LFA(fc_telemetry_t, q_est, 4),
+    LFA(fc_telemetry_t, p_est_m, 4), LFA(fc_telemetry_t, v_est_m_s, 4), LFA(fc_telemetry_t, gyro_bias_rad_s, 4),
+    LFA(fc_telemetry_t, ref_p_m, 4), LFA(fc_telemetry_t, ref_v_m_s, 4), LFA(fc_telemetry_t, q_d, 4),
+    LF(fc_telemetry_t, att_err_rad, 4), LFA(fc_telemetry_t, wrench_wanted, 4),
+    LFA(fc_telemetry_t, wrench_achieved, 4), LFA(fc_telemetry_t, dist_force_b_n, 4),
+    LFA(fc_telemetry_t, dist_torque_b_nm, 4), LF(fc_telemetry_t, vbat_v, 4),
+};
+static const link_field_t TLM_EVENT[] = {
+    LF(tlm_event_t, t_ms, 4), LF(tlm_event_t, kind, 1), LF(tlm_event_t, from, 1), LF(tlm_event_t, to, 1),
+    LF(tlm_event_t, reason, 1), LF(tlm_event_t, arg, 4),
+};
+
 int link_pack_fc_tlm(uint32_t step, unsigned part, const fc_telemetry_t *t, uint8_t *buf, size_t cap)
 {
     if (!t || !buf || part > 1) return LINK_ERR_ARG;
@@ -804,30 +801,7 @@ int link_pack_fc_tlm(uint32_t step, unsigned part, const fc_telemetry_t *t, uint
     link_put_u32(&w, step);
     link_put_u8(&w, (uint8_t)part);
     if (part == 0) {
-        link_put_u32(&w, t->t_ms);
-        link_put_u8(&w, t->state);
-        link_put_u8(&w, t->reason);
-        link_put_u8(&w, t->mode);
-        link_put_u8(&w, t->ctl_mode);
-        link_put_u32(&w, t->sensor_faults);
-        link_put_u32(&w, t->failed_rotors);
-        link_put_u8(&w, t->unmet_axes);
-        link_put_u8(&w, t->saturated);
-        link_put_u8(&w, t->pos_ok);
-        link_put_u8(&w, t->airborne);
-        put_f32s(&w, t->q_est, 4);
-        put_f32s(&w, t->p_est_m, 3);
-        put_f32s(&w, t->v_est_m_s, 3);
-        put_f32s(&w, t->gyro_bias_rad_s, 3);
-        put_f32s(&w, t->ref_p_m, 3);
-        put_f32s(&w, t->ref_v_m_s, 3);
-        put_f32s(&w, t->q_d, 4);
-        link_put_f32(&w, t->att_err_rad);
-        put_f32s(&w, t->wrench_wanted, 6);
-        put_f32s(&w, t->wrench_achieved, 6);
-        put_f32s(&w, t->dist_force_b_n, 3);
-        put_f32s(&w, t->dist_torque_b_nm, 3);
-        link_put_f32(&w, t->vbat_v);
+        put_fields(&w, t, FC_TLM0, LF_COUNT(FC_TLM0));
         return wr_result(&w);
     }
     if (t->n_rotors < 0 || t->n_rotors > AR_MAX_ROTORS || t->n_events < 0 || t->n_events > TLM_EVENTS_PER_STEP)
@@ -836,15 +810,7 @@ int link_pack_fc_tlm(uint32_t step, unsigned part, const fc_telemetry_t *t, uint
     put_f32s(&w, t->phi_est_rad_s, (size_t)t->n_rotors);
     put_f32s(&w, t->residual_rad_s, (size_t)t->n_rotors);
     link_put_u8(&w, (uint8_t)t->n_events);
-    for (int e = 0; e < t->n_events; e++) {
-        const tlm_event_t *ev = &t->events[e];
-        link_put_u32(&w, ev->t_ms);
-        link_put_u8(&w, ev->kind);
-        link_put_u8(&w, ev->from);
-        link_put_u8(&w, ev->to);
-        link_put_u8(&w, ev->reason);
-        link_put_u32(&w, ev->arg);
-    }
+    for (int e = 0; e < t->n_events; e++) put_fields(&w, &t->events[e], TLM_EVENT, LF_COUNT(TLM_EVENT));
     return wr_result(&w);
 }
 
@@ -859,30 +825,7 @@ int link_unpack_fc_tlm(uint32_t *step, unsigned *part, fc_telemetry_t *t, const 
     if (r.err) return LINK_ERR_LENGTH;
     if (pt > 1) return LINK_ERR_VALUE;
     if (pt == 0) {
-        v.t_ms = link_get_u32(&r);
-        v.state = link_get_u8(&r);
-        v.reason = link_get_u8(&r);
-        v.mode = link_get_u8(&r);
-        v.ctl_mode = link_get_u8(&r);
-        v.sensor_faults = link_get_u32(&r);
-        v.failed_rotors = link_get_u32(&r);
-        v.unmet_axes = link_get_u8(&r);
-        v.saturated = link_get_u8(&r);
-        v.pos_ok = link_get_u8(&r);
-        v.airborne = link_get_u8(&r);
-        get_f32s(&r, v.q_est, 4);
-        get_f32s(&r, v.p_est_m, 3);
-        get_f32s(&r, v.v_est_m_s, 3);
-        get_f32s(&r, v.gyro_bias_rad_s, 3);
-        get_f32s(&r, v.ref_p_m, 3);
-        get_f32s(&r, v.ref_v_m_s, 3);
-        get_f32s(&r, v.q_d, 4);
-        v.att_err_rad = link_get_f32(&r);
-        get_f32s(&r, v.wrench_wanted, 6);
-        get_f32s(&r, v.wrench_achieved, 6);
-        get_f32s(&r, v.dist_force_b_n, 3);
-        get_f32s(&r, v.dist_torque_b_nm, 3);
-        v.vbat_v = link_get_f32(&r);
+        get_fields(&r, &v, FC_TLM0, LF_COUNT(FC_TLM0));
     } else {
         unsigned n = link_get_u8(&r);
         if (r.err) return LINK_ERR_LENGTH;
@@ -897,15 +840,7 @@ int link_unpack_fc_tlm(uint32_t *step, unsigned *part, fc_telemetry_t *t, const 
         if (ne > TLM_EVENTS_PER_STEP) return LINK_ERR_VALUE;
         v.n_events = (int)ne;
         memset(v.events, 0, sizeof v.events);
-        for (unsigned e = 0; e < ne; e++) {
-            tlm_event_t *ev = &v.events[e];
-            ev->t_ms = link_get_u32(&r);
-            ev->kind = link_get_u8(&r);
-            ev->from = link_get_u8(&r);
-            ev->to = link_get_u8(&r);
-            ev->reason = link_get_u8(&r);
-            ev->arg = link_get_u32(&r);
-        }
+        for (unsigned e = 0; e < ne; e++) get_fields(&r, &v.events[e], TLM_EVENT, LF_COUNT(TLM_EVENT));
     }
     int rc = rd_result(&r);
     if (rc) return rc;
