@@ -58,35 +58,43 @@ const board_cfg_t *hal_stm32f4_cfg(void) { return &board_cfg; }
 const stm32_esc_t *hal_stm32f4_esc(void) { return &g_hal.esc; }
 fault_record_t *hal_stm32f4_fault_record(void) { return &g_fault_record; }
 
-/* ---- clocks of the peripherals (RCC enable bits by base address) ---- */
+/* ---- clocks of the peripherals (RCC enable bits by base address) ----
+ * Two bytes a peripheral: its base as 1 KiB slots above 0x40000000 (APB1
+ * below 0x40010000, APB2 from there, RM0090 table 1) and its enable bit in
+ * RCC_APB1ENR / RCC_APB2ENR. */
+#define APB_BASE 0x40000000u
+#define APB2_FIRST 0x40010000u
 
 typedef struct {
-    uint32_t base;
-    uint8_t apb;     /* 1 or 2 */
-    uint32_t bit;
+    uint8_t slot;    /* (base - APB_BASE) / 1 KiB */
+    uint8_t bit;     /* enable bit number */
 } periph_clock_t;
 
+#define PCLK(base, en) {(uint8_t)(((base) - APB_BASE) >> 10), (uint8_t)__builtin_ctz(en)}
 static const periph_clock_t kPeriphClocks[] = {
-    {TIM2_BASE, 1, RCC_APB1ENR_TIM2EN},     {TIM3_BASE, 1, RCC_APB1ENR_TIM3EN},
-    {TIM4_BASE, 1, RCC_APB1ENR_TIM4EN},     {TIM5_BASE, 1, RCC_APB1ENR_TIM5EN},
-    {SPI2_BASE, 1, RCC_APB1ENR_SPI2EN},     {SPI3_BASE, 1, RCC_APB1ENR_SPI3EN},
-    {USART2_BASE, 1, RCC_APB1ENR_USART2EN}, {USART3_BASE, 1, RCC_APB1ENR_USART3EN},
-    {UART4_BASE, 1, RCC_APB1ENR_UART4EN},   {UART5_BASE, 1, RCC_APB1ENR_UART5EN},
-    {TIM1_BASE, 2, RCC_APB2ENR_TIM1EN},     {TIM8_BASE, 2, RCC_APB2ENR_TIM8EN},
-    {USART1_BASE, 2, RCC_APB2ENR_USART1EN}, {USART6_BASE, 2, RCC_APB2ENR_USART6EN},
-    {ADC1_BASE, 2, RCC_APB2ENR_ADC1EN},     {SPI1_BASE, 2, RCC_APB2ENR_SPI1EN},
+    PCLK(TIM2_BASE, RCC_APB1ENR_TIM2EN),     PCLK(TIM3_BASE, RCC_APB1ENR_TIM3EN),
+    PCLK(TIM4_BASE, RCC_APB1ENR_TIM4EN),     PCLK(TIM5_BASE, RCC_APB1ENR_TIM5EN),
+    PCLK(SPI2_BASE, RCC_APB1ENR_SPI2EN),     PCLK(SPI3_BASE, RCC_APB1ENR_SPI3EN),
+    PCLK(USART2_BASE, RCC_APB1ENR_USART2EN), PCLK(USART3_BASE, RCC_APB1ENR_USART3EN),
+    PCLK(UART4_BASE, RCC_APB1ENR_UART4EN),   PCLK(UART5_BASE, RCC_APB1ENR_UART5EN),
+    PCLK(TIM1_BASE, RCC_APB2ENR_TIM1EN),     PCLK(TIM8_BASE, RCC_APB2ENR_TIM8EN),
+    PCLK(USART1_BASE, RCC_APB2ENR_USART1EN), PCLK(USART6_BASE, RCC_APB2ENR_USART6EN),
+    PCLK(ADC1_BASE, RCC_APB2ENR_ADC1EN),     PCLK(SPI1_BASE, RCC_APB2ENR_SPI1EN),
 };
+_Static_assert(((SPI1_BASE - APB_BASE) >> 10) <= 0xFFu, "every slot fits a byte");
 
+/* 1 (APB1) or 2 (APB2) after enabling the peripheral at base, 0 if it is not in the table */
 static uint8_t periph_clock_on(uint32_t base)
 {
     for (size_t i = 0; i < sizeof kPeriphClocks / sizeof kPeriphClocks[0]; i++) {
-        if (kPeriphClocks[i].base != base) continue;
-        if (kPeriphClocks[i].apb == 1)
-            RCC_P->APB1ENR |= kPeriphClocks[i].bit;
+        if (APB_BASE + ((uint32_t)kPeriphClocks[i].slot << 10) != base) continue;
+        bool apb2 = base >= APB2_FIRST;
+        if (apb2)
+            RCC_P->APB2ENR |= 1u << kPeriphClocks[i].bit;
         else
-            RCC_P->APB2ENR |= kPeriphClocks[i].bit;
+            RCC_P->APB1ENR |= 1u << kPeriphClocks[i].bit;
         (void)RCC_P->APB2ENR;  /* RM0090 errata 2.1.13: wait a bus cycle after enabling */
-        return kPeriphClocks[i].apb;
+        return apb2 ? 2 : 1;
     }
     return 0;
 }
