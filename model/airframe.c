@@ -149,23 +149,18 @@ static b64_t b64_decimal(bound_t b)
  * rounded binary64 multiply or divide. */
 static int parse_number(const char *s, b64_t *out)
 {
-    int neg = 0, digits = 0, kept = 0, exp10 = 0;
+    int neg = 0, digits = 0, kept = 0, exp10 = 0, frac = 0;
     uint64_t mant = 0;
     if (*s == '+' || *s == '-') neg = (*s++ == '-');
-    for (; is_digit(*s); s++, digits++) {
+    for (;; s++) {  /* digits, at most one '.' among them */
+        if (*s == '.' && !frac) { frac = 1; continue; }
+        if (!is_digit(*s)) break;
+        digits++;
         if (kept < 19) {
             if (mant || *s != '0') { mant = mant * 10 + (uint64_t)(*s - '0'); kept++; }
+            exp10 -= frac;   /* a kept fraction digit scales the mantissa down */
         } else {
-            exp10++;
-        }
-    }
-    if (*s == '.') {
-        s++;
-        for (; is_digit(*s); s++, digits++) {
-            if (kept < 19) {
-                if (mant || *s != '0') { mant = mant * 10 + (uint64_t)(*s - '0'); kept++; }
-                exp10--;
-            }
+            exp10 += !frac;  /* a dropped integer digit scales it up */
         }
     }
     if (digits == 0) return -1;
