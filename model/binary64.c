@@ -2,8 +2,8 @@
  * 3.4 binary interchange format, 4.3.1 roundTiesToEven, 5.4.1 arithmetic).
  *
  * A finite value is unpacked to m * 2^e with m's top bit at bit 63 (zero: m = 0);
- * each operation makes the exact result, or its leading 64 bits plus a sticky
- * flag for the bits below, and round_pack rounds that once. */
+ * each operation makes the exact result, or its leading bits with the bits
+ * below them ORed into bit 0 (a "sticky" bit), and round_pack rounds that once. */
 #include "model/binary64.h"
 
 #define FRAC_MASK 0x000FFFFFFFFFFFFFull
@@ -26,8 +26,18 @@ static unpacked_t unpack(b64_t x)
     return u;
 }
 
-/* sign | round(m * 2^e + (sticky ? a little : 0)), ties to even */
-static b64_t round_pack(b64_t sign, uint64_t m, int e, int sticky)
+/* m >> d, the bits shifted out ORed into bit 0 */
+static uint64_t shift_right_sticky(uint64_t m, int d)
+{
+    if (d > 63) return m != 0;
+    return d ? (m >> d) | ((m << (64 - d)) != 0) : m;
+}
+
+/* sign | round(m * 2^e), ties to even. A sticky bit 0 must stay below the
+ * guard bit (bit 10 once m is normalised), so m's top bit must be at 54 or
+ * above when it carries one: the product's and the quotient's are at 62 or
+ * 63, a sum's at 60 or above. */
+static b64_t round_pack(b64_t sign, uint64_t m, int e)
 {
     if (!m) return sign;
     int lz = __builtin_clzll(m);
@@ -36,24 +46,22 @@ static b64_t round_pack(b64_t sign, uint64_t m, int e, int sticky)
     int biased = e + 63 + 1023;  /* exponent field if m's top bit is the hidden bit */
     if (biased >= 0x7FF) return sign | B64_INF;
     if (biased < 1) {            /* subnormal: fewer bits; the hidden position is exponent 1 */
-        int shift = 1 - biased;
-        if (shift > 63) { sticky |= m != 0; m = 0; }
-        else { sticky |= (m & ((1ull << shift) - 1)) != 0; m >>= shift; }
+        m = shift_right_sticky(m, 1 - biased);
         biased = 1;
     }
     uint64_t q = m >> 11, rest = m & 0x7FF;
-    if (rest > 0x400 || (rest == 0x400 && (sticky || (q & 1)))) q++;
+    if (rest > 0x400 || (rest == 0x400 && (q & 1))) q++;
     /* q's hidden bit (2^52) adds one to the field; a carry to 2^53 adds two = next binade or infinity */
     return sign | (((uint64_t)(biased - 1) << 52) + q);
 }
 
-b64_t b64_from_u64(uint64_t n) { return round_pack(0, n, 0, 0); }
+b64_t b64_from_u64(uint64_t n) { return round_pack(0, n, 0); }
 
 b64_t b64_pow10(int k)
 {
     uint64_t five_k = 1;  /* 5^22 < 2^53: exact */
     for (int i = 0; i < k; i++) five_k *= 5;
-    return round_pack(0, five_k, k, 0);
+    return round_pack(0, five_k, k);
 }
 
 b64_t b64_mul(b64_t a, b64_t b)
@@ -65,7 +73,7 @@ b64_t b64_mul(b64_t a, b64_t b)
     uint64_t mid = (p00 >> 32) + (uint32_t)p01 + (uint32_t)p10;
     uint64_t hi = p11 + (p01 >> 32) + (p10 >> 32) + (mid >> 32);
     uint64_t lo = (mid << 32) | (uint32_t)p00;
-    return round_pack((a ^ b) & B64_SIGN, hi, x.e + y.e + 64, lo != 0);
+    return round_pack((a ^ b) & B64_SIGN, hi | (lo != 0), x.e + y.e + 64);
 }
 
 b64_t b64_div(b64_t a, b64_t b)
@@ -79,7 +87,7 @@ b64_t b64_div(b64_t a, b64_t b)
         if (r >= d) { r -= d; q |= 1; }
         r <<= 1;
     }
-    return round_pack((a ^ b) & B64_SIGN, q, x.e - y.e - 63, r != 0);
+    return round_pack((a ^ b) & B64_SIGN, q | (r != 0), x.e - y.e - 63);
 }
 
 b64_t b64_add(b64_t a, b64_t b)
@@ -92,14 +100,13 @@ b64_t b64_add(b64_t a, b64_t b)
     }
     /* two bits of headroom for the carry; a significand's low 11 bits are
      * zero, so 9 guard bits stay below it and the bits shifted out of the
-     * smaller one are jammed into bit 0 (enough for one correct rounding) */
-    uint64_t mx = x.m >> 2, my = y.m >> 2;
-    int d = x.e - y.e;
-    if (d > 63) my = my != 0;
-    else if (d) my = (my >> d) | ((my & ((1ull << d) - 1)) != 0);
-    if (sx == sy) return round_pack(sx, mx + my, x.e + 2, 0);
+     * smaller one go to its sticky bit 0 (enough for one correct rounding:
+     * it is only set when d >= 10, and then the difference keeps its top bit
+     * at 60 or above) */
+    uint64_t mx = x.m >> 2, my = shift_right_sticky(y.m >> 2, x.e - y.e);
+    if (sx == sy) return round_pack(sx, mx + my, x.e + 2);
     uint64_t m = mx - my;
-    return m ? round_pack(sx, m, x.e + 2, 0) : 0;  /* x - x = +0 */
+    return m ? round_pack(sx, m, x.e + 2) : 0;  /* x - x = +0 */
 }
 
 /* a key that orders like the value: -0 and +0 are both 0 */
