@@ -69,6 +69,11 @@ TEST(hand_worked_edges)
     /* just above a tie rounds up: 1 + 2^-53 + 2^-105 (sticky bit only) */
     CHECK(b64_add(b64_add(b64_bits(1.0), b64_bits(0x1p-105)), b64_bits(0x1p-53)) == b64_bits(1.0));
     CHECK(b64_add(b64_bits(1.0), b64_add(b64_bits(0x1p-53), b64_bits(0x1p-105))) == b64_bits(1.0 + 0x1p-52));
+    /* a product just above a tie: (1 + 2^-27 + 2^-51)(1 + 2^-26) = 1 + 2^-26 + 2^-27 + 2^-51
+     * + 2^-53 (half an ulp, the last kept bit even) + 2^-77: the bits beyond the
+     * leading 64 of the 128-bit product decide that it rounds up */
+    CHECK(b64_mul(b64_bits(1.0 + 0x1p-27 + 0x1p-51), b64_bits(1.0 + 0x1p-26)) == b64_bits(1.0 + 0x1p-26 + 0x1p-27 + 0x1p-51 + 0x1p-52));
+    CHECK(b64_mul(b64_bits(1.0 + 0x1p-27), b64_bits(1.0 + 0x1p-26)) == b64_bits(1.0 + 0x1p-26 + 0x1p-27)); /* the tie itself: even */
     /* carry into the next binade: (2 - 2^-52) + 2^-52 = 2 */
     CHECK(b64_add(b64_bits(2.0 - 0x1p-52), b64_bits(0x1p-52)) == b64_bits(2.0));
     /* x - x = +0; -0 + -0 = -0; subnormal results */
