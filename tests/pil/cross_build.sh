@@ -7,8 +7,9 @@
 # 0x08000000; no heap (no malloc/_sbrk linked); flash <= 64 KB and RAM <= 16 KB
 # (DESIGN.md section 8); the M4F images use the hard-float ABI and FPU
 # registers, the M3 image (netduino2) contains no floating-point instruction;
-# the fixed-point mixer is in the M3 image only; a stack report exists and has
-# no dynamically sized frame.
+# the fixed-point mixer is in the M3 image only; the M4F images link no
+# soft-float double arithmetic; a stack report exists and has no dynamically
+# sized frame.
 . tests/pil/lib.inc
 need_tools "cross-build image checks" arm-none-eabi-gcc
 need_images || { bad "images build (make fw-images)"; finish; }
@@ -68,6 +69,12 @@ for b in omnibusf4 netduinoplus2 netduino2; do
     else
         check "$b: hard-float ABI (VFP registers for arguments)" sh -c "echo \"\$0\" | grep -q 'Tag_ABI_VFP_args: VFP registers'" "$attrs"
         check "$b: FPU instructions present ($fpins)" [ "$fpins" -gt 0 ]
+        # the F405 images do no double arithmetic: the airframe parser's is
+        # integer binary64 (model/binary64.c); libgcc's soft-float add, mul, div
+        # and compares would cost ~2.5 KB of the 64 KB (__aeabi_d2f, fc_init's
+        # double -> float conversion, is allowed)
+        dsym=$(arm-none-eabi-nm "$elf" | awk '$3 ~ /^__aeabi_(dadd|dsub|drsub|dmul|ddiv|dcmp|cdcmp|cdrcmp|i2d|ui2d|l2d|ul2d|f2d|d2iz|d2uiz|d2lz|d2ulz)/ {print $3}' | tr '\n' ' ')
+        check "$b: no soft-float double arithmetic linked (${dsym:-none})" [ -z "$dsym" ]
     fi
 
     # worst stack frame of any function (-fstack-usage): no dynamic frames
