@@ -489,6 +489,139 @@ TEST(small_messages_round_trip)
     CHECK(link_unpack_bench(NULL, b, 13) == LINK_ERR_ARG, "NULL out");
 }
 
+/* little-endian u32 at b + at */
+static uint32_t le32(const uint8_t *b, size_t at)
+{
+    return (uint32_t)b[at] | ((uint32_t)b[at + 1] << 8) | ((uint32_t)b[at + 2] << 16) | ((uint32_t)b[at + 3] << 24);
+}
+
+/* The messages packed from field tables: every field at the byte offset the
+ * layout comments in link_frame.c give, counted by hand, each with its own value. */
+TEST(table_messages_at_hand_counted_offsets)
+{
+    uint8_t b[LINK_MAX_PAYLOAD];
+    link_hello_t h;
+    memset(&h, 0, sizeof h);
+    strcpy(h.board, "omnibusf4");
+    strcpy(h.mcu, "STM32F405");
+    h.cpu_hz = 0x0A041A00u;
+    h.protocol_version = 3;
+    h.n_esc = 6;
+    h.board_flags = 0x0102;
+    h.last_fault_pc = 0x08004321u;
+    CHECK(link_pack_hello(&h, b, sizeof b) == 44);
+    CHECK(memcmp(b, "omnibusf4\0", 10) == 0 && memcmp(b + 16, "STM32F405\0", 10) == 0, "names at 0, 16");
+    CHECK(le32(b, 32) == 0x0A041A00u && b[36] == 3 && b[37] == 6 && b[38] == 0x02 && b[39] == 0x01 &&
+          le32(b, 40) == 0x08004321u, "cpu_hz 32, version 36, n_esc 37, flags 38, fault pc 40");
+
+    link_bench_t q = {5, 0x11223344u, 0x55667788u, 0x99AABBCCu};
+    CHECK(link_pack_bench(&q, b, sizeof b) == 13 && b[0] == 5 && le32(b, 1) == 0x11223344u &&
+          le32(b, 5) == 0x55667788u && le32(b, 9) == 0x99AABBCCu, "bench: id 0, arg 1, cycles 5, cpu_hz 9");
+
+    link_fault_t f;
+    memset(&f, 0, sizeof f);
+    f.pc = 0x08000101u;
+    f.lr = 0x08000202u;
+    f.cfsr = 0x00000303u;
+    f.hfsr = 0x40000000u;
+    f.n = 2;
+    f.esc_ccr[0] = 1500;
+    f.esc_ccr[1] = 1600;
+    CHECK(link_pack_fault(&f, b, sizeof b) == 25 && le32(b, 0) == f.pc && le32(b, 4) == f.lr && le32(b, 8) == f.cfsr &&
+          le32(b, 12) == f.hfsr && b[16] == 2 && le32(b, 17) == 1500 && le32(b, 21) == 1600, "fault");
+
+    link_fc_start_t st = {0x00000ABCu, 0xC0DE, 0.001f};  /* 0.001f = 0x3A83126F */
+    CHECK(link_pack_fc_start(&st, b, sizeof b) == 10 && le32(b, 0) == 0xABC && b[4] == 0xDE && b[5] == 0xC0 &&
+          le32(b, 6) == 0x3A83126Fu, "fc_start: text_len 0, crc 4, dt 6");
+
+    link_fc_ready_t r;
+    memset(&r, 0, sizeof r);
+    r.rc = -100;  /* 0xFFFFFF9C */
+    r.line = 17;
+    r.fc_ok = 1;
+    r.n_rotors = 8;
+    r.esc_proto = 6;
+    r.esc_rc = -2;
+    r.fc_bytes = 7888;
+    strcpy(r.msg, "ok");
+    CHECK(link_pack_fc_ready(&r, b, sizeof b) == 16 + LINK_FC_MSG && le32(b, 0) == 0xFFFFFF9Cu && le32(b, 4) == 17 &&
+          b[8] == 1 && b[9] == 8 && b[10] == 6 && b[11] == 0xFE && le32(b, 12) == 7888 && b[16] == 'o' && b[17] == 'k' &&
+          b[18] == 0, "fc_ready: rc 0, line 4, fc_ok 8, n_rotors 9, proto 10, esc_rc 11, fc_bytes 12, msg 16");
+
+    /* FC_TLM part 0: u32 step, u8 part, then t_ms at 5 ... vbat at 193 */
+    fc_telemetry_t t;
+    memset(&t, 0, sizeof t);
+    t.t_ms = 0x01020304u;
+    t.state = 11;
+    t.reason = 12;
+    t.mode = 13;
+    t.ctl_mode = 14;
+    t.sensor_faults = 0x0F0F0F0Fu;
+    t.failed_rotors = 0x00000081u;
+    t.unmet_axes = 21;
+    t.saturated = 22;
+    t.pos_ok = 23;
+    t.airborne = 24;
+    t.q_est[0] = 1.0f;            /* 0x3F800000 */
+    t.p_est_m[0] = 2.0f;          /* 0x40000000 */
+    t.v_est_m_s[2] = -2.0f;       /* 0xC0000000 */
+    t.gyro_bias_rad_s[0] = 0.5f;  /* 0x3F000000 */
+    t.ref_p_m[0] = 4.0f;          /* 0x40800000 */
+    t.ref_v_m_s[0] = 8.0f;        /* 0x41000000 */
+    t.q_d[3] = -1.0f;             /* 0xBF800000 */
+    t.att_err_rad = 0.25f;        /* 0x3E800000 */
+    t.wrench_wanted[5] = 16.0f;   /* 0x41800000 */
+    t.wrench_achieved[0] = 3.0f;  /* 0x40400000 */
+    t.dist_force_b_n[0] = 1.5f;   /* 0x3FC00000 */
+    t.dist_torque_b_nm[2] = 6.0f; /* 0x40C00000 */
+    t.vbat_v = 12.0f;             /* 0x41400000 */
+    CHECK(link_pack_fc_tlm(0xCAFEu, 0, &t, b, sizeof b) == 197);
+    CHECK(le32(b, 0) == 0xCAFEu && b[4] == 0 && le32(b, 5) == 0x01020304u && b[9] == 11 && b[10] == 12 &&
+          b[11] == 13 && b[12] == 14 && le32(b, 13) == 0x0F0F0F0Fu && le32(b, 17) == 0x81 && b[21] == 21 &&
+          b[22] == 22 && b[23] == 23 && b[24] == 24, "tlm part 0 head");
+    CHECK(le32(b, 25) == 0x3F800000u && le32(b, 41) == 0x40000000u && le32(b, 61) == 0xC0000000u &&
+          le32(b, 65) == 0x3F000000u && le32(b, 77) == 0x40800000u && le32(b, 89) == 0x41000000u &&
+          le32(b, 113) == 0xBF800000u && le32(b, 117) == 0x3E800000u && le32(b, 141) == 0x41800000u &&
+          le32(b, 145) == 0x40400000u && le32(b, 169) == 0x3FC00000u && le32(b, 189) == 0x40C00000u &&
+          le32(b, 193) == 0x41400000u, "tlm part 0 floats: q 25, p 41, v 53, bias 65, ref_p 77, ref_v 89, q_d 101, "
+          "att_err 117, wanted 121, achieved 145, dist_f 169, dist_t 181, vbat 193");
+    /* part 1: u32 step, u8 1, u8 n, phi[n], residual[n], u8 n_events, events of 12 bytes */
+    t.n_rotors = 1;
+    t.phi_est_rad_s[0] = 2.0f;
+    t.residual_rad_s[0] = 4.0f;
+    t.n_events = 1;
+    t.events[0].t_ms = 0x00ABCDEFu;
+    t.events[0].kind = 1;
+    t.events[0].from = 2;
+    t.events[0].to = 3;
+    t.events[0].reason = 4;
+    t.events[0].arg = 0xFEEDF00Du;
+    CHECK(link_pack_fc_tlm(7, 1, &t, b, sizeof b) == 27 && b[4] == 1 && b[5] == 1 && le32(b, 6) == 0x40000000u &&
+          le32(b, 10) == 0x40800000u && b[14] == 1 && le32(b, 15) == 0x00ABCDEFu && b[19] == 1 && b[20] == 2 &&
+          b[21] == 3 && b[22] == 4 && le32(b, 23) == 0xFEEDF00Du, "tlm part 1: the event at 15");
+
+    /* ACTUATORS: after the ESC values, loop_cycles and the 7 decoder counters in link_stats_t's order */
+    link_actuators_t a;
+    memset(&a, 0, sizeof a);
+    a.sim_time_us = 0x0102030405060708ull;
+    a.ack_seq = 0xBEEF;
+    a.n = 1;
+    a.status = 2;
+    a.esc_value[0] = 1234;
+    a.loop_cycles = 99;
+    a.rx.bytes = 1;
+    a.rx.frames_ok = 2;
+    a.rx.bad_crc = 3;
+    a.rx.bad_length = 4;
+    a.rx.bad_type = 5;
+    a.rx.seq_gaps = 6;
+    a.rx.seq_repeats = 7;
+    CHECK(link_pack_actuators(&a, b, sizeof b) == 12 + 4 + 2 + 4 + 28 + 1);
+    CHECK(le32(b, 0) == 0x05060708u && le32(b, 4) == 0x01020304u && b[8] == 0xEF && b[9] == 0xBE && b[10] == 1 &&
+          b[11] == 2 && b[16] == 0xD2 && b[17] == 0x04 && le32(b, 18) == 99, "actuators head, esc_value 16, cycles 18");
+    for (uint32_t k = 0; k < 7; k++) CHECK(le32(b, 22 + 4 * k) == k + 1, "counter %u at %u", (unsigned)k, (unsigned)(22 + 4 * k));
+}
+
 
 /* PIL flight messages: byte offsets counted by hand from the layouts in link_frame.c. */
 TEST(fc_input_layout_and_bits)
@@ -644,6 +777,7 @@ int main(void)
     RUN(sensors_unpack_refuses_bad_input);
     RUN(actuators_layout_and_round_trip);
     RUN(small_messages_round_trip);
+    RUN(table_messages_at_hand_counted_offsets);
     RUN(fc_input_layout_and_bits);
     RUN(fc_output_and_tlm_round_trip);
     RUN(airframe_upload_messages);
