@@ -321,10 +321,11 @@ typedef struct {
 /* scalar member */
 #define LF(type, member, sz) \
     {(uint16_t)offsetof(type, member), sz, (uint8_t)(1 + LF_CHECK(sizeof(((type *)0)->member) == (sz)))}
-/* array member, all of it */
-#define LFA(type, member, sz)                                                           \
-    {(uint16_t)offsetof(type, member), sz,                                              \
-     (uint8_t)(sizeof(((type *)0)->member) / (sz) + LF_CHECK(sizeof(((type *)0)->member[0]) == (sz)))}
+/* array member, all of it (at most 255 elements) */
+#define LFA(type, member, sz)                                                                          \
+    {(uint16_t)offsetof(type, member), sz,                                                             \
+     (uint8_t)(sizeof(((type *)0)->member) / (sz) + LF_CHECK(sizeof(((type *)0)->member[0]) == (sz)) + \
+               LF_CHECK(sizeof(((type *)0)->member) / (sz) <= 255))}
 #define LF_COUNT(t) (sizeof(t) / sizeof((t)[0]))
 
 static void put_fields(link_wr_t *w, const void *m, const link_field_t *f, size_t nf)
@@ -346,25 +347,6 @@ static void put_fields(link_wr_t *w, const void *m, const link_field_t *f, size_
     }
 }
 
-static void get_fields(link_rd_t *r, void *m, const link_field_t *f, size_t nf);
-
-/* a message that is one table: pack it, or unpack it (exact length) into *v */
-__attribute__((noinline)) static int pack_table(const void *m, const link_field_t *f, size_t nf, uint8_t *buf, size_t cap)
-{
-    link_wr_t w;
-    link_wr_init(&w, buf, cap);
-    put_fields(&w, m, f, nf);
-    return wr_result(&w);
-}
-
-__attribute__((noinline)) static int unpack_table(void *v, const link_field_t *f, size_t nf, const uint8_t *p, size_t len)
-{
-    link_rd_t r;
-    link_rd_init(&r, p, len);
-    get_fields(&r, v, f, nf);
-    return rd_result(&r);
-}
-
 static void get_fields(link_rd_t *r, void *m, const link_field_t *f, size_t nf)
 {
     for (; nf; nf--, f++) {
@@ -383,6 +365,26 @@ static void get_fields(link_rd_t *r, void *m, const link_field_t *f, size_t nf)
         }
     }
 }
+
+/* a message that is one table: pack it, or unpack it (exact length) into *v */
+__attribute__((noinline)) static int pack_table(const void *m, const link_field_t *f, size_t nf, uint8_t *buf,
+                                                size_t cap)
+{
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    put_fields(&w, m, f, nf);
+    return wr_result(&w);
+}
+
+__attribute__((noinline)) static int unpack_table(void *v, const link_field_t *f, size_t nf, const uint8_t *p,
+                                                  size_t len)
+{
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    get_fields(&r, v, f, nf);
+    return rd_result(&r);
+}
+
 
 /* Sensors: u64 time, f32 gyro[3], f32 accel[3], f32 battery, u8 flags,
  * u8 n_rotors, u8 n_cmd, u8 0, then [pos[3] vel[3]] [att_q[4]] rotor[n] cmd[n]. */
