@@ -24,48 +24,62 @@ typedef struct {
     int8_t m, e;
 } bound_t;
 
-typedef struct {
-    char key[15];
-    uint8_t kind;       /* val_kind_t */
-    uint8_t count;      /* values after the key (rotor: 7 or 10, handled apart) */
-    uint8_t required;
-    uint16_t offset;    /* of the first double/int in airframe_t */
-    bound_t lo, hi;     /* allowed range, inclusive */
-} key_spec_t;
-
-/* the keys the parser treats apart, by their index in KEYS */
-enum { K_NAME = 0, K_INERTIA = 2, K_ROTOR = 9, K_ESC_TELEMETRY = 16, K_ALLOC_WEIGHTS = 18 };
-
+/* The keys: name, value kind, values after the key (rotor: 7 or 10, handled
+ * apart), required, the field (first double/int) in airframe_t, allowed range
+ * (inclusive). One list makes the table, the key names and an index K_<key>. */
 #define OFF(f) offsetof(airframe_t, f)
 #define B(m, e) {m, e}
-static const key_spec_t KEYS[] = {
-    [K_NAME] = {"name", V_WORD, 1, 1, OFF(name), B(0, 0), B(0, 0)},
-    {"mass", V_NUM, 1, 1, OFF(mass_kg), B(1, -6), B(1, 6)},
-    [K_INERTIA] = {"inertia", V_NUM, 6, 1, OFF(inertia_kg_m2), B(-1, 6), B(1, 6)},
-    {"c_lift", V_NUM, 1, 1, OFF(c_lift), B(1, -15), B(1, 3)},
-    {"kappa", V_NUM, 1, 1, OFF(kappa_m), B(0, 0), B(10, 0)},
-    {"k_t", V_NUM, 1, 1, OFF(k_t), B(1, -9), B(100, 0)},
-    {"r_motor", V_NUM, 1, 1, OFF(r_motor_ohm), B(1, -9), B(1, 4)},
-    {"j_rotor", V_NUM, 1, 1, OFF(j_rotor_kg_m2), B(1, -15), B(1, 3)},
-    {"vcc", V_NUM, 1, 1, OFF(vcc_v), B(1, -3), B(1, 4)},
-    [K_ROTOR] = {"rotor", V_NUM, 7, 1, 0, B(-1, 3), B(1, 3)},
-    {"duty_min", V_NUM, 1, 0, OFF(duty_min), B(0, 0), B(99, -2)},
-    {"duty_max", V_NUM, 1, 0, OFF(duty_max), B(1, -2), B(1, 0)},
-    {"esc_protocol", V_WORD, 1, 0, OFF(esc_protocol), B(0, 0), B(0, 0)},
-    {"pwm_min_us", V_NUM, 1, 0, OFF(pwm_min_us), B(1, 0), B(1, 5)},
-    {"pwm_max_us", V_NUM, 1, 0, OFF(pwm_max_us), B(1, 0), B(1, 5)},
-    {"esc_frame_hz", V_NUM, 1, 0, OFF(esc_frame_hz), B(0, 0), B(1, 5)},
-    [K_ESC_TELEMETRY] = {"esc_telemetry", V_WORD, 1, 0, OFF(esc_telemetry), B(0, 0), B(0, 0)},
-    {"motor_poles", V_INT, 1, 0, OFF(motor_poles), B(2, 0), B(100, 0)},
-    [K_ALLOC_WEIGHTS] = {"alloc_weights", V_NUM, 6, 0, OFF(alloc_weight), B(1, -9), B(1, 12)},
-    {"battery_r", V_NUM, 1, 0, OFF(battery_r_ohm), B(0, 0), B(100, 0)},
-    {"esc_rate_hz", V_NUM, 1, 0, OFF(esc_rate_hz), B(0, 0), B(1, 6)},
-    {"esc_resolution", V_INT, 1, 0, OFF(esc_resolution), B(0, 0), B(1, 6)},
-    {"drag_body", V_NUM, 1, 0, OFF(drag_body_n_s_m), B(0, 0), B(1, 4)},
-    {"drag_rotor", V_NUM, 1, 0, OFF(drag_rotor_coef), B(0, 0), B(1, 3)},
-};
+#define AF_KEYS(X)                                                          \
+    X(name, V_WORD, 1, 1, OFF(name), B(0, 0), B(0, 0))                      \
+    X(mass, V_NUM, 1, 1, OFF(mass_kg), B(1, -6), B(1, 6))                   \
+    X(inertia, V_NUM, 6, 1, OFF(inertia_kg_m2), B(-1, 6), B(1, 6))          \
+    X(c_lift, V_NUM, 1, 1, OFF(c_lift), B(1, -15), B(1, 3))                 \
+    X(kappa, V_NUM, 1, 1, OFF(kappa_m), B(0, 0), B(10, 0))                  \
+    X(k_t, V_NUM, 1, 1, OFF(k_t), B(1, -9), B(100, 0))                      \
+    X(r_motor, V_NUM, 1, 1, OFF(r_motor_ohm), B(1, -9), B(1, 4))            \
+    X(j_rotor, V_NUM, 1, 1, OFF(j_rotor_kg_m2), B(1, -15), B(1, 3))         \
+    X(vcc, V_NUM, 1, 1, OFF(vcc_v), B(1, -3), B(1, 4))                      \
+    X(rotor, V_NUM, 7, 1, 0, B(-1, 3), B(1, 3))                             \
+    X(duty_min, V_NUM, 1, 0, OFF(duty_min), B(0, 0), B(99, -2))             \
+    X(duty_max, V_NUM, 1, 0, OFF(duty_max), B(1, -2), B(1, 0))              \
+    X(esc_protocol, V_WORD, 1, 0, OFF(esc_protocol), B(0, 0), B(0, 0))      \
+    X(pwm_min_us, V_NUM, 1, 0, OFF(pwm_min_us), B(1, 0), B(1, 5))           \
+    X(pwm_max_us, V_NUM, 1, 0, OFF(pwm_max_us), B(1, 0), B(1, 5))           \
+    X(esc_frame_hz, V_NUM, 1, 0, OFF(esc_frame_hz), B(0, 0), B(1, 5))       \
+    X(esc_telemetry, V_WORD, 1, 0, OFF(esc_telemetry), B(0, 0), B(0, 0))    \
+    X(motor_poles, V_INT, 1, 0, OFF(motor_poles), B(2, 0), B(100, 0))       \
+    X(alloc_weights, V_NUM, 6, 0, OFF(alloc_weight), B(1, -9), B(1, 12))    \
+    X(battery_r, V_NUM, 1, 0, OFF(battery_r_ohm), B(0, 0), B(100, 0))       \
+    X(esc_rate_hz, V_NUM, 1, 0, OFF(esc_rate_hz), B(0, 0), B(1, 6))         \
+    X(esc_resolution, V_INT, 1, 0, OFF(esc_resolution), B(0, 0), B(1, 6))   \
+    X(drag_body, V_NUM, 1, 0, OFF(drag_body_n_s_m), B(0, 0), B(1, 4))       \
+    X(drag_rotor, V_NUM, 1, 0, OFF(drag_rotor_coef), B(0, 0), B(1, 3))
+
+#define KEY_INDEX(key, ...) K_##key,
+enum { AF_KEYS(KEY_INDEX) N_KEYS };
+
+/* the names packed one after the other ("name\0mass\0..."), found by offset */
+#define KEY_NAME_FIELD(key, ...) char key[sizeof #key];
+#define KEY_NAME_INIT(key, ...) #key,
+typedef struct { AF_KEYS(KEY_NAME_FIELD) } key_names_t;
+static const key_names_t KEY_NAMES = {AF_KEYS(KEY_NAME_INIT)};
+
+typedef struct {
+    uint8_t name;       /* offset in KEY_NAMES */
+    uint8_t kind;       /* val_kind_t */
+    uint8_t count;
+    uint8_t required;
+    uint16_t offset;
+    bound_t lo, hi;
+} key_spec_t;
+
+#define KEY_SPEC(key, kind, count, required, offset, lo, hi) \
+    {(uint8_t)offsetof(key_names_t, key), kind, count, required, (uint16_t)(offset), lo, hi},
+static const key_spec_t KEYS[N_KEYS] = {AF_KEYS(KEY_SPEC)};
+_Static_assert(sizeof(key_names_t) <= 0xFF, "key_spec_t.name is 8 bits");
 _Static_assert(sizeof(airframe_t) <= 0xFFFF, "key_spec_t.offset is 16 bits");
-#define N_KEYS (sizeof KEYS / sizeof KEYS[0])
+
+static const char *key_name(const key_spec_t *ks) { return (const char *)&KEY_NAMES + ks->name; }
 
 static const char *const ESC_NAMES[AF_ESC_PROTOCOL_COUNT] = {
     "pwm", "oneshot125", "oneshot42", "multishot", "dshot150", "dshot300", "dshot600",
@@ -295,12 +309,12 @@ static int parse_key(airframe_t *af, const key_spec_t *ks, char **tok, int ntok,
     char q[32];
     if (ntok - 1 != ks->count) {
         char n[2] = {(char)('0' + ks->count), 0};
-        set_err(err, line, ks->key, ": expected this many values: ", n);
+        set_err(err, line, key_name(ks), ": expected this many values: ", n);
         return -1;
     }
     if (ks->kind == V_WORD) {
         const char *w = tok[1];
-        if (ks == &KEYS[K_NAME]) {
+        if (ks == &KEYS[K_name]) {
             size_t len = 0;
             while (w[len] && len < AF_NAME_LEN) len++;
             int ok = len > 0 && len < AF_NAME_LEN;
@@ -313,7 +327,7 @@ static int parse_key(airframe_t *af, const key_spec_t *ks, char **tok, int ntok,
             memcpy(af->name, w, len + 1);
             return 0;
         }
-        if (ks == &KEYS[K_ESC_TELEMETRY]) {
+        if (ks == &KEYS[K_esc_telemetry]) {
             for (int t = 0; t < AF_ESC_TELEM_COUNT; t++)
                 if (same(w, TELEM_NAMES[t])) { af->esc_telemetry = (af_esc_telemetry_t)t; return 0; }
             set_err(err, line, "esc_telemetry: expected none, bidir or edt, got ", quoted(q, w), "");
@@ -328,12 +342,12 @@ static int parse_key(airframe_t *af, const key_spec_t *ks, char **tok, int ntok,
     const b64_t lo = b64_decimal(ks->lo), hi = b64_decimal(ks->hi);
     for (int k = 0; k < ks->count; k++) {
         b64_t v;
-        if (parse_value(tok[1 + k], lo, hi, ks->kind == V_INT, &v, line, ks->key, err))
+        if (parse_value(tok[1 + k], lo, hi, ks->kind == V_INT, &v, line, key_name(ks), err))
             return -1;
         if (ks->kind == V_INT) ((int *)(void *)((char *)af + ks->offset))[k] = b64_to_int(v);
         else ((double *)(void *)((char *)af + ks->offset))[k] = b64_double(v);
     }
-    if (ks == &KEYS[K_ALLOC_WEIGHTS]) af->has_alloc_weight = 1;
+    if (ks == &KEYS[K_alloc_weights]) af->has_alloc_weight = 1;
     return 0;
 }
 
@@ -413,13 +427,13 @@ int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_
         if (ntok == 0) continue;
 
         size_t k = 0;
-        while (k < N_KEYS && !same(tok[0], KEYS[k].key)) k++;
+        while (k < N_KEYS && !same(tok[0], key_name(&KEYS[k]))) k++;
         if (k == N_KEYS) {
             set_err(err, line, "unknown key ", quoted(q, tok[0]),
                     " (see README: airframe file format)");
             return -1;
         }
-        if (k == K_ROTOR) {
+        if (k == K_rotor) {
             if (parse_rotor(&af, tok, ntok, line, err)) return -1;
         } else {
             if (first_line[k]) {
@@ -433,13 +447,13 @@ int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_
 
     for (size_t k = 0; k < N_KEYS; k++) {
         if (KEYS[k].required && !first_line[k]) {
-            if (k == K_ROTOR) set_err(err, 0, "no rotor line", "", "");
-            else set_err(err, 0, "missing required key ", quoted(q, KEYS[k].key), "");
+            if (k == K_rotor) set_err(err, 0, "no rotor line", "", "");
+            else set_err(err, 0, "missing required key ", quoted(q, key_name(&KEYS[k])), "");
             return -1;
         }
     }
     if (!inertia_ok(af.inertia_kg_m2)) {
-        set_err(err, first_line[K_INERTIA], "inertia: the tensor (Eq. 5) is not positive definite", "", "");
+        set_err(err, first_line[K_inertia], "inertia: the tensor (Eq. 5) is not positive definite", "", "");
         return -1;
     }
     if (!b64_lt(b64_bits(af.duty_min), b64_bits(af.duty_max))) {
