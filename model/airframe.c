@@ -14,6 +14,8 @@
 #include "model/airframe.h"
 #include "model/binary64.h"
 
+#define AF_STR(x) #x
+#define AF_XSTR(x) AF_STR(x)    /* a macro's value as a string */
 #define AF_LINE_MAX 256
 #define AF_TOKENS_MAX 12
 
@@ -267,7 +269,7 @@ static int parse_rotor(airframe_t *af, char **tok, int ntok, int line, af_error_
 {
     char q[32];
     if (af->n_rotors >= AR_MAX_ROTORS) {
-        set_err(err, line, "rotor: too many rotors (at most ", "12", ")");
+        set_err(err, line, "rotor: too many rotors (at most ", AF_XSTR(AR_MAX_ROTORS), " in this build)");
         return -1;
     }
     if (ntok != 8 && ntok != 11) {
