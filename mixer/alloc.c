@@ -438,6 +438,7 @@ static int face_factor_p(const alloc_t *al, uint16_t wmask,
     fc->nh = (uint8_t)nh;
     fc->key = wmask;
     memset(fc->zlev, 0xff, sizeof fc->zlev);
+    fc->zready = 0;
     if (!joint && how != FACT_ORTH && gram_factor_p(al, fc, p)) return 1;
     if (how == FACT_GRAM) return 0;
     fc->gram = 0;
@@ -545,27 +546,43 @@ static alloc_face_t *face_get(alloc_t *al, uint16_t wmask, int how)
     return old;
 }
 
-/* Whether the face with held set wmask is in the cache (no factorisation). */
-static int face_cached(const alloc_t *al, uint16_t wmask)
+/* The face with held set wmask if it is in the cache (no factorisation), else NULL. */
+static alloc_face_t *face_find(alloc_t *al, uint16_t wmask)
 {
     for (int q = 0; q < ALLOC_FACE_CACHE; q++)
-        if (al->face[q].age && al->face[q].key == wmask) return 1;
-    return 0;
+        if (al->face[q].age && al->face[q].key == wmask) return &al->face[q];
+    return NULL;
+}
+
+/* Whether that face is cached with its zetas made (count_factor: ready for
+ * a multiplier check within one unit of work). */
+static int face_cached(alloc_t *al, uint16_t wmask)
+{
+    const alloc_face_t *fc = face_find(al, wmask);
+    return fc && fc->zready;
 }
 
 /* count_factor: spend factorisation units on the face of wmask while *iter <
- * lim, one unit a factorisation (count_factor 1) or, with count_factor 2, a
- * Gram try and, where that was unsafe, the orthogonalisation as the next
- * unit (remembered for the next call). Returns 1 when the face is cached. */
+ * lim, one unit a factorisation with its zetas (count_factor 1) or, with
+ * count_factor 2, a Gram try, where that was unsafe the orthogonalisation,
+ * and then the zetas, one unit each (remembered for the next call: the
+ * orthogonalisation is due, or the face is cached without its zetas).
+ * Returns 1 when the face is ready. */
+static void face_zetas(const alloc_t *al, alloc_face_t *fc);
 static int factor_units(alloc_t *al, uint16_t wmask, int *iter, int lim)
 {
     while (!face_cached(al, wmask)) {
         if (*iter >= lim) return 0;
         (*iter)++;
-        if (al->orth_due && al->orth_key == wmask) {
+        alloc_face_t *fc = face_find(al, wmask);
+        if (fc) {   /* orthogonalised in the last unit */
+            face_zetas(al, fc);
+        } else if (al->orth_due && al->orth_key == wmask) {
             face_get(al, wmask, FACT_ORTH);
             al->orth_due = 0;
-        } else if (!face_get(al, wmask, al->count_factor == 2 ? FACT_GRAM : FACT_AUTO)) {
+        } else if ((fc = face_get(al, wmask, al->count_factor == 2 ? FACT_GRAM : FACT_AUTO))) {
+            if (al->count_factor != 2) face_zetas(al, fc);
+        } else {
             al->orth_key = wmask;
             al->orth_due = 1;
         }
@@ -646,6 +663,28 @@ static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const
             continue;
         }
         for (int q = s0; q < s1; q++) y[q] = al->s[fc->perm[q]] * t[q];
+        if (k == s0 + 1) {
+            /* one pivot (a 2-row roll/pitch level that can meet one row): the
+             * QR of the single column h = S T is its normalisation, so
+             * u = h.y / h.h and the residual is y - h u */
+            float hh = 0.0f, hy = 0.0f, h[R_MAX];
+            for (int q = s0; q < s1; q++) {
+                h[q] = al->s[fc->perm[q]] * fc->L[q][s0];
+                hh += h[q] * h[q];
+                hy += h[q] * y[q];
+            }
+            const float u0 = hy / hh;
+            float d2 = 0.0f;
+            u[s0] = u0;
+            for (int q = s0; q < s1; q++) {
+                if (q > s0) u[q] = 0.0f;
+                const float e = y[q] - h[q] * u0;
+                se[q] = -e;
+                d2 += e * e;
+            }
+            dn2[l] = d2;
+            continue;
+        }
         level_qr_t qr;
         if (k > s0) {
             level_qr(al, fc, s0, s1, k, &qr);
@@ -771,6 +810,14 @@ static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top,
                 for (int q = j + 1; q < s1; q++) a -= fc->L[q][j] * mu[q];
                 mu[j] = a * fc->dinv[j];
             }
+        } else if (k == s0 + 1) {   /* one pivot: mu = S h (-g) / h.h, h = S T */
+            float hh = 0.0f, h[R_MAX];
+            for (int q = s0; q < s1; q++) {
+                h[q] = al->s[fc->perm[q]] * fc->L[q][s0];
+                hh += h[q] * h[q];
+            }
+            const float gs = -g[s0] / hh;
+            for (int q = s0; q < s1; q++) mu[q] = al->s[fc->perm[q]] * (h[q] * gs);
         } else if (k > s0) {   /* least-S^-1-norm: mu = S Q [R^-T (-g); 0] */
             level_qr_t qr;
             level_qr(al, fc, s0, s1, k, &qr);
@@ -793,6 +840,51 @@ static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top,
     }
 }
 
+/* The slot of zeta for the one-row level l of a simple face (z per unit om
+ * of that level: its row 1, the upper levels' mu by back substitution), made
+ * into a free slot on first use; -1 when every slot holds another level. */
+static int face_zeta(const alloc_t *al, alloc_face_t *fc, int l, const int p)
+{
+    int slot = -1;
+    for (int q = 0; q < ALLOC_ZETA; q++) {
+        if (fc->zlev[q] == l) return q;
+        if (fc->zlev[q] == 0xff && slot < 0) slot = q;
+    }
+    if (slot < 0) return -1;
+    const int s0 = al->lev_start[l];
+    float z[R_MAX], g[R_MAX];
+    for (int j = 0; j < s0; j++) g[j] = fc->L[s0][j];
+    z[fc->perm[s0]] = 1.0f;
+    back_mu(al, fc, l, g, z, p);
+    float zn2 = 0.0f;
+    for (int a = 0; a <= s0; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
+    for (int a = 0; a < p; a++) fc->zeta[slot][a] = a <= s0 ? z[a] : 0.0f;   /* lower levels: 0 */
+    const float zk = fm_sqrtf(zn2);
+    fc->zkap[slot] = zk;
+    fc->zlev[slot] = (uint8_t)l;
+    /* each held rotor's multiplier over its noise tolerance, per unit om:
+     * lambda_i / tol_i = sign(om) zrat_i (both scale with |om|) */
+    for (int h = 0; h < fc->nh; h++) {
+        const int i = fc->hl[h];
+        const float t = al->svcum[i][l] * (TIE_TOL * zk);
+        fc->zrat[slot][i] = t > 0.0f ? dot_p(al->V[i], fc->zeta[slot], p) / t : 0.0f;
+    }
+    return slot;
+}
+
+/* A face just factorised for a bounded call (count_factor): its one-row
+ * levels without a pivot of their own (those that can decide) get their
+ * zeta now, so that the multiplier check of a later call, the unit of work
+ * that also solves the face, does not make it. */
+static void face_zetas(const alloc_t *al, alloc_face_t *fc)
+{
+    fc->zready = 1;
+    if (!fc->simple) return;
+    for (int l = 0; l < al->n_lev; l++)
+        if (al->lev_start[l + 1] == al->lev_start[l] + 1 && fc->nacc[l] == 0)
+            face_zeta(al, fc, l, al->p);
+}
+
 /* Multipliers lambda (unsigned: d objective / d x_i) at level l of the
  * rotors ci[0..nc-1], at the face optimum x that ws describes, with their
  * noise tolerances. l < n_lev: a level with a residual (z = its weighted
@@ -805,43 +897,19 @@ static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, 
     float z[R_MAX], g[R_MAX];
     if (l < al->n_lev) {
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1];
-        /* a simple face's deciding level has no pivot of its own; with one
-         * row (yaw, thrust of a planar frame) z is om times a vector of the
-         * face alone: made once, kept with the face in a free slot */
-        int slot = -1;
-        if (fc->simple && s1 == s0 + 1)
-            for (int q = 0; q < ALLOC_ZETA; q++) {
-                if (fc->zlev[q] == l) { slot = q; break; }
-                if (fc->zlev[q] == 0xff && slot < 0) slot = q;
-            }
-        const float om1 = al->s[s0] * ws->se[s0];   /* the one row's om (perm[s0] = s0) */
-        float zn;
-        if (slot >= 0 && fc->zlev[slot] == l) {
-            for (int a = 0; a < p; a++) z[a] = om1 * fc->zeta[slot][a];
-            zn = TIE_TOL * absf(om1) * fc->zkap[slot];
-        } else {
-            for (int j = 0; j < s0; j++) g[j] = 0.0f;
-            for (int q = s0; q < s1; q++) {
-                const int a = fc->perm[q];
-                const float om = slot >= 0 ? 1.0f : al->s[a] * ws->se[q];
-                z[a] = om;
-                for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * om;
-            }
-            back_mu(al, fc, l, g, z, p);
-            float zn2 = 0.0f;
-            for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
-            for (int a = s1; a < p; a++) z[a] = 0.0f;   /* the levels below take no part */
-            zn = TIE_TOL * fm_sqrtf(zn2);
-            if (slot >= 0) {   /* keep zeta (om = 1), then scale */
-                for (int a = 0; a < p; a++) {
-                    fc->zeta[slot][a] = z[a];
-                    z[a] *= om1;
-                }
-                fc->zkap[slot] = fm_sqrtf(zn2);
-                fc->zlev[slot] = (uint8_t)l;
-                zn *= absf(om1);
-            }
+        /* (a one-row level of a simple face: level_judge reads zrat instead) */
+        for (int j = 0; j < s0; j++) g[j] = 0.0f;
+        for (int q = s0; q < s1; q++) {
+            const int a = fc->perm[q];
+            const float om = al->s[a] * ws->se[q];
+            z[a] = om;
+            for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * om;
         }
+        back_mu(al, fc, l, g, z, p);
+        float zn2 = 0.0f;
+        for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
+        for (int a = s1; a < p; a++) z[a] = 0.0f;   /* the levels below take no part */
+        const float zn = TIE_TOL * fm_sqrtf(zn2);
         for (int c = 0; c < nc; c++) {
             const int i = ci[c];
             lam[c] = dot_p(al->V[i], z, p);
@@ -869,6 +937,56 @@ static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, 
     }
 }
 
+/* The held rotors cand[0..nc-1] judged at level l (ws, x: the solved face):
+ * the violators into viol (*nviol), the undecided ones (a tie: the next
+ * level decides) into tie (*ntie, may be NULL); returns the clearest
+ * violator (wrench levels: the largest violation over its tolerance; least
+ * norm: the largest violation), or -1. A one-row level of a simple face reads
+ * its ratios from the face (zrat: lambda / tol = sign(om) zrat, no dot
+ * products); the others go through level_mults. */
+static int level_judge(const alloc_t *al, const face_ws_t *ws, const float *x, int l,
+                       uint16_t at_min, const uint8_t *cand, int nc, float mult_tol,
+                       uint8_t *viol, int *nviol, uint8_t *tie, int *ntie, const int p)
+{
+    alloc_face_t *fc = ws->fc;
+    int best = -1, nv = 0, nt = 0;
+    float bscore = 0.0f;
+    const int s0 = l < al->n_lev ? al->lev_start[l] : 0;
+    const int slot = l < al->n_lev && fc->simple && al->lev_start[l + 1] == s0 + 1
+                         ? face_zeta(al, fc, l, p) : -1;
+    if (slot >= 0) {
+        const float *zr = fc->zrat[slot];
+        const int neg = al->s[s0] * ws->se[s0] < 0.0f;   /* sign of the row's om */
+        for (int c = 0; c < nc; c++) {
+            const int i = cand[c];
+            const float q = ((((at_min >> i) & 1u) != 0) != neg) ? zr[i] : -zr[i];
+            if (q < -1.0f) {
+                if (q < bscore) { bscore = q; best = i; }
+                viol[nv++] = (uint8_t)i;
+            } else if (!(q > 1.0f) && tie) {
+                tie[nt++] = (uint8_t)i;
+            }
+        }
+    } else {
+        float lam[AR_MAX_ROTORS], tol[AR_MAX_ROTORS];
+        level_mults(al, ws, x, l, cand, nc, mult_tol, lam, tol, p);
+        for (int c = 0; c < nc; c++) {
+            const int i = cand[c];
+            const float sg = ((at_min >> i) & 1u) ? lam[c] : -lam[c];
+            if (sg < -tol[c]) {
+                const float score = l < al->n_lev ? sg / (tol[c] + 1e-30f) : sg;
+                if (score < bscore) { bscore = score; best = i; }
+                viol[nv++] = (uint8_t)i;
+            } else if (!(sg > tol[c]) && tie) {
+                tie[nt++] = (uint8_t)i;
+            }
+        }
+    }
+    *nviol = nv;
+    if (ntie) *ntie = nt;
+    return best;
+}
+
 /* The rotor to release at the face optimum x (ws from its face solve), or -1
  * when every candidate's lexicographic multiplier has the right sign. ci:
  * the held rotors that may be released (nc); least_norm: the last level may
@@ -877,28 +995,14 @@ static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x,
                                                         uint16_t at_min, const uint8_t *ci, int nc,
                                                         int least_norm, float mult_tol, const int p)
 {
-    float lam[AR_MAX_ROTORS], tol[AR_MAX_ROTORS];
-    uint8_t open[AR_MAX_ROTORS];
+    uint8_t open[AR_MAX_ROTORS], viol[AR_MAX_ROTORS], v2[AR_MAX_ROTORS];
+    const uint8_t *cand = ci;
     int no = nc;
-    for (int c = 0; c < nc; c++) open[c] = ci[c];
     for (int l = 0; l <= al->n_lev && no; l++) {
         if (l < al->n_lev ? !((ws->dec >> l) & 1u) : !least_norm) continue;
-        level_mults(al, ws, x, l, open, no, mult_tol, lam, tol, p);
-        int best = -1, keep = 0, nviol = 0;
-        float bscore = 0.0f;
-        uint8_t viol[AR_MAX_ROTORS];
-        for (int c = 0; c < no; c++) {
-            const int i = open[c];
-            const float sg = ((at_min >> i) & 1u) ? lam[c] : -lam[c];
-            if (sg < -tol[c]) {
-                /* wrench levels: the clearest violation; least norm: the largest */
-                const float score = l < al->n_lev ? sg / (tol[c] + 1e-30f) : sg;
-                if (score < bscore) { bscore = score; best = i; }
-                viol[nviol++] = (uint8_t)i;
-            } else if (!(sg > tol[c])) {
-                open[keep++] = (uint8_t)i;   /* a tie: the next level decides */
-            }
-        }
+        int nviol, keep;
+        const int best = level_judge(al, ws, x, l, at_min, cand, no, mult_tol, viol, &nviol, open,
+                                     &keep, p);
         if (best >= 0 && nviol == no && nviol > 1 && l < al->n_lev) {
             /* Every candidate violates at this level: its residual has just
              * changed sign (it passed through zero, where the level is met and
@@ -906,19 +1010,14 @@ static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x,
              * would: the most violated there, if any is. */
             for (int l2 = l + 1; l2 <= al->n_lev; l2++) {
                 if (l2 < al->n_lev && !((ws->dec >> l2) & 1u)) continue;
-                level_mults(al, ws, x, l2, viol, nviol, mult_tol, lam, tol, p);
-                int b2 = -1;
-                float s2 = 0.0f;
-                for (int c = 0; c < nviol; c++) {
-                    const int i = viol[c];
-                    const float sg = ((at_min >> i) & 1u) ? lam[c] : -lam[c];
-                    const float score = l2 < al->n_lev ? sg / (tol[c] + 1e-30f) : sg;
-                    if (sg < -tol[c] && score < s2) { s2 = score; b2 = i; }
-                }
+                int n2;
+                const int b2 = level_judge(al, ws, x, l2, at_min, viol, nviol, mult_tol, v2, &n2,
+                                           NULL, NULL, p);
                 if (b2 >= 0) return b2;
             }
         }
         if (best >= 0) return best;
+        cand = open;
         no = keep;
     }
     return -1;
@@ -955,6 +1054,9 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     const int n = cfg->n_rotors;
     al->n = n;
     memcpy(al->B, cfg->B, sizeof al->B);
+    al->planar = 1;
+    for (int i = 0; i < n; i++)
+        if (al->B[0][i] != 0.0f || al->B[1][i] != 0.0f) al->planar = 0;
     for (int i = 0; i < n; i++) al->f_pref[i] = cfg->f_pref_n ? cfg->f_pref_n[i] : 0.0f;
     default_weights(cfg, al->w, al->prio);
     al->max_iter = cfg->max_iter > 0 ? cfg->max_iter : 2 * n + 4;
@@ -1050,6 +1152,7 @@ static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
     float r0 = 0.0f, r1 = 0.0f, r2 = 0.0f, r3 = 0.0f, r4 = 0.0f, r5 = 0.0f;
     float range_max = 0.0f;
     uint16_t fixed = 0;
+    const int planar = al->planar;
     for (int i = 0; i < n; i++) {
         const float lo = f_min[i], hi = f_max[i], rg = hi - lo;
         al->x_lo[i] = lo - al->f_pref[i];
@@ -1058,16 +1161,16 @@ static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
         if (rg > range_max) range_max = rg;
         if (!(hi > lo)) fixed |= (uint16_t)(1u << i);
         const float mid = 0.5f * (lo + hi), half = 0.5f * rg;
-        const float b0 = al->B[0][i], b1 = al->B[1][i], b2 = al->B[2][i];
-        const float b3 = al->B[3][i], b4 = al->B[4][i], b5 = al->B[5][i];
-        c0 += b0 * mid; r0 += absf(b0) * half;
-        c1 += b1 * mid; r1 += absf(b1) * half;
+        const float b2 = al->B[2][i], b3 = al->B[3][i], b4 = al->B[4][i], b5 = al->B[5][i];
+        if (!planar) {   /* (planar: rows fx, fy are zero, their sums stay 0) */
+            const float b0 = al->B[0][i], b1 = al->B[1][i];
+            c0 += b0 * mid; r0 += absf(b0) * half;
+            c1 += b1 * mid; r1 += absf(b1) * half;
+        }
         c2 += b2 * mid; r2 += absf(b2) * half;
         c3 += b3 * mid; r3 += absf(b3) * half;
         c4 += b4 * mid; r4 += absf(b4) * half;
         c5 += b5 * mid; r5 += absf(b5) * half;
-        al->reach_fmin[i] = lo;
-        al->reach_fmax[i] = hi;
     }
     al->mult_tol = MULT_TOL * range_max + 1e-12f;
     al->fixed = fixed;
@@ -1077,7 +1180,6 @@ static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
         al->reach_hi[k] = c[k] + r[k];
         al->sat_thr[k] = SAT_TOL * 2.0f * r[k] + 1e-9f;
     }
-    al->reach_valid = 1;
 }
 
 /* The achieved wrench B f, the unmet part and the saturation flags. */
@@ -1085,10 +1187,13 @@ static void finish(const alloc_t *al, const float v[ALLOC_AXES], alloc_result_t 
 {
     const int n = al->n;
     float w0 = 0.0f, w1 = 0.0f, w2 = 0.0f, w3 = 0.0f, w4 = 0.0f, w5 = 0.0f;
+    const int planar = al->planar;
     for (int i = 0; i < n; i++) {   /* rotor by rotor: f_i loaded once, six sums in registers */
         const float fi = out->f_n[i];
-        w0 += al->B[0][i] * fi;
-        w1 += al->B[1][i] * fi;
+        if (!planar) {
+            w0 += al->B[0][i] * fi;
+            w1 += al->B[1][i] * fi;
+        }
         w2 += al->B[2][i] * fi;
         w3 += al->B[3][i] * fi;
         w4 += al->B[4][i] * fi;
@@ -1136,11 +1241,13 @@ static inline int fast_fit(const alloc_t *al, const float *base, const float e[A
 /* New bounds, nothing held: the unbounded optimum for the unclipped v. If it
  * fits the bounds and attains v (to ATTAIN_TOL), v lies within each axis's
  * reach, so the demand clip would not have moved it and this is the answer;
- * the reach (~0.4k instructions on an octo, and in flight the bounds follow
+ * the reach (~0.5k instructions on an octo, and in flight the bounds follow
  * the battery voltage on every call) is then not needed. Returns 1 with *out
- * filled, or 0 (nothing usable: the caller goes on as usual). */
+ * filled; -1 when that optimum (f_raw) does not fit the bounds, so that the
+ * caller need not try it again when the clip leaves v as it is; 0 when it
+ * fits but does not attain v. */
 static int fast_attained(const alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
-                         const float *f_max, alloc_result_t *out)
+                         const float *f_max, alloc_result_t *out, float *f_raw)
 {
     float fmax_max, ref[ALLOC_AXES];
     const float *base = al->f0, *e = v;
@@ -1148,7 +1255,8 @@ static int fast_attained(const alloc_t *al, const float v[ALLOC_AXES], const flo
     out->iterations = 1;
     for (int pass = 0;; pass++) {
         /* (a fixed rotor, f_min == f_max, takes the usual path: held there) */
-        if (!fast_fit(al, base, e, f_min, f_max, out->f_n, NULL, &fmax_max)) return 0;
+        if (!fast_fit(al, base, e, f_min, f_max, out->f_n, pass ? NULL : f_raw, &fmax_max))
+            return pass ? 0 : -1;
         finish(al, v, out);   /* nothing held: no saturation flags */
         int met = 1;
         for (int k = 0; k < ALLOC_AXES; k++)
@@ -1267,14 +1375,21 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
  * release. Fills f_n, at_min, at_max, iterations and status of *out. */
 static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                                                                   const float *f_min, const float *f_max,
-                                                                  uint16_t fixed, alloc_result_t *out,
-                                                                  const int p)
+                                                                  uint16_t fixed, const float *fu_misfit,
+                                                                  alloc_result_t *out, const int p)
 {
     const int n = al->n, max_iter = al->max_iter;
     const uint16_t warm_min = al->have_prev ? al->prev_at_min : 0;
     const uint16_t warm_max = al->have_prev ? al->prev_at_max : 0;
-    float fu[AR_MAX_ROTORS];   /* the unbounded optimum (when nothing is held) */
-    if (!(warm_min | warm_max | fixed)) {
+    /* the unbounded optimum (when nothing is held); fu_misfit: known already
+     * not to fit */
+    float fu_buf[AR_MAX_ROTORS];
+    float *fu = fu_buf;
+    if (fu_misfit) {
+        memcpy(fu_buf, fu_misfit, sizeof fu_buf);
+    } else if (!al->have_prev && !fixed) {
+        /* (warm with nothing held: the previous face is the all-free one,
+         * whose solve below is this optimum, so it is not tried twice) */
         /* fast path: the unbounded optimum f0 + M v, one matrix-vector product */
         float fmx;
         if (fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu, &fmx)) {
@@ -1319,7 +1434,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             /* cold: the unbounded optimum, clamped (warm, even with nothing
              * held, goes on from the previous output below instead: the clamp
              * is no descent step, and a capped call would return it) */
-            if (fixed) {   /* (else the fast path above made fu) */
+            if (fixed && !fu_misfit) {   /* (else the fast path above made fu) */
                 float fmx;
                 fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu, &fmx);
             }
@@ -1479,9 +1594,10 @@ out_set:
  * multirotors have p = 4 (the short row loops unroll); others take the
  * generic instance. */
 static alloc_status_t solve_pass(alloc_t *al, const float ve[ALLOC_AXES], const float *f_min,
-                                 const float *f_max, uint16_t fixed, alloc_result_t *out)
+                                 const float *f_max, uint16_t fixed, const float *fu_misfit,
+                                 alloc_result_t *out)
 {
-    return solve_pass_p(al, ve, f_min, f_max, fixed, out, al->p);
+    return solve_pass_p(al, ve, f_min, f_max, fixed, fu_misfit, out, al->p);
 }
 
 alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
@@ -1493,36 +1609,39 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
         return ALLOC_ERR_CONFIG;
     }
     const int n = al->n;
-    uint32_t diff = al->reach_valid ? 0u : 1u;
     for (int i = 0; i < n; i++) {
         /* finite, 0 <= lo <= hi (NaN fails every comparison) */
         const float lo = f_min[i], hi = f_max[i];
         if (!(lo >= 0.0f && lo <= hi && hi <= FLT_MAX))
             return fail_safe(al, f_min, f_max, 0, ALLOC_ERR_BOUNDS, out);
-
-        uint32_t a, b, c, d;   /* the bounds of the cached reach, compared bit for bit */
-        memcpy(&a, &f_min[i], 4);
-        memcpy(&b, &al->reach_fmin[i], 4);
-        memcpy(&c, &f_max[i], 4);
-        memcpy(&d, &al->reach_fmax[i], 4);
-        diff |= (a ^ b) | (c ^ d);
     }
     for (int k = 0; k < ALLOC_AXES; k++)
         if (!(v[k] >= -FLT_MAX && v[k] <= FLT_MAX)) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
 
     alloc_status_t status;
-    if (!(al->have_prev && (al->prev_at_min | al->prev_at_max)) &&
-        fast_attained(al, v, f_min, f_max, out)) {
-        status = ALLOC_OK;   /* the reach (and the clip) can wait for a call that needs them */
-        goto keep;
+    float fu[AR_MAX_ROTORS];
+    int fast = 0;   /* -1: the unbounded optimum fu for v does not fit */
+    if (!(al->have_prev && (al->prev_at_min | al->prev_at_max | al->prev_clipped))) {
+        fast = fast_attained(al, v, f_min, f_max, out, fu);
+        if (fast > 0) {
+            status = ALLOC_OK;   /* the reach (and the clip) can wait for a call that needs them */
+            al->prev_clipped = 0;
+            goto keep;
+        }
     }
-    if (diff) update_reach(al, f_min, f_max);
+    /* (in flight the bounds follow the battery voltage on every call, so
+     * the reach is not cached: recomputing it costs what comparing the
+     * bounds with the cached ones and the copy would) */
+    update_reach(al, f_min, f_max);
     const uint16_t fixed = al->fixed;
     float ve[ALLOC_AXES];
-    for (int k = 0; k < ALLOC_AXES; k++)
+    int clipped = 0;
+    for (int k = 0; k < ALLOC_AXES; k++) {
         ve[k] = al->clip ? clampf(v[k], al->reach_lo[k], al->reach_hi[k]) : v[k];
-
-    status = solve_pass(al, ve, f_min, f_max, fixed, out);
+        if (ve[k] != v[k]) clipped = 1;
+    }
+    status = solve_pass(al, ve, f_min, f_max, fixed, fast < 0 && !clipped ? fu : NULL, out);
+    al->prev_clipped = (uint8_t)clipped;
     finish(al, v, out);
 keep:
     al->prev_at_min = out->at_min;

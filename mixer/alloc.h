@@ -157,6 +157,7 @@ typedef struct {
     uint8_t n_dep;                         /* dependent rows */
     uint8_t simple;                        /* every level met or pivot-free: flat sweeps */
     uint8_t gram;                          /* factorised from the Gram: no Qt, x_F = V_F w */
+    uint8_t zready;                        /* its zetas made (count_factor: a unit of work) */
     uint8_t perm[ALLOC_AXES];              /* position -> row */
     uint8_t m, nh;                         /* free and held rotors */
     uint8_t fl[AR_MAX_ROTORS], hl[AR_MAX_ROTORS]; /* their indices */
@@ -171,12 +172,14 @@ typedef struct {
     uint8_t zlev[ALLOC_ZETA];              /* the level of each slot, 0xff = free */
     float zeta[ALLOC_ZETA][ALLOC_AXES];    /* z per unit om, by row */
     float zkap[ALLOC_ZETA];                /* ||S^-1 zeta|| */
+    float zrat[ALLOC_ZETA][AR_MAX_ROTORS]; /* held rotor i: (V_i . zeta) / its tie tolerance */
 } alloc_face_t;
 
 /* The allocator: configuration, precomputed factors, warm-start memory. */
 typedef struct {
     int configured;
     int n;                                 /* rotors */
+    int planar;                            /* rows fx, fy of B are zero: their sums skipped */
     int r;                                 /* rank of B (independent level rows, all free) */
     int p;                                 /* level rows (sum of the levels' ranks) */
     int n_lev;                             /* priority levels (1 for the raw problem) */
@@ -209,8 +212,6 @@ typedef struct {
     /* per-axis reach for the demand clip, cached for the last bounds */
     float reach_lo[ALLOC_AXES], reach_hi[ALLOC_AXES];
     float sat_thr[ALLOC_AXES];             /* SAT_TOL of the reach (+ a floor) */
-    float reach_fmin[AR_MAX_ROTORS], reach_fmax[AR_MAX_ROTORS]; /* those bounds (validated) */
-    int reach_valid;
     /* the same bounds in the solver's coordinates x = f - f_pref, with their
      * feasibility slack: recomputed only when a bound changes */
     float x_lo[AR_MAX_ROTORS], x_hi[AR_MAX_ROTORS], tol_x[AR_MAX_ROTORS];
@@ -218,6 +219,8 @@ typedef struct {
     uint16_t fixed;                        /* bit i: f_min_i == f_max_i */
     /* warm start */
     uint16_t prev_at_min, prev_at_max;     /* active set of the last good solve */
+    uint8_t prev_clipped;                  /* the last call's demand was clipped: the next
+                                              one goes to the reach without trying v as it is */
     float prev_f[AR_MAX_ROTORS];
     int have_prev;
     uint8_t face_clock;                    /* LRU clock of the face cache */
