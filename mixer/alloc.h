@@ -52,12 +52,12 @@
  *
  * Cost (Cortex-M4 instructions, -O2, tests/bench/alloc_m4; bounds 0.3..6 N,
  * f_pref mid-range): the fast path (the unbounded optimum fits and attains
- * v: one N x 6 matrix-vector product, checks and the achieved wrench) 0.69k /
- * 0.89k / 1.08k for a quad / hexa / octo, also when the bounds change on
+ * v: one N x 6 matrix-vector product, checks and the achieved wrench) 0.65k /
+ * 0.83k / 1.01k for a quad / hexa / octo, also when the bounds change on
  * every call. Saturated, warm-started from the previous call with a slowly
- * moving demand: ~2.4-3.0k per call on average (one face solve and its
- * multiplier check, the face's factorisation cached; +0.6k when the bounds
- * change every call: the reach for the clip), 11-24k in the worst uncapped
+ * moving demand: ~2.6-3.1k per call on average (one face solve and its
+ * multiplier check, the face's factorisation cached, the reach for the
+ * clip), 14-24k in the worst uncapped
  * calls, where several rotors change at once (a priority level's residual
  * changing sign) and the active set needs 6-8 face solves of ~1.5-3k each
  * (a new face adds its factorisation: ~0.7k from the Gram, ~2.9k when that
@@ -65,15 +65,14 @@
  * ~6.7-14k mean, up to ~29k (octo). The cap (max_iter face solves per call,
  * default 2N + 4) bounds a call; a capped call returns a feasible best so
  * far and the next call goes on from there. Octo, warm turn / warm sweep
- * (400 / 2560 calls), worst and mean per call, calls capped, calls until the
- * optimum after a transition starts:
- *   uncapped (2N + 4)          16.9k / 23.8k, 2.9k,  0 % /  0 %,  1 /  1
- *   max_iter 4                 11.0k / 13.6k, 2.8k,  3 % /  1 %,  2 /  2
- *   max_iter 2                  7.6k / 10.0k, 2.8k,  9 % /  5 %,  5 /  5
- *   max_iter 1                  5.5k /  5.8k, 2.6k, 22 % / 12 %, 13 / 19
- *   max_iter 1, count_factor 1  4.2k /  4.2k, 2.3k, 44 % / 23 %, 50 / 34
- *   max_iter 1, count_factor 2  3.3k /  3.7k, 2.4k, 50 % / 25 %, 58 / 32
- * (with count_factor 2: 4.3k worst, 3.1k mean when the bounds change on
+ * (400 / 2560 calls, bounds fixed), worst and mean per call, calls capped,
+ * calls until the optimum after a transition starts:
+ *   uncapped (2N + 4)          17.4k / 24.1k, 3.1k,  0 % /  0 %,  1 /  1
+ *   max_iter 4                 11.1k / 13.9k, 3.1k,  3 % /  1 %,  1 /  1
+ *   max_iter 2                  7.9k / 10.4k, 3.0k,  9 % /  5 %,  4 /  4
+ *   max_iter 1                  6.0k /  6.2k, 2.8k, 22 % / 12 %, 12 / 18
+ *   max_iter 1, count_factor 2  3.5k /  3.6k, 2.4k, 60 % / 35 %, 70 / 53
+ * (with count_factor 2: 3.6k worst, 2.7k mean when the bounds change on
  * every call). */
 #ifndef MIXER_ALLOC_H
 #define MIXER_ALLOC_H
@@ -112,32 +111,30 @@ typedef struct {
 
 /* The per-call work bound recommended for a real-time loop: max_iter and
  * count_factor of alloc_config_t. A call then does one unit of work: a face
- * solve with its multiplier check, a Gram factorisation, or (where the Gram
- * is unsafe) the orthogonalisation. Octo, M4: worst 3.3k / 3.7k instructions
- * on the warm turn / sweep (4.3k with the bounds changing on every call: the
- * reach for the clip; the issue's 3000 is not met: the worst calls are now a
- * multiplier check with level ties or a non-simple face, ~1.3k fixed per
- * call), mean 2.3k / 2.5k saturated, 1.08k unsaturated; 50 % / 25 % of the
- * saturated warm calls capped, the optimum reached within 58 / 32 calls of a
- * transition (capped calls are feasible, but a rotor may be up to its whole
- * range away from the optimum meanwhile). Alternatives measured (turn /
- * sweep): count_factor 1: worst 4.2k / 4.2k, 44 % / 23 % capped, 50 / 34
- * calls; max_iter 1 alone: 5.5k / 5.8k, 22 % / 12 %, 13 / 19 calls; max_iter
- * 2: 7.6k / 10.0k, 9 % / 5 %, 5 / 5 calls. Wired into the mixer, the octo's
- * fc_step (tests/bench/fc_m4 flight) went to mean 7.1k, worst 9.7k (uncapped
- * on the same base: 7.5k, 16.7k).
- * Where the worst bounded call goes (octo, M4 -O2, SysTick probes around
- * each step, moving bounds): checks 0.27k, reach 0.62k (only when a bound
- * changed), clip 0.11k, targets c 0.16k, output 0.15k, achieved wrench and
- * flags 0.30k: ~1.0k fixed, 1.6k with moving bounds; then the unit: a face
- * solve 0.58k (1.22k on a face with a partly met level: its Householder QR,
- * made per use, ~0.3k of it), level decision 0.2k, multiplier check 0.65k
- * (1.6k when every candidate violates a level and the lower levels choose),
- * ratio test 0.3k. Tried and not kept: the reach made lazily per axis from
- * how far the bounds moved (-0.1k only: a saturated demand needs the exact
- * reach on 2-3 axes anyway) and no lower-level choice under the bound
- * (-0.34k on the sweep's worst call, but 45 instead of 31 calls to the
- * optimum). */
+ * solve with its multiplier check, a Gram factorisation, (where the Gram is
+ * unsafe) the orthogonalisation, or the face's zetas and tie ratios (what
+ * makes the multiplier check of its one-row levels a comparison per rotor).
+ * Octo, M4 (tests/bench/alloc_m4): worst 3.47k / 3.57k instructions on the
+ * warm turn / sweep, 3.57k with the bounds changing on every call (the
+ * issue's 3000 is not met); mean 2.4k / 2.7k saturated, 1.01k unsaturated;
+ * 60 % / 35 % of the saturated warm calls capped, the optimum reached within
+ * 70 / 53 calls of a transition (capped calls are feasible, but a rotor may
+ * be up to its whole range away from the optimum meanwhile).
+ * Where the worst calls go (SysTick probes around each step, moving
+ * bounds): a fixed ~1.5k per saturated call - checks 0.2k, reach 0.53k,
+ * clip 0.13k, targets c 0.14k, output 0.15-0.19k, achieved wrench and flags
+ * 0.27k - and then the unit: the orthogonalisation 2.1k (the worst call), a
+ * Gram 1.0k, zetas 1.15k, a face solve 0.6k (0.92k on a face with a partly
+ * met level) with its ratio test 0.33-0.39k, level decision 0.16-0.23k and
+ * multiplier check 0.43k. Below 3000 would need the orthogonalisation split
+ * over two calls (its working rows kept between them: ~0.6 kB of RAM) and
+ * ~0.1k more off the fixed part.
+ * Tried and not kept: the reach cached while the bounds stay bit-identical
+ * (saves 0.5k on a bench with fixed bounds, nothing in flight, where they
+ * follow the battery voltage; costs 0.1k to compare); the reach made lazily
+ * per axis from how far the bounds moved (-0.1k: a saturated demand needs
+ * the exact reach on 2-3 axes anyway); the Gram trusted down to pivots of
+ * 0.01 (the octo's orthogonalised faces are rank-deficient: no gain). */
 #define ALLOC_RT_MAX_ITER 1
 #define ALLOC_RT_COUNT_FACTOR 2
 

@@ -861,11 +861,15 @@ static int h_brute(const hprob_t *P, double *fbest, double *Jbest, double *scale
     return nf;
 }
 
+/* Also under the real-time bound (ALLOC_RT_*: one unit of work per call, the
+ * factorisation, its zetas and the multiplier check split over calls): warm
+ * from the optimum of another demand, the calls with this demand stay
+ * feasible and within one unit, and end at ALLOC_OK on the same optimum. */
 TEST(brute_force_strict_priority)
 {
     const geom_t named[5] = {geom_quad(), geom_hexa(), geom_octo(), geom_tilted_hexa(), geom_omni()};
     double wJ = 0.0, wf = 0.0;
-    int bad = 0, cases = 0;
+    int bad = 0, cases = 0, rt_calls_max = 0;
     cfg_max_iter = 200;
     for (int t = 0; t < 70; t++) {
         /* the named airframes a few times each (3^8 faces for the octo and the
@@ -908,8 +912,25 @@ TEST(brute_force_strict_priority)
         }
         alloc_result_t out;
         alloc_status_t st = alloc_solve(&al, v, P.fmin, P.fmax, &out);
-        double fb[NMAX], Jb[7], sc[7], Js[7], fs[NMAX];
+        double fb[NMAX], Jb[7], sc[7];
         int nf = h_brute(&H, fb, Jb, sc);
+        for (int rt = 0; rt < 2; rt++) {
+        if (rt) {   /* the same allocator under the real-time bound, warm */
+            al.max_iter = ALLOC_RT_MAX_ITER;
+            al.count_factor = ALLOC_RT_COUNT_FACTOR;
+            alloc_reset(&al);
+            float v0[6];
+            for (int k = 0; k < 6; k++) v0[k] = 0.3f * v[k] - 0.2f * v[(k + 3) % 6];
+            for (int c = 0; c < 300 && alloc_solve(&al, v0, P.fmin, P.fmax, &out) != ALLOC_OK; c++) {}
+            int calls = 0;
+            do {
+                st = alloc_solve(&al, v, P.fmin, P.fmax, &out);
+                calls++;
+                if (!feasible(&P, out.f_n) || out.iterations > ALLOC_RT_MAX_ITER) st = ALLOC_ERR_CONFIG;
+            } while (st == ALLOC_CAPPED && calls < 300);
+            if (calls > rt_calls_max) rt_calls_max = calls;
+        }
+        double Js[7], fs[NMAX];
         for (int i = 0; i < g.n; i++) fs[i] = out.f_n[i];
         h_costs(&H, fs, Js);
         /* each level's cost against the truth's, relative to it and floored by
@@ -929,14 +950,15 @@ TEST(brute_force_strict_priority)
         wf = fmax(wf, df);
         if (st != ALLOC_OK || !feasible(&P, out.f_n) || nf < 1 || rel > 1e-5 || df > 2e-4) {
             bad++;
-            printf("    t=%d n=%d st=%d J:", t, g.n, st);
+            printf("    t=%d n=%d%s st=%d J:", t, g.n, rt ? " (RT bound)" : "", st);
             for (int l = 0; l <= H.nlev; l++) printf(" %.6g/%.6g", Js[l], Jb[l]);
             printf(" rel %.3g df %.3g\n", rel, df);
         }
+        }
     }
     cfg_max_iter = 0;
-    printf("    %d cases: worst level cost |J_l - J_l*| (relative) %.3g, worst |f - f*|/range %.3g\n",
-           cases, wJ, wf);
+    printf("    %d problems, each also under the RT bound (optimum within %d calls): worst level cost\n"
+           "    |J_l - J_l*| (relative) %.3g, worst |f - f*|/range %.3g\n", cases / 2, rt_calls_max, wJ, wf);
     CHECK(bad == 0, "%d of %d disagree", bad, cases);
 }
 
