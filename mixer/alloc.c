@@ -319,19 +319,37 @@ static void default_weights(const alloc_config_t *cfg, float w[ALLOC_AXES], floa
  * Cholesky of the Gram V_F^T V_F this does not square the conditioning: a row
  * barely reached (distance d) costs eps / d, not eps / d^2, in what follows.
  * Then the QR of the levels with dependent rows (see the file comment). */
-/* Level l of a face factorised: its pivots took positions s0..k-1 of s0..s1;
- * the rest are dependent positions (no pivot, a zero column). Counts them
- * into *n_dep; a level both pivoted and dependent makes the face not simple. */
-static inline void level_close(alloc_face_t *fc, int l, int s0, int s1, int k, int p, int *n_dep,
-                               int *simple)
+/* Level l of a face factorised: its pivots took positions s0..k-1 of s0..s1
+ * (rows perm[]); the rest are dependent positions (no pivot, a zero column).
+ * Counts them into *n_dep. A level with one pivot and dependent rows (the
+ * roll/pitch level meeting one of its two rows) keeps its least-squares
+ * solution as weights: with h_q = s_q L[q][s0] (the single column of S T),
+ * u_s0 = sum_q ow_q a_q, ow = S h / h.h, residual S a - h u_s0 (oh = h); the
+ * face stays simple (one sweep). A level with more pivots and dependent rows
+ * makes it not simple (its Householder QR at each use). */
+static inline void level_close(const alloc_t *al, alloc_face_t *fc, int l, int s0, int s1, int k,
+                               int p, const int *perm, int *n_dep, int *simple)
 {
     fc->nacc[l] = (uint8_t)(k - s0);
     *n_dep += s1 - k;
-    if (k > s0 && k < s1) *simple = 0;
+    if (k > s0 + 1 && k < s1) *simple = 0;
     for (int q = k; q < s1; q++) {
         fc->dinv[q] = 0.0f;
         fc->L[q][q] = 0.0f;
         for (int t = q + 1; t < p; t++) fc->L[t][q] = 0.0f;
+    }
+    if (k == s0 + 1 && k < s1) {
+        float hh = 0.0f;
+        for (int q = s0; q < s1; q++) {
+            fc->oh[q] = al->s[perm[q]] * fc->L[q][s0];
+            hh += fc->oh[q] * fc->oh[q];
+        }
+        for (int q = s0; q < s1; q++) {
+            fc->ow[q] = al->s[perm[q]] * fc->oh[q] / hh;
+            fc->opl |= (uint8_t)(1u << q);
+            fc->olev[q] = (uint8_t)s0;
+        }
+        fc->oend |= (uint8_t)(1u << (s1 - 1));
     }
 }
 
@@ -412,7 +430,7 @@ static inline int gram_factor_p(const alloc_t *al, alloc_face_t *fc,
             }
             acc++;
         }
-        level_close(fc, l, s0, s1, k, p, &n_dep, &simple);
+        level_close(al, fc, l, s0, s1, k, p, perm, &n_dep, &simple);
     }
     face_close(fc, dmin, n_dep, simple, perm, p);
     fc->gram = 1;
@@ -439,6 +457,7 @@ static int face_factor_p(const alloc_t *al, uint16_t wmask,
     fc->key = wmask;
     memset(fc->zlev, 0xff, sizeof fc->zlev);
     fc->zready = 0;
+    fc->opl = fc->oend = 0;
     if (!joint && how != FACT_ORTH && gram_factor_p(al, fc, p)) return 1;
     if (how == FACT_GRAM) return 0;
     fc->gram = 0;
@@ -497,7 +516,7 @@ static int face_factor_p(const alloc_t *al, uint16_t wmask,
                 nr2[perm[t]] -= h * h;
             }
         }
-        level_close(fc, l, s0, s1, k, p, &n_dep, &simple);
+        level_close(al, fc, l, s0, s1, k, p, perm, &n_dep, &simple);
     }
     face_close(fc, dmin, n_dep, simple, perm, p);
     for (int j = 0; j < m; j++) {
@@ -621,10 +640,12 @@ static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const
 {
     float t[R_MAX], y[R_MAX];
     if (fc->simple) {
-        /* every level met or without a pivot of its own: one triangular sweep
-         * (a dependent position has a zero column, so the same sums give its
-         * residual) */
+        /* every level met, without a pivot of its own, or with one pivot: one
+         * triangular sweep (a dependent position has a zero column, so the
+         * same sums give its residual; a one-pivot level's pivot waits, at 0,
+         * for the level's last row, then takes its least-squares value) */
         const float (*L)[R_MAX] = fc->L;
+        float ap[R_MAX];
         for (int q = 0; q < p; q++) {
             float a = t_in[q];
             if (p == 4) {   /* written out: the same subtractions in the same order */
@@ -636,10 +657,21 @@ static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const
             }
             if (fc->dinv[q] != 0.0f) { u[q] = a * fc->dinv[q]; se[q] = 0.0f; }
             else { u[q] = 0.0f; se[q] = -al->s[fc->perm[q]] * a; }
+            if ((fc->opl >> q) & 1u) {
+                ap[q] = a;
+                u[q] = 0.0f;
+                if ((fc->oend >> q) & 1u) {
+                    const int s0 = fc->olev[q];
+                    float u0 = 0.0f;
+                    for (int r = s0; r <= q; r++) u0 += fc->ow[r] * ap[r];
+                    u[s0] = u0;
+                    for (int r = s0; r <= q; r++) se[r] = fc->oh[r] * u0 - al->s[fc->perm[r]] * ap[r];
+                }
+            }
         }
         for (int l = 0; l < al->n_lev; l++) {
             float d2 = 0.0f;
-            if (fc->nacc[l] == 0)
+            if (fc->nacc[l] < al->lev_start[l + 1] - al->lev_start[l])
                 for (int q = al->lev_start[l]; q < al->lev_start[l + 1]; q++) d2 += se[q] * se[q];
             dn2[l] = d2;
         }
@@ -796,7 +828,14 @@ static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top,
             } else {
                 for (int q = j + 1; q < p; q++) a -= L[q][j] * mu[q];
             }
-            mu[j] = a * fc->dinv[j];
+            if ((fc->opl >> j) & 1u) {   /* a one-pivot level: mu = ow (-g), all its rows */
+                for (int r = j;; r++) {
+                    mu[r] = fc->ow[r] * a;
+                    if ((fc->oend >> r) & 1u) break;
+                }
+            } else {
+                mu[j] = a * fc->dinv[j];
+            }
         }
         for (int q = 0; q < p; q++)
             if (q < st) z[fc->perm[q]] = mu[q];
@@ -879,7 +918,6 @@ static int face_zeta(const alloc_t *al, alloc_face_t *fc, int l, const int p)
 static void face_zetas(const alloc_t *al, alloc_face_t *fc)
 {
     fc->zready = 1;
-    if (!fc->simple) return;
     for (int l = 0; l < al->n_lev; l++)
         if (al->lev_start[l + 1] == al->lev_start[l] + 1 && fc->nacc[l] == 0)
             face_zeta(al, fc, l, al->p);
@@ -917,7 +955,7 @@ static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, 
         }
         return;
     }
-    if (fc->gram && fc->simple) {
+    if (fc->gram && fc->simple && !fc->opl) {
         /* the least-norm level's mu solves L^T mu = -u, the same sweep as
          * L^T w = u in face_solve: z = -wv, bit for bit (IEEE negation is
          * exact), so lambda_i = x_i - V_i . wv */
@@ -952,8 +990,7 @@ static int level_judge(const alloc_t *al, const face_ws_t *ws, const float *x, i
     int best = -1, nv = 0, nt = 0;
     float bscore = 0.0f;
     const int s0 = l < al->n_lev ? al->lev_start[l] : 0;
-    const int slot = l < al->n_lev && fc->simple && al->lev_start[l + 1] == s0 + 1
-                         ? face_zeta(al, fc, l, p) : -1;
+    const int slot = l < al->n_lev && al->lev_start[l + 1] == s0 + 1 ? face_zeta(al, fc, l, p) : -1;
     if (slot >= 0) {
         const float *zr = fc->zrat[slot];
         const int neg = al->s[s0] * ws->se[s0] < 0.0f;   /* sign of the row's om */
@@ -1369,6 +1406,17 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
     for (int i = 0; i < n; i++) x[i] = clampf(xj[i], l[i], u_b[i]);
 }
 
+/* A call that spent its work on a factorisation: the previous output, the
+ * held rotors at their (new) bounds and the others clamped to theirs. */
+static void hold_previous(const alloc_t *al, uint16_t at_min, uint16_t at_max, const float *f_min,
+                          const float *f_max, alloc_result_t *out)
+{
+    const uint16_t held = at_min | at_max;
+    for (int i = 0; i < al->n; i++)
+        out->f_n[i] = ((held >> i) & 1u) ? (((at_max >> i) & 1u) ? f_max[i] : f_min[i])
+                                         : clampf(al->prev_f[i], f_min[i], f_max[i]);
+}
+
 /* One active-set run for the wanted wrench ve from the previous call's face
  * (cold: from the fast path): each face optimum is either blocked by the
  * first bound on the way (which joins the held set) or checked for a rotor to
@@ -1462,10 +1510,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                  * this call ends with the previous output (clamped) */
                 factor_units(al, at_min | at_max, &iter, max_iter);
                 if (iter >= max_iter || !face_cached(al, at_min | at_max)) {
-                    const uint16_t held = at_min | at_max;
-                    for (int i = 0; i < n; i++)
-                        out->f_n[i] = ((held >> i) & 1u) ? (((at_max >> i) & 1u) ? f_max[i] : f_min[i])
-                                                         : clampf(al->prev_f[i], f_min[i], f_max[i]);
+                    hold_previous(al, at_min, at_max, f_min, f_max, out);
                     status = ALLOC_CAPPED;
                     goto out_set;
                 }
@@ -1619,6 +1664,29 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
         if (!(v[k] >= -FLT_MAX && v[k] <= FLT_MAX)) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
 
     alloc_status_t status;
+    if (al->count_factor && al->max_iter == 1 && al->have_prev && (al->prev_at_min | al->prev_at_max)) {
+        /* The real-time bound and a previous face whose factorisation (or
+         * zetas) is not ready: this call's one unit of work goes to it and
+         * the call returns the previous output (solve_pass would do the same
+         * after the reach, the clip and the targets, which it then does not
+         * use). The fixed set is the last reach's; a rotor that has just
+         * closed its range is held from the next call on. The saturation
+         * flags use the last reach too. */
+        const uint16_t fx = al->fixed;
+        const uint16_t at_min = (uint16_t)((al->prev_at_min & ~fx) | fx);
+        const uint16_t at_max = (uint16_t)(al->prev_at_max & ~fx & ~al->prev_at_min);
+        if (!face_cached(al, at_min | at_max)) {
+            int iter = 0;
+            factor_units(al, at_min | at_max, &iter, 1);
+            hold_previous(al, at_min, at_max, f_min, f_max, out);
+            out->at_min = at_min;
+            out->at_max = at_max;
+            out->iterations = iter;
+            out->status = status = ALLOC_CAPPED;
+            finish(al, v, out);
+            goto keep;
+        }
+    }
     float fu[AR_MAX_ROTORS];
     int fast = 0;   /* -1: the unbounded optimum fu for v does not fit */
     if (!(al->have_prev && (al->prev_at_min | al->prev_at_max | al->prev_clipped))) {

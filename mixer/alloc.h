@@ -155,6 +155,10 @@ typedef struct {
     uint8_t simple;                        /* every level met or pivot-free: flat sweeps */
     uint8_t gram;                          /* factorised from the Gram: no Qt, x_F = V_F w */
     uint8_t zready;                        /* its zetas made (count_factor: a unit of work) */
+    uint8_t opl, oend;                     /* bit q: position q in a level with one pivot and
+                                              dependent rows / the last row of such a level */
+    uint8_t olev[ALLOC_AXES];              /* ... and that level's first position */
+    float ow[ALLOC_AXES], oh[ALLOC_AXES];  /* its least-squares weights S h / h.h and h */
     uint8_t perm[ALLOC_AXES];              /* position -> row */
     uint8_t m, nh;                         /* free and held rotors */
     uint8_t fl[AR_MAX_ROTORS], hl[AR_MAX_ROTORS]; /* their indices */
