@@ -140,6 +140,18 @@ static inline float dot_sub_p(float t0, const float *a, const float *b, int p)
     for (int k = 0; k < p; k++) t -= a[k] * b[k];
     return t;
 }
+/* y = x (p = 4 as four moves: a loop of a runtime length becomes a memcpy call) */
+static inline void copy_p(float *y, const float *x, int p)
+{
+    if (p == 4) {
+        y[0] = x[0];
+        y[1] = x[1];
+        y[2] = x[2];
+        y[3] = x[3];
+        return;
+    }
+    for (int k = 0; k < p; k++) y[k] = x[k];
+}
 /* y -= x s */
 static inline void sub_scaled_p(float *y, const float *x, float s, int p)
 {
@@ -354,12 +366,16 @@ static inline void level_close(const alloc_t *al, alloc_face_t *fc, int l, int s
 }
 
 /* Every level closed: the face's summary (dmin: its smallest pivot). */
-static inline void face_close(alloc_face_t *fc, float dmin, int n_dep, int simple, const int *perm, int p)
+static inline void face_close(const alloc_t *al, alloc_face_t *fc, float dmin, int n_dep, int simple,
+                              const int *perm, int p)
 {
     fc->amp = 1.0f / dmin;
     fc->n_dep = (uint8_t)n_dep;
     fc->simple = (uint8_t)simple;
-    for (int a = 0; a < p; a++) fc->perm[a] = (uint8_t)perm[a];
+    for (int a = 0; a < p; a++) {
+        fc->perm[a] = (uint8_t)perm[a];
+        fc->sdep[a] = fc->dinv[a] == 0.0f ? al->s[perm[a]] : 0.0f;
+    }
 }
 
 /* The same factorisation from the Gram G = V_F^T V_F of the free rows (summed
@@ -432,7 +448,7 @@ static inline int gram_factor_p(const alloc_t *al, alloc_face_t *fc,
         }
         level_close(al, fc, l, s0, s1, k, p, perm, &n_dep, &simple);
     }
-    face_close(fc, dmin, n_dep, simple, perm, p);
+    face_close(al, fc, dmin, n_dep, simple, perm, p);
     fc->gram = 1;
     return 1;
 }
@@ -518,7 +534,7 @@ static int face_factor_p(const alloc_t *al, uint16_t wmask,
         }
         level_close(al, fc, l, s0, s1, k, p, perm, &n_dep, &simple);
     }
-    face_close(fc, dmin, n_dep, simple, perm, p);
+    face_close(al, fc, dmin, n_dep, simple, perm, p);
     for (int j = 0; j < m; j++) {
         float *qt = fc->Qt[fc->fl[j]];
         for (int a = 0; a < p; a++) qt[a] = fc->dinv[a] != 0.0f ? Q[a][j] : 0.0f;
@@ -611,7 +627,7 @@ static int factor_units(alloc_t *al, uint16_t wmask, int *iter, int lim)
 
 /* What a face solve leaves for the multipliers. */
 typedef struct {
-    alloc_face_t *fc;        /* non-const: level_mults keeps zeta in it */
+    alloc_face_t *fc;        /* non-const: level_judge keeps zeta in it */
     float u[R_MAX];          /* coordinates in the accepted basis, by position */
     float se[R_MAX];         /* S e (weighted residual / s) by position, levels with a residual */
     float wv[R_MAX];         /* Gram faces: x_F = V_F wv (by row) */
@@ -655,8 +671,9 @@ static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const
             } else {
                 for (int j = 0; j < q; j++) a -= L[q][j] * u[j];
             }
-            if (fc->dinv[q] != 0.0f) { u[q] = a * fc->dinv[q]; se[q] = 0.0f; }
-            else { u[q] = 0.0f; se[q] = -al->s[fc->perm[q]] * a; }
+            /* (dinv is 0 at a dependent position, sdep 0 at a pivot) */
+            u[q] = a * fc->dinv[q];
+            se[q] = -fc->sdep[q] * a;
             if ((fc->opl >> q) & 1u) {
                 ap[q] = a;
                 u[q] = 0.0f;
@@ -669,12 +686,8 @@ static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const
                 }
             }
         }
-        for (int l = 0; l < al->n_lev; l++) {
-            float d2 = 0.0f;
-            if (fc->nacc[l] < al->lev_start[l + 1] - al->lev_start[l])
-                for (int q = al->lev_start[l]; q < al->lev_start[l + 1]; q++) d2 += se[q] * se[q];
-            dn2[l] = d2;
-        }
+        dn2[0] = dn2[1] = dn2[2] = dn2[3] = dn2[4] = dn2[5] = 0.0f;   /* (R_MAX levels at most) */
+        for (int q = 0; q < p; q++) dn2[al->lev_of[q]] += se[q] * se[q];
         return;
     }
     for (int l = 0; l < al->n_lev; l++) {
@@ -744,7 +757,7 @@ static void face_solve(const alloc_t *al, alloc_face_t *fc, const float c[R_MAX]
 {
     float cF[R_MAX], t[R_MAX] = {0}, xn2 = 0.0f;
     float *dn2 = ws->dn2;
-    for (int a = 0; a < p; a++) cF[a] = c[a];
+    copy_p(cF, c, p);
     for (int h = 0; h < fc->nh; h++) {
         const int i = fc->hl[h];
         const float *vi = al->V[i];
@@ -814,6 +827,7 @@ static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top,
                                                     float *z, const int p)
 {
     float mu[R_MAX], zz[R_MAX];
+    if (l_top == 0) return;   /* no level above: z is the caller's */
     if (fc->simple) {
         /* one upper-triangular sweep over the positions of the levels above */
         const int st = al->lev_start[l_top];
@@ -923,19 +937,23 @@ static void face_zetas(const alloc_t *al, alloc_face_t *fc)
             face_zeta(al, fc, l, al->p);
 }
 
-/* Multipliers lambda (unsigned: d objective / d x_i) at level l of the
- * rotors ci[0..nc-1], at the face optimum x that ws describes, with their
- * noise tolerances. l < n_lev: a level with a residual (z = its weighted
- * residual and the upper levels' mu); l = n_lev: the least-norm level. */
-static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, int l,
-                                                        const uint8_t *ci, int nc, float mult_tol,
-                                                        float *lam, float *tol, const int p)
+/* The multipliers at level l (unsigned: d objective / d x_i) of a solved
+ * face are lambda_i = V_i . z (+ x_i at the least-norm level l = n_lev),
+ * with noise tolerances. Returns how level_judge forms them from z:
+ * LAM_WRENCH   lambda_i = V_i . z, tol_i = svcum[i][l] zn (z = the level's
+ *              weighted residual and the upper levels' mu);
+ * LAM_NORM_W   lambda_i = x_i - V_i . wv (simple Gram face without one-pivot
+ *              levels: the least-norm mu solves L^T mu = -u, the same sweep as
+ *              L^T w = u in face_solve, so z = -wv bit for bit), tol mult_tol;
+ * LAM_NORM     lambda_i = x_i + V_i . z, tol mult_tol. */
+enum { LAM_WRENCH, LAM_NORM_W, LAM_NORM };
+static int level_z(const alloc_t *al, const face_ws_t *ws, int l, float *z, float *zn, const int p)
 {
     alloc_face_t *fc = ws->fc;
-    float z[R_MAX], g[R_MAX];
+    float g[R_MAX];
     if (l < al->n_lev) {
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1];
-        /* (a one-row level of a simple face: level_judge reads zrat instead) */
+        /* (a one-row level: level_judge reads zrat instead) */
         for (int j = 0; j < s0; j++) g[j] = 0.0f;
         for (int q = s0; q < s1; q++) {
             const int a = fc->perm[q];
@@ -947,32 +965,13 @@ static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, 
         float zn2 = 0.0f;
         for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
         for (int a = s1; a < p; a++) z[a] = 0.0f;   /* the levels below take no part */
-        const float zn = TIE_TOL * fm_sqrtf(zn2);
-        for (int c = 0; c < nc; c++) {
-            const int i = ci[c];
-            lam[c] = dot_p(al->V[i], z, p);
-            tol[c] = al->svcum[i][l] * zn;
-        }
-        return;
+        *zn = TIE_TOL * fm_sqrtf(zn2);
+        return LAM_WRENCH;
     }
-    if (fc->gram && fc->simple && !fc->opl) {
-        /* the least-norm level's mu solves L^T mu = -u, the same sweep as
-         * L^T w = u in face_solve: z = -wv, bit for bit (IEEE negation is
-         * exact), so lambda_i = x_i - V_i . wv */
-        for (int c = 0; c < nc; c++) {
-            const int i = ci[c];
-            lam[c] = dot_sub_p(x[i], al->V[i], ws->wv, p);
-            tol[c] = mult_tol;
-        }
-        return;
-    }
-    for (int q = 0; q < p; q++) g[q] = ws->u[q];
+    if (fc->gram && fc->simple && !fc->opl) return LAM_NORM_W;
+    copy_p(g, ws->u, p);
     back_mu(al, fc, al->n_lev, g, z, p);
-    for (int c = 0; c < nc; c++) {
-        const int i = ci[c];
-        lam[c] = dot_acc_p(x[i], al->V[i], z, p);
-        tol[c] = mult_tol;
-    }
+    return LAM_NORM;
 }
 
 /* The held rotors cand[0..nc-1] judged at level l (ws, x: the solved face):
@@ -981,7 +980,7 @@ static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, 
  * violator (wrench levels: the largest violation over its tolerance; least
  * norm: the largest violation), or -1. A one-row level of a simple face reads
  * its ratios from the face (zrat: lambda / tol = sign(om) zrat, no dot
- * products); the others go through level_mults. */
+ * products); the others form them from level_z. */
 static int level_judge(const alloc_t *al, const face_ws_t *ws, const float *x, int l,
                        uint16_t at_min, const uint8_t *cand, int nc, float mult_tol,
                        uint8_t *viol, int *nviol, uint8_t *tie, int *ntie, const int p)
@@ -1005,16 +1004,21 @@ static int level_judge(const alloc_t *al, const face_ws_t *ws, const float *x, i
             }
         }
     } else {
-        float lam[AR_MAX_ROTORS], tol[AR_MAX_ROTORS];
-        level_mults(al, ws, x, l, cand, nc, mult_tol, lam, tol, p);
+        float z[R_MAX], zn = 0.0f;
+        const int how = level_z(al, ws, l, z, &zn, p);
+        const int lw = l < al->n_lev ? l : 0;
         for (int c = 0; c < nc; c++) {
             const int i = cand[c];
-            const float sg = ((at_min >> i) & 1u) ? lam[c] : -lam[c];
-            if (sg < -tol[c]) {
-                const float score = l < al->n_lev ? sg / (tol[c] + 1e-30f) : sg;
+            float lam, tol;
+            if (how == LAM_WRENCH) { lam = dot_p(al->V[i], z, p); tol = al->svcum[i][lw] * zn; }
+            else if (how == LAM_NORM_W) { lam = dot_sub_p(x[i], al->V[i], ws->wv, p); tol = mult_tol; }
+            else { lam = dot_acc_p(x[i], al->V[i], z, p); tol = mult_tol; }
+            const float sg = ((at_min >> i) & 1u) ? lam : -lam;
+            if (sg < -tol) {
+                const float score = l < al->n_lev ? sg / (tol + 1e-30f) : sg;
                 if (score < bscore) { bscore = score; best = i; }
                 viol[nv++] = (uint8_t)i;
-            } else if (!(sg > tol[c]) && tie) {
+            } else if (!(sg > tol) && tie) {
                 tie[nt++] = (uint8_t)i;
             }
         }
@@ -1124,6 +1128,8 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     }
     al->lev_start[al->n_lev] = (uint8_t)p;
     al->p = p;
+    for (int l = 0; l < al->n_lev; l++)
+        for (int a = al->lev_start[l]; a < al->lev_start[l + 1]; a++) al->lev_of[a] = (uint8_t)l;
     if (p == 0) return ALLOC_ERR_CONFIG;
     for (int a = 0; a < p; a++)
         for (int b = 0; b <= a; b++) {
@@ -1432,15 +1438,13 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
     /* the unbounded optimum (when nothing is held); fu_misfit: known already
      * not to fit */
     float fu_buf[AR_MAX_ROTORS];
-    float *fu = fu_buf;
-    if (fu_misfit) {
-        memcpy(fu_buf, fu_misfit, sizeof fu_buf);
-    } else if (!al->have_prev && !fixed) {
+    const float *fu = fu_misfit ? fu_misfit : fu_buf;
+    if (!fu_misfit && !al->have_prev && !fixed) {
         /* (warm with nothing held: the previous face is the all-free one,
          * whose solve below is this optimum, so it is not tried twice) */
         /* fast path: the unbounded optimum f0 + M v, one matrix-vector product */
         float fmx;
-        if (fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu, &fmx)) {
+        if (fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu_buf, &fmx)) {
             out->at_min = out->at_max = 0;
             out->iterations = 1;
             out->status = ALLOC_OK;
@@ -1470,8 +1474,9 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
     float c[R_MAX];
     for (int a = 0; a < p; a++) {
         float t = -al->c_pref[a];
-        #pragma GCC unroll 6
-        for (int k = 0; k < ALLOC_AXES; k++) t += al->Pc[a][k] * ve[k];
+        if (!al->planar) t = (t + al->Pc[a][0] * ve[0]) + al->Pc[a][1] * ve[1];
+        /* (planar: Pc's fx, fy columns are 0) */
+        t = (((t + al->Pc[a][2] * ve[2]) + al->Pc[a][3] * ve[3]) + al->Pc[a][4] * ve[4]) + al->Pc[a][5] * ve[5];
         c[a] = t;
     }
     alloc_face_t *fc = NULL;
@@ -1484,7 +1489,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
              * is no descent step, and a capped call would return it) */
             if (fixed && !fu_misfit) {   /* (else the fast path above made fu) */
                 float fmx;
-                fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu, &fmx);
+                fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu_buf, &fmx);
             }
             for (int i = 0; i < n; i++) {
                 const float xi = fu[i] - al->f_pref[i];
@@ -1624,8 +1629,11 @@ done:
             const int i = fc->fl[j];
             out->f_n[i] = clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
         }
-    } else {
-        for (int i = 0; i < n; i++) out->f_n[i] = clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
+    } else {   /* (a bound was just added) */
+        for (int i = 0; i < n; i++)
+            out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i]
+                        : ((at_min >> i) & 1u) ? f_min[i]
+                                               : clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
     }
 out_set:
     out->at_min = at_min;

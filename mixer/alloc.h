@@ -165,6 +165,7 @@ typedef struct {
     uint8_t nacc[ALLOC_AXES];              /* accepted pivots per level */
     float L[ALLOC_AXES][ALLOC_AXES];       /* V_F^T = L Q (rows by position, lower trapezoidal) */
     float dinv[ALLOC_AXES];                /* 1 / L[j][j], 0 at a dependent position */
+    float sdep[ALLOC_AXES];                /* s of the row at a dependent position, 0 at a pivot */
     float amp;                             /* 1 / the smallest L[j][j]: error amplification */
     float Qt[AR_MAX_ROTORS][ALLOC_AXES];   /* Q^T (orthogonalised faces): free rotor i, position j */
     /* simple faces, a level l of one row and no pivot: its multipliers are
@@ -186,6 +187,7 @@ typedef struct {
     int n_lev;                             /* priority levels (1 for the raw problem) */
     uint8_t lev_start[ALLOC_AXES + 1];     /* rows of level l: lev_start[l] .. lev_start[l+1]-1 */
     uint8_t lev_axes[ALLOC_AXES];          /* bit k: axis k belongs to level l */
+    uint8_t lev_of[ALLOC_AXES];            /* the level of row (position) a */
     int max_iter;
     int count_factor;
     uint16_t orth_key;                     /* count_factor 2: the face whose Gram was unsafe */
