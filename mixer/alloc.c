@@ -829,11 +829,12 @@ static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top,
     float mu[R_MAX], zz[R_MAX];
     if (l_top == 0) return;   /* no level above: z is the caller's */
     if (fc->simple) {
-        /* one upper-triangular sweep over the positions of the levels above */
+        /* one upper-triangular sweep over the positions of the levels above
+         * (mu = 0 at and below l_top, and at a dependent position: dinv 0) */
         const int st = al->lev_start[l_top];
         const float (*L)[R_MAX] = fc->L;
-        for (int j = p - 1; j >= 0; j--) {
-            if (j >= st || fc->dinv[j] == 0.0f) { mu[j] = 0.0f; continue; }
+        mu[0] = mu[1] = mu[2] = mu[3] = mu[4] = mu[5] = 0.0f;
+        for (int j = st - 1; j >= 0; j--) {
             float a = -g[j];
             if (p == 4) {   /* written out: the same subtractions in the same order */
                 if (j == 2) a -= L[3][2] * mu[3];
@@ -842,17 +843,15 @@ static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top,
             } else {
                 for (int q = j + 1; q < p; q++) a -= L[q][j] * mu[q];
             }
-            if ((fc->opl >> j) & 1u) {   /* a one-pivot level: mu = ow (-g), all its rows */
+            mu[j] = a * fc->dinv[j];
+            if (((fc->opl >> j) & 1u) && fc->olev[j] == j) {   /* one-pivot level: mu = ow (-g) */
                 for (int r = j;; r++) {
                     mu[r] = fc->ow[r] * a;
                     if ((fc->oend >> r) & 1u) break;
                 }
-            } else {
-                mu[j] = a * fc->dinv[j];
             }
         }
-        for (int q = 0; q < p; q++)
-            if (q < st) z[fc->perm[q]] = mu[q];
+        for (int q = 0; q < st; q++) z[fc->perm[q]] = mu[q];
         return;
     }
     for (int m = l_top - 1; m >= 0; m--) {
@@ -1048,8 +1047,13 @@ static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x,
             /* Every candidate violates at this level: its residual has just
              * changed sign (it passed through zero, where the level is met and
              * the lower levels decide). Choose among them as the lower levels
-             * would: the most violated there, if any is. */
-            for (int l2 = l + 1; l2 <= al->n_lev; l2++) {
+             * would: the most violated there, if any is. Under a work bound
+             * (count_factor) only the lower wrench levels choose, not the
+             * least-norm level (its mu is a second sweep, ~0.3k on an octo):
+             * releasing the clearest violator of level l is a descent step
+             * too, if not always the one that leads to the optimum soonest. */
+            const int l_end = al->count_factor ? al->n_lev - 1 : al->n_lev;
+            for (int l2 = l + 1; l2 <= l_end; l2++) {
                 if (l2 < al->n_lev && !((ws->dec >> l2) & 1u)) continue;
                 int n2;
                 const int b2 = level_judge(al, ws, x, l2, at_min, viol, nviol, mult_tol, v2, &n2,
@@ -1186,7 +1190,7 @@ void alloc_reset(alloc_t *al)
 }
 
 /* Reach of each axis within the bounds: sum_i min/max(B_ki f_min_i, B_ki f_max_i). */
-static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
+__attribute__((noinline)) static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
 {
     /* sum_i B_ki mid_i -+ |B_ki| half_i, rotor by rotor with twelve sums in
      * registers (mid, half: centre and half-width of rotor i's range) */
@@ -1620,16 +1624,23 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
     }
 
 done:
-    if (fc && (fc->key == (at_min | at_max))) {   /* held rotors exactly at their bounds */
+    if (fc) {   /* by the face's lists; held rotors exactly at their bounds */
+        const uint16_t held = at_min | at_max;
         for (int h = 0; h < fc->nh; h++) {
             const int i = fc->hl[h];
-            out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i] : f_min[i];
+            out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i]
+                        : ((at_min >> i) & 1u) ? f_min[i]   /* (else released in this call) */
+                                               : clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
         }
         for (int j = 0; j < fc->m; j++) {
             const int i = fc->fl[j];
             out->f_n[i] = clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
         }
-    } else {   /* (a bound was just added) */
+        for (uint16_t add = (uint16_t)(held & ~fc->key); add; add &= (uint16_t)(add - 1)) {
+            const int i = __builtin_ctz(add);   /* held from the step's block on */
+            out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i] : f_min[i];
+        }
+    } else {
         for (int i = 0; i < n; i++)
             out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i]
                         : ((at_min >> i) & 1u) ? f_min[i]
@@ -1668,8 +1679,10 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
         if (!(lo >= 0.0f && lo <= hi && hi <= FLT_MAX))
             return fail_safe(al, f_min, f_max, 0, ALLOC_ERR_BOUNDS, out);
     }
-    for (int k = 0; k < ALLOC_AXES; k++)
-        if (!(v[k] >= -FLT_MAX && v[k] <= FLT_MAX)) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
+    /* every v_k finite: an infinity or NaN makes the sum of v_k * 0 a NaN */
+    float nan_v = 0.0f;
+    for (int k = 0; k < ALLOC_AXES; k++) nan_v += v[k] * 0.0f;
+    if (nan_v != 0.0f) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
 
     alloc_status_t status;
     if (al->count_factor && al->max_iter == 1 && al->have_prev && (al->prev_at_min | al->prev_at_max)) {
