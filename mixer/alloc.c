@@ -802,23 +802,24 @@ static void face_solve(const alloc_t *al, alloc_face_t *fc, const float c[R_MAX]
  * (|V_a . x| <= ||x||, the rows being unit vectors over the rotors); and
  * whether every residual might be that rounding amplified by 1 / (the
  * smallest distance at which a row is met), see polish_met. */
-static void face_decide(const alloc_t *al, const float c[R_MAX], face_ws_t *ws)
+static void face_decide(const alloc_t *al, const float c[R_MAX], face_ws_t *ws, const int p)
 {
     const alloc_face_t *fc = ws->fc;
     const float *dn2 = ws->dn2;
-    ws->dec = 0;
-    ws->leak_only = 1;
     const float xn = fm_sqrtf(ws->xn2);
-    for (int l = 0; l < al->n_lev; l++) {
-        if (!(dn2[l] > 0.0f)) continue;
-        float sc = 0.0f;
-        for (int a = al->lev_start[l]; a < al->lev_start[l + 1]; a++) {
-            const float m = al->s[a] * (absf(c[a]) + xn);
-            sc += m * m;
-        }
-        if (dn2[l] > RES_FLOOR * RES_FLOOR * sc) ws->dec |= (uint8_t)(1u << l);
-        if (dn2[l] > RES_FLOOR * RES_FLOOR * fc->amp * fc->amp * sc) ws->leak_only = 0;
+    float sc[R_MAX] = {0};   /* per level: the rounding scale of its targets, squared */
+    for (int a = 0; a < p; a++) {
+        const float m = al->s[a] * (absf(c[a]) + xn);
+        sc[al->lev_of[a]] += m * m;
     }
+    const float f2 = RES_FLOOR * RES_FLOOR, fa2 = f2 * fc->amp * fc->amp;
+    uint8_t dec = 0, leak_only = 1;
+    for (int l = 0; l < al->n_lev; l++) {
+        if (dn2[l] > f2 * sc[l]) dec |= (uint8_t)(1u << l);
+        if (dn2[l] > fa2 * sc[l]) leak_only = 0;
+    }
+    ws->dec = dec;
+    ws->leak_only = leak_only;
 }
 
 /* Multipliers of the equalities of levels l_top-1 .. 0 (z, by row) from the
@@ -952,8 +953,10 @@ static int level_z(const alloc_t *al, const face_ws_t *ws, int l, float *z, floa
     float g[R_MAX];
     if (l < al->n_lev) {
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1];
-        /* (a one-row level: level_judge reads zrat instead) */
-        for (int j = 0; j < s0; j++) g[j] = 0.0f;
+        /* (a one-row level: level_judge reads zrat instead; the zeros as
+         * stores: a loop of a runtime length becomes a memset call) */
+        g[0] = g[1] = g[2] = g[3] = g[4] = g[5] = 0.0f;
+        z[0] = z[1] = z[2] = z[3] = z[4] = z[5] = 0.0f;   /* the levels below take no part */
         for (int q = s0; q < s1; q++) {
             const int a = fc->perm[q];
             const float om = al->s[a] * ws->se[q];
@@ -963,7 +966,6 @@ static int level_z(const alloc_t *al, const face_ws_t *ws, int l, float *z, floa
         back_mu(al, fc, l, g, z, p);
         float zn2 = 0.0f;
         for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
-        for (int a = s1; a < p; a++) z[a] = 0.0f;   /* the levels below take no part */
         *zn = TIE_TOL * fm_sqrtf(zn2);
         return LAM_WRENCH;
     }
@@ -1562,7 +1564,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                 for (int h = 0; h < fc->nh; h++)
                     if (!(((fixed | banned) >> fc->hl[h]) & 1u)) cbuf[nc++] = fc->hl[h];
             }
-            if (nc || (fc->nh && fc->n_dep)) face_decide(al, c, &ws);
+            if (nc || (fc->nh && fc->n_dep)) face_decide(al, c, &ws, p);
             const int rel = nc ? face_release(al, &ws, x, at_min, ci, nc, !no_stage2, mult_tol, p) : -1;
             if (rel < 0) {
                 status = ALLOC_OK;
