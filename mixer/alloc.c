@@ -1527,11 +1527,29 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                 }
             }
             fc = face_get(al, at_min | at_max, FACT_AUTO);
-            for (int h = 0; h < fc->nh; h++) {
-                const int i = fc->hl[h];
-                x[i] = ((at_max >> i) & 1u) ? u[i] : l[i];
+            if (!(at_min | at_max)) {
+                /* the all-free face: its optimum is the unbounded one, f0 + M ve
+                 * (known already when it did not fit v as it is); no multiplier
+                 * is checked there, so the solve's by-products are not needed */
+                for (int i = 0; i < n; i++) {
+                    float f;
+                    if (fu_misfit) {
+                        f = fu_misfit[i];
+                    } else {
+                        const float *mi = al->M[i];
+                        f = al->f0[i] + mi[2] * ve[2] + mi[3] * ve[3] + mi[4] * ve[4] + mi[5] * ve[5];
+                        if (!al->planar) f += mi[0] * ve[0] + mi[1] * ve[1];
+                    }
+                    xh[i] = f - al->f_pref[i];
+                }
+                ws.fc = fc;
+            } else {
+                for (int h = 0; h < fc->nh; h++) {
+                    const int i = fc->hl[h];
+                    x[i] = ((at_max >> i) & 1u) ? u[i] : l[i];
+                }
+                face_solve(al, fc, c, x, xh, &ws, p);
             }
-            face_solve(al, fc, c, x, xh, &ws, p);
             iter++;
             /* the step starts from the previous output, clamped to the new
              * bounds: feasible, so the ratio test below is an ordinary
