@@ -107,6 +107,10 @@
 #define REFINE_TOL 1e-3f       /* ... and below this * the same scale: worth one refinement */
 #define ATTAIN_TOL 1e-6f       /* v attained: |v - B f|_k below this * (|v_k| + sum_i |B_ki| max f_max) */
 
+/* Every rotor, in order: the free list of the all-free face. */
+_Static_assert(AR_MAX_ROTORS <= 16, "held sets are 16-bit masks");
+static const uint8_t alloc_all_rotors[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+
 /* Normalised default priorities fx fy fz tx ty tz (see alloc.h). */
 static const float alloc_default_prio[ALLOC_AXES] = {1.0f, 1.0f, 1.0f, 1e4f, 1e4f, 1e2f};
 
@@ -661,6 +665,38 @@ static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const
          * same sums give its residual; a one-pivot level's pivot waits, at 0,
          * for the level's last row, then takes its least-squares value) */
         const float (*L)[R_MAX] = fc->L;
+        if (p == 4 && al->n_lev == 3 && al->lev_start[1] == 2 && al->lev_start[2] == 3 &&
+            (fc->opl == 0 || fc->opl == 0x3)) {
+            /* a planar frame's levels (roll/pitch, yaw, thrust) written out:
+             * the loop below, position by position, in the same order */
+            const float *di = fc->dinv, *sd = fc->sdep;
+            float u0, u1, a0 = t_in[0], a1;
+            if (fc->opl) {   /* roll/pitch meets one row: its least-squares pivot */
+                a1 = t_in[1];
+                u0 = fc->ow[0] * a0 + fc->ow[1] * a1;
+                u1 = 0.0f;
+                se[0] = fc->oh[0] * u0 - al->s[fc->perm[0]] * a0;
+                se[1] = fc->oh[1] * u0 - al->s[fc->perm[1]] * a1;
+            } else {
+                u0 = a0 * di[0];
+                se[0] = -sd[0] * a0;
+                a1 = t_in[1] - L[1][0] * u0;
+                u1 = a1 * di[1];
+                se[1] = -sd[1] * a1;
+            }
+            const float a2 = (t_in[2] - L[2][0] * u0) - L[2][1] * u1, u2 = a2 * di[2];
+            const float a3 = ((t_in[3] - L[3][0] * u0) - L[3][1] * u1) - L[3][2] * u2;
+            u[0] = u0;
+            u[1] = u1;
+            u[2] = u2;
+            u[3] = a3 * di[3];
+            se[2] = -sd[2] * a2;
+            se[3] = -sd[3] * a3;
+            dn2[0] = se[0] * se[0] + se[1] * se[1];
+            dn2[1] = se[2] * se[2];
+            dn2[2] = se[3] * se[3];
+            return;
+        }
         float ap[R_MAX];
         for (int q = 0; q < p; q++) {
             float a = t_in[q];
@@ -765,7 +801,14 @@ static void face_solve(const alloc_t *al, alloc_face_t *fc, const float c[R_MAX]
         xn2 += xi * xi;
         sub_scaled_p(cF, vi, xi, p);
     }
-    for (int q = 0; q < p; q++) t[q] = cF[fc->perm[q]];
+    if (p == 4) {
+        t[0] = cF[fc->perm[0]];
+        t[1] = cF[fc->perm[1]];
+        t[2] = cF[fc->perm[2]];
+        t[3] = cF[fc->perm[3]];
+    } else {
+        for (int q = 0; q < p; q++) t[q] = cF[fc->perm[q]];
+    }
     face_forward(al, fc, t, ws->u, ws->se, dn2, p);
     float *wv = ws->wv;
     if (fc->gram) {   /* L^T w = u (0 at a dependent position), w scattered to row order */
@@ -1007,11 +1050,15 @@ static int level_judge(const alloc_t *al, const face_ws_t *ws, const float *x, i
     } else {
         float z[R_MAX], zn = 0.0f;
         const int how = level_z(al, ws, l, z, &zn, p);
-        const int lw = l < al->n_lev ? l : 0;
+        const int lw = l < al->n_lev ? l : 0, s1w = al->lev_start[lw + 1];
         for (int c = 0; c < nc; c++) {
             const int i = cand[c];
             float lam, tol;
-            if (how == LAM_WRENCH) { lam = dot_p(al->V[i], z, p); tol = al->svcum[i][lw] * zn; }
+            if (how == LAM_WRENCH) {
+                /* (the top level's z lives on its own rows: a 2-row dot for roll/pitch) */
+                lam = l == 0 && s1w == 2 ? al->V[i][0] * z[0] + al->V[i][1] * z[1] : dot_p(al->V[i], z, p);
+                tol = al->svcum[i][lw] * zn;
+            }
             else if (how == LAM_NORM_W) { lam = dot_sub_p(x[i], al->V[i], ws->wv, p); tol = mult_tol; }
             else { lam = dot_acc_p(x[i], al->V[i], z, p); tol = mult_tol; }
             const float sg = ((at_min >> i) & 1u) ? lam : -lam;
@@ -1515,6 +1562,26 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                 else if (xh[i] > u[i] + tolf[i]) { x[i] = u[i]; at_max |= bit; }
                 else x[i] = clampf(xh[i], l[i], u[i]);
             }
+        } else if (!(at_min | at_max)) {
+            /* the all-free face: its optimum is the unbounded one, f0 + M ve
+             * (known already when it did not fit v as it is), and with
+             * nothing held there is no multiplier to check, so it needs no
+             * factorisation (fc stays NULL: the free list is every rotor) */
+            for (int i = 0; i < n; i++) {
+                float f;
+                if (fu_misfit) {
+                    f = fu_misfit[i];
+                } else {
+                    const float *mi = al->M[i];
+                    f = al->f0[i] + mi[2] * ve[2] + mi[3] * ve[3] + mi[4] * ve[4] + mi[5] * ve[5];
+                    if (!al->planar) f += mi[0] * ve[0] + mi[1] * ve[1];
+                }
+                xh[i] = f - al->f_pref[i];
+                x[i] = clampf(al->prev_f[i] - al->f_pref[i], l[i], u[i]);
+            }
+            iter++;
+            solved = 1;
+            feasible = 0;
         } else {   /* the previous face first */
             if (al->count_factor && !face_cached(al, at_min | at_max)) {
                 /* its factorisation counts as face solves: with max_iter 1
@@ -1527,29 +1594,11 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                 }
             }
             fc = face_get(al, at_min | at_max, FACT_AUTO);
-            if (!(at_min | at_max)) {
-                /* the all-free face: its optimum is the unbounded one, f0 + M ve
-                 * (known already when it did not fit v as it is); no multiplier
-                 * is checked there, so the solve's by-products are not needed */
-                for (int i = 0; i < n; i++) {
-                    float f;
-                    if (fu_misfit) {
-                        f = fu_misfit[i];
-                    } else {
-                        const float *mi = al->M[i];
-                        f = al->f0[i] + mi[2] * ve[2] + mi[3] * ve[3] + mi[4] * ve[4] + mi[5] * ve[5];
-                        if (!al->planar) f += mi[0] * ve[0] + mi[1] * ve[1];
-                    }
-                    xh[i] = f - al->f_pref[i];
-                }
-                ws.fc = fc;
-            } else {
-                for (int h = 0; h < fc->nh; h++) {
-                    const int i = fc->hl[h];
-                    x[i] = ((at_max >> i) & 1u) ? u[i] : l[i];
-                }
-                face_solve(al, fc, c, x, xh, &ws, p);
+            for (int h = 0; h < fc->nh; h++) {
+                const int i = fc->hl[h];
+                x[i] = ((at_max >> i) & 1u) ? u[i] : l[i];
             }
+            face_solve(al, fc, c, x, xh, &ws, p);
             iter++;
             /* the step starts from the previous output, clamped to the new
              * bounds: feasible, so the ratio test below is an ordinary
@@ -1567,6 +1616,10 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
     }
 
     for (;;) {
+        if (feasible && !fc) {   /* the all-free face's optimum: nothing held */
+            status = ALLOC_OK;
+            break;
+        }
         if (feasible) {
             /* x is the face optimum (of fc): check the multipliers of the held rotors */
             const uint32_t key = (uint32_t)at_min | (uint32_t)at_max << 16;
@@ -1609,10 +1662,12 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         }
         solved = 0;
         /* ratio test: step from x towards xh up to the first bound */
+        const uint8_t *flist = fc ? fc->fl : alloc_all_rotors;
+        const int m_free = fc ? fc->m : n;
         float alpha = 1.0f;
         int block = -1, block_up = 0;
-        for (int j = 0; j < fc->m; j++) {
-            const int i = fc->fl[j];
+        for (int j = 0; j < m_free; j++) {
+            const int i = flist[j];
             const float d = xh[i] - x[i];
             if (xh[i] < l[i] - tolf[i]) {
                 float a = (l[i] - x[i]) / d;
@@ -1624,8 +1679,8 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         }
         if (block < 0) {
             last_rel = -1;
-            for (int j = 0; j < fc->m; j++) {
-                const int i = fc->fl[j];
+            for (int j = 0; j < m_free; j++) {
+                const int i = flist[j];
                 x[i] = clampf(xh[i], l[i], u[i]);
             }
             feasible = 1;
@@ -1634,8 +1689,8 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         if (alpha < 0.0f) alpha = 0.0f;
         if (block == last_rel && alpha < 1e-6f) banned |= (uint16_t)(1u << block);
         last_rel = -1;
-        for (int j = 0; j < fc->m; j++) {
-            const int i = fc->fl[j];
+        for (int j = 0; j < m_free; j++) {
+            const int i = flist[j];
             x[i] = clampf(x[i] + alpha * (xh[i] - x[i]), l[i], u[i]);
         }
         if (block_up) { x[block] = u[block]; at_max |= (uint16_t)(1u << block); }
