@@ -1036,10 +1036,11 @@ static int level_judge(const alloc_t *al, const face_ws_t *ws, const float *x, i
     const int slot = l < al->n_lev && al->lev_start[l + 1] == s0 + 1 ? face_zeta(al, fc, l, p) : -1;
     if (slot >= 0) {
         const float *zr = fc->zrat[slot];
-        const int neg = al->s[s0] * ws->se[s0] < 0.0f;   /* sign of the row's om */
+        /* bit i: lambda_i / tol_i = +zrat_i (at f_min with om > 0, or at f_max with om < 0) */
+        const uint16_t plus = al->s[s0] * ws->se[s0] < 0.0f ? (uint16_t)~at_min : at_min;
         for (int c = 0; c < nc; c++) {
             const int i = cand[c];
-            const float q = ((((at_min >> i) & 1u) != 0) != neg) ? zr[i] : -zr[i];
+            const float q = ((plus >> i) & 1u) ? zr[i] : -zr[i];
             if (q < -1.0f) {
                 if (q < bscore) { bscore = q; best = i; }
                 viol[nv++] = (uint8_t)i;
@@ -1498,6 +1499,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         /* fast path: the unbounded optimum f0 + M v, one matrix-vector product */
         float fmx;
         if (fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu_buf, &fmx)) {
+            for (int i = 0; i < n; i++) al->prev_f[i] = out->f_n[i];
             out->at_min = out->at_max = 0;
             out->iterations = 1;
             out->status = ALLOC_OK;
@@ -1589,6 +1591,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                 factor_units(al, at_min | at_max, &iter, max_iter);
                 if (iter >= max_iter || !face_cached(al, at_min | at_max)) {
                     hold_previous(al, at_min, at_max, f_min, f_max, out);
+                    for (int i = 0; i < n; i++) al->prev_f[i] = out->f_n[i];
                     status = ALLOC_CAPPED;
                     goto out_set;
                 }
@@ -1698,26 +1701,26 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         feasible = 0;
     }
 
-done:
+done:   /* (the output is also the next call's warm start, prev_f) */
     if (fc) {   /* by the face's lists; held rotors exactly at their bounds */
         const uint16_t held = at_min | at_max;
         for (int h = 0; h < fc->nh; h++) {
             const int i = fc->hl[h];
-            out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i]
+            al->prev_f[i] = out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i]
                         : ((at_min >> i) & 1u) ? f_min[i]   /* (else released in this call) */
                                                : clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
         }
         for (int j = 0; j < fc->m; j++) {
             const int i = fc->fl[j];
-            out->f_n[i] = clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
+            al->prev_f[i] = out->f_n[i] = clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
         }
         for (uint16_t add = (uint16_t)(held & ~fc->key); add; add &= (uint16_t)(add - 1)) {
             const int i = __builtin_ctz(add);   /* held from the step's block on */
-            out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i] : f_min[i];
+            al->prev_f[i] = out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i] : f_min[i];
         }
     } else {
         for (int i = 0; i < n; i++)
-            out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i]
+            al->prev_f[i] = out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i]
                         : ((at_min >> i) & 1u) ? f_min[i]
                                                : clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
     }
@@ -1800,13 +1803,22 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     const uint16_t fixed = al->fixed;
     float ve[ALLOC_AXES];
     int clipped = 0;
-    for (int k = 0; k < ALLOC_AXES; k++) {
-        ve[k] = al->clip ? clampf(v[k], al->reach_lo[k], al->reach_hi[k]) : v[k];
-        if (ve[k] != v[k]) clipped = 1;
+    if (al->clip) {
+        #pragma GCC unroll 6
+        for (int k = 0; k < ALLOC_AXES; k++) {
+            ve[k] = clampf(v[k], al->reach_lo[k], al->reach_hi[k]);
+            clipped |= ve[k] != v[k];
+        }
+    } else {
+        memcpy(ve, v, sizeof ve);
     }
     status = solve_pass(al, ve, f_min, f_max, fixed, fast < 0 && !clipped ? fu : NULL, out);
     al->prev_clipped = (uint8_t)clipped;
-    finish(al, v, out);
+    finish(al, v, out);   /* (solve_pass left prev_f = out->f_n) */
+    al->prev_at_min = out->at_min;
+    al->prev_at_max = out->at_max;
+    al->have_prev = 1;
+    return status;
 keep:
     al->prev_at_min = out->at_min;
     al->prev_at_max = out->at_max;
