@@ -47,9 +47,14 @@
  * rows). The weighted residual is formed from the QR's trailing coordinates
  * (or directly, for a level without pivots), never as a difference of large
  * fitted terms. The last level (least norm) gives lambda_i = x_i + V_i . z.
- * On a simple face z depends on the face alone up to the scalar residual of
- * a one-row deciding level (yaw, thrust), so that direction is kept with the
- * face (zeta); on a simple Gram face the least-norm z is -w of the solve.
+ * For a one-row deciding level (yaw, thrust) z depends on the face alone up
+ * to the level's scalar residual om, so that direction is kept with the face
+ * (zeta), and with it each held rotor's multiplier over its tie tolerance per
+ * unit om (zrat): the check of that level is then one comparison per rotor.
+ * On a simple Gram face without one-pivot levels the least-norm z is -w of
+ * the solve. A level with one pivot and dependent rows (roll/pitch meeting
+ * one of its rows) keeps its least-squares weights with the face, so the
+ * face stays "simple" (one triangular sweep).
  * A rotor whose multiplier has the wrong sign is released, the highest level
  * first, the clearest violation; when every candidate violates at a level
  * (its residual has just changed sign) the lower levels choose among them.
@@ -697,7 +702,8 @@ static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const
             dn2[2] = se[3] * se[3];
             return;
         }
-        float ap[R_MAX];
+        float ap[R_MAX];   /* (zeroed: gcc cannot see that a one-pivot level fills it first) */
+        ap[0] = ap[1] = ap[2] = ap[3] = ap[4] = ap[5] = 0.0f;
         for (int q = 0; q < p; q++) {
             float a = t_in[q];
             if (p == 4) {   /* written out: the same subtractions in the same order */
@@ -744,28 +750,6 @@ static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const
             continue;
         }
         for (int q = s0; q < s1; q++) y[q] = al->s[fc->perm[q]] * t[q];
-        if (k == s0 + 1) {
-            /* one pivot (a 2-row roll/pitch level that can meet one row): the
-             * QR of the single column h = S T is its normalisation, so
-             * u = h.y / h.h and the residual is y - h u */
-            float hh = 0.0f, hy = 0.0f, h[R_MAX];
-            for (int q = s0; q < s1; q++) {
-                h[q] = al->s[fc->perm[q]] * fc->L[q][s0];
-                hh += h[q] * h[q];
-                hy += h[q] * y[q];
-            }
-            const float u0 = hy / hh;
-            float d2 = 0.0f;
-            u[s0] = u0;
-            for (int q = s0; q < s1; q++) {
-                if (q > s0) u[q] = 0.0f;
-                const float e = y[q] - h[q] * u0;
-                se[q] = -e;
-                d2 += e * e;
-            }
-            dn2[l] = d2;
-            continue;
-        }
         level_qr_t qr;
         if (k > s0) {
             level_qr(al, fc, s0, s1, k, &qr);
@@ -906,14 +890,6 @@ static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top,
                 for (int q = j + 1; q < s1; q++) a -= fc->L[q][j] * mu[q];
                 mu[j] = a * fc->dinv[j];
             }
-        } else if (k == s0 + 1) {   /* one pivot: mu = S h (-g) / h.h, h = S T */
-            float hh = 0.0f, h[R_MAX];
-            for (int q = s0; q < s1; q++) {
-                h[q] = al->s[fc->perm[q]] * fc->L[q][s0];
-                hh += h[q] * h[q];
-            }
-            const float gs = -g[s0] / hh;
-            for (int q = s0; q < s1; q++) mu[q] = al->s[fc->perm[q]] * (h[q] * gs);
         } else if (k > s0) {   /* least-S^-1-norm: mu = S Q [R^-T (-g); 0] */
             level_qr_t qr;
             level_qr(al, fc, s0, s1, k, &qr);
@@ -936,7 +912,7 @@ static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top,
     }
 }
 
-/* The slot of zeta for the one-row level l of a simple face (z per unit om
+/* The slot of zeta for the one-row level l of a face (z per unit om
  * of that level: its row 1, the upper levels' mu by back substitution), made
  * into a free slot on first use; -1 when every slot holds another level. */
 static int face_zeta(const alloc_t *al, alloc_face_t *fc, int l, const int p)
@@ -1022,7 +998,7 @@ static int level_z(const alloc_t *al, const face_ws_t *ws, int l, float *z, floa
  * the violators into viol (*nviol), the undecided ones (a tie: the next
  * level decides) into tie (*ntie, may be NULL); returns the clearest
  * violator (wrench levels: the largest violation over its tolerance; least
- * norm: the largest violation), or -1. A one-row level of a simple face reads
+ * norm: the largest violation), or -1. A one-row level of a face reads
  * its ratios from the face (zrat: lambda / tol = sign(om) zrat, no dot
  * products); the others form them from level_z. */
 static int level_judge(const alloc_t *al, const face_ws_t *ws, const float *x, int l,

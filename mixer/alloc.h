@@ -52,27 +52,27 @@
  *
  * Cost (Cortex-M4 instructions, -O2, tests/bench/alloc_m4; bounds 0.3..6 N,
  * f_pref mid-range): the fast path (the unbounded optimum fits and attains
- * v: one N x 6 matrix-vector product, checks and the achieved wrench) 0.65k /
- * 0.83k / 1.01k for a quad / hexa / octo, also when the bounds change on
+ * v: one N x 6 matrix-vector product, checks and the achieved wrench) 0.64k /
+ * 0.82k / 1.0k for a quad / hexa / octo, also when the bounds change on
  * every call. Saturated, warm-started from the previous call with a slowly
- * moving demand: ~2.6-3.1k per call on average (one face solve and its
+ * moving demand: ~2.2-2.9k per call on average (one face solve and its
  * multiplier check, the face's factorisation cached, the reach for the
- * clip), 14-24k in the worst uncapped
+ * clip), 9-23k in the worst uncapped
  * calls, where several rotors change at once (a priority level's residual
  * changing sign) and the active set needs 6-8 face solves of ~1.5-3k each
  * (a new face adds its factorisation: ~0.7k from the Gram, ~2.9k when that
  * is unsafe and the rows are orthogonalised). Cold (after alloc_reset):
- * ~6.7-14k mean, up to ~29k (octo). The cap (max_iter face solves per call,
+ * ~5.9-14k mean, up to ~28k (octo). The cap (max_iter face solves per call,
  * default 2N + 4) bounds a call; a capped call returns a feasible best so
  * far and the next call goes on from there. Octo, warm turn / warm sweep
  * (400 / 2560 calls, bounds fixed), worst and mean per call, calls capped,
  * calls until the optimum after a transition starts:
- *   uncapped (2N + 4)          17.4k / 24.1k, 3.1k,  0 % /  0 %,  1 /  1
- *   max_iter 4                 11.1k / 13.9k, 3.1k,  3 % /  1 %,  1 /  1
- *   max_iter 2                  7.9k / 10.4k, 3.0k,  9 % /  5 %,  4 /  4
- *   max_iter 1                  6.0k /  6.2k, 2.8k, 22 % / 12 %, 12 / 18
- *   max_iter 1, count_factor 2  3.5k /  3.6k, 2.4k, 60 % / 35 %, 70 / 53
- * (with count_factor 2: 3.6k worst, 2.7k mean when the bounds change on
+ *   uncapped (2N + 4)          17.0k / 23.3k, 2.9k,  0 % /  0 %,  1 /  1
+ *   max_iter 4                 11.0k / 13.7k, 2.9k,  3 % /  1 %,  1 /  1
+ *   max_iter 2                  7.6k / 10.1k, 2.8k,  9 % /  5 %,  4 /  4
+ *   max_iter 1                  5.8k /  6.1k, 2.7k, 22 % / 12 %, 12 / 18
+ *   max_iter 1, count_factor 2  2.94k / 2.97k, 2.1k / 2.4k, 59 % / 35 %, 70 / 53
+ * (with count_factor 2: 2.97k worst, 2.4k mean when the bounds change on
  * every call). */
 #ifndef MIXER_ALLOC_H
 #define MIXER_ALLOC_H
@@ -114,27 +114,31 @@ typedef struct {
  * solve with its multiplier check, a Gram factorisation, (where the Gram is
  * unsafe) the orthogonalisation, or the face's zetas and tie ratios (what
  * makes the multiplier check of its one-row levels a comparison per rotor).
- * Octo, M4 (tests/bench/alloc_m4): worst 3.47k / 3.57k instructions on the
- * warm turn / sweep, 3.57k with the bounds changing on every call (the
- * issue's 3000 is not met); mean 2.4k / 2.7k saturated, 1.01k unsaturated;
- * 60 % / 35 % of the saturated warm calls capped, the optimum reached within
- * 70 / 53 calls of a transition (capped calls are feasible, but a rotor may
- * be up to its whole range away from the optimum meanwhile).
- * Where the worst calls go (SysTick probes around each step, moving
- * bounds): a fixed ~1.5k per saturated call - checks 0.2k, reach 0.53k,
- * clip 0.13k, targets c 0.14k, output 0.15-0.19k, achieved wrench and flags
- * 0.27k - and then the unit: the orthogonalisation 2.1k (the worst call), a
- * Gram 1.0k, zetas 1.15k, a face solve 0.6k (0.92k on a face with a partly
- * met level) with its ratio test 0.33-0.39k, level decision 0.16-0.23k and
- * multiplier check 0.43k. Below 3000 would need the orthogonalisation split
- * over two calls (its working rows kept between them: ~0.6 kB of RAM) and
- * ~0.1k more off the fixed part.
+ * A call whose unit is a factorisation (or the zetas) returns the previous
+ * output, clamped, without the reach, the clip or the targets; the all-free
+ * face needs no factorisation (its optimum is f0 + M v). Under the bound the
+ * least-norm level does not choose among a level's violators (a second
+ * sweep); the wrench levels below still do.
+ * Octo, M4 (tests/bench/alloc_m4, -O2): worst 2.94k / 2.97k instructions on
+ * the warm turn / sweep, 2.97k with the bounds changing on every call (within
+ * the issue's 3000; quad 2.38k, hexa 2.81k); mean 2.1k / 2.4k saturated,
+ * 1.0k unsaturated; 59 % / 35 % of the saturated warm calls capped, the
+ * optimum reached within 70 / 53 calls of a transition (capped calls are
+ * feasible, but a rotor may be up to its whole range away from the optimum
+ * meanwhile). The worst calls are a face solve with its multiplier check on
+ * a face holding most rotors (~1.4k fixed per call: checks, reach, clip,
+ * targets, output, achieved wrench and flags) and the orthogonalisation
+ * (~2.1k, alone in its call). How it was found: a QEMU translation-block
+ * trace of the worst call (-d in_asm,exec) counted per source line; the
+ * margin is ~30-70 instructions, so a change to this file should be
+ * measured with make bench.
  * Tried and not kept: the reach cached while the bounds stay bit-identical
  * (saves 0.5k on a bench with fixed bounds, nothing in flight, where they
- * follow the battery voltage; costs 0.1k to compare); the reach made lazily
- * per axis from how far the bounds moved (-0.1k: a saturated demand needs
- * the exact reach on 2-3 axes anyway); the Gram trusted down to pivots of
- * 0.01 (the octo's orthogonalised faces are rank-deficient: no gain). */
+ * follow the battery voltage); the reach made lazily per axis from how far
+ * the bounds moved (-0.1k: a saturated demand needs the exact reach on 2-3
+ * axes anyway); the Gram trusted down to pivots of 0.01 (the octo's
+ * orthogonalised faces are rank-deficient: no gain); the bound checks fused
+ * into the reach or made branch-free (no gain: same instruction count). */
 #define ALLOC_RT_MAX_ITER 1
 #define ALLOC_RT_COUNT_FACTOR 2
 
