@@ -216,6 +216,7 @@ static int mixer_setup(fc_t *fc, const airframe_t *af)
     memset(&mc, 0, sizeof mc);
     mc.lag_time_s = FC_MIXER_LAG_S;
     mc.observer_gain = FC_OBS_GAIN;
+    mc.alloc_realtime = 1;   /* the per-period solve under ALLOC_RT_* (set-up solves stay exact) */
     return mixer_init(&fc->mix, af, &mc) == MIXER_OK ? 0 : -1;
 }
 

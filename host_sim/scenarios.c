@@ -247,6 +247,7 @@ static double probe_unmet_prio(const fc_t *fc, const float w[6], uint32_t failed
     mixer_t *probe = malloc(sizeof *probe);
     if (!probe) return NAN;
     *probe = fc->mix;
+    probe->al_realtime = 0;   /* the probe wants the exact optimum of one cold solve */
     if (force_over_yaw && mixer_set_priority(probe, MIXER_PRIO_FORCE_OVER_YAW) != MIXER_OK) {
         free(probe);
         return NAN;

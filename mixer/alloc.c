@@ -1803,6 +1803,19 @@ keep:
     return status;
 }
 
+alloc_status_t alloc_solve_bounded(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                                   const float *f_max, int max_iter, int count_factor,
+                                   alloc_result_t *out)
+{
+    const int keep_iter = al->max_iter, keep_cf = al->count_factor;
+    if (max_iter > 0) al->max_iter = max_iter;
+    if (count_factor > 0) al->count_factor = count_factor > 2 ? 2 : count_factor;
+    const alloc_status_t st = alloc_solve(al, v, f_min, f_max, out);
+    al->max_iter = keep_iter;
+    al->count_factor = keep_cf;
+    return st;
+}
+
 int alloc_rank_report(const float B[ALLOC_AXES][AR_MAX_ROTORS], int n, float rel_tol,
                       alloc_rank_t *out)
 {

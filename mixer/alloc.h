@@ -271,6 +271,15 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg);
 alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
                            const float *f_max, alloc_result_t *out);
 
+/* alloc_solve under a per-call work bound instead of the configured one
+ * (max_iter face solves, count_factor as in alloc_config_t; 0 = the
+ * configured values): a real-time loop passes ALLOC_RT_MAX_ITER and
+ * ALLOC_RT_COUNT_FACTOR for its per-period solve and keeps alloc_solve, exact,
+ * for one-off solves on the same allocator. */
+alloc_status_t alloc_solve_bounded(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                                   const float *f_max, int max_iter, int count_factor,
+                                   alloc_result_t *out);
+
 /* Forget the warm start (the next solve starts cold from the fast path). */
 void alloc_reset(alloc_t *al);
 

@@ -24,7 +24,7 @@ static int configure_alloc(mixer_t *mx)
 
 int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
 {
-    static const mixer_config_t defaults = {0.0f, 0.0f, 0, 0, 0};
+    static const mixer_config_t defaults = {0.0f, 0.0f, 0, 0, 0, 0};
     if (!cfg) cfg = &defaults;
     memset(mx, 0, sizeof *mx);
     if (af->n_rotors < 1 || af->n_rotors > AR_MAX_ROTORS) return MIXER_ERR_AIRFRAME;
@@ -46,6 +46,7 @@ int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
                          : cfg->lag_time_s < 0.0f ? 0.0f : MOTOR_LAG_TIME_DEFAULT_S;
     rotor_observer_init(&mx->obs, mx->n_rotors, cfg->observer_gain, NULL);
     mx->rate_bounds = cfg->rate_bounds != 0;
+    mx->al_realtime = cfg->alloc_realtime != 0;
 
     mx->esc_protocol = af->esc_protocol;
     const esc_protocol_info_t *info = esc_protocol_info(af->esc_protocol);
@@ -132,7 +133,10 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     thrust_bounds_all(mp, mx->inv.duty_min, mx->inv.duty_max, vcc, mx->rate_bounds ? phi_est : 0,
                       dt, failed, out->thrust_min_n, out->thrust_max_n);
     alloc_result_t res;
-    out->alloc_status = alloc_solve(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n, &res);
+    out->alloc_status = mx->al_realtime
+        ? alloc_solve_bounded(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n, ALLOC_RT_MAX_ITER,
+                              ALLOC_RT_COUNT_FACTOR, &res)
+        : alloc_solve(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n, &res);
 
     for (int i = 0; i < n; i++) out->thrust_n[i] = (failed & (1u << i)) ? 0.0f : res.f_n[i];
     out->duty_sat_mask = motor_inverse_duties_f(mp, &mx->inv, n, out->thrust_n, phi_est, vcc, dt, failed,

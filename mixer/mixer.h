@@ -61,6 +61,9 @@ typedef struct {
     const float *weight;       /* 6 allocation weights overriding the airframe's; NULL = airframe/defaults */
     int weighted_only;         /* 1: the weighted problem exactly as stated, one level (alloc.h
                                   no_demand_clip); 0: strict priority levels (the flight default) */
+    int alloc_realtime;        /* 1: each mixer step's allocation does at most one unit of work
+                                  (ALLOC_RT_* of alloc.h: bounded time, feasible, the optimum
+                                  within some periods of a change); 0: exact every step */
 } mixer_config_t;
 
 typedef struct {
@@ -71,6 +74,7 @@ typedef struct {
     float al_weight[ALLOC_AXES];         /* allocator weights asked for (0 = its default), kept
                                           * to reconfigure after a tilt or priority change */
     int al_no_demand_clip;               /* alloc_config_t.no_demand_clip */
+    int al_realtime;                     /* mixer_config_t.alloc_realtime */
     motor_inverse_cfg_t inv;             /* duty range and lag time */
     rotor_observer_t obs;                /* rotor-speed estimates */
     int rate_bounds;

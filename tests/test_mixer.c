@@ -44,7 +44,7 @@ TEST(hover_on_quad_x_gives_the_analytic_duty)
 {
     airframe_t af;
     mta_load("quad_x", &af);
-    mixer_config_t cfg = {-1.0f, 0, 0, NULL, 0}; /* no lag term: the steady duty */
+    mixer_config_t cfg = {-1.0f, 0, 0, NULL, 0, 0}; /* no lag term: the steady duty */
     mixer_t mx;
     CHECK(mixer_init(&mx, &af, &cfg) == MIXER_OK, "init");
     mixer_input_t in = {{0}, 12.4f, NULL, 1e-3f, 0, 1};
@@ -77,7 +77,7 @@ TEST(steady_duties_produce_the_wanted_wrench_in_the_double_model)
     for (int a = 0; a < MTA_N_ALL; a++) {
         airframe_t af;
         mta_get(a, &af);
-        mixer_config_t cfg = {-1.0f, 0, 0, NULL, 0};
+        mixer_config_t cfg = {-1.0f, 0, 0, NULL, 0, 0};
         mixer_t mx;
         CHECK(mixer_init(&mx, &af, &cfg) == MIXER_OK, "%s: init", af.name);
         alloc_rank_t rk;
@@ -149,7 +149,7 @@ TEST(rank_and_controllable_directions_of_the_shipped_airframes)
  * torque settles on the wanted one, faster with the lag compensation. */
 static double roll_step_t90(const airframe_t *af, float lag_s, double *final_err)
 {
-    mixer_config_t cfg = {lag_s, 0.3f, 0, NULL, 0};
+    mixer_config_t cfg = {lag_s, 0.3f, 0, NULL, 0, 0};
     mixer_t mx;
     mixer_init(&mx, af, &cfg);
     model_params_d md;
@@ -210,7 +210,7 @@ TEST(rate_bounds_spin_up_from_rest)
 {
     airframe_t af;
     mta_load("quad_x", &af);
-    mixer_config_t cfg = {0.0f, 0.3f, 1, NULL, 0};
+    mixer_config_t cfg = {0.0f, 0.3f, 1, NULL, 0, 0};
     mixer_t mx;
     mixer_init(&mx, &af, &cfg);
     model_params_d md;
@@ -245,7 +245,7 @@ TEST(failed_rotor_is_left_out)
 {
     airframe_t af;
     mta_load("hexa_x", &af);
-    mixer_config_t cfg = {-1.0f, 0, 0, NULL, 0};
+    mixer_config_t cfg = {-1.0f, 0, 0, NULL, 0, 0};
     mixer_t mx;
     mixer_init(&mx, &af, &cfg);
     mixer_input_t in = {{0}, 12.4f, NULL, 1e-3f, 1u << 0, 1};
@@ -297,7 +297,7 @@ TEST(battery_compensation_holds_the_thrust)
 {
     airframe_t af;
     mta_load("quad_x", &af);
-    mixer_config_t cfg = {-1.0f, 0, 0, NULL, 0};
+    mixer_config_t cfg = {-1.0f, 0, 0, NULL, 0, 0};
     mixer_t mx;
     mixer_init(&mx, &af, &cfg);
     float prev = 0;
@@ -318,7 +318,7 @@ TEST(esc_values_follow_the_protocol_formulas)
 {
     airframe_t af;
     mta_load("cf21_nano", &af); /* PWM 1000-2000 us */
-    mixer_config_t cfg = {-1.0f, 0, 0, NULL, 0};
+    mixer_config_t cfg = {-1.0f, 0, 0, NULL, 0, 0};
     mixer_t mx;
     CHECK(mixer_init(&mx, &af, &cfg) == MIXER_OK, "init");
     mixer_input_t in = {{0}, 3.7f, NULL, 1e-3f, 0, 1};
@@ -423,7 +423,7 @@ TEST(tilt_rebuilds_the_effectiveness)
     }
     CHECK(mixer_rank(&mx, &rk) == 6, "tilted rank %d", rk.rank);
     /* and the mixer now produces a sideways force while level */
-    mixer_config_t cfg = {-1.0f, 0, 0, NULL, 0};
+    mixer_config_t cfg = {-1.0f, 0, 0, NULL, 0, 0};
     mixer_init(&mx, &af, &cfg);
     mixer_set_tilt(&mx, th);
     mixer_input_t in = {{1.0f, 0, (float)(1.8 * AR_GRAVITY_M_S2), 0, 0, 0}, 12.4f, NULL, 1e-3f, 0, 1};
