@@ -1219,7 +1219,8 @@ void alloc_reset(alloc_t *al)
 __attribute__((noinline)) static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
 {
     /* sum_i B_ki mid_i -+ |B_ki| half_i, rotor by rotor with twelve sums in
-     * registers (mid, half: centre and half-width of rotor i's range) */
+     * registers (mid, half: centre and half-width of rotor i's range; the
+     * sums are of lo + hi and of the range, halved at the end: exact) */
     const int n = al->n;
     float c0 = 0.0f, c1 = 0.0f, c2 = 0.0f, c3 = 0.0f, c4 = 0.0f, c5 = 0.0f;
     float r0 = 0.0f, r1 = 0.0f, r2 = 0.0f, r3 = 0.0f, r4 = 0.0f, r5 = 0.0f;
@@ -1233,7 +1234,7 @@ __attribute__((noinline)) static void update_reach(alloc_t *al, const float *f_m
         al->tol_x[i] = FEAS_TOL * rg;
         if (rg > range_max) range_max = rg;
         if (!(hi > lo)) fixed |= (uint16_t)(1u << i);
-        const float mid = 0.5f * (lo + hi), half = 0.5f * rg;
+        const float mid = lo + hi, half = rg;   /* (twice each) */
         const float b2 = al->B[2][i], b3 = al->B[3][i], b4 = al->B[4][i], b5 = al->B[5][i];
         if (!planar) {   /* (planar: rows fx, fy are zero, their sums stay 0) */
             const float b0 = al->B[0][i], b1 = al->B[1][i];
@@ -1249,9 +1250,10 @@ __attribute__((noinline)) static void update_reach(alloc_t *al, const float *f_m
     al->fixed = fixed;
     const float c[ALLOC_AXES] = {c0, c1, c2, c3, c4, c5}, r[ALLOC_AXES] = {r0, r1, r2, r3, r4, r5};
     for (int k = 0; k < ALLOC_AXES; k++) {
-        al->reach_lo[k] = c[k] - r[k];
-        al->reach_hi[k] = c[k] + r[k];
-        al->sat_thr[k] = SAT_TOL * 2.0f * r[k] + 1e-9f;
+        const float ck = 0.5f * c[k], rk = 0.5f * r[k];
+        al->reach_lo[k] = ck - rk;
+        al->reach_hi[k] = ck + rk;
+        al->sat_thr[k] = SAT_TOL * 2.0f * rk + 1e-9f;
     }
 }
 
@@ -1779,7 +1781,15 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     const uint16_t fixed = al->fixed;
     float ve[ALLOC_AXES];
     int clipped = 0;
-    if (al->clip) {
+    if (al->clip && al->planar) {   /* fx, fy reach only 0 */
+        ve[ALLOC_FX] = ve[ALLOC_FY] = 0.0f;
+        clipped = v[ALLOC_FX] != 0.0f || v[ALLOC_FY] != 0.0f;
+        #pragma GCC unroll 4
+        for (int k = ALLOC_FZ; k < ALLOC_AXES; k++) {
+            ve[k] = clampf(v[k], al->reach_lo[k], al->reach_hi[k]);
+            clipped |= ve[k] != v[k];
+        }
+    } else if (al->clip) {
         #pragma GCC unroll 6
         for (int k = 0; k < ALLOC_AXES; k++) {
             ve[k] = clampf(v[k], al->reach_lo[k], al->reach_hi[k]);
