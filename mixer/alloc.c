@@ -1444,6 +1444,20 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
     for (int i = 0; i < n; i++) x[i] = clampf(xj[i], l[i], u_b[i]);
 }
 
+/* A lazy face optimum made: x = xh, clamped, on fc's free rotors (fc NULL:
+ * the all-free face, every rotor). */
+static inline void lazy_x(const alloc_face_t *fc, int n, const float *xh, const float *l,
+                          const float *u, float *x, int *lazy)
+{
+    if (!*lazy) return;
+    *lazy = 0;
+    const int m = fc ? fc->m : n;
+    for (int j = 0; j < m; j++) {
+        const int i = fc ? fc->fl[j] : j;
+        x[i] = clampf(xh[i], l[i], u[i]);
+    }
+}
+
 /* A call that spent its work on a factorisation: the previous output, the
  * held rotors at their (new) bounds and the others clamped to theirs. */
 static void hold_previous(const alloc_t *al, uint16_t at_min, uint16_t at_max, const float *f_min,
@@ -1500,7 +1514,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
      * levels release (their optimum is kept exact) */
     uint32_t seen[ALLOC_SEEN_MAX];
     int n_seen = 0, no_stage2 = 0;
-    int iter = 0, feasible = 1;
+    int iter = 0, feasible = 1, lazy = 0;
     int solved = 0;   /* the face fc is solved already (the warm start): ratio test next */
     alloc_status_t status = ALLOC_CAPPED;
     face_ws_t ws;
@@ -1620,7 +1634,10 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             const int rel = nc ? face_release(al, &ws, x, at_min, ci, nc, !no_stage2, mult_tol, p) : -1;
             if (rel < 0) {
                 status = ALLOC_OK;
-                if (fc->nh && fc->n_dep && ws.leak_only) polish_met(al, c, at_min | at_max, l, u, tolf, x);
+                if (fc->nh && fc->n_dep && ws.leak_only) {
+                    lazy_x(fc, n, xh, l, u, x, &lazy);
+                    polish_met(al, c, at_min | at_max, l, u, tolf, x);
+                }
                 break;
             }
             last_rel = rel;
@@ -1629,6 +1646,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         }
         if (!solved) {
             if (iter >= max_iter) { status = ALLOC_CAPPED; break; }
+            lazy_x(fc, n, xh, l, u, x, &lazy);   /* (before fc's slot can be reused) */
             if (al->count_factor && !face_cached(al, at_min | at_max)) {
                 /* factorisation and solve must fit (else the next call
                  * factorises first) */
@@ -1659,11 +1677,11 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             }
         }
         if (block < 0) {
+            /* x = xh on the free rotors (clamped to their slack): made when
+             * used (lazy: the multipliers read only the held rotors' x, and
+             * the output clamps it anyway) */
             last_rel = -1;
-            for (int j = 0; j < m_free; j++) {
-                const int i = flist[j];
-                x[i] = clampf(xh[i], l[i], u[i]);
-            }
+            lazy = 1;
             feasible = 1;
             continue;
         }
@@ -1690,13 +1708,15 @@ done:   /* (the output is also the next call's warm start, prev_f) */
         }
         for (int j = 0; j < fc->m; j++) {
             const int i = fc->fl[j];
-            al->prev_f[i] = out->f_n[i] = clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
+            const float xi = lazy ? clampf(xh[i], l[i], u[i]) : x[i];
+            al->prev_f[i] = out->f_n[i] = clampf(al->f_pref[i] + xi, f_min[i], f_max[i]);
         }
         for (uint16_t add = (uint16_t)(held & ~fc->key); add; add &= (uint16_t)(add - 1)) {
             const int i = __builtin_ctz(add);   /* held from the step's block on */
             al->prev_f[i] = out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i] : f_min[i];
         }
     } else {
+        lazy_x(NULL, n, xh, l, u, x, &lazy);   /* (the all-free face: every rotor) */
         for (int i = 0; i < n; i++)
             al->prev_f[i] = out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i]
                         : ((at_min >> i) & 1u) ? f_min[i]
