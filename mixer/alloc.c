@@ -47,9 +47,14 @@
  * rows). The weighted residual is formed from the QR's trailing coordinates
  * (or directly, for a level without pivots), never as a difference of large
  * fitted terms. The last level (least norm) gives lambda_i = x_i + V_i . z.
- * On a simple face z depends on the face alone up to the scalar residual of
- * a one-row deciding level (yaw, thrust), so that direction is kept with the
- * face (zeta); on a simple Gram face the least-norm z is -w of the solve.
+ * For a one-row deciding level (yaw, thrust) z depends on the face alone up
+ * to the level's scalar residual om, so that direction is kept with the face
+ * (zeta), and with it each held rotor's multiplier over its tie tolerance per
+ * unit om (zrat): the check of that level is then one comparison per rotor.
+ * On a simple Gram face without one-pivot levels the least-norm z is -w of
+ * the solve. A level with one pivot and dependent rows (roll/pitch meeting
+ * one of its rows) keeps its least-squares weights with the face, so the
+ * face stays "simple" (one triangular sweep).
  * A rotor whose multiplier has the wrong sign is released, the highest level
  * first, the clearest violation; when every candidate violates at a level
  * (its residual has just changed sign) the lower levels choose among them.
@@ -107,6 +112,10 @@
 #define REFINE_TOL 1e-3f       /* ... and below this * the same scale: worth one refinement */
 #define ATTAIN_TOL 1e-6f       /* v attained: |v - B f|_k below this * (|v_k| + sum_i |B_ki| max f_max) */
 
+/* Every rotor, in order: the free list of the all-free face. */
+_Static_assert(AR_MAX_ROTORS <= 16, "held sets are 16-bit masks");
+static const uint8_t alloc_all_rotors[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+
 /* Normalised default priorities fx fy fz tx ty tz (see alloc.h). */
 static const float alloc_default_prio[ALLOC_AXES] = {1.0f, 1.0f, 1.0f, 1e4f, 1e4f, 1e2f};
 
@@ -139,6 +148,18 @@ static inline float dot_sub_p(float t0, const float *a, const float *b, int p)
     float t = t0;
     for (int k = 0; k < p; k++) t -= a[k] * b[k];
     return t;
+}
+/* y = x (p = 4 as four moves: a loop of a runtime length becomes a memcpy call) */
+static inline void copy_p(float *y, const float *x, int p)
+{
+    if (p == 4) {
+        y[0] = x[0];
+        y[1] = x[1];
+        y[2] = x[2];
+        y[3] = x[3];
+        return;
+    }
+    for (int k = 0; k < p; k++) y[k] = x[k];
 }
 /* y -= x s */
 static inline void sub_scaled_p(float *y, const float *x, float s, int p)
@@ -319,29 +340,51 @@ static void default_weights(const alloc_config_t *cfg, float w[ALLOC_AXES], floa
  * Cholesky of the Gram V_F^T V_F this does not square the conditioning: a row
  * barely reached (distance d) costs eps / d, not eps / d^2, in what follows.
  * Then the QR of the levels with dependent rows (see the file comment). */
-/* Level l of a face factorised: its pivots took positions s0..k-1 of s0..s1;
- * the rest are dependent positions (no pivot, a zero column). Counts them
- * into *n_dep; a level both pivoted and dependent makes the face not simple. */
-static inline void level_close(alloc_face_t *fc, int l, int s0, int s1, int k, int p, int *n_dep,
-                               int *simple)
+/* Level l of a face factorised: its pivots took positions s0..k-1 of s0..s1
+ * (rows perm[]); the rest are dependent positions (no pivot, a zero column).
+ * Counts them into *n_dep. A level with one pivot and dependent rows (the
+ * roll/pitch level meeting one of its two rows) keeps its least-squares
+ * solution as weights: with h_q = s_q L[q][s0] (the single column of S T),
+ * u_s0 = sum_q ow_q a_q, ow = S h / h.h, residual S a - h u_s0 (oh = h); the
+ * face stays simple (one sweep). A level with more pivots and dependent rows
+ * makes it not simple (its Householder QR at each use). */
+static inline void level_close(const alloc_t *al, alloc_face_t *fc, int l, int s0, int s1, int k,
+                               int p, const int *perm, int *n_dep, int *simple)
 {
     fc->nacc[l] = (uint8_t)(k - s0);
     *n_dep += s1 - k;
-    if (k > s0 && k < s1) *simple = 0;
+    if (k > s0 + 1 && k < s1) *simple = 0;
     for (int q = k; q < s1; q++) {
         fc->dinv[q] = 0.0f;
         fc->L[q][q] = 0.0f;
         for (int t = q + 1; t < p; t++) fc->L[t][q] = 0.0f;
     }
+    if (k == s0 + 1 && k < s1) {
+        float hh = 0.0f;
+        for (int q = s0; q < s1; q++) {
+            fc->oh[q] = al->s[perm[q]] * fc->L[q][s0];
+            hh += fc->oh[q] * fc->oh[q];
+        }
+        for (int q = s0; q < s1; q++) {
+            fc->ow[q] = al->s[perm[q]] * fc->oh[q] / hh;
+            fc->opl |= (uint8_t)(1u << q);
+            fc->olev[q] = (uint8_t)s0;
+        }
+        fc->oend |= (uint8_t)(1u << (s1 - 1));
+    }
 }
 
 /* Every level closed: the face's summary (dmin: its smallest pivot). */
-static inline void face_close(alloc_face_t *fc, float dmin, int n_dep, int simple, const int *perm, int p)
+static inline void face_close(const alloc_t *al, alloc_face_t *fc, float dmin, int n_dep, int simple,
+                              const int *perm, int p)
 {
     fc->amp = 1.0f / dmin;
     fc->n_dep = (uint8_t)n_dep;
     fc->simple = (uint8_t)simple;
-    for (int a = 0; a < p; a++) fc->perm[a] = (uint8_t)perm[a];
+    for (int a = 0; a < p; a++) {
+        fc->perm[a] = (uint8_t)perm[a];
+        fc->sdep[a] = fc->dinv[a] == 0.0f ? al->s[perm[a]] : 0.0f;
+    }
 }
 
 /* The same factorisation from the Gram G = V_F^T V_F of the free rows (summed
@@ -412,9 +455,9 @@ static inline int gram_factor_p(const alloc_t *al, alloc_face_t *fc,
             }
             acc++;
         }
-        level_close(fc, l, s0, s1, k, p, &n_dep, &simple);
+        level_close(al, fc, l, s0, s1, k, p, perm, &n_dep, &simple);
     }
-    face_close(fc, dmin, n_dep, simple, perm, p);
+    face_close(al, fc, dmin, n_dep, simple, perm, p);
     fc->gram = 1;
     return 1;
 }
@@ -438,6 +481,8 @@ static int face_factor_p(const alloc_t *al, uint16_t wmask,
     fc->nh = (uint8_t)nh;
     fc->key = wmask;
     memset(fc->zlev, 0xff, sizeof fc->zlev);
+    fc->zready = 0;
+    fc->opl = fc->oend = 0;
     if (!joint && how != FACT_ORTH && gram_factor_p(al, fc, p)) return 1;
     if (how == FACT_GRAM) return 0;
     fc->gram = 0;
@@ -496,9 +541,9 @@ static int face_factor_p(const alloc_t *al, uint16_t wmask,
                 nr2[perm[t]] -= h * h;
             }
         }
-        level_close(fc, l, s0, s1, k, p, &n_dep, &simple);
+        level_close(al, fc, l, s0, s1, k, p, perm, &n_dep, &simple);
     }
-    face_close(fc, dmin, n_dep, simple, perm, p);
+    face_close(al, fc, dmin, n_dep, simple, perm, p);
     for (int j = 0; j < m; j++) {
         float *qt = fc->Qt[fc->fl[j]];
         for (int a = 0; a < p; a++) qt[a] = fc->dinv[a] != 0.0f ? Q[a][j] : 0.0f;
@@ -545,27 +590,43 @@ static alloc_face_t *face_get(alloc_t *al, uint16_t wmask, int how)
     return old;
 }
 
-/* Whether the face with held set wmask is in the cache (no factorisation). */
-static int face_cached(const alloc_t *al, uint16_t wmask)
+/* The face with held set wmask if it is in the cache (no factorisation), else NULL. */
+static alloc_face_t *face_find(alloc_t *al, uint16_t wmask)
 {
     for (int q = 0; q < ALLOC_FACE_CACHE; q++)
-        if (al->face[q].age && al->face[q].key == wmask) return 1;
-    return 0;
+        if (al->face[q].age && al->face[q].key == wmask) return &al->face[q];
+    return NULL;
+}
+
+/* Whether that face is cached with its zetas made (count_factor: ready for
+ * a multiplier check within one unit of work). */
+static int face_cached(alloc_t *al, uint16_t wmask)
+{
+    const alloc_face_t *fc = face_find(al, wmask);
+    return fc && fc->zready;
 }
 
 /* count_factor: spend factorisation units on the face of wmask while *iter <
- * lim, one unit a factorisation (count_factor 1) or, with count_factor 2, a
- * Gram try and, where that was unsafe, the orthogonalisation as the next
- * unit (remembered for the next call). Returns 1 when the face is cached. */
+ * lim, one unit a factorisation with its zetas (count_factor 1) or, with
+ * count_factor 2, a Gram try, where that was unsafe the orthogonalisation,
+ * and then the zetas, one unit each (remembered for the next call: the
+ * orthogonalisation is due, or the face is cached without its zetas).
+ * Returns 1 when the face is ready. */
+static void face_zetas(const alloc_t *al, alloc_face_t *fc);
 static int factor_units(alloc_t *al, uint16_t wmask, int *iter, int lim)
 {
     while (!face_cached(al, wmask)) {
         if (*iter >= lim) return 0;
         (*iter)++;
-        if (al->orth_due && al->orth_key == wmask) {
+        alloc_face_t *fc = face_find(al, wmask);
+        if (fc) {   /* orthogonalised in the last unit */
+            face_zetas(al, fc);
+        } else if (al->orth_due && al->orth_key == wmask) {
             face_get(al, wmask, FACT_ORTH);
             al->orth_due = 0;
-        } else if (!face_get(al, wmask, al->count_factor == 2 ? FACT_GRAM : FACT_AUTO)) {
+        } else if ((fc = face_get(al, wmask, al->count_factor == 2 ? FACT_GRAM : FACT_AUTO))) {
+            if (al->count_factor != 2) face_zetas(al, fc);
+        } else {
             al->orth_key = wmask;
             al->orth_due = 1;
         }
@@ -575,7 +636,7 @@ static int factor_units(alloc_t *al, uint16_t wmask, int *iter, int lim)
 
 /* What a face solve leaves for the multipliers. */
 typedef struct {
-    alloc_face_t *fc;        /* non-const: level_mults keeps zeta in it */
+    alloc_face_t *fc;        /* non-const: level_judge keeps zeta in it */
     float u[R_MAX];          /* coordinates in the accepted basis, by position */
     float se[R_MAX];         /* S e (weighted residual / s) by position, levels with a residual */
     float wv[R_MAX];         /* Gram faces: x_F = V_F wv (by row) */
@@ -604,10 +665,45 @@ static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const
 {
     float t[R_MAX], y[R_MAX];
     if (fc->simple) {
-        /* every level met or without a pivot of its own: one triangular sweep
-         * (a dependent position has a zero column, so the same sums give its
-         * residual) */
+        /* every level met, without a pivot of its own, or with one pivot: one
+         * triangular sweep (a dependent position has a zero column, so the
+         * same sums give its residual; a one-pivot level's pivot waits, at 0,
+         * for the level's last row, then takes its least-squares value) */
         const float (*L)[R_MAX] = fc->L;
+        if (p == 4 && al->n_lev == 3 && al->lev_start[1] == 2 && al->lev_start[2] == 3 &&
+            (fc->opl == 0 || fc->opl == 0x3)) {
+            /* a planar frame's levels (roll/pitch, yaw, thrust) written out:
+             * the loop below, position by position, in the same order */
+            const float *di = fc->dinv, *sd = fc->sdep;
+            float u0, u1, a0 = t_in[0], a1;
+            if (fc->opl) {   /* roll/pitch meets one row: its least-squares pivot */
+                a1 = t_in[1];
+                u0 = fc->ow[0] * a0 + fc->ow[1] * a1;
+                u1 = 0.0f;
+                se[0] = fc->oh[0] * u0 - al->s[fc->perm[0]] * a0;
+                se[1] = fc->oh[1] * u0 - al->s[fc->perm[1]] * a1;
+            } else {
+                u0 = a0 * di[0];
+                se[0] = -sd[0] * a0;
+                a1 = t_in[1] - L[1][0] * u0;
+                u1 = a1 * di[1];
+                se[1] = -sd[1] * a1;
+            }
+            const float a2 = (t_in[2] - L[2][0] * u0) - L[2][1] * u1, u2 = a2 * di[2];
+            const float a3 = ((t_in[3] - L[3][0] * u0) - L[3][1] * u1) - L[3][2] * u2;
+            u[0] = u0;
+            u[1] = u1;
+            u[2] = u2;
+            u[3] = a3 * di[3];
+            se[2] = -sd[2] * a2;
+            se[3] = -sd[3] * a3;
+            dn2[0] = se[0] * se[0] + se[1] * se[1];
+            dn2[1] = se[2] * se[2];
+            dn2[2] = se[3] * se[3];
+            return;
+        }
+        float ap[R_MAX];   /* (zeroed: gcc cannot see that a one-pivot level fills it first) */
+        ap[0] = ap[1] = ap[2] = ap[3] = ap[4] = ap[5] = 0.0f;
         for (int q = 0; q < p; q++) {
             float a = t_in[q];
             if (p == 4) {   /* written out: the same subtractions in the same order */
@@ -617,15 +713,23 @@ static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const
             } else {
                 for (int j = 0; j < q; j++) a -= L[q][j] * u[j];
             }
-            if (fc->dinv[q] != 0.0f) { u[q] = a * fc->dinv[q]; se[q] = 0.0f; }
-            else { u[q] = 0.0f; se[q] = -al->s[fc->perm[q]] * a; }
+            /* (dinv is 0 at a dependent position, sdep 0 at a pivot) */
+            u[q] = a * fc->dinv[q];
+            se[q] = -fc->sdep[q] * a;
+            if ((fc->opl >> q) & 1u) {
+                ap[q] = a;
+                u[q] = 0.0f;
+                if ((fc->oend >> q) & 1u) {
+                    const int s0 = fc->olev[q];
+                    float u0 = 0.0f;
+                    for (int r = s0; r <= q; r++) u0 += fc->ow[r] * ap[r];
+                    u[s0] = u0;
+                    for (int r = s0; r <= q; r++) se[r] = fc->oh[r] * u0 - al->s[fc->perm[r]] * ap[r];
+                }
+            }
         }
-        for (int l = 0; l < al->n_lev; l++) {
-            float d2 = 0.0f;
-            if (fc->nacc[l] == 0)
-                for (int q = al->lev_start[l]; q < al->lev_start[l + 1]; q++) d2 += se[q] * se[q];
-            dn2[l] = d2;
-        }
+        dn2[0] = dn2[1] = dn2[2] = dn2[3] = dn2[4] = dn2[5] = 0.0f;   /* (R_MAX levels at most) */
+        for (int q = 0; q < p; q++) dn2[al->lev_of[q]] += se[q] * se[q];
         return;
     }
     for (int l = 0; l < al->n_lev; l++) {
@@ -673,7 +777,7 @@ static void face_solve(const alloc_t *al, alloc_face_t *fc, const float c[R_MAX]
 {
     float cF[R_MAX], t[R_MAX] = {0}, xn2 = 0.0f;
     float *dn2 = ws->dn2;
-    for (int a = 0; a < p; a++) cF[a] = c[a];
+    copy_p(cF, c, p);
     for (int h = 0; h < fc->nh; h++) {
         const int i = fc->hl[h];
         const float *vi = al->V[i];
@@ -681,7 +785,14 @@ static void face_solve(const alloc_t *al, alloc_face_t *fc, const float c[R_MAX]
         xn2 += xi * xi;
         sub_scaled_p(cF, vi, xi, p);
     }
-    for (int q = 0; q < p; q++) t[q] = cF[fc->perm[q]];
+    if (p == 4) {
+        t[0] = cF[fc->perm[0]];
+        t[1] = cF[fc->perm[1]];
+        t[2] = cF[fc->perm[2]];
+        t[3] = cF[fc->perm[3]];
+    } else {
+        for (int q = 0; q < p; q++) t[q] = cF[fc->perm[q]];
+    }
     face_forward(al, fc, t, ws->u, ws->se, dn2, p);
     float *wv = ws->wv;
     if (fc->gram) {   /* L^T w = u (0 at a dependent position), w scattered to row order */
@@ -718,23 +829,24 @@ static void face_solve(const alloc_t *al, alloc_face_t *fc, const float c[R_MAX]
  * (|V_a . x| <= ||x||, the rows being unit vectors over the rotors); and
  * whether every residual might be that rounding amplified by 1 / (the
  * smallest distance at which a row is met), see polish_met. */
-static void face_decide(const alloc_t *al, const float c[R_MAX], face_ws_t *ws)
+static void face_decide(const alloc_t *al, const float c[R_MAX], face_ws_t *ws, const int p)
 {
     const alloc_face_t *fc = ws->fc;
     const float *dn2 = ws->dn2;
-    ws->dec = 0;
-    ws->leak_only = 1;
     const float xn = fm_sqrtf(ws->xn2);
-    for (int l = 0; l < al->n_lev; l++) {
-        if (!(dn2[l] > 0.0f)) continue;
-        float sc = 0.0f;
-        for (int a = al->lev_start[l]; a < al->lev_start[l + 1]; a++) {
-            const float m = al->s[a] * (absf(c[a]) + xn);
-            sc += m * m;
-        }
-        if (dn2[l] > RES_FLOOR * RES_FLOOR * sc) ws->dec |= (uint8_t)(1u << l);
-        if (dn2[l] > RES_FLOOR * RES_FLOOR * fc->amp * fc->amp * sc) ws->leak_only = 0;
+    float sc[R_MAX] = {0};   /* per level: the rounding scale of its targets, squared */
+    for (int a = 0; a < p; a++) {
+        const float m = al->s[a] * (absf(c[a]) + xn);
+        sc[al->lev_of[a]] += m * m;
     }
+    const float f2 = RES_FLOOR * RES_FLOOR, fa2 = f2 * fc->amp * fc->amp;
+    uint8_t dec = 0, leak_only = 1;
+    for (int l = 0; l < al->n_lev; l++) {
+        if (dn2[l] > f2 * sc[l]) dec |= (uint8_t)(1u << l);
+        if (dn2[l] > fa2 * sc[l]) leak_only = 0;
+    }
+    ws->dec = dec;
+    ws->leak_only = leak_only;
 }
 
 /* Multipliers of the equalities of levels l_top-1 .. 0 (z, by row) from the
@@ -743,12 +855,14 @@ static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top,
                                                     float *z, const int p)
 {
     float mu[R_MAX], zz[R_MAX];
+    if (l_top == 0) return;   /* no level above: z is the caller's */
     if (fc->simple) {
-        /* one upper-triangular sweep over the positions of the levels above */
+        /* one upper-triangular sweep over the positions of the levels above
+         * (mu = 0 at and below l_top, and at a dependent position: dinv 0) */
         const int st = al->lev_start[l_top];
         const float (*L)[R_MAX] = fc->L;
-        for (int j = p - 1; j >= 0; j--) {
-            if (j >= st || fc->dinv[j] == 0.0f) { mu[j] = 0.0f; continue; }
+        mu[0] = mu[1] = mu[2] = mu[3] = mu[4] = mu[5] = 0.0f;
+        for (int j = st - 1; j >= 0; j--) {
             float a = -g[j];
             if (p == 4) {   /* written out: the same subtractions in the same order */
                 if (j == 2) a -= L[3][2] * mu[3];
@@ -758,9 +872,14 @@ static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top,
                 for (int q = j + 1; q < p; q++) a -= L[q][j] * mu[q];
             }
             mu[j] = a * fc->dinv[j];
+            if (((fc->opl >> j) & 1u) && fc->olev[j] == j) {   /* one-pivot level: mu = ow (-g) */
+                for (int r = j;; r++) {
+                    mu[r] = fc->ow[r] * a;
+                    if ((fc->oend >> r) & 1u) break;
+                }
+            }
         }
-        for (int q = 0; q < p; q++)
-            if (q < st) z[fc->perm[q]] = mu[q];
+        for (int q = 0; q < st; q++) z[fc->perm[q]] = mu[q];
         return;
     }
     for (int m = l_top - 1; m >= 0; m--) {
@@ -793,80 +912,145 @@ static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top,
     }
 }
 
-/* Multipliers lambda (unsigned: d objective / d x_i) at level l of the
- * rotors ci[0..nc-1], at the face optimum x that ws describes, with their
- * noise tolerances. l < n_lev: a level with a residual (z = its weighted
- * residual and the upper levels' mu); l = n_lev: the least-norm level. */
-static void level_mults(const alloc_t *al, const face_ws_t *ws, const float *x, int l,
-                                                        const uint8_t *ci, int nc, float mult_tol,
-                                                        float *lam, float *tol, const int p)
+/* The slot of zeta for the one-row level l of a face (z per unit om
+ * of that level: its row 1, the upper levels' mu by back substitution), made
+ * into a free slot on first use; -1 when every slot holds another level. */
+static int face_zeta(const alloc_t *al, alloc_face_t *fc, int l, const int p)
+{
+    int slot = -1;
+    for (int q = 0; q < ALLOC_ZETA; q++) {
+        if (fc->zlev[q] == l) return q;
+        if (fc->zlev[q] == 0xff && slot < 0) slot = q;
+    }
+    if (slot < 0) return -1;
+    const int s0 = al->lev_start[l];
+    float z[R_MAX], g[R_MAX];
+    for (int j = 0; j < s0; j++) g[j] = fc->L[s0][j];
+    z[fc->perm[s0]] = 1.0f;
+    back_mu(al, fc, l, g, z, p);
+    float zn2 = 0.0f;
+    for (int a = 0; a <= s0; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
+    for (int a = 0; a < p; a++) fc->zeta[slot][a] = a <= s0 ? z[a] : 0.0f;   /* lower levels: 0 */
+    const float zk = fm_sqrtf(zn2);
+    fc->zkap[slot] = zk;
+    fc->zlev[slot] = (uint8_t)l;
+    /* each held rotor's multiplier over its noise tolerance, per unit om:
+     * lambda_i / tol_i = sign(om) zrat_i (both scale with |om|) */
+    for (int h = 0; h < fc->nh; h++) {
+        const int i = fc->hl[h];
+        const float t = al->svcum[i][l] * (TIE_TOL * zk);
+        fc->zrat[slot][i] = t > 0.0f ? dot_p(al->V[i], fc->zeta[slot], p) / t : 0.0f;
+    }
+    return slot;
+}
+
+/* A face just factorised for a bounded call (count_factor): its one-row
+ * levels without a pivot of their own (those that can decide) get their
+ * zeta now, so that the multiplier check of a later call, the unit of work
+ * that also solves the face, does not make it. */
+static void face_zetas(const alloc_t *al, alloc_face_t *fc)
+{
+    fc->zready = 1;
+    for (int l = 0; l < al->n_lev; l++)
+        if (al->lev_start[l + 1] == al->lev_start[l] + 1 && fc->nacc[l] == 0)
+            face_zeta(al, fc, l, al->p);
+}
+
+/* The multipliers at level l (unsigned: d objective / d x_i) of a solved
+ * face are lambda_i = V_i . z (+ x_i at the least-norm level l = n_lev),
+ * with noise tolerances. Returns how level_judge forms them from z:
+ * LAM_WRENCH   lambda_i = V_i . z, tol_i = svcum[i][l] zn (z = the level's
+ *              weighted residual and the upper levels' mu);
+ * LAM_NORM_W   lambda_i = x_i - V_i . wv (simple Gram face without one-pivot
+ *              levels: the least-norm mu solves L^T mu = -u, the same sweep as
+ *              L^T w = u in face_solve, so z = -wv bit for bit), tol mult_tol;
+ * LAM_NORM     lambda_i = x_i + V_i . z, tol mult_tol. */
+enum { LAM_WRENCH, LAM_NORM_W, LAM_NORM };
+static int level_z(const alloc_t *al, const face_ws_t *ws, int l, float *z, float *zn, const int p)
 {
     alloc_face_t *fc = ws->fc;
-    float z[R_MAX], g[R_MAX];
+    float g[R_MAX];
     if (l < al->n_lev) {
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1];
-        /* a simple face's deciding level has no pivot of its own; with one
-         * row (yaw, thrust of a planar frame) z is om times a vector of the
-         * face alone: made once, kept with the face in a free slot */
-        int slot = -1;
-        if (fc->simple && s1 == s0 + 1)
-            for (int q = 0; q < ALLOC_ZETA; q++) {
-                if (fc->zlev[q] == l) { slot = q; break; }
-                if (fc->zlev[q] == 0xff && slot < 0) slot = q;
-            }
-        const float om1 = al->s[s0] * ws->se[s0];   /* the one row's om (perm[s0] = s0) */
-        float zn;
-        if (slot >= 0 && fc->zlev[slot] == l) {
-            for (int a = 0; a < p; a++) z[a] = om1 * fc->zeta[slot][a];
-            zn = TIE_TOL * absf(om1) * fc->zkap[slot];
-        } else {
-            for (int j = 0; j < s0; j++) g[j] = 0.0f;
-            for (int q = s0; q < s1; q++) {
-                const int a = fc->perm[q];
-                const float om = slot >= 0 ? 1.0f : al->s[a] * ws->se[q];
-                z[a] = om;
-                for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * om;
-            }
-            back_mu(al, fc, l, g, z, p);
-            float zn2 = 0.0f;
-            for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
-            for (int a = s1; a < p; a++) z[a] = 0.0f;   /* the levels below take no part */
-            zn = TIE_TOL * fm_sqrtf(zn2);
-            if (slot >= 0) {   /* keep zeta (om = 1), then scale */
-                for (int a = 0; a < p; a++) {
-                    fc->zeta[slot][a] = z[a];
-                    z[a] *= om1;
-                }
-                fc->zkap[slot] = fm_sqrtf(zn2);
-                fc->zlev[slot] = (uint8_t)l;
-                zn *= absf(om1);
-            }
+        /* (a one-row level: level_judge reads zrat instead; the zeros as
+         * stores: a loop of a runtime length becomes a memset call) */
+        g[0] = g[1] = g[2] = g[3] = g[4] = g[5] = 0.0f;
+        z[0] = z[1] = z[2] = z[3] = z[4] = z[5] = 0.0f;   /* the levels below take no part */
+        for (int q = s0; q < s1; q++) {
+            const int a = fc->perm[q];
+            const float om = al->s[a] * ws->se[q];
+            z[a] = om;
+            for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * om;
         }
-        for (int c = 0; c < nc; c++) {
-            const int i = ci[c];
-            lam[c] = dot_p(al->V[i], z, p);
-            tol[c] = al->svcum[i][l] * zn;
-        }
-        return;
+        back_mu(al, fc, l, g, z, p);
+        float zn2 = 0.0f;
+        for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
+        *zn = TIE_TOL * fm_sqrtf(zn2);
+        return LAM_WRENCH;
     }
-    if (fc->gram && fc->simple) {
-        /* the least-norm level's mu solves L^T mu = -u, the same sweep as
-         * L^T w = u in face_solve: z = -wv, bit for bit (IEEE negation is
-         * exact), so lambda_i = x_i - V_i . wv */
-        for (int c = 0; c < nc; c++) {
-            const int i = ci[c];
-            lam[c] = dot_sub_p(x[i], al->V[i], ws->wv, p);
-            tol[c] = mult_tol;
-        }
-        return;
-    }
-    for (int q = 0; q < p; q++) g[q] = ws->u[q];
+    if (fc->gram && fc->simple && !fc->opl) return LAM_NORM_W;
+    copy_p(g, ws->u, p);
     back_mu(al, fc, al->n_lev, g, z, p);
-    for (int c = 0; c < nc; c++) {
-        const int i = ci[c];
-        lam[c] = dot_acc_p(x[i], al->V[i], z, p);
-        tol[c] = mult_tol;
+    return LAM_NORM;
+}
+
+/* The held rotors cand[0..nc-1] judged at level l (ws, x: the solved face):
+ * the violators into viol (*nviol), the undecided ones (a tie: the next
+ * level decides) into tie (*ntie, may be NULL); returns the clearest
+ * violator (wrench levels: the largest violation over its tolerance; least
+ * norm: the largest violation), or -1. A one-row level of a face reads
+ * its ratios from the face (zrat: lambda / tol = sign(om) zrat, no dot
+ * products); the others form them from level_z. */
+static int level_judge(const alloc_t *al, const face_ws_t *ws, const float *x, int l,
+                       uint16_t at_min, const uint8_t *cand, int nc, float mult_tol,
+                       uint8_t *viol, int *nviol, uint8_t *tie, int *ntie, const int p)
+{
+    alloc_face_t *fc = ws->fc;
+    int best = -1, nv = 0, nt = 0;
+    float bscore = 0.0f;
+    const int s0 = l < al->n_lev ? al->lev_start[l] : 0;
+    const int slot = l < al->n_lev && al->lev_start[l + 1] == s0 + 1 ? face_zeta(al, fc, l, p) : -1;
+    if (slot >= 0) {
+        const float *zr = fc->zrat[slot];
+        /* bit i: lambda_i / tol_i = +zrat_i (at f_min with om > 0, or at f_max with om < 0) */
+        const uint16_t plus = al->s[s0] * ws->se[s0] < 0.0f ? (uint16_t)~at_min : at_min;
+        for (int c = 0; c < nc; c++) {
+            const int i = cand[c];
+            const float q = ((plus >> i) & 1u) ? zr[i] : -zr[i];
+            if (q < -1.0f) {
+                if (q < bscore) { bscore = q; best = i; }
+                viol[nv++] = (uint8_t)i;
+            } else if (!(q > 1.0f) && tie) {
+                tie[nt++] = (uint8_t)i;
+            }
+        }
+    } else {
+        float z[R_MAX], zn = 0.0f;
+        const int how = level_z(al, ws, l, z, &zn, p);
+        const int lw = l < al->n_lev ? l : 0, s1w = al->lev_start[lw + 1];
+        for (int c = 0; c < nc; c++) {
+            const int i = cand[c];
+            float lam, tol;
+            if (how == LAM_WRENCH) {
+                /* (the top level's z lives on its own rows: a 2-row dot for roll/pitch) */
+                lam = l == 0 && s1w == 2 ? al->V[i][0] * z[0] + al->V[i][1] * z[1] : dot_p(al->V[i], z, p);
+                tol = al->svcum[i][lw] * zn;
+            }
+            else if (how == LAM_NORM_W) { lam = dot_sub_p(x[i], al->V[i], ws->wv, p); tol = mult_tol; }
+            else { lam = dot_acc_p(x[i], al->V[i], z, p); tol = mult_tol; }
+            const float sg = ((at_min >> i) & 1u) ? lam : -lam;
+            if (sg < -tol) {
+                const float score = l < al->n_lev ? sg / (tol + 1e-30f) : sg;
+                if (score < bscore) { bscore = score; best = i; }
+                viol[nv++] = (uint8_t)i;
+            } else if (!(sg > tol) && tie) {
+                tie[nt++] = (uint8_t)i;
+            }
+        }
     }
+    *nviol = nv;
+    if (ntie) *ntie = nt;
+    return best;
 }
 
 /* The rotor to release at the face optimum x (ws from its face solve), or -1
@@ -877,48 +1061,34 @@ static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x,
                                                         uint16_t at_min, const uint8_t *ci, int nc,
                                                         int least_norm, float mult_tol, const int p)
 {
-    float lam[AR_MAX_ROTORS], tol[AR_MAX_ROTORS];
-    uint8_t open[AR_MAX_ROTORS];
+    uint8_t open[AR_MAX_ROTORS], viol[AR_MAX_ROTORS], v2[AR_MAX_ROTORS];
+    const uint8_t *cand = ci;
     int no = nc;
-    for (int c = 0; c < nc; c++) open[c] = ci[c];
     for (int l = 0; l <= al->n_lev && no; l++) {
         if (l < al->n_lev ? !((ws->dec >> l) & 1u) : !least_norm) continue;
-        level_mults(al, ws, x, l, open, no, mult_tol, lam, tol, p);
-        int best = -1, keep = 0, nviol = 0;
-        float bscore = 0.0f;
-        uint8_t viol[AR_MAX_ROTORS];
-        for (int c = 0; c < no; c++) {
-            const int i = open[c];
-            const float sg = ((at_min >> i) & 1u) ? lam[c] : -lam[c];
-            if (sg < -tol[c]) {
-                /* wrench levels: the clearest violation; least norm: the largest */
-                const float score = l < al->n_lev ? sg / (tol[c] + 1e-30f) : sg;
-                if (score < bscore) { bscore = score; best = i; }
-                viol[nviol++] = (uint8_t)i;
-            } else if (!(sg > tol[c])) {
-                open[keep++] = (uint8_t)i;   /* a tie: the next level decides */
-            }
-        }
+        int nviol, keep;
+        const int best = level_judge(al, ws, x, l, at_min, cand, no, mult_tol, viol, &nviol, open,
+                                     &keep, p);
         if (best >= 0 && nviol == no && nviol > 1 && l < al->n_lev) {
             /* Every candidate violates at this level: its residual has just
              * changed sign (it passed through zero, where the level is met and
              * the lower levels decide). Choose among them as the lower levels
-             * would: the most violated there, if any is. */
-            for (int l2 = l + 1; l2 <= al->n_lev; l2++) {
+             * would: the most violated there, if any is. Under a work bound
+             * (count_factor) only the lower wrench levels choose, not the
+             * least-norm level (its mu is a second sweep, ~0.3k on an octo):
+             * releasing the clearest violator of level l is a descent step
+             * too, if not always the one that leads to the optimum soonest. */
+            const int l_end = al->count_factor ? al->n_lev - 1 : al->n_lev;
+            for (int l2 = l + 1; l2 <= l_end; l2++) {
                 if (l2 < al->n_lev && !((ws->dec >> l2) & 1u)) continue;
-                level_mults(al, ws, x, l2, viol, nviol, mult_tol, lam, tol, p);
-                int b2 = -1;
-                float s2 = 0.0f;
-                for (int c = 0; c < nviol; c++) {
-                    const int i = viol[c];
-                    const float sg = ((at_min >> i) & 1u) ? lam[c] : -lam[c];
-                    const float score = l2 < al->n_lev ? sg / (tol[c] + 1e-30f) : sg;
-                    if (sg < -tol[c] && score < s2) { s2 = score; b2 = i; }
-                }
+                int n2;
+                const int b2 = level_judge(al, ws, x, l2, at_min, viol, nviol, mult_tol, v2, &n2,
+                                           NULL, NULL, p);
                 if (b2 >= 0) return b2;
             }
         }
         if (best >= 0) return best;
+        cand = open;
         no = keep;
     }
     return -1;
@@ -955,6 +1125,9 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     const int n = cfg->n_rotors;
     al->n = n;
     memcpy(al->B, cfg->B, sizeof al->B);
+    al->planar = 1;
+    for (int i = 0; i < n; i++)
+        if (al->B[0][i] != 0.0f || al->B[1][i] != 0.0f) al->planar = 0;
     for (int i = 0; i < n; i++) al->f_pref[i] = cfg->f_pref_n ? cfg->f_pref_n[i] : 0.0f;
     default_weights(cfg, al->w, al->prio);
     al->max_iter = cfg->max_iter > 0 ? cfg->max_iter : 2 * n + 4;
@@ -985,6 +1158,8 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     }
     al->lev_start[al->n_lev] = (uint8_t)p;
     al->p = p;
+    for (int l = 0; l < al->n_lev; l++)
+        for (int a = al->lev_start[l]; a < al->lev_start[l + 1]; a++) al->lev_of[a] = (uint8_t)l;
     if (p == 0) return ALLOC_ERR_CONFIG;
     for (int a = 0; a < p; a++)
         for (int b = 0; b <= a; b++) {
@@ -1041,15 +1216,17 @@ void alloc_reset(alloc_t *al)
 }
 
 /* Reach of each axis within the bounds: sum_i min/max(B_ki f_min_i, B_ki f_max_i). */
-static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
+__attribute__((noinline)) static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
 {
     /* sum_i B_ki mid_i -+ |B_ki| half_i, rotor by rotor with twelve sums in
-     * registers (mid, half: centre and half-width of rotor i's range) */
+     * registers (mid, half: centre and half-width of rotor i's range; the
+     * sums are of lo + hi and of the range, halved at the end: exact) */
     const int n = al->n;
     float c0 = 0.0f, c1 = 0.0f, c2 = 0.0f, c3 = 0.0f, c4 = 0.0f, c5 = 0.0f;
     float r0 = 0.0f, r1 = 0.0f, r2 = 0.0f, r3 = 0.0f, r4 = 0.0f, r5 = 0.0f;
     float range_max = 0.0f;
     uint16_t fixed = 0;
+    const int planar = al->planar;
     for (int i = 0; i < n; i++) {
         const float lo = f_min[i], hi = f_max[i], rg = hi - lo;
         al->x_lo[i] = lo - al->f_pref[i];
@@ -1057,27 +1234,27 @@ static void update_reach(alloc_t *al, const float *f_min, const float *f_max)
         al->tol_x[i] = FEAS_TOL * rg;
         if (rg > range_max) range_max = rg;
         if (!(hi > lo)) fixed |= (uint16_t)(1u << i);
-        const float mid = 0.5f * (lo + hi), half = 0.5f * rg;
-        const float b0 = al->B[0][i], b1 = al->B[1][i], b2 = al->B[2][i];
-        const float b3 = al->B[3][i], b4 = al->B[4][i], b5 = al->B[5][i];
-        c0 += b0 * mid; r0 += absf(b0) * half;
-        c1 += b1 * mid; r1 += absf(b1) * half;
+        const float mid = lo + hi, half = rg;   /* (twice each) */
+        const float b2 = al->B[2][i], b3 = al->B[3][i], b4 = al->B[4][i], b5 = al->B[5][i];
+        if (!planar) {   /* (planar: rows fx, fy are zero, their sums stay 0) */
+            const float b0 = al->B[0][i], b1 = al->B[1][i];
+            c0 += b0 * mid; r0 += absf(b0) * half;
+            c1 += b1 * mid; r1 += absf(b1) * half;
+        }
         c2 += b2 * mid; r2 += absf(b2) * half;
         c3 += b3 * mid; r3 += absf(b3) * half;
         c4 += b4 * mid; r4 += absf(b4) * half;
         c5 += b5 * mid; r5 += absf(b5) * half;
-        al->reach_fmin[i] = lo;
-        al->reach_fmax[i] = hi;
     }
     al->mult_tol = MULT_TOL * range_max + 1e-12f;
     al->fixed = fixed;
     const float c[ALLOC_AXES] = {c0, c1, c2, c3, c4, c5}, r[ALLOC_AXES] = {r0, r1, r2, r3, r4, r5};
     for (int k = 0; k < ALLOC_AXES; k++) {
-        al->reach_lo[k] = c[k] - r[k];
-        al->reach_hi[k] = c[k] + r[k];
-        al->sat_thr[k] = SAT_TOL * 2.0f * r[k] + 1e-9f;
+        const float ck = 0.5f * c[k], rk = 0.5f * r[k];
+        al->reach_lo[k] = ck - rk;
+        al->reach_hi[k] = ck + rk;
+        al->sat_thr[k] = SAT_TOL * 2.0f * rk + 1e-9f;
     }
-    al->reach_valid = 1;
 }
 
 /* The achieved wrench B f, the unmet part and the saturation flags. */
@@ -1085,10 +1262,13 @@ static void finish(const alloc_t *al, const float v[ALLOC_AXES], alloc_result_t 
 {
     const int n = al->n;
     float w0 = 0.0f, w1 = 0.0f, w2 = 0.0f, w3 = 0.0f, w4 = 0.0f, w5 = 0.0f;
+    const int planar = al->planar;
     for (int i = 0; i < n; i++) {   /* rotor by rotor: f_i loaded once, six sums in registers */
         const float fi = out->f_n[i];
-        w0 += al->B[0][i] * fi;
-        w1 += al->B[1][i] * fi;
+        if (!planar) {
+            w0 += al->B[0][i] * fi;
+            w1 += al->B[1][i] * fi;
+        }
         w2 += al->B[2][i] * fi;
         w3 += al->B[3][i] * fi;
         w4 += al->B[4][i] * fi;
@@ -1136,11 +1316,13 @@ static inline int fast_fit(const alloc_t *al, const float *base, const float e[A
 /* New bounds, nothing held: the unbounded optimum for the unclipped v. If it
  * fits the bounds and attains v (to ATTAIN_TOL), v lies within each axis's
  * reach, so the demand clip would not have moved it and this is the answer;
- * the reach (~0.4k instructions on an octo, and in flight the bounds follow
+ * the reach (~0.5k instructions on an octo, and in flight the bounds follow
  * the battery voltage on every call) is then not needed. Returns 1 with *out
- * filled, or 0 (nothing usable: the caller goes on as usual). */
+ * filled; -1 when that optimum (f_raw) does not fit the bounds, so that the
+ * caller need not try it again when the clip leaves v as it is; 0 when it
+ * fits but does not attain v. */
 static int fast_attained(const alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
-                         const float *f_max, alloc_result_t *out)
+                         const float *f_max, alloc_result_t *out, float *f_raw)
 {
     float fmax_max, ref[ALLOC_AXES];
     const float *base = al->f0, *e = v;
@@ -1148,7 +1330,8 @@ static int fast_attained(const alloc_t *al, const float v[ALLOC_AXES], const flo
     out->iterations = 1;
     for (int pass = 0;; pass++) {
         /* (a fixed rotor, f_min == f_max, takes the usual path: held there) */
-        if (!fast_fit(al, base, e, f_min, f_max, out->f_n, NULL, &fmax_max)) return 0;
+        if (!fast_fit(al, base, e, f_min, f_max, out->f_n, pass ? NULL : f_raw, &fmax_max))
+            return pass ? 0 : -1;
         finish(al, v, out);   /* nothing held: no saturation flags */
         int met = 1;
         for (int k = 0; k < ALLOC_AXES; k++)
@@ -1261,23 +1444,54 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
     for (int i = 0; i < n; i++) x[i] = clampf(xj[i], l[i], u_b[i]);
 }
 
+/* A lazy face optimum made: x = xh, clamped, on fc's free rotors (fc NULL:
+ * the all-free face, every rotor). */
+static inline void lazy_x(const alloc_face_t *fc, int n, const float *xh, const float *l,
+                          const float *u, float *x, int *lazy)
+{
+    if (!*lazy) return;
+    *lazy = 0;
+    const int m = fc ? fc->m : n;
+    for (int j = 0; j < m; j++) {
+        const int i = fc ? fc->fl[j] : j;
+        x[i] = clampf(xh[i], l[i], u[i]);
+    }
+}
+
+/* A call that spent its work on a factorisation: the previous output, the
+ * held rotors at their (new) bounds and the others clamped to theirs. */
+static void hold_previous(const alloc_t *al, uint16_t at_min, uint16_t at_max, const float *f_min,
+                          const float *f_max, alloc_result_t *out)
+{
+    const uint16_t held = at_min | at_max;
+    for (int i = 0; i < al->n; i++)
+        out->f_n[i] = ((held >> i) & 1u) ? (((at_max >> i) & 1u) ? f_max[i] : f_min[i])
+                                         : clampf(al->prev_f[i], f_min[i], f_max[i]);
+}
+
 /* One active-set run for the wanted wrench ve from the previous call's face
  * (cold: from the fast path): each face optimum is either blocked by the
  * first bound on the way (which joins the held set) or checked for a rotor to
  * release. Fills f_n, at_min, at_max, iterations and status of *out. */
 static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                                                                   const float *f_min, const float *f_max,
-                                                                  uint16_t fixed, alloc_result_t *out,
-                                                                  const int p)
+                                                                  uint16_t fixed, const float *fu_misfit,
+                                                                  alloc_result_t *out, const int p)
 {
     const int n = al->n, max_iter = al->max_iter;
     const uint16_t warm_min = al->have_prev ? al->prev_at_min : 0;
     const uint16_t warm_max = al->have_prev ? al->prev_at_max : 0;
-    float fu[AR_MAX_ROTORS];   /* the unbounded optimum (when nothing is held) */
-    if (!(warm_min | warm_max | fixed)) {
+    /* the unbounded optimum (when nothing is held); fu_misfit: known already
+     * not to fit */
+    float fu_buf[AR_MAX_ROTORS];
+    const float *fu = fu_misfit ? fu_misfit : fu_buf;
+    if (!fu_misfit && !al->have_prev && !fixed) {
+        /* (warm with nothing held: the previous face is the all-free one,
+         * whose solve below is this optimum, so it is not tried twice) */
         /* fast path: the unbounded optimum f0 + M v, one matrix-vector product */
         float fmx;
-        if (fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu, &fmx)) {
+        if (fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu_buf, &fmx)) {
+            for (int i = 0; i < n; i++) al->prev_f[i] = out->f_n[i];
             out->at_min = out->at_max = 0;
             out->iterations = 1;
             out->status = ALLOC_OK;
@@ -1300,15 +1514,16 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
      * levels release (their optimum is kept exact) */
     uint32_t seen[ALLOC_SEEN_MAX];
     int n_seen = 0, no_stage2 = 0;
-    int iter = 0, feasible = 1;
+    int iter = 0, feasible = 1, lazy = 0;
     int solved = 0;   /* the face fc is solved already (the warm start): ratio test next */
     alloc_status_t status = ALLOC_CAPPED;
     face_ws_t ws;
     float c[R_MAX];
     for (int a = 0; a < p; a++) {
         float t = -al->c_pref[a];
-        #pragma GCC unroll 6
-        for (int k = 0; k < ALLOC_AXES; k++) t += al->Pc[a][k] * ve[k];
+        if (!al->planar) t = (t + al->Pc[a][0] * ve[0]) + al->Pc[a][1] * ve[1];
+        /* (planar: Pc's fx, fy columns are 0) */
+        t = (((t + al->Pc[a][2] * ve[2]) + al->Pc[a][3] * ve[3]) + al->Pc[a][4] * ve[4]) + al->Pc[a][5] * ve[5];
         c[a] = t;
     }
     alloc_face_t *fc = NULL;
@@ -1319,9 +1534,9 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             /* cold: the unbounded optimum, clamped (warm, even with nothing
              * held, goes on from the previous output below instead: the clamp
              * is no descent step, and a capped call would return it) */
-            if (fixed) {   /* (else the fast path above made fu) */
+            if (fixed && !fu_misfit) {   /* (else the fast path above made fu) */
                 float fmx;
-                fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu, &fmx);
+                fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu_buf, &fmx);
             }
             for (int i = 0; i < n; i++) {
                 const float xi = fu[i] - al->f_pref[i];
@@ -1341,16 +1556,34 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                 else if (xh[i] > u[i] + tolf[i]) { x[i] = u[i]; at_max |= bit; }
                 else x[i] = clampf(xh[i], l[i], u[i]);
             }
+        } else if (!(at_min | at_max)) {
+            /* the all-free face: its optimum is the unbounded one, f0 + M ve
+             * (known already when it did not fit v as it is), and with
+             * nothing held there is no multiplier to check, so it needs no
+             * factorisation (fc stays NULL: the free list is every rotor) */
+            for (int i = 0; i < n; i++) {
+                float f;
+                if (fu_misfit) {
+                    f = fu_misfit[i];
+                } else {
+                    const float *mi = al->M[i];
+                    f = al->f0[i] + mi[2] * ve[2] + mi[3] * ve[3] + mi[4] * ve[4] + mi[5] * ve[5];
+                    if (!al->planar) f += mi[0] * ve[0] + mi[1] * ve[1];
+                }
+                xh[i] = f - al->f_pref[i];
+                x[i] = clampf(al->prev_f[i] - al->f_pref[i], l[i], u[i]);
+            }
+            iter++;
+            solved = 1;
+            feasible = 0;
         } else {   /* the previous face first */
             if (al->count_factor && !face_cached(al, at_min | at_max)) {
                 /* its factorisation counts as face solves: with max_iter 1
                  * this call ends with the previous output (clamped) */
                 factor_units(al, at_min | at_max, &iter, max_iter);
                 if (iter >= max_iter || !face_cached(al, at_min | at_max)) {
-                    const uint16_t held = at_min | at_max;
-                    for (int i = 0; i < n; i++)
-                        out->f_n[i] = ((held >> i) & 1u) ? (((at_max >> i) & 1u) ? f_max[i] : f_min[i])
-                                                         : clampf(al->prev_f[i], f_min[i], f_max[i]);
+                    hold_previous(al, at_min, at_max, f_min, f_max, out);
+                    for (int i = 0; i < n; i++) al->prev_f[i] = out->f_n[i];
                     status = ALLOC_CAPPED;
                     goto out_set;
                 }
@@ -1378,6 +1611,10 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
     }
 
     for (;;) {
+        if (feasible && !fc) {   /* the all-free face's optimum: nothing held */
+            status = ALLOC_OK;
+            break;
+        }
         if (feasible) {
             /* x is the face optimum (of fc): check the multipliers of the held rotors */
             const uint32_t key = (uint32_t)at_min | (uint32_t)at_max << 16;
@@ -1393,11 +1630,14 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                 for (int h = 0; h < fc->nh; h++)
                     if (!(((fixed | banned) >> fc->hl[h]) & 1u)) cbuf[nc++] = fc->hl[h];
             }
-            if (nc || (fc->nh && fc->n_dep)) face_decide(al, c, &ws);
+            if (nc || (fc->nh && fc->n_dep)) face_decide(al, c, &ws, p);
             const int rel = nc ? face_release(al, &ws, x, at_min, ci, nc, !no_stage2, mult_tol, p) : -1;
             if (rel < 0) {
                 status = ALLOC_OK;
-                if (fc->nh && fc->n_dep && ws.leak_only) polish_met(al, c, at_min | at_max, l, u, tolf, x);
+                if (fc->nh && fc->n_dep && ws.leak_only) {
+                    lazy_x(fc, n, xh, l, u, x, &lazy);
+                    polish_met(al, c, at_min | at_max, l, u, tolf, x);
+                }
                 break;
             }
             last_rel = rel;
@@ -1406,6 +1646,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         }
         if (!solved) {
             if (iter >= max_iter) { status = ALLOC_CAPPED; break; }
+            lazy_x(fc, n, xh, l, u, x, &lazy);   /* (before fc's slot can be reused) */
             if (al->count_factor && !face_cached(al, at_min | at_max)) {
                 /* factorisation and solve must fit (else the next call
                  * factorises first) */
@@ -1420,10 +1661,12 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         }
         solved = 0;
         /* ratio test: step from x towards xh up to the first bound */
+        const uint8_t *flist = fc ? fc->fl : alloc_all_rotors;
+        const int m_free = fc ? fc->m : n;
         float alpha = 1.0f;
         int block = -1, block_up = 0;
-        for (int j = 0; j < fc->m; j++) {
-            const int i = fc->fl[j];
+        for (int j = 0; j < m_free; j++) {
+            const int i = flist[j];
             const float d = xh[i] - x[i];
             if (xh[i] < l[i] - tolf[i]) {
                 float a = (l[i] - x[i]) / d;
@@ -1434,19 +1677,19 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             }
         }
         if (block < 0) {
+            /* x = xh on the free rotors (clamped to their slack): made when
+             * used (lazy: the multipliers read only the held rotors' x, and
+             * the output clamps it anyway) */
             last_rel = -1;
-            for (int j = 0; j < fc->m; j++) {
-                const int i = fc->fl[j];
-                x[i] = clampf(xh[i], l[i], u[i]);
-            }
+            lazy = 1;
             feasible = 1;
             continue;
         }
         if (alpha < 0.0f) alpha = 0.0f;
         if (block == last_rel && alpha < 1e-6f) banned |= (uint16_t)(1u << block);
         last_rel = -1;
-        for (int j = 0; j < fc->m; j++) {
-            const int i = fc->fl[j];
+        for (int j = 0; j < m_free; j++) {
+            const int i = flist[j];
             x[i] = clampf(x[i] + alpha * (xh[i] - x[i]), l[i], u[i]);
         }
         if (block_up) { x[block] = u[block]; at_max |= (uint16_t)(1u << block); }
@@ -1454,18 +1697,30 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         feasible = 0;
     }
 
-done:
-    if (fc && (fc->key == (at_min | at_max))) {   /* held rotors exactly at their bounds */
+done:   /* (the output is also the next call's warm start, prev_f) */
+    if (fc) {   /* by the face's lists; held rotors exactly at their bounds */
+        const uint16_t held = at_min | at_max;
         for (int h = 0; h < fc->nh; h++) {
             const int i = fc->hl[h];
-            out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i] : f_min[i];
+            al->prev_f[i] = out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i]
+                        : ((at_min >> i) & 1u) ? f_min[i]   /* (else released in this call) */
+                                               : clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
         }
         for (int j = 0; j < fc->m; j++) {
             const int i = fc->fl[j];
-            out->f_n[i] = clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
+            const float xi = lazy ? clampf(xh[i], l[i], u[i]) : x[i];
+            al->prev_f[i] = out->f_n[i] = clampf(al->f_pref[i] + xi, f_min[i], f_max[i]);
+        }
+        for (uint16_t add = (uint16_t)(held & ~fc->key); add; add &= (uint16_t)(add - 1)) {
+            const int i = __builtin_ctz(add);   /* held from the step's block on */
+            al->prev_f[i] = out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i] : f_min[i];
         }
     } else {
-        for (int i = 0; i < n; i++) out->f_n[i] = clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
+        lazy_x(NULL, n, xh, l, u, x, &lazy);   /* (the all-free face: every rotor) */
+        for (int i = 0; i < n; i++)
+            al->prev_f[i] = out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i]
+                        : ((at_min >> i) & 1u) ? f_min[i]
+                                               : clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
     }
 out_set:
     out->at_min = at_min;
@@ -1479,9 +1734,10 @@ out_set:
  * multirotors have p = 4 (the short row loops unroll); others take the
  * generic instance. */
 static alloc_status_t solve_pass(alloc_t *al, const float ve[ALLOC_AXES], const float *f_min,
-                                 const float *f_max, uint16_t fixed, alloc_result_t *out)
+                                 const float *f_max, uint16_t fixed, const float *fu_misfit,
+                                 alloc_result_t *out)
 {
-    return solve_pass_p(al, ve, f_min, f_max, fixed, out, al->p);
+    return solve_pass_p(al, ve, f_min, f_max, fixed, fu_misfit, out, al->p);
 }
 
 alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
@@ -1493,43 +1749,101 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
         return ALLOC_ERR_CONFIG;
     }
     const int n = al->n;
-    uint32_t diff = al->reach_valid ? 0u : 1u;
     for (int i = 0; i < n; i++) {
         /* finite, 0 <= lo <= hi (NaN fails every comparison) */
         const float lo = f_min[i], hi = f_max[i];
         if (!(lo >= 0.0f && lo <= hi && hi <= FLT_MAX))
             return fail_safe(al, f_min, f_max, 0, ALLOC_ERR_BOUNDS, out);
-
-        uint32_t a, b, c, d;   /* the bounds of the cached reach, compared bit for bit */
-        memcpy(&a, &f_min[i], 4);
-        memcpy(&b, &al->reach_fmin[i], 4);
-        memcpy(&c, &f_max[i], 4);
-        memcpy(&d, &al->reach_fmax[i], 4);
-        diff |= (a ^ b) | (c ^ d);
     }
-    for (int k = 0; k < ALLOC_AXES; k++)
-        if (!(v[k] >= -FLT_MAX && v[k] <= FLT_MAX)) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
+    /* every v_k finite: an infinity or NaN makes the sum of v_k * 0 a NaN */
+    float nan_v = 0.0f;
+    for (int k = 0; k < ALLOC_AXES; k++) nan_v += v[k] * 0.0f;
+    if (nan_v != 0.0f) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
 
     alloc_status_t status;
-    if (!(al->have_prev && (al->prev_at_min | al->prev_at_max)) &&
-        fast_attained(al, v, f_min, f_max, out)) {
-        status = ALLOC_OK;   /* the reach (and the clip) can wait for a call that needs them */
-        goto keep;
+    if (al->count_factor && al->max_iter == 1 && al->have_prev && (al->prev_at_min | al->prev_at_max)) {
+        /* The real-time bound and a previous face whose factorisation (or
+         * zetas) is not ready: this call's one unit of work goes to it and
+         * the call returns the previous output (solve_pass would do the same
+         * after the reach, the clip and the targets, which it then does not
+         * use). The fixed set is the last reach's; a rotor that has just
+         * closed its range is held from the next call on. The saturation
+         * flags use the last reach too. */
+        const uint16_t fx = al->fixed;
+        const uint16_t at_min = (uint16_t)((al->prev_at_min & ~fx) | fx);
+        const uint16_t at_max = (uint16_t)(al->prev_at_max & ~fx & ~al->prev_at_min);
+        if (!face_cached(al, at_min | at_max)) {
+            int iter = 0;
+            factor_units(al, at_min | at_max, &iter, 1);
+            hold_previous(al, at_min, at_max, f_min, f_max, out);
+            out->at_min = at_min;
+            out->at_max = at_max;
+            out->iterations = iter;
+            out->status = status = ALLOC_CAPPED;
+            finish(al, v, out);
+            goto keep;
+        }
     }
-    if (diff) update_reach(al, f_min, f_max);
+    float fu[AR_MAX_ROTORS];
+    int fast = 0;   /* -1: the unbounded optimum fu for v does not fit */
+    if (!(al->have_prev && (al->prev_at_min | al->prev_at_max | al->prev_clipped))) {
+        fast = fast_attained(al, v, f_min, f_max, out, fu);
+        if (fast > 0) {
+            status = ALLOC_OK;   /* the reach (and the clip) can wait for a call that needs them */
+            al->prev_clipped = 0;
+            goto keep;
+        }
+    }
+    /* (in flight the bounds follow the battery voltage on every call, so
+     * the reach is not cached: recomputing it costs what comparing the
+     * bounds with the cached ones and the copy would) */
+    update_reach(al, f_min, f_max);
     const uint16_t fixed = al->fixed;
     float ve[ALLOC_AXES];
-    for (int k = 0; k < ALLOC_AXES; k++)
-        ve[k] = al->clip ? clampf(v[k], al->reach_lo[k], al->reach_hi[k]) : v[k];
-
-    status = solve_pass(al, ve, f_min, f_max, fixed, out);
-    finish(al, v, out);
+    int clipped = 0;
+    if (al->clip && al->planar) {   /* fx, fy reach only 0 */
+        ve[ALLOC_FX] = ve[ALLOC_FY] = 0.0f;
+        clipped = v[ALLOC_FX] != 0.0f || v[ALLOC_FY] != 0.0f;
+        #pragma GCC unroll 4
+        for (int k = ALLOC_FZ; k < ALLOC_AXES; k++) {
+            ve[k] = clampf(v[k], al->reach_lo[k], al->reach_hi[k]);
+            clipped |= ve[k] != v[k];
+        }
+    } else if (al->clip) {
+        #pragma GCC unroll 6
+        for (int k = 0; k < ALLOC_AXES; k++) {
+            ve[k] = clampf(v[k], al->reach_lo[k], al->reach_hi[k]);
+            clipped |= ve[k] != v[k];
+        }
+    } else {
+        memcpy(ve, v, sizeof ve);
+    }
+    status = solve_pass(al, ve, f_min, f_max, fixed, fast < 0 && !clipped ? fu : NULL, out);
+    al->prev_clipped = (uint8_t)clipped;
+    finish(al, v, out);   /* (solve_pass left prev_f = out->f_n) */
+    al->prev_at_min = out->at_min;
+    al->prev_at_max = out->at_max;
+    al->have_prev = 1;
+    return status;
 keep:
     al->prev_at_min = out->at_min;
     al->prev_at_max = out->at_max;
     for (int i = 0; i < n; i++) al->prev_f[i] = out->f_n[i];
     al->have_prev = 1;
     return status;
+}
+
+alloc_status_t alloc_solve_bounded(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                                   const float *f_max, int max_iter, int count_factor,
+                                   alloc_result_t *out)
+{
+    const int keep_iter = al->max_iter, keep_cf = al->count_factor;
+    if (max_iter > 0) al->max_iter = max_iter;
+    if (count_factor > 0) al->count_factor = count_factor > 2 ? 2 : count_factor;
+    const alloc_status_t st = alloc_solve(al, v, f_min, f_max, out);
+    al->max_iter = keep_iter;
+    al->count_factor = keep_cf;
+    return st;
 }
 
 int alloc_rank_report(const float B[ALLOC_AXES][AR_MAX_ROTORS], int n, float rel_tol,

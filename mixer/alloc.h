@@ -52,28 +52,27 @@
  *
  * Cost (Cortex-M4 instructions, -O2, tests/bench/alloc_m4; bounds 0.3..6 N,
  * f_pref mid-range): the fast path (the unbounded optimum fits and attains
- * v: one N x 6 matrix-vector product, checks and the achieved wrench) 0.69k /
- * 0.89k / 1.08k for a quad / hexa / octo, also when the bounds change on
+ * v: one N x 6 matrix-vector product, checks and the achieved wrench) 0.64k /
+ * 0.82k / 1.0k for a quad / hexa / octo, also when the bounds change on
  * every call. Saturated, warm-started from the previous call with a slowly
- * moving demand: ~2.4-3.0k per call on average (one face solve and its
- * multiplier check, the face's factorisation cached; +0.6k when the bounds
- * change every call: the reach for the clip), 11-24k in the worst uncapped
+ * moving demand: ~2.2-2.9k per call on average (one face solve and its
+ * multiplier check, the face's factorisation cached, the reach for the
+ * clip), 9-23k in the worst uncapped
  * calls, where several rotors change at once (a priority level's residual
  * changing sign) and the active set needs 6-8 face solves of ~1.5-3k each
  * (a new face adds its factorisation: ~0.7k from the Gram, ~2.9k when that
  * is unsafe and the rows are orthogonalised). Cold (after alloc_reset):
- * ~6.7-14k mean, up to ~29k (octo). The cap (max_iter face solves per call,
+ * ~5.9-14k mean, up to ~28k (octo). The cap (max_iter face solves per call,
  * default 2N + 4) bounds a call; a capped call returns a feasible best so
  * far and the next call goes on from there. Octo, warm turn / warm sweep
- * (400 / 2560 calls), worst and mean per call, calls capped, calls until the
- * optimum after a transition starts:
- *   uncapped (2N + 4)          16.9k / 23.8k, 2.9k,  0 % /  0 %,  1 /  1
- *   max_iter 4                 11.0k / 13.6k, 2.8k,  3 % /  1 %,  2 /  2
- *   max_iter 2                  7.6k / 10.0k, 2.8k,  9 % /  5 %,  5 /  5
- *   max_iter 1                  5.5k /  5.8k, 2.6k, 22 % / 12 %, 13 / 19
- *   max_iter 1, count_factor 1  4.2k /  4.2k, 2.3k, 44 % / 23 %, 50 / 34
- *   max_iter 1, count_factor 2  3.3k /  3.7k, 2.4k, 50 % / 25 %, 58 / 32
- * (with count_factor 2: 4.3k worst, 3.1k mean when the bounds change on
+ * (400 / 2560 calls, bounds fixed), worst and mean per call, calls capped,
+ * calls until the optimum after a transition starts:
+ *   uncapped (2N + 4)          17.0k / 23.3k, 2.9k,  0 % /  0 %,  1 /  1
+ *   max_iter 4                 11.0k / 13.7k, 2.9k,  3 % /  1 %,  1 /  1
+ *   max_iter 2                  7.6k / 10.1k, 2.8k,  9 % /  5 %,  4 /  4
+ *   max_iter 1                  5.8k /  6.1k, 2.7k, 22 % / 12 %, 12 / 18
+ *   max_iter 1, count_factor 2  2.94k / 2.97k, 2.1k / 2.4k, 59 % / 35 %, 70 / 53
+ * (with count_factor 2: 2.97k worst, 2.4k mean when the bounds change on
  * every call). */
 #ifndef MIXER_ALLOC_H
 #define MIXER_ALLOC_H
@@ -112,32 +111,34 @@ typedef struct {
 
 /* The per-call work bound recommended for a real-time loop: max_iter and
  * count_factor of alloc_config_t. A call then does one unit of work: a face
- * solve with its multiplier check, a Gram factorisation, or (where the Gram
- * is unsafe) the orthogonalisation. Octo, M4: worst 3.3k / 3.7k instructions
- * on the warm turn / sweep (4.3k with the bounds changing on every call: the
- * reach for the clip; the issue's 3000 is not met: the worst calls are now a
- * multiplier check with level ties or a non-simple face, ~1.3k fixed per
- * call), mean 2.3k / 2.5k saturated, 1.08k unsaturated; 50 % / 25 % of the
- * saturated warm calls capped, the optimum reached within 58 / 32 calls of a
- * transition (capped calls are feasible, but a rotor may be up to its whole
- * range away from the optimum meanwhile). Alternatives measured (turn /
- * sweep): count_factor 1: worst 4.2k / 4.2k, 44 % / 23 % capped, 50 / 34
- * calls; max_iter 1 alone: 5.5k / 5.8k, 22 % / 12 %, 13 / 19 calls; max_iter
- * 2: 7.6k / 10.0k, 9 % / 5 %, 5 / 5 calls. Wired into the mixer, the octo's
- * fc_step (tests/bench/fc_m4 flight) went to mean 7.1k, worst 9.7k (uncapped
- * on the same base: 7.5k, 16.7k).
- * Where the worst bounded call goes (octo, M4 -O2, SysTick probes around
- * each step, moving bounds): checks 0.27k, reach 0.62k (only when a bound
- * changed), clip 0.11k, targets c 0.16k, output 0.15k, achieved wrench and
- * flags 0.30k: ~1.0k fixed, 1.6k with moving bounds; then the unit: a face
- * solve 0.58k (1.22k on a face with a partly met level: its Householder QR,
- * made per use, ~0.3k of it), level decision 0.2k, multiplier check 0.65k
- * (1.6k when every candidate violates a level and the lower levels choose),
- * ratio test 0.3k. Tried and not kept: the reach made lazily per axis from
- * how far the bounds moved (-0.1k only: a saturated demand needs the exact
- * reach on 2-3 axes anyway) and no lower-level choice under the bound
- * (-0.34k on the sweep's worst call, but 45 instead of 31 calls to the
- * optimum). */
+ * solve with its multiplier check, a Gram factorisation, (where the Gram is
+ * unsafe) the orthogonalisation, or the face's zetas and tie ratios (what
+ * makes the multiplier check of its one-row levels a comparison per rotor).
+ * A call whose unit is a factorisation (or the zetas) returns the previous
+ * output, clamped, without the reach, the clip or the targets; the all-free
+ * face needs no factorisation (its optimum is f0 + M v). Under the bound the
+ * least-norm level does not choose among a level's violators (a second
+ * sweep); the wrench levels below still do.
+ * Octo, M4 (tests/bench/alloc_m4, -O2): worst 2.94k / 2.97k instructions on
+ * the warm turn / sweep, 2.97k with the bounds changing on every call (within
+ * the issue's 3000; quad 2.38k, hexa 2.81k); mean 2.1k / 2.4k saturated,
+ * 1.0k unsaturated; 59 % / 35 % of the saturated warm calls capped, the
+ * optimum reached within 70 / 53 calls of a transition (capped calls are
+ * feasible, but a rotor may be up to its whole range away from the optimum
+ * meanwhile). The worst calls are a face solve with its multiplier check on
+ * a face holding most rotors (~1.4k fixed per call: checks, reach, clip,
+ * targets, output, achieved wrench and flags) and the orthogonalisation
+ * (~2.1k, alone in its call). How it was found: a QEMU translation-block
+ * trace of the worst call (-d in_asm,exec) counted per source line; the
+ * margin is ~30-70 instructions, so a change to this file should be
+ * measured with make bench.
+ * Tried and not kept: the reach cached while the bounds stay bit-identical
+ * (saves 0.5k on a bench with fixed bounds, nothing in flight, where they
+ * follow the battery voltage); the reach made lazily per axis from how far
+ * the bounds moved (-0.1k: a saturated demand needs the exact reach on 2-3
+ * axes anyway); the Gram trusted down to pivots of 0.01 (the octo's
+ * orthogonalised faces are rank-deficient: no gain); the bound checks fused
+ * into the reach or made branch-free (no gain: same instruction count). */
 #define ALLOC_RT_MAX_ITER 1
 #define ALLOC_RT_COUNT_FACTOR 2
 
@@ -157,12 +158,18 @@ typedef struct {
     uint8_t n_dep;                         /* dependent rows */
     uint8_t simple;                        /* every level met or pivot-free: flat sweeps */
     uint8_t gram;                          /* factorised from the Gram: no Qt, x_F = V_F w */
+    uint8_t zready;                        /* its zetas made (count_factor: a unit of work) */
+    uint8_t opl, oend;                     /* bit q: position q in a level with one pivot and
+                                              dependent rows / the last row of such a level */
+    uint8_t olev[ALLOC_AXES];              /* ... and that level's first position */
+    float ow[ALLOC_AXES], oh[ALLOC_AXES];  /* its least-squares weights S h / h.h and h */
     uint8_t perm[ALLOC_AXES];              /* position -> row */
     uint8_t m, nh;                         /* free and held rotors */
     uint8_t fl[AR_MAX_ROTORS], hl[AR_MAX_ROTORS]; /* their indices */
     uint8_t nacc[ALLOC_AXES];              /* accepted pivots per level */
     float L[ALLOC_AXES][ALLOC_AXES];       /* V_F^T = L Q (rows by position, lower trapezoidal) */
     float dinv[ALLOC_AXES];                /* 1 / L[j][j], 0 at a dependent position */
+    float sdep[ALLOC_AXES];                /* s of the row at a dependent position, 0 at a pivot */
     float amp;                             /* 1 / the smallest L[j][j]: error amplification */
     float Qt[AR_MAX_ROTORS][ALLOC_AXES];   /* Q^T (orthogonalised faces): free rotor i, position j */
     /* simple faces, a level l of one row and no pivot: its multipliers are
@@ -171,17 +178,20 @@ typedef struct {
     uint8_t zlev[ALLOC_ZETA];              /* the level of each slot, 0xff = free */
     float zeta[ALLOC_ZETA][ALLOC_AXES];    /* z per unit om, by row */
     float zkap[ALLOC_ZETA];                /* ||S^-1 zeta|| */
+    float zrat[ALLOC_ZETA][AR_MAX_ROTORS]; /* held rotor i: (V_i . zeta) / its tie tolerance */
 } alloc_face_t;
 
 /* The allocator: configuration, precomputed factors, warm-start memory. */
 typedef struct {
     int configured;
     int n;                                 /* rotors */
+    int planar;                            /* rows fx, fy of B are zero: their sums skipped */
     int r;                                 /* rank of B (independent level rows, all free) */
     int p;                                 /* level rows (sum of the levels' ranks) */
     int n_lev;                             /* priority levels (1 for the raw problem) */
     uint8_t lev_start[ALLOC_AXES + 1];     /* rows of level l: lev_start[l] .. lev_start[l+1]-1 */
     uint8_t lev_axes[ALLOC_AXES];          /* bit k: axis k belongs to level l */
+    uint8_t lev_of[ALLOC_AXES];            /* the level of row (position) a */
     int max_iter;
     int count_factor;
     uint16_t orth_key;                     /* count_factor 2: the face whose Gram was unsafe */
@@ -209,8 +219,6 @@ typedef struct {
     /* per-axis reach for the demand clip, cached for the last bounds */
     float reach_lo[ALLOC_AXES], reach_hi[ALLOC_AXES];
     float sat_thr[ALLOC_AXES];             /* SAT_TOL of the reach (+ a floor) */
-    float reach_fmin[AR_MAX_ROTORS], reach_fmax[AR_MAX_ROTORS]; /* those bounds (validated) */
-    int reach_valid;
     /* the same bounds in the solver's coordinates x = f - f_pref, with their
      * feasibility slack: recomputed only when a bound changes */
     float x_lo[AR_MAX_ROTORS], x_hi[AR_MAX_ROTORS], tol_x[AR_MAX_ROTORS];
@@ -218,6 +226,8 @@ typedef struct {
     uint16_t fixed;                        /* bit i: f_min_i == f_max_i */
     /* warm start */
     uint16_t prev_at_min, prev_at_max;     /* active set of the last good solve */
+    uint8_t prev_clipped;                  /* the last call's demand was clipped: the next
+                                              one goes to the reach without trying v as it is */
     float prev_f[AR_MAX_ROTORS];
     int have_prev;
     uint8_t face_clock;                    /* LRU clock of the face cache */
@@ -260,6 +270,15 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg);
  * warm start is kept, and the status says what was wrong. Returns out->status. */
 alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
                            const float *f_max, alloc_result_t *out);
+
+/* alloc_solve under a per-call work bound instead of the configured one
+ * (max_iter face solves, count_factor as in alloc_config_t; 0 = the
+ * configured values): a real-time loop passes ALLOC_RT_MAX_ITER and
+ * ALLOC_RT_COUNT_FACTOR for its per-period solve and keeps alloc_solve, exact,
+ * for one-off solves on the same allocator. */
+alloc_status_t alloc_solve_bounded(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                                   const float *f_max, int max_iter, int count_factor,
+                                   alloc_result_t *out);
 
 /* Forget the warm start (the next solve starts cold from the fast path). */
 void alloc_reset(alloc_t *al);
