@@ -111,6 +111,7 @@ test-extra-prep: $(TEST_EXTRA_PREP)
 bench: $(BENCH) $(ANYROTOR) $(BENCH_EXTRA)
 	@$(BENCH)
 	@sh tests/bench/alloc_m4/run.sh $(BUILD)
+	@sh tests/bench/fc_m4/run.sh $(BUILD)/fc_m4
 
 fuzz:
 	@sh tests/fuzz/libfuzzer.sh

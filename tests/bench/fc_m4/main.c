@@ -4,7 +4,11 @@
  * run.sh), flying closed loop: the SITL plant and sensors (host_sim/, double
  * precision, soft float here - slow, but only fc_step is timed) run on the
  * target too, so fc_step sees exactly what it sees in SITL: take-off, hover at
- * 1 m, a 1 m move. Every fc_step from 3 s to 6 s is timed. Semihosting output. */
+ * 1 m, a 1 m move. Every fc_step from 3 s to 6 s is timed, and apart from it
+ * what fc_step spends outside the allocator: run.sh links with
+ * --wrap=alloc_solve, so the mixer's call lands in __wrap_alloc_solve below,
+ * which times the real one (the product code carries no probe). Semihosting
+ * output. */
 #include <stdint.h>
 #include <string.h>
 #include "firmware/fc.h"
@@ -29,8 +33,19 @@ static void put_u(const char *label, uint32_t v)
     sh_puts(b);
 }
 
-unsigned prof_t[16]; unsigned prof_now(void) { return 0xFFFFFF - SYST_CVR; }
 static sitl_t sim;
+static uint32_t alloc_ticks; /* ticks inside alloc_solve during the timed fc_step */
+
+alloc_status_t __real_alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                                  const float *f_max, alloc_result_t *out);
+alloc_status_t __wrap_alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                                  const float *f_max, alloc_result_t *out)
+{
+    uint32_t t0 = SYST_CVR;
+    alloc_status_t rc = __real_alloc_solve(al, v, f_min, f_max, out);
+    alloc_ticks += (t0 - SYST_CVR) & 0xFFFFFF;
+    return rc;
+}
 static airframe_t af;
 
 /* one SITL period as host_sim/sitl.c runs it, with fc_step timed */
@@ -39,6 +54,7 @@ static uint32_t period(void)
     sitl_t *s = &sim;
     double dt = s->cfg.dt_s;
     sensors_sample(&s->sens, &s->plant, dt, &s->in);
+    alloc_ticks = 0;
     uint32_t t0 = SYST_CVR;
     fc_step(&s->fc, &s->in, &s->out);
     uint32_t t1 = SYST_CVR;
@@ -65,7 +81,7 @@ static void run(const char *name, const char *text)
     sitl_cfg_t cfg;
     sitl_cfg_default(&cfg); /* noisy sensors, all plant extras */
     if (sitl_init(&sim, &af, &cfg)) { sh_puts("  plant refused\n"); return; }
-    uint32_t total = 0, worst = 0;
+    uint32_t total = 0, worst = 0, rest_total = 0, rest_worst = 0;
     int n = 0;
     for (long k = 0; k < 6000; k++) {
         double t = sim.t_s;
@@ -80,6 +96,9 @@ static void run(const char *name, const char *text)
         if (t >= 3.0) { /* flying */
             total += d;
             if (d > worst) worst = d;
+            uint32_t rest = d - alloc_ticks; /* fc_step without the allocation */
+            rest_total += rest;
+            if (rest > rest_worst) rest_worst = rest;
             n++;
         }
     }
@@ -87,6 +106,8 @@ static void run(const char *name, const char *text)
     put_u("  z mm ", (uint32_t)(sim.plant.x.p_w_m[2] * 1000.0));
     put_u("  fc_step mean ticks ", total / (uint32_t)n);
     put_u("  fc_step worst ticks ", worst);
+    put_u("  less alloc_solve mean ticks ", rest_total / (uint32_t)n);
+    put_u("  less alloc_solve worst ticks ", rest_worst);
     put_u("  sizeof(fc_t) bytes ", (uint32_t)sizeof(fc_t));
 }
 

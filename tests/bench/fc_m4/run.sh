@@ -2,7 +2,8 @@
 # tests/bench/fc_m4/run.sh [OUT] - build the fc_step cost probe for the Cortex-M4
 # (the same flight-stack sources as the target image, -O2, hard float; the SITL
 # plant alongside, in soft double) and count fc_step's instructions in QEMU
-# (netduinoplus2, -icount shift=3: ticks / 1.344).
+# (netduinoplus2, -icount shift=3: ticks / 1.344): mean and worst of fc_step and of
+# fc_step without its alloc_solve call (the allocator's own cost is alloc_m4's).
 # Needs arm-none-eabi-gcc (+ newlib) and qemu-system-arm; says so and exits 0 if absent.
 set -e
 here=$(dirname "$0")
@@ -28,9 +29,18 @@ srcs="$root/firmware/fc.c $root/firmware/bench_mode.c $root/firmware/controller.
 arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 \
     -ffp-contract=off -fno-math-errno -std=c11 -I"$root" -I"$out" -ffunction-sections -fdata-sections -nostartfiles \
     -T "$here/../alloc_m4/link.ld" "$here/../alloc_m4/start.c" "$here/main.c" $srcs \
-    -Wl,--gc-sections -o "$out/fc_m4.elf" -lm -lc -lnosys 2>&1 | grep -v "is not implemented" || true
+    -Wl,--gc-sections -Wl,--wrap=alloc_solve -o "$out/fc_m4.elf" -lm -lc -lnosys 2>&1 | grep -v "is not implemented" || true
 rm -f "$out/out.txt"
 timeout 300 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \
     -chardev file,id=sh0,path="$out/out.txt" -semihosting-config enable=on,target=native,chardev=sh0 \
     -icount shift=3 -kernel "$out/fc_m4.elf"
-tr -d '\r' < "$out/out.txt" | awk '/ticks/ { t = $NF; sub(/ ticks [0-9]+$/, ""); printf "%-28s %6d ticks = %6d Cortex-M4 instructions\n", $0, t, t / 1.344; next } { print }'
+if ! grep -q "^octo_x" "$out/out.txt" 2>/dev/null; then
+    echo "FAILED: fc_step M4 probe did not finish"; exit 1
+fi
+# one table row per figure (the rows of make bench); "not flying" if the flight failed
+tr -d '\r' < "$out/out.txt" | awk '
+    /^[a-z]/ { af = $1; next }
+    /state/ { if ($NF != 1) printf "fc_m4: %s not flying (state %d): figures below are not a flight\n", af, $NF; next }
+    / ticks / { t = $NF; sub(/ ticks [0-9]+$/, ""); sub(/^ +/, ""); sub(/^fc_step /, ""); sub(/less alloc_solve/, "w/o alloc_solve");
+                goal = af == "octo_x" ? ($0 ~ /w\/o/ ? "<= 5000 (octo)" : "<= 8000 (octo)") : "-";
+                printf "| fc_step M4 instructions, %-28s | %6d | instr | %-14s |\n", af " " $0, int(t / 1.344 + 0.5), goal }'
