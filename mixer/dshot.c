@@ -51,13 +51,6 @@ dshot_cmd_rule_t dshot_cmd_rule(dshot_cmd_t cmd)
     return r;
 }
 
-uint16_t dshot_value_of_duty(float duty, int armed)
-{
-    if (!armed || duty != duty) return DSHOT_VALUE_STOP;
-    float d = duty > 0.0f ? (duty < 1.0f ? duty : 1.0f) : 0.0f;
-    return (uint16_t)(DSHOT_THROTTLE_MIN + (uint16_t)(d * 1999.0f + 0.5f));
-}
-
 float dshot_duty_of_value(uint16_t value)
 {
     if (value <= DSHOT_THROTTLE_MIN) return 0.0f;

@@ -122,8 +122,14 @@ uint16_t dshot_command_frame(dshot_cmd_t cmd, int bidir);
 /* Repeat count and waits for a command (values outside 1..47: repeat 1). */
 dshot_cmd_rule_t dshot_cmd_rule(dshot_cmd_t cmd);
 
-/* Throttle value of a duty (rules above): 0 disarmed or NaN, else 48..2047. */
-uint16_t dshot_value_of_duty(float duty, int armed);
+/* Throttle value of a duty (rules above): 0 disarmed or NaN, else 48..2047.
+ * Inline: the mixer runs it for every rotor every period. */
+static inline uint16_t dshot_value_of_duty(float duty, int armed)
+{
+    if (!armed || duty != duty) return DSHOT_VALUE_STOP;
+    float d = duty > 0.0f ? (duty < 1.0f ? duty : 1.0f) : 0.0f;
+    return (uint16_t)(DSHOT_THROTTLE_MIN + (uint16_t)(d * 1999.0f + 0.5f));
+}
 
 /* Inverse for the simulated ESC: duty of a throttle value, 0 for 0..48. */
 float dshot_duty_of_value(uint16_t value);

@@ -1,5 +1,6 @@
 /* mixer/mixer.c - the mixer chain: bounds -> allocation -> motor inversion ->
  * ESC values -> observer (mixer.h). */
+#include <stddef.h>
 #include <string.h>
 #include "mixer/dshot.h"
 #include "mixer/effectiveness.h"
@@ -114,7 +115,10 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
 {
     const int n = mx->n_rotors;
     const model_params_f *mp = &mx->mp;
-    memset(out, 0, sizeof *out);
+    /* the per-rotor arrays zeroed (rotors n.. stay 0, as does the ESC value
+     * the protocol does not use); the rest of *out is written below, so not
+     * a memset of the whole record (~400 B) every period */
+    memset(out, 0, offsetof(mixer_output_t, wrench_wanted));
     memcpy(out->wrench_wanted, in->wrench, sizeof out->wrench_wanted);
     float vcc = finite_pos(in->vcc_v) ? in->vcc_v : mp->vcc_v;
     float dt = (finite_pos(in->dt_s) && in->dt_s <= 1.0f) ? in->dt_s : MIXER_DT_DEFAULT_S;
@@ -122,6 +126,7 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     uint32_t failed = in->failed_mask & ((1u << n) - 1u);
 
     if (!in->armed) {
+        memset(out->wrench_achieved, 0, sizeof *out - offsetof(mixer_output_t, wrench_achieved));
         mixer_esc_outputs(mx, out, 0xffffffffu);   /* duties 0 */
         memcpy(out->wrench_unmet, in->wrench, sizeof out->wrench_unmet);
         rotor_observer_predict(&mx->obs, mp, out->duty, vcc, dt);

@@ -30,7 +30,7 @@ void thrust_bounds_all(const model_params_f *mp, float duty_min, float duty_max,
         }
         float a = lo, b = hi;
         float p = reach ? phi_est_rad_s[i] : -1.0f;
-        if (p >= 0.0f && p - p == 0.0f) {
+        if (reach && p >= 0.0f && p - p == 0.0f) { /* reach tested first: steady bounds skip it all */
             /* the motor ODE is monotone in duty: full duty bounds the speed
              * from above after dt, the minimum duty from below */
             float f_up = rotor_thrust_n_f(mp, rotor_predict_f(mp, p, duty_max, vcc_v, dt_s));
