@@ -35,8 +35,7 @@ static void yaw_quat(controller_t *c, float yaw, float q[4])
 {
     if (yaw != c->yaw_cached) {
         c->yaw_cached = yaw;
-        c->cos_yaw = fm_cosf(0.5f * yaw);
-        c->sin_yaw = fm_sinf(0.5f * yaw);
+        fm_sincosf(0.5f * yaw, &c->sin_yaw, &c->cos_yaw);
     }
     q[0] = c->cos_yaw; q[1] = 0.0f; q[2] = 0.0f; q[3] = c->sin_yaw;
 }
@@ -68,8 +67,7 @@ void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act)
     memset(c, 0, sizeof *c);
     c->g = *g;
     ctl_set_actuation(c, act);
-    c->cos_tilt_max = fm_cosf(g->tilt_max_rad);
-    c->sin_tilt_max = fm_sinf(g->tilt_max_rad);
+    fm_sincosf(g->tilt_max_rad, &c->sin_tilt_max, &c->cos_tilt_max);
     c->yaw_cached = 0.0f;
     c->cos_yaw = 1.0f;  /* of half the heading */
     c->sin_yaw = 0.0f;
@@ -164,9 +162,8 @@ void ctl_step(controller_t *restrict c, const ctl_cmd_t *restrict cmd, const ctl
     const ctl_gains_t *g = &c->g;
     const ctl_actuation_t *act = &c->act;
     float dt = g->dt_s, m = g->mass_kg;
-    memset(out, 0, sizeof *out);
-    out->q_d[0] = 1.0f;
-    if (cmd->mode == CTL_IDLE) {
+    if (cmd->mode == CTL_IDLE) { /* flying, every field of *out is written at the end */
+        memset(out, 0, sizeof *out);
         memcpy(out->q_d, s->q_bw, sizeof out->q_d);
         c->last_mode = CTL_IDLE;
         return;

@@ -177,8 +177,10 @@ void est_update_yaw(estimator_t *e, float yaw_meas)
     float a = share * err;
     e->have_yaw = 1;
     e->since_yaw_s = 0.0f;
-    float qz[4] = {fm_cosf(0.5f * a), 0.0f, 0.0f, fm_sinf(0.5f * a)}, out[4];
-    quat_mul_f(qz, e->q_bw, out);
+    float sh, ch; /* q_z(a) = (cos a/2, 0, 0, sin a/2): quat_mul_f without its zero terms */
+    fm_sincosf(0.5f * a, &sh, &ch);
+    const float *q = e->q_bw;
+    float out[4] = {ch * q[0] - sh * q[3], ch * q[1] - sh * q[2], ch * q[2] + sh * q[1], ch * q[3] + sh * q[0]};
     quat_normalize_f(out);
     memcpy(e->q_bw, out, sizeof out);
 }

@@ -422,7 +422,9 @@ __attribute__((noinline)) static int degrade_actuation(fc_t *fc)
             for (int ia = 0; ia < na; ia++) {
                 float tilt = t0 + tilt_step * (float)it, az = a0 + az_step * (float)ia;
                 if (tilt < 0.0f || (tilt == 0.0f && ia > 0) || (pass && it == 2 && ia == 2)) continue;
-                float st = fm_sinf(tilt), ct = fm_cosf(tilt), sa = fm_sinf(az), ca = fm_cosf(az), d[3], lo;
+                float st, ct, sa, ca, d[3], lo;
+                fm_sincosf(tilt, &st, &ct);
+                fm_sincosf(az, &sa, &ca);
                 for (int k = 0; k < 3; k++) d[k] = ct * u0[k] + st * (ca * e1[k] + sa * e2[k]);
                 float sc = hover_probe(fc, d, fmin, fmax, &lo);
                 if (sc < -1e29f || (found && !hover_better(sc, lo, best_sc, best_lo))) continue;
@@ -611,19 +613,19 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     fi.sensor_faults = faults;
     fi.needs_position = cmd_ok && cmd->mode == FC_MODE_POSITION &&
                         (fc->fs.state == FS_DISARMED || fc->fs.state == FS_ARMED);
-    if (cmd_ok && cmd->mode == FC_MODE_POSITION)
-        fi.thrust_low = cmd->p_w_m[2] <= fc->est.p_w_m[2] + 0.3f;
-    else
-        fi.thrust_low = cmd_ok && cmd->throttle <= p->arm_throttle_max;
-    fi.tilt_rad = 0.0f;
-    if (fc->fs.state == FS_DISARMED) { /* only the arming check reads it */
+    if (fc->fs.state == FS_DISARMED) { /* only the arming check reads these (fi is zeroed) */
+        if (cmd_ok && cmd->mode == FC_MODE_POSITION)
+            fi.thrust_low = cmd->p_w_m[2] <= fc->est.p_w_m[2] + 0.3f;
+        else
+            fi.thrust_low = cmd_ok && cmd->throttle <= p->arm_throttle_max;
         float u_w[3];
         quat_rotate_f(fc->est.q_bw, fc->act.thrust_axis_b, u_w);
         fi.tilt_rad = fm_atan2f(fm_sqrtf(u_w[0] * u_w[0] + u_w[1] * u_w[1]), u_w[2]);
     }
     fi.att_error_rad = fc->att_err_prev;
-    float vn = vec3_norm_f(fc->est.v_w_m_s);
-    fi.landed = fc->thrust_up_prev_n < p->landed_thrust_frac * fc->mix.mp.mass_kg * G_F && vn < p->landed_speed_m_s;
+    if (fc->fs.state == FS_LAND) /* only the landing check reads it */
+        fi.landed = fc->thrust_up_prev_n < p->landed_thrust_frac * fc->mix.mp.mass_kg * G_F &&
+                    vec3_norm_f(fc->est.v_w_m_s) < p->landed_speed_m_s;
     fs_event_t ev;
     if (fs_step(&fc->fs, &fi, &ev))
         push_event(fc, out, ev.from == ev.to ? TLM_EV_ARM_REFUSED : TLM_EV_STATE, (uint8_t)ev.from,

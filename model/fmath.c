@@ -40,28 +40,33 @@ static float reduce(float x, int *q)
     return ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
 }
 
-float fm_sinf(float x)
+/* sin and cos share the reduction and both polynomials: every caller but
+ * one wants the pair, and one function is smaller than two */
+void fm_sincosf(float x, float *sin_x, float *cos_x)
 {
     int q;
     float r = reduce(x, &q);
+    float s = sin_poly(r), c = cos_poly(r);
     switch (q) {
-    case 0: return sin_poly(r);
-    case 1: return cos_poly(r);
-    case 2: return -sin_poly(r);
-    default: return -cos_poly(r);
+    case 0: *sin_x = s; *cos_x = c; break;
+    case 1: *sin_x = c; *cos_x = -s; break;
+    case 2: *sin_x = -s; *cos_x = -c; break;
+    default: *sin_x = -c; *cos_x = s; break;
     }
+}
+
+float fm_sinf(float x)
+{
+    float s, c;
+    fm_sincosf(x, &s, &c);
+    return s;
 }
 
 float fm_cosf(float x)
 {
-    int q;
-    float r = reduce(x, &q);
-    switch (q) {
-    case 0: return cos_poly(r);
-    case 1: return -sin_poly(r);
-    case 2: return -cos_poly(r);
-    default: return sin_poly(r);
-    }
+    float s, c;
+    fm_sincosf(x, &s, &c);
+    return c;
 }
 
 /* atan of x >= 0 */

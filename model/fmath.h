@@ -14,6 +14,7 @@ static inline float fm_fabsf(float x) { return x < 0.0f ? -x : x; }
 
 float fm_sinf(float x);           /* abs error < 1e-7 for abs(x) < 1e3 (the reduction is float) */
 float fm_cosf(float x);
+void fm_sincosf(float x, float *sin_x, float *cos_x); /* both, the same bits as the two */
 float fm_atan2f(float y, float x);/* |error| < 3e-7 rad */
 float fm_asinf(float x);          /* x clamped to [-1, 1] */
 float fm_expf(float x);           /* relative error < 3e-7; 0 below -87, +inf above 88 */
