@@ -124,11 +124,14 @@ dshot_cmd_rule_t dshot_cmd_rule(dshot_cmd_t cmd);
 
 /* Throttle value of a duty (rules above): 0 disarmed or NaN, else 48..2047.
  * Inline: the mixer runs it for every rotor every period. */
+static inline uint16_t dshot_throttle_of_duty(float duty01) /* duty01 in [0, 1], not NaN */
+{
+    return (uint16_t)(DSHOT_THROTTLE_MIN + (uint16_t)(duty01 * 1999.0f + 0.5f));
+}
 static inline uint16_t dshot_value_of_duty(float duty, int armed)
 {
     if (!armed || duty != duty) return DSHOT_VALUE_STOP;
-    float d = duty > 0.0f ? (duty < 1.0f ? duty : 1.0f) : 0.0f;
-    return (uint16_t)(DSHOT_THROTTLE_MIN + (uint16_t)(d * 1999.0f + 0.5f));
+    return dshot_throttle_of_duty(duty > 0.0f ? (duty < 1.0f ? duty : 1.0f) : 0.0f);
 }
 
 /* Inverse for the simulated ESC: duty of a throttle value, 0 for 0..48. */

@@ -140,15 +140,41 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     out->alloc_status = alloc_solve(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n, &res);
 
     for (int i = 0; i < n; i++) out->thrust_n[i] = (failed & (1u << i)) ? 0.0f : res.f_n[i];
-    out->duty_sat_mask = motor_inverse_duties_f(mp, &mx->inv, n, out->thrust_n, phi_est, vcc, dt, failed,
-                                                out->duty, out->speed_rad_s);
-    mixer_esc_outputs(mx, out, failed);   /* failed: duty 0 */
     memcpy(out->wrench_achieved, res.wrench, sizeof out->wrench_achieved);
     memcpy(out->wrench_unmet, res.unmet, sizeof out->wrench_unmet);
     out->at_min_mask = res.at_min;
     out->at_max_mask = res.at_max;
     out->sat_axes = res.sat_axes;
-    rotor_observer_predict(&mx->obs, mp, out->duty, vcc, dt);
+    /* stages 3-5 in one pass per rotor, so its numbers stay in registers:
+     * motor inversion (motor_inverse_duties_f's step), ESC value
+     * (mixer_esc_outputs'; failed: duty 0, stop value) and the observer's
+     * prediction under that duty (rotor_observer_predict's; vcc and dt are
+     * valid here). A rotor's inversion reads its speed estimate before its
+     * prediction replaces it. */
+    motor_inverse_k_t mk0;
+    motor_inverse_factors_f(mp, &mx->inv, 1, vcc, dt, &mk0);
+    const motor_inverse_k_t mk = mk0; /* a copy no pointer escapes to: its fields stay in registers */
+    const rotor_quad_t rq = rotor_quad(mp, vcc);
+    const int dshot = mx->esc_is_dshot;
+    /* the duty is in [duty_min, duty_max] (0 for a failed rotor, never NaN);
+     * with the parser's range, inside [0, 1], the [0, 1] clamps of the ESC
+     * value and the observer change nothing and are skipped */
+    const int unit_range = mk.duty_min >= 0.0f && mk.duty_max <= 1.0f;
+    uint32_t sat = 0;
+    for (int i = 0; i < n; i++) {
+        int run = !(failed & (1u << i)), clipped = 0;
+        float phi_t = 0.0f, d = 0.0f;
+        if (run) d = motor_inverse_step_f(&mk, out->thrust_n[i], mk.k_lag != 0.0f ? phi_est[i] : -1.0f, &phi_t,
+                                          &clipped);
+        out->duty[i] = d;
+        out->speed_rad_s[i] = phi_t;
+        sat |= (uint32_t)clipped << i;
+        float d01 = unit_range ? d : (d > 1.0f ? 1.0f : (d >= 0.0f ? d : 0.0f));
+        if (dshot) out->dshot_value[i] = run ? dshot_throttle_of_duty(d01) : DSHOT_VALUE_STOP;
+        else out->pulse_us[i] = esc_pulse_us(&mx->pulse, d);
+        mx->obs.phi_rad_s[i] = rotor_rk4(&rq, rq.ku * d01, mx->obs.phi_rad_s[i], dt);
+    }
+    out->duty_sat_mask = sat;
     return out->alloc_status;
 }
 

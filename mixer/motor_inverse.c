@@ -1,8 +1,6 @@
 /* mixer/motor_inverse.c - thrust -> duty through the loaded motor model (motor_inverse.h). */
 #include "mixer/motor_inverse.h"
 
-#define FLT_BIG 3.40282347e38f /* FLT_MAX: x <= FLT_BIG is false for +inf and NaN */
-
 /* finite without a call: x - x is 0 for a finite x, NaN for inf and NaN */
 static inline int finite_f(float x) { return x - x == 0.0f; }
 
@@ -34,36 +32,38 @@ float motor_inverse_duty_f(const model_params_f *mp, const motor_inverse_cfg_t *
     return duty;
 }
 
+void motor_inverse_factors_f(const model_params_f *mp, const motor_inverse_cfg_t *cfg, int have_phi_est,
+                             float vcc_v, float dt_s, motor_inverse_k_t *k)
+{
+    if (!(vcc_v > 0.0f) || !finite_f(vcc_v)) vcc_v = mp->vcc_v;
+    k->inv_vcc = 1.0f / vcc_v;
+    k->inv_cl = 1.0f / mp->c_lift;
+    /* Vcc alpha = phi (K_t + a phi) + (R J / K_t) (phi_t - phi_est) / T */
+    k->k_lag = 0.0f;
+    if (cfg->lag_time_s > 0.0f && have_phi_est) {
+        float t = cfg->lag_time_s;
+        if (dt_s > t && finite_f(dt_s)) t = dt_s;
+        k->k_lag = mp->r_motor_ohm / mp->k_t * mp->j_rotor_kg_m2 / t;
+    }
+    k->kt = mp->k_t;
+    k->load = mp->load_coef;
+    k->duty_min = cfg->duty_min;
+    k->duty_max = cfg->duty_max;
+}
+
 uint32_t motor_inverse_duties_f(const model_params_f *mp, const motor_inverse_cfg_t *cfg, int n,
                                 const float *thrust_n, const float *phi_est_rad_s, float vcc_v,
                                 float dt_s, uint32_t skip_mask, float *duty, float *phi_target_rad_s)
 {
-    if (!(vcc_v > 0.0f) || !finite_f(vcc_v)) vcc_v = mp->vcc_v;
-    float inv_vcc = 1.0f / vcc_v, inv_cl = 1.0f / mp->c_lift;
-    /* Vcc alpha = phi (K_t + a phi) + (R J / K_t) (phi_t - phi_est) / T */
-    float k_lag = 0.0f;
-    if (cfg->lag_time_s > 0.0f && phi_est_rad_s) {
-        float t = cfg->lag_time_s;
-        if (dt_s > t && finite_f(dt_s)) t = dt_s;
-        k_lag = mp->r_motor_ohm / mp->k_t * mp->j_rotor_kg_m2 / t;
-    }
-    float kt = mp->k_t, a = mp->load_coef, lo = cfg->duty_min, hi = cfg->duty_max;
+    motor_inverse_k_t k;
+    motor_inverse_factors_f(mp, cfg, phi_est_rad_s != 0, vcc_v, dt_s, &k);
     uint32_t sat = 0;
     for (int i = 0; i < n; i++) {
         if (skip_mask & (1u << i)) { duty[i] = 0.0f; phi_target_rad_s[i] = 0.0f; continue; }
-        float f = thrust_n[i], phi_t = 0.0f;
-        if (f > 0.0f) {                        /* also NaN */
-            phi_t = fm_sqrtf(f * inv_cl);
-            if (!(phi_t <= FLT_BIG)) phi_t = 0.0f; /* +inf thrust: none, not full */
-        }
-        float v = phi_t * (kt + a * phi_t);
-        float pe = k_lag != 0.0f ? phi_est_rad_s[i] : -1.0f;
-        if (pe >= 0.0f && pe <= FLT_BIG) v += k_lag * (phi_t - pe);
-        float d = v * inv_vcc;
-        if (d < lo) { d = lo; sat |= 1u << i; }
-        if (d > hi) { d = hi; sat |= 1u << i; }
-        duty[i] = d;
-        phi_target_rad_s[i] = phi_t;
+        int clipped;
+        duty[i] = motor_inverse_step_f(&k, thrust_n[i], k.k_lag != 0.0f ? phi_est_rad_s[i] : -1.0f,
+                                       &phi_target_rad_s[i], &clipped);
+        if (clipped) sat |= 1u << i;
     }
     return sat;
 }

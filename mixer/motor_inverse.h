@@ -54,4 +54,43 @@ uint32_t motor_inverse_duties_f(const model_params_f *mp, const motor_inverse_cf
                                 const float *thrust_n, const float *phi_est_rad_s, float vcc_v,
                                 float dt_s, uint32_t skip_mask, float *duty, float *phi_target_rad_s);
 
+/* motor_inverse_duties_f split for a caller that runs it rotor by rotor in
+ * a loop of its own (mixer_step: inversion, ESC value and observer in one
+ * pass): the factors worked out once per period at vcc_v and dt_s
+ * (have_phi_est: a speed estimate will be passed, so the lag term is on),
+ * then one rotor, inline. Same numbers as motor_inverse_duties_f. */
+typedef struct {
+    float inv_vcc, inv_cl;   /* 1/Vcc, 1/C_L */
+    float k_lag;             /* R J / (K_t T); 0: no lag term */
+    float kt, load;          /* K_t, (R/K_t) kappa C_L */
+    float duty_min, duty_max;
+} motor_inverse_k_t;
+
+void motor_inverse_factors_f(const model_params_f *mp, const motor_inverse_cfg_t *cfg, int have_phi_est,
+                             float vcc_v, float dt_s, motor_inverse_k_t *k);
+
+#define MOTOR_FLT_BIG 3.40282347e38f /* FLT_MAX: x <= MOTOR_FLT_BIG is false for +inf and NaN */
+
+/* Duty for thrust f_n, speed estimate phi_est (read only when k->k_lag != 0;
+ * < 0 or not finite: no lag term); *phi_t the target speed, *clipped 1 when
+ * the duty range clipped it. */
+static inline float motor_inverse_step_f(const motor_inverse_k_t *k, float f_n, float phi_est, float *phi_t,
+                                         int *clipped)
+{
+    float p = 0.0f;
+    if (f_n > 0.0f) {                          /* also NaN */
+        p = fm_sqrtf(f_n * k->inv_cl);
+        if (!(p <= MOTOR_FLT_BIG)) p = 0.0f;   /* +inf thrust: none, not full */
+    }
+    float v = p * (k->kt + k->load * p);
+    if (k->k_lag != 0.0f && phi_est >= 0.0f && phi_est <= MOTOR_FLT_BIG) v += k->k_lag * (p - phi_est);
+    float d = v * k->inv_vcc;
+    int c = 0;
+    if (d < k->duty_min) { d = k->duty_min; c = 1; }
+    if (d > k->duty_max) { d = k->duty_max; c = 1; }
+    *phi_t = p;
+    *clipped = c;
+    return d;
+}
+
 #endif

@@ -29,6 +29,44 @@ typedef struct {
     uint32_t measured_mask;              /* bit i: residual_rad_s[i] is from the last correction */
 } rotor_observer_t;
 
+/* rotor_accel_rad_s2_f (seed Eq. 15 row 5) written as a quadratic in phi:
+ *   phi' = (K_t/R)(Vcc alpha - K_t phi)/J - kappa C_L phi^2 / J
+ *        = u - phi (b + c phi),  u = (K_t/(R J)) Vcc alpha, b = K_t^2/(R J), c = kappa C_L / J,
+ * so that one RK4 step costs a few multiplies and no call (the observer runs
+ * for every rotor every period). Inline here for mixer_step's per-rotor pass. */
+typedef struct { float ku, b, c; } rotor_quad_t;
+static inline rotor_quad_t rotor_quad(const model_params_f *mp, float vcc_v)
+{
+    rotor_quad_t q;
+    q.ku = mp->kt_over_r * mp->inv_j * vcc_v;
+    q.b = mp->kt_over_r * mp->k_t * mp->inv_j;
+    q.c = mp->kappa_m * mp->c_lift * mp->inv_j;
+    return q;
+}
+
+/* classical RK4 on phi' = u - phi (b + c phi), u held over the step; >= 0 */
+static inline float rotor_rk4(const rotor_quad_t *q, float u, float p, float h)
+{
+    float hh = 0.5f * h;
+    float k1 = u - p * (q->b + q->c * p);
+    float p2 = p + hh * k1;
+    float k2 = u - p2 * (q->b + q->c * p2);
+    float p3 = p + hh * k2;
+    float k3 = u - p3 * (q->b + q->c * p3);
+    float p4 = p + h * k3;
+    float k4 = u - p4 * (q->b + q->c * p4);
+    float next = p + h * (1.0f / 6.0f) * (k1 + 2.0f * (k2 + k3) + k4);
+    return next > 0.0f ? next : 0.0f; /* the ESC is unidirectional: phi >= 0 */
+}
+
+/* One rotor of rotor_observer_predict (q = rotor_quad at the valid vcc): the
+ * speed after dt_s from phi under duty (clamped to [0, 1], NaN as 0). */
+static inline float rotor_observer_step_f(const rotor_quad_t *q, float phi_rad_s, float duty, float dt_s)
+{
+    float d = duty > 1.0f ? 1.0f : (duty >= 0.0f ? duty : 0.0f); /* NaN -> 0 */
+    return rotor_rk4(q, q->ku * d, phi_rad_s, dt_s);
+}
+
 /* Speed after dt_s from phi under constant duty and vcc: one RK4 step of
  * rotor_accel_rad_s2_f, kept >= 0. Shared with the thrust bounds. */
 float rotor_predict_f(const model_params_f *mp, float phi_rad_s, float duty, float vcc_v,
