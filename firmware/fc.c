@@ -276,9 +276,12 @@ static void fc_clock_tick(fc_t *fc)
 
 static int cmd_valid(const fc_cmd_t *c)
 {
+    /* every float field finite: one sum of x * 0 over them all (finite_n) */
     float z = (c->yaw_rad + c->throttle) * 0.0f;
-    return c->mode < FC_MODE_COUNT && z == 0.0f && finite_n(c->p_w_m, 3) && finite_n(c->v_w_m_s, 3) &&
-           finite_n(c->a_w_m_s2, 3) && finite_n(c->q_bw, 4) && finite_n(c->rate_b_rad_s, 3) &&
+    for (int k = 0; k < 3; k++)
+        z += c->p_w_m[k] * 0.0f + c->v_w_m_s[k] * 0.0f + c->a_w_m_s2[k] * 0.0f + c->rate_b_rad_s[k] * 0.0f;
+    for (int k = 0; k < 4; k++) z += c->q_bw[k] * 0.0f;
+    return c->mode < FC_MODE_COUNT && z == 0.0f &&
            (c->q_bw[0] * c->q_bw[0] + c->q_bw[1] * c->q_bw[1] + c->q_bw[2] * c->q_bw[2] +
             c->q_bw[3] * c->q_bw[3]) > 0.25f;
 }

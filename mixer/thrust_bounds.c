@@ -20,8 +20,9 @@ void thrust_bounds_all(const model_params_f *mp, float duty_min, float duty_max,
                        float *f_min_n, float *f_max_n)
 {
     vcc_v = vcc_or_nominal(mp, vcc_v);
-    float lo, hi;
-    thrust_bounds_steady(mp, duty_min, duty_max, vcc_v, &lo, &hi);
+    float lo0, hi0;
+    thrust_bounds_steady(mp, duty_min, duty_max, vcc_v, &lo0, &hi0);
+    const float lo = lo0, hi = hi0; /* copies no pointer escapes to: kept in registers over the loop */
     int reach = phi_est_rad_s != 0 && dt_s > 0.0f && dt_s - dt_s == 0.0f;
     for (int i = 0; i < mp->n_rotors; i++) {
         if (failed_mask & (1u << i)) {

@@ -47,12 +47,10 @@ void fm_sincosf(float x, float *sin_x, float *cos_x)
     int q;
     float r = reduce(x, &q);
     float s = sin_poly(r), c = cos_poly(r);
-    switch (q) {
-    case 0: *sin_x = s; *cos_x = c; break;
-    case 1: *sin_x = c; *cos_x = -s; break;
-    case 2: *sin_x = -s; *cos_x = -c; break;
-    default: *sin_x = -c; *cos_x = s; break;
-    }
+    if (q & 1) { float t = s; s = c; c = -t; } /* + pi/2: (sin, cos) -> (cos, -sin) */
+    if (q & 2) { s = -s; c = -c; }             /* + pi */
+    *sin_x = s;
+    *cos_x = c;
 }
 
 float fm_sinf(float x)
