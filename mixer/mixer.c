@@ -115,10 +115,13 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
 {
     const int n = mx->n_rotors;
     const model_params_f *mp = &mx->mp;
-    /* the per-rotor arrays zeroed (rotors n.. stay 0, as does the ESC value
-     * the protocol does not use); the rest of *out is written below, so not
-     * a memset of the whole record (~400 B) every period */
-    memset(out, 0, offsetof(mixer_output_t, wrench_wanted));
+    /* disarmed, the whole record is zeroed. Armed, everything is written
+     * below for rotors 0..n-1, so only the outputs (duties and ESC values,
+     * contiguous) are zeroed first: beyond rotor n they stay 0, as does the
+     * ESC value the protocol does not use (mixer.h). Not a ~400 B memset
+     * every period. */
+    if (!in->armed) memset(out, 0, sizeof *out);
+    else memset(out->duty, 0, offsetof(mixer_output_t, wrench_wanted) - offsetof(mixer_output_t, duty));
     memcpy(out->wrench_wanted, in->wrench, sizeof out->wrench_wanted);
     float vcc = finite_pos(in->vcc_v) ? in->vcc_v : mp->vcc_v;
     float dt = (finite_pos(in->dt_s) && in->dt_s <= 1.0f) ? in->dt_s : MIXER_DT_DEFAULT_S;
@@ -126,7 +129,6 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     uint32_t failed = in->failed_mask & ((1u << n) - 1u);
 
     if (!in->armed) {
-        memset(out->wrench_achieved, 0, sizeof *out - offsetof(mixer_output_t, wrench_achieved));
         mixer_esc_outputs(mx, out, 0xffffffffu);   /* duties 0 */
         memcpy(out->wrench_unmet, in->wrench, sizeof out->wrench_unmet);
         rotor_observer_predict(&mx->obs, mp, out->duty, vcc, dt);
@@ -191,11 +193,9 @@ void mixer_esc_value(const mixer_t *mx, float duty, int run, uint16_t *dshot_val
 
 void mixer_esc_outputs(const mixer_t *mx, mixer_output_t *out, uint32_t stopped)
 {
-    const int n = mx->n_rotors;
-    if (mx->esc_is_dshot)
-        for (int i = 0; i < n; i++) out->dshot_value[i] = dshot_value_of_duty(out->duty[i], !(stopped & (1u << i)));
-    else
-        for (int i = 0; i < n; i++) out->pulse_us[i] = esc_pulse_us(&mx->pulse, out->duty[i]);
+    /* a stopped rotor's duty is 0: its analog pulse is the minimum either way */
+    for (int i = 0; i < mx->n_rotors; i++)
+        mixer_esc_value(mx, out->duty[i], !(stopped & (1u << i)), &out->dshot_value[i], &out->pulse_us[i]);
 }
 
 void mixer_advance(mixer_t *mx, const float *duty, float vcc_v, float dt_s)

@@ -134,12 +134,16 @@ int mixer_set_priority(mixer_t *mx, mixer_priority_t prio);
 /* Tilt angles theta_i (rad, NULL = 0) of tilting rotors: rebuilds B and the allocator. */
 int mixer_set_tilt(mixer_t *mx, const float *tilt_rad);
 
-/* One control period: in -> out (always filled; safe values on bad input). Returns out->alloc_status. */
+/* One control period: in -> out (always filled; safe values on bad input).
+ * Disarmed, every field is zeroed first. Armed, the per-rotor arrays are
+ * written for rotors 0..n-1; beyond them the duties and ESC values are 0,
+ * the bounds, thrusts and speeds keep what they held. Returns out->alloc_status. */
 int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out);
 
-/* out->dshot_value or out->pulse_us (whichever the protocol uses; the other
- * stays as it is) of rotors 0..n-1 from out->duty, rotors with a bit in
- * stopped sent the stop value (their duty is 0): what both backends send. */
+/* out->dshot_value and out->pulse_us of rotors 0..n-1 from out->duty, as
+ * mixer_esc_value gives them (the value the protocol does not use 0), rotors
+ * with a bit in stopped sent the stop value (their duty must be 0): what
+ * both backends send. */
 void mixer_esc_outputs(const mixer_t *mx, mixer_output_t *out, uint32_t stopped);
 
 /* ESC values of one output at a duty, as mixer_step sends them: DShot value
