@@ -707,27 +707,22 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
      * heading error, the yaw loop keeps only its rate damping, instead of a
      * heading error that grows, wraps through 180 deg and flips the wanted
      * yaw torque (the allocation then jumps between its extremes). */
-    if (fc->failed_mask && fs_is_armed(st) && (fc->unmet_prev & (1u << ALLOC_TZ))) fc->yaw_sat_s += fc->prm.dt_s;
+    if (fc->failed_mask && fs_is_armed(st) && (fc->fb.unmet_axes & (1u << ALLOC_TZ))) fc->yaw_sat_s += fc->prm.dt_s;
     else fc->yaw_sat_s = 0.0f;
     if (fc->yaw_sat_s >= FC_YAW_FREE_S) fc->yaw_free = 1;
     cc.heading_free = fc->yaw_free;
     fc->cmd_bad_prev = (uint8_t)(st == FS_ARMED && !cmd_ok);
-    ctl_feedback_t fb;
-    memcpy(fb.force_pred_b_n, fc->force_pred_b, sizeof fb.force_pred_b_n);
-    memcpy(fb.torque_pred_b_nm, fc->torque_pred_b, sizeof fb.torque_pred_b_nm);
-    fb.unmet_axes = fc->unmet_prev;
     ctl_out_t co;
-    ctl_step(&fc->ctl, &cc, &cs, &fb, &co);
+    ctl_step(&fc->ctl, &cc, &cs, &fc->fb, &co);
     fc->att_err_prev = st == FS_DISARMED ? 0.0f : co.att_err_rad;
     fc->thrust_up_prev_n = co.f_w_n[2];
 
     /* 6. mixer */
     int armed = fs_is_armed(st);
-    float wrench[6] = {co.force_b_n[0], co.force_b_n[1], co.force_b_n[2],
-                       co.torque_b_nm[0], co.torque_b_nm[1], co.torque_b_nm[2]};
     mixer_input_t mi;
     mixer_output_t mo;
-    memcpy(mi.wrench, wrench, sizeof mi.wrench);
+    memcpy(mi.wrench, co.force_b_n, sizeof co.force_b_n);
+    memcpy(mi.wrench + 3, co.torque_b_nm, sizeof co.torque_b_nm);
     mi.vcc_v = vcc;
     mi.phi_est_rad_s = NULL; /* the mixer's own observer, corrected above */
     mi.dt_s = dt;
@@ -753,12 +748,12 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
                    (uint32_t)fc->bench.state | ((uint32_t)fc->bench.abort_reason << 8));
         fc->bench_state_prev = (uint8_t)fc->bench.state;
     }
-    fc->unmet_prev = armed ? mo.sat_axes : 0;
+    fc->fb.unmet_axes = armed ? mo.sat_axes : 0;
 
     /* 7. the predicted actual wrench at the observer's mid-period speeds feeds
      * the next period's disturbance observer */
     for (int i = 0; i < n; i++) phim[i] = 0.5f * (phi0[i] + fc->mix.obs.phi_rad_s[i]);
-    model_wrench_f(&fc->mix.mp, phim, out->duty, vcc, fc->force_pred_b, fc->torque_pred_b);
+    model_wrench_f(&fc->mix.mp, phim, out->duty, vcc, fc->fb.force_pred_b_n, fc->fb.torque_pred_b_nm);
 
     /* 8. telemetry */
     fc_telemetry_t *t = &out->tlm;
@@ -769,7 +764,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     t->ctl_mode = (uint8_t)cc.mode;
     t->sensor_faults = faults;
     t->failed_rotors = fc->failed_mask;
-    t->unmet_axes = fc->unmet_prev;
+    t->unmet_axes = fc->fb.unmet_axes;
     t->saturated = armed && (mo.at_max_mask || mo.duty_sat_mask || mo.sat_axes);
     t->pos_ok = (uint8_t)pos_ok;
     t->airborne = (uint8_t)fc->ctl.airborne;
@@ -781,7 +776,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     memcpy(t->ref_v_m_s, co.ref_v_w_m_s, sizeof t->ref_v_m_s);
     memcpy(t->q_d, co.q_d, sizeof t->q_d);
     t->att_err_rad = fc->att_err_prev;
-    memcpy(t->wrench_wanted, wrench, sizeof wrench);
+    memcpy(t->wrench_wanted, mi.wrench, sizeof t->wrench_wanted);
     memcpy(t->wrench_achieved, mo.wrench_achieved, sizeof t->wrench_achieved);
     memcpy(t->dist_force_b_n, fc->ctl.dob_f_b, sizeof t->dist_force_b_n);
     memcpy(t->dist_torque_b_nm, fc->ctl.dob_tau_b, sizeof t->dist_torque_b_nm);

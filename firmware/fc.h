@@ -113,8 +113,8 @@ typedef struct {
     float fail_s[AR_MAX_ROTORS];
     float duty_prev[AR_MAX_ROTORS];
     float vcc_prev_v;
-    float force_pred_b[3], torque_pred_b[3];
-    uint8_t unmet_prev;
+    ctl_feedback_t fb;          /* for the next period's controller: the predicted actual
+                                 * wrench (step 7) and the axes the mixer left unmet */
     uint32_t faults_prev;
     float att_err_prev, thrust_up_prev_n;
     float hold_p[3], hold_yaw;
