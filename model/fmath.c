@@ -34,7 +34,11 @@ static float cos_poly(float r)
 /* x = k pi/2 + r; returns r, quadrant k mod 4 in *q */
 static float reduce(float x, int *q)
 {
-    if (!(fm_fabsf(x) < 1.0e5f)) { *q = 0; return x != x ? x : 0.0f; } /* NaN stays NaN */
+    float ax = fm_fabsf(x);
+    /* below pi/4, k is 0 and r = x exactly (x - 0 = x): skip the work (small
+     * angles, e.g. a heading correction, are the common case) */
+    if (ax < 0.78f) { *q = 0; return x; }
+    if (!(ax < 1.0e5f)) { *q = 0; return x != x ? x : 0.0f; } /* NaN stays NaN */
     float k = round_half_away(x * TWO_OVER_PI);
     *q = (int)((int32_t)k & 3);
     return ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
