@@ -40,7 +40,7 @@ static void yaw_quat(controller_t *c, float yaw, float q[4])
     q[0] = c->cos_yaw; q[1] = 0.0f; q[2] = 0.0f; q[3] = c->sin_yaw;
 }
 
-static void vec3_limit_norm(float v[3], float max)
+static inline void vec3_limit_norm(float v[3], float max)
 {
     float n2 = vec3_dot_f(v, v);
     if (!(n2 > max * max)) return; /* the usual case costs no square root */
