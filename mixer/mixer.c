@@ -121,7 +121,8 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
      * ESC value the protocol does not use (mixer.h). Not a ~400 B memset
      * every period. */
     if (!in->armed) memset(out, 0, sizeof *out);
-    else memset(out->duty, 0, offsetof(mixer_output_t, wrench_wanted) - offsetof(mixer_output_t, duty));
+    else memset((char *)out + offsetof(mixer_output_t, duty), 0,
+                offsetof(mixer_output_t, wrench_wanted) - offsetof(mixer_output_t, duty));
     memcpy(out->wrench_wanted, in->wrench, sizeof out->wrench_wanted);
     float vcc = finite_pos(in->vcc_v) ? in->vcc_v : mp->vcc_v;
     float dt = (finite_pos(in->dt_s) && in->dt_s <= 1.0f) ? in->dt_s : MIXER_DT_DEFAULT_S;
