@@ -44,12 +44,15 @@ static int vec_over(const float v[3], float lim)
 /* count bit-identical repeats: a stuck sensor (or bus) repeats its last word */
 static int same_count(float last[3], const float now[3], int count)
 {
-    uint32_t a[3], b[3]; /* the bits, compared as words (memcmp without the call) */
-    memcpy(a, last, sizeof a);
-    memcpy(b, now, sizeof b);
-    int same = ((a[0] ^ b[0]) | (a[1] ^ b[1]) | (a[2] ^ b[2])) == 0;
-    memcpy(last, now, 3 * sizeof(float));
-    if (!same) return 0;
+    uint32_t diff = 0; /* the bits, compared as words (memcmp without the call) */
+    for (int k = 0; k < 3; k++) {
+        uint32_t a, b;
+        memcpy(&a, &last[k], sizeof a);
+        memcpy(&b, &now[k], sizeof b);
+        diff |= a ^ b;
+        memcpy(&last[k], &b, sizeof b);
+    }
+    if (diff) return 0;
     return count < 1000000 ? count + 1 : count;
 }
 
