@@ -156,8 +156,8 @@ static void ref_waypoint(controller_t *c, const float target[3], float a_ff[3])
     }
 }
 
-void ctl_step(controller_t *restrict c, const ctl_cmd_t *restrict cmd, const ctl_state_t *restrict s,
-              const ctl_feedback_t *restrict fb, ctl_out_t *restrict out)
+void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const ctl_feedback_t *fb,
+              ctl_out_t *out)
 {
     const ctl_gains_t *g = &c->g;
     const ctl_actuation_t *act = &c->act;
