@@ -277,9 +277,12 @@ static void fc_clock_tick(fc_t *fc)
 
 static int cmd_valid(const fc_cmd_t *c)
 {
+    /* every float field finite: one sum of x * 0 over them all (finite_n) */
     float z = (c->yaw_rad + c->throttle) * 0.0f;
-    return c->mode < FC_MODE_COUNT && z == 0.0f && finite_n(c->p_w_m, 3) && finite_n(c->v_w_m_s, 3) &&
-           finite_n(c->a_w_m_s2, 3) && finite_n(c->q_bw, 4) && finite_n(c->rate_b_rad_s, 3) &&
+    for (int k = 0; k < 3; k++)
+        z += c->p_w_m[k] * 0.0f + c->v_w_m_s[k] * 0.0f + c->a_w_m_s2[k] * 0.0f + c->rate_b_rad_s[k] * 0.0f;
+    for (int k = 0; k < 4; k++) z += c->q_bw[k] * 0.0f;
+    return c->mode < FC_MODE_COUNT && z == 0.0f &&
            (c->q_bw[0] * c->q_bw[0] + c->q_bw[1] * c->q_bw[1] + c->q_bw[2] * c->q_bw[2] +
             c->q_bw[3] * c->q_bw[3]) > 0.25f;
 }
@@ -423,7 +426,9 @@ __attribute__((noinline)) static int degrade_actuation(fc_t *fc)
             for (int ia = 0; ia < na; ia++) {
                 float tilt = t0 + tilt_step * (float)it, az = a0 + az_step * (float)ia;
                 if (tilt < 0.0f || (tilt == 0.0f && ia > 0) || (pass && it == 2 && ia == 2)) continue;
-                float st = fm_sinf(tilt), ct = fm_cosf(tilt), sa = fm_sinf(az), ca = fm_cosf(az), d[3], lo;
+                float st, ct, sa, ca, d[3], lo;
+                fm_sincosf(tilt, &st, &ct);
+                fm_sincosf(az, &sa, &ca);
                 for (int k = 0; k < 3; k++) d[k] = ct * u0[k] + st * (ca * e1[k] + sa * e2[k]);
                 float sc = hover_probe(fc, d, fmin, fmax, &lo);
                 if (sc < -1e29f || (found && !hover_better(sc, lo, best_sc, best_lo))) continue;
@@ -612,19 +617,19 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     fi.sensor_faults = faults;
     fi.needs_position = cmd_ok && cmd->mode == FC_MODE_POSITION &&
                         (fc->fs.state == FS_DISARMED || fc->fs.state == FS_ARMED);
-    if (cmd_ok && cmd->mode == FC_MODE_POSITION)
-        fi.thrust_low = cmd->p_w_m[2] <= fc->est.p_w_m[2] + 0.3f;
-    else
-        fi.thrust_low = cmd_ok && cmd->throttle <= p->arm_throttle_max;
-    fi.tilt_rad = 0.0f;
-    if (fc->fs.state == FS_DISARMED) { /* only the arming check reads it */
+    if (fc->fs.state == FS_DISARMED) { /* only the arming check reads these (fi is zeroed) */
+        if (cmd_ok && cmd->mode == FC_MODE_POSITION)
+            fi.thrust_low = cmd->p_w_m[2] <= fc->est.p_w_m[2] + 0.3f;
+        else
+            fi.thrust_low = cmd_ok && cmd->throttle <= p->arm_throttle_max;
         float u_w[3];
         quat_rotate_f(fc->est.q_bw, fc->act.thrust_axis_b, u_w);
         fi.tilt_rad = fm_atan2f(fm_sqrtf(u_w[0] * u_w[0] + u_w[1] * u_w[1]), u_w[2]);
     }
     fi.att_error_rad = fc->att_err_prev;
-    float vn = vec3_norm_f(fc->est.v_w_m_s);
-    fi.landed = fc->thrust_up_prev_n < p->landed_thrust_frac * fc->mix.mp.mass_kg * G_F && vn < p->landed_speed_m_s;
+    if (fc->fs.state == FS_LAND) /* only the landing check reads it */
+        fi.landed = fc->thrust_up_prev_n < p->landed_thrust_frac * fc->mix.mp.mass_kg * G_F &&
+                    vec3_norm_f(fc->est.v_w_m_s) < p->landed_speed_m_s;
     fs_event_t ev;
     if (fs_step(&fc->fs, &fi, &ev))
         push_event(fc, out, ev.from == ev.to ? TLM_EV_ARM_REFUSED : TLM_EV_STATE, (uint8_t)ev.from,
@@ -703,27 +708,22 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
      * heading error, the yaw loop keeps only its rate damping, instead of a
      * heading error that grows, wraps through 180 deg and flips the wanted
      * yaw torque (the allocation then jumps between its extremes). */
-    if (fc->failed_mask && fs_is_armed(st) && (fc->unmet_prev & (1u << ALLOC_TZ))) fc->yaw_sat_s += fc->prm.dt_s;
+    if (fc->failed_mask && fs_is_armed(st) && (fc->fb.unmet_axes & (1u << ALLOC_TZ))) fc->yaw_sat_s += fc->prm.dt_s;
     else fc->yaw_sat_s = 0.0f;
     if (fc->yaw_sat_s >= FC_YAW_FREE_S) fc->yaw_free = 1;
     cc.heading_free = fc->yaw_free;
     fc->cmd_bad_prev = (uint8_t)(st == FS_ARMED && !cmd_ok);
-    ctl_feedback_t fb;
-    memcpy(fb.force_pred_b_n, fc->force_pred_b, sizeof fb.force_pred_b_n);
-    memcpy(fb.torque_pred_b_nm, fc->torque_pred_b, sizeof fb.torque_pred_b_nm);
-    fb.unmet_axes = fc->unmet_prev;
     ctl_out_t co;
-    ctl_step(&fc->ctl, &cc, &cs, &fb, &co);
+    ctl_step(&fc->ctl, &cc, &cs, &fc->fb, &co);
     fc->att_err_prev = st == FS_DISARMED ? 0.0f : co.att_err_rad;
     fc->thrust_up_prev_n = co.f_w_n[2];
 
     /* 6. mixer */
     int armed = fs_is_armed(st);
-    float wrench[6] = {co.force_b_n[0], co.force_b_n[1], co.force_b_n[2],
-                       co.torque_b_nm[0], co.torque_b_nm[1], co.torque_b_nm[2]};
     mixer_input_t mi;
     mixer_output_t mo;
-    memcpy(mi.wrench, wrench, sizeof mi.wrench);
+    memcpy(mi.wrench, co.force_b_n, sizeof co.force_b_n);
+    memcpy(mi.wrench + 3, co.torque_b_nm, sizeof co.torque_b_nm);
     mi.vcc_v = vcc;
     mi.phi_est_rad_s = NULL; /* the mixer's own observer, corrected above */
     mi.dt_s = dt;
@@ -749,12 +749,12 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
                    (uint32_t)fc->bench.state | ((uint32_t)fc->bench.abort_reason << 8));
         fc->bench_state_prev = (uint8_t)fc->bench.state;
     }
-    fc->unmet_prev = armed ? mo.sat_axes : 0;
+    fc->fb.unmet_axes = armed ? mo.sat_axes : 0;
 
     /* 7. the predicted actual wrench at the observer's mid-period speeds feeds
      * the next period's disturbance observer */
     for (int i = 0; i < n; i++) phim[i] = 0.5f * (phi0[i] + fc->mix.obs.phi_rad_s[i]);
-    model_wrench_f(&fc->mix.mp, phim, out->duty, vcc, fc->force_pred_b, fc->torque_pred_b);
+    model_wrench_f(&fc->mix.mp, phim, out->duty, vcc, fc->fb.force_pred_b_n, fc->fb.torque_pred_b_nm);
 
     /* 8. telemetry */
     fc_telemetry_t *t = &out->tlm;
@@ -765,7 +765,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     t->ctl_mode = (uint8_t)cc.mode;
     t->sensor_faults = faults;
     t->failed_rotors = fc->failed_mask;
-    t->unmet_axes = fc->unmet_prev;
+    t->unmet_axes = fc->fb.unmet_axes;
     t->saturated = armed && (mo.at_max_mask || mo.duty_sat_mask || mo.sat_axes);
     t->pos_ok = (uint8_t)pos_ok;
     t->airborne = (uint8_t)fc->ctl.airborne;
@@ -777,7 +777,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     memcpy(t->ref_v_m_s, co.ref_v_w_m_s, sizeof t->ref_v_m_s);
     memcpy(t->q_d, co.q_d, sizeof t->q_d);
     t->att_err_rad = fc->att_err_prev;
-    memcpy(t->wrench_wanted, wrench, sizeof wrench);
+    memcpy(t->wrench_wanted, mi.wrench, sizeof t->wrench_wanted);
     memcpy(t->wrench_achieved, mo.wrench_achieved, sizeof t->wrench_achieved);
     memcpy(t->dist_force_b_n, fc->ctl.dob_f_b, sizeof t->dist_force_b_n);
     memcpy(t->dist_torque_b_nm, fc->ctl.dob_tau_b, sizeof t->dist_torque_b_nm);

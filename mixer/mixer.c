@@ -1,5 +1,6 @@
 /* mixer/mixer.c - the mixer chain: bounds -> allocation -> motor inversion ->
  * ESC values -> observer (mixer.h). */
+#include <stddef.h>
 #include <string.h>
 #include "mixer/dshot.h"
 #include "mixer/effectiveness.h"
@@ -115,7 +116,14 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
 {
     const int n = mx->n_rotors;
     const model_params_f *mp = &mx->mp;
-    memset(out, 0, sizeof *out);
+    /* disarmed, the whole record is zeroed. Armed, everything is written
+     * below for rotors 0..n-1, so only the outputs (duties and ESC values,
+     * contiguous) are zeroed first: beyond rotor n they stay 0, as does the
+     * ESC value the protocol does not use (mixer.h). Not a ~400 B memset
+     * every period. */
+    if (!in->armed) memset(out, 0, sizeof *out);
+    else memset((char *)out + offsetof(mixer_output_t, duty), 0,
+                offsetof(mixer_output_t, wrench_wanted) - offsetof(mixer_output_t, duty));
     memcpy(out->wrench_wanted, in->wrench, sizeof out->wrench_wanted);
     float vcc = finite_pos(in->vcc_v) ? in->vcc_v : mp->vcc_v;
     float dt = (finite_pos(in->dt_s) && in->dt_s <= 1.0f) ? in->dt_s : MIXER_DT_DEFAULT_S;
@@ -139,15 +147,41 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
         : alloc_solve(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n, &res);
 
     for (int i = 0; i < n; i++) out->thrust_n[i] = (failed & (1u << i)) ? 0.0f : res.f_n[i];
-    out->duty_sat_mask = motor_inverse_duties_f(mp, &mx->inv, n, out->thrust_n, phi_est, vcc, dt, failed,
-                                                out->duty, out->speed_rad_s);
-    mixer_esc_outputs(mx, out, failed);   /* failed: duty 0 */
     memcpy(out->wrench_achieved, res.wrench, sizeof out->wrench_achieved);
     memcpy(out->wrench_unmet, res.unmet, sizeof out->wrench_unmet);
     out->at_min_mask = res.at_min;
     out->at_max_mask = res.at_max;
     out->sat_axes = res.sat_axes;
-    rotor_observer_predict(&mx->obs, mp, out->duty, vcc, dt);
+    /* stages 3-5 in one pass per rotor, so its numbers stay in registers:
+     * motor inversion (motor_inverse_duties_f's step), ESC value
+     * (mixer_esc_outputs'; failed: duty 0, stop value) and the observer's
+     * prediction under that duty (rotor_observer_predict's; vcc and dt are
+     * valid here). A rotor's inversion reads its speed estimate before its
+     * prediction replaces it. */
+    motor_inverse_k_t mk0;
+    motor_inverse_factors_f(mp, &mx->inv, 1, vcc, dt, &mk0);
+    const motor_inverse_k_t mk = mk0; /* a copy no pointer escapes to: its fields stay in registers */
+    const rotor_quad_t rq = rotor_quad(mp, vcc);
+    const int dshot = mx->esc_is_dshot;
+    /* the duty is in [duty_min, duty_max] (0 for a failed rotor, never NaN);
+     * with the parser's range, inside [0, 1], the [0, 1] clamps of the ESC
+     * value and the observer change nothing and are skipped */
+    const int unit_range = mk.duty_min >= 0.0f && mk.duty_max <= 1.0f;
+    uint32_t sat = 0;
+    for (int i = 0; i < n; i++) {
+        int run = !(failed & (1u << i)), clipped = 0;
+        float phi_t = 0.0f, d = 0.0f;
+        if (run) d = motor_inverse_step_f(&mk, out->thrust_n[i], mk.k_lag != 0.0f ? phi_est[i] : -1.0f, &phi_t,
+                                          &clipped);
+        out->duty[i] = d;
+        out->speed_rad_s[i] = phi_t;
+        sat |= (uint32_t)clipped << i;
+        float d01 = unit_range ? d : (d > 1.0f ? 1.0f : (d >= 0.0f ? d : 0.0f));
+        if (dshot) out->dshot_value[i] = run ? dshot_throttle_of_duty(d01) : DSHOT_VALUE_STOP;
+        else out->pulse_us[i] = esc_pulse_us(&mx->pulse, d);
+        mx->obs.phi_rad_s[i] = rotor_rk4(&rq, rq.ku * d01, mx->obs.phi_rad_s[i], dt);
+    }
+    out->duty_sat_mask = sat;
     return out->alloc_status;
 }
 
@@ -164,11 +198,9 @@ void mixer_esc_value(const mixer_t *mx, float duty, int run, uint16_t *dshot_val
 
 void mixer_esc_outputs(const mixer_t *mx, mixer_output_t *out, uint32_t stopped)
 {
-    const int n = mx->n_rotors;
-    if (mx->esc_is_dshot)
-        for (int i = 0; i < n; i++) out->dshot_value[i] = dshot_value_of_duty(out->duty[i], !(stopped & (1u << i)));
-    else
-        for (int i = 0; i < n; i++) out->pulse_us[i] = esc_pulse_us(&mx->pulse, out->duty[i]);
+    /* a stopped rotor's duty is 0: its analog pulse is the minimum either way */
+    for (int i = 0; i < mx->n_rotors; i++)
+        mixer_esc_value(mx, out->duty[i], !(stopped & (1u << i)), &out->dshot_value[i], &out->pulse_us[i]);
 }
 
 void mixer_advance(mixer_t *mx, const float *duty, float vcc_v, float dt_s)

@@ -34,34 +34,41 @@ static float cos_poly(float r)
 /* x = k pi/2 + r; returns r, quadrant k mod 4 in *q */
 static float reduce(float x, int *q)
 {
-    if (!(fm_fabsf(x) < 1.0e5f)) { *q = 0; return x != x ? x : 0.0f; } /* NaN stays NaN */
+    float ax = fm_fabsf(x);
+    /* below pi/4, k is 0 and r = x exactly (x - 0 = x): skip the work (small
+     * angles, e.g. a heading correction, are the common case) */
+    if (ax < 0.78f) { *q = 0; return x; }
+    if (!(ax < 1.0e5f)) { *q = 0; return x != x ? x : 0.0f; } /* NaN stays NaN */
     float k = round_half_away(x * TWO_OVER_PI);
     *q = (int)((int32_t)k & 3);
     return ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
 }
 
-float fm_sinf(float x)
+/* sin and cos share the reduction and both polynomials: every caller but
+ * one wants the pair, and one function is smaller than two */
+void fm_sincosf(float x, float *sin_x, float *cos_x)
 {
     int q;
     float r = reduce(x, &q);
-    switch (q) {
-    case 0: return sin_poly(r);
-    case 1: return cos_poly(r);
-    case 2: return -sin_poly(r);
-    default: return -cos_poly(r);
-    }
+    float s = sin_poly(r), c = cos_poly(r);
+    if (q & 1) { float t = s; s = c; c = -t; } /* + pi/2: (sin, cos) -> (cos, -sin) */
+    if (q & 2) { s = -s; c = -c; }             /* + pi */
+    *sin_x = s;
+    *cos_x = c;
+}
+
+float fm_sinf(float x)
+{
+    float s, c;
+    fm_sincosf(x, &s, &c);
+    return s;
 }
 
 float fm_cosf(float x)
 {
-    int q;
-    float r = reduce(x, &q);
-    switch (q) {
-    case 0: return cos_poly(r);
-    case 1: return -sin_poly(r);
-    case 2: return -cos_poly(r);
-    default: return sin_poly(r);
-    }
+    float s, c;
+    fm_sincosf(x, &s, &c);
+    return c;
 }
 
 /* atan of x >= 0 */
