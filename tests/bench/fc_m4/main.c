@@ -6,8 +6,9 @@
  * target too, so fc_step sees exactly what it sees in SITL: take-off, hover at
  * 1 m, a 1 m move. Every fc_step from 3 s to 6 s is timed, and apart from it
  * what fc_step spends outside the allocator: run.sh links with
- * --wrap=alloc_solve, so the mixer's call lands in __wrap_alloc_solve below,
- * which times the real one (the product code carries no probe). Semihosting
+ * --wrap=alloc_solve and --wrap=alloc_solve_bounded, so the mixer's call lands
+ * in a __wrap_ below, which times the real one (the product code carries no
+ * probe). Semihosting
  * output. */
 #include <stdint.h>
 #include <string.h>
@@ -43,6 +44,18 @@ alloc_status_t __wrap_alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const 
 {
     uint32_t t0 = SYST_CVR;
     alloc_status_t rc = __real_alloc_solve(al, v, f_min, f_max, out);
+    alloc_ticks += (t0 - SYST_CVR) & 0xFFFFFF;
+    return rc;
+}
+alloc_status_t __real_alloc_solve_bounded(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                                          const float *f_max, int max_iter, int count_factor,
+                                          alloc_result_t *out);
+alloc_status_t __wrap_alloc_solve_bounded(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                                          const float *f_max, int max_iter, int count_factor,
+                                          alloc_result_t *out)
+{   /* (the flight's per-period solve, under the real-time bound) */
+    uint32_t t0 = SYST_CVR;
+    alloc_status_t rc = __real_alloc_solve_bounded(al, v, f_min, f_max, max_iter, count_factor, out);
     alloc_ticks += (t0 - SYST_CVR) & 0xFFFFFF;
     return rc;
 }

@@ -24,12 +24,12 @@ mkdir -p "$out"
 } > "$out/fc_m4_airframes.h"
 srcs="$root/firmware/fc.c $root/firmware/bench_mode.c $root/firmware/controller.c $root/firmware/estimator.c $root/firmware/failsafe.c
       $root/firmware/params.c $root/firmware/telemetry.c $root/model/model_f.c $root/model/fmath.c
-      $root/model/airframe.c $(ls $root/mixer/*.c)
+      $root/model/airframe.c $root/model/binary64.c $(ls $root/mixer/*.c)
       $root/model/model_d.c $root/host_sim/plant.c $root/host_sim/sensors.c $root/host_sim/sitl.c"
 arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 \
     -ffp-contract=off -fno-math-errno -std=c11 -I"$root" -I"$out" -ffunction-sections -fdata-sections -nostartfiles \
     -T "$here/../alloc_m4/link.ld" "$here/../alloc_m4/start.c" "$here/main.c" $srcs \
-    -Wl,--gc-sections -Wl,--wrap=alloc_solve -o "$out/fc_m4.elf" -lm -lc -lnosys 2>&1 | grep -v "is not implemented" || true
+    -Wl,--gc-sections -Wl,--wrap=alloc_solve -Wl,--wrap=alloc_solve_bounded -o "$out/fc_m4.elf" -lm -lc -lnosys 2>&1 | grep -v "is not implemented" || true
 rm -f "$out/out.txt"
 timeout 300 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \
     -chardev file,id=sh0,path="$out/out.txt" -semihosting-config enable=on,target=native,chardev=sh0 \
