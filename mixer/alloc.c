@@ -544,9 +544,11 @@ static int face_factor_p(const alloc_t *al, uint16_t wmask,
         level_close(al, fc, l, s0, s1, k, p, perm, &n_dep, &simple);
     }
     face_close(al, fc, dmin, n_dep, simple, perm, p);
-    for (int j = 0; j < m; j++) {
-        float *qt = fc->Qt[fc->fl[j]];
-        for (int a = 0; a < p; a++) qt[a] = fc->dinv[a] != 0.0f ? Q[a][j] : 0.0f;
+    for (int a = 0; a < p; a++) {   /* (Q's rows exist at the pivots only) */
+        if (fc->dinv[a] != 0.0f)
+            for (int j = 0; j < m; j++) fc->Qt[fc->fl[j]][a] = Q[a][j];
+        else
+            for (int j = 0; j < m; j++) fc->Qt[fc->fl[j]][a] = 0.0f;
     }
     return 1;
 }
@@ -775,7 +777,7 @@ static void face_solve(const alloc_t *al, alloc_face_t *fc, const float c[R_MAX]
                                                        const float *x, float *xh, face_ws_t *ws,
                                                        const int p)
 {
-    float cF[R_MAX], t[R_MAX] = {0}, xn2 = 0.0f;
+    float cF[R_MAX], t[R_MAX], xn2 = 0.0f;   /* (t: p entries) */
     float *dn2 = ws->dn2;
     copy_p(cF, c, p);
     for (int h = 0; h < fc->nh; h++) {
@@ -834,16 +836,18 @@ static void face_decide(const alloc_t *al, const float c[R_MAX], face_ws_t *ws, 
     const alloc_face_t *fc = ws->fc;
     const float *dn2 = ws->dn2;
     const float xn = fm_sqrtf(ws->xn2);
-    float sc[R_MAX] = {0};   /* per level: the rounding scale of its targets, squared */
-    for (int a = 0; a < p; a++) {
-        const float m = al->s[a] * (absf(c[a]) + xn);
-        sc[al->lev_of[a]] += m * m;
-    }
     const float f2 = RES_FLOOR * RES_FLOOR, fa2 = f2 * fc->amp * fc->amp;
     uint8_t dec = 0, leak_only = 1;
-    for (int l = 0; l < al->n_lev; l++) {
-        if (dn2[l] > f2 * sc[l]) dec |= (uint8_t)(1u << l);
-        if (dn2[l] > fa2 * sc[l]) leak_only = 0;
+    float sc = 0.0f;   /* the level's rounding scale of its targets, squared */
+    for (int a = 0, l = 0; a < p; a++) {   /* rows level by level */
+        const float m = al->s[a] * (absf(c[a]) + xn);
+        sc += m * m;
+        if (a + 1 == al->lev_start[l + 1]) {   /* level l's last row */
+            if (dn2[l] > f2 * sc) dec |= (uint8_t)(1u << l);
+            if (dn2[l] > fa2 * sc) leak_only = 0;
+            sc = 0.0f;
+            l++;
+        }
     }
     ws->dec = dec;
     ws->leak_only = leak_only;
@@ -1460,13 +1464,13 @@ static inline void lazy_x(const alloc_face_t *fc, int n, const float *xh, const 
 
 /* A call that spent its work on a factorisation: the previous output, the
  * held rotors at their (new) bounds and the others clamped to theirs. */
-static void hold_previous(const alloc_t *al, uint16_t at_min, uint16_t at_max, const float *f_min,
+static void hold_previous(alloc_t *al, uint16_t at_min, uint16_t at_max, const float *f_min,
                           const float *f_max, alloc_result_t *out)
 {
     const uint16_t held = at_min | at_max;
-    for (int i = 0; i < al->n; i++)
-        out->f_n[i] = ((held >> i) & 1u) ? (((at_max >> i) & 1u) ? f_max[i] : f_min[i])
-                                         : clampf(al->prev_f[i], f_min[i], f_max[i]);
+    for (int i = 0; i < al->n; i++)   /* (and the next call's warm start) */
+        al->prev_f[i] = out->f_n[i] = ((held >> i) & 1u) ? (((at_max >> i) & 1u) ? f_max[i] : f_min[i])
+                                                         : clampf(al->prev_f[i], f_min[i], f_max[i]);
 }
 
 /* One active-set run for the wanted wrench ve from the previous call's face
@@ -1583,7 +1587,6 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                 factor_units(al, at_min | at_max, &iter, max_iter);
                 if (iter >= max_iter || !face_cached(al, at_min | at_max)) {
                     hold_previous(al, at_min, at_max, f_min, f_max, out);
-                    for (int i = 0; i < n; i++) al->prev_f[i] = out->f_n[i];
                     status = ALLOC_CAPPED;
                     goto out_set;
                 }
@@ -1781,7 +1784,9 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
             out->iterations = iter;
             out->status = status = ALLOC_CAPPED;
             finish(al, v, out);
-            goto keep;
+            al->prev_at_min = at_min;   /* (hold_previous left prev_f = out->f_n) */
+            al->prev_at_max = at_max;
+            return status;
         }
     }
     float fu[AR_MAX_ROTORS];
