@@ -113,18 +113,27 @@ real_t NAME(rotor_time_constant_s)(const NAME(model_params) *mp, real_t phi_rad_
 void NAME(model_wrench)(const NAME(model_params) *mp, const real_t *phi_rad_s, const real_t *duty,
                         real_t vcc_v, real_t f_b_n[3], real_t tau_b_nm[3])
 {
-    real_t f[3] = {0, 0, 0}, t[3] = {0, 0, 0};
-    real_t kt_r = mp->kt_over_r;
+    /* six sums in registers, the axes written out (the same operations in
+     * the same order as a loop over k: the same bits) */
+    real_t f0 = 0, f1 = 0, f2 = 0, t0 = 0, t1 = 0, t2 = 0;
+    const real_t kt_r = mp->kt_over_r, cl = mp->c_lift, kt = mp->k_t;
     for (int i = 0; i < mp->n_rotors; i++) {
-        real_t thrust = mp->c_lift * phi_rad_s[i] * phi_rad_s[i];
-        real_t react = kt_r * (vcc_v * duty[i] - mp->k_t * phi_rad_s[i]); /* Eq. 9 via Eq. 15 row 5 */
-        for (int k = 0; k < 3; k++) {
-            f[k] += mp->k_f[i][k] * thrust;
-            t[k] += mp->p_x_k[i][k] * thrust + mp->k_tau[i][k] * react;
-        }
+        const real_t phi = phi_rad_s[i], thrust = cl * phi * phi;
+        const real_t react = kt_r * (vcc_v * duty[i] - kt * phi); /* Eq. 9 via Eq. 15 row 5 */
+        const real_t *kf = mp->k_f[i], *pk = mp->p_x_k[i], *ktau = mp->k_tau[i];
+        f0 += kf[0] * thrust;
+        f1 += kf[1] * thrust;
+        f2 += kf[2] * thrust;
+        t0 += pk[0] * thrust + ktau[0] * react;
+        t1 += pk[1] * thrust + ktau[1] * react;
+        t2 += pk[2] * thrust + ktau[2] * react;
     }
-    memcpy(f_b_n, f, sizeof f);
-    memcpy(tau_b_nm, t, sizeof t);
+    f_b_n[0] = f0;
+    f_b_n[1] = f1;
+    f_b_n[2] = f2;
+    tau_b_nm[0] = t0;
+    tau_b_nm[1] = t1;
+    tau_b_nm[2] = t2;
 }
 
 /* The rigid-body rows shared by model_deriv and model_affine: given the body
