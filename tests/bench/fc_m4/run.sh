@@ -42,5 +42,5 @@ tr -d '\r' < "$out/out.txt" | awk '
     /^[a-z]/ { af = $1; next }
     /state/ { if ($NF != 1) printf "fc_m4: %s not flying (state %d): figures below are not a flight\n", af, $NF; next }
     / ticks / { t = $NF; sub(/ ticks [0-9]+$/, ""); sub(/^ +/, ""); sub(/^fc_step /, ""); sub(/less alloc_solve/, "w/o alloc_solve");
-                goal = af == "octo_x" ? ($0 ~ /w\/o/ ? "<= 5000 (octo)" : "<= 8000 (octo)") : "-";
+                goal = af == "octo_x" && $0 !~ /w\/o/ ? "<= 8000 (octo)" : "-";
                 printf "| fc_step M4 instructions, %-28s | %6d | instr | %-14s |\n", af " " $0, int(t / 1.344 + 0.5), goal }'
