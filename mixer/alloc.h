@@ -139,7 +139,7 @@ typedef struct {
  * the bounds moved (-0.1k: a saturated demand needs the exact reach on 2-3
  * axes anyway); the Gram trusted down to pivots of 0.01 (the octo's
  * orthogonalised faces are rank-deficient: no gain); the bound checks fused
- * into the reach or made branch-free (no gain: same instruction count). */
+ * into the reach or made without branches (no gain: same instruction count). */
 #define ALLOC_RT_MAX_ITER 1
 #define ALLOC_RT_COUNT_FACTOR 2
 
