@@ -504,12 +504,23 @@ static int face_factor_p(const alloc_t *al, uint16_t wmask,
         const int s0 = joint ? 0 : al->lev_start[l], s1 = joint ? p : al->lev_start[l + 1];
         int k = s0;
         for (; k < s1; k++) {
-            /* the largest remaining row of the level (norms downdated) */
+            /* the largest remaining row of the level (norms downdated; a
+             * norm downdated below 1e-3 of its start has lost its digits to
+             * the cancellation, so it is summed again from the projected
+             * row: a squared distance of ~1e-8 is not resolved by 0.65 -
+             * 0.65, and the row would be taken as out of reach) */
             const float na = ROUND_TOL / dmin, floor2 = na * na > REACH_TOL ? na * na : REACH_TOL;
             int best = -1;
             float bn = floor2;
-            for (int t = k; t < s1; t++)
-                if (nr2[perm[t]] > bn) { bn = nr2[perm[t]]; best = t; }
+            for (int t = k; t < s1; t++) {
+                const int a = perm[t];
+                if (nr2[a] <= 1e-3f * nr0[a]) {
+                    float nr = 0.0f;
+                    for (int j = 0; j < m; j++) nr += Wr[a][j] * Wr[a][j];
+                    nr2[a] = nr;
+                }
+                if (nr2[a] > bn) { bn = nr2[a]; best = t; }
+            }
             if (best < 0) break;
             int tp = perm[k]; perm[k] = perm[best]; perm[best] = tp;
             for (int t = 0; t < k; t++) { float tl = fc->L[k][t]; fc->L[k][t] = fc->L[best][t]; fc->L[best][t] = tl; }
@@ -865,6 +876,28 @@ static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top,
          * (mu = 0 at and below l_top, and at a dependent position: dinv 0) */
         const int st = al->lev_start[l_top];
         const float (*L)[R_MAX] = fc->L;
+        if (p == 4 && l_top == 3 && al->n_lev == 3 && al->lev_start[1] == 2 && al->lev_start[2] == 3 &&
+            (fc->opl == 0 || fc->opl == 0x3)) {
+            /* a planar frame's least-norm level: the sweep below written out
+             * (the same operations in the same order) */
+            const float *di = fc->dinv;
+            const float m3 = -g[3] * di[3];
+            const float m2 = (-g[2] - L[3][2] * m3) * di[2];
+            float m0, m1;
+            if (fc->opl) {   /* roll/pitch with one pivot: mu = ow (-g) on both rows */
+                const float a0 = (-g[0] - L[2][0] * m2) - L[3][0] * m3;   /* (mu_1 = 0 in the sweep) */
+                m0 = fc->ow[0] * a0;
+                m1 = fc->ow[1] * a0;
+            } else {
+                m1 = ((-g[1] - L[2][1] * m2) - L[3][1] * m3) * di[1];
+                m0 = (((-g[0] - L[1][0] * m1) - L[2][0] * m2) - L[3][0] * m3) * di[0];
+            }
+            z[fc->perm[0]] = m0;
+            z[fc->perm[1]] = m1;
+            z[fc->perm[2]] = m2;
+            z[fc->perm[3]] = m3;
+            return;
+        }
         mu[0] = mu[1] = mu[2] = mu[3] = mu[4] = mu[5] = 0.0f;
         for (int j = st - 1; j >= 0; j--) {
             float a = -g[j];
@@ -1499,6 +1532,8 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             out->at_min = out->at_max = 0;
             out->iterations = 1;
             out->status = ALLOC_OK;
+            al->rt_last_rel = -1;
+            al->rt_banned = al->rt_ban_face = 0;
             return ALLOC_OK;
         }
     }
@@ -1511,8 +1546,19 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
     /* anti-cycling: a rotor released on a multiplier that the very next step
      * contradicts (it blocks at once, alpha = 0) was released on float noise;
      * it stays held for the rest of this call */
-    uint16_t banned = 0;
+    uint16_t banned = 0, ban_face = 0;   /* ... and the held set when they were banned */
+    int ban_rechecked = 0;
     int last_rel = -1;
+    if (al->have_prev && al->count_factor) {
+        /* under a work bound the release, its contradiction and the check
+         * that skips the banned rotor fall in different calls: the last
+         * capped call's state goes on (else that cycle never ends OK) */
+        last_rel = al->rt_last_rel;
+        if ((al->prev_at_min | al->prev_at_max) == al->rt_ban_face) {   /* (a ban only on its face) */
+            banned = al->rt_banned;
+            ban_face = al->rt_ban_face;
+        }
+    }
     /* and a working set seen twice at a feasible point means noise-level
      * least-norm decisions are going round: from then on only the wrench
      * levels release (their optimum is kept exact) */
@@ -1634,7 +1680,23 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                     if (!(((fixed | banned) >> fc->hl[h]) & 1u)) cbuf[nc++] = fc->hl[h];
             }
             if (nc || (fc->nh && fc->n_dep)) face_decide(al, c, &ws, p);
-            const int rel = nc ? face_release(al, &ws, x, at_min, ci, nc, !no_stage2, mult_tol, p) : -1;
+            int rel = nc ? face_release(al, &ws, x, at_min, ci, nc, !no_stage2, mult_tol, p) : -1;
+            const uint16_t held_banned = (uint16_t)(banned & (at_min | at_max) & ~fixed);
+            if (rel < 0 && held_banned && (at_min | at_max) != ban_face && !ban_rechecked) {
+                /* a face other than the one where they were banned: the bans
+                 * guarded against a release on noise going round on one face,
+                 * not against the multipliers of another face (a banned rotor
+                 * left unchecked would end the run on a point that is not
+                 * the optimum) */
+                uint8_t bbuf[AR_MAX_ROTORS];
+                int nb = 0;
+                for (int h = 0; h < fc->nh; h++)
+                    if ((held_banned >> fc->hl[h]) & 1u) bbuf[nb++] = fc->hl[h];
+                if (!nc && !(fc->nh && fc->n_dep)) face_decide(al, c, &ws, p);
+                rel = face_release(al, &ws, x, at_min, bbuf, nb, !no_stage2, mult_tol, p);
+                if (rel >= 0) banned = 0;
+                ban_rechecked = 1;   /* (once a call: a release blocked again is a cycle) */
+            }
             if (rel < 0) {
                 status = ALLOC_OK;
                 if (fc->nh && fc->n_dep && ws.leak_only) {
@@ -1697,6 +1759,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         }
         if (block_up) { x[block] = u[block]; at_max |= (uint16_t)(1u << block); }
         else { x[block] = l[block]; at_min |= (uint16_t)(1u << block); }
+        if ((banned >> block) & 1u) ban_face = at_min | at_max;
         feasible = 0;
     }
 
@@ -1730,6 +1793,11 @@ out_set:
     out->at_max = at_max;
     out->iterations = iter;
     out->status = status;
+    const int carry = status == ALLOC_CAPPED;   /* (an optimum starts the next call afresh) */
+    al->rt_last_rel = (int8_t)(carry ? last_rel : -1);
+    al->rt_banned = carry ? banned : 0;
+    al->rt_ban_face = carry ? ban_face : 0;
+
     return status;
 }
 
@@ -1796,6 +1864,8 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
         if (fast > 0) {
             status = ALLOC_OK;   /* the reach (and the clip) can wait for a call that needs them */
             al->prev_clipped = 0;
+            al->rt_last_rel = -1;
+            al->rt_banned = al->rt_ban_face = 0;
             goto keep;
         }
     }

@@ -231,6 +231,8 @@ typedef struct {
                                               one goes to the reach without trying v as it is */
     float prev_f[AR_MAX_ROTORS];
     int have_prev;
+    int8_t rt_last_rel;                    /* count_factor: a capped call's anti-cycling state */
+    uint16_t rt_banned, rt_ban_face;       /* (solve_pass_p), for the call that goes on */
     uint8_t face_clock;                    /* LRU clock of the face cache */
     alloc_face_t face[ALLOC_FACE_CACHE];
 } alloc_t;

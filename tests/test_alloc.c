@@ -962,6 +962,99 @@ TEST(brute_force_strict_priority)
     CHECK(bad == 0, "%d of %d disagree", bad, cases);
 }
 
+/* (d2) two faces a 20,000-problem run of the test above found wrong (before
+ * the fixes they test): a rotor banned on one face (released there on a clear
+ * multiplier, then blocked at once) and never checked again on the next face;
+ * and a row at squared distance ~2e-8 from the face's other row of its level
+ * taken as out of reach, because the downdated norm 0.65 - 0.65 lost its
+ * digits. Against the brute force, exact and under the real-time bound. */
+TEST(brute_force_hard_faces)
+{
+    static const struct {
+        int n;
+        float B[6][6], fmin[6], fmax[6], fpref[6], v[6];
+    } cases[2] = {
+        {6,
+         {{-0.0214979034f, 0.197210744f, 0.287075788f, 0.745719552f, -0.820651054f, 0.939822257f},
+          {-0.276050866f, 0.979387641f, -0.348583281f, -0.524397373f, 0.542743802f, -0.253290892f},
+          {0.960902572f, 0.0436779372f, 0.892231584f, 0.410986304f, 0.178776383f, 0.229298577f},
+          {0.133193284f, 0.139273331f, -0.0156031447f, 0.0611043535f, -0.114368878f, -0.0166086704f},
+          {0.0292056948f, -0.00799849629f, 0.061207559f, 0.133427516f, -0.192968115f, -0.234235391f},
+          {0.0425694659f, 0.236890927f, 0.0625338703f, -0.0135701494f, -0.106860697f, -0.321414828f}},
+         {0.961516976f, 0.976626575f, 0.90191102f, 0.29555437f, 0.54008466f, 0.607042611f},
+         {3.57822466f, 4.48683453f, 4.42998171f, 5.20295143f, 3.17671919f, 4.21323347f},
+         {0, 0, 0, 0, 0, 0},
+         {10.0433664f, 0.139798433f, 3.32622027f, 1.20777106f, -0.287511557f, -0.439523518f}},
+        {4,
+         {{0.357420176f, -0.0922207609f, 0.651553154f, 0.394494623f},
+          {-0.0979452804f, 0.984643698f, 0.749452293f, 0.169876277f},
+          {0.928793609f, -0.148229823f, 0.117472358f, 0.903059244f},
+          {-0.236795768f, 0.0454076566f, -0.0458703302f, 0.103910498f},
+          {-0.100179136f, 0.0192566477f, 0.0689258501f, 0.346409768f},
+          {0.1036181f, -0.0448149219f, -0.00300805108f, -0.0868410543f}},
+         {0.273313344f, 0.827685177f, 0.339200795f, 0.101202242f},
+         {4.88560963f, 6.24020529f, 5.80493832f, 5.99117994f},
+         {1.32268965f, 1.27294481f, 1.87867498f, 2.90268064f},
+         {3.52482224f, 4.8664217f, 13.9802876f, -0.438687563f, 2.18308926f, -0.154620573f}}};
+    for (int c = 0; c < 2; c++) {
+        const int n = cases[c].n;
+        alloc_config_t cfg;
+        memset(&cfg, 0, sizeof cfg);
+        cfg.n_rotors = n;
+        for (int k = 0; k < 6; k++)
+            for (int i = 0; i < n; i++) cfg.B[k][i] = cases[c].B[k][i];
+        cfg.f_pref_n = cases[c].fpref;
+        cfg.max_iter = 200;
+        alloc_t al;
+        CHECK(alloc_configure(&al, &cfg) == 0, "case %d configures", c);
+        hprob_t H;
+        memset(&H, 0, sizeof H);
+        H.n = n;
+        H.nlev = 3;   /* alloc.h's default priorities: tx ty > tz > fx fy fz */
+        H.lev[0] = ALLOC_AXIS_BIT(ALLOC_TX) | ALLOC_AXIS_BIT(ALLOC_TY);
+        H.lev[1] = ALLOC_AXIS_BIT(ALLOC_TZ);
+        H.lev[2] = ALLOC_AXIS_BIT(ALLOC_FX) | ALLOC_AXIS_BIT(ALLOC_FY) | ALLOC_AXIS_BIT(ALLOC_FZ);
+        for (int i = 0; i < n; i++) {
+            H.fmin[i] = cases[c].fmin[i];
+            H.fmax[i] = cases[c].fmax[i];
+            H.fpref[i] = cases[c].fpref[i];
+        }
+        for (int k = 0; k < 6; k++) {
+            double lo = 0.0, hi = 0.0;
+            for (int i = 0; i < n; i++) {
+                H.B[k][i] = cases[c].B[k][i];
+                const double p0 = H.B[k][i] * H.fmin[i], p1 = H.B[k][i] * H.fmax[i];
+                lo += fmin(p0, p1);
+                hi += fmax(p0, p1);
+            }
+            H.w[k] = al.w[k];
+            H.v[k] = fmin(fmax((double)cases[c].v[k], lo), hi);   /* the documented clip */
+        }
+        double fb[NMAX], Jb[7], sc[7];
+        h_brute(&H, fb, Jb, sc);
+        for (int rt = 0; rt < 2; rt++) {
+            alloc_result_t out;
+            alloc_status_t st;
+            int calls = 1;
+            if (!rt) {
+                st = alloc_solve(&al, cases[c].v, cases[c].fmin, cases[c].fmax, &out);
+            } else {
+                alloc_reset(&al);
+                do st = alloc_solve_bounded(&al, cases[c].v, cases[c].fmin, cases[c].fmax, ALLOC_RT_MAX_ITER,
+                                            ALLOC_RT_COUNT_FACTOR, &out);
+                while (st == ALLOC_CAPPED && ++calls < 300);
+            }
+            double fs[NMAX], Js[7], rel = 0.0;
+            for (int i = 0; i < n; i++) fs[i] = out.f_n[i];
+            h_costs(&H, fs, Js);
+            for (int l = 0; l < H.nlev; l++)
+                rel = fmax(rel, fabs(Js[l] - Jb[l]) / fmax(fmax(Jb[l], sqrt(Jb[l] * sc[l])), 1e-7 * sc[l]));
+            CHECK(st == ALLOC_OK && rel < 1e-5, "case %d%s: status %d after %d calls, level costs %.6g %.6g %.6g vs %.6g %.6g %.6g",
+                  c, rt ? " (RT bound)" : "", st, calls, Js[0], Js[1], Js[2], Jb[0], Jb[1], Jb[2]);
+        }
+    }
+}
+
 /* (e) with caps 1, 2, 3, ... the answer is always feasible, the cap is
  * respected, a large cap reaches OK, and on the raw problem (no demand clip,
  * which would move the demand between passes) J1 never grows with the cap. */
@@ -1332,6 +1425,7 @@ int main(void)
     RUN(attainable_reproduced);
     RUN(priority_yaw_saturation);
     RUN(brute_force_strict_priority);
+    RUN(brute_force_hard_faces);
     RUN(iteration_cap);
     RUN(capped_calls_descend);
     RUN(warm_start);
