@@ -71,8 +71,8 @@
  *   max_iter 4                 11.0k / 13.7k, 2.9k,  3 % /  1 %,  1 /  1
  *   max_iter 2                  7.6k / 10.1k, 2.8k,  9 % /  5 %,  4 /  4
  *   max_iter 1                  5.8k /  6.1k, 2.7k, 22 % / 12 %, 12 / 18
- *   max_iter 1, count_factor 2  2.87k / 2.93k, 2.0k / 2.4k, 59 % / 35 %, 70 / 53
- * (with count_factor 2: 2.93k worst, 2.4k mean when the bounds change on
+ *   max_iter 1, count_factor 2  2.91k / 2.97k, 2.0k / 2.4k, 59 % / 35 %, 70 / 53
+ * (with count_factor 2: 2.96k worst, 2.4k mean when the bounds change on
  * every call). */
 #ifndef MIXER_ALLOC_H
 #define MIXER_ALLOC_H
@@ -119,10 +119,10 @@ typedef struct {
  * face needs no factorisation (its optimum is f0 + M v). Under the bound the
  * least-norm level does not choose among a level's violators (a second
  * sweep); the wrench levels below still do.
- * Octo, M4 (tests/bench/alloc_m4, -O2): worst 2.87k / 2.93k instructions on
- * the warm turn / sweep, 2.93k with the bounds changing on every call (within
- * the issue's 3000; quad 2.35k, hexa 2.77k; built -Os, as the 64 KB image
- * is, the octo's worst is 3.02k); mean 2.0k / 2.4k saturated,
+ * Octo, M4 (tests/bench/alloc_m4, -O2): worst 2.91k / 2.97k instructions on
+ * the warm turn / sweep, 2.96k with the bounds changing on every call (within
+ * the issue's 3000; quad 2.38k, hexa 2.81k; built -Os, as the 64 KB image
+ * is, the octo's worst is 3.09k); mean 2.0k / 2.4k saturated,
  * 1.0k unsaturated; 59 % / 35 % of the saturated warm calls capped, the
  * optimum reached within 70 / 53 calls of a transition (capped calls are
  * feasible, but a rotor may be up to its whole range away from the optimum
@@ -131,7 +131,7 @@ typedef struct {
  * targets, output, achieved wrench and flags) and the orthogonalisation
  * (~2.1k, alone in its call). How it was found: a QEMU translation-block
  * trace of the worst call (-d in_asm,exec) counted per source line; the
- * margin is ~70-130 instructions, so a change to this file should be
+ * margin is ~30-90 instructions, so a change to this file should be
  * measured with make bench.
  * Tried and not kept: the reach cached while the bounds stay bit-identical
  * (saves 0.5k on a bench with fixed bounds, nothing in flight, where they
