@@ -673,6 +673,15 @@ static void level_qr(const alloc_t *al, const alloc_face_t *fc, int s0, int s1, 
     hh_qr_blk(q->H, s0, s1 - s0, k - s0, q->v0, q->beta);
 }
 
+/* The levels of a planar frame (roll/pitch 2 rows, yaw, thrust: p = 4) on a
+ * face whose roll/pitch level, if it has one pivot, is the only such level:
+ * the shape the written-out sweeps of face_forward and back_mu handle. */
+static inline int planar_face(const alloc_t *al, const alloc_face_t *fc)
+{
+    return al->n_lev == 3 && al->lev_start[1] == 2 && al->lev_start[2] == 3 &&
+           (fc->opl == 0 || fc->opl == 0x3);
+}
+
 static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const float *t_in,
                                                          float *u, float *se, float *dn2, const int p)
 {
@@ -683,8 +692,7 @@ static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const
          * same sums give its residual; a one-pivot level's pivot waits, at 0,
          * for the level's last row, then takes its least-squares value) */
         const float (*L)[R_MAX] = fc->L;
-        if (p == 4 && al->n_lev == 3 && al->lev_start[1] == 2 && al->lev_start[2] == 3 &&
-            (fc->opl == 0 || fc->opl == 0x3)) {
+        if (p == 4 && planar_face(al, fc)) {
             /* a planar frame's levels (roll/pitch, yaw, thrust) written out:
              * the loop below, position by position, in the same order */
             const float *di = fc->dinv, *sd = fc->sdep;
@@ -876,8 +884,7 @@ static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top,
          * (mu = 0 at and below l_top, and at a dependent position: dinv 0) */
         const int st = al->lev_start[l_top];
         const float (*L)[R_MAX] = fc->L;
-        if (p == 4 && l_top == 3 && al->n_lev == 3 && al->lev_start[1] == 2 && al->lev_start[2] == 3 &&
-            (fc->opl == 0 || fc->opl == 0x3)) {
+        if (p == 4 && l_top == 3 && planar_face(al, fc)) {
             /* a planar frame's least-norm level: the sweep below written out
              * (the same operations in the same order) */
             const float *di = fc->dinv;
@@ -1329,17 +1336,22 @@ static void finish(const alloc_t *al, const float v[ALLOC_AXES], alloc_result_t 
  * f_out clamped to the bounds; 1 when each is within its bounds (FEAS_TOL)
  * and no range is closed (f_min < f_max). With base = f0 and e = v: the
  * unbounded optimum. *fmax_max: the largest f_max. */
+/* base_i + M_i . e: rotor i's unbounded optimum for the demand e (base f0) */
+static inline float unbounded_f(const alloc_t *al, const float *base, const float e[ALLOC_AXES], int i)
+{
+    const float *mi = al->M[i];
+    return base[i] + mi[0] * e[0] + mi[1] * e[1] + mi[2] * e[2] + mi[3] * e[3] + mi[4] * e[4] + mi[5] * e[5];
+}
+
 static inline int fast_fit(const alloc_t *al, const float *base, const float e[ALLOC_AXES],
                            const float *f_min, const float *f_max, float *f_out, float *f_raw,
                            float *fmax_max)
 {
-    const float e0 = e[0], e1 = e[1], e2 = e[2], e3 = e[3], e4 = e[4], e5 = e[5];
+    const float ev[ALLOC_AXES] = {e[0], e[1], e[2], e[3], e[4], e[5]};   /* (kept in registers) */
     int fits = 1;
     float fm = 0.0f;
     for (int i = 0; i < al->n; i++) {
-        const float *mi = al->M[i];
-        const float f = base[i] + mi[0] * e0 + mi[1] * e1 + mi[2] * e2 + mi[3] * e3 + mi[4] * e4 +
-                        mi[5] * e5;
+        const float f = unbounded_f(al, base, ev, i);
         const float lo = f_min[i], hi = f_max[i], tol = FEAS_TOL * (hi - lo);
         if (!(f >= lo - tol && f <= hi + tol && hi > lo)) fits = 0;
         if (hi > fm) fm = hi;
@@ -1612,14 +1624,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
              * nothing held there is no multiplier to check, so it needs no
              * factorisation (fc stays NULL: the free list is every rotor) */
             for (int i = 0; i < n; i++) {
-                float f;
-                if (fu_misfit) {
-                    f = fu_misfit[i];
-                } else {
-                    const float *mi = al->M[i];
-                    f = al->f0[i] + mi[2] * ve[2] + mi[3] * ve[3] + mi[4] * ve[4] + mi[5] * ve[5];
-                    if (!al->planar) f += mi[0] * ve[0] + mi[1] * ve[1];
-                }
+                const float f = fu_misfit ? fu_misfit[i] : unbounded_f(al, al->f0, ve, i);
                 xh[i] = f - al->f_pref[i];
                 x[i] = clampf(al->prev_f[i] - al->f_pref[i], l[i], u[i]);
             }

@@ -141,10 +141,9 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     thrust_bounds_all(mp, mx->inv.duty_min, mx->inv.duty_max, vcc, mx->rate_bounds ? phi_est : 0,
                       dt, failed, out->thrust_min_n, out->thrust_max_n);
     alloc_result_t res;
-    out->alloc_status = mx->al_realtime
-        ? alloc_solve_bounded(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n, ALLOC_RT_MAX_ITER,
-                              ALLOC_RT_COUNT_FACTOR, &res)
-        : alloc_solve(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n, &res);
+    out->alloc_status = alloc_solve_bounded(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n,
+                                            mx->al_realtime ? ALLOC_RT_MAX_ITER : 0,
+                                            mx->al_realtime ? ALLOC_RT_COUNT_FACTOR : 0, &res);
 
     for (int i = 0; i < n; i++) out->thrust_n[i] = (failed & (1u << i)) ? 0.0f : res.f_n[i];
     memcpy(out->wrench_achieved, res.wrench, sizeof out->wrench_achieved);

@@ -163,10 +163,9 @@ int mixer_fx_step(mixer_t *mx, mixer_fx_t *fx, const mixer_input_t *in, mixer_ou
     uint32_t clamped = bad ? 1u : alloc_fixed_fast(&fx->al, v_q, fmin_q, fmax_q, f_q);
     if (clamped) {
         alloc_result_t res;
-        out->alloc_status = mx->al_realtime
-            ? alloc_solve_bounded(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n,
-                                  ALLOC_RT_MAX_ITER, ALLOC_RT_COUNT_FACTOR, &res)
-            : alloc_solve(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n, &res);
+        out->alloc_status = alloc_solve_bounded(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n,
+                                                mx->al_realtime ? ALLOC_RT_MAX_ITER : 0,
+                                                mx->al_realtime ? ALLOC_RT_COUNT_FACTOR : 0, &res);
         for (int i = 0; i < n; i++) {
             int32_t f = q_round(res.f_n[i] * fx->f_one);
             f_q[i] = f < fmin_q[i] ? fmin_q[i] : (f > fmax_q[i] ? fmax_q[i] : f);
