@@ -326,32 +326,43 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     quat_conj_f(s->q_bw, qc);
     quat_mul_f(qc, q_d, qe);
     if (qe[0] < 0.0f) { qe[0] = -qe[0]; qe[1] = -qe[1]; qe[2] = -qe[2]; qe[3] = -qe[3]; }
-    float q_red[4], q_yaw[4];
     const int e3 = c->u_is_e3; /* u = body z: dot products with u are one component */
     float pu = e3 ? qe[3] : vec3_dot_f(&qe[1], u_b), s2 = qe[0] * qe[0] + pu * pu;
-    if (s2 > 1e-12f) {
+    float e_tilt[3], yaw_along, tilt_sin;
+    if (e3 && s2 > 1e-12f) {
+        /* the same with u = e3: v x u = (v_y, -v_x, 0), the tilt axis has no
+         * z part (the general form gives a signed zero there) */
         float inv_s = 1.0f / fm_sqrtf(s2);
-        q_red[0] = s2 * inv_s;
-        q_yaw[0] = qe[0] * inv_s;
-        float vxu[3];
-        vec3_cross_f(&qe[1], u_b, vxu);
-        for (int k = 0; k < 3; k++) {
-            q_red[1 + k] = (qe[0] * (qe[1 + k] - pu * u_b[k]) - pu * vxu[k]) * inv_s;
-            q_yaw[1 + k] = pu * inv_s * u_b[k];
-        }
+        float rx = (qe[0] * qe[1] - pu * qe[2]) * inv_s, ry = (qe[0] * qe[2] + pu * qe[1]) * inv_s;
+        e_tilt[0] = 2.0f * rx; e_tilt[1] = 2.0f * ry; e_tilt[2] = 0.0f;
+        yaw_along = cmd->heading_free ? 0.0f : 2.0f * (pu * inv_s);
+        tilt_sin = fm_sqrtf(rx * rx + ry * ry);
     } else {
-        float ut[3], q_redc[4];
-        quat_rotate_f(qe, u_b, ut);
-        quat_arc(u_b, ut, q_red);
-        quat_conj_f(q_red, q_redc);
-        quat_mul_f(q_redc, qe, q_yaw);
-        if (q_yaw[0] < 0.0f) { q_yaw[1] = -q_yaw[1]; q_yaw[2] = -q_yaw[2]; q_yaw[3] = -q_yaw[3]; }
+        float q_red[4], q_yaw[4];
+        if (s2 > 1e-12f) {
+            float inv_s = 1.0f / fm_sqrtf(s2);
+            q_red[0] = s2 * inv_s;
+            q_yaw[0] = qe[0] * inv_s;
+            float vxu[3];
+            vec3_cross_f(&qe[1], u_b, vxu);
+            for (int k = 0; k < 3; k++) {
+                q_red[1 + k] = (qe[0] * (qe[1 + k] - pu * u_b[k]) - pu * vxu[k]) * inv_s;
+                q_yaw[1 + k] = pu * inv_s * u_b[k];
+            }
+        } else {
+            float ut[3], q_redc[4];
+            quat_rotate_f(qe, u_b, ut);
+            quat_arc(u_b, ut, q_red);
+            quat_conj_f(q_red, q_redc);
+            quat_mul_f(q_redc, qe, q_yaw);
+            if (q_yaw[0] < 0.0f) { q_yaw[1] = -q_yaw[1]; q_yaw[2] = -q_yaw[2]; q_yaw[3] = -q_yaw[3]; }
+        }
+        for (int k = 0; k < 3; k++) e_tilt[k] = 2.0f * q_red[1 + k];
+        yaw_along = cmd->heading_free ? 0.0f : 2.0f * (e3 ? q_yaw[3] : vec3_dot_f(&q_yaw[1], u_b));
+        tilt_sin = vec3_norm_f(&q_red[1]);
     }
-    float e_tilt[3] = {2.0f * q_red[1], 2.0f * q_red[2], 2.0f * q_red[3]};
-    float yaw_along = cmd->heading_free ? 0.0f : 2.0f * (e3 ? q_yaw[3] : vec3_dot_f(&q_yaw[1], u_b));
-    float tilt_sin = clampf(vec3_norm_f(&q_red[1]), 0.0f, 1.0f);
-    out->att_err_rad = full ? 2.0f * fm_asinf(clampf(vec3_norm_f(&qe[1]), 0.0f, 1.0f))
-                            : 2.0f * fm_asinf(tilt_sin);
+    /* (fm_asinf clamps its argument to [-1, 1]; a norm is never below 0) */
+    out->att_err_rad = 2.0f * fm_asinf(full ? vec3_norm_f(&qe[1]) : tilt_sin);
 
     /* wanted angular acceleration: body axes x, y take the tilt gains, u the heading gain */
     float alpha[3], w_d[3] = {0.0f, 0.0f, 0.0f};
@@ -362,18 +373,35 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     float w_err[3];
     for (int k = 0; k < 3; k++) w_err[k] = w_d[k] - s->w_b_rad_s[k];
     int att = cmd->mode != CTL_RATE;
-    float w_err_u = e3 ? w_err[2] : vec3_dot_f(w_err, u_b);
-    for (int k = 0; k < 3; k++) {
-        float e_r = 0.0f;
-        if (att) e_r = g->k_att[0] * e_tilt[k] + g->k_att[2] * yaw_along * u_b[k];
-        float w_perp = w_err[k] - w_err_u * u_b[k];
-        alpha[k] = e_r + g->k_rate[0] * w_perp + g->k_rate[2] * w_err_u * u_b[k] + c->att_int[k];
+    float e_i[3]; /* K_I e_R */
+    if (e3) {
+        /* the general law below with u = e3 written out (its terms times the
+         * zero components of u are signed zeros) */
+        float e_r[3] = {0.0f, 0.0f, 0.0f};
+        if (att) {
+            e_r[0] = g->k_att[0] * e_tilt[0];
+            e_r[1] = g->k_att[0] * e_tilt[1];
+            e_r[2] = g->k_att[2] * yaw_along;
+        }
+        alpha[0] = e_r[0] + g->k_rate[0] * w_err[0] + c->att_int[0];
+        alpha[1] = e_r[1] + g->k_rate[0] * w_err[1] + c->att_int[1];
+        alpha[2] = e_r[2] + g->k_rate[2] * w_err[2] + c->att_int[2];
+        e_i[0] = g->k_att_i[0] * e_tilt[0];
+        e_i[1] = g->k_att_i[0] * e_tilt[1];
+        e_i[2] = g->k_att_i[2] * yaw_along;
+    } else {
+        float w_err_u = vec3_dot_f(w_err, u_b);
+        for (int k = 0; k < 3; k++) {
+            float e_r = 0.0f;
+            if (att) e_r = g->k_att[0] * e_tilt[k] + g->k_att[2] * yaw_along * u_b[k];
+            float w_perp = w_err[k] - w_err_u * u_b[k];
+            alpha[k] = e_r + g->k_rate[0] * w_perp + g->k_rate[2] * w_err_u * u_b[k] + c->att_int[k];
+            e_i[k] = g->k_att_i[0] * e_tilt[k] + g->k_att_i[2] * yaw_along * u_b[k];
+        }
     }
     if (c->airborne && !torque_unmet && att) {
-        for (int k = 0; k < 3; k++) {
-            float e_i = g->k_att_i[0] * e_tilt[k] + g->k_att_i[2] * yaw_along * u_b[k];
-            c->att_int[k] = clampf(c->att_int[k] + dt * e_i, -g->att_int_max_rad_s2, g->att_int_max_rad_s2);
-        }
+        for (int k = 0; k < 3; k++)
+            c->att_int[k] = clampf(c->att_int[k] + dt * e_i[k], -g->att_int_max_rad_s2, g->att_int_max_rad_s2);
     }
     float tau[3];
     mat3_mul_vec_f(g->inertia, alpha, tau);
