@@ -9,6 +9,9 @@
 #define REF_D_LIN_M 0.02f /* waypoint reference: linear last stretch (ref_waypoint) */
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+/* clampf(x, -m, m), the in-range case with one compare: |x| <= m means
+ * -m <= x <= m (and is false for NaN and m < 0, which clampf handles) */
+static inline float clamp_sym(float x, float m) { return __builtin_fabsf(x) <= m ? x : clampf(x, -m, m); }
 
 /* shortest rotation taking unit a to unit b */
 static void quat_arc(const float a[3], const float b[3], float q[4])
@@ -115,8 +118,7 @@ static void dob_update(controller_t *c, const ctl_state_t *s, const ctl_feedback
     vec3_limit_norm(c->dob_f_b, g->dob_force_max_n);
     for (int k = 0; k < 3; k++) {
         c->dob_mom_s[k] += dt * (fb->torque_pred_b_nm[k] - wxh[k] + c->dob_tau_b[k]);
-        c->dob_tau_b[k] = clampf(g->dob_torque_rad_s * (h[k] - c->dob_mom_s[k]), -g->dob_torque_max_nm,
-                                 g->dob_torque_max_nm);
+        c->dob_tau_b[k] = clamp_sym(g->dob_torque_rad_s * (h[k] - c->dob_mom_s[k]), g->dob_torque_max_nm);
     }
 }
 
@@ -217,8 +219,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
             if (!full && c->a_prev_valid) {
                 float lead = g->k_rate[0] / g->k_att[0];
                 for (int k = 0; k < 3; k++) {
-                    float da = clampf(lead * (cmd->a_w_m_s2[k] - c->a_prev[k]) / dt, -g->a_xy_max_m_s2,
-                                      g->a_xy_max_m_s2);
+                    float da = clamp_sym(lead * (cmd->a_w_m_s2[k] - c->a_prev[k]) / dt, g->a_xy_max_m_s2);
                     a_ref[k] += da;
                 }
             }
@@ -244,9 +245,8 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
              * step's transient would wind it up into a slow overshoot */
             for (int k = 0; k < 3; k++) {
                 float ep = s->p_w_m[k] - c->ref_p[k];
-                if (fm_fabsf(ep) > g->pos_int_band_m) continue;
-                c->pos_int[k] = clampf(c->pos_int[k] + dt * g->k_pos_i[k] * ep, -g->pos_int_max_m_s2,
-                                       g->pos_int_max_m_s2);
+                if (__builtin_fabsf(ep) > g->pos_int_band_m) continue; /* (vabs: a compare only) */
+                c->pos_int[k] = clamp_sym(c->pos_int[k] + dt * g->k_pos_i[k] * ep, g->pos_int_max_m_s2);
             }
         }
         for (int k = 0; k < 3; k++) f_w[k] = m * a[k] - d_w[k];
@@ -368,7 +368,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     float alpha[3], w_d[3] = {0.0f, 0.0f, 0.0f};
     if (cmd->mode == CTL_RATE) {
         for (int k = 0; k < 3; k++)
-            w_d[k] = clampf(cmd->rate_b_rad_s[k], -g->rate_max_rad_s, g->rate_max_rad_s);
+            w_d[k] = clamp_sym(cmd->rate_b_rad_s[k], g->rate_max_rad_s);
     }
     float w_err[3];
     for (int k = 0; k < 3; k++) w_err[k] = w_d[k] - s->w_b_rad_s[k];
@@ -401,7 +401,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     }
     if (c->airborne && !torque_unmet && att) {
         for (int k = 0; k < 3; k++)
-            c->att_int[k] = clampf(c->att_int[k] + dt * e_i[k], -g->att_int_max_rad_s2, g->att_int_max_rad_s2);
+            c->att_int[k] = clamp_sym(c->att_int[k] + dt * e_i[k], g->att_int_max_rad_s2);
     }
     float tau[3];
     mat3_mul_vec_f(g->inertia, alpha, tau);

@@ -8,6 +8,9 @@
 #define G_F ((float)AR_GRAVITY_M_S2)
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+/* clampf(x, -m, m), the in-range case with one compare: |x| <= m means
+ * -m <= x <= m (and is false for NaN and m < 0, which clampf handles) */
+static inline float clamp_sym(float x, float m) { return __builtin_fabsf(x) <= m ? x : clampf(x, -m, m); }
 
 void est_init(estimator_t *e, const est_gains_t *g)
 {
@@ -102,7 +105,7 @@ void est_predict(estimator_t *e, const float gyro[3], const float accel[3], int 
         for (int k = 0; k < 3; k++) e->gyro_bias_rad_s[k] -= g->ki_att_rad_s2 * w_mes[k] * dt;
     }
     for (int k = 0; k < 3; k++)
-        e->gyro_bias_rad_s[k] = clampf(e->gyro_bias_rad_s[k], -g->bias_max_rad_s, g->bias_max_rad_s);
+        e->gyro_bias_rad_s[k] = clamp_sym(e->gyro_bias_rad_s[k], g->bias_max_rad_s);
 
     float w_corr[3];
     for (int k = 0; k < 3; k++) {
@@ -131,8 +134,7 @@ void est_predict(estimator_t *e, const float gyro[3], const float accel[3], int 
             float y = e->innov_m[k];
             e->p_w_m[k] += l1 * y;
             e->v_w_m_s[k] += l2 * y;
-            e->acc_err_w_m_s2[k] = clampf(e->acc_err_w_m_s2[k] - l3 * y, -g->acc_bias_max_m_s2,
-                                          g->acc_bias_max_m_s2);
+            e->acc_err_w_m_s2[k] = clamp_sym(e->acc_err_w_m_s2[k] - l3 * y, g->acc_bias_max_m_s2);
         }
         e->innov_left_s -= h;
     }
