@@ -263,9 +263,12 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     if (position_like) {
         float f_rb[3];
         mat3_tmul_vec_f(r, f_w, f_rb);
+        /* the heading quaternion (one call site: flash is tight) */
+        float q_y[4];
+        int hold_q = full && cmd->use_q && cmd->mode == CTL_POSITION;
+        if (!hold_q) yaw_quat(c, cmd->yaw_rad, q_y);
         if (full) {
-            if (cmd->use_q && cmd->mode == CTL_POSITION) memcpy(q_d, cmd->q_bw, sizeof q_d);
-            else yaw_quat(c, cmd->yaw_rad, q_d);
+            memcpy(q_d, hold_q ? cmd->q_bw : q_y, sizeof q_d);
             memcpy(f_b, f_rb, sizeof f_b);
         } else {
             /* Lee et al.: thrust axis b3 along F^w (tilt limited); the wanted
@@ -287,9 +290,8 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
                 }
                 b3[2] = c->cos_tilt_max;
             }
-            float q_arc[4] = {1.0f + b3[2], -b3[1], b3[0], 0.0f}, q_y[4], q_t[4];
+            float q_arc[4] = {1.0f + b3[2], -b3[1], b3[0], 0.0f}, q_t[4];
             quat_normalize_f(q_arc);
-            yaw_quat(c, cmd->yaw_rad, q_y);
             /* q_arc (x) q_y with q_arc = (a0, a1, a2, 0), q_y = (cy, 0, 0, sy) */
             q_t[0] = q_arc[0] * q_y[0];
             q_t[1] = q_arc[1] * q_y[0] + q_arc[2] * q_y[3];
