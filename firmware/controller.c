@@ -43,6 +43,18 @@ static void yaw_quat(controller_t *c, float yaw, float q[4])
     q[0] = c->cos_yaw; q[1] = 0.0f; q[2] = 0.0f; q[3] = c->sin_yaw;
 }
 
+/* I v; a diagonal inertia (the usual symmetric airframe) skips the products
+ * with its zero off-diagonal terms (they add signed zeros only) */
+static inline void inertia_mul(const controller_t *c, const float v[3], float out[3])
+{
+    const float (*in)[3] = c->g.inertia;
+    if (c->inertia_diag) {
+        out[0] = in[0][0] * v[0]; out[1] = in[1][1] * v[1]; out[2] = in[2][2] * v[2];
+    } else {
+        mat3_mul_vec_f(in, v, out);
+    }
+}
+
 static inline void vec3_limit_norm(float v[3], float max)
 {
     float n2 = vec3_dot_f(v, v);
@@ -78,6 +90,9 @@ void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act)
     c->ref_k_lin = fm_sqrtf(2.0f * g->a_ref_max_m_s2 / REF_D_LIN_M);
     c->inv_dt = g->dt_s > 0.0f ? 1.0f / g->dt_s : 0.0f;
     c->dob_force_a = clampf(g->dob_force_rad_s * g->dt_s, 0.0f, 1.0f);
+    c->inertia_diag = 1;
+    for (int k = 1; k < 8; k++)
+        if (k % 4 && g->inertia[k / 3][k % 3] != 0.0f) c->inertia_diag = 0; /* off the diagonal */
 }
 
 void ctl_reset(controller_t *c, const ctl_state_t *s)
@@ -179,7 +194,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
         if ((s->pos_ok && s->p_w_m[2] > c->z_takeoff_m + 0.15f) || t_pred > 1.3f * m * G_F) c->airborne = 1;
     }
     float iw[3], wxiw[3]; /* angular momentum I w and w x I w (observer and torque law) */
-    mat3_mul_vec_f(g->inertia, s->w_b_rad_s, iw);
+    inertia_mul(c, s->w_b_rad_s, iw);
     vec3_cross_f(s->w_b_rad_s, iw, wxiw);
     dob_update(c, s, fb, iw, wxiw);
     float d_w[3];
@@ -406,7 +421,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
             c->att_int[k] = clamp_sym(c->att_int[k] + dt * e_i[k], g->att_int_max_rad_s2);
     }
     float tau[3];
-    mat3_mul_vec_f(g->inertia, alpha, tau);
+    inertia_mul(c, alpha, tau);
     for (int k = 0; k < 3; k++) tau[k] += wxiw[k] - c->dob_tau_b[k];
 
     memcpy(out->force_b_n, f_b, sizeof f_b);

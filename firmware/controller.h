@@ -129,6 +129,7 @@ typedef struct {
     float ref_k_lin;             /* waypoint reference: sqrt(2 a_ref_max / REF_D_LIN_M), 1/s */
     float inv_dt;                /* 1 / dt_s */
     float dob_force_a;           /* force disturbance low-pass share per period */
+    int inertia_diag;            /* g.inertia has zero off-diagonal terms (I w: 3 products) */
 } controller_t;
 
 void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act);

@@ -8,6 +8,8 @@
 #define G_F ((float)AR_GRAVITY_M_S2)
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+/* the same, one shared copy for the sample updates (flash is tight; est_predict keeps its own inline) */
+__attribute__((noinline)) static float clampf_shared(float x, float lo, float hi) { return clampf(x, lo, hi); }
 /* clampf(x, -m, m), the in-range case with one compare: |x| <= m means
  * -m <= x <= m (and is false for NaN and m < 0, which clampf handles) */
 static inline float clamp_sym(float x, float m) { return __builtin_fabsf(x) <= m ? x : clampf(x, -m, m); }
@@ -156,13 +158,13 @@ void est_update_pos(estimator_t *e, const float p_meas[3])
      * (est_predict), so the estimate moves smoothly instead of stepping at
      * the sample rate; over one interval T it adds l T y, as a jump would */
     for (int k = 0; k < 3; k++) e->innov_m[k] = p_meas[k] - e->p_w_m[k];
-    e->innov_left_s = clampf(e->since_pos_s, g->dt_s, 0.1f);
+    e->innov_left_s = clampf_shared(e->since_pos_s, g->dt_s, 0.1f);
     e->since_pos_s = 0.0f;
 }
 
 void est_update_vel(estimator_t *e, const float v_meas[3])
 {
-    float k = clampf(e->g.k_vel_meas, 0.0f, 1.0f);
+    float k = clampf_shared(e->g.k_vel_meas, 0.0f, 1.0f);
     for (int i = 0; i < 3; i++) e->v_w_m_s[i] += k * (v_meas[i] - e->v_w_m_s[i]);
 }
 
@@ -174,7 +176,7 @@ void est_update_yaw(estimator_t *e, float yaw_meas)
     /* the first sample sets the heading; later ones take a share k_yaw T of the
      * error (T: time since the previous sample); rotate about the world
      * vertical: q <- q_z(a) (x) q */
-    float share = e->have_yaw ? clampf(e->g.k_yaw_1_s * clampf(e->since_yaw_s, e->g.dt_s, 0.1f), 0.0f, 1.0f)
+    float share = e->have_yaw ? clampf_shared(e->g.k_yaw_1_s * clampf_shared(e->since_yaw_s, e->g.dt_s, 0.1f), 0.0f, 1.0f)
                               : 1.0f;
     float a = share * err;
     e->have_yaw = 1;

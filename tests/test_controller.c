@@ -168,30 +168,39 @@ TEST(fully_actuated_keeps_its_attitude_and_pushes_sideways)
 
 TEST(rate_mode_torque_is_the_gyroscopic_term_when_on_target)
 {
-    ctl_gains_t g = gains();
-    ctl_actuation_t a = flat();
-    controller_t c;
-    ctl_init(&c, &g, &a);
-    ctl_state_t s = at_rest(1.0f);
-    float w[3] = {1.0f, -2.0f, 3.0f};
-    memcpy(s.w_b_rad_s, w, sizeof w);
-    ctl_reset(&c, &s);
-    ctl_cmd_t cmd;
-    memset(&cmd, 0, sizeof cmd);
-    cmd.mode = CTL_RATE;
-    memcpy(cmd.rate_b_rad_s, w, sizeof w);
-    cmd.throttle = 0.5f;
-    ctl_feedback_t fb;
-    memset(&fb, 0, sizeof fb);
-    ctl_out_t o;
-    ctl_step(&c, &cmd, &s, &fb, &o);
-    double iw[3], wxiw[3], wd[3] = {w[0], w[1], w[2]}, id[3][3];
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) id[i][j] = g.inertia[i][j];
-    mat3_mul_vec_d(id, wd, iw);
-    vec3_cross_d(wd, iw, wxiw);
-    for (int k = 0; k < 3; k++) CHECK_NEAR(o.torque_b_nm[k], wxiw[k], 1e-6);
-    CHECK_REL(o.force_b_n[2], 0.5 * 40.0, 1e-6);
+    /* a full inertia matrix and a diagonal one (the controller's shortcut
+     * for the latter must give the same w x I w) */
+    for (int diag = 0; diag < 2; diag++) {
+        ctl_gains_t g = gains();
+        if (diag)
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++)
+                    if (i != j) g.inertia[i][j] = 0.0f;
+        ctl_actuation_t a = flat();
+        controller_t c;
+        ctl_init(&c, &g, &a);
+        CHECK(c.inertia_diag == diag, "diagonal inertia detected: %d (want %d)", c.inertia_diag, diag);
+        ctl_state_t s = at_rest(1.0f);
+        float w[3] = {1.0f, -2.0f, 3.0f};
+        memcpy(s.w_b_rad_s, w, sizeof w);
+        ctl_reset(&c, &s);
+        ctl_cmd_t cmd;
+        memset(&cmd, 0, sizeof cmd);
+        cmd.mode = CTL_RATE;
+        memcpy(cmd.rate_b_rad_s, w, sizeof w);
+        cmd.throttle = 0.5f;
+        ctl_feedback_t fb;
+        memset(&fb, 0, sizeof fb);
+        ctl_out_t o;
+        ctl_step(&c, &cmd, &s, &fb, &o);
+        double iw[3], wxiw[3], wd[3] = {w[0], w[1], w[2]}, id[3][3];
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) id[i][j] = g.inertia[i][j];
+        mat3_mul_vec_d(id, wd, iw);
+        vec3_cross_d(wd, iw, wxiw);
+        for (int k = 0; k < 3; k++) CHECK_NEAR(o.torque_b_nm[k], wxiw[k], 1e-6);
+        CHECK_REL(o.force_b_n[2], 0.5 * 40.0, 1e-6);
+    }
 }
 
 TEST(heading_error_turns_about_the_thrust_axis_only)
