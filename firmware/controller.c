@@ -1,5 +1,6 @@
 /* firmware/controller.c - geometric position/attitude control for any rotor
  * geometry (see controller.h for the laws and their sources). Float only. */
+#include <stddef.h>
 #include <string.h>
 #include "firmware/controller.h"
 #include "model/config.h"
@@ -97,15 +98,10 @@ void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act)
 
 void ctl_reset(controller_t *c, const ctl_state_t *s)
 {
-    memset(c->pos_int, 0, sizeof c->pos_int);
-    memset(c->att_int, 0, sizeof c->att_int);
-    memset(c->dob_f_b, 0, sizeof c->dob_f_b);
-    memset(c->dob_tau_b, 0, sizeof c->dob_tau_b);
+    /* integrals, reference speed, disturbances, a_prev_valid, airborne */
+    memset(c->pos_int, 0, offsetof(controller_t, ref_p) - offsetof(controller_t, pos_int));
     memcpy(c->ref_p, s->p_w_m, sizeof c->ref_p);
-    memset(c->ref_v, 0, sizeof c->ref_v);
     c->ref_init = 1;
-    c->a_prev_valid = 0;
-    c->airborne = 0;
     c->z_takeoff_m = s->p_w_m[2];
     c->land_z_m = s->p_w_m[2];
     c->last_mode = CTL_IDLE;

@@ -114,14 +114,17 @@ typedef struct {
     int u_is_e3;                 /* the thrust axis is body +z (no q0 needed) */
     float cos_tilt_max, sin_tilt_max;
     float yaw_cached, cos_yaw, sin_yaw; /* heading of the last step and its cosine and sine */
+    /* pos_int .. airborne: what ctl_reset zeroes, kept together (one memset) */
     float pos_int[3];            /* K_i int e_p, m/s^2, world */
     float att_int[3];            /* K_I int e_R, rad/s^2, body */
-    float ref_p[3], ref_v[3];    /* reference generator state */
-    float a_prev[3];             /* last setpoint acceleration (jerk lead) */
+    float ref_v[3];              /* reference generator state (with ref_p) */
+    float dob_f_b[3], dob_tau_b[3];
     int a_prev_valid;
-    int ref_init;
-    float dob_f_b[3], dob_tau_b[3], dob_mom_s[3];
     int airborne;
+    float ref_p[3];
+    float a_prev[3];             /* last setpoint acceleration (jerk lead) */
+    int ref_init;
+    float dob_mom_s[3];
     float z_takeoff_m;
     ctl_mode_t last_mode;
     float land_z_m;              /* descending setpoint while landing */
