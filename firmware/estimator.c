@@ -170,6 +170,9 @@ void est_update_vel(estimator_t *e, const float v_meas[3])
 
 void est_update_yaw(estimator_t *e, float yaw_meas)
 {
+    /* beyond ten turns it is no heading (and the wrap below would take
+     * forever, or never end for a huge value): ignore the sample */
+    if (!(__builtin_fabsf(yaw_meas) <= 64.0f)) return;
     float err = yaw_meas - est_yaw_of(e->q_bw);
     while (err > FM_PI_F) err -= 2.0f * FM_PI_F;
     while (err < -FM_PI_F) err += 2.0f * FM_PI_F;
@@ -181,10 +184,23 @@ void est_update_yaw(estimator_t *e, float yaw_meas)
     float a = share * err;
     e->have_yaw = 1;
     e->since_yaw_s = 0.0f;
-    float sh, ch; /* q_z(a) = (cos a/2, 0, 0, sin a/2): quat_mul_f without its zero terms */
-    fm_sincosf(0.5f * a, &sh, &ch);
-    const float *q = e->q_bw;
-    float out[4] = {ch * q[0] - sh * q[3], ch * q[1] - sh * q[2], ch * q[2] + sh * q[1], ch * q[3] + sh * q[0]};
-    quat_normalize_f(out);
-    memcpy(e->q_bw, out, sizeof out);
+    /* q_z(a) = (cos x, 0, 0, sin x), x = a/2. Past the first sample x is
+     * small (share = k_yaw T, 0.01 at 0.5/s and 50 Hz), and for |x| < 0.02
+     * sin x = x - x^3/6 and cos x = 1 - x^2/2 to within float rounding (the
+     * next terms, x^5/120 and x^4/24, are below 7e-9, 1/9 ulp of 1) */
+    float x = 0.5f * a, sx, cx;
+    if (__builtin_fabsf(x) < 0.02f) {
+        float z = x * x;
+        sx = x - x * z * (1.0f / 6.0f);
+        cx = 1.0f - 0.5f * z;
+    } else {
+        fm_sincosf(x, &sx, &cx);
+    }
+    /* quat_mul_f(q_z, q) without its zero terms. No renormalisation: |q_z| is 1
+     * to an ulp, so |q| stays 1 to a few ulp until est_predict renormalises */
+    float *q = e->q_bw, q0 = q[0], q1 = q[1], q2 = q[2], q3 = q[3];
+    q[0] = cx * q0 - sx * q3;
+    q[1] = cx * q1 - sx * q2;
+    q[2] = cx * q2 + sx * q1;
+    q[3] = cx * q3 + sx * q0;
 }

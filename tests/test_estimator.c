@@ -235,6 +235,63 @@ TEST(external_heading_sets_and_holds_yaw)
     CHECK(lowest > 0.9, "never went the long way (lowest %.3f rad)", lowest);
 }
 
+/* one heading sample against the law in double: q <- q_z(a) (x) q with
+ * a = share * wrap(yaw_meas - yaw(q)), share = 1 for the first sample and
+ * k_yaw T after it (the small-angle series and the sincos branch) */
+static void yaw_step_vs_double(estimator_t *e, float yaw_meas, double tol)
+{
+    double q[4] = {e->q_bw[0], e->q_bw[1], e->q_bw[2], e->q_bw[3]};
+    double yaw = atan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]));
+    double err = remainder((double)yaw_meas - yaw, 2.0 * M_PI);
+    double t = e->since_yaw_s < e->g.dt_s ? e->g.dt_s : (e->since_yaw_s > 0.1f ? 0.1 : e->since_yaw_s);
+    double share = e->have_yaw ? e->g.k_yaw_1_s * t : 1.0;
+    if (share > 1.0) share = 1.0;
+    double a = share * err, qz[4] = {cos(a / 2), 0, 0, sin(a / 2)}, want[4];
+    quat_mul_d(qz, q, want);
+    est_update_yaw(e, yaw_meas);
+    double n2 = 0.0;
+    for (int k = 0; k < 4; k++) {
+        CHECK_NEAR(e->q_bw[k], want[k], tol);
+        n2 += (double)e->q_bw[k] * e->q_bw[k];
+    }
+    /* no renormalisation in there: the norm must stay 1 to float rounding */
+    CHECK(fabs(sqrt(n2) - 1.0) < 3e-7, "|q| - 1 = %.3g", sqrt(n2) - 1.0);
+}
+
+TEST(heading_sample_follows_the_law_and_bad_ones_are_ignored)
+{
+    est_gains_t g = gains();
+    estimator_t e;
+    est_init(&e, &g);
+    double q[4];
+    quat_rpy(0.1, -0.2, 0.5, q);
+    for (int k = 0; k < 4; k++) e.q_bw[k] = (float)q[k];
+    float q0[4];
+    memcpy(q0, e.q_bw, sizeof q0);
+    /* not a heading: ignored (a wrap by 2 pi steps would never end for 1e30) */
+    est_update_yaw(&e, 1e30f);
+    est_update_yaw(&e, -65.0f);
+    CHECK(memcmp(q0, e.q_bw, sizeof q0) == 0 && !e.have_yaw, "out-of-range headings left q alone");
+    /* the first sample turns all the way (x = a/2 = 1.2: the sincos branch);
+     * float products of unit quaternions round to ~2 ulp of 1, 2.4e-7 */
+    yaw_step_vs_double(&e, -1.9f, 3e-7);
+    CHECK_NEAR(est_yaw_of(e.q_bw), -1.9, 2e-6);
+    /* later ones a share k_yaw T: 0.5/s x 20 ms of 0.3 rad (x = 0.0015, the series) */
+    e.since_yaw_s = 0.02f;
+    yaw_step_vs_double(&e, -1.6f, 3e-7);
+    /* ... across +-pi the short way */
+    e.since_yaw_s = 0.05f;
+    yaw_step_vs_double(&e, 3.0f, 3e-7);
+    /* share 0.05 of 0.79 rad, x = 0.0198 (the series at its edge, where a
+     * missing x^3/6 would be 1.3e-6 off), the heading given 2 turns off */
+    e.since_yaw_s = 0.1f;
+    yaw_step_vs_double(&e, est_yaw_of(e.q_bw) + 0.79f - 4.0f * (float)M_PI, 3e-7);
+    /* a long gap: share = 0.5/s x 0.1 s (T is held at 0.1 s) of ~1 rad: x = 0.025,
+     * just past the series, through sincos */
+    e.since_yaw_s = 1.0f;
+    yaw_step_vs_double(&e, -1.0f, 3e-7);
+}
+
 TEST(without_accelerometer_it_still_propagates)
 {
     est_gains_t g = gains();
@@ -257,6 +314,7 @@ int main(void)
     RUN(position_observer_tracks_constant_acceleration_and_learns_the_bias);
     RUN(tilted_thrust_vectoring_flight_is_not_mistaken_for_level);
     RUN(external_heading_sets_and_holds_yaw);
+    RUN(heading_sample_follows_the_law_and_bad_ones_are_ignored);
     RUN(without_accelerometer_it_still_propagates);
     TEST_MAIN_END();
 }
