@@ -103,16 +103,16 @@ void est_predict(estimator_t *e, const float gyro[3], const float accel[3], int 
             for (int k = 0; k < 3; k++) e->gyro_bias_rad_s[k] += a * (gyro[k] - e->gyro_bias_rad_s[k]);
         }
         kp = 5.0f * g->kp_att_rad_s;
-    } else {
-        for (int k = 0; k < 3; k++) e->gyro_bias_rad_s[k] -= g->ki_att_rad_s2 * w_mes[k] * dt;
     }
-    for (int k = 0; k < 3; k++)
-        e->gyro_bias_rad_s[k] = clamp_sym(e->gyro_bias_rad_s[k], g->bias_max_rad_s);
-
     float w_corr[3];
     for (int k = 0; k < 3; k++) {
-        e->w_b_rad_s[k] = gyro[k] - e->gyro_bias_rad_s[k];
-        w_corr[k] = e->w_b_rad_s[k] + kp * w_mes[k];
+        float b = e->gyro_bias_rad_s[k];
+        if (!still_calib) b -= g->ki_att_rad_s2 * w_mes[k] * dt; /* in flight: Mahony's bias law */
+        b = clamp_sym(b, g->bias_max_rad_s);
+        float w = gyro[k] - b;
+        e->gyro_bias_rad_s[k] = b;
+        e->w_b_rad_s[k] = w;
+        w_corr[k] = w + kp * w_mes[k];
     }
     att_integrate(e->q_bw, w_corr, dt);
 
@@ -123,25 +123,32 @@ void est_predict(estimator_t *e, const float gyro[3], const float accel[3], int 
         a_w[2] -= G_F;
         for (int k = 0; k < 3; k++) a_w[k] -= e->acc_err_w_m_s2[k];
     }
-    for (int k = 0; k < 3; k++) {
-        e->p_w_m[k] += dt * e->v_w_m_s[k] + 0.5f * dt * dt * a_w[k];
-        e->v_w_m_s[k] += dt * a_w[k];
-        e->a_w_m_s2[k] = a_w[k];
-    }
-    if (e->innov_left_s > 0.0f) {
-        /* continuous observer gains l1 = 3 w, l2 = 3 w^2, l3 = w^3 on the held innovation */
+    /* then the held innovation, continuous observer gains l1 = 3 w, l2 = 3 w^2,
+     * l3 = w^3 (h: the part of this period it still covers) */
+    int innov = e->innov_left_s > 0.0f;
+    float l1 = 0.0f, l2 = 0.0f, l3 = 0.0f;
+    if (innov) {
         float w = g->omega_pos_rad_s, h = dt < e->innov_left_s ? dt : e->innov_left_s;
-        float l1 = 3.0f * w * h, l2 = 3.0f * w * w * h, l3 = w * w * w * h;
-        for (int k = 0; k < 3; k++) {
-            float y = e->innov_m[k];
-            e->p_w_m[k] += l1 * y;
-            e->v_w_m_s[k] += l2 * y;
-            e->acc_err_w_m_s2[k] = clamp_sym(e->acc_err_w_m_s2[k] - l3 * y, g->acc_bias_max_m_s2);
-        }
+        l1 = 3.0f * w * h; l2 = 3.0f * w * w * h; l3 = w * w * w * h;
         e->innov_left_s -= h;
     }
-    if (e->since_pos_s < 1e9f) e->since_pos_s += dt;
-    if (e->since_yaw_s < 1e9f) e->since_yaw_s += dt;
+    for (int k = 0; k < 3; k++) {
+        float p = e->p_w_m[k] + (dt * e->v_w_m_s[k] + 0.5f * dt * dt * a_w[k]);
+        float v = e->v_w_m_s[k] + dt * a_w[k];
+        e->a_w_m_s2[k] = a_w[k];
+        if (innov) {
+            float y = e->innov_m[k];
+            p += l1 * y;
+            v += l2 * y;
+            e->acc_err_w_m_s2[k] = clamp_sym(e->acc_err_w_m_s2[k] - l3 * y, g->acc_bias_max_m_s2);
+        }
+        e->p_w_m[k] = p;
+        e->v_w_m_s[k] = v;
+    }
+    /* (1e9, "never", absorbs dt: its ulp is 64; a real age stops growing
+     * at 2^15 s, past every timeout) */
+    e->since_pos_s += dt;
+    e->since_yaw_s += dt;
 }
 
 void est_update_pos(estimator_t *e, const float p_meas[3])
