@@ -312,8 +312,9 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
             else quat_mul_f(q_t, c->q0c, q_d);
             /* the reachable part of R^T F^w: its projection on the force basis */
             for (int i = 0; i < act->force_rank; i++) {
-                float p = vec3_dot_f(act->force_basis_b[i], f_rb);
-                for (int k = 0; k < 3; k++) f_b[k] += p * act->force_basis_b[i][k];
+                const float *b = act->force_basis_b[i];
+                float p = vec3_dot_f(b, f_rb);
+                f_b[0] += p * b[0]; f_b[1] += p * b[1]; f_b[2] += p * b[2];
             }
             float t = vec3_dot_f(f_b, u_b), t_min = c->airborne ? g->thrust_min_frac * m * G_F : 0.0f;
             if (t < t_min)
@@ -418,10 +419,9 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     }
     float tau[3];
     inertia_mul(c, alpha, tau);
-    for (int k = 0; k < 3; k++) tau[k] += wxiw[k] - c->dob_tau_b[k];
+    for (int k = 0; k < 3; k++) out->torque_b_nm[k] = tau[k] + (wxiw[k] - c->dob_tau_b[k]);
 
     memcpy(out->force_b_n, f_b, sizeof f_b);
-    memcpy(out->torque_b_nm, tau, sizeof tau);
     memcpy(out->q_d, q_d, sizeof q_d);
     memcpy(out->ref_p_w_m, c->ref_p, sizeof c->ref_p);
     memcpy(out->ref_v_w_m_s, c->ref_v, sizeof c->ref_v);
