@@ -160,7 +160,7 @@ static void ref_waypoint(controller_t *c, const float target[3], float a_ff[3])
         }
     }
     float dv[3];
-    for (int k = 0; k < 3; k++) dv[k] = v_des[k] - c->ref_v[k];
+    dv[0] = v_des[0] - c->ref_v[0]; dv[1] = v_des[1] - c->ref_v[1]; dv[2] = v_des[2] - c->ref_v[2];
     vec3_limit_norm(dv, g->a_ref_max_m_s2 * dt);
     for (int k = 0; k < 3; k++) {
         c->ref_v[k] += dv[k];
@@ -260,7 +260,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
                 c->pos_int[k] = clamp_sym(c->pos_int[k] + dt * g->k_pos_i[k] * ep, g->pos_int_max_m_s2);
             }
         }
-        for (int k = 0; k < 3; k++) f_w[k] = m * a[k] - d_w[k];
+        f_w[0] = m * a[0] - d_w[0]; f_w[1] = m * a[1] - d_w[1]; f_w[2] = m * a[2] - d_w[2];
         f_w[2] += m * G_F;
     } else if (cmd->mode == CTL_LAND_BLIND) {
         /* no position: level, descend at v_land on the dead-reckoned vertical speed */
@@ -419,7 +419,9 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     }
     float tau[3];
     inertia_mul(c, alpha, tau);
-    for (int k = 0; k < 3; k++) out->torque_b_nm[k] = tau[k] + (wxiw[k] - c->dob_tau_b[k]);
+    out->torque_b_nm[0] = tau[0] + (wxiw[0] - c->dob_tau_b[0]);
+    out->torque_b_nm[1] = tau[1] + (wxiw[1] - c->dob_tau_b[1]);
+    out->torque_b_nm[2] = tau[2] + (wxiw[2] - c->dob_tau_b[2]);
 
     memcpy(out->force_b_n, f_b, sizeof f_b);
     memcpy(out->q_d, q_d, sizeof q_d);
