@@ -8,7 +8,7 @@
 #define G_F ((float)AR_GRAVITY_M_S2)
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
-/* the same, one shared copy for the sample updates (flash is tight; est_predict keeps its own inline) */
+/* the same, one shared copy for the position and velocity samples (flash is tight) */
 __attribute__((noinline)) static float clampf_shared(float x, float lo, float hi) { return clampf(x, lo, hi); }
 /* clampf(x, -m, m), the in-range case with one compare: |x| <= m means
  * -m <= x <= m (and is false for NaN and m < 0, which clampf handles) */
@@ -186,7 +186,7 @@ void est_update_yaw(estimator_t *e, float yaw_meas)
     /* the first sample sets the heading; later ones take a share k_yaw T of the
      * error (T: time since the previous sample); rotate about the world
      * vertical: q <- q_z(a) (x) q */
-    float share = e->have_yaw ? clampf_shared(e->g.k_yaw_1_s * clampf_shared(e->since_yaw_s, e->g.dt_s, 0.1f), 0.0f, 1.0f)
+    float share = e->have_yaw ? clampf(e->g.k_yaw_1_s * clampf(e->since_yaw_s, e->g.dt_s, 0.1f), 0.0f, 1.0f)
                               : 1.0f;
     float a = share * err;
     e->have_yaw = 1;
@@ -194,7 +194,7 @@ void est_update_yaw(estimator_t *e, float yaw_meas)
     /* q_z(a) = (cos x, 0, 0, sin x), x = a/2. Past the first sample x is
      * small (share = k_yaw T, 0.01 at 0.5/s and 50 Hz), and for |x| < 0.02
      * sin x = x - x^3/6 and cos x = 1 - x^2/2 to within float rounding (the
-     * next terms, x^5/120 and x^4/24, are below 7e-9, 1/9 ulp of 1) */
+     * next terms, x^5/120 and x^4/24, are below 7e-9, under 1/16 ulp of 1) */
     float x = 0.5f * a, sx, cx;
     if (__builtin_fabsf(x) < 0.02f) {
         float z = x * x;

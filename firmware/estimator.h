@@ -74,7 +74,8 @@ void est_predict(estimator_t *e, const float gyro_rad_s[3], const float accel_m_
 void est_update_pos(estimator_t *e, const float p_w_m[3]);
 /* An external velocity sample in the world frame, m/s. */
 void est_update_vel(estimator_t *e, const float v_w_m_s[3]);
-/* An external heading sample (ZYX yaw), rad. */
+/* An external heading sample (ZYX yaw), rad; one beyond 64 rad (ten turns)
+ * is no heading and is ignored. */
 void est_update_yaw(estimator_t *e, float yaw_rad);
 
 /* The external position is fresh enough to aid the estimate. */
