@@ -275,6 +275,39 @@ static void fc_clock_tick(fc_t *fc)
     }
 }
 
+/* Field by field, not memset: a memset call of these small records costs
+ * ~50 Cortex-M4 instructions each period, the stores a third of that. */
+static void tlm_event_clear(tlm_event_t *e)
+{
+    e->t_ms = 0;
+    e->kind = 0;
+    e->from = 0;
+    e->to = 0;
+    e->reason = 0;
+    e->arg = 0;
+}
+
+/* the controller command's neutral value: idle, level (q = identity), every other field 0 */
+static void ctl_cmd_clear(ctl_cmd_t *c)
+{
+    c->mode = CTL_IDLE;
+    c->waypoint = 0;
+    c->heading_free = 0;
+    c->use_q = 0;
+    c->yaw_rad = 0.0f;
+    c->throttle = 0.0f;
+    for (int k = 0; k < 3; k++) {
+        c->p_w_m[k] = 0.0f;
+        c->v_w_m_s[k] = 0.0f;
+        c->a_w_m_s2[k] = 0.0f;
+        c->rate_b_rad_s[k] = 0.0f;
+    }
+    c->q_bw[0] = 1.0f;
+    c->q_bw[1] = 0.0f;
+    c->q_bw[2] = 0.0f;
+    c->q_bw[3] = 0.0f;
+}
+
 static int cmd_valid(const fc_cmd_t *c)
 {
     /* every float field finite: one sum of x * 0 over them all (finite_n) */
@@ -566,7 +599,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     int n = fc->n;
     /* every other field of the record is written below */
     out->tlm.n_events = 0;
-    memset(out->tlm.events, 0, sizeof out->tlm.events);
+    for (int k = 0; k < TLM_EVENTS_PER_STEP; k++) tlm_event_clear(&out->tlm.events[k]);
     out->n_rotors = n;
     fc->steps++;
     fc_clock_tick(fc);
@@ -600,8 +633,10 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     /* 4. arming and failsafe */
     const fc_cmd_t *cmd = &in->cmd;
     int cmd_ok = cmd_valid(cmd);
-    fs_inputs_t fi;
-    memset(&fi, 0, sizeof fi);
+    fs_inputs_t fi; /* every field set below (field by field: a memset call costs more) */
+    fi.thrust_low = 0;
+    fi.tilt_rad = 0.0f;
+    fi.landed = 0;
     /* bench mode: started only while disarmed; while it runs, arming is ignored */
     if (in->bench_start && fc->fs.state == FS_DISARMED && !bench_active(&fc->bench)) {
         uint32_t t_us = fc->t_ms * 1000u + fc->t_us_frac;
@@ -666,8 +701,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
 
     /* 5. controller */
     ctl_cmd_t cc;
-    memset(&cc, 0, sizeof cc);
-    cc.q_bw[0] = 1.0f;
+    ctl_cmd_clear(&cc);
     if (st == FS_DISARMED) {
         cc.mode = CTL_IDLE;
     } else if (st == FS_ARMED && cmd_ok) {

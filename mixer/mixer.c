@@ -117,13 +117,17 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     const int n = mx->n_rotors;
     const model_params_f *mp = &mx->mp;
     /* disarmed, the whole record is zeroed. Armed, everything is written
-     * below for rotors 0..n-1, so only the outputs (duties and ESC values,
-     * contiguous) are zeroed first: beyond rotor n they stay 0, as does the
-     * ESC value the protocol does not use (mixer.h). Not a ~400 B memset
-     * every period. */
+     * below for rotors 0..n-1, the ESC value the protocol does not use as 0
+     * too; only the outputs beyond rotor n (duties and ESC values) are zeroed
+     * here, as mixer.h promises (none for n = AR_MAX_ROTORS). Not a ~400 B
+     * memset every period, nor a 120 B one. */
     if (!in->armed) memset(out, 0, sizeof *out);
-    else memset((char *)out + offsetof(mixer_output_t, duty), 0,
-                offsetof(mixer_output_t, wrench_wanted) - offsetof(mixer_output_t, duty));
+    else
+        for (int i = n; i < AR_MAX_ROTORS; i++) {
+            out->duty[i] = 0.0f;
+            out->dshot_value[i] = 0;
+            out->pulse_us[i] = 0.0f;
+        }
     memcpy(out->wrench_wanted, in->wrench, sizeof out->wrench_wanted);
     float vcc = finite_pos(in->vcc_v) ? in->vcc_v : mp->vcc_v;
     float dt = (finite_pos(in->dt_s) && in->dt_s <= 1.0f) ? in->dt_s : MIXER_DT_DEFAULT_S;
@@ -145,14 +149,13 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
                                             mx->al_realtime ? ALLOC_RT_MAX_ITER : 0,
                                             mx->al_realtime ? ALLOC_RT_COUNT_FACTOR : 0, &res);
 
-    for (int i = 0; i < n; i++) out->thrust_n[i] = (failed & (1u << i)) ? 0.0f : res.f_n[i];
     memcpy(out->wrench_achieved, res.wrench, sizeof out->wrench_achieved);
     memcpy(out->wrench_unmet, res.unmet, sizeof out->wrench_unmet);
     out->at_min_mask = res.at_min;
     out->at_max_mask = res.at_max;
     out->sat_axes = res.sat_axes;
     /* stages 3-5 in one pass per rotor, so its numbers stay in registers:
-     * motor inversion (motor_inverse_duties_f's step), ESC value
+     * the allocated thrust (0 for a failed rotor), motor inversion (motor_inverse_duties_f's step), ESC value
      * (mixer_esc_outputs'; failed: duty 0, stop value) and the observer's
      * prediction under that duty (rotor_observer_predict's; vcc and dt are
      * valid here). A rotor's inversion reads its speed estimate before its
@@ -169,15 +172,21 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     uint32_t sat = 0;
     for (int i = 0; i < n; i++) {
         int run = !(failed & (1u << i)), clipped = 0;
-        float phi_t = 0.0f, d = 0.0f;
-        if (run) d = motor_inverse_step_f(&mk, out->thrust_n[i], mk.k_lag != 0.0f ? phi_est[i] : -1.0f, &phi_t,
+        float phi_t = 0.0f, d = 0.0f, f = run ? res.f_n[i] : 0.0f;
+        out->thrust_n[i] = f;
+        if (run) d = motor_inverse_step_f(&mk, f, mk.k_lag != 0.0f ? phi_est[i] : -1.0f, &phi_t,
                                           &clipped);
         out->duty[i] = d;
         out->speed_rad_s[i] = phi_t;
         sat |= (uint32_t)clipped << i;
         float d01 = unit_range ? d : (d > 1.0f ? 1.0f : (d >= 0.0f ? d : 0.0f));
-        if (dshot) out->dshot_value[i] = run ? dshot_throttle_of_duty(d01) : DSHOT_VALUE_STOP;
-        else out->pulse_us[i] = esc_pulse_us(&mx->pulse, d);
+        if (dshot) {
+            out->dshot_value[i] = run ? dshot_throttle_of_duty(d01) : DSHOT_VALUE_STOP;
+            out->pulse_us[i] = 0.0f;
+        } else {
+            out->dshot_value[i] = 0;
+            out->pulse_us[i] = esc_pulse_us(&mx->pulse, d);
+        }
         mx->obs.phi_rad_s[i] = rotor_rk4(&rq, rq.ku * d01, mx->obs.phi_rad_s[i], dt);
     }
     out->duty_sat_mask = sat;
