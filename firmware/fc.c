@@ -536,17 +536,19 @@ static void detect_failures(fc_t *fc, fc_output_t *out, int armed)
     const int n = fc->n;
     int n_failed = 0;
     for (uint32_t m = fc->failed_mask; m; m &= m - 1u) n_failed++; /* bits set */
-    int watch = armed && fc->ctl.airborne;
-    uint32_t measured = fc->mix.obs.measured_mask;
+    /* rotors not watched: all of them on the ground, else the failed ones */
+    const uint32_t unwatched = (armed && fc->ctl.airborne) ? fc->failed_mask : 0xffffffffu;
+    const uint32_t measured = fc->mix.obs.measured_mask;
+    float *lpf = fc->resid_lpf, *fail_s = fc->fail_s;
     for (int i = 0; i < n; i++) {
         uint32_t bit = 1u << i;
         if (!(measured & bit)) continue;
-        float r = fc->resid_lpf[i] + a * (resid[i] - fc->resid_lpf[i]);
-        fc->resid_lpf[i] = r;
-        if (!watch || (fc->failed_mask & bit)) { fc->fail_s[i] = 0.0f; continue; }
+        float r = lpf[i] + a * (resid[i] - lpf[i]);
+        lpf[i] = r;
+        if (unwatched & bit) { fail_s[i] = 0.0f; continue; }
         float thr = thr_abs + thr_rel * phi[i];
-        float t_fail = r < -thr ? fc->fail_s[i] + dt : 0.0f;
-        fc->fail_s[i] = t_fail;
+        float t_fail = r < -thr ? fail_s[i] + dt : 0.0f;
+        fail_s[i] = t_fail;
         if (t_fail >= detect_s && n_failed + 3 < n) {
             fc->failed_mask |= bit;
             n_failed++;

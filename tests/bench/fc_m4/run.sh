@@ -1,6 +1,6 @@
 #!/bin/sh
 # tests/bench/fc_m4/run.sh [OUT] - build the fc_step cost probe for the Cortex-M4
-# (the same flight-stack sources as the target image, -O2, hard float; the SITL
+# (the same flight-stack sources and configuration as the M4 images, -O2, hard float; the SITL
 # plant alongside, in soft double) and count fc_step's instructions in QEMU
 # (netduinoplus2, -icount shift=3: ticks / 1.344): mean and worst of fc_step and of
 # fc_step without its alloc_solve call (the allocator's own cost is alloc_m4's).
@@ -26,7 +26,10 @@ srcs="$root/firmware/fc.c $root/firmware/bench_mode.c $root/firmware/controller.
       $root/firmware/params.c $root/firmware/telemetry.c $root/model/model_f.c $root/model/fmath.c
       $root/model/airframe.c $root/model/binary64.c $(ls $root/mixer/*.c)
       $root/model/model_d.c $root/host_sim/plant.c $root/host_sim/sensors.c $root/host_sim/sitl.c"
-arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 \
+# built with the M4 images' configuration (at most 8 rotors, no fixed-point
+# mixer state: hal/stm32f4/firmware.mk), as the image that flies an octo is
+defs=$(sed -n 's/^FW_DEFS_netduinoplus2 *:= *//p' "$root/hal/stm32f4/firmware.mk")
+arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 $defs \
     -ffp-contract=off -fno-math-errno -std=c11 -I"$root" -I"$out" -ffunction-sections -fdata-sections -nostartfiles \
     -T "$here/../alloc_m4/link.ld" "$here/../alloc_m4/start.c" "$here/main.c" $srcs \
     -Wl,--gc-sections -Wl,--wrap=alloc_solve -Wl,--wrap=alloc_solve_bounded -o "$out/fc_m4.elf" -lm -lc -lnosys 2>&1 | grep -v "is not implemented" || true
