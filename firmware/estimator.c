@@ -8,7 +8,7 @@
 #define G_F ((float)AR_GRAVITY_M_S2)
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
-/* the same, one shared copy for the position and velocity samples (flash is tight) */
+/* the same, one shared copy for the sample updates (flash is tight; est_predict keeps its own inline) */
 __attribute__((noinline)) static float clampf_shared(float x, float lo, float hi) { return clampf(x, lo, hi); }
 /* clampf(x, -m, m), the in-range case with one compare: |x| <= m means
  * -m <= x <= m (and is false for NaN and m < 0, which clampf handles) */
@@ -64,15 +64,14 @@ void est_predict(estimator_t *e, const float gyro[3], const float accel[3], int 
         fn = vec3_norm_f(accel);
     }
     int acc_usable = accel && fn > 0.2f * G_F && fn < 3.0f * G_F;
-    float inv_fn = acc_usable ? 1.0f / fn : 0.0f;
-    if (acc_usable && !e->att_init) {
-        float v[3] = {accel[0] * inv_fn, accel[1] * inv_fn, accel[2] * inv_fn};
-        att_from_up(v, e->q_bw);
-        e->att_init = 1;
-    }
     float kp = g->kp_att_rad_s;
     if (acc_usable) {
+        float inv_fn = 1.0f / fn;
         float v[3] = {accel[0] * inv_fn, accel[1] * inv_fn, accel[2] * inv_fn};
+        if (!e->att_init) {
+            att_from_up(v, e->q_bw);
+            e->att_init = 1;
+        }
         float vhat[3];
         float weight = 1.0f;
         if (est_pos_ok(e)) {
@@ -186,7 +185,7 @@ void est_update_yaw(estimator_t *e, float yaw_meas)
     /* the first sample sets the heading; later ones take a share k_yaw T of the
      * error (T: time since the previous sample); rotate about the world
      * vertical: q <- q_z(a) (x) q */
-    float share = e->have_yaw ? clampf(e->g.k_yaw_1_s * clampf(e->since_yaw_s, e->g.dt_s, 0.1f), 0.0f, 1.0f)
+    float share = e->have_yaw ? clampf_shared(e->g.k_yaw_1_s * clampf_shared(e->since_yaw_s, e->g.dt_s, 0.1f), 0.0f, 1.0f)
                               : 1.0f;
     float a = share * err;
     e->have_yaw = 1;
