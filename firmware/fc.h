@@ -97,11 +97,6 @@ typedef struct {
     controller_t ctl;
     failsafe_t fs;
     fs_sensors_t sens;
-    mixer_t mix;                /* allocation, motor inversion, ESC values, rotor observer;
-                                 * mix.mp is the vehicle's float model (one copy) */
-    const mixer_backend_t *mix_be; /* the mixer's per-period arithmetic (fc_init_mixer) */
-    mixer_fx_t mix_fx;          /* its state when that is fixed point */
-    bench_t bench;              /* motor bench mode (only while disarmed) */
     int motor_poles;            /* for eRPM in the bench record */
     uint8_t bench_state_prev;
     uint32_t steps;
@@ -122,6 +117,13 @@ typedef struct {
     uint8_t yaw_free;            /* latched: the heading is let go (fc.c step 5) */
     uint8_t state_prev;
     tlm_queue_t events;
+    /* the big members last: the fields above stay within reach of one load's
+     * offset (4 KB on Thumb-2) from the fc_t pointer */
+    mixer_t mix;                /* allocation, motor inversion, ESC values, rotor observer;
+                                 * mix.mp is the vehicle's float model (one copy) */
+    const mixer_backend_t *mix_be; /* the mixer's per-period arithmetic (fc_init_mixer) */
+    mixer_fx_t mix_fx;          /* its state when that is fixed point */
+    bench_t bench;              /* motor bench mode (only while disarmed) */
 } fc_t;
 
 /* Set up for an airframe with control period dt_s (e.g. 0.001). Returns 0,
