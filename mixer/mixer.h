@@ -70,7 +70,6 @@ typedef struct {
     int n_rotors;
     model_params_f mp;                   /* the float model (B is rebuilt from it on tilt) */
     float B[ALLOC_AXES][AR_MAX_ROTORS];  /* effectiveness, wrench per newton of thrust */
-    alloc_t al;                          /* bounded allocator (its w[] are the weights in use) */
     float al_weight[ALLOC_AXES];         /* allocator weights asked for (0 = its default), kept
                                           * to reconfigure after a tilt or priority change */
     int al_no_demand_clip;               /* alloc_config_t.no_demand_clip */
@@ -83,6 +82,9 @@ typedef struct {
     af_esc_protocol_t esc_protocol;
     int esc_is_dshot;
     esc_pulse_t pulse;                   /* analog protocols: pulse range (timer at MIXER_ESC_CLOCK_HZ) */
+    /* the allocator, the big member, last: the fields above stay within one
+     * load's offset (4 KB on Thumb-2) of the mixer_t pointer */
+    alloc_t al;                          /* bounded allocator (its w[] are the weights in use) */
 } mixer_t;
 
 typedef struct {
