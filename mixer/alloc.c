@@ -1336,8 +1336,9 @@ static void finish(const alloc_t *al, const float v[ALLOC_AXES], alloc_result_t 
  * f_out clamped to the bounds; 1 when each is within its bounds (FEAS_TOL)
  * and no range is closed (f_min < f_max). With base = f0 and e = v: the
  * unbounded optimum. *fmax_max: the largest f_max. */
-/* base_i + M_i . e: rotor i's unbounded optimum for the demand e (base f0) */
-static inline float unbounded_f(const alloc_t *al, const float *base, const float e[ALLOC_AXES], int i)
+/* base_i + M_i . e: rotor i's unbounded optimum for the demand e (base f0);
+ * inline in the -Os image too (a call per rotor in the fast path otherwise) */
+static inline __attribute__((always_inline)) float unbounded_f(const alloc_t *al, const float *base, const float e[ALLOC_AXES], int i)
 {
     const float *mi = al->M[i];
     return base[i] + mi[0] * e[0] + mi[1] * e[1] + mi[2] * e[2] + mi[3] * e[3] + mi[4] * e[4] + mi[5] * e[5];

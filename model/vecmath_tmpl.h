@@ -3,12 +3,20 @@
  * Quaternions are Hamilton, stored [w, x, y, z], and q_b^w maps body vectors to
  * world vectors: v^w = R(q) v^b. Arrays, not structs: v[3], m[3][3], q[4]. */
 
-static inline real_t NAME(vec3_dot)(const real_t a[3], const real_t b[3])
+/* The four smallest (a call costs about what their body does) inline even
+ * in the size-first (-Os) target image: its saturated periods -0.24 k
+ * instructions, mean -0.36 k, for 200 B of flash. The others stay plain
+ * static inline (the compiler's choice). */
+#ifndef VM_INLINE
+#define VM_INLINE static inline __attribute__((always_inline))
+#endif
+
+VM_INLINE real_t NAME(vec3_dot)(const real_t a[3], const real_t b[3])
 {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
-static inline void NAME(vec3_cross)(const real_t a[3], const real_t b[3], real_t out[3])
+VM_INLINE void NAME(vec3_cross)(const real_t a[3], const real_t b[3], real_t out[3])
 {
     real_t x = a[1] * b[2] - a[2] * b[1];
     real_t y = a[2] * b[0] - a[0] * b[2];
@@ -29,7 +37,7 @@ static inline void NAME(mat3_skew)(const real_t a[3], real_t m[3][3])
     m[2][0] = -a[1]; m[2][1] = a[0];  m[2][2] = 0;
 }
 
-static inline void NAME(mat3_mul_vec)(const real_t m[3][3], const real_t v[3], real_t out[3])
+VM_INLINE void NAME(mat3_mul_vec)(const real_t m[3][3], const real_t v[3], real_t out[3])
 {
     real_t x = m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2];
     real_t y = m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2];
@@ -38,7 +46,7 @@ static inline void NAME(mat3_mul_vec)(const real_t m[3][3], const real_t v[3], r
 }
 
 /* out = m^T v */
-static inline void NAME(mat3_tmul_vec)(const real_t m[3][3], const real_t v[3], real_t out[3])
+VM_INLINE void NAME(mat3_tmul_vec)(const real_t m[3][3], const real_t v[3], real_t out[3])
 {
     real_t x = m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2];
     real_t y = m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2];
