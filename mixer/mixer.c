@@ -1,6 +1,5 @@
 /* mixer/mixer.c - the mixer chain: bounds -> allocation -> motor inversion ->
  * ESC values -> observer (mixer.h). */
-#include <stddef.h>
 #include <string.h>
 #include "mixer/dshot.h"
 #include "mixer/effectiveness.h"
@@ -155,11 +154,11 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     out->at_max_mask = res.at_max;
     out->sat_axes = res.sat_axes;
     /* stages 3-5 in one pass per rotor, so its numbers stay in registers:
-     * the allocated thrust (0 for a failed rotor), motor inversion (motor_inverse_duties_f's step), ESC value
-     * (mixer_esc_outputs'; failed: duty 0, stop value) and the observer's
-     * prediction under that duty (rotor_observer_predict's; vcc and dt are
-     * valid here). A rotor's inversion reads its speed estimate before its
-     * prediction replaces it. */
+     * the allocated thrust (0 for a failed rotor), motor inversion
+     * (motor_inverse_duties_f's step), ESC value (mixer_esc_outputs';
+     * failed: duty 0, stop value) and the observer's prediction under that
+     * duty (rotor_observer_predict's; vcc and dt are valid here). A rotor's
+     * inversion reads its speed estimate before its prediction replaces it. */
     motor_inverse_k_t mk0;
     motor_inverse_factors_f(mp, &mx->inv, 1, vcc, dt, &mk0);
     const motor_inverse_k_t mk = mk0; /* a copy no pointer escapes to: its fields stay in registers */
