@@ -9,11 +9,6 @@
 #define G_F ((float)AR_GRAVITY_M_S2)
 #define REF_D_LIN_M 0.02f /* waypoint reference: linear last stretch (ref_waypoint) */
 
-static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
-/* clampf(x, -m, m), the in-range case with one compare: |x| <= m means
- * -m <= x <= m (and is false for NaN and m < 0, which clampf handles) */
-static inline float clamp_sym(float x, float m) { return __builtin_fabsf(x) <= m ? x : clampf(x, -m, m); }
-
 /* shortest rotation taking unit a to unit b */
 static void quat_arc(const float a[3], const float b[3], float q[4])
 {
@@ -90,7 +85,7 @@ void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act)
     c->last_mode = CTL_IDLE;
     c->ref_k_lin = fm_sqrtf(2.0f * g->a_ref_max_m_s2 / REF_D_LIN_M);
     c->inv_dt = g->dt_s > 0.0f ? 1.0f / g->dt_s : 0.0f;
-    c->dob_force_a = clampf(g->dob_force_rad_s * g->dt_s, 0.0f, 1.0f);
+    c->dob_force_a = fm_clampf(g->dob_force_rad_s * g->dt_s, 0.0f, 1.0f);
     c->inertia_diag = 1;
     for (int k = 1; k < 8; k++)
         if (k % 4 && g->inertia[k / 3][k % 3] != 0.0f) c->inertia_diag = 0; /* off the diagonal */
@@ -129,7 +124,7 @@ static void dob_update(controller_t *c, const ctl_state_t *s, const ctl_feedback
     vec3_limit_norm(c->dob_f_b, g->dob_force_max_n);
     for (int k = 0; k < 3; k++) {
         c->dob_mom_s[k] += dt * (fb->torque_pred_b_nm[k] - wxh[k] + c->dob_tau_b[k]);
-        c->dob_tau_b[k] = clamp_sym(g->dob_torque_rad_s * (h[k] - c->dob_mom_s[k]), g->dob_torque_max_nm);
+        c->dob_tau_b[k] = fm_clamp_symf(g->dob_torque_rad_s * (h[k] - c->dob_mom_s[k]), g->dob_torque_max_nm);
     }
 }
 
@@ -230,7 +225,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
             if (!full && c->a_prev_valid) {
                 float lead = g->k_rate[0] / g->k_att[0];
                 for (int k = 0; k < 3; k++) {
-                    float da = clamp_sym(lead * (cmd->a_w_m_s2[k] - c->a_prev[k]) / dt, g->a_xy_max_m_s2);
+                    float da = fm_clamp_symf(lead * (cmd->a_w_m_s2[k] - c->a_prev[k]) / dt, g->a_xy_max_m_s2);
                     a_ref[k] += da;
                 }
             }
@@ -257,7 +252,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
             for (int k = 0; k < 3; k++) {
                 float ep = s->p_w_m[k] - c->ref_p[k];
                 if (__builtin_fabsf(ep) > g->pos_int_band_m) continue; /* (vabs: a compare only) */
-                c->pos_int[k] = clamp_sym(c->pos_int[k] + dt * g->k_pos_i[k] * ep, g->pos_int_max_m_s2);
+                c->pos_int[k] = fm_clamp_symf(c->pos_int[k] + dt * g->k_pos_i[k] * ep, g->pos_int_max_m_s2);
             }
         }
         f_w[0] = m * a[0] - d_w[0]; f_w[1] = m * a[1] - d_w[1]; f_w[2] = m * a[2] - d_w[2];
@@ -265,7 +260,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     } else if (cmd->mode == CTL_LAND_BLIND) {
         /* no position: level, descend at v_land on the dead-reckoned vertical speed */
         float az = -g->k_vel[2] * (s->v_w_m_s[2] + g->v_land_m_s);
-        az = clampf(az, -g->a_down_max_m_s2, g->a_up_max_m_s2);
+        az = fm_clampf(az, -g->a_down_max_m_s2, g->a_up_max_m_s2);
         f_w[2] = m * (az + G_F) - d_w[2];
     }
 
@@ -322,7 +317,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
         }
     } else {
         /* stick modes: thrust along u from the throttle */
-        float t = clampf(cmd->throttle, 0.0f, 1.0f) * act->thrust_max_n;
+        float t = fm_clampf(cmd->throttle, 0.0f, 1.0f) * act->thrust_max_n;
         for (int k = 0; k < 3; k++) f_b[k] = t * u_b[k];
         mat3_mul_vec_f(r, f_b, f_w);
         if (cmd->mode == CTL_ATTITUDE) memcpy(q_d, cmd->q_bw, sizeof q_d);
@@ -382,7 +377,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     float alpha[3], w_d[3] = {0.0f, 0.0f, 0.0f};
     if (cmd->mode == CTL_RATE) {
         for (int k = 0; k < 3; k++)
-            w_d[k] = clamp_sym(cmd->rate_b_rad_s[k], g->rate_max_rad_s);
+            w_d[k] = fm_clamp_symf(cmd->rate_b_rad_s[k], g->rate_max_rad_s);
     }
     float w_err[3];
     for (int k = 0; k < 3; k++) w_err[k] = w_d[k] - s->w_b_rad_s[k];
@@ -415,7 +410,7 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     }
     if (c->airborne && !torque_unmet && att) {
         for (int k = 0; k < 3; k++)
-            c->att_int[k] = clamp_sym(c->att_int[k] + dt * e_i[k], g->att_int_max_rad_s2);
+            c->att_int[k] = fm_clamp_symf(c->att_int[k] + dt * e_i[k], g->att_int_max_rad_s2);
     }
     float tau[3];
     inertia_mul(c, alpha, tau);

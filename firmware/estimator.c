@@ -7,12 +7,8 @@
 
 #define G_F ((float)AR_GRAVITY_M_S2)
 
-static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
-/* the same, one shared copy for the sample updates (flash is tight; est_predict keeps its own inline) */
-__attribute__((noinline)) static float clampf_shared(float x, float lo, float hi) { return clampf(x, lo, hi); }
-/* clampf(x, -m, m), the in-range case with one compare: |x| <= m means
- * -m <= x <= m (and is false for NaN and m < 0, which clampf handles) */
-static inline float clamp_sym(float x, float m) { return __builtin_fabsf(x) <= m ? x : clampf(x, -m, m); }
+/* fm_clampf, one shared copy for the sample updates (flash is tight; est_predict keeps it inline) */
+__attribute__((noinline)) static float clampf_shared(float x, float lo, float hi) { return fm_clampf(x, lo, hi); }
 
 void est_init(estimator_t *e, const est_gains_t *g)
 {
@@ -87,7 +83,7 @@ void est_predict(estimator_t *e, const float gyro[3], const float accel[3], int 
             /* unaided: gravity is "up"; trust it less the further |f| is from g */
             float up[3] = {0.0f, 0.0f, 1.0f};
             quat_rotate_inv_f(e->q_bw, up, vhat);
-            weight = clampf(1.0f - fm_fabsf(fn - G_F) / (0.3f * G_F), 0.0f, 1.0f);
+            weight = fm_clampf(1.0f - fm_fabsf(fn - G_F) / (0.3f * G_F), 0.0f, 1.0f);
         }
         vec3_cross_f(v, vhat, w_mes);
         for (int k = 0; k < 3; k++) w_mes[k] *= weight;
@@ -107,7 +103,7 @@ void est_predict(estimator_t *e, const float gyro[3], const float accel[3], int 
     for (int k = 0; k < 3; k++) {
         float b = e->gyro_bias_rad_s[k];
         if (!still_calib) b -= g->ki_att_rad_s2 * w_mes[k] * dt; /* in flight: Mahony's bias law */
-        b = clamp_sym(b, g->bias_max_rad_s);
+        b = fm_clamp_symf(b, g->bias_max_rad_s);
         float w = gyro[k] - b;
         e->gyro_bias_rad_s[k] = b;
         e->w_b_rad_s[k] = w;
@@ -139,7 +135,7 @@ void est_predict(estimator_t *e, const float gyro[3], const float accel[3], int 
             float y = e->innov_m[k];
             p += l1 * y;
             v += l2 * y;
-            e->acc_err_w_m_s2[k] = clamp_sym(e->acc_err_w_m_s2[k] - l3 * y, g->acc_bias_max_m_s2);
+            e->acc_err_w_m_s2[k] = fm_clamp_symf(e->acc_err_w_m_s2[k] - l3 * y, g->acc_bias_max_m_s2);
         }
         e->p_w_m[k] = p;
         e->v_w_m_s[k] = v;

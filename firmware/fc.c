@@ -6,8 +6,6 @@
 
 #define G_F ((float)AR_GRAVITY_M_S2)
 
-static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
-
 /* all finite: x * 0 is 0 for a finite x and NaN for NaN or inf (IEEE 754),
  * so one compare checks the lot */
 static int finite_n(const float *v, int n)
@@ -530,7 +528,7 @@ static void detect_failures(fc_t *fc, fc_output_t *out, int armed)
     const fc_params_t *p = &fc->prm;
     /* the numbers in locals: the stores below are floats too, so the
      * compiler would otherwise load them again for every rotor */
-    const float a = clampf(p->fail_lpf_rad_s * p->dt_s, 0.0f, 1.0f), dt = p->dt_s;
+    const float a = fm_clampf(p->fail_lpf_rad_s * p->dt_s, 0.0f, 1.0f), dt = p->dt_s;
     const float thr_abs = p->fail_abs_rad_s, thr_rel = p->fail_rel, detect_s = p->fail_detect_s;
     const float *resid = fc->mix.obs.residual_rad_s, *phi = fc->mix.obs.phi_rad_s;
     const int n = fc->n;
@@ -612,7 +610,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
                      fm_fabsf(in->ext_pos_w_m[1]) < 1e4f && fm_fabsf(in->ext_pos_w_m[2]) < 1e4f;
     if (in->ext_pos_new && !pos_sample) faults |= FS_SENS_POS_BAD;
     float vcc = (faults & FS_SENS_VBAT) ? fc->mix.mp.vcc_v : in->vbat_v;
-    vcc = fc->vcc_prev_v + clampf(100.0f * dt, 0.0f, 1.0f) * (vcc - fc->vcc_prev_v);
+    vcc = fc->vcc_prev_v + fm_clampf(100.0f * dt, 0.0f, 1.0f) * (vcc - fc->vcc_prev_v);
     fc->vcc_prev_v = vcc;
 
     /* 2. rotor observer: correct with measured speeds, watch the residual */

@@ -119,7 +119,6 @@ static const uint8_t alloc_all_rotors[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 1
 /* Normalised default priorities fx fy fz tx ty tz (see alloc.h). */
 static const float alloc_default_prio[ALLOC_AXES] = {1.0f, 1.0f, 1.0f, 1e4f, 1e4f, 1e2f};
 
-static inline float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
 /* |x| as one instruction (vabs; exact, so host and target agree) */
 static inline float absf(float x) { return __builtin_fabsf(x); }
 
@@ -1357,7 +1356,7 @@ static inline int fast_fit(const alloc_t *al, const float *base, const float e[A
         if (!(f >= lo - tol && f <= hi + tol && hi > lo)) fits = 0;
         if (hi > fm) fm = hi;
         if (f_raw) f_raw[i] = f;
-        f_out[i] = clampf(f, lo, hi);
+        f_out[i] = fm_clampf(f, lo, hi);
     }
     *fmax_max = fm;
     return fits;
@@ -1411,7 +1410,7 @@ static alloc_status_t fail_safe(const alloc_t *al, const float *f_min, const flo
     for (int i = 0; i < n; i++) {
         float f;
         if (bounds_ok)
-            f = al->have_prev ? clampf(al->prev_f[i], f_min[i], f_max[i]) : f_min[i];
+            f = al->have_prev ? fm_clampf(al->prev_f[i], f_min[i], f_max[i]) : f_min[i];
         else
             f = al->have_prev ? al->prev_f[i] : 0.0f;
         out->f_n[i] = f;
@@ -1491,7 +1490,7 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
         }
         if (J1[q] > J0[q] + RES_FLOOR * RES_FLOOR * sc) return;
     }
-    for (int i = 0; i < n; i++) x[i] = clampf(xj[i], l[i], u_b[i]);
+    for (int i = 0; i < n; i++) x[i] = fm_clampf(xj[i], l[i], u_b[i]);
 }
 
 /* A lazy face optimum made: x = xh, clamped, on fc's free rotors (fc NULL:
@@ -1504,7 +1503,7 @@ static inline void lazy_x(const alloc_face_t *fc, int n, const float *xh, const 
     const int m = fc ? fc->m : n;
     for (int j = 0; j < m; j++) {
         const int i = fc ? fc->fl[j] : j;
-        x[i] = clampf(xh[i], l[i], u[i]);
+        x[i] = fm_clampf(xh[i], l[i], u[i]);
     }
 }
 
@@ -1516,7 +1515,7 @@ static void hold_previous(alloc_t *al, uint16_t at_min, uint16_t at_max, const f
     const uint16_t held = at_min | at_max;
     for (int i = 0; i < al->n; i++)   /* (and the next call's warm start) */
         al->prev_f[i] = out->f_n[i] = ((held >> i) & 1u) ? (((at_max >> i) & 1u) ? f_max[i] : f_min[i])
-                                                         : clampf(al->prev_f[i], f_min[i], f_max[i]);
+                                                         : fm_clampf(al->prev_f[i], f_min[i], f_max[i]);
 }
 
 /* One active-set run for the wanted wrench ve from the previous call's face
@@ -1608,7 +1607,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             }
             iter = 1;
             if (feasible) {
-                for (int i = 0; i < n; i++) x[i] = clampf(xh[i], l[i], u[i]);
+                for (int i = 0; i < n; i++) x[i] = fm_clampf(xh[i], l[i], u[i]);
                 status = ALLOC_OK;
                 goto done;
             }
@@ -1617,7 +1616,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
                 if (fixed & bit) x[i] = l[i];   /* held at its one value */
                 else if (xh[i] < l[i] - tolf[i]) { x[i] = l[i]; at_min |= bit; }
                 else if (xh[i] > u[i] + tolf[i]) { x[i] = u[i]; at_max |= bit; }
-                else x[i] = clampf(xh[i], l[i], u[i]);
+                else x[i] = fm_clampf(xh[i], l[i], u[i]);
             }
         } else if (!(at_min | at_max)) {
             /* the all-free face: its optimum is the unbounded one, f0 + M ve
@@ -1627,7 +1626,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
             for (int i = 0; i < n; i++) {
                 const float f = fu_misfit ? fu_misfit[i] : unbounded_f(al, al->f0, ve, i);
                 xh[i] = f - al->f_pref[i];
-                x[i] = clampf(al->prev_f[i] - al->f_pref[i], l[i], u[i]);
+                x[i] = fm_clampf(al->prev_f[i] - al->f_pref[i], l[i], u[i]);
             }
             iter++;
             solved = 1;
@@ -1658,7 +1657,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
              * max_iter = 1 calls went round for ~200 calls on the octo.) */
             for (int j = 0; j < fc->m; j++) {
                 const int i = fc->fl[j];
-                x[i] = clampf(al->prev_f[i] - al->f_pref[i], l[i], u[i]);
+                x[i] = fm_clampf(al->prev_f[i] - al->f_pref[i], l[i], u[i]);
             }
             solved = 1;
             feasible = 0;
@@ -1761,7 +1760,7 @@ static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
         last_rel = -1;
         for (int j = 0; j < m_free; j++) {
             const int i = flist[j];
-            x[i] = clampf(x[i] + alpha * (xh[i] - x[i]), l[i], u[i]);
+            x[i] = fm_clampf(x[i] + alpha * (xh[i] - x[i]), l[i], u[i]);
         }
         if (block_up) { x[block] = u[block]; at_max |= (uint16_t)(1u << block); }
         else { x[block] = l[block]; at_min |= (uint16_t)(1u << block); }
@@ -1776,12 +1775,12 @@ done:   /* (the output is also the next call's warm start, prev_f) */
             const int i = fc->hl[h];
             al->prev_f[i] = out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i]
                         : ((at_min >> i) & 1u) ? f_min[i]   /* (else released in this call) */
-                                               : clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
+                                               : fm_clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
         }
         for (int j = 0; j < fc->m; j++) {
             const int i = fc->fl[j];
-            const float xi = lazy ? clampf(xh[i], l[i], u[i]) : x[i];
-            al->prev_f[i] = out->f_n[i] = clampf(al->f_pref[i] + xi, f_min[i], f_max[i]);
+            const float xi = lazy ? fm_clampf(xh[i], l[i], u[i]) : x[i];
+            al->prev_f[i] = out->f_n[i] = fm_clampf(al->f_pref[i] + xi, f_min[i], f_max[i]);
         }
         for (uint16_t add = (uint16_t)(held & ~fc->key); add; add &= (uint16_t)(add - 1)) {
             const int i = __builtin_ctz(add);   /* held from the step's block on */
@@ -1792,7 +1791,7 @@ done:   /* (the output is also the next call's warm start, prev_f) */
         for (int i = 0; i < n; i++)
             al->prev_f[i] = out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i]
                         : ((at_min >> i) & 1u) ? f_min[i]
-                                               : clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
+                                               : fm_clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
     }
 out_set:
     out->at_min = at_min;
@@ -1887,13 +1886,13 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
         clipped = v[ALLOC_FX] != 0.0f || v[ALLOC_FY] != 0.0f;
         #pragma GCC unroll 4
         for (int k = ALLOC_FZ; k < ALLOC_AXES; k++) {
-            ve[k] = clampf(v[k], al->reach_lo[k], al->reach_hi[k]);
+            ve[k] = fm_clampf(v[k], al->reach_lo[k], al->reach_hi[k]);
             clipped |= ve[k] != v[k];
         }
     } else if (al->clip) {
         #pragma GCC unroll 6
         for (int k = 0; k < ALLOC_AXES; k++) {
-            ve[k] = clampf(v[k], al->reach_lo[k], al->reach_hi[k]);
+            ve[k] = fm_clampf(v[k], al->reach_lo[k], al->reach_hi[k]);
             clipped |= ve[k] != v[k];
         }
     } else {

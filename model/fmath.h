@@ -11,6 +11,11 @@
 
 static inline float fm_sqrtf(float x) { return __builtin_sqrtf(x); }
 static inline float fm_fabsf(float x) { return x < 0.0f ? -x : x; }
+/* x limited to [lo, hi] (NaN gives hi); fm_clamp_symf: to [-m, m], the
+ * in-range case with one compare (|x| <= m is false for NaN and m < 0,
+ * which fm_clampf then handles) */
+static inline float fm_clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
+static inline float fm_clamp_symf(float x, float m) { return __builtin_fabsf(x) <= m ? x : fm_clampf(x, -m, m); }
 
 float fm_sinf(float x);           /* abs error < 1e-7 for abs(x) < 1e3 (the reduction is float) */
 float fm_cosf(float x);
