@@ -15,13 +15,6 @@ static int finite_n(const float *v, int n)
     return z == 0.0f;
 }
 
-void fc_cmd_neutral(fc_cmd_t *c)
-{
-    memset(c, 0, sizeof *c);
-    c->mode = FC_MODE_POSITION;
-    c->q_bw[0] = 1.0f;
-}
-
 /* numbers for a vehicle that will never arm (bad airframe): the estimator and
  * the monitors still run and report */
 static void params_fallback(fc_params_t *p, const model_params_f *mp, float dt_s)

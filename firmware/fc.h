@@ -17,6 +17,7 @@
 #define FIRMWARE_FC_H
 
 #include <stdint.h>
+#include "firmware/cmd_source.h"
 #include "firmware/controller.h"
 #include "firmware/estimator.h"
 #include "firmware/bench_mode.h"
@@ -39,22 +40,6 @@
 /* after a rotor failure, yaw saturated this long frees the heading (fc.c step 5) */
 #define FC_YAW_FREE_S 0.5f
 
-typedef enum { FC_MODE_POSITION = 0, FC_MODE_ATTITUDE, FC_MODE_RATE, FC_MODE_COUNT } fc_mode_t;
-
-/* Pilot / ground-station commands, as the link last delivered them. */
-typedef struct {
-    uint8_t mode;               /* fc_mode_t */
-    uint8_t arm;                /* arm switch (arming needs its rising edge) */
-    uint8_t link_alive;         /* a valid command frame arrived recently (link layer) */
-    uint8_t waypoint;           /* position mode: 1 = p is a waypoint the onboard reference
-                                 * approaches; 0 = (p, v, a) is the setpoint itself */
-    float p_w_m[3], v_w_m_s[3], a_w_m_s2[3];
-    float yaw_rad;              /* heading (position mode) */
-    uint8_t use_q;              /* position mode, fully actuated: hold q_bw */
-    float q_bw[4];              /* attitude setpoint (attitude mode; see use_q) */
-    float rate_b_rad_s[3];      /* rate mode */
-    float throttle;             /* attitude/rate modes: [0, 1] of the thrust limit */
-} fc_cmd_t;
 
 typedef struct {
     float gyro_rad_s[3];        /* body rate, rad/s */
@@ -140,8 +125,5 @@ int fc_init(fc_t *fc, const airframe_t *af, float dt_s);
 int fc_init_mixer(fc_t *fc, const airframe_t *af, float dt_s, const mixer_backend_t *backend);
 
 void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out);
-
-/* A command block with everything neutral (position mode, level, disarmed). */
-void fc_cmd_neutral(fc_cmd_t *c);
 
 #endif

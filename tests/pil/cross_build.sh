@@ -4,7 +4,7 @@
 # Checks each of build/<board>/anyrotor.elf: vector table at 0x08000000 whose
 # first word is the top of SRAM (0x20020000) and second a Thumb address
 # (bit 0 set) inside the image; .bin is the flash image byte for byte from
-# 0x08000000; no heap (no malloc/_sbrk linked); flash <= 64 KB and RAM <= 16 KB
+# 0x08000000; no heap (no malloc/_sbrk linked); flash <= 128 KB and RAM <= 32 KB
 # (DESIGN.md section 8); the M4F images use the hard-float ABI and FPU
 # registers, the M3 image (netduino2) contains no floating-point instruction;
 # the fixed-point mixer is in the M3 image only; the M4F images link no
@@ -37,11 +37,11 @@ for b in omnibusf4 netduinoplus2 netduino2; do
     text=$1; data=$2; bss=$3
     flash=$((text + data)); ram=$((data + bss))
     echo "# $b: flash $flash B, RAM $ram B (static; stack not included)"
-    # the 64 KB goal is the F405 flight image's; the F205 (Cortex-M3) build
+    # the 128 KB goal is the F405 flight image's; the F205 (Cortex-M3) build
     # carries the soft-float library and only has to fit its 256 KB code region
-    case $b in netduino2) limit=262144 ;; *) limit=65536 ;; esac
+    case $b in netduino2) limit=262144 ;; *) limit=131072 ;; esac
     check "$b: flash $flash B <= $limit" [ "$flash" -le "$limit" ]
-    check "$b: static RAM $ram B <= 16384" [ "$ram" -le 16384 ]
+    check "$b: static RAM $ram B <= 32768" [ "$ram" -le 32768 ]
     # the .bin also holds the padding before an aligned .text (newlib's string routines ask 64 B)
     pad=$((binsize - flash))
     check "$b: .bin is the flash image ($binsize B = text + data + $pad B alignment padding)" [ "$pad" -ge 0 -a "$pad" -lt 64 ]

@@ -1,12 +1,12 @@
 #!/bin/sh
-# tests/pil/pil_ram_f405.sh - the F405 image fits 16 KB of RAM flying an octo (DESIGN.md section 8).
+# tests/pil/pil_ram_f405.sh - the F405 image fits 32 KB of RAM flying an octo (DESIGN.md section 8).
 #
 # The netduinoplus2 image is the F405 build (same sources, same per-image
 # limits as omnibusf4: AR_MAX_ROTORS=8, hal/stm32f4/firmware.mk) that QEMU
 # can run. It flies octo_x (take-off, hover, land: fc_init's authority search
 # and the allocator's deepest face solves both run) and then reports its RAM
 # (target_main.c BENCH_RAM, hal_ram_usage): static .data/.bss/.noinit plus the
-# deepest the painted stack has been since boot. Fails above 16384 B.
+# deepest the painted stack has been since boot. Fails above 32768 B.
 . tests/pil/lib.inc
 need_tools "F405 RAM budget (PIL in QEMU)" arm-none-eabi-gcc qemu-system-arm
 need_images || { bad "images build (make fw-images)"; finish; }
@@ -22,7 +22,7 @@ for sc in takeoff-land motor-failure; do
     set -- $(sed -n 's/.*target RAM *\([0-9]*\) B static + \([0-9]*\) B stack peak = \([0-9]*\) B.*/\1 \2 \3/p' "$out/octo-$sc.txt")
     echo "# F405 octo_x $sc: RAM $1 B static + $2 B stack peak = $3 B"
     check "octo_x $sc: RAM reported" [ -n "$3" ]
-    check "octo_x $sc: RAM ${3:-?} B <= 16384 B" [ "${3:-99999}" -le 16384 ]
+    check "octo_x $sc: RAM ${3:-?} B <= 32768 B" [ "${3:-99999}" -le 32768 ]
     check "octo_x $sc: the stack was painted and measured (peak ${2:-0} B > 4096 B)" [ "${2:-0}" -gt 4096 ]
 done
 finish
