@@ -21,6 +21,8 @@ typedef struct {
     uint8_t mode;               /* fc_mode_t */
     uint8_t arm;                /* arm switch (arming needs its rising edge) */
     uint8_t link_alive;         /* a valid command frame arrived recently (link layer) */
+    uint8_t land;               /* 1: land where the vehicle is, then disarm (a ground
+                                 * station's LAND; an RC failsafe's descent) */
     uint8_t waypoint;           /* position mode: 1 = p is a waypoint the onboard reference
                                  * approaches; 0 = (p, v, a) is the setpoint itself */
     float p_w_m[3], v_w_m_s[3], a_w_m_s2[3];

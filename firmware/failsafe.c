@@ -137,6 +137,7 @@ int fs_step(failsafe_t *fs, const fs_inputs_t *in, fs_event_t *ev)
     if (in->sensor_faults & FS_SENS_VBAT) return go(fs, FS_LAND, FS_R_VBAT_FAULT, ev);
     if (in->needs_position && !in->pos_ok) return go(fs, FS_LAND, FS_R_POS_LOST, ev);
     if (fs->state == FS_ARMED) {
+        if (in->link_alive && in->land_request) return go(fs, FS_LAND, FS_R_LAND_REQUEST, ev);
         if (fs->link_lost_n >= fs->n_link) return go(fs, FS_HOLD, FS_R_LINK_LOST, ev);
         return 0;
     }
@@ -159,6 +160,6 @@ const char *fs_reason_name(fs_reason_t r)
         "none", "arm request", "disarm request", "link lost", "link back", "hold timeout", "landed",
         "gyro fault", "accel fault", "battery voltage fault", "position lost", "crash",
         "refused: sensors", "refused: airframe", "refused: throttle", "refused: link",
-        "refused: tilt", "refused: position"};
+        "refused: tilt", "refused: position", "land request"};
     return (unsigned)r < FS_REASON_COUNT ? names[r] : "?";
 }

@@ -7,6 +7,7 @@
  *   HOLD     --link back--------------------------------------> ARMED
  *   HOLD     --hold_s elapsed----------------------------------> LAND
  *   ARMED/HOLD --accel, battery or position fault---------------> LAND
+ *   ARMED    --land request (link alive)----------------------> LAND
  *   LAND     --landed (low thrust, still, land_detect_s)------> DISARMED
  *   any armed --gyro fault (NaN, frozen, out of range)--------> DISARMED
  *   any armed --attitude error > crash_angle for crash_s------> DISARMED (crash)
@@ -41,6 +42,7 @@ typedef enum {
     FS_R_REFUSE_LINK,      /* command link not alive */
     FS_R_REFUSE_TILT,      /* not upright enough to take off */
     FS_R_REFUSE_POSITION,  /* position mode without a fresh external position */
+    FS_R_LAND_REQUEST,     /* the command asked to land */
     FS_REASON_COUNT
 } fs_reason_t;
 
@@ -91,6 +93,7 @@ typedef struct {
     float tilt_rad;            /* angle of the thrust axis from up (arming check) */
     float att_error_rad;       /* attitude error against the controller's wanted attitude */
     int landed;                /* low thrust and still (from the controller) */
+    int land_request;          /* the command asks to land here (link alive) */
 } fs_inputs_t;
 
 typedef struct {

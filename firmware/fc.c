@@ -630,6 +630,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     fi.thrust_low = 0;
     fi.tilt_rad = 0.0f;
     fi.landed = 0;
+    fi.land_request = 0;
     /* bench mode: started only while disarmed; while it runs, arming is ignored */
     if (in->bench_start && fc->fs.state == FS_DISARMED && !bench_active(&fc->bench)) {
         uint32_t t_us = fc->t_ms * 1000u + fc->t_us_frac;
@@ -639,6 +640,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     int benching = bench_active(&fc->bench);
     fi.arm_request = benching ? 0 : (cmd_ok ? cmd->arm : (fs_is_armed(fc->fs.state) ? 1 : 0));
     fi.link_alive = cmd->link_alive && cmd_ok;
+    fi.land_request = cmd_ok && cmd->land;
     fi.airframe_ok = fc->ok;
     fi.estimate_ready = fc->est.att_init;
     fi.pos_ok = pos_ok;

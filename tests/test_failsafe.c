@@ -300,6 +300,25 @@ TEST(names_cover_the_enums)
     CHECK(strcmp(fs_state_name((fs_state_t)99), "?") == 0, "out of range");
 }
 
+/* a land request takes an armed vehicle to LAND, which then ends disarmed once
+ * landed; a dead link's land flag is not obeyed (it may be stale) */
+TEST(land_request_lands_then_disarms)
+{
+    failsafe_t fs;
+    fs_event_t ev;
+    armed(&fs);
+    fs_inputs_t in = healthy();
+    in.arm_request = 1;
+    in.land_request = 1;
+    in.link_alive = 0;
+    CHECK(run(&fs, &in, 1, &ev) == 0 && fs.state == FS_ARMED);
+    in.link_alive = 1;
+    CHECK(run(&fs, &in, 1, &ev) == 1 && ev.to == FS_LAND && ev.reason == FS_R_LAND_REQUEST);
+    in.landed = 1;
+    run(&fs, &in, 5000, &ev);
+    CHECK(fs.state == FS_DISARMED && ev.reason == FS_R_LANDED);
+}
+
 int main(void)
 {
     RUN(arms_on_rising_edge_only_when_ready);
@@ -313,5 +332,6 @@ int main(void)
     RUN(crash_needs_crash_s_beyond_the_angle);
     RUN(sensor_monitor);
     RUN(names_cover_the_enums);
+    RUN(land_request_lands_then_disarms);
     TEST_MAIN_END();
 }
