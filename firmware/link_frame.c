@@ -1061,3 +1061,134 @@ int link_unpack_bench_log(link_bench_log_t *m, const uint8_t *p, size_t len)
     *m = v;
     return LINK_OK;
 }
+
+/* ---- HITL and the loop status ---- */
+
+/* HITL_START: u32 text_len, u16 text_crc, u16 rate_hz, u8 flags. */
+static const link_field_t HITL_START[] = {
+    LF(link_hitl_start_t, text_len, 4), LF(link_hitl_start_t, text_crc, 2), LF(link_hitl_start_t, rate_hz, 2),
+    LF(link_hitl_start_t, flags, 1),
+};
+
+int link_pack_hitl_start(const link_hitl_start_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    return pack_table(m, HITL_START, LF_COUNT(HITL_START), buf, cap);
+}
+
+int link_unpack_hitl_start(link_hitl_start_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_hitl_start_t c;
+    int rc = unpack_table(&c, HITL_START, LF_COUNT(HITL_START), p, len);
+    if (rc) return rc;
+    if (c.flags & ~LINK_HITL_F_ESC) return LINK_ERR_VALUE;
+    *m = c;
+    return LINK_OK;
+}
+
+/* HITL_READY: i32 rc, u32 line, u8 fc_ok, n_rotors, esc_proto, esc_driven, u16 rate_hz,
+ * i8 imu_rot[9], u32 fc_bytes, msg[64]. */
+static const link_field_t HITL_READY[] = {
+    LF(link_hitl_ready_t, rc, 4),         LF(link_hitl_ready_t, line, 4),       LF(link_hitl_ready_t, fc_ok, 1),
+    LF(link_hitl_ready_t, n_rotors, 1),   LF(link_hitl_ready_t, esc_proto, 1),  LF(link_hitl_ready_t, esc_driven, 1),
+    LF(link_hitl_ready_t, rate_hz, 2),    LFA(link_hitl_ready_t, imu_rot, 1),   LF(link_hitl_ready_t, fc_bytes, 4),
+    LFA(link_hitl_ready_t, msg, 1),
+};
+
+int link_pack_hitl_ready(const link_hitl_ready_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    return pack_table(m, HITL_READY, LF_COUNT(HITL_READY), buf, cap);
+}
+
+int link_unpack_hitl_ready(link_hitl_ready_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_hitl_ready_t c;
+    int rc = unpack_table(&c, HITL_READY, LF_COUNT(HITL_READY), p, len);
+    if (rc) return rc;
+    c.msg[LINK_FC_MSG - 1] = 0;
+    if (c.n_rotors > LINK_MAX_ROTORS || c.esc_driven > 1) return LINK_ERR_VALUE;
+    for (int i = 0; i < 9; i++)
+        if (c.imu_rot[i] < -1 || c.imu_rot[i] > 1) return LINK_ERR_VALUE;
+    *m = c;
+    return LINK_OK;
+}
+
+/* HITL_SAMPLE: u32 step; gyro[3] accel[3] (sensor frame); vbat, ibat; u32 erpm_valid,
+ * erpm[12]; u8 ext_pos_new, pos[3]; u8 ext_vel_new, vel[3]; u8 ext_yaw_new, yaw;
+ * cmd: u8 mode, arm, link_alive, land, waypoint; p[3] v[3] a[3] yaw; u8 use_q;
+ * q_bw[4] rate[3] throttle.  (203 B) */
+static const link_field_t HITL_HEAD[] = {
+    LFA(period_sample_t, gyro_rad_s, 4), LFA(period_sample_t, accel_m_s2, 4), LF(period_sample_t, vbat_v, 4),
+    LF(period_sample_t, ibat_a, 4),      LF(period_sample_t, erpm_valid, 4),  LFA(period_sample_t, erpm, 4),
+};
+static const link_field_t HITL_TAIL[] = {
+    LF(period_sample_t, ext_pos_new, 1),    LFA(period_sample_t, ext_pos_w_m, 4),  LF(period_sample_t, ext_vel_new, 1),
+    LFA(period_sample_t, ext_vel_w_m_s, 4), LF(period_sample_t, ext_yaw_new, 1),   LF(period_sample_t, ext_yaw_rad, 4),
+    LF(period_sample_t, cmd.mode, 1),       LF(period_sample_t, cmd.arm, 1),       LF(period_sample_t, cmd.link_alive, 1),
+    LF(period_sample_t, cmd.land, 1),       LF(period_sample_t, cmd.waypoint, 1),  LFA(period_sample_t, cmd.p_w_m, 4),
+    LFA(period_sample_t, cmd.v_w_m_s, 4),   LFA(period_sample_t, cmd.a_w_m_s2, 4), LF(period_sample_t, cmd.yaw_rad, 4),
+    LF(period_sample_t, cmd.use_q, 1),      LFA(period_sample_t, cmd.q_bw, 4),     LFA(period_sample_t, cmd.rate_b_rad_s, 4),
+    LF(period_sample_t, cmd.throttle, 4),
+};
+
+int link_pack_hitl_sample(uint32_t step, const period_sample_t *s, uint8_t *buf, size_t cap)
+{
+    if (!s || !buf) return LINK_ERR_ARG;
+    link_wr_t w;
+    link_wr_init(&w, buf, cap);
+    link_put_u32(&w, step);
+    put_fields(&w, s, HITL_HEAD, LF_COUNT(HITL_HEAD));
+    for (int i = AR_MAX_ROTORS; i < LINK_MAX_ROTORS; i++) link_put_f32(&w, 0.0f); /* the wire has 12 */
+    put_fields(&w, s, HITL_TAIL, LF_COUNT(HITL_TAIL));
+    return wr_result(&w);
+}
+
+int link_unpack_hitl_sample(uint32_t *step, period_sample_t *s, const uint8_t *p, size_t len)
+{
+    if (!step || !s || (!p && len)) return LINK_ERR_ARG;
+    period_sample_t v;
+    memset(&v, 0, sizeof v);
+    link_rd_t r;
+    link_rd_init(&r, p, len);
+    uint32_t k = link_get_u32(&r);
+    get_fields(&r, &v, HITL_HEAD, LF_COUNT(HITL_HEAD));
+    for (int i = AR_MAX_ROTORS; i < LINK_MAX_ROTORS; i++) (void)link_get_f32(&r); /* an image built for fewer */
+    get_fields(&r, &v, HITL_TAIL, LF_COUNT(HITL_TAIL));
+    int rc = rd_result(&r);
+    if (rc) return rc;
+    *step = k;
+    *s = v;
+    return LINK_OK;
+}
+
+/* LOOP_STATUS: u8 mode, fs_state, af_source, fc_ok; u16 rate_hz; i8 imu_rc; u8 led;
+ * u32 periods, overruns, cycles_max, param_refused; airframe[16]. */
+static const link_field_t LOOP_STATUS[] = {
+    LF(link_loop_status_t, mode, 1),          LF(link_loop_status_t, fs_state, 1),
+    LF(link_loop_status_t, af_source, 1),     LF(link_loop_status_t, fc_ok, 1),
+    LF(link_loop_status_t, rate_hz, 2),       LF(link_loop_status_t, imu_rc, 1),
+    LF(link_loop_status_t, led, 1),           LF(link_loop_status_t, periods, 4),
+    LF(link_loop_status_t, overruns, 4),      LF(link_loop_status_t, cycles_max, 4),
+    LF(link_loop_status_t, param_refused, 4), LFA(link_loop_status_t, airframe, 1),
+};
+
+int link_pack_loop_status(const link_loop_status_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    return pack_table(m, LOOP_STATUS, LF_COUNT(LOOP_STATUS), buf, cap);
+}
+
+int link_unpack_loop_status(link_loop_status_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_loop_status_t c;
+    int rc = unpack_table(&c, LOOP_STATUS, LF_COUNT(LOOP_STATUS), p, len);
+    if (rc) return rc;
+    c.airframe[LINK_MAX_NAME - 1] = 0;
+    if (c.mode > LINK_LOOP_BENCH || c.af_source > LINK_AF_UPLOADED) return LINK_ERR_VALUE;
+    *m = c;
+    return LINK_OK;
+}

@@ -25,6 +25,7 @@
 #include <stdint.h>
 
 #include "firmware/fc.h"
+#include "firmware/period.h"
 
 #define LINK_PROTOCOL_VERSION 3
 #define LINK_MAX_PAYLOAD 240
@@ -59,6 +60,10 @@ typedef enum {
     LINK_MSG_BENCH_STOP = 16,   /* host -> target: stop it (ramp-down) */
     LINK_MSG_BENCH_INPUT = 17,  /* host -> target: one bench period's clock and measurements */
     LINK_MSG_BENCH_LOG = 18,    /* target -> host: that period's bench record and ESC output */
+    LINK_MSG_HITL_START = 19,   /* host -> target: HITL on (refused while armed) */
+    LINK_MSG_HITL_READY = 20,   /* target -> host: its verdict, the board's IMU rotation */
+    LINK_MSG_HITL_SAMPLE = 21,  /* host -> target: one period's raw readings (paces the loop) */
+    LINK_MSG_LOOP_STATUS = 22,  /* target -> host: the flight loop's state and counters */
     LINK_MSG_TYPE_COUNT
 } link_msg_type_t;
 
@@ -324,6 +329,87 @@ int link_unpack_bench_input(bench_in_t *in, unsigned *n, const uint8_t *p, size_
 /* refuse states and reasons out of their enums, n_erpm > 4, a NaN/Inf duty; unpack sets erpm[n_erpm..] to NaN. */
 int link_pack_bench_log(const link_bench_log_t *m, uint8_t *buf, size_t cap);
 int link_unpack_bench_log(link_bench_log_t *m, const uint8_t *p, size_t len);
+
+/* ---- HITL and the standalone loop (anyrotor hitl, host_sim/cmd_hitl.c <-> firmware/target_main.c) ----
+ * HITL_START: u32 text_len, u16 text_crc (of AIRFRAME chunks sent before, as
+ * for FC_START; text_len 0: the board's own airframe, stored or built in),
+ * u16 rate_hz (the loop rate: 1000, 2000, 4000 or 8000), u8 flags. The target
+ * refuses it while armed or while a bench run is on; else it parses the
+ * airframe, runs fc_init at 1/rate_hz and answers HITL_READY: the parser's
+ * verdict as FC_READY's, the rate, whether the ESC outputs are driven, and
+ * the board's IMU rotation (body = R * sensor). From then on the loop takes
+ * its readings from HITL_SAMPLE frames instead of its drivers: each one
+ * (u32 step, the period_sample_t fields) runs one period (firmware/period.h)
+ * and is answered by FC_OUTPUT and the two FC_TLM parts, as in PIL. The ESC
+ * outputs stay at their disarmed value unless flags has LINK_HITL_F_ESC
+ * (props off, or QEMU). Without a sample for LINK_HITL_TIMEOUT_MS the
+ * outputs go to their disarmed value and HITL ends; a reset ends it too.
+ * LOOP_STATUS answers the COMMAND LINK_CMD_LOOP_STATUS. */
+
+#define LINK_HITL_F_ESC 0x01u           /* drive the ESC outputs in HITL (props off!) */
+#define LINK_HITL_TIMEOUT_MS 500u
+#define LINK_CMD_LOOP_STATUS 3u         /* COMMAND id: answered by LOOP_STATUS */
+
+typedef enum {
+    LINK_FC_ERR_BENCH_ON = -103,        /* a bench run owns the ESCs */
+    LINK_HITL_ERR_ARMED = -104,         /* HITL_START while armed */
+    LINK_HITL_ERR_RATE = -105           /* rate_hz not 1000/2000/4000/8000 */
+} link_hitl_err_t;
+
+typedef struct {                        /* LINK_MSG_HITL_START */
+    uint32_t text_len;
+    uint16_t text_crc;
+    uint16_t rate_hz;
+    uint8_t flags;                      /* LINK_HITL_F_* */
+} link_hitl_start_t;
+
+typedef struct {                        /* LINK_MSG_HITL_READY */
+    int32_t rc;                         /* as FC_READY's, or a link_hitl_err_t */
+    uint32_t line;                      /* the parser's line of the first error */
+    uint8_t fc_ok, n_rotors, esc_proto;
+    uint8_t esc_driven;                 /* 1: HITL drives the ESC outputs */
+    uint16_t rate_hz;
+    int8_t imu_rot[9];                  /* body = R * sensor, row-major */
+    uint32_t fc_bytes;                  /* sizeof(fc_t) on the target */
+    char msg[LINK_FC_MSG];              /* the parser's message, NUL-padded */
+} link_hitl_ready_t;
+
+typedef enum {
+    LINK_LOOP_IDLE = 0,                 /* no flyable airframe: outputs disarmed */
+    LINK_LOOP_STANDALONE = 1,           /* the board's own sensors, own clock */
+    LINK_LOOP_PIL = 2,                  /* FC_INPUT lockstep (anyrotor pil) */
+    LINK_LOOP_HITL = 3,                 /* HITL_SAMPLE paced */
+    LINK_LOOP_BENCH = 4                 /* a bench run owns the ESCs */
+} link_loop_mode_t;
+
+typedef enum {
+    LINK_AF_NONE = 0, LINK_AF_STORED = 1, LINK_AF_BUILT_IN = 2, LINK_AF_UPLOADED = 3
+} link_af_source_t;
+
+typedef struct {                        /* LINK_MSG_LOOP_STATUS */
+    uint8_t mode;                       /* link_loop_mode_t */
+    uint8_t fs_state;                   /* failsafe state (firmware/failsafe.h) */
+    uint8_t af_source;                  /* link_af_source_t */
+    uint8_t fc_ok;
+    uint16_t rate_hz;                   /* the loop rate in use */
+    int8_t imu_rc;                      /* last hal_imu_read result (0 or a hal_err_t) */
+    uint8_t led;                        /* status LED pattern (target_main.c) */
+    uint32_t periods;                   /* periods run since boot */
+    uint32_t overruns;                  /* periods that started after their deadline */
+    uint32_t cycles_max;                /* the longest period's work, core cycles */
+    uint32_t param_refused;             /* parameter saves refused while armed */
+    char airframe[LINK_MAX_NAME];       /* the airframe's name, NUL-padded */
+} link_loop_status_t;
+
+int link_pack_hitl_start(const link_hitl_start_t *m, uint8_t *buf, size_t cap);
+int link_unpack_hitl_start(link_hitl_start_t *m, const uint8_t *p, size_t len);
+int link_pack_hitl_ready(const link_hitl_ready_t *m, uint8_t *buf, size_t cap);
+int link_unpack_hitl_ready(link_hitl_ready_t *m, const uint8_t *p, size_t len);
+/* period_sample_t: every field, LINK_MAX_ROTORS eRPMs on the wire; floats as their bits (not judged). */
+int link_pack_hitl_sample(uint32_t step, const period_sample_t *s, uint8_t *buf, size_t cap);
+int link_unpack_hitl_sample(uint32_t *step, period_sample_t *s, const uint8_t *p, size_t len);
+int link_pack_loop_status(const link_loop_status_t *m, uint8_t *buf, size_t cap);
+int link_unpack_loop_status(link_loop_status_t *m, const uint8_t *p, size_t len);
 
 int link_pack_sensors(const link_sensors_t *m, uint8_t *buf, size_t cap);
 int link_unpack_sensors(link_sensors_t *m, const uint8_t *p, size_t len);

@@ -1,6 +1,34 @@
-/* firmware/target_main.c - the board's main(): the PIL flight loop, plus link self-tests.
+/* firmware/target_main.c - the board's main(): the standalone flight loop, HITL,
+ * the PIL lockstep, plus link self-tests.
  *
- * Boots the HAL and says HELLO on the link until the host speaks. Flight
+ * Boot: the HAL, then the airframe and loop rate from the parameter store
+ * (firmware/settings.h), or when it holds none, the airframe built into the
+ * image (firmware.mk AIRFRAME=, else the board file's default) at 1 kHz; the
+ * one parser, fc_init, the ESC outputs set up for the airframe's protocol
+ * (nothing sent before; disarmed values from the first period). Then the
+ * standalone loop: each period starts at the loop rate's deadline (or, once
+ * the IMU driver reports HAL_ERR_NODATA, when its data-ready gives a sample),
+ * reads the IMU, battery and bidirectional-DShot eRPM, runs the period
+ * (firmware/period.h: fc_step) and writes the ESC outputs; the link is served
+ * after the period's outputs, never before. A period that starts more than a
+ * period late counts as an overrun (LOOP_STATUS). The watchdog is kicked
+ * once per completed period; a hung loop resets into disarmed outputs.
+ * Nothing arms without the command link's arm edge and fc_step's checks; in
+ * the standalone loop the command frame is neutral (link_alive 0) until a
+ * command source delivers one, so the board stays disarmed.
+ * The status LED: disarmed = a 50 ms flash every second, armed = on,
+ * failsafe (hold/land) = 4 Hz blink, fault (no flyable airframe, IMU error,
+ * a HardFault before this boot) = 10 Hz blink.
+ * HITL (anyrotor hitl, host_sim/cmd_hitl.c; link_frame.h): HITL_START, refused
+ * while armed, (re)starts the flight stack on the airframe the host sent or
+ * on the board's own, at the rate it names; each HITL_SAMPLE then is one
+ * period of the same loop on the host's readings (sensor frame, board units),
+ * answered like FC_INPUT. ESC outputs stay disarmed unless LINK_HITL_F_ESC.
+ * Silence longer than LINK_HITL_TIMEOUT_MS disarms the outputs and ends HITL.
+ * Parameter saves are refused while armed (a sector erase stalls the F405 up
+ * to 2 s). A link self-test frame (SENSORS) or a bench run takes the board out
+ * of the flight loop: boot PWM outputs, no airframe, until a reset or upload.
+ * PIL flight
  * (anyrotor pil, host_sim/cmd_pil.c): the host sends the airframe file's text
  * (AIRFRAME chunks), then FC_START; the text is parsed here by the one parser
  * (model/airframe.c) and fc_init sets up the flight stack, which then runs in
@@ -31,19 +59,28 @@
 
 #include "firmware/fc.h"
 #include "firmware/link_frame.h"
+#include "firmware/period.h"
+#include "firmware/settings.h"
 #include "hal/include/hal.h"
 #include "mixer/dshot.h"
+#include "mixer/dshot_reply.h"
 #include "model/airframe.h"
+
+/* the airframe text built into the image (hal/stm32f4/airframe_default.S) */
+extern const char fw_default_airframe[], fw_default_airframe_end[];
 
 #define HELLO_PERIOD_US 200000u
 #define ESC_RATE_HZ 400u
 
 enum { CMD_FAULT_TEST = 1, CMD_PARAM_ROUND_TRIP = 2, CMD_REPLY = 0x80 };
 enum { BENCH_SPIN = 1, BENCH_RAM = 2, BENCH_LINK = 3 };
-#define LINK_FC_ERR_BENCH (-103)   /* FC_READY rc: a bench run owns the ESCs */
+#define LINK_FC_ERR_BENCH LINK_FC_ERR_BENCH_ON  /* FC_READY rc: a bench run owns the ESCs */
 #define BENCH_SELF_STEP_US 1000u   /* own-clock period once the host went silent */
 
-#define AF_TEXT_MAX 4096u   /* longest airframe text accepted (the shipped ones are < 2 KB) */
+#define AF_TEXT_MAX 4096u   /* longest airframe text accepted (the shipped ones are < 2.5 KB) */
+_Static_assert(AF_TEXT_MAX >= HAL_PARAM_MAX_BYTES, "a stored blob fits the text buffer");
+
+enum { LED_DISARMED = 0, LED_ARMED = 1, LED_FAILSAFE = 2, LED_FAULT = 3 };
 
 typedef struct {
     bool ready;               /* fc_init ran on a parsed airframe */
@@ -70,6 +107,26 @@ typedef struct {
     unsigned n_out;
 } flight_t;
 
+typedef struct {           /* the flight loop around the flight stack */
+    uint8_t mode;             /* link_loop_mode_t */
+    uint8_t af_source;        /* link_af_source_t of the airframe flying */
+    uint8_t hitl_flags;       /* LINK_HITL_F_* of the HITL session */
+    uint8_t led;
+    int8_t imu_rc;
+    bool imu_paced;           /* the IMU driver said NODATA: its data-ready paces the loop */
+    uint16_t rate_hz;         /* loop rate in use */
+    uint16_t rate_setting;    /* the stored setting (boot) */
+    uint32_t period_us;
+    uint32_t next_us;         /* start of the next standalone period */
+    uint32_t hitl_rx_us;      /* arrival of the last HITL_SAMPLE */
+    uint32_t periods, overruns, cycles_max, param_refused;
+    char af_name[LINK_MAX_NAME];
+    period_sample_t smp;      /* this period's readings */
+    hal_imu_sample_t imu;
+    fc_cmd_t cmd;             /* the command frame the loop flies on */
+    dshot_reply_stats_t reply_stats;
+} loop_t;
+
 typedef struct {           /* a bench run; bench_t itself is in flight_t.v.io */
     bool on;                  /* a run owns the ESCs: not yet released to their disarmed value */
     bool stop;                /* BENCH_STOP arrived: the next step sees it */
@@ -90,7 +147,16 @@ typedef struct {
     uint8_t payload[LINK_MAX_PAYLOAD];
     flight_t fl;
     benchrun_t bench;
+    loop_t lp;
 } pil_t;
+
+static void send_loop_status(pil_t *p);
+static void flight_release(pil_t *p);
+
+static bool flight_armed(const flight_t *fl)
+{
+    return fl->ready && fs_is_armed(fl->u.fc.fs.state);
+}
 
 static void send(pil_t *p, uint8_t type, int len)
 {
@@ -139,6 +205,7 @@ static void on_sensors(pil_t *p, const link_frame_t *f)
         return;
     }
     p->frames_handled++;
+    flight_release(p);
     link_actuators_t a;
     memset(&a, 0, sizeof a);
     a.sim_time_us = s.sim_time_us;
@@ -196,6 +263,12 @@ static void on_command(pil_t *p, const link_frame_t *f)
     int rc = HAL_ERR_UNSUPPORTED;
     if (c.id == CMD_FAULT_TEST) {
         rc = hal_fault_test();  /* does not return on the target */
+    } else if (c.id == CMD_PARAM_ROUND_TRIP && flight_armed(&p->fl)) {
+        rc = HAL_ERR_BUSY;  /* a sector erase would stall the loop for up to 2 s */
+        p->lp.param_refused++;
+    } else if (c.id == LINK_CMD_LOOP_STATUS) {
+        send_loop_status(p);
+        return;
     } else if (c.id == CMD_PARAM_ROUND_TRIP) {
         uint32_t blob[4] = {c.arg, ~c.arg, c.arg * 3u, 0x5A5A5A5Au}, back[4];
         size_t len = 0;
@@ -220,8 +293,13 @@ static void on_af_chunk(pil_t *p, const link_frame_t *f)
     }
     flight_t *fl = &p->fl;
     if (c.offset == 0) fl->text_len = 0;       /* a new upload starts over */
+    if (fl->ready && fs_is_armed(fl->u.fc.fs.state)) {
+        p->bad_payloads++;                      /* never replace the airframe of a flying vehicle */
+        return;
+    }
     if (fl->ready) hal_esc_disarm();
     fl->ready = false;                          /* the text overwrites fc_t */
+    p->lp.mode = LINK_LOOP_IDLE;
     if (c.offset != fl->text_len || fl->text_len + c.n > AF_TEXT_MAX) {
         fl->text_len = AF_TEXT_MAX + 1u;       /* out of order or too long: FC_START will refuse */
         return;
@@ -255,6 +333,110 @@ static int esc_setup(flight_t *fl, float dt_s)
     return first;
 }
 
+/* Parse text (which may live in fl->u.boot.text: fc_init overwrites it) and
+ * set up the flight stack at dt_s and the ESC outputs; the verdict in *r. */
+static void flight_setup(pil_t *p, const char *text, size_t len, float dt_s, link_fc_ready_t *r)
+{
+    flight_t *fl = &p->fl;
+    af_error_t err;
+    memset(&err, 0, sizeof err);
+    memset(r, 0, sizeof *r);
+    r->fc_bytes = (uint32_t)sizeof(fc_t);
+    if (fl->ready) hal_esc_disarm();
+    fl->ready = false;
+    p->lp.mode = LINK_LOOP_IDLE;
+    if (airframe_parse_work(text, len, &fl->v.af, &fl->u.boot.work, &err) != 0) {
+        r->rc = 1;
+        r->line = (uint32_t)err.line;
+        for (unsigned i = 0; i < LINK_FC_MSG - 1u && err.msg[i]; i++) r->msg[i] = err.msg[i];  /* cut to fit */
+        return;
+    }
+    int ok = fc_init(&fl->u.fc, &fl->v.af, dt_s) == 0;  /* text is dead from here */
+    fl->ready = true;
+    fl->text_len = 0;
+    memset(p->lp.af_name, 0, sizeof p->lp.af_name);
+    copy_name(p->lp.af_name, fl->v.af.name);
+    r->rc = ok ? LINK_FC_OK : LINK_FC_ERR_UNFLYABLE;
+    r->fc_ok = (uint8_t)ok;
+    r->n_rotors = (uint8_t)fl->v.af.n_rotors;
+    r->esc_rc = (int8_t)esc_setup(fl, dt_s);
+    r->esc_proto = (uint8_t)fl->esc_proto;
+    memset(&fl->v.io, 0, sizeof fl->v.io);  /* the airframe is dead from here */
+}
+
+/* The board's own airframe into the text buffer (fc_t dies): the stored one, else the
+ * built-in one. Returns the source; *text, *len, *rate_hz what to fly. */
+static uint8_t own_airframe(pil_t *p, const char **text, size_t *len, uint16_t *rate_hz)
+{
+    flight_t *fl = &p->fl;
+    if (fl->ready) hal_esc_disarm();
+    fl->ready = false;
+    size_t n = 0;
+    settings_t st;
+    if (hal_param_load(fl->u.boot.text, AF_TEXT_MAX, &n) == HAL_OK &&
+        settings_parse((const uint8_t *)fl->u.boot.text, n, &st) == 0) {
+        *text = st.text;
+        *len = st.text_len;
+        *rate_hz = st.loop_rate_hz;
+        return LINK_AF_STORED;
+    }
+    *text = fw_default_airframe;
+    *len = (size_t)(fw_default_airframe_end - fw_default_airframe);
+    *rate_hz = SETTINGS_RATE_DEFAULT_HZ;
+    return LINK_AF_BUILT_IN;
+}
+
+static float dt_of_rate(uint32_t rate_hz)
+{
+    return 1.0f / (float)rate_hz;
+}
+
+static void loop_rate(loop_t *lp, uint16_t rate_hz)
+{
+    lp->rate_hz = rate_hz;
+    lp->period_us = 1000000u / rate_hz;
+    lp->next_us = hal_time_us() + lp->period_us;
+}
+
+/* Boot: the board's own airframe, standalone loop; a stored airframe that does
+ * not parse leaves the built-in one flying. */
+static void flight_boot(pil_t *p)
+{
+    const char *text;
+    size_t len;
+    uint16_t rate;
+    link_fc_ready_t r;
+    uint8_t src = own_airframe(p, &text, &len, &rate);
+    flight_setup(p, text, len, dt_of_rate(rate), &r);
+    if (src == LINK_AF_STORED && r.rc > 0) {
+        src = LINK_AF_BUILT_IN;
+        rate = SETTINGS_RATE_DEFAULT_HZ;
+        flight_setup(p, fw_default_airframe, (size_t)(fw_default_airframe_end - fw_default_airframe),
+                     dt_of_rate(rate), &r);
+    }
+    p->lp.rate_setting = rate;
+    loop_rate(&p->lp, rate);
+    p->lp.af_source = p->fl.ready ? src : LINK_AF_NONE;
+    p->lp.mode = p->fl.ready ? LINK_LOOP_STANDALONE : LINK_LOOP_IDLE;
+}
+
+/* A host test takes the ESCs: out of the flight loop, boot PWM, no airframe. */
+static void flight_release(pil_t *p)
+{
+    flight_t *fl = &p->fl;
+    if (!fl->ready && p->lp.mode == LINK_LOOP_IDLE) return;
+    if (fl->ready && fs_is_armed(fl->u.fc.fs.state)) return;  /* never under a flying vehicle */
+    hal_esc_disarm();
+    fl->ready = false;
+    fl->text_len = 0;
+    p->lp.mode = LINK_LOOP_IDLE;
+    p->lp.af_source = LINK_AF_NONE;
+    fl->n_out = hal_board()->n_esc;
+    fl->esc_proto = HAL_ESC_PWM;
+    fl->esc_bidir = false;
+    fl->esc_on = hal_esc_config(HAL_ESC_PWM, ESC_RATE_HZ, fl->n_out) == HAL_OK;
+}
+
 static void on_fc_start(pil_t *p, const link_frame_t *f)
 {
     flight_t *fl = &p->fl;
@@ -266,25 +448,15 @@ static void on_fc_start(pil_t *p, const link_frame_t *f)
         p->bad_payloads++;
         return;
     }
-    af_error_t err;
-    memset(&err, 0, sizeof err);
     if (fl->ready || st.text_len != fl->text_len || st.text_len > AF_TEXT_MAX ||
         link_crc16(0xFFFF, (const uint8_t *)fl->u.boot.text, st.text_len) != st.text_crc) {
         r.rc = LINK_FC_ERR_TEXT;
-    } else if (airframe_parse_work(fl->u.boot.text, st.text_len, &fl->v.af, &fl->u.boot.work, &err) != 0) {
-        r.rc = 1;
-        r.line = (uint32_t)err.line;
-        for (unsigned i = 0; i < LINK_FC_MSG - 1u && err.msg[i]; i++) r.msg[i] = err.msg[i];  /* cut to fit */
     } else {
-        int ok = fc_init(&fl->u.fc, &fl->v.af, st.dt_s) == 0;  /* text is dead from here */
-        fl->ready = true;
-        fl->text_len = 0;
-        r.rc = ok ? LINK_FC_OK : LINK_FC_ERR_UNFLYABLE;
-        r.fc_ok = (uint8_t)ok;
-        r.n_rotors = (uint8_t)fl->v.af.n_rotors;
-        r.esc_rc = (int8_t)esc_setup(fl, st.dt_s);
-        r.esc_proto = (uint8_t)fl->esc_proto;
-        memset(&fl->v.io, 0, sizeof fl->v.io);  /* the airframe is dead from here */
+        flight_setup(p, fl->u.boot.text, st.text_len, st.dt_s, &r);
+        if (fl->ready) {
+            p->lp.mode = LINK_LOOP_PIL;
+            p->lp.af_source = LINK_AF_UPLOADED;
+        }
     }
     send(p, LINK_MSG_FC_READY, link_pack_fc_ready(&r, p->payload, sizeof p->payload));
 }
@@ -327,6 +499,7 @@ static void on_fc_input(pil_t *p, const link_frame_t *f)
         fc_ready_reply(p, LINK_FC_ERR_NOT_READY);
         return;
     }
+    p->lp.mode = LINK_LOOP_PIL;  /* the host's lockstep owns the flight stack from here */
     uint32_t t0 = hal_cycles();
     fc_step(&fl->u.fc, &fl->v.io.in, &fl->v.io.out);
     uint32_t cycles = hal_cycles() - t0;
@@ -339,11 +512,6 @@ static void on_fc_input(pil_t *p, const link_frame_t *f)
 
 /* ---- bench mode ---- */
 
-static bool flight_armed(const flight_t *fl)
-{
-    return fl->ready && fs_is_armed(fl->u.fc.fs.state);
-}
-
 /* not inlined: its 480-byte cfg must not join main's frame, which is under
  * fc_step's at the stack peak */
 __attribute__((noinline)) static void on_bench_start(pil_t *p, const link_frame_t *f)
@@ -352,6 +520,7 @@ __attribute__((noinline)) static void on_bench_start(pil_t *p, const link_frame_
     bench_cfg_t cfg;
     uint32_t t_us;
     int rc = link_unpack_bench_start(&t_us, &cfg, f->payload, f->len);
+    if (rc == LINK_OK && !br->on) flight_release(p);  /* armed: stays, and bench_start refuses */
     if (rc != LINK_OK) p->bad_payloads++;
     else if (br->on || bench_start(&p->fl.v.io.bench, &cfg, t_us, flight_armed(&p->fl)) != 0) rc = LINK_BENCH_REFUSED;
     if (rc == LINK_OK) {
@@ -433,6 +602,207 @@ static void bench_watch(pil_t *p)
     bench_period(p, &in);
 }
 
+/* ---- the standalone loop and HITL ---- */
+
+static const int8_t kNoRotation[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};  /* hal_imu_read rotated already */
+
+static uint8_t led_state(const pil_t *p)
+{
+    const flight_t *fl = &p->fl;
+    bool imu_bad = p->lp.mode == LINK_LOOP_STANDALONE && p->lp.imu_rc != HAL_OK && p->lp.imu_rc != HAL_ERR_NODATA;
+    if (!fl->ready || !fl->u.fc.ok || imu_bad || hal_last_fault_pc() != 0) return LED_FAULT;
+    fs_state_t st = fl->u.fc.fs.state;
+    if (st == FS_HOLD || st == FS_LAND) return LED_FAILSAFE;
+    return st == FS_ARMED ? LED_ARMED : LED_DISARMED;
+}
+
+static void led_update(pil_t *p)
+{
+    p->lp.led = led_state(p);
+    uint32_t ms = hal_time_us() / 1000u;
+    bool on;
+    switch (p->lp.led) {
+    case LED_ARMED: on = true; break;
+    case LED_FAILSAFE: on = (ms / 125u) & 1u; break;   /* 4 Hz */
+    case LED_FAULT: on = (ms / 50u) & 1u; break;       /* 10 Hz */
+    default: on = ms % 1000u < 50u; break;             /* a flash a second */
+    }
+    hal_led_set(0, on);
+}
+
+static void send_loop_status(pil_t *p)
+{
+    const flight_t *fl = &p->fl;
+    link_loop_status_t m;
+    memset(&m, 0, sizeof m);
+    m.mode = p->bench.on ? LINK_LOOP_BENCH : p->lp.mode;
+    m.fs_state = fl->ready ? (uint8_t)fl->u.fc.fs.state : 0u;
+    m.af_source = p->lp.af_source;
+    m.fc_ok = fl->ready ? (uint8_t)fl->u.fc.ok : 0u;
+    m.rate_hz = p->lp.rate_hz;
+    m.imu_rc = p->lp.imu_rc;
+    m.led = led_state(p);
+    m.periods = p->lp.periods;
+    m.overruns = p->lp.overruns;
+    m.cycles_max = p->lp.cycles_max;
+    m.param_refused = p->lp.param_refused;
+    for (unsigned i = 0; fl->ready && i < LINK_MAX_NAME - 1u && p->lp.af_name[i]; i++) m.airframe[i] = p->lp.af_name[i];
+    send(p, LINK_MSG_LOOP_STATUS, link_pack_loop_status(&m, p->payload, sizeof p->payload));
+}
+
+/* The period's flight-stack work on p->lp.smp: period_run, its cost, the counters. */
+static void loop_period(pil_t *p, const int8_t rot[9], bool drive_esc)
+{
+    flight_t *fl = &p->fl;
+    uint32_t t0 = hal_cycles();
+    period_run(&fl->u.fc, rot, &p->lp.smp, &fl->v.io.in, &fl->v.io.out);
+    if (drive_esc) esc_write(fl);
+    uint32_t cycles = hal_cycles() - t0;
+    if (cycles > p->lp.cycles_max) p->lp.cycles_max = cycles;
+    p->lp.periods++;
+    p->last_cycles = cycles;
+}
+
+/* eRPM of every output whose bidirectional-DShot reply came in since the last period. */
+static void read_erpm(pil_t *p, period_sample_t *s)
+{
+    s->erpm_valid = 0;
+    if (!p->fl.esc_bidir) return;
+    for (unsigned i = 0; i < p->fl.n_out && i < AR_MAX_ROTORS; i++) {
+        hal_dshot_edges_t e;
+        dshot_reply_t r;
+        if (hal_esc_read_dshot_edges(i, &e) != HAL_OK || e.n_edges == 0) continue;
+        if (dshot_reply_decode_edges(e.edge_ticks, e.n_edges, e.bit_ticks, 0, &r, &p->lp.reply_stats) != DSHOT_REPLY_OK ||
+            r.kind != DSHOT_REPLY_ERPM)
+            continue;
+        s->erpm[i] = r.erpm;
+        s->erpm_valid |= 1u << i;
+    }
+}
+
+/* Is the next standalone period due? Its IMU sample into p->lp.imu. A period
+ * starts at its deadline; once the driver has shown it reports data-ready
+ * (HAL_ERR_NODATA between samples) the period waits up to another period for
+ * the sample. One starting more than a period late is an overrun: the
+ * schedule restarts from now, nothing is caught up. */
+static bool period_due(pil_t *p)
+{
+    loop_t *lp = &p->lp;
+    uint32_t now = hal_time_us();
+    int32_t late = (int32_t)(now - lp->next_us);
+    if (late < 0) return false;
+    int rc = hal_imu_read(&lp->imu);
+    if (rc == HAL_ERR_NODATA) {
+        lp->imu_paced = true;
+        if ((uint32_t)late < lp->period_us) return false;  /* data-ready is due: wait for it */
+    }
+    if (rc != HAL_ERR_NODATA || !lp->imu_paced) lp->imu_rc = (int8_t)rc;
+    if ((uint32_t)late > lp->period_us) {
+        lp->overruns++;
+        lp->next_us = now + lp->period_us;
+    } else {
+        lp->next_us += lp->period_us;
+    }
+    return true;
+}
+
+static void standalone_period(pil_t *p)
+{
+    loop_t *lp = &p->lp;
+    period_sample_t *s = &lp->smp;
+    if (lp->imu_rc == HAL_OK) {
+        for (int k = 0; k < 3; k++) {
+            s->gyro_rad_s[k] = lp->imu.gyro_rad_s[k];
+            s->accel_m_s2[k] = lp->imu.accel_m_s2[k];
+        }
+    } else if (lp->imu_rc != HAL_ERR_NODATA) {  /* no sample: fc_step's health checks refuse to fly */
+        for (int k = 0; k < 3; k++) s->gyro_rad_s[k] = s->accel_m_s2[k] = __builtin_nanf("");
+    }
+    s->vbat_v = hal_battery_v();
+    s->ibat_a = __builtin_nanf("");  /* no current sensor in the HAL yet */
+    read_erpm(p, s);
+    s->ext_pos_new = s->ext_vel_new = s->ext_yaw_new = 0;
+    s->cmd = lp->cmd;
+    loop_period(p, kNoRotation, true);
+}
+
+__attribute__((noinline)) static void on_hitl_start(pil_t *p, const link_frame_t *f)
+{
+    flight_t *fl = &p->fl;
+    link_hitl_start_t st;
+    link_hitl_ready_t r;
+    memset(&r, 0, sizeof r);
+    r.fc_bytes = (uint32_t)sizeof(fc_t);
+    if (link_unpack_hitl_start(&st, f->payload, f->len) != LINK_OK) {
+        p->bad_payloads++;
+        return;
+    }
+    if (flight_armed(fl)) r.rc = LINK_HITL_ERR_ARMED;
+    else if (p->bench.on) r.rc = LINK_FC_ERR_BENCH_ON;
+    else if (!settings_rate_ok(st.rate_hz)) r.rc = LINK_HITL_ERR_RATE;
+    else if (st.text_len && (fl->ready || st.text_len != fl->text_len || st.text_len > AF_TEXT_MAX ||
+                             link_crc16(0xFFFF, (const uint8_t *)fl->u.boot.text, st.text_len) != st.text_crc))
+        r.rc = LINK_FC_ERR_TEXT;
+    else {
+        const char *text = fl->u.boot.text;
+        size_t len = st.text_len;
+        uint16_t stored_rate;
+        uint8_t src = LINK_AF_UPLOADED;
+        if (!len) src = own_airframe(p, &text, &len, &stored_rate);
+        link_fc_ready_t fr;
+        flight_setup(p, text, len, dt_of_rate(st.rate_hz), &fr);
+        r.rc = fr.rc;
+        r.line = fr.line;
+        r.fc_ok = fr.fc_ok;
+        r.n_rotors = fr.n_rotors;
+        r.esc_proto = fr.esc_proto;
+        for (unsigned i = 0; i < LINK_FC_MSG; i++) r.msg[i] = fr.msg[i];
+        if (fl->ready) {
+            p->lp.mode = LINK_LOOP_HITL;
+            p->lp.af_source = src;
+            p->lp.hitl_flags = st.flags;
+            p->lp.hitl_rx_us = hal_time_us();
+            loop_rate(&p->lp, st.rate_hz);
+            r.esc_driven = (st.flags & LINK_HITL_F_ESC) != 0;
+            if (!r.esc_driven) hal_esc_disarm();
+        }
+    }
+    r.rate_hz = p->lp.mode == LINK_LOOP_HITL ? p->lp.rate_hz : 0u;
+    for (unsigned i = 0; i < 9; i++) r.imu_rot[i] = hal_board()->imu_rot[i];
+    send(p, LINK_MSG_HITL_READY, link_pack_hitl_ready(&r, p->payload, sizeof p->payload));
+}
+
+/* One HITL period: the host's readings, paced by their arrival. */
+static void on_hitl_sample(pil_t *p, const link_frame_t *f)
+{
+    uint32_t step;
+    if (p->lp.mode != LINK_LOOP_HITL || !p->fl.ready) {
+        p->bad_payloads++;
+        fc_ready_reply(p, LINK_FC_ERR_NOT_READY);
+        return;
+    }
+    if (link_unpack_hitl_sample(&step, &p->lp.smp, f->payload, f->len) != LINK_OK) {
+        p->bad_payloads++;
+        return;
+    }
+    p->lp.hitl_rx_us = hal_time_us();
+    loop_period(p, hal_board()->imu_rot, (p->lp.hitl_flags & LINK_HITL_F_ESC) != 0);
+    fc_output_t *o = &p->fl.v.io.out;
+    send(p, LINK_MSG_FC_OUTPUT, link_pack_fc_output(step, p->last_cycles, o, p->payload, sizeof p->payload));
+    send(p, LINK_MSG_FC_TLM, link_pack_fc_tlm(step, 0, &o->tlm, p->payload, sizeof p->payload));
+    send(p, LINK_MSG_FC_TLM, link_pack_fc_tlm(step, 1, &o->tlm, p->payload, sizeof p->payload));
+    hal_watchdog_kick();
+}
+
+/* HITL's host went silent: outputs to their disarmed value, HITL over (the
+ * flight stack stays on the host's airframe, idle, until a reset). */
+static void hitl_watch(pil_t *p)
+{
+    if (p->lp.mode != LINK_LOOP_HITL || hal_time_us() - p->lp.hitl_rx_us <= LINK_HITL_TIMEOUT_MS * 1000u) return;
+    hal_esc_disarm();
+    p->lp.mode = LINK_LOOP_IDLE;
+}
+
 /* Runs inside the HardFault handler, outputs already disarmed: polled I/O only. */
 void hal_fault_hook(const hal_fault_t *f)
 {
@@ -457,12 +827,22 @@ int main(void)
     pil_t p;
     memset(&p, 0, sizeof p);
     link_decoder_init(&p.dec);
-    p.fl.n_out = hal_board()->n_esc;  /* boot PWM: what the bench drives until FC_START sets up the airframe's */
-    p.fl.esc_on = hal_esc_config(HAL_ESC_PWM, ESC_RATE_HZ, p.fl.n_out) == HAL_OK;
+    fc_cmd_neutral(&p.lp.cmd);  /* no command source yet: link_alive 0, never armed */
+    flight_boot(&p);
+    if (!p.fl.ready) {  /* no flyable airframe: boot PWM, what the bench drives */
+        p.fl.n_out = hal_board()->n_esc;
+        p.fl.esc_on = hal_esc_config(HAL_ESC_PWM, ESC_RATE_HZ, p.fl.n_out) == HAL_OK;
+    }
     hal_watchdog_start(500);
     send_hello(&p);
     p.last_hello_us = hal_time_us();
     for (;;) {
+        bool standalone = p.lp.mode == LINK_LOOP_STANDALONE && p.fl.ready && !p.bench.on;
+        if (standalone && period_due(&p)) {
+            standalone_period(&p);
+            hal_watchdog_kick();  /* once per completed period */
+        }
+        /* background: the link, after the period's outputs */
         uint8_t in[64];
         size_t n = hal_link_read(in, sizeof in);
         for (size_t i = 0; i < n; i++) {
@@ -470,10 +850,13 @@ int main(void)
             if (!link_decoder_feed(&p.dec, in[i], &f)) continue;
             p.host_spoke = true;
             if (p.bench.on && (f.type == LINK_MSG_FC_INPUT || f.type == LINK_MSG_AIRFRAME ||
-                               f.type == LINK_MSG_FC_START || f.type == LINK_MSG_SENSORS)) {
+                               f.type == LINK_MSG_FC_START || f.type == LINK_MSG_SENSORS ||
+                               f.type == LINK_MSG_HITL_SAMPLE)) {
                 p.bad_payloads++;  /* the bench owns the ESCs and the output buffer */
                 if (f.type == LINK_MSG_FC_INPUT || f.type == LINK_MSG_FC_START) fc_ready_reply(&p, LINK_FC_ERR_BENCH);
             }
+            else if (f.type == LINK_MSG_HITL_SAMPLE) on_hitl_sample(&p, &f);
+            else if (f.type == LINK_MSG_HITL_START) on_hitl_start(&p, &f);
             else if (f.type == LINK_MSG_BENCH_INPUT) on_bench_input(&p, &f);
             else if (f.type == LINK_MSG_BENCH_START) on_bench_start(&p, &f);
             else if (f.type == LINK_MSG_BENCH_STOP) {
@@ -492,7 +875,9 @@ int main(void)
             p.last_hello_us = hal_time_us();
         }
         bench_watch(&p);
-        hal_watchdog_kick();
-        if (n == 0) hal_idle();
+        hitl_watch(&p);
+        led_update(&p);
+        if (!standalone) hal_watchdog_kick();  /* lockstep and idle: the host paces */
+        if (n == 0 && !standalone) hal_idle();
     }
 }

@@ -11,6 +11,11 @@
 #include "hal/stm32f4/board_cfg.h"
 #include "hal/stm32f4/regs.h"
 
+/* the airframe built into the image (make firmware AIRFRAME=... overrides it;
+ * firmware.mk reads this line): what the board flies when its parameter store
+ * holds none */
+#define BOARD_DEFAULT_AIRFRAME "firmware/airframes/quad_x.af"
+
 static const board_cfg_t board_cfg = {
     .name = "netduino2",
     .mcu = "STM32F205",
@@ -36,7 +41,9 @@ static const board_cfg_t board_cfg = {
      * directory, the link is semihosting file I/O (hal/stm32f4/link_semihost.h), else USART1 */
     .link_sh_in = "link.h2t", .link_sh_out = "link.t2h",
     .imu_spi = 0,
-    .imu_rot = {1, 0, 0, 0, 1, 0, 0, 0, 1},
+    /* no IMU in QEMU: a CW90 mounting (body x = -sensor y), so HITL in QEMU
+     * exercises an axis permutation of the sensor-frame rotation */
+    .imu_rot = {0, -1, 0, 1, 0, 0, 0, 0, 1},
     .vbat_adc = ADC1_BASE, .vbat_channel = 12, .vbat_pin = PIN('C', 2), .vbat_scale_milli = 11000u,
     .led = PIN('A', 10), .led_active_low = false,
     /* sectors 6 and 7 (128 KB each, 0x08040000 / 0x08060000): inside the 768 KB of the

@@ -11,6 +11,11 @@
 #include "hal/stm32f4/board_cfg.h"
 #include "hal/stm32f4/regs.h"
 
+/* the airframe built into the image (make firmware AIRFRAME=... overrides it;
+ * firmware.mk reads this line): what the board flies when its parameter store
+ * holds none */
+#define BOARD_DEFAULT_AIRFRAME "firmware/airframes/quad_x.af"
+
 static const board_cfg_t board_cfg = {
     .name = "netduinoplus2",
     .mcu = "STM32F405",
@@ -35,7 +40,9 @@ static const board_cfg_t board_cfg = {
      * directory, the link is semihosting file I/O (hal/stm32f4/link_semihost.h), else USART1 */
     .link_sh_in = "link.h2t", .link_sh_out = "link.t2h",
     .imu_spi = 0,
-    .imu_rot = {1, 0, 0, 0, 1, 0, 0, 0, 1},
+    /* no IMU in QEMU: the mounting is the Omnibus F4's (CW180), so HITL in QEMU
+     * exercises the sensor-frame rotation as that board needs it */
+    .imu_rot = {-1, 0, 0, 0, -1, 0, 0, 0, 1},
     .vbat_adc = ADC1_BASE, .vbat_channel = 12, .vbat_pin = PIN('C', 2), .vbat_scale_milli = 11000u,
     .led = PIN('A', 10), .led_active_low = false,
     .param_sector = {10, 11}, .param_addr = {0x080C0000u, 0x080E0000u},

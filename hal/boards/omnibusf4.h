@@ -12,6 +12,11 @@
 #include "hal/stm32f4/board_cfg.h"
 #include "hal/stm32f4/regs.h"
 
+/* the airframe built into the image (make firmware AIRFRAME=... overrides it;
+ * firmware.mk reads this line): what the board flies when its parameter store
+ * holds none */
+#define BOARD_DEFAULT_AIRFRAME "firmware/airframes/quad_x.af"
+
 static const board_cfg_t board_cfg = {
     .name = "omnibusf4",
     .mcu = "STM32F405",

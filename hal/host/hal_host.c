@@ -16,6 +16,7 @@ void hal_host_reset(void)
     g_host.board.cpu_hz = HAL_HOST_CPU_HZ;
     g_host.board.flags = HAL_BOARD_HAS_FPU;
     g_host.board.n_esc = HAL_ESC_MAX;
+    g_host.board.imu_rot[0] = g_host.board.imu_rot[4] = g_host.board.imu_rot[8] = 1;
 }
 
 void hal_host_set_time_us(uint64_t t_us) { g_host.time_us = t_us; }

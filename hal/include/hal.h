@@ -68,6 +68,8 @@ typedef struct {
     uint32_t cpu_hz;      /* core clock actually running (or assumed, see clock.c) */
     uint32_t flags;       /* HAL_BOARD_* */
     uint8_t n_esc;        /* ESC outputs wired on this board */
+    int8_t imu_rot[9];    /* IMU mounting: body = R * sensor, row-major, entries -1/0/1
+                           * (hal_imu_read applies it; HITL samples arrive unrotated) */
 } hal_board_t;
 
 /* One IMU sample in the body frame (x forward, y left, z up), SI units. */

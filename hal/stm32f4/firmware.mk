@@ -2,8 +2,10 @@
 # Included by the top Makefile. Needs arm-none-eabi-gcc + newlib (Debian:
 # gcc-arm-none-eabi libnewlib-arm-none-eabi); PIL needs qemu-system-arm.
 #
-#   make firmware BOARD=omnibusf4|netduinoplus2|netduino2
-#       -> build/<board>/anyrotor.elf .bin .hex .map and a size report (size.txt)
+#   make firmware BOARD=omnibusf4|netduinoplus2|netduino2 [AIRFRAME=firmware/airframes/x.af]
+#       -> build/<board>/anyrotor.elf .bin .hex .map and a size report (size.txt); the
+#          airframe built in (flown when the parameter store holds none) is AIRFRAME,
+#          else the board file's BOARD_DEFAULT_AIRFRAME
 #   make firmware-all          all three boards
 #   make flash BOARD=b         st-flash, else dfu-util, else openocd (whichever exists)
 #   make pil                   the PIL tests against QEMU netduinoplus2/netduino2: link (semihosting,
@@ -57,8 +59,20 @@ FW_DEFS_omnibusf4     := -DAR_MAX_ROTORS=8 -DAR_FIXED_MAX_ROTORS=1 -DHAL_ESC_MAX
 FW_DEFS_netduinoplus2 := -DAR_MAX_ROTORS=8 -DAR_FIXED_MAX_ROTORS=1 -DHAL_ESC_MAX=8
 FW_DEFS_netduino2     := -DAR_MIXER_FIXED=1 -DHAL_ESC_MAX=8
 
+# The airframe built into an image: AIRFRAME=..., else the board file's default.
+FW_AF_DEFAULT = $(shell sed -n 's/.*BOARD_DEFAULT_AIRFRAME "\(.*\)".*/\1/p' hal/boards/$(1).h)
+
 define FW_BOARD_RULES
-FW_OBJ_$(1) := $$(FW_SRC:%.c=$$(BUILD)/$(1)/obj/%.o)
+FW_AF_$(1) := $$(if $$(AIRFRAME),$$(AIRFRAME),$$(call FW_AF_DEFAULT,$(1)))
+FW_OBJ_$(1) := $$(FW_SRC:%.c=$$(BUILD)/$(1)/obj/%.o) $$(BUILD)/$(1)/obj/airframe_default.o
+# airframe.path changes only when the choice does: the image is rebuilt then
+FW_AF_STAMP_$(1) := $$(shell mkdir -p $$(BUILD)/$(1) && (echo '$$(FW_AF_$(1))' | cmp -s - $$(BUILD)/$(1)/airframe.path || \
+                      echo '$$(FW_AF_$(1))' > $$(BUILD)/$(1)/airframe.path))
+
+$$(BUILD)/$(1)/obj/airframe_default.o: hal/stm32f4/airframe_default.S $$(FW_AF_$(1)) $$(BUILD)/$(1)/airframe.path
+	@mkdir -p $$(dir $$@)
+	@test -f '$$(FW_AF_$(1))' || { echo "AIRFRAME=$$(FW_AF_$(1)): no such file"; exit 1; }
+	$$(FW_CC) $$(FW_CPU_$(1)) -DAF_PATH='"$$(abspath $$(FW_AF_$(1)))"' -c $$< -o $$@
 
 $$(BUILD)/$(1)/obj/%.o: %.c
 	@mkdir -p $$(dir $$@)

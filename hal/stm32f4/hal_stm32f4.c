@@ -164,6 +164,7 @@ int hal_init(void)
     g_hal.info.cpu_hz = g_hal.clock.sysclk_hz;
     g_hal.info.flags = cfg->flags;
     g_hal.info.n_esc = cfg->n_esc;
+    memcpy(g_hal.info.imu_rot, cfg->imu_rot, sizeof g_hal.info.imu_rot);
 
     if (g_fault_record.magic == FAULT_RECORD_MAGIC) g_hal.last_fault_pc = g_fault_record.pc;
     g_fault_record.magic = 0;
