@@ -763,6 +763,7 @@ __attribute__((noinline)) static void on_hitl_start(pil_t *p, const link_frame_t
             p->lp.hitl_flags = st.flags;
             p->lp.hitl_rx_us = hal_time_us();
             loop_rate(&p->lp, st.rate_hz);
+            p->lp.periods = p->lp.overruns = p->lp.cycles_max = 0;  /* the session's own counts */
             r.esc_driven = (st.flags & LINK_HITL_F_ESC) != 0;
             if (!r.esc_driven) hal_esc_disarm();
         }
@@ -836,6 +837,7 @@ int main(void)
     hal_watchdog_start(500);
     send_hello(&p);
     p.last_hello_us = hal_time_us();
+    p.lp.next_us = hal_time_us() + p.lp.period_us;  /* the first period: from now, not from the parse */
     for (;;) {
         bool standalone = p.lp.mode == LINK_LOOP_STANDALONE && p.fl.ready && !p.bench.on;
         if (standalone && period_due(&p)) {

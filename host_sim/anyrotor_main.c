@@ -16,6 +16,7 @@ static const command_t COMMANDS[] = {
     {"bench", cmd_bench, "firmware bench mode in SITL: drive a motor through a profile, log it"},
     {"benchfit", cmd_benchfit, "fit C_L, kappa, K_t, R, J from a motor bench log"},
     {"pil", cmd_pil, "the firmware image in QEMU (Cortex-M4/M3) flying the plant: processor-in-the-loop"},
+    {"hitl", cmd_hitl, "the board's own flight loop (QEMU or a real board) on the plant's readings: hardware-in-the-loop"},
 };
 
 static void usage(FILE *f)
