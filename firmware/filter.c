@@ -1,0 +1,136 @@
+/* firmware/filter.c - biquad low-pass and notch (filter.h). */
+#include "firmware/filter.h"
+
+#include <string.h>
+#include "model/fmath.h"
+
+static void identity(filter_biquad_t *c)
+{
+    c->b0 = 1.0f;
+    c->b1 = c->b2 = c->a1 = c->a2 = 0.0f;
+}
+
+static int in_range(float f_hz, float fs_hz)
+{
+    /* false for NaN too */
+    return f_hz > 0.0f && fs_hz > 0.0f && f_hz <= FILTER_MAX_FRACTION * fs_hz;
+}
+
+int filter_lpf_coeffs(filter_biquad_t *c, float cutoff_hz, float fs_hz)
+{
+    if (!in_range(cutoff_hz, fs_hz)) {
+        identity(c);
+        return 0;
+    }
+    /* cookbook LPF with Q = 1/sqrt(2): alpha = sin w0 / (2 Q) */
+    float s, co;
+    fm_sincosf(2.0f * FM_PI_F * cutoff_hz / fs_hz, &s, &co);
+    const float alpha = s * 0.70710678f;
+    const float inv_a0 = 1.0f / (1.0f + alpha);
+    c->b1 = (1.0f - co) * inv_a0;
+    c->b0 = c->b2 = 0.5f * c->b1;
+    c->a1 = -2.0f * co * inv_a0;
+    c->a2 = (1.0f - alpha) * inv_a0;
+    return 1;
+}
+
+void filter_notch_coeffs_sc(filter_biquad_t *c, float sin_w0, float cos_w0, float q)
+{
+    const float alpha = sin_w0 / (2.0f * q);
+    const float inv_a0 = 1.0f / (1.0f + alpha);
+    c->b0 = c->b2 = inv_a0;
+    c->b1 = c->a1 = -2.0f * cos_w0 * inv_a0;
+    c->a2 = (1.0f - alpha) * inv_a0;
+}
+
+int filter_notch_coeffs(filter_biquad_t *c, float centre_hz, float q, float fs_hz)
+{
+    if (!in_range(centre_hz, fs_hz) || !(q > 0.0f)) {
+        identity(c);
+        return 0;
+    }
+    float s, co;
+    fm_sincosf(2.0f * FM_PI_F * centre_hz / fs_hz, &s, &co);
+    filter_notch_coeffs_sc(c, s, co, q);
+    return 1;
+}
+
+float filter_biquad_step(const filter_biquad_t *c, float *x1, float *x2, float *y1, float *y2, float x)
+{
+    float y = c->b0 * x + c->b1 * *x1 + c->b2 * *x2 - c->a1 * *y1 - c->a2 * *y2;
+    *x2 = *x1;
+    *x1 = x;
+    *y2 = *y1;
+    *y1 = y;
+    return y;
+}
+
+void filter_state3_reset(filter_state3_t *s) { memset(s, 0, sizeof *s); }
+
+/* v through c (on) or through unchanged with the state following (off) */
+static int apply3(const filter_biquad_t *c, filter_state3_t *s, float v[3], int on)
+{
+    if (!(fm_isfinitef(v[0]) && fm_isfinitef(v[1]) && fm_isfinitef(v[2]))) {
+        s->primed = 0;
+        return 1;
+    }
+    if (!s->primed || !on) {
+        /* at rest at v (DC gain 1: y = x), or the identity's history */
+        for (int k = 0; k < 3; k++) {
+            s->x2[k] = s->primed ? s->x1[k] : v[k];
+            s->y2[k] = s->primed ? s->y1[k] : v[k];
+            s->x1[k] = s->y1[k] = v[k];
+        }
+        s->primed = 1;
+        return 0;
+    }
+    float y[3];
+    for (int k = 0; k < 3; k++) y[k] = filter_biquad_step(c, &s->x1[k], &s->x2[k], &s->y1[k], &s->y2[k], v[k]);
+    if (!(fm_isfinitef(y[0]) && fm_isfinitef(y[1]) && fm_isfinitef(y[2]))) {
+        s->primed = 0;
+        return 1;
+    }
+    v[0] = y[0];
+    v[1] = y[1];
+    v[2] = y[2];
+    return 0;
+}
+
+void filter_lpf3_init(filter_lpf3_t *f, float cutoff_hz, float fs_hz)
+{
+    memset(f, 0, sizeof *f);
+    f->on = (uint8_t)filter_lpf_coeffs(&f->c, cutoff_hz, fs_hz);
+}
+
+int filter_lpf3_apply(filter_lpf3_t *f, float v[3]) { return apply3(&f->c, &f->s, v, f->on); }
+
+void filter_notch3_init(filter_notch3_t *f)
+{
+    memset(f, 0, sizeof *f);
+    identity(&f->c);
+}
+
+void filter_notch3_off(filter_notch3_t *f)
+{
+    f->on = 0;
+    f->centre_hz = 0.0f;
+}
+
+void filter_notch3_set_sc(filter_notch3_t *f, float centre_hz, float sin_w0, float cos_w0, float q)
+{
+    filter_notch_coeffs_sc(&f->c, sin_w0, cos_w0, q);
+    f->centre_hz = centre_hz;
+    f->on = 1;
+}
+
+void filter_notch3_set(filter_notch3_t *f, float centre_hz, float q, float fs_hz, float min_hz)
+{
+    if (!(centre_hz >= min_hz) || !filter_notch_coeffs(&f->c, centre_hz, q, fs_hz)) {
+        filter_notch3_off(f);
+        return;
+    }
+    f->centre_hz = centre_hz;
+    f->on = 1;
+}
+
+int filter_notch3_apply(filter_notch3_t *f, float v[3]) { return apply3(&f->c, &f->s, v, f->on); }

@@ -1,0 +1,71 @@
+/* firmware/filter.h - float32 biquad filters for the IMU: a 2nd-order
+ * Butterworth low-pass and a notch whose centre may move every period.
+ *
+ * Both are the bilinear transform of an analog prototype, prewarped at the
+ * cutoff / centre (R. Bristow-Johnson, "Cookbook formulae for audio EQ biquad
+ * filter coefficients"): low-pass 1 / (s^2 + sqrt(2) s + 1), notch
+ * (s^2 + 1) / (s^2 + s/Q + 1), s in units of the prewarped frequency. They run
+ * in direct form I (the state is the last two inputs and outputs), which stays
+ * well behaved when the coefficients change between samples (a notch following
+ * a rotor). DC gain is exactly 1 for both.
+ * A non-finite input (or output) resets the filter: that sample passes through
+ * unchanged (so the sensor checks downstream still see the NaN) and the next
+ * finite one restarts it at rest at its value, with no transient. */
+#ifndef FIRMWARE_FILTER_H
+#define FIRMWARE_FILTER_H
+
+#include <stdint.h>
+
+#define FILTER_HARMONICS_MAX 2
+#define FILTER_MAX_FRACTION 0.45f /* a cutoff / centre above this share of the rate is off */
+
+typedef struct {
+    float b0, b1, b2, a1, a2;    /* y = b0 x + b1 x1 + b2 x2 - a1 y1 - a2 y2 */
+} filter_biquad_t;
+
+typedef struct {                 /* direct form I state of three axes */
+    float x1[3], x2[3], y1[3], y2[3];
+    uint8_t primed;              /* 0: the next sample restarts the filter at rest */
+} filter_state3_t;
+
+typedef struct {                 /* low-pass on a 3-vector */
+    filter_biquad_t c;
+    filter_state3_t s;
+    uint8_t on;                  /* 0: pass-through (cutoff 0 or above FILTER_MAX_FRACTION fs) */
+} filter_lpf3_t;
+
+typedef struct {                 /* notch on a 3-vector, centre set each period */
+    filter_biquad_t c;
+    filter_state3_t s;
+    float centre_hz;             /* of the coefficients in c (0: off) */
+    uint8_t on;
+} filter_notch3_t;
+
+/* Coefficients. Bad arguments (cutoff <= 0, above FILTER_MAX_FRACTION fs, NaN)
+ * give the identity (b0 = 1, rest 0) and return 0; else 1. */
+int filter_lpf_coeffs(filter_biquad_t *c, float cutoff_hz, float fs_hz);
+int filter_notch_coeffs(filter_biquad_t *c, float centre_hz, float q, float fs_hz);
+/* The notch from sin and cos of w0 = 2 pi centre / fs (no trigonometry: for
+ * harmonics from the fundamental's by the double-angle formulas). */
+void filter_notch_coeffs_sc(filter_biquad_t *c, float sin_w0, float cos_w0, float q);
+
+/* One sample of one axis (direct form I); the state arrays are the axis'. */
+float filter_biquad_step(const filter_biquad_t *c, float *x1, float *x2, float *y1, float *y2, float x);
+
+void filter_lpf3_init(filter_lpf3_t *f, float cutoff_hz, float fs_hz);
+/* Filter v in place. Returns 1 if it reset (a non-finite value), else 0. */
+int filter_lpf3_apply(filter_lpf3_t *f, float v[3]);
+
+void filter_notch3_init(filter_notch3_t *f);
+/* Move the centre (0 or below min_hz, or above FILTER_MAX_FRACTION fs: off; the
+ * state keeps following the signal meanwhile, so turning on is smooth). */
+void filter_notch3_set(filter_notch3_t *f, float centre_hz, float q, float fs_hz, float min_hz);
+/* filter_notch3_set with sin/cos of w0 given (the caller checked the range): on. */
+void filter_notch3_set_sc(filter_notch3_t *f, float centre_hz, float sin_w0, float cos_w0, float q);
+void filter_notch3_off(filter_notch3_t *f);
+int filter_notch3_apply(filter_notch3_t *f, float v[3]);
+
+/* Forget the past: the next sample restarts at rest. */
+void filter_state3_reset(filter_state3_t *s);
+
+#endif

@@ -1,0 +1,159 @@
+/* firmware/loop.c - the loop body (loop.h). */
+#include "firmware/loop.h"
+
+#include <string.h>
+#include "mixer/dshot_reply.h"
+#include "model/fmath.h"
+
+void loop_cfg_default(loop_cfg_t *c)
+{
+    memset(c, 0, sizeof *c);
+    c->rotation = LOOP_ROT_YAW_0;
+    c->gyro_lpf_hz = 200.0f;
+    c->accel_lpf_hz = 40.0f;
+    c->notch_harmonics = 1;
+    c->notch_q = 3.0f;
+    c->notch_min_hz = 60.0f;
+    c->cmd_timeout_us[CMD_SRC_LINK] = 500000u;
+    c->cmd_timeout_us[CMD_SRC_RC] = 300000u;
+    c->cmd_timeout_us[CMD_SRC_GCS] = 1000000u;
+}
+
+int loop_init(loop_t *lp, const airframe_t *af, float dt_s, const loop_cfg_t *cfg)
+{
+    memset(lp, 0, sizeof *lp);
+    if (cfg) lp->cfg = *cfg;
+    else loop_cfg_default(&lp->cfg);
+    if (lp->cfg.rotation >= LOOP_ROT_COUNT) lp->cfg.rotation = LOOP_ROT_YAW_0;
+    if (lp->cfg.notch_harmonics > FILTER_HARMONICS_MAX) lp->cfg.notch_harmonics = FILTER_HARMONICS_MAX;
+    if (!(lp->cfg.notch_q > 0.0f)) lp->cfg.notch_harmonics = 0;
+    const float dt = dt_s > 0.0f ? dt_s : 0.001f;
+    lp->fs_hz = 1.0f / dt;
+    filter_lpf3_init(&lp->gyro_lpf, lp->cfg.gyro_lpf_hz, lp->fs_hz);
+    filter_lpf3_init(&lp->accel_lpf, lp->cfg.accel_lpf_hz, lp->fs_hz);
+    for (int i = 0; i < AR_MAX_ROTORS; i++)
+        for (int h = 0; h < FILTER_HARMONICS_MAX; h++) filter_notch3_init(&lp->notch[i][h]);
+    cmd_select_init(&lp->sel, lp->cfg.cmd_timeout_us);
+    lp->cnt.cmd_src = -1;
+    int rc = fc_init(&lp->fc, af, dt);
+    lp->rad_s_per_erpm = dshot_rad_s_of_erpm(1.0f, lp->fc.motor_poles);
+    return rc;
+}
+
+void loop_put_cmd(loop_t *lp, cmd_src_t src, const fc_cmd_t *c, uint32_t now_us)
+{
+    cmd_source_put(&lp->sel, src, c, now_us);
+}
+
+/* signed permutations: body axis k = sign[k] * sensor axis idx[k] */
+static const struct { uint8_t idx[3]; int8_t sign[3]; } kRot[LOOP_ROT_COUNT] = {
+    /* yaw by t about +z: body = Rz(t) sensor */
+    [LOOP_ROT_YAW_0] = {{0, 1, 2}, {1, 1, 1}},
+    [LOOP_ROT_YAW_90] = {{1, 0, 2}, {-1, 1, 1}},
+    [LOOP_ROT_YAW_180] = {{0, 1, 2}, {-1, -1, 1}},
+    [LOOP_ROT_YAW_270] = {{1, 0, 2}, {1, -1, 1}},
+    /* Rz(t) Rx(180): Rx(180) = diag(1, -1, -1) first */
+    [LOOP_ROT_FLIP_YAW_0] = {{0, 1, 2}, {1, -1, -1}},
+    [LOOP_ROT_FLIP_YAW_90] = {{1, 0, 2}, {1, 1, -1}},
+    [LOOP_ROT_FLIP_YAW_180] = {{0, 1, 2}, {-1, 1, -1}},
+    [LOOP_ROT_FLIP_YAW_270] = {{1, 0, 2}, {-1, -1, -1}},
+};
+
+void loop_rotate(uint8_t rot, const float v_sensor[3], float v_body[3])
+{
+    if (rot >= LOOP_ROT_COUNT) rot = LOOP_ROT_YAW_0;
+    for (int k = 0; k < 3; k++) {
+        float v = v_sensor[kRot[rot].idx[k]];
+        v_body[k] = kRot[rot].sign[k] < 0 ? -v : v;
+    }
+}
+
+static int same_bits(const float a[3], const float b[3])
+{
+    return memcmp(a, b, 3 * sizeof(float)) == 0;
+}
+
+/* notch centres at the rotor speeds the observer holds for this period's start */
+static void notches_follow(loop_t *lp)
+{
+    const int nh = lp->cfg.notch_harmonics;
+    const int n = lp->fc.n;
+    const float fmax = FILTER_MAX_FRACTION * lp->fs_hz;
+    const float w_per_rad_s = 1.0f / lp->fs_hz; /* w0 = 2 pi f / fs = phi / fs */
+    const float inv_2pi = 1.0f / (2.0f * FM_PI_F);
+    for (int i = 0; i < n && nh > 0; i++) {
+        const float phi = lp->fc.mix.obs.phi_rad_s[i];
+        const float f1 = phi * inv_2pi;
+        if (!(f1 >= lp->cfg.notch_min_hz && f1 <= fmax)) {
+            for (int h = 0; h < nh; h++) filter_notch3_off(&lp->notch[i][h]);
+            continue;
+        }
+        float s, c;
+        fm_sincosf(phi * w_per_rad_s, &s, &c);
+        filter_notch3_set_sc(&lp->notch[i][0], f1, s, c, lp->cfg.notch_q);
+        if (nh > 1) {
+            /* double angle: sin 2w = 2 s c, cos 2w = 1 - 2 s^2 */
+            if (2.0f * f1 <= fmax)
+                filter_notch3_set_sc(&lp->notch[i][1], 2.0f * f1, 2.0f * s * c, 1.0f - 2.0f * s * s, lp->cfg.notch_q);
+            else
+                filter_notch3_off(&lp->notch[i][1]);
+        }
+    }
+}
+
+void loop_step(loop_t *lp, const loop_sample_t *raw, fc_output_t *out)
+{
+    fc_input_t *in = &lp->in;
+    lp->cnt.periods++;
+
+    /* 1-2. IMU: body frame, filtered. A sample that repeats the previous one
+     * bit for bit is no new data (a stuck sensor or bus): the filtered value
+     * is held, so the frozen-sensor check downstream sees the repeat too. */
+    float g[3], a[3];
+    loop_rotate(lp->cfg.rotation, raw->gyro_rad_s, g);
+    loop_rotate(lp->cfg.rotation, raw->accel_m_s2, a);
+    const int periods_before = lp->cnt.periods > 1;
+    if (periods_before && same_bits(raw->gyro_rad_s, lp->raw_gyro_prev)) {
+        memcpy(g, lp->gyro_b, sizeof g);
+    } else {
+        int reset = filter_lpf3_apply(&lp->gyro_lpf, g);
+        notches_follow(lp);
+        const int nh = lp->cfg.notch_harmonics;
+        for (int i = 0; i < lp->fc.n; i++)
+            for (int h = 0; h < nh; h++) reset |= filter_notch3_apply(&lp->notch[i][h], g);
+        lp->cnt.imu_resets += (uint32_t)reset;
+    }
+    if (periods_before && same_bits(raw->accel_m_s2, lp->raw_acc_prev)) {
+        memcpy(a, lp->accel_b, sizeof a);
+    } else {
+        lp->cnt.imu_resets += (uint32_t)filter_lpf3_apply(&lp->accel_lpf, a);
+    }
+    memcpy(lp->raw_gyro_prev, raw->gyro_rad_s, sizeof lp->raw_gyro_prev);
+    memcpy(lp->raw_acc_prev, raw->accel_m_s2, sizeof lp->raw_acc_prev);
+    memcpy(lp->gyro_b, g, sizeof g);
+    memcpy(lp->accel_b, a, sizeof a);
+    memcpy(in->gyro_rad_s, g, sizeof g);
+    memcpy(in->accel_m_s2, a, sizeof a);
+
+    /* 3. rotor speeds, battery, external samples */
+    const uint32_t valid = raw->erpm_valid;
+    in->rotor_speed_valid = valid;
+    for (int i = 0; i < AR_MAX_ROTORS; i++)
+        in->rotor_speed_rad_s[i] = (valid & (1u << i)) ? raw->erpm[i] * lp->rad_s_per_erpm : 0.0f;
+    in->vbat_v = raw->vbat_v;
+    in->ibat_a = raw->ibat_a;
+    in->ext_pos_new = raw->ext_pos_new;
+    memcpy(in->ext_pos_w_m, raw->ext_pos_w_m, sizeof in->ext_pos_w_m);
+    in->ext_vel_new = raw->ext_vel_new;
+    memcpy(in->ext_vel_w_m_s, raw->ext_vel_w_m_s, sizeof in->ext_vel_w_m_s);
+    in->ext_yaw_new = raw->ext_yaw_new;
+    in->ext_yaw_rad = raw->ext_yaw_rad;
+    in->bench_start = raw->bench_start;
+    in->bench_stop = raw->bench_stop;
+
+    /* 4. the command */
+    lp->cnt.cmd_src = (int8_t)cmd_select(&lp->sel, raw->t_us, &in->cmd);
+
+    /* 5. the flight stack */
+    fc_step(&lp->fc, in, out);
+}

@@ -1,0 +1,108 @@
+/* firmware/loop.h - the loop body: one control period of work above the HAL.
+ *
+ * SITL, PIL's successor HITL and the board's standalone loop all call
+ * loop_step, so a simulation runs the same filters and command selection as
+ * the board (DESIGN.md section 2). The HAL (or the simulator) fills one
+ * loop_sample_t per period: the raw IMU sample in the board's sensor frame
+ * with its data-ready time, battery, eRPM of bidirectional DShot, external
+ * position. The command sources (anyrotor link = CMD_SRC_LINK, RC receiver,
+ * ground station) are fed beforehand with loop_put_cmd (or cmd_source_put on
+ * lp->sel) as their decoders finish frames. loop_step then, in order:
+ *   1. rotates the IMU sample into the body frame (loop_cfg_t.rotation);
+ *   2. filters it (firmware/filter.h): gyro low-pass + notches that follow
+ *      every rotor's speed (harmonic 1, optionally 2) as the mixer's rotor
+ *      observer knows it (the speeds of the previous period's end, which
+ *      include this sample's eRPM only from the next period); accel low-pass;
+ *   3. eRPM -> rotor speed (rad/s, the airframe's pole count);
+ *   4. selects the command (cmd_select at the sample's time);
+ *   5. fc_step: estimator, failsafe, controller, mixer; the ESC values
+ *      (DShot value or pulse width) are in fc_output_t.
+ * Float32, no heap, no globals, deterministic: the same samples and commands
+ * give the same ESC stream bit for bit on every build. */
+#ifndef FIRMWARE_LOOP_H
+#define FIRMWARE_LOOP_H
+
+#include <stdint.h>
+#include "firmware/cmd_source.h"
+#include "firmware/fc.h"
+#include "firmware/filter.h"
+#include "model/airframe.h"
+
+/* How the IMU sits on the board: sensor axes -> body axes (x forward, y left,
+ * z up). LOOP_ROT_YAW_k: the chip turned k degrees about +z (counter-clockwise
+ * seen from above); _FLIP: additionally mounted upside down (turned 180 deg
+ * about the body x axis first). v_body = R v_sensor, R a signed permutation. */
+typedef enum {
+    LOOP_ROT_YAW_0 = 0, LOOP_ROT_YAW_90, LOOP_ROT_YAW_180, LOOP_ROT_YAW_270,
+    LOOP_ROT_FLIP_YAW_0, LOOP_ROT_FLIP_YAW_90, LOOP_ROT_FLIP_YAW_180, LOOP_ROT_FLIP_YAW_270,
+    LOOP_ROT_COUNT
+} loop_rotation_t;
+
+/* Settings (loop_cfg_default gives these defaults). */
+typedef struct {
+    uint8_t rotation;            /* loop_rotation_t (board config); default LOOP_ROT_YAW_0 */
+    float gyro_lpf_hz;           /* 2nd-order Butterworth; 0 = off; default 200 */
+    float accel_lpf_hz;          /* 2nd-order Butterworth; 0 = off; default 40 */
+    uint8_t notch_harmonics;     /* rotor notches on the gyro: 0 = off, 1 = fundamental,
+                                  * 2 = also twice it; default 1 */
+    float notch_q;               /* centre / bandwidth; default 3 */
+    float notch_min_hz;          /* a notch whose centre is below this is off; default 60 */
+    uint32_t cmd_timeout_us[CMD_SRC_COUNT]; /* freshness per command source; default
+                                  * link 500 ms, RC 300 ms, ground station 1 s */
+} loop_cfg_t;
+
+/* What the HAL gives for one period. */
+typedef struct {
+    uint32_t t_us;               /* hal_time_us of the IMU sample's data-ready */
+    float gyro_rad_s[3];         /* sensor frame, rad/s */
+    float accel_m_s2[3];         /* sensor frame, specific force, m/s^2 */
+    float vbat_v;                /* battery voltage; NaN = none yet */
+    float ibat_a;                /* battery current, A; NaN = not measured */
+    uint32_t erpm_valid;         /* bit i: erpm[i] arrived this period */
+    float erpm[AR_MAX_ROTORS];   /* bidirectional DShot eRPM (electrical rev/min) */
+    uint8_t ext_pos_new;         /* external position / velocity / heading, world frame, */
+    float ext_pos_w_m[3];        /* as in fc_input_t: a flag per new sample */
+    uint8_t ext_vel_new;
+    float ext_vel_w_m_s[3];
+    uint8_t ext_yaw_new;
+    float ext_yaw_rad;
+    const bench_cfg_t *bench_start; /* link requests of this period, as in fc_input_t */
+    uint8_t bench_stop;
+} loop_sample_t;
+
+typedef struct {
+    uint32_t periods;            /* loop_step calls */
+    uint32_t imu_resets;         /* non-finite IMU values that reset the filters */
+    int8_t cmd_src;              /* cmd_select's answer of the last period (-1: none fresh) */
+} loop_counters_t;
+
+typedef struct {
+    loop_cfg_t cfg;
+    float fs_hz;                 /* loop rate, 1 / dt */
+    filter_lpf3_t gyro_lpf, accel_lpf;
+    filter_notch3_t notch[AR_MAX_ROTORS][FILTER_HARMONICS_MAX]; /* per rotor and harmonic */
+    float gyro_b[3], accel_b[3]; /* this period's filtered body-frame values */
+    float raw_gyro_prev[3], raw_acc_prev[3];
+    float rad_s_per_erpm;        /* of the airframe's pole count */
+    cmd_select_t sel;            /* command sources */
+    loop_counters_t cnt;
+    fc_input_t in;               /* what fc_step got in the last period */
+    fc_t fc;                     /* the flight stack (big: last) */
+} loop_t;
+
+void loop_cfg_default(loop_cfg_t *c);
+
+/* Set up for an airframe at control period dt_s (cfg NULL = defaults).
+ * Returns fc_init's answer: 0, or -1 (the fc stays disarmed, see fc.h). */
+int loop_init(loop_t *lp, const airframe_t *af, float dt_s, const loop_cfg_t *cfg);
+
+/* A command source delivered a command at now_us (cmd_source_put on lp->sel). */
+void loop_put_cmd(loop_t *lp, cmd_src_t src, const fc_cmd_t *c, uint32_t now_us);
+
+/* One period: raw sample in, ESC commands and telemetry out (fc_step's). */
+void loop_step(loop_t *lp, const loop_sample_t *raw, fc_output_t *out);
+
+/* v_body = R(rot) v_sensor (exposed for tests and the HAL's self-test). */
+void loop_rotate(uint8_t rot, const float v_sensor[3], float v_body[3]);
+
+#endif
