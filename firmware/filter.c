@@ -6,8 +6,7 @@
 
 static void identity(filter_biquad_t *c)
 {
-    c->b0 = 1.0f;
-    c->b1 = c->b2 = c->a1 = c->a2 = 0.0f;
+    c->b0 = c->k = c->a2 = 0.0f;
 }
 
 static int in_range(float f_hz, float fs_hz)
@@ -16,30 +15,35 @@ static int in_range(float f_hz, float fs_hz)
     return f_hz > 0.0f && fs_hz > 0.0f && f_hz <= FILTER_MAX_FRACTION * fs_hz;
 }
 
+/* 1 - cos w0 without the cancellation at small w0: sin^2 / (1 + cos) */
+static float one_minus_cos(float s, float c) { return c > 0.0f ? s * s / (1.0f + c) : 1.0f - c; }
+
 int filter_lpf_coeffs(filter_biquad_t *c, float cutoff_hz, float fs_hz)
 {
     if (!in_range(cutoff_hz, fs_hz)) {
         identity(c);
         return 0;
     }
-    /* cookbook LPF with Q = 1/sqrt(2): alpha = sin w0 / (2 Q) */
+    /* cookbook LPF, Q = 1/sqrt(2), alpha = sin w0 / (2 Q): b0 = (1 - cos w0) / (2 a0),
+     * a2 = (1 - alpha) / a0, k = 1 + a1 + a2 = 2 (1 - cos w0) / a0 = 4 b0 */
     float s, co;
     fm_sincosf(2.0f * FM_PI_F * cutoff_hz / fs_hz, &s, &co);
     const float alpha = s * 0.70710678f;
     const float inv_a0 = 1.0f / (1.0f + alpha);
-    c->b1 = (1.0f - co) * inv_a0;
-    c->b0 = c->b2 = 0.5f * c->b1;
-    c->a1 = -2.0f * co * inv_a0;
+    c->k = 2.0f * one_minus_cos(s, co) * inv_a0;
+    c->b0 = 0.25f * c->k;
     c->a2 = (1.0f - alpha) * inv_a0;
     return 1;
 }
 
 void filter_notch_coeffs_sc(filter_biquad_t *c, float sin_w0, float cos_w0, float q)
 {
+    /* cookbook notch: b0 = 1 / a0, b1 = a1 = -2 cos w0 / a0, a2 = (1 - alpha) / a0,
+     * alpha = sin w0 / (2 Q); k = 2 b0 + b1 = 2 (1 - cos w0) / a0 */
     const float alpha = sin_w0 / (2.0f * q);
     const float inv_a0 = 1.0f / (1.0f + alpha);
-    c->b0 = c->b2 = inv_a0;
-    c->b1 = c->a1 = -2.0f * cos_w0 * inv_a0;
+    c->b0 = inv_a0;
+    c->k = 2.0f * one_minus_cos(sin_w0, cos_w0) * inv_a0;
     c->a2 = (1.0f - alpha) * inv_a0;
 }
 
@@ -55,9 +59,16 @@ int filter_notch_coeffs(filter_biquad_t *c, float centre_hz, float q, float fs_h
     return 1;
 }
 
-float filter_biquad_step(const filter_biquad_t *c, float *x1, float *x2, float *y1, float *y2, float x)
+float filter_biquad_step(const filter_biquad_t *c, float *x1, float *x2, float *y1, float *y2, float *e, float x)
 {
-    float y = c->b0 * x + c->b1 * *x1 + c->b2 * *x2 - c->a1 * *y1 - c->a2 * *y2;
+    /* y1 + d, with the part of d that the addition rounded off carried to the
+     * next sample (Fast2Sum: exact while |d| <= |y1|, which holds but for the
+     * first samples of a step): increments below half an ulp of y, which a
+     * low cutoff makes (k (x1 - y1) with k ~ 1e-3), add up instead of being
+     * lost (a dead band of 1e-4 of the value otherwise) */
+    const float d = c->a2 * (*y1 - *y2) + c->b0 * (x - 2.0f * *x1 + *x2) + c->k * (*x1 - *y1) + *e;
+    const float y = *y1 + d;
+    *e = d - (y - *y1);
     *x2 = *x1;
     *x1 = x;
     *y2 = *y1;
@@ -80,12 +91,13 @@ static int apply3(const filter_biquad_t *c, filter_state3_t *s, float v[3], int 
             s->x2[k] = s->primed ? s->x1[k] : v[k];
             s->y2[k] = s->primed ? s->y1[k] : v[k];
             s->x1[k] = s->y1[k] = v[k];
+            s->e[k] = 0.0f;
         }
         s->primed = 1;
         return 0;
     }
     float y[3];
-    for (int k = 0; k < 3; k++) y[k] = filter_biquad_step(c, &s->x1[k], &s->x2[k], &s->y1[k], &s->y2[k], v[k]);
+    for (int k = 0; k < 3; k++) y[k] = filter_biquad_step(c, &s->x1[k], &s->x2[k], &s->y1[k], &s->y2[k], &s->e[k], v[k]);
     if (!(fm_isfinitef(y[0]) && fm_isfinitef(y[1]) && fm_isfinitef(y[2]))) {
         s->primed = 0;
         return 1;
