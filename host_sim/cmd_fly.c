@@ -110,7 +110,7 @@ int cmd_fly(int argc, char **argv)
         return 1;
     }
     if (mixer != &mixer_backend_float && sitl_use_mixer("fly", sim, mixer)) { free(sim); return 1; }
-    if (!sim->fc.ok)
+    if (!sim->loop.fc.ok)
         fprintf(stderr, "anyrotor fly: warning: %s cannot hover by the mixer's numbers; the firmware "
                         "will refuse to arm\n", af_path);
     const char *csv = cli_get(opt, n_opt, "--csv"), *svg = cli_get(opt, n_opt, "--svg");

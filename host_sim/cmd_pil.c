@@ -94,7 +94,7 @@ static void pil_step(void *ctx, const fc_input_t *in, fc_output_t *out)
     pil_t *p = ctx;
     fc_output_t shadow;
     memset(&shadow, 0, sizeof shadow);
-    fc_step(&p->sim->fc, in, &shadow);    /* SITL's answer; keeps the host's fc_t in step */
+    fc_step(&p->sim->loop.fc, in, &shadow);    /* SITL's answer; keeps the host's fc_t in step */
     if (p->failed) {
         memset(out, 0, sizeof *out);      /* void run: motors off until it ends */
         out->n_rotors = shadow.n_rotors;
@@ -286,9 +286,9 @@ int cmd_pil(int argc, char **argv)
         fprintf(stderr, "anyrotor pil: airframe upload failed (%d)\n", ready.rc);
         goto out;
     }
-    if (!ready.fc_ok != !sim->fc.ok)
-        fprintf(stderr, "anyrotor pil: warning: fc_init's verdict differs: target %d, host %d\n", ready.fc_ok, sim->fc.ok);
-    if (!sim->fc.ok)
+    if (!ready.fc_ok != !sim->loop.fc.ok)
+        fprintf(stderr, "anyrotor pil: warning: fc_init's verdict differs: target %d, host %d\n", ready.fc_ok, sim->loop.fc.ok);
+    if (!sim->loop.fc.ok)
         fprintf(stderr, "anyrotor pil: warning: %s cannot hover by the mixer's numbers; the firmware will refuse to arm\n",
                 af_path);
     sim->fc_step_fn = pil_step;

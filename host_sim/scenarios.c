@@ -69,7 +69,7 @@ static void settle_pos(scen_run_t *r, int k, double t, double x, double y, doubl
 
 static double hover_throttle(scen_run_t *r, double tilt_rad)
 {
-    const fc_t *fc = &r->s->fc;
+    const fc_t *fc = &r->s->loop.fc;
     return fc->mix.mp.mass_kg * AR_GRAVITY_M_S2 / (fc->act.thrust_max_n * cos(tilt_rad));
 }
 
@@ -271,7 +271,7 @@ static double probe_unmet(const fc_t *fc, const float w[6], uint32_t failed, mix
 
 static int full_only(scen_run_t *r, char *why, size_t n)
 {
-    const fc_t *fc = &r->s->fc;
+    const fc_t *fc = &r->s->loop.fc;
     if (!fc->ok) { snprintf(why, n, "%s is refused by the firmware (cannot hover)", r->s->af.name); return 0; }
     if (fc->act.force_rank < 3) {
         snprintf(why, n, "%s cannot push sideways without tilting (force rank %d < 3)", r->s->af.name,
@@ -327,7 +327,7 @@ static void tilt_finish(scen_run_t *r)
 
 static int mf_applies(scen_run_t *r, char *why, size_t n)
 {
-    fc_t *fc = &r->s->fc;
+    fc_t *fc = &r->s->loop.fc;
     if (fc->n < 5) {
         snprintf(why, n, "%s has %d rotors: it cannot hover on %d", r->s->af.name, fc->n, fc->n - 1);
         return 0;
@@ -396,7 +396,7 @@ static void mf_tick(scen_run_t *r, double t)
         r->v[2] = -1;
         /* the thrust the rotor carried when it was cut, share of the weight */
         double phi = r->s->plant.x.phi_rad_s[MF_ROTOR];
-        r->v[5] = (double)r->s->fc.mix.mp.c_lift * phi * phi / ((double)r->s->fc.mix.mp.mass_kg * AR_GRAVITY_M_S2);
+        r->v[5] = (double)r->s->loop.fc.mix.mp.c_lift * phi * phi / ((double)r->s->loop.fc.mix.mp.mass_kg * AR_GRAVITY_M_S2);
     }
     if (t >= 10.0) set_p(r, 1, 0, SCEN_H0);
     if (t >= 14.0) set_p(r, 0, 0, SCEN_H0);
@@ -558,7 +558,7 @@ static double attitude_error(const scen_run_t *r)
     double qd[4];
     for (int k = 0; k < 4; k++) qd[k] = s->out.tlm.q_d[k];
     if (r->full) return quat_angle_between(s->plant.x.q_bw, qd);
-    double u[3] = {s->fc.act.thrust_axis_b[0], s->fc.act.thrust_axis_b[1], s->fc.act.thrust_axis_b[2]};
+    double u[3] = {s->loop.fc.act.thrust_axis_b[0], s->loop.fc.act.thrust_axis_b[1], s->loop.fc.act.thrust_axis_b[2]};
     return axis_angle_between(s->plant.x.q_bw, qd, u);
 }
 
@@ -573,7 +573,7 @@ int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_
     run.res = res;
     run.duration_s = duration_s > 0 ? duration_s : sc->duration_s;
     run.t_meas0 = SCEN_T0;
-    run.full = s->fc.act.force_rank >= 3;
+    run.full = s->loop.fc.act.force_rank >= 3;
     res->duration_s = run.duration_s;
     res->applicable = 1;
     if (sc->applies && !sc->applies(&run, res->why, sizeof res->why)) {
@@ -646,7 +646,7 @@ void scen_print_metrics(const scen_result_t *res, const sitl_t *sim)
     printf("  attitude error vs wanted     rms %.3f deg  max %.3f deg\n", res->att_rms_deg, res->att_max_deg);
     printf("  saturated                    %.2f %% of the time\n", 100.0 * res->sat_share);
     printf("  energy drawn                 %.1f J\n", res->energy_j);
-    if (sim->fc.mix_be != &mixer_backend_float) printf("  mixer                        %s\n", sim->fc.mix_be->name);
+    if (sim->loop.fc.mix_be != &mixer_backend_float) printf("  mixer                        %s\n", sim->loop.fc.mix_be->name);
     for (int i = 0; i < res->n_items; i++)
         printf("  %-28s %.4g %s\n", res->items[i].name, res->items[i].value, res->items[i].unit);
     printf("  events:\n");

@@ -12,6 +12,7 @@ void sitl_cfg_default(sitl_cfg_t *c)
     sensors_cfg_default(&c->sensors, 1);
     c->seed = 1;
     c->ground = 1;
+    loop_cfg_default(&c->loop);
 }
 
 int sitl_init(sitl_t *s, const airframe_t *af, const sitl_cfg_t *cfg)
@@ -22,7 +23,7 @@ int sitl_init(sitl_t *s, const airframe_t *af, const sitl_cfg_t *cfg)
     if (!(s->cfg.dt_s > 0)) s->cfg.dt_s = 0.001;
     s->af = *af;
     if (plant_init(&s->plant, af, &s->cfg.extras)) return -1;
-    fc_init(&s->fc, af, (float)s->cfg.dt_s);
+    loop_init(&s->loop, af, (float)s->cfg.dt_s, &s->cfg.loop);
     sensors_init(&s->sens, &s->cfg.sensors, s->cfg.seed, &s->plant);
     fc_cmd_neutral(&s->in.cmd);
     s->on_ground = s->cfg.ground;
@@ -60,12 +61,44 @@ static int ground_clamp(plant_t *p, double h)
     return 1;
 }
 
+/* the period's samples as the board's HAL gives them: IMU in the sensor frame
+ * (SITL's is the body frame: rotation identity), eRPM, battery, position */
+static void loop_sample_of(const sitl_t *s, loop_sample_t *smp)
+{
+    const fc_input_t *in = &s->in;
+    memset(smp, 0, sizeof *smp);
+    smp->t_us = (uint32_t)(uint64_t)(s->t_s * 1e6 + 0.5);
+    memcpy(smp->gyro_rad_s, in->gyro_rad_s, sizeof smp->gyro_rad_s);
+    memcpy(smp->accel_m_s2, in->accel_m_s2, sizeof smp->accel_m_s2);
+    smp->vbat_v = in->vbat_v;
+    smp->ibat_a = in->ibat_a;
+    smp->erpm_valid = in->rotor_speed_valid;
+    /* eRPM = phi (poles / 2) 60 / (2 pi) */
+    const double erpm_per_rad_s = 0.5 * s->loop.fc.motor_poles * 60.0 / (2.0 * 3.14159265358979323846);
+    for (int i = 0; i < AR_MAX_ROTORS; i++)
+        smp->erpm[i] = (in->rotor_speed_valid & (1u << i)) ? (float)(in->rotor_speed_rad_s[i] * erpm_per_rad_s) : 0.0f;
+    smp->ext_pos_new = in->ext_pos_new;
+    memcpy(smp->ext_pos_w_m, in->ext_pos_w_m, sizeof smp->ext_pos_w_m);
+    smp->ext_vel_new = in->ext_vel_new;
+    memcpy(smp->ext_vel_w_m_s, in->ext_vel_w_m_s, sizeof smp->ext_vel_w_m_s);
+    smp->ext_yaw_new = in->ext_yaw_new;
+    smp->ext_yaw_rad = in->ext_yaw_rad;
+    smp->bench_start = in->bench_start;
+    smp->bench_stop = in->bench_stop;
+}
+
 void sitl_step(sitl_t *s)
 {
     double dt = s->cfg.dt_s;
     sensors_sample(&s->sens, &s->plant, s->step == 0 ? dt : dt, &s->in);
-    if (s->fc_step_fn) s->fc_step_fn(s->fc_step_ctx, &s->in, &s->out);
-    else fc_step(&s->fc, &s->in, &s->out);
+    if (s->fc_step_fn) {
+        s->fc_step_fn(s->fc_step_ctx, &s->in, &s->out);
+    } else {
+        loop_sample_t smp;
+        loop_sample_of(s, &smp);
+        loop_put_cmd(&s->loop, CMD_SRC_LINK, &s->in.cmd, smp.t_us);
+        loop_step(&s->loop, &smp, &s->out);
+    }
     double duty[AR_MAX_ROTORS];
     for (int i = 0; i < s->plant.mp.n_rotors; i++) duty[i] = (double)s->out.duty[i];
     plant_set_duty(&s->plant, duty);

@@ -1,9 +1,11 @@
-/* host_sim/sitl.h - lockstep software-in-the-loop: the firmware's fc_step
- * against the double-precision plant, one control period at a time.
+/* host_sim/sitl.h - lockstep software-in-the-loop: the firmware's loop body
+ * (firmware/loop.h: IMU filters, command selection, fc_step) against the
+ * double-precision plant, one control period at a time.
  *
  * Each period (dt, 1 ms by default): the sensors sample the plant at the
- * period's start, fc_step turns them (and the scenario's commands in
- * s->in.cmd) into duties, and the plant integrates the period in `substeps`
+ * period's start (into s->in; rotor speeds become eRPM as bidirectional
+ * DShot reports them), the scenario's command in s->in.cmd is delivered as the
+ * anyrotor link's (CMD_SRC_LINK), and loop_step turns them into duties, and the plant integrates the period in `substeps`
  * RK4 steps under those duties (held: the ESC's zero-order hold). A floor at
  * z = 0 (optional) holds the vehicle when it sits or lands: the plant itself
  * has no ground (DESIGN.md section 5), so the runner clamps the state after
@@ -15,6 +17,7 @@
 
 #include <stdint.h>
 #include "firmware/fc.h"
+#include "firmware/loop.h"
 #include "host_sim/plant.h"
 #include "host_sim/sensors.h"
 
@@ -25,6 +28,7 @@ typedef struct {
     sensors_cfg_t sensors;
     uint64_t seed;
     int ground;                 /* floor at z = 0 */
+    loop_cfg_t loop;            /* the loop body's filters (loop_cfg_default) */
 } sitl_cfg_t;
 
 typedef struct {
@@ -32,14 +36,14 @@ typedef struct {
     airframe_t af;
     plant_t plant;
     sensors_t sens;
-    fc_t fc;
-    fc_input_t in;
+    loop_t loop;                /* the loop body; loop.fc the flight stack */
+    fc_input_t in;              /* the sensors' raw samples and the scenario's command */
     fc_output_t out;
     long step;
     double t_s;
     int on_ground;
-    /* PIL seam: when set, sitl_step calls this instead of fc_step(&fc, ...)
-     * (host_sim/cmd_pil.c: the step runs on the target, over the link) */
+    /* PIL seam: when set, sitl_step calls this with the raw s->in instead of
+     * loop_step (host_sim/cmd_pil.c: fc_step runs on the target, over the link) */
     void (*fc_step_fn)(void *ctx, const fc_input_t *in, fc_output_t *out);
     void *fc_step_ctx;
 } sitl_t;
@@ -49,7 +53,7 @@ typedef struct {
 void sitl_cfg_default(sitl_cfg_t *c);
 
 /* Set up at rest on the floor at the origin. Returns 0, or -1 if the plant
- * refuses the airframe. fc_init's verdict is in s->fc.ok (a bad airframe still
+ * refuses the airframe. fc_init's verdict is in s->loop.fc.ok (a bad airframe still
  * runs, disarmed). */
 int sitl_init(sitl_t *s, const airframe_t *af, const sitl_cfg_t *cfg);
 

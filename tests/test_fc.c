@@ -541,8 +541,8 @@ static sitl_t *tilted_hexa_after_failure(airframe_t *af, scen_result_t *res)
     if (!sim) { CHECK(0, "memory"); return NULL; }
     sitl_cfg_t cfg;
     sitl_cfg_default(&cfg);
-    CHECK(sitl_init(sim, af, &cfg) == 0 && sim->fc.ok, "sitl up");
-    CHECK(sim->fc.act.force_rank == 3, "fully actuated before: force rank %d", sim->fc.act.force_rank);
+    CHECK(sitl_init(sim, af, &cfg) == 0 && sim->loop.fc.ok, "sitl up");
+    CHECK(sim->loop.fc.act.force_rank == 3, "fully actuated before: force rank %d", sim->loop.fc.act.force_rank);
     scenario_run(scenario_find("motor-failure"), sim, 8.0, NULL, 0.0, res, NULL, NULL);
     return sim;
 }
@@ -564,7 +564,7 @@ TEST(tilted_hexa_flies_underactuated_after_a_rotor_failure)
     static scen_result_t res;
     sitl_t *sim = tilted_hexa_after_failure(&af, &res);
     if (!sim) return;
-    const fc_t *fc = &sim->fc;
+    const fc_t *fc = &sim->loop.fc;
     CHECK(res.applicable && fc->failed_mask == 1u, "rotor 1 declared failed (mask 0x%x)", fc->failed_mask);
     CHECK(fc->degraded && fc->act.force_rank < 3, "underactuated after: force rank %d", fc->act.force_rank);
     CHECK(fc->ctl.act.force_rank == fc->act.force_rank, "the controller has the new actuation");
@@ -630,7 +630,7 @@ TEST(a_degraded_frame_can_be_armed_again_and_flies_its_original_actuation)
     static scen_result_t res;
     sitl_t *sim = tilted_hexa_after_failure(&af, &res);
     if (!sim) return;
-    fc_t *fc = &sim->fc;
+    fc_t *fc = &sim->loop.fc;
     CHECK(fc->degraded && fc->act.force_rank < 3, "degraded after the failure (force rank %d)", fc->act.force_rank);
 
     fc_input_t in;
@@ -685,10 +685,10 @@ TEST(a_hexa_that_loses_its_heading_lets_it_go)
         if (load(names[k], &af)) { CHECK(0, "%s", names[k]); continue; }
         sitl_cfg_t cfg;
         sitl_cfg_default(&cfg);
-        CHECK(sitl_init(sim, &af, &cfg) == 0 && sim->fc.ok, "%s: sitl up", names[k]);
+        CHECK(sitl_init(sim, &af, &cfg) == 0 && sim->loop.fc.ok, "%s: sitl up", names[k]);
         static scen_result_t res;
         scenario_run(scenario_find("motor-failure"), sim, 0.0, NULL, 0.0, &res, NULL, NULL);
-        const fc_t *fc = &sim->fc;
+        const fc_t *fc = &sim->loop.fc;
         CHECK(res.applicable && fc->failed_mask == 1u, "%s: rotor 1 declared failed", names[k]);
         if (k == 0) {
             CHECK(fc->yaw_free == 1, "hexa_x: heading freed after the failure");

@@ -181,7 +181,7 @@ TEST(shipped_airframes_fly_every_scenario_that_applies)
         sitl_cfg_t cfg;
         sitl_cfg_default(&cfg);
         sitl_init(sim, &af, &cfg);
-        if (!sim->fc.ok) {
+        if (!sim->loop.fc.ok) {
             /* refused: it must stay on the floor and say why */
             scen_result_t res;
             fly(&af, scenario_find("hover"), 1, &res);

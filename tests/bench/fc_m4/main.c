@@ -69,7 +69,7 @@ static uint32_t period(void)
     sensors_sample(&s->sens, &s->plant, dt, &s->in);
     alloc_ticks = 0;
     uint32_t t0 = SYST_CVR;
-    fc_step(&s->fc, &s->in, &s->out);
+    fc_step(&s->loop.fc, &s->in, &s->out);
     uint32_t t1 = SYST_CVR;
     double duty[AR_MAX_ROTORS];
     for (int i = 0; i < s->plant.mp.n_rotors; i++) duty[i] = (double)s->out.duty[i];
