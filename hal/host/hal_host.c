@@ -23,6 +23,7 @@ void hal_host_set_time_us(uint64_t t_us) { g_host.time_us = t_us; }
 void hal_host_set_imu(const hal_imu_sample_t *s)
 {
     g_host.imu = *s;
+    g_host.imu.t_us = hal_time_us(); /* its data-ready time, as an EXTI handler would stamp it */
     g_host.imu_fresh = true;
 }
 
@@ -51,6 +52,15 @@ size_t hal_host_link_take(uint8_t *p, size_t max) { return q_get(&g_host.link_tx
 bool hal_host_watchdog_expired(void)
 {
     return g_host.wdg_started && g_host.time_us - g_host.wdg_last_kick_us > 1000ull * g_host.wdg_timeout_ms;
+}
+
+bool hal_host_watchdog_poll(void)
+{
+    if (!hal_host_watchdog_expired()) return false;
+    hal_esc_disarm();
+    g_host.wdg_started = false;
+    g_host.wdg_resets++;
+    return true;
 }
 
 /* ---- hal.h ---- */
@@ -141,7 +151,6 @@ int hal_imu_read(hal_imu_sample_t *s)
     if (g_host.imu_error) return g_host.imu_error;
     if (!g_host.imu_fresh) return HAL_ERR_NODATA;
     *s = g_host.imu;
-    s->t_us = hal_time_us();
     g_host.imu_fresh = false;
     return HAL_OK;
 }
@@ -179,7 +188,11 @@ void hal_watchdog_start(uint32_t timeout_ms)
     g_host.wdg_last_kick_us = g_host.time_us;
 }
 
-void hal_watchdog_kick(void) { g_host.wdg_last_kick_us = g_host.time_us; }
+void hal_watchdog_kick(void)
+{
+    g_host.wdg_last_kick_us = g_host.time_us;
+    g_host.wdg_kicks++;
+}
 
 void hal_led_set(unsigned led, bool on)
 {

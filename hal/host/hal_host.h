@@ -49,6 +49,8 @@ typedef struct {
     bool wdg_started;
     uint32_t wdg_timeout_ms;
     uint64_t wdg_last_kick_us;
+    uint32_t wdg_kicks;
+    uint32_t wdg_resets;            /* resets hal_host_watchdog_poll played out */
 
     bool led[4];
 } hal_host_t;
@@ -56,10 +58,16 @@ typedef struct {
 hal_host_t *hal_host(void);                              /* the instance */
 void hal_host_reset(void);                               /* back to power-on: time 0, nothing configured */
 void hal_host_set_time_us(uint64_t t_us);                /* move the simulation clock */
-void hal_host_set_imu(const hal_imu_sample_t *s);        /* next hal_imu_read() returns this */
+void hal_host_set_imu(const hal_imu_sample_t *s);        /* next hal_imu_read() returns this, stamped
+                                                          * with the clock now (its data-ready time) */
 size_t hal_host_link_inject(const uint8_t *p, size_t n); /* bytes the firmware will receive */
 size_t hal_host_link_take(uint8_t *p, size_t max);       /* bytes the firmware sent */
-bool hal_host_watchdog_expired(void);
-void hal_host_set_dshot_reply(unsigned i, const hal_dshot_edges_t *e); /* next hal_esc_read_dshot_edges(i) */                    /* started and not kicked within its timeout */
+bool hal_host_watchdog_expired(void);                   /* started and not kicked within its timeout */
+/* The watchdog as hardware acts: if it expired, the board resets - here every
+ * ESC output goes to its disarmed value, the watchdog stops (until the next
+ * hal_watchdog_start, as after a reboot) and wdg_resets counts it. Returns
+ * whether it fired. Call it wherever time has moved. */
+bool hal_host_watchdog_poll(void);
+void hal_host_set_dshot_reply(unsigned i, const hal_dshot_edges_t *e); /* next hal_esc_read_dshot_edges(i) */
 
 #endif
