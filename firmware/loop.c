@@ -11,8 +11,8 @@ void loop_cfg_default(loop_cfg_t *c)
     c->rotation = LOOP_ROT_YAW_0;
     c->gyro_lpf_hz = 200.0f;
     c->accel_lpf_hz = 40.0f;
-    c->notch_harmonics = 1;
-    c->notch_q = 3.0f;
+    c->notch_harmonics = 2;
+    c->notch_q = 5.0f;
     c->notch_min_hz = 60.0f;
     c->cmd_timeout_us[CMD_SRC_LINK] = 500000u;
     c->cmd_timeout_us[CMD_SRC_RC] = 300000u;

@@ -44,8 +44,8 @@ typedef struct {
     float gyro_lpf_hz;           /* 2nd-order Butterworth; 0 = off; default 200 */
     float accel_lpf_hz;          /* 2nd-order Butterworth; 0 = off; default 40 */
     uint8_t notch_harmonics;     /* rotor notches on the gyro: 0 = off, 1 = fundamental,
-                                  * 2 = also twice it; default 1 */
-    float notch_q;               /* centre / bandwidth; default 3 */
+                                  * 2 = also twice it (blade pass); default 2 */
+    float notch_q;               /* centre / bandwidth; default 5 */
     float notch_min_hz;          /* a notch whose centre is below this is off; default 60 */
     uint32_t cmd_timeout_us[CMD_SRC_COUNT]; /* freshness per command source; default
                                   * link 500 ms, RC 300 ms, ground station 1 s */

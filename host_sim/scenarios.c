@@ -487,6 +487,72 @@ static void ll_finish(scen_run_t *r)
     item(r, "final_z_m", r->s->plant.x.p_w_m[2], "m");
 }
 
+/* vibration: the hover with every rotor shaking the IMU (sensors.h: VIB_*
+ * amplitudes unless the run set its own), flown twice on the same seed: this
+ * run with the loop's settings, and a copy with the rotor notches switched the
+ * other way (off when on, on at harmonic 1 when off). Items: the attitude
+ * error and the error of the gyro the flight stack saw (against the true
+ * rate) in both, from SCEN_T0 on. v[4]: sum of gyro error^2, v[5]: samples. */
+#define VIB_ACCEL_M_S2 4.0
+#define VIB_GYRO_RAD_S 0.5
+#define VIB_H2 0.5
+
+static void vib_tick(scen_run_t *r, double t)
+{
+    sensors_cfg_t *sc = &r->s->sens.cfg;
+    if (t == 0.0 && sc->vib_accel_m_s2 == 0.0 && sc->vib_gyro_rad_s == 0.0) {
+        sc->vib_accel_m_s2 = VIB_ACCEL_M_S2;
+        sc->vib_gyro_rad_s = VIB_GYRO_RAD_S;
+        sc->vib_h2 = VIB_H2;
+    }
+    if (t >= SCEN_T0) {
+        /* last period's filtered gyro against the rate it was sampled at
+         * (the plant one period on: under 1e-3 rad/s apart in a hover) */
+        for (int k = 0; k < 3; k++) {
+            double e = (double)r->s->loop.in.gyro_rad_s[k] - r->s->plant.x.w_b_rad_s[k];
+            r->v[4] += e * e;
+        }
+        r->v[5] += 1.0;
+    }
+    base_cmd(r, t);
+}
+
+static double vib_gyro_rms(const scen_run_t *r) { return r->v[5] > 0 ? sqrt(r->v[4] / (3.0 * r->v[5])) : 0.0; }
+
+static void vib_other_finish(scen_run_t *r) { item(r, "gyro_err_rms_rad_s", vib_gyro_rms(r), "rad/s"); }
+static const scenario_t VIB_OTHER = {"vibration", "", 16.0, NULL, vib_tick, vib_other_finish};
+
+static void vib_finish(scen_run_t *r)
+{
+    const int notched = r->s->loop.cfg.notch_harmonics > 0;
+    sitl_t *b = malloc(sizeof *b);
+    sitl_cfg_t cfg = r->s->cfg;
+    cfg.loop.notch_harmonics = notched ? 0 : 1;
+    cfg.sensors = r->s->sens.cfg; /* the amplitudes this run flew with */
+    scen_result_t other;
+    memset(&other, 0, sizeof other);
+    double other_gyro = NAN;
+    if (b && sitl_init(b, &r->s->af, &cfg) == 0) {
+        if (r->s->loop.fc.mix_be != b->loop.fc.mix_be)
+            fc_init_mixer(&b->loop.fc, &b->af, (float)cfg.dt_s, r->s->loop.fc.mix_be);
+        scenario_run(&VIB_OTHER, b, r->duration_s, NULL, 0, &other, NULL, NULL);
+        other_gyro = scen_item(&other, "gyro_err_rms_rad_s");
+    } else {
+        other.att_rms_deg = other.att_max_deg = NAN;
+    }
+    free(b);
+    const double on_att = notched ? r->res->att_rms_deg : other.att_rms_deg;
+    const double off_att = notched ? other.att_rms_deg : r->res->att_rms_deg;
+    const double on_gyro = notched ? vib_gyro_rms(r) : other_gyro;
+    const double off_gyro = notched ? other_gyro : vib_gyro_rms(r);
+    item(r, "att_rms_notch_deg", on_att, "deg");
+    item(r, "att_rms_no_notch_deg", off_att, "deg");
+    item(r, "att_max_notch_deg", notched ? r->res->att_max_deg : other.att_max_deg, "deg");
+    item(r, "att_max_no_notch_deg", notched ? other.att_max_deg : r->res->att_max_deg, "deg");
+    item(r, "gyro_err_rms_notch_rad_s", on_gyro, "rad/s");
+    item(r, "gyro_err_rms_no_notch_rad_s", off_gyro, "rad/s");
+}
+
 static const scenario_t SCENARIOS[] = {
     {"hover", "take off to 1 m and hold (0,0,1)", 20.0, NULL, hover_tick, hover_finish},
     {"takeoff-land", "take off to 1.5 m, land at 8 s, disarm at 13 s", 16.0, NULL, tl_tick, tl_finish},
@@ -500,6 +566,8 @@ static const scenario_t SCENARIOS[] = {
      mf_finish},
     {"gust", "external force (0.3, 0.15, 0.1) m g for 1 s at 7 s", 16.0, NULL, gust_tick, gust_finish},
     {"link-loss", "command link silent from 7 s: hold, land, disarm", 16.0, NULL, ll_tick, ll_finish},
+    {"vibration", "hover with rotor-frequency IMU vibration, flown with and without the rotor notches", 16.0,
+     NULL, vib_tick, vib_finish},
 };
 
 int scenario_count(void) { return (int)(sizeof SCENARIOS / sizeof SCENARIOS[0]); }

@@ -97,12 +97,39 @@ void sensors_init(sensors_t *s, const sensors_cfg_t *cfg, uint64_t seed, const p
     s->next_pos_s = p->t_s;
     s->next_rotor_s = p->t_s;
     s->fault_t_s = 1e300;
+    for (int i = 0; i < AR_MAX_ROTORS; i++) s->rotor_angle_rad[i] = 2.399963229728653 * i; /* golden angle apart */
+    /* the speed of a level hover on all rotors alike: m g = n C_L phi^2 */
+    const double lift = (double)p->mp.n_rotors * p->mp.c_lift;
+    s->vib_ref_rad_s = lift > 0 ? sqrt(p->mp.mass_kg * AR_GRAVITY_M_S2 / lift) : 0.0;
 }
 
 void sensors_set_fault(sensors_t *s, sens_fault_t f, double t_s)
 {
     s->fault = f;
     s->fault_t_s = t_s;
+}
+
+/* the rotors' vibration at this sample (sensors.h); advances their angles */
+static void vibration(sensors_t *s, const plant_t *p, double dt_s, double g[3], double a[3])
+{
+    const sensors_cfg_t *c = &s->cfg;
+    const double two_pi = 6.283185307179586;
+    for (int i = 0; i < p->mp.n_rotors && i < AR_MAX_ROTORS; i++) {
+        const double phi = p->x.phi_rad_s[i];
+        double th = s->rotor_angle_rad[i] + phi * dt_s;
+        th -= two_pi * floor(th / two_pi);
+        s->rotor_angle_rad[i] = th;
+        /* an imbalance's force grows with the speed squared */
+        const double w = s->vib_ref_rad_s > 0 ? phi / s->vib_ref_rad_s : 0.0;
+        const double A = c->vib_accel_m_s2 * w * w, G = c->vib_gyro_rad_s * w * w;
+        const double c1 = cos(th), s1 = sin(th), c2 = cos(2 * th), s2 = sin(2 * th);
+        a[0] += A * c1;
+        a[1] += A * s1;
+        a[2] += c->vib_h2 * A * c2;
+        g[0] += G * s1;
+        g[1] += G * c1;
+        g[2] += c->vib_h2 * G * s2;
+    }
 }
 
 void sensors_sample(sensors_t *s, const plant_t *p, double dt_s, fc_input_t *in)
@@ -120,9 +147,11 @@ void sensors_sample(sensors_t *s, const plant_t *p, double dt_s, fc_input_t *in)
     f_w[2] += AR_GRAVITY_M_S2;
     memcpy(s->v_w_prev, v_w, sizeof v_w);
     quat_rotate_inv_d(p->x.q_bw, f_w, f_b);
+    double vib_g[3] = {0, 0, 0}, vib_a[3] = {0, 0, 0};
+    if (c->vib_accel_m_s2 > 0 || c->vib_gyro_rad_s > 0) vibration(s, p, dt_s, vib_g, vib_a);
     for (int k = 0; k < 3; k++) {
-        in->gyro_rad_s[k] = (float)(p->x.w_b_rad_s[k] + s->gyro_bias[k] + c->gyro_noise_rad_s * sensors_gauss(s));
-        in->accel_m_s2[k] = (float)(f_b[k] + s->accel_bias[k] + c->accel_noise_m_s2 * sensors_gauss(s));
+        in->gyro_rad_s[k] = (float)(p->x.w_b_rad_s[k] + s->gyro_bias[k] + c->gyro_noise_rad_s * sensors_gauss(s) + vib_g[k]);
+        in->accel_m_s2[k] = (float)(f_b[k] + s->accel_bias[k] + c->accel_noise_m_s2 * sensors_gauss(s) + vib_a[k]);
     }
     switch (f) {
     case SENS_FAULT_GYRO_NAN: in->gyro_rad_s[0] = (float)NAN; break;

@@ -11,7 +11,14 @@
  * unit variance (bounded at +-3.45 sigma, 1021 levels; cheap, and the same
  * bits on every machine). The generator
  * lives in the struct, seeded from --seed: the same seed gives the same run.
- * Faults can be injected at a time (sensor failure tests and scenarios). */
+ * Faults can be injected at a time (sensor failure tests and scenarios).
+ * Vibration (off by default): each spinning rotor shakes the IMU at its own
+ * frequency phi_i / (2 pi) - a rotating imbalance, in the body x-y plane:
+ * accel += A (cos th_i, sin th_i, 0), gyro += G (sin th_i, cos th_i, 0) - and at
+ * twice it along z (blade pass: accel z += h2 A cos 2 th_i, gyro z += h2 G sin 2 th_i),
+ * th_i the rotor's angle (its true speed integrated); the amplitudes are
+ * those at the level-hover speed sqrt(m g / (N C_L)) and grow with the speed
+ * squared (an imbalance's force). */
 #ifndef HOST_SIM_SENSORS_H
 #define HOST_SIM_SENSORS_H
 
@@ -32,6 +39,9 @@ typedef struct {
     double rotor_noise_rel;       /* sigma as a share of the speed */
     double rotor_noise_abs_rad_s; /* plus this (independent: the variances add) */
     double vbat_noise_v;
+    double vib_accel_m_s2;        /* rotor vibration amplitude per rotor at hover speed (0 = off) */
+    double vib_gyro_rad_s;
+    double vib_h2;                /* 2nd harmonic's amplitude as a share of the 1st */
 } sensors_cfg_t;
 
 typedef enum {
@@ -58,6 +68,8 @@ typedef struct {
     sens_fault_t fault;
     double fault_t_s;
     float last_gyro[3], last_acc[3];
+    double rotor_angle_rad[AR_MAX_ROTORS]; /* for the vibration, wrapped to [0, 2 pi) */
+    double vib_ref_rad_s;         /* the speed of the vibration amplitudes (hover) */
 } sensors_t;
 
 /* Default noise (noise != 0) or ideal sensors with a 1-LSB dither (noise == 0:
