@@ -1116,62 +1116,71 @@ int link_unpack_hitl_ready(link_hitl_ready_t *m, const uint8_t *p, size_t len)
     return LINK_OK;
 }
 
-/* HITL_SAMPLE: u32 step; gyro[3] accel[3] (sensor frame); vbat, ibat; u32 erpm_valid,
- * erpm[12]; u8 ext_pos_new, pos[3]; u8 ext_vel_new, vel[3]; u8 ext_yaw_new, yaw;
- * cmd: u8 mode, arm, link_alive, land, waypoint; p[3] v[3] a[3] yaw; u8 use_q;
- * q_bw[4] rate[3] throttle.  (203 B) */
+/* HITL_SAMPLE: u32 step, u32 t_us; gyro[3] accel[3] (sensor frame); vbat, ibat;
+ * u32 erpm_valid, erpm[12]; u8 ext_pos_new, pos[3]; u8 ext_vel_new, vel[3];
+ * u8 ext_yaw_new, yaw; cmd: u8 mode, arm, link_alive, land, waypoint;
+ * p[3] v[3] a[3] yaw; u8 use_q; q_bw[4] rate[3] throttle.  (207 B) */
 static const link_field_t HITL_HEAD[] = {
-    LFA(period_sample_t, gyro_rad_s, 4), LFA(period_sample_t, accel_m_s2, 4), LF(period_sample_t, vbat_v, 4),
-    LF(period_sample_t, ibat_a, 4),      LF(period_sample_t, erpm_valid, 4),  LFA(period_sample_t, erpm, 4),
+    LF(loop_sample_t, t_us, 4),   LFA(loop_sample_t, gyro_rad_s, 4), LFA(loop_sample_t, accel_m_s2, 4),
+    LF(loop_sample_t, vbat_v, 4), LF(loop_sample_t, ibat_a, 4),      LF(loop_sample_t, erpm_valid, 4),
+    LFA(loop_sample_t, erpm, 4),
 };
-static const link_field_t HITL_TAIL[] = {
-    LF(period_sample_t, ext_pos_new, 1),    LFA(period_sample_t, ext_pos_w_m, 4),  LF(period_sample_t, ext_vel_new, 1),
-    LFA(period_sample_t, ext_vel_w_m_s, 4), LF(period_sample_t, ext_yaw_new, 1),   LF(period_sample_t, ext_yaw_rad, 4),
-    LF(period_sample_t, cmd.mode, 1),       LF(period_sample_t, cmd.arm, 1),       LF(period_sample_t, cmd.link_alive, 1),
-    LF(period_sample_t, cmd.land, 1),       LF(period_sample_t, cmd.waypoint, 1),  LFA(period_sample_t, cmd.p_w_m, 4),
-    LFA(period_sample_t, cmd.v_w_m_s, 4),   LFA(period_sample_t, cmd.a_w_m_s2, 4), LF(period_sample_t, cmd.yaw_rad, 4),
-    LF(period_sample_t, cmd.use_q, 1),      LFA(period_sample_t, cmd.q_bw, 4),     LFA(period_sample_t, cmd.rate_b_rad_s, 4),
-    LF(period_sample_t, cmd.throttle, 4),
+static const link_field_t HITL_EXT[] = {
+    LF(loop_sample_t, ext_pos_new, 1),    LFA(loop_sample_t, ext_pos_w_m, 4), LF(loop_sample_t, ext_vel_new, 1),
+    LFA(loop_sample_t, ext_vel_w_m_s, 4), LF(loop_sample_t, ext_yaw_new, 1),  LF(loop_sample_t, ext_yaw_rad, 4),
+};
+static const link_field_t HITL_CMD[] = {
+    LF(fc_cmd_t, mode, 1),      LF(fc_cmd_t, arm, 1),         LF(fc_cmd_t, link_alive, 1), LF(fc_cmd_t, land, 1),
+    LF(fc_cmd_t, waypoint, 1),  LFA(fc_cmd_t, p_w_m, 4),      LFA(fc_cmd_t, v_w_m_s, 4),   LFA(fc_cmd_t, a_w_m_s2, 4),
+    LF(fc_cmd_t, yaw_rad, 4),   LF(fc_cmd_t, use_q, 1),       LFA(fc_cmd_t, q_bw, 4),      LFA(fc_cmd_t, rate_b_rad_s, 4),
+    LF(fc_cmd_t, throttle, 4),
 };
 
-int link_pack_hitl_sample(uint32_t step, const period_sample_t *s, uint8_t *buf, size_t cap)
+int link_pack_hitl_sample(uint32_t step, const loop_sample_t *s, const fc_cmd_t *cmd, uint8_t *buf, size_t cap)
 {
-    if (!s || !buf) return LINK_ERR_ARG;
+    if (!s || !cmd || !buf) return LINK_ERR_ARG;
     link_wr_t w;
     link_wr_init(&w, buf, cap);
     link_put_u32(&w, step);
     put_fields(&w, s, HITL_HEAD, LF_COUNT(HITL_HEAD));
     for (int i = AR_MAX_ROTORS; i < LINK_MAX_ROTORS; i++) link_put_f32(&w, 0.0f); /* the wire has 12 */
-    put_fields(&w, s, HITL_TAIL, LF_COUNT(HITL_TAIL));
+    put_fields(&w, s, HITL_EXT, LF_COUNT(HITL_EXT));
+    put_fields(&w, cmd, HITL_CMD, LF_COUNT(HITL_CMD));
     return wr_result(&w);
 }
 
-int link_unpack_hitl_sample(uint32_t *step, period_sample_t *s, const uint8_t *p, size_t len)
+int link_unpack_hitl_sample(uint32_t *step, loop_sample_t *s, fc_cmd_t *cmd, const uint8_t *p, size_t len)
 {
-    if (!step || !s || (!p && len)) return LINK_ERR_ARG;
-    period_sample_t v;
+    if (!step || !s || !cmd || (!p && len)) return LINK_ERR_ARG;
+    loop_sample_t v;
+    fc_cmd_t c;
     memset(&v, 0, sizeof v);
+    memset(&c, 0, sizeof c);
     link_rd_t r;
     link_rd_init(&r, p, len);
     uint32_t k = link_get_u32(&r);
     get_fields(&r, &v, HITL_HEAD, LF_COUNT(HITL_HEAD));
     for (int i = AR_MAX_ROTORS; i < LINK_MAX_ROTORS; i++) (void)link_get_f32(&r); /* an image built for fewer */
-    get_fields(&r, &v, HITL_TAIL, LF_COUNT(HITL_TAIL));
+    get_fields(&r, &v, HITL_EXT, LF_COUNT(HITL_EXT));
+    get_fields(&r, &c, HITL_CMD, LF_COUNT(HITL_CMD));
     int rc = rd_result(&r);
     if (rc) return rc;
     *step = k;
     *s = v;
+    *cmd = c;
     return LINK_OK;
 }
 
 /* LOOP_STATUS: u8 mode, fs_state, af_source, fc_ok; u16 rate_hz; i8 imu_rc; u8 led;
- * u32 periods, overruns, cycles_max, param_refused; airframe[16]. */
+ * u32 periods, overruns, missed, late, worst_us, cycles_max, param_refused; airframe[16]. */
 static const link_field_t LOOP_STATUS[] = {
     LF(link_loop_status_t, mode, 1),          LF(link_loop_status_t, fs_state, 1),
     LF(link_loop_status_t, af_source, 1),     LF(link_loop_status_t, fc_ok, 1),
     LF(link_loop_status_t, rate_hz, 2),       LF(link_loop_status_t, imu_rc, 1),
     LF(link_loop_status_t, led, 1),           LF(link_loop_status_t, periods, 4),
-    LF(link_loop_status_t, overruns, 4),      LF(link_loop_status_t, cycles_max, 4),
+    LF(link_loop_status_t, overruns, 4),      LF(link_loop_status_t, missed, 4),
+    LF(link_loop_status_t, late, 4),          LF(link_loop_status_t, worst_us, 4),
+    LF(link_loop_status_t, cycles_max, 4),
     LF(link_loop_status_t, param_refused, 4), LFA(link_loop_status_t, airframe, 1),
 };
 

@@ -25,7 +25,7 @@
 #include <stdint.h>
 
 #include "firmware/fc.h"
-#include "firmware/period.h"
+#include "firmware/loop.h"
 
 #define LINK_PROTOCOL_VERSION 3
 #define LINK_MAX_PAYLOAD 240
@@ -339,8 +339,10 @@ int link_unpack_bench_log(link_bench_log_t *m, const uint8_t *p, size_t len);
  * verdict as FC_READY's, the rate, whether the ESC outputs are driven, and
  * the board's IMU rotation (body = R * sensor). From then on the loop takes
  * its readings from HITL_SAMPLE frames instead of its drivers: each one
- * (u32 step, the period_sample_t fields) runs one period (firmware/period.h)
- * and is answered by FC_OUTPUT and the two FC_TLM parts, as in PIL. The ESC
+ * (u32 step, a loop_sample_t in the sensor frame, the link's command frame)
+ * runs one period of the loop body (firmware/loop.h: loop_put_cmd as
+ * CMD_SRC_LINK at the sample's time, loop_step) and is answered by FC_OUTPUT
+ * and the two FC_TLM parts, as in PIL. The ESC
  * outputs stay at their disarmed value unless flags has LINK_HITL_F_ESC
  * (props off, or QEMU). Without a sample for LINK_HITL_TIMEOUT_MS the
  * outputs go to their disarmed value and HITL ends; a reset ends it too.
@@ -353,7 +355,8 @@ int link_unpack_bench_log(link_bench_log_t *m, const uint8_t *p, size_t len);
 typedef enum {
     LINK_FC_ERR_BENCH_ON = -103,        /* a bench run owns the ESCs */
     LINK_HITL_ERR_ARMED = -104,         /* HITL_START while armed */
-    LINK_HITL_ERR_RATE = -105           /* rate_hz not 1000/2000/4000/8000 */
+    LINK_HITL_ERR_RATE = -105,          /* rate_hz not 1000/2000/4000/8000 */
+    LINK_HITL_ERR_MOUNT = -106          /* the board's IMU mounting is no loop rotation */
 } link_hitl_err_t;
 
 typedef struct {                        /* LINK_MSG_HITL_START */
@@ -395,7 +398,10 @@ typedef struct {                        /* LINK_MSG_LOOP_STATUS */
     int8_t imu_rc;                      /* last hal_imu_read result (0 or a hal_err_t) */
     uint8_t led;                        /* status LED pattern (target_main.c) */
     uint32_t periods;                   /* periods run since boot */
-    uint32_t overruns;                  /* periods that started after their deadline */
+    uint32_t overruns;                  /* periods whose work outlasted the period (loop_sched.h) */
+    uint32_t missed;                    /* whole periods without a sample */
+    uint32_t late;                      /* samples begun more than half a period after data-ready */
+    uint32_t worst_us;                  /* the longest period's work, us */
     uint32_t cycles_max;                /* the longest period's work, core cycles */
     uint32_t param_refused;             /* parameter saves refused while armed */
     char airframe[LINK_MAX_NAME];       /* the airframe's name, NUL-padded */
@@ -405,9 +411,10 @@ int link_pack_hitl_start(const link_hitl_start_t *m, uint8_t *buf, size_t cap);
 int link_unpack_hitl_start(link_hitl_start_t *m, const uint8_t *p, size_t len);
 int link_pack_hitl_ready(const link_hitl_ready_t *m, uint8_t *buf, size_t cap);
 int link_unpack_hitl_ready(link_hitl_ready_t *m, const uint8_t *p, size_t len);
-/* period_sample_t: every field, LINK_MAX_ROTORS eRPMs on the wire; floats as their bits (not judged). */
-int link_pack_hitl_sample(uint32_t step, const period_sample_t *s, uint8_t *buf, size_t cap);
-int link_unpack_hitl_sample(uint32_t *step, period_sample_t *s, const uint8_t *p, size_t len);
+/* loop_sample_t (all but the bench requests: unpack sets them NULL/0) and fc_cmd_t;
+ * LINK_MAX_ROTORS eRPMs on the wire; floats as their bits (not judged). */
+int link_pack_hitl_sample(uint32_t step, const loop_sample_t *s, const fc_cmd_t *cmd, uint8_t *buf, size_t cap);
+int link_unpack_hitl_sample(uint32_t *step, loop_sample_t *s, fc_cmd_t *cmd, const uint8_t *p, size_t len);
 int link_pack_loop_status(const link_loop_status_t *m, uint8_t *buf, size_t cap);
 int link_unpack_loop_status(link_loop_status_t *m, const uint8_t *p, size_t len);
 

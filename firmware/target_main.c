@@ -9,7 +9,7 @@
  * standalone loop: each period starts at the loop rate's deadline (or, once
  * the IMU driver reports HAL_ERR_NODATA, when its data-ready gives a sample),
  * reads the IMU, battery and bidirectional-DShot eRPM, runs the period
- * (firmware/period.h: fc_step) and writes the ESC outputs; the link is served
+ * (firmware/loop.h loop_step: filters, command selection, fc_step) and writes the ESC outputs; the link is served
  * after the period's outputs, never before. A period that starts more than a
  * period late counts as an overrun (LOOP_STATUS). The watchdog is kicked
  * once per completed period; a hung loop resets into disarmed outputs.
@@ -59,7 +59,9 @@
 
 #include "firmware/fc.h"
 #include "firmware/link_frame.h"
-#include "firmware/period.h"
+#include "firmware/imu_mount.h"
+#include "firmware/loop.h"
+#include "firmware/loop_sched.h"
 #include "firmware/settings.h"
 #include "hal/include/hal.h"
 #include "mixer/dshot.h"
@@ -90,7 +92,7 @@ typedef struct {
             char text[AF_TEXT_MAX];  /* until FC_START parses it */
             airframe_t work;         /* the parser's work space */
         } boot;
-        fc_t fc;                     /* from then on */
+        loop_t loop;                 /* from then on: the loop body, loop.fc the flight stack */
     } u;
     union {
         airframe_t af;           /* from the parser until fc_init and the ESC set-up have it */
@@ -117,15 +119,17 @@ typedef struct {           /* the flight loop around the flight stack */
     uint16_t rate_hz;         /* loop rate in use */
     uint16_t rate_setting;    /* the stored setting (boot) */
     uint32_t period_us;
-    uint32_t next_us;         /* start of the next standalone period */
+    uint32_t next_us;         /* timer pacing: the next period's virtual data-ready */
     uint32_t hitl_rx_us;      /* arrival of the last HITL_SAMPLE */
-    uint32_t periods, overruns, cycles_max, param_refused;
+    uint32_t param_refused;
+    uint32_t cycles_max;      /* the longest period's work, core cycles */
     char af_name[LINK_MAX_NAME];
-    period_sample_t smp;      /* this period's readings */
+    loop_sched_t sched;       /* when periods run, and what went wrong (firmware/loop_sched.h) */
+    loop_sample_t smp;        /* this period's readings */
+    fc_cmd_t cmd;             /* HITL: the command frame of the sample */
     hal_imu_sample_t imu;
-    fc_cmd_t cmd;             /* the command frame the loop flies on */
     dshot_reply_stats_t reply_stats;
-} loop_t;
+} board_loop_t;
 
 typedef struct {           /* a bench run; bench_t itself is in flight_t.v.io */
     bool on;                  /* a run owns the ESCs: not yet released to their disarmed value */
@@ -147,7 +151,7 @@ typedef struct {
     uint8_t payload[LINK_MAX_PAYLOAD];
     flight_t fl;
     benchrun_t bench;
-    loop_t lp;
+    board_loop_t lp;
 } pil_t;
 
 static void send_loop_status(pil_t *p);
@@ -155,7 +159,7 @@ static void flight_release(pil_t *p);
 
 static bool flight_armed(const flight_t *fl)
 {
-    return fl->ready && fs_is_armed(fl->u.fc.fs.state);
+    return fl->ready && fs_is_armed(fl->u.loop.fc.fs.state);
 }
 
 static void send(pil_t *p, uint8_t type, int len)
@@ -293,7 +297,7 @@ static void on_af_chunk(pil_t *p, const link_frame_t *f)
     }
     flight_t *fl = &p->fl;
     if (c.offset == 0) fl->text_len = 0;       /* a new upload starts over */
-    if (fl->ready && fs_is_armed(fl->u.fc.fs.state)) {
+    if (fl->ready && fs_is_armed(fl->u.loop.fc.fs.state)) {
         p->bad_payloads++;                      /* never replace the airframe of a flying vehicle */
         return;
     }
@@ -335,7 +339,7 @@ static int esc_setup(flight_t *fl, float dt_s)
 
 /* Parse text (which may live in fl->u.boot.text: fc_init overwrites it) and
  * set up the flight stack at dt_s and the ESC outputs; the verdict in *r. */
-static void flight_setup(pil_t *p, const char *text, size_t len, float dt_s, link_fc_ready_t *r)
+static void flight_setup(pil_t *p, const char *text, size_t len, float dt_s, uint8_t rotation, link_fc_ready_t *r)
 {
     flight_t *fl = &p->fl;
     af_error_t err;
@@ -351,7 +355,10 @@ static void flight_setup(pil_t *p, const char *text, size_t len, float dt_s, lin
         for (unsigned i = 0; i < LINK_FC_MSG - 1u && err.msg[i]; i++) r->msg[i] = err.msg[i];  /* cut to fit */
         return;
     }
-    int ok = fc_init(&fl->u.fc, &fl->v.af, dt_s) == 0;  /* text is dead from here */
+    loop_cfg_t cfg;
+    loop_cfg_default(&cfg);
+    cfg.rotation = rotation;
+    int ok = loop_init(&fl->u.loop, &fl->v.af, dt_s, &cfg) == 0;  /* text is dead from here */
     fl->ready = true;
     fl->text_len = 0;
     memset(p->lp.af_name, 0, sizeof p->lp.af_name);
@@ -391,11 +398,13 @@ static float dt_of_rate(uint32_t rate_hz)
     return 1.0f / (float)rate_hz;
 }
 
-static void loop_rate(loop_t *lp, uint16_t rate_hz)
+static void loop_rate(board_loop_t *lp, uint16_t rate_hz)
 {
     lp->rate_hz = rate_hz;
     lp->period_us = 1000000u / rate_hz;
     lp->next_us = hal_time_us() + lp->period_us;
+    loop_sched_init(&lp->sched, lp->period_us);
+    lp->cycles_max = 0;
 }
 
 /* Boot: the board's own airframe, standalone loop; a stored airframe that does
@@ -407,12 +416,12 @@ static void flight_boot(pil_t *p)
     uint16_t rate;
     link_fc_ready_t r;
     uint8_t src = own_airframe(p, &text, &len, &rate);
-    flight_setup(p, text, len, dt_of_rate(rate), &r);
+    flight_setup(p, text, len, dt_of_rate(rate), LOOP_ROT_YAW_0, &r);  /* hal_imu_read rotates */
     if (src == LINK_AF_STORED && r.rc > 0) {
         src = LINK_AF_BUILT_IN;
         rate = SETTINGS_RATE_DEFAULT_HZ;
         flight_setup(p, fw_default_airframe, (size_t)(fw_default_airframe_end - fw_default_airframe),
-                     dt_of_rate(rate), &r);
+                     dt_of_rate(rate), LOOP_ROT_YAW_0, &r);
     }
     p->lp.rate_setting = rate;
     loop_rate(&p->lp, rate);
@@ -425,7 +434,7 @@ static void flight_release(pil_t *p)
 {
     flight_t *fl = &p->fl;
     if (!fl->ready && p->lp.mode == LINK_LOOP_IDLE) return;
-    if (fl->ready && fs_is_armed(fl->u.fc.fs.state)) return;  /* never under a flying vehicle */
+    if (fl->ready && fs_is_armed(fl->u.loop.fc.fs.state)) return;  /* never under a flying vehicle */
     hal_esc_disarm();
     fl->ready = false;
     fl->text_len = 0;
@@ -452,7 +461,7 @@ static void on_fc_start(pil_t *p, const link_frame_t *f)
         link_crc16(0xFFFF, (const uint8_t *)fl->u.boot.text, st.text_len) != st.text_crc) {
         r.rc = LINK_FC_ERR_TEXT;
     } else {
-        flight_setup(p, fl->u.boot.text, st.text_len, st.dt_s, &r);
+        flight_setup(p, fl->u.boot.text, st.text_len, st.dt_s, LOOP_ROT_YAW_0, &r);
         if (fl->ready) {
             p->lp.mode = LINK_LOOP_PIL;
             p->lp.af_source = LINK_AF_UPLOADED;
@@ -501,7 +510,7 @@ static void on_fc_input(pil_t *p, const link_frame_t *f)
     }
     p->lp.mode = LINK_LOOP_PIL;  /* the host's lockstep owns the flight stack from here */
     uint32_t t0 = hal_cycles();
-    fc_step(&fl->u.fc, &fl->v.io.in, &fl->v.io.out);
+    fc_step(&fl->u.loop.fc, &fl->v.io.in, &fl->v.io.out);
     uint32_t cycles = hal_cycles() - t0;
     esc_write(fl);
     p->frames_handled++;
@@ -550,7 +559,7 @@ static void bench_period(pil_t *p, bench_in_t *in)
     for (int i = 0; i < o->n_rotors; i++) {
         int run = active && duty[i] > 0.0f;
         if (fl->ready) {
-            mixer_esc_value(&fl->u.fc.mix, duty[i], run, &o->dshot_value[i], &o->pulse_us[i]);
+            mixer_esc_value(&fl->u.loop.fc.mix, duty[i], run, &o->dshot_value[i], &o->pulse_us[i]);
         } else {  /* boot PWM, 1000-2000 us */
             o->dshot_value[i] = 0;
             o->pulse_us[i] = 1000.0f + 1000.0f * duty[i];
@@ -604,14 +613,12 @@ static void bench_watch(pil_t *p)
 
 /* ---- the standalone loop and HITL ---- */
 
-static const int8_t kNoRotation[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};  /* hal_imu_read rotated already */
-
 static uint8_t led_state(const pil_t *p)
 {
     const flight_t *fl = &p->fl;
     bool imu_bad = p->lp.mode == LINK_LOOP_STANDALONE && p->lp.imu_rc != HAL_OK && p->lp.imu_rc != HAL_ERR_NODATA;
-    if (!fl->ready || !fl->u.fc.ok || imu_bad || hal_last_fault_pc() != 0) return LED_FAULT;
-    fs_state_t st = fl->u.fc.fs.state;
+    if (!fl->ready || !fl->u.loop.fc.ok || imu_bad || hal_last_fault_pc() != 0) return LED_FAULT;
+    fs_state_t st = fl->u.loop.fc.fs.state;
     if (st == FS_HOLD || st == FS_LAND) return LED_FAILSAFE;
     return st == FS_ARMED ? LED_ARMED : LED_DISARMED;
 }
@@ -633,38 +640,44 @@ static void led_update(pil_t *p)
 static void send_loop_status(pil_t *p)
 {
     const flight_t *fl = &p->fl;
+    const loop_sched_t *sc = &p->lp.sched;
     link_loop_status_t m;
     memset(&m, 0, sizeof m);
     m.mode = p->bench.on ? LINK_LOOP_BENCH : p->lp.mode;
-    m.fs_state = fl->ready ? (uint8_t)fl->u.fc.fs.state : 0u;
+    m.fs_state = fl->ready ? (uint8_t)fl->u.loop.fc.fs.state : 0u;
     m.af_source = p->lp.af_source;
-    m.fc_ok = fl->ready ? (uint8_t)fl->u.fc.ok : 0u;
+    m.fc_ok = fl->ready ? (uint8_t)fl->u.loop.fc.ok : 0u;
     m.rate_hz = p->lp.rate_hz;
     m.imu_rc = p->lp.imu_rc;
     m.led = led_state(p);
-    m.periods = p->lp.periods;
-    m.overruns = p->lp.overruns;
+    m.periods = sc->periods;
+    m.overruns = sc->overruns;
+    m.missed = sc->missed;
+    m.late = sc->late;
+    m.worst_us = sc->worst_us;
     m.cycles_max = p->lp.cycles_max;
     m.param_refused = p->lp.param_refused;
     for (unsigned i = 0; fl->ready && i < LINK_MAX_NAME - 1u && p->lp.af_name[i]; i++) m.airframe[i] = p->lp.af_name[i];
     send(p, LINK_MSG_LOOP_STATUS, link_pack_loop_status(&m, p->payload, sizeof p->payload));
 }
 
-/* The period's flight-stack work on p->lp.smp: period_run, its cost, the counters. */
-static void loop_period(pil_t *p, const int8_t rot[9], bool drive_esc)
+/* One period of the loop body on p->lp.smp (begun by loop_sched_begin): loop_step,
+ * the ESC outputs, the counters; the watchdog is kicked when it completed.
+ * clock_us: the scheduler's clock minus hal_time_us (HITL: the host's). */
+static void loop_period(pil_t *p, bool drive_esc, uint32_t clock_us)
 {
     flight_t *fl = &p->fl;
     uint32_t t0 = hal_cycles();
-    period_run(&fl->u.fc, rot, &p->lp.smp, &fl->v.io.in, &fl->v.io.out);
+    loop_step(&fl->u.loop, &p->lp.smp, &fl->v.io.out);
     if (drive_esc) esc_write(fl);
     uint32_t cycles = hal_cycles() - t0;
     if (cycles > p->lp.cycles_max) p->lp.cycles_max = cycles;
-    p->lp.periods++;
     p->last_cycles = cycles;
+    if (loop_sched_end(&p->lp.sched, hal_time_us() + clock_us)) hal_watchdog_kick();
 }
 
 /* eRPM of every output whose bidirectional-DShot reply came in since the last period. */
-static void read_erpm(pil_t *p, period_sample_t *s)
+static void read_erpm(pil_t *p, loop_sample_t *s)
 {
     s->erpm_valid = 0;
     if (!p->fl.esc_bidir) return;
@@ -680,50 +693,58 @@ static void read_erpm(pil_t *p, period_sample_t *s)
     }
 }
 
-/* Is the next standalone period due? Its IMU sample into p->lp.imu. A period
- * starts at its deadline; once the driver has shown it reports data-ready
- * (HAL_ERR_NODATA between samples) the period waits up to another period for
- * the sample. One starting more than a period late is an overrun: the
- * schedule restarts from now, nothing is caught up. */
+/* Is a standalone period due? A new IMU sample starts one (loop_sched.h). With
+ * a data-ready line (the driver answers HAL_ERR_NODATA between samples) the
+ * sample's own time stamp paces; without one the loop rate's timer makes a
+ * virtual data-ready every period and the sample is read at it. */
 static bool period_due(pil_t *p)
 {
-    loop_t *lp = &p->lp;
+    board_loop_t *lp = &p->lp;
     uint32_t now = hal_time_us();
-    int32_t late = (int32_t)(now - lp->next_us);
-    if (late < 0) return false;
-    int rc = hal_imu_read(&lp->imu);
-    if (rc == HAL_ERR_NODATA) {
-        lp->imu_paced = true;
-        if ((uint32_t)late < lp->period_us) return false;  /* data-ready is due: wait for it */
-    }
-    if (rc != HAL_ERR_NODATA || !lp->imu_paced) lp->imu_rc = (int8_t)rc;
-    if ((uint32_t)late > lp->period_us) {
-        lp->overruns++;
-        lp->next_us = now + lp->period_us;
+    int fresh = 0;
+    uint32_t t_sample = 0;
+    if (lp->imu_paced) {
+        int rc = hal_imu_read(&lp->imu);
+        if (rc == HAL_ERR_NODATA) return false;
+        lp->imu_rc = (int8_t)rc;
+        fresh = 1;
+        t_sample = lp->imu.t_us;
     } else {
+        if ((int32_t)(now - lp->next_us) < 0) return false;
+        int rc = hal_imu_read(&lp->imu);
+        if (rc == HAL_ERR_NODATA) {  /* this driver has data-ready: from now on it paces */
+            lp->imu_paced = true;
+            return false;
+        }
+        lp->imu_rc = (int8_t)rc;
+        fresh = 1;
+        t_sample = lp->next_us;
         lp->next_us += lp->period_us;
+        if ((int32_t)(now - lp->next_us) >= 0) lp->next_us = now + lp->period_us;  /* lost periods: never caught up */
     }
-    return true;
+    return loop_sched_begin(&lp->sched, fresh, t_sample, now) == LOOP_SCHED_RUN;
 }
 
 static void standalone_period(pil_t *p)
 {
-    loop_t *lp = &p->lp;
-    period_sample_t *s = &lp->smp;
+    board_loop_t *lp = &p->lp;
+    loop_sample_t *s = &lp->smp;
+    s->t_us = lp->imu.t_us;
     if (lp->imu_rc == HAL_OK) {
         for (int k = 0; k < 3; k++) {
             s->gyro_rad_s[k] = lp->imu.gyro_rad_s[k];
             s->accel_m_s2[k] = lp->imu.accel_m_s2[k];
         }
-    } else if (lp->imu_rc != HAL_ERR_NODATA) {  /* no sample: fc_step's health checks refuse to fly */
+    } else {  /* no sample: fc_step's health checks refuse to fly */
         for (int k = 0; k < 3; k++) s->gyro_rad_s[k] = s->accel_m_s2[k] = __builtin_nanf("");
     }
     s->vbat_v = hal_battery_v();
     s->ibat_a = __builtin_nanf("");  /* no current sensor in the HAL yet */
     read_erpm(p, s);
     s->ext_pos_new = s->ext_vel_new = s->ext_yaw_new = 0;
-    s->cmd = lp->cmd;
-    loop_period(p, kNoRotation, true);
+    s->bench_start = NULL;
+    s->bench_stop = 0;
+    loop_period(p, true, 0);  /* the command: whatever source is fresh (none yet: link_alive 0) */
 }
 
 __attribute__((noinline)) static void on_hitl_start(pil_t *p, const link_frame_t *f)
@@ -737,9 +758,11 @@ __attribute__((noinline)) static void on_hitl_start(pil_t *p, const link_frame_t
         p->bad_payloads++;
         return;
     }
+    int rot = imu_mount_rotation(hal_board()->imu_rot);
     if (flight_armed(fl)) r.rc = LINK_HITL_ERR_ARMED;
     else if (p->bench.on) r.rc = LINK_FC_ERR_BENCH_ON;
     else if (!settings_rate_ok(st.rate_hz)) r.rc = LINK_HITL_ERR_RATE;
+    else if (rot < 0) r.rc = LINK_HITL_ERR_MOUNT;
     else if (st.text_len && (fl->ready || st.text_len != fl->text_len || st.text_len > AF_TEXT_MAX ||
                              link_crc16(0xFFFF, (const uint8_t *)fl->u.boot.text, st.text_len) != st.text_crc))
         r.rc = LINK_FC_ERR_TEXT;
@@ -750,7 +773,7 @@ __attribute__((noinline)) static void on_hitl_start(pil_t *p, const link_frame_t
         uint8_t src = LINK_AF_UPLOADED;
         if (!len) src = own_airframe(p, &text, &len, &stored_rate);
         link_fc_ready_t fr;
-        flight_setup(p, text, len, dt_of_rate(st.rate_hz), &fr);
+        flight_setup(p, text, len, dt_of_rate(st.rate_hz), (uint8_t)rot, &fr);
         r.rc = fr.rc;
         r.line = fr.line;
         r.fc_ok = fr.fc_ok;
@@ -762,8 +785,7 @@ __attribute__((noinline)) static void on_hitl_start(pil_t *p, const link_frame_t
             p->lp.af_source = src;
             p->lp.hitl_flags = st.flags;
             p->lp.hitl_rx_us = hal_time_us();
-            loop_rate(&p->lp, st.rate_hz);
-            p->lp.periods = p->lp.overruns = p->lp.cycles_max = 0;  /* the session's own counts */
+            loop_rate(&p->lp, st.rate_hz);  /* the session's own counts from here */
             r.esc_driven = (st.flags & LINK_HITL_F_ESC) != 0;
             if (!r.esc_driven) hal_esc_disarm();
         }
@@ -773,26 +795,31 @@ __attribute__((noinline)) static void on_hitl_start(pil_t *p, const link_frame_t
     send(p, LINK_MSG_HITL_READY, link_pack_hitl_ready(&r, p->payload, sizeof p->payload));
 }
 
-/* One HITL period: the host's readings, paced by their arrival. */
+/* One HITL period: the host's readings; their arrival is the data-ready. */
 static void on_hitl_sample(pil_t *p, const link_frame_t *f)
 {
     uint32_t step;
-    if (p->lp.mode != LINK_LOOP_HITL || !p->fl.ready) {
+    board_loop_t *lp = &p->lp;
+    if (lp->mode != LINK_LOOP_HITL || !p->fl.ready) {
         p->bad_payloads++;
         fc_ready_reply(p, LINK_FC_ERR_NOT_READY);
         return;
     }
-    if (link_unpack_hitl_sample(&step, &p->lp.smp, f->payload, f->len) != LINK_OK) {
+    if (link_unpack_hitl_sample(&step, &lp->smp, &lp->cmd, f->payload, f->len) != LINK_OK) {
         p->bad_payloads++;
         return;
     }
-    p->lp.hitl_rx_us = hal_time_us();
-    loop_period(p, hal_board()->imu_rot, (p->lp.hitl_flags & LINK_HITL_F_ESC) != 0);
+    /* the sample's time is its data-ready, on the host's clock; the period begins
+     * on arrival, and its work is timed by the board's clock */
+    uint32_t now = hal_time_us();
+    lp->hitl_rx_us = now;
+    (void)loop_sched_begin(&lp->sched, 1, lp->smp.t_us, lp->smp.t_us);
+    loop_put_cmd(&p->fl.u.loop, CMD_SRC_LINK, &lp->cmd, lp->smp.t_us);  /* as SITL delivers the scenario's */
+    loop_period(p, (lp->hitl_flags & LINK_HITL_F_ESC) != 0, lp->smp.t_us - now);
     fc_output_t *o = &p->fl.v.io.out;
     send(p, LINK_MSG_FC_OUTPUT, link_pack_fc_output(step, p->last_cycles, o, p->payload, sizeof p->payload));
     send(p, LINK_MSG_FC_TLM, link_pack_fc_tlm(step, 0, &o->tlm, p->payload, sizeof p->payload));
     send(p, LINK_MSG_FC_TLM, link_pack_fc_tlm(step, 1, &o->tlm, p->payload, sizeof p->payload));
-    hal_watchdog_kick();
 }
 
 /* HITL's host went silent: outputs to their disarmed value, HITL over (the
@@ -840,10 +867,7 @@ int main(void)
     p.lp.next_us = hal_time_us() + p.lp.period_us;  /* the first period: from now, not from the parse */
     for (;;) {
         bool standalone = p.lp.mode == LINK_LOOP_STANDALONE && p.fl.ready && !p.bench.on;
-        if (standalone && period_due(&p)) {
-            standalone_period(&p);
-            hal_watchdog_kick();  /* once per completed period */
-        }
+        if (standalone && period_due(&p)) standalone_period(&p);  /* kicks the watchdog when done */
         /* background: the link, after the period's outputs */
         uint8_t in[64];
         size_t n = hal_link_read(in, sizeof in);
@@ -879,7 +903,7 @@ int main(void)
         bench_watch(&p);
         hitl_watch(&p);
         led_update(&p);
-        if (!standalone) hal_watchdog_kick();  /* lockstep and idle: the host paces */
+        if (!standalone && p.lp.mode != LINK_LOOP_HITL) hal_watchdog_kick();  /* lockstep and idle: the host paces */
         if (n == 0 && !standalone) hal_idle();
     }
 }

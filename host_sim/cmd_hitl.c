@@ -9,13 +9,15 @@
  * the ESC outputs may be driven) switches the loop to HITL; HITL_READY says
  * the parser's verdict and the board's IMU rotation R (body = R * sensor).
  * Each control period sitl_step hands the period's sensor readings to
- * hitl_step (the sitl_t.fc_step_fn seam): the IMU sample is turned into the
- * sensor frame (R^T), rotor speeds into eRPM, and with the battery, the
- * external position and the command frame sent as HITL_SAMPLE; its arrival
- * paces the board's loop, which answers with FC_OUTPUT and FC_TLM. The host
- * runs the same period (firmware/period.h period_run) on the same sample:
- * that is SITL's answer, compared bit for bit every period; the plant flies on
- * the board's. On a real board the ESC outputs stay at their disarmed value
+ * hitl_step (the sitl_t.fc_step_fn seam): SITL's own loop sample
+ * (sitl_loop_sample: eRPM as bidirectional DShot reports it, battery,
+ * external position) with the IMU turned into the board's sensor frame (R^T,
+ * exact), and the scenario's command as the link's command frame, go out as
+ * HITL_SAMPLE; its arrival paces the board's loop, which answers with
+ * FC_OUTPUT and FC_TLM. The host runs SITL's loop body (firmware/loop.h, with
+ * the board's rotation) on the same sample and command: that is SITL's
+ * answer, compared bit for bit every period; the plant flies on the board's.
+ * Since the rotation is exact, the flight is `anyrotor fly`'s, bit for bit. On a real board the ESC outputs stay at their disarmed value
  * unless --props-off-ok is given; in QEMU they are driven (nothing to spin). */
 #define _GNU_SOURCE
 #include <math.h>
@@ -24,7 +26,8 @@
 #include <string.h>
 
 #include "firmware/link_frame.h"
-#include "firmware/period.h"
+#include "firmware/imu_mount.h"
+#include "firmware/loop.h"
 #include "firmware/settings.h"
 #include "host_sim/airframe_file.h"
 #include "host_sim/cli.h"
@@ -105,27 +108,6 @@ static int tlm_equal(const fc_telemetry_t *a, const fc_telemetry_t *b)
     return 1;
 }
 
-/* SITL's readings of the period as the board's drivers would give them. */
-static void board_sample(const hitl_t *h, const fc_input_t *in, period_sample_t *s)
-{
-    memset(s, 0, sizeof *s);
-    period_rotate_inv(h->rot, in->gyro_rad_s, s->gyro_rad_s);
-    period_rotate_inv(h->rot, in->accel_m_s2, s->accel_m_s2);
-    s->vbat_v = in->vbat_v;
-    s->ibat_a = in->ibat_a;
-    s->erpm_valid = in->rotor_speed_valid;
-    for (int i = 0; i < AR_MAX_ROTORS; i++)
-        if (in->rotor_speed_valid & (1u << i))
-            s->erpm[i] = period_erpm_of_rad_s(in->rotor_speed_rad_s[i], h->sim->fc.motor_poles);
-    s->ext_pos_new = in->ext_pos_new;
-    s->ext_vel_new = in->ext_vel_new;
-    s->ext_yaw_new = in->ext_yaw_new;
-    memcpy(s->ext_pos_w_m, in->ext_pos_w_m, sizeof s->ext_pos_w_m);
-    memcpy(s->ext_vel_w_m_s, in->ext_vel_w_m_s, sizeof s->ext_vel_w_m_s);
-    s->ext_yaw_rad = in->ext_yaw_rad;
-    s->cmd = in->cmd;
-}
-
 static void void_output(const fc_output_t *shadow, fc_output_t *out)
 {
     memset(out, 0, sizeof *out);  /* void run: motors off until it ends */
@@ -136,12 +118,18 @@ static void void_output(const fc_output_t *shadow, fc_output_t *out)
 static void hitl_step(void *ctx, const fc_input_t *in, fc_output_t *out)
 {
     hitl_t *h = ctx;
-    period_sample_t s;
-    board_sample(h, in, &s);
-    fc_input_t scratch;
+    loop_sample_t s;
+    sitl_loop_sample(h->sim, &s);  /* the period's samples, body frame (SITL's IMU is mounted straight) */
+    float g[3], a[3];
+    memcpy(g, s.gyro_rad_s, sizeof g);
+    memcpy(a, s.accel_m_s2, sizeof a);
+    imu_mount_to_sensor(h->rot, g, s.gyro_rad_s);  /* as the board's chip sees them */
+    imu_mount_to_sensor(h->rot, a, s.accel_m_s2);
     fc_output_t shadow;
     memset(&shadow, 0, sizeof shadow);
-    period_run(&h->sim->fc, h->rot, &s, &scratch, &shadow);  /* SITL's answer; keeps the host's fc_t in step */
+    /* SITL's answer (sitl_step's loop body, the board's rotation); keeps the host's loop in step */
+    loop_put_cmd(&h->sim->loop, CMD_SRC_LINK, &in->cmd, s.t_us);
+    loop_step(&h->sim->loop, &s, &shadow);
     if (h->failed) {
         void_output(&shadow, out);
         return;
@@ -151,7 +139,7 @@ static void hitl_step(void *ctx, const fc_input_t *in, fc_output_t *out)
     fc_output_t got;
     memset(&got, 0, sizeof got);
     pil_frame_t f;
-    if (h->tr.send(h->tr.ctx, LINK_MSG_HITL_SAMPLE, pl, link_pack_hitl_sample(step, &s, pl, sizeof pl))) goto lost;
+    if (h->tr.send(h->tr.ctx, LINK_MSG_HITL_SAMPLE, pl, link_pack_hitl_sample(step, &s, &in->cmd, pl, sizeof pl))) goto lost;
     while (seen != 7u) {
         if (h->tr.wait(h->tr.ctx, 0, HITL_REPLY_TIMEOUT_MS, &f)) goto lost;
         if (f.type == LINK_MSG_FC_OUTPUT) {
@@ -241,6 +229,7 @@ static const char *hitl_err_text(int32_t rc)
     case LINK_HITL_ERR_RATE: return "the board refuses the loop rate";
     case LINK_FC_ERR_BENCH_ON: return "a bench run owns the ESC outputs";
     case LINK_FC_ERR_TEXT: return "the airframe text did not arrive whole";
+    case LINK_HITL_ERR_MOUNT: return "the board's IMU mounting is no rotation the loop knows";
     default: return "refused";
     }
 }
@@ -399,8 +388,15 @@ int cmd_hitl(int argc, char **argv)
         goto out;
     }
     memcpy(h->rot, ready.imu_rot, sizeof h->rot);
-    if (!ready.fc_ok != !sim->fc.ok)
-        fprintf(stderr, "anyrotor hitl: warning: fc_init's verdict differs: board %d, host %d\n", ready.fc_ok, sim->fc.ok);
+    int rot = imu_mount_rotation(h->rot);
+    if (rot < 0) {
+        fprintf(stderr, "anyrotor hitl: the board's IMU mounting is no rotation the loop knows\n");
+        goto out;
+    }
+    sim->loop.cfg.rotation = (uint8_t)rot;  /* SITL's loop body mounted as the board's */
+    if (!ready.fc_ok != !sim->loop.fc.ok)
+        fprintf(stderr, "anyrotor hitl: warning: fc_init's verdict differs: board %d, host %d\n", ready.fc_ok,
+                sim->loop.fc.ok);
     sim->fc_step_fn = hitl_step;
     sim->fc_step_ctx = h;
 
@@ -454,8 +450,8 @@ int cmd_hitl(int argc, char **argv)
     }
     link_loop_status_t end;
     if (loop_status(h, &end) == 0)
-        printf("  board loop                   mode %u, %u periods, %u overruns, %u saves refused\n", end.mode,
-               end.periods, end.overruns, end.param_refused);
+        printf("  board loop                   mode %u, %u periods, %u overruns, %u missed, %u late, worst %u us\n",
+               end.mode, end.periods, end.overruns, end.missed, end.late, end.worst_us);
     fprintf(stderr, "hitl: %.1f s simulated in %.3f s wall (%.1fx real time, %.0f periods/s)\n", res.duration_s, wall,
             wall > 0 ? res.duration_s / wall : 0.0, wall > 0 ? (double)h->periods / wall : 0.0);
     rc = (h->esc_diff || h->tlm_diff) ? 4 : 0;

@@ -63,7 +63,7 @@ static int ground_clamp(plant_t *p, double h)
 
 /* the period's samples as the board's HAL gives them: IMU in the sensor frame
  * (SITL's is the body frame: rotation identity), eRPM, battery, position */
-static void loop_sample_of(const sitl_t *s, loop_sample_t *smp)
+void sitl_loop_sample(const sitl_t *s, loop_sample_t *smp)
 {
     const fc_input_t *in = &s->in;
     memset(smp, 0, sizeof *smp);
@@ -95,7 +95,7 @@ void sitl_step(sitl_t *s)
         s->fc_step_fn(s->fc_step_ctx, &s->in, &s->out);
     } else {
         loop_sample_t smp;
-        loop_sample_of(s, &smp);
+        sitl_loop_sample(s, &smp);
         loop_put_cmd(&s->loop, CMD_SRC_LINK, &s->in.cmd, smp.t_us);
         loop_step(&s->loop, &smp, &s->out);
     }

@@ -57,6 +57,10 @@ void sitl_cfg_default(sitl_cfg_t *c);
  * runs, disarmed). */
 int sitl_init(sitl_t *s, const airframe_t *af, const sitl_cfg_t *cfg);
 
+/* The period's samples as the board's HAL gives them (from s->in, which
+ * sensors_sample filled): what sitl_step hands loop_step; HITL sends the same. */
+void sitl_loop_sample(const sitl_t *s, loop_sample_t *smp);
+
 /* One control period. */
 void sitl_step(sitl_t *s);
 

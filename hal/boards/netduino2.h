@@ -41,8 +41,8 @@ static const board_cfg_t board_cfg = {
      * directory, the link is semihosting file I/O (hal/stm32f4/link_semihost.h), else USART1 */
     .link_sh_in = "link.h2t", .link_sh_out = "link.t2h",
     .imu_spi = 0,
-    /* no IMU in QEMU: a CW90 mounting (body x = -sensor y), so HITL in QEMU
-     * exercises an axis permutation of the sensor-frame rotation */
+    /* no IMU in QEMU: the chip turned 90 deg about z (body x = -sensor y, loop.h
+     * LOOP_ROT_YAW_90), so HITL in QEMU exercises an axis swap of the rotation */
     .imu_rot = {0, -1, 0, 1, 0, 0, 0, 0, 1},
     .vbat_adc = ADC1_BASE, .vbat_channel = 12, .vbat_pin = PIN('C', 2), .vbat_scale_milli = 11000u,
     .led = PIN('A', 10), .led_active_low = false,

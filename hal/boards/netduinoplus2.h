@@ -40,7 +40,7 @@ static const board_cfg_t board_cfg = {
      * directory, the link is semihosting file I/O (hal/stm32f4/link_semihost.h), else USART1 */
     .link_sh_in = "link.h2t", .link_sh_out = "link.t2h",
     .imu_spi = 0,
-    /* no IMU in QEMU: the mounting is the Omnibus F4's (CW180), so HITL in QEMU
+    /* no IMU in QEMU: the mounting is the Omnibus F4's (CW180, LOOP_ROT_YAW_180), so HITL in QEMU
      * exercises the sensor-frame rotation as that board needs it */
     .imu_rot = {-1, 0, 0, 0, -1, 0, 0, 0, 1},
     .vbat_adc = ADC1_BASE, .vbat_channel = 12, .vbat_pin = PIN('C', 2), .vbat_scale_milli = 11000u,

@@ -3,19 +3,21 @@
 # standalone image, booted on its built-in airframe) switched to HITL and flown
 # against the SITL plant in QEMU.
 #
-# Truth: SITL. Every period the host turns the plant's readings into the
-# board's terms (IMU in the sensor frame through the board's own mounting
-# rotation, reported by the board; rotor speeds as eRPM; battery) and runs the
-# same period code (firmware/period.h) on them; the board's ESC commands and
-# telemetry must equal that to the bit, every period (M4F hardware float and
-# M3 soft float with the fixed-point mixer alike). Independently, the flight
-# summary (position and attitude error, motor-failure detection time, height
-# lost, energy) must agree with `anyrotor fly`'s of the same scenario and seed
-# to 2 % + 0.002 in every number (not to the bit: the eRPM the board reads is
-# the plant's speed through a float conversion and back), and the
-# netduino boards' mountings are not the identity (CW180, CW90), so a wrong
-# rotation on either side would not fly. Also: HITL is refused at a bad loop
-# rate, the summary shows the loop counters, a 2 kHz loop flies.
+# Truth: SITL (anyrotor fly) with the same airframe, scenario and seed. Every
+# period the host sends SITL's own loop sample (eRPM as bidirectional DShot
+# reports it, battery, position) with the IMU turned into the board's sensor
+# frame through the mounting the board reports (exact: axis swaps and sign
+# flips), and the scenario's command as the link's command frame; the board's
+# loop body (filters, command selection, fc_step) answers. Its ESC commands and
+# telemetry must equal the host's loop body on the same sample to the bit,
+# every period (M4F hardware float; M3 soft float with the fixed-point
+# mixer), and the whole CSV log (plant state, duties, telemetry) must be
+# byte-identical to anyrotor fly's. The netduino boards' mountings are not the
+# identity (yaw 180 and yaw 90), so a rotation wrong on either side would
+# differ from fly. Also: the board booted on its built-in airframe before the
+# host took it to HITL, the loop counters (icount runs: none overrun, missed,
+# late), a 2 kHz loop, refusals of a bad loop rate, an unknown board, a
+# missing image.
 . tests/pil/lib.inc
 need_tools "HITL flight (anyrotor hitl) in QEMU" arm-none-eabi-gcc qemu-system-arm
 need_images || { bad "images build (make fw-images)"; finish; }
@@ -33,10 +35,11 @@ flight() { # name board airframe scenario duration [extra hitl options]
         > "$out/$name-hitl.txt" 2> "$out/$name-hitl.err"
     hrc=$?
     mixer=float; [ "$board" = netduino2 ] && mixer=fixed
-    rate=1000
+    rate=1000 icount=""
     [ "$1" = --rate-hz ] && rate=$2
+    case " $* " in *" --icount "*) icount=1;; esac
     timeout -s KILL 120 "$ar" fly --airframe "$af" --scenario "$sc" --duration "$dur" --seed 7 --mixer $mixer \
-        > "$out/$name-fly.txt" 2>/dev/null
+        --csv "$out/$name-fly.csv" > "$out/$name-fly.txt" 2>/dev/null
     sed -n 's/^\(  \(ESC\|telemetry\|board\|link\|period\|IMU\)\)/# \1/p' "$out/$name-hitl.txt"
     sed -n 's/^hitl: /# /p' "$out/$name-hitl.err"
     check "$name: anyrotor hitl exits 0 (got $hrc)" [ "$hrc" -eq 0 ]
@@ -45,27 +48,22 @@ flight() { # name board airframe scenario duration [extra hitl options]
     periods=$(sed -n 's/.*link  *[A-Za-z0-9]*, \([0-9]*\) periods.*/\1/p' "$out/$name-hitl.txt")
     want=$(awk -v d="$dur" -v r="$rate" 'BEGIN { printf "%d", d * r + 0.5 }')
     check "$name: $periods periods flown by the board's loop, $want wanted" [ "${periods:-0}" -eq "$want" ]
-    check "$name: the board's loop counted them, none late" \
-        grep -q "board loop  *mode 3, $want periods, 0 overruns" "$out/$name-hitl.txt"
+    check "$name: the board's loop counted them" grep -q "board loop  *mode 3, $want periods," "$out/$name-hitl.txt"
+    [ -n "$icount" ] && check "$name: (icount) none overran, none missed, none late" \
+        grep -q "board loop  *mode 3, $want periods, 0 overruns, 0 missed, 0 late" "$out/$name-hitl.txt"
     check "$name: the board booted its built-in airframe on its own" \
         grep -q "at boot  *built-in airframe quad_x, loop 1000 Hz, mode 1" "$out/$name-hitl.txt"
     if [ "$rate" -eq 1000 ]; then
-        # the metric lines (everything up to the final state) agree with fly's, number by number
+        check "$name: CSV log byte-identical to anyrotor fly's" cmp -s "$out/$name-hitl.csv" "$out/$name-fly.csv"
         sed -n '2,/final state/p' "$out/$name-hitl.txt" > "$out/$name-hitl.metrics"
         sed -n '2,/final state/p' "$out/$name-fly.txt" > "$out/$name-fly.metrics"
-        check "$name: flight summary agrees with anyrotor fly's (2 % + 0.002 in every number)" \
-            sh -c "grep -q 'position error' '$out/$name-hitl.metrics' && paste -d '|' '$out/$name-hitl.metrics' '$out/$name-fly.metrics' | awk -F'|' '
-                { na = split(\$1, a, \" \"); nb = split(\$2, b, \" \"); if (na != nb) bad = 1
-                  for (i = 1; i <= na; i++) if (a[i] ~ /^-?[0-9.]+\$/ && b[i] ~ /^-?[0-9.]+\$/) {
-                      d = a[i] - b[i]; if (d < 0) d = -d; m = b[i] < 0 ? -b[i] : b[i]
-                      if (d > 0.002 + 0.02 * m) bad = 1
-                  } else if (a[i] != b[i]) bad = 1 }
-                END { exit bad }'"
+        check "$name: summary metrics identical to fly's" \
+            sh -c "grep -q 'position error' '$out/$name-hitl.metrics' && cmp -s '$out/$name-hitl.metrics' '$out/$name-fly.metrics'"
     fi
 }
 
-flight m4-quad-hover netduinoplus2 quad_x hover 8
-check "m4-quad-hover: the board's mounting is CW180, reported by the board" \
+flight m4-quad-hover netduinoplus2 quad_x hover 8 --icount 3
+check "m4-quad-hover: the board's mounting is yaw 180 (the Omnibus F4's), reported by the board" \
     grep -q "IMU mounting  *body = \[-1 0 0; 0 -1 0; 0 0 1\]" "$out/m4-quad-hover-hitl.txt"
 check "m4-quad-hover: QEMU: the ESC outputs are driven in HITL" \
     grep -q "board  *netduinoplus2 (STM32F405).*driven in HITL" "$out/m4-quad-hover-hitl.txt"
@@ -75,7 +73,7 @@ check "m4-hexa-motor-failure: the failure was detected" \
 flight m4-quad-hover-2k netduinoplus2 quad_x hover 3 --rate-hz 2000
 flight m3-quad-hover netduino2 quad_x hover 8 --icount 3
 check "m3-quad-hover: the host reference runs the fixed mixer" grep -q "^  mixer  *fixed" "$out/m3-quad-hover-hitl.txt"
-check "m3-quad-hover: the board's mounting is CW90" \
+check "m3-quad-hover: the board's mounting is yaw 90" \
     grep -q "IMU mounting  *body = \[0 -1 0; 1 0 0; 0 0 1\]" "$out/m3-quad-hover-hitl.txt"
 flight m3-hexa-motor-failure netduino2 hexa_x motor-failure 9
 
