@@ -1171,6 +1171,24 @@ int link_unpack_hitl_sample(uint32_t *step, loop_sample_t *s, fc_cmd_t *cmd, con
     return LINK_OK;
 }
 
+/* FC_CMD: the command part of HITL_SAMPLE (50 B). */
+int link_pack_fc_cmd(const fc_cmd_t *c, uint8_t *buf, size_t cap)
+{
+    if (!c || !buf) return LINK_ERR_ARG;
+    return pack_table(c, HITL_CMD, LF_COUNT(HITL_CMD), buf, cap);
+}
+
+int link_unpack_fc_cmd(fc_cmd_t *c, const uint8_t *p, size_t len)
+{
+    if (!c || (!p && len)) return LINK_ERR_ARG;
+    fc_cmd_t v;
+    memset(&v, 0, sizeof v);
+    int rc = unpack_table(&v, HITL_CMD, LF_COUNT(HITL_CMD), p, len);
+    if (rc) return rc;
+    *c = v;
+    return LINK_OK;
+}
+
 /* LOOP_STATUS: u8 mode, fs_state, af_source, fc_ok; u16 rate_hz; i8 imu_rc; u8 led;
  * u32 periods, overruns, missed, late, worst_us, cycles_max, param_refused; airframe[16]. */
 static const link_field_t LOOP_STATUS[] = {

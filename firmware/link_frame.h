@@ -64,6 +64,7 @@ typedef enum {
     LINK_MSG_HITL_READY = 20,   /* target -> host: its verdict, the board's IMU rotation */
     LINK_MSG_HITL_SAMPLE = 21,  /* host -> target: one period's raw readings (paces the loop) */
     LINK_MSG_LOOP_STATUS = 22,  /* target -> host: the flight loop's state and counters */
+    LINK_MSG_FC_CMD = 23,       /* host -> target: the anyrotor link's command frame (fc_cmd_t) */
     LINK_MSG_TYPE_COUNT
 } link_msg_type_t;
 
@@ -346,7 +347,11 @@ int link_unpack_bench_log(link_bench_log_t *m, const uint8_t *p, size_t len);
  * outputs stay at their disarmed value unless flags has LINK_HITL_F_ESC
  * (props off, or QEMU). Without a sample for LINK_HITL_TIMEOUT_MS the
  * outputs go to their disarmed value and HITL ends; a reset ends it too.
- * LOOP_STATUS answers the COMMAND LINK_CMD_LOOP_STATUS. */
+ * LOOP_STATUS answers the COMMAND LINK_CMD_LOOP_STATUS.
+ * FC_CMD (the HITL_SAMPLE command layout alone) is the anyrotor link's command
+ * source (CMD_SRC_LINK) for the standalone loop, stamped on arrival; fresh
+ * for loop_cfg_t.cmd_timeout_us. Arming still needs its rising arm edge and
+ * fc_step's checks (sensors healthy, airframe flyable). */
 
 #define LINK_HITL_F_ESC 0x01u           /* drive the ESC outputs in HITL (props off!) */
 #define LINK_HITL_TIMEOUT_MS 500u
@@ -415,6 +420,8 @@ int link_unpack_hitl_ready(link_hitl_ready_t *m, const uint8_t *p, size_t len);
  * LINK_MAX_ROTORS eRPMs on the wire; floats as their bits (not judged). */
 int link_pack_hitl_sample(uint32_t step, const loop_sample_t *s, const fc_cmd_t *cmd, uint8_t *buf, size_t cap);
 int link_unpack_hitl_sample(uint32_t *step, loop_sample_t *s, fc_cmd_t *cmd, const uint8_t *p, size_t len);
+int link_pack_fc_cmd(const fc_cmd_t *c, uint8_t *buf, size_t cap);
+int link_unpack_fc_cmd(fc_cmd_t *c, const uint8_t *p, size_t len);
 int link_pack_loop_status(const link_loop_status_t *m, uint8_t *buf, size_t cap);
 int link_unpack_loop_status(link_loop_status_t *m, const uint8_t *p, size_t len);
 

@@ -822,6 +822,17 @@ static void on_hitl_sample(pil_t *p, const link_frame_t *f)
     send(p, LINK_MSG_FC_TLM, link_pack_fc_tlm(step, 1, &o->tlm, p->payload, sizeof p->payload));
 }
 
+/* The link's command frame: a command source of the standalone loop. */
+static void on_fc_cmd(pil_t *p, const link_frame_t *f)
+{
+    fc_cmd_t c;
+    if (link_unpack_fc_cmd(&c, f->payload, f->len) != LINK_OK || !p->fl.ready || p->lp.mode != LINK_LOOP_STANDALONE) {
+        p->bad_payloads++;
+        return;
+    }
+    loop_put_cmd(&p->fl.u.loop, CMD_SRC_LINK, &c, hal_time_us());
+}
+
 /* HITL's host went silent: outputs to their disarmed value, HITL over (the
  * flight stack stays on the host's airframe, idle, until a reset). */
 static void hitl_watch(pil_t *p)
@@ -882,6 +893,7 @@ int main(void)
                 if (f.type == LINK_MSG_FC_INPUT || f.type == LINK_MSG_FC_START) fc_ready_reply(&p, LINK_FC_ERR_BENCH);
             }
             else if (f.type == LINK_MSG_HITL_SAMPLE) on_hitl_sample(&p, &f);
+            else if (f.type == LINK_MSG_FC_CMD) on_fc_cmd(&p, &f);
             else if (f.type == LINK_MSG_HITL_START) on_hitl_start(&p, &f);
             else if (f.type == LINK_MSG_BENCH_INPUT) on_bench_input(&p, &f);
             else if (f.type == LINK_MSG_BENCH_START) on_bench_start(&p, &f);

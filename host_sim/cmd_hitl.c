@@ -222,6 +222,26 @@ static int loop_status(hitl_t *h, link_loop_status_t *st)
     return link_unpack_loop_status(st, f.payload, f.len) == LINK_OK ? 0 : -1;
 }
 
+/* The flight ended armed: the board must refuse a parameter save (a flash erase
+ * would stall its loop) and a HITL restart. "" if it did; else what it did. */
+static void armed_interlocks(hitl_t *h, char *msg, size_t cap)
+{
+    uint8_t pl[LINK_MAX_PAYLOAD];
+    pil_frame_t f;
+    link_command_t c = {2, 0x1234u}, r = {0, 0};  /* target_main.c CMD_PARAM_ROUND_TRIP */
+    int save = 999, restart = 999;
+    if (!h->tr.send(h->tr.ctx, LINK_MSG_COMMAND, pl, link_pack_command(&c, pl, sizeof pl)) &&
+        !h->tr.wait(h->tr.ctx, LINK_MSG_COMMAND, HITL_REPLY_TIMEOUT_MS, &f) && !link_unpack_command(&r, f.payload, f.len))
+        save = (int)(int32_t)r.arg;
+    link_hitl_start_t st = {0, 0, 1000, 0};
+    link_hitl_ready_t rd;
+    if (!h->tr.send(h->tr.ctx, LINK_MSG_HITL_START, pl, link_pack_hitl_start(&st, pl, sizeof pl)) &&
+        !h->tr.wait(h->tr.ctx, LINK_MSG_HITL_READY, HITL_REPLY_TIMEOUT_MS, &f) && !link_unpack_hitl_ready(&rd, f.payload, f.len))
+        restart = rd.rc;
+    snprintf(msg, cap, "parameter save %s (%d), HITL restart %s (%d)", save == -7 ? "refused" : "NOT REFUSED", save,
+             restart == LINK_HITL_ERR_ARMED ? "refused" : "NOT REFUSED", restart);
+}
+
 static const char *hitl_err_text(int32_t rc)
 {
     switch (rc) {
@@ -449,9 +469,15 @@ int cmd_hitl(int argc, char **argv)
                (double)hello.cpu_hz / (double)rate_hz);
     }
     link_loop_status_t end;
-    if (loop_status(h, &end) == 0)
+    int end_ok = loop_status(h, &end) == 0;
+    if (end_ok)
         printf("  board loop                   mode %u, %u periods, %u overruns, %u missed, %u late, worst %u us\n",
                end.mode, end.periods, end.overruns, end.missed, end.late, end.worst_us);
+    if (end_ok && end.fs_state != 0) {  /* armed at the end: the interlocks must hold */
+        char msg[160];
+        armed_interlocks(h, msg, sizeof msg);
+        printf("  armed interlocks             %s\n", msg);
+    }
     fprintf(stderr, "hitl: %.1f s simulated in %.3f s wall (%.1fx real time, %.0f periods/s)\n", res.duration_s, wall,
             wall > 0 ? res.duration_s / wall : 0.0, wall > 0 ? (double)h->periods / wall : 0.0);
     rc = (h->esc_diff || h->tlm_diff) ? 4 : 0;

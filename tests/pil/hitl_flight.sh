@@ -16,7 +16,8 @@
 # identity (yaw 180 and yaw 90), so a rotation wrong on either side would
 # differ from fly. Also: the board booted on its built-in airframe before the
 # host took it to HITL, the loop counters (icount runs: none overrun, missed,
-# late), a 2 kHz loop, refusals of a bad loop rate, an unknown board, a
+# late), armed at the end of the hover it refuses a parameter save and a HITL
+# restart, a 2 kHz loop, refusals of a bad loop rate, an unknown board, a
 # missing image.
 . tests/pil/lib.inc
 need_tools "HITL flight (anyrotor hitl) in QEMU" arm-none-eabi-gcc qemu-system-arm
@@ -65,6 +66,8 @@ flight() { # name board airframe scenario duration [extra hitl options]
 flight m4-quad-hover netduinoplus2 quad_x hover 8 --icount 3
 check "m4-quad-hover: the board's mounting is yaw 180 (the Omnibus F4's), reported by the board" \
     grep -q "IMU mounting  *body = \[-1 0 0; 0 -1 0; 0 0 1\]" "$out/m4-quad-hover-hitl.txt"
+check "m4-quad-hover: armed at the end, the board refuses a parameter save and a HITL restart" \
+    grep -q "armed interlocks  *parameter save refused (-7), HITL restart refused (-104)" "$out/m4-quad-hover-hitl.txt"
 check "m4-quad-hover: QEMU: the ESC outputs are driven in HITL" \
     grep -q "board  *netduinoplus2 (STM32F405).*driven in HITL" "$out/m4-quad-hover-hitl.txt"
 flight m4-hexa-motor-failure netduinoplus2 hexa_x motor-failure 9
