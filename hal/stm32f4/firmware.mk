@@ -144,6 +144,12 @@ $(PIL_HOST): tests/pil/pil_host.c firmware/link_frame.c firmware/link_frame.h ho
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_HOST) tests/pil/pil_host.c firmware/link_frame.c host_sim/pil_link.c -o $@ $(LDLIBS)
 
+# The host side of the standalone-loop test (tests/pil/board_loop.sh).
+BOARD_HOST := $(BUILD)/host/board_host
+$(BOARD_HOST): tests/pil/board_host.c firmware/link_frame.c firmware/link_frame.h firmware/cmd_source.c host_sim/pil_link.c host_sim/pil_link.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_HOST) tests/pil/board_host.c firmware/link_frame.c firmware/cmd_source.c host_sim/pil_link.c -o $@ $(LDLIBS)
+
 pil: fw-check-cc pil-host $(ANYROTOR)
 	@$(MAKE) --no-print-directory fw-netduinoplus2 fw-netduino2
 	@sh tests/pil/pil_semihost.sh $(BUILD)
@@ -158,7 +164,7 @@ qemu: firmware
 	  -kernel $(BUILD)/$(BOARD)/anyrotor.elf
 
 # make test: the host side always; the images where the cross compiler exists.
-TEST_EXTRA += pil-host fw-images
+TEST_EXTRA += pil-host $(BOARD_HOST) fw-images
 
 # make bench: target cost in instructions (QEMU -icount shift=3, 8 ns per instruction: SysTick
 # ticks at 168 MHz resolve 0.74 instruction) and the image sizes. Not a test.
