@@ -1119,7 +1119,7 @@ int link_unpack_hitl_ready(link_hitl_ready_t *m, const uint8_t *p, size_t len)
 /* HITL_SAMPLE: u32 step, u32 t_us; gyro[3] accel[3] (sensor frame); vbat, ibat;
  * u32 erpm_valid, erpm[12]; u8 ext_pos_new, pos[3]; u8 ext_vel_new, vel[3];
  * u8 ext_yaw_new, yaw; cmd: u8 mode, arm, link_alive, land, waypoint;
- * p[3] v[3] a[3] yaw; u8 use_q; q_bw[4] rate[3] throttle.  (207 B) */
+ * p[3] v[3] a[3] yaw; u8 use_q; q_bw[4] rate[3] throttle.  (201 B) */
 static const link_field_t HITL_HEAD[] = {
     LF(loop_sample_t, t_us, 4),   LFA(loop_sample_t, gyro_rad_s, 4), LFA(loop_sample_t, accel_m_s2, 4),
     LF(loop_sample_t, vbat_v, 4), LF(loop_sample_t, ibat_a, 4),      LF(loop_sample_t, erpm_valid, 4),
@@ -1171,7 +1171,7 @@ int link_unpack_hitl_sample(uint32_t *step, loop_sample_t *s, fc_cmd_t *cmd, con
     return LINK_OK;
 }
 
-/* FC_CMD: the command part of HITL_SAMPLE (50 B). */
+/* FC_CMD: the command part of HITL_SAMPLE (78 B). */
 int link_pack_fc_cmd(const fc_cmd_t *c, uint8_t *buf, size_t cap)
 {
     if (!c || !buf) return LINK_ERR_ARG;

@@ -5,7 +5,7 @@
  * same bytes. Invariants that abort when broken: no frame longer than the
  * maximum or of an unknown type is ever accepted; every judged frame (good
  * or bad) ends at a 0x00 in the input; the input used as a payload survives
- * encode -> decode unchanged. */
+ * encode -> decode unchanged. HITL_START/READY/SAMPLE, FC_CMD and LOOP_STATUS too. */
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -57,9 +57,46 @@ static void check_repack_fc(const uint8_t *p, size_t len)
     }
 }
 
+/* HITL and the loop status (their text fields are cut to C strings: last byte not compared). */
+static void check_repack_hitl(const uint8_t *p, size_t len)
+{
+    uint8_t b[LINK_MAX_PAYLOAD];
+    int n;
+    uint32_t step;
+    link_hitl_start_t st;
+    link_hitl_ready_t rd;
+    loop_sample_t s;
+    fc_cmd_t c;
+    link_loop_status_t ls;
+    if (link_unpack_hitl_start(&st, p, len) == LINK_OK) {
+        if (st.flags & ~LINK_HITL_F_ESC) abort();
+        n = link_pack_hitl_start(&st, b, sizeof b);
+        if (n != (int)len || memcmp(b, p, len) != 0) abort();
+    }
+    if (link_unpack_hitl_ready(&rd, p, len) == LINK_OK) {
+        n = link_pack_hitl_ready(&rd, b, sizeof b);
+        if (n != (int)len || memcmp(b, p, len - 1) != 0 || strlen(rd.msg) >= LINK_FC_MSG) abort();
+    }
+    if (link_unpack_hitl_sample(&step, &s, &c, p, len) == LINK_OK) {
+        if (s.bench_start || s.bench_stop) abort();
+        n = link_pack_hitl_sample(step, &s, &c, b, sizeof b);
+        if (n != (int)len || memcmp(b, p, len) != 0) abort();
+    }
+    if (link_unpack_fc_cmd(&c, p, len) == LINK_OK) {
+        n = link_pack_fc_cmd(&c, b, sizeof b);
+        if (n != (int)len || memcmp(b, p, len) != 0) abort();
+    }
+    if (link_unpack_loop_status(&ls, p, len) == LINK_OK) {
+        if (ls.mode > LINK_LOOP_BENCH || strlen(ls.airframe) >= LINK_MAX_NAME) abort();
+        n = link_pack_loop_status(&ls, b, sizeof b);
+        if (n != (int)len || memcmp(b, p, len - 1) != 0) abort();
+    }
+}
+
 static void check_repack(const link_frame_t *f)
 {
     check_repack_fc(f->payload, f->len);
+    check_repack_hitl(f->payload, f->len);
     uint8_t b[LINK_MAX_PAYLOAD];
     int n = -1;
     link_sensors_t s;
