@@ -354,8 +354,10 @@ int link_unpack_bench_log(link_bench_log_t *m, const uint8_t *p, size_t len);
  * fc_step's checks (sensors healthy, airframe flyable). */
 
 #define LINK_HITL_F_ESC 0x01u           /* drive the ESC outputs in HITL (props off!) */
-#define LINK_HITL_TIMEOUT_MS 500u
+#define LINK_HITL_TIMEOUT_MS 200u            /* well inside the board's 500 ms watchdog */
 #define LINK_CMD_LOOP_STATUS 3u         /* COMMAND id: answered by LOOP_STATUS */
+#define LINK_CMD_SET_LOOP_RATE 4u       /* COMMAND id, arg Hz: store the loop rate (disarmed only);
+                                         * answered by COMMAND {id | 0x80, hal_err_t} */
 
 typedef enum {
     LINK_FC_ERR_BENCH_ON = -103,        /* a bench run owns the ESCs */

@@ -155,6 +155,8 @@ typedef struct {
 } pil_t;
 
 static void send_loop_status(pil_t *p);
+static uint8_t own_airframe(pil_t *p, const char **text, size_t *len, uint16_t *rate_hz);
+static void flight_boot(pil_t *p);
 static void flight_release(pil_t *p);
 
 static bool flight_armed(const flight_t *fl)
@@ -257,6 +259,32 @@ static void on_bench(pil_t *p, const link_frame_t *f)
     send(p, LINK_MSG_BENCH_RESULT, link_pack_bench(&b, p->payload, sizeof p->payload));
 }
 
+/* Store a new loop rate with the board's airframe (the stored one, else the
+ * built-in one), then restart the flight loop from the store. Disarmed only:
+ * the sector erase stalls the CPU for up to 2 s. */
+__attribute__((noinline)) static int set_loop_rate(pil_t *p, uint32_t hz)
+{
+    if (!settings_rate_ok(hz)) return HAL_ERR_ARG;
+    if (flight_armed(&p->fl) || p->bench.on) {
+        p->lp.param_refused++;
+        return HAL_ERR_BUSY;
+    }
+    flight_t *fl = &p->fl;
+    const char *text;
+    size_t len;
+    uint16_t old;
+    uint8_t src = own_airframe(p, &text, &len, &old);  /* the flight stack stops here */
+    settings_t st = {(uint16_t)hz, text, len};
+    uint8_t *buf = (uint8_t *)fl->u.boot.text;
+    int rc = HAL_ERR_ARG;
+    if (src == LINK_AF_STORED || len <= AF_TEXT_MAX - SETTINGS_HEADER_BYTES) {
+        int n = settings_pack(buf, AF_TEXT_MAX, &st);
+        rc = n > 0 ? hal_param_save(buf, (size_t)n) : HAL_ERR_ARG;
+    }
+    flight_boot(p);  /* back on what the store now holds (unchanged if the save failed) */
+    return rc;
+}
+
 static void on_command(pil_t *p, const link_frame_t *f)
 {
     link_command_t c;
@@ -273,6 +301,8 @@ static void on_command(pil_t *p, const link_frame_t *f)
     } else if (c.id == LINK_CMD_LOOP_STATUS) {
         send_loop_status(p);
         return;
+    } else if (c.id == LINK_CMD_SET_LOOP_RATE) {
+        rc = set_loop_rate(p, c.arg);
     } else if (c.id == CMD_PARAM_ROUND_TRIP) {
         uint32_t blob[4] = {c.arg, ~c.arg, c.arg * 3u, 0x5A5A5A5Au}, back[4];
         size_t len = 0;
@@ -862,9 +892,10 @@ void hal_fault_hook(const hal_fault_t *f)
 
 int main(void)
 {
-    (void)hal_init();  /* a missing IMU is reported by hal_imu_read; the link still runs */
+    int hal_rc = hal_init();  /* a missing IMU is reported by hal_imu_read too; the link still runs */
     pil_t p;
     memset(&p, 0, sizeof p);
+    p.lp.imu_rc = (int8_t)hal_rc;
     link_decoder_init(&p.dec);
     fc_cmd_neutral(&p.lp.cmd);  /* no command source yet: link_alive 0, never armed */
     flight_boot(&p);

@@ -122,6 +122,8 @@ int main(int argc, char **argv)
     check(1, "HELLO from %s on USART1", h.board);
 
     link_loop_status_t a, b;
+    pil_frame_t f;
+    sleep_ms(50);  /* a few periods */
     int ok = status(&l, &a) == 0;
     check(ok && a.mode == LINK_LOOP_STANDALONE, "boots into the standalone loop (mode %d)", ok ? a.mode : -1);
     check(ok && a.af_source == LINK_AF_BUILT_IN && !strcmp(a.airframe, "quad_x") && a.fc_ok,
@@ -146,6 +148,24 @@ int main(int argc, char **argv)
     check(ok && a.fs_state == 0 && a.mode == LINK_LOOP_STANDALONE,
           "an arm edge on the link's command frame does not arm it without an IMU (state %d)", ok ? a.fs_state : -1);
 
+    /* the loop-rate setting: refused at 3 kHz; 2 kHz stored, or (QEMU drops flash
+     * writes) refused by the store, the loop then back on what it held */
+    uint8_t pl[LINK_MAX_PAYLOAD];
+    link_command_t c = {LINK_CMD_SET_LOOP_RATE, 3000}, rr = {0, 0};
+    ok = pil_link_send(&l, LINK_MSG_COMMAND, pl, link_pack_command(&c, pl, sizeof pl)) == 0 &&
+         pil_link_wait(&l, LINK_MSG_COMMAND, 3000, &f) == 0 && link_unpack_command(&rr, f.payload, f.len) == 0;
+    check(ok && rr.id == (LINK_CMD_SET_LOOP_RATE | 0x80u) && (int32_t)rr.arg == -1, "loop rate 3 kHz refused (%d)",
+          ok ? (int)(int32_t)rr.arg : 0);
+    c.arg = 2000;
+    ok = pil_link_send(&l, LINK_MSG_COMMAND, pl, link_pack_command(&c, pl, sizeof pl)) == 0 &&
+         pil_link_wait(&l, LINK_MSG_COMMAND, 8000, &f) == 0 && link_unpack_command(&rr, f.payload, f.len) == 0;
+    int saved = ok && rr.arg == 0;
+    ok = ok && status(&l, &a) == 0;
+    check(ok && a.mode == LINK_LOOP_STANDALONE && a.rate_hz == (saved ? 2000 : 1000) &&
+              a.af_source == (saved ? LINK_AF_STORED : LINK_AF_BUILT_IN),
+          "loop rate 2 kHz: %s, the loop back at %u Hz on its %s airframe", saved ? "stored" : "the store refused it",
+          ok ? a.rate_hz : 0, ok && a.af_source == LINK_AF_STORED ? "stored" : "built-in");
+
     link_hitl_ready_t r;
     ok = hitl_start(&l, 3000, 0, &r) == 0;
     check(ok && r.rc == LINK_HITL_ERR_RATE, "HITL at 3 kHz refused (%d)", ok ? r.rc : 0);
@@ -157,7 +177,6 @@ int main(int argc, char **argv)
     ok = status(&l, &a) == 0;
     check(ok && a.mode == LINK_LOOP_HITL && a.af_source == LINK_AF_BUILT_IN, "the loop is in HITL (mode %d)",
           ok ? a.mode : -1);
-    pil_frame_t f;
     fc_output_t o;
     uint32_t step = 0, cyc = 0;
     memset(&o, 0, sizeof o);
