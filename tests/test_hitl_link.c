@@ -1,4 +1,4 @@
-/* tests/test_board_link.c - the pieces of the standalone loop and HITL that run
+/* tests/test_hitl_link.c - the pieces of the standalone loop and HITL that run
  * on the host too: the stored settings blob (firmware/settings.h), the IMU
  * mounting as the loop's rotation and its inverse (firmware/imu_mount.h), and
  * the HITL / loop-status messages (firmware/link_frame.h).
