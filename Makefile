@@ -45,7 +45,7 @@ help:
 	@echo "make            build the host tool $(ANYROTOR)"
 	@echo "make sim        the main job: default airframe, default scenario, results in $(OUT)/"
 	@echo "make test       the whole suite (unit, property, CLI, scenario, fuzz, cross/PIL where tools exist)"
-	@echo "make bench      measure plant, allocator and fc_step speed and image size; print a table"
+	@echo "make bench      measure plant, allocator, fc_step and loop-period speed and image size; print a table"
 	@echo "make fuzz       longer libFuzzer campaigns on every parser (needs clang)"
 	@echo "make firmware BOARD=b   cross-build build/<b>/anyrotor.elf/.bin/.hex (omnibusf4, netduinoplus2, netduino2)"
 	@echo "make firmware-all       cross-build all three boards"
@@ -112,6 +112,7 @@ bench: $(BENCH) $(ANYROTOR) $(BENCH_EXTRA)
 	@$(BENCH)
 	@sh tests/bench/alloc_m4/run.sh $(BUILD)
 	@sh tests/bench/fc_m4/run.sh $(BUILD)/fc_m4
+	@sh tests/bench/loop_m4/run.sh $(BUILD)/loop_m4
 
 fuzz:
 	@sh tests/fuzz/libfuzzer.sh

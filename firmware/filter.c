@@ -78,10 +78,20 @@ float filter_biquad_step(const filter_biquad_t *c, float *x1, float *x2, float *
 
 void filter_state3_reset(filter_state3_t *s) { memset(s, 0, sizeof *s); }
 
+/* all three finite: one test of the OR of the exponent bits (inline: the
+ * loop calls this for every filter of a chain) */
+static inline int finite3(const float v[3])
+{
+    uint32_t b[3];
+    memcpy(b, v, sizeof b);
+    return ((b[0] & 0x7f800000u) != 0x7f800000u) & ((b[1] & 0x7f800000u) != 0x7f800000u) &
+           ((b[2] & 0x7f800000u) != 0x7f800000u);
+}
+
 /* v through c (on) or through unchanged with the state following (off) */
 static int apply3(const filter_biquad_t *c, filter_state3_t *s, float v[3], int on)
 {
-    if (!(fm_isfinitef(v[0]) && fm_isfinitef(v[1]) && fm_isfinitef(v[2]))) {
+    if (!finite3(v)) {
         s->primed = 0;
         return 1;
     }
@@ -98,7 +108,7 @@ static int apply3(const filter_biquad_t *c, filter_state3_t *s, float v[3], int 
     }
     float y[3];
     for (int k = 0; k < 3; k++) y[k] = filter_biquad_step(c, &s->x1[k], &s->x2[k], &s->y1[k], &s->y2[k], &s->e[k], v[k]);
-    if (!(fm_isfinitef(y[0]) && fm_isfinitef(y[1]) && fm_isfinitef(y[2]))) {
+    if (!finite3(y)) {
         s->primed = 0;
         return 1;
     }
@@ -146,3 +156,25 @@ void filter_notch3_set(filter_notch3_t *f, float centre_hz, float q, float fs_hz
 }
 
 int filter_notch3_apply(filter_notch3_t *f, float v[3]) { return apply3(&f->c, &f->s, v, f->on); }
+
+void filter_notch3_run(filter_notch3_t *f, float v[3])
+{
+    filter_state3_t *s = &f->s;
+    if (!s->primed || !f->on) {
+        (void)apply3(&f->c, s, v, 0);
+        return;
+    }
+    /* without the carried rounding: a notch's k = 2 (1 - cos w0) / a0 is not
+     * small enough for its dead band to matter (k > 4e-3 above 60 Hz at 8 kHz:
+     * under 1.5e-5 of the value), and a chain of sixteen saves the work */
+    const float b0 = f->c.b0, k1 = f->c.k, a2 = f->c.a2;
+    for (int k = 0; k < 3; k++) {
+        const float x = v[k], x1 = s->x1[k], x2 = s->x2[k], y1 = s->y1[k], y2 = s->y2[k];
+        const float y = y1 + (a2 * (y1 - y2) + b0 * (x - 2.0f * x1 + x2) + k1 * (x1 - y1));
+        s->x2[k] = x1;
+        s->x1[k] = x;
+        s->y2[k] = y1;
+        s->y1[k] = y;
+        v[k] = y;
+    }
+}

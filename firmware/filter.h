@@ -73,6 +73,12 @@ void filter_notch3_set(filter_notch3_t *f, float centre_hz, float q, float fs_hz
 void filter_notch3_set_sc(filter_notch3_t *f, float centre_hz, float sin_w0, float cos_w0, float q);
 void filter_notch3_off(filter_notch3_t *f);
 int filter_notch3_apply(filter_notch3_t *f, float v[3]);
+/* filter_notch3_apply without the checks, for a chain whose caller checks
+ * its input and output (finite in: the caller resets every stage on a bad
+ * output, as apply would have), and without the carried rounding (a notch's
+ * k is not small: its dead band stays under 1.5e-5 of the value above 60 Hz
+ * at 8 kHz). */
+void filter_notch3_run(filter_notch3_t *f, float v[3]);
 
 /* Forget the past: the next sample restarts at rest. */
 void filter_state3_reset(filter_state3_t *s);

@@ -36,6 +36,11 @@ int loop_init(loop_t *lp, const airframe_t *af, float dt_s, const loop_cfg_t *cf
     cmd_select_init(&lp->sel, lp->cfg.cmd_timeout_us);
     lp->cnt.cmd_src = -1;
     int rc = fc_init(&lp->fc, af, dt);
+    /* notch coefficients: every rotor at least once a millisecond, the
+     * fewest per period that does it (an octo at 8 kHz: one) */
+    const int n = lp->fc.n;
+    int per = (int)((float)n * 1000.0f * dt + 0.999f);
+    lp->notch_per_period = (uint8_t)(per < 1 ? 1 : (per > n ? n : per));
     lp->rad_s_per_erpm = dshot_rad_s_of_erpm(1.0f, lp->fc.motor_poles);
     return rc;
 }
@@ -73,15 +78,20 @@ static int same_bits(const float a[3], const float b[3])
     return memcmp(a, b, 3 * sizeof(float)) == 0;
 }
 
-/* notch centres at the rotor speeds the observer holds for this period's start */
+/* notch centres at the rotor speeds the observer holds for this period's
+ * start: lp->notch_per_period rotors per period, in turn (every rotor at
+ * least once a millisecond) */
 static void notches_follow(loop_t *lp)
 {
     const int nh = lp->cfg.notch_harmonics;
     const int n = lp->fc.n;
+    if (nh <= 0 || n <= 0) return;
     const float fmax = FILTER_MAX_FRACTION * lp->fs_hz;
     const float w_per_rad_s = 1.0f / lp->fs_hz; /* w0 = 2 pi f / fs = phi / fs */
     const float inv_2pi = 1.0f / (2.0f * FM_PI_F);
-    for (int i = 0; i < n && nh > 0; i++) {
+    for (int j = 0; j < lp->notch_per_period; j++) {
+        int i = lp->notch_next;
+        lp->notch_next = (uint8_t)(i + 1 < n ? i + 1 : 0);
         const float phi = lp->fc.mix.obs.phi_rad_s[i];
         const float f1 = phi * inv_2pi;
         if (!(f1 >= lp->cfg.notch_min_hz && f1 <= fmax)) {
@@ -101,6 +111,35 @@ static void notches_follow(loop_t *lp)
     }
 }
 
+static int finite3(const float v[3]) { return fm_isfinitef(v[0]) & fm_isfinitef(v[1]) & fm_isfinitef(v[2]); }
+
+/* gyro: low-pass, then the rotor notches; checked at the ends of the chain.
+ * Returns 1 when it reset (a non-finite value in, or out of the chain). */
+static int gyro_chain(loop_t *lp, float g[3])
+{
+    const int nh = lp->cfg.notch_harmonics, n = lp->fc.n;
+    if (!finite3(g)) {
+        filter_state3_reset(&lp->gyro_lpf.s);
+        for (int i = 0; i < n; i++)
+            for (int h = 0; h < nh; h++) filter_state3_reset(&lp->notch[i][h].s);
+        return 1; /* passed on as it is: the sensor checks see it */
+    }
+    float v[3] = {g[0], g[1], g[2]};
+    int reset = filter_lpf3_apply(&lp->gyro_lpf, v);
+    notches_follow(lp);
+    for (int i = 0; i < n; i++)
+        for (int h = 0; h < nh; h++) filter_notch3_run(&lp->notch[i][h], v);
+    if (reset || !finite3(v)) {
+        /* a stage blew up on finite input: start again from this sample */
+        filter_state3_reset(&lp->gyro_lpf.s);
+        for (int i = 0; i < n; i++)
+            for (int h = 0; h < nh; h++) filter_state3_reset(&lp->notch[i][h].s);
+        return 1;
+    }
+    memcpy(g, v, sizeof v);
+    return 0;
+}
+
 void loop_step(loop_t *lp, const loop_sample_t *raw, fc_output_t *out)
 {
     fc_input_t *in = &lp->in;
@@ -116,12 +155,7 @@ void loop_step(loop_t *lp, const loop_sample_t *raw, fc_output_t *out)
     if (periods_before && same_bits(raw->gyro_rad_s, lp->raw_gyro_prev)) {
         memcpy(g, lp->gyro_b, sizeof g);
     } else {
-        int reset = filter_lpf3_apply(&lp->gyro_lpf, g);
-        notches_follow(lp);
-        const int nh = lp->cfg.notch_harmonics;
-        for (int i = 0; i < lp->fc.n; i++)
-            for (int h = 0; h < nh; h++) reset |= filter_notch3_apply(&lp->notch[i][h], g);
-        lp->cnt.imu_resets += (uint32_t)reset;
+        lp->cnt.imu_resets += (uint32_t)gyro_chain(lp, g);
     }
     if (periods_before && same_bits(raw->accel_m_s2, lp->raw_acc_prev)) {
         memcpy(a, lp->accel_b, sizeof a);

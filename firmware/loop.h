@@ -12,7 +12,9 @@
  *   2. filters it (firmware/filter.h): gyro low-pass + notches that follow
  *      every rotor's speed (harmonic 1, optionally 2) as the mixer's rotor
  *      observer knows it (the speeds of the previous period's end, which
- *      include this sample's eRPM only from the next period); accel low-pass;
+ *      include this sample's eRPM only from the next period; the centres of
+ *      as few rotors per period as keep every one within 1 ms, in turn);
+ *      accel low-pass;
  *   3. eRPM -> rotor speed (rad/s, the airframe's pole count);
  *   4. selects the command (cmd_select at the sample's time);
  *   5. fc_step: estimator, failsafe, controller, mixer; the ESC values
@@ -84,6 +86,8 @@ typedef struct {
     float gyro_b[3], accel_b[3]; /* this period's filtered body-frame values */
     float raw_gyro_prev[3], raw_acc_prev[3];
     float rad_s_per_erpm;        /* of the airframe's pole count */
+    uint8_t notch_per_period;    /* rotors whose notch centres move each period (in turn) */
+    uint8_t notch_next;          /* the next of them */
     cmd_select_t sel;            /* command sources */
     loop_counters_t cnt;
     fc_input_t in;               /* what fc_step got in the last period */
