@@ -245,8 +245,29 @@ TEST(harmonic_coefficients_from_the_double_angle_match_direct_ones)
     }
 }
 
+/* the unchecked chain stage (filter_notch3_run) is the same filter as apply */
+TEST(a_notch_run_matches_apply)
+{
+    filter_notch3_t a, b;
+    filter_notch3_init(&a);
+    filter_notch3_init(&b);
+    filter_notch3_set(&a, 120.0f, 5.0f, 8000.0f, 60.0f);
+    filter_notch3_set(&b, 120.0f, 5.0f, 8000.0f, 60.0f);
+    double worst = 0;
+    for (int n = 0; n < 16000; n++) {
+        float x = (float)(sin(2 * PI * 37.0 * n / 8000) + 0.5 * sin(2 * PI * 120.0 * n / 8000) + 0.2);
+        float u[3] = {x, -x, 2 * x}, v[3] = {x, -x, 2 * x};
+        filter_notch3_apply(&a, u);
+        filter_notch3_run(&b, v);
+        for (int k = 0; k < 3; k++)
+            if (fabs((double)u[k] - v[k]) > worst) worst = fabs((double)u[k] - v[k]);
+    }
+    CHECK(worst < 1e-5, "run and apply differ by %g", worst);
+}
+
 int main(void)
 {
+    RUN(a_notch_run_matches_apply);
     RUN(lowpass_gain_and_phase_match_the_butterworth_prototype);
     RUN(notch_gain_and_phase_match_the_prototype);
     RUN(a_notch_removes_its_centre_by_more_than_30_db);

@@ -216,8 +216,27 @@ TEST(commands_come_through_the_selector)
     free(lp);
 }
 
+TEST(every_notch_moves_at_least_once_a_millisecond)
+{
+    const char *names[] = {"firmware/airframes/quad_x.af", "firmware/airframes/octo_x.af"};
+    const float rates[] = {1000, 2000, 4000, 8000};
+    for (int a = 0; a < 2; a++) {
+        airframe_t af = test_load_airframe(names[a]);
+        loop_t *lp = malloc(sizeof *lp);
+        for (int r = 0; r < 4 && lp; r++) {
+            CHECK(loop_init(lp, &af, 1.0f / rates[r], NULL) == 0);
+            /* rotors per period, times periods per ms, covers them all */
+            int per = lp->notch_per_period, ppm = (int)(rates[r] / 1000.0f);
+            CHECK(per * ppm >= af.n_rotors && (per - 1) * ppm < af.n_rotors, "%s %g Hz: %d per period",
+                  af.name, rates[r], per);
+        }
+        free(lp);
+    }
+}
+
 int main(void)
 {
+    RUN(every_notch_moves_at_least_once_a_millisecond);
     RUN(rotations_match_matrices_of_their_angles);
     RUN(with_the_filters_off_the_flight_stack_gets_the_raw_samples);
     RUN(notches_sit_on_the_rotors_true_frequencies);
