@@ -140,7 +140,7 @@ static int gyro_chain(loop_t *lp, float g[3])
     return 0;
 }
 
-void loop_step(loop_t *lp, const loop_sample_t *raw, fc_output_t *out)
+void loop_prepare(loop_t *lp, const loop_sample_t *raw)
 {
     fc_input_t *in = &lp->in;
     lp->cnt.periods++;
@@ -187,7 +187,11 @@ void loop_step(loop_t *lp, const loop_sample_t *raw, fc_output_t *out)
 
     /* 4. the command */
     lp->cnt.cmd_src = (int8_t)cmd_select(&lp->sel, raw->t_us, &in->cmd);
+}
 
+void loop_step(loop_t *lp, const loop_sample_t *raw, fc_output_t *out)
+{
+    loop_prepare(lp, raw);
     /* 5. the flight stack */
-    fc_step(&lp->fc, in, out);
+    fc_step(&lp->fc, &lp->in, out);
 }

@@ -106,6 +106,11 @@ void loop_put_cmd(loop_t *lp, cmd_src_t src, const fc_cmd_t *c, uint32_t now_us)
 /* One period: raw sample in, ESC commands and telemetry out (fc_step's). */
 void loop_step(loop_t *lp, const loop_sample_t *raw, fc_output_t *out);
 
+/* Steps 1-4 of loop_step: lp->in is then the period's fc_step input, for a
+ * caller that runs fc_step elsewhere (PIL: on the target, over the link);
+ * loop_step = loop_prepare + fc_step(&lp->fc, &lp->in, out). */
+void loop_prepare(loop_t *lp, const loop_sample_t *raw);
+
 /* v_body = R(rot) v_sensor (exposed for tests and the HAL's self-test). */
 void loop_rotate(uint8_t rot, const float v_sensor[3], float v_body[3]);
 

@@ -91,12 +91,14 @@ void sitl_step(sitl_t *s)
 {
     double dt = s->cfg.dt_s;
     sensors_sample(&s->sens, &s->plant, s->step == 0 ? dt : dt, &s->in);
+    loop_sample_t smp;
+    loop_sample_of(s, &smp);
+    loop_put_cmd(&s->loop, CMD_SRC_LINK, &s->in.cmd, smp.t_us);
     if (s->fc_step_fn) {
-        s->fc_step_fn(s->fc_step_ctx, &s->in, &s->out);
+        /* PIL: the loop body here, its fc_step on the target */
+        loop_prepare(&s->loop, &smp);
+        s->fc_step_fn(s->fc_step_ctx, &s->loop.in, &s->out);
     } else {
-        loop_sample_t smp;
-        loop_sample_of(s, &smp);
-        loop_put_cmd(&s->loop, CMD_SRC_LINK, &s->in.cmd, smp.t_us);
         loop_step(&s->loop, &smp, &s->out);
     }
     double duty[AR_MAX_ROTORS];

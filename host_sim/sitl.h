@@ -42,8 +42,9 @@ typedef struct {
     long step;
     double t_s;
     int on_ground;
-    /* PIL seam: when set, sitl_step calls this with the raw s->in instead of
-     * loop_step (host_sim/cmd_pil.c: fc_step runs on the target, over the link) */
+    /* PIL seam: when set, sitl_step runs loop_prepare and calls this with its
+     * fc_step input (s->loop.in) instead of fc_step (host_sim/cmd_pil.c: fc_step
+     * runs on the target, over the link; the filters and selection here) */
     void (*fc_step_fn)(void *ctx, const fc_input_t *in, fc_output_t *out);
     void *fc_step_ctx;
 } sitl_t;
