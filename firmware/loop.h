@@ -12,7 +12,9 @@
  *   2. filters it (firmware/filter.h): gyro low-pass + notches that follow
  *      every rotor's speed (harmonic 1, optionally 2) as the mixer's rotor
  *      observer knows it (the speeds of the previous period's end, which
- *      include this sample's eRPM only from the next period); accel low-pass;
+ *      include this sample's eRPM only from the next period; the centres of
+ *      as few rotors per period as keep every one within 1 ms, in turn);
+ *      accel low-pass;
  *   3. eRPM -> rotor speed (rad/s, the airframe's pole count);
  *   4. selects the command (cmd_select at the sample's time);
  *   5. fc_step: estimator, failsafe, controller, mixer; the ESC values
@@ -84,6 +86,8 @@ typedef struct {
     float gyro_b[3], accel_b[3]; /* this period's filtered body-frame values */
     float raw_gyro_prev[3], raw_acc_prev[3];
     float rad_s_per_erpm;        /* of the airframe's pole count */
+    uint8_t notch_per_period;    /* rotors whose notch centres move each period (in turn) */
+    uint8_t notch_next;          /* the next of them */
     cmd_select_t sel;            /* command sources */
     loop_counters_t cnt;
     fc_input_t in;               /* what fc_step got in the last period */
@@ -101,6 +105,11 @@ void loop_put_cmd(loop_t *lp, cmd_src_t src, const fc_cmd_t *c, uint32_t now_us)
 
 /* One period: raw sample in, ESC commands and telemetry out (fc_step's). */
 void loop_step(loop_t *lp, const loop_sample_t *raw, fc_output_t *out);
+
+/* Steps 1-4 of loop_step: lp->in is then the period's fc_step input, for a
+ * caller that runs fc_step elsewhere (PIL: on the target, over the link);
+ * loop_step = loop_prepare + fc_step(&lp->fc, &lp->in, out). */
+void loop_prepare(loop_t *lp, const loop_sample_t *raw);
 
 /* v_body = R(rot) v_sensor (exposed for tests and the HAL's self-test). */
 void loop_rotate(uint8_t rot, const float v_sensor[3], float v_body[3]);

@@ -14,10 +14,11 @@
  * external position) with the IMU turned into the board's sensor frame (R^T,
  * exact), and the scenario's command as the link's command frame, go out as
  * HITL_SAMPLE; its arrival paces the board's loop, which answers with
- * FC_OUTPUT and FC_TLM. The host runs SITL's loop body (firmware/loop.h, with
- * the board's rotation) on the same sample and command: that is SITL's
- * answer, compared bit for bit every period; the plant flies on the board's.
- * Since the rotation is exact, the flight is `anyrotor fly`'s, bit for bit. On a real board the ESC outputs stay at their disarmed value
+ * FC_OUTPUT and FC_TLM. The host runs SITL's loop body (firmware/loop.h) on
+ * the unrotated sample: since the board's rotation back into the body frame
+ * is exact, its filters see the same bits, and SITL's fc_step answer is
+ * compared with the board's bit for bit every period; the plant flies on the
+ * board's, and the flight is `anyrotor fly`'s, bit for bit. On a real board the ESC outputs stay at their disarmed value
  * unless --props-off-ok is given; in QEMU they are driven (nothing to spin). */
 #define _GNU_SOURCE
 #include <math.h>
@@ -118,18 +119,19 @@ static void void_output(const fc_output_t *shadow, fc_output_t *out)
 static void hitl_step(void *ctx, const fc_input_t *in, fc_output_t *out)
 {
     hitl_t *h = ctx;
+    /* sitl_step ran the loop body's first steps on SITL's sample (loop_prepare):
+     * *in is what fc_step gets; SITL's answer is fc_step on it */
+    fc_output_t shadow;
+    memset(&shadow, 0, sizeof shadow);
+    fc_step(&h->sim->loop.fc, in, &shadow);
     loop_sample_t s;
-    sitl_loop_sample(h->sim, &s);  /* the period's samples, body frame (SITL's IMU is mounted straight) */
+    sitl_loop_sample(h->sim, &s);  /* that sample, body frame (SITL's IMU is mounted straight) */
     float g[3], a[3];
     memcpy(g, s.gyro_rad_s, sizeof g);
     memcpy(a, s.accel_m_s2, sizeof a);
     imu_mount_to_sensor(h->rot, g, s.gyro_rad_s);  /* as the board's chip sees them */
     imu_mount_to_sensor(h->rot, a, s.accel_m_s2);
-    fc_output_t shadow;
-    memset(&shadow, 0, sizeof shadow);
-    /* SITL's answer (sitl_step's loop body, the board's rotation); keeps the host's loop in step */
-    loop_put_cmd(&h->sim->loop, CMD_SRC_LINK, &in->cmd, s.t_us);
-    loop_step(&h->sim->loop, &s, &shadow);
+    const fc_cmd_t *cmd = &h->sim->in.cmd;         /* the scenario's command: the link's frame */
     if (h->failed) {
         void_output(&shadow, out);
         return;
@@ -139,7 +141,7 @@ static void hitl_step(void *ctx, const fc_input_t *in, fc_output_t *out)
     fc_output_t got;
     memset(&got, 0, sizeof got);
     pil_frame_t f;
-    if (h->tr.send(h->tr.ctx, LINK_MSG_HITL_SAMPLE, pl, link_pack_hitl_sample(step, &s, &in->cmd, pl, sizeof pl))) goto lost;
+    if (h->tr.send(h->tr.ctx, LINK_MSG_HITL_SAMPLE, pl, link_pack_hitl_sample(step, &s, cmd, pl, sizeof pl))) goto lost;
     while (seen != 7u) {
         if (h->tr.wait(h->tr.ctx, 0, HITL_REPLY_TIMEOUT_MS, &f)) goto lost;
         if (f.type == LINK_MSG_FC_OUTPUT) {
@@ -413,7 +415,6 @@ int cmd_hitl(int argc, char **argv)
         fprintf(stderr, "anyrotor hitl: the board's IMU mounting is no rotation the loop knows\n");
         goto out;
     }
-    sim->loop.cfg.rotation = (uint8_t)rot;  /* SITL's loop body mounted as the board's */
     if (!ready.fc_ok != !sim->loop.fc.ok)
         fprintf(stderr, "anyrotor hitl: warning: fc_init's verdict differs: board %d, host %d\n", ready.fc_ok,
                 sim->loop.fc.ok);
