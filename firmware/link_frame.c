@@ -1061,3 +1061,102 @@ int link_unpack_bench_log(link_bench_log_t *m, const uint8_t *p, size_t len)
     *m = v;
     return LINK_OK;
 }
+
+/* ---- the board's store and status ---- */
+
+int link_unpack_status_req(const uint8_t *p, size_t len)
+{
+    (void)p;
+    return len == 0 ? LINK_OK : LINK_ERR_LENGTH;
+}
+
+/* STORE_COMMIT: u32 text_len, u16 text_crc. */
+static const link_field_t STORE_COMMIT[] = {
+    LF(link_store_commit_t, text_len, 4), LF(link_store_commit_t, text_crc, 2),
+};
+
+int link_pack_store_commit(const link_store_commit_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    return pack_table(m, STORE_COMMIT, LF_COUNT(STORE_COMMIT), buf, cap);
+}
+
+int link_unpack_store_commit(link_store_commit_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_store_commit_t c;
+    int rc = unpack_table(&c, STORE_COMMIT, LF_COUNT(STORE_COMMIT), p, len);
+    if (rc) return rc;
+    *m = c;
+    return LINK_OK;
+}
+
+/* STORE_REPLY: u8 what, i32 rc, u32 line, u32 size, name[32], msg[64]. */
+static const link_field_t STORE_REPLY[] = {
+    LF(link_store_reply_t, what, 1), LF(link_store_reply_t, rc, 4), LF(link_store_reply_t, line, 4),
+    LF(link_store_reply_t, size, 4), LFA(link_store_reply_t, name, 1), LFA(link_store_reply_t, msg, 1),
+};
+_Static_assert(sizeof(((link_store_reply_t *)0)->name) == LINK_AF_NAME, "name[32] on the wire");
+
+int link_pack_store_reply(const link_store_reply_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    if (m->what > LINK_STORE_COMMIT_DONE) return LINK_ERR_VALUE;
+    return pack_table(m, STORE_REPLY, LF_COUNT(STORE_REPLY), buf, cap);
+}
+
+int link_unpack_store_reply(link_store_reply_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_store_reply_t c;
+    int rc = unpack_table(&c, STORE_REPLY, LF_COUNT(STORE_REPLY), p, len);
+    if (rc) return rc;
+    if (c.what > LINK_STORE_COMMIT_DONE) return LINK_ERR_VALUE;
+    c.name[LINK_AF_NAME - 1] = 0;
+    c.msg[LINK_STORE_MSG - 1] = 0;
+    *m = c;
+    return LINK_OK;
+}
+
+/* STATUS: u8 version, board[16], mcu[16], fw_version[16], u32 cpu_hz, u32 uptime_ms,
+ * af_name[32], u32 af_bytes, u8 health, f32 loop_hz, u32 period_cycles,
+ * u32 period_cycles_max, u32 overruns, f32 battery_v, f32 current_a, u8 fs_state,
+ * u8 last_reason, u32 last_fault_pc (130 B). */
+static const link_field_t STATUS[] = {
+    LF(link_status_t, protocol_version, 1), LFA(link_status_t, board, 1), LFA(link_status_t, mcu, 1),
+    LFA(link_status_t, fw_version, 1), LF(link_status_t, cpu_hz, 4), LF(link_status_t, uptime_ms, 4),
+    LFA(link_status_t, af_name, 1), LF(link_status_t, af_bytes, 4), LF(link_status_t, health, 1),
+    LF(link_status_t, loop_hz, 4), LF(link_status_t, period_cycles, 4), LF(link_status_t, period_cycles_max, 4),
+    LF(link_status_t, overruns, 4), LF(link_status_t, battery_v, 4), LF(link_status_t, current_a, 4),
+    LF(link_status_t, fs_state, 1), LF(link_status_t, last_reason, 1), LF(link_status_t, last_fault_pc, 4),
+};
+_Static_assert(sizeof(((link_status_t *)0)->fw_version) == LINK_FW_VERSION_LEN, "fw_version[16] on the wire");
+
+/* finite, or NaN for "no reading" (an infinity is refused) */
+static bool f32_finite_or_nan(float v)
+{
+    return f32_finite(v) || v != v;
+}
+
+int link_pack_status(const link_status_t *m, uint8_t *buf, size_t cap)
+{
+    if (!m || !buf) return LINK_ERR_ARG;
+    if (!f32_finite(m->loop_hz) || !f32_finite_or_nan(m->battery_v) || !f32_finite_or_nan(m->current_a))
+        return LINK_ERR_VALUE;
+    return pack_table(m, STATUS, LF_COUNT(STATUS), buf, cap);
+}
+
+int link_unpack_status(link_status_t *m, const uint8_t *p, size_t len)
+{
+    if (!m || (!p && len)) return LINK_ERR_ARG;
+    link_status_t c;
+    int rc = unpack_table(&c, STATUS, LF_COUNT(STATUS), p, len);
+    if (rc) return rc;
+    if (!f32_finite(c.loop_hz) || !f32_finite_or_nan(c.battery_v) || !f32_finite_or_nan(c.current_a))
+        return LINK_ERR_VALUE;
+    c.board[LINK_MAX_NAME - 1] = c.mcu[LINK_MAX_NAME - 1] = 0;
+    c.fw_version[LINK_FW_VERSION_LEN - 1] = 0;
+    c.af_name[LINK_AF_NAME - 1] = 0;
+    *m = c;
+    return LINK_OK;
+}

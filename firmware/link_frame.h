@@ -26,7 +26,7 @@
 
 #include "firmware/fc.h"
 
-#define LINK_PROTOCOL_VERSION 3
+#define LINK_PROTOCOL_VERSION 4
 #define LINK_MAX_PAYLOAD 240
 #define LINK_HEADER_BYTES 4                 /* len, type, seq lo, seq hi */
 #define LINK_CRC_BYTES 2
@@ -59,6 +59,11 @@ typedef enum {
     LINK_MSG_BENCH_STOP = 16,   /* host -> target: stop it (ramp-down) */
     LINK_MSG_BENCH_INPUT = 17,  /* host -> target: one bench period's clock and measurements */
     LINK_MSG_BENCH_LOG = 18,    /* target -> host: that period's bench record and ESC output */
+    LINK_MSG_STORE_CHUNK = 19,  /* host -> target: a chunk of airframe text for the parameter store */
+    LINK_MSG_STORE_COMMIT = 20, /* host -> target: parse the chunks sent and store them */
+    LINK_MSG_STORE_REPLY = 21,  /* target -> host: a chunk's ack, or the commit's verdict */
+    LINK_MSG_STATUS_REQ = 22,   /* host -> target: what are you, what do you hold, how do you run */
+    LINK_MSG_STATUS = 23,       /* target -> host: the answer */
     LINK_MSG_TYPE_COUNT
 } link_msg_type_t;
 
@@ -324,6 +329,84 @@ int link_unpack_bench_input(bench_in_t *in, unsigned *n, const uint8_t *p, size_
 /* refuse states and reasons out of their enums, n_erpm > 4, a NaN/Inf duty; unpack sets erpm[n_erpm..] to NaN. */
 int link_pack_bench_log(const link_bench_log_t *m, uint8_t *buf, size_t cap);
 int link_unpack_bench_log(link_bench_log_t *m, const uint8_t *p, size_t len);
+
+/* ---- the board's store and status (anyrotor upload / status, firmware/link_service.c) ----
+ * upload: STORE_CHUNK frames (the AIRFRAME chunk layout: u16 offset, u8 n, n
+ * bytes; offset 0 starts over), each answered by a STORE_REPLY {what CHUNK,
+ * rc, size = text bytes held}, so the host never outruns the board; then
+ * STORE_COMMIT {u32 text_len, u16 text_crc}: the board parses the text with
+ * the one parser and stores it only when it parses, answering STORE_REPLY
+ * {what COMMIT, rc, line, size, name, msg}: rc 0 and the stored name and
+ * size, or the parser's line and message. A chunk or commit out of order,
+ * too long or with the wrong CRC is refused (LINK_STORE_ERR_TEXT) and the
+ * store is untouched. The store keeps the old airframe until the new one is
+ * completely written (hal_param_save's promise).
+ * status: STATUS_REQ (no payload) -> STATUS. Its first byte is the link
+ * protocol version, so a host reads at least that from any image. */
+
+#define LINK_STORE_TEXT_MAX 4096u   /* longest airframe text the store takes (= the PIL flight's) */
+#define LINK_STORE_MSG 64           /* STORE_REPLY message text */
+#define LINK_AF_NAME 32             /* = AF_NAME_LEN */
+#define LINK_FW_VERSION_LEN 16
+
+enum { LINK_STORE_CHUNK_ACK = 0, LINK_STORE_COMMIT_DONE = 1 };
+
+typedef enum {
+    LINK_STORE_OK = 0,
+    LINK_STORE_ERR_TEXT = -110,     /* chunk out of order, text too long, length or CRC wrong */
+    LINK_STORE_ERR_ARMED = -111,    /* a save only while disarmed (and no bench run on) */
+    LINK_STORE_ERR_PARSE = -112,    /* the parser refused the text: line and msg say why */
+    LINK_STORE_ERR_SAVE = -113      /* hal_param_save failed (msg: the HAL error); the old one stays */
+} link_store_err_t;
+
+typedef struct {                    /* LINK_MSG_STORE_COMMIT */
+    uint32_t text_len;
+    uint16_t text_crc;              /* link_crc16(0xFFFF, text, text_len) */
+} link_store_commit_t;
+
+typedef struct {                    /* LINK_MSG_STORE_REPLY */
+    uint8_t what;                   /* LINK_STORE_CHUNK_ACK or LINK_STORE_COMMIT_DONE */
+    int32_t rc;                     /* LINK_STORE_OK or a link_store_err_t */
+    uint32_t line;                  /* the parser's line of the first error (PARSE) */
+    uint32_t size;                  /* ACK: text bytes held; COMMIT: text bytes stored */
+    char name[LINK_AF_NAME];        /* COMMIT ok: the stored airframe's name */
+    char msg[LINK_STORE_MSG];       /* the parser's (or the HAL's) message, NUL-padded */
+} link_store_reply_t;
+
+/* STATUS sensor health bits */
+#define LINK_HEALTH_IMU 0x01u       /* the IMU answers */
+#define LINK_HEALTH_BATTERY 0x02u   /* the battery ADC has a reading */
+#define LINK_HEALTH_ESC 0x04u       /* the ESC outputs run the airframe's protocol */
+#define LINK_HEALTH_STORE 0x08u     /* a valid airframe is in the store */
+
+typedef struct {                    /* LINK_MSG_STATUS */
+    uint8_t protocol_version;       /* first on the wire: LINK_PROTOCOL_VERSION */
+    char board[LINK_MAX_NAME];
+    char mcu[LINK_MAX_NAME];
+    char fw_version[LINK_FW_VERSION_LEN];
+    uint32_t cpu_hz;
+    uint32_t uptime_ms;
+    char af_name[LINK_AF_NAME];     /* the stored airframe's name, "" when none */
+    uint32_t af_bytes;              /* its text length, 0 when none */
+    uint8_t health;                 /* LINK_HEALTH_* */
+    float loop_hz;                  /* control loop rate, 0 when not running */
+    uint32_t period_cycles;         /* cost of the last period, core cycles */
+    uint32_t period_cycles_max;     /* the worst since boot */
+    uint32_t overruns;              /* periods that ran past their deadline */
+    float battery_v;                /* NaN: no reading yet */
+    float current_a;                /* NaN: not measured */
+    uint8_t fs_state;               /* fs_state_t (firmware/failsafe.h): disarmed, armed, ... */
+    uint8_t last_reason;            /* the failsafe's last reason, 0 none */
+    uint32_t last_fault_pc;         /* PC of the HardFault before this boot, 0 none */
+} link_status_t;
+
+int link_unpack_status_req(const uint8_t *p, size_t len);   /* LINK_OK for the empty payload */
+int link_pack_store_commit(const link_store_commit_t *m, uint8_t *buf, size_t cap);
+int link_unpack_store_commit(link_store_commit_t *m, const uint8_t *p, size_t len);
+int link_pack_store_reply(const link_store_reply_t *m, uint8_t *buf, size_t cap);
+int link_unpack_store_reply(link_store_reply_t *m, const uint8_t *p, size_t len);
+int link_pack_status(const link_status_t *m, uint8_t *buf, size_t cap);
+int link_unpack_status(link_status_t *m, const uint8_t *p, size_t len);
 
 int link_pack_sensors(const link_sensors_t *m, uint8_t *buf, size_t cap);
 int link_unpack_sensors(link_sensors_t *m, const uint8_t *p, size_t len);

@@ -31,6 +31,7 @@
 
 #include "firmware/fc.h"
 #include "firmware/link_frame.h"
+#include "firmware/link_service.h"
 #include "hal/include/hal.h"
 #include "mixer/dshot.h"
 #include "model/airframe.h"
@@ -90,6 +91,7 @@ typedef struct {
     uint8_t payload[LINK_MAX_PAYLOAD];
     flight_t fl;
     benchrun_t bench;
+    link_service_t svc;       /* upload / status (firmware/link_service.c) */
 } pil_t;
 
 static void send(pil_t *p, uint8_t type, int len)
@@ -433,6 +435,25 @@ static void bench_watch(pil_t *p)
     bench_period(p, &in);
 }
 
+/* ---- upload / status (firmware/link_service.c): a frame it answers is done ---- */
+
+static bool services(pil_t *p, const link_frame_t *f)
+{
+    if (f->type < LINK_MSG_STORE_CHUNK || f->type > LINK_MSG_STATUS) return false;
+    link_service_state_t st;
+    memset(&st, 0, sizeof st);
+    st.battery_v = st.current_a = __builtin_nanf("");
+    st.esc_ok = p->fl.esc_on;
+    st.busy = flight_armed(&p->fl) || p->bench.on;
+    st.fs_state = p->fl.ready ? (uint8_t)p->fl.u.fc.fs.state : 0u;
+    if (!p->svc.inited) link_service_init(&p->svc);
+    uint8_t type = 0;
+    int n = link_service_handle(&p->svc, f, &st, &type, p->payload, sizeof p->payload);
+    if (n >= 0) send(p, type, n);
+    else p->bad_payloads++;
+    return true;
+}
+
 /* Runs inside the HardFault handler, outputs already disarmed: polled I/O only. */
 void hal_fault_hook(const hal_fault_t *f)
 {
@@ -469,6 +490,7 @@ int main(void)
             link_frame_t f;
             if (!link_decoder_feed(&p.dec, in[i], &f)) continue;
             p.host_spoke = true;
+            if (services(&p, &f)) continue;  /* issue 13: anyrotor upload / status */
             if (p.bench.on && (f.type == LINK_MSG_FC_INPUT || f.type == LINK_MSG_AIRFRAME ||
                                f.type == LINK_MSG_FC_START || f.type == LINK_MSG_SENSORS)) {
                 p.bad_payloads++;  /* the bench owns the ESCs and the output buffer */

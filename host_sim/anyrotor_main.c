@@ -16,6 +16,8 @@ static const command_t COMMANDS[] = {
     {"bench", cmd_bench, "firmware bench mode in SITL: drive a motor through a profile, log it"},
     {"benchfit", cmd_benchfit, "fit C_L, kappa, K_t, R, J from a motor bench log"},
     {"pil", cmd_pil, "the firmware image in QEMU (Cortex-M4/M3) flying the plant: processor-in-the-loop"},
+    {"upload", cmd_upload, "write an airframe into a board's parameter store over a serial port"},
+    {"status", cmd_status, "a board over a serial port: firmware, stored airframe, health, loop, battery"},
 };
 
 static void usage(FILE *f)

@@ -9,5 +9,7 @@ int cmd_fly(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
 int cmd_benchfit(int argc, char **argv);
 int cmd_pil(int argc, char **argv);
+int cmd_upload(int argc, char **argv);
+int cmd_status(int argc, char **argv);
 
 #endif

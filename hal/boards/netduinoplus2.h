@@ -11,6 +11,8 @@
 #include "hal/stm32f4/board_cfg.h"
 #include "hal/stm32f4/regs.h"
 
+#define BOARD_PARAM_RAM_BYTES (5u * 1024u)  /* one slot: HAL_PARAM_MAX_BYTES + the record header */
+
 static const board_cfg_t board_cfg = {
     .name = "netduinoplus2",
     .mcu = "STM32F405",
@@ -38,8 +40,10 @@ static const board_cfg_t board_cfg = {
     .imu_rot = {1, 0, 0, 0, 1, 0, 0, 0, 1},
     .vbat_adc = ADC1_BASE, .vbat_channel = 12, .vbat_pin = PIN('C', 2), .vbat_scale_milli = 11000u,
     .led = PIN('A', 10), .led_active_low = false,
-    .param_sector = {10, 11}, .param_addr = {0x080C0000u, 0x080E0000u},
-    .param_sector_bytes = 128u * 1024u,
+    /* QEMU drops flash writes (and models no CCM): the store's two slots are a
+     * never-zeroed RAM array (BOARD_PARAM_RAM_BYTES, hal_stm32f4.c), so a stored
+     * airframe survives a reset but not a restart of QEMU */
+    .param_in_ram = true, .param_sector_bytes = BOARD_PARAM_RAM_BYTES,
 };
 
 #endif

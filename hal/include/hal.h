@@ -19,7 +19,8 @@
 #define HAL_ESC_MAX 12          /* ESC outputs a board may have (<= AR_MAX_ROTORS); the cross
                                  * builds set their boards' largest, 8 (firmware.mk) */
 #endif
-#define HAL_PARAM_MAX_BYTES 2048 /* largest parameter blob hal_param_save() takes */
+#define HAL_PARAM_MAX_BYTES 4608 /* largest parameter blob hal_param_save() takes: 4 KB of airframe
+                                 * text, its header and room for settings (firmware/link_service.h) */
 
 typedef enum {
     HAL_OK = 0,

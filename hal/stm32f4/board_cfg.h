@@ -88,6 +88,7 @@ typedef struct {
     uint8_t param_sector[2];      /* flash sector numbers of the two slots */
     uint32_t param_addr[2];       /* their addresses */
     uint32_t param_sector_bytes;
+    bool param_in_ram;            /* emulated boards: the slots are RAM at param_addr (param_store.h) */
 } board_cfg_t;
 
 #endif

@@ -52,6 +52,10 @@ typedef struct {
 } hal_state_t;
 
 static hal_state_t g_hal;
+#ifdef BOARD_PARAM_RAM_BYTES  /* emulated boards: the parameter store's slots in RAM (param_store.h) */
+_Static_assert(BOARD_PARAM_RAM_BYTES >= HAL_PARAM_MAX_BYTES + PSTORE_HEADER_BYTES, "a slot holds the largest blob");
+__attribute__((section(".noinit"), aligned(4))) static uint8_t g_param_ram[2][BOARD_PARAM_RAM_BYTES];
+#endif
 __attribute__((section(".noinit"))) static fault_record_t g_fault_record;
 
 const board_cfg_t *hal_stm32f4_cfg(void) { return &board_cfg; }
@@ -215,7 +219,11 @@ int hal_init(void)
 
     pstore_cfg_t pc = {{cfg->param_addr[0], cfg->param_addr[1]},
                        {cfg->param_sector[0], cfg->param_sector[1]},
-                       cfg->param_sector_bytes};
+                       cfg->param_sector_bytes, cfg->param_in_ram};
+#ifdef BOARD_PARAM_RAM_BYTES
+    pc.addr[0] = (uintptr_t)g_param_ram[0];
+    pc.addr[1] = (uintptr_t)g_param_ram[1];
+#endif
     pstore_init(&g_hal.params, &pc);
 
     cpu_irq_enable();
@@ -380,6 +388,9 @@ int hal_param_load(void *buf, size_t len, size_t *len_out)
 int hal_param_save(const void *buf, size_t len)
 {
     if (len > HAL_PARAM_MAX_BYTES) return HAL_ERR_ARG;
+    /* saves come only while disarmed; the outputs are put (again) to their disarmed
+     * values, which the timers then hold on their own while the CPU waits on the erase */
+    hal_esc_disarm();
     return pstore_save(&g_hal.params, buf, len);
 }
 

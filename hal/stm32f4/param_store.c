@@ -38,6 +38,24 @@ static uint32_t record_crc(uint32_t seq, uint32_t len, const uint8_t *payload)
     return ~pstore_crc32(c, payload, len);
 }
 
+/* Erase and program, on flash or (in_ram) on RAM behaving like it: erase sets
+ * every byte to 0xFF, programming can only clear bits. */
+static int slot_erase(const pstore_t *ps, int s)
+{
+    if (!ps->cfg.in_ram) return stm32_flash_erase_sector(ps->cfg.sector[s]);
+    memset((void *)ps->cfg.addr[s], 0xFF, ps->cfg.slot_bytes);
+    return HAL_OK;
+}
+
+static int slot_program(const pstore_t *ps, uintptr_t addr, const uint32_t *words, size_t n)
+{
+    if (!ps->cfg.in_ram) return stm32_flash_program(addr, words, n);
+    if (addr & 3u) return HAL_ERR_ARG;
+    volatile uint32_t *dst = (volatile uint32_t *)addr;
+    for (size_t i = 0; i < n; i++) dst[i] &= words[i];
+    return HAL_OK;
+}
+
 static const volatile uint32_t *slot_words(const pstore_t *ps, int s)
 {
     return (const volatile uint32_t *)ps->cfg.addr[s];
@@ -98,7 +116,7 @@ int pstore_save(pstore_t *ps, const void *buf, size_t len)
     uintptr_t base = ps->cfg.addr[target];
     const uint8_t *src = (const uint8_t *)buf;
 
-    int rc = stm32_flash_erase_sector(ps->cfg.sector[target]);
+    int rc = slot_erase(ps, target);
     if (rc) return rc;
     /* payload, in word chunks (the last one padded with erased 0xFF bytes) */
     uint32_t chunk[16];
@@ -107,12 +125,12 @@ int pstore_save(pstore_t *ps, const void *buf, size_t len)
         size_t n = len - done > sizeof chunk ? sizeof chunk : len - done;
         memset(chunk, 0xFF, sizeof chunk);
         memcpy(chunk, src + done, n);
-        rc = stm32_flash_program(base + PSTORE_HEADER_BYTES + done, chunk, (n + 3u) / 4u);
+        rc = slot_program(ps, base + PSTORE_HEADER_BYTES + done, chunk, (n + 3u) / 4u);
         if (rc) return rc;
         done += n;
     }
     uint32_t hdr[3] = {seq, (uint32_t)len, record_crc(seq, (uint32_t)len, src)};
-    rc = stm32_flash_program(base + 4u, hdr, 3);
+    rc = slot_program(ps, base + 4u, hdr, 3);
     if (rc) return rc;
     /* read back before committing: payload and header as intended */
     const volatile uint32_t *w = (const volatile uint32_t *)base;
@@ -121,7 +139,7 @@ int pstore_save(pstore_t *ps, const void *buf, size_t len)
     for (size_t i = 0; i < len; i++)  /* a loop, not newlib's memcmp (its only other user is a self-test) */
         if (back[i] != src[i]) return HAL_ERR_IO;
     const uint32_t magic = PSTORE_MAGIC;
-    rc = stm32_flash_program(base, &magic, 1);
+    rc = slot_program(ps, base, &magic, 1);
     if (rc) return rc;
     uint32_t s2, l2;
     if (!slot_valid(ps, target, &s2, &l2) || s2 != seq) return HAL_ERR_IO;

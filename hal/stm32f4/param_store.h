@@ -9,7 +9,9 @@
  * last. Until that last word is complete the old record is untouched and
  * still the newest valid one; a half-programmed magic word (flash only
  * clears bits) never equals the magic. Load takes the valid record with the
- * later sequence number (serial-number arithmetic, so the wrap is fine). */
+ * later sequence number (serial-number arithmetic, so the wrap is fine).
+ * In RAM (in_ram, the QEMU boards) the same record and order of writes sit in
+ * a never-zeroed RAM area: it survives a reset but not a power cycle. */
 #ifndef HAL_STM32F4_PARAM_STORE_H
 #define HAL_STM32F4_PARAM_STORE_H
 
@@ -23,6 +25,8 @@ typedef struct {
     uintptr_t addr[2];      /* slot addresses (sector starts) */
     uint8_t sector[2];      /* their sector numbers, for the erase */
     uint32_t slot_bytes;    /* sector size */
+    uint8_t in_ram;         /* 1: the slots are RAM (emulated boards: QEMU drops flash writes);
+                             * erase and program then act on RAM with flash's rules */
 } pstore_cfg_t;
 
 typedef struct {
