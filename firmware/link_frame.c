@@ -1121,7 +1121,7 @@ int link_unpack_store_reply(link_store_reply_t *m, const uint8_t *p, size_t len)
 /* STATUS: u8 version, board[16], mcu[16], fw_version[16], u32 cpu_hz, u32 uptime_ms,
  * af_name[32], u32 af_bytes, u8 health, f32 loop_hz, u32 period_cycles,
  * u32 period_cycles_max, u32 overruns, f32 battery_v, f32 current_a, u8 fs_state,
- * u8 last_reason, u32 last_fault_pc (130 B). */
+ * u8 last_reason, u32 last_fault_pc (124 B). */
 static const link_field_t STATUS[] = {
     LF(link_status_t, protocol_version, 1), LFA(link_status_t, board, 1), LFA(link_status_t, mcu, 1),
     LFA(link_status_t, fw_version, 1), LF(link_status_t, cpu_hz, 4), LF(link_status_t, uptime_ms, 4),

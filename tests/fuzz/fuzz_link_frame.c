@@ -57,9 +57,35 @@ static void check_repack_fc(const uint8_t *p, size_t len)
     }
 }
 
+/* The store and status unpackers (anyrotor upload / status): what unpacks packs back to
+ * the same bytes, but for the text fields' last bytes (cut to C strings). */
+static void check_repack_store(const uint8_t *p, size_t len)
+{
+    uint8_t b[LINK_MAX_PAYLOAD];
+    link_store_commit_t c;
+    link_store_reply_t r;
+    link_status_t s;
+    if (link_unpack_store_commit(&c, p, len) == LINK_OK) {
+        if (len != 6 || link_pack_store_commit(&c, b, sizeof b) != 6 || memcmp(b, p, 6) != 0) abort();
+    }
+    if (link_unpack_store_reply(&r, p, len) == LINK_OK) {
+        if (r.what > LINK_STORE_COMMIT_DONE || r.name[LINK_AF_NAME - 1] || r.msg[LINK_STORE_MSG - 1]) abort();
+        if (link_pack_store_reply(&r, b, sizeof b) != (int)len || memcmp(b, p, 13 + LINK_AF_NAME - 1) != 0) abort();
+    }
+    if (link_unpack_status(&s, p, len) == LINK_OK) {
+        if (len != 124 || s.board[LINK_MAX_NAME - 1] || s.af_name[LINK_AF_NAME - 1]) abort();
+        /* whole but the last bytes of board, mcu, fw_version (16, 32, 48) and af_name (88) */
+        if (link_pack_status(&s, b, sizeof b) != 124 || memcmp(b, p, 16) || memcmp(b + 17, p + 17, 15) ||
+            memcmp(b + 33, p + 33, 15) || memcmp(b + 49, p + 49, 39) || memcmp(b + 89, p + 89, 124 - 89))
+            abort();
+    }
+    (void)link_unpack_status_req(p, len);
+}
+
 static void check_repack(const link_frame_t *f)
 {
     check_repack_fc(f->payload, f->len);
+    check_repack_store(f->payload, f->len);
     uint8_t b[LINK_MAX_PAYLOAD];
     int n = -1;
     link_sensors_t s;
@@ -114,6 +140,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 
     /* the input itself as a payload of each flight message */
     check_repack_fc(data, size > LINK_MAX_PAYLOAD ? LINK_MAX_PAYLOAD : size);
+    check_repack_store(data, size > LINK_MAX_PAYLOAD ? LINK_MAX_PAYLOAD : size);
 
     /* the input as a payload must survive the round trip */
     size_t len = size > LINK_MAX_PAYLOAD ? LINK_MAX_PAYLOAD : size;

@@ -291,7 +291,7 @@ static void run_bench(ctx_t *c, const opts_t *o, uint32_t cpu_hz)
     }
 }
 
-static void run_param(ctx_t *c)
+static void run_param(ctx_t *c, const char *board)
 {
     link_command_t cmd = {2, 0xC0FFEE};
     uint8_t pl[16];
@@ -299,9 +299,14 @@ static void run_param(ctx_t *c)
     frame_t f;
     link_command_t r;
     int ok = !wait_frame(c, LINK_MSG_COMMAND, 3000, &f) && !link_unpack_command(&r, f.payload, f.len) && r.id == 0x82;
-    /* QEMU models flash as ROM and no flash interface: the save must be refused by the read-back check */
-    check(c, ok && (int32_t)r.arg == -6, "parameter save under QEMU fails cleanly with HAL_ERR_IO (got %d)",
-          ok ? (int)(int32_t)r.arg : 999);
+    /* QEMU models flash as ROM and no flash interface: a store in flash (netduino2) must be
+     * refused by the read-back check; netduinoplus2 keeps its store in RAM (its board file) */
+    if (!strcmp(board, "netduinoplus2"))
+        check(c, ok && (int32_t)r.arg == 0, "parameter save and load on netduinoplus2's RAM store (got %d)",
+              ok ? (int)(int32_t)r.arg : 999);
+    else
+        check(c, ok && (int32_t)r.arg == -6, "parameter save under QEMU fails cleanly with HAL_ERR_IO (got %d)",
+              ok ? (int)(int32_t)r.arg : 999);
 }
 
 
@@ -500,7 +505,7 @@ int main(int argc, char **argv)
         inject_t inj = {0, 0, 0, 0};
         run_lockstep(&c, &o, &inj, h.cpu_hz);
         if (o.rate_frames > 0) run_rate(&c, &o);
-        run_param(&c);
+        run_param(&c, h.board);
         run_bench_mode(&c);
         if (o.icount >= 0) run_bench(&c, &o, h.cpu_hz);
         if (o.fault_test) run_fault(&c, &o);
