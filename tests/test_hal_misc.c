@@ -100,6 +100,25 @@ TEST(adc_poll_never_waits)
     CHECK(ADC.CR2 & ADC_CR2_SWSTART, "and starts the next conversion");
 }
 
+/* issue 13 point 7: the first battery reading is "no data" until a conversion
+ * has finished (EOC, RM0090 13.13.1), never 0 V */
+TEST(adc_first_reading_is_no_data)
+{
+    memset(&ADC, 0, sizeof ADC);
+    stm32_adc_vbat_t a;
+    stm32_adc_vbat_init(&a, &ADC, &ADCC, 12, 11000);
+    uint32_t mv = 12345;
+    CHECK(stm32_adc_vbat_poll(&a, &mv) == -5 && mv == 12345, "no conversion finished: HAL_ERR_NODATA, mv untouched");
+    CHECK(stm32_adc_vbat_poll(&a, &mv) == -5, "still none");
+    CHECK(ADC.CR2 & ADC_CR2_SWSTART, "a conversion is asked for meanwhile");
+    ADC.SR = ADC_SR_EOC;
+    ADC.DR = 2048;
+    CHECK(stm32_adc_vbat_poll(&a, &mv) == 0 && mv == 18154, "the first finished conversion: %u mV", mv);
+    ADC.SR = 0;
+    ADC.DR = 0;
+    CHECK(stm32_adc_vbat_poll(&a, &mv) == 0 && mv == 18154, "then the last one while converting");
+}
+
 TEST(iwdg_dividers_by_hand)
 {
     uint32_t pr, rlr;
@@ -209,6 +228,7 @@ int main(void)
     RUN(adc_scaling_exact_in_32_bits);
     RUN(udiv64_matches_the_operator);
     RUN(adc_poll_never_waits);
+    RUN(adc_first_reading_is_no_data);
     RUN(iwdg_dividers_by_hand);
     RUN(iwdg_start_is_bounded);
     RUN(systick_time_base);

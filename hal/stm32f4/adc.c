@@ -47,3 +47,11 @@ uint32_t stm32_adc_vbat_poll_mv(stm32_adc_vbat_t *a)
     r->CR2 = ADC_CR2_ADON | ADC_CR2_SWSTART;
     return stm32_adc_vbat_mv(a, a->last_raw);
 }
+
+int stm32_adc_vbat_poll(stm32_adc_vbat_t *a, uint32_t *mv)
+{
+    uint32_t v = stm32_adc_vbat_poll_mv(a);
+    if (a->conversions == 0) return -5;  /* HAL_ERR_NODATA */
+    *mv = v;
+    return 0;
+}

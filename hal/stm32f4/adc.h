@@ -25,7 +25,11 @@ void stm32_adc_vbat_init(stm32_adc_vbat_t *a, adc_regs_t *regs, adc_common_regs_
                    uint32_t scale_milli);
 /* Battery voltage in mV from a raw 12-bit sample. */
 uint32_t stm32_adc_vbat_mv(const stm32_adc_vbat_t *a, uint16_t raw);
-/* Take the finished conversion if any, start the next; returns the newest battery mV. */
+/* Take the finished conversion if any, start the next; returns the newest battery mV
+ * (0 before the first conversion finished: use stm32_adc_vbat_poll to tell). */
 uint32_t stm32_adc_vbat_poll_mv(stm32_adc_vbat_t *a);
+/* The same, with "no data" told apart: 0 and *mv, or HAL_ERR_NODATA (-5) until a
+ * conversion has finished (never 0 V for a battery not yet measured). */
+int stm32_adc_vbat_poll(stm32_adc_vbat_t *a, uint32_t *mv);
 
 #endif

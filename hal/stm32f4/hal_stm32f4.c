@@ -15,6 +15,7 @@
 #include "hal/stm32f4/cpu.h"
 #include "hal/stm32f4/dshot_timer.h"
 #include "hal/stm32f4/esc_timer.h"
+#include "hal/stm32f4/flash.h"
 #include "hal/stm32f4/gpio.h"
 #include "hal/stm32f4/hal_internal.h"
 #include "hal/stm32f4/iwdg.h"
@@ -224,6 +225,7 @@ int hal_init(void)
     pc.addr[0] = (uintptr_t)g_param_ram[0];
     pc.addr[1] = (uintptr_t)g_param_ram[1];
 #endif
+    stm32_flash_set_timebase(&g_hal.time);
     pstore_init(&g_hal.params, &pc);
 
     cpu_irq_enable();
@@ -355,8 +357,10 @@ int hal_imu_read(hal_imu_sample_t *s)
 
 float hal_battery_v(void)
 {
-    if (!board_cfg.vbat_adc) return 0.0f;
-    return (float)stm32_adc_vbat_poll_mv(&g_hal.vbat) * 0.001f;
+    uint32_t mv;
+    if (!board_cfg.vbat_adc || stm32_adc_vbat_poll(&g_hal.vbat, &mv) != 0)
+        return __builtin_nanf("");  /* no divider, or no conversion finished yet: no data, not 0 V */
+    return (float)mv * 0.001f;
 }
 
 size_t hal_link_write(const uint8_t *buf, size_t n)

@@ -118,6 +118,8 @@ typedef struct {
 #define FLASH_ACR_PRFTEN (1u << 8)
 #define FLASH_ACR_ICEN (1u << 9)
 #define FLASH_ACR_DCEN (1u << 10)
+#define FLASH_ACR_ICRST (1u << 11)       /* instruction cache reset: write only while ICEN = 0 */
+#define FLASH_ACR_DCRST (1u << 12)       /* data cache reset: write only while DCEN = 0 */
 #define FLASH_KEY1 0x45670123u
 #define FLASH_KEY2 0xCDEF89ABu
 #define FLASH_SR_EOP (1u << 0)
@@ -350,6 +352,7 @@ typedef struct {
 #define SYSTICK_CTRL_ENABLE (1u << 0)
 #define SYSTICK_CTRL_TICKINT (1u << 1)
 #define SYSTICK_CTRL_CLKSOURCE (1u << 2)  /* 1 = processor clock */
+#define SYSTICK_CTRL_COUNTFLAG (1u << 16) /* counted to 0 since CTRL was last read (read clears it) */
 
 typedef struct {
     REG CPUID;   /* 0xE000ED00 */

@@ -22,6 +22,11 @@ void stm32_timebase_tick(stm32_timebase_t *t)
     t->ms++;
 }
 
+void stm32_timebase_add_ms(stm32_timebase_t *t, uint32_t ms)
+{
+    t->ms += ms;
+}
+
 /* ms and the down-counter read together: with interrupts off, a tick that is
  * pending but not yet counted means the counter has already wrapped. */
 static void snapshot(stm32_timebase_t *t, uint32_t *ms, uint32_t *elapsed)

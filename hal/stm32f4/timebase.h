@@ -21,6 +21,9 @@ typedef struct {
 
 void stm32_timebase_init(stm32_timebase_t *t, systick_regs_t *systick, scb_regs_t *scb, uint32_t cpu_hz);
 void stm32_timebase_tick(stm32_timebase_t *t);          /* SysTick_Handler body */
+/* Count ms milliseconds the interrupt missed (interrupts were off for longer than a
+ * period: a flash erase); call with interrupts off. */
+void stm32_timebase_add_ms(stm32_timebase_t *t, uint32_t ms);
 uint32_t stm32_timebase_us(stm32_timebase_t *t);        /* microseconds, wraps at 2^32 */
 uint32_t stm32_timebase_cycles(stm32_timebase_t *t);    /* core cycles, wraps at 2^32 */
 
