@@ -4,7 +4,12 @@
  * register map (RM-MPU-6000A rev 4.2): first byte = address with bit 7 set
  * for a read, the address auto-increments over a burst, DEVICE_RESET puts
  * PWR_MGMT_1 back to 0x40 (sleep) and WHO_AM_I reads 0x68. It records the
- * bus speed of every write and the delays. Truths: section 4.28's SPI reset
+ * bus speed of every write and the delays. INT_STATUS (0x3A) bit 0 DATA_RDY
+ * is set when the chip has a new sample and cleared by any read when
+ * INT_PIN_CFG.INT_RD_CLEAR is set (section 4.16/4.18). MPU-6500-family parts
+ * answer WHO_AM_I 0x70 (MPU-6500), 0x71 (MPU-9250), 0x73 (MPU-9255), 0x12
+ * (ICM-20602), 0xAF (ICM-20608-G); 0xEA (ICM-20948) has another register map
+ * and is refused. Gyro start-up from sleep 30 ms. Truths: section 4.28's SPI reset
  * sequence with 100 ms waits; 1 MHz SPI for all register writes; sensor
  * scales 16.4 LSB/(deg/s) at +-2000 deg/s, 4096 LSB/g at +-8 g,
  * T = raw/340 + 36.53 C; the board rotation CW180 (x, y negated). */
@@ -22,6 +27,8 @@ static int g_last_write_reg;
 static bool g_absent;           /* MISO floating high: every byte reads 0xFF */
 static bool g_sticky_bad;       /* GYRO_CONFIG ignores writes */
 static uint8_t g_whoami = MPU_WHO_AM_I_VALUE;
+static int g_deaf_transfers;    /* the chip ignores this many first transfers (still in its power-on reset) */
+static uint32_t g_delay_after_wake_us;
 
 static void chip_reset(void)
 {
@@ -39,6 +46,8 @@ static void fake_init(void)
     g_delay_total_us = g_delay_after_reset_us = g_delay_after_spr_us = 0;
     g_last_write_reg = -1;
     g_absent = g_sticky_bad = false;
+    g_deaf_transfers = 0;
+    g_delay_after_wake_us = 0;
 }
 
 void hal_delay_us(uint32_t us)
@@ -46,6 +55,7 @@ void hal_delay_us(uint32_t us)
     g_delay_total_us += us;
     if (g_last_write_reg == MPU_PWR_MGMT_1 && g_writes == 1) g_delay_after_reset_us += us;
     if (g_last_write_reg == MPU_SIGNAL_PATH_RESET) g_delay_after_spr_us += us;
+    if (g_last_write_reg == MPU_INT_ENABLE) g_delay_after_wake_us += us;
 }
 
 void stm32_spi_dev_set_fast(stm32_spi_dev_t *d, bool fast)
@@ -61,6 +71,11 @@ int stm32_spi_dev_transfer(stm32_spi_dev_t *d, const uint8_t *tx, uint8_t *rx, s
     uint8_t addr = tx[0] & 0x7Fu;
     bool read = (tx[0] & 0x80u) != 0;
     if (rx) rx[0] = g_absent ? 0xFF : 0x00;
+    if (g_deaf_transfers > 0) {  /* not answering yet: reads 0x00, writes lost */
+        g_deaf_transfers--;
+        for (size_t i = 1; rx && i < n; i++) rx[i] = 0x00;
+        return HAL_OK;
+    }
     for (size_t i = 1; i < n; i++) {
         uint8_t a = (uint8_t)((addr + i - 1) & 0x7Fu);
         if (read) {
@@ -82,8 +97,13 @@ int stm32_spi_dev_transfer(stm32_spi_dev_t *d, const uint8_t *tx, uint8_t *rx, s
             }
         }
     }
+    /* INT_RD_CLEAR: any read clears the status; else reading INT_STATUS does */
+    if (read && ((g_regs[MPU_INT_PIN_CFG] & MPU_INT_RD_CLEAR) || (addr <= MPU_INT_STATUS && addr + n - 1 > MPU_INT_STATUS)))
+        g_regs[MPU_INT_STATUS] = 0;
     return HAL_OK;
 }
+
+static void new_sample(void) { g_regs[MPU_INT_STATUS] |= MPU_INT_DATA_RDY; }
 
 static const int8_t kIdentity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
 static const int8_t kCw180[9] = {-1, 0, 0, 0, -1, 0, 0, 0, 1};
@@ -117,7 +137,7 @@ TEST(absent_or_wrong_chip)
     hal_imu_sample_t s;
     CHECK(mpu6000_read(&m, &s) == HAL_ERR_NODEV, "no reads after a failed init");
     fake_init();
-    g_whoami = 0x70;  /* an MPU-6500 answers 0x70 */
+    g_whoami = 0xEA;  /* an ICM-20948: another register map */
     CHECK(mpu6000_init(&m, &dev, kIdentity) == HAL_ERR_NODEV, "another chip");
     CHECK(g_regs[MPU_GYRO_CONFIG] == 0, "and it is left unconfigured");
     fake_init();
@@ -145,6 +165,7 @@ TEST(sample_scaling_by_hand)
     put16(0x45, -1640);  /* gyro y: -100 deg/s */
     put16(0x47, 32767);  /* gyro z: full scale, 1997.99 deg/s */
     hal_imu_sample_t s;
+    new_sample();
     CHECK(mpu6000_read(&m, &s) == HAL_OK, "read");
     CHECK_NEAR(s.accel_m_s2[0], 0.0, 1e-6);
     CHECK_NEAR(s.accel_m_s2[1], -0.5 * 9.80665, 1e-5);
@@ -167,6 +188,7 @@ TEST(board_rotation_cw180)
     put16(0x45, 328);
     put16(0x47, 492);
     hal_imu_sample_t s;
+    new_sample();
     CHECK(mpu6000_read(&m, &s) == HAL_OK, "read");
     CHECK_NEAR(s.accel_m_s2[0], -9.80665, 1e-5);
     CHECK_NEAR(s.accel_m_s2[2], 9.80665, 1e-5);
@@ -183,13 +205,57 @@ TEST(stuck_bus_is_an_error_not_a_sample)
     CHECK(mpu6000_init(&m, &dev, kIdentity) == HAL_OK, "init");
     hal_imu_sample_t s;
     memset(&g_regs[0x3B], 0x00, 14);
-    CHECK(mpu6000_read(&m, &s) == HAL_ERR_IO, "all zero (MISO stuck low)");
+    new_sample();
+    CHECK(mpu6000_read(&m, &s) == HAL_ERR_IO, "all zero data with DATA_RDY (MISO stuck low mid-frame)");
     g_absent = true;
     CHECK(mpu6000_read(&m, &s) == HAL_ERR_IO, "all 0xFF (chip gone)");
 }
 
+TEST(no_new_data_is_not_a_sample)
+{
+    fake_init();
+    mpu6000_t m;
+    stm32_spi_dev_t dev;
+    CHECK(mpu6000_init(&m, &dev, kIdentity) == HAL_OK, "init");
+    put16(0x3F, 4096);
+    hal_imu_sample_t s;
+    memset(&s, 0, sizeof s);
+    CHECK(mpu6000_read(&m, &s) == HAL_ERR_NODATA, "DATA_RDY clear: no data");
+    CHECK(s.accel_m_s2[2] == 0.0f, "and the sample is not touched");
+    new_sample();
+    CHECK(mpu6000_read(&m, &s) == HAL_OK && s.accel_m_s2[2] > 9.8f, "a new sample");
+    CHECK(mpu6000_read(&m, &s) == HAL_ERR_NODATA, "the same sample is not read twice");
+    new_sample();
+    CHECK(mpu6000_read(&m, &s) == HAL_OK, "the next one");
+}
+
+TEST(mpu6500_family_and_bring_up_retries)
+{
+    const uint8_t family[] = {0x70, 0x71, 0x73, 0x12, 0xAF};
+    for (size_t i = 0; i < sizeof family; i++) {
+        fake_init();
+        g_whoami = family[i];
+        chip_reset();
+        mpu6000_t m;
+        stm32_spi_dev_t dev;
+        CHECK(mpu6000_init(&m, &dev, kIdentity) == HAL_OK && m.who == family[i], "WHO_AM_I 0x%02X accepted", family[i]);
+        CHECK(g_regs[MPU_GYRO_CONFIG] == 0x18 && g_regs[MPU_ACCEL_CONFIG] == 0x10, "and configured the same");
+    }
+    fake_init();
+    g_deaf_transfers = 3;  /* the first attempt (reset, path reset, WHO_AM_I) falls into the chip's power-on reset */
+    mpu6000_t m;
+    stm32_spi_dev_t dev;
+    CHECK(mpu6000_init(&m, &dev, kIdentity) == HAL_OK, "found on the second attempt");
+    CHECK(g_delay_after_wake_us >= 30000, "30 ms gyro start-up after the wake-up (%u us)", g_delay_after_wake_us);
+    fake_init();
+    g_deaf_transfers = 9;  /* three attempts of three transfers */
+    CHECK(mpu6000_init(&m, &dev, kIdentity) == HAL_ERR_NODEV, "gives up after 3 attempts");
+}
+
 int main(void)
 {
+    RUN(no_new_data_is_not_a_sample);
+    RUN(mpu6500_family_and_bring_up_retries);
     RUN(init_follows_the_spi_reset_sequence);
     RUN(absent_or_wrong_chip);
     RUN(sample_scaling_by_hand);

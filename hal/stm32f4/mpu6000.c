@@ -38,6 +38,29 @@ static int reg_write_check(mpu6000_t *m, uint8_t reg, uint8_t val)
     return got == val ? HAL_OK : HAL_ERR_IO;
 }
 
+static bool who_known(uint8_t who)
+{
+    static const uint8_t kFamily[] = MPU_WHO_AM_I_6500_FAMILY;
+    if (who == MPU_WHO_AM_I_VALUE) return true;
+    for (size_t i = 0; i < sizeof kFamily; i++)
+        if (who == kFamily[i]) return true;
+    return false;
+}
+
+/* SPI reset sequence of register map section 4.28, then WHO_AM_I: 0 and *who, or an error */
+static int reset_and_identify(mpu6000_t *m, uint8_t *who)
+{
+    int rc = reg_write(m, MPU_PWR_MGMT_1, MPU_PWR1_DEVICE_RESET);
+    if (rc) return rc;
+    hal_delay_us(MPU_RESET_DELAY_US);
+    rc = reg_write(m, MPU_SIGNAL_PATH_RESET, MPU_SPR_ALL);
+    if (rc) return rc;
+    hal_delay_us(MPU_RESET_DELAY_US);
+    rc = reg_read(m, MPU_WHO_AM_I, who, 1);
+    if (rc) return rc;
+    return who_known(*who) ? HAL_OK : HAL_ERR_NODEV;
+}
+
 int mpu6000_init(mpu6000_t *m, stm32_spi_dev_t *dev, const int8_t rot[9])
 {
     memset(m, 0, sizeof *m);
@@ -45,18 +68,14 @@ int mpu6000_init(mpu6000_t *m, stm32_spi_dev_t *dev, const int8_t rot[9])
     memcpy(m->rot, rot, sizeof m->rot);
     stm32_spi_dev_set_fast(dev, false);
 
-    /* SPI reset sequence of register map section 4.28 */
-    int rc = reg_write(m, MPU_PWR_MGMT_1, MPU_PWR1_DEVICE_RESET);
-    if (rc) return rc;
-    hal_delay_us(MPU_RESET_DELAY_US);
-    rc = reg_write(m, MPU_SIGNAL_PATH_RESET, MPU_SPR_ALL);
-    if (rc) return rc;
-    hal_delay_us(MPU_RESET_DELAY_US);
-
     uint8_t who = 0;
-    rc = reg_read(m, MPU_WHO_AM_I, &who, 1);
+    int rc = HAL_ERR_NODEV;
+    for (int attempt = 0; attempt < MPU_INIT_ATTEMPTS && rc != HAL_OK; attempt++) {
+        if (attempt) hal_delay_us(MPU_RETRY_DELAY_US);
+        rc = reset_and_identify(m, &who);
+    }
     if (rc) return rc;
-    if (who != MPU_WHO_AM_I_VALUE) return HAL_ERR_NODEV;
+    m->who = who;
 
     static const uint8_t kConfig[][2] = {
         {MPU_PWR_MGMT_1, MPU_PWR1_CLKSEL_PLL_GZ},  /* wake up (clears SLEEP), PLL clock */
@@ -73,6 +92,7 @@ int mpu6000_init(mpu6000_t *m, stm32_spi_dev_t *dev, const int8_t rot[9])
         rc = reg_write_check(m, kConfig[i][0], kConfig[i][1]);
         if (rc) return rc;
     }
+    hal_delay_us(MPU_WAKE_DELAY_US);  /* the gyro settles before the first sample counts */
     stm32_spi_dev_set_fast(dev, true);
     m->ok = true;
     return HAL_OK;
@@ -92,13 +112,16 @@ static void rotate(const int8_t r[9], const float in[3], float out[3])
 int mpu6000_read(mpu6000_t *m, hal_imu_sample_t *s)
 {
     if (!m->ok) return HAL_ERR_NODEV;
-    uint8_t b[14];
-    int rc = reg_read(m, MPU_ACCEL_XOUT_H, b, sizeof b);
+    uint8_t st[15];  /* INT_STATUS (0x3A), then the 14 sample bytes from 0x3B */
+    int rc = reg_read(m, MPU_INT_STATUS, st, sizeof st);
     if (rc) return rc;
+    const uint8_t *b = st + 1;
+    if (st[0] == 0xFF && b[0] == 0xFF && b[13] == 0xFF) return HAL_ERR_IO;  /* MISO floating high: chip gone */
+    if (!(st[0] & MPU_INT_DATA_RDY)) return HAL_ERR_NODATA;  /* no new sample: do not re-read the old one */
     /* a bus stuck at 0 or 1 (device gone) reads all 0x00 or all 0xFF; a live
      * accelerometer under gravity never does */
     bool all00 = true, allff = true;
-    for (size_t i = 0; i < sizeof b; i++) {
+    for (size_t i = 0; i < 14; i++) {
         all00 = all00 && b[i] == 0x00;
         allff = allff && b[i] == 0xFF;
     }
