@@ -48,6 +48,9 @@ static const board_cfg_t board_cfg = {
     .imu_rot = {-1, 0, 0, 0, -1, 0, 0, 0, 1},
     .vbat_adc = ADC1_BASE, .vbat_channel = 12, .vbat_pin = PIN('C', 2), .vbat_scale_milli = 11000u,
     .led = PIN('B', 5), .led_active_low = true,
+    /* buzzer PB4 through a transistor, sounding at high (Betaflight OMNIBUSF4: BEEPER PB4,
+     * BEEPER_INVERTED): low from boot, never floating */
+    .buzzer_wired = true, .buzzer = PIN('B', 4), .buzzer_on_high = true,
     /* the last two 128 KB sectors of the 1 MB flash */
     .param_sector = {10, 11}, .param_addr = {0x080C0000u, 0x080E0000u},
     .param_sector_bytes = 128u * 1024u,

@@ -85,6 +85,10 @@ typedef struct {
     stm32_pin_t led;
     bool led_active_low;
 
+    bool buzzer_wired;            /* a buzzer on a GPIO: driven off at boot */
+    stm32_pin_t buzzer;
+    bool buzzer_on_high;          /* the level that sounds it (Betaflight's BEEPER_INVERTED) */
+
     uint8_t param_sector[2];      /* flash sector numbers of the two slots */
     uint32_t param_addr[2];       /* their addresses */
     uint32_t param_sector_bytes;

@@ -22,6 +22,13 @@ void stm32_gpio_pull_up(gpio_regs_t *port, uint8_t pin, bool up)
     port->PUPDR = (port->PUPDR & ~(3u << two)) | ((up ? 1u : 0u) << two);  /* PUPDRy = 01: pull-up */
 }
 
+void stm32_gpio_pull(gpio_regs_t *port, uint8_t pin, stm32_gpio_pull_t pull)
+{
+    if (pin > 15) return;
+    uint32_t two = 2u * pin;
+    port->PUPDR = (port->PUPDR & ~(3u << two)) | ((uint32_t)pull << two);
+}
+
 void stm32_gpio_write(gpio_regs_t *port, uint8_t pin, bool high)
 {
     if (pin > 15) return;

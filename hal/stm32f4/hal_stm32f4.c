@@ -11,6 +11,7 @@
 
 #include "hal/stm32f4/adc.h"
 #include "hal/stm32f4/board_cfg.h"
+#include "hal/stm32f4/board_pins.h"
 #include "hal/stm32f4/clock.h"
 #include "hal/stm32f4/cpu.h"
 #include "hal/stm32f4/dshot_timer.h"
@@ -119,6 +120,12 @@ static gpio_regs_t *port_of(stm32_pin_t p)
     return (gpio_regs_t *)GPIO_BASE(p.port);
 }
 
+static gpio_regs_t *const kPorts[BOARD_PORTS] = {
+    (gpio_regs_t *)GPIO_BASE(0), (gpio_regs_t *)GPIO_BASE(1), (gpio_regs_t *)GPIO_BASE(2),
+    (gpio_regs_t *)GPIO_BASE(3), (gpio_regs_t *)GPIO_BASE(4), (gpio_regs_t *)GPIO_BASE(5),
+    (gpio_regs_t *)GPIO_BASE(6), (gpio_regs_t *)GPIO_BASE(7), (gpio_regs_t *)GPIO_BASE(8),
+};
+
 static void pin_af(stm32_pin_t p, uint8_t af)
 {
     if (p.port != PORT_NONE) stm32_gpio_config(port_of(p), p.pin, GPIO_MODE_AF, af);
@@ -178,19 +185,16 @@ int hal_init(void)
         hal_led_set(0, false);
     }
 
+    /* motor pins low and quiet, buzzer off, link RX pulled up (board_pins.h) */
+    stm32_board_pins_boot(cfg, kPorts);
     periph_clock_on(cfg->link_usart);
-    pin_af(cfg->link_tx, cfg->link_af);
-    pin_af(cfg->link_rx, cfg->link_af);
     stm32_uart_init(&g_hal.link, (usart_regs_t *)cfg->link_usart, pclk_of(cfg->link_usart), cfg->link_baud,
               &NVIC_P->ISPR[cfg->link_irq >> 5], 1u << (cfg->link_irq & 31u));
     nvic_enable(cfg->link_irq, IRQ_PRIO_LINK);
     if (cfg->link_sh_in && stm32_link_sh_open(&g_hal.sh, cfg->link_sh_in, cfg->link_sh_out))
         g_hal.info.flags |= HAL_BOARD_LINK_SEMIHOST;
 
-    for (unsigned i = 0; i < cfg->n_esc; i++) {
-        periph_clock_on(cfg->esc[i].tim_base);
-        pin_af(cfg->esc[i].pin, cfg->esc[i].af);
-    }
+    for (unsigned i = 0; i < cfg->n_esc; i++) periph_clock_on(cfg->esc[i].tim_base);  /* pins: hal_esc_config */
 
     int rc = HAL_OK;
     if (cfg->imu_spi) {
@@ -292,6 +296,7 @@ static int esc_config_dshot(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned
     stm32_esc_disarm(&g_hal.esc);
     int rc = stm32_dshot_config(&g_hal.dshot, hw, n, proto, rate_hz, bidir);
     if (rc != HAL_OK) return rc;
+    stm32_board_pins_esc(cfg, kPorts, n);  /* the timers run: give them the pins */
     memset(&g_hal.esc, 0, sizeof g_hal.esc);  /* the fault path then puts CCR = 0 on every output */
     for (unsigned i = 0; i < n && bidir; i++) {
         stm32_gpio_pull_up(port_of(cfg->esc[i].pin), cfg->esc[i].pin.pin, true);  /* idle high while listening */
@@ -317,7 +322,9 @@ int hal_esc_config_flags(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n,
         hw[i].tim_clk_hz = timclk_of(cfg->esc[i].tim_base);
     }
     stm32_dshot_stop(&g_hal.dshot);
-    return stm32_esc_config(&g_hal.esc, hw, n, proto, rate_hz);
+    int rc = stm32_esc_config(&g_hal.esc, hw, n, proto, rate_hz);
+    if (rc == HAL_OK) stm32_board_pins_esc(cfg, kPorts, n);  /* the timers run: give them the pins */
+    return rc;
 }
 
 int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n)
