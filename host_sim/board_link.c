@@ -10,6 +10,7 @@ int board_link_open(board_link_t *b, const char *spec)
 {
     memset(b, 0, sizeof *b);
     pil_link_init(&b->link);
+    b->timeout_ms = BOARD_LINK_TIMEOUT_MS;
     int fd = serial_open_spec(spec, b->why, sizeof b->why);
     if (fd < 0) return -1;
     b->link.rfd = b->link.wfd = fd;  /* pil_link_stop closes it once (rfd == wfd) */
@@ -48,13 +49,13 @@ int board_link_request(board_link_t *b, uint8_t type, const uint8_t *payload, in
         snprintf(b->why, sizeof b->why, "write to the serial port failed (device gone?)");
         return -1;
     }
-    double deadline = pil_wall_s() + BOARD_LINK_TIMEOUT_MS / 1000.0;
+    double deadline = pil_wall_s() + b->timeout_ms / 1000.0;
     for (;;) {
         int left = (int)((deadline - pil_wall_s()) * 1000.0);
         if (left <= 0 || pil_link_wait(&b->link, 0, left, out)) {
             if (b->link.why[0]) snprintf(b->why, sizeof b->why, "%s", b->link.why);
             else b->timed_out = 1, snprintf(b->why, sizeof b->why, "no answer from an anyrotor board within %d ms "
-                          "(wrong port or baud, or not an anyrotor image?)", BOARD_LINK_TIMEOUT_MS);
+                          "(wrong port or baud, or not an anyrotor image?)", b->timeout_ms);
             return -1;
         }
         if (out->type == LINK_MSG_HELLO) {

@@ -14,6 +14,8 @@
 #include "host_sim/pil_link.h"
 
 #define BOARD_LINK_TIMEOUT_MS 1500   /* per answer; a reply comes within a few ms on a live board */
+#define BOARD_LINK_SAVE_TIMEOUT_MS 6000 /* a store commit: a 128 KB flash sector erases in 1-2 s (RM0090 /
+                                         * DS8626: 2 s max at x32), interrupts off meanwhile */
 
 /* Exit codes of the commands on a serial port (README "A real board over a serial port"). */
 enum {
@@ -27,6 +29,7 @@ typedef struct {
     pil_link_t link;
     int answered;               /* an answer came: from now on a HELLO means a reset */
     int timed_out;              /* the last request failed by silence alone */
+    int timeout_ms;             /* per answer: BOARD_LINK_TIMEOUT_MS unless the caller sets it */
     char why[200];
 } board_link_t;
 

@@ -114,6 +114,7 @@ int cmd_upload(int argc, char **argv)
         if (len == 0) break;
     }
     link_store_commit_t cm = {(uint32_t)len, link_crc16(0xFFFF, (const uint8_t *)text, len)};
+    b.timeout_ms = BOARD_LINK_SAVE_TIMEOUT_MS;  /* parse + flash erase and program */
     if (board_link_request(&b, LINK_MSG_STORE_COMMIT, pl, link_pack_store_commit(&cm, pl, sizeof pl),
                            LINK_MSG_STORE_REPLY, &fr) ||
         link_unpack_store_reply(&r, fr.payload, fr.len) || r.what != LINK_STORE_COMMIT_DONE) {
