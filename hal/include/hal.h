@@ -109,7 +109,8 @@ void hal_watchdog_start(uint32_t timeout_ms); /* start the independent watchdog 
 void hal_watchdog_kick(void);                 /* reload it */
 
 /* RAM in use: static data (.data/.bss/.noinit) and the deepest the stack has
- * been since hal_init (painted there; 0 on the host). */
+ * been since hal_init (painted there; 0 on the host). An emulated board's RAM
+ * parameter store (it stands in for the flash sectors of a real one) is not counted. */
 void hal_ram_usage(uint32_t *static_bytes, uint32_t *stack_peak_bytes);
 
 void hal_led_set(unsigned led, bool on);      /* board LED led (0 = status) on or off */

@@ -156,7 +156,11 @@ void hal_ram_usage(uint32_t *static_bytes, uint32_t *stack_peak_bytes)
 {
     const volatile uint32_t *w = _end_of_ram_use;
     while (w < _estack && *w == STACK_PAINT) w++;
-    if (static_bytes) *static_bytes = (uint32_t)(uintptr_t)_end_of_ram_use - RAM_ORIGIN;
+    uint32_t st = (uint32_t)(uintptr_t)_end_of_ram_use - RAM_ORIGIN;
+#ifdef BOARD_PARAM_RAM_BYTES
+    st -= (uint32_t)sizeof g_param_ram;  /* stands in for the flash sectors a real board uses: not counted */
+#endif
+    if (static_bytes) *static_bytes = st;
     if (stack_peak_bytes) *stack_peak_bytes = (uint32_t)((uintptr_t)_estack - (uintptr_t)w);
 }
 
