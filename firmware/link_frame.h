@@ -64,6 +64,7 @@ typedef enum {
     LINK_MSG_STORE_REPLY = 21,  /* target -> host: a chunk's ack, or the commit's verdict */
     LINK_MSG_STATUS_REQ = 22,   /* host -> target: what are you, what do you hold, how do you run */
     LINK_MSG_STATUS = 23,       /* target -> host: the answer */
+    LINK_MSG_BENCH_BOARD = 24,  /* host -> target: BENCH_START's payload, run on the board's own clock and sensors */
     LINK_MSG_TYPE_COUNT
 } link_msg_type_t;
 
@@ -304,6 +305,16 @@ int link_unpack_fc_tlm(uint32_t *step, unsigned *part, fc_telemetry_t *t, const 
  *   us, or the DShot value)                                     (25 + 4 n_erpm B)
  *   These are the fields of bench_record_t as floats, not yet rounded: the host
  *   turns them into the 36-byte record v1 (bench_record_encode) as SITL does. */
+
+/* On a real board (anyrotor bench --port, host_sim/bench_port.c): BENCH_BOARD
+ * carries BENCH_START's payload (its t_us ignored) and is answered the same
+ * way; the board then steps the bench every LINK_BENCH_BOARD_PERIOD_US on its
+ * own clock with its own measurements (battery ADC, bidirectional-DShot eRPM;
+ * NaN where it has none) and sends each period's BENCH_LOG. The host only
+ * keeps the link alive: a BENCH_INPUT (any content) at least every
+ * link_timeout_s marks a command-link frame; without one the board aborts on
+ * link loss and ramps down on its own. BENCH_STOP stops as before. */
+#define LINK_BENCH_BOARD_PERIOD_US 2000u  /* 500 Hz: a 4-motor BENCH_LOG stream fits 460800 baud */
 
 #define LINK_BENCH_IN_LINK 0x01u        /* BENCH_INPUT flags: a command-link frame this period */
 #define LINK_BENCH_START_REPLY 0x83u    /* COMMAND id of the answer to BENCH_START */

@@ -26,7 +26,12 @@
  * then steps on its own clock) abort with the ramp-down; at the end every
  * output goes to its disarmed value. While a run is on, flight frames are
  * refused (FC_INPUT and FC_START answered by FC_READY LINK_FC_ERR_BENCH;
- * AIRFRAME and the self-test SENSORS only counted). */
+ * AIRFRAME and the self-test SENSORS only counted). BENCH_BOARD (anyrotor
+ * bench --port) starts the same run on the board's own clock and sensors: a
+ * period every 2 ms with the battery ADC and the DShot eRPM, the host's
+ * BENCH_INPUT frames only keep the link alive.
+ * Upload / status (anyrotor upload, status): firmware/link_service.c answers
+ * STORE_* and STATUS_REQ through one hook, services(). */
 #include <string.h>
 
 #include "firmware/fc.h"
@@ -34,6 +39,7 @@
 #include "firmware/link_service.h"
 #include "hal/include/hal.h"
 #include "mixer/dshot.h"
+#include "mixer/dshot_reply.h"
 #include "model/airframe.h"
 
 #define HELLO_PERIOD_US 200000u
@@ -77,6 +83,8 @@ typedef struct {           /* a bench run; bench_t itself is in flight_t.v.io */
     uint32_t t_in_us;         /* bench clock of the last BENCH_INPUT */
     uint32_t rx_us;           /* hal_time_us when it arrived */
     uint32_t self_us;         /* hal_time_us of the last own-clock step */
+    bool board_clock;         /* BENCH_BOARD: the board's clock and sensors (bench --port) */
+    bool link_seen;           /* board clock: a host frame since the last step */
 } benchrun_t;
 
 typedef struct {
@@ -354,11 +362,15 @@ __attribute__((noinline)) static void on_bench_start(pil_t *p, const link_frame_
     bench_cfg_t cfg;
     uint32_t t_us;
     int rc = link_unpack_bench_start(&t_us, &cfg, f->payload, f->len);
+    bool board = f->type == LINK_MSG_BENCH_BOARD;  /* bench --port: our clock, not the host's */
+    if (rc == LINK_OK && board) t_us = hal_time_us();
     if (rc != LINK_OK) p->bad_payloads++;
     else if (br->on || bench_start(&p->fl.v.io.bench, &cfg, t_us, flight_armed(&p->fl)) != 0) rc = LINK_BENCH_REFUSED;
     if (rc == LINK_OK) {
         br->on = true;
         br->stop = false;
+        br->board_clock = board;
+        br->link_seen = true;
         br->t_in_us = t_us;
         br->rx_us = br->self_us = hal_time_us();
     }
@@ -412,6 +424,10 @@ static void on_bench_input(pil_t *p, const link_frame_t *f)
         p->bad_payloads++;
         return;
     }
+    if (br->board_clock) {  /* the host only keeps the link alive */
+        br->link_seen = true;
+        return;
+    }
     br->t_in_us = in.t_us;
     br->rx_us = br->self_us = hal_time_us();
     bench_period(p, &in);
@@ -419,10 +435,16 @@ static void on_bench_input(pil_t *p, const link_frame_t *f)
 
 /* The host went silent for longer than the link timeout: step on our own
  * clock, nothing measured and no link frame, so the run aborts and ramps down. */
+static void bench_board_step(pil_t *p);
+
 static void bench_watch(pil_t *p)
 {
     benchrun_t *br = &p->bench;
     uint32_t now = hal_time_us();
+    if (br->on && br->board_clock) {
+        bench_board_step(p);
+        return;
+    }
     if (!br->on || (float)(now - br->rx_us) * 1e-6f <= p->fl.v.io.bench.cfg.link_timeout_s ||
         now - br->self_us < BENCH_SELF_STEP_US)
         return;
@@ -452,6 +474,33 @@ static bool services(pil_t *p, const link_frame_t *f)
     if (n >= 0) send(p, type, n);
     else p->bad_payloads++;
     return true;
+}
+
+/* Board clock (bench --port): a period every LINK_BENCH_BOARD_PERIOD_US with the
+ * board's own battery reading and bidirectional-DShot eRPM (NaN where absent). */
+static void bench_board_step(pil_t *p)
+{
+    benchrun_t *br = &p->bench;
+    uint32_t now = hal_time_us();
+    if (now - br->self_us < LINK_BENCH_BOARD_PERIOD_US) return;
+    br->self_us = now;
+    bench_in_t in;
+    memset(&in, 0, sizeof in);
+    in.t_us = now;
+    in.link_frame = br->link_seen;
+    br->link_seen = false;
+    in.vbat_v = hal_battery_v();
+    in.current_a = __builtin_nanf("");  /* no current sensor in the HAL yet */
+    for (unsigned i = 0; i < AR_MAX_ROTORS; i++) {
+        in.erpm[i] = __builtin_nanf("");
+        hal_dshot_edges_t e;
+        dshot_reply_t r;
+        if (p->fl.esc_bidir && i < p->fl.n_out && hal_esc_read_dshot_edges(i, &e) == HAL_OK &&
+            dshot_reply_decode_edges(e.edge_ticks, e.n_edges, e.bit_ticks, 0, &r, NULL) == DSHOT_REPLY_OK &&
+            r.kind == DSHOT_REPLY_ERPM)
+            in.erpm[i] = r.erpm;
+    }
+    bench_period(p, &in);
 }
 
 /* Runs inside the HardFault handler, outputs already disarmed: polled I/O only. */
@@ -497,9 +546,9 @@ int main(void)
                 if (f.type == LINK_MSG_FC_INPUT || f.type == LINK_MSG_FC_START) fc_ready_reply(&p, LINK_FC_ERR_BENCH);
             }
             else if (f.type == LINK_MSG_BENCH_INPUT) on_bench_input(&p, &f);
-            else if (f.type == LINK_MSG_BENCH_START) on_bench_start(&p, &f);
+            else if (f.type == LINK_MSG_BENCH_START || f.type == LINK_MSG_BENCH_BOARD) on_bench_start(&p, &f);
             else if (f.type == LINK_MSG_BENCH_STOP) {
-                if (link_unpack_bench_stop(f.payload, f.len) == LINK_OK && p.bench.on) p.bench.stop = true;
+                if (link_unpack_bench_stop(f.payload, f.len) == LINK_OK && p.bench.on) p.bench.stop = p.bench.link_seen = true;
                 else p.bad_payloads++;
             }
             else if (f.type == LINK_MSG_SENSORS) on_sensors(&p, &f);

@@ -1,6 +1,7 @@
 /* host_sim/cmd_bench.c - `anyrotor bench`: the firmware's bench mode
  * (firmware/bench_mode.h) in SITL against the plant, or with --board in PIL
- * (the image in QEMU runs bench_step over the link, host_sim/bench_pil.h);
+ * (the image in QEMU runs bench_step over the link, host_sim/bench_pil.h), or
+ * with --port on a real board (its own clock and sensors, host_sim/bench_port.h);
  * writes the CSV bench log (host_sim/benchfit_sitl.h) that `anyrotor
  * benchfit` reads, and optionally the raw binary records. */
 #include <errno.h>
@@ -9,6 +10,8 @@
 #include <string.h>
 #include "host_sim/airframe_file.h"
 #include "host_sim/bench_pil.h"
+#include "host_sim/bench_port.h"
+#include "host_sim/board_link.h"
 #include "host_sim/benchfit_sitl.h"
 #include "host_sim/cli.h"
 #include "host_sim/commands.h"
@@ -43,6 +46,8 @@ static void help(void)
            "  --icount N       QEMU counts instructions, 2^N ns each\n"
            "  --qemu-log F     QEMU's output (default /dev/null)\n"
            "  --timeout S      wall-clock limit for QEMU (default 600)\n"
+           "A real board (its own clock, ESCs, eRPM and battery; the host starts, stops and records):\n"
+           "  --port DEV[:BAUD] the board's link serial port (default baud 460800); logs at 500 Hz\n"
            "  --silence-at S   tests: the host stops talking at S s; the target must ramp down on its own\n"
            "  --corrupt-at S   tests: a corrupt and a short BENCH_INPUT frame at S s; both dropped and counted\n");
 }
@@ -104,7 +109,7 @@ int cmd_bench(int argc, char **argv)
                        {"--abort-ramp", 1, NULL}, {"--link-timeout", 1, NULL}, {"--stop-at", 1, NULL},
                        {"--board", 1, NULL},     {"--elf", 1, NULL},       {"--link", 1, NULL},
                        {"--icount", 1, NULL},    {"--qemu-log", 1, NULL},  {"--timeout", 1, NULL},
-                       {"--silence-at", 1, NULL}, {"--corrupt-at", 1, NULL},
+                       {"--silence-at", 1, NULL}, {"--corrupt-at", 1, NULL}, {"--port", 1, NULL},
                        {"--help", 0, NULL}};
     const size_t n_opt = sizeof opt / sizeof opt[0];
     if (cli_parse("bench", argc, argv, opt, n_opt)) return 2;
@@ -173,13 +178,17 @@ int cmd_bench(int argc, char **argv)
     /* PIL options and the test hooks */
     bench_pil_opts_t po;
     bench_pil_opts_default(&po);
-    const char *board = cli_get(opt, n_opt, "--board");
+    const char *board = cli_get(opt, n_opt, "--board"), *port = cli_get(opt, n_opt, "--port");
+    if (board && port) {
+        fprintf(stderr, "anyrotor bench: --board (QEMU) or --port (a real board), not both\n");
+        return 2;
+    }
     struct { const char *name; double *dst; double lo, hi; int pil_only; } tm[] = {
         {"--stop-at", &po.stop_at_s, 0, 3600, 0}, {"--silence-at", &po.silence_at_s, 0, 3600, 1},
         {"--corrupt-at", &po.corrupt_at_s, 0, 3600, 1}};
     for (size_t i = 0; i < sizeof tm / sizeof tm[0]; i++) {
         if (!(s = cli_get(opt, n_opt, tm[i].name))) continue;
-        if (tm[i].pil_only && !board) {
+        if (tm[i].pil_only && !board && !(port && !strcmp(tm[i].name, "--silence-at"))) {
             fprintf(stderr, "anyrotor bench: %s needs --board (it tests the link)\n", tm[i].name);
             return 2;
         }
@@ -264,6 +273,28 @@ int cmd_bench(int argc, char **argv)
     if (!board && po.stop_at_s >= 0) {
         so.step_fn = sitl_stop_step;
         so.step_ctx = &stop;
+    }
+    if (port) {
+        bench_port_opts_t bo = {port, po.stop_at_s, po.silence_at_s};
+        bench_port_report_t brep;
+        int link_failed = 0;
+        int prc = bench_port_run(&af, &cfg, &bo, csv, bin, &sum, &brep, &link_failed, msg, sizeof msg);
+        if (csv && fclose(csv) && prc == 0) { snprintf(msg, sizeof msg, "cannot write %s", csv_path); prc = -1; }
+        if (bin && fclose(bin) && prc == 0) { snprintf(msg, sizeof msg, "cannot write %s", bin_path); prc = -1; }
+        if (prc) {
+            fprintf(stderr, "anyrotor bench: %s\n", msg);
+            return link_failed ? BOARD_EXIT_LINK : 1;
+        }
+        printf("bench %s on %s (board clock): %d segment%s, %.3f s, %ld records at %g Hz, %s%s%s\n", af.name,
+               brep.board, cfg.profile.n_segments, cfg.profile.n_segments == 1 ? "" : "s", sum.duration_s, sum.rows,
+               1e6 / LINK_BENCH_BOARD_PERIOD_US, bench_state_name(sum.final_state),
+               sum.final_state == BENCH_ABORTED ? ": " : "",
+               sum.final_state == BENCH_ABORTED ? bench_abort_name(sum.abort_reason) : "");
+        printf("  records lost on the link     %ld\n", brep.seq_gaps);
+        printf("  ESC outputs at the end       %s\n", brep.esc_disarmed ? "disarmed" : "NOT DISARMED");
+        if (csv_path) printf("  wrote %s\n", csv_path);
+        if (bin_path) printf("  wrote %s\n", bin_path);
+        return sum.final_state == BENCH_DONE ? 0 : 3;
     }
     int rc = board ? bench_pil_run(&af, &ex, &cfg, &so, &po, csv, bin, &sum, &rep, msg, sizeof msg)
                    : bf_sitl_run(&af, &ex, &cfg, &so, csv, bin, &sum, msg, sizeof msg);

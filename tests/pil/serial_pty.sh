@@ -8,7 +8,11 @@
 # stored airframe unchanged; an upload cut off after 3 chunks must leave the
 # stored airframe unchanged. QEMU drops flash writes: this board's store is RAM
 # (hal/boards/netduinoplus2.h); the flash path is tested on the host
-# (tests/test_hal_param_store.c).
+# (tests/test_hal_param_store.c). bench --port: the board steps the profile on
+# its own clock (500 Hz) and ends "done" with its outputs disarmed; when the
+# host goes silent it aborts "link-lost" on its own; the log is the bench log
+# v1 that benchfit reads (QEMU has no bidirectional DShot: the eRPM column is
+# empty, which benchfit reports by name).
 . tests/pil/lib.inc
 need_tools "serial port over a pty to QEMU (status, upload)" arm-none-eabi-gcc qemu-system-arm
 need_images || { bad "images build (make fw-images)"; finish; }
@@ -62,6 +66,18 @@ run status --port "$pty"
 check "the cut-off upload keeps the old airframe" has "airframe       quad_x"
 run upload --port "$pty" --airframe firmware/airframes/octo_x.af
 check "a full upload after it replaces it (exit $(rc))" sh -c "[ $(rc) -eq 0 ] && grep -q 'stored         octo_x' $out"
+
+run bench --port "$pty" --airframe firmware/airframes/quad_x.af --profile step:0.2:0.3 --csv "$dir/bench.csv"
+check "bench --port: the board's run ends done (exit 0, got $(rc))" sh -c "[ $(rc) -eq 0 ] && grep -q 'board clock.*done' $out"
+check "bench --port: every output disarmed at the end, no record lost" sh -c "grep -q 'at the end       disarmed' $out && grep -q 'lost on the link     0' $out"
+n=$(grep -c '^[0-9]' "$dir/bench.csv")
+check "bench --port: the log is bench log v1 from the board, $n records (>= 100 for 0.3 s at 500 Hz)" \
+    sh -c "head -n 1 $dir/bench.csv | grep -q '# anyrotor bench log v1' && grep -q '# source netduinoplus2' $dir/bench.csv && [ $n -ge 100 ]"
+"$ar" benchfit "$dir/bench.csv" > "$out" 2> "$err"
+check "benchfit reads it (and names the empty eRPM column QEMU leaves)" grep -q "erpm1" "$err"
+run bench --port "$pty" --airframe firmware/airframes/quad_x.af --profile step:0.3:3 --silence-at 0.3
+check "bench --port, host silent at 0.3 s: the board aborts link-lost on its own clock (exit 3, got $(rc))" \
+    sh -c "[ $(rc) -eq 3 ] && grep -q 'aborted: link-lost' $out && grep -q 'at the end       disarmed' $out"
 
 run status --port /dev/ttyACM-not-here
 check "a missing device: exit 5 and 'no such device'" sh -c "[ $(rc) -eq 5 ] && grep -q 'no such device' $err"
