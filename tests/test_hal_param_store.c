@@ -15,7 +15,7 @@
 #include "hal/stm32f4/param_store.c"
 #include "tests/harness.h"
 
-#define SLOT_BYTES 2048u
+#define SLOT_BYTES 5120u  /* >= HAL_PARAM_MAX_BYTES + the header: the largest blob fits */
 #define SECTOR0 10u
 
 static uint8_t g_flash[2][SLOT_BYTES] __attribute__((aligned(8)));
@@ -98,7 +98,7 @@ int stm32_flash_program(uintptr_t addr, const uint32_t *words, size_t n)
 
 static pstore_cfg_t cfg(void)
 {
-    pstore_cfg_t c = {{(uintptr_t)g_flash[0], (uintptr_t)g_flash[1]}, {SECTOR0, SECTOR0 + 1}, SLOT_BYTES};
+    pstore_cfg_t c = {{(uintptr_t)g_flash[0], (uintptr_t)g_flash[1]}, {SECTOR0, SECTOR0 + 1}, SLOT_BYTES, 0};
     return c;
 }
 
@@ -292,8 +292,85 @@ TEST(random_power_cuts_over_many_saves)
     CHECK(bad == 0, "%d rounds broke the promise", bad);
 }
 
+/* The largest blob the HAL takes (4 KB of airframe text and its header,
+ * firmware/link_service.h): a power cut at every 5th operation of its save
+ * (~1160 word writes) still loads the old record or the new one. */
+static size_t big_blob(uint8_t *b, uint32_t tag)
+{
+    for (size_t i = 0; i < HAL_PARAM_MAX_BYTES; i++) b[i] = (uint8_t)(tag * 13u + i * 5u + (i >> 8));
+    return HAL_PARAM_MAX_BYTES;
+}
+
+TEST(largest_blob_survives_power_cuts)
+{
+    static uint8_t b[HAL_PARAM_MAX_BYTES], got[SLOT_BYTES], want[HAL_PARAM_MAX_BYTES];
+    int bad = 0, new_won = 0, old_won = 0;
+    for (int mode = 0; mode < 3; mode++) {
+        for (long k = 0; k < 1200; k += 5) {
+            flash_blank();
+            pstore_t ps;
+            pstore_cfg_t c = cfg();
+            pstore_init(&ps, &c);
+            size_t n = big_blob(b, 1);
+            if (pstore_save(&ps, b, n) != HAL_OK) bad++;
+            g_budget = k;
+            g_cut_mode = mode;
+            pstore_init(&ps, &c);
+            n = big_blob(b, 2);
+            int rc = pstore_save(&ps, b, n);
+            power_on();
+            pstore_init(&ps, &c);
+            size_t len = 0;
+            if (pstore_load(&ps, got, sizeof got, &len) != HAL_OK || len != HAL_PARAM_MAX_BYTES) { bad++; continue; }
+            big_blob(want, 2);
+            int is_new = memcmp(got, want, len) == 0;
+            big_blob(want, 1);
+            int is_old = memcmp(got, want, len) == 0;
+            if (!is_new && !is_old) bad++;
+            if (rc == HAL_OK && !is_new) bad++;
+            new_won += is_new;
+            old_won += is_old;
+        }
+    }
+    CHECK(bad == 0, "%d cuts broke the promise", bad);
+    CHECK(new_won > 0 && old_won > 0, "both outcomes occurred (new %d, old %d)", new_won, old_won);
+    CHECK(g_bad_access == 0);
+}
+
+/* in_ram (the emulated boards): the same record and order of writes on RAM,
+ * erase = 0xFF, program = AND; the flash interface is never called. */
+TEST(ram_slots_behave_like_flash_without_the_flash_interface)
+{
+    static uint8_t ram[2][SLOT_BYTES] __attribute__((aligned(8)));
+    memset(ram, 0x00, sizeof ram);  /* RAM after a cold start in QEMU: zeros, no record */
+    flash_blank();
+    long ops0 = g_ops;
+    pstore_cfg_t c = {{(uintptr_t)ram[0], (uintptr_t)ram[1]}, {0, 0}, SLOT_BYTES, 1};
+    pstore_t ps;
+    pstore_init(&ps, &c);
+    uint8_t b[SLOT_BYTES], got[SLOT_BYTES];
+    size_t len = 0;
+    CHECK(pstore_load(&ps, got, sizeof got, &len) == HAL_ERR_NODATA, "zeroed RAM holds no record");
+    size_t n = blob(b, 5);
+    CHECK(pstore_save(&ps, b, n) == HAL_OK && ps.newest == 0);
+    uint32_t magic;
+    memcpy(&magic, ram[0], 4);
+    CHECK(magic == PSTORE_MAGIC && ram[0][16 + n] == 0xFF, "slot 0: the record, then erased bytes");
+    n = blob(b, 6);
+    CHECK(pstore_save(&ps, b, n) == HAL_OK && ps.newest == 1, "the next save takes the other slot");
+    pstore_t again;
+    pstore_init(&again, &c);  /* a reset: RAM kept */
+    CHECK(pstore_load(&again, got, sizeof got, &len) == HAL_OK && len == n && memcmp(got, b, n) == 0, "newest loads");
+    ram[1][20] ^= 0x01;  /* a corrupted newest record: the older one loads */
+    pstore_init(&again, &c);
+    CHECK(pstore_load(&again, got, sizeof got, &len) == HAL_OK && len == blob(b, 5) && memcmp(got, b, len) == 0);
+    CHECK(g_ops == ops0, "no flash erase or program was called");
+}
+
 int main(void)
 {
+    RUN(largest_blob_survives_power_cuts);
+    RUN(ram_slots_behave_like_flash_without_the_flash_interface);
     RUN(crc32_check_value);
     RUN(blank_flash_has_no_record);
     RUN(save_load_alternates_slots);
