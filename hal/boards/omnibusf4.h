@@ -2,7 +2,7 @@
  *
  * STM32F405RG, 8 MHz crystal, MPU-6000 on SPI1. Pin map as published in
  * Betaflight's OMNIBUSF4 target (target.c/target.h): motor outputs S1..S6,
- * MPU-6000 chip select PA4 (data ready PC4, unused: the loop polls), VBAT on
+ * MPU-6000 chip select PA4 (data ready PC4: EXTI4 stamps each sample), VBAT on
  * PC2 (ADC123_IN12) behind an 11:1 divider, LED0 on PB5, USART1 PA9/PA10
  * (usually the receiver), USART3 PB10/PB11, USART6 PC6/PC7. The link (MAVLink /
  * telemetry / HIL) uses USART3 here. Included once, by hal_stm32f4.c. */
@@ -44,6 +44,7 @@ static const board_cfg_t board_cfg = {
     .imu_spi = SPI1_BASE,
     .imu_sck = PIN('A', 5), .imu_miso = PIN('A', 6), .imu_mosi = PIN('A', 7), .imu_cs = PIN('A', 4),
     .imu_af = 5,
+    .imu_drdy_wired = true, .imu_drdy = PIN('C', 4),  /* MPU-6000 INT (Betaflight: GYRO_INT_EXTI PC4) */
     /* Betaflight alignment CW180_DEG: the chip is turned 180 deg about z */
     .imu_rot = {-1, 0, 0, 0, -1, 0, 0, 0, 1},
     .vbat_adc = ADC1_BASE, .vbat_channel = 12, .vbat_pin = PIN('C', 2), .vbat_scale_milli = 11000u,

@@ -74,6 +74,8 @@ typedef struct {
 
     uint32_t imu_spi;             /* SPIx base, 0 = no SPI IMU */
     stm32_pin_t imu_sck, imu_miso, imu_mosi, imu_cs;
+    bool imu_drdy_wired;          /* the IMU's data-ready line reaches a GPIO (EXTI): samples stamped by its edge */
+    stm32_pin_t imu_drdy;
     uint8_t imu_af;               /* AF5 for SPI1/2, AF6 for SPI3 */
     int8_t imu_rot[9];            /* body = R * sensor, row-major, entries -1/0/1 */
 

@@ -16,6 +16,7 @@
 #include "hal/stm32f4/cpu.h"
 #include "hal/stm32f4/dshot_timer.h"
 #include "hal/stm32f4/esc_timer.h"
+#include "hal/stm32f4/exti.h"
 #include "hal/stm32f4/flash.h"
 #include "hal/stm32f4/gpio.h"
 #include "hal/stm32f4/hal_internal.h"
@@ -46,6 +47,7 @@ typedef struct {
     stm32_spi_t imu_bus;
     stm32_spi_dev_t imu_dev;
     mpu6000_t imu;
+    stm32_edge_stamp_t imu_drdy;  /* data-ready edges (boards that wire the line) */
     stm32_adc_vbat_t vbat;
     stm32_esc_t esc;
     stm32_dshot_t dshot;
@@ -216,6 +218,14 @@ int hal_init(void)
         g_hal.imu_dev.br_fast = stm32_spi_br_for(pclk, MPU_SPI_FAST_HZ);
         stm32_spi_init(&g_hal.imu_bus, (spi_regs_t *)cfg->imu_spi, g_hal.imu_dev.br_slow);
         rc = mpu6000_init(&g_hal.imu, &g_hal.imu_dev, cfg->imu_rot);
+        if (cfg->imu_drdy_wired) {  /* INT is push-pull, active high, 50 us pulses (INT_PIN_CFG) */
+            RCC_P->APB2ENR |= RCC_APB2ENR_SYSCFGEN;
+            (void)RCC_P->APB2ENR;
+            stm32_gpio_config(port_of(cfg->imu_drdy), cfg->imu_drdy.pin, GPIO_MODE_IN, 0);
+            stm32_exti_rising((syscfg_regs_t *)SYSCFG_BASE, (exti_regs_t *)EXTI_BASE, cfg->imu_drdy.port,
+                              cfg->imu_drdy.pin);
+            nvic_enable(stm32_exti_irq(cfg->imu_drdy.pin), IRQ_PRIO_DSHOT);  /* the stamp must be prompt */
+        }
     }
 
     if (cfg->vbat_adc) {
@@ -361,8 +371,12 @@ int hal_imu_read(hal_imu_sample_t *s)
 {
     if (!s) return HAL_ERR_ARG;
     if (!g_hal.imu.ok) return HAL_ERR_NODEV;
+    uint32_t now = hal_time_us();
     int rc = mpu6000_read(&g_hal.imu, s);
-    s->t_us = hal_time_us();
+    if (rc != HAL_OK) return rc;
+    uint32_t t_edge;
+    /* the data-ready edge's time when the line is wired, else the read's */
+    s->t_us = board_cfg.imu_drdy_wired && stm32_edge_take(&g_hal.imu_drdy, &t_edge) ? t_edge : now;
     return rc;
 }
 
@@ -432,6 +446,20 @@ int hal_fault_test(void)
 /* ---- interrupt vectors ---- */
 
 void SysTick_Handler(void) { stm32_timebase_tick(&g_hal.time); }
+
+static void exti_irq(void)
+{
+    if (board_cfg.imu_drdy_wired && stm32_exti_take((exti_regs_t *)EXTI_BASE, board_cfg.imu_drdy.pin))
+        stm32_edge_stamp(&g_hal.imu_drdy, hal_time_us());
+}
+
+void EXTI0_IRQHandler(void) { exti_irq(); }
+void EXTI1_IRQHandler(void) { exti_irq(); }
+void EXTI2_IRQHandler(void) { exti_irq(); }
+void EXTI3_IRQHandler(void) { exti_irq(); }
+void EXTI4_IRQHandler(void) { exti_irq(); }
+void EXTI9_5_IRQHandler(void) { exti_irq(); }
+void EXTI15_10_IRQHandler(void) { exti_irq(); }
 
 static void link_irq(uint32_t base)
 {

@@ -425,6 +425,9 @@ _Static_assert(offsetof(nvic_regs_t, IPR) == 0x300, "NVIC layout");
 #define SCB_BASE 0xE000ED00u
 #define CPACR_ADDR 0xE000ED88u
 
+#define SYSCFG_BASE 0x40013800u
+#define EXTI_BASE 0x40013C00u
+
 #define RCC_P ((rcc_regs_t *)RCC_BASE)
 #define FLASH_P ((flash_regs_t *)FLASH_R_BASE)
 #define PWR_P ((pwr_regs_t *)PWR_BASE)
@@ -434,8 +437,29 @@ _Static_assert(offsetof(nvic_regs_t, IPR) == 0x300, "NVIC layout");
 #define NVIC_P ((nvic_regs_t *)NVIC_BASE)
 #define ADC_COMMON_P ((adc_common_regs_t *)ADC_COMMON_BASE)
 
+/* ---- SYSCFG and EXTI, RM0090 sections 9.2 and 12.3 ---- */
+typedef struct {
+    REG MEMRMP;     /* 0x00 */
+    REG PMC;        /* 0x04 */
+    REG EXTICR[4];  /* 0x08..0x14: EXTI line x's port in 4 bits (0 = A .. 8 = I) */
+    REG RESERVED[2];
+    REG CMPCR;      /* 0x20 */
+} syscfg_regs_t;
+
+typedef struct {
+    REG IMR;        /* 0x00 interrupt mask: 1 = enabled */
+    REG EMR;        /* 0x04 */
+    REG RTSR;       /* 0x08 rising trigger */
+    REG FTSR;       /* 0x0C falling trigger */
+    REG SWIER;      /* 0x10 */
+    REG PR;         /* 0x14 pending, rc_w1 */
+} exti_regs_t;
+
 /* Interrupt numbers (RM0090 table 61), the same on the STM32F205. */
 enum {
+    EXTI0_IRQn = 6,           /* EXTI lines 0..4: 6..10 */
+    EXTI9_5_IRQn = 23,
+    EXTI15_10_IRQn = 40,
     ADC_IRQn = 18,
     TIM2_IRQn = 28,
     TIM3_IRQn = 29,
