@@ -1,12 +1,11 @@
-/* firmware/settings.h - what the parameter store holds: the board's airframe and settings.
+/* firmware/settings.h - the board's settings, kept with its airframe.
  *
- * One blob (hal_param_save/hal_param_load):
- *   u32 magic "ARS1", u16 loop_rate_hz (1000, 2000, 4000 or 8000), u16 0,
- *   u32 text_len, then the airframe file's text (text_len bytes, as the file has it).
- * All little-endian. A blob without the magic is taken as bare airframe text
- * at the default rate (an upload that stores only the file). The text is
- * parsed at boot by the one parser (model/airframe.c); a blob that does not
- * parse leaves the board on the image's built-in airframe. Portable, no heap. */
+ * The parameter store's blob (firmware/link_service.h) is a header, the
+ * airframe file's text, then settings_len bytes of settings: this is their
+ * layout. Today one field, little-endian:
+ *   u16 loop_rate_hz   1000, 2000, 4000 or 8000
+ * An area shorter than a field, or a value out of range, gives that field's
+ * default (an upload writes no settings: 1 kHz). Portable, no heap. */
 #ifndef FIRMWARE_SETTINGS_H
 #define FIRMWARE_SETTINGS_H
 
@@ -14,22 +13,14 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define SETTINGS_MAGIC 0x31535241u      /* "ARS1" */
-#define SETTINGS_HEADER_BYTES 12u
 #define SETTINGS_RATE_DEFAULT_HZ 1000u
-
-typedef struct {
-    uint16_t loop_rate_hz;
-    const char *text;                   /* points into the blob */
-    size_t text_len;
-} settings_t;
+#define SETTINGS_AREA_BYTES 2u          /* what settings_put writes */
 
 /* 1, 2, 4 or 8 kHz: the rates the loop runs at. */
 bool settings_rate_ok(uint32_t hz);
-/* Read a stored blob: 0, or -1 if it is empty or its header is inconsistent. */
-int settings_parse(const uint8_t *blob, size_t len, settings_t *s);
-/* Write the blob for s into buf: its length, or -1 (bad rate, no room). buf may
- * hold the text already at buf + SETTINGS_HEADER_BYTES (s->text == that: no copy). */
-int settings_pack(uint8_t *buf, size_t cap, const settings_t *s);
+/* The loop rate an area of len bytes holds (the default when it holds none). */
+uint16_t settings_loop_rate(const uint8_t *area, size_t len);
+/* Write the settings for loop_rate_hz: SETTINGS_AREA_BYTES, or 0 (bad rate, cap too small). */
+size_t settings_put(uint8_t *area, size_t cap, uint32_t loop_rate_hz);
 
 #endif

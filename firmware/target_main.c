@@ -54,7 +54,12 @@
  * then steps on its own clock) abort with the ramp-down; at the end every
  * output goes to its disarmed value. While a run is on, flight frames are
  * refused (FC_INPUT and FC_START answered by FC_READY LINK_FC_ERR_BENCH;
- * AIRFRAME and the self-test SENSORS only counted). */
+ * AIRFRAME and the self-test SENSORS only counted). BENCH_BOARD (anyrotor
+ * bench --port) starts the same run on the board's own clock and sensors: a
+ * period every 2 ms with the battery ADC and the DShot eRPM, the host's
+ * BENCH_INPUT frames only keep the link alive.
+ * Upload / status (anyrotor upload, status): firmware/link_service.c answers
+ * STORE_* and STATUS_REQ through one hook, services(). */
 #include <string.h>
 
 #include "firmware/fc.h"
@@ -63,6 +68,7 @@
 #include "firmware/loop.h"
 #include "firmware/loop_sched.h"
 #include "firmware/settings.h"
+#include "firmware/link_service.h"
 #include "hal/include/hal.h"
 #include "mixer/dshot.h"
 #include "mixer/dshot_reply.h"
@@ -80,7 +86,6 @@ enum { BENCH_SPIN = 1, BENCH_RAM = 2, BENCH_LINK = 3 };
 #define BENCH_SELF_STEP_US 1000u   /* own-clock period once the host went silent */
 
 #define AF_TEXT_MAX 4096u   /* longest airframe text accepted (the shipped ones are < 2.5 KB) */
-_Static_assert(AF_TEXT_MAX >= HAL_PARAM_MAX_BYTES, "a stored blob fits the text buffer");
 
 enum { LED_DISARMED = 0, LED_ARMED = 1, LED_FAILSAFE = 2, LED_FAULT = 3 };
 
@@ -137,6 +142,8 @@ typedef struct {           /* a bench run; bench_t itself is in flight_t.v.io */
     uint32_t t_in_us;         /* bench clock of the last BENCH_INPUT */
     uint32_t rx_us;           /* hal_time_us when it arrived */
     uint32_t self_us;         /* hal_time_us of the last own-clock step */
+    bool board_clock;         /* BENCH_BOARD: the board's clock and sensors (bench --port) */
+    bool link_seen;           /* board clock: a host frame since the last step */
 } benchrun_t;
 
 typedef struct {
@@ -152,6 +159,7 @@ typedef struct {
     flight_t fl;
     benchrun_t bench;
     board_loop_t lp;
+    link_service_t svc;       /* upload / status (firmware/link_service.c) */
 } pil_t;
 
 static void send_loop_status(pil_t *p);
@@ -259,9 +267,9 @@ static void on_bench(pil_t *p, const link_frame_t *f)
     send(p, LINK_MSG_BENCH_RESULT, link_pack_bench(&b, p->payload, sizeof p->payload));
 }
 
-/* Store a new loop rate with the board's airframe (the stored one, else the
- * built-in one), then restart the flight loop from the store. Disarmed only:
- * the sector erase stalls the CPU for up to 2 s. */
+/* Store a new loop rate with the stored airframe (anyrotor upload first), then
+ * restart the flight loop from the store. Disarmed only: the sector erase
+ * stalls the CPU for up to 2 s. */
 __attribute__((noinline)) static int set_loop_rate(pil_t *p, uint32_t hz)
 {
     if (!settings_rate_ok(hz)) return HAL_ERR_ARG;
@@ -269,19 +277,24 @@ __attribute__((noinline)) static int set_loop_rate(pil_t *p, uint32_t hz)
         p->lp.param_refused++;
         return HAL_ERR_BUSY;
     }
-    flight_t *fl = &p->fl;
     const char *text;
     size_t len;
     uint16_t old;
-    uint8_t src = own_airframe(p, &text, &len, &old);  /* the flight stack stops here */
-    settings_t st = {(uint16_t)hz, text, len};
-    uint8_t *buf = (uint8_t *)fl->u.boot.text;
-    int rc = HAL_ERR_ARG;
-    if (src == LINK_AF_STORED || len <= AF_TEXT_MAX - SETTINGS_HEADER_BYTES) {
-        int n = settings_pack(buf, AF_TEXT_MAX, &st);
-        rc = n > 0 ? hal_param_save(buf, (size_t)n) : HAL_ERR_ARG;
+    if (own_airframe(p, &text, &len, &old) != LINK_AF_STORED) {  /* the flight stack stops here */
+        flight_boot(p);
+        return HAL_ERR_NODATA;
     }
-    flight_boot(p);  /* back on what the store now holds (unchanged if the save failed) */
+    uint8_t *b = p->svc.blob;
+    size_t off = LINK_STORE_HEADER_BYTES + len;
+    int rc = HAL_ERR_ARG;
+    if (off + SETTINGS_AREA_BYTES <= sizeof p->svc.blob && off + SETTINGS_AREA_BYTES <= HAL_PARAM_MAX_BYTES &&
+        settings_put(b + off, SETTINGS_AREA_BYTES, hz) == SETTINGS_AREA_BYTES) {
+        b[10] = (uint8_t)SETTINGS_AREA_BYTES;  /* settings_len */
+        b[11] = 0;
+        rc = hal_param_save(b, off + SETTINGS_AREA_BYTES);
+    }
+    if (rc != HAL_OK) link_service_init(&p->svc);  /* the store still holds what it held */
+    flight_boot(p);
     return rc;
 }
 
@@ -401,20 +414,19 @@ static void flight_setup(pil_t *p, const char *text, size_t len, float dt_s, uin
     memset(&fl->v.io, 0, sizeof fl->v.io);  /* the airframe is dead from here */
 }
 
-/* The board's own airframe into the text buffer (fc_t dies): the stored one, else the
- * built-in one. Returns the source; *text, *len, *rate_hz what to fly. */
+/* The board's own airframe: the one in the parameter store (firmware/link_service.h,
+ * with its settings), else the one built into the image. Stops the flight stack.
+ * Returns the source; *text, *len, *rate_hz what to fly. */
 static uint8_t own_airframe(pil_t *p, const char **text, size_t *len, uint16_t *rate_hz)
 {
     flight_t *fl = &p->fl;
     if (fl->ready) hal_esc_disarm();
     fl->ready = false;
-    size_t n = 0;
-    settings_t st;
-    if (hal_param_load(fl->u.boot.text, AF_TEXT_MAX, &n) == HAL_OK &&
-        settings_parse((const uint8_t *)fl->u.boot.text, n, &st) == 0) {
-        *text = st.text;
-        *len = st.text_len;
-        *rate_hz = st.loop_rate_hz;
+    if (!p->svc.inited) link_service_init(&p->svc);
+    if (link_service_stored_text(&p->svc, text, len) == HAL_OK) {
+        const uint8_t *b = p->svc.blob;
+        size_t off = LINK_STORE_HEADER_BYTES + *len, n = (size_t)(b[10] | b[11] << 8);  /* settings_len */
+        *rate_hz = off + n <= sizeof p->svc.blob ? settings_loop_rate(b + off, n) : (uint16_t)SETTINGS_RATE_DEFAULT_HZ;
         return LINK_AF_STORED;
     }
     *text = fw_default_airframe;
@@ -559,12 +571,18 @@ __attribute__((noinline)) static void on_bench_start(pil_t *p, const link_frame_
     bench_cfg_t cfg;
     uint32_t t_us;
     int rc = link_unpack_bench_start(&t_us, &cfg, f->payload, f->len);
-    if (rc == LINK_OK && !br->on) flight_release(p);  /* armed: stays, and bench_start refuses */
+    bool board = f->type == LINK_MSG_BENCH_BOARD;  /* bench --port: our clock, not the host's */
+    /* the host-clocked bench (QEMU) runs on the boot PWM, as without an airframe; a
+     * board's own bench keeps its airframe's outputs (the loop pauses meanwhile) */
+    if (rc == LINK_OK && !br->on && !board) flight_release(p);  /* armed: stays, and bench_start refuses */
+    if (rc == LINK_OK && board) t_us = hal_time_us();
     if (rc != LINK_OK) p->bad_payloads++;
     else if (br->on || bench_start(&p->fl.v.io.bench, &cfg, t_us, flight_armed(&p->fl)) != 0) rc = LINK_BENCH_REFUSED;
     if (rc == LINK_OK) {
         br->on = true;
         br->stop = false;
+        br->board_clock = board;
+        br->link_seen = true;
         br->t_in_us = t_us;
         br->rx_us = br->self_us = hal_time_us();
     }
@@ -618,6 +636,10 @@ static void on_bench_input(pil_t *p, const link_frame_t *f)
         p->bad_payloads++;
         return;
     }
+    if (br->board_clock) {  /* the host only keeps the link alive */
+        br->link_seen = true;
+        return;
+    }
     br->t_in_us = in.t_us;
     br->rx_us = br->self_us = hal_time_us();
     bench_period(p, &in);
@@ -625,10 +647,16 @@ static void on_bench_input(pil_t *p, const link_frame_t *f)
 
 /* The host went silent for longer than the link timeout: step on our own
  * clock, nothing measured and no link frame, so the run aborts and ramps down. */
+static void bench_board_step(pil_t *p);
+
 static void bench_watch(pil_t *p)
 {
     benchrun_t *br = &p->bench;
     uint32_t now = hal_time_us();
+    if (br->on && br->board_clock) {
+        bench_board_step(p);
+        return;
+    }
     if (!br->on || (float)(now - br->rx_us) * 1e-6f <= p->fl.v.io.bench.cfg.link_timeout_s ||
         now - br->self_us < BENCH_SELF_STEP_US)
         return;
@@ -872,6 +900,63 @@ static void hitl_watch(pil_t *p)
     p->lp.mode = LINK_LOOP_IDLE;
 }
 
+/* ---- upload / status (firmware/link_service.c): a frame it answers is done ---- */
+
+static bool services(pil_t *p, const link_frame_t *f)
+{
+    if (f->type < LINK_MSG_STORE_CHUNK || f->type > LINK_MSG_STATUS) return false;
+    link_service_state_t st;
+    memset(&st, 0, sizeof st);
+    st.battery_v = st.current_a = __builtin_nanf("");
+    st.esc_ok = p->fl.esc_on;
+    st.busy = flight_armed(&p->fl) || p->bench.on;
+    st.fs_state = p->fl.ready ? (uint8_t)p->fl.u.loop.fc.fs.state : 0u;
+    bool running = p->fl.ready && (p->lp.mode == LINK_LOOP_STANDALONE || p->lp.mode == LINK_LOOP_HITL);
+    st.loop_hz = running ? (float)p->lp.rate_hz : 0.0f;
+    st.period_cycles = p->last_cycles;
+    st.period_cycles_max = p->lp.cycles_max;
+    st.overruns = p->lp.sched.overruns;
+    st.imu_ok = p->lp.imu_rc == HAL_OK;
+    if (!p->svc.inited) link_service_init(&p->svc);
+    uint8_t type = 0;
+    int n = link_service_handle(&p->svc, f, &st, &type, p->payload, sizeof p->payload);
+    if (n >= 0) send(p, type, n);
+    else p->bad_payloads++;
+    /* an airframe stored while the board flies its own loop: fly it from now
+     * (a refused commit reloads what the store held) */
+    if (f->type == LINK_MSG_STORE_COMMIT && !st.busy &&
+        (p->lp.mode == LINK_LOOP_STANDALONE || (p->lp.mode == LINK_LOOP_IDLE && p->lp.af_source != LINK_AF_NONE)))
+        flight_boot(p);
+    return true;
+}
+
+/* Board clock (bench --port): a period every LINK_BENCH_BOARD_PERIOD_US with the
+ * board's own battery reading and bidirectional-DShot eRPM (NaN where absent). */
+static void bench_board_step(pil_t *p)
+{
+    benchrun_t *br = &p->bench;
+    uint32_t now = hal_time_us();
+    if (now - br->self_us < LINK_BENCH_BOARD_PERIOD_US) return;
+    br->self_us = now;
+    bench_in_t in;
+    memset(&in, 0, sizeof in);
+    in.t_us = now;
+    in.link_frame = br->link_seen;
+    br->link_seen = false;
+    in.vbat_v = hal_battery_v();
+    in.current_a = __builtin_nanf("");  /* no current sensor in the HAL yet */
+    for (unsigned i = 0; i < AR_MAX_ROTORS; i++) {
+        in.erpm[i] = __builtin_nanf("");
+        hal_dshot_edges_t e;
+        dshot_reply_t r;
+        if (p->fl.esc_bidir && i < p->fl.n_out && hal_esc_read_dshot_edges(i, &e) == HAL_OK &&
+            dshot_reply_decode_edges(e.edge_ticks, e.n_edges, e.bit_ticks, 0, &r, NULL) == DSHOT_REPLY_OK &&
+            r.kind == DSHOT_REPLY_ERPM)
+            in.erpm[i] = r.erpm;
+    }
+    bench_period(p, &in);
+}
+
 /* Runs inside the HardFault handler, outputs already disarmed: polled I/O only. */
 void hal_fault_hook(const hal_fault_t *f)
 {
@@ -917,6 +1002,7 @@ int main(void)
             link_frame_t f;
             if (!link_decoder_feed(&p.dec, in[i], &f)) continue;
             p.host_spoke = true;
+            if (services(&p, &f)) continue;  /* issue 13: anyrotor upload / status */
             if (p.bench.on && (f.type == LINK_MSG_FC_INPUT || f.type == LINK_MSG_AIRFRAME ||
                                f.type == LINK_MSG_FC_START || f.type == LINK_MSG_SENSORS ||
                                f.type == LINK_MSG_HITL_SAMPLE)) {
@@ -927,9 +1013,9 @@ int main(void)
             else if (f.type == LINK_MSG_FC_CMD) on_fc_cmd(&p, &f);
             else if (f.type == LINK_MSG_HITL_START) on_hitl_start(&p, &f);
             else if (f.type == LINK_MSG_BENCH_INPUT) on_bench_input(&p, &f);
-            else if (f.type == LINK_MSG_BENCH_START) on_bench_start(&p, &f);
+            else if (f.type == LINK_MSG_BENCH_START || f.type == LINK_MSG_BENCH_BOARD) on_bench_start(&p, &f);
             else if (f.type == LINK_MSG_BENCH_STOP) {
-                if (link_unpack_bench_stop(f.payload, f.len) == LINK_OK && p.bench.on) p.bench.stop = true;
+                if (link_unpack_bench_stop(f.payload, f.len) == LINK_OK && p.bench.on) p.bench.stop = p.bench.link_seen = true;
                 else p.bad_payloads++;
             }
             else if (f.type == LINK_MSG_SENSORS) on_sensors(&p, &f);

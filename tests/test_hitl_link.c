@@ -1,5 +1,5 @@
 /* tests/test_hitl_link.c - the pieces of the standalone loop and HITL that run
- * on the host too: the stored settings blob (firmware/settings.h), the IMU
+ * on the host too: the stored settings (firmware/settings.h), the IMU
  * mounting as the loop's rotation and its inverse (firmware/imu_mount.h), and
  * the HITL / loop-status messages (firmware/link_frame.h).
  * Truth: hand-written byte layouts and the loop body's own loop_rotate. */
@@ -18,39 +18,17 @@ TEST(settings_rates)
     CHECK(!settings_rate_ok(0) && !settings_rate_ok(500) && !settings_rate_ok(3000) && !settings_rate_ok(16000));
 }
 
-TEST(settings_blob_layout)
+TEST(settings_area)
 {
-    uint8_t buf[64];
-    settings_t s = {4000, "name x\n", 7}, r;
-    int n = settings_pack(buf, sizeof buf, &s);
-    CHECK(n == 19, "length %d", n);
-    static const uint8_t head[12] = {'A', 'R', 'S', '1', 0xA0, 0x0F, 0, 0, 7, 0, 0, 0};
-    CHECK(memcmp(buf, head, 12) == 0, "header bytes");
-    CHECK(memcmp(buf + 12, "name x\n", 7) == 0);
-    CHECK(settings_parse(buf, (size_t)n, &r) == 0 && r.loop_rate_hz == 4000 && r.text_len == 7 &&
-          r.text == (const char *)buf + 12);
-    /* in place: the text already behind the header */
-    s.text = (const char *)buf + 12;
-    CHECK(settings_pack(buf, sizeof buf, &s) == 19 && memcmp(buf + 12, "name x\n", 7) == 0);
-}
-
-TEST(settings_refusals)
-{
-    uint8_t buf[64];
-    settings_t s = {3000, "x", 1}, r;
-    CHECK(settings_pack(buf, sizeof buf, &s) == -1, "bad rate");
-    s.loop_rate_hz = 1000;
-    CHECK(settings_pack(buf, 12, &s) == -1, "no room");
-    CHECK(settings_pack(buf, sizeof buf, &s) == 13);
-    buf[4] = 0x01;  /* rate 0x0301 */
-    CHECK(settings_parse(buf, 13, &r) == -1, "a bad stored rate");
-    buf[4] = 0xE8;
-    CHECK(settings_parse(buf, 12, &r) == -1, "text length against blob length");
-    CHECK(settings_parse(buf, 0, &r) == -1, "empty");
-    /* no magic: the blob is bare airframe text at the default rate */
-    const char *bare = "name quad\nmass 1\n";
-    CHECK(settings_parse((const uint8_t *)bare, strlen(bare), &r) == 0 && r.loop_rate_hz == SETTINGS_RATE_DEFAULT_HZ &&
-          r.text == bare && r.text_len == strlen(bare));
+    uint8_t a[4] = {0, 0, 0xEE, 0xEE};
+    CHECK(settings_put(a, sizeof a, 4000) == 2 && a[0] == 0xA0 && a[1] == 0x0F && a[2] == 0xEE, "u16 LE, 2 bytes");
+    CHECK(settings_loop_rate(a, 2) == 4000);
+    CHECK(settings_loop_rate(a, 1) == SETTINGS_RATE_DEFAULT_HZ, "too short: the default");
+    CHECK(settings_loop_rate(NULL, 0) == 1000, "an upload writes none: 1 kHz");
+    CHECK(settings_put(a, sizeof a, 3000) == 0 && settings_put(a, 1, 1000) == 0, "bad rate, no room");
+    a[0] = 0xB8;  /* 3000 stored: out of range, the default */
+    a[1] = 0x0B;
+    CHECK(settings_loop_rate(a, 2) == SETTINGS_RATE_DEFAULT_HZ);
 }
 
 /* The mounting matrix of each loop rotation, from loop_rotate itself. */
@@ -174,8 +152,7 @@ TEST(hitl_start_ready_status)
 int main(void)
 {
     RUN(settings_rates);
-    RUN(settings_blob_layout);
-    RUN(settings_refusals);
+    RUN(settings_area);
     RUN(imu_mount_rotations);
     RUN(hitl_sample_round_trip);
     RUN(hitl_start_ready_status);

@@ -19,7 +19,8 @@
 #define HAL_ESC_MAX 12          /* ESC outputs a board may have (<= AR_MAX_ROTORS); the cross
                                  * builds set their boards' largest, 8 (firmware.mk) */
 #endif
-#define HAL_PARAM_MAX_BYTES 2048 /* largest parameter blob hal_param_save() takes */
+#define HAL_PARAM_MAX_BYTES 4608 /* largest parameter blob hal_param_save() takes: 4 KB of airframe
+                                 * text, its header and room for settings (firmware/link_service.h) */
 
 typedef enum {
     HAL_OK = 0,
@@ -96,7 +97,8 @@ void hal_esc_disarm(void);                   /* every output to its protocol's d
 int hal_esc_read_dshot_edges(unsigned i, hal_dshot_edges_t *e); /* bidirectional DShot: output i's last reply; HAL_ERR_NODATA if none new */
 
 int hal_imu_read(hal_imu_sample_t *s);       /* newest sample: 0, HAL_ERR_NODATA if none new, <0 on error */
-float hal_battery_v(void);                   /* latest battery voltage, V (starts the next conversion) */
+float hal_battery_v(void);                   /* latest battery voltage, V (starts the next conversion);
+                                              * NaN = no data: no conversion finished yet, or no divider */
 
 size_t hal_link_write(const uint8_t *buf, size_t n); /* queue bytes for the link; returns how many fitted */
 size_t hal_link_read(uint8_t *buf, size_t max);      /* take up to max received bytes; returns the count
@@ -109,7 +111,8 @@ void hal_watchdog_start(uint32_t timeout_ms); /* start the independent watchdog 
 void hal_watchdog_kick(void);                 /* reload it */
 
 /* RAM in use: static data (.data/.bss/.noinit) and the deepest the stack has
- * been since hal_init (painted there; 0 on the host). */
+ * been since hal_init (painted there; 0 on the host). An emulated board's RAM
+ * parameter store (it stands in for the flash sectors of a real one) is not counted. */
 void hal_ram_usage(uint32_t *static_bytes, uint32_t *stack_peak_bytes);
 
 void hal_led_set(unsigned led, bool on);      /* board LED led (0 = status) on or off */

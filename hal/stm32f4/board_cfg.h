@@ -74,6 +74,8 @@ typedef struct {
 
     uint32_t imu_spi;             /* SPIx base, 0 = no SPI IMU */
     stm32_pin_t imu_sck, imu_miso, imu_mosi, imu_cs;
+    bool imu_drdy_wired;          /* the IMU's data-ready line reaches a GPIO (EXTI): samples stamped by its edge */
+    stm32_pin_t imu_drdy;
     uint8_t imu_af;               /* AF5 for SPI1/2, AF6 for SPI3 */
     int8_t imu_rot[9];            /* body = R * sensor, row-major, entries -1/0/1 */
 
@@ -85,9 +87,14 @@ typedef struct {
     stm32_pin_t led;
     bool led_active_low;
 
+    bool buzzer_wired;            /* a buzzer on a GPIO: driven off at boot */
+    stm32_pin_t buzzer;
+    bool buzzer_on_high;          /* the level that sounds it (Betaflight's BEEPER_INVERTED) */
+
     uint8_t param_sector[2];      /* flash sector numbers of the two slots */
     uint32_t param_addr[2];       /* their addresses */
     uint32_t param_sector_bytes;
+    bool param_in_ram;            /* emulated boards: the slots are RAM at param_addr (param_store.h) */
 } board_cfg_t;
 
 #endif

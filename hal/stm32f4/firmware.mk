@@ -146,7 +146,7 @@ $(PIL_HOST): tests/pil/pil_host.c firmware/link_frame.c firmware/link_frame.h ho
 
 # The host side of the standalone-loop test (tests/pil/board_loop.sh).
 BOARD_HOST := $(BUILD)/host/board_host
-$(BOARD_HOST): tests/pil/board_host.c firmware/link_frame.c firmware/link_frame.h firmware/cmd_source.c host_sim/pil_link.c host_sim/pil_link.h
+$(BOARD_HOST): tests/pil/board_host.c firmware/link_frame.c firmware/link_frame.h firmware/cmd_source.c host_sim/pil_link.c host_sim/pil_link.h firmware/link_service.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_HOST) tests/pil/board_host.c firmware/link_frame.c firmware/cmd_source.c host_sim/pil_link.c -o $@ $(LDLIBS)
 

@@ -11,10 +11,13 @@
 
 #include "hal/stm32f4/adc.h"
 #include "hal/stm32f4/board_cfg.h"
+#include "hal/stm32f4/board_pins.h"
 #include "hal/stm32f4/clock.h"
 #include "hal/stm32f4/cpu.h"
 #include "hal/stm32f4/dshot_timer.h"
 #include "hal/stm32f4/esc_timer.h"
+#include "hal/stm32f4/exti.h"
+#include "hal/stm32f4/flash.h"
 #include "hal/stm32f4/gpio.h"
 #include "hal/stm32f4/hal_internal.h"
 #include "hal/stm32f4/iwdg.h"
@@ -44,6 +47,7 @@ typedef struct {
     stm32_spi_t imu_bus;
     stm32_spi_dev_t imu_dev;
     mpu6000_t imu;
+    stm32_edge_stamp_t imu_drdy;  /* data-ready edges (boards that wire the line) */
     stm32_adc_vbat_t vbat;
     stm32_esc_t esc;
     stm32_dshot_t dshot;
@@ -52,6 +56,10 @@ typedef struct {
 } hal_state_t;
 
 static hal_state_t g_hal;
+#ifdef BOARD_PARAM_RAM_BYTES  /* emulated boards: the parameter store's slots in RAM (param_store.h) */
+_Static_assert(BOARD_PARAM_RAM_BYTES >= HAL_PARAM_MAX_BYTES + PSTORE_HEADER_BYTES, "a slot holds the largest blob");
+__attribute__((section(".noinit"), aligned(4))) static uint8_t g_param_ram[2][BOARD_PARAM_RAM_BYTES];
+#endif
 __attribute__((section(".noinit"))) static fault_record_t g_fault_record;
 
 const board_cfg_t *hal_stm32f4_cfg(void) { return &board_cfg; }
@@ -114,6 +122,12 @@ static gpio_regs_t *port_of(stm32_pin_t p)
     return (gpio_regs_t *)GPIO_BASE(p.port);
 }
 
+static gpio_regs_t *const kPorts[BOARD_PORTS] = {
+    (gpio_regs_t *)GPIO_BASE(0), (gpio_regs_t *)GPIO_BASE(1), (gpio_regs_t *)GPIO_BASE(2),
+    (gpio_regs_t *)GPIO_BASE(3), (gpio_regs_t *)GPIO_BASE(4), (gpio_regs_t *)GPIO_BASE(5),
+    (gpio_regs_t *)GPIO_BASE(6), (gpio_regs_t *)GPIO_BASE(7), (gpio_regs_t *)GPIO_BASE(8),
+};
+
 static void pin_af(stm32_pin_t p, uint8_t af)
 {
     if (p.port != PORT_NONE) stm32_gpio_config(port_of(p), p.pin, GPIO_MODE_AF, af);
@@ -144,7 +158,11 @@ void hal_ram_usage(uint32_t *static_bytes, uint32_t *stack_peak_bytes)
 {
     const volatile uint32_t *w = _end_of_ram_use;
     while (w < _estack && *w == STACK_PAINT) w++;
-    if (static_bytes) *static_bytes = (uint32_t)(uintptr_t)_end_of_ram_use - RAM_ORIGIN;
+    uint32_t st = (uint32_t)(uintptr_t)_end_of_ram_use - RAM_ORIGIN;
+#ifdef BOARD_PARAM_RAM_BYTES
+    st -= (uint32_t)sizeof g_param_ram;  /* stands in for the flash sectors a real board uses: not counted */
+#endif
+    if (static_bytes) *static_bytes = st;
     if (stack_peak_bytes) *stack_peak_bytes = (uint32_t)((uintptr_t)_estack - (uintptr_t)w);
 }
 
@@ -174,19 +192,16 @@ int hal_init(void)
         hal_led_set(0, false);
     }
 
+    /* motor pins low and quiet, buzzer off, link RX pulled up (board_pins.h) */
+    stm32_board_pins_boot(cfg, kPorts);
     periph_clock_on(cfg->link_usart);
-    pin_af(cfg->link_tx, cfg->link_af);
-    pin_af(cfg->link_rx, cfg->link_af);
     stm32_uart_init(&g_hal.link, (usart_regs_t *)cfg->link_usart, pclk_of(cfg->link_usart), cfg->link_baud,
               &NVIC_P->ISPR[cfg->link_irq >> 5], 1u << (cfg->link_irq & 31u));
     nvic_enable(cfg->link_irq, IRQ_PRIO_LINK);
     if (cfg->link_sh_in && stm32_link_sh_open(&g_hal.sh, cfg->link_sh_in, cfg->link_sh_out))
         g_hal.info.flags |= HAL_BOARD_LINK_SEMIHOST;
 
-    for (unsigned i = 0; i < cfg->n_esc; i++) {
-        periph_clock_on(cfg->esc[i].tim_base);
-        pin_af(cfg->esc[i].pin, cfg->esc[i].af);
-    }
+    for (unsigned i = 0; i < cfg->n_esc; i++) periph_clock_on(cfg->esc[i].tim_base);  /* pins: hal_esc_config */
 
     int rc = HAL_OK;
     if (cfg->imu_spi) {
@@ -204,6 +219,14 @@ int hal_init(void)
         g_hal.imu_dev.br_fast = stm32_spi_br_for(pclk, MPU_SPI_FAST_HZ);
         stm32_spi_init(&g_hal.imu_bus, (spi_regs_t *)cfg->imu_spi, g_hal.imu_dev.br_slow);
         rc = mpu6000_init(&g_hal.imu, &g_hal.imu_dev, cfg->imu_rot);
+        if (cfg->imu_drdy_wired) {  /* INT is push-pull, active high, 50 us pulses (INT_PIN_CFG) */
+            RCC_P->APB2ENR |= RCC_APB2ENR_SYSCFGEN;
+            (void)RCC_P->APB2ENR;
+            stm32_gpio_config(port_of(cfg->imu_drdy), cfg->imu_drdy.pin, GPIO_MODE_IN, 0);
+            stm32_exti_rising((syscfg_regs_t *)SYSCFG_BASE, (exti_regs_t *)EXTI_BASE, cfg->imu_drdy.port,
+                              cfg->imu_drdy.pin);
+            nvic_enable(stm32_exti_irq(cfg->imu_drdy.pin), IRQ_PRIO_DSHOT);  /* the stamp must be prompt */
+        }
     }
 
     if (cfg->vbat_adc) {
@@ -216,7 +239,12 @@ int hal_init(void)
 
     pstore_cfg_t pc = {{cfg->param_addr[0], cfg->param_addr[1]},
                        {cfg->param_sector[0], cfg->param_sector[1]},
-                       cfg->param_sector_bytes};
+                       cfg->param_sector_bytes, cfg->param_in_ram};
+#ifdef BOARD_PARAM_RAM_BYTES
+    pc.addr[0] = (uintptr_t)g_param_ram[0];
+    pc.addr[1] = (uintptr_t)g_param_ram[1];
+#endif
+    stm32_flash_set_timebase(&g_hal.time);
     pstore_init(&g_hal.params, &pc);
 
     cpu_irq_enable();
@@ -283,6 +311,7 @@ static int esc_config_dshot(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned
     stm32_esc_disarm(&g_hal.esc);
     int rc = stm32_dshot_config(&g_hal.dshot, hw, n, proto, rate_hz, bidir);
     if (rc != HAL_OK) return rc;
+    stm32_board_pins_esc(cfg, kPorts, n);  /* the timers run: give them the pins */
     memset(&g_hal.esc, 0, sizeof g_hal.esc);  /* the fault path then puts CCR = 0 on every output */
     for (unsigned i = 0; i < n && bidir; i++) {
         stm32_gpio_pull_up(port_of(cfg->esc[i].pin), cfg->esc[i].pin.pin, true);  /* idle high while listening */
@@ -308,7 +337,9 @@ int hal_esc_config_flags(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n,
         hw[i].tim_clk_hz = timclk_of(cfg->esc[i].tim_base);
     }
     stm32_dshot_stop(&g_hal.dshot);
-    return stm32_esc_config(&g_hal.esc, hw, n, proto, rate_hz);
+    int rc = stm32_esc_config(&g_hal.esc, hw, n, proto, rate_hz);
+    if (rc == HAL_OK) stm32_board_pins_esc(cfg, kPorts, n);  /* the timers run: give them the pins */
+    return rc;
 }
 
 int hal_esc_config(hal_esc_protocol_t proto, uint32_t rate_hz, unsigned n)
@@ -341,15 +372,21 @@ int hal_imu_read(hal_imu_sample_t *s)
 {
     if (!s) return HAL_ERR_ARG;
     if (!g_hal.imu.ok) return HAL_ERR_NODEV;
+    uint32_t now = hal_time_us();
     int rc = mpu6000_read(&g_hal.imu, s);
-    s->t_us = hal_time_us();
+    if (rc != HAL_OK) return rc;
+    uint32_t t_edge;
+    /* the data-ready edge's time when the line is wired, else the read's */
+    s->t_us = board_cfg.imu_drdy_wired && stm32_edge_take(&g_hal.imu_drdy, &t_edge) ? t_edge : now;
     return rc;
 }
 
 float hal_battery_v(void)
 {
-    if (!board_cfg.vbat_adc) return 0.0f;
-    return (float)stm32_adc_vbat_poll_mv(&g_hal.vbat) * 0.001f;
+    uint32_t mv;
+    if (!board_cfg.vbat_adc || stm32_adc_vbat_poll(&g_hal.vbat, &mv) != 0)
+        return __builtin_nanf("");  /* no divider, or no conversion finished yet: no data, not 0 V */
+    return (float)mv * 0.001f;
 }
 
 size_t hal_link_write(const uint8_t *buf, size_t n)
@@ -381,6 +418,9 @@ int hal_param_load(void *buf, size_t len, size_t *len_out)
 int hal_param_save(const void *buf, size_t len)
 {
     if (len > HAL_PARAM_MAX_BYTES) return HAL_ERR_ARG;
+    /* saves come only while disarmed; the outputs are put (again) to their disarmed
+     * values, which the timers then hold on their own while the CPU waits on the erase */
+    hal_esc_disarm();
     return pstore_save(&g_hal.params, buf, len);
 }
 
@@ -407,6 +447,20 @@ int hal_fault_test(void)
 /* ---- interrupt vectors ---- */
 
 void SysTick_Handler(void) { stm32_timebase_tick(&g_hal.time); }
+
+static void exti_irq(void)
+{
+    if (board_cfg.imu_drdy_wired && stm32_exti_take((exti_regs_t *)EXTI_BASE, board_cfg.imu_drdy.pin))
+        stm32_edge_stamp(&g_hal.imu_drdy, hal_time_us());
+}
+
+void EXTI0_IRQHandler(void) { exti_irq(); }
+void EXTI1_IRQHandler(void) { exti_irq(); }
+void EXTI2_IRQHandler(void) { exti_irq(); }
+void EXTI3_IRQHandler(void) { exti_irq(); }
+void EXTI4_IRQHandler(void) { exti_irq(); }
+void EXTI9_5_IRQHandler(void) { exti_irq(); }
+void EXTI15_10_IRQHandler(void) { exti_irq(); }
 
 static void link_irq(uint32_t base)
 {

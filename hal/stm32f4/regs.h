@@ -118,6 +118,8 @@ typedef struct {
 #define FLASH_ACR_PRFTEN (1u << 8)
 #define FLASH_ACR_ICEN (1u << 9)
 #define FLASH_ACR_DCEN (1u << 10)
+#define FLASH_ACR_ICRST (1u << 11)       /* instruction cache reset: write only while ICEN = 0 */
+#define FLASH_ACR_DCRST (1u << 12)       /* data cache reset: write only while DCEN = 0 */
 #define FLASH_KEY1 0x45670123u
 #define FLASH_KEY2 0xCDEF89ABu
 #define FLASH_SR_EOP (1u << 0)
@@ -350,6 +352,7 @@ typedef struct {
 #define SYSTICK_CTRL_ENABLE (1u << 0)
 #define SYSTICK_CTRL_TICKINT (1u << 1)
 #define SYSTICK_CTRL_CLKSOURCE (1u << 2)  /* 1 = processor clock */
+#define SYSTICK_CTRL_COUNTFLAG (1u << 16) /* counted to 0 since CTRL was last read (read clears it) */
 
 typedef struct {
     REG CPUID;   /* 0xE000ED00 */
@@ -422,6 +425,9 @@ _Static_assert(offsetof(nvic_regs_t, IPR) == 0x300, "NVIC layout");
 #define SCB_BASE 0xE000ED00u
 #define CPACR_ADDR 0xE000ED88u
 
+#define SYSCFG_BASE 0x40013800u
+#define EXTI_BASE 0x40013C00u
+
 #define RCC_P ((rcc_regs_t *)RCC_BASE)
 #define FLASH_P ((flash_regs_t *)FLASH_R_BASE)
 #define PWR_P ((pwr_regs_t *)PWR_BASE)
@@ -431,8 +437,29 @@ _Static_assert(offsetof(nvic_regs_t, IPR) == 0x300, "NVIC layout");
 #define NVIC_P ((nvic_regs_t *)NVIC_BASE)
 #define ADC_COMMON_P ((adc_common_regs_t *)ADC_COMMON_BASE)
 
+/* ---- SYSCFG and EXTI, RM0090 sections 9.2 and 12.3 ---- */
+typedef struct {
+    REG MEMRMP;     /* 0x00 */
+    REG PMC;        /* 0x04 */
+    REG EXTICR[4];  /* 0x08..0x14: EXTI line x's port in 4 bits (0 = A .. 8 = I) */
+    REG RESERVED[2];
+    REG CMPCR;      /* 0x20 */
+} syscfg_regs_t;
+
+typedef struct {
+    REG IMR;        /* 0x00 interrupt mask: 1 = enabled */
+    REG EMR;        /* 0x04 */
+    REG RTSR;       /* 0x08 rising trigger */
+    REG FTSR;       /* 0x0C falling trigger */
+    REG SWIER;      /* 0x10 */
+    REG PR;         /* 0x14 pending, rc_w1 */
+} exti_regs_t;
+
 /* Interrupt numbers (RM0090 table 61), the same on the STM32F205. */
 enum {
+    EXTI0_IRQn = 6,           /* EXTI lines 0..4: 6..10 */
+    EXTI9_5_IRQn = 23,
+    EXTI15_10_IRQn = 40,
     ADC_IRQn = 18,
     TIM2_IRQn = 28,
     TIM3_IRQn = 29,

@@ -9,8 +9,11 @@
  *     itself between two queries, at no more than the loop rate;
  *   - the link's command frame (FC_CMD) with an arm edge does not arm it: the
  *     arming checks refuse without an IMU;
+ *   - the loop-rate setting (kept with the stored airframe): 3 kHz refused, and
+ *     with nothing stored; an upload (anyrotor upload's frames) is flown at
+ *     once; then 2 kHz is stored and the loop runs at it;
  *   - HITL: a loop rate other than 1/2/4/8 kHz is refused; HITL_START without
- *     the ESC flag switches the loop to HITL on the board's own airframe with
+ *     the ESC flag switches the loop to HITL on the board's own (stored) airframe with
  *     the outputs held disarmed; a sample is answered by its period's output
  *     (disarmed: every duty 0); silence past the HITL timeout ends HITL (mode
  *     idle) and a later sample is refused; FC_CMD frames outside the
@@ -59,6 +62,33 @@ static int status(pil_link_t *l, link_loop_status_t *st)
     return link_unpack_loop_status(st, f.payload, f.len);
 }
 
+/* anyrotor upload's exchange: STORE_CHUNK frames, each acknowledged, then STORE_COMMIT. */
+static int upload(pil_link_t *l, const char *path)
+{
+    static char text[4096];
+    FILE *fp = fopen(path, "rb");
+    if (!fp) return -1;
+    size_t n = fread(text, 1, sizeof text, fp);
+    fclose(fp);
+    uint8_t pl[LINK_MAX_PAYLOAD];
+    pil_frame_t f;
+    link_store_reply_t r;
+    for (size_t off = 0; off < n; off += LINK_AF_CHUNK) {
+        link_af_chunk_t c;
+        c.offset = (uint16_t)off;
+        c.n = (uint8_t)(n - off < LINK_AF_CHUNK ? n - off : LINK_AF_CHUNK);
+        memcpy(c.bytes, text + off, c.n);
+        if (pil_link_send(l, LINK_MSG_STORE_CHUNK, pl, link_pack_af_chunk(&c, pl, sizeof pl)) ||
+            pil_link_wait(l, LINK_MSG_STORE_REPLY, 3000, &f) || link_unpack_store_reply(&r, f.payload, f.len) || r.rc)
+            return -1;
+    }
+    link_store_commit_t cm = {(uint32_t)n, link_crc16(0xFFFF, (const uint8_t *)text, n)};
+    if (pil_link_send(l, LINK_MSG_STORE_COMMIT, pl, link_pack_store_commit(&cm, pl, sizeof pl)) ||
+        pil_link_wait(l, LINK_MSG_STORE_REPLY, 8000, &f) || link_unpack_store_reply(&r, f.payload, f.len))
+        return -1;
+    return r.rc == 0 && r.what == LINK_STORE_COMMIT_DONE ? 0 : -1;
+}
+
 static int hitl_start(pil_link_t *l, uint16_t rate, uint8_t flags, link_hitl_ready_t *r)
 {
     uint8_t pl[LINK_MAX_PAYLOAD];
@@ -99,7 +129,7 @@ static int send_sample(pil_link_t *l, uint32_t step)
 
 int main(int argc, char **argv)
 {
-    const char *machine = NULL, *elf = NULL, *log = "/dev/null";
+    const char *machine = NULL, *elf = NULL, *log = "/dev/null", *af_path = "firmware/airframes/hexa_x.af";
     for (int i = 1; i + 1 < argc; i += 2) {
         if (!strcmp(argv[i], "--machine")) machine = argv[i + 1];
         else if (!strcmp(argv[i], "--elf")) elf = argv[i + 1];
@@ -148,8 +178,10 @@ int main(int argc, char **argv)
     check(ok && a.fs_state == 0 && a.mode == LINK_LOOP_STANDALONE,
           "an arm edge on the link's command frame does not arm it without an IMU (state %d)", ok ? a.fs_state : -1);
 
-    /* the loop-rate setting: refused at 3 kHz; 2 kHz stored, or (QEMU drops flash
-     * writes) refused by the store, the loop then back on what it held */
+    /* the loop-rate setting: refused at 3 kHz; refused with nothing stored (it is
+     * kept with the stored airframe); after an upload of hexa_x (anyrotor
+     * upload's frames; the netduinoplus2 store is RAM) the board flies it, and
+     * 2 kHz is stored and in use */
     uint8_t pl[LINK_MAX_PAYLOAD];
     link_command_t c = {LINK_CMD_SET_LOOP_RATE, 3000}, rr = {0, 0};
     ok = pil_link_send(&l, LINK_MSG_COMMAND, pl, link_pack_command(&c, pl, sizeof pl)) == 0 &&
@@ -159,31 +191,40 @@ int main(int argc, char **argv)
     c.arg = 2000;
     ok = pil_link_send(&l, LINK_MSG_COMMAND, pl, link_pack_command(&c, pl, sizeof pl)) == 0 &&
          pil_link_wait(&l, LINK_MSG_COMMAND, 8000, &f) == 0 && link_unpack_command(&rr, f.payload, f.len) == 0;
-    int saved = ok && rr.arg == 0;
+    check(ok && (int32_t)rr.arg == -5, "loop rate 2 kHz with no airframe stored: refused, nothing to keep it with (%d)",
+          ok ? (int)(int32_t)rr.arg : 0);
     ok = ok && status(&l, &a) == 0;
-    check(ok && a.mode == LINK_LOOP_STANDALONE && a.rate_hz == (saved ? 2000 : 1000) &&
-              a.af_source == (saved ? LINK_AF_STORED : LINK_AF_BUILT_IN),
-          "loop rate 2 kHz: %s, the loop back at %u Hz on its %s airframe", saved ? "stored" : "the store refused it",
-          ok ? a.rate_hz : 0, ok && a.af_source == LINK_AF_STORED ? "stored" : "built-in");
+    check(ok && a.mode == LINK_LOOP_STANDALONE && a.rate_hz == 1000 && a.af_source == LINK_AF_BUILT_IN,
+          "and the loop is back on its built-in airframe at 1 kHz");
+    ok = upload(&l, af_path) == 0 && status(&l, &a) == 0;
+    check(ok && a.mode == LINK_LOOP_STANDALONE && a.af_source == LINK_AF_STORED && !strcmp(a.airframe, "hexa_x") &&
+              a.rate_hz == 1000,
+          "an upload is flown at once: stored hexa_x at 1 kHz ('%s', source %d)", ok ? a.airframe : "", ok ? a.af_source : -1);
+    ok = pil_link_send(&l, LINK_MSG_COMMAND, pl, link_pack_command(&c, pl, sizeof pl)) == 0 &&
+         pil_link_wait(&l, LINK_MSG_COMMAND, 8000, &f) == 0 && link_unpack_command(&rr, f.payload, f.len) == 0;
+    check(ok && rr.arg == 0, "loop rate 2 kHz stored (%d)", ok ? (int)(int32_t)rr.arg : 0);
+    ok = ok && status(&l, &a) == 0;
+    check(ok && a.mode == LINK_LOOP_STANDALONE && a.rate_hz == 2000 && a.af_source == LINK_AF_STORED,
+          "the loop runs at 2 kHz on the stored airframe (%u Hz)", ok ? a.rate_hz : 0);
 
     link_hitl_ready_t r;
     ok = hitl_start(&l, 3000, 0, &r) == 0;
     check(ok && r.rc == LINK_HITL_ERR_RATE, "HITL at 3 kHz refused (%d)", ok ? r.rc : 0);
     ok = hitl_start(&l, 1000, 0, &r) == 0;
-    check(ok && r.rc == LINK_FC_OK && r.fc_ok && r.rate_hz == 1000 && r.n_rotors == 4,
-          "HITL on the board's own airframe at 1 kHz (rc %d)", ok ? r.rc : 0);
+    check(ok && r.rc == LINK_FC_OK && r.fc_ok && r.rate_hz == 1000 && r.n_rotors == 6,
+          "HITL on the board's own (stored) airframe at 1 kHz (rc %d)", ok ? r.rc : 0);
     check(ok && r.esc_driven == 0, "without the ESC flag its outputs are held disarmed");
     check(ok && r.imu_rot[0] == -1 && r.imu_rot[4] == -1 && r.imu_rot[8] == 1, "it reports its IMU mounting (yaw 180)");
     ok = status(&l, &a) == 0;
-    check(ok && a.mode == LINK_LOOP_HITL && a.af_source == LINK_AF_BUILT_IN, "the loop is in HITL (mode %d)",
+    check(ok && a.mode == LINK_LOOP_HITL && a.af_source == LINK_AF_STORED, "the loop is in HITL (mode %d)",
           ok ? a.mode : -1);
     fc_output_t o;
     uint32_t step = 0, cyc = 0;
     memset(&o, 0, sizeof o);
     ok = send_sample(&l, 41) == 0 && pil_link_wait(&l, LINK_MSG_FC_OUTPUT, 3000, &f) == 0 &&
          link_unpack_fc_output(&step, &cyc, &o, f.payload, f.len) == 0;
-    int zero = ok && o.n_rotors == 4;
-    for (int i = 0; zero && i < 4; i++) zero = o.duty[i] == 0.0f && o.dshot_value[i] == 0;
+    int zero = ok && o.n_rotors == 6;
+    for (int i = 0; zero && i < 6; i++) zero = o.duty[i] == 0.0f && o.dshot_value[i] == 0;
     check(ok && step == 41 && zero, "a sample is answered by its period's output, disarmed (step %u)", step);
     sleep_ms(1500);
     ok = status(&l, &a) == 0;
