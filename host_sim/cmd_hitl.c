@@ -43,6 +43,7 @@
 typedef struct {
     hitl_transport_t tr;
     pil_link_t qemu;
+    board_link_t port;
     sitl_t *sim;
     int8_t rot[9];                      /* the board's IMU mounting */
     uint32_t step;
@@ -83,6 +84,43 @@ int hitl_transport_qemu(hitl_transport_t *t, pil_link_t *link, const char *board
     t->close = qemu_close;
     if (pil_link_start(link, board, elf, semihost, icount, qemu_log, timeout_s)) {
         fprintf(stderr, "anyrotor hitl: could not start qemu-system-arm -M %s\n", board);
+        return -1;
+    }
+    return 0;
+}
+
+/* ---- the serial-port transport (a real board, or QEMU's USART on a pty) ---- */
+
+static int port_send(void *ctx, uint8_t type, const uint8_t *payload, int len)
+{
+    return pil_link_send(&((board_link_t *)ctx)->link, type, payload, len);
+}
+
+static int port_wait(void *ctx, uint8_t want, int timeout_ms, pil_frame_t *out)
+{
+    return pil_link_wait(&((board_link_t *)ctx)->link, want, timeout_ms, out);
+}
+
+static const char *port_why(void *ctx)
+{
+    board_link_t *b = ctx;
+    return b->link.why[0] ? b->link.why : b->why;
+}
+
+static void port_close(void *ctx) { board_link_close(ctx); }
+
+int hitl_transport_serial(hitl_transport_t *t, board_link_t *b, const char *spec)
+{
+    memset(t, 0, sizeof *t);
+    t->ctx = b;
+    t->name = spec;
+    t->emulated = 0;
+    t->send = port_send;
+    t->wait = port_wait;
+    t->why = port_why;
+    t->close = port_close;
+    if (board_link_open(b, spec)) {
+        fprintf(stderr, "anyrotor hitl: %s\n", b->why);
         return -1;
     }
     return 0;
@@ -301,19 +339,15 @@ int cmd_hitl(int argc, char **argv)
     if (!sc) { fprintf(stderr, "anyrotor hitl: unknown scenario '%s' (anyrotor fly --list)\n", sc_name); return 2; }
     const char *board = cli_get(opt, n_opt, "--board"), *port = cli_get(opt, n_opt, "--port");
     if (board && port) { fprintf(stderr, "anyrotor hitl: --board (QEMU) or --port (a real board), not both\n"); return 2; }
-    if (port) {
-        fprintf(stderr, "anyrotor hitl: --port %s: this build has no serial-port transport "
-                        "(host_sim/hitl_transport.h; use --board in QEMU)\n", port);
-        return 2;
-    }
-    if (!board) board = "netduinoplus2";
-    if (strcmp(board, "netduinoplus2") && strcmp(board, "netduino2")) {
+    if (!board && !port) board = "netduinoplus2";
+    if (port) board = NULL;
+    if (board && strcmp(board, "netduinoplus2") && strcmp(board, "netduino2")) {
         fprintf(stderr, "anyrotor hitl: --board must be netduinoplus2 or netduino2 (the boards QEMU models; "
                         "a real board: --port)\n");
         return 2;
     }
     char elf_default[256];
-    snprintf(elf_default, sizeof elf_default, "build/%s/anyrotor.elf", board);
+    snprintf(elf_default, sizeof elf_default, "build/%s/anyrotor.elf", board ? board : "");
     const char *elf = cli_get(opt, n_opt, "--elf");
     if (!elf) elf = elf_default;
     const char *s;
@@ -352,7 +386,7 @@ int cmd_hitl(int argc, char **argv)
         return 1;
     }
     const mixer_backend_t *mixer;
-    if (sitl_cli_mixer("hitl", opt, n_opt, strcmp(board, "netduino2") ? "float" : "fixed", &mixer)) return 2;
+    if (sitl_cli_mixer("hitl", opt, n_opt, board && !strcmp(board, "netduino2") ? "fixed" : "float", &mixer)) return 2;
     airframe_t af;
     char err[256];
     if (airframe_load(af_path, &af, err, sizeof err)) { fprintf(stderr, "anyrotor hitl: %s\n", err); return 1; }
@@ -373,14 +407,31 @@ int cmd_hitl(int argc, char **argv)
     if (mixer != &mixer_backend_float && sitl_use_mixer("hitl", sim, mixer)) goto out;
     h->sim = sim;
     const char *qlog = cli_get(opt, n_opt, "--qemu-log");
-    if (hitl_transport_qemu(&h->tr, &h->qemu, board, elf, semihost, icount, qlog ? qlog : "/dev/null", timeout_s))
-        goto out;
-    tr_open = 1;
     link_hello_t hello;
-    pil_frame_t f;
-    if (h->tr.wait(h->tr.ctx, LINK_MSG_HELLO, PIL_LINK_BOOT_TIMEOUT_MS, &f) || link_unpack_hello(&hello, f.payload, f.len)) {
-        fprintf(stderr, "anyrotor hitl: no HELLO from the board within %d s\n", PIL_LINK_BOOT_TIMEOUT_MS / 1000);
-        goto out;
+    memset(&hello, 0, sizeof hello);
+    if (port) {  /* a board that is up: it said HELLO long ago; STATUS tells the same */
+        link_status_t bs;
+        if (hitl_transport_serial(&h->tr, &h->port, port)) goto out;
+        tr_open = 1;
+        if (board_link_status(&h->port, &bs)) {
+            fprintf(stderr, "anyrotor hitl: %s\n", h->port.why);
+            goto out;
+        }
+        memcpy(hello.board, bs.board, sizeof hello.board);
+        memcpy(hello.mcu, bs.mcu, sizeof hello.mcu);
+        hello.cpu_hz = bs.cpu_hz;
+        hello.protocol_version = bs.protocol_version;
+        h->port.timeout_ms = HITL_REPLY_TIMEOUT_MS;
+    } else {
+        if (hitl_transport_qemu(&h->tr, &h->qemu, board, elf, semihost, icount, qlog ? qlog : "/dev/null", timeout_s))
+            goto out;
+        tr_open = 1;
+        pil_frame_t f;
+        if (h->tr.wait(h->tr.ctx, LINK_MSG_HELLO, PIL_LINK_BOOT_TIMEOUT_MS, &f) ||
+            link_unpack_hello(&hello, f.payload, f.len)) {
+            fprintf(stderr, "anyrotor hitl: no HELLO from the board within %d s\n", PIL_LINK_BOOT_TIMEOUT_MS / 1000);
+            goto out;
+        }
     }
     if (hello.protocol_version != LINK_PROTOCOL_VERSION) {
         fprintf(stderr, "anyrotor hitl: the image speaks link protocol %u, this host %u: rebuild it\n",
@@ -390,6 +441,9 @@ int cmd_hitl(int argc, char **argv)
     link_loop_status_t boot;
     int boot_ok = loop_status(h, &boot) == 0;
     int props_off = cli_get(opt, n_opt, "--props-off-ok") != NULL;
+    if (props_off && !h->tr.emulated)
+        fprintf(stderr, "anyrotor hitl: --props-off-ok: the board's ESC outputs follow the simulated flight. "
+                        "THE PROPELLERS MUST BE OFF.\n");
     uint8_t flags = (h->tr.emulated || props_off) ? LINK_HITL_F_ESC : 0u;
     link_hitl_ready_t ready;
     if (hitl_start(h, text, text_len, rate_hz, flags, &ready)) {
@@ -444,7 +498,7 @@ int cmd_hitl(int argc, char **argv)
         goto out;
     }
     printf("hitl %s %s on %s: %.6g s, seed %llu, loop %u Hz, plant %d RK4 step(s) per period, noise %s\n", af.name,
-           sc->name, board, res.duration_s, (unsigned long long)cfg.seed, rate_hz, cfg.substeps,
+           sc->name, board ? board : hello.board, res.duration_s, (unsigned long long)cfg.seed, rate_hz, cfg.substeps,
            cfg.sensors.pos_noise_m > 0 ? "on" : "off");
     scen_print_metrics(&res, sim);
     printf("  board                        %s (%s), %u Hz, ESC outputs %s, %s in HITL\n", hello.board, hello.mcu,
@@ -485,7 +539,7 @@ int cmd_hitl(int argc, char **argv)
     {
         char title[160];
         snprintf(title, sizeof title, "%s, %s (seed %llu, HITL %s)", af.name, sc->name, (unsigned long long)cfg.seed,
-                 board);
+                 board ? board : hello.board);
         if (fly_write_outputs(&log, af.n_rotors, title, csv, svg, "hitl")) rc = 1;
     }
     flight_log_free(&log);

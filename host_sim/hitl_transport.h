@@ -8,6 +8,7 @@
 
 #include <stdint.h>
 
+#include "host_sim/board_link.h"
 #include "host_sim/pil_link.h"
 
 typedef struct {
@@ -27,5 +28,9 @@ typedef struct {
  * the reason on stderr. t->close stops QEMU. */
 int hitl_transport_qemu(hitl_transport_t *t, pil_link_t *link, const char *board, const char *elf, int semihost,
                         int icount, const char *qemu_log, int timeout_s);
+
+/* A real board on a serial port DEV[:BAUD] (host_sim/board_link.h, termios raw);
+ * 0, or -1 with the reason on stderr. t->close closes the port. */
+int hitl_transport_serial(hitl_transport_t *t, board_link_t *b, const char *spec);
 
 #endif

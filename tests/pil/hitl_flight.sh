@@ -16,7 +16,8 @@
 # identity (yaw 180 and yaw 90), so a rotation wrong on either side would
 # differ from fly. Also: the board booted on its built-in airframe before the
 # host took it to HITL, the loop counters (icount runs: none overrun, missed,
-# late), armed at the end of the hover it refuses a parameter save and a HITL
+# late), the same flight through a serial port (a pty) with the outputs held
+# disarmed, armed at the end of the hover it refuses a parameter save and a HITL
 # restart, a 2 kHz loop, refusals of a bad loop rate, an unknown board, a
 # missing image.
 . tests/pil/lib.inc
@@ -80,6 +81,42 @@ check "m3-quad-hover: the board's mounting is yaw 90" \
     grep -q "IMU mounting  *body = \[0 -1 0; 1 0 0; 0 0 1\]" "$out/m3-quad-hover-hitl.txt"
 flight m3-hexa-motor-failure netduino2 hexa_x motor-failure 9
 
+# --port: the same run through a serial port, here QEMU's USART1 on a pty (the
+# host's termios code, as for /dev/ttyUSB0; ~15 periods/s: 0.1 s of flight). Not
+# emulated as far as the host knows: without --props-off-ok the board holds its
+# ESC outputs disarmed, and its commands still come back and fly the plant.
+dir=$(mktemp -d /tmp/anyrotor-hitl-pty-XXXXXX)
+timeout -s KILL 60 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial pty \
+    -kernel "$top/netduinoplus2/anyrotor.elf" > "$dir/qemu.log" 2>&1 &
+qpid=$!
+pty=""
+for i in 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20; do
+    pty=$(sed -n 's/.*redirected to \(\/dev\/pts\/[0-9]*\).*/\1/p' "$dir/qemu.log" 2>/dev/null)
+    [ -n "$pty" ] && break
+    sleep 0.25
+done
+if [ -n "$pty" ]; then
+    timeout -s KILL 50 "$ar" hitl --port "$pty" --airframe firmware/airframes/quad_x.af --scenario hover --duration 0.1 \
+        --seed 7 --csv "$out/port-hitl.csv" > "$out/port-hitl.txt" 2> "$out/port-hitl.err"
+    prc=$?
+    "$ar" fly --airframe firmware/airframes/quad_x.af --scenario hover --duration 0.1 --seed 7 --csv "$out/port-fly.csv" \
+        > /dev/null 2>&1
+    sed -n 's/^\(  \(ESC\|board\|link\)\)/# \1/p' "$out/port-hitl.txt"
+    check "--port (a pty): anyrotor hitl exits 0 (got $prc)" [ "$prc" -eq 0 ]
+    check "--port: ESC commands bit-identical to SITL, 100 periods" \
+        grep -q "ESC commands vs SITL  *bit-identical (0 of 100 periods" "$out/port-hitl.txt"
+    check "--port: CSV log byte-identical to anyrotor fly's" cmp -s "$out/port-hitl.csv" "$out/port-fly.csv"
+    check "--port: without --props-off-ok the outputs are held disarmed" \
+        grep -q "board  *netduinoplus2 (STM32F405).*held disarmed in HITL" "$out/port-hitl.txt"
+else
+    bad "QEMU put USART1 on a pty"
+fi
+kill "$qpid" 2>/dev/null; wait "$qpid" 2>/dev/null; rm -rf "$dir"
+
+"$ar" hitl --port /dev/null/none --airframe firmware/airframes/quad_x.af --scenario hover > /dev/null 2>&1
+check "--port of no device: exit 1 with the reason" [ $? -eq 1 ]
+"$ar" hitl --board netduinoplus2 --port /dev/ttyUSB0 --airframe firmware/airframes/quad_x.af --scenario hover > /dev/null 2>&1
+check "--board and --port together are refused (exit 2)" [ $? -eq 2 ]
 "$ar" hitl --board netduinoplus2 --airframe firmware/airframes/quad_x.af --scenario hover --rate-hz 3000 > /dev/null 2>&1
 check "a loop rate other than 1/2/4/8 kHz is refused (exit 2)" [ $? -eq 2 ]
 "$ar" hitl --board omnibusf4 --airframe firmware/airframes/quad_x.af --scenario hover > /dev/null 2>&1
