@@ -18,6 +18,7 @@ static const command_t COMMANDS[] = {
     {"pil", cmd_pil, "the firmware image in QEMU (Cortex-M4/M3) flying the plant: processor-in-the-loop"},
     {"hitl", cmd_hitl, "the board's own flight loop (QEMU or a real board) on the plant's readings: hardware-in-the-loop"},
     {"upload", cmd_upload, "write an airframe into a board's parameter store over a serial port"},
+    {"loop-rate", cmd_loop_rate, "store a board's control-loop rate (1/2/4/8 kHz) with its airframe, over a serial port"},
     {"status", cmd_status, "a board over a serial port: firmware, stored airframe, health, loop, battery"},
 };
 

@@ -10,6 +10,7 @@ int cmd_bench(int argc, char **argv);
 int cmd_benchfit(int argc, char **argv);
 int cmd_pil(int argc, char **argv);
 int cmd_hitl(int argc, char **argv);
+int cmd_loop_rate(int argc, char **argv);
 int cmd_upload(int argc, char **argv);
 int cmd_status(int argc, char **argv);
 

@@ -17,7 +17,7 @@
 # differ from fly. Also: the board booted on its built-in airframe before the
 # host took it to HITL, the loop counters (icount runs: none overrun, missed,
 # late), the same flight through a serial port (a pty) with the outputs held
-# disarmed, armed at the end of the hover it refuses a parameter save and a HITL
+# disarmed, the loop-rate setting over it (anyrotor loop-rate, status), armed at the end of the hover it refuses a parameter save and a HITL
 # restart, a 2 kHz loop, refusals of a bad loop rate, an unknown board, a
 # missing image.
 . tests/pil/lib.inc
@@ -108,6 +108,18 @@ if [ -n "$pty" ]; then
     check "--port: CSV log byte-identical to anyrotor fly's" cmp -s "$out/port-hitl.csv" "$out/port-fly.csv"
     check "--port: without --props-off-ok the outputs are held disarmed" \
         grep -q "board  *netduinoplus2 (STM32F405).*held disarmed in HITL" "$out/port-hitl.txt"
+    # the loop-rate setting over the same port: refused with nothing stored, then
+    # stored with an uploaded airframe, and the board's loop runs at it
+    sleep 0.5   # HITL's timeout: the board is out of HITL
+    "$ar" loop-rate --port "$pty" --rate-hz 4000 > "$out/rate1.txt" 2>&1
+    check "loop-rate with no airframe stored: refused (exit 1)" sh -c "[ $? -eq 1 ] && grep -q 'anyrotor upload first' '$out/rate1.txt'"
+    "$ar" upload --port "$pty" --airframe firmware/airframes/quad_x.af > "$out/upload.txt" 2>&1
+    check "upload quad_x (exit 0)" [ $? -eq 0 ]
+    "$ar" loop-rate --port "$pty" --rate-hz 4000 > "$out/rate2.txt" 2>&1
+    check "loop-rate 4000 stored (exit 0)" [ $? -eq 0 ]
+    "$ar" status --port "$pty" > "$out/status.txt" 2>&1
+    check "status: the board's loop runs at 4000 Hz on the stored quad_x" \
+        sh -c "grep -q 'loop  *4000 Hz' '$out/status.txt' && grep -q 'airframe  *quad_x' '$out/status.txt'"
 else
     bad "QEMU put USART1 on a pty"
 fi
