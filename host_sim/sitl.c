@@ -61,15 +61,24 @@ static int ground_clamp(plant_t *p, double h)
     return 1;
 }
 
-/* the period's samples as the board's HAL gives them: IMU in the sensor frame
- * (SITL's is the body frame: rotation identity), eRPM, battery, position */
+/* the period's samples as the board's HAL gives them: IMU in the sensor frame,
+ * eRPM, battery, position */
 static void loop_sample_of(const sitl_t *s, loop_sample_t *smp)
 {
     const fc_input_t *in = &s->in;
     memset(smp, 0, sizeof *smp);
     smp->t_us = (uint32_t)(uint64_t)(s->t_s * 1e6 + 0.5);
-    memcpy(smp->gyro_rad_s, in->gyro_rad_s, sizeof smp->gyro_rad_s);
-    memcpy(smp->accel_m_s2, in->accel_m_s2, sizeof smp->accel_m_s2);
+    /* the simulated chip is mounted as the board config says (cfg.loop.rotation):
+     * v_sensor = R^T v_body, exact (R is a signed permutation) */
+    const uint8_t rot = s->cfg.loop.rotation;
+    for (int j = 0; j < 3; j++) {
+        float e[3] = {0.0f, 0.0f, 0.0f}, col[3];
+        e[j] = 1.0f;
+        loop_rotate(rot, e, col); /* column j of R */
+        int i = col[0] != 0.0f ? 0 : (col[1] != 0.0f ? 1 : 2);
+        smp->gyro_rad_s[j] = col[i] > 0.0f ? in->gyro_rad_s[i] : -in->gyro_rad_s[i];
+        smp->accel_m_s2[j] = col[i] > 0.0f ? in->accel_m_s2[i] : -in->accel_m_s2[i];
+    }
     smp->vbat_v = in->vbat_v;
     smp->ibat_a = in->ibat_a;
     smp->erpm_valid = in->rotor_speed_valid;

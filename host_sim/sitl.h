@@ -28,7 +28,8 @@ typedef struct {
     sensors_cfg_t sensors;
     uint64_t seed;
     int ground;                 /* floor at z = 0 */
-    loop_cfg_t loop;            /* the loop body's filters (loop_cfg_default) */
+    loop_cfg_t loop;            /* the loop body's settings (loop_cfg_default); the
+                                 * simulated IMU is mounted as loop.rotation says */
 } sitl_cfg_t;
 
 typedef struct {

@@ -234,8 +234,47 @@ TEST(every_notch_moves_at_least_once_a_millisecond)
     }
 }
 
+/* The simulated IMU mounted in each of the eight ways, the loop told so: the
+ * same flight bit for bit (the rotations are exact); told wrong, not. */
+TEST(a_rotated_imu_flies_the_same_flight)
+{
+    airframe_t af;
+    fc_output_t ref;
+    for (int r = 0; r < LOOP_ROT_COUNT; r++) {
+        loop_cfg_t lc;
+        loop_cfg_default(&lc);
+        lc.rotation = (uint8_t)r;
+        sitl_t *s = new_sim("firmware/airframes/quad_x.af", &lc, &af);
+        CHECK(s != NULL);
+        if (!s) continue;
+        scen_result_t res;
+        scenario_run(scenario_find("hover"), s, 3.0, NULL, 0, &res, NULL, NULL);
+        if (r == 0) {
+            ref = s->out;
+            CHECK(s->out.tlm.state == FS_ARMED && s->plant.x.p_w_m[2] > 0.8, "flying");
+        } else {
+            CHECK(memcmp(ref.dshot_value, s->out.dshot_value, sizeof ref.dshot_value) == 0 &&
+                  memcmp(ref.duty, s->out.duty, sizeof ref.duty) == 0, "rotation %d: another flight", r);
+        }
+        free(s);
+    }
+    /* mounted upside down, the loop not told: it does not fly */
+    loop_cfg_t lc;
+    loop_cfg_default(&lc);
+    lc.rotation = LOOP_ROT_FLIP_YAW_0;
+    sitl_t *s = new_sim("firmware/airframes/quad_x.af", &lc, &af);
+    CHECK(s != NULL);
+    if (!s) return;
+    s->loop.cfg.rotation = LOOP_ROT_YAW_0;
+    scen_result_t res;
+    scenario_run(scenario_find("hover"), s, 3.0, NULL, 0, &res, NULL, NULL);
+    CHECK(!(s->plant.x.p_w_m[2] > 0.8 && s->out.tlm.state == FS_ARMED), "flew with a wrong mounting");
+    free(s);
+}
+
 int main(void)
 {
+    RUN(a_rotated_imu_flies_the_same_flight);
     RUN(every_notch_moves_at_least_once_a_millisecond);
     RUN(rotations_match_matrices_of_their_angles);
     RUN(with_the_filters_off_the_flight_stack_gets_the_raw_samples);
