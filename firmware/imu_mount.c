@@ -17,12 +17,3 @@ int imu_mount_rotation(const int8_t r[9])
     }
     return -1;
 }
-
-void imu_mount_to_sensor(const int8_t r[9], const float body[3], float sensor[3])
-{
-    for (int i = 0; i < 3; i++) {  /* sensor_i = sum_k R[k][i] body_k, one term */
-        sensor[i] = __builtin_nanf("");
-        for (int k = 0; k < 3; k++)
-            if (r[3 * k + i]) sensor[i] = r[3 * k + i] < 0 ? -body[k] : body[k];
-    }
-}

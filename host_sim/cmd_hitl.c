@@ -10,15 +10,15 @@
  * the parser's verdict and the board's IMU rotation R (body = R * sensor).
  * Each control period sitl_step hands the period's sensor readings to
  * hitl_step (the sitl_t.fc_step_fn seam): SITL's own loop sample
- * (sitl_loop_sample: eRPM as bidirectional DShot reports it, battery,
- * external position) with the IMU turned into the board's sensor frame (R^T,
- * exact), and the scenario's command as the link's command frame, go out as
- * HITL_SAMPLE; its arrival paces the board's loop, which answers with
- * FC_OUTPUT and FC_TLM. The host runs SITL's loop body (firmware/loop.h) on
- * the unrotated sample: since the board's rotation back into the body frame
- * is exact, its filters see the same bits, and SITL's fc_step answer is
- * compared with the board's bit for bit every period; the plant flies on the
- * board's, and the flight is `anyrotor fly`'s, bit for bit. On a real board the ESC outputs stay at their disarmed value
+ * (sitl_loop_sample: its simulated IMU mounted as the board reports its own,
+ * so the sample is in the board's sensor frame; eRPM as bidirectional DShot
+ * reports it, battery, external position) and the scenario's command as the
+ * link's command frame go out as HITL_SAMPLE; its arrival paces the board's
+ * loop, which answers with FC_OUTPUT and FC_TLM. SITL's loop body
+ * (firmware/loop.h) runs on the same sample: its fc_step answer is compared
+ * with the board's bit for bit every period; the plant flies on the board's.
+ * The mounting's rotation is exact both ways, so the flight is `anyrotor
+ * fly`'s, bit for bit. On a real board the ESC outputs stay at their disarmed value
  * unless --props-off-ok is given; in QEMU they are driven (nothing to spin). */
 #define _GNU_SOURCE
 #include <math.h>
@@ -163,12 +163,7 @@ static void hitl_step(void *ctx, const fc_input_t *in, fc_output_t *out)
     memset(&shadow, 0, sizeof shadow);
     fc_step(&h->sim->loop.fc, in, &shadow);
     loop_sample_t s;
-    sitl_loop_sample(h->sim, &s);  /* that sample, body frame (SITL's IMU is mounted straight) */
-    float g[3], a[3];
-    memcpy(g, s.gyro_rad_s, sizeof g);
-    memcpy(a, s.accel_m_s2, sizeof a);
-    imu_mount_to_sensor(h->rot, g, s.gyro_rad_s);  /* as the board's chip sees them */
-    imu_mount_to_sensor(h->rot, a, s.accel_m_s2);
+    sitl_loop_sample(h->sim, &s);  /* that sample: SITL's IMU mounted as the board's */
     const fc_cmd_t *cmd = &h->sim->in.cmd;         /* the scenario's command: the link's frame */
     if (h->failed) {
         void_output(&shadow, out);
@@ -469,6 +464,10 @@ int cmd_hitl(int argc, char **argv)
         fprintf(stderr, "anyrotor hitl: the board's IMU mounting is no rotation the loop knows\n");
         goto out;
     }
+    /* SITL again, its simulated IMU mounted as the board's: its samples are in
+     * the board's sensor frame, and its loop body turns them back exactly */
+    cfg.loop.rotation = (uint8_t)rot;
+    if (sitl_init(sim, &af, &cfg) || (mixer != &mixer_backend_float && sitl_use_mixer("hitl", sim, mixer))) goto out;
     if (!ready.fc_ok != !sim->loop.fc.ok)
         fprintf(stderr, "anyrotor hitl: warning: fc_init's verdict differs: board %d, host %d\n", ready.fc_ok,
                 sim->loop.fc.ok);

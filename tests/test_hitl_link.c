@@ -1,6 +1,6 @@
 /* tests/test_hitl_link.c - the pieces of the standalone loop and HITL that run
  * on the host too: the stored settings (firmware/settings.h), the IMU
- * mounting as the loop's rotation and its inverse (firmware/imu_mount.h), and
+ * mounting as the loop's rotation (firmware/imu_mount.h), and
  * the HITL / loop-status messages (firmware/link_frame.h).
  * Truth: hand-written byte layouts and the loop body's own loop_rotate. */
 #include <math.h>
@@ -55,12 +55,8 @@ TEST(imu_mount_rotations)
         int8_t m[9];
         matrix_of(rot, m);
         CHECK(imu_mount_rotation(m) == rot, "rotation %d", rot);
-        /* sensor = R^T body, then the loop's body = R sensor: the same bits, signed zeros too */
-        const float body[3] = {0.123456789f, -0.0f, -98.7654321f};
-        float sensor[3], back[3];
-        imu_mount_to_sensor(m, body, sensor);
-        loop_rotate((uint8_t)rot, sensor, back);
-        CHECK(memcmp(back, body, sizeof body) == 0, "rotation %d round trip", rot);
+        m[0] = (int8_t)(m[0] ? 0 : 1);  /* one entry changed: no rotation any more */
+        CHECK(imu_mount_rotation(m) == -1, "rotation %d altered", rot);
     }
 }
 
