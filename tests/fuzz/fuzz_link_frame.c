@@ -178,6 +178,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     /* the input itself as a payload of each flight message */
     check_repack_fc(data, size > LINK_MAX_PAYLOAD ? LINK_MAX_PAYLOAD : size);
     check_repack_store(data, size > LINK_MAX_PAYLOAD ? LINK_MAX_PAYLOAD : size);
+    check_repack_hitl(data, size > LINK_MAX_PAYLOAD ? LINK_MAX_PAYLOAD : size);
 
     /* the input as a payload must survive the round trip */
     size_t len = size > LINK_MAX_PAYLOAD ? LINK_MAX_PAYLOAD : size;
