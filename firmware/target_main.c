@@ -1,33 +1,38 @@
 /* firmware/target_main.c - the board's main(): the standalone flight loop, HITL,
  * the PIL lockstep, plus link self-tests.
  *
- * Boot: the HAL, then the airframe and loop rate from the parameter store
- * (firmware/settings.h), or when it holds none, the airframe built into the
- * image (firmware.mk AIRFRAME=, else the board file's default) at 1 kHz; the
- * one parser, fc_init, the ESC outputs set up for the airframe's protocol
- * (nothing sent before; disarmed values from the first period). Then the
- * standalone loop: each period starts at the loop rate's deadline (or, once
- * the IMU driver reports HAL_ERR_NODATA, when its data-ready gives a sample),
- * reads the IMU, battery and bidirectional-DShot eRPM, runs the period
- * (firmware/loop.h loop_step: filters, command selection, fc_step) and writes the ESC outputs; the link is served
- * after the period's outputs, never before. A period that starts more than a
- * period late counts as an overrun (LOOP_STATUS). The watchdog is kicked
- * once per completed period; a hung loop resets into disarmed outputs.
- * Nothing arms without the command link's arm edge and fc_step's checks; in
- * the standalone loop the command frame is neutral (link_alive 0) until a
- * command source delivers one, so the board stays disarmed.
- * The status LED: disarmed = a 50 ms flash every second, armed = on,
+ * Boot: the HAL, then the airframe and its loop rate from the parameter store
+ * (firmware/link_service.h: what anyrotor upload stored; the rate in its
+ * settings area, firmware/settings.h), or when it holds none, the airframe
+ * built into the image (firmware.mk AIRFRAME=, else the board file's default)
+ * at 1 kHz; the one parser, loop_init (fc_init and the loop body's filters),
+ * the ESC outputs set up for the airframe's protocol (nothing sent before;
+ * disarmed values from the first period). Then the standalone loop
+ * (firmware/loop_sched.h): each new IMU sample starts a period, the driver's
+ * data-ready where it reports HAL_ERR_NODATA between samples, else a timer at
+ * the loop rate; the period reads the IMU, battery and bidirectional-DShot
+ * eRPM, runs the loop body (firmware/loop.h loop_step: filters, command
+ * selection, fc_step) and writes the ESC outputs; the link is served after
+ * the period's outputs, never before, and what went late is counted
+ * (overruns, missed, late; LOOP_STATUS, STATUS). The watchdog is kicked once
+ * per completed period; a hung loop resets into disarmed outputs. Nothing
+ * arms without the command link's arm edge (FC_CMD frames) and fc_step's
+ * checks. The status LED: disarmed = a 50 ms flash every second, armed = on,
  * failsafe (hold/land) = 4 Hz blink, fault (no flyable airframe, IMU error,
- * a HardFault before this boot) = 10 Hz blink.
+ * a HardFault before this boot) = 10 Hz blink. COMMAND SET_LOOP_RATE stores
+ * a new rate with the stored airframe (disarmed only) and restarts the loop;
+ * a successful upload is flown at once.
  * HITL (anyrotor hitl, host_sim/cmd_hitl.c; link_frame.h): HITL_START, refused
  * while armed, (re)starts the flight stack on the airframe the host sent or
- * on the board's own, at the rate it names; each HITL_SAMPLE then is one
- * period of the same loop on the host's readings (sensor frame, board units),
- * answered like FC_INPUT. ESC outputs stay disarmed unless LINK_HITL_F_ESC.
- * Silence longer than LINK_HITL_TIMEOUT_MS disarms the outputs and ends HITL.
+ * on the board's own, at the rate it names, the loop body turning samples
+ * with the board's IMU mounting; each HITL_SAMPLE then is one period of the
+ * same loop on the host's readings (sensor frame, board units), answered like
+ * FC_INPUT. ESC outputs stay disarmed unless LINK_HITL_F_ESC. Silence longer
+ * than LINK_HITL_TIMEOUT_MS disarms the outputs and ends HITL; a reset too.
  * Parameter saves are refused while armed (a sector erase stalls the F405 up
- * to 2 s). A link self-test frame (SENSORS) or a bench run takes the board out
- * of the flight loop: boot PWM outputs, no airframe, until a reset or upload.
+ * to 2 s). A link self-test frame (SENSORS) or a host-clocked bench run takes
+ * the board out of the flight loop: boot PWM outputs, no airframe, until a
+ * reset or an upload.
  * PIL flight
  * (anyrotor pil, host_sim/cmd_pil.c): the host sends the airframe file's text
  * (AIRFRAME chunks), then FC_START; the text is parsed here by the one parser
@@ -122,7 +127,6 @@ typedef struct {           /* the flight loop around the flight stack */
     int8_t imu_rc;
     bool imu_paced;           /* the IMU driver said NODATA: its data-ready paces the loop */
     uint16_t rate_hz;         /* loop rate in use */
-    uint16_t rate_setting;    /* the stored setting (boot) */
     uint32_t period_us;
     uint32_t next_us;         /* timer pacing: the next period's virtual data-ready */
     uint32_t hitl_rx_us;      /* arrival of the last HITL_SAMPLE */
@@ -465,7 +469,6 @@ static void flight_boot(pil_t *p)
         flight_setup(p, fw_default_airframe, (size_t)(fw_default_airframe_end - fw_default_airframe),
                      dt_of_rate(rate), LOOP_ROT_YAW_0, &r);
     }
-    p->lp.rate_setting = rate;
     loop_rate(&p->lp, rate);
     p->lp.af_source = p->fl.ready ? src : LINK_AF_NONE;
     p->lp.mode = p->fl.ready ? LINK_LOOP_STANDALONE : LINK_LOOP_IDLE;
