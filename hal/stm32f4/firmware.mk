@@ -193,6 +193,12 @@ bench-target: $(ANYROTOR)
 	      /^  mixer  / { mix = $$2 } \
 	      END { printf "%-14s %-8s %-6s %9s %9s %9s  %-22s %s\n", b, a, (mix == "" ? "float" : mix), mn, me, mx, ram, id }'; \
 	  done; done; \
+	  echo "== the board's loop period in HITL (loop body + ESC write; anyrotor hitl, hover 2 s, QEMU -icount 3)"; \
+	  for r in 1000 8000; do for a in quad_x octo_x; do \
+	    printf '%-8s %5s Hz  ' $$a $$r; \
+	    timeout -s KILL 120 $(ANYROTOR) hitl --board netduinoplus2 --airframe firmware/airframes/$$a.af --scenario hover \
+	      --duration 2 --rate-hz $$r --icount 3 --timeout 100 2>/dev/null | sed -n 's/^  period instructions *//p'; \
+	  done; done; \
 	  echo "== image sizes (text = flash, bss = static RAM)"; \
 	  $(FW_SIZE) -B -d $(FW_BOARDS:%=$(BUILD)/%/anyrotor.elf); \
 	else \
