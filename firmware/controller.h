@@ -1,31 +1,11 @@
 /* firmware/controller.h - position, attitude and rate control for any rotor
- * geometry, giving the wanted body wrench (force, torque) to the mixer.
+ * geometry: each period, from the vehicle's state, the command and the
+ * mixer's report of what the airframe can do, the wanted body wrench (force,
+ * torque) for the mixer. The laws and their sources are in controller.c.
  *
- * Position (world frame): a = a_ref - K_p e_p - K_v e_v - K_i int(e_p) (limited),
- * wanted world force F^w = m (a - g^w) - d^w, with d the force disturbance
- * estimate below. What the airframe can do with F^w comes from the mixer's
- * controllable-directions report (ctl_actuation_t):
- *  - force rank 3 (fully actuated): keep the commanded attitude, push along
- *    F^b = R^T F^w directly;
- *  - force rank < 3: turn the thrust axis u^b toward F^w (Lee, Leok,
- *    McClamroch, "Geometric tracking control of a quadrotor UAV on SE(3)",
- *    CDC 2010, Eq. 12-15: b3_d = F/|F|, b1_d from the heading, thrust
- *    F . R u), and push with the projection of R^T F^w on the reachable force
- *    directions.
- * Attitude: quaternion error q_e = q^* (x) q_d split into a tilt part and a
- * part about the thrust axis (Brescianini, D'Andrea, "Tilt-prioritized
- * quadrocopter attitude control", IEEE TCST 2020, Sec. III), so a weak yaw
- * never costs tilt; torque
- *   tau = I (K_R e_R + K_w (w_d - w) + K_I int e_R) + w x I w - d_tau
- * with the gyroscopic term w x I w of Euler's equation (seed Eq. 3, row 4).
- * Integrals stop while the mixer reports the corresponding wrench axes unmet
- * (saturated): conditional integration.
- * Disturbance observer: the rotor-speed observer's predicted actual wrench W
- * (model_wrench at the estimated rotor speeds) is compared with what the
- * vehicle measurably does: d_f = LPF(m f_meas - F_pred) (accelerometer),
- * d_tau from the momentum observer r = K_o (I w - int(tau_pred - w x I w + r))
- * (no differentiated gyro). The wanted wrench subtracts d. Off until the
- * vehicle is airborne (ground contact is not a disturbance to fight). */
+ * Frames and units: world z up, body as DESIGN.md section 3, SI, q_bw the
+ * Hamilton body-to-world quaternion [w, x, y, z]. Float only, no heap; all
+ * state is in controller_t. */
 #ifndef FIRMWARE_CONTROLLER_H
 #define FIRMWARE_CONTROLLER_H
 
@@ -73,7 +53,7 @@ typedef struct {
      * reference generator approaches at v_ref_max / a_ref_max */
     int waypoint;
     float p_w_m[3], v_w_m_s[3], a_w_m_s2[3];
-    float yaw_rad;               /* heading of the thrust frame (underactuated) */
+    float yaw_rad;               /* heading, unless a fully actuated frame holds q_bw */
     int heading_free;            /* 1: no heading error (the heading is let go: yaw keeps
                                     only its rate damping) */
     int use_q;                   /* fully actuated / attitude mode: hold q_bw below */
@@ -107,44 +87,81 @@ typedef struct {
     float f_w_n[3];              /* the wanted world force */
 } ctl_out_t;
 
+/* The controller's state, one record per step of ctl_step (controller.c);
+ * the caller embeds it and reads it only through the fields noted here. */
 typedef struct {
-    ctl_gains_t g;
-    ctl_actuation_t act;
-    float q0c[4];                /* conjugate of the rotation taking e3 to u^b */
-    int u_is_e3;                 /* the thrust axis is body +z (no q0 needed) */
-    float cos_tilt_max, sin_tilt_max;
-    float yaw_cached, cos_yaw, sin_yaw; /* heading of the last step and its cosine and sine */
-    /* pos_int .. airborne: what ctl_reset zeroes, kept together (one memset) */
-    float pos_int[3];            /* K_i int e_p, m/s^2, world */
-    float att_int[3];            /* K_I int e_R, rad/s^2, body */
-    float ref_v[3];              /* reference generator state (with ref_p) */
-    float dob_f_b[3], dob_tau_b[3];
-    int a_prev_valid;
-    int airborne;
-    float ref_p[3];
+    int airborne;                /* 1 once off the ground (read by the fc: failure watch, telemetry) */
+    float z_takeoff_m;           /* height at arming */
+} ctl_airborne_t;
+
+typedef struct {
+    float f_b_n[3];              /* force disturbance estimate, body (telemetry) */
+    float tau_b_nm[3];           /* torque disturbance estimate, body (telemetry) */
+    float mom_s[3];              /* the momentum observer's integral, N m s */
+} ctl_dob_t;
+
+typedef struct {
+    int init;                    /* p_w_m, v_w_m_s hold a reference */
+    float p_w_m[3], v_w_m_s[3];  /* the reference tracked */
     float a_prev[3];             /* last setpoint acceleration (jerk lead) */
-    int ref_init;
-    float dob_mom_s[3];
-    float z_takeoff_m;
-    ctl_mode_t last_mode;
+    int a_prev_valid;
     float land_z_m;              /* descending setpoint while landing */
-    /* per-airframe constants worked out once (ctl_init) */
-    float ref_k_lin;             /* waypoint reference: sqrt(2 a_ref_max / REF_D_LIN_M), 1/s */
+    ctl_mode_t last_mode;        /* the previous step's mode */
+} ctl_ref_t;
+
+typedef struct {
+    float int_m_s2[3];           /* K_i int e_p, world */
+} ctl_pos_t;
+
+typedef struct {
+    float yaw_rad;               /* the heading q_y is for (NaN: none yet) */
+    float q_y[4];                /* heading quaternion about the world vertical */
+    float q_y_q0c[4];            /* q_y (x) q0^* */
+} ctl_target_t;
+
+typedef struct {
+    float int_rad_s2[3];         /* K_I int e_R, body */
+} ctl_torque_t;
+
+/* worked out from the gains and the actuation report (ctl_init, ctl_set_actuation) */
+typedef struct {
+    float q0c[4];                /* conjugate of the shortest rotation taking e3 to u^b */
+    float cos_tilt_max, sin_tilt_max;
+    float ref_k_lin;             /* waypoint reference's last-stretch gain, 1/s */
     float inv_dt;                /* 1 / dt_s */
     float dob_force_a;           /* force disturbance low-pass share per period */
-    int inertia_diag;            /* g.inertia has zero off-diagonal terms (I w: 3 products) */
+    int inertia_diag;            /* g.inertia has zero off-diagonal terms */
+} ctl_consts_t;
+
+typedef struct {
+    ctl_gains_t g;
+    ctl_actuation_t act;         /* (read by the fc's tests) */
+    ctl_consts_t k;
+    ctl_airborne_t air;
+    ctl_dob_t dob;
+    ctl_ref_t ref;
+    ctl_pos_t pos;
+    ctl_target_t tgt;
+    ctl_torque_t att;
 } controller_t;
 
+/* Take the gains and the actuation report; everything else starts at zero,
+ * idle, on the ground. */
 void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act);
 
 /* A new actuation report in flight (the fc after a rotor failure): the
- * thrust axis and force directions change, integrals, reference and
- * disturbance estimates are kept. */
+ * thrust axis and force directions change; integrals, reference and
+ * disturbance estimates are kept. act->thrust_axis_b is a unit vector. */
 void ctl_set_actuation(controller_t *c, const ctl_actuation_t *act);
 
-/* Forget integrals, reference and disturbance (on arming). */
+/* On arming: forget integrals, disturbance estimates and the airborne flag;
+ * the reference starts at the state's position, at rest. */
 void ctl_reset(controller_t *c, const ctl_state_t *s);
 
+/* One period: every field of *out is written. CTL_IDLE gives a zero wrench
+ * and changes no state but the mode. Integrals and the disturbance observer
+ * run only while airborne; the integrals stop while the feedback reports
+ * the corresponding wrench axes unmet. */
 void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const ctl_feedback_t *fb,
               ctl_out_t *out);
 

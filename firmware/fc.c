@@ -528,7 +528,7 @@ static void detect_failures(fc_t *fc, fc_output_t *out, int armed)
     int n_failed = 0;
     for (uint32_t m = fc->failed_mask; m; m &= m - 1u) n_failed++; /* bits set */
     /* rotors not watched: all of them on the ground, else the failed ones */
-    const uint32_t unwatched = (armed && fc->ctl.airborne) ? fc->failed_mask : 0xffffffffu;
+    const uint32_t unwatched = (armed && fc->ctl.air.airborne) ? fc->failed_mask : 0xffffffffu;
     const uint32_t measured = fc->mix.obs.measured_mask;
     float *lpf = fc->resid_lpf, *fail_s = fc->fail_s;
     for (int i = 0; i < n; i++) {
@@ -797,7 +797,7 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     t->unmet_axes = fc->fb.unmet_axes;
     t->saturated = armed && (mo.at_max_mask || mo.duty_sat_mask || mo.sat_axes);
     t->pos_ok = (uint8_t)pos_ok;
-    t->airborne = (uint8_t)fc->ctl.airborne;
+    t->airborne = (uint8_t)fc->ctl.air.airborne;
     memcpy(t->q_est, fc->est.q_bw, sizeof t->q_est);
     memcpy(t->p_est_m, fc->est.p_w_m, sizeof t->p_est_m);
     memcpy(t->v_est_m_s, fc->est.v_w_m_s, sizeof t->v_est_m_s);
@@ -808,8 +808,8 @@ void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out)
     t->att_err_rad = fc->att_err_prev;
     memcpy(t->wrench_wanted, mi.wrench, sizeof t->wrench_wanted);
     memcpy(t->wrench_achieved, mo.wrench_achieved, sizeof t->wrench_achieved);
-    memcpy(t->dist_force_b_n, fc->ctl.dob_f_b, sizeof t->dist_force_b_n);
-    memcpy(t->dist_torque_b_nm, fc->ctl.dob_tau_b, sizeof t->dist_torque_b_nm);
+    memcpy(t->dist_force_b_n, fc->ctl.dob.f_b_n, sizeof t->dist_force_b_n);
+    memcpy(t->dist_torque_b_nm, fc->ctl.dob.tau_b_nm, sizeof t->dist_torque_b_nm);
     t->vbat_v = vcc;
     t->n_rotors = n;
     memcpy(t->phi_est_rad_s, fc->mix.obs.phi_rad_s, sizeof t->phi_est_rad_s);

@@ -179,7 +179,7 @@ TEST(rate_mode_torque_is_the_gyroscopic_term_when_on_target)
         ctl_actuation_t a = flat();
         controller_t c;
         ctl_init(&c, &g, &a);
-        CHECK(c.inertia_diag == diag, "diagonal inertia detected: %d (want %d)", c.inertia_diag, diag);
+        CHECK(c.k.inertia_diag == diag, "diagonal inertia detected: %d (want %d)", c.k.inertia_diag, diag);
         ctl_state_t s = at_rest(1.0f);
         float w[3] = {1.0f, -2.0f, 3.0f};
         memcpy(s.w_b_rad_s, w, sizeof w);
@@ -235,25 +235,25 @@ TEST(integrals_stop_while_the_mixer_reports_saturation)
     ctl_state_t s = at_rest(0.95f);  /* 5 cm low: inside the integration band */
     roll_q(0.05, s.q_bw);            /* and a small attitude error */
     ctl_reset(&c, &s);
-    c.airborne = 1;
+    c.air.airborne = 1;
     ctl_cmd_t cmd = hold(0, 0, 1);
     ctl_feedback_t fb;
     memset(&fb, 0, sizeof fb);
     ctl_out_t o;
     fb.unmet_axes = 0x3f; /* everything saturated */
     for (int k = 0; k < 100; k++) ctl_step(&c, &cmd, &s, &fb, &o);
-    CHECK(c.pos_int[2] == 0.0f && c.att_int[0] == 0.0f, "frozen: %g %g", c.pos_int[2], c.att_int[0]);
+    CHECK(c.pos.int_m_s2[2] == 0.0f && c.att.int_rad_s2[0] == 0.0f, "frozen: %g %g", c.pos.int_m_s2[2], c.att.int_rad_s2[0]);
     fb.unmet_axes = 0;
     for (int k = 0; k < 100; k++) ctl_step(&c, &cmd, &s, &fb, &o);
     /* 0.1 s of K_i e: the position integral (subtracted) goes negative for a
      * height below the reference; the attitude one against the roll */
-    CHECK_NEAR(c.pos_int[2], 0.1 * g.k_pos_i[2] * (-0.05), 2e-4);
-    CHECK(c.att_int[0] < 0.0f, "attitude integral grows: %g", c.att_int[0]);
+    CHECK_NEAR(c.pos.int_m_s2[2], 0.1 * g.k_pos_i[2] * (-0.05), 2e-4);
+    CHECK(c.att.int_rad_s2[0] < 0.0f, "attitude integral grows: %g", c.att.int_rad_s2[0]);
     /* far from the reference the position integral waits */
     ctl_state_t far = at_rest(0.5f);
-    float before = c.pos_int[2];
+    float before = c.pos.int_m_s2[2];
     for (int k = 0; k < 100; k++) ctl_step(&c, &cmd, &far, &fb, &o);
-    CHECK(c.pos_int[2] == before, "outside the band: %g vs %g", c.pos_int[2], before);
+    CHECK(c.pos.int_m_s2[2] == before, "outside the band: %g vs %g", c.pos.int_m_s2[2], before);
 }
 
 TEST(tilt_is_limited)
@@ -327,7 +327,7 @@ TEST(disturbance_observer_cancels_a_steady_push)
     ctl_init(&c, &g, &a);
     ctl_state_t s = at_rest(1.0f);
     ctl_reset(&c, &s);
-    c.airborne = 1;
+    c.air.airborne = 1;
     ctl_cmd_t cmd = hold(0, 0, 1);
     ctl_feedback_t fb;
     memset(&fb, 0, sizeof fb);
@@ -335,12 +335,12 @@ TEST(disturbance_observer_cancels_a_steady_push)
     s.f_b_m_s2[0] = 2.0f;                    /* ... but something pushes 3 N along x */
     ctl_out_t o;
     for (int k = 0; k < 2000; k++) ctl_step(&c, &cmd, &s, &fb, &o);
-    CHECK_NEAR(c.dob_f_b[0], 3.0, 1e-3);
+    CHECK_NEAR(c.dob.f_b_n[0], 3.0, 1e-3);
     CHECK_NEAR(o.f_w_n[0], -3.0, 1e-3);      /* the wanted force leans against it */
     /* on the ground the observer is off (contact is not a disturbance) */
-    c.airborne = 0;
+    c.air.airborne = 0;
     ctl_step(&c, &cmd, &s, &fb, &o);
-    CHECK(c.dob_f_b[0] == 0.0f, "off on the ground");
+    CHECK(c.dob.f_b_n[0] == 0.0f, "off on the ground");
 }
 
 TEST(land_descends_at_v_land_and_idle_is_zero)
