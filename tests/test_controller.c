@@ -3,7 +3,9 @@
  * compensation when tilted (underactuated and fully actuated), restoring
  * torque, the gyroscopic term, the tilt/heading split, anti-windup, the tilt
  * limit, the waypoint reference's speed and acceleration limits, the
- * disturbance observer, landing. */
+ * disturbance observer, landing; and a frame whose thrust axis is not body z
+ * (tilted 30 deg): the wanted attitude turns u onto the wanted force, the
+ * torque law's gains split about u, hover pushes m g along u. */
 #include <math.h>
 #include <string.h>
 #include "firmware/controller.h"
@@ -365,6 +367,184 @@ TEST(land_descends_at_v_land_and_idle_is_zero)
     for (int k = 0; k < 3; k++) CHECK(o.force_b_n[k] == 0.0f && o.torque_b_nm[k] == 0.0f, "idle axis %d", k);
 }
 
+/* A frame whose thrust axis u is tilted TILT_U off body z, toward body +x
+ * (u = R_y(TILT_U) e3): the general law with u != e3. By hand: q0 = arc(e3
+ * -> u) is the turn by TILT_U about +y, so at hover the wanted attitude is
+ * q0^* (u pointing up), and a small error about a body axis n gives
+ * tau = I K (-2 sin(eps/2)) n, K the tilt gain for n normal to u and the
+ * heading gain for n = u. */
+#define TILT_U (30.0 * PI / 180)
+
+static ctl_actuation_t tilted_u(void)
+{
+    ctl_actuation_t a = flat();
+    float u[3] = {(float)sin(TILT_U), 0.0f, (float)cos(TILT_U)};
+    memcpy(a.force_basis_b[0], u, sizeof u);
+    memcpy(a.thrust_axis_b, u, sizeof u);
+    return a;
+}
+
+/* q = (cos(eps/2), sin(eps/2) n) */
+static void axis_angle(const double n[3], double eps, double q[4])
+{
+    q[0] = cos(0.5 * eps);
+    for (int k = 0; k < 3; k++) q[1 + k] = sin(0.5 * eps) * n[k];
+}
+
+static void qmul(const double a[4], const double b[4], double o[4])
+{
+    o[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+    o[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+    o[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+    o[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
+}
+
+/* R(q) v, in double, by q (0, v) q^* */
+static void qrot(const double q[4], const double v[3], double o[3])
+{
+    double pv[4] = {0, v[0], v[1], v[2]}, qc[4] = {q[0], -q[1], -q[2], -q[3]}, t[4], r[4];
+    qmul(q, pv, t);
+    qmul(t, qc, r);
+    for (int k = 0; k < 3; k++) o[k] = r[1 + k];
+}
+
+TEST(tilted_thrust_axis_hover_turns_u_up_and_pushes_the_weight)
+{
+    ctl_gains_t g = gains();
+    ctl_actuation_t a = tilted_u();
+    controller_t c;
+    ctl_init(&c, &g, &a);
+    double u[3] = {sin(TILT_U), 0, cos(TILT_U)};
+    /* level: F^w = m g e3 is straight up, R = I, so the body force is its
+     * projection on u, m g cos(TILT_U) u, and q_d = q0^* */
+    ctl_state_t s = at_rest(1.0f);
+    ctl_reset(&c, &s);
+    ctl_cmd_t cmd = hold(0, 0, 1);
+    ctl_feedback_t fb;
+    memset(&fb, 0, sizeof fb);
+    ctl_out_t o;
+    ctl_step(&c, &cmd, &s, &fb, &o);
+    for (int k = 0; k < 3; k++) CHECK_NEAR(o.force_b_n[k], 1.5 * G * cos(TILT_U) * u[k], 1e-5);
+    CHECK_NEAR(o.q_d[0], cos(0.5 * TILT_U), 1e-6);
+    CHECK_NEAR(o.q_d[1], 0.0, 1e-6);
+    CHECK_NEAR(o.q_d[2], -sin(0.5 * TILT_U), 1e-6);
+    CHECK_NEAR(o.q_d[3], 0.0, 1e-6);
+    CHECK_NEAR(o.att_err_rad, TILT_U, 1e-5);
+    /* at q0^* (u up): the whole weight along u, no torque */
+    double q0c[4] = {cos(0.5 * TILT_U), 0, -sin(0.5 * TILT_U), 0};
+    for (int k = 0; k < 4; k++) s.q_bw[k] = (float)q0c[k];
+    ctl_reset(&c, &s);
+    ctl_step(&c, &cmd, &s, &fb, &o);
+    for (int k = 0; k < 3; k++) CHECK_NEAR(o.force_b_n[k], 1.5 * G * u[k], 1e-5);
+    CHECK_REL(sqrt(o.force_b_n[0] * o.force_b_n[0] + o.force_b_n[1] * o.force_b_n[1] +
+                   o.force_b_n[2] * o.force_b_n[2]), 1.5 * G, 1e-6);
+    for (int k = 0; k < 3; k++) CHECK_NEAR(o.torque_b_nm[k], 0.0, 1e-6);
+    CHECK_NEAR(o.att_err_rad, 0.0, 1e-3);
+}
+
+TEST(tilted_thrust_axis_wanted_attitude_turns_u_onto_the_force)
+{
+    ctl_gains_t g = gains();
+    ctl_actuation_t a = tilted_u();
+    double u[3] = {sin(TILT_U), 0, cos(TILT_U)};
+    /* 0.25 m short in x and y: a = K_p e = (1, 1, 0) m/s^2 (inside every
+     * limit), F^w = m (1, 1, g); at any heading R(q_d) u = F^w / |F^w| */
+    double yaws[3] = {0.0, 0.7, -2.5};
+    for (int y = 0; y < 3; y++) {
+        controller_t c;
+        ctl_init(&c, &g, &a);
+        ctl_state_t s = at_rest(1.0f);
+        ctl_reset(&c, &s);
+        ctl_cmd_t cmd = hold(0.25f, 0.25f, 1);
+        cmd.yaw_rad = (float)yaws[y];
+        ctl_feedback_t fb;
+        memset(&fb, 0, sizeof fb);
+        ctl_out_t o;
+        ctl_step(&c, &cmd, &s, &fb, &o);
+        double f[3] = {1.5 * 4.0 * 0.25, 1.5 * 4.0 * 0.25, 1.5 * G}, nf = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+        double qd[4] = {o.q_d[0], o.q_d[1], o.q_d[2], o.q_d[3]}, ud[3];
+        qrot(qd, u, ud);
+        for (int k = 0; k < 3; k++) CHECK_NEAR(ud[k], f[k] / nf, 2e-6);
+        /* and the heading: the body x axis's horizontal part turns with yaw
+         * (the turn about the world vertical comes before the tilt) */
+        double q0[4] = {cos(0.5 * TILT_U), 0, sin(0.5 * TILT_U), 0}, qt[4], x0[3], ex[3] = {1, 0, 0};
+        qmul(qd, q0, qt); /* q_d q0 = arc(e3 -> b3) q_y: takes e3 to b3 */
+        qrot(qt, ex, x0);
+        double e3[3] = {0, 0, 1}, z0[3];
+        qrot(qt, e3, z0);
+        for (int k = 0; k < 3; k++) CHECK_NEAR(z0[k], f[k] / nf, 2e-6);
+        /* x0 is R(arc) (cos yaw, sin yaw, 0): with b3 nearly vertical its
+         * heading is close to yaw; exactly, arc keeps the component along
+         * e3 x b3 */
+        double ax[3] = {-f[1] / nf, f[0] / nf, 0}, na = sqrt(ax[0] * ax[0] + ax[1] * ax[1]);
+        double along = (x0[0] * ax[0] + x0[1] * ax[1]) / na;
+        double want = (cos(yaws[y]) * ax[0] + sin(yaws[y]) * ax[1]) / na;
+        CHECK_NEAR(along, want, 2e-6);
+    }
+    /* the tilt limit binds the thrust axis, not body z: far off in +x,
+     * u leans exactly tilt_max from the vertical */
+    controller_t c;
+    ctl_init(&c, &g, &a);
+    ctl_state_t s = at_rest(1.0f);
+    ctl_reset(&c, &s);
+    g.a_xy_max_m_s2 = 100.0f;
+    ctl_init(&c, &g, &a);
+    ctl_reset(&c, &s);
+    ctl_cmd_t cmd = hold(100, 0, 1);
+    ctl_feedback_t fb;
+    memset(&fb, 0, sizeof fb);
+    ctl_out_t o;
+    ctl_step(&c, &cmd, &s, &fb, &o);
+    double qd[4] = {o.q_d[0], o.q_d[1], o.q_d[2], o.q_d[3]}, ud[3];
+    qrot(qd, u, ud);
+    CHECK_NEAR(acos(ud[2]), g.tilt_max_rad, 1e-5);
+    CHECK(ud[0] > 0.49 && fabs(ud[1]) < 1e-6, "u leans toward +x: (%g, %g, %g)", ud[0], ud[1], ud[2]);
+}
+
+TEST(tilted_thrust_axis_torque_law_sign_and_size)
+{
+    ctl_gains_t g = gains(); /* full inertia matrix: I n is not along n */
+    ctl_actuation_t a = tilted_u();
+    double u[3] = {sin(TILT_U), 0, cos(TILT_U)};
+    double q0c[4] = {cos(0.5 * TILT_U), 0, -sin(0.5 * TILT_U), 0};
+    /* body axes: n1, n2 normal to u (tilt gains), u itself (heading gains) */
+    double axes[3][3] = {{0, 1, 0}, {cos(TILT_U), 0, -sin(TILT_U)}, {u[0], u[1], u[2]}};
+    double eps = 0.02;
+    for (int i = 0; i < 3; i++) {
+        /* attitude error: q = q_d (x) d, d = eps about n, so q^* q_d = d^* */
+        controller_t c;
+        ctl_init(&c, &g, &a);
+        double d[4], q[4];
+        axis_angle(axes[i], eps, d);
+        qmul(q0c, d, q);
+        ctl_state_t s = at_rest(1.0f);
+        for (int k = 0; k < 4; k++) s.q_bw[k] = (float)q[k];
+        ctl_reset(&c, &s);
+        ctl_cmd_t cmd = hold(0, 0, 1);
+        ctl_feedback_t fb;
+        memset(&fb, 0, sizeof fb);
+        ctl_out_t o;
+        ctl_step(&c, &cmd, &s, &fb, &o);
+        double k_r = i < 2 ? g.k_att[0] : g.k_att[2];
+        double alpha[3], tau[3];
+        for (int k = 0; k < 3; k++) alpha[k] = k_r * (-2.0 * sin(0.5 * eps)) * axes[i][k];
+        for (int r = 0; r < 3; r++) tau[r] = g.inertia[r][0] * alpha[0] + g.inertia[r][1] * alpha[1] + g.inertia[r][2] * alpha[2];
+        for (int k = 0; k < 3; k++) CHECK_NEAR(o.torque_b_nm[k], tau[k], 1e-6);
+        CHECK_NEAR(o.att_err_rad, i < 2 ? eps : 0.0, 1e-4); /* the tilt part only */
+        /* rate damping: w = 0.5 rad/s about n, at the wanted attitude:
+         * alpha = -K_w w (tilt or heading rate gain), plus w x I w */
+        for (int k = 0; k < 4; k++) s.q_bw[k] = (float)q0c[k];
+        double w[3], iw[3];
+        for (int k = 0; k < 3; k++) { w[k] = 0.5 * axes[i][k]; s.w_b_rad_s[k] = (float)w[k]; }
+        ctl_reset(&c, &s);
+        ctl_step(&c, &cmd, &s, &fb, &o);
+        double k_w = i < 2 ? g.k_rate[0] : g.k_rate[2];
+        for (int r = 0; r < 3; r++) iw[r] = g.inertia[r][0] * w[0] + g.inertia[r][1] * w[1] + g.inertia[r][2] * w[2];
+        double wxiw[3] = {w[1] * iw[2] - w[2] * iw[1], w[2] * iw[0] - w[0] * iw[2], w[0] * iw[1] - w[1] * iw[0]};
+        for (int k = 0; k < 3; k++) CHECK_NEAR(o.torque_b_nm[k], -k_w * iw[k] + wxiw[k], 1e-5);
+    }
+}
+
 int main(void)
 {
     RUN(hover_at_the_reference_asks_for_the_weight);
@@ -377,5 +557,8 @@ int main(void)
     RUN(waypoint_reference_respects_speed_and_acceleration);
     RUN(disturbance_observer_cancels_a_steady_push);
     RUN(land_descends_at_v_land_and_idle_is_zero);
+    RUN(tilted_thrust_axis_hover_turns_u_up_and_pushes_the_weight);
+    RUN(tilted_thrust_axis_wanted_attitude_turns_u_onto_the_force);
+    RUN(tilted_thrust_axis_torque_law_sign_and_size);
     TEST_MAIN_END();
 }
