@@ -13,8 +13,6 @@
 
 #include "model/model.h"
 
-#define PLANT_NCOEF 14 /* per-rotor coefficients of the extras (plant.c) */
-
 typedef struct {
     int battery;
     int esc;
@@ -38,16 +36,6 @@ typedef struct {
     double energy_j;                  /* battery energy drawn so far */
     double f_ext_w_n[3];              /* external force in the world frame (gusts) */
     double tau_ext_b_nm[3];           /* external body torque */
-    /* the extras' per-rotor coefficients (plant.c), from mp by plant_init (mp
-     * is fixed after it); the last column is set by each plant_step */
-    int drag_common_axis;             /* every rotor axis the same: rotor drag summed */
-    int drag_axis_z;                  /* ... and that axis is exactly body z (P = diag(1, 1, 0)) */
-    int drag_flat;                    /* ... and every hub at z = 0: S_z = 0, M = diag(0, 0, M_zz) */
-    double coef[AR_MAX_ROTORS][PLANT_NCOEF];
-    /* a flat frame on body z (drag_flat, axes_z) needs 6 of the columns:
-     * Phi, S_x, S_y, M_zz, h_z and the rail; the others are exact zeros */
-    int flat6;
-    double coef6[AR_MAX_ROTORS][6];
 } plant_t;
 
 /* Parse "battery,esc,gyro,drag", "all" or "none" into *ex; -1 on an unknown word. */
@@ -62,6 +50,11 @@ void plant_set_duty(plant_t *p, const double *duty);
 
 /* Advance by dt_s with one RK4 step (commands held over the step). */
 void plant_step(plant_t *p, double dt_s);
+
+/* The extra body wrench the switched-on extras add at state x (drag,
+ * rotor gyroscopic torque, the external force and torque), body frame:
+ * what each RK4 stage hands to model_deriv_d besides the seed's model. */
+void plant_extra_wrench(const plant_t *p, const model_state_d *x, double f_b_n[3], double tau_b_nm[3]);
 
 /* Rail voltage and battery current for a state and applied duties. */
 void plant_battery(const plant_t *p, const model_state_d *x, const double *duty, double *vcc_v,
