@@ -35,7 +35,7 @@
 
 #define G_F ((float)AR_GRAVITY_M_S2)
 /* the three-component loops of a period, unrolled: tests/bench/fc_m4 octo
- * worst 8,074 -> 7,779 M4 instructions (goal <= 8,000) */
+ * worst 8,074 -> 7,778 M4 instructions (goal <= 8,000) */
 #define UNROLL3 _Pragma("GCC unroll 3")
 #define REF_D_LIN_M 0.02f /* waypoint reference: linear last stretch (ref_waypoint) */
 
@@ -96,12 +96,12 @@ void ctl_set_actuation(controller_t *c, const ctl_actuation_t *act)
     if (!(vec3_norm_f(u) > 0.5f)) { u[0] = 0.0f; u[1] = 0.0f; u[2] = 1.0f; }
     quat_arc(e3, u, c->k.q0c);
     quat_conj_f(c->k.q0c, c->k.q0c);
-    c->tgt.yaw_rad = __builtin_nanf(""); /* q_y (x) q0^* is worked out again */
+    quat_mul_f(c->tgt.q_y, c->k.q0c, c->tgt.q_y_q0c);
 }
 
 void ctl_init(controller_t *c, const ctl_gains_t *g, const ctl_actuation_t *act)
 {
-    *c = (controller_t){.g = *g};
+    *c = (controller_t){.g = *g, .tgt = {.yaw_rad = 0.0f, .q_y = {1.0f, 0.0f, 0.0f, 0.0f}}};
     ctl_set_actuation(c, act);
     ctl_consts_t *k = &c->k;
     fm_sincosf(g->tilt_max_rad, &k->sin_tilt_max, &k->cos_tilt_max);
@@ -285,11 +285,12 @@ static void land_blind_law(const controller_t *c, const ctl_state_t *s, const fl
 }
 
 /* the heading quaternion q_y about the world vertical and q_y (x) q0^*,
- * worked out again only when the commanded heading or the actuation changes */
+ * worked out again only when the commanded heading changes (and the latter
+ * by ctl_set_actuation) */
 static const float *yaw_quat(controller_t *c, float yaw, int with_q0c)
 {
     ctl_target_t *t = &c->tgt;
-    if (!(yaw == t->yaw_rad)) {
+    if (yaw != t->yaw_rad) {
         float sn, cs;
         fm_sincosf(0.5f * yaw, &sn, &cs);
         t->yaw_rad = yaw;

@@ -114,7 +114,7 @@ typedef struct {
 } ctl_pos_t;
 
 typedef struct {
-    float yaw_rad;               /* the heading q_y is for (NaN: none yet) */
+    float yaw_rad;               /* the heading q_y is for */
     float q_y[4];                /* heading quaternion about the world vertical */
     float q_y_q0c[4];            /* q_y (x) q0^* */
 } ctl_target_t;
