@@ -20,7 +20,7 @@ LDLIBS  := -lm
 # Portable code (model, mixer, firmware, host HAL) and the host simulator.
 # firmware/target_main.c is the board's main() and is built only for targets.
 LIB_SRC := $(wildcard model/*.c mixer/*.c) \
-           $(filter-out firmware/target_main.c,$(wildcard firmware/*.c)) \
+           $(filter-out firmware/target_main.c,$(wildcard firmware/*.c)) $(wildcard firmware/rc/*.c) \
            $(wildcard hal/host/*.c) \
            $(filter-out host_sim/anyrotor_main.c,$(wildcard host_sim/*.c))
 TEST_SRC  := $(wildcard tests/test_*.c)

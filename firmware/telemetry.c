@@ -77,6 +77,7 @@ const char *tlm_event_kind_name(tlm_event_kind_t k)
     case TLM_EV_SENSOR: return "sensor fault";
     case TLM_EV_BENCH: return "bench";
     case TLM_EV_ACTUATION: return "actuation";
+    case TLM_EV_RC: return "rc";
     }
     return "?";
 }

@@ -23,10 +23,12 @@ typedef enum {
     TLM_EV_SENSOR,      /* arg = new FS_SENS_* fault bits (reported when they appear) */
     TLM_EV_BENCH,       /* bench mode: arg = bench_state_t (+ 0x100 x bench_abort_t); a
                          * refused start has arg 0xffffffff */
-    TLM_EV_ACTUATION    /* after a rotor failure a fully actuated frame flies underactuated:
+    TLM_EV_ACTUATION,   /* after a rotor failure a fully actuated frame flies underactuated:
                          * arg = force directions it pushes along now (1, 2) + 0x100 x
                          * the failed rotor's index;
                          * arg 0xffffffff: no zero-torque force of m g is left (kept as it was) */
+    TLM_EV_RC           /* RC receiver (firmware/rc/rc_rx.h): from -> to = rc_fs_stage_t,
+                         * reason = rc_reason_t; from == to: the radio refused to arm */
 } tlm_event_kind_t;
 
 typedef struct {
