@@ -81,35 +81,34 @@ static crsf_result_t take_frame(crsf_decoder_t *d, uint32_t t_us)
 crsf_result_t crsf_feed(crsf_decoder_t *d, uint8_t byte, uint32_t t_us)
 {
     if (d->n > 0 && (uint32_t)(t_us - d->t_last_us) > CRSF_GAP_US) {
-        d->cnt.malformed++;   /* a frame cut short by a gap */
-        drop_first(d);
-        d->hunting = 1;
+        /* a frame cut short by a gap: nothing held can continue after it */
+        if (!d->hunting && d->buf[0] == CRSF_SYNC) d->cnt.malformed++;
+        d->n = 0;
+        d->hunting = 0;
     }
     d->t_last_us = t_us;
-    if (d->n >= CRSF_MAX_FRAME) { drop_first(d); d->hunting = 1; } /* cannot happen: bounded below */
-    d->buf[d->n++] = byte;
-    /* the held bytes start a frame, or are searched for one */
+    d->buf[d->n++] = byte; /* n < CRSF_MAX_FRAME here: a frame of len + 2 <= 64 is taken or dropped */
+    /* the held bytes start a frame, or are searched for one; a candidate that
+     * fails while searching (a false sync inside dropped bytes) is not counted */
     for (;;) {
         while (d->n > 0 && d->buf[0] != CRSF_SYNC) { drop_first(d); d->hunting = 1; }
-        if (d->n == 0) return CRSF_NONE;
-        if (d->hunting) { d->cnt.resyncs++; d->hunting = 0; }
         if (d->n < 2) return CRSF_NONE;
         uint8_t len = d->buf[1];
-        uint8_t type = d->n >= 3 ? d->buf[2] : 0;
-        uint8_t want = d->n >= 3 ? payload_size(type) : 0;
+        uint8_t want = d->n >= 3 ? payload_size(d->buf[2]) : 0;
         if (len < CRSF_LEN_MIN || len > CRSF_LEN_MAX || (want && len != want + 2u)) {
-            d->cnt.malformed++;
+            if (!d->hunting) d->cnt.malformed++;
             drop_first(d);
             d->hunting = 1;
             continue;
         }
         if (d->n < (unsigned)len + 2u) return CRSF_NONE;
         if (crsf_crc8(d->buf + 2, (size_t)len - 1u) != d->buf[len + 1]) {
-            d->cnt.crc_errors++;
+            if (!d->hunting) d->cnt.crc_errors++;
             drop_first(d);
             d->hunting = 1;
             continue;
         }
+        if (d->hunting) { d->cnt.resyncs++; d->hunting = 0; }
         crsf_result_t r = take_frame(d, t_us);
         d->n = 0;
         return r;

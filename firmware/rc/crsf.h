@@ -14,7 +14,10 @@
  * CRC, a bad length, a payload size wrong for its type, or a gap of more than
  * CRSF_GAP_US between two of its bytes is dropped and counted; the decoder
  * then looks for the next sync byte from the byte after the dropped frame's
- * sync (a good frame hidden inside the bad one's bytes is still found).
+ * sync (a good frame hidden inside the bad one's bytes is still found; false
+ * syncs met on the way are not counted again). A gap ends any search: the
+ * byte after it starts afresh. resyncs counts the valid frames found by such
+ * a search (after skipped bytes), not those that begin after a gap.
  * Telemetry out (crsf_tlm_*): BATTERY_SENSOR 0x08, ATTITUDE 0x1E,
  * FLIGHT_MODE 0x21, big-endian, as EdgeTX/OpenTX show them. */
 #ifndef FIRMWARE_RC_CRSF_H

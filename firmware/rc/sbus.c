@@ -48,9 +48,9 @@ int sbus_feed(sbus_decoder_t *d, uint8_t byte, uint32_t t_us)
 {
     int gap = (uint32_t)(t_us - d->t_last_us) > SBUS_GAP_US;
     if (d->n > 0 && gap) {
-        d->cnt.malformed++; /* cut short by a gap */
+        if (!d->hunting && d->buf[0] == SBUS_START) d->cnt.malformed++; /* cut short by a gap */
         d->n = 0;           /* what is held came before the gap: none of it starts this frame */
-        d->hunting = 1;
+        d->hunting = 0;
     }
     d->t_last_us = t_us;
     d->buf[d->n++] = byte;
@@ -59,7 +59,7 @@ int sbus_feed(sbus_decoder_t *d, uint8_t byte, uint32_t t_us)
         if (d->n == 0) return 0;
         if (d->n < SBUS_FRAME_LEN) return 0;
         if (!sbus_end_byte_ok(d->buf[SBUS_FRAME_LEN - 1])) {
-            d->cnt.malformed++;
+            if (!d->hunting) d->cnt.malformed++;
             drop_first(d);
             continue;
         }
