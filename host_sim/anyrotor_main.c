@@ -16,6 +16,7 @@ static const command_t COMMANDS[] = {
     {"bench", cmd_bench, "firmware bench mode in SITL: drive a motor through a profile, log it"},
     {"benchfit", cmd_benchfit, "fit C_L, kappa, K_t, R, J from a motor bench log"},
     {"pil", cmd_pil, "the firmware image in QEMU (Cortex-M4/M3) flying the plant: processor-in-the-loop"},
+    {"rc-decode", cmd_rc_decode, "receiver monitor: decode a recorded CRSF or SBUS byte stream to CSV"},
 };
 
 static void usage(FILE *f)

@@ -14,6 +14,7 @@
 #include "host_sim/commands.h"
 #include "host_sim/fly_plot.h"
 #include "host_sim/scenarios.h"
+#include "host_sim/scenarios_rc.h"
 #include "host_sim/sitl_cli.h"
 
 static void help(void)
@@ -21,6 +22,8 @@ static void help(void)
     printf("usage: anyrotor fly --airframe F --scenario NAME [--duration S] [--seed N]\n"
            "                    [--csv F] [--svg F] [--rate HZ] [--noise on|off] [--extras LIST]\n"
            "                    [--substeps N] [--mixer float|fixed] [--list]\n"
+           "                    [--rc crsf|sbus] [--rc-rate R] [--rc-corrupt P] [--rc-drop P]\n"
+           "                    [--rc-gap P] [--rc-log F]\n"
            "  --airframe F    airframe file\n"
            "  --scenario NAME one of the scenarios below\n"
            "  --duration S    simulated seconds (default: the scenario's)\n"
@@ -33,6 +36,7 @@ static void help(void)
            "  --substeps N    plant RK4 steps per 1 ms control period (default 1)\n"
            "  --mixer M       firmware mixer arithmetic: float (default) or fixed (integer\n"
            "                  allocation fast path, motor inversion, observer: the netduino2 image's)\n"
+           RC_SIM_CLI_HELP
            "  --list          list the scenarios\n"
            "scenarios:\n");
     for (int i = 0; i < scenario_count(); i++)
@@ -68,7 +72,7 @@ int cmd_fly(int argc, char **argv)
                        {"--seed", 1, NULL},     {"--csv", 1, NULL},      {"--svg", 1, NULL},
                        {"--rate", 1, NULL},     {"--noise", 1, NULL},    {"--extras", 1, NULL},
                        {"--substeps", 1, NULL}, {"--list", 0, NULL},     {"--help", 0, NULL},
-                       {"--mixer", 1, NULL}};
+                       {"--mixer", 1, NULL},    RC_SIM_CLI_OPTS};
     const size_t n_opt = sizeof opt / sizeof opt[0];
     if (cli_parse("fly", argc, argv, opt, n_opt)) return 2;
     if (cli_get(opt, n_opt, "--help")) { help(); return 0; }
@@ -96,6 +100,11 @@ int cmd_fly(int argc, char **argv)
     if (sitl_cli_options("fly", opt, n_opt, &cfg, &duration, &rate)) return 2;
     const mixer_backend_t *mixer;
     if (sitl_cli_mixer("fly", opt, n_opt, "float", &mixer)) return 2;
+    if (rc_sim_cli("fly", opt, n_opt, &cfg.rc)) return 2;
+    if (cfg.rc.proto >= 0 && !scen_is_rc(sc)) {
+        fprintf(stderr, "anyrotor fly: --rc: scenario '%s' has no stick inputs (the rc-* scenarios have)\n", sc_name);
+        return 2;
+    }
     airframe_t af;
     char err[256];
     if (airframe_load(af_path, &af, err, sizeof err)) {
@@ -140,6 +149,9 @@ int cmd_fly(int argc, char **argv)
     printf("fly %s %s: %.6g s, seed %llu, control %.0f Hz, plant %d RK4 step(s) per period, noise %s\n",
            af.name, sc->name, res.duration_s, (unsigned long long)cfg.seed, 1.0 / cfg.dt_s, cfg.substeps,
            cfg.sensors.pos_noise_m > 0 ? "on" : "off");
+    if (scen_is_rc(sc))
+        printf("  radio                        %s, a frame every %.3g ms\n",
+               cfg.rc.proto == RC_PROTO_SBUS ? "SBUS" : "CRSF", 1e3 * cfg.rc.period_s);
     scen_print_metrics(&res, sim);
     fprintf(stderr, "fly: %.1f s simulated in %.3f s wall (%.0fx real time)\n", res.duration_s, wall,
             wall > 0 ? res.duration_s / wall : 0.0);

@@ -9,5 +9,6 @@ int cmd_fly(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
 int cmd_benchfit(int argc, char **argv);
 int cmd_pil(int argc, char **argv);
+int cmd_rc_decode(int argc, char **argv);
 
 #endif

@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "host_sim/scenarios.h"
+#include "host_sim/scenarios_rc.h"
 
 #define DEG (3.14159265358979323846 / 180.0)
 #define PI_D 3.14159265358979323846
@@ -19,6 +20,8 @@ static void item(scen_run_t *r, const char *name, double value, const char *unit
     snprintf(it->unit, sizeof it->unit, "%s", unit);
     it->value = value;
 }
+
+void scen_add_item(scen_run_t *r, const char *name, double value, const char *unit) { item(r, name, value, unit); }
 
 double scen_item(const scen_result_t *r, const char *name)
 {
@@ -500,6 +503,12 @@ static const scenario_t SCENARIOS[] = {
      mf_finish},
     {"gust", "external force (0.3, 0.15, 0.1) m g for 1 s at 7 s", 16.0, NULL, gust_tick, gust_finish},
     {"link-loss", "command link silent from 7 s: hold, land, disarm", 16.0, NULL, ll_tick, ll_finish},
+    {"rc-acro", "radio, rate mode: climb to 5 m, a roll flip at 10 s and back to level", 18.0, rc_scen_applies,
+     rc_acro_tick, rc_acro_finish},
+    {"rc-angle", "radio, attitude mode: a pilot flies a 2 m box at 1.5 m by sticks", 32.0, rc_scen_applies,
+     rc_angle_tick, rc_angle_finish},
+    {"rc-failsafe", "radio, attitude mode: receiver off at 8 s: hold, hover, land, disarm", 18.0, rc_scen_applies,
+     rc_failsafe_tick, rc_failsafe_finish},
 };
 
 int scenario_count(void) { return (int)(sizeof SCENARIOS / sizeof SCENARIOS[0]); }
@@ -562,6 +571,9 @@ static double attitude_error(const scen_run_t *r)
     return axis_angle_between(s->plant.x.q_bw, qd, u);
 }
 
+static int scenario_loop(scen_run_t *r, long steps, long per_row, flight_log_t *log, scen_progress_fn progress,
+                         void *ctx);
+
 int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_t *log,
                  double log_rate_hz, scen_result_t *res, scen_progress_fn progress, void *ctx)
 {
@@ -584,11 +596,43 @@ int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_
     long steps = (long)floor(run.duration_s / dt + 0.5);
     long per_row = log_rate_hz > 0 ? (long)floor(1.0 / (log_rate_hz * dt) + 0.5) : 0;
     if (per_row < 1) per_row = 1;
+    if (scen_is_rc(sc)) {
+        run.rc = malloc(sizeof *run.rc);
+        if (!run.rc) return -1;
+        rc_sim_init(run.rc, &s->cfg.rc, (float)dt);
+    }
+    int rc = scenario_loop(&run, steps, per_row, log, progress, ctx);
+    if (run.rc) {
+        const rc_sim_t *q = run.rc;
+        const rc_counters_t *c = rc_rx_counters(&q->rx);
+        item(&run, "rc_frames_sent", (double)q->sent, "");
+        item(&run, "rc_frames_corrupted", (double)q->corrupted, "");
+        item(&run, "rc_frames_dropped", (double)q->dropped, "");
+        item(&run, "rc_frames_gapped", (double)q->gapped, "");
+        item(&run, "rc_valid_frames", (double)c->frames, "");
+        item(&run, "rc_crc_errors", (double)c->crc_errors, "");
+        item(&run, "rc_malformed", (double)c->malformed, "");
+        item(&run, "rc_resyncs", (double)c->resyncs, "");
+        if (rc_sim_finish(run.rc, "fly")) rc = -1;
+    }
+    free(run.rc);
+    return rc;
+}
+
+static int scenario_loop(scen_run_t *r, long steps, long per_row, flight_log_t *log, scen_progress_fn progress,
+                         void *ctx)
+{
+    scen_run_t run = *r; /* (the loop's own copy: the body below reads run.) */
+    const scenario_t *sc = run.sc;
+    sitl_t *s = run.s;
+    scen_result_t *res = run.res;
+    double dt = s->cfg.dt_s;
     long per_progress = (long)floor(1.0 / dt + 0.5);
     if (log && log_row(log, &run, 0.0)) return -1; /* t = 0: at rest */
     for (long k = 0; k < steps; k++) {
         double t = (double)k * dt;
         sc->tick(&run, t);
+        if (run.rc) rc_sim_step(run.rc, &s->fc, t, &s->in.cmd);
         for (int i = 0; i < 3; i++) run.cmd_p[i] = s->in.cmd.p_w_m[i];
         sitl_step(s);
         /* metrics on the state reached at the end of the period, against
@@ -603,6 +647,17 @@ int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_
             se->reason = tl->events[e].reason;
             se->arg = tl->events[e].arg;
             if (se->kind == TLM_EV_STATE && se->reason == FS_R_CRASH) res->crashed = 1;
+        }
+        tlm_event_t rev;
+        while (run.rc && rc_sim_pop_event(run.rc, &rev)) {
+            if (res->n_events >= SCEN_MAX_EVENTS) continue;
+            scen_event_t *se = &res->events[res->n_events++];
+            se->t_s = t;
+            se->kind = rev.kind;
+            se->from = rev.from;
+            se->to = rev.to;
+            se->reason = rev.reason;
+            se->arg = rev.arg;
         }
         int logged = log && (k + 1) % per_row == 0;
         int measured = t >= run.t_meas0;
@@ -668,6 +723,11 @@ void scen_print_event(const scen_event_t *e)
     else if (e->kind == TLM_EV_ACTUATION)
         printf("    t = %7.3f s  without rotor %u: flies underactuated along %u force direction(s)\n", e->t_s,
                (e->arg >> 8) + 1, e->arg & 0xffu);
+    else if (e->kind == TLM_EV_RC && e->from == e->to)
+        printf("    t = %7.3f s  RC: arm refused (%s)\n", e->t_s, rc_reason_name((rc_reason_t)e->reason));
+    else if (e->kind == TLM_EV_RC)
+        printf("    t = %7.3f s  RC failsafe: %s -> %s (%s)\n", e->t_s, rc_fs_stage_name((rc_fs_stage_t)e->from),
+               rc_fs_stage_name((rc_fs_stage_t)e->to), rc_reason_name((rc_reason_t)e->reason));
     else if (e->kind == TLM_EV_BENCH)
         printf("    t = %7.3f s  bench event 0x%x\n", e->t_s, e->arg);
     else

@@ -84,6 +84,7 @@ struct scen_run {
     double cmd_p[3];             /* what the scenario asks for, for the log */
     double v[16];                /* scenario scratch */
     int full;                    /* fully actuated */
+    rc_sim_t *rc;                /* the radio of an rc-* scenario (scenarios_rc.h), else NULL */
 };
 
 int scenario_count(void);
@@ -98,6 +99,9 @@ typedef void (*scen_progress_fn)(double t_s, double duration_s, void *ctx);
  * scenario does not apply to the airframe. -1 when the log runs out of memory. */
 int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_t *log,
                  double log_rate_hz, scen_result_t *res, scen_progress_fn progress, void *ctx);
+
+/* Add a scenario item (the finish functions). */
+void scen_add_item(scen_run_t *r, const char *name, double value, const char *unit);
 
 /* A scenario item by name, NAN when absent. */
 double scen_item(const scen_result_t *r, const char *name);

@@ -12,6 +12,7 @@ void sitl_cfg_default(sitl_cfg_t *c)
     sensors_cfg_default(&c->sensors, 1);
     c->seed = 1;
     c->ground = 1;
+    rc_sim_cfg_default(&c->rc);
 }
 
 int sitl_init(sitl_t *s, const airframe_t *af, const sitl_cfg_t *cfg)

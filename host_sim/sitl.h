@@ -16,6 +16,7 @@
 #include <stdint.h>
 #include "firmware/fc.h"
 #include "host_sim/plant.h"
+#include "host_sim/rc_sim.h"
 #include "host_sim/sensors.h"
 
 typedef struct {
@@ -25,6 +26,7 @@ typedef struct {
     sensors_cfg_t sensors;
     uint64_t seed;
     int ground;                 /* floor at z = 0 */
+    rc_sim_cfg_t rc;            /* the radio of the rc-* scenarios (host_sim/rc_sim.h) */
 } sitl_cfg_t;
 
 typedef struct {

@@ -7,6 +7,7 @@ void rc_fs_init(rc_fs_t *fs)
     fs->t_stage_us = 0;
     fs->good_since_us = 0;
     fs->good = 0;
+    fs->was_up = 0;
 }
 
 static uint32_t us_of(float s) { return s > 0.0f ? (uint32_t)(s * 1e6f + 0.5f) : 0u; }
@@ -49,6 +50,7 @@ int rc_fs_step(rc_fs_t *fs, const rc_settings_t *s, const rc_fs_in_t *in, uint32
         return 0;
     case RC_FS_IDLE:
     default:
+        if (fs->good && !fs->was_up) { fs->was_up = 1; return go(fs, RC_FS_OK, RC_R_LINK_UP, now_us, ev); }
         if (recovered) return go(fs, RC_FS_OK, RC_R_RECOVERED, now_us, ev);
         return 0;
     }
@@ -65,6 +67,6 @@ const char *rc_reason_name(rc_reason_t r)
     static const char *const n[RC_R_COUNT] = {
         "none", "no frames", "receiver failsafe flag", "low link quality", "hold elapsed",
         "no position source", "hover elapsed", "disarmed", "link recovered", "arm switch on at boot",
-        "RC failsafe active"};
+        "RC failsafe active", "link up"};
     return (unsigned)r < RC_R_COUNT ? n[r] : "?";
 }

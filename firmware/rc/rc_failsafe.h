@@ -13,6 +13,7 @@
  *   HOLD/HOVER --link good fs_recover_s, sticks near--> OK    (recovered)
  *   HOLD/HOVER/LAND --disarmed------------------------> IDLE  (pilot disarm / landed)
  *   IDLE  --link good fs_recover_s--------------------> OK
+ *   IDLE  --the first good frame since power-on-------> OK    (link up)
  * IDLE puts no command (a vehicle another source armed is that source's).
  * LAND is the flight stack's own (fc_cmd_t.land = 1: it lands where it is and
  * disarms once landed); a returning link does not cancel it, the pilot's
@@ -38,6 +39,7 @@ typedef enum {
     RC_R_RECOVERED,           /* link good fs_recover_s (and sticks near the vehicle's) */
     RC_R_ARM_SWITCH_AT_BOOT,  /* arming refused: the arm switch was on at the first frame */
     RC_R_ARM_IN_FAILSAFE,     /* arming refused: RC failsafe active */
+    RC_R_LINK_UP,             /* the first good frame since power-on */
     RC_R_COUNT
 } rc_reason_t;
 
@@ -59,6 +61,7 @@ typedef struct {
     uint32_t t_stage_us;      /* when the stage was entered */
     uint32_t good_since_us;   /* the link has been good since */
     uint8_t good;             /* ... and is good now */
+    uint8_t was_up;           /* the link has been good since power-on */
 } rc_fs_t;
 
 void rc_fs_init(rc_fs_t *fs);
