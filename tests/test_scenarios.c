@@ -24,6 +24,14 @@
  *   link-loss      hold at the 0.3 s timeout, land 3 s later, disarmed on the floor
  *   takeoff-land   up within 0.1 m in < 4 s, down within 5 cm, touchdown < 1 m/s,
  *                  disarmed on the floor
+ *   rc-acro        (sticks through a simulated CRSF receiver) the roll flip turns
+ *                  330-390 deg and is level (5 deg, 0.5 rad/s) within 2.5 s of its start,
+ *                  still airborne (z > 1 m) at the end
+ *   rc-angle       the pilot's box: within 0.25 m of its reference (RMS 0.1 m), each
+ *                  corner within 0.15 m
+ *   rc-failsafe    receiver off: the last sticks held at the 0.1 s frame timeout (+ one
+ *                  frame), hover 0.3 s later, land 1.5 s after that, disarmed on the
+ *                  floor within 8 s of the landing's start; drift <= 0.2 m
  * and for all: no crash disarm, armed at the end where the scenario ends in flight.
  * An airframe the firmware refuses (no hover authority) must stay on the floor
  * with the refusal reported. Determinism: the same seed twice gives the same
@@ -93,7 +101,7 @@ static void judge(const char *af, const scenario_t *sc, const scen_result_t *r)
     scen_result_t res = *r;
     const char *n = sc->name;
     CHECK(!res.crashed, "%s %s: crashed", af, n);
-    int ends_in_flight = strcmp(n, "link-loss") && strcmp(n, "takeoff-land");
+    int ends_in_flight = strcmp(n, "link-loss") && strcmp(n, "takeoff-land") && strcmp(n, "rc-failsafe");
     if (ends_in_flight) CHECK(res.final_state == FS_ARMED, "%s %s: final state %s", af, n, fs_state_name(res.final_state));
     if (!strcmp(n, "hover")) {
         CHECK(res.pos_rms_m <= 0.05 && res.pos_max_m <= 0.12, "%s hover: rms %.4f max %.4f m", af, res.pos_rms_m,
@@ -147,6 +155,26 @@ static void judge(const char *af, const scenario_t *sc, const scen_result_t *r)
         CHECK(ITEM("land_settle_s") >= 0.0, "%s land: %.3f s", af, ITEM("land_settle_s"));
         CHECK(ITEM("touchdown_speed_m_s") < 1.0, "%s touchdown %.3f m/s", af, ITEM("touchdown_speed_m_s"));
         CHECK(res.final_state == FS_DISARMED && ITEM("final_z_m") < 0.01, "%s land: on the floor", af);
+    } else if (!strcmp(n, "rc-acro")) {
+        CHECK(ITEM("flip_roll_deg") >= 330.0 && ITEM("flip_roll_deg") <= 390.0, "%s flip: %.1f deg", af,
+              ITEM("flip_roll_deg"));
+        CHECK(ITEM("flip_level_s") > 0.0 && ITEM("flip_level_s") <= 2.5, "%s flip: level after %.3f s", af,
+              ITEM("flip_level_s"));
+        CHECK(ITEM("final_z_m") > 1.0, "%s flip: z %.3f at the end", af, ITEM("final_z_m"));
+    } else if (!strcmp(n, "rc-angle")) {
+        CHECK(ITEM("box_err_max_m") <= 0.25 && ITEM("box_err_rms_m") <= 0.1, "%s box: max %.3f rms %.3f m", af,
+              ITEM("box_err_max_m"), ITEM("box_err_rms_m"));
+        CHECK(ITEM("corner_err_max_m") <= 0.15, "%s box: corner %.3f m", af, ITEM("corner_err_max_m"));
+    } else if (!strcmp(n, "rc-failsafe")) {
+        double hold = ITEM("rc_hold_after_s"), hover = ITEM("rc_hover_after_s"), land = ITEM("rc_land_after_s");
+        CHECK(hold >= 0.09 && hold <= 0.11, "%s rc failsafe: hold after %.3f s", af, hold);
+        CHECK_NEAR(hover - hold, 0.3, 0.0015);
+        CHECK_NEAR(land - hover, 1.5, 0.0015);
+        CHECK(ITEM("rc_disarm_after_s") > land && ITEM("rc_disarm_after_s") < land + 8.0, "%s rc failsafe: disarm %.3f",
+              af, ITEM("rc_disarm_after_s"));
+        CHECK(res.final_state == FS_DISARMED && ITEM("final_z_m") < 0.01, "%s rc failsafe: on the floor %.3f", af,
+              ITEM("final_z_m"));
+        CHECK(ITEM("fs_drift_max_m") <= 0.2, "%s rc failsafe: drift %.3f m", af, ITEM("fs_drift_max_m"));
     }
 }
 
