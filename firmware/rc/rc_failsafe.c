@@ -8,6 +8,7 @@ void rc_fs_init(rc_fs_t *fs)
     fs->good_since_us = 0;
     fs->good = 0;
     fs->was_up = 0;
+    fs->kill = 0;
 }
 
 static uint32_t us_of(float s) { return s > 0.0f ? (uint32_t)(s * 1e6f + 0.5f) : 0u; }
@@ -47,9 +48,15 @@ int rc_fs_step(rc_fs_t *fs, const rc_settings_t *s, const rc_fs_in_t *in, uint32
         return 0;
     case RC_FS_LAND:
         if (!in->armed) return go(fs, RC_FS_IDLE, RC_R_DISARMED, now_us, ev);
+        if (in->pos_ok) fs->t_stage_us = now_us; /* the timeout counts blind descent only */
+        else if (in_stage >= us_of(s->fs_land_max_s)) {
+            fs->kill = 1;
+            return go(fs, RC_FS_IDLE, RC_R_LAND_TIMEOUT, now_us, ev);
+        }
         return 0;
     case RC_FS_IDLE:
     default:
+        if (!in->armed) fs->kill = 0;
         if (fs->good && !fs->was_up) { fs->was_up = 1; return go(fs, RC_FS_OK, RC_R_LINK_UP, now_us, ev); }
         if (recovered) return go(fs, RC_FS_OK, RC_R_RECOVERED, now_us, ev);
         return 0;
@@ -67,6 +74,6 @@ const char *rc_reason_name(rc_reason_t r)
     static const char *const n[RC_R_COUNT] = {
         "none", "no frames", "receiver failsafe flag", "low link quality", "hold elapsed",
         "no position source", "hover elapsed", "disarmed", "link recovered", "arm switch on at boot",
-        "RC failsafe active", "link up"};
+        "RC failsafe active", "link up", "land timeout"};
     return (unsigned)r < RC_R_COUNT ? n[r] : "?";
 }

@@ -12,6 +12,9 @@
  *   HOVER --position lost-----------------------------> LAND
  *   HOLD/HOVER --link good fs_recover_s, sticks near--> OK    (recovered)
  *   HOLD/HOVER/LAND --disarmed------------------------> IDLE  (pilot disarm / landed)
+ *   LAND  --no position, fs_land_max_s----------------> IDLE  (land timeout: the radio
+ *           disarms, as Betaflight's failsafe_off_delay; the blind descent's landing
+ *           check reads a dead-reckoned speed that may never settle)
  *   IDLE  --link good fs_recover_s--------------------> OK
  *   IDLE  --the first good frame since power-on-------> OK    (link up)
  * IDLE puts no command (a vehicle another source armed is that source's).
@@ -40,6 +43,7 @@ typedef enum {
     RC_R_ARM_SWITCH_AT_BOOT,  /* arming refused: the arm switch was on at the first frame */
     RC_R_ARM_IN_FAILSAFE,     /* arming refused: RC failsafe active */
     RC_R_LINK_UP,             /* the first good frame since power-on */
+    RC_R_LAND_TIMEOUT,        /* no position: still not landed after fs_land_max_s: motors off */
     RC_R_COUNT
 } rc_reason_t;
 
@@ -62,6 +66,7 @@ typedef struct {
     uint32_t good_since_us;   /* the link has been good since */
     uint8_t good;             /* ... and is good now */
     uint8_t was_up;           /* the link has been good since power-on */
+    uint8_t kill;             /* the land timed out: disarm (cleared once disarmed) */
 } rc_fs_t;
 
 void rc_fs_init(rc_fs_t *fs);

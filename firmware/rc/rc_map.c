@@ -43,6 +43,7 @@ void rc_settings_default(rc_settings_t *s)
     s->lq_low_s = 0.5f;
     s->fs_hold_s = 0.3f;
     s->fs_hover_s = 1.5f;
+    s->fs_land_max_s = 20.0f;
     s->fs_recover_s = 1.0f;
     s->recover_stick = 0.15f;
     s->recover_thr = 0.15f;
@@ -65,7 +66,7 @@ int rc_settings_check(const rc_settings_t *s)
     if (!(s->thr_mid >= 0.0f && s->thr_mid < 1.0f && s->thr_expo >= 0.0f && s->thr_expo <= 1.0f)) return -1;
     if (!(s->vel_xy_max_m_s > 0.0f && s->vel_z_max_m_s > 0.0f)) return -1;
     if (!(s->smooth_cutoff_hz >= 0.0f && s->smooth_auto_div >= 1.0f)) return -1;
-    if (!(s->rx_timeout_s > 0.0f && s->lq_low_s >= 0.0f && s->fs_hold_s >= 0.0f && s->fs_hover_s >= 0.0f &&
+    if (!(s->rx_timeout_s > 0.0f && s->lq_low_s >= 0.0f && s->fs_hold_s >= 0.0f && s->fs_hover_s >= 0.0f && s->fs_land_max_s > 0.0f &&
           s->fs_recover_s >= 0.0f && s->recover_stick > 0.0f && s->recover_thr > 0.0f))
         return -1;
     return 0;

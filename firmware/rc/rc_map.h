@@ -65,6 +65,7 @@ typedef struct {
     float lq_low_s;           /* ... for this long: link bad (0.5) */
     float fs_hold_s;          /* stage 0: hold the last sticks (0.3) */
     float fs_hover_s;         /* stage 1 with a position source: hover in place (1.5), then land */
+    float fs_land_max_s;      /* no position source: disarm after this long descending (20) */
     float fs_recover_s;       /* link good this long to recover (1.0) */
     float recover_stick;      /* ... with roll/pitch/yaw sticks within this of centre (0.15) */
     float recover_thr;        /* ... and the throttle within this of the hover stick (0.15) */

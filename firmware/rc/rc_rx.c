@@ -92,7 +92,7 @@ int rc_rx_step(rc_rx_t *rx, uint32_t now_us, const rc_vehicle_t *v, fc_cmd_t *cm
 
     /* the link check */
     uint8_t why = RC_R_NONE;
-    if ((uint32_t)(now_us - rx->frame.t_us) > us_of(s->rx_timeout_s)) why = RC_R_NO_FRAMES;
+    if ((int32_t)(now_us - rx->frame.t_us) > (int32_t)us_of(s->rx_timeout_s)) why = RC_R_NO_FRAMES;
     else if (rx->frame.failsafe) why = RC_R_RX_FAILSAFE;
     if (rx->frame.lq != RC_LQ_NONE && rx->frame.lq < (int16_t)s->lq_min) {
         if (!rx->lq_low) { rx->lq_low = 1; rx->lq_low_since_us = now_us; }
@@ -135,6 +135,11 @@ int rc_rx_step(rc_rx_t *rx, uint32_t now_us, const rc_vehicle_t *v, fc_cmd_t *cm
 
     fc_cmd_t pc;
     rc_map_step(&rx->map, st, v, &pc);
+    if (rx->fs.kill && v->armed) { /* the blind landing timed out: motors off */
+        fc_cmd_neutral(cmd);
+        cmd->link_alive = 1;
+        return 1;
+    }
     switch (stage) {
     case RC_FS_OK:
         *cmd = pc;
