@@ -79,6 +79,10 @@ void rc_sim_init(rc_sim_t *r, const rc_sim_cfg_t *cfg, float dt_s)
     r->rng = cfg->seed * 2654435761u + 88172645463325252ull;
     r->next_frame_s = 0.0021; /* not in step with the control loop */
     rc_rx_init(&r->rx, (rc_protocol_t)r->cfg.proto, NULL, dt_s);
+    crsf_tlm_init(&r->tlm, 0.0f);
+    r->dt_s = dt_s;
+    r->next_tlm_s = 0.02;
+    r->screen.bat_pct = -1;
     uint32_t to[CMD_SRC_COUNT] = {300000u, 300000u, 300000u};
     cmd_select_init(&r->sel, to);
 }
@@ -183,8 +187,67 @@ static void generate(rc_sim_t *r, double t_s)
     }
 }
 
-void rc_sim_step(rc_sim_t *r, const fc_t *fc, double t_s, fc_cmd_t *cmd)
+/* the radio's side: one telemetry frame, parsed field by field as EdgeTX does */
+static int be(const uint8_t *p, int n)
 {
+    int v = 0;
+    for (int i = 0; i < n; i++) v = (v << 8) | p[i];
+    return v;
+}
+
+static void radio_take(rc_radio_screen_t *s, const uint8_t *f, size_t n)
+{
+    if (n < 4 || f[0] != CRSF_SYNC || (size_t)f[1] + 2u != n || crsf_crc8(f + 2, n - 3u) != f[n - 1]) {
+        s->bad++;
+        return;
+    }
+    const uint8_t *p = f + 3;
+    size_t len = n - 4u;
+    if (f[2] == CRSF_TYPE_BATTERY && len == 8) {
+        s->rxbt_v = be(p, 2) / 10.0;
+        s->curr_a = be(p + 2, 2) / 10.0;
+        s->capa_mah = be(p + 4, 3);
+        s->bat_pct = p[7];
+    } else if (f[2] == CRSF_TYPE_ATTITUDE && len == 6) {
+        const double k = 180.0 / 3.14159265358979323846 / 10000.0;
+        s->ptch_deg = (int16_t)be(p, 2) * k;
+        s->roll_deg = (int16_t)be(p + 2, 2) * k;
+        s->yaw_deg = (int16_t)be(p + 4, 2) * k;
+    } else if (f[2] == CRSF_TYPE_FLIGHT_MODE && len >= 1 && len <= 16 && p[len - 1] == 0) {
+        memcpy(s->fm, p, len);
+    } else {
+        s->bad++;
+        return;
+    }
+    s->frames++;
+}
+
+static void telemetry(rc_sim_t *r, const fc_t *fc, const fc_input_t *in, double t_s)
+{
+    crsf_tlm_account(&r->tlm, in->ibat_a, r->dt_s);
+    if (r->cfg.proto != RC_PROTO_CRSF || t_s < r->next_tlm_s) return;
+    r->next_tlm_s += 0.02;
+    if (!r->rx_on) return;
+    double q[4] = {fc->est.q_bw[0], fc->est.q_bw[1], fc->est.q_bw[2], fc->est.q_bw[3]}, e[3];
+    quat_to_euler_zyx_d(q, e);
+    crsf_tlm_in_t ti;
+    ti.vbat_v = in->vbat_v;
+    ti.ibat_a = in->ibat_a;
+    ti.roll_rad = (float)e[0];
+    ti.pitch_rad = (float)e[1];
+    ti.yaw_rad = (float)e[2];
+    ti.mode = r->sel.src[CMD_SRC_RC].cmd.mode;
+    ti.armed = (uint8_t)fs_is_armed(fc->fs.state);
+    ti.failsafe = r->rx.fs.stage != RC_FS_OK;
+    uint8_t f[64];
+    size_t n = crsf_tlm_next(&r->tlm, &ti, f, sizeof f);
+    radio_take(&r->screen, f, n);
+}
+
+void rc_sim_step(rc_sim_t *r, const fc_t *fc, double t_s, fc_input_t *in)
+{
+    telemetry(r, fc, in, t_s);
+    fc_cmd_t *cmd = &in->cmd;
     generate(r, t_s);
     uint32_t now_us = (uint32_t)llround(t_s * 1e6);
     while (r->q_n > 0 && (int32_t)(r->q_t_us[r->q_head] - now_us) <= 0) {

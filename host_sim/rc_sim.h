@@ -13,7 +13,10 @@
  * The receiver can be switched off (silence) or lose its transmitter (CRSF:
  * no channel frames, link statistics with LQ 0 at 10 Hz; SBUS: frames with
  * the frame-lost and failsafe flags). Random effects draw from their own
- * seeded generator: the same seed, the same bytes. */
+ * seeded generator: the same seed, the same bytes.
+ * CRSF telemetry back: every 20 ms the firmware's next telemetry frame
+ * (crsf_tlm_next: battery, attitude, flight mode) goes to the radio, which
+ * parses it here as EdgeTX does and keeps what its screen would show. */
 #ifndef HOST_SIM_RC_SIM_H
 #define HOST_SIM_RC_SIM_H
 
@@ -35,6 +38,16 @@ typedef struct {
 
 #define RC_SIM_QUEUE 1024
 
+/* what the radio's telemetry screen shows (EdgeTX sensor names) */
+typedef struct {
+    double rxbt_v, curr_a;    /* RxBt, Curr */
+    long capa_mah;            /* Capa */
+    int bat_pct;              /* Bat% */
+    double ptch_deg, roll_deg, yaw_deg; /* Ptch, Roll, Yaw */
+    char fm[16];              /* FM */
+    long frames, bad;         /* telemetry frames taken, refused (CRC, layout) */
+} rc_radio_screen_t;
+
 typedef struct {
     rc_sim_cfg_t cfg;
     uint16_t ch_us[RC_MAX_CHANNELS]; /* the sticks and switches the scenario sets */
@@ -52,6 +65,10 @@ typedef struct {
     size_t log_n, log_cap;
     rc_rx_t rx;               /* the firmware's RC path */
     cmd_select_t sel;
+    crsf_tlm_t tlm;           /* the firmware's telemetry scheduler */
+    double next_tlm_s;
+    float dt_s;
+    rc_radio_screen_t screen;
 } rc_sim_t;
 
 void rc_sim_cfg_default(rc_sim_cfg_t *c);
@@ -74,8 +91,10 @@ int rc_sim_cli(const char *cmd, const cli_opt_t *opts, size_t n_opts, rc_sim_cfg
 /* dt_s: the control period. */
 void rc_sim_init(rc_sim_t *r, const rc_sim_cfg_t *cfg, float dt_s);
 /* The period starting at t_s: send what is due, deliver the bytes that have
- * arrived by t_s to the firmware's RC path, and write the selected command. */
-void rc_sim_step(rc_sim_t *r, const fc_t *fc, double t_s, fc_cmd_t *cmd);
+ * arrived by t_s to the firmware's RC path, and write the selected command
+ * into in->cmd (in: the period's input, its battery current read for the
+ * telemetry's used capacity). */
+void rc_sim_step(rc_sim_t *r, const fc_t *fc, double t_s, fc_input_t *in);
 int rc_sim_pop_event(rc_sim_t *r, tlm_event_t *ev);
 /* write cfg.log_path (if set) and free the log; 0 or -1 (message printed) */
 int rc_sim_finish(rc_sim_t *r, const char *cmd);

@@ -613,6 +613,13 @@ int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_
         item(&run, "rc_crc_errors", (double)c->crc_errors, "");
         item(&run, "rc_malformed", (double)c->malformed, "");
         item(&run, "rc_resyncs", (double)c->resyncs, "");
+        const rc_radio_screen_t *sc_ = &q->screen;
+        if (sc_->frames) {
+            snprintf(res->radio, sizeof res->radio,
+                     "RxBt %.1f V  Curr %.1f A  Capa %ld mAh  Bat%% %d  Ptch %.1f  Roll %.1f  Yaw %.1f deg  FM %s",
+                     sc_->rxbt_v, sc_->curr_a, sc_->capa_mah, sc_->bat_pct, sc_->ptch_deg, sc_->roll_deg,
+                     sc_->yaw_deg, sc_->fm);
+        }
         if (rc_sim_finish(run.rc, "fly")) rc = -1;
     }
     free(run.rc);
@@ -632,7 +639,7 @@ static int scenario_loop(scen_run_t *r, long steps, long per_row, flight_log_t *
     for (long k = 0; k < steps; k++) {
         double t = (double)k * dt;
         sc->tick(&run, t);
-        if (run.rc) rc_sim_step(run.rc, &s->fc, t, &s->in.cmd);
+        if (run.rc) rc_sim_step(run.rc, &s->fc, t, &s->in);
         for (int i = 0; i < 3; i++) run.cmd_p[i] = s->in.cmd.p_w_m[i];
         sitl_step(s);
         /* metrics on the state reached at the end of the period, against
@@ -704,6 +711,7 @@ void scen_print_metrics(const scen_result_t *res, const sitl_t *sim)
     if (sim->fc.mix_be != &mixer_backend_float) printf("  mixer                        %s\n", sim->fc.mix_be->name);
     for (int i = 0; i < res->n_items; i++)
         printf("  %-28s %.4g %s\n", res->items[i].name, res->items[i].value, res->items[i].unit);
+    if (res->radio[0]) printf("  radio telemetry (last)       %s\n", res->radio);
     printf("  events:\n");
     for (int i = 0; i < res->n_events; i++) scen_print_event(&res->events[i]);
     printf("  final state                  %s%s\n", fs_state_name(res->final_state), res->crashed ? " (crashed)" : "");

@@ -53,6 +53,7 @@ typedef struct {
     scen_item_t items[SCEN_MAX_ITEMS];
     int n_events;
     scen_event_t events[SCEN_MAX_EVENTS];
+    char radio[128];             /* rc-* with CRSF: what the radio's telemetry screen shows last */
 } scen_result_t;
 
 typedef struct scen_run scen_run_t;

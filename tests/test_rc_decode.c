@@ -10,6 +10,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include "firmware/rc/crsf.h"
+#include "firmware/cmd_source.h"
 #include "firmware/rc/sbus.h"
 #include "tests/harness.h"
 
@@ -310,6 +311,55 @@ TEST(crsf_telemetry_frames)
     CHECK(r == CRSF_GOT_OTHER && d.cnt.frames == 1);
 }
 
+TEST(crsf_telemetry_schedule_modes_and_battery)
+{
+    char m[16];
+    crsf_flight_mode_str(FC_MODE_RATE, 1, 0, m);
+    CHECK(strcmp(m, "ACRO") == 0, "%s", m);
+    crsf_flight_mode_str(FC_MODE_ATTITUDE, 0, 0, m);
+    CHECK(strcmp(m, "ANGL*") == 0, "%s", m);
+    crsf_flight_mode_str(FC_MODE_POSITION, 1, 0, m);
+    CHECK(strcmp(m, "POS") == 0, "%s", m);
+    crsf_flight_mode_str(FC_MODE_ATTITUDE, 1, 1, m);
+    CHECK(strcmp(m, "!FS!") == 0, "%s", m);
+    crsf_flight_mode_str(FC_MODE_RATE, 0, 1, m);
+    CHECK(strcmp(m, "!FS!*") == 0, "%s", m);
+    /* 10 A for 360 s = 1000 mAh of 2000 */
+    crsf_tlm_t t;
+    crsf_tlm_init(&t, 2000.0f);
+    for (int k = 0; k < 360000; k++) crsf_tlm_account(&t, 10.0f, 0.001f);
+    crsf_tlm_account(&t, NAN, 1.0f);
+    crsf_tlm_in_t in = {11.1f, 10.0f, 0.1f, -0.2f, 1.5f, FC_MODE_ATTITUDE, 1, 0};
+    uint8_t f[64];
+    int seen = 0;
+    for (int k = 0; k < 6; k++) {
+        size_t n = crsf_tlm_next(&t, &in, f, sizeof f);
+        CHECK(n >= 5 && f[0] == 0xC8 && f[1] + 2u == n && ref_crc8(f + 2, n - 3) == f[n - 1]);
+        if (f[2] == 0x08) {
+            seen |= 1;
+            unsigned mah = (unsigned)f[7] << 16 | (unsigned)f[8] << 8 | f[9];
+            CHECK(be16(f + 3) == 111 && be16(f + 5) == 100, "%d %d", be16(f + 3), be16(f + 5));
+            CHECK(mah >= 999 && mah <= 1001 && f[10] == 50, "%u mAh %u %%", mah, f[10]);
+        } else if (f[2] == 0x1E) {
+            seen |= 2;
+            CHECK((int16_t)be16(f + 3) == -2000 && (int16_t)be16(f + 5) == 1000 && (int16_t)be16(f + 7) == 15000);
+        } else if (f[2] == 0x21) {
+            seen |= 4;
+            CHECK(memcmp(f + 3, "ANGL", 5) == 0);
+        }
+    }
+    CHECK(seen == 7, "battery, attitude and flight mode in turn: %x", seen);
+    /* remaining from the voltage without a capacity: 3S at 12.6 V full, 4S at 14.8 V (3.7 V a cell) */
+    crsf_tlm_init(&t, 0.0f);
+    in.vbat_v = 12.6f;
+    size_t n = crsf_tlm_next(&t, &in, f, sizeof f);
+    CHECK(n == 12 && f[10] == 100 && t.cells == 3, "%u %% %u cells", f[10], t.cells);
+    crsf_tlm_init(&t, 0.0f);
+    in.vbat_v = 14.8f;
+    crsf_tlm_next(&t, &in, f, sizeof f);
+    CHECK(t.cells == 4 && f[10] == 29, "%u %% %u cells", f[10], t.cells);
+}
+
 /* ---- SBUS ---- */
 
 TEST(sbus_channels_flags_and_mapping)
@@ -416,6 +466,7 @@ int main(void)
     RUN(crsf_garbage_false_sync_and_other_types);
     RUN(crsf_random_streams_never_lose_good_frames);
     RUN(crsf_telemetry_frames);
+    RUN(crsf_telemetry_schedule_modes_and_battery);
     RUN(sbus_channels_flags_and_mapping);
     RUN(sbus_end_bytes);
     RUN(sbus_gap_garbage_and_untimed_stream);

@@ -170,3 +170,59 @@ size_t crsf_tlm_flight_mode(const char *mode, uint8_t *out, size_t cap)
     p[n++] = 0;
     return crsf_frame_build(CRSF_TYPE_FLIGHT_MODE, p, n, out, cap);
 }
+
+void crsf_tlm_init(crsf_tlm_t *t, float capacity_mah)
+{
+    memset(t, 0, sizeof *t);
+    t->capacity_mah = capacity_mah > 0.0f ? capacity_mah : 0.0f;
+}
+
+void crsf_tlm_account(crsf_tlm_t *t, float ibat_a, float dt_s)
+{
+    if (!(ibat_a > 0.0f && ibat_a < 1000.0f)) return;
+    t->used_frac_mah += ibat_a * dt_s * (1000.0f / 3600.0f);
+    if (t->used_frac_mah >= 1.0f) {
+        uint32_t whole = (uint32_t)t->used_frac_mah;
+        t->used_mah += whole;
+        t->used_frac_mah -= (float)whole;
+    }
+}
+
+void crsf_flight_mode_str(uint8_t mode, int armed, int failsafe, char out[16])
+{
+    static const char *const names[3] = {"POS", "ANGL", "ACRO"}; /* fc_mode_t order */
+    const char *m = failsafe ? "!FS!" : (mode < 3 ? names[mode] : "WAIT");
+    size_t n = 0;
+    while (m[n]) { out[n] = m[n]; n++; }
+    if (!armed) out[n++] = '*';
+    out[n] = 0;
+}
+
+static uint8_t remaining_pct(crsf_tlm_t *t, float v)
+{
+    float pct;
+    if (t->capacity_mah > 0.0f) {
+        pct = 100.0f * (1.0f - ((float)t->used_mah + t->used_frac_mah) / t->capacity_mah);
+    } else {
+        if (!t->cells && v > 3.0f) t->cells = (uint8_t)(v / 4.25f) + 1u;
+        if (!t->cells) return 0;
+        pct = 100.0f * (v / (float)t->cells - 3.5f) / 0.7f;
+    }
+    if (!(pct > 0.0f)) return 0;
+    return pct >= 100.0f ? 100 : (uint8_t)(pct + 0.5f);
+}
+
+size_t crsf_tlm_next(crsf_tlm_t *t, const crsf_tlm_in_t *in, uint8_t *out, size_t cap)
+{
+    uint8_t slot = t->slot;
+    t->slot = (uint8_t)((slot + 1u) % 3u);
+    if (slot == 0) {
+        float i = in->ibat_a == in->ibat_a ? in->ibat_a : 0.0f;
+        return crsf_tlm_battery(in->vbat_v, i, t->used_mah + (t->used_frac_mah >= 0.5f ? 1u : 0u), remaining_pct(t, in->vbat_v), out,
+                                cap);
+    }
+    if (slot == 1) return crsf_tlm_attitude(in->pitch_rad, in->roll_rad, in->yaw_rad, out, cap);
+    char m[16];
+    crsf_flight_mode_str(in->mode, in->armed, in->failsafe, m);
+    return crsf_tlm_flight_mode(m, out, cap);
+}

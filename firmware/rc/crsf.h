@@ -77,4 +77,30 @@ size_t crsf_tlm_attitude(float pitch_rad, float roll_rad, float yaw_rad, uint8_t
 /* a NUL-terminated mode string of at most 15 characters */
 size_t crsf_tlm_flight_mode(const char *mode, uint8_t *out, size_t cap);
 
+/* The telemetry the FC sends back, one frame per call in turn: battery,
+ * attitude, flight mode. The mode string is Betaflight's convention, which
+ * EdgeTX/OpenTX show as "FM": ACRO (rate), ANGL (attitude), POS (position),
+ * !FS! while the RC failsafe is active, with '*' appended while disarmed. */
+typedef struct {
+    float vbat_v;             /* battery voltage */
+    float ibat_a;             /* battery current (NaN: not measured, sent as 0) */
+    float roll_rad, pitch_rad, yaw_rad;
+    uint8_t mode;             /* fc_mode_t */
+    uint8_t armed, failsafe;
+} crsf_tlm_in_t;
+
+typedef struct {
+    float capacity_mah;       /* for the remaining %; 0: from the voltage (3.5-4.2 V a cell) */
+    uint32_t used_mah;        /* integrated current: whole mAh ... */
+    float used_frac_mah;      /* ... and the part below one (keeps float sums exact enough) */
+    uint8_t cells;            /* 0 until the first voltage: floor(v / 4.25) + 1 */
+    uint8_t slot;
+} crsf_tlm_t;
+
+void crsf_tlm_init(crsf_tlm_t *t, float capacity_mah);
+/* one loop period: integrate the current (NaN: nothing) */
+void crsf_tlm_account(crsf_tlm_t *t, float ibat_a, float dt_s);
+size_t crsf_tlm_next(crsf_tlm_t *t, const crsf_tlm_in_t *in, uint8_t *out, size_t cap);
+void crsf_flight_mode_str(uint8_t mode, int armed, int failsafe, char out[16]);
+
 #endif

@@ -39,6 +39,10 @@ f=$(ls "$tmp"/acro.crsf*rc_corrupt_0_05*)
 check "corrupted CRSF frames are counted as CRC failures" ge "$(item "$f" rc_crc_errors)" 1
 check "gapped CRSF frames are counted as malformed" ge "$(item "$f" rc_malformed)" 1
 
+check "CRSF telemetry reaches the radio: battery, attitude, mode" grep -Eq "radio telemetry \(last\) +RxBt 1[0-3]\.[0-9] V  Curr [0-9.]+ A  Capa [0-9]+ mAh  Bat% [0-9]+  Ptch .* FM ANGL$" "$tmp/angle.crsf___rc_rate_150"
+check "CRSF telemetry in rate mode shows ACRO" grep -q "FM ACRO$" "$tmp/acro.crsf___rc_rate_150"
+check "SBUS has no telemetry back" sh -c "! grep -q 'radio telemetry' '$tmp/angle.sbus___rc_rate_7'"
+
 # the receiver monitor on a recorded stream
 "$bin" fly --airframe $af --scenario rc-angle --duration 4 --rc crsf --rc-log "$tmp/clean.crsf" >"$tmp/clean.out" 2>/dev/null
 "$bin" rc-decode --protocol crsf "$tmp/clean.crsf" >"$tmp/clean.csv"
