@@ -40,7 +40,10 @@ check "corrupted CRSF frames are counted as CRC failures" ge "$(item "$f" rc_crc
 check "gapped CRSF frames are counted as malformed" ge "$(item "$f" rc_malformed)" 1
 
 check "CRSF telemetry reaches the radio: battery, attitude, mode" grep -Eq "radio telemetry \(last\) +RxBt 1[0-3]\.[0-9] V  Curr [0-9.]+ A  Capa [0-9]+ mAh  Bat% [0-9]+  Ptch .* FM ANGL$" "$tmp/angle.crsf___rc_rate_150"
-check "CRSF telemetry in rate mode shows ACRO" grep -q "FM ACRO$" "$tmp/acro.crsf___rc_rate_150"
+"$bin" fly --airframe $af --scenario rc-acro --duration 12 >"$tmp/acro12" 2>/dev/null
+check "CRSF telemetry in rate mode shows ACRO" grep -q "FM ACRO$" "$tmp/acro12"
+"$bin" fly --airframe $af --scenario rc-acro --duration 0.9 >"$tmp/acro1" 2>/dev/null
+check "CRSF telemetry while disarmed shows the '*'" grep -q "FM ANGL\*$" "$tmp/acro1"
 check "SBUS has no telemetry back" sh -c "! grep -q 'radio telemetry' '$tmp/angle.sbus___rc_rate_7'"
 
 # the receiver monitor on a recorded stream
