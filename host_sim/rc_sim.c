@@ -222,13 +222,13 @@ static void radio_take(rc_radio_screen_t *s, const uint8_t *f, size_t n)
     s->frames++;
 }
 
-static void telemetry(rc_sim_t *r, const fc_t *fc, const fc_input_t *in, double t_s)
+static void telemetry(rc_sim_t *r, const fc_telemetry_t *tlm, const fc_input_t *in, double t_s)
 {
     crsf_tlm_account(&r->tlm, in->ibat_a, r->dt_s);
     if (r->cfg.proto != RC_PROTO_CRSF || t_s < r->next_tlm_s) return;
     r->next_tlm_s += 0.02;
     if (!r->rx_on) return;
-    double q[4] = {fc->est.q_bw[0], fc->est.q_bw[1], fc->est.q_bw[2], fc->est.q_bw[3]}, e[3];
+    double q[4] = {tlm->q_est[0], tlm->q_est[1], tlm->q_est[2], tlm->q_est[3]}, e[3];
     quat_to_euler_zyx_d(q, e);
     crsf_tlm_in_t ti;
     ti.vbat_v = in->vbat_v;
@@ -237,16 +237,16 @@ static void telemetry(rc_sim_t *r, const fc_t *fc, const fc_input_t *in, double 
     ti.pitch_rad = (float)e[1];
     ti.yaw_rad = (float)e[2];
     ti.mode = r->sel.src[CMD_SRC_RC].cmd.mode;
-    ti.armed = (uint8_t)fs_is_armed(fc->fs.state);
+    ti.armed = (uint8_t)fs_is_armed((fs_state_t)tlm->state);
     ti.failsafe = r->rx.fs.stage != RC_FS_OK;
     uint8_t f[64];
     size_t n = crsf_tlm_next(&r->tlm, &ti, f, sizeof f);
     radio_take(&r->screen, f, n);
 }
 
-void rc_sim_step(rc_sim_t *r, const fc_t *fc, double t_s, fc_input_t *in)
+void rc_sim_step(rc_sim_t *r, const fc_t *fc, const fc_telemetry_t *tlm, double t_s, fc_input_t *in)
 {
-    telemetry(r, fc, in, t_s);
+    telemetry(r, tlm, in, t_s);
     fc_cmd_t *cmd = &in->cmd;
     generate(r, t_s);
     uint32_t now_us = (uint32_t)llround(t_s * 1e6);
@@ -256,10 +256,10 @@ void rc_sim_step(rc_sim_t *r, const fc_t *fc, double t_s, fc_input_t *in)
         r->q_n--;
     }
     rc_vehicle_t v;
-    v.armed = (uint8_t)fs_is_armed(fc->fs.state);
-    v.pos_ok = (uint8_t)est_pos_ok(&fc->est);
-    v.yaw_rad = est_yaw_of(fc->est.q_bw);
-    memcpy(v.p_w_m, fc->est.p_w_m, sizeof v.p_w_m);
+    v.armed = (uint8_t)fs_is_armed((fs_state_t)tlm->state);
+    v.pos_ok = tlm->pos_ok;
+    v.yaw_rad = est_yaw_of(tlm->q_est);
+    memcpy(v.p_w_m, tlm->p_est_m, sizeof v.p_w_m);
     v.hover_throttle = fc->act.thrust_max_n > 0.0f
                            ? fc->mix.mp.mass_kg * (float)AR_GRAVITY_M_S2 / fc->act.thrust_max_n
                            : 0.5f;

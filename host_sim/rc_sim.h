@@ -93,8 +93,10 @@ void rc_sim_init(rc_sim_t *r, const rc_sim_cfg_t *cfg, float dt_s);
 /* The period starting at t_s: send what is due, deliver the bytes that have
  * arrived by t_s to the firmware's RC path, and write the selected command
  * into in->cmd (in: the period's input, its battery current read for the
- * telemetry's used capacity). */
-void rc_sim_step(rc_sim_t *r, const fc_t *fc, double t_s, fc_input_t *in);
+ * telemetry's used capacity). The vehicle's state comes from tlm, the flight
+ * stack's last telemetry (so it also holds in PIL, where fc_step runs on the
+ * target); fc only gives the hover throttle (mass, thrust limit of fc_init). */
+void rc_sim_step(rc_sim_t *r, const fc_t *fc, const fc_telemetry_t *tlm, double t_s, fc_input_t *in);
 int rc_sim_pop_event(rc_sim_t *r, tlm_event_t *ev);
 /* write cfg.log_path (if set) and free the log; 0 or -1 (message printed) */
 int rc_sim_finish(rc_sim_t *r, const char *cmd);

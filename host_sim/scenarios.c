@@ -639,7 +639,7 @@ static int scenario_loop(scen_run_t *r, long steps, long per_row, flight_log_t *
     for (long k = 0; k < steps; k++) {
         double t = (double)k * dt;
         sc->tick(&run, t);
-        if (run.rc) rc_sim_step(run.rc, &s->fc, t, &s->in);
+        if (run.rc) rc_sim_step(run.rc, &s->fc, &s->out.tlm, t, &s->in);
         for (int i = 0; i < 3; i++) run.cmd_p[i] = s->in.cmd.p_w_m[i];
         sitl_step(s);
         /* metrics on the state reached at the end of the period, against
