@@ -23,7 +23,7 @@ static void help(void)
            "                    [--csv F] [--svg F] [--rate HZ] [--noise on|off] [--extras LIST]\n"
            "                    [--substeps N] [--mixer float|fixed] [--list]\n"
            "                    [--rc crsf|sbus] [--rc-rate R] [--rc-corrupt P] [--rc-drop P]\n"
-           "                    [--rc-gap P] [--rc-log F]\n"
+           "                    [--rc-gap P] [--rc-dropout T0,LEN] [--rc-log F]\n"
            "  --airframe F    airframe file\n"
            "  --scenario NAME one of the scenarios below\n"
            "  --duration S    simulated seconds (default: the scenario's)\n"

@@ -54,6 +54,15 @@ int rc_sim_cli(const char *cmd, const cli_opt_t *o, size_t n, rc_sim_cfg_t *c)
     if (prob(cmd, o, n, "--rc-corrupt", &c->corrupt_p) || prob(cmd, o, n, "--rc-drop", &c->drop_p) ||
         prob(cmd, o, n, "--rc-gap", &c->gap_p))
         return 2;
+    if ((s = cli_get(o, n, "--rc-dropout"))) {
+        double v[2];
+        if (cli_number_list(s, v, 2) != 2 || !(v[0] >= 0.0 && v[1] > 0.0)) {
+            fprintf(stderr, "anyrotor %s: --rc-dropout must be T0,LEN (seconds, LEN > 0)\n", cmd);
+            return 2;
+        }
+        c->dropout_t0_s = v[0];
+        c->dropout_len_s = v[1];
+    }
     c->log_path = cli_get(o, n, "--rc-log");
     return 0;
 }
@@ -148,6 +157,7 @@ static void generate(rc_sim_t *r, double t_s)
         double t0 = r->next_frame_s;
         r->next_frame_s += r->cfg.period_s;
         if (!r->rx_on) continue;
+        if (t0 >= r->cfg.dropout_t0_s && t0 < r->cfg.dropout_t0_s + r->cfg.dropout_len_s) { r->silenced++; continue; }
         uint16_t v[RC_MAX_CHANNELS];
         uint8_t f[64];
         if (r->cfg.proto == RC_PROTO_SBUS) {
@@ -227,7 +237,7 @@ static void telemetry(rc_sim_t *r, const fc_telemetry_t *tlm, const fc_input_t *
     crsf_tlm_account(&r->tlm, in->ibat_a, r->dt_s);
     if (r->cfg.proto != RC_PROTO_CRSF || t_s < r->next_tlm_s) return;
     r->next_tlm_s += 0.02;
-    if (!r->rx_on) return;
+    if (!r->rx_on || (t_s >= r->cfg.dropout_t0_s && t_s < r->cfg.dropout_t0_s + r->cfg.dropout_len_s)) return;
     double q[4] = {tlm->q_est[0], tlm->q_est[1], tlm->q_est[2], tlm->q_est[3]}, e[3];
     quat_to_euler_zyx_d(q, e);
     crsf_tlm_in_t ti;

@@ -32,6 +32,7 @@ typedef struct {
     double corrupt_p;         /* per frame: one bit flipped */
     double drop_p;            /* per frame: not sent */
     double gap_p;             /* per frame: a 1 ms pause after its first third */
+    double dropout_t0_s, dropout_len_s; /* the receiver silent over [t0, t0 + len) */
     uint64_t seed;
     const char *log_path;     /* write the byte stream here (rc-decode reads it) */
 } rc_sim_cfg_t;
@@ -60,7 +61,7 @@ typedef struct {
     uint32_t q_t_us[RC_SIM_QUEUE];
     int q_head, q_n;
     uint64_t rng;
-    long sent, corrupted, dropped, gapped, bytes;
+    long sent, corrupted, dropped, gapped, silenced, bytes;
     uint8_t *log;             /* the whole byte stream (cfg.log_path) */
     size_t log_n, log_cap;
     rc_rx_t rx;               /* the firmware's RC path */
@@ -72,12 +73,12 @@ typedef struct {
 } rc_sim_t;
 
 void rc_sim_cfg_default(rc_sim_cfg_t *c);
-/* --rc, --rc-rate, --rc-corrupt, --rc-drop, --rc-gap, --rc-log: 0, or 2 after
+/* --rc, --rc-rate, --rc-corrupt, --rc-drop, --rc-gap, --rc-dropout, --rc-log: 0, or 2 after
  * printing what is wrong */
 int rc_sim_cli(const char *cmd, const cli_opt_t *opts, size_t n_opts, rc_sim_cfg_t *c);
 #define RC_SIM_CLI_OPTS                                                                          \
     {"--rc", 1, NULL}, {"--rc-rate", 1, NULL}, {"--rc-corrupt", 1, NULL}, {"--rc-drop", 1, NULL}, \
-        {"--rc-gap", 1, NULL}, {"--rc-log", 1, NULL}
+        {"--rc-gap", 1, NULL}, {"--rc-log", 1, NULL}, {"--rc-dropout", 1, NULL}
 #define RC_SIM_CLI_HELP                                                                                   \
     "  --rc crsf|sbus  the scenario's sticks reach the firmware as a receiver's byte stream (rc-*\n"    \
     "                  scenarios; default crsf)\n"                                                     \
@@ -86,6 +87,7 @@ int rc_sim_cli(const char *cmd, const cli_opt_t *opts, size_t n_opts, rc_sim_cfg
     "  --rc-corrupt P  share of frames with a flipped bit (default 0)\n"                                \
     "  --rc-drop P     share of frames not sent (default 0)\n"                                          \
     "  --rc-gap P      share of frames with a 1 ms pause inside (default 0)\n"                          \
+    "  --rc-dropout T0,LEN  the receiver silent for LEN s from T0 s\n"                                \
     "  --rc-log F      write the receiver's byte stream to F (anyrotor rc-decode reads it)\n"
 
 /* dt_s: the control period. */

@@ -609,6 +609,7 @@ int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_
         item(&run, "rc_frames_corrupted", (double)q->corrupted, "");
         item(&run, "rc_frames_dropped", (double)q->dropped, "");
         item(&run, "rc_frames_gapped", (double)q->gapped, "");
+        if (q->silenced) item(&run, "rc_frames_silenced", (double)q->silenced, "");
         item(&run, "rc_valid_frames", (double)c->frames, "");
         item(&run, "rc_crc_errors", (double)c->crc_errors, "");
         item(&run, "rc_malformed", (double)c->malformed, "");

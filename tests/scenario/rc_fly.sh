@@ -46,6 +46,17 @@ check "CRSF telemetry in rate mode shows ACRO" grep -q "FM ACRO$" "$tmp/acro12"
 check "CRSF telemetry while disarmed shows the '*'" grep -q "FM ANGL\*$" "$tmp/acro1"
 check "SBUS has no telemetry back" sh -c "! grep -q 'radio telemetry' '$tmp/angle.sbus___rc_rate_7'"
 
+# dropouts in flight: 50 ms is under the 0.1 s timeout; 0.3 s at 10 s (the
+# pilot holding a corner) goes to hold and hover and recovers, the box goes on
+"$bin" fly --airframe $af --scenario rc-angle --rc-dropout 10,0.05 >"$tmp/d1" 2>/dev/null
+check "a 50 ms dropout: no failsafe" sh -c "! grep -q 'RC failsafe: ok ->' '$tmp/d1'"
+check "a 50 ms dropout: frames silenced" ge "$(item "$tmp/d1" rc_frames_silenced)" 5
+"$bin" fly --airframe $af --scenario rc-angle --rc-dropout 10,0.3 >"$tmp/d2" 2>/dev/null
+check "a 0.3 s dropout: hold, hover, recovered" sh -c "grep -q '10.097 s  RC failsafe: ok -> hold sticks (no frames)' '$tmp/d2' && grep -q 'hover in place -> ok (link recovered)' '$tmp/d2'"
+check "a 0.3 s dropout: the box is still flown within 0.25 m" le "$(item "$tmp/d2" box_err_max_m)" 0.25
+check "a 0.3 s dropout: armed at the end" grep -q "final state                  armed$" "$tmp/d2"
+"$bin" fly --airframe $af --scenario rc-angle --rc-dropout 10 >/dev/null 2>&1; check "fly --rc-dropout without a length: exit 2" [ $? -eq 2 ]
+
 # the receiver monitor on a recorded stream
 "$bin" fly --airframe $af --scenario rc-angle --duration 4 --rc crsf --rc-log "$tmp/clean.crsf" >"$tmp/clean.out" 2>/dev/null
 "$bin" rc-decode --protocol crsf "$tmp/clean.crsf" >"$tmp/clean.csv"
