@@ -112,6 +112,7 @@ bench: $(BENCH) $(ANYROTOR) $(BENCH_EXTRA)
 	@$(BENCH)
 	@sh tests/bench/alloc_m4/run.sh $(BUILD)
 	@sh tests/bench/fc_m4/run.sh $(BUILD)/fc_m4
+	@sh tests/bench/rc_m4/run.sh $(BUILD)/rc_m4
 
 fuzz:
 	@sh tests/fuzz/libfuzzer.sh
