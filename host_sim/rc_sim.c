@@ -266,13 +266,10 @@ void rc_sim_step(rc_sim_t *r, const fc_t *fc, const fc_telemetry_t *tlm, double 
         r->q_n--;
     }
     rc_vehicle_t v;
-    v.armed = (uint8_t)fs_is_armed((fs_state_t)tlm->state);
-    v.pos_ok = tlm->pos_ok;
-    v.yaw_rad = est_yaw_of(tlm->q_est);
-    memcpy(v.p_w_m, tlm->p_est_m, sizeof v.p_w_m);
-    v.hover_throttle = fc->act.thrust_max_n > 0.0f
-                           ? fc->mix.mp.mass_kg * (float)AR_GRAVITY_M_S2 / fc->act.thrust_max_n
-                           : 0.5f;
+    rc_vehicle_from_tlm(tlm,
+                        fc->act.thrust_max_n > 0.0f ? fc->mix.mp.mass_kg * (float)AR_GRAVITY_M_S2 / fc->act.thrust_max_n
+                                                    : 0.5f,
+                        &v);
     fc_cmd_t c;
     if (rc_rx_step(&r->rx, now_us, &v, &c)) cmd_source_put(&r->sel, CMD_SRC_RC, &c, now_us);
     cmd_select(&r->sel, now_us, cmd);

@@ -1,5 +1,7 @@
 /* firmware/rc/rc_rx.c - the RC receiver as a command source (rc_rx.h). */
 #include <string.h>
+#include "firmware/estimator.h"
+#include "firmware/failsafe.h"
 #include "firmware/rc/rc_rx.h"
 #include "model/fmath.h"
 
@@ -181,4 +183,13 @@ int rc_rx_step(rc_rx_t *rx, uint32_t now_us, const rc_vehicle_t *v, fc_cmd_t *cm
     cmd->arm = arm;
     cmd->link_alive = 1;
     return 1;
+}
+
+void rc_vehicle_from_tlm(const fc_telemetry_t *t, float hover_throttle, rc_vehicle_t *v)
+{
+    v->armed = (uint8_t)fs_is_armed((fs_state_t)t->state);
+    v->pos_ok = t->pos_ok;
+    v->yaw_rad = est_yaw_of(t->q_est);
+    memcpy(v->p_w_m, t->p_est_m, sizeof v->p_w_m);
+    v->hover_throttle = hover_throttle;
 }

@@ -65,6 +65,9 @@ int rc_rx_feed(rc_rx_t *rx, uint8_t byte, uint32_t t_us);
 /* One loop period at now_us; returns 1 with *cmd to put as CMD_SRC_RC. */
 int rc_rx_step(rc_rx_t *rx, uint32_t now_us, const rc_vehicle_t *v, fc_cmd_t *cmd);
 int rc_rx_pop_event(rc_rx_t *rx, tlm_event_t *ev);
+/* The vehicle as the flight stack's last telemetry shows it (the loop body's
+ * way to fill rc_rx_step's input); hover_throttle = m g / thrust limit. */
+void rc_vehicle_from_tlm(const fc_telemetry_t *t, float hover_throttle, rc_vehicle_t *v);
 const rc_counters_t *rc_rx_counters(const rc_rx_t *rx);
 
 #endif
