@@ -72,7 +72,7 @@ static void settle_pos(scen_run_t *r, int k, double t, double x, double y, doubl
 
 static double hover_throttle(scen_run_t *r, double tilt_rad)
 {
-    const fc_t *fc = &r->s->fc;
+    const fc_t *fc = &r->s->loop.fc;
     return fc->mix.mp.mass_kg * AR_GRAVITY_M_S2 / (fc->act.thrust_max_n * cos(tilt_rad));
 }
 
@@ -274,7 +274,7 @@ static double probe_unmet(const fc_t *fc, const float w[6], uint32_t failed, mix
 
 static int full_only(scen_run_t *r, char *why, size_t n)
 {
-    const fc_t *fc = &r->s->fc;
+    const fc_t *fc = &r->s->loop.fc;
     if (!fc->ok) { snprintf(why, n, "%s is refused by the firmware (cannot hover)", r->s->af.name); return 0; }
     if (fc->act.force_rank < 3) {
         snprintf(why, n, "%s cannot push sideways without tilting (force rank %d < 3)", r->s->af.name,
@@ -330,7 +330,7 @@ static void tilt_finish(scen_run_t *r)
 
 static int mf_applies(scen_run_t *r, char *why, size_t n)
 {
-    fc_t *fc = &r->s->fc;
+    fc_t *fc = &r->s->loop.fc;
     if (fc->n < 5) {
         snprintf(why, n, "%s has %d rotors: it cannot hover on %d", r->s->af.name, fc->n, fc->n - 1);
         return 0;
@@ -399,7 +399,7 @@ static void mf_tick(scen_run_t *r, double t)
         r->v[2] = -1;
         /* the thrust the rotor carried when it was cut, share of the weight */
         double phi = r->s->plant.x.phi_rad_s[MF_ROTOR];
-        r->v[5] = (double)r->s->fc.mix.mp.c_lift * phi * phi / ((double)r->s->fc.mix.mp.mass_kg * AR_GRAVITY_M_S2);
+        r->v[5] = (double)r->s->loop.fc.mix.mp.c_lift * phi * phi / ((double)r->s->loop.fc.mix.mp.mass_kg * AR_GRAVITY_M_S2);
     }
     if (t >= 10.0) set_p(r, 1, 0, SCEN_H0);
     if (t >= 14.0) set_p(r, 0, 0, SCEN_H0);
@@ -490,6 +490,72 @@ static void ll_finish(scen_run_t *r)
     item(r, "final_z_m", r->s->plant.x.p_w_m[2], "m");
 }
 
+/* vibration: the hover with every rotor shaking the IMU (sensors.h: VIB_*
+ * amplitudes unless the run set its own), flown twice on the same seed: this
+ * run with the loop's settings, and a copy with the rotor notches switched the
+ * other way (off when on, on at harmonic 1 when off). Items: the attitude
+ * error and the error of the gyro the flight stack saw (against the true
+ * rate) in both, from SCEN_T0 on. v[4]: sum of gyro error^2, v[5]: samples. */
+#define VIB_ACCEL_M_S2 4.0
+#define VIB_GYRO_RAD_S 0.5
+#define VIB_H2 0.5
+
+static void vib_tick(scen_run_t *r, double t)
+{
+    sensors_cfg_t *sc = &r->s->sens.cfg;
+    if (t == 0.0 && sc->vib_accel_m_s2 == 0.0 && sc->vib_gyro_rad_s == 0.0) {
+        sc->vib_accel_m_s2 = VIB_ACCEL_M_S2;
+        sc->vib_gyro_rad_s = VIB_GYRO_RAD_S;
+        sc->vib_h2 = VIB_H2;
+    }
+    if (t >= SCEN_T0) {
+        /* last period's filtered gyro against the rate it was sampled at
+         * (the plant one period on: under 1e-3 rad/s apart in a hover) */
+        for (int k = 0; k < 3; k++) {
+            double e = (double)r->s->loop.in.gyro_rad_s[k] - r->s->plant.x.w_b_rad_s[k];
+            r->v[4] += e * e;
+        }
+        r->v[5] += 1.0;
+    }
+    base_cmd(r, t);
+}
+
+static double vib_gyro_rms(const scen_run_t *r) { return r->v[5] > 0 ? sqrt(r->v[4] / (3.0 * r->v[5])) : 0.0; }
+
+static void vib_other_finish(scen_run_t *r) { item(r, "gyro_err_rms_rad_s", vib_gyro_rms(r), "rad/s"); }
+static const scenario_t VIB_OTHER = {"vibration", "", 16.0, NULL, vib_tick, vib_other_finish};
+
+static void vib_finish(scen_run_t *r)
+{
+    const int notched = r->s->loop.cfg.notch_harmonics > 0;
+    sitl_t *b = malloc(sizeof *b);
+    sitl_cfg_t cfg = r->s->cfg;
+    cfg.loop.notch_harmonics = notched ? 0 : 1;
+    cfg.sensors = r->s->sens.cfg; /* the amplitudes this run flew with */
+    scen_result_t other;
+    memset(&other, 0, sizeof other);
+    double other_gyro = NAN;
+    if (b && sitl_init(b, &r->s->af, &cfg) == 0) {
+        if (r->s->loop.fc.mix_be != b->loop.fc.mix_be)
+            fc_init_mixer(&b->loop.fc, &b->af, (float)cfg.dt_s, r->s->loop.fc.mix_be);
+        scenario_run(&VIB_OTHER, b, r->duration_s, NULL, 0, &other, NULL, NULL);
+        other_gyro = scen_item(&other, "gyro_err_rms_rad_s");
+    } else {
+        other.att_rms_deg = other.att_max_deg = NAN;
+    }
+    free(b);
+    const double on_att = notched ? r->res->att_rms_deg : other.att_rms_deg;
+    const double off_att = notched ? other.att_rms_deg : r->res->att_rms_deg;
+    const double on_gyro = notched ? vib_gyro_rms(r) : other_gyro;
+    const double off_gyro = notched ? other_gyro : vib_gyro_rms(r);
+    item(r, "att_rms_notch_deg", on_att, "deg");
+    item(r, "att_rms_no_notch_deg", off_att, "deg");
+    item(r, "att_max_notch_deg", notched ? r->res->att_max_deg : other.att_max_deg, "deg");
+    item(r, "att_max_no_notch_deg", notched ? other.att_max_deg : r->res->att_max_deg, "deg");
+    item(r, "gyro_err_rms_notch_rad_s", on_gyro, "rad/s");
+    item(r, "gyro_err_rms_no_notch_rad_s", off_gyro, "rad/s");
+}
+
 static const scenario_t SCENARIOS[] = {
     {"hover", "take off to 1 m and hold (0,0,1)", 20.0, NULL, hover_tick, hover_finish},
     {"takeoff-land", "take off to 1.5 m, land at 8 s, disarm at 13 s", 16.0, NULL, tl_tick, tl_finish},
@@ -509,6 +575,8 @@ static const scenario_t SCENARIOS[] = {
      rc_angle_tick, rc_angle_finish},
     {"rc-failsafe", "radio, attitude mode: receiver off at 8 s: hold, hover, land, disarm", 18.0, rc_scen_applies,
      rc_failsafe_tick, rc_failsafe_finish},
+    {"vibration", "hover with rotor-frequency IMU vibration, flown with and without the rotor notches", 16.0,
+     NULL, vib_tick, vib_finish},
 };
 
 int scenario_count(void) { return (int)(sizeof SCENARIOS / sizeof SCENARIOS[0]); }
@@ -567,7 +635,7 @@ static double attitude_error(const scen_run_t *r)
     double qd[4];
     for (int k = 0; k < 4; k++) qd[k] = s->out.tlm.q_d[k];
     if (r->full) return quat_angle_between(s->plant.x.q_bw, qd);
-    double u[3] = {s->fc.act.thrust_axis_b[0], s->fc.act.thrust_axis_b[1], s->fc.act.thrust_axis_b[2]};
+    double u[3] = {s->loop.fc.act.thrust_axis_b[0], s->loop.fc.act.thrust_axis_b[1], s->loop.fc.act.thrust_axis_b[2]};
     return axis_angle_between(s->plant.x.q_bw, qd, u);
 }
 
@@ -585,7 +653,7 @@ int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_
     run.res = res;
     run.duration_s = duration_s > 0 ? duration_s : sc->duration_s;
     run.t_meas0 = SCEN_T0;
-    run.full = s->fc.act.force_rank >= 3;
+    run.full = s->loop.fc.act.force_rank >= 3;
     res->duration_s = run.duration_s;
     res->applicable = 1;
     if (sc->applies && !sc->applies(&run, res->why, sizeof res->why)) {
@@ -640,7 +708,7 @@ static int scenario_loop(scen_run_t *r, long steps, long per_row, flight_log_t *
     for (long k = 0; k < steps; k++) {
         double t = (double)k * dt;
         sc->tick(&run, t);
-        if (run.rc) rc_sim_step(run.rc, &s->fc, &s->out.tlm, t, &s->in);
+        if (run.rc) rc_sim_step(run.rc, &s->loop.fc, &s->out.tlm, t, &s->in);
         for (int i = 0; i < 3; i++) run.cmd_p[i] = s->in.cmd.p_w_m[i];
         sitl_step(s);
         /* metrics on the state reached at the end of the period, against
@@ -709,7 +777,7 @@ void scen_print_metrics(const scen_result_t *res, const sitl_t *sim)
     printf("  attitude error vs wanted     rms %.3f deg  max %.3f deg\n", res->att_rms_deg, res->att_max_deg);
     printf("  saturated                    %.2f %% of the time\n", 100.0 * res->sat_share);
     printf("  energy drawn                 %.1f J\n", res->energy_j);
-    if (sim->fc.mix_be != &mixer_backend_float) printf("  mixer                        %s\n", sim->fc.mix_be->name);
+    if (sim->loop.fc.mix_be != &mixer_backend_float) printf("  mixer                        %s\n", sim->loop.fc.mix_be->name);
     for (int i = 0; i < res->n_items; i++)
         printf("  %-28s %.4g %s\n", res->items[i].name, res->items[i].value, res->items[i].unit);
     if (res->radio[0]) printf("  radio telemetry (last)       %s\n", res->radio);

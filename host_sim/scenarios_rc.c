@@ -48,7 +48,7 @@ static double clampd(double x, double lo, double hi) { return x < lo ? lo : (x >
 
 int rc_scen_applies(scen_run_t *r, char *why, size_t n)
 {
-    if (!r->s->fc.ok) {
+    if (!r->s->loop.fc.ok) {
         snprintf(why, n, "%s is refused by the firmware (cannot hover)", r->s->af.name);
         return 0;
     }

@@ -72,7 +72,7 @@ static void faulty_step(void *ctx, const fc_input_t *in, fc_output_t *out)
     radio_t *b = ctx;
     fc_input_t x = *in;
     if (b->gyro_nan) x.gyro_rad_s[0] = NAN;
-    fc_step(&b->sim->fc, &x, out);
+    fc_step(&b->sim->loop.fc, &x, out);
 }
 
 static void radio_init(radio_t *b, sitl_t *sim, int pos)
@@ -113,11 +113,11 @@ static void radio_step(radio_t *b)
             rc_rx_feed(&b->rx, g[i], (uint32_t)llround((t0 + 24e-6 * (double)(26 + i)) * 1e6));
     }
     rc_vehicle_t v;
-    v.armed = (uint8_t)fs_is_armed(s->fc.fs.state);
-    v.pos_ok = (uint8_t)est_pos_ok(&s->fc.est);
-    v.yaw_rad = est_yaw_of(s->fc.est.q_bw);
-    memcpy(v.p_w_m, s->fc.est.p_w_m, sizeof v.p_w_m);
-    v.hover_throttle = s->fc.mix.mp.mass_kg * 9.80665f / s->fc.act.thrust_max_n;
+    v.armed = (uint8_t)fs_is_armed(s->loop.fc.fs.state);
+    v.pos_ok = (uint8_t)est_pos_ok(&s->loop.fc.est);
+    v.yaw_rad = est_yaw_of(s->loop.fc.est.q_bw);
+    memcpy(v.p_w_m, s->loop.fc.est.p_w_m, sizeof v.p_w_m);
+    v.hover_throttle = s->loop.fc.mix.mp.mass_kg * 9.80665f / s->loop.fc.act.thrust_max_n;
     fc_cmd_t c;
     if (rc_rx_step(&b->rx, (uint32_t)llround(t * 1e6), &v, &c)) s->in.cmd = c;
     else s->in.cmd.link_alive = 0;
@@ -133,7 +133,7 @@ static void run_to(radio_t *b, double t)
     while (b->sim->t_s < t - 1e-9) radio_step(b);
 }
 
-static int armed(const radio_t *b) { return fs_is_armed(b->sim->fc.fs.state); }
+static int armed(const radio_t *b) { return fs_is_armed(b->sim->loop.fc.fs.state); }
 
 static int fc_event(const radio_t *b, int kind, int reason)
 {
@@ -287,7 +287,7 @@ TEST(failsafe_without_position_descends_level_and_disarms)
     b.sending = 0;
     run_to(&b, 3.45);
     CHECK(b.rx.fs.stage == RC_FS_LAND && rc_event(&b, RC_FS_LAND, RC_R_NO_POSITION), "straight to the descent");
-    CHECK(b.sim->fc.fs.state == FS_LAND);
+    CHECK(b.sim->loop.fc.fs.state == FS_LAND);
     double tilt_max = 0.0;
     while (b.sim->t_s < 15.0 && armed(&b)) {
         radio_step(&b);
@@ -363,7 +363,7 @@ TEST(recovery_needs_sticks_near_hover)
     b.sending = 1;
     run_to(&b, 4.9);
     CHECK(b.rx.fs.stage == RC_FS_LAND, "no recovery with the stick away: %s", rc_fs_stage_name(b.rx.fs.stage));
-    CHECK(b.sim->fc.fs.state == FS_LAND);
+    CHECK(b.sim->loop.fc.fs.state == FS_LAND);
 }
 
 /* ---- the mapping alone ---- */
