@@ -20,6 +20,7 @@ static const command_t COMMANDS[] = {
     {"upload", cmd_upload, "write an airframe into a board's parameter store over a serial port"},
     {"loop-rate", cmd_loop_rate, "store a board's control-loop rate (1/2/4/8 kHz) with its airframe, over a serial port"},
     {"status", cmd_status, "a board over a serial port: firmware, stored airframe, health, loop, battery"},
+    {"rc-decode", cmd_rc_decode, "receiver monitor: decode a recorded CRSF or SBUS byte stream to CSV"},
 };
 
 static void usage(FILE *f)

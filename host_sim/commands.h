@@ -13,5 +13,6 @@ int cmd_hitl(int argc, char **argv);
 int cmd_loop_rate(int argc, char **argv);
 int cmd_upload(int argc, char **argv);
 int cmd_status(int argc, char **argv);
+int cmd_rc_decode(int argc, char **argv);
 
 #endif

@@ -19,6 +19,7 @@
 #include "firmware/fc.h"
 #include "firmware/loop.h"
 #include "host_sim/plant.h"
+#include "host_sim/rc_sim.h"
 #include "host_sim/sensors.h"
 
 typedef struct {
@@ -28,6 +29,7 @@ typedef struct {
     sensors_cfg_t sensors;
     uint64_t seed;
     int ground;                 /* floor at z = 0 */
+    rc_sim_cfg_t rc;            /* the radio of the rc-* scenarios (host_sim/rc_sim.h) */
     loop_cfg_t loop;            /* the loop body's settings (loop_cfg_default); the
                                  * simulated IMU is mounted as loop.rotation says */
 } sitl_cfg_t;
