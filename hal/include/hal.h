@@ -103,7 +103,10 @@ size_t hal_link_read(uint8_t *buf, size_t max);      /* take up to max received 
                                                       * (a semihosting link waits for at least one) */
 
 int hal_param_load(void *buf, size_t len, size_t *len_out); /* newest valid blob (CRC-checked) into buf */
-int hal_param_save(const void *buf, size_t len);            /* store a blob; survives power loss at any point */
+int hal_param_save(const void *buf, size_t len);            /* store a blob; survives power loss at any point.
+                                                              * Disarmed only: on the F405 a sector erase keeps
+                                                              * interrupts off for 1-2 s (outputs put to their
+                                                              * disarmed values first, time base caught up after) */
 
 void hal_watchdog_start(uint32_t timeout_ms); /* start the independent watchdog (cannot be stopped) */
 void hal_watchdog_kick(void);                 /* reload it */
