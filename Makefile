@@ -21,6 +21,7 @@ LDLIBS  := -lm
 # firmware/target_main.c is the board's main() and is built only for targets.
 LIB_SRC := $(wildcard model/*.c mixer/*.c) \
            $(filter-out firmware/target_main.c,$(wildcard firmware/*.c)) \
+           $(wildcard firmware/mavlink/*.c) \
            $(wildcard hal/host/*.c) \
            $(filter-out host_sim/anyrotor_main.c,$(wildcard host_sim/*.c))
 TEST_SRC  := $(wildcard tests/test_*.c)

@@ -40,6 +40,7 @@ FW_LDFLAGS := $(FW_OPT) $(FW_LTO) -fstack-usage -nostartfiles --specs=nano.specs
 FW_LIBS    := -Wl,--start-group -lc -lm -lgcc -Wl,--end-group
 
 FW_SRC := $(wildcard hal/stm32f4/*.c) $(wildcard firmware/*.c) $(wildcard model/*.c mixer/*.c)
+FW_SRC += $(wildcard firmware/mavlink/*.c)
 
 # board name -> linker script, CPU flags
 FW_LD_omnibusf4      := stm32f405
