@@ -13,6 +13,7 @@
 #include "host_sim/cli.h"
 #include "host_sim/commands.h"
 #include "host_sim/fly_plot.h"
+#include "host_sim/mav_sitl.h"
 #include "host_sim/scenarios.h"
 #include "host_sim/sitl_cli.h"
 
@@ -21,6 +22,7 @@ static void help(void)
     printf("usage: anyrotor fly --airframe F --scenario NAME [--duration S] [--seed N]\n"
            "                    [--csv F] [--svg F] [--rate HZ] [--noise on|off] [--extras LIST]\n"
            "                    [--substeps N] [--mixer float|fixed] [--list]\n"
+           "                    [--mavlink udp:HOST:PORT] [--realtime] [--speed X] [--params F]\n"
            "  --airframe F    airframe file\n"
            "  --scenario NAME one of the scenarios below\n"
            "  --duration S    simulated seconds (default: the scenario's)\n"
@@ -34,6 +36,12 @@ static void help(void)
            "  --mixer M       firmware mixer arithmetic: float (default) or fixed (integer\n"
            "                  allocation fast path, motor inversion, observer: the netduino2 image's)\n"
            "  --list          list the scenarios\n"
+           "  --mavlink udp:HOST:PORT  be a MAVLink vehicle for a ground station at HOST:PORT\n"
+           "                  (e.g. udp:127.0.0.1:14550, QGroundControl's port); paced to the wall\n"
+           "                  clock; scenario gcs: commanded by it, ends 5 s after it falls silent\n"
+           "  --realtime      pace the simulation to the wall clock (--speed 1)\n"
+           "  --speed X       pace at X times real time (with --mavlink: default 1)\n"
+           "  --params F      MAVLink parameter file: read at start, written on every store\n"
            "scenarios:\n");
     for (int i = 0; i < scenario_count(); i++)
         printf("  %-14s %s\n", scenario_at(i)->name, scenario_at(i)->help);
@@ -68,7 +76,8 @@ int cmd_fly(int argc, char **argv)
                        {"--seed", 1, NULL},     {"--csv", 1, NULL},      {"--svg", 1, NULL},
                        {"--rate", 1, NULL},     {"--noise", 1, NULL},    {"--extras", 1, NULL},
                        {"--substeps", 1, NULL}, {"--list", 0, NULL},     {"--help", 0, NULL},
-                       {"--mixer", 1, NULL}};
+                       {"--mixer", 1, NULL},    {"--mavlink", 1, NULL},  {"--realtime", 0, NULL},
+                       {"--speed", 1, NULL},    {"--params", 1, NULL}};
     const size_t n_opt = sizeof opt / sizeof opt[0];
     if (cli_parse("fly", argc, argv, opt, n_opt)) return 2;
     if (cli_get(opt, n_opt, "--help")) { help(); return 0; }
@@ -113,6 +122,35 @@ int cmd_fly(int argc, char **argv)
     if (!sim->fc.ok)
         fprintf(stderr, "anyrotor fly: warning: %s cannot hover by the mixer's numbers; the firmware "
                         "will refuse to arm\n", af_path);
+    const char *mav_spec = cli_get(opt, n_opt, "--mavlink");
+    double speed = cli_get(opt, n_opt, "--realtime") || mav_spec ? 1.0 : 0.0;
+    const char *speed_s = cli_get(opt, n_opt, "--speed");
+    if (speed_s) {
+        char *end;
+        speed = strtod(speed_s, &end);
+        if (*end || !(speed >= 0.0) || speed > 1e6) {
+            fprintf(stderr, "anyrotor fly: --speed: expected a factor >= 0, got '%s'\n", speed_s);
+            free(sim);
+            return 2;
+        }
+    }
+    static mav_sitl_t mavs;
+    sitl_pace_t pace = {speed, 0.0};
+    if (mav_spec) {
+        char merr[256];
+        if (mav_sitl_open(&mavs, sim, mav_spec, strcmp(sc->name, "gcs") == 0, speed,
+                          cli_get(opt, n_opt, "--params"), merr, sizeof merr)) {
+            fprintf(stderr, "anyrotor fly: %s\n", merr);
+            mav_sitl_close(&mavs);
+            free(sim);
+            return 2;
+        }
+        sim->io_fn = mav_sitl_io;
+        sim->io_ctx = &mavs;
+    } else if (speed > 0.0) {
+        sim->io_fn = sitl_pace_io;
+        sim->io_ctx = &pace;
+    }
     const char *csv = cli_get(opt, n_opt, "--csv"), *svg = cli_get(opt, n_opt, "--svg");
     flight_log_t log;
     flight_log_t *logp = fly_log_begin(&log, af.n_rotors, csv, svg);
@@ -130,6 +168,12 @@ int cmd_fly(int argc, char **argv)
         return 1;
     }
     double wall = wall_s() - w0;
+    if (mav_spec) {
+        fprintf(stderr, "fly: mavlink: %ld datagrams sent, %ld received, %u frames dropped (buffer), "
+                        "%u bad CRC\n", mavs.tx_datagrams, mavs.rx_datagrams, (unsigned)mavs.mv.out_dropped,
+                (unsigned)mavs.mv.rx.n_crc_bad);
+        mav_sitl_close(&mavs);
+    }
     if (pr.show) fprintf(stderr, "\n");
     if (!res.applicable) {
         printf("fly %s %s: not applicable: %s\n", af.name, sc->name, res.why);

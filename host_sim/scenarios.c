@@ -487,6 +487,21 @@ static void ll_finish(scen_run_t *r)
     item(r, "final_z_m", r->s->plant.x.p_w_m[2], "m");
 }
 
+/* gcs: on the floor, disarmed, commanded only by a ground station (fly
+ * --mavlink: host_sim/mav_sitl.c puts its commands in); the run ends at
+ * --duration or when the ground station falls silent */
+static int gcs_applies(scen_run_t *r, char *why, size_t n)
+{
+    if (r->s->io_fn) return 1;
+    snprintf(why, n, "needs a ground station (--mavlink udp:HOST:PORT)");
+    return 0;
+}
+static void gcs_tick(scen_run_t *r, double t) { (void)r; (void)t; }
+static void gcs_finish(scen_run_t *r)
+{
+    item(r, "final_z_m", r->s->plant.x.p_w_m[2], "m");
+}
+
 static const scenario_t SCENARIOS[] = {
     {"hover", "take off to 1 m and hold (0,0,1)", 20.0, NULL, hover_tick, hover_finish},
     {"takeoff-land", "take off to 1.5 m, land at 8 s, disarm at 13 s", 16.0, NULL, tl_tick, tl_finish},
@@ -500,6 +515,8 @@ static const scenario_t SCENARIOS[] = {
      mf_finish},
     {"gust", "external force (0.3, 0.15, 0.1) m g for 1 s at 7 s", 16.0, NULL, gust_tick, gust_finish},
     {"link-loss", "command link silent from 7 s: hold, land, disarm", 16.0, NULL, ll_tick, ll_finish},
+    {"gcs", "disarmed on the ground, commanded by a ground station (--mavlink)", 3600.0, gcs_applies, gcs_tick,
+     gcs_finish},
 };
 
 int scenario_count(void) { return (int)(sizeof SCENARIOS / sizeof SCENARIOS[0]); }
@@ -627,6 +644,10 @@ int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_
         }
         if (progress && (k + 1) % per_progress == 0) progress(t + dt, run.duration_s, ctx);
         if (logged && log_row(log, &run, att)) return -1;
+        if (s->stop) { /* the I/O seam ended the run (fly --mavlink, scenario gcs) */
+            res->duration_s = run.duration_s = t + dt;
+            break;
+        }
     }
     res->pos_rms_m = metric_err_rms(&run.pos);
     res->pos_max_m = run.pos.max;

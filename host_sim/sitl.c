@@ -63,6 +63,7 @@ static int ground_clamp(plant_t *p, double h)
 void sitl_step(sitl_t *s)
 {
     double dt = s->cfg.dt_s;
+    if (s->io_fn) s->io_fn(s->io_ctx, s);
     sensors_sample(&s->sens, &s->plant, s->step == 0 ? dt : dt, &s->in);
     if (s->fc_step_fn) s->fc_step_fn(s->fc_step_ctx, &s->in, &s->out);
     else fc_step(&s->fc, &s->in, &s->out);

@@ -27,7 +27,7 @@ typedef struct {
     int ground;                 /* floor at z = 0 */
 } sitl_cfg_t;
 
-typedef struct {
+typedef struct sitl {
     sitl_cfg_t cfg;
     airframe_t af;
     plant_t plant;
@@ -42,6 +42,12 @@ typedef struct {
      * (host_sim/cmd_pil.c: the step runs on the target, over the link) */
     void (*fc_step_fn)(void *ctx, const fc_input_t *in, fc_output_t *out);
     void *fc_step_ctx;
+    /* I/O seam: when set, sitl_step calls it first in every period (host_sim/
+     * mav_sitl.c: a ground station's link and the wall-clock pacing); it may
+     * set stop to end the scenario after this period */
+    void (*io_fn)(void *ctx, struct sitl *s);
+    void *io_ctx;
+    int stop;
 } sitl_t;
 
 /* Defaults: 1 ms control, 1 plant step per period, all plant extras, noisy

@@ -356,7 +356,7 @@ static int parse_key(airframe_t *af, const key_spec_t *ks, char **tok, int ntok,
 /* Positive definite by Sylvester's criterion on Eq. 5's matrix:
  *   a > 0, a b - xy^2 > 0, det > 1e-12 max(a, b, c)^3
  * (written in binary64 ops in C's order of evaluation). */
-static int inertia_ok(const double in[6])
+int airframe_inertia_ok(const double in[6])
 {
     const b64_t zero = 0;
     b64_t a = b64_bits(in[0]), b = b64_bits(in[1]), c = b64_bits(in[2]);
@@ -454,7 +454,7 @@ int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_
             return -1;
         }
     }
-    if (!inertia_ok(af.inertia_kg_m2)) {
+    if (!airframe_inertia_ok(af.inertia_kg_m2)) {
         set_err(err, first_line[K_inertia], "inertia: the tensor (Eq. 5) is not positive definite", "", "");
         return -1;
     }
@@ -473,4 +473,16 @@ int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_
     *out = af;
     return 0;
 #undef af
+}
+
+int airframe_check_value(const char *key, uint64_t v_bits)
+{
+    size_t k = 0;
+    while (k < N_KEYS && !same(key, key_name(&KEYS[k]))) k++;
+    if (k == N_KEYS || KEYS[k].kind == V_WORD) return -1;
+    b64_t v = (b64_t)v_bits;
+    if (!b64_is_finite(v)) return -1;
+    if (b64_lt(v, b64_decimal(KEYS[k].lo)) || b64_lt(b64_decimal(KEYS[k].hi), v)) return -1;
+    if (KEYS[k].kind == V_INT && !b64_is_int64(v)) return -1;
+    return 0;
 }

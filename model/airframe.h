@@ -7,6 +7,7 @@
 #define MODEL_AIRFRAME_H
 
 #include <stddef.h>
+#include <stdint.h>
 #include "model/config.h"
 
 #define AF_NAME_LEN 32
@@ -82,6 +83,14 @@ int airframe_parse(const char *text, size_t len, airframe_t *out, af_error_t *er
  * until the flight stack starts, instead of 1.3 KB of stack); work != out. */
 int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_t *work,
                         af_error_t *err);
+
+/* The parser's range check for one number of a key (the same bounds as the
+ * file's): 0 when v (binary64 bits, so that a float-only target needs no
+ * double arithmetic) is a valid value of that key (integral for integer
+ * keys), -1 when not or when the key is unknown or not a number key. */
+int airframe_check_value(const char *key, uint64_t v_bits);
+/* The parser's inertia test (Eq. 5's tensor positive definite): 1 when ok. */
+int airframe_inertia_ok(const double inertia_kg_m2[6]);
 
 /* Name of a protocol as written in the file ("pwm", "dshot600", ...). */
 const char *airframe_esc_protocol_name(af_esc_protocol_t p);
