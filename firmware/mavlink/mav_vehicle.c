@@ -770,10 +770,9 @@ static void position_target(mav_vehicle_t *mv, const mav_env_t *env, const mav_v
 static void attitude_target(mav_vehicle_t *mv, const mav_env_t *env, const mav_val_t *v)
 {
     /* time, q[4], body roll/pitch/yaw rate, thrust, sys, comp, type_mask, thrust_body[3] */
-    uint8_t mask = (uint8_t)v[10].u;
+    uint8_t mask = (uint8_t)v[11].u;
     fc_cmd_t *c = &mv->cmd;
-    float q[4] = {v[1].f, -0.0f, 0, 0};
-    q[1] = v[2].f; q[2] = -v[3].f; q[3] = -v[4].f; /* NED/FRD -> world/FLU */
+    float q[4] = {v[1].f, v[2].f, -v[3].f, -v[4].f}; /* NED/FRD -> world/FLU */
     int att = !(mask & 128u), thr = !(mask & 64u);
     float n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
     if (att && !(n2 > 0.5f && n2 < 1.5f)) return;
@@ -1057,7 +1056,7 @@ void mav_vehicle_handle(mav_vehicle_t *mv, mav_env_t *env, const mav_msg_t *m)
         if (FOR_US(v[13].u, v[14].u)) position_target(mv, env, v);
         break;
     case MAV_ID_SET_ATTITUDE_TARGET:
-        if (FOR_US(v[8].u, v[9].u)) attitude_target(mv, env, v);
+        if (FOR_US(v[9].u, v[10].u)) attitude_target(mv, env, v);
         break;
     case MAV_ID_MANUAL_CONTROL:
         if (v[5].u == me) manual_control(mv, env, v);
