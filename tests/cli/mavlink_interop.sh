@@ -12,4 +12,16 @@ if ! command -v node >/dev/null 2>&1 || [ ! -d tests/mavlink/node_modules/node-m
     echo "0 passed, 0 failed"
     exit 0
 fi
-node tests/mavlink/interop.js "$bin" firmware/airframes/quad_x.af 5
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+node tests/mavlink/interop.js "$bin" firmware/airframes/quad_x.af 5 "$tmp/params.txt" >"$tmp/a.log" 2>&1
+a=$?
+node tests/mavlink/interop.js "$bin" firmware/airframes/quad_x.af 5 "$tmp/params.txt" readback >"$tmp/b.log" 2>&1
+b=$?
+cat "$tmp/a.log" "$tmp/b.log" | grep -v -E '^[0-9]+ passed, [0-9]+ failed'
+pa=$(cat "$tmp/a.log" "$tmp/b.log" | grep -c '^  ok ')
+fa=$(cat "$tmp/a.log" "$tmp/b.log" | grep -c '^  FAIL ')
+[ $a -ne 0 ] && [ $fa -eq 0 ] && fa=1
+[ $b -ne 0 ] && [ $fa -eq 0 ] && fa=1
+echo "$pa passed, $fa failed"
+[ "$fa" -eq 0 ]

@@ -1,6 +1,8 @@
 // tests/mavlink/interop.js - a real MAVLink client (node-mavlink 2.3.0, not
 // ours) against `anyrotor fly --scenario gcs --mavlink udp:127.0.0.1:PORT`.
-// Usage: node interop.js ANYROTOR AIRFRAME [SPEED]
+// Usage: node interop.js ANYROTOR AIRFRAME SPEED PARAMS_FILE [readback]
+// (readback: a second run on the same parameter file only reads MAV_ACC_RAD
+// back: a stored parameter survives the restart)
 // A raw dgram socket bound to 127.0.0.1:PORT (the vehicle sends there and we
 // answer its sender port, as QGroundControl does). Every frame the vehicle
 // sends goes through node-mavlink's splitter (CRC checked with its own
@@ -13,7 +15,7 @@ const { spawn } = require('child_process');
 const { PassThrough } = require('stream');
 const m = require('node-mavlink');
 
-const [bin, airframe, speedArg] = process.argv.slice(2);
+const [bin, airframe, speedArg, paramsFile, mode] = process.argv.slice(2);
 const SPEED = Number(speedArg || 5);
 const REG = Object.assign({}, m.minimal.REGISTRY, m.common.REGISTRY, m.standard.REGISTRY);
 const MAGIC = Object.assign({}, m.MSG_ID_MAGIC_NUMBER, { 290: 251, 291: 10, 300: 217 });
@@ -84,7 +86,7 @@ async function main() {
   await new Promise((r) => sock.bind(0, '127.0.0.1', r));
   const port = sock.address().port;
   const child = spawn(bin, ['fly', '--airframe', airframe, '--scenario', 'gcs', '--mavlink',
-    'udp:127.0.0.1:' + port, '--speed', String(SPEED), '--duration', '600'], { stdio: ['ignore', 'pipe', 'pipe'] });
+    'udp:127.0.0.1:' + port, '--speed', String(SPEED), '--duration', '600', '--params', paramsFile], { stdio: ['ignore', 'pipe', 'pipe'] });
   let out = '', err = '';
   child.stdout.on('data', (d) => { out += d; });
   child.stderr.on('data', (d) => { err += d; });
@@ -103,6 +105,16 @@ async function main() {
       hb && hb.type === 2 && hb.autopilot === 0 && hb.mavlinkVersion === 3 && (hb.baseMode & 1) && !armedHb(hb),
       hb && JSON.stringify([hb.type, hb.autopilot, hb.mavlinkVersion, hb.baseMode]));
     await sleep(300); // peer known, first telemetry in
+    if (mode === 'readback') {
+      const rb = new m.common.ParamRequestRead(); rb.targetSystem = 1; rb.targetComponent = 1;
+      rb.paramId = 'MAV_ACC_RAD'; rb.paramIndex = -1;
+      const wr = waitFor(22, (d) => d.paramId === 'MAV_ACC_RAD', 3000);
+      send(rb);
+      const v = await wr;
+      check('restarted on the parameter file: MAV_ACC_RAD still 0.25', v && Math.abs(v.paramValue - 0.25) < 1e-6,
+        v && v.paramValue);
+      throw null;
+    }
 
     // what QGroundControl asks first
     const av = waitFor(148, () => true, 3000);
@@ -289,7 +301,7 @@ async function main() {
     check('STATUSTEXT of the flight stack\'s events', txt && typeof txt.text === 'string' && txt.text.length > 0,
       txt && txt.text);
   } catch (e) {
-    check('no exception: ' + e.stack, false);
+    if (e !== null) check('no exception: ' + e.stack, false);
   }
   clearInterval(hbTimer);
   // silent now: the gcs scenario ends by itself
@@ -297,6 +309,10 @@ async function main() {
   if (code === 'timeout') child.kill('SIGKILL');
   check('the vehicle ends the run after the ground station falls silent (exit 0)', code === 0, code + ' ' + err.slice(-300));
   check('fly printed its summary', /fly .* gcs:/.test(out), out.slice(0, 200));
+  if (mode !== 'readback') {
+    const txt = require('fs').existsSync(paramsFile) ? require('fs').readFileSync(paramsFile, 'utf8') : '';
+    check('accepted PARAM_SET stored in the parameter file', /^MAV_ACC_RAD 0\.25$/m.test(txt) && /^AF_MASS /m.test(txt));
+  }
   sock.close();
   console.log(`${pass} passed, ${fail} failed`);
   process.exit(fail ? 1 : 0);
