@@ -14,6 +14,7 @@
 #include "host_sim/commands.h"
 #include "host_sim/fly_plot.h"
 #include "host_sim/mav_sitl.h"
+#include "host_sim/scenario_file.h"
 #include "host_sim/scenarios.h"
 #include "host_sim/sitl_cli.h"
 
@@ -24,7 +25,8 @@ static void help(void)
            "                    [--substeps N] [--mixer float|fixed] [--list]\n"
            "                    [--mavlink udp:HOST:PORT] [--realtime] [--speed X] [--params F]\n"
            "  --airframe F    airframe file\n"
-           "  --scenario NAME one of the scenarios below\n"
+           "  --scenario NAME one of the scenarios below, or FILE.csv: your own trajectory\n"
+           "                  (columns t,x,y,z[,yaw][,vx,vy,vz][,land]; README: scenario files)\n"
            "  --duration S    simulated seconds (default: the scenario's)\n"
            "  --seed N        sensor noise seed (default 1); the same seed gives the same output\n"
            "  --csv F         log (DESIGN.md columns, then reference, command, estimate, state...)\n"
@@ -93,6 +95,15 @@ int cmd_fly(int argc, char **argv)
         return 2;
     }
     const scenario_t *sc = scenario_find(sc_name);
+    static scen_file_t sfile;
+    if (!sc && scen_file_is_path(sc_name)) {
+        char ferr[300];
+        if (scen_file_load(sc_name, &sfile, ferr, sizeof ferr)) {
+            fprintf(stderr, "anyrotor fly: --scenario %s\n", ferr);
+            return 2;
+        }
+        sc = &sfile.sc;
+    }
     if (!sc) {
         fprintf(stderr, "anyrotor fly: unknown scenario '%s'; one of:", sc_name);
         for (int i = 0; i < scenario_count(); i++) fprintf(stderr, " %s", scenario_at(i)->name);
