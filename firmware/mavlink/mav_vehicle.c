@@ -1121,7 +1121,10 @@ void mav_vehicle_init(mav_vehicle_t *mv, const mav_settings_t *set)
     mav_parser_init(&mv->rx);
     mv->tx.sysid = (uint8_t)mv->set.sys_id;
     mv->tx.compid = MAV_COMP_ID;
-    for (int i = 0; i < MAV_STREAM_COUNT; i++) mv->interval_us[i] = STREAM_MS[i] * 1000u;
+    for (int i = 0; i < MAV_STREAM_COUNT; i++) {
+        mv->interval_us[i] = STREAM_MS[i] * 1000u;
+        mv->due_us[i] = (uint32_t)i * 7000u; /* phases apart: no burst on a slow UART */
+    }
     mv->param_next = -1;
     fc_cmd_neutral(&mv->cmd);
     mv->cmd.waypoint = 1;

@@ -223,6 +223,24 @@ async function main() {
     const hbD = await waitFor(0, (h) => !armedHb(h), simMs(15));
     check('landed and disarmed (HEARTBEAT)', !!hbD && last[32] && last[32].z > -0.1, last[32] && last[32].z);
 
+    // a streamed setpoint that stops: the failsafe holds, lands, disarms
+    const arm2 = await command(22, [0, 0, 0, 0, 0, 0, 1.5], simMs(3));
+    check('TAKEOFF again (arms): accepted', arm2 && arm2.result === 0, arm2 && arm2.result);
+    await waitFor(32, (p) => Math.abs(p.z + 1.5) < 0.15, simMs(10));
+    const vt = new m.common.SetPositionTargetLocalNed();
+    vt.targetSystem = 1; vt.targetComponent = 1; vt.coordinateFrame = 1;
+    vt.typeMask = 0x0DC7; vt.vx = 0.5; // velocity only: a stream
+    const texts = [];
+    const onText = (p) => { if (p.header.msgid === 253) texts.push(p.protocol.data(p.payload, REG[253]).text); };
+    parser.on('data', onText);
+    for (let k = 0; k < 10; k++) { send(vt); await sleep(simMs(0.1) - 500 > 20 ? simMs(0.1) - 500 : 20); }
+    const hbHold = await waitFor(0, (h) => h.systemStatus === 5, simMs(3));
+    check('velocity stream stops: failsafe HOLD (HEARTBEAT system_status CRITICAL)', !!hbHold);
+    const hbDown = await waitFor(0, (h) => !armedHb(h), simMs(15));
+    parser.removeListener('data', onText);
+    check('then LAND and disarm, each a STATUSTEXT', !!hbDown && texts.some((t) => /hold/.test(t)) &&
+      texts.some((t) => /land/.test(t)) && texts.some((t) => /disarmed/.test(t)), texts.join(' | '));
+
     // a mission: upload, download identical, fly
     const items = [
       { command: 22, frame: 3, x: 0, y: 0, z: 1.5, p: [0, 0, 0, NaN] },                 // takeoff 1.5 m
