@@ -265,8 +265,48 @@ TEST(mission_upload_handshake)
     CHECK(take(MAV_ID_MISSION_COUNT, c, 5) && c[0].u == 0 && c[3].u == 1);
 }
 
+static int count_over(uint32_t id, int ms)
+{
+    int n = 0;
+    for (int k = 0; k < ms; k++) {
+        step(1);
+        mav_parser_t p;
+        mav_parser_init(&p);
+        for (size_t i = 0; i < mv.out_len; i++) {
+            mav_msg_t m;
+            if (mav_parse_byte(&p, mv.out[i], &m) && m.msgid == id) n++;
+        }
+        mv.out_len = 0;
+    }
+    return n;
+}
+
+TEST(message_rates)
+{
+    setup();
+    int hb = count_over(MAV_ID_HEARTBEAT, 5000);
+    CHECK(hb >= 5 && hb <= 6, "HEARTBEAT at 1 Hz: %d in 5 s", hb);
+    int at = count_over(MAV_ID_ATTITUDE, 1000);
+    CHECK(at >= 10 && at <= 11, "ATTITUDE at 10 Hz by default: %d", at);
+    mav_val_t v[11] = {MAV_F(30), MAV_F(20000), MAV_F(0), MAV_F(0), MAV_F(0), MAV_F(0), MAV_F(0), MAV_U(511),
+                       MAV_U(1), MAV_U(1), MAV_U(0)};
+    gcs_send(MAV_ID_COMMAND_LONG, v, 11);
+    mav_val_t a[6];
+    CHECK(take(MAV_ID_COMMAND_ACK, a, 6) && a[0].u == 511 && a[1].u == 0);
+    int n = count_over(MAV_ID_ATTITUDE, 1000);
+    CHECK(n >= 49 && n <= 51, "SET_MESSAGE_INTERVAL 20 ms: %d in 1 s", n);
+    mav_val_t d[6] = {MAV_U(0), MAV_U(1), MAV_U(1), MAV_U(10), MAV_U(0)}; /* EXTRA1 off */
+    gcs_send(MAV_ID_REQUEST_DATA_STREAM, d, 6);
+    CHECK(count_over(MAV_ID_ATTITUDE, 1000) == 0, "REQUEST_DATA_STREAM stop");
+    mav_val_t r[11] = {MAV_F(30), MAV_F(0), MAV_F(0), MAV_F(0), MAV_F(0), MAV_F(0), MAV_F(0), MAV_U(512),
+                       MAV_U(1), MAV_U(1), MAV_U(0)};
+    gcs_send(MAV_ID_COMMAND_LONG, r, 11);
+    CHECK(count_over(MAV_ID_ATTITUDE, 100) == 1, "REQUEST_MESSAGE: one now");
+}
+
 int main(void)
 {
+    RUN(message_rates);
     RUN(param_set_answers_with_the_value_in_force);
     RUN(ned_frd_at_the_boundary);
     RUN(commands_answered);

@@ -985,6 +985,24 @@ static void mission_step(mav_vehicle_t *mv, const mav_env_t *env)
     mv->once[stream_of(MAV_ID_MISSION_CURRENT)] = 1;
 }
 
+/* REQUEST_DATA_STREAM (deprecated; MAVProxy and Mission Planner still send
+ * it): a MAV_DATA_STREAM group at rate_hz, or off (start 0) */
+static void data_stream(mav_vehicle_t *mv, uint8_t group, uint16_t rate_hz, uint8_t start)
+{
+    static const struct { uint8_t group; uint16_t id; } G[] = {
+        {2, MAV_ID_SYS_STATUS}, {2, MAV_ID_MISSION_CURRENT}, {2, MAV_ID_EXTENDED_SYS_STATE},
+        {3, MAV_ID_RC_CHANNELS}, {3, MAV_ID_SERVO_OUTPUT_RAW},
+        {6, MAV_ID_LOCAL_POSITION_NED}, {6, MAV_ID_GLOBAL_POSITION_INT},
+        {10, MAV_ID_ATTITUDE}, {10, MAV_ID_ATTITUDE_QUATERNION},
+        {12, MAV_ID_BATTERY_STATUS}, {12, MAV_ID_ESC_STATUS}, {12, MAV_ID_ESC_INFO}};
+    for (size_t k = 0; k < sizeof G / sizeof G[0]; k++) {
+        if (group != 0 && G[k].group != group) continue; /* 0: MAV_DATA_STREAM_ALL */
+        int s = stream_of(G[k].id);
+        mv->interval_us[s] = start && rate_hz ? 1000000u / (rate_hz > 1000 ? 1000u : rate_hz) : 0u;
+        mv->due_us[s] = mv->now_us;
+    }
+}
+
 /* ---- receive ---- */
 
 void mav_vehicle_handle(mav_vehicle_t *mv, mav_env_t *env, const mav_msg_t *m)
@@ -1062,7 +1080,7 @@ void mav_vehicle_handle(mav_vehicle_t *mv, mav_env_t *env, const mav_msg_t *m)
         if (v[5].u == me) manual_control(mv, env, v);
         break;
     case MAV_ID_REQUEST_DATA_STREAM:
-        /* MAVProxy asks for stream groups: accepted; the streams above run anyway */
+        if (FOR_US(v[1].u, v[2].u)) data_stream(mv, (uint8_t)v[3].u, (uint16_t)v[0].u, (uint8_t)v[4].u);
         break;
     case MAV_ID_MISSION_COUNT:
         if (FOR_US(v[1].u, v[2].u)) mission_count(mv, m, v);
