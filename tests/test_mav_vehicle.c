@@ -11,6 +11,8 @@
 #include "host_sim/airframe_file.h"
 #include "tests/harness.h"
 
+#define HAL_PARAM_MAX_BYTES_T 2048 /* hal.h HAL_PARAM_MAX_BYTES */
+
 static fc_t fc;
 static airframe_t af;
 static fc_output_t out;
@@ -304,8 +306,33 @@ TEST(message_rates)
     CHECK(count_over(MAV_ID_ATTITUDE, 100) == 1, "REQUEST_MESSAGE: one now");
 }
 
+TEST(store_blob_roundtrip)
+{
+    setup();
+    param_set("CTL_KVEL_Z", 3.25f);
+    param_set("MAV_TKOFF_ALT", 4.0f);
+    mv.out_len = 0;
+    uint8_t blob[HAL_PARAM_MAX_BYTES_T];
+    size_t n = mav_params_pack(&env, &mv.set, blob, sizeof blob);
+    CHECK(n == 6u + 8u * (unsigned)mav_param_count(&env) && n <= HAL_PARAM_MAX_BYTES_T, "%zu", n);
+    CHECK(mav_params_pack(&env, &mv.set, blob, 10) == 0);
+    /* a fresh vehicle and flight stack ("after a reset") */
+    fc_init(&fc, &af, 0.001f);
+    mav_settings_t set;
+    mav_settings_default(&set);
+    CHECK(fc.prm.ctl.k_vel[2] != 3.25f && set.takeoff_alt_m != 4.0f);
+    int reinit;
+    int k = mav_params_unpack(&env, &set, blob, n, &reinit);
+    CHECK(k == mav_param_count(&env), "%d applied", k);
+    CHECK(fc.prm.ctl.k_vel[2] == 3.25f && set.takeoff_alt_m == 4.0f);
+    blob[0] = 'X';
+    CHECK(mav_params_unpack(&env, &set, blob, n, &reinit) == -1);
+    CHECK(mav_params_unpack(&env, &set, blob, 3, &reinit) == -1);
+}
+
 int main(void)
 {
+    RUN(store_blob_roundtrip);
     RUN(message_rates);
     RUN(param_set_answers_with_the_value_in_force);
     RUN(ned_frd_at_the_boundary);

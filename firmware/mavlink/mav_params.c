@@ -293,3 +293,81 @@ mav_pset_t mav_param_set(mav_env_t *env, mav_settings_t *set, int idx, float val
     }
     return MAV_PSET_OK;
 }
+
+void mav_reinit_fc(mav_env_t *env)
+{
+    fc_t *fc = env->fc;
+    const mixer_backend_t *be = fc->mix_be;
+    fc_init_mixer(fc, env->af, fc->prm.dt_s, be);
+}
+
+/* ---- the store blob ---- */
+
+static uint32_t fnv1a(const char *s)
+{
+    uint32_t h = 2166136261u;
+    while (*s) { h ^= (uint8_t)*s++; h *= 16777619u; }
+    return h;
+}
+
+static void put32(uint8_t *p, uint32_t v)
+{
+    for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i));
+}
+
+static uint32_t get32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+size_t mav_params_pack(const mav_env_t *env, const mav_settings_t *set, uint8_t *buf, size_t cap)
+{
+    int n = mav_param_count(env);
+    size_t len = 6u + 8u * (size_t)n;
+    if (cap < len) return 0;
+    memcpy(buf, "MVP1", 4);
+    buf[4] = (uint8_t)(n & 0xFF);
+    buf[5] = (uint8_t)(n >> 8);
+    for (int i = 0; i < n; i++) {
+        char name[MAV_PARAM_ID_LEN + 1];
+        float v;
+        uint8_t type;
+        mav_param_get(env, set, i, name, &v, &type);
+        uint32_t bits;
+        memcpy(&bits, &v, 4);
+        put32(buf + 6 + 8 * i, fnv1a(name));
+        put32(buf + 10 + 8 * i, bits);
+    }
+    return len;
+}
+
+int mav_params_unpack(mav_env_t *env, mav_settings_t *set, const uint8_t *buf, size_t len, int *reinit)
+{
+    *reinit = 0;
+    if (len < 6 || memcmp(buf, "MVP1", 4) != 0) return -1;
+    size_t n = (size_t)buf[4] | (size_t)buf[5] << 8;
+    if (len != 6 + 8 * n) return -1;
+    int applied = 0;
+    for (int pass = 0; pass < 2; pass++) { /* airframe values first: they re-derive the rest */
+        int count = mav_param_count(env);
+        for (int i = 0; i < count; i++) {
+            char name[MAV_PARAM_ID_LEN + 1];
+            name_of(env, i, name);
+            int is_af = name[0] == 'A' && name[1] == 'F' && name[2] == '_';
+            if (is_af != (pass == 0)) continue;
+            uint32_t h = fnv1a(name);
+            for (size_t k = 0; k < n; k++) {
+                if (get32(buf + 6 + 8 * k) != h) continue;
+                uint32_t bits = get32(buf + 10 + 8 * k);
+                float v;
+                memcpy(&v, &bits, 4);
+                int r = 0;
+                if (mav_param_set(env, set, i, v, &r) == MAV_PSET_OK) applied++;
+                *reinit |= r;
+                break;
+            }
+        }
+        if (pass == 0 && *reinit) mav_reinit_fc(env);
+    }
+    return applied;
+}

@@ -153,6 +153,15 @@ void mav_vehicle_send(mav_vehicle_t *mv, uint32_t msgid, const mav_val_t *v, siz
     mv->out_len += n;
 }
 
+size_t mav_vehicle_take(mav_vehicle_t *mv, uint8_t *dst, size_t cap)
+{
+    size_t n = mv->out_len < cap ? mv->out_len : cap;
+    memcpy(dst, mv->out, n);
+    memmove(mv->out, mv->out + n, mv->out_len - n);
+    mv->out_len -= n;
+    return n;
+}
+
 static size_t str_add(char *dst, size_t at, size_t cap, const char *s)
 {
     while (*s && at + 1 < cap) dst[at++] = *s++;
@@ -445,13 +454,6 @@ static void send_param(mav_vehicle_t *mv, const mav_env_t *env, int idx)
     mav_vehicle_send(mv, MAV_ID_PARAM_VALUE, v, 5);
 }
 
-static void reinit_fc(mav_env_t *env)
-{
-    fc_t *fc = env->fc;
-    const mixer_backend_t *be = fc->mix_be;
-    fc_init_mixer(fc, env->af, fc->prm.dt_s, be);
-}
-
 static void param_set(mav_vehicle_t *mv, mav_env_t *env, const mav_val_t *v)
 {
     char id[MAV_PARAM_ID_LEN + 1];
@@ -468,7 +470,7 @@ static void param_set(mav_vehicle_t *mv, mav_env_t *env, const mav_val_t *v)
     int reinit = 0;
     mav_pset_t r = mav_param_set(env, &mv->set, idx, v[0].f, &reinit);
     if (r == MAV_PSET_OK) {
-        if (reinit) reinit_fc(env);
+        if (reinit) mav_reinit_fc(env);
         if (mv->set.save_on_set) mv->save_req = 1;
         mv->tx.sysid = (uint8_t)mv->set.sys_id;
     } else {

@@ -77,6 +77,19 @@ int mav_param_get(const mav_env_t *env, const mav_settings_t *set, int idx, char
 /* Check and apply; *reinit set when fc_init must run (an airframe value changed). */
 mav_pset_t mav_param_set(mav_env_t *env, mav_settings_t *set, int idx, float value, int *reinit);
 
+/* The parameters as a blob for the board's parameter store (hal_param_save):
+ * "MVP1", count u16, then per parameter its name's FNV-1a hash u32 and value
+ * f32, little-endian (8 bytes each: 128 parameters take 1 KB). Pack returns
+ * the length (0 when cap is too small). Unpack applies what it recognises
+ * (airframe values first, then the rest, as mav_param_set checks them) and
+ * returns the number applied, -1 for a blob that is not one; when airframe
+ * values changed it re-runs the flight stack's set-up between the two passes
+ * (mav_reinit_fc) and sets *reinit. */
+size_t mav_params_pack(const mav_env_t *env, const mav_settings_t *set, uint8_t *buf, size_t cap);
+int mav_params_unpack(mav_env_t *env, mav_settings_t *set, const uint8_t *buf, size_t len, int *reinit);
+/* fc_init again on env->af (same period, same mixer arithmetic): after an airframe value changed */
+void mav_reinit_fc(mav_env_t *env);
+
 /* ---- the vehicle ---- */
 typedef struct {
     uint16_t cmd;
@@ -149,6 +162,10 @@ void mav_vehicle_step(mav_vehicle_t *mv, mav_env_t *env, uint32_t now_us);
 /* The ground station's command for this period into *out; 1 when it is to be
  * delivered (ground station heard, streamed setpoints fresh), else 0. */
 int mav_vehicle_cmd(mav_vehicle_t *mv, uint32_t now_us, fc_cmd_t *out);
+
+/* Take up to cap bytes of pending output from its front (a UART that takes
+ * part of it now); returns the count. */
+size_t mav_vehicle_take(mav_vehicle_t *mv, uint8_t *dst, size_t cap);
 
 /* Append one message (values in the table's field order) to the output. */
 void mav_vehicle_send(mav_vehicle_t *mv, uint32_t msgid, const mav_val_t *v, size_t nv);
