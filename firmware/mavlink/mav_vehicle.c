@@ -692,7 +692,7 @@ static int do_command(mav_vehicle_t *mv, mav_env_t *env, const cmd_t *c)
         float us = c->p[1];
         if (us < 0.0f) mv->interval_us[s] = 0;
         else if (us == 0.0f) mv->interval_us[s] = STREAM_MS[s] * 1000u;
-        else mv->interval_us[s] = us < 1000.0f ? 1000u : (us > 6e7f ? 60000000u : (uint32_t)us);
+        else mv->interval_us[s] = us < 10000.0f ? 10000u : (us > 6e7f ? 60000000u : (uint32_t)us); /* <= 100 Hz */
         mv->due_us[s] = mv->now_us;
         return RES_ACCEPTED;
     }
@@ -1000,7 +1000,7 @@ static void data_stream(mav_vehicle_t *mv, uint8_t group, uint16_t rate_hz, uint
     for (size_t k = 0; k < sizeof G / sizeof G[0]; k++) {
         if (group != 0 && G[k].group != group) continue; /* 0: MAV_DATA_STREAM_ALL */
         int s = stream_of(G[k].id);
-        mv->interval_us[s] = start && rate_hz ? 1000000u / (rate_hz > 1000 ? 1000u : rate_hz) : 0u;
+        mv->interval_us[s] = start && rate_hz ? 1000000u / (rate_hz > 50 ? 50u : rate_hz) : 0u; /* <= 50 Hz */
         mv->due_us[s] = mv->now_us;
     }
 }

@@ -10,7 +10,9 @@
  * CRCs; the parser never reports a payload longer than its message; the
  * mission holds at most MAV_MISSION_MAX items and its current item is within
  * it; every parameter reads back with a name of at most 16 characters; the
- * command for the selector is finite. */
+ * command for the selector is finite; a parameter-store blob (the input, and
+ * a valid blob carrying the input's bytes as values) applies at most every
+ * parameter, each through the range checks. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -118,6 +120,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         periods(&env, &now, 1);
     }
     periods(&env, &now, 40); /* paced parameter list, mission retries */
+    /* the input as a parameter-store blob (and a valid blob with the input's values) */
+    int reinit;
+    int k = mav_params_unpack(&env, &mv.set, data, size, &reinit);
+    if (k < -1 || k > mav_param_count(&env)) abort();
+    static uint8_t blob[2048];
+    size_t bl = size && (data[0] & 0xFE) == 0x40 ? mav_params_pack(&env, &mv.set, blob, sizeof blob) : 0;
+    if (bl == 0) return 0; /* one input in 128 (it runs fc_init, slow under ASan) */
+    for (size_t i = 6; i < bl && i - 6 < size; i++)
+        if ((i - 6) % 8 >= 4) blob[i] = data[i - 6];
+    k = mav_params_unpack(&env, &mv.set, blob, bl, &reinit);
+    if (k < 0 || k > mav_param_count(&env)) abort();
     if (mv.n_items > MAV_MISSION_MAX || (mv.n_items && mv.cur >= mv.n_items)) abort();
     for (int i = 0; i < mav_param_count(&env); i++) {
         char name[MAV_PARAM_ID_LEN + 1];
