@@ -84,6 +84,7 @@ int mav_sitl_open(mav_sitl_t *m, sitl_t *s, const char *spec, int commands, doub
     m->af = s->af;
     mav_vehicle_init(&m->mv, NULL);
     m->commands = commands;
+    m->mv.watch_only = !commands;
     m->speed = speed;
     m->quiet_s = 5.0;
     m->params_path = params_path;

@@ -330,8 +330,37 @@ TEST(store_blob_roundtrip)
     CHECK(mav_params_unpack(&env, &set, blob, 3, &reinit) == -1);
 }
 
+TEST(manual_control_as_sticks)
+{
+    setup();
+    mav_val_t sm[11] = {MAV_F(1), MAV_F(6), MAV_F(0), MAV_F(0), MAV_F(0), MAV_F(0), MAV_F(0), MAV_U(176),
+                        MAV_U(1), MAV_U(1), MAV_U(0)};
+    gcs_send(MAV_ID_COMMAND_LONG, sm, 11); /* DO_SET_MODE custom 6: MANUAL */
+    mav_val_t a[6];
+    CHECK(take(MAV_ID_COMMAND_ACK, a, 6) && a[0].u == 176 && a[1].u == 0 && mv.mode == MAV_MODE_MANUAL);
+    /* full forward stick, half right roll, 60 % thrust */
+    mav_val_t mc[6] = {MAV_I(1000), MAV_I(500), MAV_I(600), MAV_I(0), MAV_U(0), MAV_U(1)};
+    gcs_send(MAV_ID_MANUAL_CONTROL, mc, 6);
+    fc_cmd_t c;
+    CHECK(mav_vehicle_cmd(&mv, now, &c) == 1 && c.mode == FC_MODE_ATTITUDE && fabsf(c.throttle - 0.6f) < 1e-6f);
+    /* FLU: nose down is a positive rotation about y (left), right side down about x (forward) */
+    float tilt = fc.prm.ctl.tilt_max_rad;
+    float e_pitch = 2.0f * asinf(c.q_bw[2]), e_roll = 2.0f * asinf(c.q_bw[1]);
+    CHECK(fabsf(e_pitch - tilt) < 0.05f * tilt && fabsf(e_roll - 0.5f * tilt) < 0.1f * tilt, "%g %g (tilt %g)",
+          e_pitch, e_roll, tilt);
+    /* the joystick falls silent: after MAV_OFFB_TO_S the failsafe takes over */
+    step((int)(mv.set.offb_timeout_s * 1000.0f) + 5);
+    CHECK(mav_vehicle_cmd(&mv, now, &c) == 0);
+    /* watching only (another source flies): flight commands rejected for now */
+    mv.watch_only = 1;
+    sm[7].u = 400;
+    gcs_send(MAV_ID_COMMAND_LONG, sm, 11);
+    CHECK(take(MAV_ID_COMMAND_ACK, a, 6) && a[0].u == 400 && a[1].u == 1);
+}
+
 int main(void)
 {
+    RUN(manual_control_as_sticks);
     RUN(store_blob_roundtrip);
     RUN(message_rates);
     RUN(param_set_answers_with_the_value_in_force);

@@ -606,8 +606,15 @@ static int set_mode(mav_vehicle_t *mv, const mav_env_t *env, uint32_t mode)
     }
 }
 
+static int flight_command(uint16_t cmd)
+{
+    return cmd == CMD_ARM_DISARM || cmd == CMD_NAV_TAKEOFF || cmd == CMD_NAV_LAND || cmd == CMD_DO_SET_MODE ||
+           cmd == CMD_MISSION_START || cmd == CMD_DO_REPOSITION || cmd == CMD_DO_MOTOR_TEST || cmd == CMD_REBOOT;
+}
+
 static int do_command(mav_vehicle_t *mv, mav_env_t *env, const cmd_t *c)
 {
+    if (mv->watch_only && flight_command(c->cmd)) return RES_TEMP_REJECTED;
     switch (c->cmd) {
     case CMD_ARM_DISARM:
         if (c->p[0] == 1.0f) {
@@ -1073,13 +1080,13 @@ void mav_vehicle_handle(mav_vehicle_t *mv, mav_env_t *env, const mav_msg_t *m)
         }
         break;
     case MAV_ID_SET_POSITION_TARGET_LOCAL_NED:
-        if (FOR_US(v[13].u, v[14].u)) position_target(mv, env, v);
+        if (!mv->watch_only && FOR_US(v[13].u, v[14].u)) position_target(mv, env, v);
         break;
     case MAV_ID_SET_ATTITUDE_TARGET:
-        if (FOR_US(v[9].u, v[10].u)) attitude_target(mv, env, v);
+        if (!mv->watch_only && FOR_US(v[9].u, v[10].u)) attitude_target(mv, env, v);
         break;
     case MAV_ID_MANUAL_CONTROL:
-        if (v[5].u == me) manual_control(mv, env, v);
+        if (!mv->watch_only && v[5].u == me) manual_control(mv, env, v);
         break;
     case MAV_ID_REQUEST_DATA_STREAM:
         if (FOR_US(v[1].u, v[2].u)) data_stream(mv, (uint8_t)v[3].u, (uint16_t)v[0].u, (uint8_t)v[4].u);

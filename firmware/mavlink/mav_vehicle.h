@@ -145,6 +145,8 @@ typedef struct {
     float mis_target[3];
     uint32_t mis_hold_us;       /* time the current waypoint was reached (0: not yet) */
     uint8_t mis_started_item;
+    uint8_t watch_only;         /* another command source flies (a SITL scenario): flight
+                                 * commands TEMPORARILY_REJECTED, setpoints ignored */
     /* requests to the loop */
     uint8_t reboot_req, save_req, bench_req;
     bench_cfg_t bench;

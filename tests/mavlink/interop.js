@@ -179,6 +179,20 @@ async function main() {
     check('PARAM_SET out of the parser\'s range: refused, PARAM_VALUE with the current value',
       pvv && pvv.paramValue === mass0, pvv && pvv.paramValue);
 
+    // a MAVLink 1 frame and a signed MAVLink 2 frame (node-mavlink's signing) are taken
+    const p1 = new m.MavLinkProtocolV1(255, 190);
+    rr.paramId = 'MAV_TKOFF_ALT';
+    w = waitFor(22, (d) => d.paramId === 'MAV_TKOFF_ALT', 3000);
+    sendRaw(p1.serialize(rr, seq++ & 255));
+    check('MAVLink 1 PARAM_REQUEST_READ answered', !!(await w));
+    const ps2 = new m.MavLinkProtocolV2(255, 190, m.MavLinkProtocolV2.IFLAG_SIGNED);
+    rr.paramId = 'MAV_OFFB_TO_S';
+    const key = Buffer.alloc(32, 7);
+    const signed = ps2.sign(ps2.serialize(rr, seq++ & 255), 1, key, Date.now());
+    w = waitFor(22, (d) => d.paramId === 'MAV_OFFB_TO_S', 3000);
+    sendRaw(signed);
+    check('signed MAVLink 2 frame (13-byte signature) accepted, no key kept', signed[2] === 1 && !!(await w));
+
     // malformed and wrong-CRC frames are ignored
     const bad = Buffer.from(proto.serialize(cmdLong(400, [1]), seq++ & 255));
     bad[bad.length - 1] ^= 0x5a;
