@@ -199,8 +199,13 @@ TEST(commands_answered)
     step(1);
     out.tlm.n_events = 0;
     CHECK(take(MAV_ID_COMMAND_ACK, a, 6) && a[0].u == 400 && a[1].u == 2 && a[4].u == 255 && a[5].u == 190);
-    /* it arms: ACCEPTED */
+    /* it arms: ACCEPTED; a retry and a request in between do not answer it early */
     gcs_send(MAV_ID_COMMAND_LONG, v, 11);
+    gcs_send(MAV_ID_COMMAND_LONG, v, 11);
+    mav_val_t rq[11] = {MAV_F(148), MAV_F(0), MAV_F(0), MAV_F(0), MAV_F(0), MAV_F(0), MAV_F(0), MAV_U(512),
+                        MAV_U(1), MAV_U(1), MAV_U(0)};
+    gcs_send(MAV_ID_COMMAND_LONG, rq, 11);
+    CHECK(take(MAV_ID_COMMAND_ACK, a, 6) && a[0].u == 512, "only the request's ACK so far");
     fc_cmd_t c;
     CHECK(mav_vehicle_cmd(&mv, now, &c) == 1 && c.arm == 0, "the edge: low first");
     CHECK(mav_vehicle_cmd(&mv, now, &c) == 1 && c.arm == 1 && c.link_alive == 1);

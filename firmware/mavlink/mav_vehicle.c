@@ -731,7 +731,8 @@ static int do_command(mav_vehicle_t *mv, mav_env_t *env, const cmd_t *c)
 static void command(mav_vehicle_t *mv, mav_env_t *env, const cmd_t *c)
 {
     mv->n_cmd++;
-    if (mv->ack_pending) { /* one at a time: the older one is answered now */
+    if (mv->ack_pending && c->cmd == mv->ack_cmd) return; /* a retry: the answer is on its way */
+    if (mv->ack_pending && flight_command(c->cmd)) { /* another flight command supersedes it */
         ack(mv, mv->ack_cmd, mv->ack_want_armed ? RES_DENIED : RES_FAILED, mv->ack_sys, mv->ack_comp);
         mv->ack_pending = 0;
     }
