@@ -363,8 +363,30 @@ TEST(manual_control_as_sticks)
     CHECK(take(MAV_ID_COMMAND_ACK, a, 6) && a[0].u == 400 && a[1].u == 1);
 }
 
+TEST(heartbeat_type_from_rotor_count)
+{
+    static const char *const names[] = {"quad_x", "octo_x", "tilted_hexa", "omnicopter", "y6", "cf21_nano"};
+    setup();
+    for (int k = 0; k < 6; k++) {
+        char path[128], err[256];
+        snprintf(path, sizeof path, "firmware/airframes/%s.af", names[k]);
+        if (airframe_load(path, &af, err, sizeof err)) { CHECK(0, "%s", err); continue; }
+        fc_init(&fc, &af, 0.001f);
+        mav_vehicle_init(&mv, NULL);
+        now = 1000;
+        step(1);
+        mav_val_t v[6];
+        CHECK(take(MAV_ID_HEARTBEAT, v, 6));
+        /* MAV_TYPE: QUADROTOR 2, HEXAROTOR 13, OCTOROTOR 14, TRICOPTER 15, GENERIC_MULTIROTOR 43 */
+        unsigned want = af.n_rotors == 4 ? 2 : af.n_rotors == 6 ? 13 : af.n_rotors == 8 ? 14 : af.n_rotors == 3 ? 15 : 43;
+        CHECK(v[1].u == want && v[2].u == 0 && v[5].u == 3, "%s: %d rotors, type %u", names[k], af.n_rotors,
+              (unsigned)v[1].u);
+    }
+}
+
 int main(void)
 {
+    RUN(heartbeat_type_from_rotor_count);
     RUN(manual_control_as_sticks);
     RUN(store_blob_roundtrip);
     RUN(message_rates);
