@@ -339,7 +339,7 @@ static void send_servo(mav_vehicle_t *mv, const mav_env_t *env)
     int analog = env->af->esc_protocol < AF_ESC_DSHOT150;
     for (int i = 0; i < 16; i++) {
         float us = i >= o->n_rotors ? 0.0f : (analog ? o->pulse_us[i] : 1000.0f + 1000.0f * o->duty[i]);
-        uint64_t u = us > 0.0f && us < 65535.0f ? (uint64_t)us : 0u;
+        uint32_t u = us > 0.0f && us < 65535.0f ? (uint32_t)us : 0u;
         v[i < 8 ? 1 + i : 10 + (i - 8)].u = u;
     }
     v[9].u = 0; /* port */
@@ -821,8 +821,8 @@ static void manual_control(mav_vehicle_t *mv, const mav_env_t *env, const mav_va
     if (armed(env) && mv->mode != MAV_MODE_MANUAL) return; /* a flying mode keeps its source */
     if (mv->mode != MAV_MODE_MANUAL) set_mode(mv, env, MAV_MODE_MANUAL);
     float tilt = env->fc->prm.ctl.tilt_max_rad;
-    float x = fm_clampf((float)v[0].i / 1000.0f, -1.0f, 1.0f), y = fm_clampf((float)v[1].i / 1000.0f, -1.0f, 1.0f);
-    float z = fm_clampf((float)v[2].i / 1000.0f, 0.0f, 1.0f), r = fm_clampf((float)v[3].i / 1000.0f, -1.0f, 1.0f);
+    float x = fm_clampf((float)(int32_t)v[0].i / 1000.0f, -1.0f, 1.0f), y = fm_clampf((float)(int32_t)v[1].i / 1000.0f, -1.0f, 1.0f);
+    float z = fm_clampf((float)(int32_t)v[2].i / 1000.0f, 0.0f, 1.0f), r = fm_clampf((float)(int32_t)v[3].i / 1000.0f, -1.0f, 1.0f);
     float dt = mv->stream_last_us ? (float)(mv->now_us - mv->stream_last_us) * 1e-6f : 0.0f;
     if (dt > 0.2f) dt = 0.2f;
     if (armed(env)) mv->yaw_manual -= r * 1.5f * dt; /* yaw right = clockwise from above */
