@@ -49,26 +49,30 @@ int mav_sitl_open(mav_sitl_t *m, sitl_t *s, const char *spec, int commands, doub
 {
     memset(m, 0, sizeof *m);
     m->fd = -1;
-    const char *hp = strncmp(spec, "udp:", 4) == 0 ? spec + 4 : spec;
-    char host[256];
+    /* udp:HOST:PORT, udp:HOST (port 14550), udp (127.0.0.1:14550) */
+    const char *hp = strncmp(spec, "udp:", 4) == 0 ? spec + 4 : (strcmp(spec, "udp") == 0 ? "" : spec);
+    char host[256], port_s[16];
     const char *colon = strrchr(hp, ':');
-    if (!colon || colon == hp || (size_t)(colon - hp) >= sizeof host || !colon[1]) {
+    size_t hl = colon ? (size_t)(colon - hp) : strlen(hp);
+    if (hl >= sizeof host) {
         snprintf(err, errlen, "--mavlink: expected udp:HOST:PORT, got '%s'", spec);
         return -1;
     }
-    memcpy(host, hp, (size_t)(colon - hp));
-    host[colon - hp] = '\0';
+    memcpy(host, hp, hl);
+    host[hl] = '\0';
+    if (!host[0]) snprintf(host, sizeof host, "127.0.0.1");
+    snprintf(port_s, sizeof port_s, "%s", colon ? colon + 1 : "14550");
     char *end;
-    long port = strtol(colon + 1, &end, 10);
-    if (*end || port < 1 || port > 65535) {
-        snprintf(err, errlen, "--mavlink: bad port in '%s'", spec);
+    long port = strtol(port_s, &end, 10);
+    if (!port_s[0] || *end || port < 1 || port > 65535) {
+        snprintf(err, errlen, "--mavlink: bad port in '%s' (udp:HOST:PORT)", spec);
         return -1;
     }
     struct addrinfo hints, *ai = NULL;
     memset(&hints, 0, sizeof hints);
     hints.ai_family = AF_UNSPEC;
     hints.ai_socktype = SOCK_DGRAM;
-    if (getaddrinfo(host, colon + 1, &hints, &ai) != 0 || !ai) {
+    if (getaddrinfo(host, port_s, &hints, &ai) != 0 || !ai) {
         snprintf(err, errlen, "--mavlink: cannot resolve '%s'", host);
         return -1;
     }

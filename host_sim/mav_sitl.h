@@ -36,7 +36,7 @@ typedef struct {
     long tx_datagrams, rx_datagrams;
 } mav_sitl_t;
 
-/* Parse "udp:HOST:PORT" (HOST:PORT alone too), open the socket and set up
+/* Parse "udp:HOST:PORT" (udp:HOST: port 14550; udp: 127.0.0.1:14550), open the socket and set up
  * the vehicle for s (after sitl_init). Returns 0, or -1 with a message in err. */
 int mav_sitl_open(mav_sitl_t *m, sitl_t *s, const char *spec, int commands, double speed,
                   const char *params_path, char *err, size_t errlen);

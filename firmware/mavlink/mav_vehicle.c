@@ -1124,6 +1124,12 @@ void mav_vehicle_handle(mav_vehicle_t *mv, mav_env_t *env, const mav_msg_t *m)
         break;
     case MAV_ID_MISSION_ACK:
         break;
+    case MAV_ID_TIMESYNC:
+        if (v[0].i == 0) { /* a request: our clock in tc1, theirs back in ts1 (ns) */
+            mav_val_t t[4] = {MAV_I((int64_t)mv->now_us * 1000), MAV_I(v[1].i), MAV_U(m->sysid), MAV_U(m->compid)};
+            mav_vehicle_send(mv, MAV_ID_TIMESYNC, t, 4);
+        }
+        break;
     default:
         break;
     }
