@@ -173,28 +173,45 @@ int mav_params_save(mav_sitl_t *m, sitl_t *s, const char *path)
     return rename(tmp, path) == 0 ? 0 : -1;
 }
 
-int mav_params_load(mav_sitl_t *m, sitl_t *s, const char *path)
+int mav_params_text_apply(mav_env_t *env, mav_settings_t *set, const char *text, size_t len)
 {
-    FILE *f = fopen(path, "r");
-    if (!f) return -1;
-    mav_env_t env = env_of(m, s);
-    char line[256];
-    int reinit_any = 0;
+    int applied = 0, reinit_any = 0;
     /* two passes: airframe values (which re-derive the gains) first, then the rest */
     for (int pass = 0; pass < 2; pass++) {
-        rewind(f);
-        while (fgets(line, sizeof line, f)) {
+        size_t pos = 0;
+        while (pos < len) {
+            size_t end = pos;
+            while (end < len && text[end] != '\n') end++;
+            char line[128];
+            size_t n = end - pos < sizeof line - 1 ? end - pos : sizeof line - 1;
+            memcpy(line, text + pos, n);
+            line[n] = '\0';
+            pos = end + 1;
             char name[64];
             float v;
             if (sscanf(line, "%63s %f", name, &v) != 2) continue;
             int is_af = strncmp(name, "AF_", 3) == 0;
             if (is_af != (pass == 0)) continue;
-            int idx = mav_param_find(&env, name), reinit = 0;
-            if (idx >= 0 && mav_param_set(&env, &m->mv.set, idx, v, &reinit) == MAV_PSET_OK) reinit_any |= reinit;
+            int idx = mav_param_find(env, name), reinit = 0;
+            if (idx >= 0 && mav_param_set(env, set, idx, v, &reinit) == MAV_PSET_OK) {
+                applied++;
+                reinit_any |= reinit;
+            }
         }
-        if (pass == 0 && reinit_any) fc_init_mixer(&s->fc, &m->af, (float)s->cfg.dt_s, s->fc.mix_be);
+        if (pass == 0 && reinit_any) mav_reinit_fc(env);
     }
+    return applied;
+}
+
+int mav_params_load(mav_sitl_t *m, sitl_t *s, const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return -1;
+    static char text[65536];
+    size_t n = fread(text, 1, sizeof text, f);
     fclose(f);
+    mav_env_t env = env_of(m, s);
+    mav_params_text_apply(&env, &m->mv.set, text, n);
     m->mv.tx.sysid = (uint8_t)m->mv.set.sys_id;
     return 0;
 }

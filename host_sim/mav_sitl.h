@@ -50,6 +50,10 @@ typedef struct {
 } sitl_pace_t;
 void sitl_pace_io(void *ctx, sitl_t *s);
 
+/* Apply a parameter file's text ("NAME VALUE" lines; others ignored): airframe
+ * values first (then fc_init), then the rest, each through mav_param_set's
+ * checks. Returns the number applied. */
+int mav_params_text_apply(mav_env_t *env, mav_settings_t *set, const char *text, size_t len);
 /* Load / save a parameter file against the vehicle (0, or -1 when it cannot be read/written). */
 int mav_params_load(mav_sitl_t *m, sitl_t *s, const char *path);
 int mav_params_save(mav_sitl_t *m, sitl_t *s, const char *path);

@@ -12,13 +12,15 @@
  * it; every parameter reads back with a name of at most 16 characters; the
  * command for the selector is finite; a parameter-store blob (the input, and
  * a valid blob carrying the input's bytes as values) applies at most every
- * parameter, each through the range checks. */
+ * parameter, each through the range checks; so does the input read as a SITL
+ * parameter file. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "firmware/fc.h"
 #include "firmware/mavlink/mav_vehicle.h"
 #include "model/airframe.h"
+#include "host_sim/mav_sitl.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
@@ -120,6 +122,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         periods(&env, &now, 1);
     }
     periods(&env, &now, 40); /* paced parameter list, mission retries */
+    /* the input as a SITL parameter file (host_sim/mav_sitl.h) */
+    int applied = mav_params_text_apply(&env, &mv.set, (const char *)data, size);
+    int lines = 1;
+    for (size_t i = 0; i < size; i++) lines += data[i] == '\n';
+    if (applied < 0 || applied > lines) abort();
     /* the input as a parameter-store blob (and a valid blob with the input's values) */
     int reinit;
     int k = mav_params_unpack(&env, &mv.set, data, size, &reinit);
