@@ -356,7 +356,7 @@ static int parse_key(airframe_t *af, const key_spec_t *ks, char **tok, int ntok,
 /* Positive definite by Sylvester's criterion on Eq. 5's matrix:
  *   a > 0, a b - xy^2 > 0, det > 1e-12 max(a, b, c)^3
  * (written in binary64 ops in C's order of evaluation). */
-int airframe_inertia_ok(const double in[6])
+static int inertia_ok(const double in[6])
 {
     const b64_t zero = 0;
     b64_t a = b64_bits(in[0]), b = b64_bits(in[1]), c = b64_bits(in[2]);
@@ -370,6 +370,33 @@ int airframe_inertia_ok(const double in[6])
     scale = b64_lt(c, scale) ? scale : c;
     b64_t bound = b64_mul(b64_mul(b64_mul(b64_bits(1e-12), scale), scale), scale);
     return b64_lt(zero, a) && b64_lt(zero, m2) && b64_lt(bound, det);
+}
+
+/* the checks on the whole airframe (after every key has its value) */
+static int whole_checks(const airframe_t *a, af_error_t *err, int inertia_line)
+{
+    if (!inertia_ok(a->inertia_kg_m2)) {
+        set_err(err, inertia_line, "inertia: the tensor (Eq. 5) is not positive definite", "", "");
+        return -1;
+    }
+    if (!b64_lt(b64_bits(a->duty_min), b64_bits(a->duty_max))) {
+        set_err(err, 0, "duty_max must be greater than duty_min", "", "");
+        return -1;
+    }
+    if (!b64_lt(b64_bits(a->pwm_min_us), b64_bits(a->pwm_max_us))) {
+        set_err(err, 0, "pwm_max_us must be greater than pwm_min_us", "", "");
+        return -1;
+    }
+    if (a->motor_poles % 2) {
+        set_err(err, 0, "motor_poles must be even (pole pairs x 2)", "", "");
+        return -1;
+    }
+    return 0;
+}
+
+int airframe_check(const airframe_t *af, af_error_t *err)
+{
+    return whole_checks(af, err, 0);
 }
 
 int airframe_parse(const char *text, size_t len, airframe_t *out, af_error_t *err)
@@ -454,22 +481,7 @@ int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_
             return -1;
         }
     }
-    if (!airframe_inertia_ok(af.inertia_kg_m2)) {
-        set_err(err, first_line[K_inertia], "inertia: the tensor (Eq. 5) is not positive definite", "", "");
-        return -1;
-    }
-    if (!b64_lt(b64_bits(af.duty_min), b64_bits(af.duty_max))) {
-        set_err(err, 0, "duty_max must be greater than duty_min", "", "");
-        return -1;
-    }
-    if (!b64_lt(b64_bits(af.pwm_min_us), b64_bits(af.pwm_max_us))) {
-        set_err(err, 0, "pwm_max_us must be greater than pwm_min_us", "", "");
-        return -1;
-    }
-    if (af.motor_poles % 2) {
-        set_err(err, 0, "motor_poles must be even (pole pairs x 2)", "", "");
-        return -1;
-    }
+    if (whole_checks(&af, err, first_line[K_inertia])) return -1;
     *out = af;
     return 0;
 #undef af

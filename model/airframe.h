@@ -89,8 +89,10 @@ int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_
  * double arithmetic) is a valid value of that key (integral for integer
  * keys), -1 when not or when the key is unknown or not a number key. */
 int airframe_check_value(const char *key, uint64_t v_bits);
-/* The parser's inertia test (Eq. 5's tensor positive definite): 1 when ok. */
-int airframe_inertia_ok(const double inertia_kg_m2[6]);
+/* The parser's checks on a whole airframe (inertia positive definite (Eq. 5),
+ * duty_min < duty_max, pwm_min_us < pwm_max_us, even motor_poles): 0, or -1
+ * with *err set. */
+int airframe_check(const airframe_t *af, af_error_t *err);
 
 /* Name of a protocol as written in the file ("pwm", "dshot600", ...). */
 const char *airframe_esc_protocol_name(af_esc_protocol_t p);

@@ -96,6 +96,11 @@ TEST(param_set_answers_with_the_value_in_force)
     CHECK(take(MAV_ID_PARAM_VALUE, v, 5) && v[0].f == (float)af.inertia_kg_m2[3] && af.inertia_kg_m2[3] != 1.0);
     param_set("AF_MOTOR_POLES", 14.5f);
     CHECK(take(MAV_ID_PARAM_VALUE, v, 5) && v[0].f == (float)af.motor_poles && v[4].u == MAV_PARAM_INT32);
+    int poles = af.motor_poles;
+    param_set("AF_MOTOR_POLES", 13.0f); /* the parser wants them even */
+    CHECK(take(MAV_ID_PARAM_VALUE, v, 5) && af.motor_poles == poles && v[0].f == (float)poles);
+    param_set("AF_DUTY_MIN", (float)af.duty_max); /* duty_min < duty_max */
+    CHECK(take(MAV_ID_PARAM_VALUE, v, 5) && af.duty_min < af.duty_max);
     /* armed: geometry refused, a gain taken into the running controller */
     fc.fs.state = FS_ARMED;
     param_set("AF_R2_PX", 0.5f);

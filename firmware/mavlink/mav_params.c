@@ -254,18 +254,26 @@ mav_pset_t mav_param_set(mav_env_t *env, mav_settings_t *set, int idx, float val
         if (airframe_check_value(d->key, b64_of_float(value))) return MAV_PSET_RANGE;
         double *x = f, old = *x;
         *x = double_of_float(value);
-        if (strcmp(d->key, "inertia") == 0 && !airframe_inertia_ok(env->af->inertia_kg_m2)) {
+        af_error_t err;
+        if (airframe_check(env->af, &err)) { /* inertia, duty and pulse ranges as the parser */
             *x = old;
             return MAV_PSET_RANGE;
         }
         *reinit = 1;
         return MAV_PSET_OK;
     }
-    case G_AF_INT:
+    case G_AF_INT: {
         if (!is_int(value) || airframe_check_value(d->key, b64_of_float(value))) return MAV_PSET_RANGE;
-        *(int *)f = (int)value;
+        int *x = f, old = *x;
+        *x = (int)value;
+        af_error_t err;
+        if (airframe_check(env->af, &err)) { /* e.g. odd motor_poles */
+            *x = old;
+            return MAV_PSET_RANGE;
+        }
         *reinit = 1;
         return MAV_PSET_OK;
+    }
     case G_AF_ENUM:
         if (!is_int(value) || value < d->lo || value > d->hi) return MAV_PSET_RANGE;
         if (d->off == offsetof(airframe_t, esc_protocol)) env->af->esc_protocol = (af_esc_protocol_t)(int)value;
