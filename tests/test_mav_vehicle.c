@@ -182,6 +182,15 @@ TEST(ned_frd_at_the_boundary)
     gcs_send(MAV_ID_SET_ATTITUDE_TARGET, rr, 13);
     CHECK(mav_vehicle_cmd(&mv, now, &c) == 1 && c.mode == FC_MODE_RATE && c.rate_b_rad_s[0] == 0.1f &&
           c.rate_b_rad_s[1] == -0.2f && c.rate_b_rad_s[2] == -0.3f);
+    /* a fully actuated frame, thrust masked: the attitude apart, the position held */
+    fc.act.force_rank = 3;
+    mav_val_t fa[13] = {MAV_U(0), MAV_F(cosf(h)), MAV_F(sinf(h)), MAV_F(0), MAV_F(0), MAV_F(0), MAV_F(0),
+                        MAV_F(0), MAV_F(0), MAV_U(1), MAV_U(1), MAV_U(7 | 64), MAV_F(0)};
+    gcs_send(MAV_ID_SET_ATTITUDE_TARGET, fa, 13);
+    CHECK(mav_vehicle_cmd(&mv, now, &c) == 1 && c.mode == FC_MODE_POSITION && c.use_q == 1 &&
+          fabsf(c.q_bw[1] - sinf(h)) < 1e-6f && mv.mode == MAV_MODE_POSITION);
+    fc.act.force_rank = 1;
+    gcs_send(MAV_ID_SET_ATTITUDE_TARGET, rr, 13);
     /* the stream stops: after MAV_OFFB_TO_S the source is no longer delivered (failsafe) */
     step((int)(mv.set.offb_timeout_s * 1000.0f) - 10);
     CHECK(mav_vehicle_cmd(&mv, now, &c) == 1);
