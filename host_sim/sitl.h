@@ -34,7 +34,7 @@ typedef struct {
                                  * simulated IMU is mounted as loop.rotation says */
 } sitl_cfg_t;
 
-typedef struct {
+typedef struct sitl {
     sitl_cfg_t cfg;
     airframe_t af;
     plant_t plant;
@@ -50,6 +50,12 @@ typedef struct {
      * runs on the target, over the link; the filters and selection here) */
     void (*fc_step_fn)(void *ctx, const fc_input_t *in, fc_output_t *out);
     void *fc_step_ctx;
+    /* I/O seam: when set, sitl_step calls it first in every period (host_sim/
+     * mav_sitl.c: a ground station's link and the wall-clock pacing); it may
+     * set stop to end the scenario after this period */
+    void (*io_fn)(void *ctx, struct sitl *s);
+    void *io_ctx;
+    int stop;
 } sitl_t;
 
 /* Defaults: 1 ms control, 1 plant step per period, all plant extras, noisy

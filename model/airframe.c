@@ -372,6 +372,33 @@ static int inertia_ok(const double in[6])
     return b64_lt(zero, a) && b64_lt(zero, m2) && b64_lt(bound, det);
 }
 
+/* the checks on the whole airframe (after every key has its value) */
+static int whole_checks(const airframe_t *a, af_error_t *err, int inertia_line)
+{
+    if (!inertia_ok(a->inertia_kg_m2)) {
+        set_err(err, inertia_line, "inertia: the tensor (Eq. 5) is not positive definite", "", "");
+        return -1;
+    }
+    if (!b64_lt(b64_bits(a->duty_min), b64_bits(a->duty_max))) {
+        set_err(err, 0, "duty_max must be greater than duty_min", "", "");
+        return -1;
+    }
+    if (!b64_lt(b64_bits(a->pwm_min_us), b64_bits(a->pwm_max_us))) {
+        set_err(err, 0, "pwm_max_us must be greater than pwm_min_us", "", "");
+        return -1;
+    }
+    if (a->motor_poles % 2) {
+        set_err(err, 0, "motor_poles must be even (pole pairs x 2)", "", "");
+        return -1;
+    }
+    return 0;
+}
+
+int airframe_check(const airframe_t *af, af_error_t *err)
+{
+    return whole_checks(af, err, 0);
+}
+
 int airframe_parse(const char *text, size_t len, airframe_t *out, af_error_t *err)
 {
     airframe_t work;
@@ -454,23 +481,20 @@ int airframe_parse_work(const char *text, size_t len, airframe_t *out, airframe_
             return -1;
         }
     }
-    if (!inertia_ok(af.inertia_kg_m2)) {
-        set_err(err, first_line[K_inertia], "inertia: the tensor (Eq. 5) is not positive definite", "", "");
-        return -1;
-    }
-    if (!b64_lt(b64_bits(af.duty_min), b64_bits(af.duty_max))) {
-        set_err(err, 0, "duty_max must be greater than duty_min", "", "");
-        return -1;
-    }
-    if (!b64_lt(b64_bits(af.pwm_min_us), b64_bits(af.pwm_max_us))) {
-        set_err(err, 0, "pwm_max_us must be greater than pwm_min_us", "", "");
-        return -1;
-    }
-    if (af.motor_poles % 2) {
-        set_err(err, 0, "motor_poles must be even (pole pairs x 2)", "", "");
-        return -1;
-    }
+    if (whole_checks(&af, err, first_line[K_inertia])) return -1;
     *out = af;
     return 0;
 #undef af
+}
+
+int airframe_check_value(const char *key, uint64_t v_bits)
+{
+    size_t k = 0;
+    while (k < N_KEYS && !same(key, key_name(&KEYS[k]))) k++;
+    if (k == N_KEYS || KEYS[k].kind == V_WORD) return -1;
+    b64_t v = (b64_t)v_bits;
+    if (!b64_is_finite(v)) return -1;
+    if (b64_lt(v, b64_decimal(KEYS[k].lo)) || b64_lt(b64_decimal(KEYS[k].hi), v)) return -1;
+    if (KEYS[k].kind == V_INT && !b64_is_int64(v)) return -1;
+    return 0;
 }
