@@ -425,3 +425,11 @@ void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const
     memcpy(out->f_w_n, f_w, sizeof f_w);
     c->last_mode = cmd->mode;
 }
+
+int ctl_is_airborne(const controller_t *c) { return c->airborne; }
+
+void ctl_disturbance(const controller_t *c, float force_b_n[3], float torque_b_nm[3])
+{
+    memcpy(force_b_n, c->dob_f_b, 3 * sizeof(float));
+    memcpy(torque_b_nm, c->dob_tau_b, 3 * sizeof(float));
+}

@@ -148,4 +148,10 @@ void ctl_reset(controller_t *c, const ctl_state_t *s);
 void ctl_step(controller_t *c, const ctl_cmd_t *cmd, const ctl_state_t *s, const ctl_feedback_t *fb,
               ctl_out_t *out);
 
+/* Read-only views for the flight stack (fc.c): whether the controller
+ * considers the vehicle airborne (its disturbance observer runs), and the
+ * disturbance estimates it subtracts (body force N, torque N m). */
+int ctl_is_airborne(const controller_t *c);
+void ctl_disturbance(const controller_t *c, float force_b_n[3], float torque_b_nm[3]);
+
 #endif

@@ -30,16 +30,18 @@
 #include "model/model.h"
 
 /* A fully actuated frame that loses its full actuation to a rotor failure
- * flies on underactuated (fc.c degrade_actuation) with the hover axis,
- * within FC_DEGRADE_TILT_RAD of the old thrust axis, that keeps
- * FC_DEGRADE_MARGIN of every working rotor's thrust range free at hover and
- * leaves the least yaw torque unmet. */
+ * flies on underactuated with the hover axis, within FC_DEGRADE_TILT_RAD of
+ * the old thrust axis, that keeps FC_DEGRADE_MARGIN of every working rotor's
+ * thrust range free at hover and leaves the least yaw torque unmet (a yaw
+ * torque that spins it up at FC_DEGRADE_SPIN_RAD_S2 costs as much as all the
+ * headroom). fc_init works this actuation out for each rotor in turn; the
+ * period that declares a failure only switches to it. */
 #define FC_DEGRADE_TILT_RAD 0.785398f /* 45 deg */
 #define FC_DEGRADE_MARGIN 0.005f
-#define FC_DEGRADE_SPIN_RAD_S2 2.0f /* yaw spin-up that costs as much as all the headroom */
-/* after a rotor failure, yaw saturated this long frees the heading (fc.c step 5) */
+#define FC_DEGRADE_SPIN_RAD_S2 2.0f
+/* After a rotor failure, yaw saturated this long lets the heading go (no
+ * heading error, only yaw-rate damping) until disarmed. */
 #define FC_YAW_FREE_S 0.5f
-
 
 typedef struct {
     float gyro_rad_s[3];        /* body rate, rad/s */
@@ -71,44 +73,88 @@ typedef struct {
     bench_record_t bench_record;
 } fc_output_t;
 
+/* Motor-failure detection: a rotor is declared failed when its observer
+ * residual, low-passed, stays below -(fail_abs + fail_rel phi) for
+ * fail_detect_s while airborne. Forgotten on arming. */
+typedef struct {
+    uint32_t failed_mask;                  /* bit i: rotor i declared failed */
+    float resid_lpf_rad_s[AR_MAX_ROTORS];  /* low-passed residual (measured - predicted speed) */
+    float below_s[AR_MAX_ROTORS];          /* how long it has stayed below the threshold */
+} fc_failure_t;
+
+/* The actuation a fully actuated frame flies with once rotor i has failed
+ * (worked out by fc_init; the other fields are those of fc_init's). */
+typedef struct {
+    int8_t force_rank;          /* 1, 2: the force directions it pushes along; 3: unchanged;
+                                 * -1: no hover at zero torque is left (kept as it was) */
+    float thrust_axis_b[3];     /* u: the new hover axis (unit, body) */
+    float side_b[3];            /* force_rank 2: the second force direction (unit, normal to u) */
+    float thrust_max_n;         /* largest thrust along u */
+} fc_degraded_t;
+
+/* Degraded actuation after a rotor failure. */
+typedef struct {
+    ctl_actuation_t act_init;   /* of fc_init: restored on disarming */
+    uint8_t degraded;           /* fc_t.act is a degraded one */
+    uint8_t have_table;         /* fully actuated at fc_init: by_rotor[] is set */
+    fc_degraded_t by_rotor[AR_MAX_ROTORS];
+} fc_degrade_t;
+
+/* Hold and mode memory: what the state changes need from earlier periods. */
+typedef struct {
+    float p_w_m[3];             /* hold point (link loss, bad commands, failsafe land) */
+    float yaw_rad;              /* heading held there */
+    uint8_t cmd_bad_prev;       /* the last period was armed with a bad command (point taken) */
+    uint8_t state_prev;         /* fs_state_t of the last period */
+} fc_hold_t;
+
+/* Heading release after a rotor failure (FC_YAW_FREE_S). */
+typedef struct {
+    float saturated_s;          /* time yaw has stayed saturated since a rotor failed */
+    uint8_t released;           /* latched until disarmed */
+} fc_yaw_release_t;
+
+/* What one period leaves for the next. */
+typedef struct {
+    ctl_feedback_t ctl;         /* the predicted actual wrench and the axes the mixer left unmet */
+    float att_err_rad;          /* the controller's attitude error (failsafe crash check) */
+    float thrust_up_n;          /* the world-up force it wanted (landing check) */
+} fc_feedback_t;
+
+/* Sensor checks and the rail voltage. */
+typedef struct {
+    fs_sensors_t checks;        /* frozen / range / NaN monitors */
+    uint32_t faults_prev;       /* FS_SENS_* of the last period (events for new ones) */
+    float vcc_v;                /* rail voltage as the mixer gets it (low-passed) */
+} fc_sensing_t;
+
+/* Time: whole ms and the us beyond, counted up each period (exact). */
+typedef struct {
+    uint32_t dt_us;             /* control period */
+    uint32_t t_ms, t_us_frac;
+} fc_clock_t;
+
 typedef struct {
     int ok;                     /* fc_init succeeded: the airframe can fly */
-    int n;
+    int n;                      /* rotors */
     fc_params_t prm;
     ctl_actuation_t act;        /* what the controller flies with (changes after a failure) */
-    ctl_actuation_t act_init;   /* of fc_init: restored on arming */
-    uint8_t degraded;           /* act is the reduced one of a failure (fc.c degrade_actuation) */
     estimator_t est;
     controller_t ctl;
     failsafe_t fs;
-    fs_sensors_t sens;
+    fc_sensing_t sens;
+    fc_clock_t clock;
+    fc_failure_t failure;
+    fc_degrade_t degrade;
+    fc_hold_t hold;
+    fc_yaw_release_t yaw;
+    fc_feedback_t fb;
+    tlm_queue_t events;
     int motor_poles;            /* for eRPM in the bench record */
     uint8_t bench_state_prev;
-    uint32_t steps;
-    uint32_t dt_us;             /* control period in microseconds */
-    uint32_t t_ms, t_us_frac;   /* time of the current period: ms and the us beyond */
-    uint8_t cmd_bad_prev;
-    uint32_t failed_mask;
-    float resid_lpf[AR_MAX_ROTORS];
-    float fail_s[AR_MAX_ROTORS];
-    float duty_prev[AR_MAX_ROTORS];
-    float vcc_prev_v;
-    ctl_feedback_t fb;          /* for the next period's controller: the predicted actual
-                                 * wrench (step 7) and the axes the mixer left unmet */
-    uint32_t faults_prev;
-    float att_err_prev, thrust_up_prev_n;
-    float hold_p[3], hold_yaw;
-    float yaw_sat_s;             /* time yaw has been saturated since a rotor failed */
-    uint8_t yaw_free;            /* latched: the heading is let go (fc.c step 5) */
-    uint8_t state_prev;
-    tlm_queue_t events;
-    /* the big members last: the fields above stay within reach of one load's
-     * offset (4 KB on Thumb-2) from the fc_t pointer */
-    mixer_t mix;                /* allocation, motor inversion, ESC values, rotor observer;
-                                 * mix.mp is the vehicle's float model (one copy) */
-    const mixer_backend_t *mix_be; /* the mixer's per-period arithmetic (fc_init_mixer) */
-    mixer_fx_t mix_fx;          /* its state when that is fixed point */
     bench_t bench;              /* motor bench mode (only while disarmed) */
+    mixer_t mix;                /* allocation, motor inversion, ESC values, rotor observer and
+                                 * its backend; used through mixer.h's functions */
 } fc_t;
 
 /* Set up for an airframe with control period dt_s (e.g. 0.001). Returns 0,
@@ -121,7 +167,8 @@ int fc_init(fc_t *fc, const airframe_t *af, float dt_s);
  * rotor observer; for FPU-less MCUs), or NULL for the build's default
  * (model/config.h AR_MIXER_FIXED: fixed in the netduino2 image, float
  * elsewhere). An airframe outside the fixed formats falls back to float;
- * fc->mix_be says which runs. fc_init(fc, af, dt) = fc_init_mixer(.., NULL). */
+ * mixer_backend(&fc->mix) says which runs. fc_init(fc, af, dt) =
+ * fc_init_mixer(.., NULL). */
 int fc_init_mixer(fc_t *fc, const airframe_t *af, float dt_s, const mixer_backend_t *backend);
 
 void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out);

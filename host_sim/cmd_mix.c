@@ -43,7 +43,7 @@ static void print_json(const airframe_t *af, const mixer_t *mx, const mixer_outp
     printf("  \"esc_protocol\": \"%s\",\n  \"esc_unit\": \"%s\",\n",
            airframe_esc_protocol_name(af->esc_protocol), mx->esc_is_dshot ? "dshot_value" : "pulse_us");
     printf("  \"rank\": %d,\n  \"alloc_status\": %d,\n", rk->rank, out->alloc_status);
-    json_array("weights", mx->al.w, ALLOC_AXES, 0);
+    json_array("weights", mixer_allocator(mx)->w, ALLOC_AXES, 0);
     json_array("thrust_min", out->thrust_min_n, n, 0);
     json_array("thrust_max", out->thrust_max_n, n, 0);
     json_array("thrust", out->thrust_n, n, 0);
@@ -79,7 +79,7 @@ static void print_table(const airframe_t *af, const mixer_t *mx, const mixer_out
     printf("\n  %-16s", "");
     for (int k = 0; k < ALLOC_AXES; k++) printf(" %12s", AXIS[k]);
     printf("\n");
-    print_row("weights", mx->al.w);
+    print_row("weights", mixer_allocator(mx)->w);
     print_row("wrench wanted", out->wrench_wanted);
     print_row("wrench achieved", out->wrench_achieved);
     print_row("unmet", out->wrench_unmet);

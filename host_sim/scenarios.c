@@ -646,7 +646,7 @@ void scen_print_metrics(const scen_result_t *res, const sitl_t *sim)
     printf("  attitude error vs wanted     rms %.3f deg  max %.3f deg\n", res->att_rms_deg, res->att_max_deg);
     printf("  saturated                    %.2f %% of the time\n", 100.0 * res->sat_share);
     printf("  energy drawn                 %.1f J\n", res->energy_j);
-    if (sim->fc.mix_be != &mixer_backend_float) printf("  mixer                        %s\n", sim->fc.mix_be->name);
+    if (mixer_backend(&sim->fc.mix) != &mixer_backend_float) printf("  mixer                        %s\n", mixer_backend(&sim->fc.mix)->name);
     for (int i = 0; i < res->n_items; i++)
         printf("  %-28s %.4g %s\n", res->items[i].name, res->items[i].value, res->items[i].unit);
     printf("  events:\n");

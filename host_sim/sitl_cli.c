@@ -70,7 +70,7 @@ int sitl_cli_mixer(const char *cmd, const cli_opt_t *opts, size_t n_opts, const 
 int sitl_use_mixer(const char *cmd, sitl_t *s, const mixer_backend_t *backend)
 {
     fc_init_mixer(&s->fc, &s->af, (float)s->cfg.dt_s, backend);
-    if (s->fc.mix_be != backend) {
+    if (mixer_backend(&s->fc.mix) != backend) {
         fprintf(stderr, "anyrotor %s: %s: the motor or airframe does not fit the fixed-point mixer's formats\n",
                 cmd, s->af.name);
         return -1;

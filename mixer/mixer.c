@@ -9,24 +9,59 @@
 /* positive and finite, without a call (x - x is NaN for inf) */
 static int finite_pos(float x) { return x > 0.0f && x - x == 0.0f; }
 
-/* the configuration is built here from B and the weights (not kept: a
- * second copy of B in mixer_t would cost RAM on the target) */
-static int configure_alloc(mixer_t *mx)
+/* allocator p from B and its weights (the configuration is built here, not
+ * kept: a second copy of B in mixer_t would cost RAM on the target) */
+static int configure_alloc(mixer_t *mx, int p)
 {
     alloc_config_t c;
     memset(&c, 0, sizeof c);
     c.n_rotors = mx->n_rotors;
     memcpy(c.B, mx->B, sizeof c.B);
-    memcpy(c.weight, mx->al_weight, sizeof c.weight);
+    memcpy(c.weight, mx->al_weight[p], sizeof c.weight);
     c.no_demand_clip = mx->al_no_demand_clip;
-    return alloc_configure(&mx->al, &c) == 0 ? MIXER_OK : MIXER_ERR_ALLOC;
+    int ok = alloc_configure(&mx->al[p], &c) == 0;
+    if (ok) mx->prio_ready |= 1u << p;
+    else mx->prio_ready &= ~(1u << p);
+    return ok ? MIXER_OK : MIXER_ERR_ALLOC;
 }
+
+/* Both priority orders for the current B: DEFAULT with the weights asked
+ * for; FORCE_OVER_YAW (unless weights were given) with the default
+ * allocator's normalised weights, the force and yaw groups swapped - derived
+ * once, at mixer_init, and kept as explicit weights (so they survive a tilt
+ * change). Returns the DEFAULT order's result; the other order may be
+ * missing (mixer_set_priority then refuses it). */
+static int configure_orders(mixer_t *mx, int derive)
+{
+    int rc = configure_alloc(mx, MIXER_PRIO_DEFAULT);
+    if (rc != MIXER_OK || mx->weights_given) return rc;
+    if (derive) {
+        float *w = mx->al_weight[MIXER_PRIO_FORCE_OVER_YAW];
+        for (int k = 0; k < ALLOC_AXES; k++) w[k] = mx->al[MIXER_PRIO_DEFAULT].w[k];
+        for (int k = 0; k < 3; k++) w[k] *= 1e3f; /* forces: 1 -> 1e3 */
+        w[5] *= 1e-3f;                            /* yaw: 1e3 -> 1 */
+    }
+    (void)configure_alloc(mx, MIXER_PRIO_FORCE_OVER_YAW);
+    return MIXER_OK;
+}
+
+/* the backend's copy of the set-up, again (after a priority or tilt change) */
+static int prepare_backend(mixer_t *mx)
+{
+    if (mx->be->prepare(&mx->fx, mx, mx->be_dt_s) == 0) return MIXER_OK;
+    mx->be = &mixer_backend_float;
+    return MIXER_ERR_ALLOC;
+}
+
+static alloc_t *alloc_in_use(mixer_t *mx) { return &mx->al[mx->prio]; }
 
 int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
 {
     static const mixer_config_t defaults = {0.0f, 0.0f, 0, 0, 0, 0};
     if (!cfg) cfg = &defaults;
     memset(mx, 0, sizeof *mx);
+    mx->be = &mixer_backend_float;
+    mx->be_dt_s = MIXER_DT_DEFAULT_S;
     if (af->n_rotors < 1 || af->n_rotors > AR_MAX_ROTORS) return MIXER_ERR_AIRFRAME;
     if (model_params_from_airframe_f(&mx->mp, af) != 0) return MIXER_ERR_AIRFRAME;
     mx->n_rotors = af->n_rotors;
@@ -34,11 +69,12 @@ int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
 
     mx->al_no_demand_clip = cfg->weighted_only != 0;
     for (int k = 0; k < ALLOC_AXES; k++) /* 0 asks the allocator for its default */
-        mx->al_weight[k] = cfg->weight ? cfg->weight[k]
-                           : af->has_alloc_weight ? (float)af->alloc_weight[k] : 0.0f;
-    int rc = configure_alloc(mx);
-    if (rc != MIXER_OK) return rc;
+        mx->al_weight[MIXER_PRIO_DEFAULT][k] = cfg->weight ? cfg->weight[k]
+                                               : af->has_alloc_weight ? (float)af->alloc_weight[k] : 0.0f;
     mx->weights_given = cfg->weight || af->has_alloc_weight;
+    mx->prio = MIXER_PRIO_DEFAULT;
+    int rc = configure_orders(mx, 1);
+    if (rc != MIXER_OK) return rc;
 
     mx->inv.duty_min = (float)af->duty_min;
     mx->inv.duty_max = (float)af->duty_max;
@@ -65,33 +101,26 @@ int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
     return MIXER_OK;
 }
 
+int mixer_use_backend(mixer_t *mx, const mixer_backend_t *backend, float dt_s)
+{
+    mx->be = backend ? backend : &mixer_backend_float;
+    mx->be_dt_s = dt_s;
+    return prepare_backend(mx) == MIXER_OK ? MIXER_OK : -1;
+}
+
+const mixer_backend_t *mixer_backend(const mixer_t *mx) { return mx->be; }
+
 int mixer_set_priority(mixer_t *mx, mixer_priority_t prio)
 {
-    if (mx->weights_given) return MIXER_OK;
-    int swap = prio == MIXER_PRIO_FORCE_OVER_YAW;
-    if (swap == mx->force_over_yaw) return MIXER_OK;
-    float keep[ALLOC_AXES];
-    memcpy(keep, mx->al_weight, sizeof keep);
-    /* the allocator's normalised defaults (0 asks for them; in use already
-     * unless they were reordered) */
-    memset(mx->al_weight, 0, sizeof mx->al_weight);
-    int rc = mx->force_over_yaw ? configure_alloc(mx) : MIXER_OK;
-    if (rc == MIXER_OK && swap) {
-        /* ... with the force and yaw groups swapped, kept as explicit
-         * weights (so they survive a tilt change) */
-        for (int k = 0; k < ALLOC_AXES; k++) mx->al_weight[k] = mx->al.w[k];
-        for (int k = 0; k < 3; k++) mx->al_weight[k] *= 1e3f; /* forces: 1 -> 1e3 */
-        mx->al_weight[5] *= 1e-3f;                            /* yaw: 1e3 -> 1 */
-        rc = configure_alloc(mx);
-    }
-    if (rc != MIXER_OK) {
-        memcpy(mx->al_weight, keep, sizeof keep);
-        configure_alloc(mx);
-        return rc;
-    }
-    mx->force_over_yaw = swap;
+    if (mx->weights_given || (int)prio == mx->prio) return MIXER_OK;
+    if ((unsigned)prio >= MIXER_PRIO_COUNT || !(mx->prio_ready & (1u << prio))) return MIXER_ERR_ALLOC;
+    mx->prio = prio;
+    alloc_reset(alloc_in_use(mx));
+    (void)prepare_backend(mx); /* the fixed copy is quantised from the allocator in use */
     return MIXER_OK;
 }
+
+mixer_priority_t mixer_priority(const mixer_t *mx) { return (mixer_priority_t)mx->prio; }
 
 int mixer_set_tilt(mixer_t *mx, const float *tilt_rad)
 {
@@ -102,16 +131,19 @@ int mixer_set_tilt(mixer_t *mx, const float *tilt_rad)
             if (!fm_isfinitef(tilt_rad[i])) return MIXER_ERR_ALLOC;
     model_set_tilt_f(&mx->mp, tilt_rad);
     effectiveness_from_params_f(&mx->mp, mx->B);
-    int rc = configure_alloc(mx);
+    int rc = configure_orders(mx, 0);
     if (rc != MIXER_OK) { /* keep a working mixer: back to the previous angles */
         model_set_tilt_f(&mx->mp, prev);
         effectiveness_from_params_f(&mx->mp, mx->B);
-        configure_alloc(mx);
+        configure_orders(mx, 0);
     }
+    if (!(mx->prio_ready & (1u << mx->prio))) mx->prio = MIXER_PRIO_DEFAULT;
+    (void)prepare_backend(mx);
     return rc;
 }
 
-int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
+/* the float backend's period (mixer.h chain, steps 1-5) */
+static int step_float(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
 {
     const int n = mx->n_rotors;
     const model_params_f *mp = &mx->mp;
@@ -144,7 +176,7 @@ int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
     thrust_bounds_all(mp, mx->inv.duty_min, mx->inv.duty_max, vcc, mx->rate_bounds ? phi_est : 0,
                       dt, failed, out->thrust_min_n, out->thrust_max_n);
     alloc_result_t res;
-    out->alloc_status = alloc_solve_bounded(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n,
+    out->alloc_status = alloc_solve_bounded(alloc_in_use(mx), in->wrench, out->thrust_min_n, out->thrust_max_n,
                                             mx->al_realtime ? ALLOC_RT_MAX_ITER : 0,
                                             mx->al_realtime ? ALLOC_RT_COUNT_FACTOR : 0, &res);
 
@@ -210,30 +242,69 @@ void mixer_esc_outputs(const mixer_t *mx, mixer_output_t *out, uint32_t stopped)
         mixer_esc_value(mx, out->duty[i], !(stopped & (1u << i)), &out->dshot_value[i], &out->pulse_us[i]);
 }
 
-void mixer_advance(mixer_t *mx, const float *duty, float vcc_v, float dt_s)
+int mixer_step(mixer_t *mx, const mixer_input_t *in, mixer_output_t *out)
 {
-    rotor_observer_predict(&mx->obs, &mx->mp, duty, vcc_v, dt_s);
+    return mx->be->step(mx, &mx->fx, in, out);
 }
 
 void mixer_observe(mixer_t *mx, const float *phi_meas_rad_s, uint32_t valid_mask)
 {
-    rotor_observer_correct(&mx->obs, phi_meas_rad_s, valid_mask);
+    mx->be->observe(mx, &mx->fx, phi_meas_rad_s, valid_mask);
 }
 
-const float *mixer_residuals(const mixer_t *mx) { return mx->obs.residual_rad_s; }
+void mixer_advance(mixer_t *mx, const float *duty, float vcc_v, float dt_s)
+{
+    mx->be->advance(mx, &mx->fx, duty, vcc_v, dt_s);
+}
+
+const alloc_t *mixer_allocator(const mixer_t *mx) { return &mx->al[mx->prio]; }
+
+void mixer_nominal_bounds(const mixer_t *mx, uint32_t failed_mask, float *f_min_n, float *f_max_n)
+{
+    for (int i = 0; i < mx->n_rotors; i++) {
+        thrust_bounds_steady(&mx->mp, mx->inv.duty_min, mx->inv.duty_max, mx->mp.vcc_v, &f_min_n[i], &f_max_n[i]);
+        if (failed_mask & (1u << i)) { f_min_n[i] = 0.0f; f_max_n[i] = 0.0f; }
+    }
+}
+
+int mixer_probe(mixer_t *mx, mixer_priority_t prio, const float w[ALLOC_AXES], const float *f_min_n,
+                const float *f_max_n, alloc_result_t *res)
+{
+    if (mx->weights_given) prio = MIXER_PRIO_DEFAULT;
+    if ((unsigned)prio >= MIXER_PRIO_COUNT || !(mx->prio_ready & (1u << prio))) {
+        memset(res, 0, sizeof *res);
+        res->status = ALLOC_ERR_CONFIG;
+        return ALLOC_ERR_CONFIG;
+    }
+    alloc_t *al = &mx->al[prio];
+    alloc_reset(al);
+    alloc_solve(al, w, f_min_n, f_max_n, res);
+    alloc_reset(al);
+    return res->status;
+}
 
 int mixer_rank(const mixer_t *mx, alloc_rank_t *rk)
 {
     return alloc_rank_report(mx->B, mx->n_rotors, 0.0f, rk);
 }
 
+int mixer_rank_without(const mixer_t *mx, uint32_t failed_mask, alloc_rank_t *rk)
+{
+    float b[ALLOC_AXES][AR_MAX_ROTORS];
+    memcpy(b, mx->B, sizeof b);
+    for (int i = 0; i < mx->n_rotors; i++)
+        if (failed_mask & (1u << i))
+            for (int k = 0; k < ALLOC_AXES; k++) b[k][i] = 0.0f;
+    return alloc_rank_report(b, mx->n_rotors, 0.0f, rk);
+}
+
 void mixer_reset(mixer_t *mx, const float *phi_rad_s)
 {
     rotor_observer_init(&mx->obs, mx->n_rotors, mx->obs.gain, phi_rad_s);
-    alloc_reset(&mx->al);
+    alloc_reset(alloc_in_use(mx));
 }
 
-/* the float backend (mixer.h): the functions above, fx unused */
+/* the float backend (mixer.h): the functions of this file, fx unused */
 static int float_prepare(mixer_fx_t *fx, const mixer_t *mx, float dt_s)
 {
     (void)fx; (void)mx; (void)dt_s;
@@ -242,16 +313,16 @@ static int float_prepare(mixer_fx_t *fx, const mixer_t *mx, float dt_s)
 static int float_step(mixer_t *mx, mixer_fx_t *fx, const mixer_input_t *in, mixer_output_t *out)
 {
     (void)fx;
-    return mixer_step(mx, in, out);
+    return step_float(mx, in, out);
 }
 static void float_observe(mixer_t *mx, mixer_fx_t *fx, const float *phi_meas_rad_s, uint32_t valid_mask)
 {
     (void)fx;
-    mixer_observe(mx, phi_meas_rad_s, valid_mask);
+    rotor_observer_correct(&mx->obs, phi_meas_rad_s, valid_mask);
 }
 static void float_advance(mixer_t *mx, mixer_fx_t *fx, const float *duty, float vcc_v, float dt_s)
 {
     (void)fx;
-    mixer_advance(mx, duty, vcc_v, dt_s);
+    rotor_observer_predict(&mx->obs, &mx->mp, duty, vcc_v, dt_s);
 }
 const mixer_backend_t mixer_backend_float = {"float", float_prepare, float_step, float_observe, float_advance};

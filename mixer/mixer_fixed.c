@@ -66,7 +66,7 @@ int mixer_fx_prepare(mixer_fx_t *fx, const mixer_t *mx, float dt_s)
     fx->f_frac = F;
     fx->f_one = pow2f(F);
     fx->f_lsb = 1.0f / fx->f_one;
-    if (alloc_fixed_from_float_q(&fx->al, &mx->al, F) != 0) return -1;
+    if (alloc_fixed_from_float_q(&fx->al, &mx->al[mx->prio], F) != 0) return -1;
     if (rotor_obs_fx_init(&fx->obs, mp, &fx->inv, dt_s, mx->obs.gain, 14) != 0) return -1;
     const float b_one = pow2f(Q_B_FRAC);
     for (int k = 0; k < ALLOC_AXES; k++)
@@ -163,7 +163,7 @@ int mixer_fx_step(mixer_t *mx, mixer_fx_t *fx, const mixer_input_t *in, mixer_ou
     uint32_t clamped = bad ? 1u : alloc_fixed_fast(&fx->al, v_q, fmin_q, fmax_q, f_q);
     if (clamped) {
         alloc_result_t res;
-        out->alloc_status = alloc_solve_bounded(&mx->al, in->wrench, out->thrust_min_n, out->thrust_max_n,
+        out->alloc_status = alloc_solve_bounded(&mx->al[mx->prio], in->wrench, out->thrust_min_n, out->thrust_max_n,
                                                 mx->al_realtime ? ALLOC_RT_MAX_ITER : 0,
                                                 mx->al_realtime ? ALLOC_RT_COUNT_FACTOR : 0, &res);
         for (int i = 0; i < n; i++) {
@@ -176,7 +176,7 @@ int mixer_fx_step(mixer_t *mx, mixer_fx_t *fx, const mixer_input_t *in, mixer_ou
         out->at_max_mask = res.at_max;
         out->sat_axes = res.sat_axes;
     } else {
-        alloc_reset(&mx->al); /* its warm start is stale now: the next saturated call starts from the fast path */
+        alloc_reset(&mx->al[mx->prio]); /* its warm start is stale now: the next saturated call starts from the fast path */
         out->alloc_status = ALLOC_OK;
         for (int k = 0; k < ALLOC_AXES; k++) {
             int64_t acc = 0;

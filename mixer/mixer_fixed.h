@@ -24,9 +24,10 @@
  *
  * A backend is a table (mixer_backend_t, mixer.h): the caller picks
  * mixer_backend_float or mixer_backend_fixed, and an image that never names
- * the fixed table does not link this code (--gc-sections). The fixed state is
- * set up from a configured float mixer (after mixer_init and
- * mixer_set_priority, which change the allocator's M): mixer_fx_prepare.
+ * the fixed table does not link this code (--gc-sections). The fixed state
+ * (mixer_fx_state.h) lives in mixer_t.fx and is set up from the configured
+ * float mixer by mixer_use_backend; mixer_set_priority and mixer_set_tilt
+ * prepare it again themselves.
  *
  * F (f_frac) is chosen per airframe, the most fraction bits with which N
  * rotors at 4 f_ref (twice the nominal speed) still sum below 2^30: 28 for
@@ -37,36 +38,15 @@
 #define MIXER_MIXER_FIXED_H
 
 #include <stdint.h>
-#include "mixer/alloc_fixed.h"
-#include "mixer/mixer.h"
-#include "mixer/motor_inverse_fixed.h"
-#include "mixer/rotor_observer_fixed.h"
-
-#define Q_B_FRAC 28   /* effectiveness B for the achieved wrench: Q4.28 int32 (|B| < 8 N/N, m) */
-
-struct mixer_fx {
-    int ready;                               /* mixer_fx_prepare succeeded */
-    alloc_fixed_t al;                        /* M and f0 of the allocator's fast path */
-    motor_inv_fx_t inv;                      /* motor constants, duty range, lag */
-    rotor_obs_fx_t obs;                      /* the rotor-speed estimates (the float copy is mx->obs) */
-    int32_t B_q[ALLOC_AXES][AR_FIXED_MAX_ROTORS]; /* Q_B_FRAC */
-    int f_frac;                              /* F: newtons (and N m) in Q(31-F).F */
-    float f_one, f_lsb;                      /* 2^F, 2^-F */
-    uint32_t n_of_t_mult;                    /* Q_THRUST_FRAC -> Q F N: (f mult) >> shift */
-    int n_of_t_shift;
-    uint32_t t_of_n_mult;                    /* Q F N -> Q_THRUST_FRAC */
-    int t_of_n_shift;
-    float rad_s_per_q;                       /* phi_ref / 2^Q_SPEED_FRAC: fixed speed -> rad/s */
-    float q_per_rad_s;                       /* its inverse */
-    float n_per_thrust_q;                    /* f_ref / 2^Q_THRUST_FRAC: fixed thrust -> N */
-};
+#include "mixer/mixer.h"   /* and mixer_fx_state.h: mixer_fx_t */
 
 /* Quantise a configured float mixer for control period dt_s; the observer
  * starts from mx->obs's speeds. Returns 0, or -1 when the airframe does not
  * fit the Q formats, has more than AR_FIXED_MAX_ROTORS rotors or the mixer
  * narrows its bounds per rotor (mixer_config_t.rate_bounds; then the float
- * backend must be used). The integer M and B are copies: after
- * mixer_set_priority or mixer_set_tilt, prepare again. */
+ * backend must be used). The integer M and B are copies of the allocator in
+ * use: mixer_use_backend calls this, and the mixer again after a priority or
+ * tilt change. */
 int mixer_fx_prepare(mixer_fx_t *fx, const mixer_t *mx, float dt_s);
 
 /* One control period (mixer_step's contract; in->dt_s is the period given to

@@ -60,7 +60,7 @@ static int steps(fc_t *fc, fc_input_t *in, long k0, long n, tlm_event_t *ev)
 {
     int events = 0;
     for (long k = k0; k < k0 + n; k++) {
-        still_input(in, k, (float)fc->mix.mp.vcc_v);
+        still_input(in, k, (float)mixer_model(&fc->mix)->vcc_v);
         fc_step(fc, in, &out_a);
         for (int e = 0; e < out_a.tlm.n_events; e++) {
             if (out_a.tlm.events[e].kind == TLM_EV_SENSOR) continue;
@@ -382,10 +382,12 @@ TEST(same_inputs_same_bits)
 TEST(fits_the_target_memory)
 {
     CHECK(sizeof(fc_t) <= 16 * 1024, "fc_t is %zu bytes", sizeof(fc_t));
-    /* 9 KB, not 8: the allocator caches the factorisations of its last faces
-     * (alloc_t grew by 1.9 KB for a 3x cheaper mean solve); the whole image's
-     * RAM is measured by make bench against the 16 KB goal */
-    CHECK(sizeof(fc_t) <= 9 * 1024, "and leaves room: %zu bytes", sizeof(fc_t));
+    /* 12 KB at 12 rotors: the allocator caches the factorisations of its
+     * last faces, and the mixer keeps one allocator per priority order
+     * (3.5 KB each here), so that the switch after a rotor failure is no
+     * ~30 k-instruction reconfiguration inside the period that declares it;
+     * the whole image's RAM is measured by make bench against its goal */
+    CHECK(sizeof(fc_t) <= 12 * 1024, "and leaves room: %zu bytes", sizeof(fc_t));
 }
 
 TEST(telemetry_record_layout)
@@ -565,8 +567,8 @@ TEST(tilted_hexa_flies_underactuated_after_a_rotor_failure)
     sitl_t *sim = tilted_hexa_after_failure(&af, &res);
     if (!sim) return;
     const fc_t *fc = &sim->fc;
-    CHECK(res.applicable && fc->failed_mask == 1u, "rotor 1 declared failed (mask 0x%x)", fc->failed_mask);
-    CHECK(fc->degraded && fc->act.force_rank < 3, "underactuated after: force rank %d", fc->act.force_rank);
+    CHECK(res.applicable && fc->failure.failed_mask == 1u, "rotor 1 declared failed (mask 0x%x)", fc->failure.failed_mask);
+    CHECK(fc->degrade.degraded && fc->act.force_rank < 3, "underactuated after: force rank %d", fc->act.force_rank);
     CHECK(fc->ctl.act.force_rank == fc->act.force_rank, "the controller has the new actuation");
     int told = 0;
     for (int e = 0; e < res.n_events; e++)
@@ -576,13 +578,16 @@ TEST(tilted_hexa_flies_underactuated_after_a_rotor_failure)
     CHECK(told, "the switch is a telemetry event");
     const float *u = fc->act.thrust_axis_b;
     CHECK_NEAR(sqrt((double)u[0] * u[0] + (double)u[1] * u[1] + (double)u[2] * u[2]), 1.0, 1e-5);
-    CHECK(fc->act.thrust_max_n > fc->mix.mp.mass_kg * G, "thrust limit %.2f N above the weight",
+    CHECK(fc->act.thrust_max_n > mixer_model(&fc->mix)->mass_kg * G, "thrust limit %.2f N above the weight",
           fc->act.thrust_max_n);
 
     /* the exact hover along u with rotors 2..6 */
-    const double weight = fc->mix.mp.mass_kg * G;
+    const double weight = mixer_model(&fc->mix)->mass_kg * G;
     float lo, hi;
-    thrust_bounds_steady(&fc->mix.mp, fc->mix.inv.duty_min, fc->mix.inv.duty_max, fc->mix.mp.vcc_v, &lo, &hi);
+    float fmin[AR_MAX_ROTORS], fmax[AR_MAX_ROTORS];
+    mixer_nominal_bounds(&fc->mix, 0, fmin, fmax);
+    lo = fmin[0];
+    hi = fmax[0];
     double a[6][7];
     for (int r = 0; r < 5; r++) {
         for (int c = 0; c < 5; c++) a[r][c] = fc->mix.B[r][c + 1];
@@ -598,7 +603,7 @@ TEST(tilted_hexa_flies_underactuated_after_a_rotor_failure)
     }
     double j_u = 0.0;
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) j_u += u[i] * fc->mix.mp.inertia_kg_m2[i][j] * u[j];
+        for (int j = 0; j < 3; j++) j_u += u[i] * mixer_model(&fc->mix)->inertia_kg_m2[i][j] * u[j];
     CHECK(fabs(tz) / j_u < FC_DEGRADE_SPIN_RAD_S2, "yaw spin-up %.3f rad/s^2 (yaw torque %.4f N m)", fabs(tz) / j_u,
           tz);
     printf("    tilted_hexa without rotor 1: u = (%.3f %.3f %.3f), %.1f deg off body z, thrusts from %.3f N, "
@@ -631,7 +636,7 @@ TEST(a_degraded_frame_can_be_armed_again_and_flies_its_original_actuation)
     sitl_t *sim = tilted_hexa_after_failure(&af, &res);
     if (!sim) return;
     fc_t *fc = &sim->fc;
-    CHECK(fc->degraded && fc->act.force_rank < 3, "degraded after the failure (force rank %d)", fc->act.force_rank);
+    CHECK(fc->degrade.degraded && fc->act.force_rank < 3, "degraded after the failure (force rank %d)", fc->act.force_rank);
 
     fc_input_t in;
     memset(&in, 0, sizeof in);
@@ -653,7 +658,7 @@ TEST(a_degraded_frame_can_be_armed_again_and_flies_its_original_actuation)
           (int)ev.kind, fs_reason_name(ev.reason));
 
     fc_init(&fc_b, &af, 0.001f);
-    CHECK(!fc->degraded && fc->failed_mask == 0u, "failures forgotten");
+    CHECK(!fc->degrade.degraded && fc->failure.failed_mask == 0u, "failures forgotten");
     CHECK(fc->act.force_rank == fc_b.act.force_rank && fc->ctl.act.force_rank == fc_b.act.force_rank,
           "force rank %d / controller %d, fresh %d", fc->act.force_rank, fc->ctl.act.force_rank,
           fc_b.act.force_rank);
@@ -665,15 +670,17 @@ TEST(a_degraded_frame_can_be_armed_again_and_flies_its_original_actuation)
     CHECK(fc->act.thrust_max_n == fc_b.act.thrust_max_n, "thrust limit %g N, fresh %g N", fc->act.thrust_max_n,
           fc_b.act.thrust_max_n);
     for (int k = 0; k < ALLOC_AXES; k++)
-        CHECK(fc->mix.al.w[k] == fc_b.mix.al.w[k] && fc->mix.al.prio[k] == fc_b.mix.al.prio[k],
-              "allocation weight[%d] %g (priority %g), fresh %g (%g)", k, fc->mix.al.w[k], fc->mix.al.prio[k],
-              fc_b.mix.al.w[k], fc_b.mix.al.prio[k]);
+        CHECK(mixer_allocator(&fc->mix)->w[k] == mixer_allocator(&fc_b.mix)->w[k] &&
+                  mixer_allocator(&fc->mix)->prio[k] == mixer_allocator(&fc_b.mix)->prio[k],
+              "allocation weight[%d] %g (priority %g), fresh %g (%g)", k, mixer_allocator(&fc->mix)->w[k],
+              mixer_allocator(&fc->mix)->prio[k], mixer_allocator(&fc_b.mix)->w[k],
+              mixer_allocator(&fc_b.mix)->prio[k]);
     free(sim);
 }
 
 /* A flat PNPNPN hexa without a rotor cannot cancel the reaction torque of
  * the rest (yaw stays saturated): after FC_YAW_FREE_S of that the heading
- * setpoint follows the vehicle (fc.c step 5) until disarmed. An octo that
+ * setpoint follows the vehicle (fc.c yaw_release) until disarmed. An octo that
  * loses a rotor keeps its heading: its yaw must stay held. */
 TEST(a_hexa_that_loses_its_heading_lets_it_go)
 {
@@ -689,12 +696,12 @@ TEST(a_hexa_that_loses_its_heading_lets_it_go)
         static scen_result_t res;
         scenario_run(scenario_find("motor-failure"), sim, 0.0, NULL, 0.0, &res, NULL, NULL);
         const fc_t *fc = &sim->fc;
-        CHECK(res.applicable && fc->failed_mask == 1u, "%s: rotor 1 declared failed", names[k]);
+        CHECK(res.applicable && fc->failure.failed_mask == 1u, "%s: rotor 1 declared failed", names[k]);
         if (k == 0) {
-            CHECK(fc->yaw_free == 1, "hexa_x: heading freed after the failure");
+            CHECK(fc->yaw.released == 1, "hexa_x: heading freed after the failure");
             CHECK(fs_is_armed(fc->fs.state), "hexa_x: still flying (state %d)", fc->fs.state);
         } else {
-            CHECK(fc->yaw_free == 0, "octo_x: heading kept (it can hold it without a rotor)");
+            CHECK(fc->yaw.released == 0, "octo_x: heading kept (it can hold it without a rotor)");
         }
     }
     free(sim);

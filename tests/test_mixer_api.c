@@ -19,11 +19,13 @@ TEST(force_over_yaw_keeps_thrust_when_yaw_cannot_be_met)
     mixer_t a, b;
     CHECK(mixer_init(&a, &af, NULL) == MIXER_OK && mixer_init(&b, &af, NULL) == MIXER_OK, "init");
     CHECK(mixer_set_priority(&b, MIXER_PRIO_FORCE_OVER_YAW) == MIXER_OK, "priority");
-    CHECK(b.force_over_yaw == 1 && a.force_over_yaw == 0, "flags %d %d", a.force_over_yaw, b.force_over_yaw);
+    CHECK(mixer_priority(&b) == MIXER_PRIO_FORCE_OVER_YAW && mixer_priority(&a) == MIXER_PRIO_DEFAULT, "orders %d %d",
+          mixer_priority(&a), mixer_priority(&b));
     /* weights: forces up by 1e3, yaw down by 1e3, roll/pitch kept */
-    for (int k = 0; k < 3; k++) CHECK_REL(b.al.w[k], 1e3 * a.al.w[k], 1e-5);
-    CHECK_REL(b.al.w[3], a.al.w[3], 1e-6);
-    CHECK_REL(b.al.w[5], 1e-3 * a.al.w[5], 1e-5);
+    const float *wa = mixer_allocator(&a)->w, *wb = mixer_allocator(&b)->w;
+    for (int k = 0; k < 3; k++) CHECK_REL(wb[k], 1e3 * wa[k], 1e-5);
+    CHECK_REL(wb[3], wa[3], 1e-6);
+    CHECK_REL(wb[5], 1e-3 * wa[5], 1e-5);
     /* behaviour: hover thrust plus an impossible yaw torque. Default order
      * (yaw > forces) gives up thrust for yaw; forces > yaw keeps the thrust. */
     float w[6] = {0, 0, (float)(af.mass_kg * AR_GRAVITY_M_S2), 0, 0, 5.0f};
@@ -43,8 +45,8 @@ TEST(force_over_yaw_keeps_thrust_when_yaw_cannot_be_met)
     CHECK(ob.wrench_achieved[5] > 0.0f && ob.wrench_achieved[5] < oa.wrench_achieved[5],
           "yaw got less under forces first: %g vs %g", ob.wrench_achieved[5], oa.wrench_achieved[5]);
     /* back to the defaults */
-    CHECK(mixer_set_priority(&b, MIXER_PRIO_DEFAULT) == MIXER_OK && b.force_over_yaw == 0, "back");
-    for (int k = 0; k < ALLOC_AXES; k++) CHECK_REL(b.al.w[k], a.al.w[k], 1e-6);
+    CHECK(mixer_set_priority(&b, MIXER_PRIO_DEFAULT) == MIXER_OK && mixer_priority(&b) == MIXER_PRIO_DEFAULT, "back");
+    for (int k = 0; k < ALLOC_AXES; k++) CHECK_REL(mixer_allocator(&b)->w[k], mixer_allocator(&a)->w[k], 1e-6);
 }
 
 static fc_t fc; /* big: off the stack */
@@ -59,14 +61,14 @@ TEST(flight_stack_orders_priorities_by_geometry)
         mta_load(tilt[k], &af);
         fc_init(&fc, &af, 0.001f);
         CHECK(fc.act.force_rank == 1, "%s: force rank %d", tilt[k], fc.act.force_rank);
-        CHECK(fc.mix.force_over_yaw == !af.has_alloc_weight, "%s: force_over_yaw %d", tilt[k],
-              fc.mix.force_over_yaw);
+        CHECK(mixer_priority(&fc.mix) == (af.has_alloc_weight ? MIXER_PRIO_DEFAULT : MIXER_PRIO_FORCE_OVER_YAW),
+              "%s: order %d", tilt[k], mixer_priority(&fc.mix));
     }
     airframe_t af;
     mta_load("omnicopter", &af);
     fc_init(&fc, &af, 0.001f);
-    CHECK(fc.act.force_rank == 3 && fc.mix.force_over_yaw == 0, "omnicopter: rank %d, reordered %d",
-          fc.act.force_rank, fc.mix.force_over_yaw);
+    CHECK(fc.act.force_rank == 3 && mixer_priority(&fc.mix) == MIXER_PRIO_DEFAULT, "omnicopter: rank %d, order %d",
+          fc.act.force_rank, mixer_priority(&fc.mix));
     /* explicit weights are never reordered */
     mixer_t mx;
     mta_load("quad_x", &af);
@@ -75,9 +77,9 @@ TEST(flight_stack_orders_priorities_by_geometry)
     memset(&cfg, 0, sizeof cfg);
     cfg.weight = wt;
     CHECK(mixer_init(&mx, &af, &cfg) == MIXER_OK, "init weights");
-    CHECK(mixer_set_priority(&mx, MIXER_PRIO_FORCE_OVER_YAW) == MIXER_OK && mx.force_over_yaw == 0,
+    CHECK(mixer_set_priority(&mx, MIXER_PRIO_FORCE_OVER_YAW) == MIXER_OK && mixer_priority(&mx) == MIXER_PRIO_DEFAULT,
           "explicit weights reordered");
-    CHECK(mx.al.w[5] == 10.0f, "weight %g", mx.al.w[5]);
+    CHECK(mixer_allocator(&mx)->w[5] == 10.0f, "weight %g", mixer_allocator(&mx)->w[5]);
 }
 
 TEST(esc_value_follows_the_protocol_specs)
@@ -129,7 +131,7 @@ TEST(advance_settles_at_the_loaded_steady_speed)
     for (int i = 0; i < 4; i++) {
         double a = af.r_motor_ohm / af.k_t * af.kappa_m * af.c_lift, b = af.k_t, c = -af.vcc_v * duty[i];
         double phi = (-b + sqrt(b * b - 4 * a * c)) / (2 * a);
-        CHECK_REL(mx.obs.phi_rad_s[i], phi, 2e-6);
+        CHECK_REL(mixer_speeds(&mx)[i], phi, 2e-6);
     }
     /* and it is the step mixer_step itself takes when disarmed (duty 0) */
     mixer_t m2 = mx;
@@ -141,7 +143,7 @@ TEST(advance_settles_at_the_loaded_steady_speed)
     in.dt_s = 0.001f;
     mixer_output_t out;
     mixer_step(&m2, &in, &out);
-    for (int i = 0; i < 4; i++) CHECK(mx.obs.phi_rad_s[i] == m2.obs.phi_rad_s[i], "rotor %d", i);
+    for (int i = 0; i < 4; i++) CHECK(mixer_speeds(&mx)[i] == mixer_speeds(&m2)[i], "rotor %d", i);
 }
 
 int main(void)

@@ -265,9 +265,9 @@ TEST(fc_backend_choice)
         mta_load(MTA_SHIPPED[a], &af);
         fc_t *f1 = calloc(1, sizeof *f1), *f2 = calloc(1, sizeof *f2);
         fc_init(f1, &af, DT_S);
-        CHECK(f1->mix_be == &mixer_backend_float, "%s: host default float", af.name);
+        CHECK(mixer_backend(&f1->mix) == &mixer_backend_float, "%s: host default float", af.name);
         fc_init_mixer(f2, &af, DT_S, &mixer_backend_fixed);
-        CHECK(f2->mix_be == &mixer_backend_fixed, "%s: fixed when asked", af.name);
+        CHECK(mixer_backend(&f2->mix) == &mixer_backend_fixed, "%s: fixed when asked", af.name);
         CHECK(f1->ok == f2->ok, "%s: same verdict", af.name);
         free(f1);
         free(f2);

@@ -37,7 +37,7 @@ TEST(quad_and_octo_fly_every_scenario_with_the_fixed_mixer)
             const scenario_t *sc = scenario_at(i);
             scen_result_t res;
             if (fly_fixed(&af, sc, 1, &res)) { CHECK(0, "%s %s: no run with the fixed mixer", af.name, sc->name); continue; }
-            CHECK(sim->fc.mix_be == &mixer_backend_fixed, "%s: the fixed mixer flew", af.name);
+            CHECK(mixer_backend(&sim->fc.mix) == &mixer_backend_fixed, "%s: the fixed mixer flew", af.name);
             if (!res.applicable) { printf("    (%s %s: not applicable: %s)\n", af.name, sc->name, res.why); continue; }
             judge(af.name, sc, &res);
             flown++;

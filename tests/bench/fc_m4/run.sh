@@ -3,7 +3,9 @@
 # (the same flight-stack sources and configuration as the M4 images, -O2, hard float; the SITL
 # plant alongside, in soft double) and count fc_step's instructions in QEMU
 # (netduinoplus2, -icount shift=3: ticks / 1.344): mean and worst of fc_step and of
-# fc_step without its alloc_solve call (the allocator's own cost is alloc_m4's).
+# fc_step without its alloc_solve call (the allocator's own cost is alloc_m4's);
+# and, for octo_x and the omnicopter losing rotor 1 in a hover, fc_step in the
+# period that declares the failure and the worst period after it.
 # Needs arm-none-eabi-gcc (+ newlib) and qemu-system-arm; says so and exits 0 if absent.
 set -e
 here=$(dirname "$0")
@@ -15,7 +17,7 @@ fi
 mkdir -p "$out"
 # the shipped airframe files as C strings
 {
-    for a in quad_x octo_x; do
+    for a in quad_x octo_x omnicopter; do
         up=$(echo "$a" | tr 'a-z' 'A-Z')
         printf '#define AF_%s \\\n' "$up"
         sed 's/\\/\\\\/g; s/"/\\"/g; s/^/    "/; s/$/\\n" \\/' "$root/firmware/airframes/$a.af"
@@ -44,6 +46,7 @@ fi
 tr -d '\r' < "$out/out.txt" | awk '
     /^[a-z]/ { af = $1; next }
     /state/ { if ($NF != 1) printf "fc_m4: %s not flying (state %d): figures below are not a flight\n", af, $NF; next }
+    /failed rotors mask/ { if ($NF != 1) printf "fc_m4: %s: rotor 1 not declared failed (mask %d)\n", af, $NF; next }
     / ticks / { t = $NF; sub(/ ticks [0-9]+$/, ""); sub(/^ +/, ""); sub(/^fc_step /, ""); sub(/less alloc_solve/, "w/o alloc_solve");
-                goal = af == "octo_x" && $0 !~ /w\/o/ ? "<= 8000 (octo)" : "-";
-                printf "| fc_step M4 instructions, %-28s | %6d | instr | %-14s |\n", af " " $0, int(t / 1.344 + 0.5), goal }'
+                goal = af == "octo_x" && $0 !~ /w\/o/ ? "<= 8000 (octo)" : (af ~ /failure/ ? "< 12000 (loop)" : "-");
+                printf "| fc_step M4 instructions, %-50s | %8d | instr | %-14s |\n", af " " $0, int(t / 1.344 + 0.5), goal }'
