@@ -16,21 +16,12 @@
 #include "mixer/thrust_bounds.h"
 #include "mixer/dshot.h"
 #include "tests/harness.h"
+#include "tests/lib/dense_solve.h"
+#include "tests/lib/load_airframe.h"
 
 #define G 9.80665
 
 static fc_t fc_a, fc_b; /* big: keep them off the stack */
-
-static int load(const char *name, airframe_t *af)
-{
-    char path[160], err[256];
-    snprintf(path, sizeof path, "firmware/airframes/%s.af", name);
-    if (airframe_load(path, af, err, sizeof err)) {
-        printf("    %s\n", err);
-        return -1;
-    }
-    return 0;
-}
 
 /* a vehicle standing still and level on the floor at (0,0,0): gyro and
  * accelerometer with a deterministic 1-LSB dither (real sensors never repeat),
@@ -84,7 +75,7 @@ TEST(every_shipped_airframe_gets_a_sound_actuation_summary)
         char name[64];
         snprintf(name, sizeof name, "%.*s", (int)(len - 3), de->d_name);
         airframe_t af;
-        if (load(name, &af)) { CHECK(0, "%s does not load", name); continue; }
+        af = test_load_shipped(name);
         int rc = fc_init(&fc_a, &af, 0.001f);
         n++;
         const ctl_actuation_t *a = &fc_a.act;
@@ -114,7 +105,7 @@ TEST(authority_matches_hand_worked_figures_for_quad_x)
      * 0.05) is the limit: roll torque 4 (f_h - f_idle) 0.120208 m, yaw 4 (f_h -
      * f_idle) kappa. f_idle from the loaded steady state at 12.4 V. */
     airframe_t af;
-    if (load("quad_x", &af)) { CHECK(0, "quad_x"); return; }
+    af = test_load_shipped("quad_x");
     CHECK(fc_init(&fc_a, &af, 0.001f) == 0, "init");
     double c = af.r_motor_ohm / af.k_t * af.kappa_m * af.c_lift, v = af.vcc_v * 0.05;
     double phi_idle = 2 * v / (af.k_t + sqrt(af.k_t * af.k_t + 4 * c * v));
@@ -178,7 +169,7 @@ TEST(disarmed_outputs_are_the_stop_values)
     const char *names[2] = {"quad_x", "cf21_nano"}; /* DShot600, PWM */
     for (int j = 0; j < 2; j++) {
         airframe_t af;
-        if (load(names[j], &af)) { CHECK(0, "%s", names[j]); continue; }
+        af = test_load_shipped(names[j]);
         fc_init(&fc_a, &af, 0.001f);
         fc_input_t in;
         memset(&in, 0, sizeof in);
@@ -197,7 +188,7 @@ TEST(disarmed_outputs_are_the_stop_values)
 static void armed_quad(fc_input_t *in, long *k)
 {
     airframe_t af;
-    load("quad_x", &af);
+    af = test_load_shipped("quad_x");
     fc_init(&fc_a, &af, 0.001f);
     memset(in, 0, sizeof *in);
     fc_cmd_neutral(&in->cmd);
@@ -211,7 +202,7 @@ static void armed_quad(fc_input_t *in, long *k)
 TEST(arming_through_fc_step)
 {
     airframe_t af;
-    load("quad_x", &af);
+    af = test_load_shipped("quad_x");
     fc_init(&fc_a, &af, 0.001f);
     fc_input_t in;
     memset(&in, 0, sizeof in);
@@ -359,7 +350,7 @@ static void wild_input(fc_input_t *in, long k, uint32_t *seed)
 TEST(same_inputs_same_bits)
 {
     airframe_t af;
-    load("quad_x", &af);
+    af = test_load_shipped("quad_x");
     fc_init(&fc_a, &af, 0.001f);
     fc_init(&fc_b, &af, 0.001f);
     CHECK(memcmp(&fc_a, &fc_b, sizeof fc_a) == 0, "init is deterministic (no uninitialised padding either)");
@@ -443,7 +434,7 @@ TEST(event_queue_keeps_the_newest)
 TEST(bench_mode_drives_the_escs_while_disarmed)
 {
     airframe_t af;
-    load("quad_x", &af); /* DShot600 */
+    af = test_load_shipped("quad_x"); /* DShot600 */
     fc_init(&fc_a, &af, 0.001f);
     fc_input_t in;
     memset(&in, 0, sizeof in);
@@ -513,32 +504,12 @@ TEST(bench_mode_drives_the_escs_while_disarmed)
 }
 
 
-/* Solve the n x n system a x = b in place (Gaussian elimination, partial
- * pivoting); 0, or -1 when singular. */
-static int solve_dense(int n, double a[6][7])
-{
-    for (int c = 0; c < n; c++) {
-        int p = c;
-        for (int r = c + 1; r < n; r++)
-            if (fabs(a[r][c]) > fabs(a[p][c])) p = r;
-        for (int k = 0; k <= n; k++) { double t = a[c][k]; a[c][k] = a[p][k]; a[p][k] = t; }
-        if (fabs(a[c][c]) < 1e-12) return -1;
-        for (int r = 0; r < n; r++)
-            if (r != c) {
-                double f = a[r][c] / a[c][c];
-                for (int k = 0; k <= n; k++) a[r][k] -= f * a[c][k];
-            }
-    }
-    for (int c = 0; c < n; c++) a[c][n] /= a[c][c];
-    return 0;
-}
-
 /* tilted_hexa in SITL through the motor-failure scenario (rotor 1 cut at
  * 7 s), run to 8 s; NULL (a failed check) if it cannot be set up. The
  * caller frees the simulation. */
 static sitl_t *tilted_hexa_after_failure(airframe_t *af, scen_result_t *res)
 {
-    if (load("tilted_hexa", af)) { CHECK(0, "tilted_hexa"); return NULL; }
+    *af = test_load_shipped("tilted_hexa");
     sitl_t *sim = malloc(sizeof *sim);
     if (!sim) { CHECK(0, "memory"); return NULL; }
     sitl_cfg_t cfg;
@@ -570,6 +541,10 @@ TEST(tilted_hexa_flies_underactuated_after_a_rotor_failure)
     CHECK(res.applicable && fc->failure.failed_mask == 1u, "rotor 1 declared failed (mask 0x%x)", fc->failure.failed_mask);
     CHECK(fc->degrade.degraded && fc->act.force_rank < 3, "underactuated after: force rank %d", fc->act.force_rank);
     CHECK(fc->ctl.act.force_rank == fc->act.force_rank, "the controller has the new actuation");
+    const fc_degraded_t *d = &fc->degrade.by_rotor[0];
+    CHECK(fc->act.force_rank == d->force_rank && fc->act.thrust_max_n == d->thrust_max_n &&
+              memcmp(fc->act.thrust_axis_b, d->thrust_axis_b, sizeof d->thrust_axis_b) == 0,
+          "the failure period switched to what fc_init worked out for rotor 1");
     int told = 0;
     for (int e = 0; e < res.n_events; e++)
         if (res.events[e].kind == TLM_EV_ACTUATION && (res.events[e].arg >> 8) == 0u &&
@@ -593,7 +568,7 @@ TEST(tilted_hexa_flies_underactuated_after_a_rotor_failure)
         for (int c = 0; c < 5; c++) a[r][c] = fc->mix.B[r][c + 1];
         a[r][5] = r < 3 ? weight * u[r] : 0.0;
     }
-    CHECK(solve_dense(5, a) == 0, "reduced B regular");
+    CHECK(test_solve_dense(5, a) == 0, "reduced B regular");
     double tz = 0.0, f_least = 1e9;
     for (int c = 0; c < 5; c++) {
         double f = a[c][5];
@@ -616,11 +591,73 @@ TEST(tilted_hexa_flies_underactuated_after_a_rotor_failure)
         for (int c = 0; c < 5; c++) a[r][c] = fc->mix.B[r][c + 1];
         a[r][5] = r == 2 ? weight : 0.0;
     }
-    CHECK(solve_dense(5, a) == 0, "reduced B regular");
+    CHECK(test_solve_dense(5, a) == 0, "reduced B regular");
     double f_min_level = 1e9;
     for (int c = 0; c < 5; c++) if (a[c][5] < f_min_level) f_min_level = a[c][5];
     CHECK(f_min_level < lo, "level hover needs %.4f N from a rotor, below its %.4f N", f_min_level, lo);
     free(sim);
+}
+
+/* fc_init works out, for every rotor of a fully actuated frame, the
+ * actuation it flies with once that rotor fails, so that the period that
+ * declares a failure only switches. Independent truth, tilted_hexa, every
+ * rotor i the table gives an underactuated hover axis u for: without rotor i
+ * the 5 thrusts that give the force m g u and zero roll and pitch torque are
+ * unique (5 equations of the reduced B): solved exactly in double they must
+ * lie within the thrust bounds, and the yaw torque they leave must spin the
+ * frame up by less than FC_DEGRADE_SPIN_RAD_S2; u lies within
+ * FC_DEGRADE_TILT_RAD of the thrust axis before, a second force direction is
+ * a unit vector normal to u, and the thrust limit is above the weight.
+ * Flat frames have no table (they never change their actuation). */
+TEST(a_fully_actuated_frame_knows_each_rotors_degraded_actuation_from_init)
+{
+    airframe_t af = test_load_shipped("tilted_hexa");
+    CHECK(fc_init(&fc_a, &af, 0.001f) == 0 && fc_a.degrade.have_table, "tilted_hexa: table made");
+    const model_params_f *mp = mixer_model(&fc_a.mix);
+    const double weight = mp->mass_kg * G;
+    float fmin[AR_MAX_ROTORS], fmax[AR_MAX_ROTORS];
+    mixer_nominal_bounds(&fc_a.mix, 0, fmin, fmax);
+    int n_under = 0;
+    for (int i = 0; i < af.n_rotors; i++) {
+        const fc_degraded_t *d = &fc_a.degrade.by_rotor[i];
+        if (d->force_rank != 1 && d->force_rank != 2) continue;
+        n_under++;
+        const float *u = d->thrust_axis_b, *u0 = fc_a.act.thrust_axis_b;
+        double nu = sqrt((double)u[0] * u[0] + (double)u[1] * u[1] + (double)u[2] * u[2]);
+        CHECK_NEAR(nu, 1.0, 1e-5);
+        double c = (u[0] * u0[0] + u[1] * u0[1] + u[2] * u0[2]) / nu;
+        CHECK(acos(c > 1.0 ? 1.0 : c) <= FC_DEGRADE_TILT_RAD + 1e-4, "rotor %d: u %.1f deg off the old axis", i + 1,
+              acos(c) * 180.0 / 3.14159265358979);
+        if (d->force_rank == 2) {
+            const float *v = d->side_b;
+            CHECK_NEAR(sqrt((double)v[0] * v[0] + (double)v[1] * v[1] + (double)v[2] * v[2]), 1.0, 1e-5);
+            CHECK_NEAR((double)v[0] * u[0] + (double)v[1] * u[1] + (double)v[2] * u[2], 0.0, 1e-5);
+        }
+        CHECK(d->thrust_max_n > weight, "rotor %d: thrust limit %.2f N", i + 1, d->thrust_max_n);
+        double a[6][7];
+        int col[5], m = 0;
+        for (int j = 0; j < af.n_rotors; j++)
+            if (j != i) col[m++] = j;
+        for (int r = 0; r < 5; r++) {
+            for (int k = 0; k < 5; k++) a[r][k] = fc_a.mix.B[r][col[k]];
+            a[r][5] = r < 3 ? weight * u[r] : 0.0;
+        }
+        CHECK(test_solve_dense(5, a) == 0, "rotor %d: reduced B regular", i + 1);
+        double tz = 0.0;
+        for (int k = 0; k < 5; k++) {
+            double f = a[k][5];
+            CHECK(f >= fmin[col[k]] - 1e-4 && f <= fmax[col[k]] + 1e-4, "rotor %d out: rotor %d thrust %.4f N", i + 1,
+                  col[k] + 1, f);
+            tz += fc_a.mix.B[5][col[k]] * f;
+        }
+        double j_u = 0.0;
+        for (int p = 0; p < 3; p++)
+            for (int q = 0; q < 3; q++) j_u += u[p] * mp->inertia_kg_m2[p][q] * u[q];
+        CHECK(fabs(tz) / j_u < FC_DEGRADE_SPIN_RAD_S2, "rotor %d out: yaw spin-up %.3f rad/s^2", i + 1, fabs(tz) / j_u);
+    }
+    CHECK(n_under >= 4, "%d of 6 rotors give an underactuated hover", n_under);
+    af = test_load_shipped("octo_x");
+    CHECK(fc_init(&fc_a, &af, 0.001f) == 0 && !fc_a.degrade.have_table, "octo_x: flat, no table");
 }
 
 /* After the failure of tilted_hexa above, the pilot lands, disarms and arms
@@ -689,7 +726,7 @@ TEST(a_hexa_that_loses_its_heading_lets_it_go)
     static const char *const names[2] = {"hexa_x", "octo_x"};
     for (int k = 0; k < 2; k++) {
         airframe_t af;
-        if (load(names[k], &af)) { CHECK(0, "%s", names[k]); continue; }
+        af = test_load_shipped(names[k]);
         sitl_cfg_t cfg;
         sitl_cfg_default(&cfg);
         CHECK(sitl_init(sim, &af, &cfg) == 0 && sim->fc.ok, "%s: sitl up", names[k]);
@@ -724,6 +761,7 @@ int main(void)
     RUN(event_queue_keeps_the_newest);
     RUN(bench_mode_drives_the_escs_while_disarmed);
     RUN(tilted_hexa_flies_underactuated_after_a_rotor_failure);
+    RUN(a_fully_actuated_frame_knows_each_rotors_degraded_actuation_from_init);
     RUN(a_degraded_frame_can_be_armed_again_and_flies_its_original_actuation);
     RUN(a_hexa_that_loses_its_heading_lets_it_go);
     TEST_MAIN_END();

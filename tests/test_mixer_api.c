@@ -9,6 +9,7 @@
 #include <stdint.h>
 #include "firmware/fc.h"
 #include "mixer/mixer.h"
+#include "mixer/mixer_fixed.h"
 #include "tests/harness.h"
 #include "tests/mixer_test_airframes.h"
 
@@ -146,11 +147,96 @@ TEST(advance_settles_at_the_loaded_steady_speed)
     for (int i = 0; i < 4; i++) CHECK(mixer_speeds(&mx)[i] == mixer_speeds(&m2)[i], "rotor %d", i);
 }
 
+/* mixer_probe solves on the order it is asked for, whichever is in use, and
+ * leaves the one in use as it was. Truth as in the first test: with hover
+ * thrust and a yaw torque the rotors cannot give, forces before yaw keeps
+ * the thrust, the default order gives some up. */
+TEST(probe_uses_the_order_asked_for_and_keeps_the_one_in_use)
+{
+    airframe_t af;
+    mta_load("quad_x", &af);
+    mixer_t mx;
+    CHECK(mixer_init(&mx, &af, NULL) == MIXER_OK, "init");
+    const float w[6] = {0, 0, (float)(af.mass_kg * AR_GRAVITY_M_S2), 0, 0, 5.0f};
+    float lo[AR_MAX_ROTORS], hi[AR_MAX_ROTORS];
+    mixer_nominal_bounds(&mx, 0, lo, hi);
+    alloc_result_t r_foy, r_def;
+    CHECK(mixer_probe(&mx, MIXER_PRIO_FORCE_OVER_YAW, w, lo, hi, &r_foy) >= 0, "probe, forces first");
+    CHECK(mixer_priority(&mx) == MIXER_PRIO_DEFAULT, "the order in use is kept");
+    CHECK(mixer_probe(&mx, MIXER_PRIO_DEFAULT, w, lo, hi, &r_def) >= 0, "probe, default order");
+    CHECK(fabs(r_foy.unmet[2]) < 1e-3 * w[2], "forces first: fz missed by %g N", fabs(r_foy.unmet[2]));
+    CHECK(fabs(r_def.unmet[2]) > 10.0 * fabs(r_foy.unmet[2]) + 1e-3, "default: fz missed by %g N",
+          fabs(r_def.unmet[2]));
+    /* the flight's step still runs the default order */
+    mixer_input_t in;
+    memset(&in, 0, sizeof in);
+    memcpy(in.wrench, w, sizeof w);
+    in.vcc_v = (float)af.vcc_v;
+    in.dt_s = 0.001f;
+    in.armed = 1;
+    mixer_output_t o;
+    mixer_step(&mx, &in, &o);
+    CHECK(fabs(o.wrench_unmet[2]) > 10.0 * fabs(r_foy.unmet[2]) + 1e-3, "step after the probes: fz missed by %g N",
+          fabs(o.wrench_unmet[2]));
+    /* the bounds of a failed rotor are [0, 0] */
+    mixer_nominal_bounds(&mx, 1u << 2, lo, hi);
+    CHECK(lo[2] == 0.0f && hi[2] == 0.0f && hi[1] > lo[1] && lo[1] > 0.0f, "failed rotor bounds");
+}
+
+/* A hexa whose rotors tilt about their arms (10 deg steps of the tilt give
+ * a side force): radius 0.2 m, quad_x's motors. */
+static const char TILTING_HEXA[] =
+    "name tilting_hexa\nmass 1.5\ninertia 0.02 0.02 0.04 0 0 0\nc_lift 8.9e-6\nkappa 0.016\n"
+    "k_t 0.0104\nr_motor 0.10\nj_rotor 3.0e-5\nvcc 12.4\n"
+    "rotor 0.2 0 0 0 0 1 cw 1 0 0\n"
+    "rotor 0.1 0.173205 0 0 0 1 ccw 0.5 0.866025 0\n"
+    "rotor -0.1 0.173205 0 0 0 1 cw -0.5 0.866025 0\n"
+    "rotor -0.2 0 0 0 0 1 ccw -1 0 0\n"
+    "rotor -0.1 -0.173205 0 0 0 1 cw -0.5 -0.866025 0\n"
+    "rotor 0.1 -0.173205 0 0 0 1 ccw 0.5 -0.866025 0\n"
+    "duty_min 0.05\nduty_max 1.0\nesc_protocol dshot600\nmotor_poles 14\n";
+
+/* After a tilt change the fixed-point backend runs on the new geometry
+ * without its caller preparing it again. Truth: the effectiveness of the
+ * tilted rotors by Rodrigues' formula (k = z cos t + (n x z) sin t, torque
+ * p x k + kappa spin k), worked here in double: the fixed backend's thrusts
+ * must give the wanted wrench, a side force the untilted frame cannot make. */
+TEST(a_tilt_change_prepares_the_fixed_backend_again)
+{
+    airframe_t af;
+    af_error_t e;
+    CHECK(airframe_parse(TILTING_HEXA, sizeof TILTING_HEXA - 1, &af, &e) == 0, "fixture: line %d %s", e.line, e.msg);
+    mixer_t mx;
+    CHECK(mixer_init(&mx, &af, NULL) == MIXER_OK, "init");
+    CHECK(mixer_use_backend(&mx, &mixer_backend_fixed, 0.001f) == MIXER_OK &&
+              mixer_backend(&mx) == &mixer_backend_fixed, "fixed backend");
+    float th[6] = {0.2f, -0.2f, 0.2f, -0.2f, 0.2f, -0.2f};
+    CHECK(mixer_set_tilt(&mx, th) == MIXER_OK && mixer_backend(&mx) == &mixer_backend_fixed, "tilted, still fixed");
+    double weight = af.mass_kg * AR_GRAVITY_M_S2;
+    mixer_input_t in = {{1.0f, 0.5f, (float)weight, 0, 0, 0}, 12.4f, NULL, 1e-3f, 0, 1};
+    mixer_output_t out;
+    mixer_step(&mx, &in, &out);
+    double achieved[6] = {0};
+    for (int i = 0; i < 6; i++) {
+        const double *n = af.rotor[i].tilt_axis, *p = af.rotor[i].pos_m, t = (double)th[i];
+        double k[3] = {n[1] * sin(t), -n[0] * sin(t), cos(t)};
+        double pxk[3] = {p[1] * k[2] - p[2] * k[1], p[2] * k[0] - p[0] * k[2], p[0] * k[1] - p[1] * k[0]};
+        for (int a = 0; a < 3; a++) {
+            achieved[a] += k[a] * out.thrust_n[i];
+            achieved[3 + a] += (pxk[a] + af.kappa_m * af.rotor[i].spin * k[a]) * out.thrust_n[i];
+        }
+    }
+    for (int a = 0; a < 6; a++)
+        CHECK(fabs(achieved[a] - in.wrench[a]) < 2e-3 * weight, "axis %d: %.5f of %.5f", a, achieved[a], in.wrench[a]);
+}
+
 int main(void)
 {
     RUN(force_over_yaw_keeps_thrust_when_yaw_cannot_be_met);
     RUN(flight_stack_orders_priorities_by_geometry);
     RUN(esc_value_follows_the_protocol_specs);
     RUN(advance_settles_at_the_loaded_steady_speed);
+    RUN(probe_uses_the_order_asked_for_and_keeps_the_one_in_use);
+    RUN(a_tilt_change_prepares_the_fixed_backend_again);
     TEST_MAIN_END();
 }

@@ -14,3 +14,10 @@ airframe_t test_load_airframe(const char *path)
     }
     return af;
 }
+
+airframe_t test_load_shipped(const char *name)
+{
+    char path[160];
+    snprintf(path, sizeof path, "firmware/airframes/%s.af", name);
+    return test_load_airframe(path);
+}

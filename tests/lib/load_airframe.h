@@ -4,4 +4,6 @@
 #define TESTS_LOAD_AIRFRAME_H
 #include "model/airframe.h"
 airframe_t test_load_airframe(const char *path);
+/* firmware/airframes/NAME.af (tests run from the repository root) */
+airframe_t test_load_shipped(const char *name);
 #endif
