@@ -2,17 +2,30 @@
  *
  * fc_step runs one control period: sensor samples and pilot/link commands in,
  * ESC commands (duties and protocol values, from the mixer) and telemetry out.
- * Inside, in order: sensor health checks; rotor observer correction with the
- * measured speeds and motor-failure detection from its residual; attitude and
- * position estimate; arming/failsafe state machine; controller (wanted body
- * wrench); mixer (thrusts, duties, ESC values); rotor observer prediction and
- * the predicted actual wrench for the next period's disturbance observer.
- * SITL, PIL and the board call the same function. Float32 only, no heap, no
- * globals, no libm, deterministic: the same inputs give the same bits.
- * Bench mode (firmware/bench_mode.h): while disarmed, fc_input_t.bench_start
- * starts a motor test profile; while it runs, its duties go to the ESCs instead
- * of the mixer's, arming is ignored, and fc_output_t carries its log record
- * each period. Starts and ends are telemetry events. */
+ * Its steps, in order (fc.c, one function each):
+ *   1. check_sensors       sensor health, the rail voltage for the mixer
+ *   2. detect_failures     rotor observer correction with the measured speeds;
+ *                          a rotor whose residual stays low is declared failed
+ *                          (a fully actuated frame then switches to the
+ *                          actuation fc_init worked out for that rotor)
+ *   3. estimate            attitude and position estimate
+ *   4. run_failsafe        bench start, arming / failsafe state machine
+ *   5. track_modes         what a state change resets; the hold point
+ *   6. controller_command  the controller's command (heading released after a
+ *                          failure that costs the yaw) and its step: the wanted wrench
+ *   7. mix                 mixer (thrusts, duties, ESC values) or bench profile
+ *   8. feedback            the predicted actual wrench and the unmet axes for
+ *                          the next period
+ *   9. telemetry           the period's record
+ * Every period's work is bounded: no search runs in flight (the degraded
+ * actuation is precomputed, a priority change is a switch of the mixer's
+ * allocators). SITL, PIL and the board call the same function. Float32 only,
+ * no heap, no globals, no libm, deterministic: the same inputs give the same
+ * bits. Bench mode (firmware/bench_mode.h): while disarmed,
+ * fc_input_t.bench_start starts a motor test profile; while it runs, its
+ * duties go to the ESCs instead of the mixer's, arming is ignored, and
+ * fc_output_t carries its log record each period. Starts and ends are
+ * telemetry events. */
 #ifndef FIRMWARE_FC_H
 #define FIRMWARE_FC_H
 
@@ -67,7 +80,7 @@ typedef struct {
     float duty[AR_MAX_ROTORS];          /* [0, 1]: 0 when disarmed */
     uint16_t dshot_value[AR_MAX_ROTORS];/* DShot protocols: 0 = stop (disarmed), 48..2047 */
     float pulse_us[AR_MAX_ROTORS];      /* analog protocols: pulse width (minimum when disarmed) */
-    fc_telemetry_t tlm;
+    fc_telemetry_t tlm;                 /* events beyond tlm.n_events are zero */
     uint8_t bench_active;               /* the bench profile, not the mixer, drives the ESCs */
     uint8_t bench_record_new;           /* bench_record is this period's log record (send it) */
     bench_record_t bench_record;

@@ -12,8 +12,9 @@
  * Then the motor failure: octo_x (flat: the mixer re-allocates) and the
  * omnicopter (fully actuated: it also switches to its degraded actuation)
  * hover at 1 m and lose rotor 1 at 3.5 s (the plant's motor stops, as in
- * the motor-failure scenario); timed are the period in which fc_step
- * declares the failure and the worst period from then to 6 s.
+ * the motor-failure scenario); timed are the worst period from 3 s until
+ * the failure is declared, the period in which fc_step declares it and the
+ * worst period after it, to 6 s.
  * Semihosting output. */
 #include <stdint.h>
 #include <string.h>
@@ -100,7 +101,7 @@ static void run(const char *name, const char *text, double fail_at_s)
     sitl_cfg_t cfg;
     sitl_cfg_default(&cfg); /* noisy sensors, all plant extras */
     if (sitl_init(&sim, &af, &cfg)) { sh_puts("  plant refused\n"); return; }
-    uint32_t total = 0, worst = 0, rest_total = 0, rest_worst = 0, fail_period = 0, after_worst = 0;
+    uint32_t total = 0, worst = 0, rest_total = 0, rest_worst = 0, fail_period = 0, after_worst = 0, before_worst = 0;
     int n = 0, declared = 0;
     for (long k = 0; k < 6000; k++) {
         double t = sim.t_s;
@@ -117,6 +118,7 @@ static void run(const char *name, const char *text, double fail_at_s)
             int now = 0;
             for (int e = 0; e < sim.out.tlm.n_events; e++) now |= sim.out.tlm.events[e].kind == TLM_EV_ROTOR_FAILED;
             if (declared && d > after_worst) after_worst = d;
+            if (!declared && !now && t >= 3.0 && d > before_worst) before_worst = d;
             if (now && !declared) fail_period = d;
             declared |= now;
         } else if (t >= 3.0) { /* flying */
@@ -132,6 +134,7 @@ static void run(const char *name, const char *text, double fail_at_s)
     put_u("  z mm ", (uint32_t)(sim.plant.x.p_w_m[2] * 1000.0));
     if (fail_at_s > 0.0) {
         put_u("  failed rotors mask ", sim.out.tlm.failed_rotors);
+        put_u("  worst before the failure ticks ", before_worst);
         put_u("  failure period ticks ", fail_period);
         put_u("  worst after the failure ticks ", after_worst);
         return;
