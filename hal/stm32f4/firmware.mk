@@ -21,7 +21,7 @@ FW_HAVE_QEMU := $(shell command -v qemu-system-arm 2>/dev/null)
 
 FW_CPU_M4F := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
 FW_CPU_M3  := -mcpu=cortex-m3 -mthumb -mfloat-abi=soft
-FW_OPT     ?= -Os   # size first (64 KB budget); make FW_OPT=-O2 trades ~13 KB for ~10 % fewer fc_step instructions
+FW_OPT     ?= -O2   # speed: the flown image meets fc_step 8 k for the octo in saturated periods too; FW_OPT=-Os saves ~18 KB of the 128 KB
 # Link-time optimisation: cross-module inlining and dead-code removal, ~4 KB of
 # the F405 image. It changes no rounding (-ffp-contract=off holds per function).
 # The per-function stack report (-fstack-usage) then comes from the link:
