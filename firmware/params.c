@@ -111,7 +111,6 @@ int fc_params_default(fc_params_t *p, const model_params_f *mp, const ctl_actuat
     f->arm_tilt_max_rad = 30.0f * DEG_F;
     f->ready_s = 0.5f;
 
-    p->obs_gain = 0.3f;
     p->fail_abs_rad_s = 0.05f * hover_speed_rad_s;
     p->fail_rel = 0.05f;
     p->fail_lpf_rad_s = 200.0f;

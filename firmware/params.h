@@ -26,11 +26,8 @@
  *  motor failure: the rotor observer's residual (measured - predicted speed),
  *          low-passed at 200 rad/s, below -(5% of hover speed + 5% of the
  *          predicted speed) for fail_detect_s = 15 ms: declared failed, the
- *          mixer re-allocates without it. A rotor that stops from hover is
- *          declared in 24 ms (SITL, 450-class motors, tau_m 24 ms) to 51 ms
- *          (4 kg X8, tau_m 45 ms): the residual builds up with the spin-down,
- *          then must persist 15 ms. Needs measured rotor speeds (bidirectional
- *          DShot); without them no failure is declared. */
+ *          mixer re-allocates without it. Needs measured rotor speeds
+ *          (bidirectional DShot); without them no failure is declared. */
 #ifndef FIRMWARE_PARAMS_H
 #define FIRMWARE_PARAMS_H
 
@@ -58,7 +55,6 @@ typedef struct {
     est_gains_t est;
     ctl_gains_t ctl;
     fs_cfg_t fs;
-    float obs_gain;            /* rotor observer correction gain L */
     float fail_abs_rad_s;      /* motor-failure residual threshold, absolute part */
     float fail_rel;            /* ... relative to the predicted speed */
     float fail_lpf_rad_s;      /* residual low-pass */
