@@ -49,4 +49,4 @@ tr -d '\r' < "$out/out.txt" | awk '
     /failed rotors mask/ { if ($NF != 1) printf "fc_m4: %s: rotor 1 not declared failed (mask %d)\n", af, $NF; next }
     / ticks / { t = $NF; sub(/ ticks [0-9]+$/, ""); sub(/^ +/, ""); sub(/^fc_step /, ""); sub(/less alloc_solve/, "w/o alloc_solve");
                 goal = af == "octo_x" && $0 !~ /w\/o/ ? "<= 8000 (octo)" : (af ~ /failure/ ? "< 12000 (loop)" : "-");
-                printf "| fc_step M4 instructions, %-50s | %8d | instr | %-14s |\n", af " " $0, int(t / 1.344 + 0.5), goal }'
+                printf "| fc_step M4 instructions, %-44s | %7d | instr | %-14s |\n", af " " $0, int(t / 1.344 + 0.5), goal }'
