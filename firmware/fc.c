@@ -636,29 +636,31 @@ static void run_failsafe(fc_t *fc, const fc_input_t *in, fc_output_t *out, fc_pe
         if (bench_start(&fc->bench, in->bench_start, t_us, 0) != 0) push_note(fc, out, TLM_EV_BENCH, 0xffffffffu);
     }
     pd->benching = bench_active(&fc->bench);
-    static const fs_inputs_t none = {0};
-    fs_inputs_t fi = none;
-    fi.arm_request = pd->benching ? 0 : (pd->cmd_ok ? cmd->arm : (fs_is_armed(st0) ? 1 : 0));
-    fi.link_alive = cmd->link_alive && pd->cmd_ok;
-    fi.land_request = pd->cmd_ok && cmd->land;
-    fi.airframe_ok = fc->ok;
-    fi.estimate_ready = fc->est.att_init;
-    fi.pos_ok = pd->pos_ok;
-    fi.sensor_faults = pd->faults;
-    fi.needs_position = pd->cmd_ok && cmd->mode == FC_MODE_POSITION && (st0 == FS_DISARMED || st0 == FS_ARMED);
-    if (st0 == FS_DISARMED) { /* only the arming check reads these */
-        if (pd->cmd_ok && cmd->mode == FC_MODE_POSITION)
-            fi.thrust_low = cmd->p_w_m[2] <= fc->est.p_w_m[2] + 0.3f;
-        else
-            fi.thrust_low = pd->cmd_ok && cmd->throttle <= p->arm_throttle_max;
+    /* the arming checks read thrust_low and tilt_rad (disarmed only), the
+     * landing check landed (failsafe land only); a field not named is 0 */
+    const int disarmed = st0 == FS_DISARMED, position = pd->cmd_ok && cmd->mode == FC_MODE_POSITION;
+    float tilt = 0.0f;
+    if (disarmed) {
         float u_w[3];
         quat_rotate_f(fc->est.q_bw, fc->act.thrust_axis_b, u_w);
-        fi.tilt_rad = fm_atan2f(fm_sqrtf(u_w[0] * u_w[0] + u_w[1] * u_w[1]), u_w[2]);
+        tilt = fm_atan2f(fm_sqrtf(u_w[0] * u_w[0] + u_w[1] * u_w[1]), u_w[2]);
     }
-    fi.att_error_rad = fc->fb.att_err_rad;
-    if (st0 == FS_LAND) /* only the landing check reads it */
-        fi.landed = fc->fb.thrust_up_n < p->landed_thrust_frac * mixer_model(&fc->mix)->mass_kg * G_F &&
-                    vec3_norm_f(fc->est.v_w_m_s) < p->landed_speed_m_s;
+    const fs_inputs_t fi = {
+        .arm_request = pd->benching ? 0 : (pd->cmd_ok ? cmd->arm : (fs_is_armed(st0) ? 1 : 0)),
+        .link_alive = cmd->link_alive && pd->cmd_ok,
+        .thrust_low = disarmed && (position ? cmd->p_w_m[2] <= fc->est.p_w_m[2] + 0.3f
+                                            : pd->cmd_ok && cmd->throttle <= p->arm_throttle_max),
+        .airframe_ok = fc->ok,
+        .estimate_ready = fc->est.att_init,
+        .needs_position = position && (disarmed || st0 == FS_ARMED),
+        .pos_ok = pd->pos_ok,
+        .sensor_faults = pd->faults,
+        .tilt_rad = tilt,
+        .att_error_rad = fc->fb.att_err_rad,
+        .landed = st0 == FS_LAND && fc->fb.thrust_up_n < p->landed_thrust_frac * mixer_model(&fc->mix)->mass_kg * G_F &&
+                  vec3_norm_f(fc->est.v_w_m_s) < p->landed_speed_m_s,
+        .land_request = pd->cmd_ok && cmd->land,
+    };
     fs_event_t ev;
     if (fs_step(&fc->fs, &fi, &ev))
         push_event(fc, out, ev.from == ev.to ? TLM_EV_ARM_REFUSED : TLM_EV_STATE, (uint8_t)ev.from,
