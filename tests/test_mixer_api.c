@@ -1,10 +1,13 @@
 /* tests/test_mixer_api.c - the mixer's calls for its other users (mixer.h):
  * mixer_set_priority (the allocation order a frame that must tilt to push
- * wants, and the flight stack's choice of it by geometry), mixer_esc_value (duty -> ESC value for bench mode) and
- * mixer_advance (the observer under duties sent from elsewhere), against
- * independent truth: what each priority order means for a demand the rotors
- * cannot meet, the DShot and PWM spec formulas worked by hand, and the loaded
- * motor's analytic steady speed. */
+ * wants, and the flight stack's choice of it by geometry), mixer_probe (a
+ * set-up solve on the order asked for, the one in use kept),
+ * mixer_set_tilt with the fixed backend (prepared again by the mixer),
+ * mixer_esc_value (duty -> ESC value for bench mode) and mixer_advance (the
+ * observer under duties sent from elsewhere), against independent truth:
+ * what each priority order means for a demand the rotors cannot meet, the
+ * tilted rotors' effectiveness by Rodrigues' formula, the DShot and PWM spec
+ * formulas worked by hand, and the loaded motor's analytic steady speed. */
 #include <math.h>
 #include <stdint.h>
 #include "firmware/fc.h"
