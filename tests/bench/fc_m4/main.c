@@ -14,7 +14,7 @@
  * hover at 1 m and lose rotor 1 at 3.5 s (the plant's motor stops, as in
  * the motor-failure scenario); timed are the worst period from 3 s until
  * the failure is declared, the period in which fc_step declares it and the
- * worst period after it, to 6 s.
+ * worst period after it, to 6 s. And fc_init's own cost for the three.
  * Semihosting output. */
 #include <stdint.h>
 #include <string.h>
@@ -146,8 +146,31 @@ static void run(const char *name, const char *text, double fail_at_s)
     put_u("  sizeof(fc_t) bytes ", (uint32_t)sizeof(fc_t));
 }
 
+/* fc_init's cost (set-up allocations; a fully actuated frame also works out
+ * each rotor's degraded actuation): timed on SysTick's reference clock
+ * (HCLK / 8, so that 24 bits hold it; run.sh multiplies by 8) */
+static void time_init(const char *name, const char *text)
+{
+    af_error_t err;
+    if (airframe_parse(text, strlen(text), &af, &err)) { sh_puts("  airframe refused\n"); return; }
+    SYST_CSR = 0;
+    SYST_RVR = 0xFFFFFF;
+    SYST_CVR = 0;
+    SYST_CSR = 1;
+    uint32_t t0 = SYST_CVR;
+    fc_init(&sim.fc, &af, 0.001f);
+    uint32_t t1 = SYST_CVR;
+    sh_puts(name);
+    sh_puts("\n");
+    put_u("  fc_init ref8 ticks ", (t0 - t1) & 0xFFFFFF);
+}
+
 int main(void)
 {
+    time_init("quad_x-init", AF_QUAD_X);
+    time_init("octo_x-init", AF_OCTO_X);
+    time_init("omnicopter-init", AF_OMNICOPTER);
+    SYST_CSR = 0;
     SYST_RVR = 0xFFFFFF;
     SYST_CVR = 0;
     SYST_CSR = 5;

@@ -5,7 +5,8 @@
 # (netduinoplus2, -icount shift=3: ticks / 1.344): mean and worst of fc_step and of
 # fc_step without its alloc_solve call (the allocator's own cost is alloc_m4's);
 # and, for octo_x and the omnicopter losing rotor 1 in a hover, fc_step in the
-# period that declares the failure and the worst period after it.
+# period that declares the failure and the worst period after it; and fc_init
+# (set-up) for the three.
 # Needs arm-none-eabi-gcc (+ newlib) and qemu-system-arm; says so and exits 0 if absent.
 set -e
 here=$(dirname "$0")
@@ -47,6 +48,7 @@ tr -d '\r' < "$out/out.txt" | awk '
     /^[a-z]/ { af = $1; next }
     /state/ { if ($NF != 1) printf "fc_m4: %s not flying (state %d): figures below are not a flight\n", af, $NF; next }
     /failed rotors mask/ { if ($NF != 1) printf "fc_m4: %s: rotor 1 not declared failed (mask %d)\n", af, $NF; next }
+    /ref8 ticks/ { printf "| fc_init M4 instructions, %-44s | %8d | instr | %-14s |\n", af, int($NF * 8 / 1.344 + 0.5), "-"; next }
     / ticks / { t = $NF; sub(/ ticks [0-9]+$/, ""); sub(/^ +/, ""); sub(/^fc_step /, ""); sub(/less alloc_solve/, "w/o alloc_solve");
                 goal = af == "octo_x" && $0 !~ /w\/o/ ? "<= 8000 (octo)" : (af ~ /failure/ ? "< 12000 (loop)" : "-");
-                printf "| fc_step M4 instructions, %-44s | %7d | instr | %-14s |\n", af " " $0, int(t / 1.344 + 0.5), goal }'
+                printf "| fc_step M4 instructions, %-44s | %8d | instr | %-14s |\n", af " " $0, int(t / 1.344 + 0.5), goal }'
