@@ -84,7 +84,6 @@ int mixer_init(mixer_t *mx, const airframe_t *af, const mixer_config_t *cfg)
     mx->rate_bounds = cfg->rate_bounds != 0;
     mx->al_realtime = cfg->alloc_realtime != 0;
 
-    mx->esc_protocol = af->esc_protocol;
     const esc_protocol_info_t *info = esc_protocol_info(af->esc_protocol);
     if (!info) return MIXER_ERR_ESC;
     mx->esc_is_dshot = info->is_dshot;

@@ -129,12 +129,11 @@ struct mixer {
     int al_realtime;                     /* mixer_config_t.alloc_realtime */
     motor_inverse_cfg_t inv;             /* duty range and lag time */
     rotor_observer_t obs;                /* rotor-speed estimates (both backends keep them here) */
-    int rate_bounds;
+    int rate_bounds;                     /* mixer_config_t.rate_bounds */
     int weights_given;                   /* weights from mixer_config_t or the airframe: one order */
     int prio;                            /* mixer_priority_t in use: al[prio] allocates */
     uint32_t prio_ready;                 /* bit p: al[p] is configured */
-    af_esc_protocol_t esc_protocol;
-    int esc_is_dshot;
+    int esc_is_dshot;                    /* the airframe's ESC protocol is a DShot one */
     esc_pulse_t pulse;                   /* analog protocols: pulse range (timer at MIXER_ESC_CLOCK_HZ) */
     const mixer_backend_t *be;           /* per-period arithmetic (mixer_use_backend) */
     float be_dt_s;                       /* the control period it was prepared for */
