@@ -184,8 +184,9 @@ int fc_init(fc_t *fc, const airframe_t *af, float dt_s);
  * fc_init_mixer(.., NULL). */
 int fc_init_mixer(fc_t *fc, const airframe_t *af, float dt_s, const mixer_backend_t *backend);
 
-/* One control period (the steps at the top of this file): every field of
- * *out is written. in->cmd is the selected command source's (cmd_source.h). */
+/* One control period (the steps at the top of this file): *out is written
+ * (bench_record only when bench_record_new says so). in->cmd is the
+ * selected command source's (cmd_source.h). */
 void fc_step(fc_t *fc, const fc_input_t *in, fc_output_t *out);
 
 #endif
