@@ -444,13 +444,7 @@ static void fc_clock_tick(fc_clock_t *c)
 static void push_event(fc_t *fc, fc_output_t *out, uint8_t kind, uint8_t from, uint8_t to, uint8_t reason,
                        uint32_t arg)
 {
-    tlm_event_t ev = {0};
-    ev.t_ms = fc->clock.t_ms;
-    ev.kind = kind;
-    ev.from = from;
-    ev.to = to;
-    ev.reason = reason;
-    ev.arg = arg;
+    const tlm_event_t ev = {.t_ms = fc->clock.t_ms, .kind = kind, .from = from, .to = to, .reason = reason, .arg = arg};
     tlm_add_event(&out->tlm, &fc->events, &ev);
 }
 
