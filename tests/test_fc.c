@@ -4,8 +4,8 @@
  * fc_step, bad sensor input (NaN, frozen, out of range) and bad commands,
  * determinism, the memory budget, the telemetry record and event queue, and
  * the switch of a fully actuated frame to underactuated flight after a
- * rotor failure (checked by an exact linear solve of the reduced B) and
- * back on the next arming. */
+ * rotor failure, worked out by fc_init for every rotor (checked by exact
+ * linear solves of the reduced B) and back on the next arming. */
 #include <dirent.h>
 #include <math.h>
 #include <stdlib.h>
