@@ -92,7 +92,7 @@ static void notches_follow(loop_t *lp)
     for (int j = 0; j < lp->notch_per_period; j++) {
         int i = lp->notch_next;
         lp->notch_next = (uint8_t)(i + 1 < n ? i + 1 : 0);
-        const float phi = lp->fc.mix.obs.phi_rad_s[i];
+        const float phi = mixer_speeds(&lp->fc.mix)[i];
         const float f1 = phi * inv_2pi;
         if (!(f1 >= lp->cfg.notch_min_hz && f1 <= fmax)) {
             for (int h = 0; h < nh; h++) filter_notch3_off(&lp->notch[i][h]);

@@ -133,7 +133,7 @@ void mav_sitl_io(void *ctx, sitl_t *s)
     }
     if (mv->reboot_req) {
         mv->reboot_req = 0;
-        fc_init_mixer(&s->loop.fc, &m->af, (float)s->cfg.dt_s, s->loop.fc.mix_be);
+        fc_init_mixer(&s->loop.fc, &m->af, (float)s->cfg.dt_s, mixer_backend(&s->loop.fc.mix));
         mav_vehicle_text(mv, 6, "rebooted (flight stack re-initialised)");
     }
     if (mv->save_req) {

@@ -536,8 +536,8 @@ static void vib_finish(scen_run_t *r)
     memset(&other, 0, sizeof other);
     double other_gyro = NAN;
     if (b && sitl_init(b, &r->s->af, &cfg) == 0) {
-        if (r->s->loop.fc.mix_be != b->loop.fc.mix_be)
-            fc_init_mixer(&b->loop.fc, &b->af, (float)cfg.dt_s, r->s->loop.fc.mix_be);
+        if (mixer_backend(&r->s->loop.fc.mix) != mixer_backend(&b->loop.fc.mix))
+            fc_init_mixer(&b->loop.fc, &b->af, (float)cfg.dt_s, mixer_backend(&r->s->loop.fc.mix));
         scenario_run(&VIB_OTHER, b, r->duration_s, NULL, 0, &other, NULL, NULL);
         other_gyro = scen_item(&other, "gyro_err_rms_rad_s");
     } else {
@@ -798,7 +798,7 @@ void scen_print_metrics(const scen_result_t *res, const sitl_t *sim)
     printf("  attitude error vs wanted     rms %.3f deg  max %.3f deg\n", res->att_rms_deg, res->att_max_deg);
     printf("  saturated                    %.2f %% of the time\n", 100.0 * res->sat_share);
     printf("  energy drawn                 %.1f J\n", res->energy_j);
-    if (sim->loop.fc.mix_be != &mixer_backend_float) printf("  mixer                        %s\n", sim->loop.fc.mix_be->name);
+    if (mixer_backend(&sim->loop.fc.mix) != &mixer_backend_float) printf("  mixer                        %s\n", mixer_backend(&sim->loop.fc.mix)->name);
     for (int i = 0; i < res->n_items; i++)
         printf("  %-28s %.4g %s\n", res->items[i].name, res->items[i].value, res->items[i].unit);
     if (res->radio[0]) printf("  radio telemetry (last)       %s\n", res->radio);

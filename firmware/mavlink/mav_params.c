@@ -305,7 +305,7 @@ mav_pset_t mav_param_set(mav_env_t *env, mav_settings_t *set, int idx, float val
 void mav_reinit_fc(mav_env_t *env)
 {
     fc_t *fc = env->fc;
-    const mixer_backend_t *be = fc->mix_be;
+    const mixer_backend_t *be = mixer_backend(&fc->mix);
     fc_init_mixer(fc, env->af, fc->prm.dt_s, be);
 }
 
