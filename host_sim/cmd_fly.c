@@ -13,6 +13,8 @@
 #include "host_sim/cli.h"
 #include "host_sim/commands.h"
 #include "host_sim/fly_plot.h"
+#include "host_sim/mav_sitl.h"
+#include "host_sim/scenario_file.h"
 #include "host_sim/scenarios.h"
 #include "host_sim/scenarios_rc.h"
 #include "host_sim/sitl_cli.h"
@@ -24,8 +26,10 @@ static void help(void)
            "                    [--substeps N] [--mixer float|fixed] [--list]\n"
            "                    [--rc crsf|sbus] [--rc-rate R] [--rc-corrupt P] [--rc-drop P]\n"
            "                    [--rc-gap P] [--rc-dropout T0,LEN] [--rc-log F]\n"
+           "                    [--mavlink udp:HOST:PORT] [--realtime] [--speed X] [--params F]\n"
            "  --airframe F    airframe file\n"
-           "  --scenario NAME one of the scenarios below\n"
+           "  --scenario NAME one of the scenarios below, or FILE.csv: your own trajectory\n"
+           "                  (columns t,x,y,z[,yaw][,vx,vy,vz][,land]; README: scenario files)\n"
            "  --duration S    simulated seconds (default: the scenario's)\n"
            "  --seed N        sensor noise seed (default 1); the same seed gives the same output\n"
            "  --csv F         log (DESIGN.md columns, then reference, command, estimate, state...)\n"
@@ -38,6 +42,12 @@ static void help(void)
            "                  allocation fast path, motor inversion, observer: the netduino2 image's)\n"
            RC_SIM_CLI_HELP
            "  --list          list the scenarios\n"
+           "  --mavlink udp:HOST:PORT  be a MAVLink vehicle for a ground station at HOST:PORT\n"
+           "                  (e.g. udp:127.0.0.1:14550, QGroundControl's port); paced to the wall\n"
+           "                  clock; scenario gcs: commanded by it, ends 5 s after it falls silent\n"
+           "  --realtime      pace the simulation to the wall clock (--speed 1)\n"
+           "  --speed X       pace at X times real time (with --mavlink: default 1)\n"
+           "  --params F      MAVLink parameter file: read at start, written on every store\n"
            "scenarios:\n");
     for (int i = 0; i < scenario_count(); i++)
         printf("  %-14s %s\n", scenario_at(i)->name, scenario_at(i)->help);
@@ -72,7 +82,8 @@ int cmd_fly(int argc, char **argv)
                        {"--seed", 1, NULL},     {"--csv", 1, NULL},      {"--svg", 1, NULL},
                        {"--rate", 1, NULL},     {"--noise", 1, NULL},    {"--extras", 1, NULL},
                        {"--substeps", 1, NULL}, {"--list", 0, NULL},     {"--help", 0, NULL},
-                       {"--mixer", 1, NULL},    RC_SIM_CLI_OPTS};
+                       {"--mixer", 1, NULL},    {"--mavlink", 1, NULL},  {"--realtime", 0, NULL},
+                       {"--speed", 1, NULL},    {"--params", 1, NULL},   RC_SIM_CLI_OPTS};
     const size_t n_opt = sizeof opt / sizeof opt[0];
     if (cli_parse("fly", argc, argv, opt, n_opt)) return 2;
     if (cli_get(opt, n_opt, "--help")) { help(); return 0; }
@@ -88,6 +99,15 @@ int cmd_fly(int argc, char **argv)
         return 2;
     }
     const scenario_t *sc = scenario_find(sc_name);
+    static scen_file_t sfile;
+    if (!sc && scen_file_is_path(sc_name)) {
+        char ferr[300];
+        if (scen_file_load(sc_name, &sfile, ferr, sizeof ferr)) {
+            fprintf(stderr, "anyrotor fly: --scenario %s\n", ferr);
+            return 2;
+        }
+        sc = &sfile.sc;
+    }
     if (!sc) {
         fprintf(stderr, "anyrotor fly: unknown scenario '%s'; one of:", sc_name);
         for (int i = 0; i < scenario_count(); i++) fprintf(stderr, " %s", scenario_at(i)->name);
@@ -122,6 +142,35 @@ int cmd_fly(int argc, char **argv)
     if (!sim->loop.fc.ok)
         fprintf(stderr, "anyrotor fly: warning: %s cannot hover by the mixer's numbers; the firmware "
                         "will refuse to arm\n", af_path);
+    const char *mav_spec = cli_get(opt, n_opt, "--mavlink");
+    double speed = cli_get(opt, n_opt, "--realtime") || mav_spec ? 1.0 : 0.0;
+    const char *speed_s = cli_get(opt, n_opt, "--speed");
+    if (speed_s) {
+        char *end;
+        speed = strtod(speed_s, &end);
+        if (*end || !(speed >= 0.0) || speed > 1e6) {
+            fprintf(stderr, "anyrotor fly: --speed: expected a factor >= 0, got '%s'\n", speed_s);
+            free(sim);
+            return 2;
+        }
+    }
+    static mav_sitl_t mavs;
+    sitl_pace_t pace = {speed, 0.0};
+    if (mav_spec) {
+        char merr[256];
+        if (mav_sitl_open(&mavs, sim, mav_spec, strcmp(sc->name, "gcs") == 0, speed,
+                          cli_get(opt, n_opt, "--params"), merr, sizeof merr)) {
+            fprintf(stderr, "anyrotor fly: %s\n", merr);
+            mav_sitl_close(&mavs);
+            free(sim);
+            return 2;
+        }
+        sim->io_fn = mav_sitl_io;
+        sim->io_ctx = &mavs;
+    } else if (speed > 0.0) {
+        sim->io_fn = sitl_pace_io;
+        sim->io_ctx = &pace;
+    }
     const char *csv = cli_get(opt, n_opt, "--csv"), *svg = cli_get(opt, n_opt, "--svg");
     flight_log_t log;
     flight_log_t *logp = fly_log_begin(&log, af.n_rotors, csv, svg);
@@ -139,6 +188,12 @@ int cmd_fly(int argc, char **argv)
         return 1;
     }
     double wall = wall_s() - w0;
+    if (mav_spec) {
+        fprintf(stderr, "fly: mavlink: %ld datagrams sent, %ld received, %u frames dropped (buffer), "
+                        "%u bad CRC\n", mavs.tx_datagrams, mavs.rx_datagrams, (unsigned)mavs.mv.out_dropped,
+                (unsigned)mavs.mv.rx.n_crc_bad);
+        mav_sitl_close(&mavs);
+    }
     if (pr.show) fprintf(stderr, "\n");
     if (!res.applicable) {
         printf("fly %s %s: not applicable: %s\n", af.name, sc->name, res.why);

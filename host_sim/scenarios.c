@@ -536,8 +536,8 @@ static void vib_finish(scen_run_t *r)
     memset(&other, 0, sizeof other);
     double other_gyro = NAN;
     if (b && sitl_init(b, &r->s->af, &cfg) == 0) {
-        if (r->s->loop.fc.mix_be != b->loop.fc.mix_be)
-            fc_init_mixer(&b->loop.fc, &b->af, (float)cfg.dt_s, r->s->loop.fc.mix_be);
+        if (mixer_backend(&r->s->loop.fc.mix) != mixer_backend(&b->loop.fc.mix))
+            fc_init_mixer(&b->loop.fc, &b->af, (float)cfg.dt_s, mixer_backend(&r->s->loop.fc.mix));
         scenario_run(&VIB_OTHER, b, r->duration_s, NULL, 0, &other, NULL, NULL);
         other_gyro = scen_item(&other, "gyro_err_rms_rad_s");
     } else {
@@ -554,6 +554,21 @@ static void vib_finish(scen_run_t *r)
     item(r, "att_max_no_notch_deg", notched ? other.att_max_deg : r->res->att_max_deg, "deg");
     item(r, "gyro_err_rms_notch_rad_s", on_gyro, "rad/s");
     item(r, "gyro_err_rms_no_notch_rad_s", off_gyro, "rad/s");
+}
+
+/* gcs: on the floor, disarmed, commanded only by a ground station (fly
+ * --mavlink: host_sim/mav_sitl.c puts its commands in); the run ends at
+ * --duration or when the ground station falls silent */
+static int gcs_applies(scen_run_t *r, char *why, size_t n)
+{
+    if (r->s->io_fn) return 1;
+    snprintf(why, n, "needs a ground station (--mavlink udp:HOST:PORT)");
+    return 0;
+}
+static void gcs_tick(scen_run_t *r, double t) { (void)r; (void)t; }
+static void gcs_finish(scen_run_t *r)
+{
+    item(r, "final_z_m", r->s->plant.x.p_w_m[2], "m");
 }
 
 static const scenario_t SCENARIOS[] = {
@@ -577,6 +592,8 @@ static const scenario_t SCENARIOS[] = {
      rc_failsafe_tick, rc_failsafe_finish},
     {"vibration", "hover with rotor-frequency IMU vibration, flown with and without the rotor notches", 16.0,
      NULL, vib_tick, vib_finish},
+    {"gcs", "disarmed on the ground, commanded by a ground station (--mavlink)", 3600.0, gcs_applies, gcs_tick,
+     gcs_finish},
 };
 
 int scenario_count(void) { return (int)(sizeof SCENARIOS / sizeof SCENARIOS[0]); }
@@ -758,6 +775,10 @@ static int scenario_loop(scen_run_t *r, long steps, long per_row, flight_log_t *
         }
         if (progress && (k + 1) % per_progress == 0) progress(t + dt, run.duration_s, ctx);
         if (logged && log_row(log, &run, att)) return -1;
+        if (s->stop) { /* the I/O seam ended the run (fly --mavlink, scenario gcs) */
+            res->duration_s = run.duration_s = t + dt;
+            break;
+        }
     }
     res->pos_rms_m = metric_err_rms(&run.pos);
     res->pos_max_m = run.pos.max;
@@ -777,7 +798,7 @@ void scen_print_metrics(const scen_result_t *res, const sitl_t *sim)
     printf("  attitude error vs wanted     rms %.3f deg  max %.3f deg\n", res->att_rms_deg, res->att_max_deg);
     printf("  saturated                    %.2f %% of the time\n", 100.0 * res->sat_share);
     printf("  energy drawn                 %.1f J\n", res->energy_j);
-    if (sim->loop.fc.mix_be != &mixer_backend_float) printf("  mixer                        %s\n", sim->loop.fc.mix_be->name);
+    if (mixer_backend(&sim->loop.fc.mix) != &mixer_backend_float) printf("  mixer                        %s\n", mixer_backend(&sim->loop.fc.mix)->name);
     for (int i = 0; i < res->n_items; i++)
         printf("  %-28s %.4g %s\n", res->items[i].name, res->items[i].value, res->items[i].unit);
     if (res->radio[0]) printf("  radio telemetry (last)       %s\n", res->radio);

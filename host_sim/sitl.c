@@ -100,6 +100,7 @@ void sitl_loop_sample(const sitl_t *s, loop_sample_t *smp)
 void sitl_step(sitl_t *s)
 {
     double dt = s->cfg.dt_s;
+    if (s->io_fn) s->io_fn(s->io_ctx, s);
     sensors_sample(&s->sens, &s->plant, s->step == 0 ? dt : dt, &s->in);
     loop_sample_t smp;
     sitl_loop_sample(s, &smp);
