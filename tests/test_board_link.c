@@ -14,6 +14,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "firmware/link_frame.h"
@@ -62,12 +63,21 @@ static void fake_board(int m, int mode)
     link_decoder_t d;
     link_decoder_init(&d);
     int requests = 0;
+    int idle_ms = 0;
     for (;;) {
         uint8_t b[256];
         struct pollfd pf = {m, POLLIN, 0};
-        if (poll(&pf, 1, 5000) <= 0) _exit(0);
-        ssize_t n = read(m, b, sizeof b);
-        if (n <= 0) _exit(0);
+        if (idle_ms >= 5000 || poll(&pf, 1, 5000) <= 0) _exit(0);
+        /* between two host sessions no slave is open: the master reads EIO
+         * (POLLHUP). The board stays: wait for the next session to open it. */
+        ssize_t n = (pf.revents & POLLIN) ? read(m, b, sizeof b) : -1;
+        if (n <= 0) {
+            struct timespec ts = {0, 2000000L};
+            nanosleep(&ts, NULL);
+            idle_ms += 2;
+            continue;
+        }
+        idle_ms = 0;
         for (ssize_t i = 0; i < n; i++) {
             link_frame_t f;
             if (!link_decoder_feed(&d, b[i], &f)) continue;
