@@ -2,13 +2,30 @@
  *
  * A command source (the anyrotor link, an RC receiver, a ground station) keeps
  * the last command it delivered and when; it is fresh while that is younger
- * than its own timeout. Each period the selector hands fc_step the command of
- * the first fresh source in priority order (default: RC, ground station, link:
- * a pilot's radio overrides a script). When no source is fresh the selector
- * repeats the last selected command with link_alive = 0, so the failsafe
- * (firmware/failsafe.h: hold, land, disarm) takes over from there.
- * Times are microseconds of a free-running 32-bit clock (wraps every 71 min:
- * ages are unsigned differences). Portable, no heap. */
+ * than its own timeout. Times are microseconds of a free-running 32-bit clock
+ * (wraps every 71 min: ages are unsigned differences). Portable, no heap.
+ *
+ * The rule (cmd_select), in two halves by the vehicle's state, which the
+ * caller reports after every fc_step (cmd_select_vehicle):
+ *  - Disarmed: the command of the first fresh source in priority order
+ *    (default: RC, ground station, link: a pilot's radio overrides a script).
+ *    The source selected in the period the vehicle arms becomes its OWNER.
+ *  - Armed: only the owner's command is flown. Its arm = 0 disarms (the owner
+ *    can always disarm); no other source's command reaches the flight stack,
+ *    however fresh, so a bystander's neutral or disarmed command (arm = 0)
+ *    can never disarm a flying vehicle. When the owner is stale, its last
+ *    command goes on with link_alive = 0: the flight stack's failsafe (hold,
+ *    land, disarm; firmware/failsafe.h) - never a lower-priority source.
+ *  - Takeover (armed): another fresh source takes the vehicle over only by a
+ *    deliberate act, a rising edge of its arm flag (its arm switch turned on,
+ *    a ground station's ARM) delivered while the vehicle is armed, and only
+ *    when it has a higher priority than the owner, or the owner is stale, or
+ *    the owner flies its own failsafe (cmd_source_failsafe: an RC receiver in
+ *    its hold / hover / land stages). It is then the owner. Edges from before
+ *    the arming do not count (they are forgotten when the vehicle arms).
+ *  - Disarmed again: no owner.
+ * With no source fresh at all (disarmed), the last selected command repeats
+ * with link_alive = 0. */
 #ifndef FIRMWARE_CMD_SOURCE_H
 #define FIRMWARE_CMD_SOURCE_H
 
@@ -44,12 +61,17 @@ typedef struct {
     uint32_t timeout_us;        /* fresh while now - last_us < timeout_us */
     uint8_t seen;               /* a command arrived since init */
     uint8_t lost;               /* the source says its own link is down (RC failsafe flag) */
+    uint8_t arm_edge;           /* its arm rose (0 -> 1) since the vehicle armed: a takeover */
+    uint8_t own_fs;             /* it flies its own failsafe (cmd_source_failsafe) */
 } cmd_source_t;
 
 typedef struct {
     cmd_source_t src[CMD_SRC_COUNT];
     uint8_t order[CMD_SRC_COUNT]; /* priority, first is highest (cmd_src_t values) */
     uint8_t selected;           /* source of the last fresh selection; CMD_SRC_COUNT: none yet */
+    uint8_t armed;              /* the vehicle as the caller last reported it */
+    uint8_t owner;              /* the source flying the armed vehicle; CMD_SRC_COUNT: none */
+    uint32_t takeovers;         /* ownership changes while armed */
 } cmd_select_t;
 
 /* Every source unseen, neutral command, default order; timeout_us per source. */
@@ -59,9 +81,15 @@ void cmd_source_put(cmd_select_t *s, cmd_src_t id, const fc_cmd_t *c, uint32_t n
 /* A source reports its link down (stays stale until its next put). */
 void cmd_source_lost(cmd_select_t *s, cmd_src_t id);
 int cmd_source_fresh(const cmd_select_t *s, cmd_src_t id, uint32_t now_us);
-/* The command for this period into *out: the first fresh source's, with its own
- * link_alive flag; none fresh: the last selected one's with link_alive = 0.
- * Returns the selected source, or -1 when none is fresh. */
+/* A source says whether it flies its own failsafe now (it stays fresh and the
+ * owner, but another source may take over by an arm edge). */
+void cmd_source_failsafe(cmd_select_t *s, cmd_src_t id, int on);
+/* After fc_step: is the vehicle armed now? The first armed report makes the
+ * source selected in that period the owner; a disarmed one clears it. */
+void cmd_select_vehicle(cmd_select_t *s, int armed);
+/* The command for this period into *out, by the rule above, with the source's
+ * own link_alive flag (0 when it is stale). Returns the source flown, or -1
+ * when that one is not fresh (then link_alive = 0). */
 int cmd_select(cmd_select_t *s, uint32_t now_us, fc_cmd_t *out);
 
 #endif

@@ -16,7 +16,7 @@ void loop_cfg_default(loop_cfg_t *c)
     c->notch_min_hz = 60.0f;
     c->cmd_timeout_us[CMD_SRC_LINK] = 500000u;
     c->cmd_timeout_us[CMD_SRC_RC] = 300000u;
-    c->cmd_timeout_us[CMD_SRC_GCS] = 1000000u;
+    c->cmd_timeout_us[CMD_SRC_GCS] = 100000u;
 }
 
 int loop_init(loop_t *lp, const airframe_t *af, float dt_s, const loop_cfg_t *cfg)
@@ -48,6 +48,74 @@ int loop_init(loop_t *lp, const airframe_t *af, float dt_s, const loop_cfg_t *cf
 void loop_put_cmd(loop_t *lp, cmd_src_t src, const fc_cmd_t *c, uint32_t now_us)
 {
     cmd_source_put(&lp->sel, src, c, now_us);
+}
+
+void loop_attach_rc(loop_t *lp, rc_rx_t *rx, crsf_tlm_t *tlm)
+{
+    lp->rc = rx;
+    lp->rc_tlm = rx ? tlm : NULL;
+    memset(&lp->rc_veh, 0, sizeof lp->rc_veh);
+    lp->rc_veh.hover_throttle = 0.5f;
+}
+
+void loop_attach_mav(loop_t *lp, mav_vehicle_t *mv, airframe_t *af, const fc_output_t *out)
+{
+    lp->mav = mv && af && out ? mv : NULL;
+    lp->mav_af = lp->mav ? af : NULL;
+    lp->mav_out = lp->mav ? out : NULL;
+}
+
+static mav_env_t mav_env(loop_t *lp, const fc_output_t *out)
+{
+    mav_env_t e = {&lp->fc, lp->mav_af, out, lp->in.ibat_a};
+    return e;
+}
+
+void loop_rx_rc(loop_t *lp, const uint8_t *b, size_t n, uint32_t t_us_of_first, uint32_t us_per_byte)
+{
+    if (!lp->rc) return;
+    for (size_t i = 0; i < n; i++) rc_rx_feed(lp->rc, b[i], t_us_of_first + (uint32_t)i * us_per_byte);
+    lp->cnt.rc_bytes += (uint32_t)n;
+}
+
+void loop_rx_mav(loop_t *lp, const uint8_t *b, size_t n, uint32_t now_us)
+{
+    if (!lp->mav) return;
+    mav_env_t env = mav_env(lp, lp->mav_out);
+    mav_vehicle_rx(lp->mav, &env, b, n, now_us);
+    lp->cnt.mav_bytes += (uint32_t)n;
+}
+
+size_t loop_tx_mav(loop_t *lp, uint8_t *dst, size_t cap)
+{
+    return lp->mav ? mav_vehicle_take(lp->mav, dst, cap) : 0;
+}
+
+unsigned loop_take_requests(loop_t *lp)
+{
+    mav_vehicle_t *mv = lp->mav;
+    if (!mv) return 0;
+    unsigned r = (mv->reboot_req ? LOOP_REQ_REBOOT : 0u) | (mv->save_req ? LOOP_REQ_SAVE : 0u);
+    mv->reboot_req = mv->save_req = 0;
+    return r;
+}
+
+size_t loop_tx_rc_tlm(loop_t *lp, uint8_t *dst, size_t cap)
+{
+    if (!lp->rc || !lp->rc_tlm) return 0;
+    /* Z-Y-X Euler angles of the estimate (body FLU in world z-up) */
+    const float *q = lp->tlm_q;
+    const float w = q[0], x = q[1], y = q[2], z = q[3];
+    crsf_tlm_in_t ti;
+    ti.vbat_v = lp->in.vbat_v;
+    ti.ibat_a = lp->in.ibat_a;
+    ti.roll_rad = fm_atan2f(2.0f * (w * x + y * z), 1.0f - 2.0f * (x * x + y * y));
+    ti.pitch_rad = fm_asinf(2.0f * (w * y - z * x));
+    ti.yaw_rad = fm_atan2f(2.0f * (w * z + x * y), 1.0f - 2.0f * (y * y + z * z));
+    ti.mode = lp->sel.src[CMD_SRC_RC].cmd.mode;
+    ti.armed = lp->tlm_armed;
+    ti.failsafe = lp->rc->fs.stage != RC_FS_OK;
+    return crsf_tlm_next(lp->rc_tlm, &ti, dst, cap);
 }
 
 /* signed permutations: body axis k = sign[k] * sensor axis idx[k] */
@@ -185,8 +253,49 @@ void loop_prepare(loop_t *lp, const loop_sample_t *raw)
     in->bench_start = raw->bench_start;
     in->bench_stop = raw->bench_stop;
 
-    /* 4. the command */
-    lp->cnt.cmd_src = (int8_t)cmd_select(&lp->sel, raw->t_us, &in->cmd);
+    /* 4. the command: the attached decoders, then the selector */
+    const uint32_t now = raw->t_us;
+    lp->now_us = now;
+    fc_cmd_t c;
+    if (lp->rc) {
+        if (rc_rx_step(lp->rc, now, &lp->rc_veh, &c)) cmd_source_put(&lp->sel, CMD_SRC_RC, &c, now);
+        cmd_source_failsafe(&lp->sel, CMD_SRC_RC, lp->rc->fs.stage != RC_FS_OK);
+    }
+    mav_vehicle_t *mv = lp->mav;
+    if (mv && !mv->watch_only) {
+        if (mav_vehicle_cmd(mv, now, &c)) cmd_source_put(&lp->sel, CMD_SRC_GCS, &c, now);
+        if (mv->bench_req && !in->bench_start) {
+            mv->bench_req = 0;
+            in->bench_start = &mv->bench;
+        }
+    }
+    lp->cnt.cmd_src = (int8_t)cmd_select(&lp->sel, now, &in->cmd);
+}
+
+void loop_finish(loop_t *lp, fc_output_t *out)
+{
+    const fc_telemetry_t *t = &out->tlm;
+    const int armed = fs_is_armed((fs_state_t)t->state);
+    cmd_select_vehicle(&lp->sel, armed);
+    lp->tlm_armed = (uint8_t)armed;
+    memcpy(lp->tlm_q, t->q_est, sizeof lp->tlm_q);
+    if (lp->rc) {
+        tlm_event_t ev;
+        while (rc_rx_pop_event(lp->rc, &ev)) {
+            if (out->tlm.n_events >= TLM_EVENTS_PER_STEP) lp->cnt.rc_events_dropped++;
+            tlm_add_event(&out->tlm, &lp->fc.events, &ev);
+        }
+        const fc_t *fc = &lp->fc;
+        const float hover = fc->act.thrust_max_n > 0.0f
+                                ? fc->mix.mp.mass_kg * (float)AR_GRAVITY_M_S2 / fc->act.thrust_max_n
+                                : 0.5f;
+        rc_vehicle_from_tlm(t, hover, &lp->rc_veh);
+        if (lp->rc_tlm) crsf_tlm_account(lp->rc_tlm, lp->in.ibat_a, 1.0f / lp->fs_hz);
+    }
+    if (lp->mav) {
+        mav_env_t env = mav_env(lp, out);
+        mav_vehicle_step(lp->mav, &env, lp->now_us);
+    }
 }
 
 void loop_step(loop_t *lp, const loop_sample_t *raw, fc_output_t *out)
@@ -194,4 +303,5 @@ void loop_step(loop_t *lp, const loop_sample_t *raw, fc_output_t *out)
     loop_prepare(lp, raw);
     /* 5. the flight stack */
     fc_step(&lp->fc, &lp->in, out);
+    loop_finish(lp, out);
 }

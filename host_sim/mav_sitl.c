@@ -92,8 +92,8 @@ int mav_sitl_open(mav_sitl_t *m, sitl_t *s, const char *spec, int commands, doub
     m->speed = speed;
     m->quiet_s = 5.0;
     m->params_path = params_path;
-    uint32_t to[CMD_SRC_COUNT] = {300000u, 300000u, 100000u};
-    cmd_select_init(&m->sel, to);
+    loop_attach_mav(&s->loop, &m->mv, &m->af, &s->out);
+    m->sim = s;
     if (params_path && access(params_path, F_OK) == 0 && mav_params_load(m, s, params_path)) {
         snprintf(err, errlen, "--params: cannot read %s", params_path);
         return -1;
@@ -105,21 +105,21 @@ void mav_sitl_close(mav_sitl_t *m)
 {
     if (m->fd >= 0) close(m->fd);
     m->fd = -1;
+    if (m->sim && m->sim->loop.mav == &m->mv) loop_attach_mav(&m->sim->loop, NULL, NULL, NULL);
+    m->sim = NULL;
 }
 
 void mav_sitl_io(void *ctx, sitl_t *s)
 {
     mav_sitl_t *m = ctx;
     if (s->step == 0) m->wall0 = wall_now();
-    uint32_t now_us = (uint32_t)((uint64_t)s->step * (uint64_t)llround(s->cfg.dt_s * 1e6));
-    mav_env_t env = env_of(m, s);
+    uint32_t now_us = (uint32_t)(uint64_t)(s->t_s * 1e6 + 0.5); /* the loop body's clock */
     mav_vehicle_t *mv = &m->mv;
-    mav_vehicle_step(mv, &env, now_us); /* the previous period's telemetry */
-    if (mv->out_len) {
-        if (sendto(m->fd, mv->out, mv->out_len, 0, (struct sockaddr *)m->remote, m->remote_len) >= 0)
-            m->tx_datagrams++;
-        mv->out_len = 0;
-    }
+    /* what the loop body's vehicle answered and streamed in the last period */
+    uint8_t out[MAV_OUT_CAP];
+    size_t n_out = loop_tx_mav(&s->loop, out, sizeof out);
+    if (n_out && sendto(m->fd, out, n_out, 0, (struct sockaddr *)m->remote, m->remote_len) >= 0)
+        m->tx_datagrams++;
     for (;;) {
         uint8_t buf[2048];
         struct sockaddr_storage from;
@@ -129,29 +129,22 @@ void mav_sitl_io(void *ctx, sitl_t *s)
         m->rx_datagrams++;
         memcpy(m->remote, &from, fl); /* answer whoever talks to us */
         m->remote_len = (unsigned)fl;
-        mav_vehicle_rx(mv, &env, buf, (size_t)n, now_us);
+        loop_rx_mav(&s->loop, buf, (size_t)n, now_us);
     }
-    if (mv->reboot_req) {
-        mv->reboot_req = 0;
+    /* what the vehicle asks of the runner (a board's main would reset or
+     * write its parameter store) */
+    const unsigned req = loop_take_requests(&s->loop);
+    if (req & LOOP_REQ_REBOOT) {
         fc_init_mixer(&s->loop.fc, &m->af, (float)s->cfg.dt_s, mixer_backend(&s->loop.fc.mix));
         mav_vehicle_text(mv, 6, "rebooted (flight stack re-initialised)");
     }
-    if (mv->save_req) {
-        mv->save_req = 0;
+    if (req & LOOP_REQ_SAVE) {
         if (m->params_path && mav_params_save(m, s, m->params_path))
             mav_vehicle_text(mv, 3, "parameter file not written");
     }
-    s->in.bench_start = NULL;
-    if (m->commands) {
-        fc_cmd_t c;
-        if (mav_vehicle_cmd(mv, now_us, &c)) cmd_source_put(&m->sel, CMD_SRC_GCS, &c, now_us);
-        cmd_select(&m->sel, now_us, &s->in.cmd);
-        if (mv->bench_req) {
-            mv->bench_req = 0;
-            s->in.bench_start = &mv->bench;
-        }
-        if (mv->gcs_seen && (double)(now_us - mv->gcs_last_us) * 1e-6 > m->quiet_s) s->stop = 1;
-    }
+    /* the ground station's command and a DO_MOTOR_TEST go through the loop
+     * body (mv->watch_only: a scenario flies, the vehicle only watches) */
+    if (m->commands && mv->gcs_seen && (double)(now_us - mv->gcs_last_us) * 1e-6 > m->quiet_s) s->stop = 1;
     pace(m->speed, m->wall0, s->t_s);
 }
 

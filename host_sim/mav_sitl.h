@@ -27,7 +27,7 @@ typedef struct {
     unsigned remote_len;
     mav_vehicle_t mv;
     airframe_t af;              /* the firmware's view of the airframe (parameters change it) */
-    cmd_select_t sel;
+    sitl_t *sim;                /* the run whose loop body the vehicle is attached to */
     int commands;               /* the ground station commands the vehicle (scenario gcs) */
     double speed;               /* wall-clock pacing factor, 0 = none */
     double wall0;
@@ -37,7 +37,8 @@ typedef struct {
 } mav_sitl_t;
 
 /* Parse "udp:HOST:PORT" (udp:HOST: port 14550; udp: 127.0.0.1:14550), open the socket and set up
- * the vehicle for s (after sitl_init). Returns 0, or -1 with a message in err. */
+ * the vehicle for s (after sitl_init), attached to s->loop (m must outlive the run; mav_sitl_close
+ * detaches it). Returns 0, or -1 with a message in err. */
 int mav_sitl_open(mav_sitl_t *m, sitl_t *s, const char *spec, int commands, double speed,
                   const char *params_path, char *err, size_t errlen);
 /* the sitl_t.io_fn */

@@ -92,8 +92,6 @@ void rc_sim_init(rc_sim_t *r, const rc_sim_cfg_t *cfg, float dt_s)
     r->dt_s = dt_s;
     r->next_tlm_s = 0.02;
     r->screen.bat_pct = -1;
-    uint32_t to[CMD_SRC_COUNT] = {300000u, 300000u, 300000u};
-    cmd_select_init(&r->sel, to);
 }
 
 static double urand(rc_sim_t *r)
@@ -232,50 +230,33 @@ static void radio_take(rc_radio_screen_t *s, const uint8_t *f, size_t n)
     s->frames++;
 }
 
-static void telemetry(rc_sim_t *r, const fc_telemetry_t *tlm, const fc_input_t *in, double t_s)
+/* every 20 ms the receiver's telemetry slot: the loop body's next frame to the radio */
+static void telemetry(rc_sim_t *r, loop_t *lp, double t_s)
 {
-    crsf_tlm_account(&r->tlm, in->ibat_a, r->dt_s);
     if (r->cfg.proto != RC_PROTO_CRSF || t_s < r->next_tlm_s) return;
     r->next_tlm_s += 0.02;
     if (!r->rx_on || (t_s >= r->cfg.dropout_t0_s && t_s < r->cfg.dropout_t0_s + r->cfg.dropout_len_s)) return;
-    double q[4] = {tlm->q_est[0], tlm->q_est[1], tlm->q_est[2], tlm->q_est[3]}, e[3];
-    quat_to_euler_zyx_d(q, e);
-    crsf_tlm_in_t ti;
-    ti.vbat_v = in->vbat_v;
-    ti.ibat_a = in->ibat_a;
-    ti.roll_rad = (float)e[0];
-    ti.pitch_rad = (float)e[1];
-    ti.yaw_rad = (float)e[2];
-    ti.mode = r->sel.src[CMD_SRC_RC].cmd.mode;
-    ti.armed = (uint8_t)fs_is_armed((fs_state_t)tlm->state);
-    ti.failsafe = r->rx.fs.stage != RC_FS_OK;
     uint8_t f[64];
-    size_t n = crsf_tlm_next(&r->tlm, &ti, f, sizeof f);
+    size_t n = loop_tx_rc_tlm(lp, f, sizeof f);
     radio_take(&r->screen, f, n);
 }
 
-void rc_sim_step(rc_sim_t *r, const fc_t *fc, const fc_telemetry_t *tlm, double t_s, fc_input_t *in)
+void rc_sim_attach(rc_sim_t *r, loop_t *lp)
 {
-    telemetry(r, tlm, in, t_s);
-    fc_cmd_t *cmd = &in->cmd;
+    loop_attach_rc(lp, &r->rx, r->cfg.proto == RC_PROTO_CRSF ? &r->tlm : NULL);
+}
+
+void rc_sim_step(rc_sim_t *r, loop_t *lp, double t_s)
+{
+    telemetry(r, lp, t_s);
     generate(r, t_s);
     uint32_t now_us = (uint32_t)llround(t_s * 1e6);
     while (r->q_n > 0 && (int32_t)(r->q_t_us[r->q_head] - now_us) <= 0) {
-        rc_rx_feed(&r->rx, r->q[r->q_head], r->q_t_us[r->q_head]);
+        loop_rx_rc(lp, &r->q[r->q_head], 1, r->q_t_us[r->q_head], 0);
         r->q_head = (r->q_head + 1) % RC_SIM_QUEUE;
         r->q_n--;
     }
-    rc_vehicle_t v;
-    rc_vehicle_from_tlm(tlm,
-                        fc->act.thrust_max_n > 0.0f ? fc->mix.mp.mass_kg * (float)AR_GRAVITY_M_S2 / fc->act.thrust_max_n
-                                                    : 0.5f,
-                        &v);
-    fc_cmd_t c;
-    if (rc_rx_step(&r->rx, now_us, &v, &c)) cmd_source_put(&r->sel, CMD_SRC_RC, &c, now_us);
-    cmd_select(&r->sel, now_us, cmd);
 }
-
-int rc_sim_pop_event(rc_sim_t *r, tlm_event_t *ev) { return rc_rx_pop_event(&r->rx, ev); }
 
 int rc_sim_finish(rc_sim_t *r, const char *cmd)
 {

@@ -1,10 +1,12 @@
 /* host_sim/rc_sim.h - a simulated radio and receiver for SITL: from a
  * scenario's stick inputs (channel microseconds) to the byte stream a real
  * CRSF or SBUS receiver sends, with its frame rate and byte timing, and
- * optional corrupted frames, missing frames and gaps inside frames; then the
- * firmware's own RC path (firmware/rc/rc_rx.h: decoder, failsafe, stick
- * mapping) and the command selector (firmware/cmd_source.h) turn those bytes
- * into the fc_cmd_t that fc_step flies.
+ * optional corrupted frames, missing frames and gaps inside frames. The bytes
+ * go into the loop body (loop_rx_rc, each with its arrival time), whose
+ * attached RC path (firmware/rc/rc_rx.h: decoder, failsafe, stick mapping;
+ * the rc_rx_t lives here, rc_sim_attach) and command selector
+ * (firmware/cmd_source.h) turn them into the fc_cmd_t that fc_step flies,
+ * as on the board.
  *
  * The encoder here is the host's own (an accumulator over the 11-bit
  * channels), not the firmware decoder's inverse. CRSF: 420 kbaud 8N1 (23.8 us
@@ -14,8 +16,8 @@
  * no channel frames, link statistics with LQ 0 at 10 Hz; SBUS: frames with
  * the frame-lost and failsafe flags). Random effects draw from their own
  * seeded generator: the same seed, the same bytes.
- * CRSF telemetry back: every 20 ms the firmware's next telemetry frame
- * (crsf_tlm_next: battery, attitude, flight mode) goes to the radio, which
+ * CRSF telemetry back: every 20 ms the loop body's next telemetry frame
+ * (loop_tx_rc_tlm: battery, attitude, flight mode) goes to the radio, which
  * parses it here as EdgeTX does and keeps what its screen would show. */
 #ifndef HOST_SIM_RC_SIM_H
 #define HOST_SIM_RC_SIM_H
@@ -23,6 +25,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "firmware/fc.h"
+#include "firmware/loop.h"
 #include "firmware/rc/rc_rx.h"
 #include "host_sim/cli.h"
 
@@ -64,9 +67,8 @@ typedef struct {
     long sent, corrupted, dropped, gapped, silenced, bytes;
     uint8_t *log;             /* the whole byte stream (cfg.log_path) */
     size_t log_n, log_cap;
-    rc_rx_t rx;               /* the firmware's RC path */
-    cmd_select_t sel;
-    crsf_tlm_t tlm;           /* the firmware's telemetry scheduler */
+    rc_rx_t rx;               /* the firmware's RC path (attached to the loop body) */
+    crsf_tlm_t tlm;           /* the firmware's telemetry scheduler (attached with it) */
     double next_tlm_s;
     float dt_s;
     rc_radio_screen_t screen;
@@ -92,14 +94,13 @@ int rc_sim_cli(const char *cmd, const cli_opt_t *opts, size_t n_opts, rc_sim_cfg
 
 /* dt_s: the control period. */
 void rc_sim_init(rc_sim_t *r, const rc_sim_cfg_t *cfg, float dt_s);
-/* The period starting at t_s: send what is due, deliver the bytes that have
- * arrived by t_s to the firmware's RC path, and write the selected command
- * into in->cmd (in: the period's input, its battery current read for the
- * telemetry's used capacity). The vehicle's state comes from tlm, the flight
- * stack's last telemetry (so it also holds in PIL, where fc_step runs on the
- * target); fc only gives the hover throttle (mass, thrust limit of fc_init). */
-void rc_sim_step(rc_sim_t *r, const fc_t *fc, const fc_telemetry_t *tlm, double t_s, fc_input_t *in);
-int rc_sim_pop_event(rc_sim_t *r, tlm_event_t *ev);
+/* Attach the receiver (and, CRSF, its telemetry) to the loop body; detach
+ * with loop_attach_rc(lp, NULL, NULL) before r goes away. */
+void rc_sim_attach(rc_sim_t *r, loop_t *lp);
+/* The period starting at t_s, before the loop body's step: the radio takes
+ * its telemetry frame when the slot is due (loop_tx_rc_tlm), sends what is
+ * due, and the bytes that have arrived by t_s go into the loop (loop_rx_rc). */
+void rc_sim_step(rc_sim_t *r, loop_t *lp, double t_s);
 /* write cfg.log_path (if set) and free the log; 0 or -1 (message printed) */
 int rc_sim_finish(rc_sim_t *r, const char *cmd);
 

@@ -685,9 +685,11 @@ int scenario_run(const scenario_t *sc, sitl_t *s, double duration_s, flight_log_
         run.rc = malloc(sizeof *run.rc);
         if (!run.rc) return -1;
         rc_sim_init(run.rc, &s->cfg.rc, (float)dt);
+        rc_sim_attach(run.rc, &s->loop);
     }
     int rc = scenario_loop(&run, steps, per_row, log, progress, ctx);
     if (run.rc) {
+        loop_attach_rc(&s->loop, NULL, NULL);
         const rc_sim_t *q = run.rc;
         const rc_counters_t *c = rc_rx_counters(&q->rx);
         item(&run, "rc_frames_sent", (double)q->sent, "");
@@ -725,9 +727,9 @@ static int scenario_loop(scen_run_t *r, long steps, long per_row, flight_log_t *
     for (long k = 0; k < steps; k++) {
         double t = (double)k * dt;
         sc->tick(&run, t);
-        if (run.rc) rc_sim_step(run.rc, &s->loop.fc, &s->out.tlm, t, &s->in);
-        for (int i = 0; i < 3; i++) run.cmd_p[i] = s->in.cmd.p_w_m[i];
+        if (run.rc) rc_sim_step(run.rc, &s->loop, t);
         sitl_step(s);
+        for (int i = 0; i < 3; i++) run.cmd_p[i] = s->loop.in.cmd.p_w_m[i]; /* the command flown */
         /* metrics on the state reached at the end of the period, against
          * what the firmware wanted in it */
         const fc_telemetry_t *tl = &s->out.tlm;
@@ -740,17 +742,6 @@ static int scenario_loop(scen_run_t *r, long steps, long per_row, flight_log_t *
             se->reason = tl->events[e].reason;
             se->arg = tl->events[e].arg;
             if (se->kind == TLM_EV_STATE && se->reason == FS_R_CRASH) res->crashed = 1;
-        }
-        tlm_event_t rev;
-        while (run.rc && rc_sim_pop_event(run.rc, &rev)) {
-            if (res->n_events >= SCEN_MAX_EVENTS) continue;
-            scen_event_t *se = &res->events[res->n_events++];
-            se->t_s = t;
-            se->kind = rev.kind;
-            se->from = rev.from;
-            se->to = rev.to;
-            se->reason = rev.reason;
-            se->arg = rev.arg;
         }
         int logged = log && (k + 1) % per_row == 0;
         int measured = t >= run.t_meas0;

@@ -109,6 +109,7 @@ void sitl_step(sitl_t *s)
         /* PIL: the loop body here, its fc_step on the target */
         loop_prepare(&s->loop, &smp);
         s->fc_step_fn(s->fc_step_ctx, &s->loop.in, &s->out);
+        loop_finish(&s->loop, &s->out);
     } else {
         loop_step(&s->loop, &smp, &s->out);
     }

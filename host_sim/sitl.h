@@ -5,7 +5,10 @@
  * Each period (dt, 1 ms by default): the sensors sample the plant at the
  * period's start (into s->in; rotor speeds become eRPM as bidirectional
  * DShot reports them), the scenario's command in s->in.cmd is delivered as the
- * anyrotor link's (CMD_SRC_LINK), and loop_step turns them into duties, and the plant integrates the period in `substeps`
+ * anyrotor link's (CMD_SRC_LINK), and loop_step turns them into duties (the
+ * radio of the rc-* scenarios and a ground station reach the loop body as
+ * bytes: host_sim/rc_sim.c and mav_sitl.c attach their decoders to s->loop
+ * and feed them before the step), and the plant integrates the period in `substeps`
  * RK4 steps under those duties (held: the ESC's zero-order hold). A floor at
  * z = 0 (optional) holds the vehicle when it sits or lands: the plant itself
  * has no ground (DESIGN.md section 5), so the runner clamps the state after
@@ -45,9 +48,10 @@ typedef struct sitl {
     long step;
     double t_s;
     int on_ground;
-    /* PIL seam: when set, sitl_step runs loop_prepare and calls this with its
+    /* PIL seam: when set, sitl_step runs loop_prepare, calls this with its
      * fc_step input (s->loop.in) instead of fc_step (host_sim/cmd_pil.c: fc_step
-     * runs on the target, over the link; the filters and selection here) */
+     * runs on the target, over the link; the filters and selection here), then
+     * loop_finish */
     void (*fc_step_fn)(void *ctx, const fc_input_t *in, fc_output_t *out);
     void *fc_step_ctx;
     /* I/O seam: when set, sitl_step calls it first in every period (host_sim/

@@ -618,7 +618,19 @@ static int do_command(mav_vehicle_t *mv, mav_env_t *env, const cmd_t *c)
     switch (c->cmd) {
     case CMD_ARM_DISARM:
         if (c->p[0] == 1.0f) {
-            if (armed(env)) return RES_ACCEPTED;
+            if (armed(env)) {
+                /* armed by another source (the radio): an ARM is the ground
+                 * station's bid to take over (firmware/cmd_source.h: an arm edge
+                 * from here, holding where the vehicle is) */
+                if (!mv->arm_want) {
+                    mv->mode = MAV_MODE_POSITION;
+                    hold_here(mv, env);
+                    mv->cmd.land = 0;
+                    mv->arm_want = 1;
+                    mv->arm_edge = 1;
+                }
+                return RES_ACCEPTED;
+            }
             return request_arm(mv, env, c);
         }
         if (c->p[0] != 0.0f) return RES_DENIED;
