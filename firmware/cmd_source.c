@@ -80,12 +80,12 @@ static int select_owned(cmd_select_t *s, uint32_t now_us, fc_cmd_t *out)
         cmd_source_t *src = &s->src[id];
         if (id == own || !src->arm_edge || !cmd_source_fresh(s, (cmd_src_t)id, now_us)) continue;
         if (k < own_rank || !own_fresh || s->src[own].own_fs) {
-            src->arm_edge = 0;
             s->owner = (uint8_t)id;
             s->takeovers++;
             break;
         }
     }
+    for (int i = 0; i < CMD_SRC_COUNT; i++) s->src[i].arm_edge = 0; /* a refused bid is forgotten */
     const int id = s->owner;
     s->selected = (uint8_t)id;
     *out = s->src[id].cmd;

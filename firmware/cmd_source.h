@@ -21,8 +21,10 @@
  *    a ground station's ARM) delivered while the vehicle is armed, and only
  *    when it has a higher priority than the owner, or the owner is stale, or
  *    the owner flies its own failsafe (cmd_source_failsafe: an RC receiver in
- *    its hold / hover / land stages). It is then the owner. Edges from before
- *    the arming do not count (they are forgotten when the vehicle arms).
+ *    its hold / hover / land stages). It is then the owner. An edge counts
+ *    in the first selection after it arrived: refused, it is forgotten (the
+ *    source must drop its arm and raise it again); edges from before the
+ *    arming do not count either.
  *  - Disarmed again: no owner.
  * With no source fresh at all (disarmed), the last selected command repeats
  * with link_alive = 0. */
@@ -61,7 +63,7 @@ typedef struct {
     uint32_t timeout_us;        /* fresh while now - last_us < timeout_us */
     uint8_t seen;               /* a command arrived since init */
     uint8_t lost;               /* the source says its own link is down (RC failsafe flag) */
-    uint8_t arm_edge;           /* its arm rose (0 -> 1) since the vehicle armed: a takeover */
+    uint8_t arm_edge;           /* its arm rose (0 -> 1) while armed, not yet looked at: a bid */
     uint8_t own_fs;             /* it flies its own failsafe (cmd_source_failsafe) */
 } cmd_source_t;
 

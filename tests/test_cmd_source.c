@@ -214,6 +214,9 @@ TEST(the_gcs_cannot_take_over_a_fresh_radio)
     cmd_source_put(&s, CMD_SRC_GCS, &gcs, 1000u);
     cmd_source_put(&s, CMD_SRC_RC, &rc, 1000u);
     CHECK(period(&s, 1000u, &out, &armed) == CMD_SRC_RC && s.owner == CMD_SRC_RC);
+    /* the refused bid is forgotten: the radio going stale later hands nothing over */
+    cmd_source_put(&s, CMD_SRC_GCS, &gcs, 200000u);
+    CHECK(period(&s, 200000u, &out, &armed) == -1 && out.link_alive == 0 && s.owner == CMD_SRC_RC);
 }
 
 TEST(the_gcs_takes_over_a_stale_radio_or_one_in_its_failsafe)
