@@ -13,6 +13,7 @@ out=$top/loop_bits
 mkdir -p "$out"
 srcs="firmware/fc.c firmware/bench_mode.c firmware/controller.c firmware/estimator.c firmware/failsafe.c
       firmware/params.c firmware/telemetry.c firmware/cmd_source.c firmware/filter.c firmware/loop.c
+      $(ls firmware/rc/*.c firmware/mavlink/*.c)
       model/model_f.c model/fmath.c model/airframe.c model/binary64.c $(ls mixer/*.c) $here/stream.c"
 {
     for a in quad_x octo_x; do

@@ -26,7 +26,7 @@ mkdir -p "$out"
 } > "$out/loop_m4_airframes.h"
 srcs="$root/firmware/fc.c $root/firmware/bench_mode.c $root/firmware/controller.c $root/firmware/estimator.c
       $root/firmware/failsafe.c $root/firmware/params.c $root/firmware/telemetry.c $root/firmware/cmd_source.c
-      $root/firmware/filter.c $root/firmware/loop.c $root/firmware/link_frame.c
+      $root/firmware/filter.c $root/firmware/loop.c $root/firmware/link_frame.c $(ls $root/firmware/rc/*.c $root/firmware/mavlink/*.c)
       $root/model/model_f.c $root/model/fmath.c $root/model/airframe.c $root/model/binary64.c $(ls $root/mixer/*.c)
       $root/model/model_d.c $root/host_sim/plant.c $root/host_sim/sensors.c $root/host_sim/sitl.c"
 defs=$(sed -n 's/^FW_DEFS_netduinoplus2 *:= *//p' "$root/hal/stm32f4/firmware.mk")
