@@ -28,7 +28,8 @@ srcs="$root/firmware/fc.c $root/firmware/bench_mode.c $root/firmware/controller.
       $root/firmware/failsafe.c $root/firmware/params.c $root/firmware/telemetry.c $root/firmware/cmd_source.c
       $root/firmware/filter.c $root/firmware/loop.c $root/firmware/link_frame.c $(ls $root/firmware/rc/*.c $root/firmware/mavlink/*.c)
       $root/model/model_f.c $root/model/fmath.c $root/model/airframe.c $root/model/binary64.c $(ls $root/mixer/*.c)
-      $root/model/model_d.c $root/host_sim/plant.c $root/host_sim/sensors.c $root/host_sim/sitl.c"
+      $root/model/model_d.c $root/host_sim/plant.c $root/host_sim/sensors.c $root/host_sim/sitl.c
+      $root/host_sim/rc_sim.c $root/host_sim/cli.c"
 defs=$(sed -n 's/^FW_DEFS_netduinoplus2 *:= *//p' "$root/hal/stm32f4/firmware.mk")
 arm-none-eabi-gcc -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 $defs \
     -ffp-contract=off -fno-math-errno -std=c11 -I"$root" -I"$out" -ffunction-sections -fdata-sections -nostartfiles \
