@@ -163,6 +163,76 @@ size_t hal_link_read(uint8_t *buf, size_t max) { return buf ? q_get(&g_host.link
 
 size_t hal_link_write_polled(const uint8_t *buf, size_t n) { return hal_link_write(buf, n); }
 
+/* ---- the extra UARTs ---- */
+
+int hal_uart_config(unsigned port, uint32_t baud, uint32_t flags)
+{
+    if (port >= HAL_UART_PORTS || baud == 0 || (flags & ~(HAL_UART_F_8E2 | HAL_UART_F_INVERTED))) return HAL_ERR_ARG;
+    g_host.uart[port].baud = baud;
+    g_host.uart[port].flags = flags;
+    return HAL_OK;
+}
+
+uint32_t hal_uart_byte_ns(unsigned port)
+{
+    if (port >= HAL_UART_PORTS || !g_host.uart[port].baud) return 0;
+    const hal_host_uart_t *u = &g_host.uart[port];
+    const uint64_t bits = (u->flags & HAL_UART_F_8E2) ? 12u : 10u;
+    return (uint32_t)(bits * 1000000000u / u->baud);
+}
+
+size_t hal_host_uart_inject(unsigned port, const uint8_t *p, size_t n, uint32_t t_us_first, uint32_t us_per_byte)
+{
+    if (port >= HAL_UART_PORTS || !p) return 0;
+    hal_host_uart_t *u = &g_host.uart[port];
+    size_t room = HAL_HOST_UART_BYTES - (u->rx_head - u->rx_tail);
+    if (n > room) {
+        u->rx_dropped += (uint32_t)(n - room);
+        n = room;
+    }
+    for (size_t i = 0; i < n; i++) {
+        size_t k = (u->rx_head + i) % HAL_HOST_UART_BYTES;
+        u->rx[k] = p[i];
+        u->rx_t_us[k] = t_us_first + (uint32_t)i * us_per_byte;
+    }
+    u->rx_head += n;
+    return n;
+}
+
+size_t hal_uart_rx(unsigned port, uint8_t *buf, size_t max, uint32_t *t_us)
+{
+    if (port >= HAL_UART_PORTS || !buf || !t_us || !g_host.uart[port].baud) return 0;
+    hal_host_uart_t *u = &g_host.uart[port];
+    const uint32_t now = (uint32_t)g_host.time_us;
+    /* back to back: within a byte time and 2 us of the one before */
+    const uint32_t gap_us = (hal_uart_byte_ns(port) + 999u) / 1000u + 2u;
+    size_t n = 0;
+    uint32_t prev = 0;
+    while (n < max && u->rx_tail < u->rx_head) {
+        const size_t k = u->rx_tail % HAL_HOST_UART_BYTES;
+        const uint32_t t = u->rx_t_us[k];
+        if ((int32_t)(t - now) > 0) break;        /* not complete yet */
+        if (n > 0 && t - prev > gap_us) break;    /* a pause: the next run */
+        if (n == 0) *t_us = t;
+        buf[n++] = u->rx[k];
+        prev = t;
+        u->rx_tail++;
+    }
+    return n;
+}
+
+size_t hal_uart_tx(unsigned port, const uint8_t *buf, size_t n)
+{
+    if (port >= HAL_UART_PORTS || !buf || !g_host.uart[port].baud) return 0;
+    return q_put(&g_host.uart[port].tx, buf, n);
+}
+
+size_t hal_host_uart_take(unsigned port, uint8_t *p, size_t max)
+{
+    if (port >= HAL_UART_PORTS || !p) return 0;
+    return q_get(&g_host.uart[port].tx, p, max);
+}
+
 int hal_param_load(void *buf, size_t len, size_t *len_out)
 {
     if (!g_host.param_valid) return HAL_ERR_NODATA;

@@ -4,7 +4,8 @@
  * simulation clock the caller sets (or hal_delay_us advances); the IMU sample
  * and battery voltage are what the caller last put; ESC writes, LED and
  * watchdog kicks are recorded for the caller to read; the link is two byte
- * queues; the parameter store is a RAM blob. One instance (the HAL is a
+ * queues, as are the extra UARTs (RC, MAVLink; received bytes with their
+ * arrival times); the parameter store is a RAM blob. One instance (the HAL is a
  * singleton), reached through hal_host(). */
 #ifndef HAL_HOST_HAL_HOST_H
 #define HAL_HOST_HAL_HOST_H
@@ -18,6 +19,18 @@ typedef struct {
     uint8_t buf[HAL_HOST_LINK_BYTES];
     size_t head, tail;              /* bytes in [tail, head) modulo the size; head - tail <= size */
 } hal_host_queue_t;
+
+#define HAL_HOST_UART_BYTES 2048u   /* per extra UART and direction */
+
+/* an extra UART: bytes to the firmware with their arrival times, bytes from it */
+typedef struct {
+    uint32_t baud, flags;           /* hal_uart_config's; baud 0: not open */
+    uint8_t rx[HAL_HOST_UART_BYTES];
+    uint32_t rx_t_us[HAL_HOST_UART_BYTES];
+    size_t rx_head, rx_tail;        /* as hal_host_queue_t */
+    hal_host_queue_t tx;
+    uint32_t rx_dropped;            /* injected bytes that found the queue full */
+} hal_host_uart_t;
 
 typedef struct {
     uint64_t time_us;               /* the simulation clock */
@@ -41,6 +54,7 @@ typedef struct {
 
     hal_host_queue_t link_rx;       /* to the firmware */
     hal_host_queue_t link_tx;       /* from the firmware */
+    hal_host_uart_t uart[HAL_UART_PORTS]; /* the RC and MAVLink ports */
 
     uint8_t param[HAL_PARAM_MAX_BYTES];
     size_t param_len;
@@ -62,6 +76,11 @@ void hal_host_set_imu(const hal_imu_sample_t *s);        /* next hal_imu_read() 
                                                           * with the clock now (its data-ready time) */
 size_t hal_host_link_inject(const uint8_t *p, size_t n); /* bytes the firmware will receive */
 size_t hal_host_link_take(uint8_t *p, size_t max);       /* bytes the firmware sent */
+/* bytes the firmware will receive on an extra UART: the first complete at
+ * t_us_first, each next one us_per_byte later (hal_uart_rx hands out those
+ * that have arrived by the clock); returns how many fitted */
+size_t hal_host_uart_inject(unsigned port, const uint8_t *p, size_t n, uint32_t t_us_first, uint32_t us_per_byte);
+size_t hal_host_uart_take(unsigned port, uint8_t *p, size_t max); /* bytes the firmware sent there */
 bool hal_host_watchdog_expired(void);                   /* started and not kicked within its timeout */
 /* The watchdog as hardware acts: if it expired, the board resets - here every
  * ESC output goes to its disarmed value, the watchdog stops (until the next

@@ -100,6 +100,24 @@ size_t hal_link_write(const uint8_t *buf, size_t n); /* queue bytes for the link
 size_t hal_link_read(uint8_t *buf, size_t max);      /* take up to max received bytes; returns the count
                                                       * (a semihosting link waits for at least one) */
 
+/* The extra UARTs: the RC receiver's and a MAVLink ground station's ports
+ * (the anyrotor link above is the third). Received bytes come with their
+ * arrival times, for the loop body's decoders (firmware/loop.h loop_rx_rc
+ * takes a run of bytes, its first one's time and the byte time). A board
+ * without the port answers HAL_ERR_UNSUPPORTED / 0 bytes. Implemented on
+ * the host (hal/host); hal/stm32f4 follows with the board's UART work. */
+typedef enum { HAL_UART_RC = 0, HAL_UART_MAV, HAL_UART_PORTS } hal_uart_port_t;
+#define HAL_UART_F_8E2      0x1u  /* 8 data bits, even parity, 2 stop bits (SBUS); default 8N1 */
+#define HAL_UART_F_INVERTED 0x2u  /* the line idles low (SBUS) */
+int hal_uart_config(unsigned port, uint32_t baud, uint32_t flags); /* open the port (HAL_UART_F_*) */
+/* Up to max received bytes that arrived back to back: *t_us = hal_time_us
+ * when buf[0] was complete, each next one a byte time later (10 bits a byte,
+ * 12 with HAL_UART_F_8E2, at the baud rate: hal_uart_byte_ns). A pause on the
+ * line ends the run; the next call starts the next one. Returns the count. */
+size_t hal_uart_rx(unsigned port, uint8_t *buf, size_t max, uint32_t *t_us);
+size_t hal_uart_tx(unsigned port, const uint8_t *buf, size_t n); /* queue bytes; returns how many fitted */
+uint32_t hal_uart_byte_ns(unsigned port);    /* one byte's time on the line; 0 when not configured */
+
 int hal_param_load(void *buf, size_t len, size_t *len_out); /* newest valid blob (CRC-checked) into buf */
 int hal_param_save(const void *buf, size_t len);            /* store a blob; survives power loss at any point */
 
