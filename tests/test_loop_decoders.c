@@ -1,7 +1,9 @@
 /* tests/test_loop_decoders.c - the loop body with its command decoders
  * attached (firmware/loop.h: loop_attach_rc, loop_attach_mav): a CRSF byte
  * stream and MAVLink frames go in, the vehicle (SITL's plant, flown by
- * loop_step inside sitl_step) and the bytes that come back out are checked.
+ * loop_step inside sitl_step) and the bytes that come back out are checked:
+ * arming and flying by radio, CRSF telemetry, a COMMAND_LONG arm, the owner
+ * rule against the ground station, a DO_MOTOR_TEST reaching the bench mode.
  *
  * Independent truth: the CRSF frames are built here bit by bit from the
  * layout in the protocol notes (0xC8, len, type 0x16, 16 x 11 bit LSB first,
@@ -167,16 +169,22 @@ static void heartbeat(rig_t *b)
 }
 
 /* COMMAND_LONG: param1..7 (f32), command (u16), target system, component, confirmation */
-static void command_long(rig_t *b, uint16_t cmd, float p1)
+static void command_long7(rig_t *b, uint16_t cmd, const float prm[7])
 {
     uint8_t p[33];
     memset(p, 0, sizeof p);
-    put_f32(p, p1);
+    for (int i = 0; i < 7; i++) put_f32(p + 4 * i, prm[i]);
     p[28] = (uint8_t)cmd;
     p[29] = (uint8_t)(cmd >> 8);
     p[30] = 1; /* target system: the vehicle's MAV_SYS_ID default */
     p[31] = 1;
     mav_send(b, 76, 152, p, 33);
+}
+
+static void command_long(rig_t *b, uint16_t cmd, float p1)
+{
+    const float prm[7] = {p1, 0, 0, 0, 0, 0, 0};
+    command_long7(b, cmd, prm);
 }
 
 /* the vehicle's output: every v2 frame, COMMAND_ACKs kept */
@@ -398,6 +406,31 @@ TEST(the_ground_station_cannot_disarm_what_the_radio_flies)
     rig_free(&b);
 }
 
+TEST(a_motor_test_from_the_ground_station_reaches_the_flight_stack)
+{
+    static rig_t b;
+    CHECK(rig_init(&b, 0, 1) == 0);
+    if (!b.s) return;
+    b.next_hb_s = 0.1;
+    run_to(&b, 1.2);
+    /* DO_MOTOR_TEST: motor 2, throttle in percent, 20 %, for 1 s, one motor */
+    const float prm[7] = {2.0f, 0.0f, 20.0f, 1.0f, 1.0f, 0.0f, 0.0f};
+    command_long7(&b, 209, prm);
+    int bench_ev = 0;
+    float duty_max[4] = {0};
+    while (b.s->t_s < 1.8 - 1e-9) {
+        rig_step(&b);
+        for (int e = 0; e < b.s->out.tlm.n_events; e++) bench_ev |= b.s->out.tlm.events[e].kind == TLM_EV_BENCH;
+        for (int i = 0; i < 4; i++)
+            if (b.s->out.duty[i] > duty_max[i]) duty_max[i] = b.s->out.duty[i];
+    }
+    CHECK(ack_of(&b, 209, 0) == 0, "accepted (%d)", ack_of(&b, 209, 0));
+    CHECK(bench_ev, "the bench mode started in the flight stack");
+    CHECK(duty_max[1] > 0.15f && duty_max[1] < 0.25f, "motor 2 at 20 %%: %.3f", (double)duty_max[1]);
+    CHECK(duty_max[0] == 0.0f && duty_max[2] == 0.0f && duty_max[3] == 0.0f, "the others still");
+    rig_free(&b);
+}
+
 TEST(nothing_attached_is_the_plain_loop)
 {
     static rig_t b;
@@ -419,6 +452,7 @@ int main(void)
     RUN(radio_loss_while_flying_is_the_radio_failsafe_not_the_links_disarm);
     RUN(a_ground_station_arms_by_command_long);
     RUN(the_ground_station_cannot_disarm_what_the_radio_flies);
+    RUN(a_motor_test_from_the_ground_station_reaches_the_flight_stack);
     RUN(nothing_attached_is_the_plain_loop);
     TEST_MAIN_END();
 }
