@@ -871,7 +871,10 @@ TEST(brute_force_strict_priority)
     double wJ = 0.0, wf = 0.0;
     int bad = 0, cases = 0, rt_calls_max = 0;
     cfg_max_iter = 200;
-    for (int t = 0; t < 300; t++) {
+    /* ALLOC_BRUTE_COUNT=20000 in the environment: a longer run (by hand) */
+    const char *count_env = getenv("ALLOC_BRUTE_COUNT");
+    const int count = count_env && atoi(count_env) > 0 ? atoi(count_env) : 300;
+    for (int t = 0; t < count; t++) {
         /* the named airframes a few times each (3^8 faces for the octo and the
          * omnicopter), random geometries of 3..6 rotors otherwise */
         geom_t g = t < 20 ? named[t % 5] : geom_random(3 + t % 4);
