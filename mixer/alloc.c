@@ -16,14 +16,15 @@
  * target is met) unless it lies within REACH_TOL (squared distance) of the
  * earlier rows, or within the rounding accumulated so far - then it is
  * dependent (out of the face's reach once the earlier rows are met). In the
- * coordinates u of the orthonormal basis Q, a level without dependent rows is
- * met by forward substitution; a level with dependent rows solves its small
- * weighted least-squares problem min ||S (T u - t)|| (T: its rows of L on its
- * own pivots; Householder QR, so the weights' spread is not squared; a level
- * with no pivot of its own just keeps its residual). x_F = Q^T u lies in the
- * span of the accepted rows: it is the least-norm point, the last level.
- * "Simple" faces (every level met, or without a pivot of its own: the usual
- * case) need only one triangular sweep.
+ * coordinates u of the orthonormal basis Q one forward substitution solves
+ * the face (face_forward): a level whose rows are all pivots is met, a level
+ * without a pivot keeps its residual, and a level with both ("least squares")
+ * solves min ||S (T u - a)|| (T: its rows of L on its own pivots) at its last
+ * row: with one pivot (roll/pitch meeting one of its rows) by weights kept
+ * with the face, with more by a Householder QR of S T (so the weights' spread
+ * is not squared, and the residual comes from the trailing coordinates, not
+ * as a difference of large fitted terms). x_F = Q^T u lies in the span of the
+ * accepted rows: it is the least-norm point, the last level.
  *
  * Factorisation. From the Gram V_F^T V_F, summed over the smaller of F and W
  * (Gfull - V_W^T V_W), by a Cholesky pivoted within levels, when that is safe:
@@ -42,19 +43,15 @@
  * (dependent rows, residual above the rounding floor of its targets); its
  * multiplier is lambda_i = V_i . z with z = the level's weighted residual
  * S^2 e on its own rows and, on the rows of the levels above, the
- * multipliers mu of their equalities, found by back substitution through the
- * levels (mu: the least-S^-1-norm solution within a level that has dependent
- * rows). The weighted residual is formed from the QR's trailing coordinates
- * (or directly, for a level without pivots), never as a difference of large
- * fitted terms. The last level (least norm) gives lambda_i = x_i + V_i . z.
- * For a one-row deciding level (yaw, thrust) z depends on the face alone up
- * to the level's scalar residual om, so that direction is kept with the face
- * (zeta), and with it each held rotor's multiplier over its tie tolerance per
- * unit om (zrat): the check of that level is then one comparison per rotor.
- * On a simple Gram face without one-pivot levels the least-norm z is -w of
- * the solve. A level with one pivot and dependent rows (roll/pitch meeting
- * one of its rows) keeps its least-squares weights with the face, so the
- * face stays "simple" (one triangular sweep).
+ * multipliers mu of their equalities, found by one back substitution
+ * (back_sweep; within a least-squares level mu is the least-S^-1-norm
+ * solution). The last level (least norm) gives lambda_i = x_i +
+ * V_i . z; on a Gram face without least-squares levels that z is -w of the
+ * solve. For a one-row deciding level (yaw, thrust) z depends on the face
+ * alone up to the level's scalar residual om, so that direction is kept with
+ * the face (zeta), and with it each held rotor's multiplier over its tie
+ * tolerance per unit om (zrat): the check of that level is then one
+ * comparison per rotor.
  * A rotor whose multiplier has the wrong sign is released, the highest level
  * first, the clearest violation; when every candidate violates at a level
  * (its residual has just changed sign) the lower levels choose among them.
@@ -79,15 +76,16 @@
  * order would carry an upper level's rounding, amplified by a row met at a
  * small distance, into a lower dependent row (polish_met).
  *
- * Cost is kept low for the Cortex-M4: the fast path first (with new bounds
- * and nothing held it is tried on the unclipped demand, and when that
- * attains v the per-axis reach is not needed), what depends on the bounds
- * alone cached until a bound changes, lists of the free and held rotors per
- * face, the p = 4 kernels written out (same operations in the same order as
- * the loops, so the bits agree), rotor-outer sums with the six axes in
- * registers, level decisions only at a feasible face optimum;
- * tests/bench/alloc_m4 counts the instructions (profiled there with QEMU's
- * translation-block trace: the cost is spread thin, no kernel above ~15 %). */
+ * Cost (tests/bench/alloc_m4 counts the Cortex-M4 instructions; the figures
+ * are in README.md): the fast path first (with nothing held it is tried on the
+ * unclipped demand, and when that attains v the per-axis reach is not
+ * needed); lists of the free and held rotors per face; row vectors of one
+ * constant length (R_MAX, zero beyond p), so that the short row loops unroll;
+ * rotor-outer sums with the six axes in registers; level decisions only at a
+ * feasible face optimum. One special case: a planar frame (rows fx, fy of B
+ * zero, al->planar) skips those rows in the reach, the clip, the targets and
+ * the achieved wrench, ~180 instructions of an octo's saturated call (the
+ * octo's worst fc_step in tests/bench/fc_m4 stays within its 8,000 with it). */
 #include "mixer/alloc.h"
 
 #include <float.h>
@@ -122,57 +120,30 @@ static const float alloc_default_prio[ALLOC_AXES] = {1.0f, 1.0f, 1.0f, 1e4f, 1e4
 /* |x| as one instruction (vabs; exact, so host and target agree) */
 static inline float absf(float x) { return __builtin_fabsf(x); }
 
-/* Short row-space kernels with the planar multirotors' p = 4 written out (the
- * loop is kept for other p; the same operations in the same order, so the
- * bits agree either way). */
-static inline float dot_p(const float *a, const float *b, int p)
-{
-    if (p == 4) return ((a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]) + a[3] * b[3];
-    float t = 0.0f;
-    for (int k = 0; k < p; k++) t += a[k] * b[k];
-    return t;
-}
-/* t0 + a . b, summed left to right */
-static inline float dot_acc_p(float t0, const float *a, const float *b, int p)
-{
-    if (p == 4) return (((t0 + a[0] * b[0]) + a[1] * b[1]) + a[2] * b[2]) + a[3] * b[3];
-    float t = t0;
-    for (int k = 0; k < p; k++) t += a[k] * b[k];
-    return t;
-}
-/* t0 - a . b, subtracted left to right: dot_acc_p(t0, a, -b) bit for bit */
-static inline float dot_sub_p(float t0, const float *a, const float *b, int p)
-{
-    if (p == 4) return (((t0 - a[0] * b[0]) - a[1] * b[1]) - a[2] * b[2]) - a[3] * b[3];
-    float t = t0;
-    for (int k = 0; k < p; k++) t -= a[k] * b[k];
-    return t;
-}
-/* y = x (p = 4 as four moves: a loop of a runtime length becomes a memcpy call) */
-static inline void copy_p(float *y, const float *x, int p)
-{
-    if (p == 4) {
-        y[0] = x[0];
-        y[1] = x[1];
-        y[2] = x[2];
-        y[3] = x[3];
-        return;
-    }
-    for (int k = 0; k < p; k++) y[k] = x[k];
-}
-/* y -= x s */
-static inline void sub_scaled_p(float *y, const float *x, float s, int p)
-{
-    if (p == 4) {
-        y[0] -= x[0] * s;
-        y[1] -= x[1] * s;
-        y[2] -= x[2] * s;
-        y[3] -= x[3] * s;
-        return;
-    }
-    for (int k = 0; k < p; k++) y[k] -= x[k] * s;
-}
+/* Row-space vectors (a rotor's level rows V_i, targets, coordinates,
+ * multipliers) are R_MAX long with zeros beyond the p level rows, and a
+ * face's positions p.. are inert (perm[q] = q; L, dinv, sdep 0), so the
+ * short row loops have one constant length and unroll (UNROLL_ROWS: a
+ * pragma that must stand alone before its loop). */
+#define UNROLL_ROWS _Pragma("GCC unroll 6")
 
+/* t0 + a . b, summed left to right */
+static inline float dot_acc_r(float t0, const float *a, const float *b)
+{
+    float t = t0;
+    UNROLL_ROWS
+    for (int k = 0; k < R_MAX; k++) t += a[k] * b[k];
+    return t;
+}
+static inline float dot_r(const float *a, const float *b) { return dot_acc_r(0.0f, a, b); }
+/* t0 - a . b, subtracted left to right: dot_acc_r(t0, a, -b) bit for bit */
+static inline float dot_sub_r(float t0, const float *a, const float *b)
+{
+    float t = t0;
+    UNROLL_ROWS
+    for (int k = 0; k < R_MAX; k++) t -= a[k] * b[k];
+    return t;
+}
 
 /* One-sided (Hestenes) Jacobi on the n x 6 matrix Y: on return its columns
  * are orthogonal, Y_out = Y_in J, and J (6 x 6, orthogonal) is returned.
@@ -240,19 +211,10 @@ static void column_order(float Y[AR_MAX_ROTORS][R_MAX], int n, float s[R_MAX], i
     for (int p = 0; p < R_MAX; p++) s[p] = norm[order[p]];
 }
 
-/* Householder QR of A (m x k, k <= m <= 6) in place: R on and above the
- * diagonal, the reflector tails below it, their heads in v0[] and scales in
- * beta[] (H_j = I - beta_j u_j u_j^T, u_j = (v0_j, A[j+1..m-1][j])). */
-typedef struct {
-    int m, k;
-    float v0[R_MAX], beta[R_MAX];
-} hh_t;
-
 /* Householder QR, in place, of the m x k block of A at rows/columns o..: R on
  * and above the block's diagonal, the reflector tails below it, their heads in
  * v0[o + j] and scales in beta[o + j] (H_j = I - beta u u^T, u = (v0, tail)).
- * The blocks of different levels do not overlap, so one matrix holds them all.
- * The block must have full column rank (true for T: lower trapezoidal with a
+ * The block must have full column rank (true for S T: lower trapezoidal with a
  * nonzero diagonal). */
 static void hh_qr_blk(float A[R_MAX][R_MAX], int o, int m, int k, float *v0, float *beta)
 {
@@ -332,104 +294,102 @@ static void default_weights(const alloc_config_t *cfg, float w[ALLOC_AXES], floa
 
 /* ---- faces: factorisation (cached), solve, multipliers ---- */
 
-/* Orthonormal basis Q of the free rotors' level rows V_F^T, rows taken level by
- * level (largest remaining norm first within a level), by modified
- * Gram-Schmidt with one re-orthogonalisation of each accepted row: V_F^T = L Q
- * on the accepted rows, dependent rows keep their projections in L. Unlike a
- * Cholesky of the Gram V_F^T V_F this does not square the conditioning: a row
- * barely reached (distance d) costs eps / d, not eps / d^2, in what follows.
- * Then the QR of the levels with dependent rows (see the file comment). */
-/* Level l of a face factorised: its pivots took positions s0..k-1 of s0..s1
- * (rows perm[]); the rest are dependent positions (no pivot, a zero column).
- * Counts them into *n_dep. A level with one pivot and dependent rows (the
- * roll/pitch level meeting one of its two rows) keeps its least-squares
- * solution as weights: with h_q = s_q L[q][s0] (the single column of S T),
- * u_s0 = sum_q ow_q a_q, ow = S h / h.h, residual S a - h u_s0 (oh = h); the
- * face stays simple (one sweep). A level with more pivots and dependent rows
- * makes it not simple (its Householder QR at each use). */
-static inline void level_close(const alloc_t *al, alloc_face_t *fc, int l, int s0, int s1, int k,
-                               int p, const int *perm, int *n_dep, int *simple)
+/* The Householder QR of H = S T for the least-squares level at positions
+ * s0..s1-1 with pivots s0..k-1 (T: the level's rows of L on its pivots;
+ * Householder, so the weights' spread is not squared), made when used. */
+typedef struct {
+    float H[R_MAX][R_MAX], v0[R_MAX], beta[R_MAX];
+} level_qr_t;
+static void level_qr(const alloc_t *al, const alloc_face_t *fc, int s0, int s1, int k, level_qr_t *q)
+{
+    for (int r = s0; r < s1; r++)
+        for (int j = s0; j < k; j++) q->H[r][j] = al->s[fc->perm[r]] * fc->L[r][j];
+    hh_qr_blk(q->H, s0, s1 - s0, k - s0, q->v0, q->beta);
+}
+
+/* A least-squares level with one pivot s0 (roll/pitch meeting one of its
+ * rows: flat frames in saturation, the bounded calls' usual face) keeps its
+ * solution with the face: with h_q = s_q L[q][s0] (the single column of S T),
+ * u_s0 = sum_q ow_q a_q, ow = S h / h.h, and S e = h u_s0 - S a (oh = h).
+ * Levels with more pivots take their QR when used instead (level_qr): their
+ * operators kept with every face would cost ~0.2 kB a face, more than fc_t
+ * has room for at 12 rotors (tests/test_fc.c, fits_the_target_memory). A
+ * face with such a level (ls_qr) takes the QR for all its least-squares
+ * levels: one method per face, as before this code was split into steps, so
+ * that its results stay the same bit for bit (the omnicopter's flights
+ * change with the last bit of a one-pivot level's solution, and one of them,
+ * the vibration scenario at seed 1, flies at the edge of a crash). */
+static void level_lsq_make(const alloc_t *al, alloc_face_t *fc, int s0, int s1)
+{
+    float hh = 0.0f;
+    for (int q = s0; q < s1; q++) {
+        fc->oh[q] = al->s[fc->perm[q]] * fc->L[q][s0];
+        hh += fc->oh[q] * fc->oh[q];
+    }
+    for (int q = s0; q < s1; q++) fc->ow[q] = al->s[fc->perm[q]] * fc->oh[q] / hh;
+}
+
+/* Level l of a face being factorised is done: its pivots took positions
+ * s0..k-1 of s0..s1 (rows fc->perm[]), the rest are dependent (out of the
+ * face's reach once the earlier rows are met: dinv 0 and a zero column). A
+ * level with both is a least-squares level (its positions' bits in
+ * fc->ls_row; not in a joint factorisation, whose dependent rows are met up
+ * to rounding). */
+static void level_close(const alloc_t *al, alloc_face_t *fc, int l, int s0, int s1, int k, int p,
+                        int joint)
 {
     fc->nacc[l] = (uint8_t)(k - s0);
-    *n_dep += s1 - k;
-    if (k > s0 + 1 && k < s1) *simple = 0;
+    fc->n_dep = (uint8_t)(fc->n_dep + s1 - k);
     for (int q = k; q < s1; q++) {
         fc->dinv[q] = 0.0f;
         fc->L[q][q] = 0.0f;
         for (int t = q + 1; t < p; t++) fc->L[t][q] = 0.0f;
     }
-    if (k == s0 + 1 && k < s1) {
-        float hh = 0.0f;
-        for (int q = s0; q < s1; q++) {
-            fc->oh[q] = al->s[perm[q]] * fc->L[q][s0];
-            hh += fc->oh[q] * fc->oh[q];
-        }
-        for (int q = s0; q < s1; q++) {
-            fc->ow[q] = al->s[perm[q]] * fc->oh[q] / hh;
-            fc->opl |= (uint8_t)(1u << q);
-            fc->olev[q] = (uint8_t)s0;
-        }
-        fc->oend |= (uint8_t)(1u << (s1 - 1));
+    if (!joint && k > s0 && k < s1) {
+        fc->ls_row |= (uint8_t)(((1u << (s1 - s0)) - 1u) << s0);
+        if (k == s0 + 1) level_lsq_make(al, fc, s0, s1);
+        else fc->ls_qr = 1;
     }
 }
 
 /* Every level closed: the face's summary (dmin: its smallest pivot). */
-static inline void face_close(const alloc_t *al, alloc_face_t *fc, float dmin, int n_dep, int simple,
-                              const int *perm, int p)
+static void face_close(const alloc_t *al, alloc_face_t *fc, float dmin, int p)
 {
     fc->amp = 1.0f / dmin;
-    fc->n_dep = (uint8_t)n_dep;
-    fc->simple = (uint8_t)simple;
-    for (int a = 0; a < p; a++) {
-        fc->perm[a] = (uint8_t)perm[a];
-        fc->sdep[a] = fc->dinv[a] == 0.0f ? al->s[perm[a]] : 0.0f;
-    }
+    for (int a = 0; a < p; a++) fc->sdep[a] = fc->dinv[a] == 0.0f ? al->s[fc->perm[a]] : 0.0f;
 }
 
-/* The same factorisation from the Gram G = V_F^T V_F of the free rows (summed
- * over the smaller of the free and held sets: G = Gfull - V_W^T V_W), by a
- * Cholesky pivoted within levels: ~4x cheaper than the orthogonalisation,
- * but it squares the conditioning, and a row's remaining squared distance is
- * only known to ~eps there. So it is used only where that cannot matter:
- * every accepted pivot (squared distance) >= GRAM_SAFE, and rows beyond the
- * face's rank (the number of free rotors) dependent by structure. Returns 0
- * (use face_factor_p's orthogonalisation) otherwise. x_F = V_F w, L^T w = u. */
-static inline int gram_factor_p(const alloc_t *al, alloc_face_t *fc,
-                                                         const int p)
+/* The factorisation V_F^T = L Q from the Gram G = V_F^T V_F of the free rows
+ * (summed over the smaller of the free and held sets: G = Gfull - V_W^T V_W),
+ * by a Cholesky pivoted within levels: ~4x cheaper than the
+ * orthogonalisation, but it squares the conditioning, and a row's remaining
+ * squared distance is only known to ~eps there. So it is used only where that
+ * cannot matter: every accepted pivot (squared distance) >= GRAM_SAFE, and
+ * rows beyond the face's rank (the number of free rotors) dependent by
+ * structure. Returns 0 (use face_orth) otherwise. x_F = V_F w, L^T w = u. */
+static int face_gram(const alloc_t *al, alloc_face_t *fc, const int p)
 {
     const int m = fc->m, nh = fc->nh;
     float G[R_MAX][R_MAX], diag[R_MAX];
-    int perm[R_MAX];
     const int use_w = nh < m;
     const uint8_t *lst = use_w ? fc->hl : fc->fl;
     const int nl = use_w ? nh : m;
+    const float sg = use_w ? -1.0f : 1.0f;   /* (a - x*y == a + (-x)*y) */
     if (use_w) memcpy(G, al->Gfull, sizeof G);
     else memset(G, 0, sizeof G);
-    for (int q = 0; q < nl; q++) {
+    for (int q = 0; q < nl; q++) {   /* the lower triangle */
         const float *vi = al->V[lst[q]];
-        if (p == 4) {   /* the lower triangle written out; a - x*y == a + (-x)*y */
-            const float sg = use_w ? -1.0f : 1.0f;
-            const float v0 = vi[0], v1 = vi[1], v2 = vi[2], v3 = vi[3];
-            const float w0 = sg * v0, w1 = sg * v1, w2 = sg * v2, w3 = sg * v3;
-            G[0][0] += w0 * v0;
-            G[1][0] += w1 * v0; G[1][1] += w1 * v1;
-            G[2][0] += w2 * v0; G[2][1] += w2 * v1; G[2][2] += w2 * v2;
-            G[3][0] += w3 * v0; G[3][1] += w3 * v1; G[3][2] += w3 * v2; G[3][3] += w3 * v3;
-        } else if (use_w) {
-            for (int a = 0; a < p; a++)
-                for (int b = 0; b <= a; b++) G[a][b] -= vi[a] * vi[b];
-        } else {
-            for (int a = 0; a < p; a++)
-                for (int b = 0; b <= a; b++) G[a][b] += vi[a] * vi[b];
+        for (int a = 0; a < p; a++) {
+            const float wa = sg * vi[a];
+            for (int b = 0; b <= a; b++) G[a][b] += wa * vi[b];
         }
     }
     for (int a = 0; a < p; a++) {
-        perm[a] = a;
         diag[a] = G[a][a];
         for (int b = 0; b < a; b++) G[b][a] = G[a][b];   /* both triangles: no branch below */
     }
     float dmin = 1.0f;
-    int acc = 0, simple = 1, n_dep = 0;
+    int acc = 0;
     for (int l = 0; l < al->n_lev; l++) {
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1];
         int k = s0;
@@ -438,7 +398,7 @@ static inline int gram_factor_p(const alloc_t *al, alloc_face_t *fc,
             for (int t = k + 1; t < s1; t++)
                 if (diag[t] > diag[best]) best = t;
             if (!(diag[best] >= GRAM_SAFE)) return 0;
-            int tp = perm[k]; perm[k] = perm[best]; perm[best] = tp;
+            const uint8_t tp = fc->perm[k]; fc->perm[k] = fc->perm[best]; fc->perm[best] = tp;
             float td = diag[k]; diag[k] = diag[best]; diag[best] = td;
             for (int t = 0; t < k; t++) { float tl = fc->L[k][t]; fc->L[k][t] = fc->L[best][t]; fc->L[best][t] = tl; }
             const float lkk = fm_sqrtf(diag[k]), inv = 1.0f / lkk;
@@ -446,7 +406,7 @@ static inline int gram_factor_p(const alloc_t *al, alloc_face_t *fc,
             fc->dinv[k] = inv;
             if (lkk < dmin) dmin = lkk;
             for (int q = k + 1; q < p; q++) {
-                float g = G[perm[q]][perm[k]];
+                float g = G[fc->perm[q]][fc->perm[k]];
                 for (int t = 0; t < k; t++) g -= fc->L[q][t] * fc->L[k][t];
                 g *= inv;
                 fc->L[q][k] = g;
@@ -454,39 +414,27 @@ static inline int gram_factor_p(const alloc_t *al, alloc_face_t *fc,
             }
             acc++;
         }
-        level_close(al, fc, l, s0, s1, k, p, perm, &n_dep, &simple);
+        level_close(al, fc, l, s0, s1, k, p, 0);
     }
-    face_close(al, fc, dmin, n_dep, simple, perm, p);
+    face_close(al, fc, dmin, p);
     fc->gram = 1;
     return 1;
 }
 
-/* How a face is factorised: from the Gram where that is safe, else by
- * orthogonalisation (FACT_AUTO); the Gram try alone (FACT_GRAM: returns 0 when
- * it is unsafe, fc then holds nothing); the orthogonalisation alone. */
-enum { FACT_AUTO, FACT_GRAM, FACT_ORTH };
-
-static int face_factor_p(const alloc_t *al, uint16_t wmask,
-                                                          int joint, int how, alloc_face_t *fc, const int p)
+/* The same factorisation by modified Gram-Schmidt on the free rotors' level
+ * rows V_F^T, rows taken group by group (the levels, or all rows as one group:
+ * joint), largest remaining norm first within a group, with norm downdating
+ * and one re-orthogonalisation where cancellation shows ("twice is enough"):
+ * V_F^T = L Q on the accepted rows, dependent rows keep their projections in
+ * L. Unlike the Gram this does not square the conditioning: a row barely
+ * reached (distance d) costs eps / d, not eps / d^2, in what follows (the
+ * omnicopter's yaw row lies at distance ~5e-3 from its roll/pitch rows). */
+static void face_orth(const alloc_t *al, alloc_face_t *fc, int joint, const int p)
 {
-    const int n = al->n;
+    const int m = fc->m;
     float Wr[R_MAX][AR_MAX_ROTORS], Q[R_MAX][AR_MAX_ROTORS], nr2[R_MAX], nr0[R_MAX];
-    int m = 0, nh = 0, perm[R_MAX];
-    for (int i = 0; i < n; i++) {
-        if (!((wmask >> i) & 1u)) fc->fl[m++] = (uint8_t)i;
-        else fc->hl[nh++] = (uint8_t)i;
-    }
-    fc->m = (uint8_t)m;
-    fc->nh = (uint8_t)nh;
-    fc->key = wmask;
-    memset(fc->zlev, 0xff, sizeof fc->zlev);
-    fc->zready = 0;
-    fc->opl = fc->oend = 0;
-    if (!joint && how != FACT_ORTH && gram_factor_p(al, fc, p)) return 1;
-    if (how == FACT_GRAM) return 0;
     fc->gram = 0;
     for (int a = 0; a < p; a++) {
-        perm[a] = a;
         float nr = 0.0f;
         for (int j = 0; j < m; j++) {
             const float w = al->V[fc->fl[j]][a];
@@ -496,14 +444,12 @@ static int face_factor_p(const alloc_t *al, uint16_t wmask,
         nr2[a] = nr0[a] = nr;
     }
     float dmin = 1.0f;
-    int simple = 1;
     const int n_grp = joint ? 1 : al->n_lev;
-    int n_dep = 0;
     for (int l = 0; l < n_grp; l++) {
         const int s0 = joint ? 0 : al->lev_start[l], s1 = joint ? p : al->lev_start[l + 1];
         int k = s0;
         for (; k < s1; k++) {
-            /* the largest remaining row of the level (norms downdated; a
+            /* the largest remaining row of the group (norms downdated; a
              * norm downdated below 1e-3 of its start has lost its digits to
              * the cancellation, so it is summed again from the projected
              * row: a squared distance of ~1e-8 is not resolved by 0.65 -
@@ -512,7 +458,7 @@ static int face_factor_p(const alloc_t *al, uint16_t wmask,
             int best = -1;
             float bn = floor2;
             for (int t = k; t < s1; t++) {
-                const int a = perm[t];
+                const int a = fc->perm[t];
                 if (nr2[a] <= 1e-3f * nr0[a]) {
                     float nr = 0.0f;
                     for (int j = 0; j < m; j++) nr += Wr[a][j] * Wr[a][j];
@@ -521,10 +467,10 @@ static int face_factor_p(const alloc_t *al, uint16_t wmask,
                 if (nr2[a] > bn) { bn = nr2[a]; best = t; }
             }
             if (best < 0) break;
-            int tp = perm[k]; perm[k] = perm[best]; perm[best] = tp;
+            const uint8_t tp = fc->perm[k]; fc->perm[k] = fc->perm[best]; fc->perm[best] = tp;
             for (int t = 0; t < k; t++) { float tl = fc->L[k][t]; fc->L[k][t] = fc->L[best][t]; fc->L[best][t] = tl; }
-            float *wa = Wr[perm[k]];
-            if (bn < 0.25f * nr0[perm[k]]) {
+            float *wa = Wr[fc->perm[k]];
+            if (bn < 0.25f * nr0[fc->perm[k]]) {
                 /* cancellation: one re-orthogonalisation ("twice is enough") */
                 for (int t = 0; t < k; t++) {
                     if (fc->dinv[t] == 0.0f) continue;
@@ -543,63 +489,75 @@ static int face_factor_p(const alloc_t *al, uint16_t wmask,
             if (nrm < dmin) dmin = nrm;
             for (int j = 0; j < m; j++) Q[k][j] = wa[j] * inv;
             for (int t = k + 1; t < p; t++) {   /* project the later rows */
-                float *wb = Wr[perm[t]];
+                float *wb = Wr[fc->perm[t]];
                 float h = 0.0f;
                 for (int j = 0; j < m; j++) h += Q[k][j] * wb[j];
                 for (int j = 0; j < m; j++) wb[j] -= h * Q[k][j];
                 fc->L[t][k] = h;
-                nr2[perm[t]] -= h * h;
+                nr2[fc->perm[t]] -= h * h;
             }
         }
-        level_close(al, fc, l, s0, s1, k, p, perm, &n_dep, &simple);
+        level_close(al, fc, l, s0, s1, k, p, joint);
     }
-    face_close(al, fc, dmin, n_dep, simple, perm, p);
+    face_close(al, fc, dmin, p);
     for (int a = 0; a < p; a++) {   /* (Q's rows exist at the pivots only) */
         if (fc->dinv[a] != 0.0f)
             for (int j = 0; j < m; j++) fc->Qt[fc->fl[j]][a] = Q[a][j];
         else
             for (int j = 0; j < m; j++) fc->Qt[fc->fl[j]][a] = 0.0f;
     }
+}
+
+/* How a face is factorised: from the Gram where that is safe, else by
+ * orthogonalisation (FACT_AUTO); the Gram try alone (FACT_GRAM: returns 0 when
+ * it is unsafe, fc then holds nothing); the orthogonalisation alone
+ * (FACT_ORTH); all rows as one group, orthogonalised (FACT_JOINT, polish_met). */
+enum { FACT_AUTO, FACT_GRAM, FACT_ORTH, FACT_JOINT };
+
+/* A factorisation starts: no pivot yet, the positions in row order (and so
+ * inert from p on). */
+static void face_begin(alloc_face_t *fc)
+{
+    for (int a = 0; a < R_MAX; a++) fc->perm[a] = (uint8_t)a;
+    fc->n_dep = 0;
+    fc->ls_row = 0;
+    fc->ls_qr = 0;
+}
+
+static int face_factor(const alloc_t *al, uint16_t wmask, int how, alloc_face_t *fc)
+{
+    const int n = al->n, p = al->p;
+    int m = 0, nh = 0;
+    for (int i = 0; i < n; i++) {
+        if (!((wmask >> i) & 1u)) fc->fl[m++] = (uint8_t)i;
+        else fc->hl[nh++] = (uint8_t)i;
+    }
+    fc->m = (uint8_t)m;
+    fc->nh = (uint8_t)nh;
+    fc->key = wmask;
+    memset(fc->zlev, 0xff, sizeof fc->zlev);
+    fc->zready = 0;
+    if (how == FACT_AUTO || how == FACT_GRAM) {
+        face_begin(fc);
+        if (face_gram(al, fc, p)) return 1;
+        if (how == FACT_GRAM) return 0;
+    }
+    face_begin(fc);
+    face_orth(al, fc, how == FACT_JOINT, p);
     return 1;
 }
 
-static int face_factor(const alloc_t *al, uint16_t wmask, int joint, int how, alloc_face_t *fc)
+/* fc was used now: the LRU clock (renumbered before it wraps). */
+static void face_touch(alloc_t *al, alloc_face_t *fc)
 {
-    return face_factor_p(al, wmask, joint, how, fc, al->p);
-}
-
-/* The cached factorisation of the face with held set wmask (LRU), made the
- * way `how` says when it is not cached; NULL when FACT_GRAM finds the Gram
- * unsafe (the slot it used is then empty). */
-static alloc_face_t *face_get(alloc_t *al, uint16_t wmask, int how)
-{
-    alloc_face_t *old = &al->face[0];
-    for (int q = 0; q < ALLOC_FACE_CACHE; q++) {
-        alloc_face_t *fc = &al->face[q];
-        if (fc->age && fc->key == wmask) {
-            if (fc->age != al->face_clock) fc->age = ++al->face_clock;
-            if (al->face_clock == 255) {   /* renumber before the clock wraps */
-                for (int t = 0; t < ALLOC_FACE_CACHE; t++)
-                    if (al->face[t].age) al->face[t].age = (uint8_t)(al->face[t].age / 2 + 1);
-                al->face_clock = 128;
-                fc->age = al->face_clock;
-            }
-            return fc;
-        }
-        if (fc->age < old->age) old = fc;
-    }
-    if (!face_factor(al, wmask, 0, how, old)) {
-        old->age = 0;
-        return NULL;
-    }
-    old->age = ++al->face_clock;
+    if (fc->age && fc->age == al->face_clock) return;   /* the newest already */
+    fc->age = ++al->face_clock;
     if (al->face_clock == 255) {
         for (int t = 0; t < ALLOC_FACE_CACHE; t++)
             if (al->face[t].age) al->face[t].age = (uint8_t)(al->face[t].age / 2 + 1);
         al->face_clock = 128;
-        old->age = al->face_clock;
+        fc->age = al->face_clock;
     }
-    return old;
 }
 
 /* The face with held set wmask if it is in the cache (no factorisation), else NULL. */
@@ -608,6 +566,23 @@ static alloc_face_t *face_find(alloc_t *al, uint16_t wmask)
     for (int q = 0; q < ALLOC_FACE_CACHE; q++)
         if (al->face[q].age && al->face[q].key == wmask) return &al->face[q];
     return NULL;
+}
+
+/* The cached factorisation of the face with held set wmask, made the way
+ * `how` says (in the least recently used slot) when it is not cached; NULL
+ * when FACT_GRAM finds the Gram unsafe (the slot it used is then empty). */
+static alloc_face_t *face_get(alloc_t *al, uint16_t wmask, int how)
+{
+    alloc_face_t *fc = face_find(al, wmask);
+    if (!fc) {
+        fc = &al->face[0];
+        for (int q = 1; q < ALLOC_FACE_CACHE; q++)
+            if (al->face[q].age < fc->age) fc = &al->face[q];
+        fc->age = 0;
+        if (!face_factor(al, wmask, how, fc)) return NULL;
+    }
+    face_touch(al, fc);
+    return fc;
 }
 
 /* Whether that face is cached with its zetas made (count_factor: ready for
@@ -652,191 +627,159 @@ typedef struct {
     float u[R_MAX];          /* coordinates in the accepted basis, by position */
     float se[R_MAX];         /* S e (weighted residual / s) by position, levels with a residual */
     float wv[R_MAX];         /* Gram faces: x_F = V_F wv (by row) */
-    float dn2[R_MAX];        /* ||S e||^2 per level */
     float xn2;               /* ||x||^2 at the face optimum */
     uint8_t dec;             /* bit l: level l leaves a residual above its floor */
     uint8_t leak_only;       /* every residual within the amplified rounding floor */
 } face_ws_t;
 
-/* Targets t (by position) -> u, and S e and ||S e||^2 per level. */
-/* The Householder QR of S T for level l of a face (T: the level's rows of L
- * on its own pivots), for a level with both pivots and dependent rows: rare,
- * so made when needed rather than kept in the face cache. */
-typedef struct {
-    float H[R_MAX][R_MAX], v0[R_MAX], beta[R_MAX];
-} level_qr_t;
-static void level_qr(const alloc_t *al, const alloc_face_t *fc, int s0, int s1, int k, level_qr_t *q)
+/* level_lsq_forward by the level's QR: the residual from the trailing
+ * coordinates, not as a difference of large fitted terms. */
+__attribute__((noinline)) static void level_qr_forward(const alloc_t *al, const alloc_face_t *fc, int s0,
+                                                   int s1, int k, const float *a, float *u, float *se)
 {
-    for (int r = s0; r < s1; r++)
-        for (int j = s0; j < k; j++) q->H[r][j] = al->s[fc->perm[r]] * fc->L[r][j];
-    hh_qr_blk(q->H, s0, s1 - s0, k - s0, q->v0, q->beta);
+    float y[R_MAX];   /* Q^T S a: R u on the pivots, the residual's coordinates after */
+    level_qr_t qr;
+    level_qr(al, fc, s0, s1, k, &qr);
+    for (int r = s0; r < s1; r++) y[r] = al->s[fc->perm[r]] * a[r];
+    hh_apply_blk(qr.H, s0, s1 - s0, k - s0, qr.v0, qr.beta, y, 1);
+    for (int j = k - 1; j >= s0; j--) {
+        float t = y[j];
+        for (int c = j + 1; c < k; c++) t -= qr.H[j][c] * u[c];
+        u[j] = t / qr.H[j][j];
+    }
+    for (int r = s0; r < k; r++) y[r] = 0.0f;   /* S e = -Q [0; the residual's coordinates] */
+    hh_apply_blk(qr.H, s0, s1 - s0, k - s0, qr.v0, qr.beta, y, 0);
+    for (int r = s0; r < s1; r++) se[r] = -y[r];
 }
-
-/* The levels of a planar frame (roll/pitch 2 rows, yaw, thrust: p = 4) on a
- * face whose roll/pitch level, if it has one pivot, is the only such level:
- * the shape the written-out sweeps of face_forward and back_mu handle. */
-static inline int planar_face(const alloc_t *al, const alloc_face_t *fc)
+/* The least-squares level ending at position q (forward sweep), from a, its
+ * targets less what the levels above contribute: min ||S (T u - a)|| on its
+ * pivots, and its weighted residual S e. */
+static inline void level_lsq_forward(const alloc_t *al, const alloc_face_t *fc, int q, const float *a,
+                                     float *u, float *se)
 {
-    return al->n_lev == 3 && al->lev_start[1] == 2 && al->lev_start[2] == 3 &&
-           (fc->opl == 0 || fc->opl == 0x3);
-}
-
-static inline void face_forward(const alloc_t *al, const alloc_face_t *fc, const float *t_in,
-                                                         float *u, float *se, float *dn2, const int p)
-{
-    float t[R_MAX], y[R_MAX];
-    if (fc->simple) {
-        /* every level met, without a pivot of its own, or with one pivot: one
-         * triangular sweep (a dependent position has a zero column, so the
-         * same sums give its residual; a one-pivot level's pivot waits, at 0,
-         * for the level's last row, then takes its least-squares value) */
-        const float (*L)[R_MAX] = fc->L;
-        if (p == 4 && planar_face(al, fc)) {
-            /* a planar frame's levels (roll/pitch, yaw, thrust) written out:
-             * the loop below, position by position, in the same order */
-            const float *di = fc->dinv, *sd = fc->sdep;
-            float u0, u1, a0 = t_in[0], a1;
-            if (fc->opl) {   /* roll/pitch meets one row: its least-squares pivot */
-                a1 = t_in[1];
-                u0 = fc->ow[0] * a0 + fc->ow[1] * a1;
-                u1 = 0.0f;
-                se[0] = fc->oh[0] * u0 - al->s[fc->perm[0]] * a0;
-                se[1] = fc->oh[1] * u0 - al->s[fc->perm[1]] * a1;
-            } else {
-                u0 = a0 * di[0];
-                se[0] = -sd[0] * a0;
-                a1 = t_in[1] - L[1][0] * u0;
-                u1 = a1 * di[1];
-                se[1] = -sd[1] * a1;
-            }
-            const float a2 = (t_in[2] - L[2][0] * u0) - L[2][1] * u1, u2 = a2 * di[2];
-            const float a3 = ((t_in[3] - L[3][0] * u0) - L[3][1] * u1) - L[3][2] * u2;
-            u[0] = u0;
-            u[1] = u1;
-            u[2] = u2;
-            u[3] = a3 * di[3];
-            se[2] = -sd[2] * a2;
-            se[3] = -sd[3] * a3;
-            dn2[0] = se[0] * se[0] + se[1] * se[1];
-            dn2[1] = se[2] * se[2];
-            dn2[2] = se[3] * se[3];
-            return;
-        }
-        float ap[R_MAX];   /* (zeroed: gcc cannot see that a one-pivot level fills it first) */
-        ap[0] = ap[1] = ap[2] = ap[3] = ap[4] = ap[5] = 0.0f;
-        for (int q = 0; q < p; q++) {
-            float a = t_in[q];
-            if (p == 4) {   /* written out: the same subtractions in the same order */
-                if (q == 1) a -= L[1][0] * u[0];
-                else if (q == 2) a = (a - L[2][0] * u[0]) - L[2][1] * u[1];
-                else if (q == 3) a = ((a - L[3][0] * u[0]) - L[3][1] * u[1]) - L[3][2] * u[2];
-            } else {
-                for (int j = 0; j < q; j++) a -= L[q][j] * u[j];
-            }
-            /* (dinv is 0 at a dependent position, sdep 0 at a pivot) */
-            u[q] = a * fc->dinv[q];
-            se[q] = -fc->sdep[q] * a;
-            if ((fc->opl >> q) & 1u) {
-                ap[q] = a;
-                u[q] = 0.0f;
-                if ((fc->oend >> q) & 1u) {
-                    const int s0 = fc->olev[q];
-                    float u0 = 0.0f;
-                    for (int r = s0; r <= q; r++) u0 += fc->ow[r] * ap[r];
-                    u[s0] = u0;
-                    for (int r = s0; r <= q; r++) se[r] = fc->oh[r] * u0 - al->s[fc->perm[r]] * ap[r];
-                }
-            }
-        }
-        dn2[0] = dn2[1] = dn2[2] = dn2[3] = dn2[4] = dn2[5] = 0.0f;   /* (R_MAX levels at most) */
-        for (int q = 0; q < p; q++) dn2[al->lev_of[q]] += se[q] * se[q];
+    const int l = al->lev_of[q], s0 = al->lev_start[l], s1 = q + 1, k = s0 + fc->nacc[l];
+    if (k > s0 + 1 || fc->ls_qr) {   /* several pivots on the face: the QR */
+        level_qr_forward(al, fc, s0, s1, k, a, u, se);
         return;
     }
-    for (int l = 0; l < al->n_lev; l++) {
-        const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1], k = s0 + fc->nacc[l];
-        for (int q = s0; q < s1; q++) {
-            float a = t_in[q];
-            for (int j = 0; j < s0; j++) a -= fc->L[q][j] * u[j];
-            t[q] = a;
-        }
-        if (k == s1) {   /* met: forward substitution */
-            for (int j = s0; j < s1; j++) {
-                float a = t[j];
-                for (int c = s0; c < j; c++) a -= fc->L[j][c] * u[c];
-                u[j] = a * fc->dinv[j];
-                se[j] = 0.0f;
-            }
-            dn2[l] = 0.0f;
+    float u0 = 0.0f;   /* one pivot: the weights kept with the face */
+    for (int r = s0; r < s1; r++) u0 += fc->ow[r] * a[r];
+    u[s0] = u0;
+    for (int r = s0; r < s1; r++) se[r] = fc->oh[r] * u0 - al->s[fc->perm[r]] * a[r];
+}
+
+/* L u = t (targets by position) by forward substitution, position by
+ * position: a dependent position (dinv 0, a zero column) keeps its residual
+ * S e = -s a. A least-squares level's rows wait (u 0) for its last row, then
+ * take its least-squares solution from the residuals a they have so far
+ * (level_lsq_forward). */
+static void face_forward(const alloc_t *al, const alloc_face_t *fc, const float *t, face_ws_t *ws)
+{
+    float *u = ws->u, *se = ws->se, a_ls[R_MAX];
+    UNROLL_ROWS
+    for (int q = 0; q < R_MAX; q++) {
+        if (q >= al->p) {   /* (inert) */
+            u[q] = se[q] = 0.0f;
             continue;
         }
-        for (int q = s0; q < s1; q++) y[q] = al->s[fc->perm[q]] * t[q];
-        level_qr_t qr;
-        if (k > s0) {
-            level_qr(al, fc, s0, s1, k, &qr);
-            hh_apply_blk(qr.H, s0, s1 - s0, k - s0, qr.v0, qr.beta, y, 1);
-            for (int j = k - 1; j >= s0; j--) {
-                float a = y[j];
-                for (int c = j + 1; c < k; c++) a -= qr.H[j][c] * u[c];
-                u[j] = a / qr.H[j][j];
-            }
+        float a = t[q];
+        UNROLL_ROWS
+        for (int j = 0; j < q; j++) a -= fc->L[q][j] * u[j];
+        if (!((fc->ls_row >> q) & 1u)) {
+            u[q] = a * fc->dinv[q];      /* (dinv 0 at a dependent position, */
+            se[q] = -fc->sdep[q] * a;    /*  sdep 0 at a pivot) */
+            continue;
         }
-        float d2 = 0.0f;
-        for (int q = s0; q < k; q++) y[q] = 0.0f;
-        for (int q = k; q < s1; q++) { u[q] = 0.0f; d2 += y[q] * y[q]; }
-        if (k > s0) hh_apply_blk(qr.H, s0, s1 - s0, k - s0, qr.v0, qr.beta, y, 0);
-        for (int q = s0; q < s1; q++) se[q] = -y[q];
-        dn2[l] = d2;
+        a_ls[q] = a;
+        u[q] = 0.0f;
+        if (q + 1 == al->lev_start[al->lev_of[q] + 1]) level_lsq_forward(al, fc, q, a_ls, u, se);
+    }
+}
+
+/* The least-squares level starting at position j (back sweep): the least
+ * S^-1-norm solution y of T^T y = b on its rows (b: its pivots' right-hand
+ * sides). */
+__attribute__((noinline)) static void level_lsq_back(const alloc_t *al, const alloc_face_t *fc, int j,
+                                                 const float *b, float *y)
+{
+    const int l = al->lev_of[j], s0 = j, s1 = al->lev_start[l + 1], k = s0 + fc->nacc[l];
+    if (k == s0 + 1 && !fc->ls_qr) {   /* one pivot: y = ow b */
+        for (int r = s0; r < s1; r++) y[r] = fc->ow[r] * b[s0];
+        return;
+    }
+    float zz[R_MAX];   /* y = S Q [R^-T b; 0] */
+    level_qr_t qr;
+    level_qr(al, fc, s0, s1, k, &qr);
+    for (int r = s0; r < k; r++) {
+        float t = b[r];
+        for (int c = s0; c < r; c++) t -= qr.H[c][r] * zz[c];
+        zz[r] = t / qr.H[r][r];
+    }
+    for (int r = k; r < s1; r++) zz[r] = 0.0f;
+    hh_apply_blk(qr.H, s0, s1 - s0, k - s0, qr.v0, qr.beta, zz, 0);
+    for (int r = s0; r < s1; r++) y[r] = al->s[fc->perm[r]] * zz[r];
+}
+
+/* L^T y = sg b (sg = +-1) on the positions 0..st-1 by back substitution (y
+ * is 0 from st on). With lsq, a least-squares level's rows wait (y 0) for its
+ * first row and then take the least S^-1-norm solution of its equations from
+ * its pivots' b (level_lsq_back: the multipliers of the levels' equalities). */
+static inline __attribute__((always_inline)) void back_sweep(const alloc_t *al, const alloc_face_t *fc,
+                                                             int st, float sg, const float *b, float *y,
+                                                             int lsq)
+{
+    float b_ls[R_MAX];
+    UNROLL_ROWS
+    for (int j = R_MAX - 1; j >= 0; j--) {
+        if (j >= st) {
+            y[j] = 0.0f;
+            continue;
+        }
+        float a = sg * b[j];
+        UNROLL_ROWS
+        for (int q = j + 1; q < R_MAX; q++) {
+            if (q >= st) break;   /* (y is 0 from st on) */
+            a -= fc->L[q][j] * y[q];
+        }
+        if (!lsq || !((fc->ls_row >> j) & 1u)) {
+            y[j] = a * fc->dinv[j];   /* (0 at a dependent position) */
+            continue;
+        }
+        b_ls[j] = a;
+        y[j] = 0.0f;
+        if (j == al->lev_start[al->lev_of[j]]) level_lsq_back(al, fc, j, b_ls, y);
     }
 }
 
 /* The face optimum: xh[i] for the free rotors, and *ws. x: the held rotors'
  * values (their bounds); the free entries are not read. */
-static void face_solve(const alloc_t *al, alloc_face_t *fc, const float c[R_MAX],
-                                                       const float *x, float *xh, face_ws_t *ws,
-                                                       const int p)
+static void face_solve(const alloc_t *al, alloc_face_t *fc, const float c[R_MAX], const float *x,
+                       float *xh, face_ws_t *ws)
 {
-    float cF[R_MAX], t[R_MAX], xn2 = 0.0f;   /* (t: p entries) */
-    float *dn2 = ws->dn2;
-    copy_p(cF, c, p);
-    for (int h = 0; h < fc->nh; h++) {
+    float cF[R_MAX], t[R_MAX], xn2 = 0.0f;
+    UNROLL_ROWS
+    for (int a = 0; a < R_MAX; a++) cF[a] = c[a];
+    for (int h = 0; h < fc->nh; h++) {   /* cF = c - V_W^T x_W, rotor by rotor */
         const int i = fc->hl[h];
-        const float *vi = al->V[i];
         const float xi = x[i];
         xn2 += xi * xi;
-        sub_scaled_p(cF, vi, xi, p);
+        UNROLL_ROWS
+        for (int a = 0; a < R_MAX; a++) cF[a] -= al->V[i][a] * xi;
     }
-    if (p == 4) {
-        t[0] = cF[fc->perm[0]];
-        t[1] = cF[fc->perm[1]];
-        t[2] = cF[fc->perm[2]];
-        t[3] = cF[fc->perm[3]];
-    } else {
-        for (int q = 0; q < p; q++) t[q] = cF[fc->perm[q]];
-    }
-    face_forward(al, fc, t, ws->u, ws->se, dn2, p);
-    float *wv = ws->wv;
+    UNROLL_ROWS
+    for (int q = 0; q < R_MAX; q++) t[q] = cF[fc->perm[q]];
+    face_forward(al, fc, t, ws);
+    const float *ui = ws->u;
     if (fc->gram) {   /* L^T w = u (0 at a dependent position), w scattered to row order */
         float w[R_MAX];
-        const float (*L)[R_MAX] = fc->L;
-        const float *u = ws->u, *di = fc->dinv;
-        if (p == 4) {
-            w[3] = u[3] * di[3];
-            w[2] = (u[2] - L[3][2] * w[3]) * di[2];
-            w[1] = ((u[1] - L[2][1] * w[2]) - L[3][1] * w[3]) * di[1];
-            w[0] = (((u[0] - L[1][0] * w[1]) - L[2][0] * w[2]) - L[3][0] * w[3]) * di[0];
-        } else {
-            for (int j = p - 1; j >= 0; j--) {
-                float a = u[j];
-                for (int q = j + 1; q < p; q++) a -= L[q][j] * w[q];
-                w[j] = a * di[j];
-            }
-        }
-        for (int q = 0; q < p; q++) wv[fc->perm[q]] = w[q];
+        back_sweep(al, fc, al->p, 1.0f, ws->u, w, 0);
+        UNROLL_ROWS
+        for (int q = 0; q < R_MAX; q++) ws->wv[fc->perm[q]] = w[q];
+        ui = ws->wv;
     }
-    const float *ui = fc->gram ? wv : ws->u;
     for (int j = 0; j < fc->m; j++) {
         const int i = fc->fl[j];
-        const float a = dot_p(fc->gram ? al->V[i] : fc->Qt[i], ui, p);
+        const float a = dot_r(fc->gram ? al->V[i] : fc->Qt[i], ui);
         xh[i] = a;
         xn2 += a * a;
     }
@@ -845,25 +788,25 @@ static void face_solve(const alloc_t *al, alloc_face_t *fc, const float c[R_MAX]
 }
 
 /* Which levels of a solved face can decide (for the multipliers, so only at a
- * feasible face optimum): a residual above the rounding of their targets
- * (|V_a . x| <= ||x||, the rows being unit vectors over the rotors); and
- * whether every residual might be that rounding amplified by 1 / (the
+ * feasible face optimum): a residual ||S e||^2 above the rounding of their
+ * targets (|V_a . x| <= ||x||, the rows being unit vectors over the rotors);
+ * and whether every residual might be that rounding amplified by 1 / (the
  * smallest distance at which a row is met), see polish_met. */
-static void face_decide(const alloc_t *al, const float c[R_MAX], face_ws_t *ws, const int p)
+static void face_decide(const alloc_t *al, const float c[R_MAX], face_ws_t *ws)
 {
     const alloc_face_t *fc = ws->fc;
-    const float *dn2 = ws->dn2;
     const float xn = fm_sqrtf(ws->xn2);
     const float f2 = RES_FLOOR * RES_FLOOR, fa2 = f2 * fc->amp * fc->amp;
     uint8_t dec = 0, leak_only = 1;
-    float sc = 0.0f;   /* the level's rounding scale of its targets, squared */
-    for (int a = 0, l = 0; a < p; a++) {   /* rows level by level */
+    float sc = 0.0f, d2 = 0.0f;   /* the level's rounding scale of its targets, squared; ||S e||^2 */
+    for (int a = 0, l = 0; a < al->p; a++) {   /* rows (and positions) level by level */
         const float m = al->s[a] * (absf(c[a]) + xn);
         sc += m * m;
+        d2 += ws->se[a] * ws->se[a];
         if (a + 1 == al->lev_start[l + 1]) {   /* level l's last row */
-            if (dn2[l] > f2 * sc) dec |= (uint8_t)(1u << l);
-            if (dn2[l] > fa2 * sc) leak_only = 0;
-            sc = 0.0f;
+            if (d2 > f2 * sc) dec |= (uint8_t)(1u << l);
+            if (d2 > fa2 * sc) leak_only = 0;
+            sc = d2 = 0.0f;
             l++;
         }
     }
@@ -871,94 +814,22 @@ static void face_decide(const alloc_t *al, const float c[R_MAX], face_ws_t *ws, 
     ws->leak_only = leak_only;
 }
 
-/* Multipliers of the equalities of levels l_top-1 .. 0 (z, by row) from the
- * gradient g (by position) that the level below puts on their pivots. */
-static inline void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top, float *g,
-                                                    float *z, const int p)
+/* Multipliers of the equalities of levels l_top-1 .. 0 (into z by row, the
+ * rows of those levels only) from the gradient g (by position) that the
+ * levels below put on their pivots. */
+static void back_mu(const alloc_t *al, const alloc_face_t *fc, int l_top, const float *g, float *z)
 {
-    float mu[R_MAX], zz[R_MAX];
-    if (l_top == 0) return;   /* no level above: z is the caller's */
-    if (fc->simple) {
-        /* one upper-triangular sweep over the positions of the levels above
-         * (mu = 0 at and below l_top, and at a dependent position: dinv 0) */
-        const int st = al->lev_start[l_top];
-        const float (*L)[R_MAX] = fc->L;
-        if (p == 4 && l_top == 3 && planar_face(al, fc)) {
-            /* a planar frame's least-norm level: the sweep below written out
-             * (the same operations in the same order) */
-            const float *di = fc->dinv;
-            const float m3 = -g[3] * di[3];
-            const float m2 = (-g[2] - L[3][2] * m3) * di[2];
-            float m0, m1;
-            if (fc->opl) {   /* roll/pitch with one pivot: mu = ow (-g) on both rows */
-                const float a0 = (-g[0] - L[2][0] * m2) - L[3][0] * m3;   /* (mu_1 = 0 in the sweep) */
-                m0 = fc->ow[0] * a0;
-                m1 = fc->ow[1] * a0;
-            } else {
-                m1 = ((-g[1] - L[2][1] * m2) - L[3][1] * m3) * di[1];
-                m0 = (((-g[0] - L[1][0] * m1) - L[2][0] * m2) - L[3][0] * m3) * di[0];
-            }
-            z[fc->perm[0]] = m0;
-            z[fc->perm[1]] = m1;
-            z[fc->perm[2]] = m2;
-            z[fc->perm[3]] = m3;
-            return;
-        }
-        mu[0] = mu[1] = mu[2] = mu[3] = mu[4] = mu[5] = 0.0f;
-        for (int j = st - 1; j >= 0; j--) {
-            float a = -g[j];
-            if (p == 4) {   /* written out: the same subtractions in the same order */
-                if (j == 2) a -= L[3][2] * mu[3];
-                else if (j == 1) a = (a - L[2][1] * mu[2]) - L[3][1] * mu[3];
-                else if (j == 0) a = ((a - L[1][0] * mu[1]) - L[2][0] * mu[2]) - L[3][0] * mu[3];
-            } else {
-                for (int q = j + 1; q < p; q++) a -= L[q][j] * mu[q];
-            }
-            mu[j] = a * fc->dinv[j];
-            if (((fc->opl >> j) & 1u) && fc->olev[j] == j) {   /* one-pivot level: mu = ow (-g) */
-                for (int r = j;; r++) {
-                    mu[r] = fc->ow[r] * a;
-                    if ((fc->oend >> r) & 1u) break;
-                }
-            }
-        }
-        for (int q = 0; q < st; q++) z[fc->perm[q]] = mu[q];
-        return;
-    }
-    for (int m = l_top - 1; m >= 0; m--) {
-        const int s0 = al->lev_start[m], s1 = al->lev_start[m + 1], k = s0 + fc->nacc[m];
-        if (k == s1) {   /* T^T mu = -g, T lower triangular */
-            for (int j = s1 - 1; j >= s0; j--) {
-                float a = -g[j];
-                for (int q = j + 1; q < s1; q++) a -= fc->L[q][j] * mu[q];
-                mu[j] = a * fc->dinv[j];
-            }
-        } else if (k > s0) {   /* least-S^-1-norm: mu = S Q [R^-T (-g); 0] */
-            level_qr_t qr;
-            level_qr(al, fc, s0, s1, k, &qr);
-            for (int j = s0; j < k; j++) {
-                float a = -g[j];
-                for (int c = s0; c < j; c++) a -= qr.H[c][j] * zz[c];
-                zz[j] = a / qr.H[j][j];
-            }
-            for (int q = k; q < s1; q++) zz[q] = 0.0f;
-            hh_apply_blk(qr.H, s0, s1 - s0, k - s0, qr.v0, qr.beta, zz, 0);
-            for (int q = s0; q < s1; q++) mu[q] = al->s[fc->perm[q]] * zz[q];
-        } else {
-            for (int q = s0; q < s1; q++) mu[q] = 0.0f;
-        }
-        for (int q = s0; q < s1; q++) {
-            z[fc->perm[q]] = mu[q];
-            if (mu[q] != 0.0f)
-                for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * mu[q];
-        }
-    }
+    const int st = al->lev_start[l_top];
+    float mu[R_MAX];
+    if (!st) return;   /* no level above */
+    back_sweep(al, fc, st, -1.0f, g, mu, 1);
+    for (int q = 0; q < st; q++) z[fc->perm[q]] = mu[q];
 }
 
 /* The slot of zeta for the one-row level l of a face (z per unit om
  * of that level: its row 1, the upper levels' mu by back substitution), made
  * into a free slot on first use; -1 when every slot holds another level. */
-static int face_zeta(const alloc_t *al, alloc_face_t *fc, int l, const int p)
+static int face_zeta(const alloc_t *al, alloc_face_t *fc, int l)
 {
     int slot = -1;
     for (int q = 0; q < ALLOC_ZETA; q++) {
@@ -968,12 +839,12 @@ static int face_zeta(const alloc_t *al, alloc_face_t *fc, int l, const int p)
     if (slot < 0) return -1;
     const int s0 = al->lev_start[l];
     float z[R_MAX], g[R_MAX];
-    for (int j = 0; j < s0; j++) g[j] = fc->L[s0][j];
+    for (int j = 0; j < R_MAX; j++) g[j] = j < s0 ? fc->L[s0][j] : 0.0f;
     z[fc->perm[s0]] = 1.0f;
-    back_mu(al, fc, l, g, z, p);
+    back_mu(al, fc, l, g, z);
     float zn2 = 0.0f;
     for (int a = 0; a <= s0; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
-    for (int a = 0; a < p; a++) fc->zeta[slot][a] = a <= s0 ? z[a] : 0.0f;   /* lower levels: 0 */
+    for (int a = 0; a < R_MAX; a++) fc->zeta[slot][a] = a <= s0 ? z[a] : 0.0f;   /* lower levels: 0 */
     const float zk = fm_sqrtf(zn2);
     fc->zkap[slot] = zk;
     fc->zlev[slot] = (uint8_t)l;
@@ -982,7 +853,7 @@ static int face_zeta(const alloc_t *al, alloc_face_t *fc, int l, const int p)
     for (int h = 0; h < fc->nh; h++) {
         const int i = fc->hl[h];
         const float t = al->svcum[i][l] * (TIE_TOL * zk);
-        fc->zrat[slot][i] = t > 0.0f ? dot_p(al->V[i], fc->zeta[slot], p) / t : 0.0f;
+        fc->zrat[slot][i] = t > 0.0f ? dot_r(al->V[i], fc->zeta[slot]) / t : 0.0f;
     }
     return slot;
 }
@@ -996,7 +867,7 @@ static void face_zetas(const alloc_t *al, alloc_face_t *fc)
     fc->zready = 1;
     for (int l = 0; l < al->n_lev; l++)
         if (al->lev_start[l + 1] == al->lev_start[l] + 1 && fc->nacc[l] == 0)
-            face_zeta(al, fc, l, al->p);
+            face_zeta(al, fc, l);
 }
 
 /* The multipliers at level l (unsigned: d objective / d x_i) of a solved
@@ -1004,36 +875,36 @@ static void face_zetas(const alloc_t *al, alloc_face_t *fc)
  * with noise tolerances. Returns how level_judge forms them from z:
  * LAM_WRENCH   lambda_i = V_i . z, tol_i = svcum[i][l] zn (z = the level's
  *              weighted residual and the upper levels' mu);
- * LAM_NORM_W   lambda_i = x_i - V_i . wv (simple Gram face without one-pivot
+ * LAM_NORM_W   lambda_i = x_i - V_i . wv (Gram face without least-squares
  *              levels: the least-norm mu solves L^T mu = -u, the same sweep as
  *              L^T w = u in face_solve, so z = -wv bit for bit), tol mult_tol;
  * LAM_NORM     lambda_i = x_i + V_i . z, tol mult_tol. */
 enum { LAM_WRENCH, LAM_NORM_W, LAM_NORM };
-static int level_z(const alloc_t *al, const face_ws_t *ws, int l, float *z, float *zn, const int p)
+static int level_z(const alloc_t *al, const face_ws_t *ws, int l, float *z, float *zn)
 {
     alloc_face_t *fc = ws->fc;
     float g[R_MAX];
+    UNROLL_ROWS
+    for (int a = 0; a < R_MAX; a++) z[a] = 0.0f;   /* (the levels below take no part) */
     if (l < al->n_lev) {
         const int s0 = al->lev_start[l], s1 = al->lev_start[l + 1];
-        /* (a one-row level: level_judge reads zrat instead; the zeros as
-         * stores: a loop of a runtime length becomes a memset call) */
-        g[0] = g[1] = g[2] = g[3] = g[4] = g[5] = 0.0f;
-        z[0] = z[1] = z[2] = z[3] = z[4] = z[5] = 0.0f;   /* the levels below take no part */
         for (int q = s0; q < s1; q++) {
             const int a = fc->perm[q];
-            const float om = al->s[a] * ws->se[q];
-            z[a] = om;
-            for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * om;
+            z[a] = al->s[a] * ws->se[q];
         }
-        back_mu(al, fc, l, g, z, p);
+        if (s0) {   /* the levels above: their mu from the gradient on their pivots */
+            g[0] = g[1] = g[2] = g[3] = g[4] = g[5] = 0.0f;   /* (stores: a loop becomes a memset call) */
+            for (int q = s0; q < s1; q++)
+                for (int j = 0; j < s0; j++) g[j] += fc->L[q][j] * z[fc->perm[q]];
+            back_mu(al, fc, l, g, z);
+        }
         float zn2 = 0.0f;
         for (int a = 0; a < s1; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
         *zn = TIE_TOL * fm_sqrtf(zn2);
         return LAM_WRENCH;
     }
-    if (fc->gram && fc->simple && !fc->opl) return LAM_NORM_W;
-    copy_p(g, ws->u, p);
-    back_mu(al, fc, al->n_lev, g, z, p);
+    if (fc->gram && !fc->ls_row) return LAM_NORM_W;
+    back_mu(al, fc, al->n_lev, ws->u, z);
     return LAM_NORM;
 }
 
@@ -1046,13 +917,13 @@ static int level_z(const alloc_t *al, const face_ws_t *ws, int l, float *z, floa
  * products); the others form them from level_z. */
 static int level_judge(const alloc_t *al, const face_ws_t *ws, const float *x, int l,
                        uint16_t at_min, const uint8_t *cand, int nc, float mult_tol,
-                       uint8_t *viol, int *nviol, uint8_t *tie, int *ntie, const int p)
+                       uint8_t *viol, int *nviol, uint8_t *tie, int *ntie)
 {
     alloc_face_t *fc = ws->fc;
     int best = -1, nv = 0, nt = 0;
     float bscore = 0.0f;
     const int s0 = l < al->n_lev ? al->lev_start[l] : 0;
-    const int slot = l < al->n_lev && al->lev_start[l + 1] == s0 + 1 ? face_zeta(al, fc, l, p) : -1;
+    const int slot = l < al->n_lev && al->lev_start[l + 1] == s0 + 1 ? face_zeta(al, fc, l) : -1;
     if (slot >= 0) {
         const float *zr = fc->zrat[slot];
         /* bit i: lambda_i / tol_i = +zrat_i (at f_min with om > 0, or at f_max with om < 0) */
@@ -1069,18 +940,14 @@ static int level_judge(const alloc_t *al, const face_ws_t *ws, const float *x, i
         }
     } else {
         float z[R_MAX], zn = 0.0f;
-        const int how = level_z(al, ws, l, z, &zn, p);
-        const int lw = l < al->n_lev ? l : 0, s1w = al->lev_start[lw + 1];
+        const int how = level_z(al, ws, l, z, &zn);
+        const int lw = l < al->n_lev ? l : 0;
         for (int c = 0; c < nc; c++) {
             const int i = cand[c];
             float lam, tol;
-            if (how == LAM_WRENCH) {
-                /* (the top level's z lives on its own rows: a 2-row dot for roll/pitch) */
-                lam = l == 0 && s1w == 2 ? al->V[i][0] * z[0] + al->V[i][1] * z[1] : dot_p(al->V[i], z, p);
-                tol = al->svcum[i][lw] * zn;
-            }
-            else if (how == LAM_NORM_W) { lam = dot_sub_p(x[i], al->V[i], ws->wv, p); tol = mult_tol; }
-            else { lam = dot_acc_p(x[i], al->V[i], z, p); tol = mult_tol; }
+            if (how == LAM_WRENCH) { lam = dot_r(al->V[i], z); tol = al->svcum[i][lw] * zn; }
+            else if (how == LAM_NORM_W) { lam = dot_sub_r(x[i], al->V[i], ws->wv); tol = mult_tol; }
+            else { lam = dot_acc_r(x[i], al->V[i], z); tol = mult_tol; }
             const float sg = ((at_min >> i) & 1u) ? lam : -lam;
             if (sg < -tol) {
                 const float score = l < al->n_lev ? sg / (tol + 1e-30f) : sg;
@@ -1100,9 +967,8 @@ static int level_judge(const alloc_t *al, const face_ws_t *ws, const float *x, i
  * when every candidate's lexicographic multiplier has the right sign. ci:
  * the held rotors that may be released (nc); least_norm: the last level may
  * decide. */
-static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x,
-                                                        uint16_t at_min, const uint8_t *ci, int nc,
-                                                        int least_norm, float mult_tol, const int p)
+static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x, uint16_t at_min,
+                        const uint8_t *ci, int nc, int least_norm, float mult_tol)
 {
     uint8_t open[AR_MAX_ROTORS], viol[AR_MAX_ROTORS], v2[AR_MAX_ROTORS];
     const uint8_t *cand = ci;
@@ -1111,7 +977,7 @@ static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x,
         if (l < al->n_lev ? !((ws->dec >> l) & 1u) : !least_norm) continue;
         int nviol, keep;
         const int best = level_judge(al, ws, x, l, at_min, cand, no, mult_tol, viol, &nviol, open,
-                                     &keep, p);
+                                     &keep);
         if (best >= 0 && nviol == no && nviol > 1 && l < al->n_lev) {
             /* Every candidate violates at this level: its residual has just
              * changed sign (it passed through zero, where the level is met and
@@ -1126,7 +992,7 @@ static int face_release(const alloc_t *al, const face_ws_t *ws, const float *x,
                 if (l2 < al->n_lev && !((ws->dec >> l2) & 1u)) continue;
                 int n2;
                 const int b2 = level_judge(al, ws, x, l2, at_min, viol, nviol, mult_tol, v2, &n2,
-                                           NULL, NULL, p);
+                                           NULL, NULL);
                 if (b2 >= 0) return b2;
             }
         }
@@ -1239,8 +1105,8 @@ int alloc_configure(alloc_t *al, const alloc_config_t *cfg)
     float x0[AR_MAX_ROTORS] = {0}, xh[AR_MAX_ROTORS], c[R_MAX];
     face_ws_t ws;
     for (int k = 0; k <= ALLOC_AXES; k++) {
-        for (int a = 0; a < p; a++) c[a] = k < ALLOC_AXES ? al->Pc[a][k] : -al->c_pref[a];
-        face_solve(al, fc, c, x0, xh, &ws, p);
+        for (int a = 0; a < R_MAX; a++) c[a] = k < ALLOC_AXES ? al->Pc[a][k] : -al->c_pref[a];
+        face_solve(al, fc, c, x0, xh, &ws);
         for (int i = 0; i < n; i++) {
             if (k < ALLOC_AXES) al->M[i][k] = xh[i];
             else al->f0[i] = al->f_pref[i] + xh[i];
@@ -1331,10 +1197,6 @@ static void finish(const alloc_t *al, const float v[ALLOC_AXES], alloc_result_t 
     out->sat_axes = sat;
 }
 
-/* f = base + M e for every rotor: into f_raw (if not NULL) as it is, into
- * f_out clamped to the bounds; 1 when each is within its bounds (FEAS_TOL)
- * and no range is closed (f_min < f_max). With base = f0 and e = v: the
- * unbounded optimum. *fmax_max: the largest f_max. */
 /* base_i + M_i . e: rotor i's unbounded optimum for the demand e (base f0);
  * inline in the -Os image too (a call per rotor in the fast path otherwise) */
 static inline __attribute__((always_inline)) float unbounded_f(const alloc_t *al, const float *base, const float e[ALLOC_AXES], int i)
@@ -1343,6 +1205,10 @@ static inline __attribute__((always_inline)) float unbounded_f(const alloc_t *al
     return base[i] + mi[0] * e[0] + mi[1] * e[1] + mi[2] * e[2] + mi[3] * e[3] + mi[4] * e[4] + mi[5] * e[5];
 }
 
+/* f = base + M e for every rotor: into f_raw (if not NULL) as it is, into
+ * f_out clamped to the bounds; 1 when each is within its bounds (FEAS_TOL)
+ * and no range is closed (f_min < f_max). With base = f0 and e = v: the
+ * unbounded optimum. *fmax_max: the largest f_max. */
 static inline int fast_fit(const alloc_t *al, const float *base, const float e[ALLOC_AXES],
                            const float *f_min, const float *f_max, float *f_out, float *f_raw,
                            float *fmax_max)
@@ -1451,39 +1317,31 @@ static void level_costs(const alloc_t *al, const float cF[R_MAX], uint16_t wmask
  * lower row as ~eps / d (the omnicopter's yaw row lies at d ~ 5e-3 from the
  * span of its roll/pitch rows). The joint solution replaces x when it is
  * feasible and no level is worse; otherwise x stays. */
-static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, const float *l,
-                       const float *u_b, const float *tolf, float *x)
+static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, float *x)
 {
     const int n = al->n, p = al->p;
+    const float *l = al->x_lo, *u_b = al->x_hi, *tolf = al->tol_x;
     alloc_face_t fj;
-    face_factor(al, wmask, 1, FACT_ORTH, &fj);
-    float cF[R_MAX], u[R_MAX], xj[AR_MAX_ROTORS], J0[R_MAX], J1[R_MAX];
+    face_ws_t ws;
+    memset(&fj, 0, sizeof fj);   /* (inert from p on) */
+    face_factor(al, wmask, FACT_JOINT, &fj);
+    float cF[R_MAX], xj[AR_MAX_ROTORS], J0[R_MAX], J1[R_MAX];
+    for (int i = 0; i < n; i++) xj[i] = x[i];
+    face_solve(al, &fj, c, x, xj, &ws);
+    for (int j = 0; j < fj.m; j++) {
+        const int i = fj.fl[j];
+        if (!(xj[i] >= l[i] - tolf[i] && xj[i] <= u_b[i] + tolf[i])) return;
+    }
     for (int a = 0; a < p; a++) cF[a] = c[a];
-    for (int i = 0; i < n; i++) {
-        xj[i] = x[i];
-        if (!((wmask >> i) & 1u)) continue;
-        for (int a = 0; a < p; a++) cF[a] -= al->V[i][a] * x[i];
-    }
-    for (int j = 0; j < p; j++) {
-        if (fj.dinv[j] == 0.0f) { u[j] = 0.0f; continue; }
-        float a = cF[fj.perm[j]];
-        for (int t = 0; t < j; t++) a -= fj.L[j][t] * u[t];
-        u[j] = a * fj.dinv[j];
-    }
-    for (int i = 0; i < n; i++) {
-        if ((wmask >> i) & 1u) continue;
-        float a = 0.0f;
-        for (int b = 0; b < p; b++) a += fj.Qt[i][b] * u[b];
-        if (!(a >= l[i] - tolf[i] && a <= u_b[i] + tolf[i])) return;
-        xj[i] = a;
-    }
+    for (int h = 0; h < fj.nh; h++)
+        for (int a = 0; a < p; a++) cF[a] -= al->V[fj.hl[h]][a] * x[fj.hl[h]];
     level_costs(al, cF, wmask, x, J0);
     level_costs(al, cF, wmask, xj, J1);
     float xn2 = 0.0f;
     for (int i = 0; i < n; i++) xn2 += x[i] * x[i];
     const float xn = fm_sqrtf(xn2);
     for (int q = 0; q < al->n_lev; q++) {
-        float sc = 0.0f;   /* the rounding floor of face_solve */
+        float sc = 0.0f;   /* the rounding floor of face_decide */
         for (int a = al->lev_start[q]; a < al->lev_start[q + 1]; a++) {
             const float m = al->s[a] * (fm_fabsf(c[a]) + xn);
             sc += m * m;
@@ -1493,327 +1351,430 @@ static void polish_met(const alloc_t *al, const float c[R_MAX], uint16_t wmask, 
     for (int i = 0; i < n; i++) x[i] = fm_clampf(xj[i], l[i], u_b[i]);
 }
 
-/* A lazy face optimum made: x = xh, clamped, on fc's free rotors (fc NULL:
- * the all-free face, every rotor). */
-static inline void lazy_x(const alloc_face_t *fc, int n, const float *xh, const float *l,
-                          const float *u, float *x, int *lazy)
-{
-    if (!*lazy) return;
-    *lazy = 0;
-    const int m = fc ? fc->m : n;
-    for (int j = 0; j < m; j++) {
-        const int i = fc ? fc->fl[j] : j;
-        x[i] = fm_clampf(xh[i], l[i], u[i]);
-    }
-}
-
 /* A call that spent its work on a factorisation: the previous output, the
- * held rotors at their (new) bounds and the others clamped to theirs. */
+ * held rotors at their (new) bounds and the others clamped to theirs (also
+ * the next call's warm start). */
 static void hold_previous(alloc_t *al, uint16_t at_min, uint16_t at_max, const float *f_min,
                           const float *f_max, alloc_result_t *out)
 {
     const uint16_t held = at_min | at_max;
-    for (int i = 0; i < al->n; i++)   /* (and the next call's warm start) */
+    for (int i = 0; i < al->n; i++)
         al->prev_f[i] = out->f_n[i] = ((held >> i) & 1u) ? (((at_max >> i) & 1u) ? f_max[i] : f_min[i])
                                                          : fm_clampf(al->prev_f[i], f_min[i], f_max[i]);
 }
 
-/* One active-set run for the wanted wrench ve from the previous call's face
- * (cold: from the fast path): each face optimum is either blocked by the
- * first bound on the way (which joins the held set) or checked for a rotor to
- * release. Fills f_n, at_min, at_max, iterations and status of *out. */
-static alloc_status_t solve_pass_p(alloc_t *al, const float ve[ALLOC_AXES],
-                                                                  const float *f_min, const float *f_max,
-                                                                  uint16_t fixed, const float *fu_misfit,
-                                                                  alloc_result_t *out, const int p)
+/* Under count_factor: spend up to lim units on the factorisation of the face
+ * held = at_min | at_max (iter counts them). If the face is not ready after
+ * that, or the units are all spent, the call ends here: the previous output
+ * is held (hold_previous) and 1 returned. */
+static int factor_or_hold(alloc_t *al, uint16_t at_min, uint16_t at_max, const float *f_min,
+                          const float *f_max, int *iter, int lim, alloc_result_t *out)
 {
-    const int n = al->n, max_iter = al->max_iter;
-    const uint16_t warm_min = al->have_prev ? al->prev_at_min : 0;
-    const uint16_t warm_max = al->have_prev ? al->prev_at_max : 0;
-    /* the unbounded optimum (when nothing is held); fu_misfit: known already
-     * not to fit */
-    float fu_buf[AR_MAX_ROTORS];
-    const float *fu = fu_misfit ? fu_misfit : fu_buf;
-    if (!fu_misfit && !al->have_prev && !fixed) {
-        /* (warm with nothing held: the previous face is the all-free one,
-         * whose solve below is this optimum, so it is not tried twice) */
-        /* fast path: the unbounded optimum f0 + M v, one matrix-vector product */
-        float fmx;
-        if (fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu_buf, &fmx)) {
-            for (int i = 0; i < n; i++) al->prev_f[i] = out->f_n[i];
-            out->at_min = out->at_max = 0;
-            out->iterations = 1;
-            out->status = ALLOC_OK;
-            al->rt_last_rel = -1;
-            al->rt_banned = al->rt_ban_face = 0;
-            return ALLOC_OK;
+    factor_units(al, at_min | at_max, iter, lim);
+    if (*iter < lim && face_cached(al, at_min | at_max)) return 0;
+    hold_previous(al, at_min, at_max, f_min, f_max, out);
+    return 1;
+}
+
+/* How an active-set run (or a step of it) ended. */
+typedef enum {
+    RUN_ON,        /* a face is solved: the step towards its optimum is next */
+    RUN_OPTIMAL,   /* x is the optimum */
+    RUN_CAPPED,    /* the work bound is spent: x is the feasible best so far */
+    RUN_FAST,      /* the unbounded optimum fits: out->f_n is the answer, nothing held */
+    RUN_HELD       /* the work went to a factorisation: out->f_n is the previous output */
+} run_end_t;
+
+/* One active-set run (solve_pass): the working set, the iterate and the face
+ * it is on, and the float32 guards against going round (file comment). */
+typedef struct {
+    uint16_t at_min, at_max;        /* held at f_min / f_max */
+    uint16_t fixed;                 /* f_min == f_max: held at that value, never released */
+    int iter;                       /* face solves (and, count_factor, factorisation units) */
+    float c[R_MAX];                 /* level targets of the (clipped) demand */
+    float x[AR_MAX_ROTORS];         /* the iterate, x = f - f_pref: feasible */
+    float xh[AR_MAX_ROTORS];        /* the face optimum, on the face's free rotors */
+    int lazy;                       /* x on the free rotors is xh clamped, not yet written */
+    alloc_face_t *fc;               /* the face of the held set; NULL: the all-free face */
+    face_ws_t ws;                   /* its solve */
+    /* anti-cycling: a rotor released on a multiplier that the very next step
+     * contradicts (it blocks at once, alpha = 0) was released on noise and is
+     * banned for the rest of the call (under count_factor, while the run goes
+     * on over capped calls on the face where it was banned) */
+    int last_rel;                   /* the rotor just released, -1 */
+    uint16_t banned, ban_face;      /* banned rotors, the held set when they were banned */
+    int ban_rechecked;              /* the banned rotors were checked on another face */
+    /* a working set met twice at a face optimum: noise-level least-norm
+     * decisions are going round, so from then on only the wrench levels
+     * release (their optimum is kept exact) */
+    int n_seen, no_stage2;
+    uint32_t seen[ALLOC_SEEN_MAX];
+} run_t;
+
+/* x on the free rotors of the current face made from its optimum (lazy). */
+static void run_settle(const alloc_t *al, run_t *r)
+{
+    if (!r->lazy) return;
+    r->lazy = 0;
+    const int m = r->fc ? r->fc->m : al->n;
+    for (int j = 0; j < m; j++) {
+        const int i = r->fc ? r->fc->fl[j] : j;
+        r->x[i] = fm_clampf(r->xh[i], al->x_lo[i], al->x_hi[i]);
+    }
+}
+
+/* The face of the held set solved from x (which must be feasible): its
+ * factorisation from the cache, or made if the work bound allows both it
+ * and the solve. Returns 0 when the bound is spent (the run is capped). */
+static int run_solve_face(alloc_t *al, run_t *r)
+{
+    const uint16_t held = r->at_min | r->at_max;
+    if (r->iter >= al->max_iter) return 0;
+    run_settle(al, r);   /* (before fc's slot can be reused) */
+    /* under count_factor, factorisation and solve must both fit (else the
+     * next call factorises first) */
+    if (al->count_factor && !face_cached(al, held) &&
+        (r->iter + 2 > al->max_iter || !factor_units(al, held, &r->iter, al->max_iter - 1)))
+        return 0;
+    r->fc = face_get(al, held, FACT_AUTO);   /* (the held rotors' x are at their bounds) */
+    face_solve(al, r->fc, r->c, r->x, r->xh, &r->ws);
+    r->iter++;
+    return 1;
+}
+
+/* A cold start (no previous call): the unbounded optimum fu (the fast path's
+ * f0 + M ve, or fu_misfit: known not to fit). If it fits, that is the answer;
+ * else the run starts from it clamped to the bounds, the clamped rotors held. */
+static run_end_t run_start_cold(alloc_t *al, run_t *r, const float ve[ALLOC_AXES],
+                                const float *f_min, const float *f_max, const float *fu_misfit,
+                                alloc_result_t *out)
+{
+    const float *l = al->x_lo, *u = al->x_hi, *tolf = al->tol_x;
+    float fu_buf[AR_MAX_ROTORS], fmx;
+    const float *fu = fu_misfit;
+    r->iter = 1;
+    if (!fu) {   /* (fits only when no range is closed) */
+        if (fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu_buf, &fmx)) return RUN_FAST;
+        fu = fu_buf;
+    }
+    int feasible = 1;
+    for (int i = 0; i < al->n; i++) {
+        const float xi = fu[i] - al->f_pref[i];
+        r->xh[i] = xi;
+        if (!(xi >= l[i] - tolf[i] && xi <= u[i] + tolf[i])) feasible = 0;
+    }
+    if (feasible) {
+        for (int i = 0; i < al->n; i++) r->x[i] = fm_clampf(r->xh[i], l[i], u[i]);
+        return RUN_OPTIMAL;
+    }
+    for (int i = 0; i < al->n; i++) {   /* a feasible start: clamped */
+        const uint16_t bit = (uint16_t)(1u << i);
+        const float xi = r->xh[i];
+        if (r->fixed & bit) r->x[i] = l[i];   /* held at its one value */
+        else if (xi < l[i] - tolf[i]) { r->x[i] = l[i]; r->at_min |= bit; }
+        else if (xi > u[i] + tolf[i]) { r->x[i] = u[i]; r->at_max |= bit; }
+        else r->x[i] = fm_clampf(xi, l[i], u[i]);
+    }
+    return run_solve_face(al, r) ? RUN_ON : RUN_CAPPED;
+}
+
+/* A warm start: from the previous call's output, clamped to the new bounds
+ * (feasible), towards the optimum of the previous call's face, so that the
+ * step is an ordinary active-set step. (Clamping the new face optimum instead
+ * would add every violator at once, but that is not a descent step: a capped
+ * call could undo what the last one did, and a run of max_iter = 1 calls went
+ * round for ~200 calls on the octo.) */
+static run_end_t run_start_warm(alloc_t *al, run_t *r, const float ve[ALLOC_AXES],
+                                const float *f_min, const float *f_max, const float *fu_misfit,
+                                alloc_result_t *out)
+{
+    const uint16_t held = r->at_min | r->at_max;
+    for (int i = 0; i < al->n; i++) {
+        const float lo = al->x_lo[i], hi = al->x_hi[i];
+        r->x[i] = ((r->at_max >> i) & 1u)   ? hi
+                  : ((r->at_min >> i) & 1u) ? lo
+                                            : fm_clampf(al->prev_f[i] - al->f_pref[i], lo, hi);
+    }
+    if (held) {
+        alloc_face_t *fc = face_find(al, held);
+        if (al->count_factor && !(fc && fc->zready)) {
+            if (factor_or_hold(al, r->at_min, r->at_max, f_min, f_max, &r->iter, al->max_iter, out))
+                return RUN_HELD;
+            fc = NULL;
+        }
+        if (fc) face_touch(al, fc);
+        else fc = face_get(al, held, FACT_AUTO);
+        r->fc = fc;
+        face_solve(al, fc, r->c, r->x, r->xh, &r->ws);
+    } else {
+        /* the all-free face: its optimum is the unbounded one, f0 + M ve, and
+         * with nothing held there is no multiplier to check, so it needs no
+         * factorisation (fc stays NULL: the free list is every rotor) */
+        for (int i = 0; i < al->n; i++) {
+            const float f = fu_misfit ? fu_misfit[i] : unbounded_f(al, al->f0, ve, i);
+            r->xh[i] = f - al->f_pref[i];
         }
     }
-    /* the bounds in x = f - f_pref and their slack, cached with the reach */
-    const float *l = al->x_lo, *u = al->x_hi, *tolf = al->tol_x;
-    const float mult_tol = al->mult_tol;
-    float x[AR_MAX_ROTORS], xh[AR_MAX_ROTORS];
+    r->iter++;
+    return RUN_ON;
+}
 
-    uint16_t at_min, at_max;
-    /* anti-cycling: a rotor released on a multiplier that the very next step
-     * contradicts (it blocks at once, alpha = 0) was released on float noise;
-     * it stays held for the rest of this call */
-    uint16_t banned = 0, ban_face = 0;   /* ... and the held set when they were banned */
-    int ban_rechecked = 0;
-    int last_rel = -1;
+/* The ratio test: step from x towards the face optimum xh up to the first
+ * bound in the way, which joins the held set (returns 1). Returns 0 when none
+ * is in the way: x is then the face optimum (made lazily: the multipliers
+ * read only the held rotors' x, and the output clamps it anyway). */
+static int run_step(const alloc_t *al, run_t *r)
+{
+    const float *l = al->x_lo, *u = al->x_hi, *tolf = al->tol_x;
+    const uint8_t *flist = r->fc ? r->fc->fl : alloc_all_rotors;
+    const int m_free = r->fc ? r->fc->m : al->n;
+    float *x = r->x;
+    const float *xh = r->xh;
+    float alpha = 1.0f;
+    int block = -1, block_up = 0;
+    for (int j = 0; j < m_free; j++) {
+        const int i = flist[j];
+        const float d = xh[i] - x[i];
+        if (xh[i] < l[i] - tolf[i]) {
+            float a = (l[i] - x[i]) / d;
+            if (a < alpha) { alpha = a; block = i; block_up = 0; }
+        } else if (xh[i] > u[i] + tolf[i]) {
+            float a = (u[i] - x[i]) / d;
+            if (a < alpha) { alpha = a; block = i; block_up = 1; }
+        }
+    }
+    if (block < 0) {
+        r->last_rel = -1;
+        r->lazy = 1;
+        return 0;
+    }
+    if (alpha < 0.0f) alpha = 0.0f;
+    const uint16_t bit = (uint16_t)(1u << block);
+    if (block == r->last_rel && alpha < 1e-6f) r->banned |= bit;   /* contradicted at once */
+    r->last_rel = -1;
+    for (int j = 0; j < m_free; j++) {
+        const int i = flist[j];
+        x[i] = fm_clampf(x[i] + alpha * (xh[i] - x[i]), l[i], u[i]);
+    }
+    if (block_up) { x[block] = u[block]; r->at_max |= bit; }
+    else { x[block] = l[block]; r->at_min |= bit; }
+    if (r->banned & bit) r->ban_face = r->at_min | r->at_max;
+    return 1;
+}
+
+/* At the optimum of a face with held rotors: the rotor to release (its
+ * lexicographic multiplier has the wrong sign), or -1 when x is the optimum.
+ * The candidates are the held rotors neither fixed nor banned; the banned ones
+ * are checked too, once a call, on a face other than the one where they were
+ * banned (the bans guard against a release on noise going round on one face,
+ * not against the multipliers of another face: a banned rotor left unchecked
+ * would end the run on a point that is not the optimum). */
+static int run_release(const alloc_t *al, run_t *r)
+{
+    const alloc_face_t *fc = r->fc;
+    const uint16_t held = r->at_min | r->at_max;
+    const uint32_t key = (uint32_t)r->at_min | (uint32_t)r->at_max << 16;
+    for (int q = 0; q < r->n_seen; q++)
+        if (r->seen[q] == key) r->no_stage2 = 1;
+    if (r->n_seen < ALLOC_SEEN_MAX) r->seen[r->n_seen++] = key;
+    const uint16_t skip = r->fixed | r->banned;
+    const uint16_t held_banned = (uint16_t)(r->banned & held & ~r->fixed);
+    const int recheck = held_banned && held != r->ban_face && !r->ban_rechecked;
+    uint8_t cand[AR_MAX_ROTORS], banned[AR_MAX_ROTORS];
+    int nc = 0, nb = 0;
+    for (int h = 0; h < fc->nh; h++) {
+        const int i = fc->hl[h];
+        if (!((skip >> i) & 1u)) cand[nc++] = (uint8_t)i;
+        else if ((held_banned >> i) & 1u) banned[nb++] = (uint8_t)i;
+    }
+    if (nc || (fc->nh && fc->n_dep) || recheck) face_decide(al, r->c, &r->ws);
+    int rel = nc ? face_release(al, &r->ws, r->x, r->at_min, cand, nc, !r->no_stage2,
+                                al->mult_tol) : -1;
+    if (rel < 0 && recheck) {
+        rel = face_release(al, &r->ws, r->x, r->at_min, banned, nb, !r->no_stage2, al->mult_tol);
+        if (rel >= 0) r->banned = 0;
+        r->ban_rechecked = 1;   /* (once a call: a release blocked again is a cycle) */
+    }
+    return rel;
+}
+
+/* The run's output f = f_pref + x (also the next call's warm start, prev_f):
+ * held rotors exactly at their bounds, the others clamped to theirs. */
+static void run_output(alloc_t *al, const run_t *r, const float *f_min, const float *f_max,
+                       alloc_result_t *out)
+{
+    /* (lazy: the face's free rotors take its optimum, as run_settle would make it) */
+    const uint16_t all = 0xffffu, from_xh = !r->lazy ? 0 : r->fc ? (uint16_t)~r->fc->key : all;
+    for (int i = 0; i < al->n; i++) {
+        float f;
+        if ((r->at_max >> i) & 1u) {
+            f = f_max[i];
+        } else if ((r->at_min >> i) & 1u) {
+            f = f_min[i];
+        } else {
+            const float xi = ((from_xh >> i) & 1u) ? fm_clampf(r->xh[i], al->x_lo[i], al->x_hi[i]) : r->x[i];
+            f = fm_clampf(al->f_pref[i] + xi, f_min[i], f_max[i]);
+        }
+        al->prev_f[i] = out->f_n[i] = f;
+    }
+}
+
+/* A run starts: the working set from the previous call's (the fixed rotors
+ * held at f_min), the guards (carried over from a capped call under
+ * count_factor) and the level targets c = Pc ve - c_pref. */
+static void run_init(const alloc_t *al, run_t *r, const float ve[ALLOC_AXES], uint16_t fixed)
+{
+    r->fixed = fixed;
+    r->iter = 0;
+    r->lazy = 0;
+    r->fc = NULL;
+    r->n_seen = r->no_stage2 = 0;
+    r->ban_rechecked = 0;
+    r->last_rel = -1;
+    r->banned = r->ban_face = 0;
+    const uint16_t warm_min = al->have_prev ? al->prev_at_min : 0;
+    const uint16_t warm_max = al->have_prev ? al->prev_at_max : 0;
+    r->at_min = (uint16_t)((warm_min & ~fixed) | fixed);
+    r->at_max = (uint16_t)(warm_max & ~fixed & ~warm_min);
     if (al->have_prev && al->count_factor) {
         /* under a work bound the release, its contradiction and the check
          * that skips the banned rotor fall in different calls: the last
-         * capped call's state goes on (else that cycle never ends OK) */
-        last_rel = al->rt_last_rel;
-        if ((al->prev_at_min | al->prev_at_max) == al->rt_ban_face) {   /* (a ban only on its face) */
-            banned = al->rt_banned;
-            ban_face = al->rt_ban_face;
+         * capped call's guards go on (else that cycle never ends OK), a ban
+         * only on its face */
+        r->last_rel = al->carry.last_rel;
+        if ((al->prev_at_min | al->prev_at_max) == al->carry.ban_face) {
+            r->banned = al->carry.banned;
+            r->ban_face = al->carry.ban_face;
         }
     }
-    /* and a working set seen twice at a feasible point means noise-level
-     * least-norm decisions are going round: from then on only the wrench
-     * levels release (their optimum is kept exact) */
-    uint32_t seen[ALLOC_SEEN_MAX];
-    int n_seen = 0, no_stage2 = 0;
-    int iter = 0, feasible = 1, lazy = 0;
-    int solved = 0;   /* the face fc is solved already (the warm start): ratio test next */
-    alloc_status_t status = ALLOC_CAPPED;
-    face_ws_t ws;
-    float c[R_MAX];
-    for (int a = 0; a < p; a++) {
-        float t = -al->c_pref[a];
-        if (!al->planar) t = (t + al->Pc[a][0] * ve[0]) + al->Pc[a][1] * ve[1];
-        /* (planar: Pc's fx, fy columns are 0) */
-        t = (((t + al->Pc[a][2] * ve[2]) + al->Pc[a][3] * ve[3]) + al->Pc[a][4] * ve[4]) + al->Pc[a][5] * ve[5];
-        c[a] = t;
-    }
-    alloc_face_t *fc = NULL;
-    {
-        at_min = (uint16_t)((warm_min & ~fixed) | fixed);
-        at_max = (uint16_t)(warm_max & ~fixed & ~warm_min);
-        if (!al->have_prev) {
-            /* cold: the unbounded optimum, clamped (warm, even with nothing
-             * held, goes on from the previous output below instead: the clamp
-             * is no descent step, and a capped call would return it) */
-            if (fixed && !fu_misfit) {   /* (else the fast path above made fu) */
-                float fmx;
-                fast_fit(al, al->f0, ve, f_min, f_max, out->f_n, fu_buf, &fmx);
-            }
-            for (int i = 0; i < n; i++) {
-                const float xi = fu[i] - al->f_pref[i];
-                xh[i] = xi;
-                if (!(xi >= l[i] - tolf[i] && xi <= u[i] + tolf[i])) feasible = 0;
-            }
-            iter = 1;
-            if (feasible) {
-                for (int i = 0; i < n; i++) x[i] = fm_clampf(xh[i], l[i], u[i]);
-                status = ALLOC_OK;
-                goto done;
-            }
-            for (int i = 0; i < n; i++) {   /* a feasible start: clamped */
-                const uint16_t bit = (uint16_t)(1u << i);
-                if (fixed & bit) x[i] = l[i];   /* held at its one value */
-                else if (xh[i] < l[i] - tolf[i]) { x[i] = l[i]; at_min |= bit; }
-                else if (xh[i] > u[i] + tolf[i]) { x[i] = u[i]; at_max |= bit; }
-                else x[i] = fm_clampf(xh[i], l[i], u[i]);
-            }
-        } else if (!(at_min | at_max)) {
-            /* the all-free face: its optimum is the unbounded one, f0 + M ve
-             * (known already when it did not fit v as it is), and with
-             * nothing held there is no multiplier to check, so it needs no
-             * factorisation (fc stays NULL: the free list is every rotor) */
-            for (int i = 0; i < n; i++) {
-                const float f = fu_misfit ? fu_misfit[i] : unbounded_f(al, al->f0, ve, i);
-                xh[i] = f - al->f_pref[i];
-                x[i] = fm_clampf(al->prev_f[i] - al->f_pref[i], l[i], u[i]);
-            }
-            iter++;
-            solved = 1;
-            feasible = 0;
-        } else {   /* the previous face first */
-            if (al->count_factor && !face_cached(al, at_min | at_max)) {
-                /* its factorisation counts as face solves: with max_iter 1
-                 * this call ends with the previous output (clamped) */
-                factor_units(al, at_min | at_max, &iter, max_iter);
-                if (iter >= max_iter || !face_cached(al, at_min | at_max)) {
-                    hold_previous(al, at_min, at_max, f_min, f_max, out);
-                    status = ALLOC_CAPPED;
-                    goto out_set;
-                }
-            }
-            fc = face_get(al, at_min | at_max, FACT_AUTO);
-            for (int h = 0; h < fc->nh; h++) {
-                const int i = fc->hl[h];
-                x[i] = ((at_max >> i) & 1u) ? u[i] : l[i];
-            }
-            face_solve(al, fc, c, x, xh, &ws, p);
-            iter++;
-            /* the step starts from the previous output, clamped to the new
-             * bounds: feasible, so the ratio test below is an ordinary
-             * active-set step. (Clamping the new face optimum instead would
-             * add every violator at once, but that is not a descent step: a
-             * capped call could undo what the last one did, and a run of
-             * max_iter = 1 calls went round for ~200 calls on the octo.) */
-            for (int j = 0; j < fc->m; j++) {
-                const int i = fc->fl[j];
-                x[i] = fm_clampf(al->prev_f[i] - al->f_pref[i], l[i], u[i]);
-            }
-            solved = 1;
-            feasible = 0;
+    UNROLL_ROWS
+    for (int a = 0; a < R_MAX; a++) {   /* (planar: Pc's fx, fy columns are 0) */
+        float t = 0.0f;
+        if (a < al->p) {
+            t = -al->c_pref[a];
+            if (!al->planar) t = (t + al->Pc[a][0] * ve[0]) + al->Pc[a][1] * ve[1];
+            t = (((t + al->Pc[a][2] * ve[2]) + al->Pc[a][3] * ve[3]) + al->Pc[a][4] * ve[4]) + al->Pc[a][5] * ve[5];
         }
+        r->c[a] = t;
     }
+}
 
-    for (;;) {
-        if (feasible && !fc) {   /* the all-free face's optimum: nothing held */
-            status = ALLOC_OK;
-            break;
-        }
-        if (feasible) {
-            /* x is the face optimum (of fc): check the multipliers of the held rotors */
-            const uint32_t key = (uint32_t)at_min | (uint32_t)at_max << 16;
-            for (int q = 0; q < n_seen; q++)
-                if (seen[q] == key) no_stage2 = 1;
-            if (n_seen < ALLOC_SEEN_MAX) seen[n_seen++] = key;
-            uint8_t cbuf[AR_MAX_ROTORS];
-            const uint8_t *ci = fc->hl;   /* the candidates: held, not fixed, not banned */
-            int nc = fc->nh;
-            if ((fixed | banned) & (at_min | at_max)) {
-                ci = cbuf;
-                nc = 0;
-                for (int h = 0; h < fc->nh; h++)
-                    if (!(((fixed | banned) >> fc->hl[h]) & 1u)) cbuf[nc++] = fc->hl[h];
-            }
-            if (nc || (fc->nh && fc->n_dep)) face_decide(al, c, &ws, p);
-            int rel = nc ? face_release(al, &ws, x, at_min, ci, nc, !no_stage2, mult_tol, p) : -1;
-            const uint16_t held_banned = (uint16_t)(banned & (at_min | at_max) & ~fixed);
-            if (rel < 0 && held_banned && (at_min | at_max) != ban_face && !ban_rechecked) {
-                /* a face other than the one where they were banned: the bans
-                 * guarded against a release on noise going round on one face,
-                 * not against the multipliers of another face (a banned rotor
-                 * left unchecked would end the run on a point that is not
-                 * the optimum) */
-                uint8_t bbuf[AR_MAX_ROTORS];
-                int nb = 0;
-                for (int h = 0; h < fc->nh; h++)
-                    if ((held_banned >> fc->hl[h]) & 1u) bbuf[nb++] = fc->hl[h];
-                if (!nc && !(fc->nh && fc->n_dep)) face_decide(al, c, &ws, p);
-                rel = face_release(al, &ws, x, at_min, bbuf, nb, !no_stage2, mult_tol, p);
-                if (rel >= 0) banned = 0;
-                ban_rechecked = 1;   /* (once a call: a release blocked again is a cycle) */
-            }
-            if (rel < 0) {
-                status = ALLOC_OK;
-                if (fc->nh && fc->n_dep && ws.leak_only) {
-                    lazy_x(fc, n, xh, l, u, x, &lazy);
-                    polish_met(al, c, at_min | at_max, l, u, tolf, x);
-                }
-                break;
-            }
-            last_rel = rel;
-            at_min &= (uint16_t)~(1u << rel);
-            at_max &= (uint16_t)~(1u << rel);
-        }
-        if (!solved) {
-            if (iter >= max_iter) { status = ALLOC_CAPPED; break; }
-            lazy_x(fc, n, xh, l, u, x, &lazy);   /* (before fc's slot can be reused) */
-            if (al->count_factor && !face_cached(al, at_min | at_max)) {
-                /* factorisation and solve must fit (else the next call
-                 * factorises first) */
-                if (iter + 2 > max_iter || !factor_units(al, at_min | at_max, &iter, max_iter - 1)) {
-                    status = ALLOC_CAPPED;
-                    break;
-                }
-            }
-            fc = face_get(al, at_min | at_max, FACT_AUTO);
-            face_solve(al, fc, c, x, xh, &ws, p);
-            iter++;
-        }
-        solved = 0;
-        /* ratio test: step from x towards xh up to the first bound */
-        const uint8_t *flist = fc ? fc->fl : alloc_all_rotors;
-        const int m_free = fc ? fc->m : n;
-        float alpha = 1.0f;
-        int block = -1, block_up = 0;
-        for (int j = 0; j < m_free; j++) {
-            const int i = flist[j];
-            const float d = xh[i] - x[i];
-            if (xh[i] < l[i] - tolf[i]) {
-                float a = (l[i] - x[i]) / d;
-                if (a < alpha) { alpha = a; block = i; block_up = 0; }
-            } else if (xh[i] > u[i] + tolf[i]) {
-                float a = (u[i] - x[i]) / d;
-                if (a < alpha) { alpha = a; block = i; block_up = 1; }
-            }
-        }
-        if (block < 0) {
-            /* x = xh on the free rotors (clamped to their slack): made when
-             * used (lazy: the multipliers read only the held rotors' x, and
-             * the output clamps it anyway) */
-            last_rel = -1;
-            lazy = 1;
-            feasible = 1;
-            continue;
-        }
-        if (alpha < 0.0f) alpha = 0.0f;
-        if (block == last_rel && alpha < 1e-6f) banned |= (uint16_t)(1u << block);
-        last_rel = -1;
-        for (int j = 0; j < m_free; j++) {
-            const int i = flist[j];
-            x[i] = fm_clampf(x[i] + alpha * (xh[i] - x[i]), l[i], u[i]);
-        }
-        if (block_up) { x[block] = u[block]; at_max |= (uint16_t)(1u << block); }
-        else { x[block] = l[block]; at_min |= (uint16_t)(1u << block); }
-        if ((banned >> block) & 1u) ban_face = at_min | at_max;
-        feasible = 0;
-    }
-
-done:   /* (the output is also the next call's warm start, prev_f) */
-    if (fc) {   /* by the face's lists; held rotors exactly at their bounds */
-        const uint16_t held = at_min | at_max;
-        for (int h = 0; h < fc->nh; h++) {
-            const int i = fc->hl[h];
-            al->prev_f[i] = out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i]
-                        : ((at_min >> i) & 1u) ? f_min[i]   /* (else released in this call) */
-                                               : fm_clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
-        }
-        for (int j = 0; j < fc->m; j++) {
-            const int i = fc->fl[j];
-            const float xi = lazy ? fm_clampf(xh[i], l[i], u[i]) : x[i];
-            al->prev_f[i] = out->f_n[i] = fm_clampf(al->f_pref[i] + xi, f_min[i], f_max[i]);
-        }
-        for (uint16_t add = (uint16_t)(held & ~fc->key); add; add &= (uint16_t)(add - 1)) {
-            const int i = __builtin_ctz(add);   /* held from the step's block on */
-            al->prev_f[i] = out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i] : f_min[i];
-        }
-    } else {
-        lazy_x(NULL, n, xh, l, u, x, &lazy);   /* (the all-free face: every rotor) */
-        for (int i = 0; i < n; i++)
-            al->prev_f[i] = out->f_n[i] = ((at_max >> i) & 1u) ? f_max[i]
-                        : ((at_min >> i) & 1u) ? f_min[i]
-                                               : fm_clampf(al->f_pref[i] + x[i], f_min[i], f_max[i]);
-    }
-out_set:
-    out->at_min = at_min;
-    out->at_max = at_max;
-    out->iterations = iter;
+/* A run ends: its output (and prev_f) and the record of it in *out; the
+ * guards go on to the next call when it was capped. */
+static alloc_status_t run_finish(alloc_t *al, run_t *r, run_end_t end, const float *f_min,
+                                 const float *f_max, alloc_result_t *out)
+{
+    if (end == RUN_OPTIMAL || end == RUN_CAPPED) run_output(al, r, f_min, f_max, out);
+    else if (end == RUN_FAST) for (int i = 0; i < al->n; i++) al->prev_f[i] = out->f_n[i];
+    /* (RUN_HELD: hold_previous wrote prev_f) */
+    const alloc_status_t status = end == RUN_OPTIMAL || end == RUN_FAST ? ALLOC_OK : ALLOC_CAPPED;
+    out->at_min = r->at_min;
+    out->at_max = r->at_max;
+    out->iterations = r->iter;
     out->status = status;
     const int carry = status == ALLOC_CAPPED;   /* (an optimum starts the next call afresh) */
-    al->rt_last_rel = (int8_t)(carry ? last_rel : -1);
-    al->rt_banned = carry ? banned : 0;
-    al->rt_ban_face = carry ? ban_face : 0;
-
+    al->carry.last_rel = (int8_t)(carry ? r->last_rel : -1);
+    al->carry.banned = carry ? r->banned : 0;
+    al->carry.ban_face = carry ? r->ban_face : 0;
     return status;
 }
 
-/* solve_pass_p with the row count as a constant where it pays: planar
- * multirotors have p = 4 (the short row loops unroll); others take the
- * generic instance. */
+/* One active-set run for the wanted wrench ve from the previous call's face
+ * (cold: from the unbounded optimum): each face optimum is either blocked by
+ * the first bound on the way (which joins the held set) or checked for a
+ * rotor to release. fixed: the rotors whose range is closed; fu_misfit: the
+ * unbounded optimum for ve when it is known already not to fit (else NULL).
+ * Fills f_n, at_min, at_max, iterations and status of *out, and prev_f. */
 static alloc_status_t solve_pass(alloc_t *al, const float ve[ALLOC_AXES], const float *f_min,
                                  const float *f_max, uint16_t fixed, const float *fu_misfit,
                                  alloc_result_t *out)
 {
-    return solve_pass_p(al, ve, f_min, f_max, fixed, fu_misfit, out, al->p);
+    run_t r;
+    run_init(al, &r, ve, fixed);
+    run_end_t end = al->have_prev ? run_start_warm(al, &r, ve, f_min, f_max, fu_misfit, out)
+                                  : run_start_cold(al, &r, ve, f_min, f_max, fu_misfit, out);
+    while (end == RUN_ON) {
+        if (!run_step(al, &r)) {   /* at the face optimum */
+            const int rel = r.fc ? run_release(al, &r) : -1;   /* (all free: nothing held) */
+            if (rel < 0) {
+                if (r.fc && r.fc->nh && r.fc->n_dep && r.ws.leak_only) {
+                    run_settle(al, &r);
+                    polish_met(al, r.c, r.at_min | r.at_max, r.x);
+                }
+                end = RUN_OPTIMAL;
+                break;
+            }
+            r.last_rel = rel;
+            r.at_min &= (uint16_t)~(1u << rel);
+            r.at_max &= (uint16_t)~(1u << rel);
+        }
+        if (!run_solve_face(al, &r)) end = RUN_CAPPED;
+    }
+    return run_finish(al, &r, end, f_min, f_max, out);
+}
+
+/* The demand each axis alone could reach within the bounds: v clipped to the
+ * reach (strict priority), or v as it is (no_demand_clip). Returns whether
+ * the clip moved it. */
+static int clip_demand(const alloc_t *al, const float v[ALLOC_AXES], float ve[ALLOC_AXES])
+{
+    int clipped = 0;
+    if (!al->clip) {
+        memcpy(ve, v, sizeof(float) * ALLOC_AXES);
+        return 0;
+    }
+    int k = ALLOC_FX;
+    if (al->planar) {   /* (the reach of fx, fy is 0) */
+        ve[ALLOC_FX] = ve[ALLOC_FY] = 0.0f;
+        clipped = v[ALLOC_FX] != 0.0f || v[ALLOC_FY] != 0.0f;
+        k = ALLOC_FZ;
+    }
+    for (; k < ALLOC_AXES; k++) {
+        ve[k] = fm_clampf(v[k], al->reach_lo[k], al->reach_hi[k]);
+        clipped |= ve[k] != v[k];
+    }
+    return clipped;
+}
+
+/* The real-time bound (max_iter 1 with count_factor) and a previous face whose
+ * factorisation (or zetas) is not ready: the call's one unit of work goes to
+ * it and the call returns the previous output (solve_pass would do the same
+ * after the reach, the clip and the targets, which it then does not use). The
+ * fixed set is the last reach's; a rotor that has just closed its range is
+ * held from the next call on. The saturation flags use the last reach too.
+ * Returns 0 when the face is ready (the call is an ordinary one). */
+static int rt_factor_call(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                          const float *f_max, alloc_result_t *out)
+{
+    const uint16_t fx = al->fixed;
+    const uint16_t at_min = (uint16_t)((al->prev_at_min & ~fx) | fx);
+    const uint16_t at_max = (uint16_t)(al->prev_at_max & ~fx & ~al->prev_at_min);
+    if (face_cached(al, at_min | at_max)) return 0;
+    int iter = 0;
+    factor_or_hold(al, at_min, at_max, f_min, f_max, &iter, 1, out);   /* (always holds) */
+    out->at_min = at_min;
+    out->at_max = at_max;
+    out->iterations = iter;
+    out->status = ALLOC_CAPPED;
+    finish(al, v, out);
+    return 1;
+}
+
+/* A call the fast path did not answer: the reach, the clip and an active-set
+ * run. fu: the unbounded optimum for v when it is known not to fit (else
+ * NULL). */
+static void solve_saturated(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
+                            const float *f_max, const float *fu, alloc_result_t *out)
+{
+    /* (in flight the bounds follow the battery voltage on every call, so the
+     * reach is not cached: recomputing it costs what comparing the bounds
+     * with the cached ones and the copy would) */
+    update_reach(al, f_min, f_max);
+    float ve[ALLOC_AXES];
+    const int clipped = clip_demand(al, v, ve);
+    solve_pass(al, ve, f_min, f_max, al->fixed, clipped ? NULL : fu, out);
+    al->prev_clipped = (uint8_t)clipped;
+    finish(al, v, out);
 }
 
 alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,
@@ -1824,8 +1785,7 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
         out->status = ALLOC_ERR_CONFIG;
         return ALLOC_ERR_CONFIG;
     }
-    const int n = al->n;
-    for (int i = 0; i < n; i++) {
+    for (int i = 0; i < al->n; i++) {
         /* finite, 0 <= lo <= hi (NaN fails every comparison) */
         const float lo = f_min[i], hi = f_max[i];
         if (!(lo >= 0.0f && lo <= hi && hi <= FLT_MAX))
@@ -1836,81 +1796,25 @@ alloc_status_t alloc_solve(alloc_t *al, const float v[ALLOC_AXES], const float *
     for (int k = 0; k < ALLOC_AXES; k++) nan_v += v[k] * 0.0f;
     if (nan_v != 0.0f) return fail_safe(al, f_min, f_max, 1, ALLOC_ERR_INPUT, out);
 
-    alloc_status_t status;
-    if (al->count_factor && al->max_iter == 1 && al->have_prev && (al->prev_at_min | al->prev_at_max)) {
-        /* The real-time bound and a previous face whose factorisation (or
-         * zetas) is not ready: this call's one unit of work goes to it and
-         * the call returns the previous output (solve_pass would do the same
-         * after the reach, the clip and the targets, which it then does not
-         * use). The fixed set is the last reach's; a rotor that has just
-         * closed its range is held from the next call on. The saturation
-         * flags use the last reach too. */
-        const uint16_t fx = al->fixed;
-        const uint16_t at_min = (uint16_t)((al->prev_at_min & ~fx) | fx);
-        const uint16_t at_max = (uint16_t)(al->prev_at_max & ~fx & ~al->prev_at_min);
-        if (!face_cached(al, at_min | at_max)) {
-            int iter = 0;
-            factor_units(al, at_min | at_max, &iter, 1);
-            hold_previous(al, at_min, at_max, f_min, f_max, out);
-            out->at_min = at_min;
-            out->at_max = at_max;
-            out->iterations = iter;
-            out->status = status = ALLOC_CAPPED;
-            finish(al, v, out);
-            al->prev_at_min = at_min;   /* (hold_previous left prev_f = out->f_n) */
-            al->prev_at_max = at_max;
-            return status;
-        }
-    }
+    const uint16_t prev_held = al->have_prev ? (uint16_t)(al->prev_at_min | al->prev_at_max) : 0;
     float fu[AR_MAX_ROTORS];
-    int fast = 0;   /* -1: the unbounded optimum fu for v does not fit */
-    if (!(al->have_prev && (al->prev_at_min | al->prev_at_max | al->prev_clipped))) {
-        fast = fast_attained(al, v, f_min, f_max, out, fu);
-        if (fast > 0) {
-            status = ALLOC_OK;   /* the reach (and the clip) can wait for a call that needs them */
-            al->prev_clipped = 0;
-            al->rt_last_rel = -1;
-            al->rt_banned = al->rt_ban_face = 0;
-            goto keep;
-        }
-    }
-    /* (in flight the bounds follow the battery voltage on every call, so
-     * the reach is not cached: recomputing it costs what comparing the
-     * bounds with the cached ones and the copy would) */
-    update_reach(al, f_min, f_max);
-    const uint16_t fixed = al->fixed;
-    float ve[ALLOC_AXES];
-    int clipped = 0;
-    if (al->clip && al->planar) {   /* fx, fy reach only 0 */
-        ve[ALLOC_FX] = ve[ALLOC_FY] = 0.0f;
-        clipped = v[ALLOC_FX] != 0.0f || v[ALLOC_FY] != 0.0f;
-        #pragma GCC unroll 4
-        for (int k = ALLOC_FZ; k < ALLOC_AXES; k++) {
-            ve[k] = fm_clampf(v[k], al->reach_lo[k], al->reach_hi[k]);
-            clipped |= ve[k] != v[k];
-        }
-    } else if (al->clip) {
-        #pragma GCC unroll 6
-        for (int k = 0; k < ALLOC_AXES; k++) {
-            ve[k] = fm_clampf(v[k], al->reach_lo[k], al->reach_hi[k]);
-            clipped |= ve[k] != v[k];
-        }
+    int fast = 0;   /* 1: the fast path's answer; -1: fu, the unbounded optimum for v, does not fit */
+    if (al->count_factor && al->max_iter == 1 && prev_held && rt_factor_call(al, v, f_min, f_max, out)) {
+        /* (the call's unit went to a factorisation) */
+    } else if (!prev_held && !(al->have_prev && al->prev_clipped) &&
+               (fast = fast_attained(al, v, f_min, f_max, out, fu)) > 0) {
+        /* the reach (and the clip) can wait for a call that needs them */
+        al->prev_clipped = 0;
+        al->carry.last_rel = -1;
+        al->carry.banned = al->carry.ban_face = 0;
+        for (int i = 0; i < al->n; i++) al->prev_f[i] = out->f_n[i];
     } else {
-        memcpy(ve, v, sizeof ve);
+        solve_saturated(al, v, f_min, f_max, fast < 0 ? fu : NULL, out);
     }
-    status = solve_pass(al, ve, f_min, f_max, fixed, fast < 0 && !clipped ? fu : NULL, out);
-    al->prev_clipped = (uint8_t)clipped;
-    finish(al, v, out);   /* (solve_pass left prev_f = out->f_n) */
-    al->prev_at_min = out->at_min;
+    al->prev_at_min = out->at_min;   /* (each left prev_f = out->f_n) */
     al->prev_at_max = out->at_max;
     al->have_prev = 1;
-    return status;
-keep:
-    al->prev_at_min = out->at_min;
-    al->prev_at_max = out->at_max;
-    for (int i = 0; i < n; i++) al->prev_f[i] = out->f_n[i];
-    al->have_prev = 1;
-    return status;
+    return out->status;
 }
 
 alloc_status_t alloc_solve_bounded(alloc_t *al, const float v[ALLOC_AXES], const float *f_min,

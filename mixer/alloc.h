@@ -33,10 +33,9 @@
  * infinity, solved exactly in one active-set run (no re-solves; a miss of a
  * higher level is never traded for a lower one). Each axis of v is first
  * clipped to the interval that axis alone could reach within the bounds, so
- * that a miss within a level is at most the axis's own authority. Measured: a
- * quad/hexa asked for 100 N m of yaw keeps roll/pitch to ~1e-8 of their reach
- * (0.15 for the raw problem). single_level = 1 keeps the clip but one level
- * (the weights alone trade between the groups).
+ * that a miss within a level is at most the axis's own authority.
+ * single_level = 1 keeps the clip but one level (the weights alone trade
+ * between the groups).
  *
  * Default weights (alloc_config_t.weight[k] == 0): w_k = prio_k / a_k^2 with
  * prio = (fx, fy, fz: 1; tx, ty: 1e4; tz: 1e2) and a_k the RMS over rotors of
@@ -50,30 +49,15 @@
  * distinct values of prio_k define the levels. Explicit weights are SI (1/N^2,
  * 1/(N m)^2), e.g. airframe alloc_weight[]; their prio_k group them likewise.
  *
- * Cost (Cortex-M4 instructions, -O2, tests/bench/alloc_m4; bounds 0.3..6 N,
- * f_pref mid-range): the fast path (the unbounded optimum fits and attains
- * v: one N x 6 matrix-vector product, checks and the achieved wrench) 0.64k /
- * 0.82k / 1.0k for a quad / hexa / octo, also when the bounds change on
- * every call. Saturated, warm-started from the previous call with a slowly
- * moving demand: ~2.2-2.9k per call on average (one face solve and its
- * multiplier check, the face's factorisation cached, the reach for the
- * clip), 9-23k in the worst uncapped
- * calls, where several rotors change at once (a priority level's residual
- * changing sign) and the active set needs 6-8 face solves of ~1.5-3k each
- * (a new face adds its factorisation: ~0.7k from the Gram, ~2.9k when that
- * is unsafe and the rows are orthogonalised). Cold (after alloc_reset):
- * ~5.9-14k mean, up to ~28k (octo). The cap (max_iter face solves per call,
- * default 2N + 4) bounds a call; a capped call returns a feasible best so
- * far and the next call goes on from there. Octo, warm turn / warm sweep
- * (400 / 2560 calls, bounds fixed), worst and mean per call, calls capped,
- * calls until the optimum after a transition starts:
- *   uncapped (2N + 4)          17.0k / 23.3k, 2.9k,  0 % /  0 %,  1 /  1
- *   max_iter 4                 11.0k / 13.7k, 2.9k,  3 % /  1 %,  1 /  1
- *   max_iter 2                  7.6k / 10.1k, 2.8k,  9 % /  5 %,  4 /  4
- *   max_iter 1                  5.8k /  6.1k, 2.7k, 22 % / 12 %, 12 / 18
- *   max_iter 1, count_factor 2  2.91k / 2.97k, 2.0k / 2.4k, 59 % / 35 %, 70 / 53
- * (with count_factor 2: 2.96k worst, 2.4k mean when the bounds change on
- * every call). */
+ * Work per call. Where the unbounded optimum fits the bounds and attains v
+ * (the fast path) a call is one N x 6 matrix-vector product and its checks.
+ * Otherwise a call runs the active set from the previous call's working set
+ * and output (warm start): face solves, each a cached or new factorisation of
+ * the face (the held set) and a solve with its multiplier check; max_iter
+ * face solves bound a call, and a call so capped returns a feasible best so
+ * far (ALLOC_CAPPED) that the next call improves. The M4 instruction counts
+ * and how they were measured: README.md (allocation cost) and
+ * tests/bench/alloc_m4. */
 #ifndef MIXER_ALLOC_H
 #define MIXER_ALLOC_H
 
@@ -99,11 +83,13 @@ typedef struct {
     float weight[ALLOC_AXES];              /* w_k; 0 = default for that axis */
     const float *f_pref_n;                 /* secondary target (N values), NULL = all 0 */
     int max_iter;                          /* face solves per call; 0 = 2N + 4 */
-    int count_factor;                      /* 1: a face factorisation (a face not in the
-                                              cache) counts as a face solve toward
-                                              max_iter: bounds a call's work (ALLOC_RT_*);
-                                              2: the Gram try and, where it is unsafe,
-                                              the orthogonalisation count one each */
+    int count_factor;                      /* 0: a factorisation is free; 1: a face
+                                              factorisation (a face not in the cache)
+                                              counts as a face solve toward max_iter,
+                                              so max_iter bounds a call's work
+                                              (ALLOC_RT_*); 2: the Gram try and, where
+                                              it is unsafe, the orthogonalisation count
+                                              one each */
     int no_demand_clip;                    /* 1: solve the raw problem: one level, no clip */
     int single_level;                      /* 1: keep the clip but one weighted level
                                               (no strict priority between the levels) */
@@ -113,57 +99,39 @@ typedef struct {
  * count_factor of alloc_config_t. A call then does one unit of work: a face
  * solve with its multiplier check, a Gram factorisation, (where the Gram is
  * unsafe) the orthogonalisation, or the face's zetas and tie ratios (what
- * makes the multiplier check of its one-row levels a comparison per rotor).
- * A call whose unit is a factorisation (or the zetas) returns the previous
- * output, clamped, without the reach, the clip or the targets; the all-free
- * face needs no factorisation (its optimum is f0 + M v). Under the bound the
- * least-norm level does not choose among a level's violators (a second
- * sweep); the wrench levels below still do.
- * Octo, M4 (tests/bench/alloc_m4, -O2): worst 2.91k / 2.97k instructions on
- * the warm turn / sweep, 2.96k with the bounds changing on every call (within
- * the issue's 3000; quad 2.38k, hexa 2.81k; built -Os, as the 64 KB image
- * is, the octo's worst is 3.09k); mean 2.0k / 2.4k saturated,
- * 1.0k unsaturated; 59 % / 35 % of the saturated warm calls capped, the
- * optimum reached within 70 / 53 calls of a transition (capped calls are
- * feasible, but a rotor may be up to its whole range away from the optimum
- * meanwhile). The worst calls are a face solve with its multiplier check on
- * a face holding most rotors (~1.4k fixed per call: checks, reach, clip,
- * targets, output, achieved wrench and flags) and the orthogonalisation
- * (~2.1k, alone in its call). How it was found: a QEMU translation-block
- * trace of the worst call (-d in_asm,exec) counted per source line; the
- * margin is ~30-90 instructions, so a change to this file should be
- * measured with make bench.
- * Tried and not kept: the reach cached while the bounds stay bit-identical
- * (saves 0.5k on a bench with fixed bounds, nothing in flight, where they
- * follow the battery voltage); the reach made lazily per axis from how far
- * the bounds moved (-0.1k: a saturated demand needs the exact reach on 2-3
- * axes anyway); the Gram trusted down to pivots of 0.01 (the octo's
- * orthogonalised faces are rank-deficient: no gain); the bound checks fused
- * into the reach or made without branches (no gain: same instruction count). */
+ * makes the multiplier check of its one-row levels a comparison per rotor),
+ * so its time has a fixed bound (for the M4 figures see README.md). A call
+ * whose unit is a factorisation (or the zetas) returns the previous output,
+ * clamped to the new bounds, with unmet and sat_axes against its clamped
+ * thrusts and the last reach; the all-free face needs no factorisation (its
+ * optimum is the unbounded one). Under the bound the least-norm level does
+ * not choose among a level's violators (a second sweep); the wrench levels
+ * below still do. Every call's output is feasible, and a run of calls on a
+ * fixed demand never gets worse (lexicographically) and goes on towards the
+ * exact optimum (ALLOC_OK once a call certifies it); until then a rotor may be
+ * up to its whole range away from the optimum. */
 #define ALLOC_RT_MAX_ITER 1
 #define ALLOC_RT_COUNT_FACTOR 2
 
 #define ALLOC_ZETA 2                       /* one-row deciding levels kept per face (yaw, thrust) */
-/* Face factorisations kept between calls. Measured on the octo: 1, 2, 3 or 4
- * give the same mean within 0.5 %; 2 (not 1) keeps a flicker between two
- * neighbouring faces free of refactorisation and saves ~7 % of the capped
- * calls under ALLOC_RT_*; a face is ~0.55 kB. */
+/* Face factorisations kept between calls (LRU): 2, so that a flicker between
+ * two neighbouring faces needs no refactorisation. */
 #define ALLOC_FACE_CACHE 2
 
 /* The factorisation of one face (a function of the held set only, so it is
  * reused across iterations, desired wrenches and bounds). Rows are the level
- * rows of alloc_t in pivot order ("positions"). */
+ * rows of alloc_t in pivot order ("positions"); positions p.. are inert
+ * (perm the identity there, L, dinv, sdep, Qt zero). */
 typedef struct {
     uint16_t key;                          /* held set: bit i = rotor i at a bound */
     uint8_t age;                           /* 0 = empty; else larger = more recent */
     uint8_t n_dep;                         /* dependent rows */
-    uint8_t simple;                        /* every level met or pivot-free: flat sweeps */
     uint8_t gram;                          /* factorised from the Gram: no Qt, x_F = V_F w */
     uint8_t zready;                        /* its zetas made (count_factor: a unit of work) */
-    uint8_t opl, oend;                     /* bit q: position q in a level with one pivot and
-                                              dependent rows / the last row of such a level */
-    uint8_t olev[ALLOC_AXES];              /* ... and that level's first position */
-    float ow[ALLOC_AXES], oh[ALLOC_AXES];  /* its least-squares weights S h / h.h and h */
+    uint8_t ls_row;                        /* bit q: position q is in a least-squares level
+                                              (one with pivots and dependent rows) */
+    uint8_t ls_qr;                         /* one has several pivots: they all take their
+                                              QR when used (else the weights ow, oh) */
     uint8_t perm[ALLOC_AXES];              /* position -> row */
     uint8_t m, nh;                         /* free and held rotors */
     uint8_t fl[AR_MAX_ROTORS], hl[AR_MAX_ROTORS]; /* their indices */
@@ -173,8 +141,11 @@ typedef struct {
     float sdep[ALLOC_AXES];                /* s of the row at a dependent position, 0 at a pivot */
     float amp;                             /* 1 / the smallest L[j][j]: error amplification */
     float Qt[AR_MAX_ROTORS][ALLOC_AXES];   /* Q^T (orthogonalised faces): free rotor i, position j */
-    /* simple faces, a level l of one row and no pivot: its multipliers are
-     * lambda_i = V_i . (om zeta[q]) with zlev[q] = l (om: the level's weighted
+    /* a least-squares level with one pivot, by position: its solution's
+     * weights S h / h.h and h (h = S T, its rows of L on the pivot, scaled) */
+    float ow[ALLOC_AXES], oh[ALLOC_AXES];
+    /* a level l of one row and no pivot: its multipliers are lambda_i =
+     * V_i . (om zeta[q]) with zlev[q] = l (om: the level's weighted
      * residual), made on first use and kept with the face */
     uint8_t zlev[ALLOC_ZETA];              /* the level of each slot, 0xff = free */
     float zeta[ALLOC_ZETA][ALLOC_AXES];    /* z per unit om, by row */
@@ -182,11 +153,20 @@ typedef struct {
     float zrat[ALLOC_ZETA][AR_MAX_ROTORS]; /* held rotor i: (V_i . zeta) / its tie tolerance */
 } alloc_face_t;
 
+/* An active-set run's guards against going round, carried from a capped call
+ * to the next (count_factor): the rotor last released, the rotors banned
+ * (released on noise) and the held set where they were banned. */
+typedef struct {
+    int8_t last_rel;
+    uint16_t banned, ban_face;
+} alloc_carry_t;
+
 /* The allocator: configuration, precomputed factors, warm-start memory. */
 typedef struct {
     int configured;
     int n;                                 /* rotors */
-    int planar;                            /* rows fx, fy of B are zero: their sums skipped */
+    int planar;                            /* rows fx, fy of B are zero (flat multirotors):
+                                              their sums are skipped */
     int r;                                 /* rank of B (independent level rows, all free) */
     int p;                                 /* level rows (sum of the levels' ranks) */
     int n_lev;                             /* priority levels (1 for the raw problem) */
@@ -200,12 +180,13 @@ typedef struct {
     int clip;
     float B[ALLOC_AXES][AR_MAX_ROTORS];
     float w[ALLOC_AXES];                   /* weights in use */
-    float prio[ALLOC_AXES];                /* w_k a_k^2: normalised priority (alloc.h) */
+    float prio[ALLOC_AXES];                /* w_k a_k^2: normalised priority (above) */
     float f_pref[AR_MAX_ROTORS];
     /* Per level l the SVD W_l^1/2 B_l = U_l S_l V_l^T of its rows, kept as
      * p rows a: V[i][a] (rotor i), s[a], and Pc (p x 6) so that level l reads
      * J_l = sum_{a in l} s_a^2 (V_a . x - c_a)^2 + const, x = f - f_pref,
-     * c = Pc v - c_pref. Rows of one level are orthonormal over the rotors. */
+     * c = Pc v - c_pref. Rows of one level are orthonormal over the rotors.
+     * Rows p.. are zero (the solver's row loops run over all ALLOC_AXES). */
     float V[AR_MAX_ROTORS][ALLOC_AXES];
     float s[ALLOC_AXES];
     float sinv[ALLOC_AXES];                /* 1 / s */
@@ -217,13 +198,14 @@ typedef struct {
     float M[AR_MAX_ROTORS][ALLOC_AXES];    /* the (hierarchical) weighted pseudo-inverse of B */
     float f0[AR_MAX_ROTORS];               /* f_pref - M B f_pref */
     float bnorm[ALLOC_AXES];               /* sum_i |B_ki|: the scale of B f on axis k */
-    /* per-axis reach for the demand clip, cached for the last bounds */
+    /* from the bounds of the last call that needed them (not a fast-path call):
+     * the per-axis reach for the demand clip, */
     float reach_lo[ALLOC_AXES], reach_hi[ALLOC_AXES];
     float sat_thr[ALLOC_AXES];             /* SAT_TOL of the reach (+ a floor) */
-    /* the same bounds in the solver's coordinates x = f - f_pref, with their
-     * feasibility slack: recomputed only when a bound changes */
+    /* the bounds in the solver's coordinates x = f - f_pref with their
+     * feasibility slack, */
     float x_lo[AR_MAX_ROTORS], x_hi[AR_MAX_ROTORS], tol_x[AR_MAX_ROTORS];
-    float mult_tol;                        /* least-norm multiplier noise for those bounds */
+    float mult_tol;                        /* the least-norm multiplier noise, */
     uint16_t fixed;                        /* bit i: f_min_i == f_max_i */
     /* warm start */
     uint16_t prev_at_min, prev_at_max;     /* active set of the last good solve */
@@ -231,8 +213,7 @@ typedef struct {
                                               one goes to the reach without trying v as it is */
     float prev_f[AR_MAX_ROTORS];
     int have_prev;
-    int8_t rt_last_rel;                    /* count_factor: a capped call's anti-cycling state */
-    uint16_t rt_banned, rt_ban_face;       /* (solve_pass_p), for the call that goes on */
+    alloc_carry_t carry;                   /* count_factor: a capped call's guards */
     uint8_t face_clock;                    /* LRU clock of the face cache */
     alloc_face_t face[ALLOC_FACE_CACHE];
 } alloc_t;
