@@ -158,7 +158,7 @@ static void time_init(const char *name, const char *text)
     SYST_CVR = 0;
     SYST_CSR = 1;
     uint32_t t0 = SYST_CVR;
-    fc_init(&sim.fc, &af, 0.001f);
+    fc_init(&sim.loop.fc, &af, 0.001f);
     uint32_t t1 = SYST_CVR;
     sh_puts(name);
     sh_puts("\n");

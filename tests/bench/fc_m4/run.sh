@@ -28,7 +28,9 @@ mkdir -p "$out"
 srcs="$root/firmware/fc.c $root/firmware/cmd_source.c $root/firmware/bench_mode.c $root/firmware/controller.c $root/firmware/estimator.c $root/firmware/failsafe.c
       $root/firmware/params.c $root/firmware/telemetry.c $root/model/model_f.c $root/model/fmath.c
       $root/model/airframe.c $root/model/binary64.c $(ls $root/mixer/*.c)
-      $root/model/model_d.c $root/host_sim/plant.c $root/host_sim/sensors.c $root/host_sim/sitl.c"
+      $root/firmware/filter.c $root/firmware/loop.c $root/firmware/link_frame.c $(ls $root/firmware/rc/*.c $root/firmware/mavlink/*.c)
+      $root/model/model_d.c $root/host_sim/plant.c $root/host_sim/sensors.c $root/host_sim/sitl.c
+      $root/host_sim/rc_sim.c $root/host_sim/cli.c"
 # built with the M4 images' configuration (at most 8 rotors, no fixed-point
 # mixer state: hal/stm32f4/firmware.mk), as the image that flies an octo is
 defs=$(sed -n 's/^FW_DEFS_netduinoplus2 *:= *//p' "$root/hal/stm32f4/firmware.mk")
