@@ -137,6 +137,8 @@ typedef struct {
     float erpm[BENCH_LOG_MOTORS]; /* NaN when not measured */
 } bench_record_t;
 
+/* A bench run. Callers read cfg, state and abort_reason and never write
+ * them; the rest is the run's own. */
 typedef struct {
     bench_cfg_t cfg;
     bench_state_t state;

@@ -44,6 +44,10 @@ typedef struct {
     float acc_bias_max_m_s2; /* world acceleration-error estimate limit */
 } est_gains_t;
 
+/* The estimator's state. Its published estimate, which callers read and never
+ * write: q_bw, w_b_rad_s, gyro_bias_rad_s, f_b_m_s2, p_w_m, v_w_m_s,
+ * acc_err_w_m_s2, a_w_m_s2, att_init, have_pos (and est_pos_ok). The other
+ * fields are its own working state. */
 typedef struct {
     est_gains_t g;
     float q_bw[4];           /* attitude estimate, Hamilton [w,x,y,z] body to world */

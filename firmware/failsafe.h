@@ -101,6 +101,8 @@ typedef struct {
     fs_reason_t reason;
 } fs_event_t;
 
+/* The state machine. Callers read state and reason (and cfg, as they set it)
+ * and never write them; the counters are its own. */
 typedef struct {
     fs_cfg_t cfg;
     fs_state_t state;
