@@ -70,6 +70,17 @@ static int reply(uint8_t *type_out, uint8_t *payload, size_t cap, const link_sto
     return link_pack_store_reply(r, payload, cap);
 }
 
+/* An upload starts: the stored blob's settings area aside (the chunks overwrite the buffer). */
+static void keep_settings(link_service_t *s)
+{
+    s->keep_len = 0;
+    if (!s->blob_is_stored && load_stored(s) != HAL_OK) return;
+    size_t off = LINK_STORE_HEADER_BYTES + rd32(s->blob + 4), n = (size_t)(s->blob[10] | s->blob[11] << 8);
+    if (n > LINK_STORE_SETTINGS_MAX || off + n > sizeof s->blob) return;
+    memcpy(s->keep, s->blob + off, n);
+    s->keep_len = (uint8_t)n;
+}
+
 static int on_chunk(link_service_t *s, const link_frame_t *f, uint8_t *type_out, uint8_t *payload, size_t cap)
 {
     link_af_chunk_t c;
@@ -78,7 +89,10 @@ static int on_chunk(link_service_t *s, const link_frame_t *f, uint8_t *type_out,
     link_store_reply_t r;
     memset(&r, 0, sizeof r);
     r.what = LINK_STORE_CHUNK_ACK;
-    if (c.offset == 0) s->text_len = 0;  /* a new upload starts over */
+    if (c.offset == 0) {  /* a new upload starts over */
+        keep_settings(s);
+        s->text_len = 0;
+    }
     if (c.offset != s->text_len || s->text_len + c.n > LINK_STORE_TEXT_MAX) {
         s->text_len = LINK_STORE_TEXT_MAX + 1u;  /* out of order or too long: the commit is refused */
         r.rc = LINK_STORE_ERR_TEXT;
@@ -131,9 +145,12 @@ static int on_commit(link_service_t *s, const link_frame_t *f, const link_servic
         wr32(s->blob + 4, c.text_len);
         s->blob[8] = (uint8_t)c.text_crc;
         s->blob[9] = (uint8_t)(c.text_crc >> 8);
-        s->blob[10] = s->blob[11] = 0;  /* settings_len */
+        size_t n_set = LINK_STORE_HEADER_BYTES + c.text_len + s->keep_len <= sizeof s->blob ? s->keep_len : 0u;
+        memcpy(s->blob + LINK_STORE_HEADER_BYTES + c.text_len, s->keep, n_set);  /* the settings stay */
+        s->blob[10] = (uint8_t)n_set;  /* settings_len */
+        s->blob[11] = 0;
         copy_str((char *)s->blob + 12, LINK_AF_NAME, s->af.name);
-        int hrc = hal_param_save(s->blob, LINK_STORE_HEADER_BYTES + c.text_len);
+        int hrc = hal_param_save(s->blob, LINK_STORE_HEADER_BYTES + c.text_len + n_set);
         if (hrc != HAL_OK) {
             r.rc = LINK_STORE_ERR_SAVE;
             copy_str(r.msg, sizeof r.msg, hal_err_text(hrc));

@@ -8,8 +8,11 @@
  * battery, arming) are the caller's, handed in as a link_service_state_t.
  *
  * The stored blob (hal_param_save), little-endian:
- *   u32 magic "AFS1", u32 text_len, u16 text_crc (link_crc16), u16 settings_len (0 today),
+ *   u32 magic "AFS1", u32 text_len, u16 text_crc (link_crc16), u16 settings_len,
  *   char name[32] (the parsed airframe's), text[text_len], settings[settings_len]
+ * (firmware/settings.h). An upload keeps the stored settings: the first
+ * chunk copies them aside (up to LINK_STORE_SETTINGS_MAX bytes) before the
+ * new text overwrites the buffer, the commit writes them after the new text.
  * The text is stored only after the one parser (model/airframe.c) took it;
  * the blob is written by hal_param_save, which keeps the old one on power
  * loss at any point. At boot, link_service_stored_text gives the text to
@@ -27,7 +30,8 @@
 #define ANYROTOR_FW_VERSION "0.13.0"      /* firmware release, in STATUS */
 #define LINK_STORE_MAGIC 0x31534641u      /* "AFS1" little-endian */
 #define LINK_STORE_HEADER_BYTES 44u
-#define LINK_STORE_BLOB_MAX (LINK_STORE_HEADER_BYTES + LINK_STORE_TEXT_MAX)
+#define LINK_STORE_SETTINGS_MAX 16u     /* settings kept across an upload */
+#define LINK_STORE_BLOB_MAX (LINK_STORE_HEADER_BYTES + LINK_STORE_TEXT_MAX + LINK_STORE_SETTINGS_MAX)
 
 #define LINK_SERVICE_NOT_MINE (-1000)     /* link_service_handle: not a service frame */
 
@@ -50,6 +54,8 @@ typedef struct {
     uint32_t stored_bytes;
     uint8_t blob[LINK_STORE_BLOB_MAX]; /* the upload being assembled (header + text), or the stored blob */
     bool blob_is_stored;    /* blob holds the stored one (after init or a good commit) */
+    uint8_t keep[LINK_STORE_SETTINGS_MAX]; /* the stored settings, taken at an upload's first chunk */
+    uint8_t keep_len;
     airframe_t af, work;    /* the parser's output and work space */
 } link_service_t;
 

@@ -12,6 +12,7 @@
 #include <stdlib.h>
 
 #include "firmware/link_service.h"
+#include "firmware/settings.h"
 #include "hal/host/hal_host.h"
 #include "tests/harness.h"
 
@@ -251,6 +252,48 @@ TEST(the_largest_airframe_fits)
     free(text);
 }
 
+/* Bug: an upload wrote settings_len 0, so the loop rate went back to 1 kHz.
+ * The settings area as settings.h lays it out, by hand: u16 loop_rate_hz LE
+ * after the text (4000 = 0x0FA0: A0 0F), settings_len 2 at bytes 10..11. */
+TEST(an_upload_keeps_the_stored_settings)
+{
+    power_on();
+    size_t len, len2;
+    char *text = read_file("firmware/airframes/quad_x.af", &len);
+    char *text2 = read_file("firmware/airframes/octo_x.af", &len2);
+    CHECK(text && text2);
+    if (!text || !text2) return;
+    link_store_reply_t r;
+    CHECK(upload(text, len, NULL, &r) == 0 && r.rc == 0);
+    /* what COMMAND SET_LOOP_RATE 4000 stores (target_main.c set_loop_rate) */
+    static uint8_t blob[HAL_PARAM_MAX_BYTES];
+    size_t blen = 0;
+    CHECK(hal_param_load(blob, sizeof blob, &blen) == 0 && blen == 44 + len);
+    blob[44 + len] = 0xA0;
+    blob[45 + len] = 0x0F;
+    blob[10] = 2;
+    blob[11] = 0;
+    CHECK(hal_param_save(blob, 46 + len) == 0);
+    /* 0: the board reloaded the store after SET_LOOP_RATE; 1: after a reboot; 2: right
+     * after the last upload's commit, nothing reloaded */
+    for (int boot = 0; boot < 3; boot++) {
+        if (boot < 2) link_service_init(&g_svc);
+        const char *up = boot == 1 ? text : text2;
+        size_t ul = boot == 1 ? len : len2;
+        /* an upload cut off first: the next one must still find the settings */
+        CHECK(send_chunk(up, 0, LINK_AF_CHUNK, &r) == 0 && r.rc == 0);
+        CHECK(upload(up, ul, NULL, &r) == 0 && r.rc == 0, "upload rc %d %s", r.rc, r.msg);
+        memset(blob, 0, sizeof blob);
+        CHECK(hal_param_load(blob, sizeof blob, &blen) == 0, "stored");
+        CHECK(blen == 44 + ul + 2 && blob[10] == 2 && blob[11] == 0, "boot %d: %zu B, settings_len %u", boot, blen, blob[10]);
+        CHECK(memcmp(blob + 44, up, ul) == 0, "the new text");
+        CHECK(blob[44 + ul] == 0xA0 && blob[45 + ul] == 0x0F, "loop rate 4000 kept: %02X %02X", blob[44 + ul], blob[45 + ul]);
+        CHECK(settings_loop_rate(blob + 44 + ul, 2) == 4000, "settings.h reads 4000");
+    }
+    free(text);
+    free(text2);
+}
+
 TEST(layouts_refuse_what_they_cannot_carry)
 {
     link_store_reply_t r;
@@ -279,6 +322,7 @@ int main(void)
     RUN(bad_airframe_is_refused_with_its_line_and_the_old_one_stays);
     RUN(cut_off_out_of_order_corrupted_or_armed_store_nothing);
     RUN(the_largest_airframe_fits);
+    RUN(an_upload_keeps_the_stored_settings);
     RUN(layouts_refuse_what_they_cannot_carry);
     TEST_MAIN_END();
 }
