@@ -74,6 +74,8 @@
 #include "firmware/loop_sched.h"
 #include "firmware/settings.h"
 #include "firmware/link_service.h"
+#include "firmware/mavlink/mav_vehicle.h"
+#include "firmware/rc/rc_rx.h"
 #include "hal/include/hal.h"
 #include "mixer/dshot.h"
 #include "mixer/dshot_reply.h"
@@ -150,6 +152,30 @@ typedef struct {           /* a bench run; bench_t itself is in flight_t.v.io */
     bool link_seen;           /* board clock: a host frame since the last step */
 } benchrun_t;
 
+/* The pilot's radio and the ground station on their own UARTs (hal_uart_*,
+ * the board file names them): the RC receiver's bytes with their arrival
+ * times into the loop body (loop_rx_rc), its CRSF telemetry back every 20 ms;
+ * MAVLink both ways (loop_rx_mav, loop_tx_mav). Attached to the loop body in
+ * the standalone loop only: in HITL the host's link carries the commands (so
+ * a HITL run stays bit-identical to SITL), in PIL lockstep the host runs the
+ * loop body. Protocol and bauds are the board file's defaults (stored
+ * settings come later). The MAVLink parameters edit the link service's
+ * parser output (svc.af, free outside a commit: the flight stack's own
+ * airframe copy is dead once fc_init ran); flight_setup refreshes it. */
+#define RC_TLM_PERIOD_US 20000u
+#define MAV_PEND 64u
+typedef struct {
+    bool rc_open, mav_open;
+    uint8_t rc_proto;         /* rc_protocol_t */
+    uint8_t mav_pend_len, mav_pend_off; /* MAVLink bytes taken from the vehicle, not yet in the UART */
+    uint32_t tlm_next_us;     /* CRSF telemetry slot */
+    uint32_t rc_bytes, mav_bytes;
+    uint8_t mav_pend[MAV_PEND];
+    rc_rx_t rx;
+    crsf_tlm_t tlm;
+    mav_vehicle_t mav;
+} radio_t;
+
 typedef struct {
     link_decoder_t dec;
     uint16_t tx_seq;
@@ -164,9 +190,11 @@ typedef struct {
     benchrun_t bench;
     board_loop_t lp;
     link_service_t svc;       /* upload / status (firmware/link_service.c) */
+    radio_t radio;            /* RC receiver and MAVLink on their UARTs */
 } pil_t;
 
 static void send_loop_status(pil_t *p);
+static void radio_attach(pil_t *p, float dt_s);
 static uint8_t own_airframe(pil_t *p, const char **text, size_t *len, uint16_t *rate_hz);
 static void flight_boot(pil_t *p);
 static void flight_release(pil_t *p);
@@ -384,6 +412,78 @@ static int esc_setup(flight_t *fl, float dt_s)
     return first;
 }
 
+/* The RC and MAVLink UARTs at the board's defaults (once, at boot). */
+static void radio_open(pil_t *p)
+{
+    radio_t *r = &p->radio;
+    const hal_board_t *b = hal_board();
+    bool sbus = b->rc_format == HAL_UART_SBUS;
+    r->rc_proto = sbus ? RC_PROTO_SBUS : RC_PROTO_CRSF;
+    r->rc_open = (b->uart_wired & (1u << HAL_UART_RC)) &&
+                 hal_uart_open(HAL_UART_RC, sbus ? HAL_SBUS_BAUD : HAL_CRSF_BAUD, (hal_uart_format_t)b->rc_format) == HAL_OK;
+    r->mav_open = (b->uart_wired & (1u << HAL_UART_MAV)) && b->mav_baud &&
+                  hal_uart_open(HAL_UART_MAV, b->mav_baud, HAL_UART_8N1) == HAL_OK;
+    mav_vehicle_init(&r->mav, NULL);
+}
+
+/* A new flight stack (after loop_init, before the airframe struct dies): the
+ * receiver and the vehicle attached to it, fresh receiver state. */
+static void radio_attach(pil_t *p, float dt_s)
+{
+    radio_t *r = &p->radio;
+    flight_t *fl = &p->fl;
+    (void)rc_rx_init(&r->rx, (rc_protocol_t)r->rc_proto, NULL, dt_s);
+    crsf_tlm_init(&r->tlm, 0.0f);
+    if (r->rc_open) loop_attach_rc(&fl->u.loop, &r->rx, r->rc_proto == RC_PROTO_CRSF ? &r->tlm : NULL);
+    p->svc.af = fl->v.af;
+    if (r->mav_open) loop_attach_mav(&fl->u.loop, &r->mav, &p->svc.af, &fl->v.io.out);
+    r->mav_pend_len = r->mav_pend_off = 0;
+}
+
+/* Between periods: the UARTs' bytes into the loop body, its answers out.
+ * Outside the standalone loop the bytes are read and dropped (the loop body
+ * is not running, or not theirs: HITL, PIL). */
+static void radio_io(pil_t *p)
+{
+    radio_t *r = &p->radio;
+    flight_t *fl = &p->fl;
+    bool on = fl->ready && p->lp.mode == LINK_LOOP_STANDALONE && !p->bench.on;
+    uint8_t b[32];
+    uint32_t t[32];
+    size_t n;
+    while ((n = hal_uart_rx(HAL_UART_RC, b, t, sizeof b)) > 0) {
+        r->rc_bytes += (uint32_t)n;
+        for (size_t i = 0; on && i < n; i++) loop_rx_rc(&fl->u.loop, b + i, 1, t[i], 0);  /* each with its own time */
+    }
+    while ((n = hal_uart_rx(HAL_UART_MAV, b, NULL, sizeof b)) > 0) {
+        r->mav_bytes += (uint32_t)n;
+        if (on) loop_rx_mav(&fl->u.loop, b, n, hal_time_us());
+    }
+    if (!on) return;
+    loop_t *lp = &fl->u.loop;
+    for (int k = 0; k < 8 && r->mav_open; k++) {  /* the UART's ring holds 4 of these at most */
+        if (r->mav_pend_off == r->mav_pend_len) {
+            r->mav_pend_off = 0;
+            r->mav_pend_len = (uint8_t)loop_tx_mav(lp, r->mav_pend, MAV_PEND);
+            if (!r->mav_pend_len) break;
+        }
+        size_t w = hal_uart_tx(HAL_UART_MAV, r->mav_pend + r->mav_pend_off, (size_t)(r->mav_pend_len - r->mav_pend_off));
+        r->mav_pend_off = (uint8_t)(r->mav_pend_off + w);
+        if (r->mav_pend_off < r->mav_pend_len) break;  /* the ring is full: the rest next time */
+    }
+    uint32_t now = hal_time_us();
+    if (r->rc_open && r->rc_proto == RC_PROTO_CRSF && (int32_t)(now - r->tlm_next_us) >= 0) {
+        r->tlm_next_us = now + RC_TLM_PERIOD_US;
+        uint8_t f[64];
+        size_t m = loop_tx_rc_tlm(lp, f, sizeof f);
+        if (m) (void)hal_uart_tx(HAL_UART_RC, f, m);  /* a full ring drops the frame: the next one follows */
+    }
+    unsigned req = loop_take_requests(lp);
+    if ((req & LOOP_REQ_SAVE) && r->mav_open)
+        mav_vehicle_text(&r->mav, 4, "parameters not stored: the board keeps its airframe store only");
+    if ((req & LOOP_REQ_REBOOT) && !flight_armed(fl)) flight_boot(p);  /* the stored airframe, from scratch */
+}
+
 /* Parse text (which may live in fl->u.boot.text: fc_init overwrites it) and
  * set up the flight stack at dt_s and the ESC outputs; the verdict in *r. */
 static void flight_setup(pil_t *p, const char *text, size_t len, float dt_s, uint8_t rotation, link_fc_ready_t *r)
@@ -415,6 +515,7 @@ static void flight_setup(pil_t *p, const char *text, size_t len, float dt_s, uin
     r->n_rotors = (uint8_t)fl->v.af.n_rotors;
     r->esc_rc = (int8_t)esc_setup(fl, dt_s);
     r->esc_proto = (uint8_t)fl->esc_proto;
+    radio_attach(p, dt_s);
     memset(&fl->v.io, 0, sizeof fl->v.io);  /* the airframe is dead from here */
 }
 
@@ -986,6 +1087,7 @@ int main(void)
     p.lp.imu_rc = (int8_t)hal_rc;
     link_decoder_init(&p.dec);
     fc_cmd_neutral(&p.lp.cmd);  /* no command source yet: link_alive 0, never armed */
+    radio_open(&p);
     flight_boot(&p);
     if (!p.fl.ready) {  /* no flyable airframe: boot PWM, what the bench drives */
         p.fl.n_out = hal_board()->n_esc;
@@ -1032,6 +1134,7 @@ int main(void)
             send_hello(&p);
             p.last_hello_us = hal_time_us();
         }
+        radio_io(&p);  /* after the period's outputs, like the link */
         bench_watch(&p);
         hitl_watch(&p);
         led_update(&p);

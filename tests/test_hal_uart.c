@@ -144,6 +144,138 @@ TEST(indices_wrap_past_65535)
     CHECK(u.tx_tail == u.tx_head && R.DR == 119u, "drained");
 }
 
+/* ---- stamped ports (RC receiver, MAVLink) ---- */
+
+static uint32_t g_now;
+static uint32_t fake_clock(void) { return g_now; }
+
+static void ts_init(stm32_uart_ts_t *u, uint32_t pclk, uint32_t baud, stm32_uart_format_t fmt)
+{
+    memset(&R, 0, sizeof R);
+    g_ispr = 0;
+    stm32_uart_ts_init(u, &R, pclk, baud, fmt, fake_clock, &g_ispr, 1u << 7);
+}
+
+/* USARTDIV = f_PCLK / (16 * baud) (RM0090 30.3.4, OVER8 = 0); BRR = round(16 * USARTDIV),
+ * i.e. DIV_Mantissa in bits 15:4 and DIV_Fraction in 3:0. Worked values by hand:
+ *   84 MHz / 420000 = 200 exactly          -> 200 = 0x0C8 (12.5 * 16)
+ *   42 MHz / 420000 = 100 exactly          -> 100 = 0x064 (6.25 * 16)
+ *   84 MHz / 100000 = 840                  -> 0x348 (52.5 * 16)
+ *   42 MHz / 100000 = 420                  -> 0x1A4 (26.25 * 16)
+ *   84 MHz / 57600 = 1458.33               -> 1458 = 0x5B2 (91.125 * 16, error 0.02 %)
+ *   42 MHz / 57600 = 729.17                -> 729 = 0x2D9 (45.5625: RM0090 table 136's 115200 at 84 MHz)
+ *   42 MHz / 115200 = 364.58               -> 365 = 0x16D (22.8125 * 16, error 0.11 %)
+ *   84 MHz / 460800 = 182.29               -> 182 = 0x0B6 (11.375 * 16, error 0.16 %) */
+TEST(brr_for_rc_and_mavlink_bauds)
+{
+    static const struct { uint32_t pclk, baud, brr; } t[] = {
+        {84000000u, 420000u, 0x0C8u}, {42000000u, 420000u, 0x064u},
+        {84000000u, 100000u, 0x348u}, {42000000u, 100000u, 0x1A4u},
+        {84000000u, 57600u, 0x5B2u},  {42000000u, 57600u, 0x2D9u},
+        {84000000u, 115200u, 0x2D9u}, {42000000u, 115200u, 0x16Du},
+        {84000000u, 460800u, 0x0B6u}, {42000000u, 460800u, 0x05Bu},
+    };
+    for (size_t i = 0; i < sizeof t / sizeof t[0]; i++) {
+        uint32_t b = stm32_uart_brr(t[i].pclk, t[i].baud);
+        CHECK(b == t[i].brr, "%u Hz %u baud: BRR 0x%X, want 0x%X", t[i].pclk, t[i].baud, b, t[i].brr);
+        /* the baud it gives is within 0.2 % of the asked one */
+        double got = (double)t[i].pclk / (double)b;
+        CHECK(got > 0.998 * t[i].baud && got < 1.002 * t[i].baud, "%u baud off by more than 0.2 %%", t[i].baud);
+    }
+}
+
+TEST(sbus_frame_format_8e2)
+{
+    static stm32_uart_ts_t u;
+    ts_init(&u, 84000000u, 100000u, STM32_UART_8E2);
+    /* RM0090 30.6.4 CR1: M bit 12 (9-bit word: 8 data + parity), PCE bit 10, PS bit 9 = 0 (even);
+     * 30.6.5 CR2: STOP bits 13:12 = 10 (2 stop bits) */
+    CHECK(R.CR1 == ((1u << 13) | (1u << 12) | (1u << 10) | (1u << 5) | (1u << 3) | (1u << 2)),
+          "CR1 0x%X: UE M PCE RXNEIE TE RE, PS clear", R.CR1);
+    CHECK(R.CR1 == 0x342Cu, "CR1 = 0x342C");
+    CHECK(R.CR2 == 0x2000u, "CR2 0x%X: STOP = 10", R.CR2);
+    CHECK(R.BRR == 0x348u, "BRR 0x%X", R.BRR);
+    ts_init(&u, 84000000u, 420000u, STM32_UART_8N1);
+    CHECK(R.CR1 == 0x202Cu && R.CR2 == 0 && R.BRR == 0x0C8u, "CRSF: 8N1 (CR1 0x%X CR2 0x%X) BRR 0x%X", R.CR1, R.CR2, R.BRR);
+}
+
+TEST(bytes_come_with_their_arrival_times)
+{
+    static stm32_uart_ts_t u;
+    ts_init(&u, 84000000u, 420000u, STM32_UART_8N1);
+    /* a CRSF byte every 23.8 us (10 bits at 420 kbit/s); the clock runs past 2^16 and 2^32 */
+    g_now = 0xFFFFFF00u;
+    uint32_t want[40];
+    for (int i = 0; i < 40; i++) {
+        g_now += 24u;
+        want[i] = g_now;
+        R.SR = USART_SR_RXNE | USART_SR_TXE;
+        R.DR = (uint32_t)(0xC8 + i) & 0xFFu;
+        stm32_uart_ts_irq(&u);
+    }
+    g_now += 1500u;  /* read 1.5 ms later (the next period) */
+    uint8_t b[64];
+    uint32_t t[64];
+    size_t n = stm32_uart_ts_read(&u, b, t, sizeof b);
+    int ok = n == 40;
+    for (int i = 0; i < 40 && ok; i++) ok = b[i] == (uint8_t)(0xC8 + i) && t[i] == want[i];
+    CHECK(ok, "40 bytes with the clock at their interrupt, across the 32-bit wrap (n %zu)", n);
+    /* a byte 60 ms old still gets its own time (the stamp keeps 16 bits: 65.5 ms) */
+    R.SR = USART_SR_RXNE;
+    R.DR = 0x55;
+    uint32_t t_arr = g_now;
+    stm32_uart_ts_irq(&u);
+    g_now += 60000u;
+    n = stm32_uart_ts_read(&u, b, t, sizeof b);
+    CHECK(n == 1 && b[0] == 0x55 && t[0] == t_arr, "60 ms later: t %u want %u", t[0], t_arr);
+    CHECK(stm32_uart_ts_read(&u, b, NULL, sizeof b) == 0, "empty");
+}
+
+TEST(stamped_overflow_and_parity_errors_counted)
+{
+    static stm32_uart_ts_t u;
+    ts_init(&u, 84000000u, 100000u, STM32_UART_8E2);
+    for (unsigned i = 0; i < UART_TS_RX_BYTES + 7; i++) {
+        R.SR = USART_SR_RXNE;
+        R.DR = 0x100u | (i & 0xFFu);  /* bit 8 = the parity bit with M=1 PCE=1: not data */
+        stm32_uart_ts_irq(&u);
+    }
+    CHECK(u.rx_dropped == 7, "ring full: dropped %u", u.rx_dropped);
+    R.SR = USART_SR_RXNE | USART_SR_PE;  /* a parity error: counted, the byte not handed on */
+    R.DR = 0x42;
+    stm32_uart_ts_irq(&u);
+    R.SR = USART_SR_RXNE | USART_SR_ORE;  /* overrun: the one before was lost in hardware */
+    stm32_uart_ts_irq(&u);
+    CHECK(u.rx_errors == 1 && u.rx_dropped == 9, "errors %u dropped %u", u.rx_errors, u.rx_dropped);
+    static uint8_t b[UART_TS_RX_BYTES];
+    size_t n = stm32_uart_ts_read(&u, b, NULL, sizeof b);
+    int ok = n == UART_TS_RX_BYTES;
+    for (size_t i = 0; i < n && ok; i++) ok = b[i] == (uint8_t)i;
+    CHECK(ok, "the first %u kept in order, data bits only", UART_TS_RX_BYTES);
+    R.SR = USART_SR_RXNE | USART_SR_FE;
+    stm32_uart_ts_irq(&u);
+    CHECK(u.rx_errors == 2 && stm32_uart_ts_read(&u, b, NULL, sizeof b) == 0, "framing error: dropped byte");
+}
+
+TEST(stamped_transmit_queue)
+{
+    static stm32_uart_ts_t u;
+    ts_init(&u, 84000000u, 57600u, STM32_UART_8N1);
+    static uint8_t f[300];
+    for (int i = 0; i < 300; i++) f[i] = (uint8_t)i;
+    size_t n = stm32_uart_ts_write(&u, f, sizeof f);
+    CHECK(n == UART_TS_TX_BYTES, "took %zu of 300", n);
+    CHECK((R.CR1 & USART_CR1_TXEIE) && g_ispr == (1u << 7), "TXEIE on and the line pended");
+    R.SR = USART_SR_TXE;
+    stm32_uart_ts_irq(&u);
+    CHECK(u.tx_tail == UART_TS_TX_BYTES && R.DR == (uint8_t)(UART_TS_TX_BYTES - 1u), "drained");
+    CHECK(!(R.CR1 & USART_CR1_TXEIE), "TXEIE off");
+    CHECK(stm32_uart_ts_write(&u, f + n, 300 - n) == 300 - n, "the rest");
+    static stm32_uart_ts_t closed;  /* never opened: nothing in, nothing out */
+    memset(&closed, 0, sizeof closed);
+    CHECK(stm32_uart_ts_write(&closed, f, 3) == 0 && stm32_uart_ts_read(&closed, f, NULL, 3) == 0, "closed port");
+}
+
 int main(void)
 {
     RUN(brr_from_the_reference_manual);
@@ -154,5 +286,10 @@ int main(void)
     RUN(transmit_drains_while_txe_stays_set_like_qemu);
     RUN(transmit_queue_full_returns_short);
     RUN(indices_wrap_past_65535);
+    RUN(brr_for_rc_and_mavlink_bauds);
+    RUN(sbus_frame_format_8e2);
+    RUN(bytes_come_with_their_arrival_times);
+    RUN(stamped_overflow_and_parity_errors_counted);
+    RUN(stamped_transmit_queue);
     TEST_MAIN_END();
 }

@@ -34,7 +34,9 @@
 #include "firmware/mavlink/mav_msgs.h"
 #include "model/airframe.h"
 
-#define MAV_OUT_CAP 2048
+#ifndef MAV_OUT_CAP
+#define MAV_OUT_CAP 2048  /* the board images set 512 (firmware.mk): parameters are paced, a UART drains it every period */
+#endif
 #define MAV_MISSION_MAX 64
 #define MAV_COMP_ID 1
 

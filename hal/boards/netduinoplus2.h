@@ -37,6 +37,14 @@ static const board_cfg_t board_cfg = {
     .esc_burst = {{TIM3_BASE, DMA_REQ(1, 2, 5)}, {TIM2_BASE, DMA_REQ(1, 7, 3)}},
     .link_usart = USART1_BASE, .link_irq = USART1_IRQn,
     .link_tx = PIN('B', 6), .link_rx = PIN('B', 7), .link_af = 7, .link_baud = 921600u,
+    /* MAVLink on USART2 (QEMU's second -serial), the RC receiver on USART3 (the third);
+     * pins untouched (USART2's PA2/PA3 drive ESCs here; QEMU models no GPIO), no inverter
+     * (QEMU's serial carries bytes, not levels) */
+    .uart = {
+        [HAL_UART_RC] = {USART3_BASE, USART3_IRQn, PIN_NONE, PIN_NONE, 7, false, PIN_NONE, false},
+        [HAL_UART_MAV] = {USART2_BASE, USART2_IRQn, PIN_NONE, PIN_NONE, 7, false, PIN_NONE, false},
+    },
+    .rc_format = HAL_UART_8N1, .mav_baud = 115200u,
     /* PIL: when QEMU runs with semihosting and the host made these FIFOs in its working
      * directory, the link is semihosting file I/O (hal/stm32f4/link_semihost.h), else USART1 */
     .link_sh_in = "link.h2t", .link_sh_out = "link.t2h",

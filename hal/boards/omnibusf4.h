@@ -4,8 +4,9 @@
  * Betaflight's OMNIBUSF4 target (target.c/target.h): motor outputs S1..S6,
  * MPU-6000 chip select PA4 (data ready PC4: EXTI4 stamps each sample), VBAT on
  * PC2 (ADC123_IN12) behind an 11:1 divider, LED0 on PB5, USART1 PA9/PA10
- * (usually the receiver), USART3 PB10/PB11, USART6 PC6/PC7. The link (MAVLink /
- * telemetry / HIL) uses USART3 here. Included once, by hal_stm32f4.c. */
+ * (the receiver: PA10 behind the SBUS inverter switched by PC0), USART3
+ * PB10/PB11, USART6 PC6/PC7. The anyrotor link (upload, status, HITL) uses
+ * USART3, the RC receiver USART1, the MAVLink telemetry radio USART6. Included once, by hal_stm32f4.c. */
 #ifndef HAL_BOARDS_OMNIBUSF4_H
 #define HAL_BOARDS_OMNIBUSF4_H
 
@@ -46,6 +47,16 @@ static const board_cfg_t board_cfg = {
     },
     .link_usart = USART3_BASE, .link_irq = USART3_IRQn,
     .link_tx = PIN('B', 10), .link_rx = PIN('B', 11), .link_af = 7, .link_baud = 460800u,
+    /* RC receiver: USART1 TX1 PA9 / RX1 PA10 (Betaflight OMNIBUSF4: the serial RX on UART1,
+     * INVERTER_PIN_UART1 PC0, high = inverting): SBUS on the SBUS pad (inverter on),
+     * CRSF on TX1/RX1 (inverter off, TX1 carries the telemetry back). MAVLink radio: USART6
+     * TX6 PC6 / RX6 PC7. Defaults (stored settings later): CRSF, MAVLink at 57600. */
+    .uart = {
+        [HAL_UART_RC] = {USART1_BASE, USART1_IRQn, PIN('A', 9), PIN('A', 10), 7,
+                         true, PIN('C', 0), true},
+        [HAL_UART_MAV] = {USART6_BASE, USART6_IRQn, PIN('C', 6), PIN('C', 7), 8, false, PIN_NONE, false},
+    },
+    .rc_format = HAL_UART_8N1, .mav_baud = 57600u,
     .imu_spi = SPI1_BASE,
     .imu_sck = PIN('A', 5), .imu_miso = PIN('A', 6), .imu_mosi = PIN('A', 7), .imu_cs = PIN('A', 4),
     .imu_af = 5,

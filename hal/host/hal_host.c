@@ -16,6 +16,9 @@ void hal_host_reset(void)
     g_host.board.cpu_hz = HAL_HOST_CPU_HZ;
     g_host.board.flags = HAL_BOARD_HAS_FPU;
     g_host.board.n_esc = HAL_ESC_MAX;
+    g_host.board.uart_wired = (1u << HAL_UART_RC) | (1u << HAL_UART_MAV);
+    g_host.board.rc_format = HAL_UART_8N1;
+    g_host.board.mav_baud = 57600u;
     g_host.board.imu_rot[0] = g_host.board.imu_rot[4] = g_host.board.imu_rot[8] = 1;
 }
 
@@ -157,6 +160,48 @@ int hal_imu_read(hal_imu_sample_t *s)
 }
 
 float hal_battery_v(void) { return g_host.battery_v; }
+
+size_t hal_host_uart_inject(unsigned port, const uint8_t *p, size_t n, uint32_t t_us)
+{
+    if (port >= HAL_UART_PORTS || !p) return 0;
+    hal_host_queue_t *q = &g_host.uart[port].rx;
+    size_t head = q->head;
+    n = q_put(q, p, n);
+    for (size_t i = 0; i < n; i++) g_host.uart[port].rx_t_us[(head + i) % HAL_HOST_LINK_BYTES] = t_us;
+    return n;
+}
+
+size_t hal_host_uart_take(unsigned port, uint8_t *p, size_t max)
+{
+    return port < HAL_UART_PORTS && p ? q_get(&g_host.uart[port].tx, p, max) : 0;
+}
+
+int hal_uart_open(unsigned port, uint32_t baud, hal_uart_format_t fmt)
+{
+    if (port >= HAL_UART_PORTS || baud == 0 || (fmt != HAL_UART_8N1 && fmt != HAL_UART_SBUS)) return HAL_ERR_ARG;
+    g_host.uart[port].open = true;
+    g_host.uart[port].baud = baud;
+    g_host.uart[port].fmt = fmt;
+    return HAL_OK;
+}
+
+size_t hal_uart_rx(unsigned port, uint8_t *buf, uint32_t *t_us, size_t max)
+{
+    if (port >= HAL_UART_PORTS || !buf || !g_host.uart[port].open) return 0;
+    hal_host_queue_t *q = &g_host.uart[port].rx;
+    size_t tail = q->tail;
+    size_t n = q_get(q, buf, max);
+    for (size_t i = 0; t_us && i < n; i++) t_us[i] = g_host.uart[port].rx_t_us[(tail + i) % HAL_HOST_LINK_BYTES];
+    return n;
+}
+
+size_t hal_uart_tx(unsigned port, const uint8_t *buf, size_t n)
+{
+    if (port >= HAL_UART_PORTS || !buf || !g_host.uart[port].open) return 0;
+    return q_put(&g_host.uart[port].tx, buf, n);
+}
+
+uint32_t hal_uart_errors(unsigned port) { return port < HAL_UART_PORTS ? g_host.uart[port].errors : 0u; }
 
 size_t hal_link_write(const uint8_t *buf, size_t n) { return buf ? q_put(&g_host.link_tx, buf, n) : 0; }
 

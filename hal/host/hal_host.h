@@ -42,6 +42,16 @@ typedef struct {
     hal_host_queue_t link_rx;       /* to the firmware */
     hal_host_queue_t link_tx;       /* from the firmware */
 
+    /* serial ports (hal_uart_*): what was opened, bytes in with their times, bytes out */
+    struct {
+        bool open;
+        uint32_t baud;
+        hal_uart_format_t fmt;
+        hal_host_queue_t rx, tx;
+        uint32_t rx_t_us[HAL_HOST_LINK_BYTES]; /* arrival time of rx.buf[i] */
+        uint32_t errors;
+    } uart[HAL_UART_PORTS];
+
     uint8_t param[HAL_PARAM_MAX_BYTES];
     size_t param_len;
     bool param_valid;
@@ -62,6 +72,9 @@ void hal_host_set_imu(const hal_imu_sample_t *s);        /* next hal_imu_read() 
                                                           * with the clock now (its data-ready time) */
 size_t hal_host_link_inject(const uint8_t *p, size_t n); /* bytes the firmware will receive */
 size_t hal_host_link_take(uint8_t *p, size_t max);       /* bytes the firmware sent */
+/* bytes a serial port receives, arriving at t_us (the caller's simulation clock) */
+size_t hal_host_uart_inject(unsigned port, const uint8_t *p, size_t n, uint32_t t_us);
+size_t hal_host_uart_take(unsigned port, uint8_t *p, size_t max); /* bytes the firmware sent on it */
 bool hal_host_watchdog_expired(void);                   /* started and not kicked within its timeout */
 /* The watchdog as hardware acts: if it expired, the board resets - here every
  * ESC output goes to its disarmed value, the watchdog stops (until the next

@@ -71,7 +71,19 @@ typedef struct {
     uint8_t n_esc;        /* ESC outputs wired on this board */
     int8_t imu_rot[9];    /* IMU mounting: body = R * sensor, row-major, entries -1/0/1
                            * (hal_imu_read applies it; HITL samples arrive unrotated) */
+    uint8_t uart_wired;   /* bit p: serial port p (hal_uart_port_t) is wired on this board */
+    uint8_t rc_format;    /* the RC port's default protocol: HAL_UART_8N1 = CRSF, HAL_UART_SBUS = SBUS */
+    uint32_t mav_baud;    /* the MAVLink port's default baud (the telemetry radio's) */
 } hal_board_t;
+
+/* Serial ports next to the link (the board file names their UARTs and pins). */
+typedef enum { HAL_UART_RC = 0, HAL_UART_MAV = 1, HAL_UART_PORTS = 2 } hal_uart_port_t;
+typedef enum {
+    HAL_UART_8N1 = 0,     /* 8 data bits, no parity, 1 stop (CRSF at 420000, MAVLink) */
+    HAL_UART_SBUS = 1     /* 8 data bits, even parity, 2 stop, inverted line (the board's inverter) */
+} hal_uart_format_t;
+#define HAL_CRSF_BAUD 420000u
+#define HAL_SBUS_BAUD 100000u
 
 /* One IMU sample in the body frame (x forward, y left, z up), SI units. */
 typedef struct {
@@ -103,6 +115,11 @@ float hal_battery_v(void);                   /* latest battery voltage, V (start
 size_t hal_link_write(const uint8_t *buf, size_t n); /* queue bytes for the link; returns how many fitted */
 size_t hal_link_read(uint8_t *buf, size_t max);      /* take up to max received bytes; returns the count
                                                       * (a semihosting link waits for at least one) */
+
+int hal_uart_open(unsigned port, uint32_t baud, hal_uart_format_t fmt); /* (re)start a port; HAL_ERR_UNSUPPORTED: not wired, or SBUS without an inverter */
+size_t hal_uart_rx(unsigned port, uint8_t *buf, uint32_t *t_us, size_t max); /* received bytes, each with its arrival time (hal_time_us at its interrupt; t_us may be NULL) */
+size_t hal_uart_tx(unsigned port, const uint8_t *buf, size_t n); /* queue bytes to send; returns how many fitted (0 when not open) */
+uint32_t hal_uart_errors(unsigned port);     /* bytes lost so far: ring full, overrun, framing or parity error */
 
 int hal_param_load(void *buf, size_t len, size_t *len_out); /* newest valid blob (CRC-checked) into buf */
 int hal_param_save(const void *buf, size_t len);            /* store a blob; survives power loss at any point.

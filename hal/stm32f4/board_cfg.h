@@ -44,6 +44,19 @@ typedef struct {
 } stm32_esc_burst_t;
 #define ESC_BURST_MAX 4
 
+/* A serial port next to the link (hal_uart_port_t: the RC receiver's, the
+ * MAVLink radio's). The F405 USART cannot invert its lines: boards meant for
+ * SBUS put an inverter in front of one RX pin, switched by a GPIO. */
+typedef struct {
+    uint32_t usart;               /* USARTx base, 0 = not wired */
+    uint8_t irq;                  /* its NVIC line */
+    stm32_pin_t tx, rx;
+    uint8_t af;                   /* AF7 for USART1-3, AF8 for UART4-USART6 */
+    bool inverter_wired;          /* a switchable inverter in front of rx */
+    stm32_pin_t inverter;         /* its control pin */
+    bool inverter_on_high;        /* the level that inverts */
+} stm32_uart_port_cfg_t;
+
 /* PLL: SYSCLK = hse_hz / pll_m * pll_n / pll_p; 48 MHz domain = hse / m * n / q. */
 typedef struct {
     uint32_t hse_hz;        /* crystal */
@@ -71,6 +84,10 @@ typedef struct {
     uint8_t link_af;              /* AF7 for USART1-3, AF8 for UART4-USART6 */
     uint32_t link_baud;
     const char *link_sh_in, *link_sh_out; /* emulated boards: semihosting FIFOs (host paths), NULL = USART only */
+
+    stm32_uart_port_cfg_t uart[HAL_UART_PORTS]; /* [HAL_UART_RC], [HAL_UART_MAV] */
+    uint8_t rc_format;            /* settings' default: HAL_UART_8N1 (CRSF 420000) or HAL_UART_SBUS (100000 8E2) */
+    uint32_t mav_baud;            /* settings' default baud of the MAVLink port */
 
     uint32_t imu_spi;             /* SPIx base, 0 = no SPI IMU */
     stm32_pin_t imu_sck, imu_miso, imu_mosi, imu_cs;

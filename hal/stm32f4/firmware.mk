@@ -30,6 +30,14 @@ FW_OPT     ?= -O2   # speed: the flown image meets fc_step 8 k for the octo in s
 # build/<board>/anyrotor.elf.ltrans0.ltrans.su, frames as finally inlined.
 FW_LTO     ?= -flto -flto-partition=one
 
+# Code off the control path is built for size and outside LTO (which would
+# inline it into -O2 callers): the MAVLink vehicle, the RC decoders (a byte at
+# a time, between periods), the link services and the airframe parser (boot,
+# upload). See the README's figures for what it saves of the 128 KB.
+FW_SIZE_SRC := firmware/mavlink/% firmware/rc/% firmware/link_service.c model/airframe.c firmware/params.c firmware/bench_mode.c \
+               firmware/link_frame.c firmware/settings.c firmware/imu_mount.c
+FW_OPT_OF = $(if $(filter $(FW_SIZE_SRC),$<),-Os -fno-lto)
+
 # Same warnings and float rules as the host build; size-optimised; every
 # function and object in its own section so --gc-sections drops what is unused.
 FW_CFLAGS  := -std=c11 $(WARN) -ffp-contract=off -fno-math-errno $(FW_OPT) $(FW_LTO) -g3 \
@@ -57,9 +65,11 @@ FW_CPU_netduino2     := $(FW_CPU_M3)
 # netduino boards 8), which keeps an octo inside 16 KB of RAM; the F205
 # (Cortex-M3, no FPU) runs the fixed-point mixer and keeps 12 rotors (128 KB SRAM);
 # the float images hold no fixed-point mixer state (AR_FIXED_MAX_ROTORS=1).
-FW_DEFS_omnibusf4     := -DAR_MAX_ROTORS=8 -DAR_FIXED_MAX_ROTORS=1 -DHAL_ESC_MAX=8
-FW_DEFS_netduinoplus2 := -DAR_MAX_ROTORS=8 -DAR_FIXED_MAX_ROTORS=1 -DHAL_ESC_MAX=8
-FW_DEFS_netduino2     := -DAR_MIXER_FIXED=1 -DHAL_ESC_MAX=8
+# The MAVLink vehicle's output queue is 512 B on the boards (2 KB on the host):
+# its UART takes what it queued every period.
+FW_DEFS_omnibusf4     := -DAR_MAX_ROTORS=8 -DAR_FIXED_MAX_ROTORS=1 -DHAL_ESC_MAX=8 -DMAV_OUT_CAP=512
+FW_DEFS_netduinoplus2 := -DAR_MAX_ROTORS=8 -DAR_FIXED_MAX_ROTORS=1 -DHAL_ESC_MAX=8 -DMAV_OUT_CAP=512
+FW_DEFS_netduino2     := -DAR_MIXER_FIXED=1 -DHAL_ESC_MAX=8 -DMAV_OUT_CAP=512
 
 # The airframe built into an image: AIRFRAME=..., else the board file's default.
 FW_AF_DEFAULT = $(shell sed -n 's/.*BOARD_DEFAULT_AIRFRAME "\(.*\)".*/\1/p' hal/boards/$(1).h)
@@ -78,7 +88,7 @@ $$(BUILD)/$(1)/obj/airframe_default.o: hal/stm32f4/airframe_default.S $$(FW_AF_$
 
 $$(BUILD)/$(1)/obj/%.o: %.c
 	@mkdir -p $$(dir $$@)
-	$$(FW_CC) $$(FW_CPU_$(1)) $$(FW_CFLAGS) $$(FW_DEFS_$(1)) -DBOARD_HEADER='"hal/boards/$(1).h"' -MMD -MP -c $$< -o $$@
+	$$(FW_CC) $$(FW_CPU_$(1)) $$(FW_CFLAGS) $$(FW_OPT_OF) $$(FW_DEFS_$(1)) -DBOARD_HEADER='"hal/boards/$(1).h"' -MMD -MP -c $$< -o $$@
 
 $$(BUILD)/$(1)/anyrotor.elf: $$(FW_OBJ_$(1)) linker/$$(FW_LD_$(1)).ld linker/stm32_sections.ld
 	$$(FW_CC) $$(FW_CPU_$(1)) $$(FW_LDFLAGS) -T linker/$$(FW_LD_$(1)).ld \

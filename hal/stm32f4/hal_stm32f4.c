@@ -44,6 +44,7 @@ typedef struct {
     stm32_timebase_t time;
     stm32_uart_t link;
     stm32_link_sh_t sh;          /* semihosting link (emulated boards), used when sh.ok */
+    stm32_uart_ts_t uart[HAL_UART_PORTS]; /* RC receiver, MAVLink radio (hal_uart_open) */
     stm32_spi_t imu_bus;
     stm32_spi_dev_t imu_dev;
     mpu6000_t imu;
@@ -183,6 +184,10 @@ int hal_init(void)
     g_hal.info.flags = cfg->flags;
     g_hal.info.n_esc = cfg->n_esc;
     memcpy(g_hal.info.imu_rot, cfg->imu_rot, sizeof g_hal.info.imu_rot);
+    for (unsigned k = 0; k < HAL_UART_PORTS; k++)
+        if (cfg->uart[k].usart) g_hal.info.uart_wired |= (uint8_t)(1u << k);
+    g_hal.info.rc_format = cfg->rc_format;
+    g_hal.info.mav_baud = cfg->mav_baud;
 
     if (g_fault_record.magic == FAULT_RECORD_MAGIC) g_hal.last_fault_pc = g_fault_record.pc;
     g_fault_record.magic = 0;
@@ -462,9 +467,53 @@ void EXTI4_IRQHandler(void) { exti_irq(); }
 void EXTI9_5_IRQHandler(void) { exti_irq(); }
 void EXTI15_10_IRQHandler(void) { exti_irq(); }
 
+/* ---- serial ports next to the link (RC receiver, MAVLink) ---- */
+
+int hal_uart_open(unsigned port, uint32_t baud, hal_uart_format_t fmt)
+{
+    if (port >= HAL_UART_PORTS || baud == 0 || (fmt != HAL_UART_8N1 && fmt != HAL_UART_SBUS)) return HAL_ERR_ARG;
+    const stm32_uart_port_cfg_t *c = &board_cfg.uart[port];
+    if (!c->usart) return HAL_ERR_UNSUPPORTED;
+    /* SBUS is an inverted line: the board's inverter does it; QEMU's serial carries bytes, not levels */
+    bool emulated = (board_cfg.flags & HAL_BOARD_EMULATED) != 0;
+    if (fmt == HAL_UART_SBUS && !c->inverter_wired && !emulated) return HAL_ERR_UNSUPPORTED;
+    NVIC_P->ICER[c->irq >> 5] = 1u << (c->irq & 31u);  /* no interrupt while the port is rebuilt */
+    periph_clock_on(c->usart);
+    pin_af(c->rx, c->af);
+    if (c->rx.port != PORT_NONE) stm32_gpio_pull(port_of(c->rx), c->rx.pin, GPIO_PULL_UP);  /* idle high when unplugged */
+    pin_af(c->tx, c->af);
+    if (c->inverter_wired) {
+        bool invert = fmt == HAL_UART_SBUS;
+        stm32_gpio_config(port_of(c->inverter), c->inverter.pin, GPIO_MODE_OUT, 0);
+        stm32_gpio_write(port_of(c->inverter), c->inverter.pin, invert == c->inverter_on_high);
+    }
+    stm32_uart_ts_init(&g_hal.uart[port], (usart_regs_t *)c->usart, pclk_of(c->usart), baud,
+                       fmt == HAL_UART_SBUS ? STM32_UART_8E2 : STM32_UART_8N1, hal_time_us,
+                       &NVIC_P->ISPR[c->irq >> 5], 1u << (c->irq & 31u));
+    nvic_enable(c->irq, IRQ_PRIO_LINK);
+    return HAL_OK;
+}
+
+size_t hal_uart_rx(unsigned port, uint8_t *buf, uint32_t *t_us, size_t max)
+{
+    return port < HAL_UART_PORTS && buf ? stm32_uart_ts_read(&g_hal.uart[port], buf, t_us, max) : 0;
+}
+
+size_t hal_uart_tx(unsigned port, const uint8_t *buf, size_t n)
+{
+    return port < HAL_UART_PORTS && buf ? stm32_uart_ts_write(&g_hal.uart[port], buf, n) : 0;
+}
+
+uint32_t hal_uart_errors(unsigned port)
+{
+    return port < HAL_UART_PORTS ? g_hal.uart[port].rx_dropped + g_hal.uart[port].rx_errors : 0u;
+}
+
 static void link_irq(uint32_t base)
 {
     if (board_cfg.link_usart == base) stm32_uart_irq(&g_hal.link);
+    for (unsigned k = 0; k < HAL_UART_PORTS; k++)
+        if (board_cfg.uart[k].usart == base && g_hal.uart[k].regs) stm32_uart_ts_irq(&g_hal.uart[k]);
 }
 
 void USART1_IRQHandler(void) { link_irq(USART1_BASE); }

@@ -184,8 +184,15 @@ typedef struct {
 #define USART_CR1_RXNEIE (1u << 5)
 #define USART_CR1_TCIE (1u << 6)
 #define USART_CR1_TXEIE (1u << 7)
+#define USART_CR1_PEIE (1u << 8)
+#define USART_CR1_PS (1u << 9)     /* parity selection: 0 even, 1 odd */
+#define USART_CR1_PCE (1u << 10)   /* parity control enable */
+#define USART_CR1_M (1u << 12)     /* word length: 1 = 9 bits (8 data + parity) */
 #define USART_CR1_UE (1u << 13)
 #define USART_CR1_OVER8 (1u << 15)
+#define USART_CR2_STOP_Pos 12u     /* STOP[1:0]: 00 1 bit, 01 0.5, 10 2 bits, 11 1.5 */
+#define USART_CR2_STOP_Msk (3u << 12)
+#define USART_CR2_STOP_2 (2u << 12)
 
 /* ---- SPI, RM0090 section 28.5 ---- */
 typedef struct {
