@@ -131,6 +131,7 @@ typedef struct {           /* the flight loop around the flight stack */
     uint16_t rate_hz;         /* loop rate in use */
     uint32_t period_us;
     uint32_t next_us;         /* timer pacing: the next period's virtual data-ready */
+    uint32_t t_sample;        /* this period's data-ready (the IMU's, or the timer's) */
     uint32_t hitl_rx_us;      /* arrival of the last HITL_SAMPLE */
     uint32_t param_refused;
     uint32_t cycles_max;      /* the longest period's work, core cycles */
@@ -155,10 +156,12 @@ typedef struct {           /* a bench run; bench_t itself is in flight_t.v.io */
 /* The pilot's radio and the ground station on their own UARTs (hal_uart_*,
  * the board file names them): the RC receiver's bytes with their arrival
  * times into the loop body (loop_rx_rc), its CRSF telemetry back every 20 ms;
- * MAVLink both ways (loop_rx_mav, loop_tx_mav). Attached to the loop body in
- * the standalone loop only: in HITL the host's link carries the commands (so
- * a HITL run stays bit-identical to SITL), in PIL lockstep the host runs the
- * loop body. Protocol and bauds are the board file's defaults (stored
+ * MAVLink both ways (loop_rx_mav, loop_tx_mav). The standalone loop takes
+ * both as command sources. In HITL the host's link carries the commands, so
+ * a HITL run stays bit-identical to SITL: the receiver is detached and the
+ * MAVLink vehicle watch-only (a ground station sees the HITL flight, its
+ * commands are answered, not flown). PIL lockstep: the host runs the loop
+ * body, both UARTs are read and dropped. Protocol and bauds are the board file's defaults (stored
  * settings come later). The MAVLink parameters edit the link service's
  * parser output (svc.af, free outside a commit: the flight stack's own
  * airframe copy is dead once fc_init ran); flight_setup refreshes it. */
@@ -437,6 +440,7 @@ static void radio_attach(pil_t *p, float dt_s)
     if (r->rc_open) loop_attach_rc(&fl->u.loop, &r->rx, r->rc_proto == RC_PROTO_CRSF ? &r->tlm : NULL);
     p->svc.af = fl->v.af;
     if (r->mav_open) loop_attach_mav(&fl->u.loop, &r->mav, &p->svc.af, &fl->v.io.out);
+    r->mav.watch_only = 0;
     r->mav_pend_len = r->mav_pend_off = 0;
 }
 
@@ -448,6 +452,7 @@ static void radio_io(pil_t *p)
     radio_t *r = &p->radio;
     flight_t *fl = &p->fl;
     bool on = fl->ready && p->lp.mode == LINK_LOOP_STANDALONE && !p->bench.on;
+    bool mav_on = on || (fl->ready && p->lp.mode == LINK_LOOP_HITL);  /* watch-only there */
     uint8_t b[32];
     uint32_t t[32];
     size_t n;
@@ -457,9 +462,9 @@ static void radio_io(pil_t *p)
     }
     while ((n = hal_uart_rx(HAL_UART_MAV, b, NULL, sizeof b)) > 0) {
         r->mav_bytes += (uint32_t)n;
-        if (on) loop_rx_mav(&fl->u.loop, b, n, hal_time_us());
+        if (mav_on) loop_rx_mav(&fl->u.loop, b, n, hal_time_us());
     }
-    if (!on) return;
+    if (!mav_on) return;
     loop_t *lp = &fl->u.loop;
     for (int k = 0; k < 8 && r->mav_open; k++) {  /* the UART's ring holds 4 of these at most */
         if (r->mav_pend_off == r->mav_pend_len) {
@@ -472,7 +477,7 @@ static void radio_io(pil_t *p)
         if (r->mav_pend_off < r->mav_pend_len) break;  /* the ring is full: the rest next time */
     }
     uint32_t now = hal_time_us();
-    if (r->rc_open && r->rc_proto == RC_PROTO_CRSF && (int32_t)(now - r->tlm_next_us) >= 0) {
+    if (on && r->rc_open && r->rc_proto == RC_PROTO_CRSF && (int32_t)(now - r->tlm_next_us) >= 0) {
         r->tlm_next_us = now + RC_TLM_PERIOD_US;
         uint8_t f[64];
         size_t m = loop_tx_rc_tlm(lp, f, sizeof f);
@@ -481,7 +486,7 @@ static void radio_io(pil_t *p)
     unsigned req = loop_take_requests(lp);
     if ((req & LOOP_REQ_SAVE) && r->mav_open)
         mav_vehicle_text(&r->mav, 4, "parameters not stored: the board keeps its airframe store only");
-    if ((req & LOOP_REQ_REBOOT) && !flight_armed(fl)) flight_boot(p);  /* the stored airframe, from scratch */
+    if ((req & LOOP_REQ_REBOOT) && on && !flight_armed(fl)) flight_boot(p);  /* the stored airframe, from scratch */
 }
 
 /* Parse text (which may live in fl->u.boot.text: fc_init overwrites it) and
@@ -884,6 +889,7 @@ static bool period_due(pil_t *p)
         lp->next_us += lp->period_us;
         if ((int32_t)(now - lp->next_us) >= 0) lp->next_us = now + lp->period_us;  /* lost periods: never caught up */
     }
+    lp->t_sample = t_sample;
     return loop_sched_begin(&lp->sched, fresh, t_sample, now) == LOOP_SCHED_RUN;
 }
 
@@ -891,7 +897,9 @@ static void standalone_period(pil_t *p)
 {
     board_loop_t *lp = &p->lp;
     loop_sample_t *s = &lp->smp;
-    s->t_us = lp->imu.t_us;
+    /* a failed read leaves no stamp: the period's own data-ready keeps the loop's
+     * clock running (command timeouts, the MAVLink streams) */
+    s->t_us = lp->imu_rc == HAL_OK ? lp->imu.t_us : lp->t_sample;
     if (lp->imu_rc == HAL_OK) {
         for (int k = 0; k < 3; k++) {
             s->gyro_rad_s[k] = lp->imu.gyro_rad_s[k];
@@ -948,6 +956,8 @@ __attribute__((noinline)) static void on_hitl_start(pil_t *p, const link_frame_t
             p->lp.hitl_flags = st.flags;
             p->lp.hitl_rx_us = hal_time_us();
             loop_rate(&p->lp, st.rate_hz);  /* the session's own counts from here */
+            loop_attach_rc(&fl->u.loop, NULL, NULL);  /* the host's commands only: bit-identical to SITL */
+            p->radio.mav.watch_only = 1;
             r.esc_driven = (st.flags & LINK_HITL_F_ESC) != 0;
             if (!r.esc_driven) hal_esc_disarm();
         }

@@ -71,10 +71,11 @@ static const char *qemu_why(void *ctx) { return ((pil_link_t *)ctx)->why; }
 static void qemu_close(void *ctx) { pil_link_stop(ctx); }
 
 int hitl_transport_qemu(hitl_transport_t *t, pil_link_t *link, const char *board, const char *elf, int semihost,
-                        int icount, const char *qemu_log, int timeout_s)
+                        int icount, const char *qemu_log, int timeout_s, const char *mavlink)
 {
     memset(t, 0, sizeof *t);
     pil_link_init(link);
+    if (mavlink) snprintf(link->serial_mav, sizeof link->serial_mav, "%s", mavlink);
     t->ctx = link;
     t->name = semihost ? "semihosting" : "USART1";
     t->emulated = 1;
@@ -297,6 +298,7 @@ static void help(void)
            "                     [--duration S] [--seed N] [--csv F] [--svg F] [--rate HZ] [--noise on|off]\n"
            "                     [--extras LIST] [--substeps N] [--props-off-ok] [--elf F] [--link semihost|usart]\n"
            "                     [--icount N] [--qemu-log F] [--timeout S] [--mixer float|fixed]\n"
+           "                     [--mavlink udp:HOST:PORT]\n"
            "  the board's own flight loop (the standalone image) against the plant of `anyrotor fly`:\n"
            "  its readings come from the link, in its sensor frame and units; its ESC commands are\n"
            "  compared bit for bit with SITL's (the same period code on the host, same readings)\n"
@@ -310,7 +312,10 @@ static void help(void)
            "  --icount N      QEMU counts instructions, 2^N ns each: the period's cost in instructions\n"
            "  --qemu-log F    QEMU's output (default /dev/null)\n"
            "  --timeout S     wall-clock limit for QEMU (default 600)\n"
-           "  --mixer M       the host reference's mixer: by default the image's (fixed on netduino2)\n");
+           "  --mixer M       the host reference's mixer: by default the image's (fixed on netduino2)\n"
+           "  --mavlink udp:HOST:PORT  QEMU: the image's MAVLink UART (USART2) bridged to a ground station\n"
+           "                  at HOST:PORT (answer to the sender's port); in HITL the board's vehicle\n"
+           "                  watches: it streams and answers, the scenario flies\n");
 }
 
 int cmd_hitl(int argc, char **argv)
@@ -321,7 +326,8 @@ int cmd_hitl(int argc, char **argv)
                        {"--substeps", 1, NULL}, {"--board", 1, NULL},     {"--elf", 1, NULL},
                        {"--link", 1, NULL},     {"--icount", 1, NULL},    {"--qemu-log", 1, NULL},
                        {"--timeout", 1, NULL},  {"--help", 0, NULL},      {"--mixer", 1, NULL},
-                       {"--port", 1, NULL},     {"--rate-hz", 1, NULL},   {"--props-off-ok", 0, NULL}};
+                       {"--port", 1, NULL},     {"--rate-hz", 1, NULL},   {"--props-off-ok", 0, NULL},
+                       {"--mavlink", 1, NULL}};
     const size_t n_opt = sizeof opt / sizeof opt[0];
     if (cli_parse("hitl", argc, argv, opt, n_opt)) return 2;
     if (cli_get(opt, n_opt, "--help")) { help(); return 0; }
@@ -336,6 +342,12 @@ int cmd_hitl(int argc, char **argv)
     if (board && port) { fprintf(stderr, "anyrotor hitl: --board (QEMU) or --port (a real board), not both\n"); return 2; }
     if (!board && !port) board = "netduinoplus2";
     if (port) board = NULL;
+    const char *mavlink = cli_get(opt, n_opt, "--mavlink");
+    if (mavlink && (port || strncmp(mavlink, "udp:", 4) || !strchr(mavlink + 4, ':'))) {
+        fprintf(stderr, "anyrotor hitl: --mavlink udp:HOST:PORT, with --board only (a real board's MAVLink UART "
+                        "goes to its telemetry radio)\n");
+        return 2;
+    }
     if (board && strcmp(board, "netduinoplus2") && strcmp(board, "netduino2")) {
         fprintf(stderr, "anyrotor hitl: --board must be netduinoplus2 or netduino2 (the boards QEMU models; "
                         "a real board: --port)\n");
@@ -418,7 +430,8 @@ int cmd_hitl(int argc, char **argv)
         hello.protocol_version = bs.protocol_version;
         h->port.timeout_ms = HITL_REPLY_TIMEOUT_MS;
     } else {
-        if (hitl_transport_qemu(&h->tr, &h->qemu, board, elf, semihost, icount, qlog ? qlog : "/dev/null", timeout_s))
+        if (hitl_transport_qemu(&h->tr, &h->qemu, board, elf, semihost, icount, qlog ? qlog : "/dev/null", timeout_s,
+                                mavlink))
             goto out;
         tr_open = 1;
         pil_frame_t f;

@@ -27,7 +27,8 @@ typedef struct {
 /* QEMU -M board with the image elf (pil_link_start's arguments); 0, or -1 with
  * the reason on stderr. t->close stops QEMU. */
 int hitl_transport_qemu(hitl_transport_t *t, pil_link_t *link, const char *board, const char *elf, int semihost,
-                        int icount, const char *qemu_log, int timeout_s);
+                        int icount, const char *qemu_log, int timeout_s, const char *mavlink);
+/* mavlink: QEMU chardev for the image's MAVLink USART (pil_link_t.serial_mav), NULL = none */
 
 /* A real board on a serial port DEV[:BAUD] (host_sim/board_link.h, termios raw);
  * 0, or -1 with the reason on stderr. t->close closes the port. */

@@ -87,6 +87,10 @@ int pil_link_start(pil_link_t *p, const char *machine, const char *elf, int semi
         argv[k++] = "-serial";
         argv[k++] = "chardev:link";
     }
+    if (p->serial_mav[0]) {  /* USART2: the MAVLink UART (USART3, the RC UART, stays unconnected) */
+        argv[k++] = "-serial";
+        argv[k++] = p->serial_mav;
+    }
     argv[k++] = "-kernel";
     argv[k++] = elf_abs;
     if (icount >= 0) {

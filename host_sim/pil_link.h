@@ -29,6 +29,9 @@ typedef struct {
     size_t rhave, rpos;
     uint32_t n_log;                     /* LOG frames seen */
     char why[160];                      /* what went wrong, for the message */
+    char serial_mav[160];               /* QEMU chardev of the image's MAVLink USART (its second
+                                         * -serial, USART2: hal/boards/netduino*.h), "" = null;
+                                         * e.g. "udp:127.0.0.1:14550" bridges it to a ground station */
 } pil_link_t;
 
 typedef struct {

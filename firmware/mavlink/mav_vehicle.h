@@ -37,7 +37,9 @@
 #ifndef MAV_OUT_CAP
 #define MAV_OUT_CAP 2048  /* the board images set 512 (firmware.mk): parameters are paced, a UART drains it every period */
 #endif
-#define MAV_MISSION_MAX 64
+#ifndef MAV_MISSION_MAX
+#define MAV_MISSION_MAX 64  /* the F405 images set 16 (firmware.mk): 32 B an item in 32 KB of RAM */
+#endif
 #define MAV_COMP_ID 1
 
 enum {
