@@ -270,7 +270,7 @@ TEST(stamped_transmit_queue)
     stm32_uart_ts_irq(&u);
     CHECK(u.tx_tail == UART_TS_TX_BYTES && R.DR == (uint8_t)(UART_TS_TX_BYTES - 1u), "drained");
     CHECK(!(R.CR1 & USART_CR1_TXEIE), "TXEIE off");
-    CHECK(stm32_uart_ts_write(&u, f + n, 300 - n) == 300 - n, "the rest");
+    CHECK(stm32_uart_ts_write(&u, f + n, 300 - n) == UART_TS_TX_BYTES, "room again after draining");
     static stm32_uart_ts_t closed;  /* never opened: nothing in, nothing out */
     memset(&closed, 0, sizeof closed);
     CHECK(stm32_uart_ts_write(&closed, f, 3) == 0 && stm32_uart_ts_read(&closed, f, NULL, 3) == 0, "closed port");

@@ -66,9 +66,10 @@ FW_CPU_netduino2     := $(FW_CPU_M3)
 # (Cortex-M3, no FPU) runs the fixed-point mixer and keeps 12 rotors (128 KB SRAM);
 # the float images hold no fixed-point mixer state (AR_FIXED_MAX_ROTORS=1).
 # The MAVLink vehicle's output queue is 512 B on the boards (2 KB on the host):
-# its UART takes what it queued every period.
-FW_DEFS_omnibusf4     := -DAR_MAX_ROTORS=8 -DAR_FIXED_MAX_ROTORS=1 -DHAL_ESC_MAX=8 -DMAV_OUT_CAP=512
-FW_DEFS_netduinoplus2 := -DAR_MAX_ROTORS=8 -DAR_FIXED_MAX_ROTORS=1 -DHAL_ESC_MAX=8 -DMAV_OUT_CAP=512
+# its UART takes what it queued every period; its mission holds 16 items on
+# the F405 (64 on the host and the F205): 1.5 KB of the 32 KB RAM budget.
+FW_DEFS_omnibusf4     := -DAR_MAX_ROTORS=8 -DAR_FIXED_MAX_ROTORS=1 -DHAL_ESC_MAX=8 -DMAV_OUT_CAP=512 -DMAV_MISSION_MAX=16
+FW_DEFS_netduinoplus2 := -DAR_MAX_ROTORS=8 -DAR_FIXED_MAX_ROTORS=1 -DHAL_ESC_MAX=8 -DMAV_OUT_CAP=512 -DMAV_MISSION_MAX=16
 FW_DEFS_netduino2     := -DAR_MIXER_FIXED=1 -DHAL_ESC_MAX=8 -DMAV_OUT_CAP=512
 
 # The airframe built into an image: AIRFRAME=..., else the board file's default.

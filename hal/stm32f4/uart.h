@@ -48,7 +48,7 @@ size_t stm32_uart_read(stm32_uart_t *u, uint8_t *p, size_t max);
  * the clock read after the ring's head, so a byte must be read within 65 ms
  * of its arrival (a loop period is <= 2 ms). ---- */
 #define UART_TS_RX_BYTES 128u   /* 3 ms of CRSF at 420 kbit/s, 22 ms of MAVLink at 57.6 kbit/s */
-#define UART_TS_TX_BYTES 256u   /* one MAVLink v2 frame of 280 B goes in two pieces */
+#define UART_TS_TX_BYTES 128u   /* refilled between periods (11 ms of MAVLink at 115200 baud); a CRSF frame is <= 64 B */
 _Static_assert((UART_TS_RX_BYTES & (UART_TS_RX_BYTES - 1u)) == 0, "ring size must be a power of two");
 _Static_assert((UART_TS_TX_BYTES & (UART_TS_TX_BYTES - 1u)) == 0, "ring size must be a power of two");
 
