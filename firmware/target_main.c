@@ -165,6 +165,8 @@ typedef struct {           /* a bench run; bench_t itself is in flight_t.v.io */
  * settings come later). The MAVLink parameters edit the link service's
  * parser output (svc.af, free outside a commit: the flight stack's own
  * airframe copy is dead once fc_init ran); flight_setup refreshes it. */
+/* off the control path: optimised for size (GCC: cold = -Os for the function) */
+#define COLD __attribute__((cold))
 #define RC_TLM_PERIOD_US 20000u
 #define MAV_PEND 64u
 typedef struct {
@@ -220,12 +222,12 @@ static void send(pil_t *p, uint8_t type, int len)
 }
 
 /* strncpy(dst, src, LINK_MAX_NAME - 1) into a zeroed dst, without newlib's strncpy */
-static void copy_name(char dst[LINK_MAX_NAME], const char *src)
+COLD static void copy_name(char dst[LINK_MAX_NAME], const char *src)
 {
     for (unsigned i = 0; i < LINK_MAX_NAME - 1u && src[i]; i++) dst[i] = src[i];
 }
 
-static void send_hello(pil_t *p)
+COLD static void send_hello(pil_t *p)
 {
     const hal_board_t *b = hal_board();
     link_hello_t h;
@@ -245,7 +247,7 @@ static float clamp01(float x)
     return x < 0.0f ? 0.0f : (x > 1.0f ? 1.0f : x);
 }
 
-static void on_sensors(pil_t *p, const link_frame_t *f)
+COLD static void on_sensors(pil_t *p, const link_frame_t *f)
 {
     uint32_t t0 = hal_cycles();
     link_sensors_t s;
@@ -280,7 +282,7 @@ static void on_sensors(pil_t *p, const link_frame_t *f)
     p->last_cycles = hal_cycles() - t0;
 }
 
-static void on_bench(pil_t *p, const link_frame_t *f)
+COLD static void on_bench(pil_t *p, const link_frame_t *f)
 {
     link_bench_t b;
     if (link_unpack_bench(&b, f->payload, f->len) != LINK_OK) {
@@ -305,7 +307,7 @@ static void on_bench(pil_t *p, const link_frame_t *f)
 /* Store a new loop rate with the stored airframe (anyrotor upload first), then
  * restart the flight loop from the store. Disarmed only: the sector erase
  * stalls the CPU for up to 2 s. */
-__attribute__((noinline)) static int set_loop_rate(pil_t *p, uint32_t hz)
+COLD __attribute__((noinline)) static int set_loop_rate(pil_t *p, uint32_t hz)
 {
     if (!settings_rate_ok(hz)) return HAL_ERR_ARG;
     if (flight_armed(&p->fl) || p->bench.on) {
@@ -333,7 +335,7 @@ __attribute__((noinline)) static int set_loop_rate(pil_t *p, uint32_t hz)
     return rc;
 }
 
-static void on_command(pil_t *p, const link_frame_t *f)
+COLD static void on_command(pil_t *p, const link_frame_t *f)
 {
     link_command_t c;
     if (link_unpack_command(&c, f->payload, f->len) != LINK_OK) {
@@ -366,7 +368,7 @@ static void on_command(pil_t *p, const link_frame_t *f)
 
 /* ---- the flight loop ---- */
 
-static void on_af_chunk(pil_t *p, const link_frame_t *f)
+COLD static void on_af_chunk(pil_t *p, const link_frame_t *f)
 {
     link_af_chunk_t c;
     if (link_unpack_af_chunk(&c, f->payload, f->len) != LINK_OK) {
@@ -391,7 +393,7 @@ static void on_af_chunk(pil_t *p, const link_frame_t *f)
 }
 
 /* The airframe's ESC protocol at the control rate, else what this board can do. */
-static int esc_setup(flight_t *fl, float dt_s)
+COLD static int esc_setup(flight_t *fl, float dt_s)
 {
     unsigned n = (unsigned)fl->v.af.n_rotors;
     if (n > hal_board()->n_esc) n = hal_board()->n_esc;
@@ -416,22 +418,23 @@ static int esc_setup(flight_t *fl, float dt_s)
 }
 
 /* The RC and MAVLink UARTs at the board's defaults (once, at boot). */
-static void radio_open(pil_t *p)
+COLD static void radio_open(pil_t *p)
 {
     radio_t *r = &p->radio;
     const hal_board_t *b = hal_board();
-    bool sbus = b->rc_format == HAL_UART_SBUS;
+    bool sbus = b->rc_sbus != 0;
     r->rc_proto = sbus ? RC_PROTO_SBUS : RC_PROTO_CRSF;
     r->rc_open = (b->uart_wired & (1u << HAL_UART_RC)) &&
-                 hal_uart_open(HAL_UART_RC, sbus ? HAL_SBUS_BAUD : HAL_CRSF_BAUD, (hal_uart_format_t)b->rc_format) == HAL_OK;
+                 hal_uart_config(HAL_UART_RC, sbus ? HAL_SBUS_BAUD : HAL_CRSF_BAUD,
+                                 sbus ? HAL_UART_F_8E2 | HAL_UART_F_INVERTED : 0u) == HAL_OK;
     r->mav_open = (b->uart_wired & (1u << HAL_UART_MAV)) && b->mav_baud &&
-                  hal_uart_open(HAL_UART_MAV, b->mav_baud, HAL_UART_8N1) == HAL_OK;
+                  hal_uart_config(HAL_UART_MAV, b->mav_baud, 0u) == HAL_OK;
     mav_vehicle_init(&r->mav, NULL);
 }
 
 /* A new flight stack (after loop_init, before the airframe struct dies): the
  * receiver and the vehicle attached to it, fresh receiver state. */
-static void radio_attach(pil_t *p, float dt_s)
+COLD static void radio_attach(pil_t *p, float dt_s)
 {
     radio_t *r = &p->radio;
     flight_t *fl = &p->fl;
@@ -447,20 +450,21 @@ static void radio_attach(pil_t *p, float dt_s)
 /* Between periods: the UARTs' bytes into the loop body, its answers out.
  * Outside the standalone loop the bytes are read and dropped (the loop body
  * is not running, or not theirs: HITL, PIL). */
-static void radio_io(pil_t *p)
+COLD static void radio_io(pil_t *p)
 {
     radio_t *r = &p->radio;
     flight_t *fl = &p->fl;
     bool on = fl->ready && p->lp.mode == LINK_LOOP_STANDALONE && !p->bench.on;
     bool mav_on = on || (fl->ready && p->lp.mode == LINK_LOOP_HITL);  /* watch-only there */
     uint8_t b[32];
-    uint32_t t[32];
+    uint32_t t0;
     size_t n;
-    while ((n = hal_uart_rx(HAL_UART_RC, b, t, sizeof b)) > 0) {
+    const uint32_t rc_us = (hal_uart_byte_ns(HAL_UART_RC) + 500u) / 1000u;
+    while ((n = hal_uart_rx(HAL_UART_RC, b, sizeof b, &t0)) > 0) {  /* runs of back-to-back bytes */
         r->rc_bytes += (uint32_t)n;
-        for (size_t i = 0; on && i < n; i++) loop_rx_rc(&fl->u.loop, b + i, 1, t[i], 0);  /* each with its own time */
+        if (on) loop_rx_rc(&fl->u.loop, b, n, t0, rc_us);
     }
-    while ((n = hal_uart_rx(HAL_UART_MAV, b, NULL, sizeof b)) > 0) {
+    while ((n = hal_uart_rx(HAL_UART_MAV, b, sizeof b, &t0)) > 0) {
         r->mav_bytes += (uint32_t)n;
         if (mav_on) loop_rx_mav(&fl->u.loop, b, n, hal_time_us());
     }
@@ -491,7 +495,7 @@ static void radio_io(pil_t *p)
 
 /* Parse text (which may live in fl->u.boot.text: fc_init overwrites it) and
  * set up the flight stack at dt_s and the ESC outputs; the verdict in *r. */
-static void flight_setup(pil_t *p, const char *text, size_t len, float dt_s, uint8_t rotation, link_fc_ready_t *r)
+COLD static void flight_setup(pil_t *p, const char *text, size_t len, float dt_s, uint8_t rotation, link_fc_ready_t *r)
 {
     flight_t *fl = &p->fl;
     af_error_t err;
@@ -527,7 +531,7 @@ static void flight_setup(pil_t *p, const char *text, size_t len, float dt_s, uin
 /* The board's own airframe: the one in the parameter store (firmware/link_service.h,
  * with its settings), else the one built into the image. Stops the flight stack.
  * Returns the source; *text, *len, *rate_hz what to fly. */
-static uint8_t own_airframe(pil_t *p, const char **text, size_t *len, uint16_t *rate_hz)
+COLD static uint8_t own_airframe(pil_t *p, const char **text, size_t *len, uint16_t *rate_hz)
 {
     flight_t *fl = &p->fl;
     if (fl->ready) hal_esc_disarm();
@@ -561,7 +565,7 @@ static void loop_rate(board_loop_t *lp, uint16_t rate_hz)
 
 /* Boot: the board's own airframe, standalone loop; a stored airframe that does
  * not parse leaves the built-in one flying. */
-static void flight_boot(pil_t *p)
+COLD static void flight_boot(pil_t *p)
 {
     const char *text;
     size_t len;
@@ -581,7 +585,7 @@ static void flight_boot(pil_t *p)
 }
 
 /* A host test takes the ESCs: out of the flight loop, boot PWM, no airframe. */
-static void flight_release(pil_t *p)
+COLD static void flight_release(pil_t *p)
 {
     flight_t *fl = &p->fl;
     if (!fl->ready && p->lp.mode == LINK_LOOP_IDLE) return;
@@ -597,7 +601,7 @@ static void flight_release(pil_t *p)
     fl->esc_on = hal_esc_config(HAL_ESC_PWM, ESC_RATE_HZ, fl->n_out) == HAL_OK;
 }
 
-static void on_fc_start(pil_t *p, const link_frame_t *f)
+COLD static void on_fc_start(pil_t *p, const link_frame_t *f)
 {
     flight_t *fl = &p->fl;
     link_fc_start_t st;
@@ -639,7 +643,7 @@ static void esc_write(flight_t *fl)
     }
 }
 
-static void fc_ready_reply(pil_t *p, int32_t rc)
+COLD static void fc_ready_reply(pil_t *p, int32_t rc)
 {
     link_fc_ready_t r;
     memset(&r, 0, sizeof r);
@@ -674,7 +678,7 @@ static void on_fc_input(pil_t *p, const link_frame_t *f)
 
 /* not inlined: its 480-byte cfg must not join main's frame, which is under
  * fc_step's at the stack peak */
-__attribute__((noinline)) static void on_bench_start(pil_t *p, const link_frame_t *f)
+COLD __attribute__((noinline)) static void on_bench_start(pil_t *p, const link_frame_t *f)
 {
     benchrun_t *br = &p->bench;
     bench_cfg_t cfg;
@@ -758,7 +762,7 @@ static void on_bench_input(pil_t *p, const link_frame_t *f)
  * clock, nothing measured and no link frame, so the run aborts and ramps down. */
 static void bench_board_step(pil_t *p);
 
-static void bench_watch(pil_t *p)
+COLD static void bench_watch(pil_t *p)
 {
     benchrun_t *br = &p->bench;
     uint32_t now = hal_time_us();
@@ -804,7 +808,7 @@ static void led_update(pil_t *p)
     hal_led_set(0, on);
 }
 
-static void send_loop_status(pil_t *p)
+COLD static void send_loop_status(pil_t *p)
 {
     const flight_t *fl = &p->fl;
     const loop_sched_t *sc = &p->lp.sched;
@@ -917,7 +921,7 @@ static void standalone_period(pil_t *p)
     loop_period(p, true, 0);  /* the command: whatever source is fresh (none yet: link_alive 0) */
 }
 
-__attribute__((noinline)) static void on_hitl_start(pil_t *p, const link_frame_t *f)
+COLD __attribute__((noinline)) static void on_hitl_start(pil_t *p, const link_frame_t *f)
 {
     flight_t *fl = &p->fl;
     link_hitl_start_t st;
@@ -995,7 +999,7 @@ static void on_hitl_sample(pil_t *p, const link_frame_t *f)
 }
 
 /* The link's command frame: a command source of the standalone loop. */
-static void on_fc_cmd(pil_t *p, const link_frame_t *f)
+COLD static void on_fc_cmd(pil_t *p, const link_frame_t *f)
 {
     fc_cmd_t c;
     if (link_unpack_fc_cmd(&c, f->payload, f->len) != LINK_OK || !p->fl.ready || p->lp.mode != LINK_LOOP_STANDALONE) {
@@ -1007,7 +1011,7 @@ static void on_fc_cmd(pil_t *p, const link_frame_t *f)
 
 /* HITL's host went silent: outputs to their disarmed value, HITL over (the
  * flight stack stays on the host's airframe, idle, until a reset). */
-static void hitl_watch(pil_t *p)
+COLD static void hitl_watch(pil_t *p)
 {
     if (p->lp.mode != LINK_LOOP_HITL || hal_time_us() - p->lp.hitl_rx_us <= LINK_HITL_TIMEOUT_MS * 1000u) return;
     hal_esc_disarm();
@@ -1016,7 +1020,7 @@ static void hitl_watch(pil_t *p)
 
 /* ---- upload / status (firmware/link_service.c): a frame it answers is done ---- */
 
-static bool services(pil_t *p, const link_frame_t *f)
+COLD static bool services(pil_t *p, const link_frame_t *f)
 {
     if (f->type < LINK_MSG_STORE_CHUNK || f->type > LINK_MSG_STATUS) return false;
     link_service_state_t st;
@@ -1046,7 +1050,7 @@ static bool services(pil_t *p, const link_frame_t *f)
 
 /* Board clock (bench --port): a period every LINK_BENCH_BOARD_PERIOD_US with the
  * board's own battery reading and bidirectional-DShot eRPM (NaN where absent). */
-static void bench_board_step(pil_t *p)
+COLD static void bench_board_step(pil_t *p)
 {
     benchrun_t *br = &p->bench;
     uint32_t now = hal_time_us();

@@ -276,6 +276,42 @@ TEST(stamped_transmit_queue)
     CHECK(stm32_uart_ts_write(&closed, f, 3) == 0 && stm32_uart_ts_read(&closed, f, NULL, 3) == 0, "closed port");
 }
 
+/* hal_uart_rx's contract (hal.h): a run of back-to-back bytes with its first
+ * one's time; a pause on the line ends it. Two CRSF frames' worth: 3 bytes
+ * 24 us apart (10 bits at 420 kbit/s = 23.8 us), a 4 ms pause, 2 more. */
+TEST(runs_end_at_a_pause_on_the_line)
+{
+    static stm32_uart_ts_t u;
+    ts_init(&u, 84000000u, 420000u, STM32_UART_8N1);
+    const uint32_t at[5] = {1000, 1024, 1048, 5048, 5072};
+    for (int i = 0; i < 5; i++) {
+        g_now = at[i];
+        R.SR = USART_SR_RXNE;
+        R.DR = (uint32_t)(0x10 + i);
+        stm32_uart_ts_irq(&u);
+    }
+    g_now = 6000;
+    uint8_t b[8];
+    uint32_t t0 = 0;
+    const uint32_t gap = 36;  /* 1.5 byte times, as hal_uart_rx */
+    size_t n = stm32_uart_ts_read_run(&u, b, sizeof b, &t0, gap);
+    CHECK(n == 3 && t0 == 1000 && b[0] == 0x10 && b[2] == 0x12, "first run: %zu bytes from t %u", n, t0);
+    n = stm32_uart_ts_read_run(&u, b, sizeof b, &t0, gap);
+    CHECK(n == 2 && t0 == 5048 && b[0] == 0x13 && b[1] == 0x14, "second run: %zu bytes from t %u", n, t0);
+    CHECK(stm32_uart_ts_read_run(&u, b, sizeof b, &t0, gap) == 0, "then nothing");
+    /* max cuts a run: the rest continues it */
+    for (int i = 0; i < 4; i++) {
+        g_now = 7000u + 24u * (uint32_t)i;
+        R.SR = USART_SR_RXNE;
+        R.DR = (uint32_t)i;
+        stm32_uart_ts_irq(&u);
+    }
+    n = stm32_uart_ts_read_run(&u, b, 3, &t0, gap);
+    CHECK(n == 3 && t0 == 7000, "cut at max");
+    n = stm32_uart_ts_read_run(&u, b, 3, &t0, gap);
+    CHECK(n == 1 && t0 == 7072 && b[0] == 3, "the rest with its own time %u", t0);
+}
+
 int main(void)
 {
     RUN(brr_from_the_reference_manual);
@@ -291,5 +327,6 @@ int main(void)
     RUN(bytes_come_with_their_arrival_times);
     RUN(stamped_overflow_and_parity_errors_counted);
     RUN(stamped_transmit_queue);
+    RUN(runs_end_at_a_pause_on_the_line);
     TEST_MAIN_END();
 }

@@ -44,7 +44,7 @@ static const board_cfg_t board_cfg = {
         [HAL_UART_RC] = {USART3_BASE, USART3_IRQn, PIN_NONE, PIN_NONE, 7, false, PIN_NONE, false},
         [HAL_UART_MAV] = {USART2_BASE, USART2_IRQn, PIN_NONE, PIN_NONE, 7, false, PIN_NONE, false},
     },
-    .rc_format = HAL_UART_8N1, .mav_baud = 115200u,
+    .rc_sbus = 0, .mav_baud = 115200u,
     /* PIL: when QEMU runs with semihosting and the host made these FIFOs in its working
      * directory, the link is semihosting file I/O (hal/stm32f4/link_semihost.h), else USART1 */
     .link_sh_in = "link.h2t", .link_sh_out = "link.t2h",

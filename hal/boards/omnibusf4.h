@@ -56,7 +56,7 @@ static const board_cfg_t board_cfg = {
                          true, PIN('C', 0), true},
         [HAL_UART_MAV] = {USART6_BASE, USART6_IRQn, PIN('C', 6), PIN('C', 7), 8, false, PIN_NONE, false},
     },
-    .rc_format = HAL_UART_8N1, .mav_baud = 57600u,
+    .rc_sbus = 0, .mav_baud = 57600u,
     .imu_spi = SPI1_BASE,
     .imu_sck = PIN('A', 5), .imu_miso = PIN('A', 6), .imu_mosi = PIN('A', 7), .imu_cs = PIN('A', 4),
     .imu_af = 5,

@@ -17,7 +17,7 @@ void hal_host_reset(void)
     g_host.board.flags = HAL_BOARD_HAS_FPU;
     g_host.board.n_esc = HAL_ESC_MAX;
     g_host.board.uart_wired = (1u << HAL_UART_RC) | (1u << HAL_UART_MAV);
-    g_host.board.rc_format = HAL_UART_8N1;
+    g_host.board.rc_sbus = 0;
     g_host.board.mav_baud = 57600u;
     g_host.board.imu_rot[0] = g_host.board.imu_rot[4] = g_host.board.imu_rot[8] = 1;
 }
@@ -161,53 +161,81 @@ int hal_imu_read(hal_imu_sample_t *s)
 
 float hal_battery_v(void) { return g_host.battery_v; }
 
-size_t hal_host_uart_inject(unsigned port, const uint8_t *p, size_t n, uint32_t t_us)
-{
-    if (port >= HAL_UART_PORTS || !p) return 0;
-    hal_host_queue_t *q = &g_host.uart[port].rx;
-    size_t head = q->head;
-    n = q_put(q, p, n);
-    for (size_t i = 0; i < n; i++) g_host.uart[port].rx_t_us[(head + i) % HAL_HOST_LINK_BYTES] = t_us;
-    return n;
-}
-
-size_t hal_host_uart_take(unsigned port, uint8_t *p, size_t max)
-{
-    return port < HAL_UART_PORTS && p ? q_get(&g_host.uart[port].tx, p, max) : 0;
-}
-
-int hal_uart_open(unsigned port, uint32_t baud, hal_uart_format_t fmt)
-{
-    if (port >= HAL_UART_PORTS || baud == 0 || (fmt != HAL_UART_8N1 && fmt != HAL_UART_SBUS)) return HAL_ERR_ARG;
-    g_host.uart[port].open = true;
-    g_host.uart[port].baud = baud;
-    g_host.uart[port].fmt = fmt;
-    return HAL_OK;
-}
-
-size_t hal_uart_rx(unsigned port, uint8_t *buf, uint32_t *t_us, size_t max)
-{
-    if (port >= HAL_UART_PORTS || !buf || !g_host.uart[port].open) return 0;
-    hal_host_queue_t *q = &g_host.uart[port].rx;
-    size_t tail = q->tail;
-    size_t n = q_get(q, buf, max);
-    for (size_t i = 0; t_us && i < n; i++) t_us[i] = g_host.uart[port].rx_t_us[(tail + i) % HAL_HOST_LINK_BYTES];
-    return n;
-}
-
-size_t hal_uart_tx(unsigned port, const uint8_t *buf, size_t n)
-{
-    if (port >= HAL_UART_PORTS || !buf || !g_host.uart[port].open) return 0;
-    return q_put(&g_host.uart[port].tx, buf, n);
-}
-
-uint32_t hal_uart_errors(unsigned port) { return port < HAL_UART_PORTS ? g_host.uart[port].errors : 0u; }
-
 size_t hal_link_write(const uint8_t *buf, size_t n) { return buf ? q_put(&g_host.link_tx, buf, n) : 0; }
 
 size_t hal_link_read(uint8_t *buf, size_t max) { return buf ? q_get(&g_host.link_rx, buf, max) : 0; }
 
 size_t hal_link_write_polled(const uint8_t *buf, size_t n) { return hal_link_write(buf, n); }
+
+/* ---- the extra UARTs ---- */
+
+int hal_uart_config(unsigned port, uint32_t baud, uint32_t flags)
+{
+    if (port >= HAL_UART_PORTS || baud == 0 || (flags & ~(HAL_UART_F_8E2 | HAL_UART_F_INVERTED))) return HAL_ERR_ARG;
+    g_host.uart[port].baud = baud;
+    g_host.uart[port].flags = flags;
+    return HAL_OK;
+}
+
+uint32_t hal_uart_byte_ns(unsigned port)
+{
+    if (port >= HAL_UART_PORTS || !g_host.uart[port].baud) return 0;
+    const hal_host_uart_t *u = &g_host.uart[port];
+    const uint64_t bits = (u->flags & HAL_UART_F_8E2) ? 12u : 10u;
+    return (uint32_t)(bits * 1000000000u / u->baud);
+}
+
+size_t hal_host_uart_inject(unsigned port, const uint8_t *p, size_t n, uint32_t t_us_first, uint32_t us_per_byte)
+{
+    if (port >= HAL_UART_PORTS || !p) return 0;
+    hal_host_uart_t *u = &g_host.uart[port];
+    size_t room = HAL_HOST_UART_BYTES - (u->rx_head - u->rx_tail);
+    if (n > room) {
+        u->rx_dropped += (uint32_t)(n - room);
+        n = room;
+    }
+    for (size_t i = 0; i < n; i++) {
+        size_t k = (u->rx_head + i) % HAL_HOST_UART_BYTES;
+        u->rx[k] = p[i];
+        u->rx_t_us[k] = t_us_first + (uint32_t)i * us_per_byte;
+    }
+    u->rx_head += n;
+    return n;
+}
+
+size_t hal_uart_rx(unsigned port, uint8_t *buf, size_t max, uint32_t *t_us)
+{
+    if (port >= HAL_UART_PORTS || !buf || !t_us || !g_host.uart[port].baud) return 0;
+    hal_host_uart_t *u = &g_host.uart[port];
+    const uint32_t now = (uint32_t)g_host.time_us;
+    /* back to back: within a byte time and 2 us of the one before */
+    const uint32_t gap_us = (hal_uart_byte_ns(port) + 999u) / 1000u + 2u;
+    size_t n = 0;
+    uint32_t prev = 0;
+    while (n < max && u->rx_tail < u->rx_head) {
+        const size_t k = u->rx_tail % HAL_HOST_UART_BYTES;
+        const uint32_t t = u->rx_t_us[k];
+        if ((int32_t)(t - now) > 0) break;        /* not complete yet */
+        if (n > 0 && t - prev > gap_us) break;    /* a pause: the next run */
+        if (n == 0) *t_us = t;
+        buf[n++] = u->rx[k];
+        prev = t;
+        u->rx_tail++;
+    }
+    return n;
+}
+
+size_t hal_uart_tx(unsigned port, const uint8_t *buf, size_t n)
+{
+    if (port >= HAL_UART_PORTS || !buf || !g_host.uart[port].baud) return 0;
+    return q_put(&g_host.uart[port].tx, buf, n);
+}
+
+size_t hal_host_uart_take(unsigned port, uint8_t *p, size_t max)
+{
+    if (port >= HAL_UART_PORTS || !p) return 0;
+    return q_get(&g_host.uart[port].tx, p, max);
+}
 
 int hal_param_load(void *buf, size_t len, size_t *len_out)
 {

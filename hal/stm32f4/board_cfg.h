@@ -86,7 +86,7 @@ typedef struct {
     const char *link_sh_in, *link_sh_out; /* emulated boards: semihosting FIFOs (host paths), NULL = USART only */
 
     stm32_uart_port_cfg_t uart[HAL_UART_PORTS]; /* [HAL_UART_RC], [HAL_UART_MAV] */
-    uint8_t rc_format;            /* settings' default: HAL_UART_8N1 (CRSF 420000) or HAL_UART_SBUS (100000 8E2) */
+    uint8_t rc_sbus;              /* settings' default: 0 CRSF (420000 8N1), 1 SBUS (100000 8E2, inverted) */
     uint32_t mav_baud;            /* settings' default baud of the MAVLink port */
 
     uint32_t imu_spi;             /* SPIx base, 0 = no SPI IMU */

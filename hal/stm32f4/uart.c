@@ -182,3 +182,25 @@ size_t stm32_uart_ts_read(stm32_uart_ts_t *u, uint8_t *p, uint32_t *t_us, size_t
     u->rx_tail = (uint16_t)(tail + max);
     return max;
 }
+
+size_t stm32_uart_ts_read_run(stm32_uart_ts_t *u, uint8_t *p, size_t max, uint32_t *t_first, uint32_t gap_us)
+{
+    if (!u->regs) return 0;
+    uint16_t tail = u->rx_tail;
+    size_t have = (uint16_t)(u->rx_head - tail);
+    __asm__ volatile("" ::: "memory");
+    uint32_t now = u->clock_us();
+    size_t n = 0;
+    uint32_t prev = 0;
+    while (n < max && n < have) {
+        unsigned k = (uint16_t)(tail + n) & (UART_TS_RX_BYTES - 1u);
+        uint32_t t = now - (uint16_t)((uint16_t)now - u->rx_t16[k]);
+        if (n > 0 && t - prev > gap_us) break;  /* a pause on the line: the next run */
+        if (n == 0) *t_first = t;
+        p[n++] = u->rx[k];
+        prev = t;
+    }
+    __asm__ volatile("" ::: "memory");
+    u->rx_tail = (uint16_t)(tail + n);
+    return n;
+}

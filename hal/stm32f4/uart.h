@@ -79,6 +79,10 @@ void stm32_uart_ts_irq(stm32_uart_ts_t *u);
 size_t stm32_uart_ts_write(stm32_uart_ts_t *u, const uint8_t *p, size_t n);
 /* Up to max bytes and their arrival times (t_us may be NULL); returns the count. */
 size_t stm32_uart_ts_read(stm32_uart_ts_t *u, uint8_t *p, uint32_t *t_us, size_t max);
+/* hal_uart_rx's run: up to max bytes that arrived back to back (each within
+ * gap_us of the one before), *t_first the first one's arrival; a longer
+ * pause ends the run (the rest stays for the next call). Returns the count. */
+size_t stm32_uart_ts_read_run(stm32_uart_ts_t *u, uint8_t *p, size_t max, uint32_t *t_first, uint32_t gap_us);
 
 /* Polled transmit with interrupts off (fault handler): each byte waits at most loops. */
 void stm32_uart_write_polled(usart_regs_t *regs, const uint8_t *p, size_t n, uint32_t loops);
