@@ -16,8 +16,8 @@
  * the period's outputs, never before, and what went late is counted
  * (overruns, missed, late; LOOP_STATUS, STATUS). The watchdog is kicked once
  * per completed period; a hung loop resets into disarmed outputs. Nothing
- * arms without the command link's arm edge (FC_CMD frames) and fc_step's
- * checks. The status LED: disarmed = a 50 ms flash every second, armed = on,
+ * arms without a command source's arm edge (the RC receiver and MAVLink on
+ * their UARTs, see radio_t; the link's FC_CMD frames) and fc_step's checks. The status LED: disarmed = a 50 ms flash every second, armed = on,
  * failsafe (hold/land) = 4 Hz blink, fault (no flyable airframe, IMU error,
  * a HardFault before this boot) = 10 Hz blink. COMMAND SET_LOOP_RATE stores
  * a new rate with the stored airframe (disarmed only) and restarts the loop;

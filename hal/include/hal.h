@@ -114,8 +114,9 @@ size_t hal_link_read(uint8_t *buf, size_t max);      /* take up to max received 
  * (the anyrotor link above is the third). Received bytes come with their
  * arrival times, for the loop body's decoders (firmware/loop.h loop_rx_rc
  * takes a run of bytes, its first one's time and the byte time). A board
- * without the port answers HAL_ERR_UNSUPPORTED / 0 bytes. Implemented on
- * the host (hal/host); hal/stm32f4 follows with the board's UART work. */
+ * without the port answers HAL_ERR_UNSUPPORTED / 0 bytes. hal/host: queues
+ * the caller fills; hal/stm32f4: RXNE-interrupt stamps (uart.h), the board
+ * file's UARTs and SBUS inverter. */
 typedef enum { HAL_UART_RC = 0, HAL_UART_MAV, HAL_UART_PORTS } hal_uart_port_t;
 #define HAL_UART_F_8E2      0x1u  /* 8 data bits, even parity, 2 stop bits (SBUS); default 8N1 */
 #define HAL_UART_F_INVERTED 0x2u  /* the line idles low (SBUS) */
