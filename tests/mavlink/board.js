@@ -5,6 +5,11 @@
 //   node board.js qemu ELF            the standalone image (booted on its built-in
 //                                     airframe, no IMU in QEMU): heartbeat, parameter
 //                                     list, arm refused by the sensor checks
+//   node board.js rc ELF              the standalone image with CRSF frames (our own
+//                                     encoder, crsf.h's layout) on its RC UART (USART3,
+//                                     QEMU's third -serial, also udp): its CRSF telemetry
+//                                     comes back with good CRCs, the arm switch's request
+//                                     is refused by the sensor checks (seen on MAVLink)
 //   node board.js hitl ANYROTOR ELF   `anyrotor hitl --board netduinoplus2 --mavlink
 //                                     udp:127.0.0.1:PORT`: the HITL flight streamed to
 //                                     the ground station (watch-only), HITL still exits 0
@@ -111,14 +116,85 @@ async function paramList() {
   return { names, params };
 }
 
+// CRSF by hand (firmware/rc/crsf.h's comment: TBS's layout): CRC-8 poly 0xD5 over type and payload
+function crc8(b) {
+  let c = 0;
+  for (const x of b) { c ^= x; for (let i = 0; i < 8; i++) c = (c & 0x80) ? ((c << 1) ^ 0xD5) & 0xFF : (c << 1) & 0xFF; }
+  return c;
+}
+function crsfChannels(us) { // 16 channels, microseconds -> 11-bit values LSB first
+  const body = Buffer.alloc(23);
+  body[0] = 0x16;
+  let acc = 0, bits = 0, k = 1;
+  for (let i = 0; i < 16; i++) {
+    const v = Math.round(172 + ((us[i] - 988) * 1639) / 1024);
+    acc |= v << bits; bits += 11;
+    while (bits >= 8) { body[k++] = acc & 0xFF; acc >>>= 8; bits -= 8; }
+  }
+  return Buffer.concat([Buffer.from([0xC8, 24]), body, Buffer.from([crc8(body)])]);
+}
+const rcSock = dgram.createSocket('udp4');
+let rcPeer = null;
+const tlm = { good: 0, bad: 0, types: new Set(), modes: [] };
+let rcBuf = Buffer.alloc(0);
+rcSock.on('message', (b, rinfo) => {
+  rcPeer = rinfo;
+  rcBuf = Buffer.concat([rcBuf, b]);
+  for (;;) {
+    const i = rcBuf.indexOf(0xC8);
+    if (i < 0) { rcBuf = Buffer.alloc(0); return; }
+    if (rcBuf.length < i + 2) return;
+    const len = rcBuf[i + 1];
+    if (len < 2 || len > 62) { rcBuf = rcBuf.subarray(i + 1); continue; }
+    if (rcBuf.length < i + 2 + len) return;
+    const body = rcBuf.subarray(i + 2, i + 1 + len);
+    if (crc8(body) === rcBuf[i + 1 + len]) {
+      tlm.good++; tlm.types.add(body[0]);
+      if (body[0] === 0x21) tlm.modes.push(body.subarray(1).toString('latin1').replace(/\0.*$/, ''));
+      rcBuf = rcBuf.subarray(i + 2 + len); }
+    else { tlm.bad++; rcBuf = rcBuf.subarray(i + 1); }
+  }
+});
+
+async function rcExchange() {
+  const t0 = Date.now();
+  while (!rcPeer && Date.now() - t0 < 5000) await sleep(20);
+  await sleep(1000); // a few telemetry slots (20 ms each: battery, attitude, flight mode in turn)
+  check('CRSF telemetry from the image\'s RC UART, good CRCs (battery, attitude, flight mode)',
+    tlm.good >= 3 && tlm.types.has(0x08) && tlm.types.has(0x1E) && tlm.types.has(0x21),
+    JSON.stringify({ good: tlm.good, bad: tlm.bad, types: [...tlm.types] }));
+  if (!rcPeer) return;
+  const ch = new Array(16).fill(1500);
+  ch[2] = 1000; // throttle low
+  ch[4] = 1000; // AUX1 arm switch off
+  const n0 = texts.length, m0 = tlm.modes.length;
+  const sendFor = async (ms) => { const e = Date.now() + ms; while (Date.now() < e) { rcSock.send(crsfChannels(ch), rcPeer.port, rcPeer.address); await sleep(7); } };
+  await sendFor(1500);
+  const before = tlm.modes.slice(0, m0), after = tlm.modes.slice(-3);
+  check('the receiver decodes our CRSF frames on the image: its flight-mode telemetry goes from failsafe ' +
+    '("!FS!*", no signal) to the angle mode ("ANGL*", * = disarmed)',
+    before.length > 0 && before.every((t) => t === '!FS!*') && after.length === 3 && after.every((t) => t === 'ANGL*'),
+    JSON.stringify({ before: [...new Set(before)], after }));
+  ch[4] = 2000; // the arm switch on, throttle low
+  await sendFor(2500);
+  const why = texts.slice(n0);
+  if (process.env.BOARD_DEBUG) console.log(JSON.stringify(why));
+  check('the RC receiver\'s events reach the ground station (STATUSTEXT)', why.length > 0, JSON.stringify(why));
+  const hb = await waitFor(0, () => true, 3000);
+  check('the arm switch does not arm it: no IMU in QEMU, the sensor checks refuse (HEARTBEAT disarmed)',
+    hb && !armedHb(hb) && tlm.modes.slice(-1)[0] === 'ANGL*', tlm.modes.slice(-1)[0]);
+}
+
 async function main() {
   await new Promise((r) => sock.bind(0, '127.0.0.1', r));
+  await new Promise((r) => rcSock.bind(0, '127.0.0.1', r));
   const port = sock.address().port;
   const url = 'udp:127.0.0.1:' + port;
   let child, out = '';
-  if (mode === 'qemu') {
+  if (mode === 'qemu' || mode === 'rc') {
+    const rcUrl = mode === 'rc' ? 'udp:127.0.0.1:' + rcSock.address().port : 'null';
     child = spawn('timeout', ['-s', 'KILL', '90', 'qemu-system-arm', '-M', 'netduinoplus2', '-nographic', '-monitor', 'none',
-      '-serial', 'null', '-serial', url, '-serial', 'null', '-kernel', a1], { stdio: ['ignore', 'pipe', 'pipe'], detached: true });
+      '-serial', 'null', '-serial', url, '-serial', rcUrl, '-kernel', a1], { stdio: ['ignore', 'pipe', 'pipe'], detached: true });
   } else {
     child = spawn(a1, ['hitl', '--board', 'netduinoplus2', '--elf', a2, '--airframe', 'firmware/airframes/quad_x.af',
       '--scenario', 'takeoff-land', '--duration', '8', '--seed', '7', '--timeout', '100', '--mavlink', url],
@@ -134,7 +210,9 @@ async function main() {
       hb && JSON.stringify([hb.type, hb.autopilot, hb.mavlinkVersion, hb.baseMode]));
     if (!hb) return;
     send(new m.minimal.Heartbeat()); // we are a ground station
-    if (mode === 'qemu') {
+    if (mode === 'rc') {
+      await rcExchange();
+    } else if (mode === 'qemu') {
       const { names } = await paramList();
       check('parameter names at most 16 characters, the airframe\'s and the vehicle\'s present',
         [...names].every((n) => n.length <= 16) && names.has('AF_MASS') && names.has('MAV_TKOFF_ALT'));

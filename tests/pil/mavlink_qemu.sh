@@ -8,7 +8,13 @@
 #      AF_MASS reads the airframe file's value, ARM is refused by the sensor
 #      checks (COMMAND_ACK DENIED / TEMPORARILY_REJECTED) with a STATUSTEXT
 #      saying why, still disarmed;
-#   2. anyrotor hitl --mavlink udp:...: the HITL flight seen from the ground
+#   2. the same image with CRSF channel frames (board.js's own encoder) on its
+#      RC UART (USART3, QEMU's third -serial, udp too): its CRSF telemetry
+#      comes back with good CRCs, its flight-mode frame goes from failsafe
+#      ("!FS!*") to "ANGL*" once our frames arrive (the receiver on the image
+#      decodes them), the receiver's events reach the ground station, and its
+#      arm switch does not arm without an IMU;
+#   3. anyrotor hitl --mavlink udp:...: the HITL flight seen from the ground
 #      station (armed by the scenario), its DISARM answered but not flown
 #      (watch-only), and the HITL run still bit-identical to SITL (exit 0).
 # Needs node and tests/mavlink/node_modules (cd tests/mavlink && npm ci);
@@ -29,8 +35,8 @@ ar=$build/anyrotor
 elf=$(realpath "$top/netduinoplus2/anyrotor.elf")
 out=$top/pil/mavlink
 mkdir -p "$out"
-for mode in qemu hitl; do
-    if [ $mode = qemu ]; then node tests/mavlink/board.js qemu "$elf" > "$out/$mode.log" 2>&1
+for mode in qemu rc hitl; do
+    if [ $mode != hitl ]; then node tests/mavlink/board.js $mode "$elf" > "$out/$mode.log" 2>&1
     else node tests/mavlink/board.js hitl "$(realpath "$ar")" "$elf" > "$out/$mode.log" 2>&1; fi
     rc=$?
     grep -E '^  (ok|FAIL) ' "$out/$mode.log" | sed "s/^  \(ok\|FAIL\)  *\(.*\)/\1 \2/" | while read -r v what; do
