@@ -254,7 +254,7 @@ async function main() {
     sock.close();
     if (process.env.BOARD_DEBUG) console.log(JSON.stringify(got), JSON.stringify(texts));
     console.log(`${pass} passed, ${fail} failed`);
-    process.exitCode = fail ? 1 : 0;
+    process.exit(fail ? 1 : 0); // nothing left to wait for (pending timers of unanswered waits)
   }
 }
 main();
