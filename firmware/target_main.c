@@ -16,8 +16,8 @@
  * the period's outputs, never before, and what went late is counted
  * (overruns, missed, late; LOOP_STATUS, STATUS). The watchdog is kicked once
  * per completed period; a hung loop resets into disarmed outputs. Nothing
- * arms without the command link's arm edge (FC_CMD frames) and fc_step's
- * checks. The status LED: disarmed = a 50 ms flash every second, armed = on,
+ * arms without a command source's arm edge (the RC receiver and MAVLink on
+ * their UARTs, see radio_t; the link's FC_CMD frames) and fc_step's checks. The status LED: disarmed = a 50 ms flash every second, armed = on,
  * failsafe (hold/land) = 4 Hz blink, fault (no flyable airframe, IMU error,
  * a HardFault before this boot) = 10 Hz blink. COMMAND SET_LOOP_RATE stores
  * a new rate with the stored airframe (disarmed only) and restarts the loop;
@@ -74,6 +74,8 @@
 #include "firmware/loop_sched.h"
 #include "firmware/settings.h"
 #include "firmware/link_service.h"
+#include "firmware/mavlink/mav_vehicle.h"
+#include "firmware/rc/rc_rx.h"
 #include "hal/include/hal.h"
 #include "mixer/dshot.h"
 #include "mixer/dshot_reply.h"
@@ -129,6 +131,7 @@ typedef struct {           /* the flight loop around the flight stack */
     uint16_t rate_hz;         /* loop rate in use */
     uint32_t period_us;
     uint32_t next_us;         /* timer pacing: the next period's virtual data-ready */
+    uint32_t t_sample;        /* this period's data-ready (the IMU's, or the timer's) */
     uint32_t hitl_rx_us;      /* arrival of the last HITL_SAMPLE */
     uint32_t param_refused;
     uint32_t cycles_max;      /* the longest period's work, core cycles */
@@ -150,6 +153,34 @@ typedef struct {           /* a bench run; bench_t itself is in flight_t.v.io */
     bool link_seen;           /* board clock: a host frame since the last step */
 } benchrun_t;
 
+/* The pilot's radio and the ground station on their own UARTs (hal_uart_*,
+ * the board file names them): the RC receiver's bytes with their arrival
+ * times into the loop body (loop_rx_rc), its CRSF telemetry back every 20 ms;
+ * MAVLink both ways (loop_rx_mav, loop_tx_mav). The standalone loop takes
+ * both as command sources. In HITL the host's link carries the commands, so
+ * a HITL run stays bit-identical to SITL: the receiver is detached and the
+ * MAVLink vehicle watch-only (a ground station sees the HITL flight, its
+ * commands are answered, not flown). PIL lockstep: the host runs the loop
+ * body, both UARTs are read and dropped. Protocol and bauds are the board file's defaults (stored
+ * settings come later). The MAVLink parameters edit the link service's
+ * parser output (svc.af, free outside a commit: the flight stack's own
+ * airframe copy is dead once fc_init ran); flight_setup refreshes it. */
+/* off the control path: optimised for size (GCC: cold = -Os for the function) */
+#define COLD __attribute__((cold))
+#define RC_TLM_PERIOD_US 20000u
+#define MAV_PEND 64u
+typedef struct {
+    bool rc_open, mav_open;
+    uint8_t rc_proto;         /* rc_protocol_t */
+    uint8_t mav_pend_len, mav_pend_off; /* MAVLink bytes taken from the vehicle, not yet in the UART */
+    uint32_t tlm_next_us;     /* CRSF telemetry slot */
+    uint32_t rc_bytes, mav_bytes;
+    uint8_t mav_pend[MAV_PEND];
+    rc_rx_t rx;
+    crsf_tlm_t tlm;
+    mav_vehicle_t mav;
+} radio_t;
+
 typedef struct {
     link_decoder_t dec;
     uint16_t tx_seq;
@@ -164,9 +195,11 @@ typedef struct {
     benchrun_t bench;
     board_loop_t lp;
     link_service_t svc;       /* upload / status (firmware/link_service.c) */
+    radio_t radio;            /* RC receiver and MAVLink on their UARTs */
 } pil_t;
 
 static void send_loop_status(pil_t *p);
+static void radio_attach(pil_t *p, float dt_s);
 static uint8_t own_airframe(pil_t *p, const char **text, size_t *len, uint16_t *rate_hz);
 static void flight_boot(pil_t *p);
 static void flight_release(pil_t *p);
@@ -189,12 +222,12 @@ static void send(pil_t *p, uint8_t type, int len)
 }
 
 /* strncpy(dst, src, LINK_MAX_NAME - 1) into a zeroed dst, without newlib's strncpy */
-static void copy_name(char dst[LINK_MAX_NAME], const char *src)
+COLD static void copy_name(char dst[LINK_MAX_NAME], const char *src)
 {
     for (unsigned i = 0; i < LINK_MAX_NAME - 1u && src[i]; i++) dst[i] = src[i];
 }
 
-static void send_hello(pil_t *p)
+COLD static void send_hello(pil_t *p)
 {
     const hal_board_t *b = hal_board();
     link_hello_t h;
@@ -214,7 +247,7 @@ static float clamp01(float x)
     return x < 0.0f ? 0.0f : (x > 1.0f ? 1.0f : x);
 }
 
-static void on_sensors(pil_t *p, const link_frame_t *f)
+COLD static void on_sensors(pil_t *p, const link_frame_t *f)
 {
     uint32_t t0 = hal_cycles();
     link_sensors_t s;
@@ -249,7 +282,7 @@ static void on_sensors(pil_t *p, const link_frame_t *f)
     p->last_cycles = hal_cycles() - t0;
 }
 
-static void on_bench(pil_t *p, const link_frame_t *f)
+COLD static void on_bench(pil_t *p, const link_frame_t *f)
 {
     link_bench_t b;
     if (link_unpack_bench(&b, f->payload, f->len) != LINK_OK) {
@@ -274,7 +307,7 @@ static void on_bench(pil_t *p, const link_frame_t *f)
 /* Store a new loop rate with the stored airframe (anyrotor upload first), then
  * restart the flight loop from the store. Disarmed only: the sector erase
  * stalls the CPU for up to 2 s. */
-__attribute__((noinline)) static int set_loop_rate(pil_t *p, uint32_t hz)
+COLD __attribute__((noinline)) static int set_loop_rate(pil_t *p, uint32_t hz)
 {
     if (!settings_rate_ok(hz)) return HAL_ERR_ARG;
     if (flight_armed(&p->fl) || p->bench.on) {
@@ -302,7 +335,7 @@ __attribute__((noinline)) static int set_loop_rate(pil_t *p, uint32_t hz)
     return rc;
 }
 
-static void on_command(pil_t *p, const link_frame_t *f)
+COLD static void on_command(pil_t *p, const link_frame_t *f)
 {
     link_command_t c;
     if (link_unpack_command(&c, f->payload, f->len) != LINK_OK) {
@@ -335,7 +368,7 @@ static void on_command(pil_t *p, const link_frame_t *f)
 
 /* ---- the flight loop ---- */
 
-static void on_af_chunk(pil_t *p, const link_frame_t *f)
+COLD static void on_af_chunk(pil_t *p, const link_frame_t *f)
 {
     link_af_chunk_t c;
     if (link_unpack_af_chunk(&c, f->payload, f->len) != LINK_OK) {
@@ -360,7 +393,7 @@ static void on_af_chunk(pil_t *p, const link_frame_t *f)
 }
 
 /* The airframe's ESC protocol at the control rate, else what this board can do. */
-static int esc_setup(flight_t *fl, float dt_s)
+COLD static int esc_setup(flight_t *fl, float dt_s)
 {
     unsigned n = (unsigned)fl->v.af.n_rotors;
     if (n > hal_board()->n_esc) n = hal_board()->n_esc;
@@ -384,9 +417,85 @@ static int esc_setup(flight_t *fl, float dt_s)
     return first;
 }
 
+/* The RC and MAVLink UARTs at the board's defaults (once, at boot). */
+COLD static void radio_open(pil_t *p)
+{
+    radio_t *r = &p->radio;
+    const hal_board_t *b = hal_board();
+    bool sbus = b->rc_sbus != 0;
+    r->rc_proto = sbus ? RC_PROTO_SBUS : RC_PROTO_CRSF;
+    r->rc_open = (b->uart_wired & (1u << HAL_UART_RC)) &&
+                 hal_uart_config(HAL_UART_RC, sbus ? HAL_SBUS_BAUD : HAL_CRSF_BAUD,
+                                 sbus ? HAL_UART_F_8E2 | HAL_UART_F_INVERTED : 0u) == HAL_OK;
+    r->mav_open = (b->uart_wired & (1u << HAL_UART_MAV)) && b->mav_baud &&
+                  hal_uart_config(HAL_UART_MAV, b->mav_baud, 0u) == HAL_OK;
+    mav_vehicle_init(&r->mav, NULL);
+}
+
+/* A new flight stack (after loop_init, before the airframe struct dies): the
+ * receiver and the vehicle attached to it, fresh receiver state. */
+COLD static void radio_attach(pil_t *p, float dt_s)
+{
+    radio_t *r = &p->radio;
+    flight_t *fl = &p->fl;
+    (void)rc_rx_init(&r->rx, (rc_protocol_t)r->rc_proto, NULL, dt_s);
+    crsf_tlm_init(&r->tlm, 0.0f);
+    if (r->rc_open) loop_attach_rc(&fl->u.loop, &r->rx, r->rc_proto == RC_PROTO_CRSF ? &r->tlm : NULL);
+    p->svc.af = fl->v.af;
+    if (r->mav_open) loop_attach_mav(&fl->u.loop, &r->mav, &p->svc.af, &fl->v.io.out);
+    r->mav.watch_only = 0;
+    r->mav_pend_len = r->mav_pend_off = 0;
+}
+
+/* Between periods: the UARTs' bytes into the loop body, its answers out.
+ * Outside the standalone loop the bytes are read and dropped (the loop body
+ * is not running, or not theirs: HITL, PIL). */
+COLD static void radio_io(pil_t *p)
+{
+    radio_t *r = &p->radio;
+    flight_t *fl = &p->fl;
+    bool on = fl->ready && p->lp.mode == LINK_LOOP_STANDALONE && !p->bench.on;
+    bool mav_on = on || (fl->ready && p->lp.mode == LINK_LOOP_HITL);  /* watch-only there */
+    uint8_t b[32];
+    uint32_t t0;
+    size_t n;
+    const uint32_t rc_us = (hal_uart_byte_ns(HAL_UART_RC) + 500u) / 1000u;
+    while ((n = hal_uart_rx(HAL_UART_RC, b, sizeof b, &t0)) > 0) {  /* runs of back-to-back bytes */
+        r->rc_bytes += (uint32_t)n;
+        if (on) loop_rx_rc(&fl->u.loop, b, n, t0, rc_us);
+    }
+    while ((n = hal_uart_rx(HAL_UART_MAV, b, sizeof b, &t0)) > 0) {
+        r->mav_bytes += (uint32_t)n;
+        if (mav_on) loop_rx_mav(&fl->u.loop, b, n, hal_time_us());
+    }
+    if (!mav_on) return;
+    loop_t *lp = &fl->u.loop;
+    for (int k = 0; k < 8 && r->mav_open; k++) {  /* the UART's ring holds 4 of these at most */
+        if (r->mav_pend_off == r->mav_pend_len) {
+            r->mav_pend_off = 0;
+            r->mav_pend_len = (uint8_t)loop_tx_mav(lp, r->mav_pend, MAV_PEND);
+            if (!r->mav_pend_len) break;
+        }
+        size_t w = hal_uart_tx(HAL_UART_MAV, r->mav_pend + r->mav_pend_off, (size_t)(r->mav_pend_len - r->mav_pend_off));
+        r->mav_pend_off = (uint8_t)(r->mav_pend_off + w);
+        if (r->mav_pend_off < r->mav_pend_len) break;  /* the ring is full: the rest next time */
+    }
+    uint32_t now = hal_time_us();
+    if (on && r->rc_open && r->rc_proto == RC_PROTO_CRSF && (int32_t)(now - r->tlm_next_us) >= 0) {
+        r->tlm_next_us = now + RC_TLM_PERIOD_US;
+        uint8_t f[64];
+        size_t m = loop_tx_rc_tlm(lp, f, sizeof f);
+        if (m) (void)hal_uart_tx(HAL_UART_RC, f, m);  /* a full ring drops the frame: the next one follows */
+    }
+    unsigned req = loop_take_requests(lp);
+    if ((req & LOOP_REQ_SAVE) && r->mav_open)
+        mav_vehicle_text(&r->mav, 4, "parameters not stored: the board keeps its airframe store only");
+    if ((req & LOOP_REQ_REBOOT) && on && !flight_armed(fl)) flight_boot(p);  /* the stored airframe, from scratch */
+}
+
 /* Parse text (which may live in fl->u.boot.text: fc_init overwrites it) and
  * set up the flight stack at dt_s and the ESC outputs; the verdict in *r. */
-static void flight_setup(pil_t *p, const char *text, size_t len, float dt_s, uint8_t rotation, link_fc_ready_t *r)
+COLD static void flight_setup(pil_t *p, const char *text, size_t len, float dt_s, uint8_t rotation, link_fc_ready_t *r)
 {
     flight_t *fl = &p->fl;
     af_error_t err;
@@ -415,13 +524,14 @@ static void flight_setup(pil_t *p, const char *text, size_t len, float dt_s, uin
     r->n_rotors = (uint8_t)fl->v.af.n_rotors;
     r->esc_rc = (int8_t)esc_setup(fl, dt_s);
     r->esc_proto = (uint8_t)fl->esc_proto;
+    radio_attach(p, dt_s);
     memset(&fl->v.io, 0, sizeof fl->v.io);  /* the airframe is dead from here */
 }
 
 /* The board's own airframe: the one in the parameter store (firmware/link_service.h,
  * with its settings), else the one built into the image. Stops the flight stack.
  * Returns the source; *text, *len, *rate_hz what to fly. */
-static uint8_t own_airframe(pil_t *p, const char **text, size_t *len, uint16_t *rate_hz)
+COLD static uint8_t own_airframe(pil_t *p, const char **text, size_t *len, uint16_t *rate_hz)
 {
     flight_t *fl = &p->fl;
     if (fl->ready) hal_esc_disarm();
@@ -455,7 +565,7 @@ static void loop_rate(board_loop_t *lp, uint16_t rate_hz)
 
 /* Boot: the board's own airframe, standalone loop; a stored airframe that does
  * not parse leaves the built-in one flying. */
-static void flight_boot(pil_t *p)
+COLD static void flight_boot(pil_t *p)
 {
     const char *text;
     size_t len;
@@ -475,7 +585,7 @@ static void flight_boot(pil_t *p)
 }
 
 /* A host test takes the ESCs: out of the flight loop, boot PWM, no airframe. */
-static void flight_release(pil_t *p)
+COLD static void flight_release(pil_t *p)
 {
     flight_t *fl = &p->fl;
     if (!fl->ready && p->lp.mode == LINK_LOOP_IDLE) return;
@@ -491,7 +601,7 @@ static void flight_release(pil_t *p)
     fl->esc_on = hal_esc_config(HAL_ESC_PWM, ESC_RATE_HZ, fl->n_out) == HAL_OK;
 }
 
-static void on_fc_start(pil_t *p, const link_frame_t *f)
+COLD static void on_fc_start(pil_t *p, const link_frame_t *f)
 {
     flight_t *fl = &p->fl;
     link_fc_start_t st;
@@ -533,7 +643,7 @@ static void esc_write(flight_t *fl)
     }
 }
 
-static void fc_ready_reply(pil_t *p, int32_t rc)
+COLD static void fc_ready_reply(pil_t *p, int32_t rc)
 {
     link_fc_ready_t r;
     memset(&r, 0, sizeof r);
@@ -568,7 +678,7 @@ static void on_fc_input(pil_t *p, const link_frame_t *f)
 
 /* not inlined: its 480-byte cfg must not join main's frame, which is under
  * fc_step's at the stack peak */
-__attribute__((noinline)) static void on_bench_start(pil_t *p, const link_frame_t *f)
+COLD __attribute__((noinline)) static void on_bench_start(pil_t *p, const link_frame_t *f)
 {
     benchrun_t *br = &p->bench;
     bench_cfg_t cfg;
@@ -652,7 +762,7 @@ static void on_bench_input(pil_t *p, const link_frame_t *f)
  * clock, nothing measured and no link frame, so the run aborts and ramps down. */
 static void bench_board_step(pil_t *p);
 
-static void bench_watch(pil_t *p)
+COLD static void bench_watch(pil_t *p)
 {
     benchrun_t *br = &p->bench;
     uint32_t now = hal_time_us();
@@ -698,7 +808,7 @@ static void led_update(pil_t *p)
     hal_led_set(0, on);
 }
 
-static void send_loop_status(pil_t *p)
+COLD static void send_loop_status(pil_t *p)
 {
     const flight_t *fl = &p->fl;
     const loop_sched_t *sc = &p->lp.sched;
@@ -783,6 +893,7 @@ static bool period_due(pil_t *p)
         lp->next_us += lp->period_us;
         if ((int32_t)(now - lp->next_us) >= 0) lp->next_us = now + lp->period_us;  /* lost periods: never caught up */
     }
+    lp->t_sample = t_sample;
     return loop_sched_begin(&lp->sched, fresh, t_sample, now) == LOOP_SCHED_RUN;
 }
 
@@ -790,7 +901,9 @@ static void standalone_period(pil_t *p)
 {
     board_loop_t *lp = &p->lp;
     loop_sample_t *s = &lp->smp;
-    s->t_us = lp->imu.t_us;
+    /* a failed read leaves no stamp: the period's own data-ready keeps the loop's
+     * clock running (command timeouts, the MAVLink streams) */
+    s->t_us = lp->imu_rc == HAL_OK ? lp->imu.t_us : lp->t_sample;
     if (lp->imu_rc == HAL_OK) {
         for (int k = 0; k < 3; k++) {
             s->gyro_rad_s[k] = lp->imu.gyro_rad_s[k];
@@ -808,7 +921,7 @@ static void standalone_period(pil_t *p)
     loop_period(p, true, 0);  /* the command: whatever source is fresh (none yet: link_alive 0) */
 }
 
-__attribute__((noinline)) static void on_hitl_start(pil_t *p, const link_frame_t *f)
+COLD __attribute__((noinline)) static void on_hitl_start(pil_t *p, const link_frame_t *f)
 {
     flight_t *fl = &p->fl;
     link_hitl_start_t st;
@@ -847,6 +960,8 @@ __attribute__((noinline)) static void on_hitl_start(pil_t *p, const link_frame_t
             p->lp.hitl_flags = st.flags;
             p->lp.hitl_rx_us = hal_time_us();
             loop_rate(&p->lp, st.rate_hz);  /* the session's own counts from here */
+            loop_attach_rc(&fl->u.loop, NULL, NULL);  /* the host's commands only: bit-identical to SITL */
+            p->radio.mav.watch_only = 1;
             r.esc_driven = (st.flags & LINK_HITL_F_ESC) != 0;
             if (!r.esc_driven) hal_esc_disarm();
         }
@@ -884,7 +999,7 @@ static void on_hitl_sample(pil_t *p, const link_frame_t *f)
 }
 
 /* The link's command frame: a command source of the standalone loop. */
-static void on_fc_cmd(pil_t *p, const link_frame_t *f)
+COLD static void on_fc_cmd(pil_t *p, const link_frame_t *f)
 {
     fc_cmd_t c;
     if (link_unpack_fc_cmd(&c, f->payload, f->len) != LINK_OK || !p->fl.ready || p->lp.mode != LINK_LOOP_STANDALONE) {
@@ -896,7 +1011,7 @@ static void on_fc_cmd(pil_t *p, const link_frame_t *f)
 
 /* HITL's host went silent: outputs to their disarmed value, HITL over (the
  * flight stack stays on the host's airframe, idle, until a reset). */
-static void hitl_watch(pil_t *p)
+COLD static void hitl_watch(pil_t *p)
 {
     if (p->lp.mode != LINK_LOOP_HITL || hal_time_us() - p->lp.hitl_rx_us <= LINK_HITL_TIMEOUT_MS * 1000u) return;
     hal_esc_disarm();
@@ -905,7 +1020,7 @@ static void hitl_watch(pil_t *p)
 
 /* ---- upload / status (firmware/link_service.c): a frame it answers is done ---- */
 
-static bool services(pil_t *p, const link_frame_t *f)
+COLD static bool services(pil_t *p, const link_frame_t *f)
 {
     if (f->type < LINK_MSG_STORE_CHUNK || f->type > LINK_MSG_STATUS) return false;
     link_service_state_t st;
@@ -935,7 +1050,7 @@ static bool services(pil_t *p, const link_frame_t *f)
 
 /* Board clock (bench --port): a period every LINK_BENCH_BOARD_PERIOD_US with the
  * board's own battery reading and bidirectional-DShot eRPM (NaN where absent). */
-static void bench_board_step(pil_t *p)
+COLD static void bench_board_step(pil_t *p)
 {
     benchrun_t *br = &p->bench;
     uint32_t now = hal_time_us();
@@ -986,6 +1101,7 @@ int main(void)
     p.lp.imu_rc = (int8_t)hal_rc;
     link_decoder_init(&p.dec);
     fc_cmd_neutral(&p.lp.cmd);  /* no command source yet: link_alive 0, never armed */
+    radio_open(&p);
     flight_boot(&p);
     if (!p.fl.ready) {  /* no flyable airframe: boot PWM, what the bench drives */
         p.fl.n_out = hal_board()->n_esc;
@@ -1032,6 +1148,7 @@ int main(void)
             send_hello(&p);
             p.last_hello_us = hal_time_us();
         }
+        radio_io(&p);  /* after the period's outputs, like the link */
         bench_watch(&p);
         hitl_watch(&p);
         led_update(&p);

@@ -16,6 +16,9 @@ void hal_host_reset(void)
     g_host.board.cpu_hz = HAL_HOST_CPU_HZ;
     g_host.board.flags = HAL_BOARD_HAS_FPU;
     g_host.board.n_esc = HAL_ESC_MAX;
+    g_host.board.uart_wired = (1u << HAL_UART_RC) | (1u << HAL_UART_MAV);
+    g_host.board.rc_sbus = 0;
+    g_host.board.mav_baud = 57600u;
     g_host.board.imu_rot[0] = g_host.board.imu_rot[4] = g_host.board.imu_rot[8] = 1;
 }
 

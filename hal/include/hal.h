@@ -71,7 +71,13 @@ typedef struct {
     uint8_t n_esc;        /* ESC outputs wired on this board */
     int8_t imu_rot[9];    /* IMU mounting: body = R * sensor, row-major, entries -1/0/1
                            * (hal_imu_read applies it; HITL samples arrive unrotated) */
+    uint8_t uart_wired;   /* bit p: extra UART p (hal_uart_port_t) is wired on this board */
+    uint8_t rc_sbus;      /* the RC port's default protocol: 0 CRSF (420000 8N1), 1 SBUS (100000 8E2 inverted) */
+    uint32_t mav_baud;    /* the MAVLink port's default baud (the telemetry radio's) */
 } hal_board_t;
+
+#define HAL_CRSF_BAUD 420000u
+#define HAL_SBUS_BAUD 100000u
 
 /* One IMU sample in the body frame (x forward, y left, z up), SI units. */
 typedef struct {
@@ -108,8 +114,9 @@ size_t hal_link_read(uint8_t *buf, size_t max);      /* take up to max received 
  * (the anyrotor link above is the third). Received bytes come with their
  * arrival times, for the loop body's decoders (firmware/loop.h loop_rx_rc
  * takes a run of bytes, its first one's time and the byte time). A board
- * without the port answers HAL_ERR_UNSUPPORTED / 0 bytes. Implemented on
- * the host (hal/host); hal/stm32f4 follows with the board's UART work. */
+ * without the port answers HAL_ERR_UNSUPPORTED / 0 bytes. hal/host: queues
+ * the caller fills; hal/stm32f4: RXNE-interrupt stamps (uart.h), the board
+ * file's UARTs and SBUS inverter. */
 typedef enum { HAL_UART_RC = 0, HAL_UART_MAV, HAL_UART_PORTS } hal_uart_port_t;
 #define HAL_UART_F_8E2      0x1u  /* 8 data bits, even parity, 2 stop bits (SBUS); default 8N1 */
 #define HAL_UART_F_INVERTED 0x2u  /* the line idles low (SBUS) */
