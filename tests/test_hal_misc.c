@@ -9,13 +9,19 @@
  * clock (PM0214 4.5): LOAD = 167999 at 168 MHz. SPI SCK = PCLK / 2^(BR+1)
  * (RM0090 28.5.1): 84 MHz -> 656 kHz at BR 6 (<= 1 MHz), 10.5 MHz at BR 2
  * (<= 20 MHz); a fake SPI block is a loopback (DR reads what was written).
- * GPIO: 2 mode bits per pin in MODER, 4 AF bits per pin in AFRL/AFRH. */
+ * GPIO: 2 mode bits per pin in MODER, 4 AF bits per pin in AFRL/AFRH.
+ * Battery current: pin mV = raw * 3300 / 4095 = raw * 220 / 273, so raw 1638
+ * (= 6 * 273) is 1320 mV exactly: 33 A at 40 mV/A, (1320 - 120) / 40 = 30 A
+ * with a 120 mV offset. Channel 11 -> SMPR1 bits 5:3. */
+#include <math.h>
+
 #include "hal/stm32f4/adc.c"
 #include "hal/stm32f4/udiv64.c"
 #include "hal/stm32f4/iwdg.c"
 #include "hal/stm32f4/gpio.c"
 #include "hal/stm32f4/spi.c"
 #include "hal/stm32f4/timebase.c"
+#include "hal/boards/omnibusf4.h"
 #include "tests/harness.h"
 
 static adc_regs_t ADC;
@@ -117,6 +123,131 @@ TEST(adc_first_reading_is_no_data)
     ADC.SR = 0;
     ADC.DR = 0;
     CHECK(stm32_adc_vbat_poll(&a, &mv) == 0 && mv == 18154, "then the last one while converting");
+}
+
+/* the register model's converter: one conversion of the channel in SQR3.SQ1
+ * (RM0090 13.13.11, bits 4:0) finishes, DR = that pin's sample, EOC set */
+static void adc_model_convert(const uint16_t pin_raw[19])
+{
+    ADC.DR = pin_raw[ADC.SQR3 & 0x1Fu];
+    ADC.SR |= ADC_SR_EOC;
+}
+
+/* a poll reads DR whenever EOC is set, and reading DR clears EOC (RM0090
+ * 13.13.1): a plain struct cannot see the read, so these clear it after */
+static int vpoll(stm32_adc_vbat_t *a, uint32_t *mv)
+{
+    int rc = stm32_adc_vbat_poll(a, mv);
+    ADC.SR &= ~ADC_SR_EOC;
+    return rc;
+}
+
+static int ipoll(stm32_adc_vbat_t *a, float *amps)
+{
+    int rc = stm32_adc_cur_poll(a, amps);
+    ADC.SR &= ~ADC_SR_EOC;
+    return rc;
+}
+
+/* issue 13: current on a second channel, converted in turn with the voltage */
+TEST(adc_current_channel_setup)
+{
+    memset(&ADC, 0, sizeof ADC);
+    memset(&ADCC, 0, sizeof ADCC);
+    stm32_adc_vbat_t a;
+    stm32_adc_batt_init(&a, &ADC, &ADCC, 12, 11000, 11, 0, 400);
+    CHECK(((ADC.SMPR1 >> 6) & 7u) == 7u && ((ADC.SMPR1 >> 3) & 7u) == 7u, "channels 12 and 11: 480 cycles");
+    CHECK((ADC.SMPR1 & ~((7u << 6) | (7u << 3))) == 0 && ADC.SMPR2 == 0, "no other channel's sample time");
+    CHECK(((ADC.SQR1 >> 20) & 0xFu) == 0, "SQR1.L = 0: one conversion per start");
+    CHECK(ADC.SQR3 == 12, "the voltage converts first");
+    CHECK((ADC.CR1 & (1u << 8)) == 0, "CR1.SCAN off");
+    CHECK(ADC.CR2 == (ADC_CR2_ADON | ADC_CR2_SWSTART), "on and started");
+    stm32_adc_vbat_t b;
+    memset(&ADC, 0, sizeof ADC);
+    stm32_adc_batt_init(&b, &ADC, &ADCC, 12, 11000, 3, 0, 400);
+    CHECK(((ADC.SMPR2 >> 9) & 7u) == 7u && ADC.SQR3 == 12, "a current channel below 10 in SMPR2 bits 11:9");
+}
+
+TEST(adc_voltage_and_current_from_their_own_channels)
+{
+    memset(&ADC, 0, sizeof ADC);
+    stm32_adc_vbat_t a;
+    stm32_adc_batt_init(&a, &ADC, &ADCC, 12, 11000, 11, 0, 400);
+    uint16_t pin[19] = {0};
+    pin[12] = 2048;  /* 18.154 V behind 11:1 */
+    pin[11] = 1638;  /* 1320 mV: 33 A */
+    uint32_t mv = 777;
+    float amps = 7.0f;
+    CHECK(ipoll(&a, &amps) == -5 && amps == 7.0f, "no conversion yet: current no data");
+    CHECK(vpoll(&a, &mv) == -5 && mv == 777, "nor voltage");
+    CHECK(ADC.SQR3 == 12, "the channel is not changed while its conversion is in flight");
+    adc_model_convert(pin);
+    CHECK(vpoll(&a, &mv) == 0 && mv == 18154, "voltage from channel 12: %u mV", mv);
+    CHECK(ADC.SQR3 == 11 && (ADC.CR2 & ADC_CR2_SWSTART), "then channel 11 started");
+    CHECK(ipoll(&a, &amps) == -5, "current still no data while its conversion runs");
+    CHECK(ADC.SQR3 == 11, "and its channel left alone");
+    adc_model_convert(pin);
+    CHECK(ipoll(&a, &amps) == 0 && fabsf(amps - 33.0f) < 1e-4f, "current from channel 11: %g A",
+          (double)amps);
+    CHECK(ADC.SQR3 == 12, "back to the voltage");
+    CHECK(vpoll(&a, &mv) == 0 && mv == 18154, "the voltage kept meanwhile");
+    pin[12] = 4095;  /* 36.3 V */
+    pin[11] = 0;
+    adc_model_convert(pin);
+    CHECK(ipoll(&a, &amps) == 0 && fabsf(amps - 33.0f) < 1e-4f, "a voltage sample leaves the current");
+    CHECK(vpoll(&a, &mv) == 0 && mv == 36300, "and updates the voltage: %u mV", mv);
+    adc_model_convert(pin);
+    CHECK(vpoll(&a, &mv) == 0 && mv == 36300, "a current sample leaves the voltage");
+    CHECK(ipoll(&a, &amps) == 0 && amps == 0.0f, "and updates the current: %g A", (double)amps);
+    CHECK(a.conversions == 2 && a.i_conversions == 2, "two of each");
+}
+
+TEST(adc_current_scale_and_offset_by_hand)
+{
+    memset(&ADC, 0, sizeof ADC);
+    stm32_adc_vbat_t a;
+    stm32_adc_batt_init(&a, &ADC, &ADCC, 12, 11000, 11, 120, 400);
+    CHECK(fabsf(stm32_adc_cur_a(&a, 1638) - 30.0f) < 1e-4f, "(1320 - 120) mV / 40 mV/A = 30 A: %g",
+          (double)stm32_adc_cur_a(&a, 1638));
+    CHECK(fabsf(stm32_adc_cur_a(&a, 0) + 3.0f) < 1e-4f, "0 mV: -120 / 40 = -3 A (offset below zero current)");
+    stm32_adc_vbat_t b;
+    stm32_adc_batt_init(&b, &ADC, &ADCC, 12, 11000, 11, 0, 250);  /* 25 mV/A */
+    CHECK(fabsf(stm32_adc_cur_a(&b, 1638) - 52.8f) < 1e-3f, "1320 / 25 = 52.8 A: %g", (double)stm32_adc_cur_a(&b, 1638));
+    CHECK(fabsf(stm32_adc_cur_a(&b, 4095) - 132.0f) < 1e-3f, "full scale 3300 / 25 = 132 A");
+}
+
+TEST(adc_no_current_sensor_is_no_data)
+{
+    memset(&ADC, 0, sizeof ADC);
+    stm32_adc_vbat_t a;
+    stm32_adc_vbat_init(&a, &ADC, &ADCC, 12, 11000);
+    uint16_t pin[19] = {0};
+    pin[12] = 2048;
+    float amps = 7.0f;
+    uint32_t mv = 0;
+    for (int k = 0; k < 3; k++) {
+        adc_model_convert(pin);
+        CHECK(ipoll(&a, &amps) == -5 && amps == 7.0f, "no sensor: no data, after %d conversions", k + 1);
+        CHECK(ADC.SQR3 == 12, "the voltage channel only");
+    }
+    CHECK(vpoll(&a, &mv) == 0 && mv == 18154 && a.conversions == 3, "every conversion the voltage's");
+    stm32_adc_vbat_t b;
+    stm32_adc_batt_init(&b, &ADC, &ADCC, 12, 11000, 11, 0, 0);
+    CHECK(b.i_channel == ADC_NO_CHANNEL, "a zero scale is no sensor");
+    stm32_adc_batt_init(&b, &ADC, &ADCC, 12, 11000, 19, 0, 400);
+    CHECK(b.i_channel == ADC_NO_CHANNEL, "channel 19 does not exist");
+    CHECK(isnan(stm32_adc_cur_a(&a, 1638)), "no scale: NaN");
+}
+
+/* the Omnibus F4's current sensor per Betaflight's OMNIBUSF4 target
+ * (CURRENT_METER_ADC_PIN PC1; PC1 is ADC123_IN11 in the STM32F405 datasheet's
+ * pin table), default scale 400 x 0.1 mV/A */
+TEST(omnibusf4_current_sensor_constants)
+{
+    CHECK(board_cfg.ibat_wired && board_cfg.ibat_channel == 11, "channel 11");
+    CHECK(board_cfg.ibat_pin.port == 2 && board_cfg.ibat_pin.pin == 1, "PC1");
+    CHECK(board_cfg.ibat_scale_01mv_per_a == 400u && board_cfg.ibat_offset_mv == 0, "40 mV/A, no offset");
+    CHECK(board_cfg.vbat_adc == ADC1_BASE, "on the voltage's ADC");
 }
 
 TEST(iwdg_dividers_by_hand)
@@ -229,6 +360,11 @@ int main(void)
     RUN(udiv64_matches_the_operator);
     RUN(adc_poll_never_waits);
     RUN(adc_first_reading_is_no_data);
+    RUN(adc_current_channel_setup);
+    RUN(adc_voltage_and_current_from_their_own_channels);
+    RUN(adc_current_scale_and_offset_by_hand);
+    RUN(adc_no_current_sensor_is_no_data);
+    RUN(omnibusf4_current_sensor_constants);
     RUN(iwdg_dividers_by_hand);
     RUN(iwdg_start_is_bounded);
     RUN(systick_time_base);

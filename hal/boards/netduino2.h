@@ -45,6 +45,7 @@ static const board_cfg_t board_cfg = {
      * LOOP_ROT_YAW_90), so HITL in QEMU exercises an axis swap of the rotation */
     .imu_rot = {0, -1, 0, 1, 0, 0, 0, 0, 1},
     .vbat_adc = ADC1_BASE, .vbat_channel = 12, .vbat_pin = PIN('C', 2), .vbat_scale_milli = 11000u,
+    .ibat_wired = false,  /* no current sensor: hal_battery_a is NaN */
     .led = PIN('A', 10), .led_active_low = false,
     /* sectors 6 and 7 (128 KB each, 0x08040000 / 0x08060000): inside the 768 KB of the
      * real STM32F205RF and the 1 MB QEMU models */

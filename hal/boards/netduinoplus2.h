@@ -45,6 +45,7 @@ static const board_cfg_t board_cfg = {
      * exercises the sensor-frame rotation as that board needs it */
     .imu_rot = {-1, 0, 0, 0, -1, 0, 0, 0, 1},
     .vbat_adc = ADC1_BASE, .vbat_channel = 12, .vbat_pin = PIN('C', 2), .vbat_scale_milli = 11000u,
+    .ibat_wired = false,  /* no current sensor: hal_battery_a is NaN */
     .led = PIN('A', 10), .led_active_low = false,
     /* QEMU drops flash writes (and models no CCM): the store's two slots are a
      * never-zeroed RAM array (BOARD_PARAM_RAM_BYTES, hal_stm32f4.c), so a stored

@@ -3,7 +3,8 @@
  * STM32F405RG, 8 MHz crystal, MPU-6000 on SPI1. Pin map as published in
  * Betaflight's OMNIBUSF4 target (target.c/target.h): motor outputs S1..S6,
  * MPU-6000 chip select PA4 (data ready PC4: EXTI4 stamps each sample), VBAT on
- * PC2 (ADC123_IN12) behind an 11:1 divider, LED0 on PB5, USART1 PA9/PA10
+ * PC2 (ADC123_IN12) behind an 11:1 divider, current sensor on PC1 (ADC123_IN11,
+ * Betaflight's CURRENT_METER_ADC_PIN; default scale 400 = 40 mV/A), LED0 on PB5, USART1 PA9/PA10
  * (usually the receiver), USART3 PB10/PB11, USART6 PC6/PC7. The link (MAVLink /
  * telemetry / HIL) uses USART3 here. Included once, by hal_stm32f4.c. */
 #ifndef HAL_BOARDS_OMNIBUSF4_H
@@ -53,6 +54,10 @@ static const board_cfg_t board_cfg = {
     /* Betaflight alignment CW180_DEG: the chip is turned 180 deg about z */
     .imu_rot = {-1, 0, 0, 0, -1, 0, 0, 0, 1},
     .vbat_adc = ADC1_BASE, .vbat_channel = 12, .vbat_pin = PIN('C', 2), .vbat_scale_milli = 11000u,
+    /* current sensor (CRNT pad): Betaflight's default ibata_scale 400 (0.1 mV/A) = 40 mV/A, offset 0;
+     * set these two to the sensor fitted */
+    .ibat_wired = true, .ibat_channel = 11, .ibat_pin = PIN('C', 1),
+    .ibat_offset_mv = 0, .ibat_scale_01mv_per_a = 400u,
     .led = PIN('B', 5), .led_active_low = true,
     /* buzzer PB4 through a transistor, sounding at high (Betaflight OMNIBUSF4: BEEPER PB4,
      * BEEPER_INVERTED): low from boot, never floating */

@@ -17,6 +17,7 @@ void hal_host_reset(void)
     g_host.board.flags = HAL_BOARD_HAS_FPU;
     g_host.board.n_esc = HAL_ESC_MAX;
     g_host.board.imu_rot[0] = g_host.board.imu_rot[4] = g_host.board.imu_rot[8] = 1;
+    g_host.battery_a = __builtin_nanf("");  /* no current sensor unless a test sets one */
 }
 
 void hal_host_set_time_us(uint64_t t_us) { g_host.time_us = t_us; }
@@ -157,6 +158,8 @@ int hal_imu_read(hal_imu_sample_t *s)
 }
 
 float hal_battery_v(void) { return g_host.battery_v; }
+
+float hal_battery_a(void) { return g_host.battery_a; }
 
 size_t hal_link_write(const uint8_t *buf, size_t n) { return buf ? q_put(&g_host.link_tx, buf, n) : 0; }
 

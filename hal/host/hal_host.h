@@ -2,7 +2,7 @@
  *
  * hal/host/hal_host.c implements hal/include/hal.h on a PC. Time is a
  * simulation clock the caller sets (or hal_delay_us advances); the IMU sample
- * and battery voltage are what the caller last put; ESC writes, LED and
+ * and battery voltage and current are what the caller last put; ESC writes, LED and
  * watchdog kicks are recorded for the caller to read; the link is two byte
  * queues, as are the extra UARTs (RC, MAVLink; received bytes with their
  * arrival times); the parameter store is a RAM blob. One instance (the HAL is a
@@ -40,6 +40,7 @@ typedef struct {
     bool imu_fresh;                 /* set by the caller, cleared by hal_imu_read */
     int imu_error;                  /* returned by hal_imu_read when nonzero */
     float battery_v;
+    float battery_a;                /* NaN after hal_host_reset: set it to give the board a current sensor */
 
     hal_esc_protocol_t esc_proto;
     uint32_t esc_rate_hz;

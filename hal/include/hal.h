@@ -99,6 +99,7 @@ int hal_esc_read_dshot_edges(unsigned i, hal_dshot_edges_t *e); /* bidirectional
 int hal_imu_read(hal_imu_sample_t *s);       /* newest sample: 0, HAL_ERR_NODATA if none new, <0 on error */
 float hal_battery_v(void);                   /* latest battery voltage, V (starts the next conversion);
                                               * NaN = no data: no conversion finished yet, or no divider */
+float hal_battery_a(void);                   /* latest battery current, A; NaN = no data or no current sensor on this board */
 
 size_t hal_link_write(const uint8_t *buf, size_t n); /* queue bytes for the link; returns how many fitted */
 size_t hal_link_read(uint8_t *buf, size_t max);      /* take up to max received bytes; returns the count

@@ -83,6 +83,11 @@ typedef struct {
     uint8_t vbat_channel;
     stm32_pin_t vbat_pin;
     uint32_t vbat_scale_milli;    /* battery V = pin V * scale / 1000 (divider ratio) */
+    bool ibat_wired;              /* a current sensor on the same ADC (false: hal_battery_a is NaN) */
+    uint8_t ibat_channel;
+    stm32_pin_t ibat_pin;
+    int32_t ibat_offset_mv;       /* pin mV at 0 A */
+    uint32_t ibat_scale_01mv_per_a; /* pin mV per A x 10 (Betaflight's ibata_scale): A = (mV - offset) * 10 / scale */
 
     stm32_pin_t led;
     bool led_active_low;

@@ -233,8 +233,11 @@ int hal_init(void)
         periph_clock_on(cfg->vbat_adc);
         if (cfg->vbat_pin.port != PORT_NONE)
             stm32_gpio_config(port_of(cfg->vbat_pin), cfg->vbat_pin.pin, GPIO_MODE_ANALOG, 0);
-        stm32_adc_vbat_init(&g_hal.vbat, (adc_regs_t *)cfg->vbat_adc, ADC_COMMON_P, cfg->vbat_channel,
-                      cfg->vbat_scale_milli);
+        if (cfg->ibat_wired && cfg->ibat_pin.port != PORT_NONE)
+            stm32_gpio_config(port_of(cfg->ibat_pin), cfg->ibat_pin.pin, GPIO_MODE_ANALOG, 0);
+        stm32_adc_batt_init(&g_hal.vbat, (adc_regs_t *)cfg->vbat_adc, ADC_COMMON_P, cfg->vbat_channel,
+                            cfg->vbat_scale_milli, cfg->ibat_wired ? cfg->ibat_channel : ADC_NO_CHANNEL,
+                            cfg->ibat_offset_mv, cfg->ibat_scale_01mv_per_a);
     }
 
     pstore_cfg_t pc = {{cfg->param_addr[0], cfg->param_addr[1]},
@@ -387,6 +390,14 @@ float hal_battery_v(void)
     if (!board_cfg.vbat_adc || stm32_adc_vbat_poll(&g_hal.vbat, &mv) != 0)
         return __builtin_nanf("");  /* no divider, or no conversion finished yet: no data, not 0 V */
     return (float)mv * 0.001f;
+}
+
+float hal_battery_a(void)
+{
+    float a;
+    if (!board_cfg.vbat_adc || stm32_adc_cur_poll(&g_hal.vbat, &a) != 0)
+        return __builtin_nanf("");  /* no current sensor, or no current conversion finished yet */
+    return a;
 }
 
 size_t hal_link_write(const uint8_t *buf, size_t n)
