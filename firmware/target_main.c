@@ -800,7 +800,7 @@ static void standalone_period(pil_t *p)
         for (int k = 0; k < 3; k++) s->gyro_rad_s[k] = s->accel_m_s2[k] = __builtin_nanf("");
     }
     s->vbat_v = hal_battery_v();
-    s->ibat_a = __builtin_nanf("");  /* no current sensor in the HAL yet */
+    s->ibat_a = hal_battery_a();
     read_erpm(p, s);
     s->ext_pos_new = s->ext_vel_new = s->ext_yaw_new = 0;
     s->bench_start = NULL;
@@ -947,7 +947,7 @@ static void bench_board_step(pil_t *p)
     in.link_frame = br->link_seen;
     br->link_seen = false;
     in.vbat_v = hal_battery_v();
-    in.current_a = __builtin_nanf("");  /* no current sensor in the HAL yet */
+    in.current_a = hal_battery_a();
     for (unsigned i = 0; i < AR_MAX_ROTORS; i++) {
         in.erpm[i] = __builtin_nanf("");
         hal_dshot_edges_t e;

@@ -5,6 +5,8 @@
  * ESC writes beyond the configured outputs are refused and disarm puts the
  * protocol's minimum pulse (PWM 1000 us, OneShot125 125 us); link bytes pass
  * in order both ways; the watchdog expires on simulation time. */
+#include <math.h>
+
 #include "hal/host/hal_host.h"
 #include "tests/harness.h"
 
@@ -34,6 +36,17 @@ TEST(imu_sample_read_once)
     CHECK(hal_imu_read(&r) == HAL_ERR_NODATA, "once");
     hal_host()->imu_error = HAL_ERR_NODEV;
     CHECK(hal_imu_read(&r) == HAL_ERR_NODEV, "injected error");
+}
+
+/* the host board has no current sensor until the caller gives it one */
+TEST(battery_current_nan_until_set)
+{
+    hal_init();
+    CHECK(isnan(hal_battery_a()), "no sensor: NaN, not 0 A");
+    hal_host()->battery_a = 12.5f;
+    CHECK(hal_battery_a() == 12.5f && hal_battery_a() == 12.5f, "what the caller put");
+    hal_init();
+    CHECK(isnan(hal_battery_a()), "reset: NaN again");
 }
 
 TEST(esc_outputs)
@@ -101,6 +114,7 @@ int main(void)
 {
     RUN(time_is_the_callers);
     RUN(imu_sample_read_once);
+    RUN(battery_current_nan_until_set);
     RUN(esc_outputs);
     RUN(link_bytes_in_order);
     RUN(params_and_watchdog);
