@@ -33,9 +33,13 @@ FW_LTO     ?= -flto -flto-partition=one
 # Code off the control path is built for size and outside LTO (which would
 # inline it into -O2 callers): the MAVLink vehicle, the RC decoders (a byte at
 # a time, between periods), the link services and the airframe parser (boot,
-# upload). See the README's figures for what it saves of the 128 KB.
+# upload), and the HAL's boot-time and rare drivers (clocks, flash and the
+# parameter store, the fault handler, pins, start-up, the semihosting link).
+# See the README's figures for what it saves of the 128 KB.
 FW_SIZE_SRC := firmware/mavlink/% firmware/rc/% firmware/link_service.c model/airframe.c firmware/params.c firmware/bench_mode.c \
-               firmware/link_frame.c firmware/settings.c firmware/imu_mount.c
+               firmware/link_frame.c firmware/settings.c firmware/imu_mount.c \
+               hal/stm32f4/clock.c hal/stm32f4/flash.c hal/stm32f4/param_store.c hal/stm32f4/fault.c \
+               hal/stm32f4/board_pins.c hal/stm32f4/startup.c hal/stm32f4/link_semihost.c
 FW_OPT_OF = $(if $(filter $(FW_SIZE_SRC),$<),-Os -fno-lto)
 
 # Same warnings and float rules as the host build; size-optimised; every
