@@ -37,3 +37,19 @@ int airframe_load(const char *path, airframe_t *af, char *errbuf, size_t errlen)
     free(buf);
     return rc;
 }
+
+char *airframe_file_text(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    char *buf = malloc(AIRFRAME_FILE_MAX + 1);
+    size_t n = buf ? fread(buf, 1, AIRFRAME_FILE_MAX + 1, f) : 0;
+    int read_err = ferror(f);
+    fclose(f);
+    if (!buf || read_err || n > AIRFRAME_FILE_MAX) {
+        free(buf);
+        return NULL;
+    }
+    *len = n;
+    return buf;
+}

@@ -11,4 +11,8 @@
 /* 0 on success; -1 with "FILE:LINE: message" (or "FILE: message") in errbuf. */
 int airframe_load(const char *path, airframe_t *af, char *errbuf, size_t errlen);
 
+/* The file's text as it is (for a target's own parser), malloc'd, *len bytes;
+ * NULL when it cannot be read or is larger than AIRFRAME_FILE_MAX. */
+char *airframe_file_text(const char *path, size_t *len);
+
 #endif

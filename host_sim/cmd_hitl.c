@@ -31,6 +31,7 @@
 #include "firmware/loop.h"
 #include "firmware/settings.h"
 #include "host_sim/airframe_file.h"
+#include "host_sim/stream_compare.h"
 #include "host_sim/cli.h"
 #include "host_sim/commands.h"
 #include "host_sim/fly_plot.h"
@@ -129,25 +130,6 @@ int hitl_transport_serial(hitl_transport_t *t, board_link_t *b, const char *spec
 
 /* ---- the seam: one period on the board ---- */
 
-static int esc_equal(const fc_output_t *a, const fc_output_t *b)
-{
-    if (a->n_rotors != b->n_rotors) return 0;
-    size_t n = (size_t)a->n_rotors;
-    return memcmp(a->duty, b->duty, n * sizeof a->duty[0]) == 0 &&
-           memcmp(a->dshot_value, b->dshot_value, n * sizeof a->dshot_value[0]) == 0 &&
-           memcmp(a->pulse_us, b->pulse_us, n * sizeof a->pulse_us[0]) == 0;
-}
-
-static int tlm_equal(const fc_telemetry_t *a, const fc_telemetry_t *b)
-{
-    for (unsigned part = 0; part < 2; part++) {
-        uint8_t x[LINK_MAX_PAYLOAD], y[LINK_MAX_PAYLOAD];
-        int nx = link_pack_fc_tlm(0, part, a, x, sizeof x), ny = link_pack_fc_tlm(0, part, b, y, sizeof y);
-        if (nx != ny || nx < 0 || memcmp(x, y, (size_t)nx) != 0) return 0;
-    }
-    return 1;
-}
-
 static void void_output(const fc_output_t *shadow, fc_output_t *out)
 {
     memset(out, 0, sizeof *out);  /* void run: motors off until it ends */
@@ -194,7 +176,7 @@ static void hitl_step(void *ctx, const fc_input_t *in, fc_output_t *out)
     h->cycles_sum += cycles;
     if (cycles < h->cycles_min) h->cycles_min = cycles;
     if (cycles > h->cycles_max) h->cycles_max = cycles;
-    int esc_ok = esc_equal(&got, &shadow), tlm_ok = tlm_equal(&got.tlm, &shadow.tlm);
+    int esc_ok = stream_esc_equal(&got, &shadow), tlm_ok = stream_tlm_equal(&got.tlm, &shadow.tlm);
     if (!esc_ok) h->esc_diff++;
     if (!tlm_ok) h->tlm_diff++;
     if ((!esc_ok || !tlm_ok) && h->first_diff < 0) h->first_diff = (long)step;
@@ -212,21 +194,6 @@ lost:
 }
 
 /* ---- start-up ---- */
-
-static char *read_text(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    char *buf = malloc(AIRFRAME_FILE_MAX + 1);
-    size_t n = buf ? fread(buf, 1, AIRFRAME_FILE_MAX + 1, f) : 0;
-    fclose(f);
-    if (!buf || n > AIRFRAME_FILE_MAX) {
-        free(buf);
-        return NULL;
-    }
-    *len = n;
-    return buf;
-}
 
 /* Airframe text in chunks, then HITL_START; the board's verdict. */
 static int hitl_start(hitl_t *h, const char *text, size_t len, unsigned rate_hz, uint8_t flags,
@@ -398,7 +365,7 @@ int cmd_hitl(int argc, char **argv)
     char err[256];
     if (airframe_load(af_path, &af, err, sizeof err)) { fprintf(stderr, "anyrotor hitl: %s\n", err); return 1; }
     size_t text_len = 0;
-    char *text = read_text(af_path, &text_len);
+    char *text = airframe_file_text(af_path, &text_len);
     if (!text) { fprintf(stderr, "anyrotor hitl: cannot read %s\n", af_path); return 1; }
 
     hitl_t *h = calloc(1, sizeof *h);

@@ -28,6 +28,7 @@
 
 #include "firmware/link_frame.h"
 #include "host_sim/airframe_file.h"
+#include "host_sim/stream_compare.h"
 #include "host_sim/cli.h"
 #include "host_sim/commands.h"
 #include "host_sim/fly_plot.h"
@@ -69,26 +70,6 @@ static int send_airframe(pil_t *p, const char *text, size_t len, float dt_s, lin
 
 /* ---- the seam: one period's fc_step on the target ---- */
 
-static int esc_equal(const fc_output_t *a, const fc_output_t *b)
-{
-    if (a->n_rotors != b->n_rotors) return 0;
-    size_t n = (size_t)a->n_rotors;
-    return memcmp(a->duty, b->duty, n * sizeof a->duty[0]) == 0 &&
-           memcmp(a->dshot_value, b->dshot_value, n * sizeof a->dshot_value[0]) == 0 &&
-           memcmp(a->pulse_us, b->pulse_us, n * sizeof a->pulse_us[0]) == 0;
-}
-
-/* Every telemetry field the link carries, compared as bytes through the packer itself. */
-static int tlm_equal(const fc_telemetry_t *a, const fc_telemetry_t *b)
-{
-    for (unsigned part = 0; part < 2; part++) {
-        uint8_t x[LINK_MAX_PAYLOAD], y[LINK_MAX_PAYLOAD];
-        int nx = link_pack_fc_tlm(0, part, a, x, sizeof x), ny = link_pack_fc_tlm(0, part, b, y, sizeof y);
-        if (nx != ny || nx < 0 || memcmp(x, y, (size_t)nx) != 0) return 0;
-    }
-    return 1;
-}
-
 static void pil_step(void *ctx, const fc_input_t *in, fc_output_t *out)
 {
     pil_t *p = ctx;
@@ -126,7 +107,7 @@ static void pil_step(void *ctx, const fc_input_t *in, fc_output_t *out)
     p->cycles_sum += cycles;
     if (cycles < p->cycles_min) p->cycles_min = cycles;
     if (cycles > p->cycles_max) p->cycles_max = cycles;
-    int esc_ok = esc_equal(&got, &shadow), tlm_ok = tlm_equal(&got.tlm, &shadow.tlm);
+    int esc_ok = stream_esc_equal(&got, &shadow), tlm_ok = stream_tlm_equal(&got.tlm, &shadow.tlm);
     if (!esc_ok) p->esc_diff++;
     if (!tlm_ok) p->tlm_diff++;
     if ((!esc_ok || !tlm_ok) && p->first_diff < 0) p->first_diff = (long)step;
@@ -159,21 +140,6 @@ static void help(void)
            "  --timeout S     wall-clock limit for QEMU (default 600)\n"
            "  --mixer M       mixer arithmetic of the host's reference run: by default the image's\n"
            "                  (fixed on netduino2, built with AR_MIXER_FIXED=1; float on netduinoplus2)\n");
-}
-
-static char *read_text(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    char *buf = malloc(AIRFRAME_FILE_MAX + 1);
-    size_t n = buf ? fread(buf, 1, AIRFRAME_FILE_MAX + 1, f) : 0;
-    fclose(f);
-    if (!buf || n > AIRFRAME_FILE_MAX) {
-        free(buf);
-        return NULL;
-    }
-    *len = n;
-    return buf;
 }
 
 static void print_summary(const scen_result_t *res, const sitl_t *sim, const airframe_t *af, const scenario_t *sc,
@@ -242,7 +208,7 @@ int cmd_pil(int argc, char **argv)
     char err[256];
     if (airframe_load(af_path, &af, err, sizeof err)) { fprintf(stderr, "anyrotor pil: %s\n", err); return 1; }
     size_t text_len = 0;
-    char *text = read_text(af_path, &text_len);
+    char *text = airframe_file_text(af_path, &text_len);
     if (!text) { fprintf(stderr, "anyrotor pil: cannot read %s\n", af_path); return 1; }
 
     pil_t *p = calloc(1, sizeof *p);
