@@ -122,7 +122,7 @@ static inline float absf(float x) { return __builtin_fabsf(x); }
 
 /* Row-space vectors (a rotor's level rows V_i, targets, coordinates,
  * multipliers) are R_MAX long with zeros beyond the p level rows, and a
- * face's positions p.. are inert (perm[q] = q; L, dinv, sdep 0), so the
+ * face's positions p.. are inert (perm[q] = q; L, dinv, s_dependent 0), so the
  * short row loops have one constant length and unroll (UNROLL_ROWS: a
  * pragma that must stand alone before its loop). */
 #define UNROLL_ROWS _Pragma("GCC unroll 6")
@@ -356,7 +356,7 @@ static void level_close(const alloc_t *al, alloc_face_t *fc, int l, int s0, int 
 static void face_close(const alloc_t *al, alloc_face_t *fc, float dmin, int p)
 {
     fc->amp = 1.0f / dmin;
-    for (int a = 0; a < p; a++) fc->sdep[a] = fc->dinv[a] == 0.0f ? al->s[fc->perm[a]] : 0.0f;
+    for (int a = 0; a < p; a++) fc->s_dependent[a] = fc->dinv[a] == 0.0f ? al->s[fc->perm[a]] : 0.0f;
 }
 
 /* The factorisation V_F^T = L Q from the Gram G = V_F^T V_F of the free rows
@@ -687,7 +687,7 @@ static void face_forward(const alloc_t *al, const alloc_face_t *fc, const float 
         for (int j = 0; j < q; j++) a -= fc->L[q][j] * u[j];
         if (!((fc->ls_row >> q) & 1u)) {
             u[q] = a * fc->dinv[q];      /* (dinv 0 at a dependent position, */
-            se[q] = -fc->sdep[q] * a;    /*  sdep 0 at a pivot) */
+            se[q] = -fc->s_dependent[q] * a;    /*  s_dependent 0 at a pivot) */
             continue;
         }
         a_ls[q] = a;
@@ -846,7 +846,7 @@ static int face_zeta(const alloc_t *al, alloc_face_t *fc, int l)
     for (int a = 0; a <= s0; a++) { const float e = z[a] * al->sinv[a]; zn2 += e * e; }
     for (int a = 0; a < R_MAX; a++) fc->zeta[slot][a] = a <= s0 ? z[a] : 0.0f;   /* lower levels: 0 */
     const float zk = fm_sqrtf(zn2);
-    fc->zkap[slot] = zk;
+    fc->zeta_scaled_norm[slot] = zk;
     fc->zlev[slot] = (uint8_t)l;
     /* each held rotor's multiplier over its noise tolerance, per unit om:
      * lambda_i / tol_i = sign(om) zrat_i (both scale with |om|) */

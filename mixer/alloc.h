@@ -121,7 +121,7 @@ typedef struct {
 /* The factorisation of one face (a function of the held set only, so it is
  * reused across iterations, desired wrenches and bounds). Rows are the level
  * rows of alloc_t in pivot order ("positions"); positions p.. are inert
- * (perm the identity there, L, dinv, sdep, Qt zero). */
+ * (perm the identity there, L, dinv, s_dependent, Qt zero). */
 typedef struct {
     uint16_t key;                          /* held set: bit i = rotor i at a bound */
     uint8_t age;                           /* 0 = empty; else larger = more recent */
@@ -138,7 +138,7 @@ typedef struct {
     uint8_t nacc[ALLOC_AXES];              /* accepted pivots per level */
     float L[ALLOC_AXES][ALLOC_AXES];       /* V_F^T = L Q (rows by position, lower trapezoidal) */
     float dinv[ALLOC_AXES];                /* 1 / L[j][j], 0 at a dependent position */
-    float sdep[ALLOC_AXES];                /* s of the row at a dependent position, 0 at a pivot */
+    float s_dependent[ALLOC_AXES];         /* s of the row at a dependent position, 0 at a pivot */
     float amp;                             /* 1 / the smallest L[j][j]: error amplification */
     float Qt[AR_MAX_ROTORS][ALLOC_AXES];   /* Q^T (orthogonalised faces): free rotor i, position j */
     /* a least-squares level with one pivot, by position: its solution's
@@ -149,7 +149,7 @@ typedef struct {
      * residual), made on first use and kept with the face */
     uint8_t zlev[ALLOC_ZETA];              /* the level of each slot, 0xff = free */
     float zeta[ALLOC_ZETA][ALLOC_AXES];    /* z per unit om, by row */
-    float zkap[ALLOC_ZETA];                /* ||S^-1 zeta|| */
+    float zeta_scaled_norm[ALLOC_ZETA];    /* ||S^-1 zeta|| */
     float zrat[ALLOC_ZETA][AR_MAX_ROTORS]; /* held rotor i: (V_i . zeta) / its tie tolerance */
 } alloc_face_t;
 
