@@ -28,10 +28,7 @@
 #include <stdint.h>
 #include <string.h>
 #include "mixer/alloc.h"
-void sh_puts(const char *s);
-#define SYST_CSR (*(volatile uint32_t *)0xE000E010)
-#define SYST_RVR (*(volatile uint32_t *)0xE000E014)
-#define SYST_CVR (*(volatile uint32_t *)0xE000E018)
+#include "tests/bench/alloc_m4/probe.h"
 
 static void put_line(const char *a, const char *b, const char *c, uint32_t v)
 {

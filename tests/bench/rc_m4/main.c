@@ -9,24 +9,7 @@
 #include <stdint.h>
 #include <string.h>
 #include "firmware/rc/rc_rx.h"
-void sh_puts(const char *s);
-#define SYST_CSR (*(volatile uint32_t *)0xE000E010)
-#define SYST_RVR (*(volatile uint32_t *)0xE000E014)
-#define SYST_CVR (*(volatile uint32_t *)0xE000E018)
-
-static void put_u(const char *label, uint32_t v)
-{
-    char b[80];
-    int n = 0;
-    while (*label && n < 60) b[n++] = *label++;
-    char t[12];
-    int k = 0;
-    do { t[k++] = (char)('0' + v % 10); v /= 10; } while (v);
-    while (k) b[n++] = t[--k];
-    b[n++] = '\n';
-    b[n] = 0;
-    sh_puts(b);
-}
+#include "tests/bench/alloc_m4/probe.h"
 
 /* 16 x 11 bits, LSB first */
 static void pack(const uint16_t v[16], uint8_t out[22])
