@@ -15,20 +15,9 @@
 #include <string.h>
 #include "firmware/rc/crsf.h"
 #include "firmware/rc/rc_rx.h"
+#include "tests/fuzz/rc_cmd_check.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
-
-static void check_cmd(const fc_cmd_t *c)
-{
-    if (c->mode >= FC_MODE_COUNT || c->arm > 1 || c->link_alive != 1 || c->land > 1) abort();
-    if (!(c->throttle >= 0.0f && c->throttle <= 1.0f)) abort();
-    float n = 0.0f;
-    for (int k = 0; k < 4; k++) n += c->q_bw[k] * c->q_bw[k];
-    if (!(fabsf(n - 1.0f) < 1e-3f)) abort();
-    for (int k = 0; k < 3; k++)
-        if (!isfinite(c->p_w_m[k]) || !isfinite(c->v_w_m_s[k]) || !isfinite(c->rate_b_rad_s[k])) abort();
-    if (!isfinite(c->yaw_rad)) abort();
-}
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -58,7 +47,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             now += 1000u;
             fc_cmd_t cmd;
             if (rc_rx_step(&rx, now, &v, &cmd)) {
-                check_cmd(&cmd);
+                rc_cmd_check(&cmd);
                 v.armed = cmd.arm; /* a vehicle that does what the radio says */
             }
             tlm_event_t ev;
