@@ -29,6 +29,7 @@
 #include "firmware/link_frame.h"
 #include "host_sim/airframe_file.h"
 #include "host_sim/stream_compare.h"
+#include "host_sim/target_run.h"
 #include "host_sim/cli.h"
 #include "host_sim/commands.h"
 #include "host_sim/fly_plot.h"
@@ -261,20 +262,12 @@ int cmd_pil(int argc, char **argv)
     sim->fc_step_ctx = p;
 
     const char *csv = cli_get(opt, n_opt, "--csv"), *svg = cli_get(opt, n_opt, "--svg");
-    flight_log_t log;
-    flight_log_t *logp = fly_log_begin(&log, af.n_rotors, csv, svg);
+    flight_log_t log, *logp;
     scen_result_t res;
-    double w0 = pil_wall_s();
-    if (scenario_run(sc, sim, duration, logp, rate, &res, NULL, NULL)) {
-        fprintf(stderr, "anyrotor pil: out of memory for the log\n");
-        flight_log_free(&log);
-        goto out;
-    }
-    double wall = pil_wall_s() - w0;
-    if (!res.applicable) {
-        printf("pil %s %s: not applicable: %s\n", af.name, sc->name, res.why);
-        flight_log_free(&log);
-        rc = 3;
+    double wall;
+    int flown = target_run("pil", sc, sim, &af, duration, rate, csv, svg, &log, &logp, &res, &wall);
+    if (flown != 0) {
+        if (flown == 3) rc = 3;
         goto out;
     }
     if (p->failed) {
